@@ -1,0 +1,52 @@
+# tvvr: a pipelined renderer for time-varying volume data (Chiueh and Ma), one process, no MPI.
+project('tvvr', 'cpp',
+  version : '0.1.0',
+  meson_version : '>=1.0.0',
+  default_options : [
+    'cpp_std=c++20',
+    'warning_level=3',
+    'werror=true',
+    'buildtype=debugoptimized',
+    'b_ndebug=false',
+  ])
+
+cpp = meson.get_compiler('cpp')
+
+# Asio is compiled once (asio_impl.cpp); every other translation unit sees only the declarations.
+add_project_arguments('-DASIO_SEPARATE_COMPILATION', '-DASIO_NO_DEPRECATED', language : 'cpp')
+if get_option('native')
+  add_project_arguments('-march=native', language : 'cpp')
+endif
+
+threads_dep = dependency('threads')
+
+# System package first, wrap file in subprojects/ second.
+if cpp.has_header('asio.hpp')
+  asio_dep = declare_dependency()
+else
+  asio_dep = dependency('asio', fallback : ['asio', 'asio_dep'])
+endif
+uring_dep = dependency('liburing', version : '>=2.0', fallback : ['liburing', 'uring'])
+cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
+exr_dep = dependency('OpenEXR', version : '>=3.0')
+zlib_dep = dependency('zlib')
+png_dep = dependency('libpng')
+json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
+boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'))
+
+inc = include_directories('src')
+
+subdir('src')
+subdir('bench')
+
+tvvr = executable('tvvr', 'src/main.cpp',
+  dependencies : [app_dep],
+  install : true)
+
+tvvr_bench = executable('tvvr-bench', bench_sources,
+  dependencies : [bench_deps],
+  install : true)
+
+if get_option('tests')
+  subdir('tests')
+endif

@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# tvvr's one entry point: installs what is missing, configures build/ once, builds, runs.
+#   ./run.sh demo [tvvr demo options]   render the built-in demo series into demo-out/
+#   ./run.sh test [--sanitize address,undefined|thread] [meson test args]
+#   ./run.sh build                      just build
+#   ./run.sh bench [tvvr-bench args]    run the benchmark harness
+set -euo pipefail
+cd "$(dirname "$0")"
+
+# The Debian packages tvvr needs, in one place.
+PACKAGES=(meson ninja-build g++ pkg-config python3
+          libasio-dev liburing-dev libcli11-dev libopenexr-dev libboost-test-dev
+          libpng-dev zlib1g-dev nlohmann-json3-dev gnuplot-nox)
+
+say() { printf 'run.sh: %s\n' "$*" >&2; }
+
+install_missing() {
+    local missing=()
+    for p in "${PACKAGES[@]}"; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+    done
+    ((${#missing[@]} == 0)) && return 0
+    local sudo=()
+    if ((EUID != 0)); then
+        if command -v sudo >/dev/null 2>&1; then sudo=(sudo); else
+            say "missing packages: ${missing[*]}"
+            say "install them as root: apt-get update && apt-get install -y ${missing[*]}"
+            exit 1
+        fi
+    fi
+    say "installing ${missing[*]}"
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# configure DIR [meson options]: configures once; reconfigures only when options change.
+configure() {
+    local dir=$1; shift
+    local want="$*"
+    if [[ -f $dir/build.ninja && -f $dir/.run-sh-options && "$(cat "$dir/.run-sh-options")" == "$want" ]]; then
+        return 0
+    fi
+    if [[ -f $dir/build.ninja ]]; then
+        meson setup --reconfigure "$dir" "$@" >/dev/null
+    else
+        meson setup "$dir" "$@" >/dev/null
+    fi
+    echo "$want" >"$dir/.run-sh-options"
+}
+
+build() {
+    local dir=$1
+    # ninja prints nothing useful when everything is up to date; show output only on failure.
+    local log
+    log=$(mktemp)
+    if ! ninja -C "$dir" >"$log" 2>&1; then
+        cat "$log" >&2
+        rm -f "$log"
+        say "build failed"
+        exit 1
+    fi
+    rm -f "$log"
+}
+
+# Prints the closing line 'tests: N passed, M failed[, K skipped]' from meson's test log.
+summarize_tests() {
+    python3 - "$1/meson-logs/testlog.json" <<'PY'
+import json, sys
+counts = {}
+for line in open(sys.argv[1]):
+    line = line.strip()
+    if line:
+        r = json.loads(line)["result"]
+        counts[r] = counts.get(r, 0) + 1
+passed = counts.get("OK", 0) + counts.get("EXPECTEDFAIL", 0)
+skipped = counts.get("SKIP", 0)
+failed = sum(v for k, v in counts.items() if k not in ("OK", "EXPECTEDFAIL", "SKIP"))
+print(f"tests: {passed} passed, {failed} failed" + (f", {skipped} skipped" if skipped else ""))
+PY
+}
+
+cmd=${1:-help}
+[[ $# -gt 0 ]] && shift
+
+case $cmd in
+    build)
+        install_missing
+        configure build
+        build build
+        ;;
+    demo)
+        install_missing
+        configure build
+        build build
+        exec build/tvvr demo "$@"
+        ;;
+    test)
+        install_missing
+        dir=build
+        opts=()
+        if [[ ${1:-} == --sanitize ]]; then
+            san=${2:?--sanitize needs address,undefined or thread}
+            shift 2
+            dir=build-${san//,/-}
+            opts=(-Db_sanitize="$san" -Db_lundef=false)
+        fi
+        configure "$dir" "${opts[@]}"
+        build "$dir"
+        rc=0
+        meson test -C "$dir" --print-errorlogs "$@" || rc=$?
+        summarize_tests "$dir"
+        exit $rc
+        ;;
+    bench)
+        install_missing
+        configure build
+        build build
+        exec build/tvvr-bench "$@"
+        ;;
+    *)
+        sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'
+        [[ $cmd == help || $cmd == -h || $cmd == --help ]] || exit 2
+        ;;
+esac

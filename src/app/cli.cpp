@@ -1,0 +1,41 @@
+// Wires the subcommands together and is the one place where errors become an exit status.
+#include "app/cli.hpp"
+
+#include <cstdio>
+#include <exception>
+
+#include "common/error.hpp"
+
+namespace tvvr::app {
+
+void not_built(context& ctx, const char* name, int issue) {
+    std::fprintf(stderr, "tvvr %s: not built yet (issue %d)\n", name, issue);
+    ctx.status = 2;
+}
+
+int run(int argc, char** argv) {
+    CLI::App app{"tvvr: a pipelined renderer for time-varying volume data", "tvvr"};
+    app.require_subcommand(1);
+    app.set_version_flag("--version", "tvvr 0.1.0");
+    context ctx;
+    add_demo_command(app, ctx);
+    add_synth_command(app, ctx);
+    add_info_command(app, ctx);
+    add_render_command(app, ctx);
+    add_convert_command(app, ctx);
+    add_model_command(app, ctx);
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        return app.exit(e);
+    } catch (const tvvr::error& e) {
+        std::fprintf(stderr, "tvvr: %s\n", e.what());
+        return 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "tvvr: internal error: %s\n", e.what());
+        return 3;
+    }
+    return ctx.status;
+}
+
+}  // namespace tvvr::app

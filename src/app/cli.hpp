@@ -1,0 +1,27 @@
+// The tvvr command line: one CLI11 application with one subcommand per file of src/app/.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace tvvr::app {
+
+// What a subcommand hands back to main: the process exit status.
+struct context {
+    int status = 0;
+};
+
+// Parses argv, runs the chosen subcommand, and turns a tvvr::error (or any exception)
+// into one line on stderr and a non-zero status.
+int run(int argc, char** argv);
+
+void add_demo_command(CLI::App& app, context& ctx);
+void add_synth_command(CLI::App& app, context& ctx);
+void add_info_command(CLI::App& app, context& ctx);
+void add_render_command(CLI::App& app, context& ctx);
+void add_convert_command(CLI::App& app, context& ctx);
+void add_model_command(CLI::App& app, context& ctx);
+
+// For subcommands that are not built yet: says so and sets status 2.
+void not_built(context& ctx, const char* name, int issue);
+
+}  // namespace tvvr::app

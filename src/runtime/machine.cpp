@@ -1,0 +1,1 @@
+// The machine: not built yet.

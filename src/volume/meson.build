@@ -1,0 +1,6 @@
+volume_lib = static_library('tvvr_volume',
+  files('decompose.cpp'),
+  include_directories : inc,
+  dependencies : [common_dep, zlib_dep])
+volume_dep = declare_dependency(link_with : volume_lib, include_directories : inc,
+  dependencies : [common_dep, zlib_dep])

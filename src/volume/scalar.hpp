@@ -1,0 +1,45 @@
+// Voxel scalar types as read from disk, and the value range that maps them to the transfer function.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+namespace tvvr {
+
+enum class scalar_type : std::uint8_t { i8, u8, i16, u16, i32, u32, f32, f64 };
+
+constexpr std::size_t scalar_size(scalar_type t) {
+    switch (t) {
+        case scalar_type::i8:
+        case scalar_type::u8: return 1;
+        case scalar_type::i16:
+        case scalar_type::u16: return 2;
+        case scalar_type::i32:
+        case scalar_type::u32:
+        case scalar_type::f32: return 4;
+        case scalar_type::f64: return 8;
+    }
+    return 0;
+}
+
+constexpr std::string_view scalar_name(scalar_type t) {
+    switch (t) {
+        case scalar_type::i8: return "int8";
+        case scalar_type::u8: return "uint8";
+        case scalar_type::i16: return "int16";
+        case scalar_type::u16: return "uint16";
+        case scalar_type::i32: return "int32";
+        case scalar_type::u32: return "uint32";
+        case scalar_type::f32: return "float";
+        case scalar_type::f64: return "double";
+    }
+    return "?";
+}
+
+// The data values that map to the ends of the transfer function, one range for a whole series.
+struct value_range {
+    double lo = 0.0, hi = 1.0;
+};
+
+}  // namespace tvvr

@@ -12,6 +12,18 @@ project('tvvr', 'cpp',
 
 cpp = meson.get_compiler('cpp')
 
+# GCC 12 (Debian 12's) destroys a temporary in a co_await expression twice when it is passed
+# by value to a coroutine, e.g. `co_await box.send(message{...})`: a double free of every
+# payload. GCC 13 fixed it; until then tvvr is built with clang (run.sh sets CXX=clang++).
+if cpp.get_id() == 'gcc' and cpp.version().version_compare('<13')
+  error('GCC ' + cpp.version() + ' miscompiles coroutines (temporaries in co_await expressions are destroyed twice); configure with CXX=clang++, as ./run.sh does')
+endif
+if cpp.get_id() == 'clang'
+  # Asio 1.22 detects C++20 coroutines on clang only through <experimental/coroutine>, which
+  # libstdc++ does not have; clang >= 14 with libstdc++ has <coroutine>.
+  add_project_arguments('-DASIO_HAS_CO_AWAIT', '-DASIO_HAS_STD_COROUTINE', language : 'cpp')
+endif
+
 # Asio is compiled once (asio_impl.cpp); every other translation unit sees only the declarations.
 add_project_arguments('-DASIO_SEPARATE_COMPILATION', '-DASIO_NO_DEPRECATED', language : 'cpp')
 if get_option('native')

@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 # The Debian packages tvvr needs, in one place.
-PACKAGES=(meson ninja-build g++ pkg-config python3
+PACKAGES=(meson ninja-build clang g++ pkg-config python3
           libasio-dev liburing-dev libcli11-dev libopenexr-dev libboost-test-dev
           libpng-dev zlib1g-dev nlohmann-json3-dev gnuplot-nox)
 
@@ -40,10 +40,12 @@ configure() {
     if [[ -f $dir/build.ninja && -f $dir/.run-sh-options && "$(cat "$dir/.run-sh-options")" == "$want" ]]; then
         return 0
     fi
+    # clang, not g++: see meson.build (GCC 12 destroys co_await temporaries twice).
     if [[ -f $dir/build.ninja ]]; then
-        meson setup --reconfigure "$dir" "$@" >/dev/null
+        CXX=clang++ meson setup --reconfigure "$dir" "$@" >/dev/null
     else
-        meson setup "$dir" "$@" >/dev/null
+        rm -rf "$dir"
+        CXX=clang++ meson setup "$dir" "$@" >/dev/null
     fi
     echo "$want" >"$dir/.run-sh-options"
 }

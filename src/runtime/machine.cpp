@@ -1,1 +1,139 @@
-// The machine: not built yet.
+// Threads, pinning, and the stop protocol of the emulated machine.
+#include "runtime/machine.hpp"
+
+#include <asio/co_spawn.hpp>
+#include <asio/executor_work_guard.hpp>
+
+#include "runtime/mailbox.hpp"
+
+namespace tvvr::runtime {
+
+namespace {
+std::string describe(const std::exception_ptr& e) {
+    try {
+        std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+        return x.what();
+    } catch (...) {
+        return "unknown exception";
+    }
+}
+std::string who(int node) { return node == host_id ? "host" : "node " + std::to_string(node); }
+}  // namespace
+
+run_error::run_error(int node, std::exception_ptr original, const std::string& message)
+    : tvvr::error(who(node) + ": " + message), node_(node), original_(std::move(original)), message_(message) {}
+
+machine::machine(machine_options opts) {
+    if (opts.nodes < 1) throw tvvr::error("a machine needs at least 1 node, not " + std::to_string(opts.nodes));
+    const std::vector<int> cores = usable_cores();
+    const int n = opts.nodes;
+    const int ncores = static_cast<int>(cores.size());
+    core_of_.assign(static_cast<std::size_t>(n), -1);
+    const bool fits = n <= ncores;
+    if (opts.pin == pin_mode::on || (opts.pin == pin_mode::automatic && fits)) {
+        for (int i = 0; i < n && ncores > 0; ++i)
+            core_of_[static_cast<std::size_t>(i)] = cores[static_cast<std::size_t>(i % ncores)];
+        distinct_cores_ = fits;
+    }
+    if (!fits && opts.pin != pin_mode::off)
+        note_ = std::to_string(n) + " nodes on " + std::to_string(ncores) + " cores: nodes share cores" +
+                (opts.pin == pin_mode::on ? " (pinned round-robin)" : " (not pinned)");
+    for (int i = 0; i < n; ++i) nodes_.push_back(std::make_unique<thread_state>());
+    host_ = std::make_unique<thread_state>();
+}
+
+machine::~machine() {
+    // run() joins its threads before returning; a machine that never ran has none.
+    for (auto& t : nodes_)
+        if (t->thread.joinable()) t->thread.join();
+    if (host_->thread.joinable()) host_->thread.join();
+}
+
+void machine::on_stop(std::function<void()> hook) {
+    std::lock_guard lock(mutex_);
+    hooks_.push_back(std::move(hook));
+}
+
+void machine::stop_all() {
+    if (stopping_.exchange(true, std::memory_order_acq_rel)) return;
+    std::vector<std::function<void()>> hooks;
+    {
+        std::lock_guard lock(mutex_);
+        hooks = hooks_;
+    }
+    for (auto& h : hooks) h();
+}
+
+void machine::request_stop() { stop_all(); }
+
+void machine::fail(int node, std::exception_ptr e) {
+    bool is_stop = false;
+    try {
+        std::rethrow_exception(e);
+    } catch (const stopped&) {
+        is_stop = true;
+    } catch (...) {
+    }
+    if (!is_stop) {
+        std::lock_guard lock(mutex_);
+        if (!first_error_) {
+            first_error_ = e;
+            first_error_node_ = node;
+        }
+    }
+    stop_all();
+}
+
+void machine::task_done() {
+    if (running_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+        for (auto& t : nodes_) t->ctx.stop();
+        host_->ctx.stop();
+    }
+}
+
+void machine::start(asio::io_context& ctx, int id, asio::awaitable<void> stage) {
+    asio::co_spawn(ctx, std::move(stage), [this, id](std::exception_ptr e) {
+        if (e) fail(id, e);
+        task_done();
+    });
+}
+
+void machine::spawn(int node, asio::awaitable<void> stage) {
+    // The caller is a running task, so running_ > 0 and cannot reach 0 before this increment:
+    // relaxed is enough for the increment itself; task_done's acq_rel orders the rest.
+    running_.fetch_add(1, std::memory_order_relaxed);
+    start(node == host_id ? host_->ctx : node_context(node), node, std::move(stage));
+}
+
+void machine::run(std::function<asio::awaitable<void>()> host_main,
+                  std::function<asio::awaitable<void>(int node)> node_main) {
+    if (ran_) throw tvvr::error("a machine runs once");
+    ran_ = true;
+    running_.store(nodes() + 1, std::memory_order_release);
+
+    // Spawn before the threads start so no loop can find itself without work and return.
+    start(host_->ctx, host_id, host_main());
+    for (int i = 0; i < nodes(); ++i) start(nodes_[static_cast<std::size_t>(i)]->ctx, i, node_main(i));
+
+    auto loop = [](thread_state& t, int core) {
+        if (core >= 0) pin_this_thread(core);
+        t.placed.requested_core = core;
+        t.placed.affinity = this_thread_affinity();
+        // A coroutine suspended in a mailbox holds no work on the loop; the guard keeps the
+        // loop alive until the last main coroutine ends and task_done() stops it.
+        auto guard = asio::make_work_guard(t.ctx);
+        t.ctx.run();
+    };
+    for (int i = 0; i < nodes(); ++i)
+        nodes_[static_cast<std::size_t>(i)]->thread =
+            std::thread(loop, std::ref(*nodes_[static_cast<std::size_t>(i)]), core_of_[static_cast<std::size_t>(i)]);
+    host_->thread = std::thread(loop, std::ref(*host_), -1);
+
+    for (auto& t : nodes_) t->thread.join();
+    host_->thread.join();
+
+    if (first_error_) throw run_error(first_error_node_, first_error_, describe(first_error_));
+}
+
+}  // namespace tvvr::runtime

@@ -5,7 +5,7 @@
 
 namespace tvvr::runtime {
 
-enum class pin_mode { auto_, on, off };
+enum class pin_mode { automatic, on, off };
 
 // Cores this process may run on (sched_getaffinity of the process), ascending.
 std::vector<int> usable_cores();

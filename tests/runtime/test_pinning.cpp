@@ -1,6 +1,5 @@
 // Pinning is real: the kernel reports the core a thread was pinned to.
 #include <boost/test/unit_test.hpp>
-
 #include <thread>
 
 #include "runtime/pinning.hpp"

@@ -38,7 +38,7 @@ if cpp.has_header('asio.hpp')
 else
   asio_dep = dependency('asio', fallback : ['asio', 'asio_dep'])
 endif
-uring_dep = dependency('liburing', version : '>=2.0', fallback : ['liburing', 'uring'])
+uring_dep = dependency('liburing', version : '>=2.0', fallback : ['liburing', 'uring_dep'])
 cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
 exr_dep = dependency('OpenEXR', version : '>=3.0')
 zlib_dep = dependency('zlib')

@@ -1,0 +1,229 @@
+// CSV of frames and runs: shortest round-trip numbers, header checks, atomic writes.
+#include "metrics/csv.hpp"
+
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <system_error>
+
+#include "common/error.hpp"
+
+namespace tvvr::metrics {
+namespace csv {
+
+std::string format(double v) {
+    if (std::isnan(v)) return {};
+    std::array<char, 64> buf{};
+    auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+    if (ec != std::errc{}) throw error("csv: cannot format a number");
+    return {buf.data(), end};
+}
+
+namespace {
+[[noreturn]] void bad(const std::filesystem::path& file, int line, std::string_view column,
+                      std::string_view field, std::string_view what) {
+    throw error(file.string() + ":" + std::to_string(line) + ": column '" + std::string(column) +
+                "': " + std::string(what) + " '" + std::string(field) + "'");
+}
+}  // namespace
+
+double parse_double(std::string_view field, const std::filesystem::path& file, int line,
+                    std::string_view column) {
+    if (field.empty()) return std::numeric_limits<double>::quiet_NaN();
+    double v = 0;
+    auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+    if (ec != std::errc{} || end != field.data() + field.size())
+        bad(file, line, column, field, "expected a number, got");
+    return v;
+}
+
+int parse_int(std::string_view field, const std::filesystem::path& file, int line,
+              std::string_view column) {
+    int v = 0;
+    auto [end, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
+    if (field.empty() || ec != std::errc{} || end != field.data() + field.size())
+        bad(file, line, column, field, "expected an integer, got");
+    return v;
+}
+
+std::vector<std::string> split(std::string_view line) {
+    std::vector<std::string> out(1);
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+        const char c = line[i];
+        if (quoted) {
+            if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+                out.back() += '"';
+                ++i;
+            } else if (c == '"') {
+                quoted = false;
+            } else {
+                out.back() += c;
+            }
+        } else if (c == '"') {
+            quoted = true;
+        } else if (c == ',') {
+            out.emplace_back();
+        } else if (c != '\r') {
+            out.back() += c;
+        }
+    }
+    return out;
+}
+
+std::string quote(std::string_view field) {
+    if (field.find_first_of(",\"\n\r") == std::string_view::npos) return std::string(field);
+    std::string out = "\"";
+    for (char c : field) {
+        if (c == '"') out += '"';
+        out += c;
+    }
+    return out + '"';
+}
+
+std::vector<std::string> read_lines(const std::filesystem::path& file) {
+    std::ifstream in(file);
+    if (!in) throw error(file.string() + ": cannot open for reading");
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    while (!lines.empty() && lines.back().find_first_not_of(" \r\t") == std::string::npos)
+        lines.pop_back();
+    return lines;
+}
+
+void write_atomically(const std::filesystem::path& file, const std::string& text) {
+    auto tmp = file;
+    tmp += ".tmp";
+    {
+        std::ofstream out(tmp, std::ios::trunc);
+        if (!out) throw error(tmp.string() + ": cannot open for writing");
+        out << text;
+        out.flush();
+        if (!out) throw error(tmp.string() + ": write failed");
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, file, ec);
+    if (ec) throw error(file.string() + ": cannot rename " + tmp.string() + ": " + ec.message());
+}
+
+}  // namespace csv
+
+namespace {
+
+constexpr std::array<std::string_view, 11> frame_columns = {
+    "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
+    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s"};
+
+std::string join(const std::vector<std::string>& fields) {
+    std::string out;
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+        if (i) out += ',';
+        out += csv::quote(fields[i]);
+    }
+    return out;
+}
+
+}  // namespace
+
+void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
+    std::vector<frame_record> frames = log.frames;
+    std::sort(frames.begin(), frames.end(),
+              [](const frame_record& a, const frame_record& b) { return a.step < b.step; });
+    std::ostringstream out;
+    out << join({frame_columns.begin(), frame_columns.end()}) << '\n';
+    for (const auto& f : frames) {
+        out << f.step << ',' << f.group;
+        for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
+                         f.composite_end, f.assembled, f.written, appears(f, log)})
+            out << ',' << csv::format(t);
+        out << '\n';
+    }
+    csv::write_atomically(file, out.str());
+}
+
+run_log read_frames_csv(const std::filesystem::path& file) {
+    const auto lines = csv::read_lines(file);
+    if (lines.empty()) throw error(file.string() + ": empty, expected a frames CSV header");
+    const auto header = csv::split(lines[0]);
+    if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.end()))
+        throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
+    run_log log;
+    log.frames_written = false;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+        const int line = static_cast<int>(i) + 1;
+        const auto fields = csv::split(lines[i]);
+        if (fields.size() != frame_columns.size())
+            throw error(file.string() + ":" + std::to_string(line) + ": expected " +
+                        std::to_string(frame_columns.size()) + " fields, got " +
+                        std::to_string(fields.size()));
+        auto num = [&](std::size_t c) { return csv::parse_double(fields[c], file, line, frame_columns[c]); };
+        frame_record f;
+        f.step = csv::parse_int(fields[0], file, line, frame_columns[0]);
+        f.group = csv::parse_int(fields[1], file, line, frame_columns[1]);
+        f.read_start = num(2);
+        f.read_end = num(3);
+        f.distributed = num(4);
+        f.init_end = num(5);
+        f.raycast_end = num(6);
+        f.composite_end = num(7);
+        f.assembled = num(8);
+        f.written = num(9);
+        if (!std::isnan(f.written)) log.frames_written = true;
+        log.frames.push_back(f);
+    }
+    return log;
+}
+
+std::vector<std::string> summary_derived_columns() {
+    return {"frames",          "startup_latency_s", "overall_s",        "interframe_s",
+            "gap_max_s",       "gap_spread_s",      "t_io_mean_s",      "t_or_mean_s",
+            "node_utilisation", "io_utilisation"};
+}
+
+void append_summary_csv(const std::filesystem::path& file,
+                        const std::vector<std::pair<std::string, std::string>>& run_options,
+                        const derived& d) {
+    std::vector<std::string> header;
+    std::vector<std::string> row;
+    for (const auto& [name, value] : run_options) {
+        header.push_back(name);
+        row.push_back(value);
+    }
+    for (auto& c : summary_derived_columns()) header.push_back(std::move(c));
+    row.push_back(std::to_string(d.frames));
+    for (double v : {d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s,
+                     d.gap_spread_s, d.t_io_mean_s, d.t_or_mean_s, d.node_utilisation,
+                     d.io_utilisation})
+        row.push_back(csv::format(v));
+
+    bool write_header = true;
+    std::error_code ec;
+    if (std::filesystem::exists(file, ec) && std::filesystem::file_size(file, ec) > 0) {
+        const auto lines = csv::read_lines(file);
+        if (!lines.empty()) {
+            const auto have = csv::split(lines[0]);
+            if (have != header) {
+                std::size_t i = 0;
+                while (i < have.size() && i < header.size() && have[i] == header[i]) ++i;
+                const std::string theirs = i < have.size() ? "'" + have[i] + "'" : "nothing";
+                const std::string ours = i < header.size() ? "'" + header[i] + "'" : "nothing";
+                throw error(file.string() + ": summary header differs at column " +
+                            std::to_string(i + 1) + ": the file has " + theirs +
+                            ", this run writes " + ours + "; use another --summary file");
+            }
+            write_header = false;
+        }
+    }
+    std::ofstream out(file, std::ios::app);
+    if (!out) throw error(file.string() + ": cannot open for appending");
+    if (write_header) out << join(header) << '\n';
+    out << join(row) << '\n';
+    out.flush();
+    if (!out) throw error(file.string() + ": write failed");
+}
+
+}  // namespace tvvr::metrics

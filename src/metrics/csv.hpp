@@ -1,0 +1,58 @@
+// The per-frame and per-run CSV files of a run (schemas in docs/metrics.md), and the small
+// CSV reader/writer they and the model's calibration file share.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "metrics/metrics.hpp"
+
+namespace tvvr::metrics {
+
+// --metrics FILE: one row per frame, sorted by step. Written to FILE.tmp and renamed, so a
+// reader never sees half a file. Throws tvvr::error naming the file when it cannot write.
+void write_frames_csv(const std::filesystem::path& file, const run_log& log);
+
+// Reads what write_frames_csv wrote: the frames and frames_written (false when no row has
+// a written time). Node records and host_io_busy are not in that file; they stay empty.
+run_log read_frames_csv(const std::filesystem::path& file);
+
+// The columns of the summary row after the run options, in order.
+std::vector<std::string> summary_derived_columns();
+
+// --summary FILE: appends one row (run_options in the given order, then the derived
+// figures). Writes the header when the file is new or empty; throws tvvr::error when the
+// file's header differs from this row's, naming the first column that differs.
+void append_summary_csv(const std::filesystem::path& file,
+                        const std::vector<std::pair<std::string, std::string>>& run_options,
+                        const derived& d);
+
+namespace csv {
+
+// Shortest text that reads back as the same double; NaN becomes the empty field.
+std::string format(double v);
+
+// One field as a double: empty is NaN. Throws tvvr::error "FILE:LINE: column 'NAME': ...".
+double parse_double(std::string_view field, const std::filesystem::path& file, int line,
+                    std::string_view column);
+int parse_int(std::string_view field, const std::filesystem::path& file, int line,
+              std::string_view column);
+
+// Fields of one line; double quotes protect commas ("" is a quote inside them).
+std::vector<std::string> split(std::string_view line);
+
+// A field quoted when it holds a comma, a quote or a line break.
+std::string quote(std::string_view field);
+
+// The whole file as lines (no line ends, trailing blank lines dropped); throws when it
+// cannot be opened.
+std::vector<std::string> read_lines(const std::filesystem::path& file);
+
+// Writes text to file.tmp, then renames it over file.
+void write_atomically(const std::filesystem::path& file, const std::string& text);
+
+}  // namespace csv
+}  // namespace tvvr::metrics

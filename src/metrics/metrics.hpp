@@ -1,0 +1,76 @@
+// The event log of one run (filled by the pipeline) and the figures derived from it.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string_view>
+#include <vector>
+
+namespace tvvr::metrics {
+
+// The stages a rendering node is busy in, in the order one step passes through them.
+// receive: taking its part of the volume (slices or brick) off its mailbox, or the direct read;
+// init: gradients over its brick and ghost layer; raycast: the brick ray caster;
+// composite: binary swap / direct send with the rest of its group;
+// deliver: sending its piece of the final frame to the host.
+enum class stage { receive, init, raycast, composite, deliver, count_ };
+inline constexpr std::size_t stage_count = static_cast<std::size_t>(stage::count_);
+std::string_view stage_name(stage s);
+
+// One time step. Every time is in seconds since the run started, on one steady clock.
+// A moment the run did not reach (or that does not exist, e.g. written with --no-output)
+// is NaN.
+struct frame_record {
+    int step = 0;             // time-step index in the series, 0-based
+    int group = 0;            // the group that rendered it, step mod L
+    double read_start = 0;    // the host asked the I/O manager for the step
+    double read_end = 0;      // the whole step is in memory (host buffer, or node buffers with direct)
+    double distributed = 0;   // the last node of the group holds its part
+    double init_end = 0;      // the last node of the group finished init
+    double raycast_end = 0;   // the last node finished ray casting
+    double composite_end = 0; // the last node finished compositing
+    double assembled = 0;     // the host holds the whole frame
+    double written = 0;       // the frame file is in place (renamed); NaN with --no-output
+};
+
+// One rendering node: seconds it spent busy in each stage over the whole run.
+struct node_record {
+    int node = 0;   // 0 .. P-1
+    int group = 0;  // node / (P/L)
+    std::array<double, stage_count> busy{};  // indexed by stage
+
+    double& operator[](stage s) { return busy[static_cast<std::size_t>(s)]; }
+    double operator[](stage s) const { return busy[static_cast<std::size_t>(s)]; }
+};
+
+// Everything one run measured. The pipeline appends one frame_record per step (any order)
+// and one node_record per rendering node (all P of them, idle ones included, since
+// utilisation divides by their number).
+struct run_log {
+    std::vector<frame_record> frames;
+    std::vector<node_record> nodes;
+    double host_io_busy = 0;      // seconds the host's I/O (reads, plus distribution) was busy
+    bool frames_written = true;   // false with --no-output: frames appear when assembled
+};
+
+// When frame f appears to the user: written, or assembled when nothing is written.
+double appears(const frame_record& f, const run_log& log);
+
+// The figures of DESIGN.md "Metrics"; docs/metrics.md defines each.
+struct derived {
+    double startup_latency_s = 0;  // first appearance
+    double overall_s = 0;          // last appearance
+    double interframe_s = 0;       // (overall - startup) / (N - 1); 0 when N = 1
+    double gap_max_s = 0;          // largest gap between consecutive appearances; 0 when N = 1
+    double gap_spread_s = 0;       // population standard deviation of those gaps; 0 when N = 1
+    double t_io_mean_s = 0;        // mean of distributed - read_start
+    double t_or_mean_s = 0;        // mean of appears - read_start
+    double node_utilisation = 0;   // sum of all busy / (nodes x overall)
+    double io_utilisation = 0;     // host_io_busy / overall
+    int frames = 0;                // N
+};
+
+// Throws tvvr::error when the log has no frames or a frame never appeared (NaN).
+derived derive(const run_log& log);
+
+}  // namespace tvvr::metrics

@@ -1,2 +1,7 @@
-# Performance model: not built yet (issue 6).
-model_dep = declare_dependency(include_directories : inc, dependencies : [common_dep, metrics_dep])
+# Performance model: equations 4.1-4.3, calibration, simulator, choice of L. Pure code.
+model_lib = static_library('tvvr_model',
+  files('equations.cpp'),
+  include_directories : inc,
+  dependencies : [common_dep, metrics_dep])
+model_dep = declare_dependency(link_with : model_lib, include_directories : inc,
+  dependencies : [common_dep, metrics_dep])

@@ -1,0 +1,117 @@
+// Calibration: medians of per-step costs from run logs, and the calibration CSV.
+#include "model/calibration.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <sstream>
+#include <string>
+
+#include "common/error.hpp"
+#include "metrics/csv.hpp"
+
+namespace tvvr::model {
+
+void calibration::set(int group_size, const step_cost& c) {
+    const std::string what = "calibration for group size " + std::to_string(group_size) + ": ";
+    if (group_size < 1) throw error(what + "group size must be at least 1");
+    if (!(c.t_io >= 0) || !(c.t_or >= c.t_io))
+        throw error(what + "need 0 <= t_io <= t_or, got t_io = " + std::to_string(c.t_io) +
+                    ", t_or = " + std::to_string(c.t_or) + " (t_or includes t_io)");
+    if (!std::isnan(c.t_read) && !(c.t_read >= 0 && c.t_read <= c.t_io))
+        throw error(what + "need 0 <= t_read <= t_io, got t_read = " + std::to_string(c.t_read));
+    costs_[group_size] = c;
+}
+
+bool calibration::has_read_split() const {
+    return std::all_of(costs_.begin(), costs_.end(),
+                       [](const auto& e) { return !std::isnan(e.second.t_read); });
+}
+
+const step_cost& calibration::at(int group_size) const {
+    auto it = costs_.find(group_size);
+    if (it != costs_.end()) return it->second;
+    std::string have;
+    for (const auto& [p, c] : costs_) have += (have.empty() ? "" : ", ") + std::to_string(p);
+    throw error("no calibration for group size " + std::to_string(group_size) +
+                " (calibrated: " + (have.empty() ? "none" : have) + ")");
+}
+
+namespace {
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+}  // namespace
+
+calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs) {
+    if (runs.empty()) throw error("calibrate: no runs given");
+    std::map<int, std::vector<std::array<double, 3>>> samples;  // t_io, t_or, t_read
+    for (const auto& [p, log] : runs) {
+        if (log.frames.empty())
+            throw error("calibrate: the run of group size " + std::to_string(p) + " has no frames");
+        for (const auto& f : log.frames)
+            samples[p].push_back({f.distributed - f.read_start, metrics::appears(f, log) - f.read_start,
+                                  f.read_end - f.read_start});
+    }
+    calibration cal;
+    for (const auto& [p, s] : samples) {
+        std::vector<double> io, orr, rd;
+        for (const auto& x : s) {
+            io.push_back(x[0]);
+            orr.push_back(x[1]);
+            rd.push_back(x[2]);
+        }
+        cal.set(p, {median(io), median(orr), median(rd)});
+    }
+    return cal;
+}
+
+void write_calibration_csv(const std::filesystem::path& file, const calibration& c) {
+    const bool split = c.has_read_split();
+    std::ostringstream out;
+    out << "group_size,t_io,t_or" << (split ? ",t_read" : "") << '\n';
+    for (const auto& [p, s] : c.entries()) {
+        out << p << ',' << metrics::csv::format(s.t_io) << ',' << metrics::csv::format(s.t_or);
+        if (split) out << ',' << metrics::csv::format(s.t_read);
+        out << '\n';
+    }
+    metrics::csv::write_atomically(file, out.str());
+}
+
+calibration read_calibration_csv(const std::filesystem::path& file) {
+    namespace csv = metrics::csv;
+    const auto lines = csv::read_lines(file);
+    if (lines.empty()) throw error(file.string() + ": empty, expected header group_size,t_io,t_or");
+    const auto header = csv::split(lines[0]);
+    const bool split = header.size() == 4 && header[3] == "t_read";
+    if (header.size() < 3 || header[0] != "group_size" || header[1] != "t_io" ||
+        header[2] != "t_or" || (header.size() == 4 && !split) || header.size() > 4)
+        throw error(file.string() + ":1: expected header group_size,t_io,t_or[,t_read]");
+    calibration cal;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+        const int line = static_cast<int>(i) + 1;
+        if (lines[i].empty() || lines[i][0] == '#') continue;  // a person may comment a file
+        const auto f = csv::split(lines[i]);
+        if (f.size() != header.size())
+            throw error(file.string() + ":" + std::to_string(line) + ": expected " +
+                        std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+        const int p = csv::parse_int(f[0], file, line, "group_size");
+        step_cost c{csv::parse_double(f[1], file, line, "t_io"),
+                    csv::parse_double(f[2], file, line, "t_or"),
+                    split ? csv::parse_double(f[3], file, line, "t_read") : std::nan("")};
+        if (cal.has(p))
+            throw error(file.string() + ":" + std::to_string(line) + ": group size " +
+                        std::to_string(p) + " given twice");
+        try {
+            cal.set(p, c);
+        } catch (const error& e) {
+            throw error(file.string() + ":" + std::to_string(line) + ": " + e.what());
+        }
+    }
+    if (cal.entries().empty()) throw error(file.string() + ": no rows");
+    return cal;
+}
+
+}  // namespace tvvr::model

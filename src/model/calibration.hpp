@@ -1,0 +1,45 @@
+// Per-group-size step costs t_io(p), t_or(p) (and t_read(p)): measured, read or written as CSV.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "metrics/metrics.hpp"
+#include "model/equations.hpp"
+
+namespace tvvr::model {
+
+// t_io(p), t_or(p), t_read(p) by group size p. t_read is NaN when unknown (the paper's
+// costs, or a person's file without that column); only read-ahead predictions need it.
+class calibration {
+public:
+    // Throws tvvr::error unless p >= 1 and 0 <= t_io <= t_or (t_read, when known, <= t_io).
+    void set(int group_size, const step_cost& c);
+
+    bool has(int group_size) const { return costs_.count(group_size) != 0; }
+    bool has_read_split() const;  // every entry knows t_read
+
+    // Throws tvvr::error "no calibration for group size p (calibrated: 1, 2, 4)".
+    const step_cost& at(int group_size) const;
+
+    const std::map<int, step_cost>& entries() const { return costs_; }
+
+private:
+    std::map<int, step_cost> costs_;
+};
+
+// From measured runs, one or more per group size (the paper used one-partition runs: L = 1,
+// group size = P; runs with L > 1 and K = 0 serve as well). Per step of a run:
+//   t_io = distributed - read_start, t_or = appears - read_start, t_read = read_end - read_start;
+// each cost is the median over all steps of all runs of that group size (robust to a cold
+// first step). Throws tvvr::error for an empty list or a run without frames.
+calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs);
+
+// CSV with the header group_size,t_io,t_or[,t_read] (seconds), one row per group size.
+// t_read is written only when every entry knows it.
+void write_calibration_csv(const std::filesystem::path& file, const calibration& c);
+calibration read_calibration_csv(const std::filesystem::path& file);
+
+}  // namespace tvvr::model

@@ -1,0 +1,82 @@
+// The simulator against the closed forms where they hold, and against hand-drawn timelines
+// where they do not.
+#include <boost/test/unit_test.hpp>
+
+#include "metrics/metrics.hpp"
+#include "model/equations.hpp"
+#include "model/simulate.hpp"
+
+using namespace tvvr::model;
+namespace tt = boost::test_tools;
+
+namespace {
+double simulated_overall(const step_cost& c, int N, int L, int K) {
+    return tvvr::metrics::derive(simulate(c, N, L, K)).overall_s;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(simulator_agrees_with_eq_4_3_within_1_percent_for_p_16_to_512) {
+    for (int P : {16, 32, 64, 512})
+        for (int L = 1; L <= P; L *= 2)
+            for (double t_io : {0.1, 1.0, 3.0, 20.0}) {
+                const double t_or = 4.0 + 64.0 / (P / L) + t_io;  // any t_or >= t_io
+                const step_cost c{t_io, t_or, 0.5 * t_io};
+                const double closed = eq_4_3(P, L, c.t_io, c.t_or);
+                BOOST_TEST_CONTEXT("P " << P << " L " << L << " t_io " << t_io)
+                BOOST_TEST(simulated_overall(c, P, L, 0) == closed, tt::tolerance(0.01));
+            }
+}
+
+BOOST_AUTO_TEST_CASE(simulator_agrees_with_the_exact_form_when_l_does_not_divide_n) {
+    for (int N : {1, 5, 10, 33})
+        for (int L : {1, 3, 4, 7}) {
+            const step_cost c{1.0, 6.0, 0.4};
+            BOOST_TEST_CONTEXT("N " << N << " L " << L)
+            BOOST_TEST(simulated_overall(c, N, L, 0) == overall_no_readahead(N, L, c), tt::tolerance(1e-9));
+        }
+}
+
+BOOST_AUTO_TEST_CASE(simulator_with_ample_buffers_reaches_the_unbounded_readahead_form) {
+    for (int L : {1, 2, 4, 8})
+        for (double t_read : {0.2, 1.0, 2.0}) {
+            const step_cost c{2.0, 2.0 + 16.0 / (8 / L), t_read};
+            BOOST_TEST_CONTEXT("L " << L << " t_read " << t_read)
+            BOOST_TEST(simulated_overall(c, 32, L, 32) == overall_readahead_unbounded(32, L, c),
+                       tt::tolerance(0.01));
+        }
+}
+
+BOOST_AUTO_TEST_CASE(one_readahead_buffer_overlaps_the_read_with_the_previous_render) {
+    // L = 1, t_read = 1, distribution 0.5, render 2 (t_io 1.5, t_or 3.5), K = 1, N = 3.
+    // Step 0: read 0-1, distribute 1-1.5, appears 3.5. Step 1: the buffer frees at 1.5, read
+    // 1.5-2.5, waits for the group until 3.5, distributed 4, appears 6. Step 2: read 4-5,
+    // distributed 6.5, appears 8.5. Without read-ahead: 3 x 3.5 = 10.5.
+    const step_cost c{1.5, 3.5, 1.0};
+    const auto log = simulate(c, 3, 1, 1);
+    BOOST_TEST(log.frames[1].read_start == 1.5, tt::tolerance(1e-12));
+    BOOST_TEST(log.frames[1].distributed == 4.0, tt::tolerance(1e-12));
+    BOOST_TEST(log.frames[2].read_start == 4.0, tt::tolerance(1e-12));
+    BOOST_TEST(simulated_overall(c, 3, 1, 1) == 8.5, tt::tolerance(1e-12));
+    BOOST_TEST(simulated_overall(c, 3, 1, 0) == 10.5, tt::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(simulated_frames_appear_t_or_after_their_read_starts_without_readahead) {
+    const step_cost c{0.5, 3.0, 0.25};
+    const auto log = simulate(c, 12, 3, 0);
+    BOOST_TEST(log.frames.size() == 12u);
+    for (const auto& f : log.frames) {
+        BOOST_TEST(f.written - f.read_start == 3.0, tt::tolerance(1e-9));
+        BOOST_TEST(f.distributed - f.read_start == 0.5, tt::tolerance(1e-9));
+        BOOST_TEST(f.group == f.step % 3);
+    }
+    BOOST_TEST(tvvr::metrics::derive(log).startup_latency_s == 3.0, tt::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(the_disk_never_reads_two_steps_at_once) {
+    const step_cost c{1.0, 5.0, 0.75};
+    for (int K : {0, 1, 2, 8}) {
+        const auto log = simulate(c, 20, 4, K);
+        for (std::size_t i = 1; i < log.frames.size(); ++i)
+            BOOST_TEST(log.frames[i].read_start >= log.frames[i - 1].read_end - 1e-12);
+    }
+}

@@ -1,0 +1,112 @@
+// Sweeps over L by closed form or by simulation, and the argmin per criterion.
+#include "model/choose.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "common/error.hpp"
+#include "metrics/metrics.hpp"
+#include "model/simulate.hpp"
+
+namespace tvvr::model {
+
+std::string_view criterion_name(criterion c) {
+    switch (c) {
+        case criterion::overall: return "overall";
+        case criterion::startup: return "startup";
+        case criterion::interframe: return "interframe";
+    }
+    return "?";
+}
+
+criterion parse_criterion(std::string_view text) {
+    for (criterion c : {criterion::overall, criterion::startup, criterion::interframe})
+        if (text == criterion_name(c)) return c;
+    throw error("--criterion: expected overall, startup or interframe, got '" + std::string(text) + "'");
+}
+
+std::vector<int> valid_partitions(int P) {
+    if (P < 1) throw error("-P: need at least one node, got " + std::to_string(P));
+    std::vector<int> out;
+    for (int L = 1; L <= P; ++L)
+        if (P % L == 0) out.push_back(L);
+    return out;
+}
+
+namespace {
+
+template <typename Predict>
+sweep over_partitions(const calibration& cal, int P, int N, int K, Predict&& one) {
+    if (N < 1) throw error("-N: need at least one step, got " + std::to_string(N));
+    if (K < 0) throw error("--readahead: need K >= 0, got " + std::to_string(K));
+    if (K > 0 && !cal.has_read_split())
+        throw error("--readahead " + std::to_string(K) +
+                    ": the calibration has no t_read column; read-ahead needs the split of t_io "
+                    "into disk read and distribution");
+    sweep out;
+    for (int L : valid_partitions(P)) {
+        const int p = P / L;
+        if (!cal.has(p)) {
+            out.skipped.push_back(L);
+            continue;
+        }
+        prediction r = one(cal.at(p), L);
+        r.L = L;
+        r.group_size = p;
+        r.interframe_s = interframe(N, r.overall_s, r.startup_s);
+        out.rows.push_back(r);
+    }
+    if (out.rows.empty()) {
+        std::string need;
+        for (int L : out.skipped) need += (need.empty() ? "" : ", ") + std::to_string(P / L);
+        try {
+            cal.at(P);  // throws, listing what the calibration holds
+        } catch (const error& e) {
+            throw error("P = " + std::to_string(P) + " needs group sizes " + need + "; " + e.what());
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+sweep predict(const calibration& cal, int P, int N, int K) {
+    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
+        prediction r;
+        r.overall_s = K == 0 ? overall_no_readahead(N, L, c) : overall_readahead_unbounded(N, L, c);
+        r.startup_s = startup(c);
+        return r;
+    });
+}
+
+sweep simulate_all(const calibration& cal, int P, int N, int K) {
+    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
+        const auto d = metrics::derive(simulate(c, N, L, K));
+        prediction r;
+        r.overall_s = d.overall_s;
+        r.startup_s = d.startup_latency_s;
+        return r;
+    });
+}
+
+const prediction& choose(const std::vector<prediction>& rows, criterion c) {
+    if (rows.empty()) throw error("choose: no partitioning to choose from");
+    auto value = [c](const prediction& r) {
+        switch (c) {
+            case criterion::overall: return r.overall_s;
+            case criterion::startup: return r.startup_s;
+            case criterion::interframe: return r.interframe_s;
+        }
+        return r.overall_s;
+    };
+    const prediction* best = &rows.front();
+    for (const auto& r : rows) {
+        const double a = value(r);
+        const double b = value(*best);
+        const bool tie = std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b));
+        if (tie ? r.L < best->L : a < b) best = &r;
+    }
+    return *best;
+}
+
+}  // namespace tvvr::model

@@ -1,0 +1,46 @@
+// Predictions for every valid partitioning L of P nodes, and the choice of L for a criterion.
+#pragma once
+
+#include <string_view>
+#include <vector>
+
+#include "model/calibration.hpp"
+
+namespace tvvr::model {
+
+enum class criterion { overall, startup, interframe };
+std::string_view criterion_name(criterion c);
+// "overall", "startup" or "interframe"; throws tvvr::error otherwise.
+criterion parse_criterion(std::string_view text);
+
+struct prediction {
+    int L = 0;
+    int group_size = 0;  // P / L
+    double overall_s = 0;
+    double startup_s = 0;
+    double interframe_s = 0;  // (overall - startup) / (N - 1); 0 for N = 1
+};
+
+struct sweep {
+    std::vector<prediction> rows;  // by increasing L
+    std::vector<int> skipped;      // valid L whose group size P / L the calibration lacks
+};
+
+// The divisors of P, increasing. Throws tvvr::error for P < 1.
+std::vector<int> valid_partitions(int P);
+
+// Closed form for every valid L whose group size is calibrated: K = 0 is the corrected
+// (4.3) for any N; K >= 1 is overall_readahead_unbounded (needs t_read in the calibration,
+// and is a lower bound on the simulated time). Throws tvvr::error when no L is calibrated,
+// listing the calibrated group sizes.
+sweep predict(const calibration& cal, int P, int N, int K);
+
+// The same rows by the discrete-event simulator (simulate.hpp), exact for any K.
+sweep simulate_all(const calibration& cal, int P, int N, int K);
+
+// The row with the least value of the criterion. Ties (within a relative 1e-9) go to the
+// smallest L: fewer groups hold fewer volumes in memory at once and start up sooner.
+// Throws tvvr::error for no rows.
+const prediction& choose(const std::vector<prediction>& rows, criterion c);
+
+}  // namespace tvvr::model

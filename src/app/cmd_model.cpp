@@ -1,12 +1,108 @@
-// tvvr model: predict, simulate and choose the partitioning L.
+// tvvr model: predict (closed form) or simulate (discrete events) T(L), start-up and
+// inter-frame delay for every valid L, and choose L per criterion.
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+
 #include "app/cli.hpp"
+#include "common/error.hpp"
+#include "metrics/csv.hpp"
+#include "model/choose.hpp"
 
 namespace tvvr::app {
 
+namespace {
+
+struct model_args {
+    std::string calibration;
+    int P = 0;
+    int N = 0;
+    int K = 0;
+    std::optional<std::string> criterion;
+    std::string csv;
+};
+
+void add_common(CLI::App* sub, model_args& a) {
+    sub->add_option("--calibration", a.calibration, "CSV group_size,t_io,t_or[,t_read] in seconds")
+        ->required();
+    sub->add_option("-P,--processors", a.P, "rendering nodes")->required()->check(CLI::PositiveNumber);
+    sub->add_option("-N,--steps", a.N, "time steps (frames)")->required()->check(CLI::PositiveNumber);
+    sub->add_option("-K,--readahead", a.K, "read-ahead buffers (0: the paper's machine)")
+        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--criterion", a.criterion, "overall, startup or interframe: print only that choice");
+    sub->add_option("--csv", a.csv, "write L,group_size,overall_s,startup_s,interframe_s");
+}
+
+void report(const model_args& a, bool simulated) {
+    const auto cal = model::read_calibration_csv(a.calibration);
+    std::optional<model::criterion> only;
+    if (a.criterion) only = model::parse_criterion(*a.criterion);
+    const auto s = simulated ? model::simulate_all(cal, a.P, a.N, a.K) : model::predict(cal, a.P, a.N, a.K);
+
+    std::printf("%s: P = %d, N = %d, K = %d, calibration %s\n",
+                simulated ? "simulated" : "predicted", a.P, a.N, a.K, a.calibration.c_str());
+    if (!simulated && a.K > 0)
+        std::printf("(K >= 1: closed form with unbounded buffers, a lower bound; 'simulate' is exact)\n");
+    std::printf("%6s %6s %12s %12s %14s\n", "L", "P/L", "overall_s", "startup_s", "interframe_s");
+    for (const auto& r : s.rows)
+        std::printf("%6d %6d %12.4f %12.4f %14.4f\n", r.L, r.group_size, r.overall_s, r.startup_s,
+                    r.interframe_s);
+    if (!s.skipped.empty()) {
+        std::string list;
+        for (int L : s.skipped) list += (list.empty() ? "" : ", ") + std::to_string(L);
+        std::printf("skipped L = %s: group size not in the calibration\n", list.c_str());
+    }
+    const auto& base = s.rows.front();  // smallest calibrated L, usually L = 1
+    for (model::criterion c : {model::criterion::overall, model::criterion::startup,
+                               model::criterion::interframe}) {
+        if (only && *only != c) continue;
+        const auto& best = model::choose(s.rows, c);
+        const double v = c == model::criterion::overall ? best.overall_s
+                         : c == model::criterion::startup ? best.startup_s
+                                                           : best.interframe_s;
+        const auto pct = base.overall_s > 0 ? 100.0 * (1.0 - best.overall_s / base.overall_s) : 0.0;
+        const std::string name(model::criterion_name(c));
+        std::string value;
+        if (c != model::criterion::overall) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%s %.4f s; ", name.c_str(), v);
+            value = buf;
+        }
+        std::printf("best L for %-10s: %4d  (%soverall %.4f s, %.1f%% below L = %d)\n", name.c_str(),
+                    best.L, value.c_str(), best.overall_s, pct, base.L);
+    }
+    if (!a.csv.empty()) {
+        std::ostringstream out;
+        out << "L,group_size,overall_s,startup_s,interframe_s\n";
+        for (const auto& r : s.rows)
+            out << r.L << ',' << r.group_size << ',' << metrics::csv::format(r.overall_s) << ','
+                << metrics::csv::format(r.startup_s) << ',' << metrics::csv::format(r.interframe_s)
+                << '\n';
+        metrics::csv::write_atomically(a.csv, out.str());
+    }
+}
+
+}  // namespace
+
 void add_model_command(CLI::App& app, context& ctx) {
     auto* sub = app.add_subcommand("model", "predict, simulate and choose the partitioning L");
-    sub->allow_extras();
-    sub->callback([&ctx] { not_built(ctx, "model", 6); });
+    sub->require_subcommand(1);
+    // CLI11 keeps references to the options; the arguments live as long as the application.
+    auto args = std::make_shared<model_args>();
+    auto* predict = sub->add_subcommand("predict", "closed-form T(L), start-up and inter-frame for every valid L");
+    add_common(predict, *args);
+    predict->callback([args, &ctx] {
+        report(*args, false);
+        ctx.status = 0;
+    });
+    auto* simulate = sub->add_subcommand("simulate", "the same by discrete-event simulation, any P");
+    add_common(simulate, *args);
+    simulate->callback([args, &ctx] {
+        report(*args, true);
+        ctx.status = 0;
+    });
 }
 
 }  // namespace tvvr::app

@@ -1,10 +1,12 @@
 // tvvr model: predict (closed form) or simulate (discrete events) T(L), start-up and
-// inter-frame delay for every valid L, and choose L per criterion.
+// inter-frame delay for every valid L, choose L per criterion, and calibrate from runs.
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "app/cli.hpp"
 #include "common/error.hpp"
@@ -84,6 +86,23 @@ void report(const model_args& a, bool simulated) {
     }
 }
 
+// "P:FILE" -> (P, the frames CSV's log).
+std::pair<int, metrics::run_log> calibration_run(const std::string& spec) {
+    const auto colon = spec.find(':');
+    int p = 0;
+    if (colon != std::string::npos) {
+        try {
+            std::size_t used = 0;
+            p = std::stoi(spec.substr(0, colon), &used);
+            if (used != colon) p = 0;
+        } catch (const std::exception&) {
+            p = 0;
+        }
+    }
+    if (p < 1) throw error("--run '" + spec + "': expected GROUP_SIZE:FRAMES.csv, e.g. 4:m4.csv");
+    return {p, metrics::read_frames_csv(spec.substr(colon + 1))};
+}
+
 }  // namespace
 
 void add_model_command(CLI::App& app, context& ctx) {
@@ -101,6 +120,25 @@ void add_model_command(CLI::App& app, context& ctx) {
     add_common(simulate, *args);
     simulate->callback([args, &ctx] {
         report(*args, true);
+        ctx.status = 0;
+    });
+
+    auto runs = std::make_shared<std::vector<std::string>>();
+    auto out = std::make_shared<std::string>();
+    auto* calibrate = sub->add_subcommand(
+        "calibrate", "t_io, t_or, t_read per group size from --metrics CSVs of K = 0 runs");
+    calibrate->add_option("--run", *runs, "GROUP_SIZE:FRAMES.csv (repeat; one-partition runs: GROUP_SIZE = P)")
+        ->required();
+    calibrate->add_option("-o,--output", *out, "calibration CSV to write")->required();
+    calibrate->callback([runs, out, &ctx] {
+        std::vector<std::pair<int, metrics::run_log>> logs;
+        for (const auto& r : *runs) logs.push_back(calibration_run(r));
+        const auto cal = model::calibrate(logs);
+        model::write_calibration_csv(*out, cal);
+        for (const auto& [p, c] : cal.entries())
+            std::printf("group size %4d: t_io %.4f s, t_or %.4f s, t_read %.4f s\n", p, c.t_io, c.t_or,
+                        c.t_read);
+        std::printf("wrote %s\n", out->c_str());
         ctx.status = 0;
     });
 }

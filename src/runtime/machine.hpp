@@ -79,6 +79,10 @@ public:
     // request_stop). Register before run().
     void on_stop(std::function<void()> hook);
 
+    // Any thread: stop the run with this error from `node` (host_id for the host), as if that
+    // node's main coroutine had thrown it, while the caller goes on to wind down its own stages.
+    void stop_with(int node, std::exception_ptr error) { fail(node, std::move(error)); }
+
     // Any thread: stop the run as if an error happened, but report none.
     void request_stop();
     bool stop_requested() const { return stopping_.load(std::memory_order_acquire); }

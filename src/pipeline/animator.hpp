@@ -1,0 +1,34 @@
+// The pipelined animator: P nodes in L groups render the steps of a series while the host reads
+// ahead, distributes, collects and writes; every moment of every step is measured.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "io/backend.hpp"
+#include "metrics/metrics.hpp"
+#include "pipeline/options.hpp"
+#include "volume/series.hpp"
+
+namespace tvvr::pipeline {
+
+struct result {
+    metrics::run_log log;         // one frame_record per rendered step, one node_record per node
+    resolved_range range;         // the value range the transfer function used, and its source
+    io::backend_kind backend = io::backend_kind::automatic;  // the I/O backend that ran
+    std::string placement_note;   // non-empty when nodes shared cores
+    bool pinned = false;          // nodes ran on distinct cores
+    int max_steps_in_flight = 0;  // most steps between read start and appearance at once
+    int steps_in_flight_bound = 0;  // what K, L and the node window allow (docs/pipeline.md)
+    std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
+    int signal = 0;               // the signal that stopped the run (catch_signals), else 0
+};
+
+// Renders `s` with `o`. Blocks the calling thread until every frame has appeared (or the run
+// stopped); the frames are in o.out_dir unless o.write_frames is false. Throws tvvr::error for
+// bad options (an L that does not divide P, a direct distribution without a matching bricked
+// store) and runtime::run_error, naming the node, when anything fails during the run; frames
+// already written stay intact.
+result animate(const series& s, const options& o);
+
+}  // namespace tvvr::pipeline

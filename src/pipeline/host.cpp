@@ -1,0 +1,228 @@
+// The host: reads the steps through the I/O manager with read-ahead, distributes each to its
+// group, and collects, assembles and writes the frames.
+#include <cstring>
+#include <map>
+
+#include <asio/co_spawn.hpp>
+#include <asio/this_coro.hpp>
+#include <asio/thread_pool.hpp>
+#include <asio/use_awaitable.hpp>
+
+#include "io/read_ahead.hpp"
+#include "output/frame.hpp"
+#include "pipeline/flow.hpp"
+#include "render/image.hpp"
+#include "runtime/local_scope.hpp"
+#include "volume/bricked.hpp"
+
+namespace tvvr::pipeline {
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+// What the host reads for one frame: the whole step file, or (direct) one piece per brick.
+io::step_spec spec_of(const run_plan& plan, int frame) {
+    const series& in = *plan.input;
+    const step_file& f = in.steps[static_cast<std::size_t>(plan.steps[static_cast<std::size_t>(frame)])];
+    io::step_spec spec;
+    if (plan.opt.dist == distribution::direct) {
+        for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
+    } else {
+        spec.pieces.push_back({f.data, f.offset, f.length});
+    }
+    return spec;
+}
+
+// Frames are written on a thread of their own: an EXR write takes milliseconds that the host's
+// event loop needs for I/O completions and distribution.
+asio::awaitable<void> write_frame(const run_plan& plan, int frame, const render::image& img) {
+    const int step = plan.steps[static_cast<std::size_t>(frame)];
+    output::frame_attributes attrs;
+    attrs.time_step = step;
+    attrs.frame_index = step;
+    attrs.camera = plan.opt.camera;
+    attrs.source_file = plan.input->steps[static_cast<std::size_t>(step)].source.string();
+    const auto& dir = plan.opt.out_dir;
+    if (plan.opt.format != frame_format::png)
+        output::write_exr(dir / output::frame_name(step, output::format::exr), img, attrs);
+    if (plan.opt.format != frame_format::exr)
+        output::write_png(dir / output::frame_name(step, output::format::png), img, plan.opt.background);
+    co_return;
+}
+
+struct assembling {
+    render::image image;
+    int pieces = 0;
+    metrics::frame_record rec;
+};
+
+// Receives everything nodes send the host until every frame has appeared and every node has
+// reported its totals. Never waits on anything but its inbox and the frame writer.
+asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_totals& out, io::read_ahead& ra,
+                                asio::thread_pool& writer, std::map<int, metrics::frame_record>& started,
+                                int& in_flight) {
+    const int n = static_cast<int>(plan.steps.size());
+    const int gs = plan.part.group_size();
+    const int w = plan.opt.camera.width, h = plan.opt.camera.height;
+    std::map<int, assembling> open;
+    int frames_done = 0, nodes_done = 0;
+    while (frames_done < n || nodes_done < plan.part.processors()) {
+        host_msg msg = co_await boxes.host->receive();
+        if (msg.kind == host_msg::buffer_back) {
+            ra.give_back(std::move(msg.buffer));
+            continue;
+        }
+        if (msg.kind == host_msg::node_done) {
+            out.nodes.push_back(msg.totals);
+            out.composite_bytes += msg.composite_bytes;
+            ++nodes_done;
+            continue;
+        }
+        assembling& a = open[msg.step];
+        if (a.pieces == 0) {
+            a.image = render::image(w, h);
+            a.rec = started.at(msg.step);
+            a.rec.init_end = a.rec.raycast_end = a.rec.composite_end = 0;
+        }
+        std::memcpy(a.image.rgba.data() + msg.span.begin * 4, msg.pixels.data(), msg.pixels.size() * sizeof(float));
+        a.rec.init_end = std::max(a.rec.init_end, msg.init_end);
+        a.rec.raycast_end = std::max(a.rec.raycast_end, msg.raycast_end);
+        a.rec.composite_end = std::max(a.rec.composite_end, msg.composite_end);
+        a.rec.distributed = std::max(a.rec.distributed, msg.distributed);
+        if (++a.pieces < gs) continue;
+
+        metrics::frame_record rec = a.rec;
+        rec.assembled = plan.now();
+        rec.written = std::numeric_limits<double>::quiet_NaN();
+        if (plan.opt.write_frames) {
+            render::image img = std::move(a.image);
+            co_await asio::co_spawn(writer, write_frame(plan, msg.step, img), asio::use_awaitable);
+            rec.written = plan.now();
+        }
+        open.erase(msg.step);
+        started.erase(msg.step);
+        out.frames.push_back(rec);
+        --in_flight;
+        ++frames_done;
+        if (plan.opt.on_frame) plan.opt.on_frame(frames_done, n);
+    }
+}
+
+// Cuts one step into its group's parts and sends them. Returns when the last node of the group
+// has its part admitted to its mailbox (the step's "distributed" moment).
+asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::read_ahead& ra, int frame,
+                                 io::step_data data, host_totals& out) {
+    const series& in = *plan.input;
+    const int group = plan.part.group_for_step(frame);
+    const int gs = plan.part.group_size();
+    auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
+    double busy = 0;
+    auto t = clock::now();
+    auto lap = [&] { busy += std::chrono::duration<double>(clock::now() - t).count(); };
+
+    if (plan.opt.dist == distribution::direct) {
+        for (int r = 0; r < gs; ++r) {
+            data_msg msg;
+            msg.step = frame;
+            msg.box = in.bricked->bricks[static_cast<std::size_t>(r)].box;
+            msg.buffer = std::move(data.pieces[static_cast<std::size_t>(r)]);
+            msg.piece = r;
+            lap();
+            co_await boxes.data[node_of(r)]->send(std::move(msg));
+            t = clock::now();
+        }
+        lap();
+        out.distribution_busy += busy;
+        co_return;
+    }
+
+    // The voxels of the whole step, native byte order: the read buffer itself when the file
+    // holds raw little-endian voxels, else decoded (gunzip, byte swap, bricked store).
+    const int step = plan.steps[static_cast<std::size_t>(frame)];
+    const step_file& f = in.steps[static_cast<std::size_t>(step)];
+    std::vector<std::byte> decoded;
+    std::span<const std::byte> voxels = data.pieces[0].span();
+    if (f.enc != encoding::raw || f.big_endian || in.bricked) {
+        decoded = decode_step(in, step, std::vector<std::byte>(voxels.begin(), voxels.end()));
+        voxels = decoded;
+    }
+    if (voxels.size() != in.voxel_bytes())
+        throw tvvr::error(f.source.string() + ": holds " + std::to_string(voxels.size()) + " bytes of voxels, expected " +
+                          std::to_string(in.voxel_bytes()));
+
+    if (plan.opt.dist == distribution::bricks) {
+        for (int r = 0; r < gs; ++r) {
+            data_msg msg;
+            msg.step = frame;
+            msg.box = plan.decomp.data_box(r);
+            msg.bytes = extract_box(voxels, in.dims, in.type, msg.box);
+            lap();
+            co_await boxes.data[node_of(r)]->send(std::move(msg));
+            t = clock::now();
+        }
+    } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
+        const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
+        for (std::int64_t z = 0; z < in.dims.z; ++z) {
+            const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
+            for (int r = 0; r < gs; ++r) {
+                data_msg msg;
+                msg.step = frame;
+                msg.box = box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}};
+                msg.bytes.assign(slice.begin(), slice.end());
+                lap();
+                co_await boxes.data[node_of(r)]->send(std::move(msg));
+                t = clock::now();
+            }
+        }
+    }
+    for (auto& b : data.pieces) ra.give_back(std::move(b));
+    lap();
+    out.distribution_busy += busy;
+}
+
+}  // namespace
+
+std::vector<io::step_spec> read_plan(const run_plan& plan) {
+    std::vector<io::step_spec> specs;
+    for (int i = 0; i < static_cast<int>(plan.steps.size()); ++i) specs.push_back(spec_of(plan, i));
+    return specs;
+}
+
+asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
+                                host_totals& out) {
+    asio::thread_pool writer(1);
+    std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
+    int in_flight = 0;
+    // The collector refers to the locals above; the scope makes this coroutine wait for it.
+    runtime::local_scope scope(co_await asio::this_coro::executor);
+    scope.spawn(m, runtime::host_id, collector(plan, boxes, out, ra, writer, started, in_flight));
+
+    std::exception_ptr failure;
+    try {
+        const int n = static_cast<int>(plan.steps.size());
+        for (int frame = 0; frame < n; ++frame) {
+            if (m.stop_requested()) throw runtime::stopped{};
+            io::step_data data = co_await ra.next();
+            metrics::frame_record rec;
+            rec.step = plan.steps[static_cast<std::size_t>(frame)];
+            rec.group = plan.part.group_for_step(frame);
+            rec.read_start = plan.since_start(data.read_start);
+            rec.read_end = plan.since_start(data.read_end);
+            started[frame] = rec;
+            // In flight: this step, those read ahead of it, and those not yet appeared.
+            ++in_flight;
+            out.max_in_flight = std::max(out.max_in_flight, in_flight + (ra.steps_read() - (frame + 1)));
+            co_await distribute(plan, boxes, ra, frame, std::move(data), out);
+        }
+    } catch (...) {
+        failure = std::current_exception();
+    }
+    if (failure) m.stop_with(runtime::host_id, failure);  // `stopped` only confirms the stop
+    co_await scope.join();
+    if (failure) ra.cancel();
+    co_await ra.idle();  // no read may be in flight when the I/O manager goes
+    writer.join();
+    out.io_busy = 0;
+}
+
+}  // namespace tvvr::pipeline

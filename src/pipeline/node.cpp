@@ -1,0 +1,292 @@
+// A rendering node: receives its part of each of its group's steps, then runs one coroutine per
+// step through init, ray casting, compositing with its group, and delivery to the host.
+#include <cstring>
+#include <map>
+#include <memory>
+
+#include <asio/this_coro.hpp>
+
+#include "runtime/local_scope.hpp"
+
+#include "composite/visibility.hpp"
+#include "pipeline/flow.hpp"
+#include "render/brick.hpp"
+#include "render/image.hpp"
+#include "volume/bricked.hpp"
+
+namespace tvvr::pipeline {
+namespace {
+
+using clock = std::chrono::steady_clock;
+using metrics::stage;
+
+// Node-local state: touched only by this node's coroutines, all on this node's thread.
+struct node_state {
+    runtime::machine& m;
+    const run_plan& plan;
+    mailboxes& boxes;
+    int node, group, rank;
+    metrics::node_record totals;
+    std::uint64_t composite_bytes = 0;
+
+    // Peer messages by step; a step's task takes the one it needs next, in its own order.
+    struct slot {
+        std::unique_ptr<runtime::mailbox<peer_msg>> box;
+        std::vector<peer_msg> early;  // arrived before they were wanted
+    };
+    std::map<int, slot> slots;
+    // Bricks kept from step to step: init reuses their memory (no fresh page faults).
+    std::vector<std::unique_ptr<render::brick>> spare;
+    bool peers_closed = false;  // the peer inbox closed: the run is stopping
+    // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
+    runtime::local_semaphore window;
+
+    node_state(runtime::machine& m_, const run_plan& p, mailboxes& b, int n, asio::any_io_executor ex)
+        : m(m_), plan(p), boxes(b), node(n), group(p.part.group_of(n)), rank(p.part.rank_of(n)), window(ex, p.window) {
+        totals.node = n;
+        totals.group = group;
+    }
+
+    slot& slot_of(int step) {
+        slot& s = slots[step];
+        if (!s.box) {
+            s.box = std::make_unique<runtime::mailbox<peer_msg>>(
+                static_cast<std::size_t>(plan.peer_messages_per_step(rank)) + 1);
+            if (peers_closed) s.box->close();  // nothing will come: waiting would hang
+        }
+        return s;
+    }
+
+    // The run is stopping: wake every step task that waits for a peer.
+    void close_peers() {
+        peers_closed = true;
+        for (auto& [step, s] : slots) s.box->close();
+        window.close();
+    }
+
+    // The peer message of `step` of this kind, round and sender; others that arrive first wait.
+    asio::awaitable<peer_msg> take(int step, peer_msg::kind_t kind, int round, int from) {
+        slot& s = slot_of(step);
+        for (;;) {
+            for (auto it = s.early.begin(); it != s.early.end(); ++it) {
+                if (it->kind == kind && it->round == round && (from < 0 || it->from == from)) {
+                    peer_msg got = std::move(*it);
+                    s.early.erase(it);
+                    co_return got;
+                }
+            }
+            peer_msg msg = co_await s.box->receive();
+            if (msg.step != step) throw std::logic_error("peer message of step " + std::to_string(msg.step) + " in the slot of step " + std::to_string(step));
+            s.early.push_back(std::move(msg));
+        }
+    }
+
+    // Group-wide barrier of the lockstep mode: everyone says it reached `stage_end`, then waits
+    // for all the others.
+    asio::awaitable<void> barrier(int step, int stage_end) {
+        const int gs = plan.part.group_size();
+        for (int r = 0; r < gs; ++r) {
+            if (r == rank) continue;
+            peer_msg token;
+            token.kind = peer_msg::barrier;
+            token.step = step;
+            token.round = stage_end;
+            token.from = rank;
+            co_await boxes.peer[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(token));
+        }
+        for (int i = 0; i < gs - 1; ++i) (void)co_await take(step, peer_msg::barrier, stage_end, -1);
+    }
+
+    void add_busy(stage s, clock::time_point since) {
+        totals[s] += std::chrono::duration<double>(clock::now() - since).count();
+    }
+};
+
+// Moves every message of the peer inbox into the slot of its step. Never waits on anything but
+// the inbox (the slots are sized for a step's messages), so it cannot hold a peer back.
+asio::awaitable<void> peer_router(node_state& st, int expected) {
+    auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
+    try {
+        for (int i = 0; i < expected; ++i) {
+            peer_msg msg = co_await inbox.receive();
+            const int step = msg.step;
+            co_await st.slot_of(step).box->send(std::move(msg));
+        }
+    } catch (const runtime::stopped&) {
+        st.close_peers();
+        throw;
+    }
+}
+
+// One step on this node: init, ray cast, composite, deliver.
+asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock::time_point received) {
+    // The permit goes back however the step ends, so the node's main loop never waits on a
+    // step that died.
+    struct permit {
+        runtime::local_semaphore& w;
+        ~permit() { w.release(); }
+    } held{st.window};
+    const run_plan& plan = st.plan;
+    const series& in = *plan.input;
+    const int gs = plan.part.group_size();
+    const bool lockstep = plan.opt.sync == sync_mode::lockstep;
+    host_msg report;
+    report.distributed = plan.since_start(received);
+
+    // init
+    auto t = clock::now();
+    std::unique_ptr<render::brick> b;
+    if (!st.spare.empty()) {
+        b = std::move(st.spare.back());
+        st.spare.pop_back();
+    } else {
+        b = std::make_unique<render::brick>();
+    }
+    render::init_brick(*b, data.voxels(), in.type, plan.decomp.data_box(st.rank), plan.decomp.cores[static_cast<std::size_t>(st.rank)],
+                       in.dims, plan.range);
+    st.add_busy(stage::init, t);
+    report.init_end = plan.now();
+    if (data.buffer) {  // direct: the read buffer goes back to the host's pool
+        host_msg back;
+        back.kind = host_msg::buffer_back;
+        back.step = frame;
+        back.from = st.node;
+        back.buffer = std::move(data.buffer);
+        co_await st.boxes.host->send(std::move(back));
+    }
+    data = data_msg{};
+    if (lockstep) co_await st.barrier(frame, 0);
+
+    // ray cast
+    t = clock::now();
+    const render::camera cam = plan.camera_for(frame);
+    render::image partial;
+    render::render_brick(*b, cam, plan.tf, plan.opt.render, partial);
+    st.spare.push_back(std::move(b));
+    st.add_busy(stage::raycast, t);
+    report.raycast_end = plan.now();
+    if (lockstep) co_await st.barrier(frame, 1);
+
+    // composite: the same schedule on every node of the group (same view, same order)
+    t = clock::now();
+    composite::pixel_span owned{0, static_cast<std::int64_t>(partial.pixels())};
+    if (gs > 1) {
+        const std::vector<int> order = composite::visibility_order(plan.decomp, cam);
+        const composite::schedule sched =
+            composite::make_schedule(plan.opt.compositor, order, static_cast<std::int64_t>(partial.pixels()));
+        const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(st.rank)];
+        for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
+            const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
+            for (const composite::send_step& send : round.sends) {
+                peer_msg piece;
+                piece.step = frame;
+                piece.round = r;
+                piece.from = st.rank;
+                piece.pixels = composite::pack(partial, send.span);
+                st.composite_bytes += piece.pixels.size() * sizeof(float);
+                co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(std::move(piece));
+            }
+            for (const composite::receive_step& recv : round.receives) {
+                // Waiting here is not busy time: the node is free to run another step meanwhile.
+                st.add_busy(stage::composite, t);
+                peer_msg piece = co_await st.take(frame, peer_msg::piece, r, recv.from);
+                t = clock::now();
+                composite::blend_received(partial, recv, piece.pixels);
+            }
+        }
+        owned = mine.owned;
+    }
+    st.add_busy(stage::composite, t);
+    report.composite_end = plan.now();
+    if (lockstep) co_await st.barrier(frame, 2);
+    st.slots.erase(frame);
+
+    // deliver
+    t = clock::now();
+    report.kind = host_msg::frame_piece;
+    report.step = frame;
+    report.from = st.node;
+    report.span = owned;
+    report.pixels = composite::pack(partial, owned);
+    co_await st.boxes.host->send(std::move(report));
+    st.add_busy(stage::deliver, t);
+}
+
+// Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.
+void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const data_msg& slice, dims3 dims, std::size_t elem) {
+    const std::int64_t z = slice.box.lo[2];
+    const std::size_t row = static_cast<std::size_t>(box.extent(0)) * elem;
+    const auto src = slice.voxels();
+    for (std::int64_t y = box.lo[1]; y < box.hi[1]; ++y) {
+        const std::size_t from = (static_cast<std::size_t>(y) * static_cast<std::size_t>(dims.x) + static_cast<std::size_t>(box.lo[0])) * elem;
+        const std::size_t to = (static_cast<std::size_t>(z - box.lo[2]) * static_cast<std::size_t>(box.extent(1)) +
+                                static_cast<std::size_t>(y - box.lo[1])) * row;
+        std::memcpy(dst.data() + to, src.data() + from, row);
+    }
+}
+
+}  // namespace
+
+asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node) {
+    const auto ex = co_await asio::this_coro::executor;
+    node_state st(m, plan, boxes, node, ex);
+    // The router and the step tasks refer to st; the scope makes this coroutine wait for all of
+    // them, however it ends, so st outlives them.
+    runtime::local_scope scope(ex);
+    std::exception_ptr failure;
+    try {
+        const std::vector<int> frames = plan.frames_of_group(st.group);
+        const int per_step = plan.peer_messages_per_step(st.rank);
+        if (per_step > 0 && !frames.empty())
+            scope.spawn(m, node, peer_router(st, per_step * static_cast<int>(frames.size())));
+
+        auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
+        const box3 box = plan.decomp.data_box(st.rank);
+        const std::size_t elem = scalar_size(plan.input->type);
+        for (int frame : frames) {
+            co_await st.window.acquire();
+            data_msg first = co_await inbox.receive();
+            auto t = clock::now();
+            if (first.step != frame)
+                throw std::logic_error("expected step " + std::to_string(frame) + ", got " + std::to_string(first.step));
+            data_msg mine;
+            mine.step = frame;
+            if (plan.opt.dist == distribution::slices) {
+                // Every slice of the volume arrives; keep the rows of this node's data box.
+                mine.bytes.resize(static_cast<std::size_t>(box.count()) * elem);
+                const std::int64_t nz = plan.input->dims.z;
+                for (std::int64_t z = 0; z < nz; ++z) {
+                    data_msg slice = z == 0 ? std::move(first) : co_await inbox.receive();
+                    if (z > 0) t = clock::now();
+                    if (slice.step != frame)
+                        throw std::logic_error("slice of step " + std::to_string(slice.step) + " during step " +
+                                               std::to_string(frame));
+                    if (slice.box.lo[2] >= box.lo[2] && slice.box.lo[2] < box.hi[2])
+                        keep_slice_part(mine.bytes, box, slice, plan.input->dims, elem);
+                    st.add_busy(stage::receive, t);
+                }
+            } else {
+                mine = std::move(first);
+                st.add_busy(stage::receive, t);
+            }
+            scope.spawn(m, node, step_task(st, frame, std::move(mine), clock::now()));
+        }
+    } catch (...) {
+        failure = std::current_exception();
+    }
+    if (failure) {
+        m.stop_with(node, failure);  // `stopped` is not an error: it only confirms the stop
+        st.close_peers();
+    }
+    co_await scope.join();
+    if (failure) co_return;
+
+    host_msg done;
+    done.kind = host_msg::node_done;
+    done.from = node;
+    done.totals = st.totals;
+    done.composite_bytes = st.composite_bytes;
+    co_await boxes.host->send(std::move(done));
+}
+
+}  // namespace tvvr::pipeline

@@ -1,0 +1,66 @@
+// What shapes one run of the pipelined animator: partitioning, I/O, distribution, sync, view.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "composite/schedule.hpp"
+#include "io/io_manager.hpp"
+#include "render/camera.hpp"
+#include "render/raycast.hpp"
+#include "runtime/pinning.hpp"
+#include "volume/scalar.hpp"
+
+namespace tvvr::pipeline {
+
+// How a step's voxels reach the nodes of its group (the paper measured the first and proposed
+// the other two).
+enum class distribution {
+    slices,  // the host sends every z-slice to every node of the group; each keeps its part
+    bricks,  // the host cuts the group's bricks (ghost layer included); each node gets its own
+    direct,  // a bricked store (tvvr convert): each brick is read into a buffer that goes to its node
+};
+enum class sync_mode {
+    dataflow,  // a node runs on as soon as its inputs are there, two steps at a time
+    lockstep,  // a group-wide barrier after init, ray casting and compositing, one step at a time
+};
+enum class frame_format { exr, png, both };
+
+const char* distribution_name(distribution d);
+const char* sync_name(sync_mode s);
+
+struct options {
+    int processors = 1;  // P
+    int partitions = 1;  // L; must divide P
+    int readahead = 1;   // K: steps the host reads ahead of the one it distributes
+    io::io_options io;
+    distribution dist = distribution::bricks;
+    sync_mode sync = sync_mode::dataflow;
+    runtime::pin_mode pin = runtime::pin_mode::automatic;
+
+    render::camera_params camera;
+    std::string transfer_function = "vorticity";  // a preset name or a ParaView JSON file
+    render::render_options render;
+    composite::strategy compositor = composite::strategy::automatic;
+    std::optional<value_range> range;  // --range; else the headers', else a scan
+
+    bool write_frames = true;  // false: --no-output (frames appear when assembled)
+    std::filesystem::path out_dir;
+    frame_format format = frame_format::exr;
+    std::array<float, 3> background{0.0f, 0.0f, 0.0f};
+
+    // The series' steps to render, in order (empty: all). --resume passes the missing ones.
+    std::vector<int> steps;
+
+    // Called on the host thread after each frame appears: frames done, frames in all.
+    std::function<void(int, int)> on_frame;
+    // SIGINT and SIGTERM stop the run: no new step is read, frames in flight are dropped, the
+    // frames that appeared are kept and reported. A second signal ends the process at once.
+    bool catch_signals = false;
+};
+
+}  // namespace tvvr::pipeline

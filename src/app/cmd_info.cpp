@@ -1,12 +1,76 @@
-// tvvr info: describe a series: steps, sizes, type, spacing, range.
+// tvvr info: what a series holds: steps, sizes, type, spacing, bytes, range, bricked layout.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "app/cli.hpp"
+#include "common/error.hpp"
+#include "volume/series.hpp"
 
 namespace tvvr::app {
 
 void add_info_command(CLI::App& app, context& ctx) {
-    auto* sub = app.add_subcommand("info", "describe a series: steps, sizes, type, spacing, range");
-    sub->allow_extras();
-    sub->callback([&ctx] { not_built(ctx, "info", 3); });
+    auto* sub = app.add_subcommand("info", "describe a series: steps, sizes, type, spacing, bytes, range");
+    struct options {
+        std::vector<std::string> inputs;
+        std::string dims, type, range;
+        bool big_endian = false;
+    };
+    auto o = std::make_shared<options>();
+    sub->add_option("INPUT", o->inputs, "directory, glob pattern or files")->required();
+    sub->add_option("--dims", o->dims, "sizes of raw files, XxYxZ");
+    sub->add_option("--type", o->type, "type of raw files (uint8, int16, float, ...)");
+    sub->add_flag("--big-endian", o->big_endian, "raw files are big endian");
+    sub->add_option("--range", o->range, "value range lo,hi (instead of headers or a scan)");
+    sub->callback([o, &ctx] {
+        raw_options raw;
+        if (!o->dims.empty()) raw.dims = parse_dims(o->dims, "--dims");
+        if (!o->type.empty()) {
+            raw.type = parse_scalar_type(o->type);
+            if (!raw.type) throw error("--type: unknown type '" + o->type + "'");
+        }
+        raw.big_endian = o->big_endian;
+        if (!o->range.empty()) raw.range = parse_range(o->range, "--range");
+        const series s = open_series(o->inputs, raw);
+        const auto r = resolve_range(s, raw.range);
+        std::printf("steps:    %d\n", s.size());
+        std::printf("first:    %s\nlast:     %s\n", s.steps.front().source.string().c_str(),
+                    s.steps.back().source.string().c_str());
+        std::printf("sizes:    %lld x %lld x %lld\n", static_cast<long long>(s.dims.x),
+                    static_cast<long long>(s.dims.y), static_cast<long long>(s.dims.z));
+        std::printf("type:     %s\n", std::string(scalar_name(s.type)).c_str());
+        std::printf("spacing:  %g %g %g\n", s.spacing[0], s.spacing[1], s.spacing[2]);
+        const auto& f = s.steps.front();
+        std::printf("encoding: %s%s\n", f.enc == encoding::gzip ? "gzip" : "raw",
+                    scalar_size(s.type) > 1 ? (f.big_endian ? ", big endian" : ", little endian") : "");
+        std::uint64_t disk = 0;
+        for (const auto& st : s.steps) disk += st.length;
+        const double mib = 1024.0 * 1024.0;
+        std::printf("bytes:    %llu per step (%.1f MiB), %llu in all (%.1f MiB); on disk %llu\n",
+                    static_cast<unsigned long long>(s.voxel_bytes()), static_cast<double>(s.voxel_bytes()) / mib,
+                    static_cast<unsigned long long>(s.voxel_bytes() * static_cast<std::uint64_t>(s.size())),
+                    static_cast<double>(s.voxel_bytes()) * s.size() / mib, static_cast<unsigned long long>(disk));
+        std::string how = range_source_name(r.source);
+        if (r.source == range_source::scan) {
+            how += " of steps";
+            for (int i : r.scanned) how += " " + std::to_string(i);
+        }
+        std::printf("range:    %g .. %g (from %s)\n", r.range.lo, r.range.hi, how.c_str());
+        if (s.bricked) {
+            std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
+                        s.bricked->decomp.size(), static_cast<unsigned long long>(s.bricked->step_file_bytes));
+            for (int b = 0; b < s.bricked->decomp.size(); ++b) {
+                const auto& e = s.bricked->bricks[static_cast<std::size_t>(b)];
+                std::printf("  brick %d: [%lld,%lld,%lld]-[%lld,%lld,%lld) offset %llu length %llu\n", b,
+                            static_cast<long long>(e.box.lo[0]), static_cast<long long>(e.box.lo[1]),
+                            static_cast<long long>(e.box.lo[2]), static_cast<long long>(e.box.hi[0]),
+                            static_cast<long long>(e.box.hi[1]), static_cast<long long>(e.box.hi[2]),
+                            static_cast<unsigned long long>(e.offset), static_cast<unsigned long long>(e.length));
+            }
+        }
+        ctx.status = 0;
+    });
 }
 
 }  // namespace tvvr::app

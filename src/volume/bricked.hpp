@@ -1,0 +1,58 @@
+// The bricked store: each step's bricks (ghost layer included) contiguous in one file, with an
+// index, so that one node's brick is one read; and the box copy helpers that cut bricks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "volume/box.hpp"
+#include "volume/decompose.hpp"
+#include "volume/scalar.hpp"
+
+namespace tvvr {
+
+// Name of the index file inside a bricked store directory.
+inline constexpr const char* bricked_index_name = "bricked.json";
+// Every brick starts at a multiple of this in its step file, so O_DIRECT can read it in place.
+inline constexpr std::uint64_t bricked_alignment = 4096;
+
+// Where brick i of every step lies in that step's file (the same for all steps).
+struct brick_extent {
+    box3 box;                 // decomposition::data_box(i): core plus ghost layer
+    std::uint64_t offset = 0; // in the step file, a multiple of bricked_alignment
+    std::uint64_t length = 0; // box.count() * scalar_size(type) bytes, little endian, x fastest
+};
+
+struct bricked_layout {
+    decomposition decomp;              // decompose(dims, bricks)
+    std::vector<brick_extent> bricks;  // indexed by brick id
+    std::uint64_t step_file_bytes = 0; // size of each step file, padding included
+};
+
+// The layout of `decompose(dims, n)` for voxels of `type`.
+bricked_layout make_bricked_layout(dims3 dims, scalar_type type, int n);
+
+// Copies `box` out of a volume `src` (dims, type, x fastest): box.count()*size bytes, x fastest.
+// Throws tvvr::error when the box is not inside the volume or src has the wrong size.
+std::vector<std::byte> extract_box(std::span<const std::byte> src, dims3 dims, scalar_type type, const box3& box);
+// Writes `part` (the voxels of `part_box`, x fastest) into `dst`, clipped to `region`
+// (which must lie in both part_box and the volume).
+void insert_box(std::span<std::byte> dst, dims3 dims, scalar_type type, std::span<const std::byte> part,
+                const box3& part_box, const box3& region);
+
+struct series;
+
+// Writes `in` bricked for n nodes into directory `out` (created): one file per step plus the
+// index. Ranges resolved for `in` are written to the index. Prints nothing; returns the layout.
+bricked_layout convert_to_bricked(const series& in, const std::filesystem::path& out, int n,
+                                  value_range range);
+
+// Opens the bricked store whose index is `index` (DIR/bricked.json); open_series calls it for
+// a directory that holds an index. Steps' data are the step files, offset 0, whole length.
+series open_bricked_store(const std::filesystem::path& index);
+
+}  // namespace tvvr

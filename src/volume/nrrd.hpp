@@ -1,0 +1,70 @@
+// NRRD headers (attached .nrrd and detached .nhdr): parsing from text, reading from a file, writing.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "volume/box.hpp"
+#include "volume/scalar.hpp"
+
+namespace tvvr {
+
+// How the voxel bytes lie on disk.
+enum class encoding : std::uint8_t { raw, gzip };
+
+// No step may ask for more than this many bytes of voxels; a header that does is refused
+// before anything is allocated (a corrupt or hostile `sizes` line must not exhaust memory).
+inline constexpr std::uint64_t max_step_bytes = std::uint64_t{64} << 30;
+
+// What a NRRD header says about its data, after validation.
+struct nrrd_header {
+    dims3 dims;
+    scalar_type type = scalar_type::u8;
+    encoding enc = encoding::raw;
+    bool big_endian = false;
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};  // from `spacings` or the norms of `space directions`
+    std::optional<double> min, max;
+    std::string data_file;          // as written after `data file:`; empty for an attached header
+    std::int64_t byte_skip = 0;     // -1: the data are the last bytes of the file (raw only)
+    std::int64_t line_skip = 0;     // lines of the data file skipped before byte_skip
+    std::size_t header_bytes = 0;   // attached: where the data start (just past the blank line)
+    std::uint64_t voxel_bytes() const;  // dims.count() * scalar_size(type), checked at parse time
+};
+
+// Parses a header held in `text` (the whole header; anything past the first blank line is
+// ignored). `name` is used only in error messages. Throws tvvr::error naming `name` and the
+// field for anything malformed or unsupported. Safe on arbitrary input (fuzzable).
+nrrd_header parse_nrrd_header(std::string_view text, const std::string& name);
+
+// Reads and parses the header at the start of `path` (at most 1 MiB of header text).
+nrrd_header read_nrrd_header(const std::filesystem::path& path);
+
+// How write_nrrd lays out a file.
+struct nrrd_write_options {
+    encoding enc = encoding::raw;
+    bool big_endian = false;   // byte-swap the voxels on the way out
+    bool detached = false;     // write `path` (.nhdr) plus a data file next to it (.raw or .raw.gz)
+    std::optional<value_range> range;  // written as min/max
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};
+};
+
+// Writes `voxels` (native endian, x fastest, dims.count() * scalar_size(type) bytes) as NRRD.
+// Throws tvvr::error on a size mismatch or an I/O failure, naming the file.
+void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
+                std::span<const std::byte> voxels, const nrrd_write_options& opts = {});
+
+// Reverses the bytes of every `size`-byte element of `bytes` in place (size 1: nothing).
+void byte_swap(std::span<std::byte> bytes, std::size_t size);
+
+// Inflates a gzip or zlib stream into exactly `out.size()` bytes after skipping `skip`
+// decompressed bytes. Throws tvvr::error naming `name` when the stream is corrupt or short.
+void gunzip_into(std::span<const std::byte> in, std::uint64_t skip, std::span<std::byte> out,
+                 const std::string& name);
+
+}  // namespace tvvr

@@ -1,0 +1,89 @@
+// Raw-file naming and the command-line value parsers, all bounds-checked with from_chars.
+#include "volume/raw.hpp"
+
+#include <charconv>
+
+#include "common/checked.hpp"
+#include "common/error.hpp"
+
+namespace tvvr {
+namespace {
+
+std::optional<std::int64_t> whole_int(std::string_view s) {
+    std::int64_t v = 0;
+    auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc{} || p != s.data() + s.size() || s.empty()) return std::nullopt;
+    return v;
+}
+
+std::optional<dims3> dims_of(std::string_view s) {
+    std::int64_t v[3] = {0, 0, 0};
+    int n = 0;
+    while (n < 3) {
+        const auto x = s.find('x');
+        auto i = whole_int(s.substr(0, x));
+        if (!i || *i < 1) return std::nullopt;
+        v[n++] = *i;
+        if (x == std::string_view::npos) break;
+        s.remove_prefix(x + 1);
+        if (n == 3) return std::nullopt;  // a fourth dimension
+    }
+    if (n == 1) return dims3{v[0], v[0], v[0]};
+    if (n != 3) return std::nullopt;
+    auto c = checked_mul(static_cast<std::uint64_t>(v[0]), static_cast<std::uint64_t>(v[1]));
+    if (c) c = checked_mul(*c, static_cast<std::uint64_t>(v[2]));
+    if (!c || *c > (std::uint64_t{1} << 40)) return std::nullopt;
+    return dims3{v[0], v[1], v[2]};
+}
+
+}  // namespace
+
+std::optional<scalar_type> parse_scalar_type(std::string_view s) {
+    struct alias { std::string_view name; scalar_type t; };
+    static constexpr alias table[] = {
+        {"i8", scalar_type::i8},   {"int8", scalar_type::i8},     {"u8", scalar_type::u8},
+        {"uint8", scalar_type::u8}, {"i16", scalar_type::i16},    {"int16", scalar_type::i16},
+        {"u16", scalar_type::u16}, {"uint16", scalar_type::u16},  {"i32", scalar_type::i32},
+        {"int32", scalar_type::i32}, {"u32", scalar_type::u32},   {"uint32", scalar_type::u32},
+        {"f32", scalar_type::f32}, {"float", scalar_type::f32},   {"float32", scalar_type::f32},
+        {"f64", scalar_type::f64}, {"double", scalar_type::f64},  {"float64", scalar_type::f64},
+    };
+    for (const auto& a : table)
+        if (a.name == s) return a.t;
+    return std::nullopt;
+}
+
+std::optional<raw_name> parse_raw_name(std::string_view filename) {
+    if (filename.size() < 4 || filename.substr(filename.size() - 4) != ".raw") return std::nullopt;
+    std::string_view stem = filename.substr(0, filename.size() - 4);
+    const auto t = stem.rfind('_');
+    if (t == std::string_view::npos) return std::nullopt;
+    auto type = parse_scalar_type(stem.substr(t + 1));
+    if (!type) return std::nullopt;
+    stem = stem.substr(0, t);
+    const auto d = stem.rfind('_');
+    auto dims = dims_of(d == std::string_view::npos ? stem : stem.substr(d + 1));
+    if (!dims || stem.substr(d == std::string_view::npos ? 0 : d + 1).find('x') == std::string_view::npos)
+        return std::nullopt;
+    return raw_name{*dims, *type};
+}
+
+dims3 parse_dims(std::string_view s, const std::string& what) {
+    auto d = dims_of(s);
+    if (!d) throw error(what + ": expected N or XxYxZ with positive sizes, got '" + std::string(s) + "'");
+    return *d;
+}
+
+value_range parse_range(std::string_view s, const std::string& what) {
+    const auto c = s.find(',');
+    double lo = 0, hi = 0;
+    auto num = [&](std::string_view w, double& v) {
+        auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
+        return ec == std::errc{} && p == w.data() + w.size() && !w.empty();
+    };
+    if (c == std::string_view::npos || !num(s.substr(0, c), lo) || !num(s.substr(c + 1), hi) || !(lo < hi))
+        throw error(what + ": expected lo,hi with lo < hi, got '" + std::string(s) + "'");
+    return {lo, hi};
+}
+
+}  // namespace tvvr

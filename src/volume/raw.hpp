@@ -1,0 +1,36 @@
+// Header-less raw volumes: the Open SciVis name convention and explicit options, plus the
+// small parsers the command line shares (dims "XxYxZ", type names, "lo,hi" ranges).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "volume/box.hpp"
+#include "volume/scalar.hpp"
+
+namespace tvvr {
+
+// What the command line says about raw files (and the range of any series).
+struct raw_options {
+    std::optional<dims3> dims;          // --dims XxYxZ, overrides the file name
+    std::optional<scalar_type> type;    // --type, overrides the file name
+    bool big_endian = false;            // --big-endian
+    std::optional<value_range> range;   // --range lo,hi
+};
+
+// dims and type read from a name like "skull_256x256x256_uint8.raw" (Open SciVis datasets).
+struct raw_name {
+    dims3 dims;
+    scalar_type type;
+};
+std::optional<raw_name> parse_raw_name(std::string_view filename);
+
+// "128" (a cube) or "256x128x64"; throws tvvr::error naming `what` when malformed.
+dims3 parse_dims(std::string_view s, const std::string& what);
+// "u8", "uint8", "f32", "float", "float32", "int16", ...; nothing when unknown.
+std::optional<scalar_type> parse_scalar_type(std::string_view s);
+// "lo,hi" with lo < hi; throws tvvr::error naming `what` when malformed.
+value_range parse_range(std::string_view s, const std::string& what);
+
+}  // namespace tvvr

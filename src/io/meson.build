@@ -1,2 +1,7 @@
-# I/O manager: not built yet (issue 3).
-io_dep = declare_dependency(include_directories : inc, dependencies : [volume_dep, runtime_dep, uring_dep])
+# The I/O manager: one backend per file (io_uring, pread thread), chosen at run time after probing.
+io_lib = static_library('tvvr_io',
+  files('io_manager.cpp', 'uring_backend.cpp', 'pread_backend.cpp', 'read_ahead.cpp'),
+  include_directories : inc,
+  dependencies : [runtime_dep, uring_dep])
+io_dep = declare_dependency(link_with : io_lib, include_directories : inc,
+  dependencies : [runtime_dep, uring_dep])

@@ -1,0 +1,109 @@
+// Series discovery: natural order, detached data files, mismatches, empty inputs, value range.
+#include <boost/test/unit_test.hpp>
+
+#include <string>
+
+#include "common/error.hpp"
+#include "temp_dir.hpp"
+#include "volume/nrrd.hpp"
+#include "volume/series.hpp"
+#include "volume/synth.hpp"
+
+using namespace tvvr;
+
+namespace {
+void write_step(const std::filesystem::path& p, dims3 d, int step, bool detached = false) {
+    nrrd_write_options o;
+    o.detached = detached;
+    write_nrrd(p, d, scalar_type::u8, synth_step(d, scalar_type::u8, step, 12), o);
+}
+std::string what_of(const std::vector<std::string>& in) {
+    try {
+        open_series(in);
+    } catch (const tvvr::error& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(series_)
+
+BOOST_AUTO_TEST_CASE(natural_order_puts_step_2_before_step_10) {
+    BOOST_TEST(natural_less("step_2.nrrd", "step_10.nrrd"));
+    BOOST_TEST(!natural_less("step_10.nrrd", "step_2.nrrd"));
+    BOOST_TEST(natural_less("a_002", "a_10"));
+    BOOST_TEST(natural_less("a", "a1"));
+    test::temp_dir dir;
+    const dims3 d{4, 4, 4};
+    for (int i : {10, 2, 1, 11, 0}) write_step(dir / ("step_" + std::to_string(i) + ".nrrd"), d, i);
+    const series s = open_series({dir.path().string()});
+    BOOST_REQUIRE(s.size() == 5);
+    const char* expect[] = {"step_0.nrrd", "step_1.nrrd", "step_2.nrrd", "step_10.nrrd", "step_11.nrrd"};
+    for (int i = 0; i < 5; ++i) BOOST_TEST(s.steps[static_cast<std::size_t>(i)].source.filename() == expect[i]);
+    // a glob and a list of files give the same order
+    const series g = open_series({(dir.path() / "step_*.nrrd").string()});
+    BOOST_TEST(g.steps[3].source.filename() == "step_10.nrrd");
+    const series l = open_series({(dir / "step_11.nrrd").string(), (dir / "step_2.nrrd").string()});
+    BOOST_TEST(l.steps[0].source.filename() == "step_2.nrrd");
+}
+
+BOOST_AUTO_TEST_CASE(data_files_named_by_detached_headers_are_not_steps) {
+    test::temp_dir dir;
+    const dims3 d{4, 4, 4};
+    for (int i = 0; i < 3; ++i) write_step(dir / ("t" + std::to_string(i) + ".nhdr"), d, i, true);
+    const series s = open_series({dir.path().string()});
+    BOOST_TEST(s.size() == 3);
+    BOOST_TEST(s.steps[1].data.filename() == "t1.raw");
+    BOOST_TEST((read_step(s, 2) == synth_step(d, scalar_type::u8, 2, 12)));
+}
+
+BOOST_AUTO_TEST_CASE(the_first_step_that_disagrees_in_sizes_is_named) {
+    test::temp_dir dir;
+    write_step(dir / "s1.nrrd", {4, 4, 4}, 0);
+    write_step(dir / "s2.nrrd", {4, 4, 4}, 1);
+    write_step(dir / "s3.nrrd", {4, 5, 4}, 2);
+    write_step(dir / "s4.nrrd", {4, 6, 4}, 3);
+    const auto e = what_of({dir.path().string()});
+    BOOST_TEST(e.find("step 2 (") != std::string::npos, e);
+    BOOST_TEST(e.find("s3.nrrd) is 4x5x4 uint8") != std::string::npos, e);
+    BOOST_TEST(e.find("s1.nrrd) is 4x4x4") != std::string::npos, e);
+}
+
+BOOST_AUTO_TEST_CASE(an_empty_directory_is_an_error_naming_it) {
+    test::temp_dir dir;
+    const auto e = what_of({dir.path().string()});
+    BOOST_TEST(e.find(dir.path().string() + ": no volume files") != std::string::npos, e);
+    BOOST_TEST(what_of({(dir / "nothing_*.nrrd").string()}).find("no volume files") != std::string::npos);
+    BOOST_TEST(what_of({(dir / "missing.nrrd").string()}).find("no such file") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_scan_of_three_steps) {
+    test::temp_dir dir;
+    const dims3 d{8, 8, 8};
+    for (int i = 0; i < 5; ++i) write_step(dir / ("s" + std::to_string(i) + ".nrrd"), d, i);
+    const series s = open_series({dir.path().string()});
+    BOOST_TEST(!s.header_range.has_value());
+    const auto r = resolve_range(s, std::nullopt);
+    BOOST_TEST((r.source == range_source::scan));
+    BOOST_TEST(r.scanned == (std::vector<int>{0, 2, 4}));
+    value_range expect{1e9, -1e9};
+    for (int i : {0, 2, 4}) {
+        const auto v = scan_range(synth_step(d, scalar_type::u8, i, 12), scalar_type::u8);
+        expect.lo = std::min(expect.lo, v.lo);
+        expect.hi = std::max(expect.hi, v.hi);
+    }
+    BOOST_TEST(r.range.lo == expect.lo);
+    BOOST_TEST(r.range.hi == expect.hi);
+    const auto o = resolve_range(s, value_range{-2, 7});
+    BOOST_TEST((o.source == range_source::option));
+    BOOST_TEST(o.range.hi == 7.0);
+
+    test::temp_dir synth;
+    write_synth_series(synth.path(), d, scalar_type::f32, 3);
+    const auto h = resolve_range(open_series({synth.path().string()}), std::nullopt);
+    BOOST_TEST((h.source == range_source::header));
+    BOOST_TEST(h.range.hi > 0.5);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -18,7 +18,8 @@ public:
     // Seconds from `now` until a take is allowed; 0 when it is allowed now.
     double delay(double now) {
         refill(now);
-        return tokens_ >= 0 ? 0.0 : -tokens_ / rate_;
+        const double wait = tokens_ >= 0 ? 0.0 : -tokens_ / rate_;
+        return wait < 1e-9 ? 0.0 : wait;  // a waker that lands a rounding error early may go
     }
     // Takes n bytes' worth at `now`. Call only when delay(now) == 0.
     void take(std::uint64_t n, double now) {

@@ -1,1 +1,5 @@
-# Tests of src/io/: none yet.
+test_io = executable('test_io',
+  files('main.cpp', 'test_io_manager.cpp', 'test_token_bucket.cpp', 'test_read_ahead.cpp'),
+  cpp_args : boost_test_args,
+  dependencies : [io_dep, boost_test_dep])
+test('io', test_io, suite : 'io', timeout : 180, env : test_env)

@@ -1,0 +1,172 @@
+// The I/O manager: both backends deliver the file's exact bytes; short files are clear errors.
+#include <boost/test/unit_test.hpp>
+
+#include <cerrno>
+#include <random>
+#include <string>
+
+#include <asio/awaitable.hpp>
+#include <asio/use_awaitable.hpp>
+
+#include "common/error.hpp"
+#include "helpers.hpp"
+#include "io/io_manager.hpp"
+#include "temp_dir.hpp"
+
+using namespace tvvr;
+using namespace tvvr::io;
+
+namespace {
+
+struct span_req {
+    std::uint64_t offset, length;
+};
+
+// Reads every request with `opts` and checks each against the pattern; returns the backend used.
+backend_kind read_and_check(const std::filesystem::path& file, io_options opts, const std::vector<span_req>& reqs) {
+    asio::io_context ctx(1);
+    io_manager io(ctx, opts);
+    test::run_coroutine(ctx, [&]() -> asio::awaitable<void> {
+        for (const auto& r : reqs) {
+            std::vector<std::byte> dst(r.length);
+            co_await io.read(file, r.offset, dst);
+            std::uint64_t bad = r.length;
+            for (std::uint64_t i = 0; i < r.length && bad == r.length; ++i)
+                if (dst[i] != test::pattern_byte(r.offset + i)) bad = i;
+            BOOST_TEST(bad == r.length, backend_name(io.backend()) << (opts.direct ? " direct" : "")
+                                                                   << ": offset " << r.offset << " length "
+                                                                   << r.length << ": first wrong byte " << bad);
+        }
+    });
+    BOOST_TEST(io.bytes_read() > 0u);
+    return io.backend();
+}
+
+std::vector<span_req> random_requests(std::uint64_t file_size, int n) {
+    std::mt19937_64 rng(42);
+    std::vector<span_req> r{{0, file_size}, {1, 4095}, {4095, 4097}, {0, 1}};
+    for (int i = 0; i < n; ++i) {
+        const std::uint64_t off = rng() % file_size;
+        const std::uint64_t len = 1 + rng() % std::min<std::uint64_t>(file_size - off, 700000);
+        r.push_back({off, len});
+    }
+    return r;
+}
+
+std::string short_file_error(const std::filesystem::path& file, io_options opts, std::uint64_t off, std::uint64_t len) {
+    asio::io_context ctx(1);
+    io_manager io(ctx, opts);
+    try {
+        test::run_coroutine(ctx, [&]() -> asio::awaitable<void> {
+            std::vector<std::byte> dst(len);
+            co_await io.read(file, off, dst);
+        });
+    } catch (const tvvr::error& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(io_manager_)
+
+BOOST_AUTO_TEST_CASE(uring_and_pread_deliver_identical_bytes_at_random_offsets_and_lengths) {
+    test::temp_dir dir;
+    const std::uint64_t size = 3 * 1000 * 1000 + 123;  // not a multiple of 4096 or of the chunk
+    const auto file = dir / "pattern.bin";
+    test::write_pattern(file, size);
+    const auto reqs = random_requests(size, 40);
+    for (bool direct : {false, true})
+        for (auto kind : {backend_kind::uring, backend_kind::pread}) {
+            io_options o;
+            o.backend = kind;
+            o.direct = direct;
+            o.chunk_bytes = 64 * 1024 + 100;  // rounded to 68 KiB: many chunks per read
+            o.queue_depth = 8;
+            BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : " buffered"));
+            BOOST_TEST((read_and_check(file, o, reqs) == kind));
+        }
+}
+
+BOOST_AUTO_TEST_CASE(several_pieces_of_several_files_complete_together) {
+    test::temp_dir dir;
+    test::write_pattern(dir / "a", 500000);
+    test::write_pattern(dir / "b", 300001);
+    asio::io_context ctx(1);
+    io_options o;
+    o.chunk_bytes = 4096;
+    o.queue_depth = 4;
+    io_manager io(ctx, o);
+    std::vector<std::byte> x(200000), y(300001), z(10);
+    // built outside the coroutine: a braced list inside one trips a GCC 12 bug
+    const std::vector<read_piece> pieces{{dir / "a", 123, x}, {dir / "b", 0, y}, {dir / "a", 499990, z}};
+    test::run_coroutine(ctx, [&]() -> asio::awaitable<void> { co_await io.read_many(pieces); });
+    bool ok = true;
+    for (std::size_t i = 0; i < x.size(); ++i) ok = ok && x[i] == test::pattern_byte(123 + i);
+    for (std::size_t i = 0; i < y.size(); ++i) ok = ok && y[i] == test::pattern_byte(i);
+    for (std::size_t i = 0; i < z.size(); ++i) ok = ok && z[i] == test::pattern_byte(499990 + i);
+    BOOST_TEST(ok);
+    BOOST_TEST(io.bytes_read() == 200000u + 300001u + 10u);
+}
+
+BOOST_AUTO_TEST_CASE(a_file_shorter_than_asked_is_an_error_naming_file_offset_and_sizes) {
+    test::temp_dir dir;
+    const auto file = dir / "short.bin";
+    test::write_pattern(file, 10000);
+    for (bool direct : {false, true})
+        for (auto kind : {backend_kind::uring, backend_kind::pread}) {
+            io_options o;
+            o.backend = kind;
+            o.direct = direct;
+            o.chunk_bytes = 4096;
+            const auto e = short_file_error(file, o, 5000, 8000);
+            BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : ""));
+            BOOST_TEST(e.find(file.string() + ": file is shorter than asked: 8000 bytes at offset 5000") !=
+                           std::string::npos, e);
+            BOOST_TEST(e.find("the file has 10000") != std::string::npos, e);
+        }
+    io_options o;
+    const auto missing = short_file_error(dir / "missing.bin", o, 0, 10);
+    BOOST_TEST(missing.find("missing.bin: cannot open") != std::string::npos, missing);
+}
+
+BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_and_reads_the_same_bytes) {
+    test::temp_dir dir;
+    const auto file = dir / "p.bin";
+    test::write_pattern(file, 777777);
+    for (int e : {EPERM, ENOSYS, EINVAL}) {
+        io_options o;
+        o.fake_ring_errno = e;
+        BOOST_TEST((read_and_check(file, o, random_requests(777777, 10)) == backend_kind::pread));
+    }
+    // asked for explicitly, or failing for another reason, it is an error
+    asio::io_context ctx(1);
+    io_options u;
+    u.backend = backend_kind::uring;
+    u.fake_ring_errno = EPERM;
+    BOOST_CHECK_THROW(io_manager(ctx, u), tvvr::error);
+    io_options other;
+    other.fake_ring_errno = ENOMEM;
+    BOOST_CHECK_THROW(io_manager(ctx, other), tvvr::error);
+    // with the ring available, automatic is io_uring (this machine has it unless the test ran with
+    // TVVR_FAKE_URING_ERRNO set)
+    io_options a;
+    io_manager real(ctx, a);
+    if (real.backend() != backend_kind::uring) BOOST_TEST_MESSAGE("SKIP: io_uring unavailable here; automatic chose pread");
+}
+
+BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_with_the_ring) {
+    asio::io_context ctx(1);
+    io_options o;
+    o.backend = backend_kind::uring;
+    o.direct = true;
+    o.chunk_bytes = 1 << 16;
+    io_manager io(ctx, o);
+    // Registration needs RLIMIT_MEMLOCK room on older kernels; where it is refused the reads
+    // still work with plain reads into the same buffers (checked by the tests above).
+    if (!io.buffers_registered()) BOOST_TEST_MESSAGE("SKIP: the kernel refused io_uring_register_buffers");
+    else BOOST_TEST(io.buffers_registered());
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,1 +1,5 @@
-# Tests of src/render/: none yet.
+test_render = executable('test_render',
+  files('main.cpp', 'test_raycast.cpp', 'test_init.cpp', 'test_transfer_function.cpp'),
+  cpp_args : boost_test_args,
+  dependencies : [render_dep, boost_test_dep])
+test('render', test_render, suite : 'render', timeout : 120, env : test_env)

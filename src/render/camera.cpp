@@ -1,0 +1,88 @@
+// Camera set-up: an orbit about the volume centre in world units, mapped into voxel space.
+#include "render/camera.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "common/error.hpp"
+
+namespace tvvr::render {
+namespace {
+
+vec3 operator+(vec3 a, vec3 b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+vec3 operator-(vec3 a, vec3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+vec3 operator*(double s, vec3 a) { return {s * a[0], s * a[1], s * a[2]}; }
+double dot(vec3 a, vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+vec3 cross(vec3 a, vec3 b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+vec3 normalize(vec3 a) { return (1.0 / std::sqrt(dot(a, a))) * a; }
+vec3 to_voxel(vec3 w, vec3 spacing) { return {w[0] / spacing[0], w[1] / spacing[1], w[2] / spacing[2]}; }
+double rad(double deg) { return deg * std::numbers::pi / 180.0; }
+
+}  // namespace
+
+ray camera::ray_through(int px, int py) const {
+    const double fx = px + 0.5, fy = py + 0.5;
+    const vec3 offset = corner + fx * pixel_dx + fy * pixel_dy;
+    if (ortho) return {offset, forward};
+    return {eye, normalize(offset)};
+}
+
+camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spacing, int frame_index) {
+    if (p.width < 1 || p.height < 1)
+        throw error("image size " + std::to_string(p.width) + "x" + std::to_string(p.height) + ": need at least 1x1");
+    if (!(p.distance > 0)) throw error("camera distance must be positive");
+    if (!(p.fov_deg > 0 && p.fov_deg < 180)) throw error("field of view must lie in (0, 180) degrees");
+    for (double s : spacing)
+        if (!(s > 0)) throw error("voxel spacing must be positive");
+    if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw error("camera for an empty volume");
+
+    const vec3 extent{(dims.x - 1) * spacing[0], (dims.y - 1) * spacing[1], (dims.z - 1) * spacing[2]};
+    const vec3 centre = 0.5 * extent;
+    double diagonal = std::sqrt(dot(extent, extent));
+    if (diagonal == 0) diagonal = 1;  // a single voxel: any scale shows it
+
+    const double az = rad(p.azimuth_deg + p.orbit_deg_per_frame * frame_index);
+    const double el = rad(p.elevation_deg);
+    const vec3 towards_eye{std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+    const vec3 eye = centre + (p.distance * diagonal) * towards_eye;
+    const vec3 fwd = -1.0 * towards_eye;
+    vec3 up_hint{0, 0, 1};
+    if (std::abs(dot(fwd, up_hint)) > 0.999) up_hint = {0, 1, 0};  // looking straight down or up
+    const vec3 right = normalize(cross(fwd, up_hint));
+    const vec3 up = cross(right, fwd);
+
+    // Half height of the view at the centre's distance; ortho uses it as the fixed view height
+    // so that --ortho frames the volume like the perspective view does.
+    const double half_h = p.distance * diagonal * std::tan(rad(p.fov_deg) / 2);
+    const double aspect = static_cast<double>(p.width) / p.height;
+    const double half_w = half_h * aspect;
+
+    camera c;
+    c.width = p.width;
+    c.height = p.height;
+    c.ortho = p.ortho;
+    c.dims = dims;
+    c.spacing = spacing;
+    c.params = p;
+    c.frame_index = frame_index;
+    c.light = towards_eye;  // a headlight: light comes from the eye
+    const vec3 dx = (2 * half_w / p.width) * right;
+    const vec3 dy = (-2 * half_h / p.height) * up;  // row 0 at the top
+    c.pixel_dx = to_voxel(dx, spacing);
+    c.pixel_dy = to_voxel(dy, spacing);
+    c.forward = normalize(to_voxel(fwd, spacing));
+    if (p.ortho) {
+        // The image plane sits at the eye; rays start there and run parallel to the view.
+        const vec3 plane_corner = eye - half_w * right + half_h * up;
+        c.eye = to_voxel(eye, spacing);
+        c.corner = to_voxel(plane_corner, spacing);
+    } else {
+        const vec3 to_corner = (p.distance * diagonal) * fwd - half_w * right + half_h * up;
+        c.eye = to_voxel(eye, spacing);
+        c.corner = to_voxel(to_corner, spacing);
+    }
+    return c;
+}
+
+}  // namespace tvvr::render

@@ -1,0 +1,54 @@
+// The view: camera parameters as the command line gives them, and the rays they cast in voxel space.
+#pragma once
+
+#include <array>
+
+#include "volume/box.hpp"
+
+namespace tvvr::render {
+
+using vec3 = std::array<double, 3>;
+
+// What --azimuth, --elevation, --distance, --fov, --ortho, --image and --orbit set.
+// z is up; azimuth turns about z from the +x axis, elevation lifts the eye above the xy plane.
+// The defaults show the whole volume obliquely.
+struct camera_params {
+    double azimuth_deg = 35.0;
+    double elevation_deg = 25.0;
+    double distance = 2.0;  // eye to volume centre, in volume diagonals
+    double fov_deg = 30.0;  // vertical field of view; with ortho it sets the view height at `distance`
+    bool ortho = false;
+    int width = 256, height = 256;
+    double orbit_deg_per_frame = 0.0;  // added to the azimuth once per frame index
+};
+
+// One ray in voxel coordinates (voxel centres at integers): origin and unit direction, so
+// the ray parameter t counts voxel lengths.
+struct ray {
+    vec3 origin, dir;
+};
+
+// A camera resolved for one frame and one volume. Everything is in voxel coordinates except
+// `light`, which is in world units (voxel * spacing) like the gradients that shading uses.
+struct camera {
+    int width = 0, height = 0;
+    bool ortho = false;
+    dims3 dims;
+    vec3 spacing{1, 1, 1};
+    vec3 eye{};          // perspective: the eye; ortho: the centre of the image plane (behind the volume)
+    vec3 pixel_dx{}, pixel_dy{};  // world-to-voxel mapped offsets of one pixel right and one pixel down
+    vec3 corner{};       // perspective: eye-to-centre-of-pixel-(0,0) offset; ortho: pixel (0,0) on the image plane
+    vec3 forward{};      // view direction, unit in voxel space
+    vec3 light{};        // unit vector towards the headlight, world space
+    camera_params params{};
+    int frame_index = 0;
+
+    // The ray through the centre of pixel (px, py), row 0 at the top.
+    ray ray_through(int px, int py) const;
+};
+
+// The camera of frame `frame_index`: the orbit turns the azimuth by orbit_deg_per_frame per frame.
+// Throws tvvr::error for a non-positive image size, distance, spacing or fov outside (0, 180).
+camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spacing, int frame_index);
+
+}  // namespace tvvr::render

@@ -1,0 +1,138 @@
+// The init stage: normalization, central-difference gradients over the ghost layer, macro cells.
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "common/checked.hpp"
+#include "common/error.hpp"
+#include "render/brick.hpp"
+
+namespace tvvr::render {
+namespace {
+
+template <class T>
+void normalize(std::span<const std::byte> raw, std::vector<float>& out, value_range range) {
+    const double span = range.hi - range.lo;
+    const float scale = span > 0 ? static_cast<float>(1.0 / span) : 0.0f;
+    const float offset = static_cast<float>(range.lo);
+    const std::size_t n = out.size();
+    const std::byte* p = raw.data();
+    for (std::size_t i = 0; i < n; ++i) {
+        T v;
+        std::memcpy(&v, p + i * sizeof(T), sizeof(T));  // raw may be unaligned
+        const float f = (static_cast<float>(v) - offset) * scale;
+        out[i] = std::clamp(f, 0.0f, 1.0f);
+    }
+}
+
+std::string box_text(const box3& b) {
+    std::string s = "[";
+    for (int a = 0; a < 3; ++a)
+        s += (a ? ", " : "") + std::to_string(b.lo[a]) + ".." + std::to_string(b.hi[a]);
+    return s + ")";
+}
+
+// Neighbours of local index i along an axis for a central difference, and 1 / their distance:
+// clamped to the volume (one-sided at its faces, as the whole volume does) and to the data box
+// (only for ghost voxels, whose gradients no sample reads).
+struct neighbours {
+    std::int64_t minus, plus;
+    float inv;
+};
+neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, std::int64_t dim) {
+    const std::int64_t g = lo_global + i;
+    std::int64_t m = std::max<std::int64_t>(g - 1, 0), p = std::min<std::int64_t>(g + 1, dim - 1);
+    m = std::max(m, lo_global);
+    p = std::min(p, lo_global + n_local - 1);
+    const float inv = p > m ? (p - m == 2 ? 0.5f : 1.0f) : 0.0f;
+    return {m - lo_global, p - lo_global, inv};
+}
+
+}  // namespace
+
+brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                 value_range range) {
+    if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
+        throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
+                    " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
+                    std::to_string(volume_dims.z) + " volume");
+    const auto bytes = checked_mul(static_cast<std::uint64_t>(data_box.count()), scalar_size(type));
+    if (!bytes || *bytes != raw.size())
+        throw error("brick " + box_text(data_box) + ": got " + std::to_string(raw.size()) + " bytes of " +
+                    std::string(scalar_name(type)) + ", need " + (bytes ? std::to_string(*bytes) : "too many"));
+
+    brick b;
+    b.data_box = data_box;
+    b.core = core;
+    b.volume_dims = volume_dims;
+    for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
+    const auto n = static_cast<std::size_t>(data_box.count());
+    b.values.resize(n);
+    switch (type) {
+        case scalar_type::i8: normalize<std::int8_t>(raw, b.values, range); break;
+        case scalar_type::u8: normalize<std::uint8_t>(raw, b.values, range); break;
+        case scalar_type::i16: normalize<std::int16_t>(raw, b.values, range); break;
+        case scalar_type::u16: normalize<std::uint16_t>(raw, b.values, range); break;
+        case scalar_type::i32: normalize<std::int32_t>(raw, b.values, range); break;
+        case scalar_type::u32: normalize<std::uint32_t>(raw, b.values, range); break;
+        case scalar_type::f32: normalize<float>(raw, b.values, range); break;
+        case scalar_type::f64: normalize<double>(raw, b.values, range); break;
+    }
+
+    const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
+    b.gradients.resize(n);
+    const float* v = b.values.data();
+    const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
+    const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);
+    for (std::int64_t z = 0; z < sz; ++z) {
+        const auto zn = around(z, data_box.lo[2], sz, volume_dims.z);
+        for (std::int64_t y = 0; y < sy; ++y) {
+            const auto yn = around(y, data_box.lo[1], sy, volume_dims.y);
+            const std::int64_t row = sx * (y + sy * z);
+            const float* r = v + row;
+            const float* rym = v + sx * (yn.minus + sy * z);
+            const float* ryp = v + sx * (yn.plus + sy * z);
+            const float* rzm = v + sx * (y + sy * zn.minus);
+            const float* rzp = v + sx * (y + sy * zn.plus);
+            half4* g = b.gradients.data() + row;
+            // The interior of the row vectorizes: no clamping in x there.
+            for (std::int64_t x = 1; x < sx - 1; ++x) {
+                g[x] = half4{static_cast<_Float16>((r[x + 1] - r[x - 1]) * 0.5f),
+                             static_cast<_Float16>((ryp[x] - rym[x]) * yn.inv),
+                             static_cast<_Float16>((rzp[x] - rzm[x]) * zn.inv), static_cast<_Float16>(0.0f)};
+            }
+            for (std::int64_t x : {std::int64_t{0}, sx - 1}) {
+                const auto& xn = x == 0 ? xa : xb;
+                g[x] = half4{static_cast<_Float16>((r[xn.plus] - r[xn.minus]) * xn.inv),
+                             static_cast<_Float16>((ryp[x] - rym[x]) * yn.inv),
+                             static_cast<_Float16>((rzp[x] - rzm[x]) * zn.inv), static_cast<_Float16>(0.0f)};
+            }
+        }
+    }
+
+    // Macro cells over sample cells: cell c covers cells [c*8, c*8+8), which interpolate voxels
+    // [c*8, c*8+9); one more voxel each side absorbs rounding at cell faces.
+    constexpr std::int64_t w = std::int64_t{1} << brick::cell_shift;
+    for (int a = 0; a < 3; ++a) b.cells[a] = (b.size[a] + w - 1) / w;
+    b.cell_range.assign(static_cast<std::size_t>(b.cells[0] * b.cells[1] * b.cells[2]), {1.0f, 0.0f});
+    for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
+        for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
+            for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
+                float lo = 1.0f, hi = 0.0f;
+                const std::int64_t x0 = std::max<std::int64_t>(cx * w - 1, 0), x1 = std::min(cx * w + w + 2, sx);
+                const std::int64_t y0 = std::max<std::int64_t>(cy * w - 1, 0), y1 = std::min(cy * w + w + 2, sy);
+                const std::int64_t z0 = std::max<std::int64_t>(cz * w - 1, 0), z1 = std::min(cz * w + w + 2, sz);
+                for (std::int64_t z = z0; z < z1; ++z)
+                    for (std::int64_t y = y0; y < y1; ++y) {
+                        const float* r = v + sx * (y + sy * z);
+                        for (std::int64_t x = x0; x < x1; ++x) {
+                            lo = std::min(lo, r[x]);
+                            hi = std::max(hi, r[x]);
+                        }
+                    }
+                b.cell_range[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] = {lo, hi};
+            }
+    return b;
+}
+
+}  // namespace tvvr::render

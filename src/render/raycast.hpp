@@ -1,0 +1,34 @@
+// Ray casting of one brick into a partial image of the whole frame.
+#pragma once
+
+#include "render/brick.hpp"
+#include "render/camera.hpp"
+#include "render/image.hpp"
+#include "render/transfer_function.hpp"
+
+namespace tvvr::render {
+
+struct render_options {
+    double step_voxels = 1.0;  // sample distance along each ray, in voxel lengths
+    bool shaded = true;        // Blinn-Phong from the init stage's gradients, a headlight
+    double ert = 0.98;         // early ray termination: a ray stops at this opacity; 1 disables it
+};
+
+// What one call did, for the benchmark's samples per second.
+struct render_stats {
+    std::uint64_t rays = 0;     // rays that met this brick's owned region
+    std::uint64_t samples = 0;  // samples interpolated (after empty-space skipping)
+    std::uint64_t skipped = 0;  // samples passed over in empty macro cells
+};
+
+// Ray-casts the samples brick `b` owns into `out`, resized to the camera's frame and cleared.
+// Sample k of a ray sits at t_k = t0 + k * step, t0 where the ray enters the whole volume box
+// [0, dims-1]^3 (or at the eye, when it is inside), computed identically in every brick, and the
+// brick takes exactly the samples whose position lies in its core (decompose.hpp's ownership
+// rule), so compositing the partial images in visibility order gives the single-brick frame.
+// Samples are composited front to back into premultiplied RGBA; pixels the brick does not touch
+// stay (0, 0, 0, 0). Pure: no state outside the arguments.
+render_stats render_brick(const brick& b, const camera& cam, const transfer_function& tf, const render_options& opt,
+                          image& out);
+
+}  // namespace tvvr::render

@@ -1,0 +1,63 @@
+// The init stage: normalization and central-difference gradients, in one brick and across bricks.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+
+#include "common/error.hpp"
+#include "render/brick.hpp"
+#include "render/testing_fields.hpp"
+#include "volume/decompose.hpp"
+
+using namespace tvvr;
+using namespace tvvr::render;
+
+BOOST_AUTO_TEST_SUITE(init)
+
+BOOST_AUTO_TEST_CASE(gradients_of_a_linear_field_are_exact_at_brick_faces_too) {
+    const dims3 d{20, 18, 16};
+    const double ax = 0.5, ay = -1.25, az = 2.0;
+    const auto field = testing::sample_field(d, [&](double x, double y, double z) { return static_cast<float>(ax * x + ay * y + az * z); });
+    const value_range range{-25.0, 45.0};  // the field spans [-21.25, 39.5]: no clamping
+    const double span = range.hi - range.lo;
+    const brick whole = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, range);
+    const decomposition dec = decompose(d, 5);
+    for (int i = 0; i < dec.size(); ++i) {
+        const box3 db = dec.data_box(i);
+        const brick b = init_brick(testing::extract(field, d, db), scalar_type::f32, db, dec.cores[static_cast<std::size_t>(i)], d, range);
+        const box3& core = dec.cores[static_cast<std::size_t>(i)];
+        // The voxels a sample of this brick can read: core.lo .. core.hi, clamped to the volume.
+        for (std::int64_t z = core.lo[2]; z <= std::min(core.hi[2], d.z - 1); ++z)
+            for (std::int64_t y = core.lo[1]; y <= std::min(core.hi[1], d.y - 1); ++y)
+                for (std::int64_t x = core.lo[0]; x <= std::min(core.hi[0], d.x - 1); ++x) {
+                    const auto g = b.gradient(x, y, z);
+                    const auto w = whole.gradient(x, y, z);
+                    BOOST_TEST(g[0] == w[0]);
+                    BOOST_TEST(g[1] == w[1]);
+                    BOOST_TEST(g[2] == w[2]);
+                    BOOST_TEST(b.value(x, y, z) == whole.value(x, y, z));
+                    // Half precision: 11 significant bits.
+                    BOOST_TEST(g[0] == ax / span, boost::test_tools::tolerance(2e-3));
+                    BOOST_TEST(g[1] == ay / span, boost::test_tools::tolerance(2e-3));
+                    BOOST_TEST(g[2] == az / span, boost::test_tools::tolerance(2e-3));
+                }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(values_map_linearly_from_the_range_and_clamp) {
+    const dims3 d{3, 1, 1};
+    const std::uint16_t raw[3] = {100, 600, 2000};
+    const auto bytes = std::as_bytes(std::span(raw));
+    const brick b = init_brick(bytes, scalar_type::u16, box3::whole(d), box3::whole(d), d, {100, 1100});
+    BOOST_TEST(b.value(0, 0, 0) == 0.0f);
+    BOOST_TEST(b.value(1, 0, 0) == 0.5f);
+    BOOST_TEST(b.value(2, 0, 0) == 1.0f);
+}
+
+BOOST_AUTO_TEST_CASE(a_raw_buffer_of_the_wrong_size_is_a_clear_error) {
+    const dims3 d{4, 4, 4};
+    std::vector<std::byte> raw(10);
+    BOOST_CHECK_EXCEPTION(init_brick(raw, scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return std::string(e.what()).find("need 256") != std::string::npos; });
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,0 +1,98 @@
+// Transfer functions: presets, ParaView colour-map JSON, and the opacity-corrected table.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "common/error.hpp"
+#include "render/transfer_function.hpp"
+
+using namespace tvvr;
+using namespace tvvr::render;
+
+namespace {
+
+struct temp_file {
+    std::filesystem::path path;
+    explicit temp_file(const std::string& text) {
+        path = std::filesystem::temp_directory_path() / ("tvvr-tf-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + ".json");
+        std::ofstream(path) << text;
+    }
+    ~temp_file() { std::filesystem::remove(path); }
+    static inline int counter = 0;
+};
+
+bool names(const tvvr::error& e, const std::string& what) { return std::string(e.what()).find(what) != std::string::npos; }
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(transfer_functions)
+
+BOOST_AUTO_TEST_CASE(a_paraview_colour_map_json_loads_with_its_points_in_data_units) {
+    // The layout ParaView's colour map editor exports: a list holding one object.
+    const temp_file f(R"([{
+        "ColorSpace" : "RGB", "Name" : "test map", "NanColor" : [1, 1, 0],
+        "RGBPoints" : [0, 0, 0, 1,  50, 0, 1, 0,  100, 1, 0, 0],
+        "Points" : [0, 0, 0.5, 0,  100, 0.8, 0.5, 0]
+    }])");
+    const transfer_function tf = load_transfer_function(f.path.string(), {0, 100});
+    BOOST_TEST(tf.name == "test map");
+    const auto mid = tf.evaluate(0.5);
+    BOOST_TEST(mid[0] == 0.0);
+    BOOST_TEST(mid[1] == 1.0);
+    BOOST_TEST(mid[2] == 0.0);
+    BOOST_TEST(mid[3] == 0.4, boost::test_tools::tolerance(1e-12));
+    const auto q = tf.evaluate(0.75);
+    BOOST_TEST(q[0] == 0.5, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(q[1] == 0.5, boost::test_tools::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(the_value_range_places_paraview_points) {
+    const temp_file f(R"({"RGBPoints" : [10, 0, 0, 0,  20, 1, 1, 1]})");
+    const transfer_function tf = load_transfer_function(f.path.string(), {0, 40});
+    BOOST_TEST(tf.evaluate(0.375)[0] == 0.5, boost::test_tools::tolerance(1e-12));  // data value 15
+    BOOST_TEST(tf.evaluate(0.1)[0] == 0.0);                                          // below the first point
+    BOOST_TEST(tf.evaluate(0.5)[3] == 0.2, boost::test_tools::tolerance(1e-12));     // default ramp's end
+}
+
+BOOST_AUTO_TEST_CASE(malformed_json_is_a_clear_error_naming_the_file) {
+    const temp_file bad("[{\"RGBPoints\": [0, 0, 0");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(bad.path.string(), {0, 1}), tvvr::error,
+                          [&](const tvvr::error& e) { return names(e, bad.path.string()) && names(e, "not valid JSON"); });
+    const temp_file no_points(R"([{"Name": "x"}])");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(no_points.path.string(), {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "no \"RGBPoints\""); });
+    const temp_file ragged(R"({"RGBPoints": [0, 0, 0, 0, 1, 1]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(ragged.path.string(), {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "multiple of 4"); });
+    const temp_file text(R"({"RGBPoints": [0, 0, 0, "red"]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(text.path.string(), {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "not a number"); });
+    BOOST_CHECK_EXCEPTION(load_transfer_function("/nonexistent/map.json", {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "/nonexistent/map.json") && names(e, "vorticity"); });
+}
+
+BOOST_AUTO_TEST_CASE(every_preset_loads_and_the_default_is_for_vorticity) {
+    BOOST_TEST(load_transfer_function("", {0, 1}).name == "vorticity");
+    for (const auto& n : preset_names()) {
+        const auto tf = load_transfer_function(n, {0, 1});
+        BOOST_TEST(!tf.colors.empty());
+        BOOST_TEST(tf.evaluate(0.0)[3] == 0.0);  // the low end is clear in every preset
+        BOOST_TEST(tf.evaluate(1.0)[3] > 0.0);
+    }
+}
+
+BOOST_AUTO_TEST_CASE(the_table_corrects_opacity_for_the_step_and_knows_where_it_is_empty) {
+    transfer_function tf;
+    tf.colors = {{0, 1, 1, 1}, {1, 1, 1, 1}};
+    tf.opacities = {{0, 0}, {0.5, 0}, {1, 0.5}};
+    const tf_table t = make_table(tf, 2.0, 101);
+    BOOST_TEST(t.entries[100][3] == 1 - std::pow(0.5, 2.0), boost::test_tools::tolerance(1e-6));
+    BOOST_TEST(t.entries[100][0] == t.entries[100][3]);  // premultiplied white
+    BOOST_TEST(!t.any_visible(0.0f, 0.49f));
+    BOOST_TEST(t.any_visible(0.0f, 0.505f));
+}
+
+BOOST_AUTO_TEST_SUITE_END()

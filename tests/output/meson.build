@@ -1,1 +1,5 @@
-# Tests of src/output/: none yet.
+test_output = executable('test_output',
+  files('main.cpp', 'test_frames.cpp'),
+  cpp_args : boost_test_args,
+  dependencies : [output_dep, boost_test_dep])
+test('output', test_output, suite : 'output', timeout : 120, env : test_env)

@@ -1,0 +1,89 @@
+// OpenEXR frames: half RGBA, premultiplied, with tvvr's attributes in the header.
+#include <ImfFloatAttribute.h>
+#include <ImfHeader.h>
+#include <ImfIntAttribute.h>
+#include <ImfRgbaFile.h>
+#include <ImfStringAttribute.h>
+
+#include <sstream>
+#include <vector>
+
+#include "common/error.hpp"
+#include "output/frame.hpp"
+#include "output/write_file.hpp"
+
+namespace tvvr::output {
+namespace {
+
+std::string camera_text(const render::camera_params& c) {
+    std::ostringstream s;
+    s << "azimuth=" << c.azimuth_deg << " elevation=" << c.elevation_deg << " distance=" << c.distance << " fov=" << c.fov_deg
+      << " ortho=" << (c.ortho ? 1 : 0) << " orbit=" << c.orbit_deg_per_frame << " image=" << c.width << "x" << c.height;
+    return s.str();
+}
+
+}  // namespace
+
+void write_exr(const std::filesystem::path& path, const render::image& frame, const frame_attributes& attrs) {
+    if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
+        throw error(path.string() + ": cannot write an empty or malformed frame");
+    write_via_temporary(path, [&](const std::filesystem::path& tmp) {
+        Imf::Header h(frame.width, frame.height);
+        h.compression() = Imf::ZIP_COMPRESSION;
+        h.insert("tvvr.timeStep", Imf::IntAttribute(attrs.time_step));
+        h.insert("tvvr.frameIndex", Imf::IntAttribute(attrs.frame_index));
+        h.insert("tvvr.sourceFile", Imf::StringAttribute(attrs.source_file));
+        h.insert("tvvr.camera", Imf::StringAttribute(camera_text(attrs.camera)));
+        h.insert("tvvr.azimuth", Imf::FloatAttribute(static_cast<float>(attrs.camera.azimuth_deg)));
+        h.insert("tvvr.elevation", Imf::FloatAttribute(static_cast<float>(attrs.camera.elevation_deg)));
+        h.insert("tvvr.distance", Imf::FloatAttribute(static_cast<float>(attrs.camera.distance)));
+        h.insert("tvvr.fov", Imf::FloatAttribute(static_cast<float>(attrs.camera.fov_deg)));
+        std::vector<Imf::Rgba> px(frame.pixels());
+        for (std::size_t i = 0; i < px.size(); ++i)
+            px[i] = Imf::Rgba(frame.rgba[4 * i], frame.rgba[4 * i + 1], frame.rgba[4 * i + 2], frame.rgba[4 * i + 3]);
+        try {
+            Imf::RgbaOutputFile out(tmp.c_str(), h, Imf::WRITE_RGBA);
+            out.setFrameBuffer(px.data(), 1, static_cast<std::size_t>(frame.width));
+            out.writePixels(frame.height);
+        } catch (const std::exception& e) {
+            throw error(path.string() + ": cannot write EXR: " + e.what());
+        }
+    });
+}
+
+exr_frame read_exr(const std::filesystem::path& path) {
+    try {
+        Imf::RgbaInputFile in(path.c_str());
+        if (!in.isComplete()) throw error(path.string() + ": EXR is incomplete (missing scan lines)");
+        const auto dw = in.dataWindow();
+        const int w = dw.max.x - dw.min.x + 1, h = dw.max.y - dw.min.y + 1;
+        std::vector<Imf::Rgba> px(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+        in.setFrameBuffer(px.data() - dw.min.x - static_cast<std::ptrdiff_t>(dw.min.y) * w, 1, static_cast<std::size_t>(w));
+        in.readPixels(dw.min.y, dw.max.y);
+        exr_frame f;
+        f.image = render::image(w, h);
+        for (std::size_t i = 0; i < px.size(); ++i) {
+            f.image.rgba[4 * i] = px[i].r;
+            f.image.rgba[4 * i + 1] = px[i].g;
+            f.image.rgba[4 * i + 2] = px[i].b;
+            f.image.rgba[4 * i + 3] = px[i].a;
+        }
+        const auto& hd = in.header();
+        if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.timeStep")) f.attributes.time_step = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.frameIndex")) f.attributes.frame_index = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.sourceFile")) f.attributes.source_file = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.azimuth")) f.attributes.camera.azimuth_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.elevation")) f.attributes.camera.elevation_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.distance")) f.attributes.camera.distance = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.fov")) f.attributes.camera.fov_deg = a->value();
+        f.attributes.camera.width = w;
+        f.attributes.camera.height = h;
+        return f;
+    } catch (const tvvr::error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw error(path.string() + ": cannot read EXR: " + e.what());
+    }
+}
+
+}  // namespace tvvr::output

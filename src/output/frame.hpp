@@ -1,0 +1,55 @@
+// Frame files: names, attributes, and the writers and readers of EXR and PNG frames.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <string>
+
+#include "render/camera.hpp"
+#include "render/image.hpp"
+
+namespace tvvr::output {
+
+enum class format { exr, png };
+
+// What a frame's EXR header records besides its pixels.
+struct frame_attributes {
+    int time_step = 0;        // index of the volume in the series
+    std::string source_file;  // the volume it was rendered from
+    render::camera_params camera{};
+    int frame_index = 0;      // the orbit's frame (usually time_step)
+};
+
+// "frame_0000.exr", "frame_0001.png": zero-padded to 4 digits (more when the index needs them),
+// ready for ffmpeg -i frame_%04d.png.
+std::string frame_name(int index, format f);
+
+// OpenEXR, half RGBA, premultiplied (the EXR convention), zip compression, with the attributes
+// tvvr.timeStep, tvvr.frameIndex, tvvr.sourceFile and tvvr.camera (a "key=value ..." string),
+// plus tvvr.azimuth / elevation / distance / fov (floats). Written to ".NAME.tmp" in the same
+// directory, then renamed: the file appears only complete. Throws tvvr::error naming the path.
+void write_exr(const std::filesystem::path& path, const render::image& frame, const frame_attributes& attrs);
+
+// PNG, 8-bit RGB: the frame composited over `background` (linear values, no gamma curve, as the
+// transfer function's colours are meant to be seen). Same temporary-then-rename rule.
+void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background);
+
+struct exr_frame {
+    render::image image;  // premultiplied RGBA floats from the halves
+    frame_attributes attributes;
+};
+// Reads a frame written by write_exr. Throws tvvr::error naming the path for an unreadable file.
+exr_frame read_exr(const std::filesystem::path& path);
+
+// Reads a PNG as 8-bit RGB (3 bytes a pixel, row-major) with its size; throws tvvr::error.
+struct png_pixels {
+    int width = 0, height = 0;
+    std::vector<unsigned char> rgb;
+};
+png_pixels read_png(const std::filesystem::path& path);
+
+// Whether `path` is a complete, readable frame (by its extension, .exr or .png): --resume keeps
+// such frames and re-renders the rest. Never throws for a bad file.
+bool is_valid_frame(const std::filesystem::path& path);
+
+}  // namespace tvvr::output

@@ -1,0 +1,83 @@
+// PNG frames for quick looks (libpng's simplified API: no setjmp), names, and the validity check.
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "common/error.hpp"
+#include "output/frame.hpp"
+#include "output/write_file.hpp"
+
+namespace tvvr::output {
+
+std::string frame_name(int index, format f) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "frame_%04d.%s", index, f == format::exr ? "exr" : "png");
+    return buf;
+}
+
+void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background) {
+    if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
+        throw error(path.string() + ": cannot write an empty or malformed frame");
+    std::vector<unsigned char> rgb(frame.pixels() * 3);
+    for (std::size_t i = 0; i < frame.pixels(); ++i) {
+        const float* p = &frame.rgba[4 * i];
+        for (int c = 0; c < 3; ++c) {
+            const float v = p[c] + (1.0f - p[3]) * background[static_cast<std::size_t>(c)];
+            rgb[3 * i + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+        }
+    }
+    write_via_temporary(path, [&](const std::filesystem::path& tmp) {
+        png_image img;
+        std::memset(&img, 0, sizeof img);
+        img.version = PNG_IMAGE_VERSION;
+        img.width = static_cast<png_uint_32>(frame.width);
+        img.height = static_cast<png_uint_32>(frame.height);
+        img.format = PNG_FORMAT_RGB;
+        if (!png_image_write_to_file(&img, tmp.c_str(), 0, rgb.data(), 0, nullptr)) {
+            const std::string msg = img.message;
+            png_image_free(&img);
+            throw error(path.string() + ": cannot write PNG: " + msg);
+        }
+    });
+}
+
+png_pixels read_png(const std::filesystem::path& path) {
+    png_image img;
+    std::memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    if (!png_image_begin_read_from_file(&img, path.c_str())) throw error(path.string() + ": cannot read PNG: " + img.message);
+    img.format = PNG_FORMAT_RGB;
+    png_pixels out;
+    out.width = static_cast<int>(img.width);
+    out.height = static_cast<int>(img.height);
+    out.rgb.resize(PNG_IMAGE_SIZE(img));
+    if (!png_image_finish_read(&img, nullptr, out.rgb.data(), 0, nullptr)) {
+        const std::string msg = img.message;
+        png_image_free(&img);
+        throw error(path.string() + ": cannot read PNG: " + msg);
+    }
+    return out;
+}
+
+bool is_valid_frame(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) return false;
+    try {
+        if (path.extension() == ".exr") {
+            (void)read_exr(path);  // reads every pixel: a truncated file fails here
+            return true;
+        }
+        if (path.extension() == ".png") {
+            (void)read_png(path);
+            return true;
+        }
+    } catch (const std::exception&) {
+        return false;
+    }
+    return false;
+}
+
+}  // namespace tvvr::output

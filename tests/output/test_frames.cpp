@@ -1,0 +1,114 @@
+// Frame files: EXR round trip with attributes, PNG over a background, names, atomic appearance.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <fstream>
+#include <unistd.h>
+
+#include "common/error.hpp"
+#include "output/frame.hpp"
+
+using namespace tvvr;
+using namespace tvvr::output;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct temp_dir {
+    fs::path path = fs::temp_directory_path() / ("tvvr-output-" + std::to_string(::getpid()));
+    temp_dir() { fs::create_directories(path); }
+    ~temp_dir() { fs::remove_all(path); }
+};
+
+// A frame with a smooth ramp of valid premultiplied colours and fully clear corners.
+render::image test_frame(int w, int h) {
+    render::image im(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float* p = &im.rgba[4 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x))];
+            const float a = static_cast<float>(x) / static_cast<float>(w - 1);
+            p[3] = a;
+            p[0] = a * static_cast<float>(y) / static_cast<float>(h - 1);
+            p[1] = a * 0.5f;
+            p[2] = a * 0.123456f;
+        }
+    return im;
+}
+
+std::size_t files_in(const fs::path& d) {
+    std::size_t n = 0;
+    for ([[maybe_unused]] const auto& e : fs::directory_iterator(d)) ++n;
+    return n;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(frames)
+
+BOOST_AUTO_TEST_CASE(an_exr_read_back_equals_the_frame_within_half_precision_and_keeps_its_attributes) {
+    const temp_dir dir;
+    const auto frame = test_frame(37, 23);
+    frame_attributes attrs;
+    attrs.time_step = 12;
+    attrs.frame_index = 12;
+    attrs.source_file = "data/step_0012.nhdr";
+    attrs.camera.azimuth_deg = 40;
+    attrs.camera.distance = 1.5;
+    const fs::path p = dir.path / frame_name(12, format::exr);
+    write_exr(p, frame, attrs);
+    BOOST_TEST(files_in(dir.path) == 1u);  // no temporary left behind
+    const auto back = read_exr(p);
+    BOOST_REQUIRE_EQUAL(back.image.width, 37);
+    BOOST_REQUIRE_EQUAL(back.image.height, 23);
+    for (std::size_t i = 0; i < frame.rgba.size(); ++i)
+        // half: 11 significant bits, so relative 2^-11, plus the smallest normal near 0
+        BOOST_TEST(std::abs(back.image.rgba[i] - frame.rgba[i]) <= std::abs(frame.rgba[i]) * 0.00049f + 6.2e-5f);
+    BOOST_TEST(back.attributes.time_step == 12);
+    BOOST_TEST(back.attributes.source_file == "data/step_0012.nhdr");
+    BOOST_TEST(back.attributes.camera.azimuth_deg == 40.0);
+    BOOST_TEST(back.attributes.camera.distance == 1.5);
+    BOOST_TEST(is_valid_frame(p));
+}
+
+BOOST_AUTO_TEST_CASE(a_png_is_the_frame_over_the_background_in_8_bits) {
+    const temp_dir dir;
+    render::image im(2, 1);
+    // Pixel 0: clear, shows the background. Pixel 1: half-transparent red (premultiplied 0.5, 0, 0, 0.5).
+    im.rgba = {0, 0, 0, 0, 0.5f, 0, 0, 0.5f};
+    const fs::path p = dir.path / frame_name(3, format::png);
+    write_png(p, im, {0.2f, 0.4f, 1.0f});
+    const auto px = read_png(p);
+    BOOST_REQUIRE_EQUAL(px.width, 2);
+    const std::vector<unsigned char> expect{51, 102, 255, 153, 51, 128};  // round(255 * (c + (1 - a) * bg))
+    BOOST_TEST(px.rgb == expect, boost::test_tools::per_element());
+    BOOST_TEST(is_valid_frame(p));
+}
+
+BOOST_AUTO_TEST_CASE(frame_names_are_zero_padded_for_ffmpeg) {
+    BOOST_TEST(frame_name(0, format::exr) == "frame_0000.exr");
+    BOOST_TEST(frame_name(42, format::png) == "frame_0042.png");
+    BOOST_TEST(frame_name(12345, format::png) == "frame_12345.png");
+}
+
+BOOST_AUTO_TEST_CASE(a_truncated_or_missing_frame_is_not_valid_and_reading_it_names_the_file) {
+    const temp_dir dir;
+    const fs::path p = dir.path / "frame_0000.exr";
+    write_exr(p, test_frame(64, 64), {});
+    const auto size = fs::file_size(p);
+    fs::resize_file(p, size / 2);
+    BOOST_TEST(!is_valid_frame(p));
+    BOOST_CHECK_EXCEPTION(read_exr(p), tvvr::error, [&](const tvvr::error& e) { return std::string(e.what()).find(p.string()) != std::string::npos; });
+    const fs::path q = dir.path / "frame_0001.png";
+    write_png(q, test_frame(16, 16), {0, 0, 0});
+    fs::resize_file(q, fs::file_size(q) / 2);
+    BOOST_TEST(!is_valid_frame(q));
+    BOOST_TEST(!is_valid_frame(dir.path / "frame_0002.exr"));
+}
+
+BOOST_AUTO_TEST_CASE(writing_into_a_missing_directory_is_a_clear_error) {
+    BOOST_CHECK_EXCEPTION(write_png("/nonexistent-dir/frame_0000.png", test_frame(4, 4), {0, 0, 0}), tvvr::error,
+                          [](const tvvr::error& e) { return std::string(e.what()).find("/nonexistent-dir/frame_0000.png") != std::string::npos; });
+    BOOST_CHECK_THROW(write_exr("/nonexistent-dir/frame_0000.exr", test_frame(4, 4), {}), tvvr::error);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,5 +1,6 @@
 // tvvr-bench render: one frame of an analytic 128^3 field by node count (the paper's Table 1).
 #include <cstdio>
+#include <ctime>
 #include <memory>
 #include <string>
 
@@ -26,9 +27,16 @@ struct render_bench_options {
     std::string png;
 };
 
+// CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
+double cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 const char* strategy_name(composite::strategy s) { return s == composite::strategy::binary_swap ? "binary-swap" : "direct-send"; }
 
-// Every brick is initialized and ray-cast in turn on this one core: per-node times are what a
+// Times are thread CPU times. Every brick is initialized and ray-cast in turn on this one core: per-node times are what a
 // node of a group would spend, their maximum is the frame's critical path, their sum the work.
 void run(const render_bench_options& o) {
     const dims3 d{o.size, o.size, o.size};
@@ -41,9 +49,9 @@ void run(const render_bench_options& o) {
 
     csv_writer csv(o.csv,
                    "volume,image,nodes,strategy,shaded,step,ert,repeats,"
-                   "init_ms_median,init_ms_spread,init_max_node_ms,"
-                   "raycast_ms_median,raycast_ms_spread,raycast_max_node_ms,"
-                   "composite_ms_median,composite_ms_spread,composite_bytes_sent,"
+                   "init_cpu_ms_median,init_cpu_ms_spread,init_max_node_cpu_ms,"
+                   "raycast_cpu_ms_median,raycast_cpu_ms_spread,raycast_max_node_cpu_ms,"
+                   "composite_cpu_ms_median,composite_cpu_ms_spread,composite_bytes_sent,"
                    "samples,ray_steps,samples_per_s_per_core");
     std::printf("%5s %-12s %10s %10s %10s %10s %12s %14s\n", "nodes", "strategy", "init_ms", "init_max", "cast_ms",
                 "cast_max", "comp_ms", "bytes_sent");
@@ -57,17 +65,19 @@ void run(const render_bench_options& o) {
 
         std::vector<double> init_total, cast_total, init_max, cast_max;
         std::vector<render::image> partials(static_cast<std::size_t>(n));
+        std::vector<render::brick> bricks(static_cast<std::size_t>(n));  // kept across repeats, as a node keeps its brick
         render::render_stats st;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {  // the first run warms caches and pages, not counted
             double it = 0, ct = 0, im = 0, cm = 0;
             render::render_stats s;
             for (int i = 0; i < n; ++i) {
-                const double t0 = now_s();
-                const auto b = render::init_brick(raw[static_cast<std::size_t>(i)], scalar_type::f32, dec.data_box(i),
-                                                  dec.cores[static_cast<std::size_t>(i)], d, {0, 1});
-                const double t1 = now_s();
+                auto& b = bricks[static_cast<std::size_t>(i)];
+                const double t0 = cpu_s();
+                render::init_brick(b, raw[static_cast<std::size_t>(i)], scalar_type::f32, dec.data_box(i),
+                                   dec.cores[static_cast<std::size_t>(i)], d, {0, 1});
+                const double t1 = cpu_s();
                 const auto bs = render::render_brick(b, cam, tf, ro, partials[static_cast<std::size_t>(i)]);
-                const double t2 = now_s();
+                const double t2 = cpu_s();
                 it += t1 - t0;
                 ct += t2 - t1;
                 im = std::max(im, t1 - t0);
@@ -90,8 +100,10 @@ void run(const render_bench_options& o) {
             render::image frame;
             const auto sched = composite::make_schedule(kind, order, static_cast<std::int64_t>(o.image) * o.image);
             for (int rep = 0; rep < o.repeats + 1; ++rep) {
+                const double t0 = cpu_s();
                 frame = composite::run_in_memory(sched, partials, &rec);
-                if (rep > 0) comp.push_back(n == 1 ? 0.0 : rec.seconds * 1e3);
+                const double t1 = cpu_s();
+                if (rep > 0) comp.push_back(n == 1 ? 0.0 : (t1 - t0) * 1e3);  // includes copying the partials in
             }
             const stats ks = summarize(comp);
             const double sps = static_cast<double>(st.samples) / (cs.median / 1e3);

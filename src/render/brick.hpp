@@ -4,7 +4,9 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "volume/box.hpp"
@@ -16,6 +18,27 @@ namespace tvvr::render {
 // interpolates gradients: 8 bytes per voxel instead of 12 or 16.
 using half4 = _Float16 __attribute__((vector_size(8)));
 
+// An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
+// and zero-filling 12 bytes a voxel first costs as much as computing the gradients.
+template <class T>
+struct uninitialized_allocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+        using other = uninitialized_allocator<U>;
+    };
+    uninitialized_allocator() = default;
+    template <class U>
+    uninitialized_allocator(const uninitialized_allocator<U>&) {}
+    template <class U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... A>
+    void construct(U* p, A&&... a) {
+        ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
+    }
+};
+
 // Everything is indexed over data_box, x fastest; positions in the public accessors are global
 // voxel indices (the same numbers in every brick of a decomposition).
 struct brick {
@@ -23,11 +46,11 @@ struct brick {
     box3 core;            // the sample positions this brick owns (decompose.hpp's rule)
     dims3 volume_dims;
     std::array<std::int64_t, 3> size{};  // extents of data_box
-    std::vector<float> values;           // normalized to [0, 1] over the series' value range
+    std::vector<float, uninitialized_allocator<float>> values;           // normalized to [0, 1] over the series' value range
     // Central differences of `values` per voxel in normalized value per voxel length (gx, gy, gz, 0);
     // exact at every voxel a sample of this brick can touch (lo..hi per axis), one-sided only at
     // the faces of the volume, where the whole-volume render does the same.
-    std::vector<half4> gradients;
+    std::vector<half4, uninitialized_allocator<half4>> gradients;
 
     // Empty-space skipping: macro cells of 2^cell_shift sample cells per axis. cell_range holds the
     // min and max value over the voxels a sample in the cell interpolates, widened by one voxel.
@@ -52,5 +75,10 @@ struct brick {
 // Throws tvvr::error when sizes disagree or the boxes do not nest.
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                  value_range range);
+
+// The same into `out`, reusing its buffers: a node that keeps one brick from step to step
+// saves the page faults of fresh memory (a third of the init time for 128^3 on this machine).
+void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                value_range range);
 
 }  // namespace tvvr::render

@@ -11,7 +11,7 @@ namespace tvvr::render {
 namespace {
 
 template <class T>
-void normalize(std::span<const std::byte> raw, std::vector<float>& out, value_range range) {
+void normalize(std::span<const std::byte> raw, std::span<float> out, value_range range) {
     const double span = range.hi - range.lo;
     const float scale = span > 0 ? static_cast<float>(1.0 / span) : 0.0f;
     const float offset = static_cast<float>(range.lo);
@@ -52,6 +52,13 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                  value_range range) {
+    brick b;
+    init_brick(b, raw, type, data_box, core, volume_dims, range);
+    return b;
+}
+
+void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                value_range range) {
     if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
         throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
                     " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
@@ -61,7 +68,6 @@ brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box
         throw error("brick " + box_text(data_box) + ": got " + std::to_string(raw.size()) + " bytes of " +
                     std::string(scalar_name(type)) + ", need " + (bytes ? std::to_string(*bytes) : "too many"));
 
-    brick b;
     b.data_box = data_box;
     b.core = core;
     b.volume_dims = volume_dims;
@@ -132,7 +138,6 @@ brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box
                     }
                 b.cell_range[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] = {lo, hi};
             }
-    return b;
 }
 
 }  // namespace tvvr::render

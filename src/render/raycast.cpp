@@ -127,7 +127,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     // Owned region; the outer faces of the volume extend to infinity, so a sample that rounds a
     // hair outside the volume still has exactly one owner.
     float own_lo[3], own_hi[3];
-    vec3 box_lo, box_hi;
+    vec3 box_lo, box_hi;  // the owned region within the volume, as a closed box for slab tests
     for (int a = 0; a < 3; ++a) {
         own_lo[a] = b.core.lo[a] == 0 ? -std::numeric_limits<float>::infinity() : static_cast<float>(b.core.lo[a]);
         own_hi[a] = b.core.hi[a] == D[a] ? std::numeric_limits<float>::infinity() : static_cast<float>(b.core.hi[a]);
@@ -156,7 +156,30 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     const float ert = static_cast<float>(opt.ert);
     const double step = opt.step_voxels;
 
+    // Clip to the bounding box of the visible macro cells (widened by a voxel): every owned sample
+    // outside it is exactly transparent, so rays and ray ends outside it are never marched.
+    {
+        std::int64_t vlo[3] = {b.cells[0], b.cells[1], b.cells[2]}, vhi[3] = {-1, -1, -1};
+        for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
+            for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
+                for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
+                    if (!visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))]) continue;
+                    const std::int64_t c[3] = {cx, cy, cz};
+                    for (int a = 0; a < 3; ++a) {
+                        vlo[a] = std::min(vlo[a], c[a]);
+                        vhi[a] = std::max(vhi[a], c[a]);
+                    }
+                }
+        if (vhi[0] < 0) return stats;  // nothing this brick owns can be seen
+        for (int a = 0; a < 3; ++a) {
+            box_lo[a] = std::max(box_lo[a], static_cast<double>(b.data_box.lo[a] + (vlo[a] << brick::cell_shift) - 1));
+            box_hi[a] = std::min(box_hi[a], static_cast<double>(b.data_box.lo[a] + ((vhi[a] + 1) << brick::cell_shift) + 1));
+            if (box_lo[a] > box_hi[a]) return stats;
+        }
+    }
+
     const rect r = screen_rect(cam, box_lo, box_hi);
+    std::uint64_t rays = 0, samples = 0, skipped = 0;  // locals, so the loop keeps them in registers
     for (int py = r.y0; py < r.y1; ++py) {
         for (int px = r.x0; px < r.x1; ++px) {
             const ray ry = cam.ray_through(px, py);
@@ -171,18 +194,26 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                       {float(ry.dir[0]), float(ry.dir[1]), float(ry.dir[2])},
                       float(t0),
                       float(step)};
-            // The owned samples form one run of k (positions are monotone in k); find its ends
-            // from the slab estimate and settle them with the exact test.
+            // The owned samples form one run of k (positions are monotone in k). The slab estimate,
+            // widened by one step, covers every owned sample inside the clipped box whatever the
+            // rounding; the exact test then trims samples another brick owns.
             std::int64_t ka = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((mine.enter - t0) / step)) - 1, 0, last);
             std::int64_t kb = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((mine.exit - t0) / step)) + 1, 0, last);
             float p[3];
-            while (ka > 0 && (s.at(ka - 1, p), owned(p))) --ka;
             while (ka <= kb && (s.at(ka, p), !owned(p))) ++ka;
-            while (kb < last && (s.at(kb + 1, p), owned(p))) ++kb;
             while (kb >= ka && (s.at(kb, p), !owned(p))) --kb;
             if (ka > kb) continue;
-            ++stats.rays;
+            ++rays;
 
+            // Per-ray constants of the macro-cell jump: multiplications instead of divisions,
+            // and an axis the ray runs parallel to never limits the jump.
+            float inv_d[3], never[3], face_off[3];
+            for (int a = 0; a < 3; ++a) {
+                inv_d[a] = s.d[a] != 0.0f ? 1.0f / s.d[a] : 0.0f;
+                never[a] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
+                face_off[a] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? static_cast<float>(cw) : 0.0f) - s.o[a];
+            }
+            const float inv_dt = 1.0f / s.dt;
             f4 acc{0, 0, 0, 0};
             for (std::int64_t k = ka; k <= kb; ++k) {
                 s.at(k, p);
@@ -201,19 +232,17 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     // in it is exactly transparent, so skipping changes no bit of the result.
                     float t_exit = std::numeric_limits<float>::infinity();
                     for (int a = 0; a < 3; ++a) {
-                        if (s.d[a] == 0.0f) continue;
-                        const std::int64_t base = b.data_box.lo[a] + ((i[a] >> brick::cell_shift) << brick::cell_shift);
-                        const float face = static_cast<float>(s.d[a] > 0 ? base + cw : base);
-                        t_exit = std::min(t_exit, (face - s.o[a]) / s.d[a]);
+                        const float face = static_cast<float>((i[a] >> brick::cell_shift) << brick::cell_shift) + face_off[a];
+                        t_exit = std::min(t_exit, face * inv_d[a] + never[a]);
                     }
-                    const auto k_exit = static_cast<std::int64_t>(std::floor((t_exit - s.t0) / s.dt));
+                    const auto k_exit = static_cast<std::int64_t>(std::floor((t_exit - s.t0) * inv_dt));
                     if (k_exit > k) {
-                        stats.skipped += static_cast<std::uint64_t>(std::min(k_exit, kb) - k);
+                        skipped += static_cast<std::uint64_t>(std::min(k_exit, kb) - k);
                         k = k_exit;  // the loop's ++k moves past it; k_exit itself is in the cell
                     }
                     continue;
                 }
-                ++stats.samples;
+                ++samples;
                 const std::int64_t base = i[0] + sx * i[1] + sxy * i[2];
                 const float* v = values + base;
                 const float v00 = v[0] + f[0] * (v[ox] - v[0]);
@@ -269,6 +298,9 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
             o[3] = acc[3];
         }
     }
+    stats.rays = rays;
+    stats.samples = samples;
+    stats.skipped = skipped;
     return stats;
 }
 

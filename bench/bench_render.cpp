@@ -116,7 +116,7 @@ void run(const render_bench_options& o) {
             csv.row(row);
             std::printf("%5d %-12s %10.2f %10.2f %10.2f %10.2f %12.3f %14llu\n", n, strategy_name(kind), is.median, imx.median,
                         cs.median, cmx.median, ks.median, static_cast<unsigned long long>(rec.bytes_sent));
-            if (n == 1 && !o.png.empty()) output::write_png(o.png, frame, {0.0f, 0.0f, 0.0f});
+            if (n == 1 && !o.png.empty()) output::write_png(o.png, frame, {0.06f, 0.06f, 0.08f});
         }
     }
 }

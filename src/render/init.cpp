@@ -120,23 +120,45 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     // [c*8, c*8+9); one more voxel each side absorbs rounding at cell faces.
     constexpr std::int64_t w = std::int64_t{1} << brick::cell_shift;
     for (int a = 0; a < 3; ++a) b.cells[a] = (b.size[a] + w - 1) / w;
-    b.cell_range.assign(static_cast<std::size_t>(b.cells[0] * b.cells[1] * b.cells[2]), {1.0f, 0.0f});
-    for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
-        for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
-            for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
-                float lo = 1.0f, hi = 0.0f;
-                const std::int64_t x0 = std::max<std::int64_t>(cx * w - 1, 0), x1 = std::min(cx * w + w + 2, sx);
-                const std::int64_t y0 = std::max<std::int64_t>(cy * w - 1, 0), y1 = std::min(cy * w + w + 2, sy);
-                const std::int64_t z0 = std::max<std::int64_t>(cz * w - 1, 0), z1 = std::min(cz * w + w + 2, sz);
-                for (std::int64_t z = z0; z < z1; ++z)
-                    for (std::int64_t y = y0; y < y1; ++y) {
-                        const float* r = v + sx * (y + sy * z);
-                        for (std::int64_t x = x0; x < x1; ++x) {
-                            lo = std::min(lo, r[x]);
-                            hi = std::max(hi, r[x]);
-                        }
-                    }
-                b.cell_range[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] = {lo, hi};
+    // Separable: windows along x over every row, then along y, then along z, so each voxel is
+    // read about 1.4 times instead of (11/8)^3 = 2.6 times.
+    const std::int64_t cx_n = b.cells[0], cy_n = b.cells[1], cz_n = b.cells[2];
+    auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
+    auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
+    std::vector<std::array<float, 2>> along_x(static_cast<std::size_t>(cx_n * sy * sz));
+    for (std::int64_t row = 0; row < sy * sz; ++row) {
+        const float* r = v + sx * row;
+        for (std::int64_t cx = 0; cx < cx_n; ++cx) {
+            float lo = 1.0f, hi = 0.0f;
+            for (std::int64_t x = lo_of(cx), x1 = hi_of(cx, sx); x < x1; ++x) {
+                lo = std::min(lo, r[x]);
+                hi = std::max(hi, r[x]);
+            }
+            along_x[static_cast<std::size_t>(cx + cx_n * row)] = {lo, hi};
+        }
+    }
+    std::vector<std::array<float, 2>> along_y(static_cast<std::size_t>(cx_n * cy_n * sz), {1.0f, 0.0f});
+    for (std::int64_t z = 0; z < sz; ++z)
+        for (std::int64_t cy = 0; cy < cy_n; ++cy) {
+            auto* out = &along_y[static_cast<std::size_t>(cx_n * (cy + cy_n * z))];
+            for (std::int64_t y = lo_of(cy), y1 = hi_of(cy, sy); y < y1; ++y) {
+                const auto* in = &along_x[static_cast<std::size_t>(cx_n * (y + sy * z))];
+                for (std::int64_t cx = 0; cx < cx_n; ++cx) {
+                    out[cx][0] = std::min(out[cx][0], in[cx][0]);
+                    out[cx][1] = std::max(out[cx][1], in[cx][1]);
+                }
+            }
+        }
+    b.cell_range.assign(static_cast<std::size_t>(cx_n * cy_n * cz_n), {1.0f, 0.0f});
+    for (std::int64_t cz = 0; cz < cz_n; ++cz)
+        for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z)
+            for (std::int64_t cy = 0; cy < cy_n; ++cy) {
+                auto* out = &b.cell_range[static_cast<std::size_t>(cx_n * (cy + cy_n * cz))];
+                const auto* in = &along_y[static_cast<std::size_t>(cx_n * (cy + cy_n * z))];
+                for (std::int64_t cx = 0; cx < cx_n; ++cx) {
+                    out[cx][0] = std::min(out[cx][0], in[cx][0]);
+                    out[cx][1] = std::max(out[cx][1], in[cx][1]);
+                }
             }
 }
 

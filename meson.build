@@ -40,11 +40,11 @@ else
 endif
 uring_dep = dependency('liburing', version : '>=2.0', fallback : ['liburing', 'uring_dep'])
 cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
-exr_dep = dependency('OpenEXR', version : '>=3.0')
+exr_dep = dependency('OpenEXR', version : '>=3.0', include_type : 'system')
 zlib_dep = dependency('zlib')
-png_dep = dependency('libpng')
+png_dep = dependency('libpng', include_type : 'system')
 json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
-boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'))
+boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'), include_type : 'system')
 
 inc = include_directories('src')
 

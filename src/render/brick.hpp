@@ -1,6 +1,12 @@
 // A brick after the init stage: normalized values, gradients and macro cells, ready to ray-cast.
 #pragma once
 
+#if defined(__F16C__)
+#include <immintrin.h>
+#endif
+#include <cmath>
+#include <cstring>
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -14,9 +20,76 @@
 
 namespace tvvr::render {
 
-// Four half floats, loaded and converted in one instruction (F16C) when the ray caster
-// interpolates gradients: 8 bytes per voxel instead of 12 or 16.
-using half4 = _Float16 __attribute__((vector_size(8)));
+// Four half floats (IEEE binary16, kept as their bits), converted in one instruction (F16C)
+// when the ray caster interpolates gradients: 8 bytes per voxel instead of 12 or 16. Bits, not
+// _Float16: clang 14, which tvvr builds with, has no _Float16 on x86.
+using half4 = std::uint16_t __attribute__((vector_size(8)));
+using float4v = float __attribute__((vector_size(16)));
+
+#if defined(__F16C__)
+inline half4 to_half4(float a, float b, float c, float d) {
+    const __m128i h = _mm_cvtps_ph(_mm_set_ps(d, c, b, a), _MM_FROUND_TO_NEAREST_INT);
+    half4 r;
+    std::memcpy(&r, &h, sizeof r);
+    return r;
+}
+inline float4v from_half4(half4 h) {
+    __m128i v = _mm_setzero_si128();
+    std::memcpy(&v, &h, sizeof h);
+    const __m128 f = _mm_cvtph_ps(v);
+    float4v r;
+    std::memcpy(&r, &f, sizeof r);
+    return r;
+}
+#else
+// Without F16C (-Dnative=false on an old CPU): the same conversions in scalar code.
+inline std::uint16_t float_to_half_bits(float f) {
+    std::uint32_t x;
+    std::memcpy(&x, &f, 4);
+    const std::uint32_t sign = (x >> 16) & 0x8000u;
+    const int exp = static_cast<int>((x >> 23) & 0xff) - 127 + 15;
+    std::uint32_t mant = x & 0x7fffffu;
+    if (((x >> 23) & 0xff) == 0xff) return static_cast<std::uint16_t>(sign | 0x7c00u | (mant ? 0x200u : 0u));
+    if (exp >= 31) return static_cast<std::uint16_t>(sign | 0x7c00u);
+    if (exp <= 0) {
+        if (exp < -10) return static_cast<std::uint16_t>(sign);
+        mant |= 0x800000u;
+        const int shift = 14 - exp;
+        std::uint32_t h = mant >> shift;
+        if ((mant >> (shift - 1)) & 1u) h += 1;  // round half up (close enough for gradients)
+        return static_cast<std::uint16_t>(sign | h);
+    }
+    std::uint32_t h = sign | (static_cast<std::uint32_t>(exp) << 10) | (mant >> 13);
+    if (mant & 0x1000u) h += 1;
+    return static_cast<std::uint16_t>(h);
+}
+inline float half_bits_to_float(std::uint16_t h) {
+    const std::uint32_t sign = static_cast<std::uint32_t>(h & 0x8000u) << 16;
+    const std::uint32_t exp = (h >> 10) & 0x1fu, mant = h & 0x3ffu;
+    std::uint32_t x;
+    if (exp == 0) {
+        if (mant == 0) {
+            x = sign;
+        } else {
+            float f = std::ldexp(static_cast<float>(mant), -24);
+            return sign ? -f : f;
+        }
+    } else if (exp == 31) {
+        x = sign | 0x7f800000u | (mant << 13);
+    } else {
+        x = sign | ((exp - 15 + 127) << 23) | (mant << 13);
+    }
+    float f;
+    std::memcpy(&f, &x, 4);
+    return f;
+}
+inline half4 to_half4(float a, float b, float c, float d) {
+    return half4{float_to_half_bits(a), float_to_half_bits(b), float_to_half_bits(c), float_to_half_bits(d)};
+}
+inline float4v from_half4(half4 h) {
+    return float4v{half_bits_to_float(h[0]), half_bits_to_float(h[1]), half_bits_to_float(h[2]), half_bits_to_float(h[3])};
+}
+#endif
 
 // An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
 // and zero-filling 12 bytes a voxel first costs as much as computing the gradients.
@@ -63,8 +136,8 @@ struct brick {
     }
     float value(std::int64_t x, std::int64_t y, std::int64_t z) const { return values[index(x, y, z)]; }
     std::array<float, 3> gradient(std::int64_t x, std::int64_t y, std::int64_t z) const {
-        const half4 g = gradients[index(x, y, z)];
-        return {static_cast<float>(g[0]), static_cast<float>(g[1]), static_cast<float>(g[2])};
+        const float4v g = from_half4(gradients[index(x, y, z)]);
+        return {g[0], g[1], g[2]};
     }
 };
 

@@ -103,15 +103,11 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
             half4* g = b.gradients.data() + row;
             // The interior of the row vectorizes: no clamping in x there.
             for (std::int64_t x = 1; x < sx - 1; ++x) {
-                g[x] = half4{static_cast<_Float16>((r[x + 1] - r[x - 1]) * 0.5f),
-                             static_cast<_Float16>((ryp[x] - rym[x]) * yn.inv),
-                             static_cast<_Float16>((rzp[x] - rzm[x]) * zn.inv), static_cast<_Float16>(0.0f)};
+                g[x] = to_half4((r[x + 1] - r[x - 1]) * 0.5f, (ryp[x] - rym[x]) * yn.inv, (rzp[x] - rzm[x]) * zn.inv, 0.0f);
             }
             for (std::int64_t x : {std::int64_t{0}, sx - 1}) {
                 const auto& xn = x == 0 ? xa : xb;
-                g[x] = half4{static_cast<_Float16>((r[xn.plus] - r[xn.minus]) * xn.inv),
-                             static_cast<_Float16>((ryp[x] - rym[x]) * yn.inv),
-                             static_cast<_Float16>((rzp[x] - rzm[x]) * zn.inv), static_cast<_Float16>(0.0f)};
+                g[x] = to_half4((r[xn.plus] - r[xn.minus]) * xn.inv, (ryp[x] - rym[x]) * yn.inv, (rzp[x] - rzm[x]) * zn.inv, 0.0f);
             }
         }
     }

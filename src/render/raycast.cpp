@@ -262,7 +262,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
 
                 if (opt.shaded) {
                     const half4* g = grads + base;
-                    auto cv = [](half4 h) { return __builtin_convertvector(h, f4); };
+                    auto cv = [](half4 h) { return from_half4(h); };
                     const f4 g00 = cv(g[0]) + f[0] * (cv(g[ox]) - cv(g[0]));
                     const f4 g10 = cv(g[oy]) + f[0] * (cv(g[oy + ox]) - cv(g[oy]));
                     const f4 g01 = cv(g[oz]) + f[0] * (cv(g[oz + ox]) - cv(g[oz]));

@@ -7,6 +7,7 @@
 #include <asio/detached.hpp>
 
 #include "common/error.hpp"
+#include "runtime/mailbox.hpp"
 
 namespace tvvr::io {
 
@@ -114,6 +115,11 @@ read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_
     asio::co_spawn(io.context(), reader(st_), asio::detached);
 }
 
+void read_ahead::cancel() {
+    st_->stop = true;
+    st_->changed.notify_all();
+}
+
 read_ahead::~read_ahead() {
     st_->stop = true;
     st_->changed.notify_all();
@@ -126,7 +132,10 @@ asio::awaitable<step_data> read_ahead::next() {
         throw error("read-ahead: all " + std::to_string(st->steps.size()) + " steps have been returned");
     st->requested = std::max(st->requested, i + 1);
     st->changed.notify_all();
-    while (!st->ready.count(i)) co_await st->changed.wait();
+    while (!st->ready.count(i)) {
+        if (st->stop) throw runtime::stopped{};
+        co_await st->changed.wait();
+    }
     step_data d = std::move(st->ready.at(i));
     st->ready.erase(i);
     ++st->next_consume;

@@ -62,6 +62,9 @@ public:
     asio::awaitable<step_data> next();
     // Returns a buffer from a step_data to the pool.
     void give_back(aligned_buffer buffer);
+    // Stops reading: the read in flight (if any) completes, no other starts, and next() throws
+    // runtime::stopped instead of waiting. For a run that is winding down.
+    void cancel();
     // Completes once the reader has nothing to do: every step it may read now is read.
     asio::awaitable<void> idle();
 

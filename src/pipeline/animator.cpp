@@ -136,7 +136,7 @@ result animate(const series& s, const options& o) {
     m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals); },
           [&](int node) -> asio::awaitable<void> { co_await node_main(m, plan, boxes, node); });
 
-    res.backend = totals.backend;
+    res.backend = io.backend();
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();
     res.max_steps_in_flight = totals.max_in_flight;

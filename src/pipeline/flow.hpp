@@ -104,11 +104,8 @@ struct host_totals {
     std::vector<metrics::frame_record> frames;
     std::vector<metrics::node_record> nodes;
     double distribution_busy = 0;
-    double io_busy = 0;
     int max_in_flight = 0;
     std::uint64_t composite_bytes = 0;
-    io::backend_kind backend = io::backend_kind::automatic;
-    bool stopped = false;
 };
 
 // The host's reads, one step_spec per frame, in order.

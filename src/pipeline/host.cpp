@@ -93,6 +93,7 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
 
         metrics::frame_record rec = a.rec;
         rec.assembled = plan.now();
+        if (plan.opt.on_image) plan.opt.on_image(plan.steps[static_cast<std::size_t>(msg.step)], a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
         if (plan.opt.write_frames) {
             render::image img = std::move(a.image);
@@ -222,7 +223,6 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
     if (failure) ra.cancel();
     co_await ra.idle();  // no read may be in flight when the I/O manager goes
     writer.join();
-    out.io_busy = 0;
 }
 
 }  // namespace tvvr::pipeline

@@ -133,6 +133,9 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     host_msg report;
     report.distributed = plan.since_start(received);
 
+    if (frame == plan.opt.inject_failure_at && st.rank == 0)
+        throw std::runtime_error("injected failure at step " + std::to_string(plan.steps[static_cast<std::size_t>(frame)]));
+
     // init
     auto t = clock::now();
     std::unique_ptr<render::brick> b;

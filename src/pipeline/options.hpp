@@ -11,6 +11,7 @@
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "render/camera.hpp"
+#include "render/image.hpp"
 #include "render/raycast.hpp"
 #include "runtime/pinning.hpp"
 #include "volume/scalar.hpp"
@@ -58,6 +59,12 @@ struct options {
 
     // Called on the host thread after each frame appears: frames done, frames in all.
     std::function<void(int, int)> on_frame;
+    // Called on the host thread with each assembled frame (series step, premultiplied RGBA)
+    // before it is written: tests compare frames in float, before any file format rounds them.
+    std::function<void(int, const render::image&)> on_image;
+    // Fault injection for tests: the node of rank 0 of the step's group throws when it starts
+    // this frame (index into the run's steps); -1 never.
+    int inject_failure_at = -1;
     // SIGINT and SIGTERM stop the run: no new step is read, frames in flight are dropped, the
     // frames that appeared are kept and reported. A second signal ends the process at once.
     bool catch_signals = false;

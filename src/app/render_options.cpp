@@ -9,6 +9,8 @@
 
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
+#include "model/choose.hpp"
+#include "pipeline/auto_partition.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
 
@@ -114,13 +116,16 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     pipeline::options o;
     o.processors = a.processors > 0 ? a.processors : cores();
     if (a.processors < 0) throw tvvr::error("-P " + std::to_string(a.processors) + ": the number of processors must be at least 1");
-    if (a.partitions == "auto") throw tvvr::error("-L auto: not built yet (issue 6)");
-    try {
-        std::size_t used = 0;
-        o.partitions = std::stoi(a.partitions, &used);
-        if (used != a.partitions.size()) throw std::invalid_argument("");
-    } catch (const std::exception&) {
-        throw tvvr::error("-L " + a.partitions + ": expected an integer dividing P, or auto");
+    const bool auto_l = a.partitions == "auto";
+    const model::criterion criterion = model::parse_criterion(a.criterion);
+    if (!auto_l) {
+        try {
+            std::size_t used = 0;
+            o.partitions = std::stoi(a.partitions, &used);
+            if (used != a.partitions.size()) throw std::invalid_argument("");
+        } catch (const std::exception&) {
+            throw tvvr::error("-L " + a.partitions + ": expected an integer dividing P, or auto");
+        }
     }
     o.readahead = a.readahead;
     o.io.backend = pick<io::backend_kind>(a.io, "--io", {{"auto", io::backend_kind::automatic}, {"uring", io::backend_kind::uring}, {"pread", io::backend_kind::pread}});
@@ -152,6 +157,15 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.catch_signals = true;
 
     const series s = open_series(a.inputs, raw);
+    double calibration_s = 0;
+    if (auto_l) {
+        const pipeline::partition_choice choice = pipeline::choose_partitions(s, o, criterion);
+        o.partitions = choice.L;
+        calibration_s = choice.calibration_s;
+        if (!a.quiet)
+            std::printf("tvvr: -L auto: %s (calibrated on %d steps per group size in %.2f s)\n", choice.why.c_str(),
+                        choice.calibration_steps, choice.calibration_s);
+    }
     progress prog;
     prog.on = !a.quiet && isatty(STDERR_FILENO);
     prog.P = o.processors;
@@ -180,6 +194,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                                      {"bandwidth_mbps", metrics::csv::format(o.io.bandwidth_mbps)},
                                      {"direct", o.io.direct ? "1" : "0"},
                                      {"pinned", r.pinned ? "1" : "0"},
+                                     {"partitions", auto_l ? "auto" : "fixed"},
+                                     {"calibration_s", metrics::csv::format(calibration_s)},
                                      {"dataset", dataset_label},
                                      {"cores", std::to_string(cores())}},
                                     d);
@@ -196,6 +212,9 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                         r.pinned ? " pinned" : "");
             std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
                         d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
+            if (auto_l)
+                std::printf("  with the calibration: overall %.3f s (calibration %.3f s)\n", d.overall_s + calibration_s,
+                            calibration_s);
             std::printf("  per step: t_io %.4f s, t_or %.4f s; node utilisation %.0f%%, host I/O %.0f%%\n", d.t_io_mean_s,
                         d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
         }

@@ -149,7 +149,9 @@ result animate(const series& s, const options& o) {
     std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
     res.log.nodes = std::move(totals.nodes);
     std::sort(res.log.nodes.begin(), res.log.nodes.end(), [](const auto& a, const auto& b) { return a.node < b.node; });
-    res.log.host_io_busy = io.busy_time().count() + totals.distribution_busy;
+    // The host's I/O is its reads; distribution (cutting bricks, copying slices) overlaps
+    // them in time, so adding the two would count some moments twice.
+    res.log.host_io_busy = io.busy_time().count();
     res.log.frames_written = o.write_frames;
     return res;
 }

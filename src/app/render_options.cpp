@@ -9,6 +9,7 @@
 
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
+#include "output/frame.hpp"
 #include "model/choose.hpp"
 #include "pipeline/auto_partition.hpp"
 #include "volume/raw.hpp"
@@ -84,6 +85,8 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--metrics", a.metrics, "write one CSV row per frame to FILE");
     sub->add_option("--summary", a.summary, "append one CSV row for the run to FILE");
     sub->add_flag("-q,--quiet", a.quiet, "no progress line and no summary");
+    sub->add_flag("--resume", a.resume, "keep frames that exist and read back valid; render the rest");
+    sub->add_option("--on-error", a.on_error, "a step that cannot be read: stop the run, or skip the step")->capture_default_str();
     sub->add_option("--azimuth", a.azimuth, "camera azimuth in degrees")->capture_default_str();
     sub->add_option("--elevation", a.elevation, "camera elevation in degrees")->capture_default_str();
     sub->add_option("--distance", a.distance, "camera distance in volume diagonals")->capture_default_str();
@@ -155,8 +158,27 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
     o.catch_signals = true;
+    o.skip_unreadable_steps = pick<bool>(a.on_error, "--on-error", {{"stop", false}, {"skip", true}});
 
     const series s = open_series(a.inputs, raw);
+    if (a.resume) {
+        if (a.no_output) throw tvvr::error("--resume needs frames: it cannot go with --no-output");
+        int kept = 0;
+        for (int i = 0; i < s.size(); ++i) {
+            auto valid = [&](output::format f) {
+                return output::is_valid_frame(std::filesystem::path(a.out) / output::frame_name(i, f));
+            };
+            const bool done = (o.format == pipeline::frame_format::png || valid(output::format::exr)) &&
+                              (o.format == pipeline::frame_format::exr || valid(output::format::png));
+            if (done) {
+                ++kept;
+            } else {
+                o.steps.push_back(i);
+            }
+        }
+        if (!a.quiet) std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", kept, s.size(), o.steps.size());
+        if (o.steps.empty()) return 0;
+    }
     double calibration_s = 0;
     if (auto_l) {
         const pipeline::partition_choice choice = pipeline::choose_partitions(s, o, criterion);
@@ -172,9 +194,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     prog.L = o.partitions;
     o.on_frame = [&prog](int done, int total) { prog(done, total); };
 
-    const pipeline::result r = pipeline::animate(s, o);
+    const pipeline::result r = pipeline::run_animation(s, o);
     if (!a.quiet && !r.placement_note.empty()) std::fprintf(stderr, "tvvr: %s\n", r.placement_note.c_str());
 
+    // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
     if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
     const bool complete = !r.log.frames.empty();
     metrics::derived d;
@@ -219,6 +242,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                         d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
         }
     }
+    for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());
+    if (r.error) std::rethrow_exception(r.error);  // main prints it as one line
     return r.signal ? 128 + r.signal : 0;
 }
 

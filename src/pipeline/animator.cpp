@@ -56,6 +56,12 @@ void mailboxes::close_all() {
 }
 
 result animate(const series& s, const options& o) {
+    result r = run_animation(s, o);
+    if (r.error) std::rethrow_exception(r.error);
+    return r;
+}
+
+result run_animation(const series& s, const options& o) {
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     run_plan plan;
     plan.input = &s;
@@ -133,8 +139,12 @@ result animate(const series& s, const options& o) {
 
     host_totals totals;
     plan.t0 = std::chrono::steady_clock::now();
-    m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals); },
-          [&](int node) -> asio::awaitable<void> { co_await node_main(m, plan, boxes, node); });
+    try {
+        m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals); },
+              [&](int node) -> asio::awaitable<void> { co_await node_main(m, plan, boxes, node); });
+    } catch (const runtime::run_error&) {
+        res.error = std::current_exception();  // every thread is joined: totals are safe to read
+    }
 
     res.backend = io.backend();
     res.placement_note = m.placement_note();
@@ -145,6 +155,7 @@ result animate(const series& s, const options& o) {
     res.steps_in_flight_bound = o.readahead + 1 + plan.part.groups() * (plan.window + 2);
     res.composite_bytes = totals.composite_bytes;
     res.signal = caught;
+    res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
     std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
     res.log.nodes = std::move(totals.nodes);

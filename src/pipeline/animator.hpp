@@ -22,6 +22,10 @@ struct result {
     int steps_in_flight_bound = 0;  // what K, L and the node window allow (docs/pipeline.md)
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
+    std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why
+    // Set when the run failed (runtime::run_error, naming the node): `log` then holds exactly the
+    // frames that appeared before it stopped.
+    std::exception_ptr error;
 };
 
 // Renders `s` with `o`. Blocks the calling thread until every frame has appeared (or the run
@@ -30,5 +34,10 @@ struct result {
 // store) and runtime::run_error, naming the node, when anything fails during the run; frames
 // already written stay intact.
 result animate(const series& s, const options& o);
+
+// The same, but a failure during the run is returned in result::error with the log of what
+// appeared before it, instead of being thrown (the CLI writes its CSVs, then reports it). Bad
+// options still throw before anything runs.
+result run_animation(const series& s, const options& o);
 
 }  // namespace tvvr::pipeline

@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <string>
 #include <memory>
 #include <vector>
 
@@ -43,12 +44,14 @@ struct data_msg {
     std::vector<std::byte> bytes;  // slices and bricks: cut by the host
     io::aligned_buffer buffer;     // direct: the read buffer itself
     int piece = -1;                // direct: which piece of the step buffer (given back to the host)
+    bool skipped = false;          // --on-error skip: the step could not be read; nothing follows
     std::span<const std::byte> voxels() const { return buffer ? buffer.span() : std::span<const std::byte>(bytes); }
 };
 
 // Node -> node within a group: a layer of the partial image (compositing) or a barrier token.
 struct peer_msg {
-    enum kind_t : std::uint8_t { piece, barrier } kind = piece;
+    // `done` is a node's note to its own router that its steps are over (sent last, to itself).
+    enum kind_t : std::uint8_t { piece, barrier, done } kind = piece;
     int step = -1;
     int round = 0;  // piece: compositing round; barrier: the stage it ends
     int from = -1;  // the sender's rank in the group
@@ -57,7 +60,8 @@ struct peer_msg {
 
 // Node -> host: a finished span of the frame, a read buffer to give back, or the node's totals.
 struct host_msg {
-    enum kind_t : std::uint8_t { frame_piece, buffer_back, node_done } kind = frame_piece;
+    // `skipped`: the host's note to its own collector that a step was skipped (--on-error skip).
+    enum kind_t : std::uint8_t { frame_piece, buffer_back, node_done, skipped } kind = frame_piece;
     int step = -1;
     int from = -1;  // node id
     composite::pixel_span span;
@@ -66,6 +70,7 @@ struct host_msg {
     io::aligned_buffer buffer;
     metrics::node_record totals;
     std::uint64_t composite_bytes = 0;  // node_done: bytes this node sent to its peers
+    std::string message;                // skipped: why
 };
 
 // Everything a run's coroutines read; built before the machine starts, never written after.
@@ -105,6 +110,7 @@ struct host_totals {
     std::vector<metrics::node_record> nodes;
     double distribution_busy = 0;
     int max_in_flight = 0;
+    std::vector<std::pair<int, std::string>> skipped;  // series step, the error
     std::uint64_t composite_bytes = 0;
 };
 

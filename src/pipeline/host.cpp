@@ -72,6 +72,13 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
             ra.give_back(std::move(msg.buffer));
             continue;
         }
+        if (msg.kind == host_msg::skipped) {
+            out.skipped.emplace_back(plan.steps[static_cast<std::size_t>(msg.step)], std::move(msg.message));
+            started.erase(msg.step);
+            --in_flight;
+            ++frames_done;
+            continue;
+        }
         if (msg.kind == host_msg::node_done) {
             out.nodes.push_back(msg.totals);
             out.composite_bytes += msg.composite_bytes;
@@ -111,8 +118,45 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
 
 // Cuts one step into its group's parts and sends them. Returns when the last node of the group
 // has its part admitted to its mailbox (the step's "distributed" moment).
+// The voxels of a whole step in native byte order, when the read buffer does not already hold
+// them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
+// naming the file when they are not what the header promised.
+std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const io::step_data& data) {
+    const series& in = *plan.input;
+    if (plan.opt.dist == distribution::direct) return {};
+    const int step = plan.steps[static_cast<std::size_t>(frame)];
+    const step_file& f = in.steps[static_cast<std::size_t>(step)];
+    std::vector<std::byte> decoded;
+    std::uint64_t size = data.pieces[0].size();
+    if (f.enc != encoding::raw || f.big_endian || in.bricked) {
+        const auto raw = data.pieces[0].span();
+        decoded = decode_step(in, step, std::vector<std::byte>(raw.begin(), raw.end()));
+        size = decoded.size();
+    }
+    if (size != in.voxel_bytes())
+        throw tvvr::error(f.source.string() + ": holds " + std::to_string(size) + " bytes of voxels, expected " +
+                          std::to_string(in.voxel_bytes()));
+    return decoded;
+}
+
+// Tells every node of the frame's group that the frame is skipped, and the collector too.
+asio::awaitable<void> skip_frame(const run_plan& plan, mailboxes& boxes, int frame, std::string why) {
+    const int group = plan.part.group_for_step(frame);
+    for (int r = 0; r < plan.part.group_size(); ++r) {
+        data_msg msg;
+        msg.step = frame;
+        msg.skipped = true;
+        co_await boxes.data[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(msg));
+    }
+    host_msg note;
+    note.kind = host_msg::skipped;
+    note.step = frame;
+    note.message = std::move(why);
+    co_await boxes.host->send(std::move(note));
+}
+
 asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::read_ahead& ra, int frame,
-                                 io::step_data data, host_totals& out) {
+                                 io::step_data data, std::vector<std::byte> decoded, host_totals& out) {
     const series& in = *plan.input;
     const int group = plan.part.group_for_step(frame);
     const int gs = plan.part.group_size();
@@ -137,19 +181,8 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
         co_return;
     }
 
-    // The voxels of the whole step, native byte order: the read buffer itself when the file
-    // holds raw little-endian voxels, else decoded (gunzip, byte swap, bricked store).
-    const int step = plan.steps[static_cast<std::size_t>(frame)];
-    const step_file& f = in.steps[static_cast<std::size_t>(step)];
-    std::vector<std::byte> decoded;
-    std::span<const std::byte> voxels = data.pieces[0].span();
-    if (f.enc != encoding::raw || f.big_endian || in.bricked) {
-        decoded = decode_step(in, step, std::vector<std::byte>(voxels.begin(), voxels.end()));
-        voxels = decoded;
-    }
-    if (voxels.size() != in.voxel_bytes())
-        throw tvvr::error(f.source.string() + ": holds " + std::to_string(voxels.size()) + " bytes of voxels, expected " +
-                          std::to_string(in.voxel_bytes()));
+    std::span<const std::byte> voxels = decoded.empty() ? std::span<const std::byte>(data.pieces[0].span())
+                                                        : std::span<const std::byte>(decoded);
 
     if (plan.opt.dist == distribution::bricks) {
         for (int r = 0; r < gs; ++r) {
@@ -203,7 +236,22 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
         const int n = static_cast<int>(plan.steps.size());
         for (int frame = 0; frame < n; ++frame) {
             if (m.stop_requested()) throw runtime::stopped{};
-            io::step_data data = co_await ra.next();
+            io::step_data data;
+            std::vector<std::byte> decoded;
+            std::string unreadable;
+            try {
+                data = co_await ra.next();
+                decoded = decode_if_needed(plan, frame, data);
+            } catch (const tvvr::error& e) {
+                if (!plan.opt.skip_unreadable_steps) throw;
+                unreadable = e.what();
+                for (auto& b : data.pieces) ra.give_back(std::move(b));
+            }
+            if (!unreadable.empty()) {
+                ++in_flight;
+                co_await skip_frame(plan, boxes, frame, std::move(unreadable));
+                continue;
+            }
             metrics::frame_record rec;
             rec.step = plan.steps[static_cast<std::size_t>(frame)];
             rec.group = plan.part.group_for_step(frame);
@@ -213,7 +261,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
             // In flight: this step, those read ahead of it, and those not yet appeared.
             ++in_flight;
             out.max_in_flight = std::max(out.max_in_flight, in_flight + (ra.steps_read() - (frame + 1)));
-            co_await distribute(plan, boxes, ra, frame, std::move(data), out);
+            co_await distribute(plan, boxes, ra, frame, std::move(data), std::move(decoded), out);
         }
     } catch (...) {
         failure = std::current_exception();

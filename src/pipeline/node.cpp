@@ -104,11 +104,14 @@ struct node_state {
 
 // Moves every message of the peer inbox into the slot of its step. Never waits on anything but
 // the inbox (the slots are sized for a step's messages), so it cannot hold a peer back.
-asio::awaitable<void> peer_router(node_state& st, int expected) {
+// Ends on the `done` note the node sends itself once all its step tasks have ended: no peer
+// message for this node can come after that, since each is awaited by one of those tasks.
+asio::awaitable<void> peer_router(node_state& st) {
     auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
     try {
-        for (int i = 0; i < expected; ++i) {
+        for (;;) {
             peer_msg msg = co_await inbox.receive();
+            if (msg.kind == peer_msg::done) break;
             const int step = msg.step;
             co_await st.slot_of(step).box->send(std::move(msg));
         }
@@ -233,15 +236,14 @@ void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const data_ms
 asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node) {
     const auto ex = co_await asio::this_coro::executor;
     node_state st(m, plan, boxes, node, ex);
-    // The router and the step tasks refer to st; the scope makes this coroutine wait for all of
+    // The router and the step tasks refer to st; the scopes make this coroutine wait for all of
     // them, however it ends, so st outlives them.
-    runtime::local_scope scope(ex);
+    runtime::local_scope router(ex), scope(ex);
     std::exception_ptr failure;
+    const bool peers = plan.part.group_size() > 1;
+    if (peers) router.spawn(m, node, peer_router(st));
     try {
         const std::vector<int> frames = plan.frames_of_group(st.group);
-        const int per_step = plan.peer_messages_per_step(st.rank);
-        if (per_step > 0 && !frames.empty())
-            scope.spawn(m, node, peer_router(st, per_step * static_cast<int>(frames.size())));
 
         auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
         const box3 box = plan.decomp.data_box(st.rank);
@@ -252,6 +254,10 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
             auto t = clock::now();
             if (first.step != frame)
                 throw std::logic_error("expected step " + std::to_string(frame) + ", got " + std::to_string(first.step));
+            if (first.skipped) {  // the host could not read it; the whole group skips it
+                st.window.release();
+                continue;
+            }
             data_msg mine;
             mine.step = frame;
             if (plan.opt.dist == distribution::slices) {
@@ -282,6 +288,16 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
         st.close_peers();
     }
     co_await scope.join();
+    if (peers && !failure) {
+        try {
+            peer_msg note;
+            note.kind = peer_msg::done;
+            co_await boxes.peer[static_cast<std::size_t>(node)]->send(std::move(note));
+        } catch (const runtime::stopped&) {
+            failure = std::current_exception();  // the router ends by the stop instead
+        }
+    }
+    co_await router.join();
     if (failure) co_return;
 
     host_msg done;

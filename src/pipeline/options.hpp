@@ -54,6 +54,10 @@ struct options {
     frame_format format = frame_format::exr;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
 
+    // --on-error skip: a step that cannot be read or decoded (vanished, truncated, corrupt) is
+    // skipped and reported in the result; otherwise it stops the run.
+    bool skip_unreadable_steps = false;
+
     // The series' steps to render, in order (empty: all). --resume passes the missing ones.
     std::vector<int> steps;
 

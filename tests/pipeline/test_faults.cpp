@@ -72,3 +72,68 @@ BOOST_AUTO_TEST_CASE(bad_run_options_are_errors_before_anything_runs) {
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(vanishing_steps)
+
+namespace {
+struct four_step_series {
+    temp_dir dir;
+    series s;
+    four_step_series() {
+        write_synth_series(dir.path / "in", {16, 16, 16}, scalar_type::f32, 6);
+        s = open_series({(dir.path / "in").string()});  // opened while every step was whole
+    }
+    void truncate_step(int i) { std::filesystem::resize_file(s.steps[static_cast<std::size_t>(i)].data, 200); }
+    void remove_step(int i) { std::filesystem::remove(s.steps[static_cast<std::size_t>(i)].data); }
+};
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_step_truncated_after_the_start_stops_the_run_naming_the_file, *utf::timeout(60)) {
+    four_step_series data;
+    data.truncate_step(3);
+    auto o = small_options(2, 2);
+    o.write_frames = true;
+    o.out_dir = data.dir.path / "out";
+    const pipeline::result r = pipeline::run_animation(data.s, o);
+    BOOST_REQUIRE(r.error);
+    try {
+        std::rethrow_exception(r.error);
+    } catch (const runtime::run_error& e) {
+        BOOST_TEST(std::string(e.what()).find(data.s.steps[3].data.filename().string()) != std::string::npos, e.what());
+    }
+    // The log holds exactly the frames whose files are there, and each of them is valid.
+    int files = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(o.out_dir)) {
+        BOOST_TEST(output::is_valid_frame(entry.path()), entry.path());
+        ++files;
+    }
+    BOOST_TEST(files == static_cast<int>(r.log.frames.size()));
+    for (const auto& f : r.log.frames)
+        BOOST_TEST(std::filesystem::exists(o.out_dir / output::frame_name(f.step, output::format::exr)));
+    BOOST_TEST(!std::filesystem::exists(o.out_dir / output::frame_name(3, output::format::exr)));
+}
+
+BOOST_AUTO_TEST_CASE(with_skip_a_truncated_and_a_vanished_step_are_skipped_and_the_rest_rendered, *utf::timeout(60)) {
+    four_step_series data;
+    data.truncate_step(1);
+    data.remove_step(4);
+    for (auto [p, l] : {std::pair{1, 1}, {2, 2}, {4, 2}}) {
+        auto o = small_options(p, l);
+        o.skip_unreadable_steps = true;
+        const captured c = run_capturing(data.s, o);
+        BOOST_TEST_CONTEXT("P=" << p << " L=" << l) {
+            BOOST_TEST(!c.result.error);
+            BOOST_REQUIRE(c.result.skipped.size() == 2u);
+            BOOST_TEST(c.result.skipped[0].first == 1);
+            BOOST_TEST(c.result.skipped[1].first == 4);
+            BOOST_TEST(c.result.skipped[1].second.find(data.s.steps[4].data.filename().string()) != std::string::npos);
+            BOOST_TEST(c.frames.size() == 4u);
+            for (int step : {0, 2, 3, 5}) {
+                BOOST_REQUIRE(c.frames.count(step));
+                BOOST_TEST(max_difference(c.frames.at(step), reference_frame(data.s, step, o)) <= 1e-5f);
+            }
+        }
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,0 +1,84 @@
+// Runs the real tvvr binary as a child process, with a deadline, for tests of what a user sees.
+#pragma once
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace tvvr::testing {
+
+inline std::filesystem::path tvvr_binary() {
+    const char* dir = std::getenv("TVVR_BUILD_DIR");
+    return std::filesystem::path(dir ? dir : "build") / "tvvr";
+}
+
+struct child_result {
+    int status = -1;       // exit status, or -1 when killed by a signal
+    int signal = 0;        // the signal that ended it, if any
+    bool timed_out = false;
+    std::string err;       // what it wrote on stderr
+};
+
+// Starts tvvr with `args`; `before_exec` runs in the child (limits); `while_running` runs in the
+// parent with the child's pid until it returns. The child is killed at `deadline`.
+inline child_result run_tvvr(const std::vector<std::string>& args, const std::filesystem::path& err_file,
+                             std::function<void()> before_exec = {}, std::function<void(pid_t)> while_running = {},
+                             std::chrono::seconds deadline = std::chrono::seconds(60)) {
+    const std::string bin = tvvr_binary().string();
+    pid_t pid = fork();
+    if (pid == 0) {
+        const int fd = open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        const int null = open("/dev/null", O_WRONLY);
+        dup2(null, 1);
+        if (before_exec) before_exec();
+        std::vector<char*> argv{const_cast<char*>(bin.c_str())};
+        for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+        argv.push_back(nullptr);
+        execv(bin.c_str(), argv.data());
+        _exit(127);
+    }
+    child_result r;
+    if (while_running) while_running(pid);
+    const auto end = std::chrono::steady_clock::now() + deadline;
+    int st = 0;
+    for (;;) {
+        const pid_t w = waitpid(pid, &st, WNOHANG);
+        if (w == pid) break;
+        if (std::chrono::steady_clock::now() > end) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &st, 0);
+            r.timed_out = true;
+            break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a child, not ordering threads
+    }
+    if (WIFEXITED(st)) r.status = WEXITSTATUS(st);
+    if (WIFSIGNALED(st)) r.signal = WTERMSIG(st);
+    std::ifstream in(err_file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    r.err = ss.str();
+    return r;
+}
+
+inline int count_lines(const std::filesystem::path& csv) {
+    std::ifstream in(csv);
+    int n = 0;
+    for (std::string line; std::getline(in, line);) n += !line.empty();
+    return n;
+}
+
+}  // namespace tvvr::testing

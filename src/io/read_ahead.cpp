@@ -2,6 +2,7 @@
 #include "io/read_ahead.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 #include <asio/co_spawn.hpp>
 #include <asio/detached.hpp>
@@ -98,7 +99,8 @@ asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
 
 }  // namespace
 
-read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts) {
+read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts,
+                       std::vector<aligned_buffer> pool) {
     if (opts.depth < 0) throw error("--readahead: must be at least 0, got " + std::to_string(opts.depth));
     if (opts.pool_steps <= 0) opts.pool_steps = opts.depth + 2;
     st_ = std::make_shared<state>(io, io.context().get_executor());
@@ -111,6 +113,23 @@ read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_
     st_->steps = std::move(steps);
     st_->opts = opts;
     st_->bound = largest * static_cast<std::uint64_t>(opts.pool_steps);
+    for (auto& b : pool) {
+        if (!b || st_->pooled + b.capacity() > st_->bound) continue;  // what does not fit is freed
+        st_->pooled += b.capacity();
+        st_->free.push_back(std::move(b));
+    }
+    if (opts.preallocate && !st_->steps.empty()) {
+        const auto& big = *std::max_element(st_->steps.begin(), st_->steps.end(),
+                                            [](const step_spec& a, const step_spec& b) { return a.bytes() < b.bytes(); });
+        for (int i = 0; i < opts.pool_steps; ++i)
+            for (const auto& p : big.pieces) {
+                if (st_->pooled + p.length > st_->bound) break;
+                aligned_buffer b(static_cast<std::size_t>(p.length));
+                std::memset(b.data(), 0xA5, b.capacity());  // not 0: the kernel may give zero-filled huge pages back (THP shrinker)
+                st_->pooled += b.capacity();
+                st_->free.push_back(std::move(b));
+            }
+    }
     asio::co_spawn(io.context(), reader(st_), asio::detached);
 }
 
@@ -151,6 +170,11 @@ void read_ahead::give_back(aligned_buffer buffer) {
 asio::awaitable<void> read_ahead::idle() {
     auto st = st_;
     while (st->reading || st->may_read(st->next_read)) co_await st->changed.wait();
+}
+
+std::vector<aligned_buffer> read_ahead::take_pool() {
+    st_->pooled = 0;
+    return std::move(st_->free);
 }
 
 int read_ahead::size() const { return static_cast<int>(st_->steps.size()); }

@@ -43,6 +43,9 @@ struct step_data {
 struct read_ahead_options {
     int depth = 0;       // K: steps read ahead of the one being consumed; 0 reads a step only when asked
     int pool_steps = 0;  // memory bound in steps of the largest size; 0 means depth + 2
+    // Allocate and touch the whole pool (buffers shaped like the largest step's pieces) at
+    // construction, so page faults happen at start-up rather than inside the timed reads.
+    bool preallocate = true;
 };
 
 // Host thread only (one io_context run by one thread), like the io_manager it uses, which must
@@ -52,7 +55,10 @@ struct read_ahead_options {
 // pool_steps times the largest step. A reader that would exceed it waits for give_back.
 class read_ahead {
 public:
-    read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts);
+    // `pool`: buffers to start the pool with (e.g. those of an earlier read_ahead, see
+    // take_pool); they count towards the bound, and preallocation only tops the pool up.
+    read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts,
+               std::vector<aligned_buffer> pool = {});
     ~read_ahead();
     read_ahead(const read_ahead&) = delete;
     read_ahead& operator=(const read_ahead&) = delete;
@@ -62,6 +68,8 @@ public:
     asio::awaitable<step_data> next();
     // Returns a buffer from a step_data to the pool.
     void give_back(aligned_buffer buffer);
+    // Hands over the buffers now in the pool (given back and not reused), for a later read_ahead.
+    std::vector<aligned_buffer> take_pool();
     // Completes once the reader has nothing to do: every step it may read now is read.
     asio::awaitable<void> idle();
 

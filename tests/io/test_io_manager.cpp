@@ -2,6 +2,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cerrno>
+#include <chrono>
 #include <random>
 #include <string>
 
@@ -167,6 +168,36 @@ BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_with_the_ring) {
     // still work with plain reads into the same buffers (checked by the tests above).
     if (!io.buffers_registered()) BOOST_TEST_MESSAGE("SKIP: the kernel refused io_uring_register_buffers");
     else BOOST_TEST(io.buffers_registered());
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(io_manager_limits)
+
+// The bucket's rate is tested exactly with a fake clock (test_token_bucket.cpp); this checks the
+// wiring on a real clock, with the only bound that holds on any machine: a limited read can
+// never beat the limit (a busy machine only makes it slower).
+BOOST_AUTO_TEST_CASE(a_bandwidth_limited_read_is_never_faster_than_the_limit) {
+    test::temp_dir dir;
+    const std::uint64_t size = 12 * 1000 * 1000;
+    test::write_pattern(dir / "f", size);
+    for (auto kind : {backend_kind::uring, backend_kind::pread}) {
+        asio::io_context ctx(1);
+        io_options o;
+        o.backend = kind;
+        o.bandwidth_mbps = 200;
+        o.chunk_bytes = 1 << 20;
+        io_manager io(ctx, o);
+        std::vector<std::byte> dst(size);
+        const auto t0 = std::chrono::steady_clock::now();
+        test::run_coroutine(ctx, [&]() -> asio::awaitable<void> { co_await io.read(dir / "f", 0, dst); });
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        // the bucket charges a chunk when it is submitted: the first (the burst) and the last
+        // chunk are not waited for, so 2 chunks' worth of bytes can pass without delay
+        const double floor = static_cast<double>(size - 2 * o.chunk_bytes) / 200e6;
+        BOOST_TEST(s >= floor, backend_name(kind) << ": " << s << " s, the limit allows no less than " << floor);
+        BOOST_TEST((dst[size - 1] == test::pattern_byte(size - 1)));
+    }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -7,14 +7,18 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
+#include <string_view>
 
 namespace asio { class io_context; }
 
 namespace tvvr::io {
 
 enum class backend_kind { automatic, uring, pread };
-const char* backend_name(backend_kind k);
+const char* backend_name(backend_kind k);  // "auto", "uring", "pread"
+// Parses the value of --io: "auto", "uring" or "pread"; nothing for anything else.
+std::optional<backend_kind> parse_backend_kind(std::string_view s);
 
 // One read of `len` bytes at `offset` of `fd` into `buf`. buf_index >= 0 names a buffer
 // registered with register_buffers (buf lies inside it).

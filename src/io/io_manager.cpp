@@ -27,6 +27,12 @@ const char* backend_name(backend_kind k) {
     return "?";
 }
 
+std::optional<backend_kind> parse_backend_kind(std::string_view s) {
+    for (auto k : {backend_kind::automatic, backend_kind::uring, backend_kind::pread})
+        if (s == backend_name(k)) return k;
+    return std::nullopt;
+}
+
 // A chunk is one piece's bytes [want_off, want_off + want_len) read into `dst`. Buffered, it is
 // read in place; direct, the aligned range around it is read into a bounce buffer and copied.
 struct io_manager::chunk {

@@ -157,6 +157,12 @@ BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_an
     if (real.backend() != backend_kind::uring) BOOST_TEST_MESSAGE("SKIP: io_uring unavailable here; automatic chose pread");
 }
 
+BOOST_AUTO_TEST_CASE(backend_names_parse_back_to_their_kinds) {
+    for (auto k : {backend_kind::automatic, backend_kind::uring, backend_kind::pread})
+        BOOST_TEST((parse_backend_kind(backend_name(k)) == k));
+    BOOST_TEST(!parse_backend_kind("aio").has_value());
+}
+
 BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_with_the_ring) {
     asio::io_context ctx(1);
     io_options o;

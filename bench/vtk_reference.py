@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""The reference job for tvvr's speed target: VTK's CPU ray caster on the same series.
+
+Renders every step of a NRRD series with vtkFixedPointVolumeRayCastMapper at 256x256,
+shading on, 1-voxel sample distance, offscreen, one new volume per frame (as a time series
+needs), and prints one CSV line: steps,seconds_total,seconds_per_step. Run it as a process
+and time the process too (`/usr/bin/time`): the target compares whole jobs, start-up included.
+
+    xvfb-run -a /usr/bin/python3 bench/vtk_reference.py demo-data
+
+Needs Debian's python3-vtk9, python3-numpy and xvfb (VTK 9.1 there renders through X, so
+offscreen rendering still needs a display). Not part of the build or the tests.
+"""
+import glob
+import os
+import sys
+import time
+
+import numpy as np
+import vtk
+from vtk.util import numpy_support
+
+
+def read_nrrd(path):
+    """An attached, raw, little-endian NRRD as tvvr synth writes it (Debian's vtkNrrdReader
+    is the MPI one and refuses to run without an MPI controller)."""
+    with open(path, "rb") as f:
+        data = f.read()
+    end = data.index(b"\n\n") + 2
+    fields = {}
+    for line in data[:end].decode().splitlines()[1:]:
+        if ":" in line and not line.startswith("#"):
+            k, v = line.split(":", 1)
+            fields[k.strip()] = v.strip()
+    if fields.get("encoding") != "raw":
+        sys.exit(f"{path}: only raw NRRD here")
+    dims = [int(x) for x in fields["sizes"].split()]
+    dtype = {"float": "<f4", "uint8": "u1", "uint16": "<u2", "unsigned char": "u1"}[fields["type"]]
+    arr = np.frombuffer(data, dtype=dtype, offset=end)
+    img = vtk.vtkImageData()
+    img.SetDimensions(*dims)
+    img.GetPointData().SetScalars(numpy_support.numpy_to_vtk(arr, deep=True))
+    return img
+
+
+def main():
+    d = sys.argv[1]
+    files = sorted(glob.glob(os.path.join(d, "*.nrrd")))
+    if not files:
+        sys.exit(f"{d}: no .nrrd files")
+    t0 = time.perf_counter()
+    ren = vtk.vtkRenderer()
+    win = vtk.vtkRenderWindow()
+    win.SetOffScreenRendering(1)
+    win.AddRenderer(ren)
+    win.SetSize(256, 256)
+    ctf = vtk.vtkColorTransferFunction()
+    otf = vtk.vtkPiecewiseFunction()
+    # tvvr's "vorticity" preset over [0, 1] (the synth series' range is about that).
+    for x, r, g, b in [(0.0, .05, .05, .25), (0.2, .1, .35, .75), (0.4, .2, .75, .85),
+                       (0.6, .95, .85, .3), (0.8, .95, .4, .1), (1.0, 1, .95, .9)]:
+        ctf.AddRGBPoint(x, r, g, b)
+    for x, a in [(0.0, 0), (0.12, 0), (0.3, .04), (0.6, .25), (1.0, .6)]:
+        otf.AddPoint(x, a)
+    prop = vtk.vtkVolumeProperty()
+    prop.SetColor(ctf)
+    prop.SetScalarOpacity(otf)
+    prop.SetInterpolationTypeToLinear()
+    prop.ShadeOn()
+    vol = vtk.vtkVolume()
+    vol.SetProperty(prop)
+    ren.AddVolume(vol)
+    for i, f in enumerate(files):
+        mapper = vtk.vtkFixedPointVolumeRayCastMapper()
+        mapper.SetInputData(read_nrrd(f))
+        mapper.SetSampleDistance(1.0)
+        mapper.SetAutoAdjustSampleDistances(0)
+        vol.SetMapper(mapper)
+        if i == 0:
+            ren.ResetCamera()
+            cam = ren.GetActiveCamera()
+            cam.Azimuth(35)
+            cam.Elevation(25)
+        win.Render()
+    t = time.perf_counter() - t0
+    print(f"{len(files)},{t:.4f},{t / len(files):.4f}")
+
+
+if __name__ == "__main__":
+    main()

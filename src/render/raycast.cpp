@@ -274,10 +274,14 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     float diffuse = ambient + diffuse_k, spec = 0.0f;
                     if (len2 > 1e-12f) {
                         const float ndl = std::abs(gw[0] * light[0] + gw[1] * light[1] + gw[2] * light[2]) / std::sqrt(len2);
-                        // Headlight: the half vector is the light, so the highlight is ndl^32.
-                        const float s2 = ndl * ndl, s4 = s2 * s2, s8 = s4 * s4, s16 = s8 * s8;
                         diffuse = ambient + diffuse_k * ndl;
-                        spec = specular_k * s16 * s16 * alpha;
+                        // Headlight: the half vector is the light, so the highlight is ndl^32. Below
+                        // ndl = 0.25 it is under 1e-19 and its powers would go subnormal, which costs
+                        // a hundred cycles an operation (measured: a third of the frame), so skip it.
+                        if (ndl > 0.25f) {
+                            const float s2 = ndl * ndl, s4 = s2 * s2, s8 = s4 * s4, s16 = s8 * s8;
+                            spec = specular_k * s16 * s16 * alpha;
+                        }
                     }
                     e = e * diffuse + f4{spec, spec, spec, 0.0f};
                     // Keep the sample a valid premultiplied colour (rgb <= alpha): the highlight

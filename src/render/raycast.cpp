@@ -215,6 +215,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
             }
             const float inv_dt = 1.0f / s.dt;
             f4 acc{0, 0, 0, 0};
+            std::int64_t run_end = ka - 1;  // samples up to here lie in a visible macro cell
             for (std::int64_t k = ka; k <= kb; ++k) {
                 s.at(k, p);
                 std::int64_t i[3];
@@ -225,22 +226,27 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     f[a] = q - static_cast<float>(i[a]);
                     i[a] -= b.data_box.lo[a];
                 }
-                const std::int64_t c = (i[0] >> brick::cell_shift) +
-                                       b.cells[0] * ((i[1] >> brick::cell_shift) + b.cells[1] * (i[2] >> brick::cell_shift));
-                if (!visible[static_cast<std::size_t>(c)]) {
-                    // Jump to the last sample before the ray leaves this macro cell; every sample
-                    // in it is exactly transparent, so skipping changes no bit of the result.
+                if (k > run_end) {
+                    // Entering a macro cell: find the last sample before the ray leaves it.
+                    const std::int64_t c = (i[0] >> brick::cell_shift) +
+                                           b.cells[0] * ((i[1] >> brick::cell_shift) + b.cells[1] * (i[2] >> brick::cell_shift));
                     float t_exit = std::numeric_limits<float>::infinity();
                     for (int a = 0; a < 3; ++a) {
                         const float face = static_cast<float>((i[a] >> brick::cell_shift) << brick::cell_shift) + face_off[a];
                         t_exit = std::min(t_exit, face * inv_d[a] + never[a]);
                     }
-                    const auto k_exit = static_cast<std::int64_t>(std::floor((t_exit - s.t0) * inv_dt));
-                    if (k_exit > k) {
-                        skipped += static_cast<std::uint64_t>(std::min(k_exit, kb) - k);
-                        k = k_exit;  // the loop's ++k moves past it; k_exit itself is in the cell
+                    const auto k_exit = std::max(k, static_cast<std::int64_t>(std::floor((t_exit - s.t0) * inv_dt)));
+                    if (!visible[static_cast<std::size_t>(c)]) {
+                        // Every sample in an invisible cell is exactly transparent (the cell's
+                        // value range is widened by a voxel against rounding), so jumping over
+                        // them changes no bit of the result.
+                        skipped += static_cast<std::uint64_t>(std::min(k_exit, kb) - k) + 1;
+                        k = k_exit;  // the loop's ++k moves past it
+                        continue;
                     }
-                    continue;
+                    // A visible cell: its samples need no further check. Sampling one that rounds
+                    // into the next cell is harmless; only skipping must be exact.
+                    run_end = k_exit;
                 }
                 ++samples;
                 const std::int64_t base = i[0] + sx * i[1] + sxy * i[2];

@@ -25,6 +25,7 @@ struct render_bench_options {
     double step = 1.0;
     double ert = 0.98;
     std::string png;
+    double distance = 2.0;
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -44,6 +45,7 @@ void run(const render_bench_options& o) {
     const auto tf = render::load_transfer_function("vorticity", {0, 1});
     render::camera_params cp;
     cp.width = cp.height = o.image;
+    cp.distance = o.distance;
     const auto cam = render::make_camera(cp, d, {1, 1, 1}, 0);
     const render::render_options ro{o.step, o.shaded, o.ert};
 
@@ -135,6 +137,7 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--step", opt->step, "sample step in voxels")->check(CLI::PositiveNumber);
     sub->add_option("--ert", opt->ert, "early ray termination threshold (1 disables)")->check(CLI::Range(0.0, 1.0));
     sub->add_option("--png", opt->png, "also write the single-node frame as PNG");
+    sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);
     sub->callback([opt, &status] {
         run(*opt);
         status = 0;

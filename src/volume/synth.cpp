@@ -25,11 +25,11 @@ struct ring {
 // The rings travel along their normals, grow and tilt as tau goes from 0 to 1.
 void rings_at(float tau, ring (&r)[3]) {
     const float t = tau * 2 * pi;
-    r[0] = {0.30f + 0.40f * tau, 0.50f, 0.50f, 1, 0, 0, 0.18f + 0.06f * std::sin(t), 0.035f, 1.0f};
+    r[0] = {0.30f + 0.40f * tau, 0.50f, 0.50f, 1, 0, 0, 0.18f + 0.06f * std::sin(t), 0.06f, 1.0f};
     const float a = 0.6f * std::sin(0.5f * t);
-    r[1] = {0.50f, 0.70f - 0.35f * tau, 0.35f, std::sin(a), -std::cos(a), 0, 0.14f + 0.05f * tau, 0.03f, 0.9f};
+    r[1] = {0.50f, 0.70f - 0.35f * tau, 0.35f, std::sin(a), -std::cos(a), 0, 0.14f + 0.05f * tau, 0.055f, 0.9f};
     const float b = 0.4f + 0.8f * tau;
-    r[2] = {0.45f, 0.40f, 0.75f - 0.30f * tau, 0, std::sin(b), std::cos(b), 0.10f + 0.04f * std::cos(t), 0.028f, 0.8f};
+    r[2] = {0.45f, 0.40f, 0.75f - 0.30f * tau, 0, std::sin(b), std::cos(b), 0.10f + 0.04f * std::cos(t), 0.05f, 0.8f};
 }
 
 float ring_value(const ring& r, float u, float v, float w) {
@@ -46,7 +46,7 @@ float ring_value(const ring& r, float u, float v, float w) {
 float tube_value(float u, float v, float w, float tau) {
     const float ang = 2 * pi * (1.0f + 1.5f * tau) * w + 2 * pi * tau;
     const float cx = 0.5f + 0.22f * std::cos(ang), cy = 0.5f + 0.22f * std::sin(ang);
-    const float core = 0.025f + 0.015f * std::sin(pi * w);
+    const float core = 0.04f + 0.02f * std::sin(pi * w);
     const float d2 = ((u - cx) * (u - cx) + (v - cy) * (v - cy)) / (core * core);
     return d2 > 30 ? 0.0f : 0.7f * std::exp(-d2);
 }

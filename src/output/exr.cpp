@@ -10,6 +10,10 @@
 
 #include "common/error.hpp"
 #include "output/frame.hpp"
+
+#include <ImfIO.h>
+
+#include <cstring>
 #include "output/write_file.hpp"
 
 namespace tvvr::output {
@@ -21,6 +25,25 @@ std::string camera_text(const render::camera_params& c) {
       << " ortho=" << (c.ortho ? 1 : 0) << " orbit=" << c.orbit_deg_per_frame << " image=" << c.width << "x" << c.height;
     return s.str();
 }
+
+// An Imf::OStream into a growing buffer.
+class memory_ostream final : public Imf::OStream {
+public:
+    explicit memory_ostream(const char* name) : Imf::OStream(name) {}
+    void write(const char c[], int n) override {
+        const auto end = pos_ + static_cast<std::uint64_t>(n);
+        if (end > buf_.size()) buf_.resize(end);
+        std::memcpy(buf_.data() + pos_, c, static_cast<std::size_t>(n));
+        pos_ = end;
+    }
+    std::uint64_t tellp() override { return pos_; }
+    void seekp(std::uint64_t pos) override { pos_ = pos; }
+    const std::vector<char>& bytes() const { return buf_; }
+
+private:
+    std::vector<char> buf_;
+    std::uint64_t pos_ = 0;
+};
 
 }  // namespace
 
@@ -41,13 +64,18 @@ void write_exr(const std::filesystem::path& path, const render::image& frame, co
         std::vector<Imf::Rgba> px(frame.pixels());
         for (std::size_t i = 0; i < px.size(); ++i)
             px[i] = Imf::Rgba(frame.rgba[4 * i], frame.rgba[4 * i + 1], frame.rgba[4 * i + 2], frame.rgba[4 * i + 3]);
+        // Encoded in memory first: RgbaOutputFile writes its line-offset table in its destructor,
+        // which swallows errors, so writing to the file directly can leave a truncated frame that
+        // looks complete when the disk fills. The bytes then go out with checked writes.
+        memory_ostream mem(tmp.c_str());
         try {
-            Imf::RgbaOutputFile out(tmp.c_str(), h, Imf::WRITE_RGBA);
+            Imf::RgbaOutputFile out(mem, h, Imf::WRITE_RGBA);
             out.setFrameBuffer(px.data(), 1, static_cast<std::size_t>(frame.width));
             out.writePixels(frame.height);
         } catch (const std::exception& e) {
             throw error(path.string() + ": cannot write EXR: " + e.what());
         }
+        write_bytes_checked(tmp, std::as_bytes(std::span(mem.bytes())), path);
     });
 }
 

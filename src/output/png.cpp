@@ -36,11 +36,21 @@ void write_png(const std::filesystem::path& path, const render::image& frame, st
         img.width = static_cast<png_uint_32>(frame.width);
         img.height = static_cast<png_uint_32>(frame.height);
         img.format = PNG_FORMAT_RGB;
-        if (!png_image_write_to_file(&img, tmp.c_str(), 0, rgb.data(), 0, nullptr)) {
+        // Encoded in memory, then written with checked writes (see write_bytes_checked).
+        png_alloc_size_t size = 0;
+        if (!png_image_write_to_memory(&img, nullptr, &size, 0, rgb.data(), 0, nullptr)) {
             const std::string msg = img.message;
             png_image_free(&img);
             throw error(path.string() + ": cannot write PNG: " + msg);
         }
+        std::vector<std::byte> bytes(size);
+        if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, rgb.data(), 0, nullptr)) {
+            const std::string msg = img.message;
+            png_image_free(&img);
+            throw error(path.string() + ": cannot write PNG: " + msg);
+        }
+        bytes.resize(size);
+        write_bytes_checked(tmp, bytes, path);
     });
 }
 

@@ -62,3 +62,6 @@ tvvr_bench = executable('tvvr-bench', bench_sources,
 if get_option('tests')
   subdir('tests')
 endif
+if get_option('fuzz')
+  subdir('fuzz')
+endif

@@ -4,6 +4,7 @@
 #   ./run.sh test [--sanitize address,undefined|thread] [meson test args]
 #   ./run.sh build                      just build
 #   ./run.sh bench [tvvr-bench args]    run the benchmark harness
+#   ./run.sh fuzz [SECONDS]             run each libFuzzer target for SECONDS (default 60)
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -11,12 +12,15 @@ cd "$(dirname "$0")"
 PACKAGES=(meson ninja-build clang g++ pkg-config python3
           libasio-dev liburing-dev libcli11-dev libopenexr-dev libboost-test-dev
           libpng-dev zlib1g-dev nlohmann-json3-dev gnuplot-nox)
+# Only for the sanitizer builds and the fuzzers: clang's runtimes (ASan, UBSan, TSan, libFuzzer).
+SANITIZER_PACKAGES=(libclang-rt-14-dev)
 
 say() { printf 'run.sh: %s\n' "$*" >&2; }
 
+# install_missing [EXTRA PACKAGES]: installs whatever of PACKAGES and EXTRA is missing.
 install_missing() {
     local missing=()
-    for p in "${PACKAGES[@]}"; do
+    for p in "${PACKAGES[@]}" "$@"; do
         dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
     done
     ((${#missing[@]} == 0)) && return 0
@@ -97,14 +101,20 @@ case $cmd in
         exec build/tvvr demo "$@"
         ;;
     test)
-        install_missing
         dir=build
         opts=()
         if [[ ${1:-} == --sanitize ]]; then
             san=${2:?--sanitize needs address,undefined or thread}
             shift 2
+            install_missing "${SANITIZER_PACKAGES[@]}"
             dir=build-${san//,/-}
             opts=(-Db_sanitize="$san" -Db_lundef=false)
+            # Every report fails the test that caused it (UBSan would only print and go on).
+            export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:halt_on_error=1:print_summary=1}
+            export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1:print_summary=1}
+            export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp}
+        else
+            install_missing
         fi
         configure "$dir" "${opts[@]}"
         build "$dir"
@@ -119,8 +129,30 @@ case $cmd in
         build build
         exec build/tvvr-bench "$@"
         ;;
+    fuzz)
+        install_missing "${SANITIZER_PACKAGES[@]}"
+        secs=${1:-60}
+        [[ $secs =~ ^[0-9]+$ ]] || { say "fuzz: SECONDS must be a whole number, got '$secs'"; exit 2; }
+        configure build-fuzz -Dfuzz=true -Dtests=false
+        # Only the fuzz targets: the rest of build-fuzz is never needed.
+        log=$(mktemp)
+        if ! ninja -C build-fuzz fuzz/fuzz_nrrd fuzz/fuzz_tf >"$log" 2>&1; then
+            cat "$log" >&2; rm -f "$log"; say "build failed"; exit 1
+        fi
+        rm -f "$log"
+        rc=0
+        for t in nrrd tf; do
+            # New inputs go to the first folder (build-fuzz/corpus/T); the seeds stay as committed.
+            mkdir -p "build-fuzz/corpus/$t" "build-fuzz/artifacts"
+            say "fuzz_$t for $secs s"
+            "build-fuzz/fuzz/fuzz_$t" -max_total_time="$secs" -max_len=8192 -print_final_stats=1 \
+                -artifact_prefix="build-fuzz/artifacts/$t-" "build-fuzz/corpus/$t" "fuzz/corpus/$t" || rc=$?
+        done
+        ((rc == 0)) || say "a fuzz target failed: the input is in build-fuzz/artifacts/"
+        exit $rc
+        ;;
     *)
-        sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'
+        sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
         [[ $cmd == help || $cmd == -h || $cmd == --help ]] || exit 2
         ;;
 esac

@@ -1,7 +1,11 @@
 // NRRD headers: every malformed header fails with its own message; data round-trip exactly.
 #include <boost/test/unit_test.hpp>
 
+#include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -168,6 +172,29 @@ BOOST_AUTO_TEST_CASE(raw_names_follow_the_open_scivis_convention) {
     o.type = scalar_type::u16;
     BOOST_TEST((read_step(open_series({(dir / "b.raw").string()}, o), 0) == v));
     BOOST_CHECK_THROW(open_series({(dir / "b.raw").string()}), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(every_fuzz_seed_parses_to_a_consistent_header_or_a_named_error) {
+    // fuzz/corpus/nrrd/: the seeds of fuzz/fuzz_nrrd.cpp, and any input it ever crashed on.
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    int parsed = 0, refused = 0;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(src) / "fuzz/corpus/nrrd")) {
+        std::ifstream in(e.path(), std::ios::binary);
+        const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        try {
+            const nrrd_header h = parse_nrrd_header(text, "seed");
+            BOOST_TEST((h.dims.x >= 1 && h.dims.y >= 1 && h.dims.z >= 1), e.path());
+            BOOST_TEST(h.voxel_bytes() <= max_step_bytes, e.path());
+            BOOST_TEST(h.header_bytes <= text.size(), e.path());
+            ++parsed;
+        } catch (const tvvr::error& err) {
+            BOOST_TEST(std::string(err.what()).rfind("seed", 0) == 0u, err.what());
+            ++refused;
+        }
+    }
+    BOOST_TEST(parsed >= 4);
+    BOOST_TEST(refused >= 4);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -75,7 +75,8 @@ transfer_function from_paraview(const std::string& path, value_range range) {
     nlohmann::json doc;
     try {
         doc = nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // Not only parse_error: a number too large for a double (1e999) is an out_of_range.
         throw error(path + ": not valid JSON: " + e.what());
     }
     if (doc.is_array()) {

@@ -2,6 +2,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <unistd.h>
@@ -94,5 +95,19 @@ BOOST_AUTO_TEST_CASE(the_table_corrects_opacity_for_the_step_and_knows_where_it_
     BOOST_TEST(!t.any_visible(0.0f, 0.49f));
     BOOST_TEST(t.any_visible(0.0f, 0.505f));
 }
+
+// Inputs the fuzzer (fuzz/fuzz_tf.cpp) found; each is also in fuzz/corpus/tf/.
+BOOST_AUTO_TEST_CASE(a_number_too_large_for_a_double_is_invalid_json_not_an_internal_error) {
+    // crash-number-overflow.json: nlohmann throws out_of_range, not parse_error, for 1e999.
+    const temp_file f(R"({"RGBPoints":[0,0,0,0,1e999,1,1,1]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(f.path.string(), {0, 1}), tvvr::error,
+                          [&](const tvvr::error& e) { return names(e, f.path.string()) && names(e, "not valid JSON"); });
+}
+
+
+
+
+
+
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -87,15 +87,30 @@ transfer_function from_paraview(const std::string& path, value_range range) {
         throw error(path + ": not a ParaView colour map: no \"RGBPoints\"");
     const double span = range.hi - range.lo;
     if (!(span > 0)) throw error(path + ": the value range is empty, cannot place the colour map");
-    auto norm = [&](double x) { return (x - range.lo) / span; };
+    auto norm = [&](double x) {
+        const double n = (x - range.lo) / span;
+        if (!std::isfinite(n))
+            throw error(path + ": x value " + std::to_string(x) + " is too far outside the value range [" +
+                        std::to_string(range.lo) + ", " + std::to_string(range.hi) + "] to place");
+        return n;
+    };
+    // Colours and opacities outside [0, 1] would make table entries that are not premultiplied
+    // colours (rgb > alpha) or not colours at all; ParaView's own maps stay inside.
+    auto unit = [&](double v, const char* key, const char* what) {
+        if (!(v >= 0.0 && v <= 1.0))
+            throw error(path + ": \"" + key + "\": " + what + " " + std::to_string(v) + " is outside [0, 1]");
+        return v;
+    };
 
     transfer_function tf;
     tf.name = doc.contains("Name") && doc["Name"].is_string() ? doc["Name"].get<std::string>() : path;
     const auto rgb = numbers(doc, "RGBPoints", 4, path);
-    for (std::size_t i = 0; i < rgb.size(); i += 4) tf.colors.push_back({norm(rgb[i]), rgb[i + 1], rgb[i + 2], rgb[i + 3]});
+    for (std::size_t i = 0; i < rgb.size(); i += 4)
+        tf.colors.push_back({norm(rgb[i]), unit(rgb[i + 1], "RGBPoints", "colour component"),
+                             unit(rgb[i + 2], "RGBPoints", "colour component"), unit(rgb[i + 3], "RGBPoints", "colour component")});
     if (doc.contains("Points")) {
         const auto pts = numbers(doc, "Points", 4, path);
-        for (std::size_t i = 0; i < pts.size(); i += 4) tf.opacities.push_back({norm(pts[i]), pts[i + 1]});
+        for (std::size_t i = 0; i < pts.size(); i += 4) tf.opacities.push_back({norm(pts[i]), unit(pts[i + 1], "Points", "opacity")});
     } else {
         tf.opacities = {{tf.colors.front().x, 0.0}, {tf.colors.back().x, 0.2}};
     }

@@ -104,10 +104,43 @@ BOOST_AUTO_TEST_CASE(a_number_too_large_for_a_double_is_invalid_json_not_an_inte
                           [&](const tvvr::error& e) { return names(e, f.path.string()) && names(e, "not valid JSON"); });
 }
 
+BOOST_AUTO_TEST_CASE(colours_and_opacities_outside_0_1_are_refused) {
+    // crash-colour-above-one.json: a green of 6.05 made table entries with rgb > alpha.
+    const temp_file green(R"({"RGBPoints":[0,0.23,0.299,0.754,0.5,0.8685,6.05,0.865,1,0.706,0.016,0.15]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(green.path.string(), {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "colour component 6.05") && names(e, "outside [0, 1]"); });
+    const temp_file alpha(R"({"RGBPoints":[0,0,0,0,1,1,1,1],"Points":[0,0,0.5,0,1,-0.5,0.5,0]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(alpha.path.string(), {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "opacity -0.5") && names(e, "outside [0, 1]"); });
+}
 
+BOOST_AUTO_TEST_CASE(an_x_value_that_cannot_be_placed_in_the_range_is_refused) {
+    // 1e300 over a range 2e-300 wide normalizes to infinity; the table would hold NaN.
+    const temp_file f(R"({"RGBPoints":[0,0,0,0,1e300,1,1,1]})");
+    BOOST_CHECK_EXCEPTION(load_transfer_function(f.path.string(), {-1e-300, 1e-300}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "too far outside the value range"); });
+}
 
-
-
-
+BOOST_AUTO_TEST_CASE(every_fuzz_seed_loads_to_a_finite_premultiplied_table_or_is_refused) {
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    int loaded = 0, refused = 0;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(src) / "fuzz/corpus/tf")) {
+        try {
+            const auto table = make_table(load_transfer_function(e.path().string(), {0, 1}), 0.5, 64);
+            for (const auto& c : table.entries) {
+                BOOST_TEST((c[3] >= 0.0f && c[3] <= 1.0f), e.path());
+                for (int i = 0; i < 3; ++i) BOOST_TEST((c[static_cast<std::size_t>(i)] >= 0.0f && c[static_cast<std::size_t>(i)] <= c[3] + 1e-6f), e.path());
+            }
+            ++loaded;
+        } catch (const tvvr::error& err) {
+            BOOST_TEST(names(err, e.path().string()), err.what());
+            ++refused;
+        }
+    }
+    // The seeds hold both kinds: valid ParaView maps and malformed ones.
+    BOOST_TEST(loaded >= 2);
+    BOOST_TEST(refused >= 6);
+}
 
 BOOST_AUTO_TEST_SUITE_END()

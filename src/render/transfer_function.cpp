@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr::render {
 namespace {
@@ -64,6 +65,7 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_
 }
 
 transfer_function from_paraview(const std::string& path, value_range range) {
+    require_regular_file(path, "a preset name or a ParaView colour-map JSON file");  // a FIFO would block
     std::ifstream in(path);
     if (!in) throw error(path + ": no such preset (" + [] {
         std::string s;

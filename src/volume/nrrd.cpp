@@ -11,6 +11,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr {
 namespace {
@@ -224,6 +225,7 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
 }
 
 nrrd_header read_nrrd_header(const std::filesystem::path& path) {
+    require_regular_file(path, "a NRRD file");  // a FIFO would block the open below forever
     std::ifstream in(path, std::ios::binary);
     if (!in) throw error(path.string() + ": cannot open");
     std::string text;
@@ -235,6 +237,8 @@ nrrd_header read_nrrd_header(const std::filesystem::path& path) {
         // stop once a blank line is in: the rest are data
         if (text.find("\n\n") != std::string::npos || text.find("\n\r\n") != std::string::npos) break;
     }
+    // A failed read (EIO from /proc/self/mem, a bad disk) is not an empty header.
+    if (in.bad()) throw error(path.string() + ": cannot read");
     return parse_nrrd_header(text, path.string());
 }
 

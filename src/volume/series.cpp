@@ -12,6 +12,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
@@ -52,6 +53,7 @@ std::string dims_text(dims3 d) {
 }
 
 std::uint64_t file_size_of(const fs::path& p) {
+    require_regular_file(p, "a data file");
     std::error_code ec;
     const auto n = fs::file_size(p, ec);
     if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
@@ -151,7 +153,11 @@ std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::option
                 continue;
             }
             for (const auto& e : fs::directory_iterator(in, ec))
-                if (e.is_regular_file() && volume_extension(e.path())) files.push_back(e.path());
+                if (volume_extension(e.path())) {
+                    // A step that is a directory or a FIFO must not vanish from the series unsaid.
+                    require_regular_file(e.path(), "a volume file");
+                    files.push_back(e.path());
+                }
             if (ec) throw error(in + ": cannot list (" + ec.message() + ")");
         } else if (in.find_first_of("*?[") != std::string::npos) {
             glob_t g{};

@@ -1,6 +1,9 @@
 // Series discovery: natural order, detached data files, mismatches, empty inputs, value range.
 #include <boost/test/unit_test.hpp>
 
+#include <sys/stat.h>
+
+#include <filesystem>
 #include <string>
 
 #include "common/error.hpp"
@@ -105,5 +108,25 @@ BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_sca
     BOOST_TEST((h.source == range_source::header));
     BOOST_TEST(h.range.hi > 0.5);
 }
+
+// Found by the bad-input corpus (tests/app): each of these hung, or was taken silently.
+BOOST_AUTO_TEST_CASE(a_fifo_as_a_step_is_refused_without_opening_it) {
+    test::temp_dir dir;
+    BOOST_TEST_REQUIRE(mkfifo((dir / "step_1.nrrd").c_str(), 0644) == 0);
+    // Opening a FIFO for reading blocks until a writer comes: the check must come first.
+    BOOST_TEST(what_of({(dir / "step_1.nrrd").string()}).find("step_1.nrrd: is not a regular file") != std::string::npos);
+    BOOST_TEST(what_of({dir.path().string()}).find("step_1.nrrd: is not a regular file") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(a_directory_named_like_a_step_is_refused_not_skipped) {
+    test::temp_dir dir;
+    write_step(dir / "step_1.nrrd", {4, 4, 4}, 1);
+    std::filesystem::create_directory(dir / "step_2.nrrd");
+    BOOST_TEST(what_of({dir.path().string()}).find("step_2.nrrd: is a directory, expected a volume file") != std::string::npos);
+}
+
+
+
+
 
 BOOST_AUTO_TEST_SUITE_END()

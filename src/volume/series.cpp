@@ -114,6 +114,12 @@ described describe_nrrd(const fs::path& path) {
         if (!end || *end > size)
             throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, but " + path.string() +
                         " needs " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start));
+        // Bytes past the voxels mean the sizes or the type are wrong (byte skip -1 reads the
+        // last bytes, so only there may the file hold more).
+        if (h.byte_skip != -1 && *end < size)
+            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, " + std::to_string(size - *end) +
+                        " more than the " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start) +
+                        " that " + path.string() + " describes (are its sizes and type right?)");
     } else {
         if (start >= size) throw error(f.data.string() + ": no gzip data after offset " + std::to_string(start));
         f.offset = start;
@@ -137,7 +143,7 @@ described describe_raw(const fs::path& path, const raw_options& raw) {
     d.file.big_endian = raw.big_endian;
     d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);
     const auto size = file_size_of(path);
-    if (size < d.file.length)
+    if (size != d.file.length)  // longer is as wrong as shorter: the sizes or the type do not fit
         throw error(path.string() + ": has " + std::to_string(size) + " bytes, a " + dims_text(d.dims) + " " +
                     std::string(scalar_name(d.type)) + " volume needs " + std::to_string(d.file.length));
     return d;

@@ -125,7 +125,19 @@ BOOST_AUTO_TEST_CASE(a_directory_named_like_a_step_is_refused_not_skipped) {
     BOOST_TEST(what_of({dir.path().string()}).find("step_2.nrrd: is a directory, expected a volume file") != std::string::npos);
 }
 
-
+BOOST_AUTO_TEST_CASE(a_data_file_longer_than_its_header_says_is_refused) {
+    test::temp_dir dir;
+    const std::string h = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n";
+    dir.write("long.nhdr", h + "data file: long.bin\n");
+    dir.write("long.bin", std::string(64 + 10, 'x'));
+    BOOST_TEST(what_of({(dir / "long.nhdr").string()}).find("long.bin: has 74 bytes, 10 more than the 64 bytes of voxels") !=
+               std::string::npos);
+    // byte skip -1 reads the last bytes: there a longer file is the point.
+    dir.write("tail.nhdr", h + "data file: long.bin\nbyte skip: -1\n");
+    BOOST_TEST(open_series({(dir / "tail.nhdr").string()}).steps[0].offset == 10u);
+    dir.write("vol_4x4x4_uint8.raw", std::string(65, 'x'));
+    BOOST_TEST(what_of({(dir / "vol_4x4x4_uint8.raw").string()}).find("has 65 bytes, a 4x4x4 uint8 volume needs 64") != std::string::npos);
+}
 
 
 

@@ -9,7 +9,9 @@
 
 #include <asio/signal_set.hpp>
 
+#include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "composite/schedule.hpp"
 #include "pipeline/flow.hpp"
 
@@ -89,6 +91,23 @@ result animate(const series& s, const options& o) {
         if (ec) throw tvvr::error(o.out_dir.string() + ": cannot create the output directory: " + ec.message());
         if (::access(o.out_dir.c_str(), W_OK) != 0)
             throw tvvr::error(o.out_dir.string() + ": the output directory is not writable");
+    }
+    {
+        // Refuse before anything is allocated: the read-ahead pool holds `pool` whole steps, and
+        // each group's bricks hold about 12 bytes a voxel after init (values and gradients).
+        const std::uint64_t pool_steps = static_cast<std::uint64_t>(o.readahead) + 2 +
+                                         (o.dist == distribution::direct ? static_cast<std::uint64_t>(plan.part.groups()) : 0);
+        const std::uint64_t voxels = static_cast<std::uint64_t>(s.dims.count());
+        auto need = checked_mul(s.voxel_bytes(), pool_steps + 1);
+        const auto bricks = checked_mul(voxels, 12 * static_cast<std::uint64_t>(plan.part.groups()));
+        if (need && bricks) need = checked_add(*need, *bricks);
+        const std::uint64_t memory = usable_memory_bytes();
+        if (!need || *need > memory)
+            throw tvvr::error(s.steps[0].source.string() + ": steps of " + std::to_string(s.voxel_bytes()) +
+                              " bytes need about " + (need ? std::to_string(*need) : std::string("more than 2^64")) +
+                              " bytes of memory with --readahead " + std::to_string(o.readahead) + " and -L " +
+                              std::to_string(plan.part.groups()) + ", more than this machine's " + std::to_string(memory) +
+                              " bytes; lower --readahead or -L");
     }
     result res;
     res.range = resolve_range(s, o.range);

@@ -12,6 +12,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "common/regular_file.hpp"
 
 namespace tvvr {
@@ -236,6 +237,13 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         s.steps.push_back(d.file);
     }
     if (all_ranges) s.header_range = r;
+    // A step larger than the machine's memory can never be read; refuse it before anything
+    // allocates it (the header limit, max_step_bytes, is far above most machines).
+    const std::uint64_t memory = usable_memory_bytes();
+    if (s.voxel_bytes() > memory)
+        throw error(steps[0].file.source.string() + ": a " + dims_text(s.dims) + " " + std::string(scalar_name(s.type)) +
+                    " step needs " + std::to_string(s.voxel_bytes()) + " bytes, more than this machine's " +
+                    std::to_string(memory) + " bytes of memory");
     return s;
 }
 

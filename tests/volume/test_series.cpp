@@ -7,6 +7,7 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "temp_dir.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/series.hpp"
@@ -139,6 +140,14 @@ BOOST_AUTO_TEST_CASE(a_data_file_longer_than_its_header_says_is_refused) {
     BOOST_TEST(what_of({(dir / "vol_4x4x4_uint8.raw").string()}).find("has 65 bytes, a 4x4x4 uint8 volume needs 64") != std::string::npos);
 }
 
-
+BOOST_AUTO_TEST_CASE(a_step_larger_than_the_machine_memory_is_refused_before_any_read) {
+    test::temp_dir dir;
+    // 60 GiB of voxels, under the header limit; the data file is sparse.
+    const std::uint64_t bytes = std::uint64_t{4096} * 4096 * 3840;
+    if (bytes <= usable_memory_bytes()) return;  // a machine this large needs the pipeline's check (tests/app)
+    dir.write("huge.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4096 4096 3840\nencoding: raw\ndata file: huge.raw\n");
+    std::filesystem::resize_file(dir.write("huge.raw", ""), bytes);
+    BOOST_TEST(what_of({(dir / "huge.nhdr").string()}).find("step needs 64424509440 bytes, more than this machine's") != std::string::npos);
+}
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -175,6 +175,11 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     const pipeline::result r = pipeline::animate(s, o);
     if (!a.quiet && !r.placement_note.empty()) std::fprintf(stderr, "tvvr: %s\n", r.placement_note.c_str());
 
+    std::uint64_t nonfinite = 0;
+    for (const auto& n : r.log.nodes) nonfinite += n.nonfinite_voxels;
+    if (nonfinite > 0)  // a warning, not an error: the frames are made, with those voxels clear
+        std::fprintf(stderr, "tvvr: warning: %s: %llu voxels were NaN or infinite (over %zu frames); they are rendered transparent\n",
+                     dataset_label.c_str(), static_cast<unsigned long long>(nonfinite), r.log.frames.size());
     if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
     const bool complete = !r.log.frames.empty();
     metrics::derived d;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <cstddef>
 #include <string_view>
 #include <vector>
@@ -38,6 +39,7 @@ struct node_record {
     int node = 0;   // 0 .. P-1
     int group = 0;  // node / (P/L)
     std::array<double, stage_count> busy{};  // indexed by stage
+    std::uint64_t nonfinite_voxels = 0;      // NaN or infinite voxels its bricks held (rendered transparent)
 
     double& operator[](stage s) { return busy[static_cast<std::size_t>(s)]; }
     double operator[](stage s) const { return busy[static_cast<std::size_t>(s)]; }

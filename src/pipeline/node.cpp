@@ -147,6 +147,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     }
     render::init_brick(*b, data.voxels(), in.type, plan.decomp.data_box(st.rank), plan.decomp.cores[static_cast<std::size_t>(st.rank)],
                        in.dims, plan.range);
+    st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = plan.now();
     if (data.buffer) {  // direct: the read buffer goes back to the host's pool

@@ -130,6 +130,9 @@ struct brick {
     static constexpr int cell_shift = 3;
     std::array<std::int64_t, 3> cells{};
     std::vector<std::array<float, 2>> cell_range;
+    // Voxels of the core that were NaN or infinite: their values are NaN and every sample that
+    // interpolates one is transparent.
+    std::uint64_t nonfinite = 0;
 
     std::size_t index(std::int64_t x, std::int64_t y, std::int64_t z) const {
         return static_cast<std::size_t>((x - data_box.lo[0]) + size[0] * ((y - data_box.lo[1]) + size[1] * (z - data_box.lo[2])));

@@ -1,5 +1,8 @@
 // The init stage: normalization, central-difference gradients over the ghost layer, macro cells.
 #include <algorithm>
+#include <cmath>
+#include <limits>
+#include <type_traits>
 #include <cstring>
 #include <string>
 
@@ -10,19 +13,38 @@
 namespace tvvr::render {
 namespace {
 
+// Returns the number of voxels that were NaN or infinite; they become NaN, which the ray caster
+// renders transparent (an infinity would otherwise clamp to 1, the most opaque value).
 template <class T>
-void normalize(std::span<const std::byte> raw, std::span<float> out, value_range range) {
+std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range) {
     const double span = range.hi - range.lo;
     const float scale = span > 0 ? static_cast<float>(1.0 / span) : 0.0f;
     const float offset = static_cast<float>(range.lo);
     const std::size_t n = out.size();
     const std::byte* p = raw.data();
+    std::uint64_t nonfinite = 0;
     for (std::size_t i = 0; i < n; ++i) {
         T v;
         std::memcpy(&v, p + i * sizeof(T), sizeof(T));  // raw may be unaligned
-        const float f = (static_cast<float>(v) - offset) * scale;
-        out[i] = std::clamp(f, 0.0f, 1.0f);
+        const float f = std::clamp((static_cast<float>(v) - offset) * scale, 0.0f, 1.0f);
+        if constexpr (std::is_floating_point_v<T>) {
+            const bool finite = std::isfinite(v);
+            nonfinite += finite ? 0 : 1;
+            out[i] = finite ? f : std::numeric_limits<float>::quiet_NaN();
+        } else {
+            out[i] = f;
+        }
     }
+    return nonfinite;
+}
+
+// NaN values inside `core` (given in the global voxel indices of `b`'s data box).
+std::uint64_t count_nan(const brick& b, const box3& core) {
+    std::uint64_t n = 0;
+    for (std::int64_t z = core.lo[2]; z < core.hi[2]; ++z)
+        for (std::int64_t y = core.lo[1]; y < core.hi[1]; ++y)
+            for (std::int64_t x = core.lo[0]; x < core.hi[0]; ++x) n += std::isnan(b.value(x, y, z)) ? 1 : 0;
+    return n;
 }
 
 std::string box_text(const box3& b) {
@@ -74,6 +96,7 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
     const auto n = static_cast<std::size_t>(data_box.count());
     b.values.resize(n);
+    std::uint64_t nonfinite = 0;
     switch (type) {
         case scalar_type::i8: normalize<std::int8_t>(raw, b.values, range); break;
         case scalar_type::u8: normalize<std::uint8_t>(raw, b.values, range); break;
@@ -81,9 +104,12 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
         case scalar_type::u16: normalize<std::uint16_t>(raw, b.values, range); break;
         case scalar_type::i32: normalize<std::int32_t>(raw, b.values, range); break;
         case scalar_type::u32: normalize<std::uint32_t>(raw, b.values, range); break;
-        case scalar_type::f32: normalize<float>(raw, b.values, range); break;
-        case scalar_type::f64: normalize<double>(raw, b.values, range); break;
+        case scalar_type::f32: nonfinite = normalize<float>(raw, b.values, range); break;
+        case scalar_type::f64: nonfinite = normalize<double>(raw, b.values, range); break;
     }
+    // Counted over the core only, so that the bricks of a step count each voxel once; the
+    // second pass runs only when there is something to count.
+    b.nonfinite = nonfinite > 0 ? count_nan(b, core) : 0;
 
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
     b.gradients.resize(n);

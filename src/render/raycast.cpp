@@ -252,6 +252,9 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                 const float v0 = v00 + f[1] * (v10 - v00);
                 const float v1 = v01 + f[1] * (v11 - v01);
                 const float value = v0 + f[2] * (v1 - v0);
+                // NaN (a NaN or infinite voxel nearby) is transparent; cast to int it would index
+                // the table anywhere.
+                if (std::isnan(value)) continue;
 
                 const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
                 const int li = std::min(static_cast<int>(x), lut_n - 2);

@@ -2,9 +2,11 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <limits>
 
 #include "render/raycast.hpp"
 #include "render/testing_fields.hpp"
+#include "volume/decompose.hpp"
 
 using namespace tvvr;
 using namespace tvvr::render;
@@ -116,6 +118,53 @@ BOOST_AUTO_TEST_CASE(shading_keeps_every_pixel_a_valid_premultiplied_colour) {
         sum += q[3];
     }
     BOOST_TEST(sum > 1.0);  // the rings show
+}
+
+BOOST_AUTO_TEST_CASE(nan_and_infinite_voxels_are_transparent_and_counted_once_per_voxel) {
+    // A 17^3 cube of 1.0 under an opaque map (opaque at 0 and at 1 too): the rows y < 8 are NaN,
+    // +inf and -inf in turn. An infinity must not clamp to an opaque 1 or 0, and a NaN must not
+    // index the table: rays that meet only those rows stay exactly clear.
+    const std::int64_t n = 17;
+    const dims3 d{n, n, n};
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    std::uint64_t bad = 0;
+    const auto field = testing::sample_field(d, [&](double x, double y, double) {
+        if (y >= 8) return 1.0f;
+        ++bad;
+        const int k = static_cast<int>(x) % 3;
+        return k == 0 ? nan : k == 1 ? inf : -inf;
+    });
+    const brick b = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1});
+    BOOST_TEST(b.nonfinite == bad);
+    BOOST_TEST(bad == static_cast<std::uint64_t>(8 * n * n));
+    const cube_view v(n);
+    image out;
+    render_brick(b, v.cam, constant_tf(1, 1, 1, 0.5), {1.0, true, 1.0}, out);
+    int clear = 0, opaque = 0;
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x) {
+            const float* p = &out.rgba[4 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(out.width) + static_cast<std::size_t>(x))];
+            for (int c = 0; c < 4; ++c) BOOST_TEST_REQUIRE(std::isfinite(p[c]));
+            const ray r = v.cam.ray_through(x, y);
+            if (v.inside_margin(x, y) < 0.5) continue;
+            if (r.origin[1] < 6.5) {  // every sample interpolates a NaN row
+                BOOST_TEST(p[3] == 0.0f);
+                ++clear;
+            } else if (r.origin[1] > 8.5) {
+                BOOST_TEST(p[3] > 0.99f);
+                ++opaque;
+            }
+        }
+    BOOST_TEST(clear > 0);
+    BOOST_TEST(opaque > 0);
+    // Split into bricks, each voxel is counted by the one brick whose core holds it.
+    const decomposition dec = decompose(d, 5);
+    std::uint64_t sum = 0;
+    for (int i = 0; i < dec.size(); ++i) {
+        const box3 db = dec.data_box(i);
+        sum += init_brick(testing::extract(field, d, db), scalar_type::f32, db, dec.cores[static_cast<std::size_t>(i)], d, {0, 1}).nonfinite;
+    }
+    BOOST_TEST(sum == bad);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "common/error.hpp"
 
@@ -27,7 +28,14 @@ int run(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help and --version print their text and succeed; a usage error is one line like
+        // every other error (CLI11's own printer adds a second one).
+        if (e.get_exit_code() == 0) return app.exit(e);
+        std::string what = e.what();
+        for (char& c : what)
+            if (c == '\n') c = ' ';
+        std::fprintf(stderr, "tvvr: %s (see tvvr --help)\n", what.c_str());
+        return e.get_exit_code();
     } catch (const tvvr::error& e) {
         std::fprintf(stderr, "tvvr: %s\n", e.what());
         return 1;

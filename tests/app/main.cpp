@@ -1,0 +1,3 @@
+// Boost.Test entry point of the app suite: the tvvr binary as a user runs it.
+#define BOOST_TEST_MODULE app
+#include <boost/test/unit_test.hpp>

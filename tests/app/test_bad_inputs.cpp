@@ -1,0 +1,396 @@
+// Every bad input of tests/data/bad/ (and the ones made here) through the real tvvr binary: one
+// line on stderr naming the file or option and the problem, a non-zero exit, no signal, no hang,
+// no core dump, and nothing left in the output directory.
+#include <boost/test/unit_test.hpp>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A fresh copy of tests/data/bad/ per case, so that cases cannot see each other's files.
+struct case_dir {
+    fs::path path;
+    case_dir() {
+        const char* src = std::getenv("TVVR_SOURCE_DIR");
+        BOOST_TEST_REQUIRE(src != nullptr);
+        path = fs::temp_directory_path() / ("tvvr-bad-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+        fs::remove_all(path);
+        fs::copy(fs::path(src) / "tests/data/bad", path, fs::copy_options::recursive);
+    }
+    ~case_dir() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+    static inline int counter = 0;
+};
+
+struct outcome {
+    bool exited = false;     // ended by exit(), not by a signal
+    int status = -1;         // exit status, or the signal
+    bool core = false;       // the kernel says it dumped core
+    bool timed_out = false;  // killed by us after the limit
+    std::string err;
+};
+
+// Runs build/tvvr with `args` in `cwd`, stdin from /dev/null, stdout and stderr to files; kills it
+// after `limit` (a hang fails the case instead of the suite).
+outcome run_tvvr(const std::vector<std::string>& args, const fs::path& cwd, std::chrono::seconds limit = std::chrono::seconds(60)) {
+    const char* build = std::getenv("TVVR_BUILD_DIR");
+    BOOST_TEST_REQUIRE(build != nullptr);
+    const std::string exe = std::string(build) + "/tvvr";
+    const fs::path out_file = cwd / ".stdout", err_file = cwd / ".stderr";
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    // The child runs in the case's folder: file names in messages are then the short names.
+    std::vector<std::string> full = {"/bin/sh", "-c", "cd \"$0\" && exec \"$@\"", cwd.string(), exe};
+    full.insert(full.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : full) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    const int rc = posix_spawn(&pid, "/bin/sh", &fa, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    BOOST_TEST_REQUIRE(rc == 0);
+    outcome o;
+    int st = 0;
+    const auto deadline = std::chrono::steady_clock::now() + limit;
+    while (true) {
+        const pid_t r = waitpid(pid, &st, WNOHANG);
+        if (r == pid) break;
+        if (std::chrono::steady_clock::now() > deadline) {
+            o.timed_out = true;
+            kill(pid, SIGKILL);
+            waitpid(pid, &st, 0);
+            break;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    o.exited = WIFEXITED(st);
+    o.status = o.exited ? WEXITSTATUS(st) : WTERMSIG(st);
+    o.core = !o.exited && WCOREDUMP(st);
+    std::ifstream in(err_file);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    o.err = ss.str();
+    fs::remove(out_file);
+    fs::remove(err_file);
+    return o;
+}
+
+std::size_t count_lines(const std::string& s) {
+    std::size_t n = 0;
+    for (char c : s) n += c == '\n';
+    return n;
+}
+
+// Names of files below `dir` (recursively), or nothing when it does not exist.
+std::vector<std::string> files_under(const fs::path& dir) {
+    std::vector<std::string> names;
+    std::error_code ec;
+    if (!fs::exists(dir, ec)) return names;
+    for (const auto& e : fs::recursive_directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
+    return names;
+}
+
+struct bad_case {
+    std::string name;
+    std::vector<std::string> args;               // after "tvvr"; "OUT" is replaced by the output folder
+    std::vector<std::string> expect;             // each must appear in the one line
+    std::function<void(const fs::path&)> setup;  // makes what the case needs in its folder
+};
+
+void write_bytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
+
+std::string header(const std::string& type, const std::string& sizes, const std::string& extra = "") {
+    return "NRRD0004\ntype: " + type + "\ndimension: 3\nsizes: " + sizes + "\nencoding: raw\nendian: little\n" + extra;
+}
+
+template <class T>
+std::string voxels_of(const std::vector<T>& v) {
+    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+}
+
+// A step of a series: attached NRRD, `n`^3 voxels of `type`.
+void write_step(const fs::path& p, const std::string& type, int n, std::size_t voxel_size) {
+    const std::string sizes = std::to_string(n) + " " + std::to_string(n) + " " + std::to_string(n);
+    write_bytes(p, header(type, sizes) + "\n" + std::string(static_cast<std::size_t>(n * n * n) * voxel_size, '\1'));
+}
+
+// Checks everything the issue asks of one bad input.
+void check_case(const bad_case& c) {
+    BOOST_TEST_CONTEXT("case " << c.name) {
+        case_dir dir;
+        if (c.setup) c.setup(dir.path);
+        const fs::path out = dir.path / "out";
+        std::vector<std::string> args;
+        for (const auto& a : c.args) args.push_back(a == "OUT" ? out.string() : a);
+        const outcome o = run_tvvr(args, dir.path);
+        BOOST_TEST(!o.timed_out, "it hung");
+        BOOST_TEST(o.exited, "it died of signal " << o.status);
+        BOOST_TEST(!o.core);
+        BOOST_TEST(o.status != 0);
+        BOOST_TEST(count_lines(o.err) == 1u, "stderr has " << count_lines(o.err) << " lines: " << o.err);
+        BOOST_TEST(o.err.rfind("tvvr: ", 0) == 0, o.err);
+        for (const auto& e : c.expect) BOOST_TEST(o.err.find(e) != std::string::npos, "'" << e << "' not in: " << o.err);
+        BOOST_TEST(o.err.find("internal error") == std::string::npos, o.err);
+        // Nothing half-made: no frame, no temporary, no core file.
+        const auto left = files_under(out);
+        BOOST_TEST(left.empty(), left.size() << " files left in the output folder, the first " << (left.empty() ? "" : left[0]));
+        BOOST_TEST(!fs::exists(dir.path / "core"));
+    }
+}
+
+std::vector<bad_case> corpus_cases() {
+    // Files of tests/data/bad/, rendered as they are.
+    struct file_case {
+        std::string file;
+        std::vector<std::string> expect;
+    };
+    const std::vector<file_case> files = {
+        {"not_nrrd.nrrd", {"not a NRRD file", "'P5'"}},
+        {"missing_dimension.nrrd", {"field 'dimension': missing"}},
+        {"missing_sizes.nrrd", {"field 'sizes': missing"}},
+        {"missing_type.nrrd", {"field 'type': missing"}},
+        {"missing_encoding.nrrd", {"field 'encoding': missing"}},
+        {"missing_endian.nrrd", {"field 'endian': missing (required for float data)"}},
+        {"dimension_contradicts_sizes.nrrd", {"field 'sizes': expected 3 values, got 4"}},
+        {"dimension_4.nrrd", {"field 'dimension': only 3-dimensional volumes are supported, got 4"}},
+        {"sizes_two.nrrd", {"field 'sizes': expected 3 values, got 2"}},
+        {"size_zero.nrrd", {"field 'sizes': every size must be at least 1, got 0"}},
+        {"size_negative.nrrd", {"field 'sizes': every size must be at least 1, got -5"}},
+        {"size_not_a_number.nrrd", {"field 'sizes': expected an integer, got 'eight'"}},
+        {"sizes_overflow.nrrd", {"field 'sizes': the voxel count overflows 64 bits"}},
+        {"sizes_absurd.nrrd", {"field 'sizes': asks for 1000000000000000 bytes per step, more than the limit"}},
+        {"type_unsupported.nrrd", {"field 'type': unsupported type 'complex'"}},
+        {"encoding_unsupported.nrrd", {"field 'encoding': unsupported encoding 'bzip2'"}},
+        {"endian_invalid.nrrd", {"field 'endian': expected little or big, got 'middle'"}},
+        {"spacings_two.nrrd", {"field 'spacings': expected 3 values, got 2"}},
+        {"space_directions_2d_vector.nrrd", {"field 'space directions': expected 3 components per vector, got 2"}},
+        {"min_not_a_number.nrrd", {"field 'min': expected a number, got 'low'"}},
+        {"line_without_colon.nrrd", {"line 6: expected 'field: value'"}},
+        {"byte_skip_negative.nrrd", {"field 'byte skip': must be -1 or at least 0, got -2"}},
+        {"byte_skip_gzip_minus_one.nrrd", {"field 'byte skip': -1 is only allowed with raw encoding"}},
+        {"no_blank_line.nrrd", {"no_blank_line.nrrd", "no blank line before attached data"}},
+        {"attached_short.nrrd", {"attached_short.nrrd: has 162 bytes", "needs 512 bytes of voxels from offset 62"}},
+        {"attached_long.nrrd", {"attached_long.nrrd: has 662 bytes, 88 more than the 512 bytes of voxels"}},
+        {"gzip_corrupt.nrrd", {"gzip_corrupt.nrrd: gzip data are corrupt"}},
+        {"gzip_short.nrrd", {"gzip_short.nrrd: gzip data end early: got 300 of 512 bytes"}},
+        {"data_list.nhdr", {"data_list.nhdr: field 'data file': lists and numbered patterns"}},
+        {"data_missing.nhdr", {"no_such_data.raw: cannot open (No such file or directory)"}},
+        {"data_is_directory.nhdr", {"a_directory: is a directory, expected a data file"}},
+        {"data_short.nhdr", {"data_short.bin: has 100 bytes, but data_short.nhdr needs 512 bytes"}},
+        {"data_long.nhdr", {"data_long.bin: has 612 bytes, 100 more than the 512 bytes of voxels", "data_long.nhdr"}},
+        {"byte_skip_past_end.nhdr", {"data_exact.bin: has 512 bytes", "from offset 100000"}},
+        {"line_skip_past_end.nhdr", {"data_exact.bin: field 'line skip': the file has fewer than 1000 lines"}},
+        {"raw_short_8x8x8_uint8.raw", {"raw_short_8x8x8_uint8.raw: has 100 bytes, a 8x8x8 uint8 volume needs 512"}},
+        {"raw_long_8x8x8_uint8.raw", {"raw_long_8x8x8_uint8.raw: has 513 bytes, a 8x8x8 uint8 volume needs 512"}},
+        {"raw_unnamed.raw", {"raw_unnamed.raw: a raw file needs its sizes and type"}},
+    };
+    std::vector<bad_case> cases;
+    for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
+
+    // Transfer functions, with a good volume.
+    const std::vector<file_case> tfs = {
+        {"tf_not_json.json", {"tf_not_json.json: not valid JSON"}},
+        {"tf_no_rgbpoints.json", {"tf_no_rgbpoints.json: not a ParaView colour map: no \"RGBPoints\""}},
+        {"tf_ragged.json", {"tf_ragged.json: \"RGBPoints\" has 6 numbers"}},
+        {"tf_colour_above_one.json", {"tf_colour_above_one.json: \"RGBPoints\": colour component 6.05", "outside [0, 1]"}},
+        {"tf_decreasing.json", {"tf_decreasing.json: \"RGBPoints\" x values are not in increasing order"}},
+        {"tf_number_overflow.json", {"tf_number_overflow.json: not valid JSON", "number overflow"}},
+        {"no_such_map.json", {"no_such_map.json: no such preset"}},
+        {"a_directory", {"a_directory: is a directory, expected a preset name or a ParaView colour-map JSON file"}},
+    };
+    for (const auto& f : tfs)
+        cases.push_back({"--tf " + f.file, {"render", "good.nrrd", "-o", "OUT", "-q", "-P", "2", "--tf", f.file}, f.expect, {}});
+    return cases;
+}
+
+std::vector<bad_case> generated_cases() {
+    std::vector<bad_case> cases;
+    // Unreadable inputs. Tests run as root, so chmod 000 would not stop a read; these cannot be read
+    // by anyone: a FIFO (opening it would block forever), /proc/self/mem (reads at offset 0 fail with EIO).
+    cases.push_back({"a FIFO as a step", {"render", "step.nrrd", "-o", "OUT", "-q"},
+                     {"step.nrrd: is not a regular file (a FIFO, socket or device)"},
+                     [](const fs::path& d) { BOOST_TEST_REQUIRE(mkfifo((d / "step.nrrd").c_str(), 0644) == 0); }});
+    cases.push_back({"a FIFO among the steps of a folder", {"render", "steps", "-o", "OUT", "-q"},
+                     {"steps/step_2.nrrd: is not a regular file"}, [](const fs::path& d) {
+                         fs::create_directory(d / "steps");
+                         write_step(d / "steps/step_1.nrrd", "uchar", 8, 1);
+                         BOOST_TEST_REQUIRE(mkfifo((d / "steps/step_2.nrrd").c_str(), 0644) == 0);
+                     }});
+    cases.push_back({"a FIFO as the data file", {"render", "fifo_data.nhdr", "-o", "OUT", "-q"},
+                     {"data.fifo: is not a regular file"}, [](const fs::path& d) {
+                         write_bytes(d / "fifo_data.nhdr", header("uchar", "8 8 8", "data file: data.fifo\n"));
+                         BOOST_TEST_REQUIRE(mkfifo((d / "data.fifo").c_str(), 0644) == 0);
+                     }});
+    cases.push_back({"a FIFO as the transfer function", {"render", "good.nrrd", "--tf", "map.json", "-o", "OUT", "-q"},
+                     {"map.json: is not a regular file"},
+                     [](const fs::path& d) { BOOST_TEST_REQUIRE(mkfifo((d / "map.json").c_str(), 0644) == 0); }});
+    cases.push_back({"an unreadable step (/proc/self/mem)", {"render", "mem.nrrd", "-o", "OUT", "-q"}, {"mem.nrrd: cannot read"},
+                     [](const fs::path& d) { fs::create_symlink("/proc/self/mem", d / "mem.nrrd"); }});
+    cases.push_back({"a dangling link as a step", {"render", "gone.nrrd", "-o", "OUT", "-q"}, {"gone.nrrd: no such file or directory"},
+                     [](const fs::path& d) { fs::create_symlink(d / "nowhere.nrrd", d / "gone.nrrd"); }});
+    cases.push_back({"a directory where a step is expected", {"render", "steps", "-o", "OUT", "-q"},
+                     {"steps/step_2.nrrd: is a directory, expected a volume file"}, [](const fs::path& d) {
+                         fs::create_directories(d / "steps/step_2.nrrd");
+                         write_step(d / "steps/step_1.nrrd", "uchar", 8, 1);
+                     }});
+    cases.push_back({"a missing input", {"render", "nothing_here.nrrd", "-o", "OUT", "-q"}, {"nothing_here.nrrd: no such file or directory"}, {}});
+    cases.push_back({"a folder without volumes", {"render", "a_directory", "-o", "OUT", "-q"}, {"a_directory: no volume files"}, {}});
+    cases.push_back({"a glob that matches nothing", {"render", "zz_*.nrrd", "-o", "OUT", "-q"}, {"zz_*.nrrd: no volume files"}, {}});
+
+    // Series whose steps disagree.
+    cases.push_back({"steps of different sizes", {"render", "steps", "-o", "OUT", "-q"},
+                     {"step 2 (steps/step_3.nrrd) is 6x6x6 uint8, but the first step (steps/step_1.nrrd) is 8x8x8 uint8"},
+                     [](const fs::path& d) {
+                         fs::create_directory(d / "steps");
+                         write_step(d / "steps/step_1.nrrd", "uchar", 8, 1);
+                         write_step(d / "steps/step_2.nrrd", "uchar", 8, 1);
+                         write_step(d / "steps/step_3.nrrd", "uchar", 6, 1);
+                     }});
+    cases.push_back({"steps of different types", {"render", "steps", "-o", "OUT", "-q"},
+                     {"step 1 (steps/step_10.nrrd) is 8x8x8 float, but the first step (steps/step_9.nrrd) is 8x8x8 uint8"},
+                     [](const fs::path& d) {
+                         fs::create_directory(d / "steps");
+                         write_step(d / "steps/step_9.nrrd", "uchar", 8, 1);
+                         write_step(d / "steps/step_10.nrrd", "float", 8, 4);
+                     }});
+
+    // Sizes within the header limit, but more than this machine can hold: refused before any read
+    // (the data file is sparse: it takes no disk). With --readahead 1000 the pool alone asks for
+    // about 60 TiB, more than any machine this runs on.
+    cases.push_back({"a step needing more memory than the machine has", {"render", "huge.nhdr", "-o", "OUT", "-q", "--readahead", "1000"},
+                     {"huge.nhdr: ", "bytes", "more than this machine's"}, [](const fs::path& d) {
+                         write_bytes(d / "huge.nhdr", header("uchar", "4096 4096 3840", "data file: huge.raw\n"));
+                         const int fd = ::open((d / "huge.raw").c_str(), O_WRONLY | O_CREAT, 0644);
+                         BOOST_TEST_REQUIRE(fd >= 0);
+                         BOOST_TEST_REQUIRE(ftruncate(fd, std::int64_t{4096} * 4096 * 3840) == 0);
+                         ::close(fd);
+                     }});
+
+    // Options.
+    auto good = [](std::vector<std::string> extra) {
+        std::vector<std::string> a = {"render", "good.nrrd", "-o", "OUT", "-q"};
+        a.insert(a.end(), extra.begin(), extra.end());
+        return a;
+    };
+    cases.push_back({"an L that does not divide P", good({"-P", "4", "-L", "3"}), {"-L 3: the number of partitions must divide P = 4; valid values: 1, 2, 4"}, {}});
+    cases.push_back({"an L that is not a number", good({"-L", "three"}), {"-L three: expected an integer dividing P, or auto"}, {}});
+    cases.push_back({"a negative P", good({"-P", "-1"}), {"-P -1: the number of processors must be at least 1"}, {}});
+    cases.push_back({"an empty image", good({"--image", "0x0"}), {"--image 0x0: expected WxH"}, {}});
+    cases.push_back({"a zero step", good({"--step", "0"}), {"--step: the sample distance must be in (0, 64]"}, {}});
+    cases.push_back({"a negative read-ahead", good({"--readahead", "-1"}), {"--readahead -1: must be 0 or more"}, {}});
+    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr --help"}, {}});
+    cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
+    cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},
+                     {"--dims: expected N or XxYxZ with positive sizes, got '0x8x8'"}, {}});
+    cases.push_back({"--dims whose product overflows", {"render", "raw_unnamed.raw", "--dims", "99999999999x99999999999x99999999999", "--type", "u8", "-o", "OUT", "-q"},
+                     {"--dims: expected N or XxYxZ"}, {}});
+    cases.push_back({"an unknown --type", {"render", "raw_unnamed.raw", "--dims", "8", "--type", "complex", "-o", "OUT", "-q"}, {"--type: unknown type 'complex'"}, {}});
+    return cases;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(bad_inputs)
+
+BOOST_AUTO_TEST_CASE(every_bad_input_of_the_corpus_gives_one_line_naming_the_file_and_a_nonzero_exit) {
+    const auto cases = corpus_cases();
+    BOOST_TEST(cases.size() >= 30u);
+    for (const auto& c : cases) check_case(c);
+}
+
+BOOST_AUTO_TEST_CASE(unreadable_missing_and_disagreeing_inputs_and_bad_options_give_one_line_each) {
+    for (const auto& c : generated_cases()) check_case(c);
+}
+
+BOOST_AUTO_TEST_CASE(an_unwritable_output_folder_is_named_and_nothing_is_rendered) {
+    struct out_case {
+        std::string name, out, expect;
+    };
+    // Tests run as root, so a read-only mode would not stop a write: /proc refuses new entries to
+    // anyone, and a file in the way cannot become a folder.
+    const std::vector<out_case> cases = {
+        {"under /proc", "/proc/tvvr-frames", "/proc/tvvr-frames: cannot create the output directory"},
+        {"a file in the way", "good.nrrd", "good.nrrd: cannot create the output directory"},
+        {"a file in the path", "good.nrrd/frames", "good.nrrd/frames: cannot create the output directory"},
+    };
+    for (const auto& c : cases) {
+        BOOST_TEST_CONTEXT("output " << c.name) {
+            case_dir dir;
+            const outcome o = run_tvvr({"render", "good.nrrd", "-o", c.out, "-q", "-P", "2"}, dir.path);
+            BOOST_TEST(o.exited);
+            BOOST_TEST(o.status == 1);
+            BOOST_TEST(count_lines(o.err) == 1u, o.err);
+            BOOST_TEST(o.err.find(c.expect) != std::string::npos, o.err);
+            BOOST_TEST(fs::is_regular_file(dir.path / "good.nrrd"));  // the file in the way is untouched
+            BOOST_TEST(fs::file_size(dir.path / "good.nrrd") == 62u + 512u);
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(nan_and_infinity_in_float_data_render_transparent_with_one_warning_that_counts_them) {
+    case_dir dir;
+    // 16^3 float: a solid block of 1.0 (opaque under "grayscale") in which 7 voxels are NaN,
+    // 3 are +inf and 2 are -inf, over two steps.
+    constexpr int n = 16;
+    std::vector<float> v(n * n * n, 1.0f);
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    const int nan_at[] = {0, 1, 100, 2000, 2001, 3000, 4095}, pinf_at[] = {5, 500, 1500}, ninf_at[] = {7, 777};
+    for (int i : nan_at) v[static_cast<std::size_t>(i)] = nan;
+    for (int i : pinf_at) v[static_cast<std::size_t>(i)] = inf;
+    for (int i : ninf_at) v[static_cast<std::size_t>(i)] = -inf;
+    fs::create_directory(dir.path / "steps");
+    for (int s = 0; s < 2; ++s)
+        write_bytes(dir.path / ("steps/step_" + std::to_string(s) + ".nrrd"), header("float", "16 16 16") + "\n" + voxels_of(v));
+    const outcome o = run_tvvr({"render", "steps", "-o", "out", "-q", "-P", "2", "--tf", "grayscale", "--range", "0,1",
+                                "--image", "32x32", "--format", "png"},
+                               dir.path);
+    BOOST_TEST(o.exited);
+    BOOST_TEST(o.status == 0, o.err);
+    BOOST_TEST(count_lines(o.err) == 1u, o.err);
+    BOOST_TEST(o.err.find("tvvr: warning: steps: 24 voxels were NaN or infinite (over 2 frames); they are rendered transparent") !=
+                   std::string::npos,
+               o.err);
+    BOOST_TEST(fs::exists(dir.path / "out/frame_0000.png"));
+    BOOST_TEST(fs::exists(dir.path / "out/frame_0001.png"));
+}
+
+BOOST_AUTO_TEST_CASE(help_and_version_still_succeed_on_stdout) {
+    case_dir dir;
+    const outcome help = run_tvvr({"--help"}, dir.path);
+    BOOST_TEST(help.exited);
+    BOOST_TEST(help.status == 0);
+    BOOST_TEST(help.err.empty());
+    const outcome version = run_tvvr({"--version"}, dir.path);
+    BOOST_TEST(version.status == 0);
+    BOOST_TEST(version.err.empty());
+}
+
+BOOST_AUTO_TEST_SUITE_END()

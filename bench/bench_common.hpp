@@ -48,5 +48,6 @@ inline double now_s() {
 void add_runtime_bench(CLI::App& app, int& status);
 void add_io_bench(CLI::App& app, int& status);
 void add_render_bench(CLI::App& app, int& status);
+void add_soak_bench(CLI::App& app, int& status);
 
 }  // namespace tvvr::bench

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
     tvvr::bench::add_runtime_bench(app, status);
     tvvr::bench::add_io_bench(app, status);
     tvvr::bench::add_render_bench(app, status);
+    tvvr::bench::add_soak_bench(app, status);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,3 +1,3 @@
 # tvvr-bench: one file per benchmark family, one CLI11 subcommand each; built at the top of build/.
-bench_sources = files('main.cpp', 'bench_common.cpp', 'bench_runtime.cpp', 'bench_io.cpp', 'bench_render.cpp')
+bench_sources = files('main.cpp', 'bench_common.cpp', 'bench_runtime.cpp', 'bench_io.cpp', 'bench_render.cpp', 'bench_soak.cpp')
 bench_deps = [pipeline_dep, cli11_dep]

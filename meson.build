@@ -22,6 +22,11 @@ if cpp.get_id() == 'clang'
   # Asio 1.22 detects C++20 coroutines on clang only through <experimental/coroutine>, which
   # libstdc++ does not have; clang >= 14 with libstdc++ has <coroutine>.
   add_project_arguments('-DASIO_HAS_CO_AWAIT', '-DASIO_HAS_STD_COROUTINE', language : 'cpp')
+  # UBSan's 'function' check makes clang 14 fail on coroutines ("Cannot represent a difference
+  # across sections", llvm/llvm-project#49689); every other UBSan check stays on.
+  if get_option('b_sanitize').contains('undefined')
+    add_project_arguments('-fno-sanitize=function', language : 'cpp')
+  endif
 endif
 
 # Asio is compiled once (asio_impl.cpp); every other translation unit sees only the declarations.

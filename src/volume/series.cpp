@@ -12,6 +12,8 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/memory.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
@@ -52,6 +54,7 @@ std::string dims_text(dims3 d) {
 }
 
 std::uint64_t file_size_of(const fs::path& p) {
+    require_regular_file(p, "a data file");
     std::error_code ec;
     const auto n = fs::file_size(p, ec);
     if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
@@ -112,6 +115,12 @@ described describe_nrrd(const fs::path& path) {
         if (!end || *end > size)
             throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, but " + path.string() +
                         " needs " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start));
+        // Bytes past the voxels mean the sizes or the type are wrong (byte skip -1 reads the
+        // last bytes, so only there may the file hold more).
+        if (h.byte_skip != -1 && *end < size)
+            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, " + std::to_string(size - *end) +
+                        " more than the " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start) +
+                        " that " + path.string() + " describes (are its sizes and type right?)");
     } else {
         if (start >= size) throw error(f.data.string() + ": no gzip data after offset " + std::to_string(start));
         f.offset = start;
@@ -135,7 +144,7 @@ described describe_raw(const fs::path& path, const raw_options& raw) {
     d.file.big_endian = raw.big_endian;
     d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);
     const auto size = file_size_of(path);
-    if (size < d.file.length)
+    if (size != d.file.length)  // longer is as wrong as shorter: the sizes or the type do not fit
         throw error(path.string() + ": has " + std::to_string(size) + " bytes, a " + dims_text(d.dims) + " " +
                     std::string(scalar_name(d.type)) + " volume needs " + std::to_string(d.file.length));
     return d;
@@ -151,7 +160,11 @@ std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::option
                 continue;
             }
             for (const auto& e : fs::directory_iterator(in, ec))
-                if (e.is_regular_file() && volume_extension(e.path())) files.push_back(e.path());
+                if (volume_extension(e.path())) {
+                    // A step that is a directory or a FIFO must not vanish from the series unsaid.
+                    require_regular_file(e.path(), "a volume file");
+                    files.push_back(e.path());
+                }
             if (ec) throw error(in + ": cannot list (" + ec.message() + ")");
         } else if (in.find_first_of("*?[") != std::string::npos) {
             glob_t g{};
@@ -224,6 +237,13 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         s.steps.push_back(d.file);
     }
     if (all_ranges) s.header_range = r;
+    // A step larger than the machine's memory can never be read; refuse it before anything
+    // allocates it (the header limit, max_step_bytes, is far above most machines).
+    const std::uint64_t memory = usable_memory_bytes();
+    if (s.voxel_bytes() > memory)
+        throw error(steps[0].file.source.string() + ": a " + dims_text(s.dims) + " " + std::string(scalar_name(s.type)) +
+                    " step needs " + std::to_string(s.voxel_bytes()) + " bytes, more than this machine's " +
+                    std::to_string(memory) + " bytes of memory");
     return s;
 }
 

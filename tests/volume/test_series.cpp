@@ -1,9 +1,13 @@
 // Series discovery: natural order, detached data files, mismatches, empty inputs, value range.
 #include <boost/test/unit_test.hpp>
 
+#include <sys/stat.h>
+
+#include <filesystem>
 #include <string>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "temp_dir.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/series.hpp"
@@ -104,6 +108,46 @@ BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_sca
     const auto h = resolve_range(open_series({synth.path().string()}), std::nullopt);
     BOOST_TEST((h.source == range_source::header));
     BOOST_TEST(h.range.hi > 0.5);
+}
+
+// Found by the bad-input corpus (tests/app): each of these hung, or was taken silently.
+BOOST_AUTO_TEST_CASE(a_fifo_as_a_step_is_refused_without_opening_it) {
+    test::temp_dir dir;
+    BOOST_TEST_REQUIRE(mkfifo((dir / "step_1.nrrd").c_str(), 0644) == 0);
+    // Opening a FIFO for reading blocks until a writer comes: the check must come first.
+    BOOST_TEST(what_of({(dir / "step_1.nrrd").string()}).find("step_1.nrrd: is not a regular file") != std::string::npos);
+    BOOST_TEST(what_of({dir.path().string()}).find("step_1.nrrd: is not a regular file") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(a_directory_named_like_a_step_is_refused_not_skipped) {
+    test::temp_dir dir;
+    write_step(dir / "step_1.nrrd", {4, 4, 4}, 1);
+    std::filesystem::create_directory(dir / "step_2.nrrd");
+    BOOST_TEST(what_of({dir.path().string()}).find("step_2.nrrd: is a directory, expected a volume file") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(a_data_file_longer_than_its_header_says_is_refused) {
+    test::temp_dir dir;
+    const std::string h = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4 4 4\nencoding: raw\n";
+    dir.write("long.nhdr", h + "data file: long.bin\n");
+    dir.write("long.bin", std::string(64 + 10, 'x'));
+    BOOST_TEST(what_of({(dir / "long.nhdr").string()}).find("long.bin: has 74 bytes, 10 more than the 64 bytes of voxels") !=
+               std::string::npos);
+    // byte skip -1 reads the last bytes: there a longer file is the point.
+    dir.write("tail.nhdr", h + "data file: long.bin\nbyte skip: -1\n");
+    BOOST_TEST(open_series({(dir / "tail.nhdr").string()}).steps[0].offset == 10u);
+    dir.write("vol_4x4x4_uint8.raw", std::string(65, 'x'));
+    BOOST_TEST(what_of({(dir / "vol_4x4x4_uint8.raw").string()}).find("has 65 bytes, a 4x4x4 uint8 volume needs 64") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(a_step_larger_than_the_machine_memory_is_refused_before_any_read) {
+    test::temp_dir dir;
+    // 60 GiB of voxels, under the header limit; the data file is sparse.
+    const std::uint64_t bytes = std::uint64_t{4096} * 4096 * 3840;
+    if (bytes <= usable_memory_bytes()) return;  // a machine this large needs the pipeline's check (tests/app)
+    dir.write("huge.nhdr", "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 4096 4096 3840\nencoding: raw\ndata file: huge.raw\n");
+    std::filesystem::resize_file(dir.write("huge.raw", ""), bytes);
+    BOOST_TEST(what_of({(dir / "huge.nhdr").string()}).find("step needs 64424509440 bytes, more than this machine's") != std::string::npos);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

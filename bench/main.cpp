@@ -14,6 +14,9 @@ int main(int argc, char** argv) {
     tvvr::bench::add_runtime_bench(app, status);
     tvvr::bench::add_io_bench(app, status);
     tvvr::bench::add_render_bench(app, status);
+    tvvr::bench::add_sweep_bench(app, status);
+    tvvr::bench::add_plot_bench(app, status);
+    tvvr::bench::add_paper_bench(app, status);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,6 +1,6 @@
 # One Boost.Test executable per module, registered with test(); suites mirror src/.
 boost_test_args = ['-DBOOST_TEST_DYN_LINK']
 test_env = environment({'BOOST_TEST_LOG_LEVEL' : 'test_suite', 'TVVR_BUILD_DIR' : meson.project_build_root()})
-foreach m : ['runtime', 'volume', 'io', 'render', 'composite', 'output', 'metrics', 'model', 'pipeline', 'app']
+foreach m : ['runtime', 'volume', 'io', 'render', 'composite', 'output', 'metrics', 'model', 'pipeline', 'app', 'bench']
   subdir(m)
 endforeach

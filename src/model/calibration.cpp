@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -66,6 +67,57 @@ calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs)
         cal.set(p, {median(io), median(orr), median(rd)});
     }
     return cal;
+}
+
+calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs) {
+    if (runs.empty()) throw error("calibrate: no runs given");
+    struct acc {
+        std::vector<double> read, group, busy;
+        double dist = std::numeric_limits<double>::infinity();
+    };
+    std::map<int, acc> by_size;
+    for (const auto& [p, log] : runs) {
+        if (log.frames.empty())
+            throw error("calibrate: the run of group size " + std::to_string(p) + " has no frames");
+        acc& a = by_size[p];
+        for (const auto& f : log.frames) {
+            a.read.push_back(f.read_end - f.read_start);
+            a.dist = std::min(a.dist, std::max(0.0, f.distributed - f.read_end));
+            a.group.push_back(metrics::appears(f, log) - f.distributed);
+        }
+        // The busiest node's seconds per step: what the group can sustain, however its steps
+        // overlapped (a node works on two steps at once in the dataflow mode).
+        double busiest = 0;
+        for (const auto& n : log.nodes) {
+            double b = 0;
+            for (double x : n.busy) b += x;
+            busiest = std::max(busiest, b);
+        }
+        if (busiest > 0) a.busy.push_back(busiest / static_cast<double>(log.frames.size()));
+    }
+    calibration cal;
+    for (auto& [p, a] : by_size) {
+        const double t_read = median(a.read);
+        const double t_g = a.busy.empty() ? median(a.group) : median(a.busy);
+        const double t_io = t_read + a.dist;
+        cal.set(p, {t_io, t_io + t_g, t_read});
+    }
+    return cal;
+}
+
+calibration on_shared_cores(const calibration& cal, int P, int cores) {
+    if (P < 1 || cores < 1)
+        throw error("on_shared_cores: need P >= 1 and cores >= 1, got P = " + std::to_string(P) +
+                    ", cores = " + std::to_string(cores));
+    const double machine = std::max(1.0, static_cast<double>(P) / cores);
+    calibration out;
+    for (const auto& [p, c] : cal.entries()) {
+        const double alone = std::max(1.0, static_cast<double>(p) / cores);
+        step_cost s = c;
+        s.t_or = c.t_io + (c.t_or - c.t_io) * machine / alone;
+        out.set(p, s);
+    }
+    return out;
 }
 
 void write_calibration_csv(const std::filesystem::path& file, const calibration& c) {

@@ -37,6 +37,28 @@ private:
 // first step). Throws tvvr::error for an empty list or a run without frames.
 calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs);
 
+// From multi-step runs of tvvr's pipeline with L = 1 and K = 0 (one per group size), where a
+// step may wait in the group's inbox while the previous one renders, so t_io and t_or cannot be
+// read off one step as calibrate() does. `distributed` is when the group took the step (its
+// last node received its part), as the pipeline logs it. Per group size:
+//   t_read = median of read_end - read_start (the read starts when the host asks: no queue);
+//   t_d    = min of distributed - read_end (waiting in the inbox only adds to it; the first
+//            step never waits);
+//   t_g    = the group's own work per step: the busiest node's busy seconds (all stages) over
+//            the run's steps, median over runs; a step's appears - distributed overstates it
+//            when a node works on two steps at once (dataflow). Logs without node records
+//            (the simulator's) use the median of appears - distributed;
+//   t_io = t_read + t_d, t_or = t_io + t_g.
+// Throws tvvr::error for an empty list or a run without frames.
+calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs);
+
+// The calibration as it holds when P nodes share `cores` cores and all L = P / p groups are
+// busy: each group's work after its volume arrived, t_or - t_io, takes max(1, P / cores) /
+// max(1, p / cores) times as long as in its one-partition run, which had the machine to itself
+// (p nodes on min(p, cores) cores). t_io and t_read stay (the host has its own thread, mostly
+// waiting on I/O). The identity when P <= cores. Throws tvvr::error for P or cores < 1.
+calibration on_shared_cores(const calibration& cal, int P, int cores);
+
 // CSV with the header group_size,t_io,t_or[,t_read] (seconds), one row per group size.
 // t_read is written only when every entry knows it.
 void write_calibration_csv(const std::filesystem::path& file, const calibration& c);

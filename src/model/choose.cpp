@@ -89,6 +89,16 @@ sweep simulate_all(const calibration& cal, int P, int N, int K) {
     });
 }
 
+sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue) {
+    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
+        const auto d = metrics::derive(simulate_queued(c, N, L, K, queue));
+        prediction r;
+        r.overall_s = d.overall_s;
+        r.startup_s = d.startup_latency_s;
+        return r;
+    });
+}
+
 const prediction& choose(const std::vector<prediction>& rows, criterion c) {
     if (rows.empty()) throw error("choose: no partitioning to choose from");
     auto value = [c](const prediction& r) {

@@ -38,6 +38,10 @@ sweep predict(const calibration& cal, int P, int N, int K);
 // The same rows by the discrete-event simulator (simulate.hpp), exact for any K.
 sweep simulate_all(const calibration& cal, int P, int N, int K);
 
+// The same rows by simulate_queued: tvvr's pipeline, whose groups hold `queue` steps in their
+// inboxes (docs/model.md, "tvvr's pipeline"). K >= 1 needs t_read in the calibration.
+sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue);
+
 // The row with the least value of the criterion. Ties (within a relative 1e-9) go to the
 // smallest L: fewer groups hold fewer volumes in memory at once and start up sooner.
 // Throws tvvr::error for no rows.

@@ -24,4 +24,23 @@ namespace tvvr::model {
 // no node records), and host_io_busy = N t_io. metrics::derive gives its figures.
 metrics::run_log simulate(const step_cost& c, int N, int L, int K);
 
+// tvvr's own pipeline, which differs from the paper's machine in one place: a group need not
+// be free to be handed its next step. Each group's nodes have an inbox of `queue` steps, so
+// the host's distribution of step s completes once the group has *started* step s - queue L
+// (taken it out of its inbox), not once step s - L has appeared; reading and distributing the
+// next step overlap the render even with K = 0 (docs/model.md, "tvvr's pipeline").
+// Resources, in step order:
+//   disk:        t_read per step; step s may start once the host has asked for step s - K
+//                (finished distributing step s - K - 1), as io::read_ahead does;
+//   host:        distributes step s (t_io - t_read) after its read and after step s - 1,
+//                finishing no earlier than the admission of its group's inbox;
+//   group s mod L: starts step s when distributed and when its previous step has appeared,
+//                busy t_or - t_io (init, ray cast, composite, deliver).
+// queue = 0 admits a step only when the group's previous step has appeared (an inbox of
+// nothing). An unknown t_read is taken as all of t_io. Throws tvvr::error for N < 1, L < 1,
+// K < 0 or queue < 0. Returns the same log as simulate(), except that `distributed` is when
+// the group took the step (as the pipeline logs it), which is later than the host's send when
+// the step waited in the inbox.
+metrics::run_log simulate_queued(const step_cost& c, int N, int L, int K, int queue);
+
 }  // namespace tvvr::model

@@ -1,12 +1,22 @@
 // Calibration runs are real runs of this pipeline on this machine; nothing is assumed.
 #include "pipeline/auto_partition.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
 #include "pipeline/animator.hpp"
 
 namespace tvvr::pipeline {
+
+int group_queue(const options& o) { return o.dist == distribution::slices ? 0 : 1; }
+
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N, int cores) {
+    return model::simulate_all_queued(model::on_shared_cores(cal, o.processors, cores), o.processors, N, o.readahead,
+                                      group_queue(o));
+}
 
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -17,6 +27,7 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     out.calibration_steps = static_cast<int>(first.size());
 
     std::vector<std::pair<int, metrics::run_log>> runs;
+    std::vector<double> setup;
     for (int L : model::valid_partitions(o.processors)) {
         const int p = o.processors / L;
         options probe = o;
@@ -29,16 +40,19 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         probe.catch_signals = false;
         probe.inject_failure_at = -1;
         if (o.dist == distribution::direct) probe.dist = distribution::bricks;  // the store is bricked for P/L only
-        // One step per run: t_or(p) is then the time of one volume alone, as in the paper's
-        // one-partition timeline (Fig. 1). Several steps in one run would overlap the next read
-        // with the current render and count the wait in a queue as part of t_or.
-        for (int step : first) {
-            probe.steps = {step};
-            runs.emplace_back(p, animate(s, probe).log);
-        }
+        // One run of a few steps per group size: the steps after the first are warm (bricks
+        // reused, caches and pages touched), as in the real run; model::calibrate_pipelined takes
+        // the group's work from when the group took a step, so waiting in its inbox does not count.
+        // (One run per step, as the paper's one-partition runs, measured every step cold: 2x the
+        // warm t_or for 64^3 on this machine.)
+        probe.steps = first;
+        runs.emplace_back(p, animate(s, probe).log);
+        setup.push_back(runs.back().second.frames.front().read_start);
     }
-    out.cal = model::calibrate(runs);
-    out.predicted = model::simulate_all(out.cal, o.processors, n, o.readahead);
+    out.cal = model::calibrate_pipelined(runs);
+    std::sort(setup.begin(), setup.end());
+    out.setup_s = setup[setup.size() / 2];
+    out.predicted = predict_pipeline(out.cal, o, n, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
     const model::prediction& best = model::choose(out.predicted.rows, c);
     out.L = best.L;
     out.calibration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

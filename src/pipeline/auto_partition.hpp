@@ -15,17 +15,29 @@ namespace tvvr::pipeline {
 struct partition_choice {
     int L = 1;
     model::calibration cal;
-    model::sweep predicted;       // by the simulator, for the run's N and K
+    model::sweep predicted;       // by predict_pipeline, for the run's N and K
+    double setup_s = 0;           // median time from run start to the first read, over the calibration runs
     double calibration_s = 0;     // wall time the calibration runs took
-    int calibration_steps = 0;    // steps rendered per group size
+    int calibration_steps = 0;    // steps rendered per group size (one run each)
     std::string why;              // one sentence for the user
 };
 
+// Steps a group's inbox holds while the group renders (model::simulate_queued's queue): one
+// with bricks and direct (a data inbox of one message, taken when the node's thread is free,
+// i.e. when it starts the step); none with slices (the inbox holds 16 slices, less than a
+// volume, so the host finishes distributing only while the node itself receives, after its
+// previous step). docs/model.md, "tvvr's pipeline".
+int group_queue(const options& o);
+
+// Predicted overall, start-up and inter-frame time of every valid L of o.processors for N
+// steps with o.readahead and o.dist, from `cal`: simulate_queued with group_queue(o), the
+// group work scaled by model::on_shared_cores where the nodes outnumber `cores`.
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N, int cores);
+
 // Runs, for every group size p dividing o.processors, the pipeline with P = p, L = 1, K = 0
-// and no output on each of the first `steps` steps of `s` alone (the paper's one-partition
-// runs, one volume at a time), calibrates (medians, so a cold first step does not count)
-// from their logs, simulates every valid L for the whole run (N = the steps to render, K =
-// o.readahead), and chooses L for criterion `c` (ties to the smallest L).
-partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps = 3);
+// and no output on the first `steps` steps of `s` (one-partition runs, as the paper's),
+// calibrates with model::calibrate_pipelined (warm steps, inbox waits excluded), predicts every valid L for the whole run (predict_pipeline, N = the steps
+// to render, K = o.readahead), and chooses L for criterion `c` (ties to the smallest L).
+partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps = 4);
 
 }  // namespace tvvr::pipeline

@@ -110,3 +110,59 @@ BOOST_AUTO_TEST_CASE(a_calibration_csv_with_a_bad_row_names_file_and_line) {
         BOOST_TEST(std::string(e.what()).find("c.csv:3") != std::string::npos);
     }
 }
+
+BOOST_AUTO_TEST_CASE(shared_cores_scale_the_group_work_by_how_many_nodes_share_a_core) {
+    calibration cal;
+    cal.set(1, {1.0, 9.0, 0.5});  // group work 8
+    cal.set(2, {1.0, 5.0, 0.5});  // 4
+    cal.set(4, {1.0, 4.0, 0.5});  // 3
+    // P = 4 on 2 cores: every node count shares by 2 when all groups are busy; a group of 4
+    // already shared by 2 in its own run, a group of 1 or 2 had cores to itself.
+    const calibration shared = on_shared_cores(cal, 4, 2);
+    BOOST_TEST(shared.at(1).t_or == 1.0 + 8.0 * 2, tt::tolerance(1e-12));
+    BOOST_TEST(shared.at(2).t_or == 1.0 + 4.0 * 2, tt::tolerance(1e-12));
+    BOOST_TEST(shared.at(4).t_or == 4.0, tt::tolerance(1e-12));
+    BOOST_TEST(shared.at(1).t_io == 1.0);
+    BOOST_TEST(shared.at(1).t_read == 0.5);
+    // P no larger than the cores: the identity.
+    const calibration own = on_shared_cores(cal, 4, 4);
+    for (int p : {1, 2, 4}) BOOST_TEST(own.at(p).t_or == cal.at(p).t_or);
+    BOOST_CHECK_THROW(on_shared_cores(cal, 4, 0), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(pipelined_calibration_recovers_the_costs_of_a_queued_run_where_steps_wait) {
+    // CPU-bound (render 2 > I/O 0.75) and I/O-bound (render 0.5 < I/O 1.5) runs of the queued
+    // simulator with L = 1: every step after the first waits in the inbox (or the host does),
+    // so distributed - read_start is not t_io; the pipelined calibration still recovers it.
+    for (const step_cost c : {step_cost{0.75, 2.75, 0.5}, step_cost{1.5, 2.0, 1.25}}) {
+        const auto log = simulate_queued(c, 6, 1, 0, 1);
+        const calibration cal = calibrate_pipelined({{1, log}, {2, simulate_queued(c, 3, 1, 0, 1)}});
+        for (int p : {1, 2}) {
+            BOOST_TEST_CONTEXT("t_io " << c.t_io << " p " << p)
+            BOOST_TEST(cal.at(p).t_io == c.t_io, tt::tolerance(1e-9));
+            BOOST_TEST(cal.at(p).t_or == c.t_or, tt::tolerance(1e-9));
+            BOOST_TEST(cal.at(p).t_read == c.t_read, tt::tolerance(1e-9));
+        }
+        if (c.t_or - c.t_io > c.t_io)  // CPU-bound: one-step reading of the log counts the wait in t_or
+            BOOST_TEST(calibrate(std::vector<std::pair<int, tvvr::metrics::run_log>>{{1, log}}).at(1).t_or > c.t_or + 0.1);
+    }
+    BOOST_CHECK_THROW(calibrate_pipelined({}), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(pipelined_calibration_takes_the_group_work_from_the_busiest_node) {
+    // Two nodes, 4 steps; node 1 busy 4 x 0.5 s in all. The frames overlap (appears -
+    // distributed is 0.9 s each), but the group sustains one step per 0.5 s.
+    const step_cost c{0.25, 1.15, 0.125};
+    auto log = simulate_queued(c, 4, 1, 0, 1);
+    tvvr::metrics::node_record a, b;
+    a.node = 0;
+    b.node = 1;
+    a[tvvr::metrics::stage::raycast] = 1.2;
+    b[tvvr::metrics::stage::init] = 0.4;
+    b[tvvr::metrics::stage::raycast] = 1.4;
+    b[tvvr::metrics::stage::composite] = 0.2;
+    log.nodes = {a, b};
+    const calibration cal = calibrate_pipelined({{2, log}});
+    BOOST_TEST(cal.at(2).t_io == 0.25, tt::tolerance(1e-9));
+    BOOST_TEST(cal.at(2).t_or == 0.25 + 0.5, tt::tolerance(1e-9));
+}

@@ -2,6 +2,7 @@
 // where they do not.
 #include <boost/test/unit_test.hpp>
 
+#include "common/error.hpp"
 #include "metrics/metrics.hpp"
 #include "model/equations.hpp"
 #include "model/simulate.hpp"
@@ -79,4 +80,74 @@ BOOST_AUTO_TEST_CASE(the_disk_never_reads_two_steps_at_once) {
         for (std::size_t i = 1; i < log.frames.size(); ++i)
             BOOST_TEST(log.frames[i].read_start >= log.frames[i - 1].read_end - 1e-12);
     }
+}
+
+namespace {
+double queued_overall(const step_cost& c, int N, int L, int K, int queue) {
+    return tvvr::metrics::derive(simulate_queued(c, N, L, K, queue)).overall_s;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_queued_group_overlaps_the_next_read_with_its_render_at_l_1) {
+    // L = 1, t_io = t_read = 1, render 2 (t_or 3), queue 1, K = 0, N = 4, drawn by hand:
+    // step 0: read 0-1, distributed 1, renders 1-3. Step 1: read 1-2, the inbox is free (step 0
+    // started at 1), distributed 2, renders 3-5. Step 2: read 2-3, admitted when step 1 starts
+    // (3), renders 5-7. Step 3: read 3-4, admitted at 5, renders 7-9. T = t_io + N t_g = 9,
+    // where the paper's machine takes N t_or = 12.
+    const step_cost c{1.0, 3.0, 1.0};
+    const auto log = simulate_queued(c, 4, 1, 0, 1);
+    BOOST_TEST(log.frames[1].distributed == 3.0, tt::tolerance(1e-12));  // the group takes it at 3
+    BOOST_TEST(log.frames[2].read_start == 2.0, tt::tolerance(1e-12));   // the host sent step 1 at 2
+    BOOST_TEST(log.frames[3].read_start == 3.0, tt::tolerance(1e-12));   // and step 2 at 3
+    BOOST_TEST(log.frames[3].distributed == 7.0, tt::tolerance(1e-12));
+    BOOST_TEST(queued_overall(c, 4, 1, 0, 1) == 9.0, tt::tolerance(1e-12));
+    BOOST_TEST(simulated_overall(c, 4, 1, 0) == 12.0, tt::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(a_queued_pipeline_bound_by_io_ends_one_render_after_the_last_read) {
+    // t_io 2 > render 1: the host never waits, T = N t_io + t_g for every L.
+    const step_cost c{2.0, 3.0, 2.0};
+    for (int L : {1, 2, 4})
+        for (int queue : {1, 2}) {
+            BOOST_TEST_CONTEXT("L " << L << " queue " << queue)
+            BOOST_TEST(queued_overall(c, 8, L, 0, queue) == 8 * 2.0 + 1.0, tt::tolerance(1e-12));
+        }
+}
+
+BOOST_AUTO_TEST_CASE(an_unbounded_queue_reaches_the_unbounded_readahead_form_with_all_io_on_the_disk) {
+    // With inboxes that never fill, the host is a chain of t_io per step and a group starts a
+    // step when it has arrived and its previous one appeared: the read-ahead form with
+    // t_read = t_io and no distribution cost.
+    for (int L : {1, 2, 4, 8})
+        for (double t_io : {0.2, 1.0, 2.0, 5.0}) {
+            const step_cost c{t_io, t_io + 16.0 / (8 / L), 0.5 * t_io};
+            const step_cost all_read{c.t_io, c.t_or, c.t_io};
+            BOOST_TEST_CONTEXT("L " << L << " t_io " << t_io)
+            BOOST_TEST(queued_overall(c, 32, L, 0, 32) == overall_readahead_unbounded(32, L, all_read),
+                       tt::tolerance(1e-9));
+        }
+}
+
+BOOST_AUTO_TEST_CASE(a_queue_of_nothing_waits_for_the_previous_step_to_appear) {
+    // queue 0: step 1 of L = 1 is distributed only when step 0 has appeared (3), though its
+    // read ended at 2; T = 3 + 2 + 2 = 7 for N = 3.
+    const step_cost c{1.0, 3.0, 1.0};
+    const auto log = simulate_queued(c, 3, 1, 0, 0);
+    BOOST_TEST(log.frames[1].distributed == 3.0, tt::tolerance(1e-12));
+    BOOST_TEST(queued_overall(c, 3, 1, 0, 0) == 7.0, tt::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(queued_readahead_reads_no_earlier_than_k_steps_ahead_and_one_at_a_time) {
+    const step_cost c{1.0, 5.0, 0.75};
+    for (int K : {0, 1, 2, 8})
+        for (int queue : {0, 1, 2}) {
+            const auto log = simulate_queued(c, 20, 2, K, queue);
+            for (std::size_t i = 1; i < log.frames.size(); ++i) {
+                BOOST_TEST(log.frames[i].read_start >= log.frames[i - 1].read_end - 1e-12);
+                if (i >= static_cast<std::size_t>(K + 1))  // asked for step i - K: step i - K - 1 was read
+                    BOOST_TEST(log.frames[i].read_start >= log.frames[i - K - 1].read_end - 1e-12);
+            }
+            BOOST_TEST(tvvr::metrics::derive(log).startup_latency_s == c.t_or, tt::tolerance(1e-12));
+        }
+    BOOST_CHECK_THROW(simulate_queued(c, 4, 1, 0, -1), tvvr::error);
 }

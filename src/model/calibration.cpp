@@ -72,35 +72,36 @@ calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs)
 calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs) {
     if (runs.empty()) throw error("calibrate: no runs given");
     struct acc {
-        std::vector<double> read, group, busy;
-        double dist = std::numeric_limits<double>::infinity();
+        std::vector<double> read, dist, group;
     };
     std::map<int, acc> by_size;
     for (const auto& [p, log] : runs) {
         if (log.frames.empty())
             throw error("calibrate: the run of group size " + std::to_string(p) + " has no frames");
         acc& a = by_size[p];
-        for (const auto& f : log.frames) {
+        // When the group was done with a step: its last node finished compositing (the host may
+        // show the frame later, and several at once when its thread was busy).
+        const metrics::run_log& run = log;  // a structured binding cannot be captured in C++20
+        auto end = [&run](const metrics::frame_record& f) {
+            return std::isnan(f.composite_end) ? metrics::appears(f, run) : f.composite_end;
+        };
+        // In order of end: with two steps in flight on a node (dataflow) a later step can end first.
+        std::vector<metrics::frame_record> fr = log.frames;
+        std::sort(fr.begin(), fr.end(), [&end](const auto& x, const auto& y) { return end(x) < end(y); });
+        for (std::size_t i = 0; i < fr.size(); ++i) {
+            const auto& f = fr[i];
             a.read.push_back(f.read_end - f.read_start);
-            a.dist = std::min(a.dist, std::max(0.0, f.distributed - f.read_end));
-            a.group.push_back(metrics::appears(f, log) - f.distributed);
+            if (i == 0 && fr.size() > 1) continue;  // cold: fresh bricks, page faults
+            const double free = i == 0 ? f.read_end : end(fr[i - 1]);
+            a.dist.push_back(std::max(0.0, f.distributed - std::max(f.read_end, free)));
+            a.group.push_back(end(f) - std::max(f.distributed, free));
         }
-        // The busiest node's seconds per step: what the group can sustain, however its steps
-        // overlapped (a node works on two steps at once in the dataflow mode).
-        double busiest = 0;
-        for (const auto& n : log.nodes) {
-            double b = 0;
-            for (double x : n.busy) b += x;
-            busiest = std::max(busiest, b);
-        }
-        if (busiest > 0) a.busy.push_back(busiest / static_cast<double>(log.frames.size()));
     }
     calibration cal;
     for (auto& [p, a] : by_size) {
         const double t_read = median(a.read);
-        const double t_g = a.busy.empty() ? median(a.group) : median(a.busy);
-        const double t_io = t_read + a.dist;
-        cal.set(p, {t_io, t_io + t_g, t_read});
+        const double t_io = t_read + median(a.dist);
+        cal.set(p, {t_io, t_io + std::max(0.0, median(a.group)), t_read});
     }
     return cal;
 }

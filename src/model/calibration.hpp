@@ -40,14 +40,17 @@ calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs)
 // From multi-step runs of tvvr's pipeline with L = 1 and K = 0 (one per group size), where a
 // step may wait in the group's inbox while the previous one renders, so t_io and t_or cannot be
 // read off one step as calibrate() does. `distributed` is when the group took the step (its
-// last node received its part), as the pipeline logs it. Per group size:
+// last node received its part), as the pipeline logs it. A step *ends* at composite_end (its
+// appearance when that is NaN, as in the simulator's logs): the host may show frames later, and
+// several at once when its thread was busy. Steps are taken in order of end; the first is left
+// out when there are others (cold: fresh bricks, page faults: 10x a warm init for 128^3 here).
+// For each other step, with `free` the end of the one before (the group was busy until then):
 //   t_read = median of read_end - read_start (the read starts when the host asks: no queue);
-//   t_d    = min of distributed - read_end (waiting in the inbox only adds to it; the first
-//            step never waits);
-//   t_g    = the group's own work per step: the busiest node's busy seconds (all stages) over
-//            the run's steps, median over runs; a step's appears - distributed overstates it
-//            when a node works on two steps at once (dataflow). Logs without node records
-//            (the simulator's) use the median of appears - distributed;
+//   t_d    = median of distributed - max(read_end, free), at least 0: from when the group could
+//            take the step to when it had it. In a CPU-bound run the host cut and sent the next
+//            step while the group rendered, so t_d is hidden and comes out near 0;
+//   t_g    = median of end - max(distributed, free): the group's own work per step (the gap
+//            between ends when CPU-bound, the step's own time when the group starved);
 //   t_io = t_read + t_d, t_or = t_io + t_g.
 // Throws tvvr::error for an empty list or a run without frames.
 calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs);

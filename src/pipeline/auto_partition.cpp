@@ -52,7 +52,16 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     out.cal = model::calibrate_pipelined(runs);
     std::sort(setup.begin(), setup.end());
     out.setup_s = setup[setup.size() / 2];
+    for (const auto& [p, log] : runs) {
+        const auto& f = log.frames.front();
+        out.cold_s[p] = std::max(0.0, metrics::appears(f, log) - f.read_start - out.cal.at(p).t_or);
+    }
     out.predicted = predict_pipeline(out.cal, o, n, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
+    // Every run starts cold, and the first step's extra time delays everything behind it.
+    for (auto& r : out.predicted.rows) {
+        r.overall_s += out.cold_s[r.group_size];
+        r.startup_s += out.cold_s[r.group_size];
+    }
     const model::prediction& best = model::choose(out.predicted.rows, c);
     out.L = best.L;
     out.calibration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

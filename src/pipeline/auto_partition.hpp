@@ -2,6 +2,7 @@
 // for every valid L, and pick the best L for a criterion.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,8 @@ struct partition_choice {
     model::calibration cal;
     model::sweep predicted;       // by predict_pipeline, for the run's N and K
     double setup_s = 0;           // median time from run start to the first read, over the calibration runs
+    std::map<int, double> cold_s; // by group size: how much longer the first step took than t_or (fresh
+                                  // buffers, page faults); added to `predicted` overall and start-up
     double calibration_s = 0;     // wall time the calibration runs took
     int calibration_steps = 0;    // steps rendered per group size (one run each)
     std::string why;              // one sentence for the user

@@ -137,32 +137,36 @@ BOOST_AUTO_TEST_CASE(pipelined_calibration_recovers_the_costs_of_a_queued_run_wh
     for (const step_cost c : {step_cost{0.75, 2.75, 0.5}, step_cost{1.5, 2.0, 1.25}}) {
         const auto log = simulate_queued(c, 6, 1, 0, 1);
         const calibration cal = calibrate_pipelined({{1, log}, {2, simulate_queued(c, 3, 1, 0, 1)}});
+        const bool cpu_bound = c.t_or - c.t_io > c.t_io;
         for (int p : {1, 2}) {
-            BOOST_TEST_CONTEXT("t_io " << c.t_io << " p " << p)
-            BOOST_TEST(cal.at(p).t_io == c.t_io, tt::tolerance(1e-9));
-            BOOST_TEST(cal.at(p).t_or == c.t_or, tt::tolerance(1e-9));
-            BOOST_TEST(cal.at(p).t_read == c.t_read, tt::tolerance(1e-9));
+            BOOST_TEST_CONTEXT("t_io " << c.t_io << " p " << p) {
+                BOOST_TEST(cal.at(p).t_read == c.t_read, tt::tolerance(1e-9));
+                // CPU-bound, the distribution of the next step hides behind the render: t_io = t_read.
+                BOOST_TEST(cal.at(p).t_io == (cpu_bound ? c.t_read : c.t_io), tt::tolerance(1e-9));
+                BOOST_TEST(cal.at(p).t_or - cal.at(p).t_io == c.t_or - c.t_io, tt::tolerance(1e-9));
+            }
         }
-        if (c.t_or - c.t_io > c.t_io)  // CPU-bound: one-step reading of the log counts the wait in t_or
+        if (cpu_bound)  // CPU-bound: one-step reading of the log counts the wait in t_or
             BOOST_TEST(calibrate(std::vector<std::pair<int, tvvr::metrics::run_log>>{{1, log}}).at(1).t_or > c.t_or + 0.1);
     }
     BOOST_CHECK_THROW(calibrate_pipelined({}), tvvr::error);
 }
 
-BOOST_AUTO_TEST_CASE(pipelined_calibration_takes_the_group_work_from_the_busiest_node) {
-    // Two nodes, 4 steps; node 1 busy 4 x 0.5 s in all. The frames overlap (appears -
-    // distributed is 0.9 s each), but the group sustains one step per 0.5 s.
-    const step_cost c{0.25, 1.15, 0.125};
-    auto log = simulate_queued(c, 4, 1, 0, 1);
-    tvvr::metrics::node_record a, b;
-    a.node = 0;
-    b.node = 1;
-    a[tvvr::metrics::stage::raycast] = 1.2;
-    b[tvvr::metrics::stage::init] = 0.4;
-    b[tvvr::metrics::stage::raycast] = 1.4;
-    b[tvvr::metrics::stage::composite] = 0.2;
-    log.nodes = {a, b};
-    const calibration cal = calibrate_pipelined({{2, log}});
-    BOOST_TEST(cal.at(2).t_io == 0.25, tt::tolerance(1e-9));
-    BOOST_TEST(cal.at(2).t_or == 0.25 + 0.5, tt::tolerance(1e-9));
+BOOST_AUTO_TEST_CASE(pipelined_calibration_leaves_out_the_cold_first_step_and_takes_steps_as_they_end) {
+    // L = 1, t_read 0.25, 4 steps drawn by hand: the first step is cold (ends at 2.25), step 2
+    // ends before step 1 (two steps in flight on a node), and the host shows steps 1-3 late and
+    // together at 3.5 (its thread was busy): the group's time is read off its own ends, 2.25,
+    // 2.7, 2.75, 3.25, each from when the end before freed it: 0.45, 0.05 and 0.5 (median 0.45).
+    tvvr::metrics::run_log log;
+    log.frames_written = false;
+    auto frame = [](int s, double rs, double re, double dist, double end, double app) {
+        tvvr::metrics::frame_record f{s, 0, rs, re, dist, NAN, NAN, end, app, NAN};
+        return f;
+    };
+    log.frames = {frame(0, 0.0, 0.25, 0.25, 2.25, 2.3), frame(1, 0.25, 0.5, 2.25, 2.75, 3.5),
+                  frame(2, 0.5, 0.75, 2.25, 2.7, 3.5), frame(3, 0.75, 1.0, 2.75, 3.25, 3.5)};
+    const calibration cal = calibrate_pipelined({{1, log}});
+    BOOST_TEST(cal.at(1).t_read == 0.25, tt::tolerance(1e-9));
+    BOOST_TEST(cal.at(1).t_io == 0.25, tt::tolerance(1e-9));
+    BOOST_TEST(cal.at(1).t_or - cal.at(1).t_io == 0.45, tt::tolerance(1e-9));
 }

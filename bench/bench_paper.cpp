@@ -35,7 +35,7 @@ namespace fs = std::filesystem;
 struct paper_options {
     std::string out;
     int size = 64;
-    int steps = 24;
+    int steps = 48;
     std::string image = "256x256";
     int repeat = 3;
     int max_P = 4;
@@ -160,18 +160,19 @@ void run(const paper_options& po) {
     const double bytes = static_cast<double>(s.voxel_bytes());
     const double t_d = c1.t_io - c1.t_read;
     const double t_g1 = c1.t_or - c1.t_io;
-    // Comparable cost, as on the Paragon: one step's I/O as long as a step takes two single-node
-    // groups to render (t_io(1) = t_g(1) / 2), so the host just keeps P = 2 one-node groups busy
-    // and a group of two nodes, with its parallelisation penalty, cannot quite.
+    // Comparable cost, as on the Paragon: one step's disk read as long as a step takes two
+    // single-node groups to render (t_read = t_g(1) / 2), so the host just keeps P = 2 one-node
+    // groups busy, and a group of two nodes, with its parallelisation penalty, nearly does.
     double bandwidth = po.bandwidth;
     std::string why_bandwidth;
     if (bandwidth < 0) {
-        const double want_read = t_g1 / 2 - t_d;
-        bandwidth = want_read > c1.t_read ? std::floor(bytes / want_read / 1e6 * 10) / 10 : 0;
-        why_bandwidth = "chosen so that t_io(1) = t_g(1) / 2: unlimited, one step read " + f4(c1.t_read) +
-                        " s and distributed " + f4(t_d) + " s, and one node rendered it in t_g(1) = t_or - t_io = " +
-                        f4(t_g1) + " s; so a read of " + f4(t_g1 / 2 - t_d) + " s for the " +
-                        std::to_string(static_cast<long long>(bytes)) + " bytes of a step, " + f3(bandwidth) + " MB/s";
+        const double want_read = std::max(t_g1 / 2, 1e-3);
+        bandwidth = std::max(0.1, std::round(bytes / want_read / 1e6 * 10) / 10);
+        why_bandwidth = "chosen so that the disk read t_read = t_g(1) / 2: without a limit one step was read in " +
+                        f4(c1.t_read) + " s (page cache) and distributed in " + f4(t_d) +
+                        " s, and one node rendered it in t_g(1) = t_or - t_io = " + f4(t_g1) + " s; a read of " +
+                        f4(want_read) + " s for the " + std::to_string(static_cast<long long>(bytes)) +
+                        " bytes of a step is " + f3(bandwidth) + " MB/s";
     } else {
         why_bandwidth = "given with --io-bandwidth";
     }
@@ -193,6 +194,7 @@ void run(const paper_options& po) {
             cfg.repeat = po.repeat;
             cfg.image = po.image;
             cfg.calibration_csv = (out / ("calibration_P" + std::to_string(P) + ".csv")).string();
+            cfg.automatic = P > 1;  // one node has one partitioning
             std::fprintf(stderr, "paper: sweep P = %d%s\n", P, P > cores ? " (nodes share cores)" : "");
             auto r = run_sweep(cfg, &w);
             runs.insert(runs.end(), r.begin(), r.end());

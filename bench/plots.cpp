@@ -94,8 +94,8 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         }
         if (!plot.empty()) {
             write_file(dir / "fig5.gp", std::string(preamble) + "set output 'fig5_overall_vs_L.png'\n" +
-                                            "set logscale x 2\nset xlabel 'partitions L'\nset ylabel 'overall time (s)'\n"
-                                            "set title 'Overall time against L (Fig. 5)'\nplot " + plot + "\n");
+                                            "set logscale x 2\nset logscale y\nset xlabel 'partitions L'\nset ylabel 'overall time (s)'\n"
+                                            "set title 'Overall time against L (Fig. 5): measured N = series, simulated N = P'\nplot " + plot + "\n");
             scripts.push_back("fig5.gp");
             pngs.push_back("fig5_overall_vs_L.png");
         }

@@ -126,7 +126,7 @@ struct sweep_config {
     int repeat = 3;
     int steps = 0;                             // the first N steps; 0: all
     std::string image = "256x256";
-    int calibration_steps = 4;                 // steps of the calibration run of each group size
+    int calibration_steps = 4;                 // steps per group in the calibration run of each L
     bool automatic = true;                     // also run -L auto (calibration + chosen L)
     std::string out_dir;                       // non-empty: write frames there (EXR)
     std::string calibration_csv;               // non-empty: the first repeat's calibration per variant

@@ -217,7 +217,7 @@ void add_sweep_bench(CLI::App& app, int& status) {
     sub->add_option("--io-bandwidth", opt->cfg.bandwidth_mbps, "limit reads to MB/s, 0 = unlimited")->capture_default_str();
     sub->add_option("--steps", opt->cfg.steps, "render the first N steps (0: all)")->capture_default_str();
     sub->add_option("--image", opt->cfg.image, "frame size WxH")->capture_default_str();
-    sub->add_option("--calibration-steps", opt->cfg.calibration_steps, "steps of the calibration run of each group size")
+    sub->add_option("--calibration-steps", opt->cfg.calibration_steps, "steps per group in the calibration run of each L")
         ->check(CLI::Range(1, 64))
         ->capture_default_str();
     sub->add_flag("!--no-auto", opt->cfg.automatic, "do not also run -L auto");

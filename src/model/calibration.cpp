@@ -85,23 +85,32 @@ calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_lo
         auto end = [&run](const metrics::frame_record& f) {
             return std::isnan(f.composite_end) ? metrics::appears(f, run) : f.composite_end;
         };
-        // In order of end: with two steps in flight on a node (dataflow) a later step can end first.
-        std::vector<metrics::frame_record> fr = log.frames;
-        std::sort(fr.begin(), fr.end(), [&end](const auto& x, const auto& y) { return end(x) < end(y); });
-        for (std::size_t i = 0; i < fr.size(); ++i) {
-            const auto& f = fr[i];
+        std::map<int, std::vector<metrics::frame_record>> by_group;
+        for (const auto& f : log.frames) {
             a.read.push_back(f.read_end - f.read_start);
-            if (i == 0 && fr.size() > 1) continue;  // cold: fresh bricks, page faults
-            const double free = i == 0 ? f.read_end : end(fr[i - 1]);
-            a.dist.push_back(std::max(0.0, f.distributed - std::max(f.read_end, free)));
-            a.group.push_back(end(f) - std::max(f.distributed, free));
+            by_group[f.group].push_back(f);
+        }
+        for (auto& [g, fr] : by_group) {
+            // In order of end: with two steps in flight on a node (dataflow) a later step can end first.
+            std::sort(fr.begin(), fr.end(), [&end](const auto& x, const auto& y) { return end(x) < end(y); });
+            for (std::size_t i = 0; i < fr.size(); ++i) {
+                const auto& f = fr[i];
+                if (i == 0 && fr.size() > 1) continue;  // cold: fresh bricks, page faults
+                const double free = i == 0 ? f.read_end : end(fr[i - 1]);
+                a.dist.push_back(std::max(0.0, f.distributed - std::max(f.read_end, free)));
+                a.group.push_back(end(f) - std::max(f.distributed, free));
+            }
         }
     }
     calibration cal;
     for (auto& [p, a] : by_size) {
         const double t_read = median(a.read);
         const double t_io = t_read + median(a.dist);
-        cal.set(p, {t_io, t_io + std::max(0.0, median(a.group)), t_read});
+        // The mean, not the median: when a node interleaves two steps (dataflow), gaps between
+        // ends alternate short and long, and only their sum is the group's time.
+        double sum = 0;
+        for (double x : a.group) sum += x;
+        cal.set(p, {t_io, t_io + std::max(0.0, sum / static_cast<double>(a.group.size())), t_read});
     }
     return cal;
 }

@@ -37,20 +37,23 @@ private:
 // first step). Throws tvvr::error for an empty list or a run without frames.
 calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs);
 
-// From multi-step runs of tvvr's pipeline with L = 1 and K = 0 (one per group size), where a
-// step may wait in the group's inbox while the previous one renders, so t_io and t_or cannot be
-// read off one step as calibrate() does. `distributed` is when the group took the step (its
+// From multi-step K = 0 runs of tvvr's pipeline (one or more per group size, any L: each group's
+// steps are read separately), where a step may wait in the group's inbox while the previous one
+// renders, so t_io and t_or cannot be read off one step as calibrate() does. A run with L groups
+// of p measures t_g(p) while the other groups render too: the contention for cores, memory and
+// the host that the predicted run will have. `distributed` is when the group took the step (its
 // last node received its part), as the pipeline logs it. A step *ends* at composite_end (its
 // appearance when that is NaN, as in the simulator's logs): the host may show frames later, and
 // several at once when its thread was busy. Steps are taken in order of end; the first is left
 // out when there are others (cold: fresh bricks, page faults: 10x a warm init for 128^3 here).
-// For each other step, with `free` the end of the one before (the group was busy until then):
+// For each other step, with `free` the end of its group's step before (busy until then):
 //   t_read = median of read_end - read_start (the read starts when the host asks: no queue);
 //   t_d    = median of distributed - max(read_end, free), at least 0: from when the group could
 //            take the step to when it had it. In a CPU-bound run the host cut and sent the next
 //            step while the group rendered, so t_d is hidden and comes out near 0;
-//   t_g    = median of end - max(distributed, free): the group's own work per step (the gap
-//            between ends when CPU-bound, the step's own time when the group starved);
+//   t_g    = mean of end - max(distributed, free): the group's own work per step (the gap
+//            between ends when CPU-bound, the step's own time when the group starved); the
+//            mean because interleaved steps make the gaps alternate short and long;
 //   t_io = t_read + t_d, t_or = t_io + t_g.
 // Throws tvvr::error for an empty list or a run without frames.
 calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs);

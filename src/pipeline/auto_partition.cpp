@@ -1,8 +1,6 @@
 // Calibration runs are real runs of this pipeline on this machine; nothing is assumed.
 #include "pipeline/auto_partition.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,9 +11,8 @@ namespace tvvr::pipeline {
 
 int group_queue(const options& o) { return o.dist == distribution::slices ? 0 : 1; }
 
-model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N, int cores) {
-    return model::simulate_all_queued(model::on_shared_cores(cal, o.processors, cores), o.processors, N, o.readahead,
-                                      group_queue(o));
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N) {
+    return model::simulate_all_queued(cal, o.processors, N, o.readahead, group_queue(o));
 }
 
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
@@ -31,8 +28,7 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     for (int L : model::valid_partitions(o.processors)) {
         const int p = o.processors / L;
         options probe = o;
-        probe.processors = p;
-        probe.partitions = 1;
+        probe.partitions = L;
         probe.readahead = 0;
         probe.write_frames = false;
         probe.on_frame = nullptr;
@@ -40,12 +36,15 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         probe.catch_signals = false;
         probe.inject_failure_at = -1;
         if (o.dist == distribution::direct) probe.dist = distribution::bricks;  // the store is bricked for P/L only
-        // One run of a few steps per group size: the steps after the first are warm (bricks
-        // reused, caches and pages touched), as in the real run; model::calibrate_pipelined takes
-        // the group's work from when the group took a step, so waiting in its inbox does not count.
-        // (One run per step, as the paper's one-partition runs, measured every step cold: 2x the
-        // warm t_or for 64^3 on this machine.)
-        probe.steps = first;
+        // All P nodes, as L groups of p, `steps` steps each: the steps after each group's first
+        // are warm (bricks reused, pages touched), and the groups contend for the cores, memory
+        // and host as they will in the run (2 nodes on this 2-core machine ray-cast 1.6x slower
+        // each than one alone). model::calibrate_pipelined reads each group's steps from when the
+        // group took them, so waiting in an inbox does not count. (The paper's one-step
+        // one-partition runs measured every step cold and alone: 2x the warm t_or at 64^3 here.)
+        probe.steps.clear();
+        for (int i = 0; i < std::min(n, steps * L); ++i)
+            probe.steps.push_back(o.steps.empty() ? i : o.steps[static_cast<std::size_t>(i)]);
         runs.emplace_back(p, animate(s, probe).log);
         setup.push_back(runs.back().second.frames.front().read_start);
     }
@@ -56,7 +55,7 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         const auto& f = log.frames.front();
         out.cold_s[p] = std::max(0.0, metrics::appears(f, log) - f.read_start - out.cal.at(p).t_or);
     }
-    out.predicted = predict_pipeline(out.cal, o, n, static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)));
+    out.predicted = predict_pipeline(out.cal, o, n);
     // Every run starts cold, and the first step's extra time delays everything behind it.
     for (auto& r : out.predicted.rows) {
         r.overall_s += out.cold_s[r.group_size];

@@ -21,7 +21,7 @@ struct partition_choice {
     std::map<int, double> cold_s; // by group size: how much longer the first step took than t_or (fresh
                                   // buffers, page faults); added to `predicted` overall and start-up
     double calibration_s = 0;     // wall time the calibration runs took
-    int calibration_steps = 0;    // steps rendered per group size (one run each)
+    int calibration_steps = 0;    // steps rendered per group (one run of all P nodes per group size)
     std::string why;              // one sentence for the user
 };
 
@@ -33,14 +33,17 @@ struct partition_choice {
 int group_queue(const options& o);
 
 // Predicted overall, start-up and inter-frame time of every valid L of o.processors for N
-// steps with o.readahead and o.dist, from `cal`: simulate_queued with group_queue(o), the
-// group work scaled by model::on_shared_cores where the nodes outnumber `cores`.
-model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N, int cores);
+// steps with o.readahead and o.dist, from `cal`: simulate_queued with group_queue(o). The
+// calibration of choose_partitions already ran all P nodes (sharing cores where they outnumber
+// them), so no scaling is applied; for a calibration of groups measured alone on a machine with
+// fewer cores than P, scale it with model::on_shared_cores first.
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N);
 
-// Runs, for every group size p dividing o.processors, the pipeline with P = p, L = 1, K = 0
-// and no output on the first `steps` steps of `s` (one-partition runs, as the paper's),
-// calibrates with model::calibrate_pipelined (warm steps, inbox waits excluded), predicts every valid L for the whole run (predict_pipeline, N = the steps
-// to render, K = o.readahead), and chooses L for criterion `c` (ties to the smallest L).
+// Runs, for every group size p dividing o.processors, the pipeline with all P nodes as L = P / p
+// groups, K = 0 and no output on the first `steps` x L steps of `s` (`steps` per group),
+// calibrates with model::calibrate_pipelined (warm steps, inbox waits excluded, each group's
+// steps on their own), predicts every valid L for the whole run (predict_pipeline, N = the
+// steps to render, K = o.readahead), and chooses L for criterion `c` (ties to the smallest L).
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps = 4);
 
 }  // namespace tvvr::pipeline

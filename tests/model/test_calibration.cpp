@@ -156,7 +156,8 @@ BOOST_AUTO_TEST_CASE(pipelined_calibration_leaves_out_the_cold_first_step_and_ta
     // L = 1, t_read 0.25, 4 steps drawn by hand: the first step is cold (ends at 2.25), step 2
     // ends before step 1 (two steps in flight on a node), and the host shows steps 1-3 late and
     // together at 3.5 (its thread was busy): the group's time is read off its own ends, 2.25,
-    // 2.7, 2.75, 3.25, each from when the end before freed it: 0.45, 0.05 and 0.5 (median 0.45).
+    // 2.7, 2.75, 3.25, each from when the end before freed it: 0.45, 0.05 and 0.5, mean 1/3
+    // (the interleaved steps' short and long gaps sum to the group's time).
     tvvr::metrics::run_log log;
     log.frames_written = false;
     auto frame = [](int s, double rs, double re, double dist, double end, double app) {
@@ -168,5 +169,14 @@ BOOST_AUTO_TEST_CASE(pipelined_calibration_leaves_out_the_cold_first_step_and_ta
     const calibration cal = calibrate_pipelined({{1, log}});
     BOOST_TEST(cal.at(1).t_read == 0.25, tt::tolerance(1e-9));
     BOOST_TEST(cal.at(1).t_io == 0.25, tt::tolerance(1e-9));
-    BOOST_TEST(cal.at(1).t_or - cal.at(1).t_io == 0.45, tt::tolerance(1e-9));
+    BOOST_TEST(cal.at(1).t_or - cal.at(1).t_io == 1.0 / 3, tt::tolerance(1e-9));
+}
+
+BOOST_AUTO_TEST_CASE(pipelined_calibration_reads_each_group_of_a_partitioned_run_separately) {
+    // L = 2, CPU-bound (render 2 per group, I/O 0.5): the groups' steps interleave in time, and
+    // each group's render is recovered from its own steps.
+    const step_cost c{0.5, 2.5, 0.5};
+    const calibration cal = calibrate_pipelined({{1, simulate_queued(c, 8, 2, 0, 1)}});
+    BOOST_TEST(cal.at(1).t_read == 0.5, tt::tolerance(1e-9));
+    BOOST_TEST(cal.at(1).t_or - cal.at(1).t_io == 2.0, tt::tolerance(1e-9));
 }

@@ -304,9 +304,10 @@ void run(const paper_options& po) {
     md << "I/O limit: **--io-bandwidth " << f3(bandwidth) << " MB/s**, " << why_bandwidth << ".\n\n";
     md << "Predictions: *tvvr* is `model::simulate_queued` (the paper's resources plus the one step a group's inbox "
           "holds, docs/model.md), *paper* is the exact form of (4.3) (corrected); both from the calibration of the same "
-          "repeat, plus the measured set-up time before the first read. P = " << po.max_P
-       << (po.max_P > cores ? " runs more nodes than cores: nodes share cores, and the tvvr prediction scales the group "
-                               "work by model::on_shared_cores.\n\n"
+          "repeat (all P nodes as L groups of p, 4 steps per group, per group size p), plus the measured set-up time "
+          "and the cold first step's extra time. P = " << po.max_P
+       << (po.max_P > cores ? " runs more nodes than cores: nodes share cores (the calibration runs all P nodes as L "
+                               "groups, so it measures the sharing).\n\n"
                              : ".\n\n");
 
     md << "## Measured and predicted overall time by L (Figs. 5 and 7)\n\n";

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -66,6 +67,67 @@ calibration calibrate(const std::vector<std::pair<int, metrics::run_log>>& runs)
         cal.set(p, {median(io), median(orr), median(rd)});
     }
     return cal;
+}
+
+calibration calibrate_pipelined(const std::vector<std::pair<int, metrics::run_log>>& runs) {
+    if (runs.empty()) throw error("calibrate: no runs given");
+    struct acc {
+        std::vector<double> read, dist, group;
+    };
+    std::map<int, acc> by_size;
+    for (const auto& [p, log] : runs) {
+        if (log.frames.empty())
+            throw error("calibrate: the run of group size " + std::to_string(p) + " has no frames");
+        acc& a = by_size[p];
+        // When the group was done with a step: its last node finished compositing (the host may
+        // show the frame later, and several at once when its thread was busy).
+        const metrics::run_log& run = log;  // a structured binding cannot be captured in C++20
+        auto end = [&run](const metrics::frame_record& f) {
+            return std::isnan(f.composite_end) ? metrics::appears(f, run) : f.composite_end;
+        };
+        std::map<int, std::vector<metrics::frame_record>> by_group;
+        for (const auto& f : log.frames) {
+            a.read.push_back(f.read_end - f.read_start);
+            by_group[f.group].push_back(f);
+        }
+        for (auto& [g, fr] : by_group) {
+            // In order of end: with two steps in flight on a node (dataflow) a later step can end first.
+            std::sort(fr.begin(), fr.end(), [&end](const auto& x, const auto& y) { return end(x) < end(y); });
+            for (std::size_t i = 0; i < fr.size(); ++i) {
+                const auto& f = fr[i];
+                if (i == 0 && fr.size() > 1) continue;  // cold: fresh bricks, page faults
+                const double free = i == 0 ? f.read_end : end(fr[i - 1]);
+                a.dist.push_back(std::max(0.0, f.distributed - std::max(f.read_end, free)));
+                a.group.push_back(end(f) - std::max(f.distributed, free));
+            }
+        }
+    }
+    calibration cal;
+    for (auto& [p, a] : by_size) {
+        const double t_read = median(a.read);
+        const double t_io = t_read + median(a.dist);
+        // The mean, not the median: when a node interleaves two steps (dataflow), gaps between
+        // ends alternate short and long, and only their sum is the group's time.
+        double sum = 0;
+        for (double x : a.group) sum += x;
+        cal.set(p, {t_io, t_io + std::max(0.0, sum / static_cast<double>(a.group.size())), t_read});
+    }
+    return cal;
+}
+
+calibration on_shared_cores(const calibration& cal, int P, int cores) {
+    if (P < 1 || cores < 1)
+        throw error("on_shared_cores: need P >= 1 and cores >= 1, got P = " + std::to_string(P) +
+                    ", cores = " + std::to_string(cores));
+    const double machine = std::max(1.0, static_cast<double>(P) / cores);
+    calibration out;
+    for (const auto& [p, c] : cal.entries()) {
+        const double alone = std::max(1.0, static_cast<double>(p) / cores);
+        step_cost s = c;
+        s.t_or = c.t_io + (c.t_or - c.t_io) * machine / alone;
+        out.set(p, s);
+    }
+    return out;
 }
 
 void write_calibration_csv(const std::filesystem::path& file, const calibration& c) {

@@ -1,12 +1,19 @@
 // Calibration runs are real runs of this pipeline on this machine; nothing is assumed.
 #include "pipeline/auto_partition.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
 #include "pipeline/animator.hpp"
 
 namespace tvvr::pipeline {
+
+int group_queue(const options& o) { return o.dist == distribution::slices ? 0 : 1; }
+
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N) {
+    return model::simulate_all_queued(cal, o.processors, N, o.readahead, group_queue(o));
+}
 
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -17,11 +24,11 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     out.calibration_steps = static_cast<int>(first.size());
 
     std::vector<std::pair<int, metrics::run_log>> runs;
+    std::vector<double> setup;
     for (int L : model::valid_partitions(o.processors)) {
         const int p = o.processors / L;
         options probe = o;
-        probe.processors = p;
-        probe.partitions = 1;
+        probe.partitions = L;
         probe.readahead = 0;
         probe.write_frames = false;
         probe.on_frame = nullptr;
@@ -29,16 +36,31 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         probe.catch_signals = false;
         probe.inject_failure_at = -1;
         if (o.dist == distribution::direct) probe.dist = distribution::bricks;  // the store is bricked for P/L only
-        // One step per run: t_or(p) is then the time of one volume alone, as in the paper's
-        // one-partition timeline (Fig. 1). Several steps in one run would overlap the next read
-        // with the current render and count the wait in a queue as part of t_or.
-        for (int step : first) {
-            probe.steps = {step};
-            runs.emplace_back(p, animate(s, probe).log);
-        }
+        // All P nodes, as L groups of p, `steps` steps each: the steps after each group's first
+        // are warm (bricks reused, pages touched), and the groups contend for the cores, memory
+        // and host as they will in the run (2 nodes on this 2-core machine ray-cast 1.6x slower
+        // each than one alone). model::calibrate_pipelined reads each group's steps from when the
+        // group took them, so waiting in an inbox does not count. (The paper's one-step
+        // one-partition runs measured every step cold and alone: 2x the warm t_or at 64^3 here.)
+        probe.steps.clear();
+        for (int i = 0; i < std::min(n, steps * L); ++i)
+            probe.steps.push_back(o.steps.empty() ? i : o.steps[static_cast<std::size_t>(i)]);
+        runs.emplace_back(p, animate(s, probe).log);
+        setup.push_back(runs.back().second.frames.front().read_start);
     }
-    out.cal = model::calibrate(runs);
-    out.predicted = model::simulate_all(out.cal, o.processors, n, o.readahead);
+    out.cal = model::calibrate_pipelined(runs);
+    std::sort(setup.begin(), setup.end());
+    out.setup_s = setup[setup.size() / 2];
+    for (const auto& [p, log] : runs) {
+        const auto& f = log.frames.front();
+        out.cold_s[p] = std::max(0.0, metrics::appears(f, log) - f.read_start - out.cal.at(p).t_or);
+    }
+    out.predicted = predict_pipeline(out.cal, o, n);
+    // Every run starts cold, and the first step's extra time delays everything behind it.
+    for (auto& r : out.predicted.rows) {
+        r.overall_s += out.cold_s[r.group_size];
+        r.startup_s += out.cold_s[r.group_size];
+    }
     const model::prediction& best = model::choose(out.predicted.rows, c);
     out.L = best.L;
     out.calibration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

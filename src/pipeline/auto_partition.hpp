@@ -2,6 +2,7 @@
 // for every valid L, and pick the best L for a criterion.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -15,17 +16,34 @@ namespace tvvr::pipeline {
 struct partition_choice {
     int L = 1;
     model::calibration cal;
-    model::sweep predicted;       // by the simulator, for the run's N and K
+    model::sweep predicted;       // by predict_pipeline, for the run's N and K
+    double setup_s = 0;           // median time from run start to the first read, over the calibration runs
+    std::map<int, double> cold_s; // by group size: how much longer the first step took than t_or (fresh
+                                  // buffers, page faults); added to `predicted` overall and start-up
     double calibration_s = 0;     // wall time the calibration runs took
-    int calibration_steps = 0;    // steps rendered per group size
+    int calibration_steps = 0;    // steps rendered per group (one run of all P nodes per group size)
     std::string why;              // one sentence for the user
 };
 
-// Runs, for every group size p dividing o.processors, the pipeline with P = p, L = 1, K = 0
-// and no output on each of the first `steps` steps of `s` alone (the paper's one-partition
-// runs, one volume at a time), calibrates (medians, so a cold first step does not count)
-// from their logs, simulates every valid L for the whole run (N = the steps to render, K =
-// o.readahead), and chooses L for criterion `c` (ties to the smallest L).
-partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps = 3);
+// Steps a group's inbox holds while the group renders (model::simulate_queued's queue): one
+// with bricks and direct (a data inbox of one message, taken when the node's thread is free,
+// i.e. when it starts the step); none with slices (the inbox holds 16 slices, less than a
+// volume, so the host finishes distributing only while the node itself receives, after its
+// previous step). docs/model.md, "tvvr's pipeline".
+int group_queue(const options& o);
+
+// Predicted overall, start-up and inter-frame time of every valid L of o.processors for N
+// steps with o.readahead and o.dist, from `cal`: simulate_queued with group_queue(o). The
+// calibration of choose_partitions already ran all P nodes (sharing cores where they outnumber
+// them), so no scaling is applied; for a calibration of groups measured alone on a machine with
+// fewer cores than P, scale it with model::on_shared_cores first.
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N);
+
+// Runs, for every group size p dividing o.processors, the pipeline with all P nodes as L = P / p
+// groups, K = 0 and no output on the first `steps` x L steps of `s` (`steps` per group),
+// calibrates with model::calibrate_pipelined (warm steps, inbox waits excluded, each group's
+// steps on their own), predicts every valid L for the whole run (predict_pipeline, N = the
+// steps to render, K = o.readahead), and chooses L for criterion `c` (ties to the smallest L).
+partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps = 4);
 
 }  // namespace tvvr::pipeline

@@ -1,6 +1,8 @@
 // The machine: steps through groups never mix, errors reach the caller, pinning is real.
 #include <algorithm>
 #include <boost/test/unit_test.hpp>
+
+#include <atomic>
 #include <stdexcept>
 #include <thread>
 
@@ -62,7 +64,9 @@ BOOST_AUTO_TEST_CASE(a_stop_request_ends_a_run_without_an_error, *utf::timeout(3
     machine m({.nodes = 3});
     mailbox<test_message> never(1);
     m.on_stop([&] { never.close(); });
-    int woken = 0;
+    // Atomic: the nodes run on their own threads and may wake at the same moment (ThreadSanitizer
+    // caught the plain int); relaxed is enough, run() joins every thread before it is read.
+    std::atomic<int> woken{0};
     m.run(
         [&]() -> asio::awaitable<void> {
             m.request_stop();
@@ -72,11 +76,11 @@ BOOST_AUTO_TEST_CASE(a_stop_request_ends_a_run_without_an_error, *utf::timeout(3
             try {
                 (void)co_await never.receive();
             } catch (const stopped&) {
-                ++woken;  // each node runs on its own thread, but they finish before run() returns
+                woken.fetch_add(1, std::memory_order_relaxed);
             }
         });
     BOOST_TEST(m.stop_requested());
-    BOOST_TEST(woken >= 0);
+    BOOST_TEST(woken.load(std::memory_order_relaxed) <= 3);
 }
 
 BOOST_AUTO_TEST_CASE(run_on_runs_a_stage_on_the_other_node_and_brings_back_its_result, *utf::timeout(30)) {

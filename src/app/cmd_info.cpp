@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "app/cli.hpp"
+#include "app/input_options.hpp"
 #include "common/error.hpp"
 #include "volume/series.hpp"
 
@@ -12,26 +13,11 @@ namespace tvvr::app {
 
 void add_info_command(CLI::App& app, context& ctx) {
     auto* sub = app.add_subcommand("info", "describe a series: steps, sizes, type, spacing, bytes, range");
-    struct options {
-        std::vector<std::string> inputs;
-        std::string dims, type, range;
-        bool big_endian = false;
-    };
+    using options = input_args;
     auto o = std::make_shared<options>();
-    sub->add_option("INPUT", o->inputs, "directory, glob pattern or files")->required();
-    sub->add_option("--dims", o->dims, "sizes of raw files, XxYxZ");
-    sub->add_option("--type", o->type, "type of raw files (uint8, int16, float, ...)");
-    sub->add_flag("--big-endian", o->big_endian, "raw files are big endian");
-    sub->add_option("--range", o->range, "value range lo,hi (instead of headers or a scan)");
+    add_input_options(sub, *o, true, "value range lo,hi (instead of headers or a scan)");
     sub->callback([o, &ctx] {
-        raw_options raw;
-        if (!o->dims.empty()) raw.dims = parse_dims(o->dims, "--dims");
-        if (!o->type.empty()) {
-            raw.type = parse_scalar_type(o->type);
-            if (!raw.type) throw error("--type: unknown type '" + o->type + "'");
-        }
-        raw.big_endian = o->big_endian;
-        if (!o->range.empty()) raw.range = parse_range(o->range, "--range");
+        const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
         const auto r = resolve_range(s, raw.range);
         std::printf("steps:    %d\n", s.size());

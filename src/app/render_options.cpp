@@ -68,7 +68,7 @@ struct progress {
 }  // namespace
 
 void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
-    if (with_input) sub->add_option("INPUT", a.inputs, "a directory, a glob pattern, or volume files")->required();
+    add_input_options(sub, a, with_input, "value range lo,hi of the transfer function");
     sub->add_option("-o,--output", a.out, "directory for the frames")->capture_default_str();
     sub->add_option("-P,--processors", a.processors, "rendering nodes (default: the number of cores)");
     sub->add_option("-L,--partitions", a.partitions, "groups of P/L nodes, an integer dividing P, or auto")->capture_default_str();
@@ -100,21 +100,10 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--shading", a.shading, "on or off")->capture_default_str();
     sub->add_option("--ert", a.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, "auto, binary-swap or direct-send")->capture_default_str();
-    sub->add_option("--range", a.range, "value range lo,hi of the transfer function");
-    sub->add_option("--dims", a.dims, "sizes of raw files, XxYxZ");
-    sub->add_option("--type", a.type, "type of raw files (uint8, int16, float, ...)");
-    sub->add_flag("--big-endian", a.big_endian, "raw files are big endian");
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
-    raw_options raw;
-    if (!a.dims.empty()) raw.dims = parse_dims(a.dims, "--dims");
-    if (!a.type.empty()) {
-        raw.type = parse_scalar_type(a.type);
-        if (!raw.type) throw tvvr::error("--type: unknown type '" + a.type + "'");
-    }
-    raw.big_endian = a.big_endian;
-    if (!a.range.empty()) raw.range = parse_range(a.range, "--range");
+    const raw_options raw = parse_input_options(a);
 
     pipeline::options o;
     o.processors = a.processors > 0 ? a.processors : cores();

@@ -6,13 +6,13 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/input_options.hpp"
 #include "pipeline/animator.hpp"
 
 namespace tvvr::app {
 
 // What the command line says, as text where the text needs checking later (enums, sizes).
-struct render_args {
-    std::vector<std::string> inputs;
+struct render_args : input_args {
     std::string out = "frames";
     int processors = 0;  // 0: the number of cores
     std::string partitions = "1";
@@ -32,8 +32,6 @@ struct render_args {
     double step = 1.0;
     std::string shading = "on";
     double ert = 0.98;
-    std::string range, dims, type;
-    bool big_endian = false;
 };
 
 // Adds every render option to `sub` (INPUT positional only when `with_input`).

@@ -6,7 +6,7 @@
 
 #include "helpers.hpp"
 #include "io/read_ahead.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 #include "volume/bricked.hpp"
 #include "volume/series.hpp"
 #include "volume/synth.hpp"

@@ -12,7 +12,7 @@
 #include "common/error.hpp"
 #include "helpers.hpp"
 #include "io/io_manager.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace tvvr;
 using namespace tvvr::io;

@@ -6,7 +6,7 @@
 #include "common/error.hpp"
 #include "helpers.hpp"
 #include "io/read_ahead.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 
 using namespace tvvr;
 using namespace tvvr::io;

@@ -1,14 +1,13 @@
 // Small synthetic series on disk and the single-node reference frames the pipeline must match.
 #pragma once
 
-#include <stdlib.h>
-
 #include <cmath>
 #include <filesystem>
 #include <map>
 #include <string>
 
 #include "pipeline/animator.hpp"
+#include "support/temp_dir.hpp"
 #include "render/brick.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
@@ -18,20 +17,7 @@
 
 namespace tvvr::testing {
 
-// A fresh directory under the system's temporary directory, removed with the object.
-struct temp_dir {
-    std::filesystem::path path;
-    temp_dir() {
-        std::string t = (std::filesystem::temp_directory_path() / "tvvr-test-XXXXXX").string();
-        path = mkdtemp(t.data());
-    }
-    ~temp_dir() {
-        std::error_code ec;
-        std::filesystem::remove_all(path, ec);
-    }
-    temp_dir(const temp_dir&) = delete;
-    temp_dir& operator=(const temp_dir&) = delete;
-};
+using tvvr::test::temp_dir;
 
 // Options every test starts from: a small image, early termination off (partitioned frames
 // then equal the single-brick frame within 1e-5), no files unless a test asks.

@@ -17,13 +17,13 @@ struct synth_series {
     series s;
     std::vector<render::image> reference;
     synth_series(dims3 d, int steps, const pipeline::options& o) {
-        write_synth_series(dir.path / "plain", d, scalar_type::f32, steps);
-        s = open_series({(dir.path / "plain").string()});
+        write_synth_series(dir.path() / "plain", d, scalar_type::f32, steps);
+        s = open_series({(dir.path() / "plain").string()});
         for (int i = 0; i < steps; ++i) reference.push_back(reference_frame(s, i, o));
     }
     // A bricked store for groups of n nodes (the direct distribution).
     series bricked(int n) {
-        const auto out = dir.path / ("bricked" + std::to_string(n));
+        const auto out = dir.path() / ("bricked" + std::to_string(n));
         if (!std::filesystem::exists(out)) convert_to_bricked(s, out, n, resolve_range(s, std::nullopt).range);
         return open_series({out.string()});
     }

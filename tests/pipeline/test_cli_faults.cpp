@@ -33,14 +33,14 @@ BOOST_AUTO_TEST_SUITE(cli_faults)
 
 BOOST_AUTO_TEST_CASE(sigint_and_sigterm_keep_the_frames_written_and_exit_130_or_143, *utf::timeout(120)) {
     temp_dir dir;
-    write_synth_series(dir.path / "in", {32, 32, 32}, scalar_type::f32, 40);
+    write_synth_series(dir.path() / "in", {32, 32, 32}, scalar_type::f32, 40);
     for (int sig : {SIGINT, SIGTERM}) {
-        const auto out = dir.path / ("out" + std::to_string(sig));
-        const auto csv = dir.path / ("m" + std::to_string(sig) + ".csv");
+        const auto out = dir.path() / ("out" + std::to_string(sig));
+        const auto csv = dir.path() / ("m" + std::to_string(sig) + ".csv");
         // A slow disk (1 MB/s: 0.13 s a step) so the run is still going when the signal comes.
         const child_result r = run_tvvr(
-            {"render", (dir.path / "in").string(), "-o", out.string(), "--io-bandwidth", "1", "--metrics", csv.string(), "-q"},
-            dir.path / "err.txt", {}, [&](pid_t pid) {
+            {"render", (dir.path() / "in").string(), "-o", out.string(), "--io-bandwidth", "1", "--metrics", csv.string(), "-q"},
+            dir.path() / "err.txt", {}, [&](pid_t pid) {
                 const auto first = out / output::frame_name(1, output::format::exr);
                 const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
                 while (!std::filesystem::exists(first) && std::chrono::steady_clock::now() < give_up)
@@ -62,8 +62,8 @@ BOOST_AUTO_TEST_CASE(sigint_and_sigterm_keep_the_frames_written_and_exit_130_or_
 
 BOOST_AUTO_TEST_CASE(a_full_disk_is_a_clear_error_and_leaves_no_partial_frame, *utf::timeout(120)) {
     temp_dir dir;
-    write_synth_series(dir.path / "in", {24, 24, 24}, scalar_type::f32, 40);
-    const auto out = dir.path / "out";
+    write_synth_series(dir.path() / "in", {24, 24, 24}, scalar_type::f32, 40);
+    const auto out = dir.path() / "out";
     std::filesystem::create_directories(out);
     // A real full disk: a 200 kB tmpfs (tests run as root, as CI does). Where mounting is not
     // allowed, a file-size limit below one frame makes the first write fail like a full disk.
@@ -78,7 +78,7 @@ BOOST_AUTO_TEST_CASE(a_full_disk_is_a_clear_error_and_leaves_no_partial_frame, *
         };
     }
     const child_result r =
-        run_tvvr({"render", (dir.path / "in").string(), "-o", out.string(), "-q", "--image", "160x160"}, dir.path / "err.txt", limit);
+        run_tvvr({"render", (dir.path() / "in").string(), "-o", out.string(), "-q", "--image", "160x160"}, dir.path() / "err.txt", limit);
     bool valid = false;
     const int files = frame_files(out, valid);
     if (mounted) umount(out.c_str());

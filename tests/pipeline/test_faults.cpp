@@ -14,10 +14,10 @@ BOOST_AUTO_TEST_SUITE(faults)
 
 BOOST_AUTO_TEST_CASE(a_node_failing_mid_run_stops_it_with_its_error_and_keeps_written_frames, *utf::timeout(120)) {
     temp_dir dir;
-    write_synth_series(dir.path / "in", {16, 16, 16}, scalar_type::f32, 12);
-    const series s = open_series({(dir.path / "in").string()});
+    write_synth_series(dir.path() / "in", {16, 16, 16}, scalar_type::f32, 12);
+    const series s = open_series({(dir.path() / "in").string()});
     for (auto [p, l] : {std::pair{1, 1}, {2, 2}, {4, 2}}) {
-        const auto out = dir.path / ("out" + std::to_string(p) + std::to_string(l));
+        const auto out = dir.path() / ("out" + std::to_string(p) + std::to_string(l));
         auto o = small_options(p, l);
         o.write_frames = true;
         o.out_dir = out;
@@ -47,8 +47,8 @@ BOOST_AUTO_TEST_CASE(a_node_failing_mid_run_stops_it_with_its_error_and_keeps_wr
 
 BOOST_AUTO_TEST_CASE(bad_run_options_are_errors_before_anything_runs) {
     temp_dir dir;
-    write_synth_series(dir.path / "in", {8, 8, 8}, scalar_type::u8, 2);
-    const series s = open_series({(dir.path / "in").string()});
+    write_synth_series(dir.path() / "in", {8, 8, 8}, scalar_type::u8, 2);
+    const series s = open_series({(dir.path() / "in").string()});
     auto message = [&](pipeline::options o) -> std::string {
         try {
             pipeline::animate(s, o);
@@ -80,8 +80,8 @@ struct four_step_series {
     temp_dir dir;
     series s;
     four_step_series() {
-        write_synth_series(dir.path / "in", {16, 16, 16}, scalar_type::f32, 6);
-        s = open_series({(dir.path / "in").string()});  // opened while every step was whole
+        write_synth_series(dir.path() / "in", {16, 16, 16}, scalar_type::f32, 6);
+        s = open_series({(dir.path() / "in").string()});  // opened while every step was whole
     }
     void truncate_step(int i) { std::filesystem::resize_file(s.steps[static_cast<std::size_t>(i)].data, 200); }
     void remove_step(int i) { std::filesystem::remove(s.steps[static_cast<std::size_t>(i)].data); }
@@ -93,7 +93,7 @@ BOOST_AUTO_TEST_CASE(a_step_truncated_after_the_start_stops_the_run_naming_the_f
     data.truncate_step(3);
     auto o = small_options(2, 2);
     o.write_frames = true;
-    o.out_dir = data.dir.path / "out";
+    o.out_dir = data.dir.path() / "out";
     const pipeline::result r = pipeline::run_animation(data.s, o);
     BOOST_REQUIRE(r.error);
     try {

@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "common/error.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 #include "volume/bricked.hpp"
 #include "volume/series.hpp"
 #include "volume/synth.hpp"

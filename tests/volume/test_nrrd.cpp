@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "common/error.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"

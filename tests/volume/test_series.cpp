@@ -8,7 +8,7 @@
 
 #include "common/error.hpp"
 #include "common/memory.hpp"
-#include "temp_dir.hpp"
+#include "support/temp_dir.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/series.hpp"
 #include "volume/synth.hpp"

@@ -1,0 +1,26 @@
+// The options that say how to read INPUT (raw sizes, type, byte order, value range), shared by
+// tvvr info, convert, render and demo.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "volume/raw.hpp"
+
+namespace tvvr::app {
+
+struct input_args {
+    std::vector<std::string> inputs;
+    std::string dims, type, range;
+    bool big_endian = false;
+};
+
+// Adds INPUT (when `with_input`), --dims, --type, --big-endian and --range to `sub`.
+void add_input_options(CLI::App* sub, input_args& a, bool with_input, const char* range_help);
+
+// The raw_options the readers take; throws tvvr::error naming the option for a bad value.
+raw_options parse_input_options(const input_args& a);
+
+}  // namespace tvvr::app

@@ -108,7 +108,6 @@ struct mailboxes {
 struct host_totals {
     std::vector<metrics::frame_record> frames;
     std::vector<metrics::node_record> nodes;
-    double distribution_busy = 0;
     int max_in_flight = 0;
     std::vector<std::pair<int, std::string>> skipped;  // series step, the error
     std::uint64_t composite_bytes = 0;

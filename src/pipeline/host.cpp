@@ -156,14 +156,11 @@ asio::awaitable<void> skip_frame(const run_plan& plan, mailboxes& boxes, int fra
 }
 
 asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::read_ahead& ra, int frame,
-                                 io::step_data data, std::vector<std::byte> decoded, host_totals& out) {
+                                 io::step_data data, std::vector<std::byte> decoded) {
     const series& in = *plan.input;
     const int group = plan.part.group_for_step(frame);
     const int gs = plan.part.group_size();
     auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
-    double busy = 0;
-    auto t = clock::now();
-    auto lap = [&] { busy += std::chrono::duration<double>(clock::now() - t).count(); };
 
     if (plan.opt.dist == distribution::direct) {
         for (int r = 0; r < gs; ++r) {
@@ -172,12 +169,8 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
             msg.box = in.bricked->bricks[static_cast<std::size_t>(r)].box;
             msg.buffer = std::move(data.pieces[static_cast<std::size_t>(r)]);
             msg.piece = r;
-            lap();
             co_await boxes.data[node_of(r)]->send(std::move(msg));
-            t = clock::now();
         }
-        lap();
-        out.distribution_busy += busy;
         co_return;
     }
 
@@ -190,9 +183,7 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
             msg.step = frame;
             msg.box = plan.decomp.data_box(r);
             msg.bytes = extract_box(voxels, in.dims, in.type, msg.box);
-            lap();
             co_await boxes.data[node_of(r)]->send(std::move(msg));
-            t = clock::now();
         }
     } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
@@ -203,15 +194,11 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
                 msg.step = frame;
                 msg.box = box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}};
                 msg.bytes.assign(slice.begin(), slice.end());
-                lap();
                 co_await boxes.data[node_of(r)]->send(std::move(msg));
-                t = clock::now();
             }
         }
     }
     for (auto& b : data.pieces) ra.give_back(std::move(b));
-    lap();
-    out.distribution_busy += busy;
 }
 
 }  // namespace
@@ -261,7 +248,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
             // In flight: this step, those read ahead of it, and those not yet appeared.
             ++in_flight;
             out.max_in_flight = std::max(out.max_in_flight, in_flight + (ra.steps_read() - (frame + 1)));
-            co_await distribute(plan, boxes, ra, frame, std::move(data), std::move(decoded), out);
+            co_await distribute(plan, boxes, ra, frame, std::move(data), std::move(decoded));
         }
     } catch (...) {
         failure = std::current_exception();

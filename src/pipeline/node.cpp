@@ -38,11 +38,19 @@ struct node_state {
     // Bricks kept from step to step: init reuses their memory (no fresh page faults).
     std::vector<std::unique_ptr<render::brick>> spare;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
+    std::size_t slot_capacity;  // a step's peer messages for this rank, +1: the router never waits
     // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
     runtime::local_semaphore window;
 
     node_state(runtime::machine& m_, const run_plan& p, mailboxes& b, int n, asio::any_io_executor ex)
-        : m(m_), plan(p), boxes(b), node(n), group(p.part.group_of(n)), rank(p.part.rank_of(n)), window(ex, p.window) {
+        : m(m_),
+          plan(p),
+          boxes(b),
+          node(n),
+          group(p.part.group_of(n)),
+          rank(p.part.rank_of(n)),
+          slot_capacity(static_cast<std::size_t>(p.peer_messages_per_step(rank)) + 1),
+          window(ex, p.window) {
         totals.node = n;
         totals.group = group;
     }
@@ -50,8 +58,7 @@ struct node_state {
     slot& slot_of(int step) {
         slot& s = slots[step];
         if (!s.box) {
-            s.box = std::make_unique<runtime::mailbox<peer_msg>>(
-                static_cast<std::size_t>(plan.peer_messages_per_step(rank)) + 1);
+            s.box = std::make_unique<runtime::mailbox<peer_msg>>(slot_capacity);
             if (peers_closed) s.box->close();  // nothing will come: waiting would hang
         }
         return s;

@@ -80,7 +80,7 @@ BOOST_AUTO_TEST_CASE(a_stop_request_ends_a_run_without_an_error, *utf::timeout(3
             }
         });
     BOOST_TEST(m.stop_requested());
-    BOOST_TEST(woken.load(std::memory_order_relaxed) <= 3);
+    BOOST_TEST(woken.load(std::memory_order_relaxed) == 3);  // every node was waiting, or found the box closed
 }
 
 BOOST_AUTO_TEST_CASE(run_on_runs_a_stage_on_the_other_node_and_brings_back_its_result, *utf::timeout(30)) {
@@ -137,9 +137,7 @@ BOOST_AUTO_TEST_CASE(nodes_pinned_where_they_fit_report_one_distinct_core_each, 
 BOOST_AUTO_TEST_CASE(more_nodes_than_cores_run_unpinned_and_say_so, *utf::timeout(30)) {
     const int p = static_cast<int>(usable_cores().size()) + 3;
     machine m({.nodes = p, .pin = pin_mode::automatic});
-    int ran = 0;
     m.run([]() -> asio::awaitable<void> { co_return; }, [&](int) -> asio::awaitable<void> { co_return; });
-    (void)ran;
     BOOST_TEST(!m.distinct_cores());
     BOOST_TEST(m.placement_note().find("nodes share cores") != std::string::npos);
     for (int i = 0; i < p; ++i) BOOST_TEST(m.placement(i).requested_core == -1);

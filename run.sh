@@ -12,6 +12,18 @@ cd "$(dirname "$0")"
 PACKAGES=(meson ninja-build clang g++ pkg-config python3
           libasio-dev liburing-dev libcli11-dev libopenexr-dev libboost-test-dev
           libpng-dev zlib1g-dev nlohmann-json3-dev gnuplot-nox)
+# Feature packages, one line per area (parallel work edits only its own line).
+FORMAT_PACKAGES=()  # volume readers: NetCDF, HDF5, XML; fixture writers
+
+FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
+
+KERNEL_PACKAGES=()  # SIMD ray caster
+
+SERVE_PACKAGES=()   # live view server and its browser test
+
+EXTRA_PACKAGES=()   # hardening, partitioning
+
+PACKAGES+=("${FORMAT_PACKAGES[@]}" "${FRAME_PACKAGES[@]}" "${KERNEL_PACKAGES[@]}" "${SERVE_PACKAGES[@]}" "${EXTRA_PACKAGES[@]}")
 # Only for the sanitizer builds and the fuzzers: clang's runtimes (ASan, UBSan, TSan, libFuzzer).
 SANITIZER_PACKAGES=(libclang-rt-14-dev)
 

@@ -1,15 +1,19 @@
 // tvvr-bench: sweeps and micro-benchmarks that write CSV; never asserts a time.
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "bench_common.hpp"
 #include "common/error.hpp"
+#include "common/one_line.hpp"
+#include "common/version.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"tvvr-bench: measurements of tvvr, written as CSV", "tvvr-bench"};
     app.require_subcommand(1);
+    app.set_version_flag("-V,--version", std::string("tvvr-bench ") + tvvr::version);
     int status = 0;
     tvvr::bench::add_runtime_bench(app, status);
     tvvr::bench::add_io_bench(app, status);
@@ -21,9 +25,11 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        if (e.get_exit_code() == 0) return app.exit(e);
+        std::fprintf(stderr, "tvvr-bench: %s (see tvvr-bench --help)\n", tvvr::one_line(e.what()).c_str());
+        return 2;  // a usage error, as tvvr's
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "tvvr-bench: %s\n", e.what());
+        std::fprintf(stderr, "tvvr-bench: %s\n", tvvr::one_line(e.what()).c_str());
         return 1;
     }
     return status;

@@ -5,6 +5,9 @@
 
 namespace tvvr::app {
 
+// The exit status of a command-line usage error (an unknown option, a missing argument).
+inline constexpr int usage_status = 2;
+
 // What a subcommand hands back to main: the process exit status.
 struct context {
     int status = 0;

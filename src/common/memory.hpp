@@ -1,7 +1,8 @@
-// How much memory this process may use: the machine's physical memory, or the cgroup's limit when
-// that is smaller. Used to refuse a run that could only end in an allocation failure or the OOM killer.
+// How much memory this process may use: the machine's physical memory, or the cgroup's limit or
+// the address-space limit (ulimit -v) when that is smaller. Used to refuse a run that could only end in an allocation failure or the OOM killer.
 #pragma once
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +24,9 @@ inline std::uint64_t usable_memory_bytes() {
         const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), limit);
         if (ec == std::errc{} && p == text.data() + text.size() && limit > 0) bytes = std::min(bytes, limit);
     }
+    rlimit as{};
+    if (getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
+        bytes = std::min<std::uint64_t>(bytes, as.rlim_cur);
     return bytes;
 }
 

@@ -1,6 +1,8 @@
 // CSV of frames and runs: shortest round-trip numbers, header checks, atomic writes.
 #include "metrics/csv.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -11,6 +13,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::metrics {
 namespace csv {
@@ -96,18 +99,8 @@ std::vector<std::string> read_lines(const std::filesystem::path& file) {
 }
 
 void write_atomically(const std::filesystem::path& file, const std::string& text) {
-    auto tmp = file;
-    tmp += ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::trunc);
-        if (!out) throw error(tmp.string() + ": cannot open for writing");
-        out << text;
-        out.flush();
-        if (!out) throw error(tmp.string() + ": write failed");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) throw error(file.string() + ": cannot rename " + tmp.string() + ": " + ec.message());
+    // A temporary that is removed on failure: no .tmp and no half file survive a full disk.
+    replace_file(file, text);
 }
 
 }  // namespace csv
@@ -218,12 +211,22 @@ void append_summary_csv(const std::filesystem::path& file,
             write_header = false;
         }
     }
-    std::ofstream out(file, std::ios::app);
-    if (!out) throw error(file.string() + ": cannot open for appending");
-    if (write_header) out << join(header) << '\n';
-    out << join(row) << '\n';
-    out.flush();
-    if (!out) throw error(file.string() + ": write failed");
+    std::string text = (write_header ? join(header) + '\n' : std::string()) + join(row) + '\n';
+    if (write_header) {
+        // A new (or empty) file appears whole, never as a 0-byte or header-only file.
+        replace_file(file, text);
+        return;
+    }
+    // One appended write; on failure the file is cut back to its old length, so a full disk
+    // leaves the rows that were there and no half row.
+    std::error_code size_ec;
+    const auto old_size = std::filesystem::file_size(file, size_ec);
+    try {
+        write_bytes_checked(file, std::as_bytes(std::span(text.data(), text.size())), file, O_APPEND);
+    } catch (...) {
+        if (!size_ec) ::truncate(file.c_str(), static_cast<off_t>(old_size));
+        throw;
+    }
 }
 
 }  // namespace tvvr::metrics

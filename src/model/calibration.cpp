@@ -16,6 +16,10 @@ namespace tvvr::model {
 void calibration::set(int group_size, const step_cost& c) {
     const std::string what = "calibration for group size " + std::to_string(group_size) + ": ";
     if (group_size < 1) throw error(what + "group size must be at least 1");
+    // inf passes every comparison below and ends as -nan in every prediction.
+    if (std::isinf(c.t_io) || std::isinf(c.t_or) || std::isinf(c.t_read))
+        throw error(what + "times must be finite, got t_io = " + std::to_string(c.t_io) + ", t_or = " +
+                    std::to_string(c.t_or) + (std::isnan(c.t_read) ? "" : ", t_read = " + std::to_string(c.t_read)));
     if (!(c.t_io >= 0) || !(c.t_or >= c.t_io))
         throw error(what + "need 0 <= t_io <= t_or, got t_io = " + std::to_string(c.t_io) +
                     ", t_or = " + std::to_string(c.t_or) + " (t_or includes t_io)");

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "metrics/metrics.hpp"
 #include "model/simulate.hpp"
 
@@ -79,7 +80,22 @@ sweep predict(const calibration& cal, int P, int N, int K) {
     });
 }
 
+namespace {
+// A simulation keeps every frame's record (and derive() its gaps); refuse an N whose log could
+// not fit rather than end in std::bad_alloc.
+void check_simulation_fits(int N) {
+    constexpr std::uint64_t per_frame = sizeof(metrics::frame_record) + 4 * sizeof(double);
+    const std::uint64_t need = static_cast<std::uint64_t>(N) * per_frame;
+    const std::uint64_t memory = usable_memory_bytes();
+    if (need > memory / 2)
+        throw error("-N " + std::to_string(N) + ": simulating keeps a record of every frame, " + std::to_string(need) +
+                    " bytes, more than half of this machine's " + std::to_string(memory) + " bytes of memory; at most " +
+                    std::to_string(memory / 2 / per_frame) + " steps");
+}
+}  // namespace
+
 sweep simulate_all(const calibration& cal, int P, int N, int K) {
+    check_simulation_fits(N);
     return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
         const auto d = metrics::derive(simulate(c, N, L, K));
         prediction r;
@@ -90,6 +106,7 @@ sweep simulate_all(const calibration& cal, int P, int N, int K) {
 }
 
 sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue) {
+    check_simulation_fits(N);
     return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
         const auto d = metrics::derive(simulate_queued(c, N, L, K, queue));
         prediction r;

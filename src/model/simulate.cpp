@@ -18,6 +18,8 @@ metrics::run_log simulate(const step_cost& c, int N, int L, int K) {
     if (N < 1 || L < 1 || K < 0)
         throw error("simulate: need N >= 1, L >= 1, K >= 0; got N = " + std::to_string(N) +
                     ", L = " + std::to_string(L) + ", K = " + std::to_string(K));
+    // More buffers than steps are never used: step s takes buffer s mod K, free from the start.
+    K = std::min(K, N);
     const double nan = std::numeric_limits<double>::quiet_NaN();
     if (K > 0 && std::isnan(c.t_read))
         throw error("simulate: read-ahead (K = " + std::to_string(K) +
@@ -68,6 +70,7 @@ metrics::run_log simulate_queued(const step_cost& c, int N, int L, int K, int qu
     if (N < 1 || L < 1 || K < 0 || queue < 0)
         throw error("simulate_queued: need N >= 1, L >= 1, K >= 0, queue >= 0; got N = " + std::to_string(N) +
                     ", L = " + std::to_string(L) + ", K = " + std::to_string(K) + ", queue = " + std::to_string(queue));
+    K = std::min(K, N);  // as in simulate(): more buffers than steps are never used
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const double t_read = std::isnan(c.t_read) ? c.t_io : c.t_read;
     const double t_d = c.t_io - t_read;  // distribution, on the host

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 
 namespace tvvr::render {
@@ -74,13 +75,7 @@ transfer_function from_paraview(const std::string& path, value_range range) {
     }() + ") and cannot open it as a file");
     std::stringstream text;
     text << in.rdbuf();
-    nlohmann::json doc;
-    try {
-        doc = nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::exception& e) {
-        // Not only parse_error: a number too large for a double (1e999) is an out_of_range.
-        throw error(path + ": not valid JSON: " + e.what());
-    }
+    nlohmann::json doc = parse_json(text.str(), path);
     if (doc.is_array()) {
         if (doc.empty()) throw error(path + ": an empty list, expected a ParaView colour map object");
         doc = doc.front();

@@ -1,13 +1,24 @@
 // Bricked store writing and opening, and the box copies that cut a volume into bricks.
 #include "volume/bricked.hpp"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <bit>
+#include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/parse_json.hpp"
+#include "common/write_file.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr {
@@ -85,55 +96,134 @@ std::string step_name(int i) {
 }
 }  // namespace
 
-bricked_layout convert_to_bricked(const series& in, const fs::path& out, int n, value_range range) {
+namespace {
+
+// `out` may be replaced only when it is absent, an empty directory, or a bricked store (its
+// index and step files, nothing else): a convert must never delete a person's other files.
+void check_replaceable(const fs::path& out) {
+    std::error_code ec;
+    const auto st = fs::status(out, ec);
+    if (!fs::exists(st)) return;
+    if (!fs::is_directory(st)) throw error(out.string() + ": exists and is not a directory");
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+        const std::string name = e.path().filename().string();
+        const bool ours = name == bricked_index_name ||
+                          (name.rfind("step_", 0) == 0 && e.path().extension() == ".bricks");
+        if (!ours)
+            throw error(out.string() + ": holds '" + name +
+                        "', which is not part of a bricked store; give a new or empty directory, or a store to replace");
+    }
+    if (ec) throw error(out.string() + ": cannot list (" + ec.message() + ")");
+}
+
+// Removes temporaries of earlier converts into `out` whose process is gone (killed mid-write).
+void remove_stale_temporaries(const fs::path& parent, const std::string& prefix) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(parent, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.rfind(prefix, 0) != 0) continue;
+        const std::string pid_text = name.substr(prefix.size());
+        const int pid = std::atoi(pid_text.c_str());
+        if (pid > 0 && std::to_string(pid) == pid_text && ::kill(pid, 0) != 0 && errno == ESRCH) {
+            std::error_code ignore;
+            fs::remove_all(e.path(), ignore);
+        }
+    }
+}
+
+// Puts the finished directory `tmp` where `out` is: a plain rename when `out` is absent, an
+// atomic exchange (renameat2 RENAME_EXCHANGE) when it holds an old store, whose files are then
+// removed with `tmp`. A reader opens the old store or the new one, never a mix of the two.
+void publish(const fs::path& tmp, const fs::path& out) {
+    std::error_code ec;
+    if (!fs::exists(out, ec)) {
+        if (::rename(tmp.c_str(), out.c_str()) != 0)
+            throw error(out.string() + ": cannot rename the finished store into place: " + std::strerror(errno));
+        return;
+    }
+    if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, out.c_str(), RENAME_EXCHANGE) != 0) {
+        const int e = errno;
+        if (e != EINVAL && e != ENOSYS)
+            throw error(out.string() + ": cannot exchange the finished store with the old one: " + std::strerror(e));
+        // A file system without RENAME_EXCHANGE: move the old store aside first. A reader in
+        // between finds no store (an error), still never a mix.
+        const fs::path old = tmp.string() + ".old";
+        if (::rename(out.c_str(), old.c_str()) != 0)
+            throw error(out.string() + ": cannot move the old store aside: " + std::strerror(errno));
+        if (::rename(tmp.c_str(), out.c_str()) != 0) {
+            const int r = errno;
+            ::rename(old.c_str(), out.c_str());
+            throw error(out.string() + ": cannot rename the finished store into place: " + std::strerror(r));
+        }
+        fs::remove_all(old, ec);
+        return;
+    }
+    fs::remove_all(tmp, ec);  // now the old store
+}
+
+}  // namespace
+
+bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int n, value_range range) {
     if constexpr (std::endian::native != std::endian::little)
         throw error("the bricked store is little endian; this machine is not");
     const bricked_layout l = make_bricked_layout(in.dims, in.type, n);
+    fs::path out = out_arg;
+    if (out.filename().empty()) out = out.parent_path();  // "store/" is "store"
+    check_replaceable(out);
+    const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
     std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec) throw error(out.string() + ": cannot create (" + ec.message() + ")");
-    nlohmann::json idx;
-    idx["format"] = "tvvr-bricked";
-    idx["version"] = 1;
-    idx["dims"] = {in.dims.x, in.dims.y, in.dims.z};
-    idx["type"] = std::string(scalar_name(in.type));
-    idx["spacing"] = in.spacing;
-    idx["range"] = {range.lo, range.hi};
-    idx["bricks"] = n;
-    idx["alignment"] = bricked_alignment;
-    idx["step_file_bytes"] = l.step_file_bytes;
-    for (const auto& e : l.bricks)
-        idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
-    for (int s = 0; s < in.size(); ++s) {
-        const auto vox = read_step(in, s);
-        const fs::path p = out / step_name(s);
-        std::ofstream f(p, std::ios::binary | std::ios::trunc);
-        if (!f) throw error(p.string() + ": cannot create");
-        std::uint64_t at = 0;
-        static const std::vector<char> zeros(bricked_alignment);
-        for (const auto& e : l.bricks) {
-            f.write(zeros.data(), static_cast<std::streamsize>(e.offset - at));
-            const auto b = extract_box(vox, in.dims, in.type, e.box);
-            f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
-            at = e.offset + e.length;
+    fs::create_directories(parent, ec);
+    if (ec) throw error(parent.string() + ": cannot create (" + ec.message() + ")");
+    // The store is written whole in a temporary directory beside `out`, then put in its place.
+    const std::string prefix = "." + out.filename().string() + ".tmp-";
+    remove_stale_temporaries(parent, prefix);
+    const fs::path tmp = parent / (prefix + std::to_string(::getpid()));
+    fs::remove_all(tmp, ec);
+    if (!fs::create_directory(tmp, ec) || ec)
+        throw error(out.string() + ": cannot create a temporary directory beside it (" + ec.message() + ")");
+    try {
+        nlohmann::json idx;
+        idx["format"] = "tvvr-bricked";
+        idx["version"] = 1;
+        idx["dims"] = {in.dims.x, in.dims.y, in.dims.z};
+        idx["type"] = std::string(scalar_name(in.type));
+        idx["spacing"] = in.spacing;
+        idx["range"] = {range.lo, range.hi};
+        idx["bricks"] = n;
+        idx["alignment"] = bricked_alignment;
+        idx["step_file_bytes"] = l.step_file_bytes;
+        for (const auto& e : l.bricks)
+            idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
+        std::vector<std::byte> file(l.step_file_bytes);
+        for (int s = 0; s < in.size(); ++s) {
+            const auto vox = read_step(in, s);
+            std::fill(file.begin(), file.end(), std::byte{0});
+            for (const auto& e : l.bricks) {
+                const auto b = extract_box(vox, in.dims, in.type, e.box);
+                std::copy(b.begin(), b.end(), file.begin() + static_cast<std::ptrdiff_t>(e.offset));
+            }
+            write_bytes_checked(tmp / step_name(s), file, out / step_name(s));
+            idx["steps"].push_back(step_name(s));
         }
-        f.write(zeros.data(), static_cast<std::streamsize>(l.step_file_bytes - at));
-        if (!f.flush()) throw error(p.string() + ": write failed");
-        idx["steps"].push_back(step_name(s));
+        const std::string text = idx.dump(1) + "\n";
+        write_bytes_checked(tmp / bricked_index_name, std::as_bytes(std::span(text.data(), text.size())),
+                            out / bricked_index_name);
+        publish(tmp, out);
+    } catch (...) {
+        std::error_code ignore;
+        fs::remove_all(tmp, ignore);
+        throw;
     }
-    const fs::path ip = out / bricked_index_name;
-    std::ofstream f(ip, std::ios::trunc);
-    f << idx.dump(1) << "\n";
-    if (!f.flush()) throw error(ip.string() + ": write failed");
     return l;
 }
 
 series open_bricked_store(const fs::path& index) {
     std::ifstream f(index);
     if (!f) throw error(index.string() + ": cannot open");
-    const auto j = nlohmann::json::parse(f, nullptr, false);
+    std::stringstream text;
+    text << f.rdbuf();
+    const auto j = parse_json(text.str(), index.string());
     auto bad = [&](const std::string& what) { return error(index.string() + ": " + what); };
-    if (j.is_discarded()) throw bad("not valid JSON");
     try {
         if (j.at("format") != "tvvr-bricked" || j.at("version") != 1) throw bad("not a tvvr bricked index (version 1)");
         series s;

@@ -46,8 +46,11 @@ void insert_box(std::span<std::byte> dst, dims3 dims, scalar_type type, std::spa
 
 struct series;
 
-// Writes `in` bricked for n nodes into directory `out` (created): one file per step plus the
-// index. Ranges resolved for `in` are written to the index. Prints nothing; returns the layout.
+// Writes `in` bricked for n nodes as directory `out`: one file per step plus the index. The store
+// is written whole in a temporary directory beside `out` and then renamed into place (exchanged
+// with an old store there), so a reader sees the old store or the new one, never a mix; on any
+// failure `out` is as it was. `out` must be absent, empty, or a bricked store. Ranges resolved
+// for `in` are written to the index. Prints nothing; returns the layout.
 bricked_layout convert_to_bricked(const series& in, const std::filesystem::path& out, int n,
                                   value_range range);
 

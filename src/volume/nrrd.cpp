@@ -12,6 +12,7 @@
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "common/regular_file.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr {
 namespace {
@@ -88,17 +89,45 @@ std::optional<double> direction_norm(std::string_view w, const field_error& fail
     if (w.size() < 2 || w.front() != '(' || w.back() != ')')
         fail("space directions", "expected a vector like (1,0,0), got '" + std::string(w) + "'");
     std::string_view in = w.substr(1, w.size() - 2);
-    double sum = 0;
-    int n = 0;
+    std::array<double, 3> c{};
+    std::size_t n = 0;
     while (true) {
         const auto comma = in.find(',');
-        sum += std::pow(parse_double(trim(in.substr(0, comma)), "space directions", fail), 2);
+        const double x = parse_double(trim(in.substr(0, comma)), "space directions", fail);
+        if (!std::isfinite(x)) fail("space directions", "component '" + std::string(trim(in.substr(0, comma))) + "' is not finite");
+        if (n < 3) c[n] = x;
         ++n;
         if (comma == std::string_view::npos) break;
         in.remove_prefix(comma + 1);
     }
     if (n != 3) fail("space directions", "expected 3 components per vector, got " + std::to_string(n));
-    return std::sqrt(sum);
+    // hypot, not the root of a sum of squares: (1e200,0,0) has a finite length.
+    const double len = std::hypot(c[0], c[1], c[2]);
+    if (!(len > 0) || !std::isfinite(len))
+        fail("space directions", "vector " + std::string(w) + " has length " + (len > 0 ? "infinity" : "0") +
+                                     "; an axis needs a finite, non-zero spacing");
+    return len;
+}
+
+// The field's name with its spaces removed ("byte skip" and "byteskip" are one field).
+std::string canonical_field(const std::string& f) {
+    std::string r;
+    for (char c : f)
+        if (c != ' ' && c != '\t') r += c;
+    return r;
+}
+
+// `data file: NAME` names one file, spaces and all. The two other forms the format has, a LIST
+// and a numbered pattern (`data file: slice%03d.raw 1 100 1 [subdim]`), are refused.
+bool data_file_is_pattern(std::string_view value, const std::vector<std::string_view>& w) {
+    if (value.substr(0, 4) == "LIST" && (value.size() == 4 || value[4] == ' ' || value[4] == '\t')) return true;
+    if (w.size() < 4 || w.size() > 5 || w[0].find('%') == std::string_view::npos) return false;
+    for (std::size_t i = 1; i < w.size(); ++i) {
+        std::int64_t v = 0;
+        auto [p, ec] = std::from_chars(w[i].data(), w[i].data() + w[i].size(), v);
+        if (ec != std::errc{} || p != w[i].data() + w[i].size()) return false;
+    }
+    return true;
 }
 
 }  // namespace
@@ -109,6 +138,9 @@ std::uint64_t nrrd_header::voxel_bytes() const {
 
 nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     const field_error fail{name};
+    if (text.substr(0, 3) == "\xEF\xBB\xBF")
+        throw error(name + ": starts with a UTF-8 byte-order mark (EF BB BF) before 'NRRD000'; a NRRD header is plain "
+                           "ASCII: save it without the mark");
     if (text.substr(0, 7) != "NRRD000" || text.size() < 8 || text[7] < '1' || text[7] > '9') {
         const auto first = text.substr(0, std::min(text.find('\n'), std::size_t{40}));
         throw error(name + ": not a NRRD file (the first line is '" + std::string(trim(first)) +
@@ -118,6 +150,7 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     std::optional<std::int64_t> dimension;
     std::vector<std::int64_t> sizes;
     bool have_type = false, have_encoding = false, have_endian = false, ended = false;
+    std::vector<std::string> seen;  // canonical field names, to refuse a field given twice (as teem does)
     std::size_t pos = text.find('\n');
     if (pos == std::string_view::npos) pos = text.size(); else ++pos;
     int line_no = 1;
@@ -133,6 +166,7 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
             h.header_bytes = pos;
             break;
         }
+        h.text_end = pos;
         if (line.front() == '#') continue;
         const auto kv = line.find(":=");
         const auto colon = line.find(": ");
@@ -143,6 +177,10 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
         const std::string field = lower(line.substr(0, colon));
         const std::string_view value = trim(line.substr(colon + 2));
         const auto w = words(value);
+        const std::string canon = canonical_field(field);
+        if (std::find(seen.begin(), seen.end(), canon) != seen.end())
+            fail(field, "given twice (line " + std::to_string(line_no) + "); a field may appear once");
+        seen.push_back(canon);
         if (field == "dimension") {
             if (w.size() != 1) fail(field, "expected one integer");
             dimension = parse_int(w[0], field, fail);
@@ -171,21 +209,27 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
             if (w.size() != 3) fail(field, "expected 3 values, got " + std::to_string(w.size()));
             for (int a = 0; a < 3; ++a) {
                 const double s = parse_double(w[static_cast<std::size_t>(a)], field, fail);
-                h.spacing[static_cast<std::size_t>(a)] = std::isfinite(s) && s > 0 ? s : 1.0;
+                // NaN is the format's "unknown" (1 is then assumed); a negative spacing flips an
+                // axis, which does not change a voxel's size; zero and infinity are no spacing.
+                if (std::isinf(s) || s == 0)
+                    fail(field, "'" + std::string(w[static_cast<std::size_t>(a)]) + "' is not a spacing (finite, non-zero, or nan for unknown)");
+                h.spacing[static_cast<std::size_t>(a)] = std::isnan(s) ? 1.0 : std::fabs(s);
             }
         } else if (field == "space directions") {
             if (w.size() != 3) fail(field, "expected 3 vectors, got " + std::to_string(w.size()));
             for (int a = 0; a < 3; ++a) {
                 auto n = direction_norm(w[static_cast<std::size_t>(a)], fail);
                 if (!n) fail(field, "'none' for a spatial axis of a 3D volume");
-                h.spacing[static_cast<std::size_t>(a)] = *n > 0 ? *n : 1.0;
+                h.spacing[static_cast<std::size_t>(a)] = *n;
             }
         } else if (field == "min" || field == "max") {
             if (w.size() != 1) fail(field, "expected one number");
-            (field == "min" ? h.min : h.max) = parse_double(w[0], field, fail);
+            const double v = parse_double(w[0], field, fail);
+            if (std::isinf(v)) fail(field, "'" + std::string(w[0]) + "' is not finite");
+            if (!std::isnan(v)) (field == "min" ? h.min : h.max) = v;  // nan: unknown
         } else if (field == "data file" || field == "datafile") {
             if (value.empty()) fail(field, "empty file name");
-            if (value.substr(0, 4) == "LIST" || w.size() > 1)
+            if (data_file_is_pattern(value, w))
                 fail(field, "lists and numbered patterns of data files are not supported; give one file");
             h.data_file = std::string(value);
         } else if (field == "byte skip" || field == "byteskip") {
@@ -210,6 +254,8 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     if (!have_endian && scalar_size(h.type) > 1)
         fail("endian", "missing (required for " + std::string(scalar_name(h.type)) + " data)");
     if (h.byte_skip == -1 && h.enc != encoding::raw) fail("byte skip", "-1 is only allowed with raw encoding");
+    if (h.min && h.max && *h.min > *h.max)
+        fail("min", std::to_string(*h.min) + " is above max " + std::to_string(*h.max));
     h.dims = {sizes[0], sizes[1], sizes[2]};
     auto n = checked_mul(static_cast<std::uint64_t>(sizes[0]), static_cast<std::uint64_t>(sizes[1]));
     if (n) n = checked_mul(*n, static_cast<std::uint64_t>(sizes[2]));
@@ -220,6 +266,8 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
                           std::to_string(max_step_bytes));
     if (h.data_file.empty() && !ended)
         throw error(name + ": header names no 'data file' and has no blank line before attached data");
+    if (ended) h.text_end = h.header_bytes;
+    h.blank_line = ended;
     if (!h.data_file.empty()) h.header_bytes = 0;
     return h;
 }
@@ -229,17 +277,31 @@ nrrd_header read_nrrd_header(const std::filesystem::path& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw error(path.string() + ": cannot open");
     std::string text;
-    constexpr std::size_t max_header = 1 << 20;
     char buf[4096];
-    while (text.size() < max_header && in) {
+    bool blank = false;  // a blank line is in the text: the rest are data
+    while (!blank && text.size() <= max_nrrd_header_bytes && in) {
         in.read(buf, sizeof buf);
+        const std::size_t from = text.size() < 2 ? 0 : text.size() - 2;
         text.append(buf, static_cast<std::size_t>(in.gcount()));
-        // stop once a blank line is in: the rest are data
-        if (text.find("\n\n") != std::string::npos || text.find("\n\r\n") != std::string::npos) break;
+        blank = text.find("\n\n", from) != std::string::npos || text.find("\n\r\n", from) != std::string::npos;
     }
     // A failed read (EIO from /proc/self/mem, a bad disk) is not an empty header.
     if (in.bad()) throw error(path.string() + ": cannot read");
-    return parse_nrrd_header(text, path.string());
+    // Never accept a header cut short: the fields past the cut would be lost without a word.
+    const bool cut = !in.eof() && !blank;
+    auto too_long = [&] {
+        return error(path.string() + ": the header is longer than the limit of " + std::to_string(max_nrrd_header_bytes) +
+                     " bytes");
+    };
+    nrrd_header h;
+    try {
+        h = parse_nrrd_header(text, path.string());
+    } catch (const error&) {
+        if (cut) throw too_long();  // the cut, not the text, is what is wrong
+        throw;
+    }
+    if (h.text_end > max_nrrd_header_bytes || (cut && !h.blank_line)) throw too_long();
+    return h;
 }
 
 void byte_swap(std::span<std::byte> bytes, std::size_t size) {
@@ -247,36 +309,79 @@ void byte_swap(std::span<std::byte> bytes, std::size_t size) {
     for (std::size_t i = 0; i + size <= bytes.size(); i += size) std::reverse(bytes.begin() + static_cast<std::ptrdiff_t>(i), bytes.begin() + static_cast<std::ptrdiff_t>(i + size));
 }
 
+namespace {
+// The magic of a gzip member (RFC 1952): what the next member of a multi-member stream starts with.
+bool gzip_magic(std::span<const std::byte> in) {
+    return in.size() >= 2 && in[0] == std::byte{0x1f} && in[1] == std::byte{0x8b};
+}
+}  // namespace
+
 void gunzip_into(std::span<const std::byte> in, std::uint64_t skip, std::span<std::byte> out,
                  const std::string& name) {
+    // Decodes as gzip(1) does: every member to its end, so that zlib checks each member's CRC32
+    // and ISIZE (or a zlib stream's Adler-32); members follow one another (cat a.gz b.gz, pigz,
+    // bgzip); anything past the last member, or more data than `skip + out.size()`, is an error,
+    // as a raw data file longer than its header says is.
     z_stream z{};
     if (inflateInit2(&z, 15 + 32) != Z_OK) throw error(name + ": cannot start zlib");  // 15+32: gzip or zlib
-    z.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data()));
-    std::vector<std::byte> scratch(skip > 0 ? std::min<std::uint64_t>(skip, 1 << 20) : 0);
-    std::uint64_t in_left = in.size();
-    std::uint64_t produced = 0;
+    struct end_guard {
+        z_stream& z;
+        ~end_guard() { inflateEnd(&z); }
+    } guard{z};
+    std::vector<std::byte> scratch(std::size_t{1} << 16);
     const std::uint64_t want = skip + out.size();
-    int rc = Z_OK;
-    while (produced < want) {
-        const bool skipping = produced < skip;
-        std::byte* dst = skipping ? scratch.data() : out.data() + (produced - skip);
-        const std::uint64_t room = skipping ? std::min<std::uint64_t>(skip - produced, scratch.size()) : want - produced;
+    std::uint64_t used = 0;      // input bytes consumed
+    std::uint64_t produced = 0;  // decompressed bytes, skipped ones included
+    int members = 1;
+    bool ended = false;  // the last member's trailer was read and checked
+    while (true) {
+        // Past `want` the output goes to the scratch buffer only to learn that there is more.
+        const bool into_out = produced >= skip && produced < want;
+        std::byte* dst = into_out ? out.data() + (produced - skip) : scratch.data();
+        const std::uint64_t room = into_out ? want - produced
+                                 : produced < skip ? std::min<std::uint64_t>(skip - produced, scratch.size())
+                                                   : scratch.size();
         z.next_out = reinterpret_cast<Bytef*>(dst);
         z.avail_out = static_cast<uInt>(std::min<std::uint64_t>(room, 1u << 30));
-        const uInt feed = static_cast<uInt>(std::min<std::uint64_t>(in_left, 1u << 30));
+        const uInt feed = static_cast<uInt>(std::min<std::uint64_t>(in.size() - used, 1u << 30));
+        z.next_in = reinterpret_cast<Bytef*>(const_cast<std::byte*>(in.data() + used));
         z.avail_in = feed;
         const uInt before = z.avail_out;
-        rc = inflate(&z, Z_NO_FLUSH);
-        in_left -= feed - z.avail_in;
+        const int rc = inflate(&z, Z_NO_FLUSH);
+        used += feed - z.avail_in;
         produced += before - z.avail_out;
-        if (rc == Z_STREAM_END) break;
-        if (rc != Z_OK && !(rc == Z_BUF_ERROR && before != z.avail_out)) break;
+        if (produced > want)
+            throw error(name + ": gzip data inflate to more than the " + std::to_string(out.size()) +
+                        " bytes of voxels" + (skip ? " after the byte skip" : std::string()) +
+                        " (are the sizes and type right?)");
+        if (rc == Z_STREAM_END) {
+            const auto rest = in.subspan(used);
+            ended = true;
+            if (rest.empty()) break;
+            if (!gzip_magic(rest))
+                throw error(name + ": " + std::to_string(rest.size()) + " bytes after the end of the gzip data (member " +
+                            std::to_string(members) + ")");
+            if (inflateReset(&z) != Z_OK) throw error(name + ": cannot restart zlib");
+            ended = false;
+            ++members;
+            continue;
+        }
+        if (rc == Z_DATA_ERROR || rc == Z_NEED_DICT || rc == Z_MEM_ERROR || rc == Z_STREAM_ERROR) {
+            const std::string msg = z.msg ? z.msg : "corrupt";
+            // zlib's own words say which check failed: "incorrect data check" (CRC32/Adler-32),
+            // "incorrect length check" (ISIZE), or what in the deflate data is wrong.
+            throw error(name + ": gzip data are corrupt (" + msg + ") after " +
+                        std::to_string(produced > skip ? produced - skip : 0) + " of " + std::to_string(out.size()) +
+                        " bytes");
+        }
+        if (rc == Z_BUF_ERROR && used == in.size() && before == z.avail_out) break;  // input ran out
     }
-    inflateEnd(&z);
     if (produced < want)
-        throw error(name + ": gzip data " + (rc == Z_STREAM_END || rc == Z_BUF_ERROR ? "end early" : "are corrupt") +
-                    ": got " + std::to_string(produced > skip ? produced - skip : 0) + " of " +
-                    std::to_string(out.size()) + " bytes");
+        throw error(name + ": gzip data end early: got " + std::to_string(produced > skip ? produced - skip : 0) +
+                    " of " + std::to_string(out.size()) + " bytes");
+    if (!ended)
+        throw error(name + ": gzip data end before the trailer of member " + std::to_string(members) +
+                    " (its CRC32 and length cannot be checked)");
 }
 
 void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
@@ -321,12 +426,12 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
         std::snprintf(sp, sizeof sp, "min: %.17g\nmax: %.17g\n", opts.range->lo, opts.range->hi);
         h += sp;
     }
+    // Each file appears only complete (a temporary, then rename): a full disk or an interrupted
+    // synth never leaves a truncated step that looks like a step.
     auto write_file = [](const std::filesystem::path& p, std::string_view head, std::span<const std::byte> body) {
-        std::ofstream out(p, std::ios::binary | std::ios::trunc);
-        if (!out) throw error(p.string() + ": cannot create");
-        out.write(head.data(), static_cast<std::streamsize>(head.size()));
-        out.write(reinterpret_cast<const char*>(body.data()), static_cast<std::streamsize>(body.size()));
-        if (!out.flush()) throw error(p.string() + ": write failed");
+        write_via_temporary(p, [&](const std::filesystem::path& tmp) {
+            write_parts_checked(tmp, {std::as_bytes(std::span(head.data(), head.size())), body}, p);
+        });
     };
     if (opts.detached) {
         std::filesystem::path data_path = path;

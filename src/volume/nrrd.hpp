@@ -22,6 +22,10 @@ enum class encoding : std::uint8_t { raw, gzip };
 // before anything is allocated (a corrupt or hostile `sizes` line must not exhaust memory).
 inline constexpr std::uint64_t max_step_bytes = std::uint64_t{64} << 30;
 
+// A header (up to its blank line, or a whole detached header) longer than this is refused,
+// never cut: the fields past a cut would be lost without a word.
+inline constexpr std::size_t max_nrrd_header_bytes = std::size_t{1} << 20;
+
 // What a NRRD header says about its data, after validation.
 struct nrrd_header {
     dims3 dims;
@@ -34,6 +38,8 @@ struct nrrd_header {
     std::int64_t byte_skip = 0;     // -1: the data are the last bytes of the file (raw only)
     std::int64_t line_skip = 0;     // lines of the data file skipped before byte_skip
     std::size_t header_bytes = 0;   // attached: where the data start (just past the blank line)
+    std::size_t text_end = 0;       // where the header's text ends: past its blank line or last field
+    bool blank_line = false;        // a blank line ended the header
     std::uint64_t voxel_bytes() const;  // dims.count() * scalar_size(type), checked at parse time
 };
 
@@ -42,7 +48,7 @@ struct nrrd_header {
 // field for anything malformed or unsupported. Safe on arbitrary input (fuzzable).
 nrrd_header parse_nrrd_header(std::string_view text, const std::string& name);
 
-// Reads and parses the header at the start of `path` (at most 1 MiB of header text).
+// Reads and parses the header at the start of `path` (at most max_nrrd_header_bytes of text).
 nrrd_header read_nrrd_header(const std::filesystem::path& path);
 
 // How write_nrrd lays out a file.
@@ -63,7 +69,10 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
 void byte_swap(std::span<std::byte> bytes, std::size_t size);
 
 // Inflates a gzip or zlib stream into exactly `out.size()` bytes after skipping `skip`
-// decompressed bytes. Throws tvvr::error naming `name` when the stream is corrupt or short.
+// decompressed bytes, as gzip -d does: each member's CRC32 and length (a zlib stream's Adler-32)
+// are checked and members that follow one another are concatenated. Throws tvvr::error naming
+// `name` when the stream is corrupt, short, inflates to more than skip + out.size() bytes, or
+// has bytes after its last member.
 void gunzip_into(std::span<const std::byte> in, std::uint64_t skip, std::span<std::byte> out,
                  const std::string& name);
 

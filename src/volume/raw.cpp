@@ -1,6 +1,7 @@
 // Raw-file naming and the command-line value parsers, all bounds-checked with from_chars.
 #include "volume/raw.hpp"
 
+#include <algorithm>
 #include <charconv>
 
 #include "common/checked.hpp"
@@ -66,6 +67,27 @@ std::optional<raw_name> parse_raw_name(std::string_view filename) {
     if (!dims || stem.substr(d == std::string_view::npos ? 0 : d + 1).find('x') == std::string_view::npos)
         return std::nullopt;
     return raw_name{*dims, *type};
+}
+
+std::string raw_name_problem(std::string_view filename) {
+    if (parse_raw_name(filename) || filename.size() < 4 || filename.substr(filename.size() - 4) != ".raw") return {};
+    std::string_view stem = filename.substr(0, filename.size() - 4);
+    const auto t = stem.rfind('_');
+    if (t == std::string_view::npos) return {};
+    const std::string_view type = stem.substr(t + 1);
+    stem = stem.substr(0, t);
+    const auto d = stem.rfind('_');
+    const std::string_view dims = d == std::string_view::npos ? stem : stem.substr(d + 1);
+    // Only a sizes part of digits and 'x' with two x's is an attempt at the convention.
+    const bool dims_shaped = !dims.empty() && dims.find_first_not_of("0123456789x") == std::string_view::npos &&
+                             std::count(dims.begin(), dims.end(), 'x') == 2;
+    if (!dims_shaped) return {};
+    if (!dims_of(dims))
+        return "the sizes " + std::string(dims) + " in the name are zero or overflow (at most 2^40 voxels)";
+    if (!parse_scalar_type(type))
+        return "the type '" + std::string(type) +
+               "' in the name is unknown (int8, uint8, int16, uint16, int32, uint32, float32, float64)";
+    return {};
 }
 
 dims3 parse_dims(std::string_view s, const std::string& what) {

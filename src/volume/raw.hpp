@@ -25,6 +25,10 @@ struct raw_name {
     scalar_type type;
 };
 std::optional<raw_name> parse_raw_name(std::string_view filename);
+// Why a name that follows the convention's shape (NAME_AxBxC_TYPE.raw) gives no sizes and type:
+// "the sizes 99999x99999x99999 in the name overflow ..." or "the type 'complex' in the name is
+// unknown ..."; empty when the name parses or does not try the convention at all.
+std::string raw_name_problem(std::string_view filename);
 
 // "128" (a cube) or "256x128x64"; throws tvvr::error naming `what` when malformed.
 dims3 parse_dims(std::string_view s, const std::string& what);

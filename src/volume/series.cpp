@@ -61,18 +61,29 @@ std::uint64_t file_size_of(const fs::path& p) {
     return n;
 }
 
-// Bytes taken by the first `lines` lines of `path`, starting at `from`.
+// Where the data start after skipping `lines` lines of `path` from `from`: just past the
+// lines-th newline. A file that ends first is an error (never a wrapped offset).
 std::uint64_t skip_lines(const fs::path& path, std::uint64_t from, std::int64_t lines) {
     if (lines == 0) return from;
     std::ifstream in(path, std::ios::binary);
+    if (!in) throw error(path.string() + ": cannot open");
     in.seekg(static_cast<std::streamoff>(from));
     std::uint64_t pos = from;
-    for (std::int64_t l = 0; l < lines; ++l) {
-        in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
-        if (!in) throw error(path.string() + ": field 'line skip': the file has fewer than " + std::to_string(lines) + " lines");
-        pos = static_cast<std::uint64_t>(in.tellg());
+    std::int64_t seen = 0;
+    char buf[4096];
+    while (seen < lines && in) {
+        in.read(buf, sizeof buf);
+        const auto got = static_cast<std::size_t>(in.gcount());
+        for (std::size_t i = 0; i < got; ++i)
+            if (buf[i] == '\n' && ++seen == lines) {
+                pos += i + 1;
+                return pos;
+            }
+        pos += got;
     }
-    return pos;
+    if (in.bad()) throw error(path.string() + ": cannot read");
+    throw error(path.string() + ": field 'line skip': the file has fewer than " + std::to_string(lines) + " lines (" +
+                std::to_string(seen) + " after offset " + std::to_string(from) + ")");
 }
 
 struct described {
@@ -107,7 +118,11 @@ described describe_nrrd(const fs::path& path) {
             if (size < voxels) start = size + 1;  // reported as short below
             else start = size - voxels;
         } else {
-            start += static_cast<std::uint64_t>(h.byte_skip);
+            const auto skipped = checked_add(start, static_cast<std::uint64_t>(h.byte_skip));
+            if (!skipped)
+                throw error(path.string() + ": field 'byte skip': " + std::to_string(h.byte_skip) + " from offset " +
+                            std::to_string(start) + " overflows 64 bits");
+            start = *skipped;  // past the end: reported as short below
         }
         f.offset = start;
         f.length = voxels;
@@ -137,9 +152,12 @@ described describe_raw(const fs::path& path, const raw_options& raw) {
     else if (named) d.dims = named->dims;
     if (raw.type) d.type = *raw.type;
     else if (named) d.type = named->type;
-    if ((!raw.dims && !named) || (!raw.type && !named))
+    if ((!raw.dims && !named) || (!raw.type && !named)) {
+        const std::string problem = raw_name_problem(path.filename().string());
+        if (!problem.empty()) throw error(path.string() + ": " + problem + "; or pass --dims and --type");
         throw error(path.string() + ": a raw file needs its sizes and type: name it like skull_256x256x256_uint8.raw "
                     "or pass --dims and --type");
+    }
     d.file.source = d.file.data = path;
     d.file.big_endian = raw.big_endian;
     d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);

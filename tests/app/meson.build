@@ -1,6 +1,7 @@
-# The app suite runs the real build/tvvr (TVVR_BUILD_DIR) as a child process, so it depends on it.
+# The app suite runs the real build/tvvr and build/tvvr-bench (TVVR_BUILD_DIR) as child
+# processes, so it depends on them.
 test_app = executable('test_app',
-  files('main.cpp', 'test_bad_inputs.cpp'),
+  files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp'),
   cpp_args : boost_test_args,
-  dependencies : [boost_test_dep])
-test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr])
+  dependencies : [boost_test_dep, test_support_dep])
+test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench])

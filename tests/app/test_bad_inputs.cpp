@@ -211,6 +211,20 @@ std::vector<bad_case> corpus_cases() {
         {"raw_short_8x8x8_uint8.raw", {"raw_short_8x8x8_uint8.raw: has 100 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_long_8x8x8_uint8.raw", {"raw_long_8x8x8_uint8.raw: has 513 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_unnamed.raw", {"raw_unnamed.raw: a raw file needs its sizes and type"}},
+        // Hardening (issue 15): gzip checked as gzip checks it, headers never cut or doubled.
+        {"gzip_crc_flipped.nrrd", {"gzip_crc_flipped.nrrd: gzip data are corrupt (incorrect data check)"}},
+        {"gzip_isize_flipped.nrrd", {"gzip_isize_flipped.nrrd: gzip data are corrupt (incorrect length check)"}},
+        {"gzip_payload_flipped.nrrd", {"gzip_payload_flipped.nrrd: gzip data are corrupt"}},
+        {"gzip_long.nrrd", {"gzip_long.nrrd: gzip data inflate to more than the 512 bytes of voxels"}},
+        {"gzip_trailing_garbage.nrrd", {"gzip_trailing_garbage.nrrd: 8 bytes after the end of the gzip data"}},
+        {"gzip_no_trailer.nrrd", {"gzip_no_trailer.nrrd: gzip data end before the trailer of member 1"}},
+        {"field_twice.nrrd", {"field_twice.nrrd: field 'sizes': given twice (line 6)"}},
+        {"bom.nrrd", {"bom.nrrd: starts with a UTF-8 byte-order mark"}},
+        {"space_directions_infinite.nrrd", {"space_directions_infinite.nrrd: field 'space directions': component 'inf' is not finite"}},
+        {"spacing_infinite.nrrd", {"spacing_infinite.nrrd: field 'spacings': 'inf' is not a spacing"}},
+        {"min_above_max.nrrd", {"min_above_max.nrrd: field 'min': 10.000000 is above max 2.000000"}},
+        {"raw_8x8x8_complex.raw", {"raw_8x8x8_complex.raw: the type 'complex' in the name is unknown"}},
+        {"raw_99999999x99999999x99999999_uint8.raw", {"the sizes 99999999x99999999x99999999 in the name are zero or overflow"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
@@ -306,8 +320,22 @@ std::vector<bad_case> generated_cases() {
     cases.push_back({"an empty image", good({"--image", "0x0"}), {"--image 0x0: expected WxH"}, {}});
     cases.push_back({"a zero step", good({"--step", "0"}), {"--step: the sample distance must be in (0, 64]"}, {}});
     cases.push_back({"a negative read-ahead", good({"--readahead", "-1"}), {"--readahead -1: must be 0 or more"}, {}});
-    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr --help"}, {}});
+    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr render --help"}, {}});
     cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
+    cases.push_back({"a colour map nested 100 000 deep", {"render", "good.nrrd", "--tf", "deep.json", "-o", "OUT", "-q", "-P", "2"},
+                     {"deep.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
+                         write_bytes(d / "deep.json", std::string(100000, '[') + std::string(100000, ']'));
+                     }});
+    cases.push_back({"a file name with a newline and an escape", {"render", "bad\nname\x1b[31m.nrrd", "-o", "OUT", "-q"},
+                     {"bad\\nname\\x1B[31m.nrrd: field 'sizes': given twice"}, [](const fs::path& d) {
+                         fs::copy_file(d / "field_twice.nrrd", d / "bad\nname\x1b[31m.nrrd");
+                     }});
+    cases.push_back({"a header longer than the limit", {"render", "long.nrrd", "-o", "OUT", "-q"},
+                     {"long.nrrd: the header is longer than the limit of 1048576 bytes"}, [](const fs::path& d) {
+                         std::string text = header("uchar", "8 8 8");
+                         while (text.size() < (1u << 20) + 100) text += "# " + std::string(60, 'c') + "\n";
+                         write_bytes(d / "long.nrrd", text + "\n" + std::string(512, '\1'));
+                     }});
     cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},
                      {"--dims: expected N or XxYxZ with positive sizes, got '0x8x8'"}, {}});
     cases.push_back({"--dims whose product overflows", {"render", "raw_unnamed.raw", "--dims", "99999999999x99999999999x99999999999", "--type", "u8", "-o", "OUT", "-q"},

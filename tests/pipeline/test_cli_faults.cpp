@@ -8,7 +8,7 @@
 
 #include "fixture.hpp"
 #include "output/frame.hpp"
-#include "spawn.hpp"
+#include "support/spawn.hpp"
 
 using namespace tvvr;
 using namespace tvvr::testing;

@@ -86,7 +86,7 @@ BOOST_AUTO_TEST_CASE(every_malformed_header_names_its_field_and_problem) {
         {header("type: double\ndimension: 3\nsizes: 4294967296 4294967296 2\nencoding: raw\nendian: little\n"),
          "overflows 64 bits"},
         {"NRRD0004\n" + good, "names no 'data file' and has no blank line"},
-        {header(good + "encoding: gzip\nbyte skip: -1\n"), "-1 is only allowed with raw"},
+        {header("type: float\ndimension: 3\nsizes: 4 5 6\nencoding: gzip\nendian: little\nbyte skip: -1\n"), "-1 is only allowed with raw"},
     };
     BOOST_TEST(table.size() >= 15u);
     for (const auto& b : table) {

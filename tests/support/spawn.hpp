@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace tvvr::testing {
@@ -29,20 +30,24 @@ struct child_result {
     int signal = 0;        // the signal that ended it, if any
     bool timed_out = false;
     std::string err;       // what it wrote on stderr
+    std::string out;       // what it wrote on stdout, when run_program was given a file for it
 };
 
-// Starts tvvr with `args`; `before_exec` runs in the child (limits); `while_running` runs in the
-// parent with the child's pid until it returns. The child is killed at `deadline`.
-inline child_result run_tvvr(const std::vector<std::string>& args, const std::filesystem::path& err_file,
-                             std::function<void()> before_exec = {}, std::function<void(pid_t)> while_running = {},
-                             std::chrono::seconds deadline = std::chrono::seconds(60)) {
-    const std::string bin = tvvr_binary().string();
+// Starts `bin` with `args`, stderr to `err_file` (stdout to `out_file`, or /dev/null when empty);
+// `before_exec` runs in the child (limits); `while_running` runs in the parent with the child's
+// pid until it returns. The child is killed at `deadline`.
+inline child_result run_program(const std::string& bin, const std::vector<std::string>& args,
+                                const std::filesystem::path& err_file, const std::filesystem::path& out_file = {},
+                                std::function<void()> before_exec = {}, std::function<void(pid_t)> while_running = {},
+                                std::chrono::seconds deadline = std::chrono::seconds(60)) {
     pid_t pid = fork();
     if (pid == 0) {
         const int fd = open(err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(fd, 2);
-        const int null = open("/dev/null", O_WRONLY);
-        dup2(null, 1);
+        const int out = out_file.empty() ? open("/dev/null", O_WRONLY) : open(out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(out, 1);
+        const int in = open("/dev/null", O_RDONLY);
+        dup2(in, 0);
         if (before_exec) before_exec();
         std::vector<char*> argv{const_cast<char*>(bin.c_str())};
         for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -71,7 +76,21 @@ inline child_result run_tvvr(const std::vector<std::string>& args, const std::fi
     std::stringstream ss;
     ss << in.rdbuf();
     r.err = ss.str();
+    if (!out_file.empty()) {
+        std::ifstream o(out_file);
+        std::stringstream os;
+        os << o.rdbuf();
+        r.out = os.str();
+    }
     return r;
+}
+
+// Starts tvvr with `args`; see run_program.
+inline child_result run_tvvr(const std::vector<std::string>& args, const std::filesystem::path& err_file,
+                             std::function<void()> before_exec = {}, std::function<void(pid_t)> while_running = {},
+                             std::chrono::seconds deadline = std::chrono::seconds(60)) {
+    return run_program(tvvr_binary().string(), args, err_file, {}, std::move(before_exec), std::move(while_running),
+                       deadline);
 }
 
 inline int count_lines(const std::filesystem::path& csv) {

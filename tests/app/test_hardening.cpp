@@ -1,0 +1,313 @@
+// Hardening (issue 15) through the real binaries: usage errors exit 2 with the subcommand's
+// hint, versions, gzip members, convert that replaces a store whole, writes that fail leaving
+// nothing, and the model refusing what it cannot compute.
+#include <boost/test/unit_test.hpp>
+
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "support/spawn.hpp"
+#include "support/temp_dir.hpp"
+
+namespace fs = std::filesystem;
+using tvvr::test::temp_dir;
+using tvvr::testing::child_result;
+using tvvr::testing::run_program;
+using tvvr::testing::run_tvvr;
+
+namespace {
+
+fs::path bad_data(const std::string& name) {
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    return fs::path(src) / "tests/data/bad" / name;
+}
+
+std::string bench_binary() {
+    const char* dir = std::getenv("TVVR_BUILD_DIR");
+    return std::string(dir ? dir : "build") + "/tvvr-bench";
+}
+
+std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+std::string read_all(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Every file below `dir` (relative name -> bytes): a store or frame folder, to compare whole.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+    std::map<std::string, std::string> m;
+    if (!fs::exists(dir)) return m;
+    for (const auto& e : fs::recursive_directory_iterator(dir))
+        if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = read_all(e.path());
+    return m;
+}
+
+// Names in `dir` that start with `prefix` (temporaries left behind).
+std::vector<std::string> names_with(const fs::path& dir, const std::string& prefix) {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().filename().string().rfind(prefix, 0) == 0) v.push_back(e.path().filename().string());
+    return v;
+}
+
+void synth(const temp_dir& d, const std::string& out, const std::string& size, const std::string& type, int steps) {
+    const auto r = run_tvvr({"synth", "-o", (d / out).string(), "--size", size, "--type", type, "--steps", std::to_string(steps)},
+                            d / "synth.err");
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+}
+
+// A file-size limit makes every write past `bytes` fail with EFBIG, as a full disk fails.
+std::function<void()> file_size_limit(rlim_t bytes) {
+    return [bytes] {
+        signal(SIGXFSZ, SIG_IGN);
+        rlimit lim{bytes, bytes};
+        setrlimit(RLIMIT_FSIZE, &lim);
+    };
+}
+
+// A real full disk: a small tmpfs filled to the last block (tests run as root, as CI does).
+struct full_disk {
+    fs::path dir;
+    explicit full_disk(fs::path where) : dir(std::move(where)) {
+        fs::create_directories(dir);
+        BOOST_TEST_REQUIRE(mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=256k") == 0);
+    }
+    ~full_disk() { umount(dir.c_str()); }
+    void fill() const {
+        std::ofstream f(dir / "filler", std::ios::binary);
+        const std::string block(4096, 'f');
+        while (f.write(block.data(), static_cast<std::streamsize>(block.size()))) {}
+    }
+};
+
+boost::test_tools::assertion_result can_mount_tmpfs(boost::unit_test::test_unit_id) {
+    temp_dir d;
+    const bool ok = mount("tmpfs", d.path().c_str(), "tmpfs", 0, "size=64k") == 0;
+    if (ok) umount(d.path().c_str());
+    boost::test_tools::assertion_result r(ok);
+    if (!ok) r.message() << "cannot mount a tmpfs here (not root?): the full-disk case is skipped";
+    return r;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(hardening)
+
+BOOST_AUTO_TEST_CASE(a_usage_error_exits_2_with_one_line_and_the_subcommands_help_hint) {
+    temp_dir d;
+    struct usage {
+        std::vector<std::string> args;
+        std::string hint;
+    };
+    const std::vector<usage> cases = {
+        {{"render", "x.nrrd", "--colour", "red"}, "(see tvvr render --help)"},
+        {{"render", "-o", "out"}, "(see tvvr render --help)"},
+        {{"synth"}, "(see tvvr synth --help)"},
+        {{"model", "predict", "-P", "two"}, "(see tvvr model predict --help)"},
+        {{}, "(see tvvr --help)"},
+    };
+    for (const auto& c : cases) {
+        const child_result r = run_tvvr(c.args, d / "err");
+        BOOST_TEST_CONTEXT("tvvr " << (c.args.empty() ? "" : c.args[0]) << ": " << r.err) {
+            BOOST_TEST(r.status == 2);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
+            BOOST_TEST(r.err.find(c.hint) != std::string::npos);
+        }
+    }
+    // A runtime error keeps status 1.
+    BOOST_TEST(run_tvvr({"info", "no_such.nrrd"}, d / "err").status == 1);
+}
+
+BOOST_AUTO_TEST_CASE(dash_V_and_version_print_the_version_of_both_binaries) {
+    temp_dir d;
+    for (const std::string& bin : {tvvr::testing::tvvr_binary().string(), bench_binary()}) {
+        const std::string name = fs::path(bin).filename().string();
+        const child_result a = run_program(bin, {"--version"}, d / "err", d / "out");
+        const child_result b = run_program(bin, {"-V"}, d / "err", d / "out");
+        BOOST_TEST_CONTEXT(name << ": '" << a.out << "' / '" << b.out << "'") {
+            BOOST_TEST(a.status == 0);
+            BOOST_TEST(b.status == 0);
+            BOOST_TEST(a.out.rfind(name + " 0.", 0) == 0u);
+            BOOST_TEST(a.out == b.out);
+            BOOST_TEST(a.err.empty());
+        }
+    }
+    const child_result u = run_program(bench_binary(), {"--no-such-option"}, d / "err");
+    BOOST_TEST(u.status == 2, u.err);
+    BOOST_TEST(lines_of(u.err) == 1u, u.err);
+}
+
+BOOST_AUTO_TEST_CASE(a_two_member_gzip_step_renders_exactly_as_the_same_voxels_raw) {
+    temp_dir d;
+    // gzip_two_members.nrrd holds bytes (7 i) mod 256 of an 8^3 uint8 volume in two members.
+    std::string raw = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n";
+    for (int i = 0; i < 512; ++i) raw += static_cast<char>((i * 7) % 256);
+    d.write("raw.nrrd", raw);
+    const std::vector<std::string> opts = {"--format", "png", "--image", "48x48", "-P", "1", "-q", "--range", "0,255"};
+    auto render = [&](const fs::path& in, const std::string& out) {
+        std::vector<std::string> a = {"render", in.string(), "-o", (d / out).string()};
+        a.insert(a.end(), opts.begin(), opts.end());
+        const auto r = run_tvvr(a, d / "err");
+        BOOST_TEST_REQUIRE(r.status == 0, r.err);
+        return snapshot(d / out);
+    };
+    const auto gz = render(bad_data("gzip_two_members.nrrd"), "gz");
+    const auto plain = render(d / "raw.nrrd", "raw");
+    BOOST_TEST(gz.size() >= 1u);
+    BOOST_TEST((gz == plain));
+}
+
+BOOST_AUTO_TEST_CASE(a_convert_that_fails_midway_leaves_the_old_store_as_it_was) {
+    temp_dir d;
+    synth(d, "in", "8", "u8", 4);
+    BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "in").string(), "-o", (d / "store").string(), "--bricks", "2"}, d / "err").status == 0);
+    const auto before = snapshot(d / "store");
+    BOOST_TEST_REQUIRE(before.size() == 5u);  // 4 steps and the index
+    // A second series whose third step is an 8^3 uint8 gzip step with a flipped CRC: the convert
+    // fails after two steps are written.
+    synth(d, "in2", "8", "u8", 4);
+    fs::copy_file(bad_data("gzip_crc_flipped.nrrd"), d / "in2/synth_002.nrrd", fs::copy_options::overwrite_existing);
+    const auto r = run_tvvr({"convert", (d / "in2").string(), "-o", (d / "store").string(), "--bricks", "4"}, d / "err");
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(lines_of(r.err) == 1u, r.err);
+    BOOST_TEST(r.err.find("synth_002.nrrd: gzip data are corrupt (incorrect data check)") != std::string::npos, r.err);
+    BOOST_TEST((snapshot(d / "store") == before));
+    BOOST_TEST(names_with(d.path(), ".store.tmp").empty());
+    // and the store still renders
+    BOOST_TEST(run_tvvr({"render", (d / "store").string(), "-o", (d / "frames").string(), "-P", "2", "-q", "--no-output"},
+                        d / "err").status == 0);
+}
+
+BOOST_AUTO_TEST_CASE(a_convert_killed_midway_leaves_the_old_store_or_the_new_never_a_mix) {
+    temp_dir d;
+    synth(d, "a", "24", "u8", 3);
+    synth(d, "b", "48", "f32", 40);
+    BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "a").string(), "-o", (d / "store").string(), "--bricks", "2"}, d / "err").status == 0);
+    const auto old_store = snapshot(d / "store");
+    bool killed_midway = false;
+    const auto r = run_tvvr({"convert", (d / "b").string(), "-o", (d / "store").string(), "--bricks", "4"}, d / "err", {},
+                            [&](pid_t pid) {
+                                // Kill it as soon as its temporary holds a step file.
+                                const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+                                while (std::chrono::steady_clock::now() < give_up) {
+                                    const auto tmp = names_with(d.path(), ".store.tmp-");
+                                    if (!tmp.empty() && fs::exists(d / (tmp[0] + "/step_0000.bricks"))) {
+                                        killed_midway = kill(pid, SIGKILL) == 0;
+                                        break;
+                                    }
+                                    std::this_thread::sleep_for(std::chrono::microseconds(200));
+                                }
+                            });
+    BOOST_WARN_MESSAGE(killed_midway && r.signal == SIGKILL, "the convert ended before the kill; only the end state is checked");
+    const auto now = snapshot(d / "store");
+    if (r.signal == SIGKILL) BOOST_TEST((now == old_store));
+    // The next convert removes the dead one's temporary and replaces the store whole.
+    BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "b").string(), "-o", (d / "store").string(), "--bricks", "4"}, d / "err").status == 0);
+    BOOST_TEST(names_with(d.path(), ".store.tmp").empty());
+    const auto fresh = snapshot(d / "store");
+    BOOST_TEST(fresh.size() == 41u);
+    BOOST_TEST(fresh.count("step_0039.bricks") == 1u);
+}
+
+BOOST_AUTO_TEST_CASE(a_convert_replaces_a_store_whole_and_never_a_folder_of_other_files) {
+    temp_dir d;
+    synth(d, "six", "8", "u8", 6);
+    synth(d, "three", "8", "u8", 3);
+    BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "six").string(), "-o", (d / "store").string(), "--bricks", "2"}, d / "err").status == 0);
+    BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "three").string(), "-o", (d / "store/"), "--bricks", "2"}, d / "err").status == 0);
+    const auto s = snapshot(d / "store");
+    BOOST_TEST(s.size() == 4u);  // no step_0003..5 of the old store
+    BOOST_TEST(s.count("step_0005.bricks") == 0u);
+    // A folder that holds something else is refused, and kept.
+    fs::create_directory(d / "mine");
+    d.write("mine/notes.txt", "keep me");
+    const auto r = run_tvvr({"convert", (d / "three").string(), "-o", (d / "mine").string(), "--bricks", "2"}, d / "err");
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(r.err.find("mine: holds 'notes.txt', which is not part of a bricked store") != std::string::npos, r.err);
+    BOOST_TEST(read_all(d / "mine/notes.txt") == "keep me");
+}
+
+BOOST_AUTO_TEST_CASE(synth_on_a_full_disk_leaves_no_truncated_step_and_no_temporary) {
+    temp_dir d;
+    // 16^3 float steps are 16 kB, more than the file-size limit (per file; stderr's line fits).
+    const auto r = run_tvvr({"synth", "-o", (d / "s").string(), "--size", "16", "--type", "f32", "--steps", "3"}, d / "err",
+                            file_size_limit(10000));
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(lines_of(r.err) == 1u, r.err);
+    BOOST_TEST(r.err.find("synth_000.nrrd: cannot write: File too large") != std::string::npos, r.err);
+    BOOST_TEST(snapshot(d / "s").empty());
+    BOOST_TEST(fs::is_empty(d / "s"));  // no temporary either
+}
+
+BOOST_AUTO_TEST_CASE(metrics_and_summary_writes_that_fail_leave_no_temporary_and_no_empty_file,
+                     *boost::unit_test::precondition(can_mount_tmpfs)) {
+    temp_dir d;
+    synth(d, "in", "8", "u8", 2);
+    const full_disk disk(d / "full");
+    const auto sum = disk.dir / "sum.csv";
+    BOOST_TEST_REQUIRE(run_tvvr({"render", (d / "in").string(), "-o", (d / "o1").string(), "--no-output", "-P", "1", "-q",
+                                 "--summary", sum.string()}, d / "err").status == 0);
+    const std::string before = read_all(sum);
+    disk.fill();
+    for (const std::string& opt : {"--summary", "--metrics"}) {
+        const auto file = disk.dir / "m.csv";
+        const auto r = run_tvvr({"render", (d / "in").string(), "-o", (d / "out").string(), "--no-output", "-P", "1", "-q",
+                                 opt, file.string()},
+                                d / "err");
+        BOOST_TEST_CONTEXT(opt << ": " << r.err) {
+            BOOST_TEST(r.status == 1);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.find("m.csv: cannot write: No space left on device") != std::string::npos);
+            BOOST_TEST(!fs::exists(file));
+            BOOST_TEST(names_with(disk.dir, ".m.csv").empty());
+        }
+    }
+    // Appending to a summary that is there: the failed row leaves the file as it was. (The row
+    // would fit in the file's last tmpfs page, so a file-size limit fails it instead.)
+    const auto r = run_tvvr({"render", (d / "in").string(), "-o", (d / "o2").string(), "--no-output", "-P", "1", "-q",
+                             "--summary", sum.string()},
+                            d / "err", file_size_limit(before.size() + 20));
+    BOOST_TEST(r.status == 1, r.err);
+    BOOST_TEST(r.err.find("sum.csv: cannot write") != std::string::npos, r.err);
+    BOOST_TEST(read_all(sum) == before);
+}
+
+BOOST_AUTO_TEST_CASE(the_model_refuses_infinite_times_and_a_simulation_too_large_to_hold) {
+    temp_dir d;
+    d.write("inf.csv", "group_size,t_io,t_or\n1,0.1,inf\n2,0.1,0.2\n");
+    d.write("cal.csv", "group_size,t_io,t_or,t_read\n1,0.1,0.3,0.05\n2,0.08,0.2,0.04\n");
+    const auto r = run_tvvr({"model", "predict", "--calibration", (d / "inf.csv").string(), "-P", "2", "-N", "10"}, d / "err");
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(r.err.find("inf.csv:2: calibration for group size 1: times must be finite") != std::string::npos, r.err);
+    const auto n = run_tvvr({"model", "simulate", "--calibration", (d / "cal.csv").string(), "-P", "2", "-N", "2000000000"}, d / "err");
+    BOOST_TEST(n.status == 1);
+    BOOST_TEST(n.err.find("-N 2000000000: simulating keeps a record of every frame") != std::string::npos, n.err);
+    // A read-ahead deeper than the series is the series' depth: the same numbers, no huge buffer.
+    const auto deep = run_program(tvvr::testing::tvvr_binary().string(),
+                                  {"model", "simulate", "--calibration", (d / "cal.csv").string(), "-P", "2", "-N", "10", "-K", "2000000000"},
+                                  d / "err", d / "deep.out");
+    const auto ten = run_program(tvvr::testing::tvvr_binary().string(),
+                                 {"model", "simulate", "--calibration", (d / "cal.csv").string(), "-P", "2", "-N", "10", "-K", "10"},
+                                 d / "err", d / "ten.out");
+    BOOST_TEST(deep.status == 0, deep.err);
+    BOOST_TEST(ten.status == 0);
+    auto table = [](const std::string& s) { return s.substr(s.find('\n')); };  // the first line names K
+    BOOST_TEST(table(deep.out) == table(ten.out));
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -48,6 +48,9 @@ cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
 exr_dep = dependency('OpenEXR', version : '>=3.0', include_type : 'system')
 zlib_dep = dependency('zlib')
 png_dep = dependency('libpng', include_type : 'system')
+# Google Highway: the ray caster's SIMD kernels, compiled for every x86/ARM target and
+# dispatched at run time (no -march=native needed for full speed).
+hwy_dep = dependency('libhwy')
 json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
 boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'), include_type : 'system')
 

@@ -17,7 +17,7 @@ FORMAT_PACKAGES=()  # volume readers: NetCDF, HDF5, XML; fixture writers
 
 FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
 
-KERNEL_PACKAGES=()  # SIMD ray caster
+KERNEL_PACKAGES=(libhwy-dev)  # SIMD ray caster (Google Highway, runtime dispatch)
 
 SERVE_PACKAGES=()   # live view server and its browser test
 

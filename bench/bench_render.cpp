@@ -1,4 +1,9 @@
-// tvvr-bench render: one frame of an analytic 128^3 field by node count (the paper's Table 1).
+// tvvr-bench render: one frame of an analytic 128^3 field: the kernels at every instruction set
+// (scalar reference against SIMD, forced through the dispatch), then by node count (the paper's
+// Table 1), and optionally the image error of 1-voxel steps against fine steps.
+#include <hwy/targets.h>
+
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <memory>
@@ -15,6 +20,8 @@
 namespace tvvr::bench {
 namespace {
 
+using kernel_kind = render::render_options::kernel_kind;
+
 struct render_bench_options {
     std::string csv;
     int size = 128;
@@ -24,8 +31,11 @@ struct render_bench_options {
     bool shaded = true;
     double step = 1.0;
     double ert = 0.98;
+    bool jitter = false;
     std::string png;
+    std::string quality_csv;
     double distance = 2.0;
+    std::string tf = "vorticity";
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -36,32 +46,83 @@ double cpu_s() {
 }
 
 const char* strategy_name(composite::strategy s) { return s == composite::strategy::binary_swap ? "binary-swap" : "direct-send"; }
+const char* kernel_name(kernel_kind k) { return k == kernel_kind::simd ? "simd" : "scalar"; }
+
+constexpr const char* header =
+    "isa,kernel,volume,image,nodes,strategy,shaded,step,ert,jitter,repeats,"
+    "init_cpu_ms_median,init_cpu_ms_spread,init_max_node_cpu_ms,"
+    "raycast_cpu_ms_median,raycast_cpu_ms_spread,raycast_max_node_cpu_ms,"
+    "composite_cpu_ms_median,composite_cpu_ms_spread,composite_bytes_sent,"
+    "rays,samples,ray_steps,samples_per_s_per_core,ray_steps_per_s_per_core,raycast_speedup_vs_scalar";
+
+struct scene {
+    dims3 d;
+    std::vector<float> field;
+    render::transfer_function tf;
+    render::camera cam;
+    render::render_options ro;
+};
+
+// Each (instruction set, kernel) on one brick: scalar and SIMD alternate within every repeat, so a
+// change in the machine's load falls on both.
+void kernels_table(const render_bench_options& o, const scene& s, csv_writer& csv) {
+    const auto raw = render::testing::extract(s.field, s.d, box3::whole(s.d));
+    std::printf("%-8s %-7s %9s %9s %12s %13s %8s\n", "isa", "kernel", "init_ms", "cast_ms", "Msamples/s", "Msteps/s", "speedup");
+    for (std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
+        hwy::SetSupportedTargetsForTest(target);
+        render::brick b;
+        render::image out;
+        std::vector<double> init[2], cast[2];
+        render::render_stats st[2];
+        for (int rep = 0; rep < o.repeats + 1; ++rep) {
+            for (int j = 0; j < 2; ++j) {
+                const int which = (rep + j) % 2;  // alternate which kernel goes first
+                auto ro = s.ro;
+                ro.kernel = which == 0 ? kernel_kind::scalar : kernel_kind::simd;
+                const double t0 = cpu_s();
+                render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
+                const double t1 = cpu_s();
+                st[which] = render::render_brick(b, s.cam, s.tf, ro, out);
+                const double t2 = cpu_s();
+                if (rep == 0) continue;  // warm-up
+                init[which].push_back((t1 - t0) * 1e3);
+                cast[which].push_back((t2 - t1) * 1e3);
+            }
+        }
+        const double scalar_ms = summarize(cast[0]).median;
+        for (int which = 0; which < 2; ++which) {
+            const stats is = summarize(init[which]), cs = summarize(cast[which]);
+            const double sps = static_cast<double>(st[which].samples) / (cs.median / 1e3);
+            const double steps = static_cast<double>(st[which].samples + st[which].skipped);
+            const double speedup = scalar_ms / cs.median;
+            const auto k = which == 0 ? kernel_kind::scalar : kernel_kind::simd;
+            char row[1024];
+            std::snprintf(row, sizeof row,
+                          "%s,%s,%d^3,%dx%d,1,direct-send,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,%.3f",
+                          hwy::TargetName(target), kernel_name(k), o.size, o.image, o.image, o.shaded ? 1 : 0, o.step, o.ert,
+                          o.jitter ? 1 : 0, o.repeats, is.median, is.spread(), is.median, cs.median, cs.spread(), cs.median,
+                          static_cast<unsigned long long>(st[which].rays), static_cast<unsigned long long>(st[which].samples),
+                          static_cast<unsigned long long>(steps), sps, steps / (cs.median / 1e3), speedup);
+            csv.row(row);
+            std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f\n", hwy::TargetName(target), kernel_name(k), is.median,
+                        cs.median, sps / 1e6, steps / (cs.median / 1e3) / 1e6, speedup);
+        }
+    }
+    hwy::SetSupportedTargetsForTest(0);
+}
 
 // Times are thread CPU times. Every brick is initialized and ray-cast in turn on this one core: per-node times are what a
-// node of a group would spend, their maximum is the frame's critical path, their sum the work.
-void run(const render_bench_options& o) {
-    const dims3 d{o.size, o.size, o.size};
-    const auto field = render::testing::vortex_rings(d);
-    const auto tf = render::load_transfer_function("vorticity", {0, 1});
-    render::camera_params cp;
-    cp.width = cp.height = o.image;
-    cp.distance = o.distance;
-    const auto cam = render::make_camera(cp, d, {1, 1, 1}, 0);
-    const render::render_options ro{o.step, o.shaded, o.ert};
-
-    csv_writer csv(o.csv,
-                   "volume,image,nodes,strategy,shaded,step,ert,repeats,"
-                   "init_cpu_ms_median,init_cpu_ms_spread,init_max_node_cpu_ms,"
-                   "raycast_cpu_ms_median,raycast_cpu_ms_spread,raycast_max_node_cpu_ms,"
-                   "composite_cpu_ms_median,composite_cpu_ms_spread,composite_bytes_sent,"
-                   "samples,ray_steps,samples_per_s_per_core");
+// node of a group would spend, their maximum is the frame's critical path, their sum the work. SIMD at the CPU's best target.
+void nodes_table(const render_bench_options& o, const scene& s, csv_writer& csv) {
+    const char* isa = hwy::TargetName(hwy::SupportedAndGeneratedTargets().front());
     std::printf("%5s %-12s %10s %10s %10s %10s %12s %14s\n", "nodes", "strategy", "init_ms", "init_max", "cast_ms",
                 "cast_max", "comp_ms", "bytes_sent");
+    const auto order_cam = s.cam;
     for (int n = 1; n <= o.max_nodes; ++n) {
-        const decomposition dec = decompose(d, n);
+        const decomposition dec = decompose(s.d, n);
         std::vector<std::vector<std::byte>> raw;
-        for (int i = 0; i < n; ++i) raw.push_back(render::testing::extract(field, d, dec.data_box(i)));
-        const auto order = composite::visibility_order(dec, cam);
+        for (int i = 0; i < n; ++i) raw.push_back(render::testing::extract(s.field, s.d, dec.data_box(i)));
+        const auto order = composite::visibility_order(dec, order_cam);
         std::vector<composite::strategy> kinds{composite::strategy::direct_send};
         if ((n & (n - 1)) == 0 && n > 1) kinds.insert(kinds.begin(), composite::strategy::binary_swap);
 
@@ -71,28 +132,29 @@ void run(const render_bench_options& o) {
         render::render_stats st;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {  // the first run warms caches and pages, not counted
             double it = 0, ct = 0, im = 0, cm = 0;
-            render::render_stats s;
+            render::render_stats sum;
             for (int i = 0; i < n; ++i) {
                 auto& b = bricks[static_cast<std::size_t>(i)];
                 const double t0 = cpu_s();
                 render::init_brick(b, raw[static_cast<std::size_t>(i)], scalar_type::f32, dec.data_box(i),
-                                   dec.cores[static_cast<std::size_t>(i)], d, {0, 1});
+                                   dec.cores[static_cast<std::size_t>(i)], s.d, {0, 1});
                 const double t1 = cpu_s();
-                const auto bs = render::render_brick(b, cam, tf, ro, partials[static_cast<std::size_t>(i)]);
+                const auto bs = render::render_brick(b, s.cam, s.tf, s.ro, partials[static_cast<std::size_t>(i)]);
                 const double t2 = cpu_s();
                 it += t1 - t0;
                 ct += t2 - t1;
                 im = std::max(im, t1 - t0);
                 cm = std::max(cm, t2 - t1);
-                s.samples += bs.samples;
-                s.skipped += bs.skipped;
+                sum.rays += bs.rays;
+                sum.samples += bs.samples;
+                sum.skipped += bs.skipped;
             }
             if (rep == 0) continue;
             init_total.push_back(it * 1e3);
             cast_total.push_back(ct * 1e3);
             init_max.push_back(im * 1e3);
             cast_max.push_back(cm * 1e3);
-            st = s;
+            st = sum;
         }
         const stats is = summarize(init_total), cs = summarize(cast_total);
         const stats imx = summarize(init_max), cmx = summarize(cast_max);
@@ -109,12 +171,15 @@ void run(const render_bench_options& o) {
             }
             const stats ks = summarize(comp);
             const double sps = static_cast<double>(st.samples) / (cs.median / 1e3);
+            const double steps = static_cast<double>(st.samples + st.skipped);
             char row[1024];
-            std::snprintf(row, sizeof row, "%d^3,%dx%d,%d,%s,%d,%g,%g,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%llu,%.4g",
-                          o.size, o.image, o.image, n, strategy_name(kind), o.shaded ? 1 : 0, o.step, o.ert, o.repeats,
-                          is.median, is.spread(), imx.median, cs.median, cs.spread(), cmx.median, ks.median, ks.spread(),
-                          static_cast<unsigned long long>(rec.bytes_sent), static_cast<unsigned long long>(st.samples),
-                          static_cast<unsigned long long>(st.samples + st.skipped), sps);
+            std::snprintf(row, sizeof row,
+                          "%s,simd,%d^3,%dx%d,%d,%s,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%llu,%llu,%llu,%llu,%.4g,%.4g,",
+                          isa, o.size, o.image, o.image, n, strategy_name(kind), o.shaded ? 1 : 0, o.step, o.ert, o.jitter ? 1 : 0,
+                          o.repeats, is.median, is.spread(), imx.median, cs.median, cs.spread(), cmx.median, ks.median, ks.spread(),
+                          static_cast<unsigned long long>(rec.bytes_sent), static_cast<unsigned long long>(st.rays),
+                          static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(steps), sps,
+                          steps / (cs.median / 1e3));
             csv.row(row);
             std::printf("%5d %-12s %10.2f %10.2f %10.2f %10.2f %12.3f %14llu\n", n, strategy_name(kind), is.median, imx.median,
                         cs.median, cmx.median, ks.median, static_cast<unsigned long long>(rec.bytes_sent));
@@ -123,11 +188,83 @@ void run(const render_bench_options& o) {
     }
 }
 
+// The error of coarse steps, with and without the per-pixel jitter, against a 1/8-voxel-step frame:
+// RMS and maximum over all channels, and the RMS of the error's low frequencies (4x4 pixel means),
+// where the wood-grain rings of unjittered steps live while jitter's noise averages out.
+void quality_table(const render_bench_options& o, const scene& s) {
+    const auto raw = render::testing::extract(s.field, s.d, box3::whole(s.d));
+    render::brick b;
+    render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
+    auto ro = s.ro;
+    ro.step_voxels = 0.125;
+    ro.jitter = false;
+    render::image ref;
+    render::render_brick(b, s.cam, s.tf, ro, ref);
+    csv_writer csv(o.quality_csv, "volume,image,tf,shaded,ert,step,jitter,reference_step,rms_error,max_error,rms_error_4x4_means,raycast_cpu_ms");
+    std::printf("%6s %6s %12s %12s %14s %9s\n", "step", "jitter", "rms", "max", "rms_4x4_means", "cast_ms");
+    for (double step : {1.0, 0.5, 0.25})
+        for (bool jitter : {false, true}) {
+            ro.step_voxels = step;
+            ro.jitter = jitter;
+            render::image img;
+            std::vector<double> ms;
+            for (int rep = 0; rep < o.repeats; ++rep) {
+                const double t0 = cpu_s();
+                render::render_brick(b, s.cam, s.tf, ro, img);
+                ms.push_back((cpu_s() - t0) * 1e3);
+            }
+            double sq = 0, mx = 0, sq4 = 0;
+            for (std::size_t i = 0; i < img.rgba.size(); ++i) {
+                const double e = img.rgba[i] - ref.rgba[i];
+                sq += e * e;
+                mx = std::max(mx, std::abs(e));
+            }
+            const int w4 = img.width / 4, h4 = img.height / 4;
+            for (int by = 0; by < h4; ++by)
+                for (int bx = 0; bx < w4; ++bx)
+                    for (int c = 0; c < 4; ++c) {
+                        double e = 0;
+                        for (int y = 4 * by; y < 4 * by + 4; ++y)
+                            for (int x = 4 * bx; x < 4 * bx + 4; ++x) {
+                                const std::size_t i = 4 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(img.width) + static_cast<std::size_t>(x)) + static_cast<std::size_t>(c);
+                                e += img.rgba[i] - ref.rgba[i];
+                            }
+                        sq4 += (e / 16) * (e / 16);
+                    }
+            const double rms = std::sqrt(sq / static_cast<double>(img.rgba.size()));
+            const double rms4 = std::sqrt(sq4 / std::max(1.0, 4.0 * w4 * h4));
+            const double cast = summarize(ms).median;
+            char row[512];
+            std::snprintf(row, sizeof row, "%d^3,%dx%d,%s,%d,%g,%g,%d,0.125,%.6g,%.6g,%.6g,%.3f", o.size, o.image, o.image, o.tf.c_str(),
+                          o.shaded ? 1 : 0, o.ert, step, jitter ? 1 : 0, rms, mx, rms4, cast);
+            csv.row(row);
+            std::printf("%6g %6d %12.6f %12.6f %14.6f %9.2f\n", step, jitter ? 1 : 0, rms, mx, rms4, cast);
+        }
+}
+
+void run(const render_bench_options& o) {
+    scene s;
+    s.d = dims3{o.size, o.size, o.size};
+    s.field = render::testing::vortex_rings(s.d);
+    s.tf = render::load_transfer_function(o.tf, {0, 1});
+    render::camera_params cp;
+    cp.width = cp.height = o.image;
+    cp.distance = o.distance;
+    s.cam = render::make_camera(cp, s.d, {1, 1, 1}, 0);
+    s.ro = render::render_options{o.step, o.shaded, o.ert};
+    s.ro.jitter = o.jitter;
+    csv_writer csv(o.csv, header);
+    kernels_table(o, s, csv);
+    nodes_table(o, s, csv);
+    if (!o.quality_csv.empty()) quality_table(o, s);
+}
+
 }  // namespace
 
 void add_render_bench(CLI::App& app, int& status) {
     auto opt = std::make_shared<render_bench_options>();
-    auto* sub = app.add_subcommand("render", "init, ray-cast and composite one frame of an analytic volume, by node count");
+    auto* sub = app.add_subcommand("render", "init, ray-cast and composite one frame of an analytic volume: per instruction set "
+                                             "(scalar against SIMD), then by node count");
     sub->add_option("--csv", opt->csv, "CSV file to append rows to")->required();
     sub->add_option("--size", opt->size, "volume edge in voxels")->check(CLI::Range(8, 1024));
     sub->add_option("--image", opt->image, "image edge in pixels")->check(CLI::Range(8, 4096));
@@ -136,7 +273,11 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--shaded", opt->shaded, "Blinn-Phong shading (1/0)");
     sub->add_option("--step", opt->step, "sample step in voxels")->check(CLI::PositiveNumber);
     sub->add_option("--ert", opt->ert, "early ray termination threshold (1 disables)")->check(CLI::Range(0.0, 1.0));
+    sub->add_option("--jitter", opt->jitter, "per-pixel jittered ray starts (1/0)");
+    sub->add_option("--tf", opt->tf, "transfer function preset or ParaView JSON file");
     sub->add_option("--png", opt->png, "also write the single-node frame as PNG");
+    sub->add_option("--quality-csv", opt->quality_csv, "also measure the error of steps 1, 0.5, 0.25 (with and without jitter) "
+                                                       "against step 0.125, into this CSV");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);
     sub->callback([opt, &status] {
         run(*opt);

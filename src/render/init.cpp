@@ -9,6 +9,7 @@
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "render/brick.hpp"
+#include "render/init_simd.hpp"
 
 namespace tvvr::render {
 namespace {
@@ -57,10 +58,7 @@ std::string box_text(const box3& b) {
 // Neighbours of local index i along an axis for a central difference, and 1 / their distance:
 // clamped to the volume (one-sided at its faces, as the whole volume does) and to the data box
 // (only for ghost voxels, whose gradients no sample reads).
-struct neighbours {
-    std::int64_t minus, plus;
-    float inv;
-};
+using detail::neighbours;
 neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, std::int64_t dim) {
     const std::int64_t g = lo_global + i;
     std::int64_t m = std::max<std::int64_t>(g - 1, 0), p = std::min<std::int64_t>(g + 1, dim - 1);
@@ -126,15 +124,8 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
             const float* ryp = v + sx * (yn.plus + sy * z);
             const float* rzm = v + sx * (y + sy * zn.minus);
             const float* rzp = v + sx * (y + sy * zn.plus);
-            half4* g = b.gradients.data() + row;
-            // The interior of the row vectorizes: no clamping in x there.
-            for (std::int64_t x = 1; x < sx - 1; ++x) {
-                g[x] = to_half4((r[x + 1] - r[x - 1]) * 0.5f, (ryp[x] - rym[x]) * yn.inv, (rzp[x] - rzm[x]) * zn.inv, 0.0f);
-            }
-            for (std::int64_t x : {std::int64_t{0}, sx - 1}) {
-                const auto& xn = x == 0 ? xa : xb;
-                g[x] = to_half4((r[xn.plus] - r[xn.minus]) * xn.inv, (ryp[x] - rym[x]) * yn.inv, (rzp[x] - rzm[x]) * zn.inv, 0.0f);
-            }
+            detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
+                                               reinterpret_cast<std::uint32_t*>(b.gradients.data() + row)});
         }
     }
 

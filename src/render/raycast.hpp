@@ -1,6 +1,8 @@
 // Ray casting of one brick into a partial image of the whole frame.
 #pragma once
 
+#include <atomic>
+
 #include "render/brick.hpp"
 #include "render/camera.hpp"
 #include "render/image.hpp"
@@ -12,6 +14,16 @@ struct render_options {
     double step_voxels = 1.0;  // sample distance along each ray, in voxel lengths
     bool shaded = true;        // Blinn-Phong from the init stage's gradients, a headlight
     double ert = 0.98;         // early ray termination: a ray stops at this opacity; 1 disables it
+    // Which loop casts: the SIMD kernel (one ray per lane), or the scalar reference it is tested
+    // against. Both run at the widest instruction set the CPU has (runtime dispatch).
+    enum class kernel_kind { simd, scalar } kernel = kernel_kind::simd;
+    bool skip_empty = true;  // macro-cell empty-space skipping (off only to test that it changes nothing)
+    // Start each ray a deterministic fraction of a step in, a hash of the global pixel (the same in
+    // every brick and for every P): trades the wood-grain rings of 1-voxel steps for fine noise.
+    bool jitter = false;
+    // Checked once per image row: when it reads true the call returns early with `stopped` set and
+    // an incomplete image (SIGINT stops a long frame within a row's time). Not owned; may be null.
+    const std::atomic<bool>* stop = nullptr;
 };
 
 // What one call did, for the benchmark's samples per second.
@@ -19,6 +31,7 @@ struct render_stats {
     std::uint64_t rays = 0;     // rays that met this brick's owned region
     std::uint64_t samples = 0;  // samples interpolated (after empty-space skipping)
     std::uint64_t skipped = 0;  // samples passed over in empty macro cells
+    bool stopped = false;       // render_options::stop was seen: the image is incomplete
 };
 
 // Ray-casts the samples brick `b` owns into `out`, resized to the camera's frame and cleared.

@@ -1,0 +1,26 @@
+// The init stage's SIMD part: one row of gradients, dispatched at run time (Highway).
+#pragma once
+
+#include <cstdint>
+
+namespace tvvr::render::detail {
+
+// Neighbours of a voxel along an axis for a central difference, and 1 / their distance.
+struct neighbours {
+    std::int64_t minus, plus;
+    float inv;
+};
+
+// One row of sx voxels: r is the row, rym/ryp and rzm/rzp the rows of its neighbours along y and
+// z; out receives two 32-bit words a voxel (the half4 layout: gx | gy << 16, gz | 0).
+struct gradient_row {
+    const float *r, *rym, *ryp, *rzm, *rzp;
+    float yinv, zinv;
+    neighbours x_lo, x_hi;  // the neighbours of x = 0 and x = sx - 1
+    std::int64_t sx;
+    std::uint32_t* out;
+};
+
+void dispatch_gradients_of_row(const gradient_row& a);
+
+}  // namespace tvvr::render::detail

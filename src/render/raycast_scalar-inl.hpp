@@ -1,0 +1,237 @@
+// The per-target part every kernel shares (a ray's sample run and ownership), and the scalar
+// reference loop: one ray at a time, the implementation the SIMD kernel is tested against.
+// Included once per Highway target by raycast_simd.cpp, so that the reference is compiled for the
+// same instruction set it is compared with (FMA, F16C) and a benchmark of scalar against SIMD at
+// one target compares loops, not compiler flags.
+#if defined(TVVR_RENDER_RAYCAST_SCALAR_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef TVVR_RENDER_RAYCAST_SCALAR_INL_H_
+#undef TVVR_RENDER_RAYCAST_SCALAR_INL_H_
+#else
+#define TVVR_RENDER_RAYCAST_SCALAR_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include "render/raycast_setup.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace tvvr::render::detail::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// One ray's run of owned samples k = ka..kb, at t_k = fma(k, dt, t0), p = fma(t_k, d, o).
+struct ray_run {
+    float o[3], d[3], t0, dt;
+    std::int32_t ka, kb;
+    void at(std::int64_t k, float p[3]) const {
+        const float t = std::fma(static_cast<float>(k), dt, t0);
+        for (int a = 0; a < 3; ++a) p[a] = std::fma(t, d[a], o[a]);
+    }
+};
+
+// The samples of pixel (px, py)'s ray that this brick owns; false when there are none. Every
+// kernel and every brick runs this same code, so they agree on which brick takes which sample.
+inline bool setup_ray(const cast_setup& cs, int px, int py, ray_run& s) {
+    const ray ry = cs.cam->ray_through(px, py);
+    interval whole = slab(ry, cs.whole_lo, cs.whole_hi);
+    if (!cs.cam->ortho) whole.enter = std::max(whole.enter, 0.0);
+    if (!(whole.enter <= whole.exit)) return false;
+    const interval mine = slab(ry, cs.box_lo, cs.box_hi);
+    if (!(mine.enter <= mine.exit)) return false;
+    const double step = cs.step;
+    const double t0 = whole.enter + (cs.jitter ? pixel_jitter(px, py) * step : 0.0);
+    const double span = std::floor((whole.exit - t0) / step);
+    if (span < 0) return false;
+    const auto last = static_cast<std::int64_t>(std::min(span, 2.0e9));
+    s = ray_run{{float(ry.origin[0]), float(ry.origin[1]), float(ry.origin[2])},
+                {float(ry.dir[0]), float(ry.dir[1]), float(ry.dir[2])},
+                float(t0),
+                float(step),
+                0,
+                0};
+    // The owned samples form one run of k (positions are monotone in k). The slab estimate,
+    // widened by one step, covers every owned sample inside the clipped box whatever the
+    // rounding; the exact test then trims samples another brick owns.
+    std::int64_t ka = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((mine.enter - t0) / step)) - 1, 0, last);
+    std::int64_t kb = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((mine.exit - t0) / step)) + 1, 0, last);
+    auto owned = [&](const float p[3]) {
+        return p[0] >= cs.own_lo[0] && p[0] < cs.own_hi[0] && p[1] >= cs.own_lo[1] && p[1] < cs.own_hi[1] &&
+               p[2] >= cs.own_lo[2] && p[2] < cs.own_hi[2];
+    };
+    float p[3];
+    while (ka <= kb && (s.at(ka, p), !owned(p))) ++ka;
+    while (kb >= ka && (s.at(kb, p), !owned(p))) --kb;
+    if (ka > kb) return false;
+    s.ka = static_cast<std::int32_t>(ka);
+    s.kb = static_cast<std::int32_t>(kb);
+    return true;
+}
+
+using f4 = float __attribute__((vector_size(16)));
+
+// Four half floats to floats: F16C where this target has it.
+inline f4 half4_to_f4(half4 h) {
+    const hn::Full128<float> d4;
+    const hn::Rebind<hwy::float16_t, decltype(d4)> dh;
+    const auto v = hn::PromoteTo(d4, hn::LoadU(dh, reinterpret_cast<const hwy::float16_t*>(&h)));
+    f4 r;
+    hn::StoreU(v, d4, reinterpret_cast<float*>(&r));
+    return r;
+}
+
+inline bool stop_requested(const cast_setup& cs) {
+    // relaxed: the flag carries no data, only "stop soon"; a late sight of it costs one more row.
+    return cs.stop != nullptr && cs.stop->load(std::memory_order_relaxed);
+}
+
+inline render_stats cast_scalar(const cast_setup& cs) {
+    const brick& b = *cs.b;
+    const camera& cam = *cs.cam;
+    render_stats stats;
+    const int lut_n = cs.lut_n;
+    const float lut_scale = static_cast<float>(lut_n - 1);
+    const f4* lut = reinterpret_cast<const f4*>(cs.lut);
+    const dims3 D = b.volume_dims;
+    // Interpolation: positions clamp to the volume, cell indices to [0, dims-2].
+    const float pmax[3] = {float(D.x - 1), float(D.y - 1), float(D.z - 1)};
+    const std::int64_t cmax[3] = {std::max<std::int64_t>(D.x - 2, 0), std::max<std::int64_t>(D.y - 2, 0),
+                                  std::max<std::int64_t>(D.z - 2, 0)};
+    const std::int64_t sx = b.size[0], sxy = b.size[0] * b.size[1];
+    // Corner offsets: along an axis of one voxel the upper corner is the lower one.
+    const std::int64_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
+    const float* values = b.values.data();
+    const half4* grads = b.gradients.data();
+    const std::int64_t cw = std::int64_t{1} << brick::cell_shift;
+    const f4 inv_spacing{float(1 / cam.spacing[0]), float(1 / cam.spacing[1]), float(1 / cam.spacing[2]), 0.0f};
+    const f4 light{float(cam.light[0]), float(cam.light[1]), float(cam.light[2]), 0.0f};
+    constexpr float ambient = 0.3f, diffuse_k = 0.7f, specular_k = 0.35f;
+    const float ert = cs.ert;
+
+    std::uint64_t rays = 0, samples = 0, skipped = 0;  // locals, so the loop keeps them in registers
+    for (int py = cs.r.y0; py < cs.r.y1; ++py) {
+        if (stop_requested(cs)) {
+            stats.stopped = true;
+            break;
+        }
+        for (int px = cs.r.x0; px < cs.r.x1; ++px) {
+            ray_run s;
+            if (!setup_ray(cs, px, py, s)) continue;
+            ++rays;
+            const std::int64_t ka = s.ka, kb = s.kb;
+            float p[3];
+            // Per-ray constants of the macro-cell jump: multiplications instead of divisions,
+            // and an axis the ray runs parallel to never limits the jump.
+            float inv_d[3], never[3], face_off[3];
+            for (int a = 0; a < 3; ++a) {
+                inv_d[a] = s.d[a] != 0.0f ? 1.0f / s.d[a] : 0.0f;
+                never[a] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
+                face_off[a] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? static_cast<float>(cw) : 0.0f) - s.o[a];
+            }
+            const float inv_dt = 1.0f / s.dt;
+            f4 acc{0, 0, 0, 0};
+            std::int64_t run_end = cs.skip_empty ? ka - 1 : kb;  // samples up to here lie in a visible macro cell
+            for (std::int64_t k = ka; k <= kb; ++k) {
+                s.at(k, p);
+                std::int64_t i[3];
+                float f[3];
+                for (int a = 0; a < 3; ++a) {
+                    const float q = std::clamp(p[a], 0.0f, pmax[a]);
+                    i[a] = std::min(static_cast<std::int64_t>(q), cmax[a]);
+                    f[a] = q - static_cast<float>(i[a]);
+                    i[a] -= b.data_box.lo[a];
+                }
+                if (k > run_end) {
+                    // Entering a macro cell: find the last sample before the ray leaves it.
+                    const std::int64_t c = (i[0] >> brick::cell_shift) +
+                                           b.cells[0] * ((i[1] >> brick::cell_shift) + b.cells[1] * (i[2] >> brick::cell_shift));
+                    float t_exit = std::numeric_limits<float>::infinity();
+                    for (int a = 0; a < 3; ++a) {
+                        const float face = static_cast<float>((i[a] >> brick::cell_shift) << brick::cell_shift) + face_off[a];
+                        t_exit = std::min(t_exit, face * inv_d[a] + never[a]);
+                    }
+                    const float kf = std::min(std::floor((t_exit - s.t0) * inv_dt), static_cast<float>(kb));
+                    const auto k_exit = std::max(k, static_cast<std::int64_t>(kf));
+                    if (!cs.visible[static_cast<std::size_t>(c)]) {
+                        // Every sample in an invisible cell is exactly transparent (the cell's
+                        // value range is widened by a voxel against rounding), so jumping over
+                        // them changes no bit of the result.
+                        skipped += static_cast<std::uint64_t>(k_exit - k) + 1;
+                        k = k_exit;  // the loop's ++k moves past it
+                        continue;
+                    }
+                    // A visible cell: its samples need no further check. Sampling one that rounds
+                    // into the next cell is harmless; only skipping must be exact.
+                    run_end = k_exit;
+                }
+                ++samples;
+                const std::int64_t base = i[0] + sx * i[1] + sxy * i[2];
+                const float* v = values + base;
+                const float v00 = v[0] + f[0] * (v[ox] - v[0]);
+                const float v10 = v[oy] + f[0] * (v[oy + ox] - v[oy]);
+                const float v01 = v[oz] + f[0] * (v[oz + ox] - v[oz]);
+                const float v11 = v[oz + oy] + f[0] * (v[oz + oy + ox] - v[oz + oy]);
+                const float v0 = v00 + f[1] * (v10 - v00);
+                const float v1 = v01 + f[1] * (v11 - v01);
+                const float value = v0 + f[2] * (v1 - v0);
+                // NaN (a NaN or infinite voxel nearby) is transparent; cast to int it would index
+                // the table anywhere.
+                if (std::isnan(value)) continue;
+
+                const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
+                const int li = std::min(static_cast<int>(x), lut_n - 2);
+                const float lf = x - static_cast<float>(li);
+                f4 e = lut[li] + lf * (lut[li + 1] - lut[li]);
+                const float alpha = e[3];
+                if (alpha <= 0.0f) continue;
+
+                if (cs.shaded) {
+                    const half4* g = grads + base;
+                    auto cv = [](half4 h) { return half4_to_f4(h); };
+                    const f4 g00 = cv(g[0]) + f[0] * (cv(g[ox]) - cv(g[0]));
+                    const f4 g10 = cv(g[oy]) + f[0] * (cv(g[oy + ox]) - cv(g[oy]));
+                    const f4 g01 = cv(g[oz]) + f[0] * (cv(g[oz + ox]) - cv(g[oz]));
+                    const f4 g11 = cv(g[oz + oy]) + f[0] * (cv(g[oz + oy + ox]) - cv(g[oz + oy]));
+                    const f4 g0 = g00 + f[1] * (g10 - g00);
+                    const f4 g1 = g01 + f[1] * (g11 - g01);
+                    const f4 gw = (g0 + f[2] * (g1 - g0)) * inv_spacing;
+                    const float len2 = gw[0] * gw[0] + gw[1] * gw[1] + gw[2] * gw[2];
+                    float diffuse = ambient + diffuse_k, spec = 0.0f;
+                    if (len2 > 1e-12f) {
+                        const float ndl = std::abs(gw[0] * light[0] + gw[1] * light[1] + gw[2] * light[2]) / std::sqrt(len2);
+                        diffuse = ambient + diffuse_k * ndl;
+                        // Headlight: the half vector is the light, so the highlight is ndl^32. Below
+                        // ndl = 0.25 it is under 1e-19 and its powers would go subnormal, which costs
+                        // a hundred cycles an operation (measured: a third of the frame), so skip it.
+                        if (ndl > 0.25f) {
+                            const float s2 = ndl * ndl, s4 = s2 * s2, s8 = s4 * s4, s16 = s8 * s8;
+                            spec = specular_k * s16 * s16 * alpha;
+                        }
+                    }
+                    e = e * diffuse + f4{spec, spec, spec, 0.0f};
+                    // Keep the sample a valid premultiplied colour (rgb <= alpha): the highlight
+                    // saturates instead of glowing, and a frame's error bound under early ray
+                    // termination stays (1 - T) per channel.
+                    e[0] = std::min(e[0], alpha);
+                    e[1] = std::min(e[1], alpha);
+                    e[2] = std::min(e[2], alpha);
+                    e[3] = alpha;
+                }
+                acc += (1.0f - acc[3]) * e;
+                if (acc[3] >= ert) break;
+            }
+            float* o = cs.out->rgba.data() + 4 * (static_cast<std::size_t>(py) * static_cast<std::size_t>(cam.width) + static_cast<std::size_t>(px));
+            o[0] = acc[0];
+            o[1] = acc[1];
+            o[2] = acc[2];
+            o[3] = acc[3];
+        }
+    }
+    stats.rays = rays;
+    stats.samples = samples;
+    stats.skipped = skipped;
+    return stats;
+}
+
+}  // namespace tvvr::render::detail::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // include guard

@@ -1,0 +1,292 @@
+// The SIMD ray caster: one ray per lane, lanes refilled from a stream of rays as theirs end, and
+// runtime dispatch (Highway) to the widest instruction set the CPU has.
+#include <cstddef>
+#include <cstdint>
+
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "render/raycast_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+#include "render/raycast_kernels.hpp"
+#include "render/raycast_scalar-inl.hpp"
+
+HWY_BEFORE_NAMESPACE();
+namespace tvvr::render::detail::HWY_NAMESPACE {
+namespace {
+
+constexpr std::size_t max_lanes = HWY_MAX_BYTES / sizeof(float);
+
+// The rays of the image rectangle in row order, set up on demand (setup_ray, the code the scalar
+// loop runs); the stop flag is looked at once per row.
+struct ray_stream {
+    const cast_setup& cs;
+    int px, py;
+    bool stopped = false;
+    explicit ray_stream(const cast_setup& c) : cs(c), px(c.r.x0), py(c.r.y0) {}
+    // The next ray with owned samples and its pixel index; false when none is left.
+    bool next(ray_run& s, std::int32_t& pixel) {
+        while (py < cs.r.y1) {
+            if (px == cs.r.x0 && stop_requested(cs)) {
+                stopped = true;
+                py = cs.r.y1;
+                return false;
+            }
+            const int x = px, y = py;
+            if (++px == cs.r.x1) {
+                px = cs.r.x0;
+                ++py;
+            }
+            if (setup_ray(cs, x, y, s)) {
+                pixel = y * cs.cam->width + x;
+                return true;
+            }
+        }
+        return false;
+    }
+};
+
+// Per-lane state, kept in memory between refills and in vectors while marching.
+struct lanes_state {
+    HWY_ALIGN float o[3][max_lanes], d[3][max_lanes], inv_d[3][max_lanes], never[3][max_lanes], face[3][max_lanes];
+    HWY_ALIGN float t0[max_lanes], acc[4][max_lanes];
+    HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], run_end[max_lanes], pixel[max_lanes];
+};
+
+}  // namespace
+
+render_stats cast_simd(const cast_setup& cs) {
+    const hn::ScalableTag<float> df;
+    const hn::RebindToSigned<decltype(df)> di;
+    const hn::RebindToUnsigned<decltype(df)> du;
+    const hn::Rebind<std::uint16_t, decltype(df)> du16;
+    const hn::Rebind<hwy::float16_t, decltype(df)> df16;
+    using VF = hn::Vec<decltype(df)>;
+    using VI = hn::Vec<decltype(di)>;
+    const std::size_t N = hn::Lanes(df);
+
+    const brick& b = *cs.b;
+    const camera& cam = *cs.cam;
+    render_stats stats;
+    // Gather indices are 32-bit (the gradients' in units of 4 bytes): larger bricks take the
+    // scalar loop, which gives the same frame.
+    if (b.values.size() >= (std::size_t{1} << 29)) return cast_scalar(cs);
+
+    const dims3 D = b.volume_dims;
+    const VF pmax[3] = {hn::Set(df, float(D.x - 1)), hn::Set(df, float(D.y - 1)), hn::Set(df, float(D.z - 1))};
+    const VI cmax[3] = {hn::Set(di, std::max<std::int32_t>(int(D.x) - 2, 0)), hn::Set(di, std::max<std::int32_t>(int(D.y) - 2, 0)),
+                        hn::Set(di, std::max<std::int32_t>(int(D.z) - 2, 0))};
+    const VI lo[3] = {hn::Set(di, int(b.data_box.lo[0])), hn::Set(di, int(b.data_box.lo[1])), hn::Set(di, int(b.data_box.lo[2]))};
+    const auto sx = static_cast<std::int32_t>(b.size[0]), sxy = static_cast<std::int32_t>(b.size[0] * b.size[1]);
+    const VI vsx = hn::Set(di, sx), vsxy = hn::Set(di, sxy);
+    const std::int32_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
+    const std::int32_t corner[8] = {0, ox, oy, oy + ox, oz, oz + ox, oz + oy, oz + oy + ox};
+    const VI cells0 = hn::Set(di, int(b.cells[0])), cells1 = hn::Set(di, int(b.cells[1]));
+    const float* values = b.values.data();
+    const auto* gwords = reinterpret_cast<const std::int32_t*>(b.gradients.data());  // (gx | gy << 16), (gz | 0)
+    const float* lut = cs.lut;
+    const VF lut_scale = hn::Set(df, static_cast<float>(cs.lut_n - 1));
+    const VI lut_last = hn::Set(di, cs.lut_n - 2);
+    const float dt = static_cast<float>(cs.step);
+    const VF vdt = hn::Set(df, dt), inv_dt = hn::Set(df, 1.0f / dt);
+    const VF inv_sp[3] = {hn::Set(df, float(1 / cam.spacing[0])), hn::Set(df, float(1 / cam.spacing[1])),
+                          hn::Set(df, float(1 / cam.spacing[2]))};
+    const VF light[3] = {hn::Set(df, float(cam.light[0])), hn::Set(df, float(cam.light[1])), hn::Set(df, float(cam.light[2]))};
+    const VF ambient = hn::Set(df, 0.3f), diffuse_k = hn::Set(df, 0.7f), specular_k = hn::Set(df, 0.35f);
+    const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), vert = hn::Set(df, cs.ert);
+    const float cw = static_cast<float>(std::int64_t{1} << brick::cell_shift);
+    const VI mask16 = hn::Set(di, 0xFFFF);
+
+    lanes_state st;
+    ray_stream rays(cs);
+    bool exhausted = false;
+    std::uint64_t n_rays = 0, n_samples = 0, n_skipped = 0;
+    for (std::size_t j = 0; j < N; ++j) {
+        st.pixel[j] = -1;
+        st.k[j] = 1;
+        st.kb[j] = 0;
+        for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
+    }
+    float* out = cs.out->rgba.data();
+
+    // Writes the finished lanes' pixels and gives them new rays; false when no lane is left.
+    auto refill = [&]() {
+        bool any = false;
+        for (std::size_t j = 0; j < N; ++j) {
+            const bool done = st.k[j] > st.kb[j] || st.acc[3][j] >= cs.ert;
+            if (done && st.pixel[j] >= 0) {
+                float* o = out + 4 * static_cast<std::size_t>(st.pixel[j]);
+                for (int c = 0; c < 4; ++c) o[c] = st.acc[c][j];
+                st.pixel[j] = -1;
+            }
+            if (done && !exhausted) {
+                ray_run s;
+                std::int32_t pixel;
+                if (rays.next(s, pixel)) {
+                    ++n_rays;
+                    st.pixel[j] = pixel;
+                    st.k[j] = s.ka;
+                    st.kb[j] = s.kb;
+                    st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
+                    st.t0[j] = s.t0;
+                    for (int a = 0; a < 3; ++a) {
+                        st.o[a][j] = s.o[a];
+                        st.d[a][j] = s.d[a];
+                        st.inv_d[a][j] = s.d[a] != 0.0f ? 1.0f / s.d[a] : 0.0f;
+                        st.never[a][j] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
+                        st.face[a][j] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? cw : 0.0f) - s.o[a];
+                    }
+                    for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
+                } else {
+                    exhausted = true;
+                }
+            }
+            any = any || st.pixel[j] >= 0;
+        }
+        return any;
+    };
+
+    // Half floats to floats, from the low or high 16 bits of each lane.
+    auto half_lo = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::DemoteTo(du16, hn::And(w, mask16)))); };
+    auto half_hi = [&](VI w) {
+        return hn::PromoteTo(df, hn::BitCast(df16, hn::DemoteTo(du16, hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w))))));
+    };
+    auto lerp = [](VF a, VF b2, VF f) { return hn::MulAdd(f, hn::Sub(b2, a), a); };
+
+    VI skipped_v = hn::Zero(di);
+    while (refill()) {
+        VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end);
+        const VI pixel = hn::Load(di, st.pixel);
+        VF acc[4] = {hn::Load(df, st.acc[0]), hn::Load(df, st.acc[1]), hn::Load(df, st.acc[2]), hn::Load(df, st.acc[3])};
+        VF o[3], d[3], inv_d[3], never[3], face[3];
+        for (int a = 0; a < 3; ++a) {
+            o[a] = hn::Load(df, st.o[a]);
+            d[a] = hn::Load(df, st.d[a]);
+            inv_d[a] = hn::Load(df, st.inv_d[a]);
+            never[a] = hn::Load(df, st.never[a]);
+            face[a] = hn::Load(df, st.face[a]);
+        }
+        const VF t0 = hn::Load(df, st.t0);
+        const auto live = hn::Gt(pixel, hn::Set(di, -1));
+        // March until some live lane finishes (or, while rays remain, any lane is idle).
+        for (;;) {
+            const auto alive_i = hn::AndNot(hn::Gt(k, kb), live);
+            const auto alive = hn::And(hn::RebindMask(df, alive_i), hn::Lt(acc[3], vert));
+            if (exhausted ? !hn::AllTrue(df, hn::Or(alive, hn::RebindMask(df, hn::Not(live)))) : !hn::AllTrue(df, alive))
+                break;
+            const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
+            VI i[3];
+            VF f[3];
+            for (int a = 0; a < 3; ++a) {
+                const VF p = hn::MulAdd(t, d[a], o[a]);
+                const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
+                i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
+            }
+            auto sample = alive;
+            const auto enter = hn::And(hn::RebindMask(di, alive), hn::Gt(k, run_end));
+            if (!hn::AllFalse(di, enter)) {
+                // Entering a macro cell: the last sample before the ray leaves it, and whether
+                // the table shows anything in it (exactly as the scalar loop decides).
+                const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
+                                     hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
+                                                             hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
+                VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
+                for (int a = 0; a < 3; ++a) {
+                    const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))), face[a]);
+                    t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
+                }
+                const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
+                const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+                const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
+                const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
+                skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
+                run_end = hn::IfThenElse(enter, k_exit, run_end);
+                // Skipped lanes jump past the cell (k_exit + 1 after the common ++k below).
+                k = hn::IfThenElse(invisible, k_exit, k);
+                sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
+            }
+            k = hn::IfThenElse(hn::RebindMask(di, alive), hn::Add(k, hn::Set(di, 1)), k);
+            if (hn::AllFalse(df, sample)) continue;
+            n_samples += hn::CountTrue(df, sample);
+
+            const VI base = hn::IfThenElseZero(hn::RebindMask(di, sample), hn::Add(hn::Add(i[0], hn::Mul(vsx, i[1])), hn::Mul(vsxy, i[2])));
+            VF v8[8];
+            for (int c = 0; c < 8; ++c) v8[c] = hn::GatherIndex(df, values, hn::Add(base, hn::Set(di, corner[c])));
+            const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
+            const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
+            const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
+            // NaN (a NaN or infinite voxel nearby) is transparent.
+            const auto finite = hn::Eq(value, value);
+            const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
+            const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
+            const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
+            const VI l4 = hn::ShiftLeft<2>(li);
+            VF e[4];
+            for (int c = 0; c < 4; ++c) {
+                const VF e0 = hn::GatherIndex(df, lut, hn::Add(l4, hn::Set(di, c)));
+                const VF e1 = hn::GatherIndex(df, lut, hn::Add(l4, hn::Set(di, c + 4)));
+                e[c] = lerp(e0, e1, lf);
+            }
+            const auto contributes = hn::And(hn::And(sample, finite), hn::Gt(e[3], zero));
+            if (hn::AllFalse(df, contributes)) continue;
+
+            if (cs.shaded) {
+                const VI gb = hn::ShiftLeft<1>(hn::IfThenElseZero(hn::RebindMask(di, contributes), base));
+                VF g[3][8];
+                for (int c = 0; c < 8; ++c) {
+                    const VI w0 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c])));
+                    const VI w1 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c] + 1)));
+                    g[0][c] = half_lo(w0);
+                    g[1][c] = half_hi(w0);
+                    g[2][c] = half_lo(w1);
+                }
+                VF gw[3];
+                for (int a = 0; a < 3; ++a) {
+                    const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);
+                    const VF g01 = lerp(g[a][4], g[a][5], f[0]), g11 = lerp(g[a][6], g[a][7], f[0]);
+                    gw[a] = hn::Mul(lerp(lerp(g00, g10, f[1]), lerp(g01, g11, f[1]), f[2]), inv_sp[a]);
+                }
+                const VF len2 = hn::MulAdd(gw[2], gw[2], hn::MulAdd(gw[1], gw[1], hn::Mul(gw[0], gw[0])));
+                const auto lit = hn::Gt(len2, hn::Set(df, 1e-12f));
+                const VF dot = hn::MulAdd(gw[2], light[2], hn::MulAdd(gw[1], light[1], hn::Mul(gw[0], light[0])));
+                const VF ndl = hn::IfThenElseZero(lit, hn::Div(hn::Abs(dot), hn::Sqrt(hn::IfThenElse(lit, len2, one))));
+                const VF diffuse = hn::IfThenElse(lit, hn::MulAdd(diffuse_k, ndl, ambient), hn::Add(ambient, diffuse_k));
+                // ndl^32 only above 0.25, where it cannot go subnormal (see the scalar loop).
+                const VF s2 = hn::Mul(ndl, ndl), s4 = hn::Mul(s2, s2), s8 = hn::Mul(s4, s4), s16 = hn::Mul(s8, s8);
+                const VF spec = hn::IfThenElseZero(hn::And(lit, hn::Gt(ndl, hn::Set(df, 0.25f))),
+                                                   hn::Mul(hn::Mul(specular_k, hn::Mul(s16, s16)), e[3]));
+                for (int c = 0; c < 3; ++c) e[c] = hn::Min(hn::MulAdd(e[c], diffuse, spec), e[3]);
+            }
+            const VF w = hn::IfThenElseZero(contributes, hn::Sub(one, acc[3]));
+            for (int c = 0; c < 4; ++c) acc[c] = hn::MulAdd(w, e[c], acc[c]);
+        }
+        hn::Store(k, di, st.k);
+        hn::Store(run_end, di, st.run_end);
+        for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
+    }
+    HWY_ALIGN std::int32_t sk[max_lanes];
+    hn::Store(skipped_v, di, sk);
+    for (std::size_t j = 0; j < N; ++j) n_skipped += static_cast<std::uint64_t>(sk[j]);
+    stats.rays = n_rays;
+    stats.samples = n_samples;
+    stats.skipped = n_skipped;
+    stats.stopped = rays.stopped;
+    return stats;
+}
+
+render_stats cast_scalar_here(const cast_setup& cs) { return cast_scalar(cs); }
+
+}  // namespace tvvr::render::detail::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace tvvr::render::detail {
+HWY_EXPORT(cast_simd);
+HWY_EXPORT(cast_scalar_here);
+
+render_stats dispatch_simd(const cast_setup& cs) { return HWY_DYNAMIC_DISPATCH(cast_simd)(cs); }
+render_stats dispatch_scalar(const cast_setup& cs) { return HWY_DYNAMIC_DISPATCH(cast_scalar_here)(cs); }
+}  // namespace tvvr::render::detail
+#endif

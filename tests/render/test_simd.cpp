@@ -1,0 +1,176 @@
+// The SIMD kernel against the scalar reference loop, at every instruction set this CPU offers.
+#include <boost/test/unit_test.hpp>
+
+#include <hwy/targets.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "render/raycast.hpp"
+#include "render/testing_fields.hpp"
+
+using namespace tvvr;
+using namespace tvvr::render;
+
+namespace {
+
+using kernel_kind = render_options::kernel_kind;
+
+// The dispatch targets to test: every target compiled in that this CPU runs. The ones compiled in
+// that it lacks are named once, so a skipped target is visible in the test log.
+std::vector<std::int64_t> targets() {
+    static const bool said = [] {
+        std::string skipped, tested;
+        for (std::int64_t t : hwy::SupportedAndGeneratedTargets()) tested += std::string(" ") + hwy::TargetName(t);
+        for (std::int64_t t = HWY_TARGETS; t != 0; t &= t - 1) {
+            const std::int64_t one = t & ~(t - 1);
+            if ((hwy::SupportedTargets() & one) == 0) skipped += std::string(" ") + hwy::TargetName(one);
+        }
+        std::printf("SIMD tests at%s; skipped, as this CPU lacks them:%s\n", tested.c_str(), skipped.empty() ? " none" : skipped.c_str());
+        return true;
+    }();
+    (void)said;
+    return hwy::SupportedAndGeneratedTargets();
+}
+
+// Forces the dispatch to one target for the scope; back to the CPU's choice afterwards.
+struct forced_target {
+    explicit forced_target(std::int64_t t) { hwy::SetSupportedTargetsForTest(t); }
+    ~forced_target() { hwy::SetSupportedTargetsForTest(0); }
+    forced_target(const forced_target&) = delete;
+    forced_target& operator=(const forced_target&) = delete;
+};
+
+struct volume {
+    dims3 d;
+    std::vector<float> field;
+    brick b;
+    volume(dims3 dims, double phase = 0.0) : d(dims), field(testing::vortex_rings(dims, phase)) {
+        b = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1});
+    }
+};
+
+camera view(dims3 d, int w, int h, double az, double el, double dist, bool ortho) {
+    camera_params p;
+    p.width = w;
+    p.height = h;
+    p.azimuth_deg = az;
+    p.elevation_deg = el;
+    p.distance = dist;
+    p.ortho = ortho;
+    return make_camera(p, d, {1, 1, 1}, 0);
+}
+
+double max_difference(const image& a, const image& b) {
+    double m = 0;
+    for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, static_cast<double>(std::abs(a.rgba[i] - b.rgba[i])));
+    return m;
+}
+double coverage(const image& a) {
+    double c = 0;
+    for (std::size_t i = 3; i < a.rgba.size(); i += 4) c += a.rgba[i];
+    return c;
+}
+
+render_options with(render_options o, kernel_kind k, bool skip = true) {
+    o.kernel = k;
+    o.skip_empty = skip;
+    return o;
+}
+
+// Renders with both kernels at every target; checks SIMD == scalar within 1e-5 per channel, and
+// that the frame shows something (else the comparison proves nothing).
+void check_kernels_agree(const brick& b, const camera& cam, const transfer_function& tf, const render_options& opt,
+                         const std::string& what) {
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        image scalar, simd;
+        const auto ss = render_brick(b, cam, tf, with(opt, kernel_kind::scalar), scalar);
+        const auto vs = render_brick(b, cam, tf, with(opt, kernel_kind::simd), simd);
+        BOOST_TEST_CONTEXT(what << " at " << hwy::TargetName(t)) {
+            BOOST_TEST(coverage(scalar) > 0.5);
+            BOOST_TEST(max_difference(simd, scalar) <= 1e-5);
+            BOOST_TEST(vs.rays == ss.rays);
+            BOOST_TEST(vs.samples == ss.samples);
+            BOOST_TEST(vs.skipped == ss.skipped);
+        }
+    }
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(simd_kernel)
+
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_an_odd_sized_volume_and_image_at_every_target) {
+    const volume v({37, 29, 23});
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    for (double ert : {1.0, 0.98, 0.6})
+        for (bool shaded : {true, false}) {
+            const camera cam = view(v.d, 61, 47, 35, 25, 1.2, false);
+            check_kernels_agree(v.b, cam, tf, {1.0, shaded, ert}, "ert " + std::to_string(ert) + (shaded ? " shaded" : " unshaded"));
+        }
+    check_kernels_agree(v.b, view(v.d, 33, 31, 215, -30, 0.55, false), tf, {0.37, true, 0.98}, "close perspective, step 0.37");
+    check_kernels_agree(v.b, view(v.d, 33, 31, 60, 20, 0.15, false), tf, {1.0, true, 0.98}, "eye inside the volume");
+}
+
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_for_rays_parallel_to_each_axis) {
+    const volume v({24, 20, 18});
+    const auto tf = load_transfer_function("grayscale", {0, 1});
+    check_kernels_agree(v.b, view(v.d, 35, 29, 0, 0, 2, true), tf, {1.0, true, 1.0}, "ortho along -x");
+    check_kernels_agree(v.b, view(v.d, 35, 29, -90, 0, 2, true), tf, {1.0, true, 1.0}, "ortho along +y");
+    check_kernels_agree(v.b, view(v.d, 35, 29, 0, 90, 2, true), tf, {1.0, true, 1.0}, "ortho from above");
+}
+
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_a_volume_one_voxel_thick) {
+    const volume v({19, 17, 1});
+    const auto tf = load_transfer_function("grayscale", {0, 1});
+    check_kernels_agree(v.b, view(v.d, 29, 27, 0, 90, 2, true), tf, {1.0, true, 1.0}, "1 voxel thick, seen from above");
+    check_kernels_agree(v.b, view(v.d, 29, 27, 20, 60, 2, false), tf, {0.5, true, 1.0}, "1 voxel thick, oblique");
+}
+
+BOOST_AUTO_TEST_CASE(empty_space_skipping_changes_no_bit_in_either_kernel) {
+    const volume v({40, 36, 32}, 0.5);
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cam = view(v.d, 48, 40, 35, 25, 1.5, false);
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+            image skipping, marching;
+            const auto a = render_brick(v.b, cam, tf, with({1.0, true, 0.98}, k, true), skipping);
+            const auto b = render_brick(v.b, cam, tf, with({1.0, true, 0.98}, k, false), marching);
+            BOOST_TEST_CONTEXT(hwy::TargetName(t) << (k == kernel_kind::simd ? " simd" : " scalar")) {
+                BOOST_TEST(a.skipped > 0u);
+                BOOST_TEST(b.skipped == 0u);
+                BOOST_TEST(coverage(skipping) > 0.5);
+                BOOST_TEST(std::memcmp(skipping.rgba.data(), marching.rgba.data(), skipping.rgba.size() * sizeof(float)) == 0);
+            }
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(a_raised_stop_flag_ends_the_call_before_it_casts_and_says_so) {
+    const volume v({20, 20, 20});
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    std::atomic<bool> stop{true};
+    for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+        render_options o{1.0, true, 0.98};
+        o.kernel = k;
+        o.stop = &stop;
+        image out;
+        const auto st = render_brick(v.b, view(v.d, 32, 32, 35, 25, 2, false), tf, o, out);
+        BOOST_TEST(st.stopped);
+        BOOST_TEST(st.rays == 0u);
+        BOOST_TEST(coverage(out) == 0.0);
+        stop = false;
+        const auto go = render_brick(v.b, view(v.d, 32, 32, 35, 25, 2, false), tf, o, out);
+        BOOST_TEST(!go.stopped);
+        BOOST_TEST(go.rays > 0u);
+        stop = true;
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

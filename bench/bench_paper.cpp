@@ -65,7 +65,7 @@ serial_cost render_on_one_core(const series& s, int p, const render::camera& cam
     std::vector<std::vector<std::byte>> raw;
     for (int i = 0; i < p; ++i) raw.push_back(extract_box(whole, s.dims, s.type, dec.data_box(i)));
     std::vector<render::brick> bricks(static_cast<std::size_t>(p));
-    std::vector<render::image> partials(static_cast<std::size_t>(p));
+    std::vector<tvvr::image> partials(static_cast<std::size_t>(p));
     serial_cost out;
     out.p = p;
     for (int pass = 0; pass < 2; ++pass) {
@@ -86,7 +86,7 @@ serial_cost render_on_one_core(const series& s, int p, const render::camera& cam
         out.raycast_s = worst - worst_init;
     }
     if (p > 1) {
-        const auto order = composite::visibility_order(dec, cam);
+        const auto order = composite::visibility_order(dec, {cam.ortho, cam.eye, cam.forward});
         const auto sched = composite::make_schedule(composite::strategy::automatic, order,
                                                     static_cast<std::int64_t>(cam.width) * cam.height);
         double t = 0;

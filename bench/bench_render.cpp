@@ -43,7 +43,7 @@ void run(const render_bench_options& o) {
     const dims3 d{o.size, o.size, o.size};
     const auto field = render::testing::vortex_rings(d);
     const auto tf = render::load_transfer_function("vorticity", {0, 1});
-    render::camera_params cp;
+    tvvr::camera_params cp;
     cp.width = cp.height = o.image;
     cp.distance = o.distance;
     const auto cam = render::make_camera(cp, d, {1, 1, 1}, 0);
@@ -61,12 +61,12 @@ void run(const render_bench_options& o) {
         const decomposition dec = decompose(d, n);
         std::vector<std::vector<std::byte>> raw;
         for (int i = 0; i < n; ++i) raw.push_back(render::testing::extract(field, d, dec.data_box(i)));
-        const auto order = composite::visibility_order(dec, cam);
+        const auto order = composite::visibility_order(dec, {cam.ortho, cam.eye, cam.forward});
         std::vector<composite::strategy> kinds{composite::strategy::direct_send};
         if ((n & (n - 1)) == 0 && n > 1) kinds.insert(kinds.begin(), composite::strategy::binary_swap);
 
         std::vector<double> init_total, cast_total, init_max, cast_max;
-        std::vector<render::image> partials(static_cast<std::size_t>(n));
+        std::vector<tvvr::image> partials(static_cast<std::size_t>(n));
         std::vector<render::brick> bricks(static_cast<std::size_t>(n));  // kept across repeats, as a node keeps its brick
         render::render_stats st;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {  // the first run warms caches and pages, not counted
@@ -99,7 +99,7 @@ void run(const render_bench_options& o) {
         for (auto kind : kinds) {
             std::vector<double> comp;
             composite::exchange_record rec;
-            render::image frame;
+            tvvr::image frame;
             const auto sched = composite::make_schedule(kind, order, static_cast<std::int64_t>(o.image) * o.image);
             for (int rep = 0; rep < o.repeats + 1; ++rep) {
                 const double t0 = cpu_s();

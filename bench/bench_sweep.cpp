@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "bench_common.hpp"
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
 #include "model/choose.hpp"
@@ -30,7 +31,7 @@ pipeline::sync_mode parse_sync(const std::string& s) {
     throw error("--sync " + s + ": expected dataflow or lockstep");
 }
 
-void parse_image(const std::string& s, render::camera_params& cam) {
+void parse_image(const std::string& s, tvvr::camera_params& cam) {
     int w = 0, h = 0;
     char tail;
     if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
@@ -72,7 +73,7 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
     const int total = cfg.steps > 0 ? std::min(cfg.steps, s.size()) : s.size();
     std::vector<int> steps;
     for (int i = 0; i < total; ++i) steps.push_back(i);
-    std::vector<int> Ls = cfg.partitions.empty() ? model::valid_partitions(cfg.P) : cfg.partitions;
+    std::vector<int> Ls = cfg.partitions.empty() ? divisors(cfg.P) : cfg.partitions;
     for (int L : Ls)
         if (L < 1 || cfg.P % L != 0) throw error("--partitions: " + std::to_string(L) + " does not divide P = " + std::to_string(cfg.P));
     std::string label;

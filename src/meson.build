@@ -1,5 +1,6 @@
 # One static library per module; dependencies point one way:
-# app -> pipeline -> {render, composite, io, volume, metrics, output, model} -> runtime.
+# app -> pipeline -> {render, composite, io, volume, metrics, output, model} -> runtime -> common;
+# render, composite and output sit side by side over common (the image, the camera parameters).
 subdir('common')
 subdir('runtime')
 subdir('volume')

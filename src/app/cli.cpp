@@ -9,11 +9,6 @@
 
 namespace tvvr::app {
 
-void not_built(context& ctx, const char* name, int issue) {
-    std::fprintf(stderr, "tvvr %s: not built yet (issue %d)\n", name, issue);
-    ctx.status = 2;
-}
-
 int run(int argc, char** argv) {
     CLI::App app{"tvvr: a pipelined renderer for time-varying volume data", "tvvr"};
     app.require_subcommand(1);

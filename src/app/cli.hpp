@@ -21,7 +21,4 @@ void add_render_command(CLI::App& app, context& ctx);
 void add_convert_command(CLI::App& app, context& ctx);
 void add_model_command(CLI::App& app, context& ctx);
 
-// For subcommands that are not built yet: says so and sets status 2.
-void not_built(context& ctx, const char* name, int issue);
-
 }  // namespace tvvr::app

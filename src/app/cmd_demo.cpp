@@ -31,7 +31,7 @@ void add_demo_command(CLI::App& app, context& ctx) {
     sub->add_option("--size", d->size, "N or XxYxZ of the built-in series")->capture_default_str();
     sub->callback([a, d, &ctx] {
         if (d->steps < 1) throw tvvr::error("--steps " + std::to_string(d->steps) + ": at least 1");
-        const dims3 dims = parse_dims(d->size.find('x') == std::string::npos ? d->size + "x" + d->size + "x" + d->size : d->size, "--size");
+        const dims3 dims = parse_dims(d->size, "--size");
         // Reuse the series when it is the one asked for: synth is deterministic.
         bool reuse = false;
         try {

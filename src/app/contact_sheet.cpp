@@ -2,8 +2,8 @@
 #include "app/contact_sheet.hpp"
 
 #include "common/error.hpp"
+#include "common/image.hpp"
 #include "output/frame.hpp"
-#include "render/image.hpp"
 
 namespace tvvr::app {
 
@@ -15,7 +15,7 @@ void write_contact_sheet(const std::vector<std::filesystem::path>& frames, const
     const int tw = first.width / f, th = first.height / f;
     const int cols = std::min<int>(columns, static_cast<int>(frames.size()));
     const int rows = (static_cast<int>(frames.size()) + cols - 1) / cols;
-    render::image sheet(tw * cols, th * rows);
+    tvvr::image sheet(tw * cols, th * rows);
     for (std::size_t i = 0; i < frames.size(); ++i) {
         const output::png_pixels p = i == 0 ? first : output::read_png(frames[i]);
         if (p.width != first.width || p.height != first.height)

@@ -9,8 +9,8 @@
 
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
-#include "output/frame.hpp"
 #include "model/choose.hpp"
+#include "output/frame.hpp"
 #include "pipeline/auto_partition.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
@@ -38,7 +38,7 @@ std::array<float, 3> parse_rgb(const std::string& s) {
     return c;
 }
 
-void parse_image(const std::string& s, render::camera_params& cam) {
+void parse_image(const std::string& s, tvvr::camera_params& cam) {
     int w = 0, h = 0;
     char tail;
     if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)

@@ -9,7 +9,7 @@
 
 namespace tvvr::composite {
 
-render::image run_in_memory(const schedule& s, std::vector<render::image> partials, exchange_record* record) {
+tvvr::image run_in_memory(const schedule& s, std::vector<tvvr::image> partials, exchange_record* record) {
     const auto start = std::chrono::steady_clock::now();
     const std::size_t n = s.ranks.size();
     if (partials.size() != n) throw error("compositing: one partial image per rank needed");
@@ -41,7 +41,7 @@ render::image run_in_memory(const schedule& s, std::vector<render::image> partia
         }
     }
 
-    render::image frame(partials.front().width, partials.front().height);
+    tvvr::image frame(partials.front().width, partials.front().height);
     for (std::size_t rank = 0; rank < n; ++rank) {
         const auto span = s.ranks[rank].owned;
         std::copy(partials[rank].rgba.begin() + 4 * span.begin, partials[rank].rgba.begin() + 4 * span.end,

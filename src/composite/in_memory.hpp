@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "common/image.hpp"
 #include "composite/schedule.hpp"
-#include "render/image.hpp"
 
 namespace tvvr::composite {
 
@@ -22,6 +22,6 @@ struct exchange_record {
 // round by round: all sends of a round are taken before any of its receives is blended, which is
 // what the asynchronous pipeline guarantees too (a send reads spans its rank never writes again).
 // Returns the assembled frame (each rank's owned span).
-render::image run_in_memory(const schedule& s, std::vector<render::image> partials, exchange_record* record = nullptr);
+tvvr::image run_in_memory(const schedule& s, std::vector<tvvr::image> partials, exchange_record* record = nullptr);
 
 }  // namespace tvvr::composite

@@ -33,19 +33,19 @@ schedule make_schedule(strategy kind, std::span<const int> order, std::int64_t p
 }
 
 namespace {
-void check(const render::image& buffer, pixel_span span) {
+void check(const tvvr::image& buffer, pixel_span span) {
     if (span.begin < 0 || span.end < span.begin || static_cast<std::size_t>(span.end) > buffer.pixels())
         throw error("pixel span outside the frame");
 }
 }  // namespace
 
-std::vector<float> pack(const render::image& buffer, pixel_span span) {
+std::vector<float> pack(const tvvr::image& buffer, pixel_span span) {
     check(buffer, span);
     const auto b = buffer.rgba.begin() + 4 * span.begin;
     return std::vector<float>(b, b + 4 * span.size());
 }
 
-void blend_received(render::image& buffer, const receive_step& step, std::span<const float> payload) {
+void blend_received(tvvr::image& buffer, const receive_step& step, std::span<const float> payload) {
     check(buffer, step.span);
     if (payload.size() != static_cast<std::size_t>(4 * step.span.size()))
         throw error("compositing: a received piece has the wrong size");

@@ -5,7 +5,7 @@
 #include <span>
 #include <vector>
 
-#include "render/image.hpp"
+#include "common/image.hpp"
 
 namespace tvvr::composite {
 
@@ -63,8 +63,8 @@ schedule make_schedule(strategy kind, std::span<const int> order, std::int64_t p
 
 // The pieces a transport needs, usable without the in-memory executor:
 // the payload of a send step, copied out of a rank's partial image, ...
-std::vector<float> pack(const render::image& buffer, pixel_span span);
+std::vector<float> pack(const tvvr::image& buffer, pixel_span span);
 // ... and a received payload blended into the rank's partial image as its step says.
-void blend_received(render::image& buffer, const receive_step& step, std::span<const float> payload);
+void blend_received(tvvr::image& buffer, const receive_step& step, std::span<const float> payload);
 
 }  // namespace tvvr::composite

@@ -14,7 +14,7 @@
 #include <asio/use_awaitable.hpp>
 
 #include "common/error.hpp"
-#include "io/event.hpp"
+#include "runtime/event.hpp"
 
 namespace tvvr::io {
 
@@ -63,7 +63,7 @@ struct io_manager::request {
     std::size_t open = 0;
     std::exception_ptr failure;
     bool done = false;
-    event done_event;
+    runtime::event done_event;
 };
 
 io_manager::io_manager(asio::io_context& host, io_options opts) : host_(host), opts_(opts), throttle_(host) {

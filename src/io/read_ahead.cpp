@@ -33,7 +33,7 @@ struct read_ahead::state {
     std::vector<aligned_buffer> free;  // for reuse
     std::map<int, step_data> ready;
     std::map<int, std::exception_ptr> failed;
-    event changed;  // any of the above changed
+    runtime::event changed;  // any of the above changed
 
     bool may_read(int i) const {
         return !stop && i < static_cast<int>(steps.size()) && i < requested + opts.depth &&

@@ -14,8 +14,8 @@
 #include <asio/awaitable.hpp>
 
 #include "io/buffer.hpp"
-#include "io/event.hpp"
 #include "io/io_manager.hpp"
+#include "runtime/event.hpp"
 
 namespace tvvr::io {
 

@@ -23,7 +23,7 @@ std::string_view stage_name(stage s);
 // is NaN.
 struct frame_record {
     int step = 0;             // time-step index in the series, 0-based
-    int group = 0;            // the group that rendered it, step mod L
+    int group = 0;            // the group that rendered it: frame mod L (the frame is its place in the run)
     double read_start = 0;    // the host asked the I/O manager for the step
     double read_end = 0;      // the whole step is in memory (host buffer, or node buffers with direct)
     double distributed = 0;   // the last node of the group holds its part

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "metrics/metrics.hpp"
 #include "model/simulate.hpp"
@@ -25,14 +26,6 @@ criterion parse_criterion(std::string_view text) {
     throw error("--criterion: expected overall, startup or interframe, got '" + std::string(text) + "'");
 }
 
-std::vector<int> valid_partitions(int P) {
-    if (P < 1) throw error("-P: need at least one node, got " + std::to_string(P));
-    std::vector<int> out;
-    for (int L = 1; L <= P; ++L)
-        if (P % L == 0) out.push_back(L);
-    return out;
-}
-
 namespace {
 
 template <typename Predict>
@@ -44,7 +37,8 @@ sweep over_partitions(const calibration& cal, int P, int N, int K, Predict&& one
                     ": the calibration has no t_read column; read-ahead needs the split of t_io "
                     "into disk read and distribution");
     sweep out;
-    for (int L : valid_partitions(P)) {
+    if (P < 1) throw error("-P: need at least one node, got " + std::to_string(P));
+    for (int L : divisors(P)) {
         const int p = P / L;
         if (!cal.has(p)) {
             out.skipped.push_back(L);

@@ -26,9 +26,6 @@ struct sweep {
     std::vector<int> skipped;      // valid L whose group size P / L the calibration lacks
 };
 
-// The divisors of P, increasing. Throws tvvr::error for P < 1.
-std::vector<int> valid_partitions(int P);
-
 // Closed form for every valid L whose group size is calibrated: K = 0 is the corrected
 // (4.3) for any N; K >= 1 is overall_readahead_unbounded (needs t_read in the calibration,
 // and is a lower bound on the simulated time). Throws tvvr::error when no L is calibrated,

@@ -19,7 +19,7 @@
 namespace tvvr::output {
 namespace {
 
-std::string camera_text(const render::camera_params& c) {
+std::string camera_text(const tvvr::camera_params& c) {
     std::ostringstream s;
     s << "azimuth=" << c.azimuth_deg << " elevation=" << c.elevation_deg << " distance=" << c.distance << " fov=" << c.fov_deg
       << " ortho=" << (c.ortho ? 1 : 0) << " orbit=" << c.orbit_deg_per_frame << " image=" << c.width << "x" << c.height;
@@ -47,7 +47,7 @@ private:
 
 }  // namespace
 
-void write_exr(const std::filesystem::path& path, const render::image& frame, const frame_attributes& attrs) {
+void write_exr(const std::filesystem::path& path, const tvvr::image& frame, const frame_attributes& attrs) {
     if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
         throw error(path.string() + ": cannot write an empty or malformed frame");
     write_via_temporary(path, [&](const std::filesystem::path& tmp) {
@@ -89,7 +89,7 @@ exr_frame read_exr(const std::filesystem::path& path) {
         in.setFrameBuffer(px.data() - dw.min.x - static_cast<std::ptrdiff_t>(dw.min.y) * w, 1, static_cast<std::size_t>(w));
         in.readPixels(dw.min.y, dw.max.y);
         exr_frame f;
-        f.image = render::image(w, h);
+        f.image = tvvr::image(w, h);
         for (std::size_t i = 0; i < px.size(); ++i) {
             f.image.rgba[4 * i] = px[i].r;
             f.image.rgba[4 * i + 1] = px[i].g;

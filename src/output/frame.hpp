@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <string>
 
-#include "render/camera.hpp"
-#include "render/image.hpp"
+#include "common/camera_params.hpp"
+#include "common/image.hpp"
 
 namespace tvvr::output {
 
@@ -16,7 +16,7 @@ enum class format { exr, png };
 struct frame_attributes {
     int time_step = 0;        // index of the volume in the series
     std::string source_file;  // the volume it was rendered from
-    render::camera_params camera{};
+    tvvr::camera_params camera{};
     int frame_index = 0;      // the orbit's frame (usually time_step)
 };
 
@@ -28,14 +28,14 @@ std::string frame_name(int index, format f);
 // tvvr.timeStep, tvvr.frameIndex, tvvr.sourceFile and tvvr.camera (a "key=value ..." string),
 // plus tvvr.azimuth / elevation / distance / fov (floats). Written to ".NAME.tmp" in the same
 // directory, then renamed: the file appears only complete. Throws tvvr::error naming the path.
-void write_exr(const std::filesystem::path& path, const render::image& frame, const frame_attributes& attrs);
+void write_exr(const std::filesystem::path& path, const tvvr::image& frame, const frame_attributes& attrs);
 
 // PNG, 8-bit RGB: the frame composited over `background` (linear values, no gamma curve, as the
 // transfer function's colours are meant to be seen). Same temporary-then-rename rule.
-void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background);
+void write_png(const std::filesystem::path& path, const tvvr::image& frame, std::array<float, 3> background);
 
 struct exr_frame {
-    render::image image;  // premultiplied RGBA floats from the halves
+    tvvr::image image;  // premultiplied RGBA floats from the halves
     frame_attributes attributes;
 };
 // Reads a frame written by write_exr. Throws tvvr::error naming the path for an unreadable file.

@@ -2,6 +2,6 @@
 output_lib = static_library('tvvr_output',
   files('exr.cpp', 'png.cpp'),
   include_directories : inc,
-  dependencies : [common_dep, render_dep, exr_dep, png_dep])
+  dependencies : [common_dep, exr_dep, png_dep])
 output_dep = declare_dependency(link_with : output_lib, include_directories : inc,
-  dependencies : [common_dep, render_dep, exr_dep, png_dep])
+  dependencies : [common_dep, exr_dep, png_dep])

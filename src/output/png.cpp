@@ -18,7 +18,7 @@ std::string frame_name(int index, format f) {
     return buf;
 }
 
-void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background) {
+void write_png(const std::filesystem::path& path, const tvvr::image& frame, std::array<float, 3> background) {
     if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
         throw error(path.string() + ": cannot write an empty or malformed frame");
     std::vector<unsigned char> rgb(frame.pixels() * 3);

@@ -31,7 +31,7 @@ render::camera run_plan::camera_for(int frame) const {
     return render::make_camera(opt.camera, input->dims, input->spacing, steps[static_cast<std::size_t>(frame)]);
 }
 
-int run_plan::peer_messages_per_step(int rank) const {
+int run_plan::peer_messages_per_frame(int rank) const {
     const int gs = part.group_size();
     if (gs == 1) return 0;
     // The number of receives of a rank does not depend on the view (only the order of blending
@@ -168,10 +168,10 @@ result run_animation(const series& s, const options& o) {
     res.backend = io.backend();
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();
-    res.max_steps_in_flight = totals.max_in_flight;
+    res.max_frames_in_flight = totals.max_in_flight;
     // K read ahead + 1 being distributed, and per group: the steps its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
-    res.steps_in_flight_bound = o.readahead + 1 + plan.part.groups() * (plan.window + 2);
+    res.frames_in_flight_bound = o.readahead + 1 + plan.part.groups() * (plan.window + 2);
     res.composite_bytes = totals.composite_bytes;
     res.signal = caught;
     res.skipped = std::move(totals.skipped);

@@ -18,8 +18,8 @@ struct result {
     io::backend_kind backend = io::backend_kind::automatic;  // the I/O backend that ran
     std::string placement_note;   // non-empty when nodes shared cores
     bool pinned = false;          // nodes ran on distinct cores
-    int max_steps_in_flight = 0;  // most steps between read start and appearance at once
-    int steps_in_flight_bound = 0;  // what K, L and the node window allow (docs/pipeline.md)
+    int max_frames_in_flight = 0;       // most frames between read start and appearance at once
+    int frames_in_flight_bound = 0;     // what K, L and the node window allow (docs/pipeline.md)
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "common/divisors.hpp"
 #include "pipeline/animator.hpp"
 
 namespace tvvr::pipeline {
@@ -19,13 +20,11 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     const auto t0 = std::chrono::steady_clock::now();
     partition_choice out;
     const int n = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
-    std::vector<int> first;
-    for (int i = 0; i < std::min(n, steps); ++i) first.push_back(o.steps.empty() ? i : o.steps[static_cast<std::size_t>(i)]);
-    out.calibration_steps = static_cast<int>(first.size());
+    out.calibration_steps = std::min(n, steps);
 
     std::vector<std::pair<int, metrics::run_log>> runs;
     std::vector<double> setup;
-    for (int L : model::valid_partitions(o.processors)) {
+    for (int L : divisors(o.processors)) {
         const int p = o.processors / L;
         options probe = o;
         probe.partitions = L;

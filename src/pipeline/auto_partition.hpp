@@ -1,5 +1,5 @@
-// --partitions auto: calibrate t_io(p) and t_or(p) with short one-partition runs, predict T(L)
-// for every valid L, and pick the best L for a criterion.
+// --partitions auto: calibrate t_io(p) and t_or(p) with short runs of all P nodes as P/p groups
+// of each size p, predict T(L) for every valid L, and pick the best L for a criterion.
 #pragma once
 
 #include <map>

@@ -3,16 +3,20 @@
 // The flow of one frame (this is where it is declared, and why it cannot deadlock):
 //
 //   host distributor --data--> node (its group's nodes; data inbox, bounded)
-//   node step task   --peer--> the other nodes of its group (peer inbox, drained by a router)
-//   node step task   --host--> host collector (host inbox, drained by the collector)
+//   node frame task  --peer--> the other nodes of its group (peer inbox, drained by a router)
+//   node frame task  --host--> host collector (host inbox, drained by the collector)
 //
 // The graph is acyclic: the distributor waits only on data inboxes; a node's main loop waits
-// on its data inbox and on its window (released by its own step tasks); a step task waits on
-// pieces from the same step's tasks on the other nodes of its group, which exist because the
-// host sends a step to every node of a group before the next step, and on the host inbox. The
+// on its data inbox and on its window (released by its own frame tasks); a frame task waits on
+// pieces from the same frame's tasks on the other nodes of its group, which exist because the
+// host sends a frame to every node of a group before the next frame, and on the host inbox. The
 // peer routers and the host collector never wait on anything but their own inbox (the
 // collector also awaits frame writes, which depend on nothing). So every wait is on work that
-// is already admitted further down the flow, and each step completes.
+// is already admitted further down the flow, and each frame completes.
+//
+// Words: a *frame* is a position in the run (0 .. frames - 1, the order the host reads and
+// distributes in); a *step* is a time step of the series. run_plan::steps maps the one to the
+// other; they differ when the run renders a subset of the series (--resume).
 #pragma once
 
 #include <chrono>
@@ -36,23 +40,23 @@
 
 namespace tvvr::pipeline {
 
-// Host -> node: a node's part of one step. With `slices`, one message per z-slice (box is that
+// Host -> node: a node's part of one frame. With `slices`, one message per z-slice (box is that
 // slice); otherwise one message holding the voxels of the node's data box.
 struct data_msg {
-    int step = -1;  // index into the run's list of steps
+    int frame = -1;  // position in the run (index into run_plan::steps)
     box3 box;
     std::vector<std::byte> bytes;  // slices and bricks: cut by the host
     io::aligned_buffer buffer;     // direct: the read buffer itself
-    int piece = -1;                // direct: which piece of the step buffer (given back to the host)
-    bool skipped = false;          // --on-error skip: the step could not be read; nothing follows
+    int piece = -1;                // direct: which piece of the frame's read buffer (given back to the host)
+    bool skipped = false;          // --on-error skip: the frame's step could not be read; nothing follows
     std::span<const std::byte> voxels() const { return buffer ? buffer.span() : std::span<const std::byte>(bytes); }
 };
 
 // Node -> node within a group: a layer of the partial image (compositing) or a barrier token.
 struct peer_msg {
-    // `done` is a node's note to its own router that its steps are over (sent last, to itself).
+    // `done` is a node's note to its own router that its frames are over (sent last, to itself).
     enum kind_t : std::uint8_t { piece, barrier, done } kind = piece;
-    int step = -1;
+    int frame = -1;
     int round = 0;  // piece: compositing round; barrier: the stage it ends
     int from = -1;  // the sender's rank in the group
     std::vector<float> pixels;
@@ -60,9 +64,9 @@ struct peer_msg {
 
 // Node -> host: a finished span of the frame, a read buffer to give back, or the node's totals.
 struct host_msg {
-    // `skipped`: the host's note to its own collector that a step was skipped (--on-error skip).
+    // `skipped`: the host's note to its own collector that a frame was skipped (--on-error skip).
     enum kind_t : std::uint8_t { frame_piece, buffer_back, node_done, skipped } kind = frame_piece;
-    int step = -1;
+    int frame = -1;
     int from = -1;  // node id
     composite::pixel_span span;
     std::vector<float> pixels;
@@ -82,7 +86,7 @@ struct run_plan {
     decomposition decomp;    // of the volume into one group's bricks
     value_range range;
     render::transfer_function tf;
-    int window = 2;               // steps a node works on at once
+    int window = 2;                 // frames a node works on at once
     std::size_t data_capacity = 1;  // data inbox, in messages
     std::chrono::steady_clock::time_point t0;
 
@@ -91,8 +95,8 @@ struct run_plan {
     }
     double now() const { return since_start(std::chrono::steady_clock::now()); }
     render::camera camera_for(int frame) const;
-    // Messages a node of this plan receives per step on its peer inbox.
-    int peer_messages_per_step(int rank) const;
+    // Messages a node of this plan receives per frame on its peer inbox.
+    int peer_messages_per_frame(int rank) const;
     std::vector<int> frames_of_group(int group) const;
 };
 
@@ -113,10 +117,28 @@ struct host_totals {
     std::uint64_t composite_bytes = 0;
 };
 
-// The host's reads, one step_spec per frame, in order.
+// The host's reads, one step_spec per frame, in order. Any thread, before the run.
 std::vector<io::step_spec> read_plan(const run_plan& plan);
+
+// The host's main coroutine: reads every frame through `ra`, distributes it to its group, and
+// (in a collector it starts and joins) assembles, writes and measures the frames.
+// Runs on the host's thread only (runtime::host_id of `m`), once per run; `ra` and the I/O
+// manager under it belong to the host's loop. `m`, `plan`, `boxes` and `ra` are borrowed: they
+// must outlive the coroutine (animate() owns them); `plan` is only read. `out` is written on
+// the host's thread only, and holds every finished frame, the nodes' totals and the skipped
+// frames once m.run() has returned, also when the run failed. On return no read is in flight
+// and the frame writer has finished.
 asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
                                 host_totals& out);
+
+// Node `node`'s main coroutine: receives its part of each of its group's frames from its data
+// inbox, in frame order, and runs one frame task per frame (at most plan.window at once).
+// Runs on node `node`'s thread only, once per run. `m`, `plan` and `boxes` are borrowed and
+// must outlive it; the node touches only its own inboxes (boxes.data[node], boxes.peer[node])
+// and sends to its group's peer inboxes and the host's inbox. Every payload it receives is
+// its own; what it sends (pixels, read buffers given back) belongs to the receiver. Returns
+// after every task it started has ended and, unless the run stopped, after sending the host
+// its node_done totals.
 asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node);
 
 }  // namespace tvvr::pipeline

@@ -8,17 +8,15 @@
 #include <asio/thread_pool.hpp>
 #include <asio/use_awaitable.hpp>
 
+#include "common/image.hpp"
 #include "io/read_ahead.hpp"
 #include "output/frame.hpp"
 #include "pipeline/flow.hpp"
-#include "render/image.hpp"
 #include "runtime/local_scope.hpp"
 #include "volume/bricked.hpp"
 
 namespace tvvr::pipeline {
 namespace {
-
-using clock = std::chrono::steady_clock;
 
 // What the host reads for one frame: the whole step file, or (direct) one piece per brick.
 io::step_spec spec_of(const run_plan& plan, int frame) {
@@ -35,7 +33,7 @@ io::step_spec spec_of(const run_plan& plan, int frame) {
 
 // Frames are written on a thread of their own: an EXR write takes milliseconds that the host's
 // event loop needs for I/O completions and distribution.
-asio::awaitable<void> write_frame(const run_plan& plan, int frame, const render::image& img) {
+asio::awaitable<void> write_frame(const run_plan& plan, int frame, const tvvr::image& img) {
     const int step = plan.steps[static_cast<std::size_t>(frame)];
     output::frame_attributes attrs;
     attrs.time_step = step;
@@ -51,7 +49,7 @@ asio::awaitable<void> write_frame(const run_plan& plan, int frame, const render:
 }
 
 struct assembling {
-    render::image image;
+    tvvr::image image;
     int pieces = 0;
     metrics::frame_record rec;
 };
@@ -73,8 +71,8 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
             continue;
         }
         if (msg.kind == host_msg::skipped) {
-            out.skipped.emplace_back(plan.steps[static_cast<std::size_t>(msg.step)], std::move(msg.message));
-            started.erase(msg.step);
+            out.skipped.emplace_back(plan.steps[static_cast<std::size_t>(msg.frame)], std::move(msg.message));
+            started.erase(msg.frame);
             --in_flight;
             ++frames_done;
             continue;
@@ -85,10 +83,10 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
             ++nodes_done;
             continue;
         }
-        assembling& a = open[msg.step];
+        assembling& a = open[msg.frame];
         if (a.pieces == 0) {
-            a.image = render::image(w, h);
-            a.rec = started.at(msg.step);
+            a.image = tvvr::image(w, h);
+            a.rec = started.at(msg.frame);
             a.rec.init_end = a.rec.raycast_end = a.rec.composite_end = 0;
         }
         std::memcpy(a.image.rgba.data() + msg.span.begin * 4, msg.pixels.data(), msg.pixels.size() * sizeof(float));
@@ -100,15 +98,15 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
 
         metrics::frame_record rec = a.rec;
         rec.assembled = plan.now();
-        if (plan.opt.on_image) plan.opt.on_image(plan.steps[static_cast<std::size_t>(msg.step)], a.image);
+        if (plan.opt.on_image) plan.opt.on_image(plan.steps[static_cast<std::size_t>(msg.frame)], a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
         if (plan.opt.write_frames) {
-            render::image img = std::move(a.image);
-            co_await asio::co_spawn(writer, write_frame(plan, msg.step, img), asio::use_awaitable);
+            tvvr::image img = std::move(a.image);
+            co_await asio::co_spawn(writer, write_frame(plan, msg.frame, img), asio::use_awaitable);
             rec.written = plan.now();
         }
-        open.erase(msg.step);
-        started.erase(msg.step);
+        open.erase(msg.frame);
+        started.erase(msg.frame);
         out.frames.push_back(rec);
         --in_flight;
         ++frames_done;
@@ -116,8 +114,6 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
     }
 }
 
-// Cuts one step into its group's parts and sends them. Returns when the last node of the group
-// has its part admitted to its mailbox (the step's "distributed" moment).
 // The voxels of a whole step in native byte order, when the read buffer does not already hold
 // them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
 // naming the file when they are not what the header promised.
@@ -141,31 +137,33 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
 
 // Tells every node of the frame's group that the frame is skipped, and the collector too.
 asio::awaitable<void> skip_frame(const run_plan& plan, mailboxes& boxes, int frame, std::string why) {
-    const int group = plan.part.group_for_step(frame);
+    const int group = plan.part.group_for_frame(frame);
     for (int r = 0; r < plan.part.group_size(); ++r) {
         data_msg msg;
-        msg.step = frame;
+        msg.frame = frame;
         msg.skipped = true;
         co_await boxes.data[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(msg));
     }
     host_msg note;
     note.kind = host_msg::skipped;
-    note.step = frame;
+    note.frame = frame;
     note.message = std::move(why);
     co_await boxes.host->send(std::move(note));
 }
 
+// Cuts one frame's step into its group's parts and sends them. Returns when the last node of the group
+// has its part admitted to its mailbox (the frame's "distributed" moment).
 asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::read_ahead& ra, int frame,
                                  io::step_data data, std::vector<std::byte> decoded) {
     const series& in = *plan.input;
-    const int group = plan.part.group_for_step(frame);
+    const int group = plan.part.group_for_frame(frame);
     const int gs = plan.part.group_size();
     auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
 
     if (plan.opt.dist == distribution::direct) {
         for (int r = 0; r < gs; ++r) {
             data_msg msg;
-            msg.step = frame;
+            msg.frame = frame;
             msg.box = in.bricked->bricks[static_cast<std::size_t>(r)].box;
             msg.buffer = std::move(data.pieces[static_cast<std::size_t>(r)]);
             msg.piece = r;
@@ -180,7 +178,7 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
     if (plan.opt.dist == distribution::bricks) {
         for (int r = 0; r < gs; ++r) {
             data_msg msg;
-            msg.step = frame;
+            msg.frame = frame;
             msg.box = plan.decomp.data_box(r);
             msg.bytes = extract_box(voxels, in.dims, in.type, msg.box);
             co_await boxes.data[node_of(r)]->send(std::move(msg));
@@ -191,7 +189,7 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
             const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
             for (int r = 0; r < gs; ++r) {
                 data_msg msg;
-                msg.step = frame;
+                msg.frame = frame;
                 msg.box = box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}};
                 msg.bytes.assign(slice.begin(), slice.end());
                 co_await boxes.data[node_of(r)]->send(std::move(msg));
@@ -241,11 +239,11 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
             }
             metrics::frame_record rec;
             rec.step = plan.steps[static_cast<std::size_t>(frame)];
-            rec.group = plan.part.group_for_step(frame);
+            rec.group = plan.part.group_for_frame(frame);
             rec.read_start = plan.since_start(data.read_start);
             rec.read_end = plan.since_start(data.read_end);
             started[frame] = rec;
-            // In flight: this step, those read ahead of it, and those not yet appeared.
+            // In flight: this frame, those read ahead of it, and those not yet appeared.
             ++in_flight;
             out.max_in_flight = std::max(out.max_in_flight, in_flight + (ra.steps_read() - (frame + 1)));
             co_await distribute(plan, boxes, ra, frame, std::move(data), std::move(decoded));

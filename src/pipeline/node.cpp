@@ -1,5 +1,5 @@
-// A rendering node: receives its part of each of its group's steps, then runs one coroutine per
-// step through init, ray casting, compositing with its group, and delivery to the host.
+// A rendering node: receives its part of each of its group's frames, then runs one coroutine per
+// frame through init, ray casting, compositing with its group, and delivery to the host.
 #include <cstring>
 #include <map>
 #include <memory>
@@ -7,11 +7,12 @@
 #include <asio/this_coro.hpp>
 
 #include "runtime/local_scope.hpp"
+#include "runtime/local_semaphore.hpp"
 
+#include "common/image.hpp"
 #include "composite/visibility.hpp"
 #include "pipeline/flow.hpp"
 #include "render/brick.hpp"
-#include "render/image.hpp"
 #include "volume/bricked.hpp"
 
 namespace tvvr::pipeline {
@@ -29,16 +30,16 @@ struct node_state {
     metrics::node_record totals;
     std::uint64_t composite_bytes = 0;
 
-    // Peer messages by step; a step's task takes the one it needs next, in its own order.
+    // Peer messages by frame; a frame's task takes the one it needs next, in its own order.
     struct slot {
         std::unique_ptr<runtime::mailbox<peer_msg>> box;
         std::vector<peer_msg> early;  // arrived before they were wanted
     };
     std::map<int, slot> slots;
-    // Bricks kept from step to step: init reuses their memory (no fresh page faults).
+    // Bricks kept from frame to frame: init reuses their memory (no fresh page faults).
     std::vector<std::unique_ptr<render::brick>> spare;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
-    std::size_t slot_capacity;  // a step's peer messages for this rank, +1: the router never waits
+    std::size_t slot_capacity;  // a frame's peer messages for this rank, +1: the router never waits
     // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
     runtime::local_semaphore window;
 
@@ -49,14 +50,14 @@ struct node_state {
           node(n),
           group(p.part.group_of(n)),
           rank(p.part.rank_of(n)),
-          slot_capacity(static_cast<std::size_t>(p.peer_messages_per_step(rank)) + 1),
+          slot_capacity(static_cast<std::size_t>(p.peer_messages_per_frame(rank)) + 1),
           window(ex, p.window) {
         totals.node = n;
         totals.group = group;
     }
 
-    slot& slot_of(int step) {
-        slot& s = slots[step];
+    slot& slot_of(int frame) {
+        slot& s = slots[frame];
         if (!s.box) {
             s.box = std::make_unique<runtime::mailbox<peer_msg>>(slot_capacity);
             if (peers_closed) s.box->close();  // nothing will come: waiting would hang
@@ -64,16 +65,16 @@ struct node_state {
         return s;
     }
 
-    // The run is stopping: wake every step task that waits for a peer.
+    // The run is stopping: wake every frame task that waits for a peer.
     void close_peers() {
         peers_closed = true;
-        for (auto& [step, s] : slots) s.box->close();
+        for (auto& [frame, s] : slots) s.box->close();
         window.close();
     }
 
-    // The peer message of `step` of this kind, round and sender; others that arrive first wait.
-    asio::awaitable<peer_msg> take(int step, peer_msg::kind_t kind, int round, int from) {
-        slot& s = slot_of(step);
+    // The peer message of `frame` of this kind, round and sender; others that arrive first wait.
+    asio::awaitable<peer_msg> take(int frame, peer_msg::kind_t kind, int round, int from) {
+        slot& s = slot_of(frame);
         for (;;) {
             for (auto it = s.early.begin(); it != s.early.end(); ++it) {
                 if (it->kind == kind && it->round == round && (from < 0 || it->from == from)) {
@@ -83,25 +84,27 @@ struct node_state {
                 }
             }
             peer_msg msg = co_await s.box->receive();
-            if (msg.step != step) throw std::logic_error("peer message of step " + std::to_string(msg.step) + " in the slot of step " + std::to_string(step));
+            if (msg.frame != frame)
+                throw std::logic_error("peer message of frame " + std::to_string(msg.frame) + " in the slot of frame " +
+                                       std::to_string(frame));
             s.early.push_back(std::move(msg));
         }
     }
 
     // Group-wide barrier of the lockstep mode: everyone says it reached `stage_end`, then waits
     // for all the others.
-    asio::awaitable<void> barrier(int step, int stage_end) {
+    asio::awaitable<void> barrier(int frame, int stage_end) {
         const int gs = plan.part.group_size();
         for (int r = 0; r < gs; ++r) {
             if (r == rank) continue;
             peer_msg token;
             token.kind = peer_msg::barrier;
-            token.step = step;
+            token.frame = frame;
             token.round = stage_end;
             token.from = rank;
             co_await boxes.peer[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(token));
         }
-        for (int i = 0; i < gs - 1; ++i) (void)co_await take(step, peer_msg::barrier, stage_end, -1);
+        for (int i = 0; i < gs - 1; ++i) (void)co_await take(frame, peer_msg::barrier, stage_end, -1);
     }
 
     void add_busy(stage s, clock::time_point since) {
@@ -109,9 +112,9 @@ struct node_state {
     }
 };
 
-// Moves every message of the peer inbox into the slot of its step. Never waits on anything but
-// the inbox (the slots are sized for a step's messages), so it cannot hold a peer back.
-// Ends on the `done` note the node sends itself once all its step tasks have ended: no peer
+// Moves every message of the peer inbox into the slot of its frame. Never waits on anything but
+// the inbox (the slots are sized for a frame's messages), so it cannot hold a peer back.
+// Ends on the `done` note the node sends itself once all its frame tasks have ended: no peer
 // message for this node can come after that, since each is awaited by one of those tasks.
 asio::awaitable<void> peer_router(node_state& st) {
     auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
@@ -119,8 +122,8 @@ asio::awaitable<void> peer_router(node_state& st) {
         for (;;) {
             peer_msg msg = co_await inbox.receive();
             if (msg.kind == peer_msg::done) break;
-            const int step = msg.step;
-            co_await st.slot_of(step).box->send(std::move(msg));
+            const int frame = msg.frame;
+            co_await st.slot_of(frame).box->send(std::move(msg));
         }
     } catch (const runtime::stopped&) {
         st.close_peers();
@@ -128,10 +131,10 @@ asio::awaitable<void> peer_router(node_state& st) {
     }
 }
 
-// One step on this node: init, ray cast, composite, deliver.
-asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock::time_point received) {
-    // The permit goes back however the step ends, so the node's main loop never waits on a
-    // step that died.
+// One frame on this node: init, ray cast, composite, deliver.
+asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock::time_point received) {
+    // The permit goes back however the task ends, so the node's main loop never waits on a
+    // frame that died.
     struct permit {
         runtime::local_semaphore& w;
         ~permit() { w.release(); }
@@ -163,7 +166,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     if (data.buffer) {  // direct: the read buffer goes back to the host's pool
         host_msg back;
         back.kind = host_msg::buffer_back;
-        back.step = frame;
+        back.frame = frame;
         back.from = st.node;
         back.buffer = std::move(data.buffer);
         co_await st.boxes.host->send(std::move(back));
@@ -174,7 +177,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     // ray cast
     t = clock::now();
     const render::camera cam = plan.camera_for(frame);
-    render::image partial;
+    tvvr::image partial;
     render::render_brick(*b, cam, plan.tf, plan.opt.render, partial);
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
@@ -185,7 +188,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     t = clock::now();
     composite::pixel_span owned{0, static_cast<std::int64_t>(partial.pixels())};
     if (gs > 1) {
-        const std::vector<int> order = composite::visibility_order(plan.decomp, cam);
+        const std::vector<int> order = composite::visibility_order(plan.decomp, {cam.ortho, cam.eye, cam.forward});
         const composite::schedule sched =
             composite::make_schedule(plan.opt.compositor, order, static_cast<std::int64_t>(partial.pixels()));
         const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(st.rank)];
@@ -193,7 +196,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
             for (const composite::send_step& send : round.sends) {
                 peer_msg piece;
-                piece.step = frame;
+                piece.frame = frame;
                 piece.round = r;
                 piece.from = st.rank;
                 piece.pixels = composite::pack(partial, send.span);
@@ -201,7 +204,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
                 co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(std::move(piece));
             }
             for (const composite::receive_step& recv : round.receives) {
-                // Waiting here is not busy time: the node is free to run another step meanwhile.
+                // Waiting here is not busy time: the node is free to run another frame meanwhile.
                 st.add_busy(stage::composite, t);
                 peer_msg piece = co_await st.take(frame, peer_msg::piece, r, recv.from);
                 t = clock::now();
@@ -218,7 +221,7 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     // deliver
     t = clock::now();
     report.kind = host_msg::frame_piece;
-    report.step = frame;
+    report.frame = frame;
     report.from = st.node;
     report.span = owned;
     report.pixels = composite::pack(partial, owned);
@@ -244,7 +247,7 @@ void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const data_ms
 asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node) {
     const auto ex = co_await asio::this_coro::executor;
     node_state st(m, plan, boxes, node, ex);
-    // The router and the step tasks refer to st; the scopes make this coroutine wait for all of
+    // The router and the frame tasks refer to st; the scopes make this coroutine wait for all of
     // them, however it ends, so st outlives them.
     runtime::local_scope router(ex), scope(ex);
     std::exception_ptr failure;
@@ -260,14 +263,15 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
             co_await st.window.acquire();
             data_msg first = co_await inbox.receive();
             auto t = clock::now();
-            if (first.step != frame)
-                throw std::logic_error("expected step " + std::to_string(frame) + ", got " + std::to_string(first.step));
+            if (first.frame != frame)
+                throw std::logic_error("expected frame " + std::to_string(frame) + ", got " +
+                                       std::to_string(first.frame));
             if (first.skipped) {  // the host could not read it; the whole group skips it
                 st.window.release();
                 continue;
             }
             data_msg mine;
-            mine.step = frame;
+            mine.frame = frame;
             if (plan.opt.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
                 mine.bytes.resize(static_cast<std::size_t>(box.count()) * elem);
@@ -275,8 +279,8 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
                 for (std::int64_t z = 0; z < nz; ++z) {
                     data_msg slice = z == 0 ? std::move(first) : co_await inbox.receive();
                     if (z > 0) t = clock::now();
-                    if (slice.step != frame)
-                        throw std::logic_error("slice of step " + std::to_string(slice.step) + " during step " +
+                    if (slice.frame != frame)
+                        throw std::logic_error("slice of frame " + std::to_string(slice.frame) + " during frame " +
                                                std::to_string(frame));
                     if (slice.box.lo[2] >= box.lo[2] && slice.box.lo[2] < box.hi[2])
                         keep_slice_part(mine.bytes, box, slice, plan.input->dims, elem);
@@ -286,7 +290,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
                 mine = std::move(first);
                 st.add_busy(stage::receive, t);
             }
-            scope.spawn(m, node, step_task(st, frame, std::move(mine), clock::now()));
+            scope.spawn(m, node, frame_task(st, frame, std::move(mine), clock::now()));
         }
     } catch (...) {
         failure = std::current_exception();

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "common/image.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "render/camera.hpp"
-#include "render/image.hpp"
 #include "render/raycast.hpp"
 #include "runtime/pinning.hpp"
 #include "volume/scalar.hpp"
@@ -43,7 +43,7 @@ struct options {
     sync_mode sync = sync_mode::dataflow;
     runtime::pin_mode pin = runtime::pin_mode::automatic;
 
-    render::camera_params camera;
+    tvvr::camera_params camera;
     std::string transfer_function = "vorticity";  // a preset name or a ParaView JSON file
     render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;
@@ -65,7 +65,7 @@ struct options {
     std::function<void(int, int)> on_frame;
     // Called on the host thread with each assembled frame (series step, premultiplied RGBA)
     // before it is written: tests compare frames in float, before any file format rounds them.
-    std::function<void(int, const render::image&)> on_image;
+    std::function<void(int, const tvvr::image&)> on_image;
     // Fault injection for tests: the node of rank 0 of the step's group throws when it starts
     // this frame (index into the run's steps); -1 never.
     int inject_failure_at = -1;

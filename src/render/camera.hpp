@@ -1,26 +1,14 @@
-// The view: camera parameters as the command line gives them, and the rays they cast in voxel space.
+// The view resolved for one frame and one volume: the rays a camera_params casts in voxel space.
 #pragma once
 
 #include <array>
 
+#include "common/camera_params.hpp"
 #include "volume/box.hpp"
 
 namespace tvvr::render {
 
 using vec3 = std::array<double, 3>;
-
-// What --azimuth, --elevation, --distance, --fov, --ortho, --image and --orbit set.
-// z is up; azimuth turns about z from the +x axis, elevation lifts the eye above the xy plane.
-// The defaults show the whole volume obliquely.
-struct camera_params {
-    double azimuth_deg = 35.0;
-    double elevation_deg = 25.0;
-    double distance = 2.0;  // eye to volume centre, in volume diagonals
-    double fov_deg = 30.0;  // vertical field of view; with ortho it sets the view height at `distance`
-    bool ortho = false;
-    int width = 256, height = 256;
-    double orbit_deg_per_frame = 0.0;  // added to the azimuth once per frame index
-};
 
 // One ray in voxel coordinates (voxel centres at integers): origin and unit direction, so
 // the ray parameter t counts voxel lengths.
@@ -40,7 +28,7 @@ struct camera {
     vec3 corner{};       // perspective: eye-to-centre-of-pixel-(0,0) offset; ortho: pixel (0,0) on the image plane
     vec3 forward{};      // view direction, unit in voxel space
     vec3 light{};        // unit vector towards the headlight, world space
-    camera_params params{};
+    camera_params params{};  // what it was made from
     int frame_index = 0;
 
     // The ray through the centre of pixel (px, py), row 0 at the top.

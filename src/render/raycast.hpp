@@ -1,9 +1,9 @@
 // Ray casting of one brick into a partial image of the whole frame.
 #pragma once
 
+#include "common/image.hpp"
 #include "render/brick.hpp"
 #include "render/camera.hpp"
-#include "render/image.hpp"
 #include "render/transfer_function.hpp"
 
 namespace tvvr::render {

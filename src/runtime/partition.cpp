@@ -1,23 +1,19 @@
 // Validation of the partitioning, with errors that list what would have been valid.
 #include "runtime/partition.hpp"
 
+#include <string>
+
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 
 namespace tvvr::runtime {
-
-std::vector<int> partition::valid_groups(int processors) {
-    std::vector<int> out;
-    for (int l = 1; l <= processors; ++l)
-        if (processors % l == 0) out.push_back(l);
-    return out;
-}
 
 partition::partition(int processors, int groups) : p_(processors), l_(groups) {
     if (processors < 1)
         throw tvvr::error("-P " + std::to_string(processors) + ": the number of processors must be at least 1");
     if (groups < 1 || groups > processors || processors % groups != 0) {
         std::string valid;
-        for (int l : valid_groups(processors)) valid += (valid.empty() ? "" : ", ") + std::to_string(l);
+        for (int l : divisors(processors)) valid += (valid.empty() ? "" : ", ") + std::to_string(l);
         throw tvvr::error("-L " + std::to_string(groups) + ": the number of partitions must divide P = " +
                           std::to_string(processors) + "; valid values: " + valid);
     }

@@ -1,9 +1,6 @@
 // P nodes split into L groups of P/L: the paper's virtual rendering nodes.
 #pragma once
 
-#include <string>
-#include <vector>
-
 namespace tvvr::runtime {
 
 // Group g holds nodes g*size .. g*size+size-1; a node's rank in its group is its brick id.
@@ -19,11 +16,9 @@ public:
     int group_of(int node) const { return node / group_size(); }
     int rank_of(int node) const { return node % group_size(); }
     int node_of(int group, int rank) const { return group * group_size() + rank; }
-    // The group that renders time step s: steps go round-robin over the groups.
-    int group_for_step(int step) const { return step % l_; }
-
-    // The divisors of P, ascending: every valid L.
-    static std::vector<int> valid_groups(int processors);
+    // The group that renders frame f (the f-th of the run, whatever series step it shows):
+    // frames go round-robin over the groups.
+    int group_for_frame(int frame) const { return frame % l_; }
 
 private:
     int p_, l_;

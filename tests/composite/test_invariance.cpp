@@ -13,13 +13,13 @@ namespace {
 
 struct view {
     std::string name;
-    render::camera_params p;
+    tvvr::camera_params p;
 };
 
 std::vector<view> views() {
     std::vector<view> v;
     auto add = [&](std::string name, double az, double el, double dist, bool ortho) {
-        render::camera_params p;
+        tvvr::camera_params p;
         p.azimuth_deg = az;
         p.elevation_deg = el;
         p.distance = dist;
@@ -87,7 +87,7 @@ BOOST_AUTO_TEST_CASE(with_early_termination_at_t_frames_stay_within_one_minus_t_
 BOOST_AUTO_TEST_CASE(anisotropic_spacing_and_half_voxel_steps_keep_the_invariance) {
     const scene s;
     const render::render_options opt{0.5, true, 1.0};
-    render::camera_params p;
+    tvvr::camera_params p;
     p.width = 40;
     p.height = 40;
     const auto cam = render::make_camera(p, s.dims, {1.0, 1.5, 0.75}, 3);

@@ -64,10 +64,10 @@ BOOST_AUTO_TEST_CASE(binary_swap_refuses_a_group_that_is_not_a_power_of_two) {
 BOOST_AUTO_TEST_CASE(direct_send_with_odd_groups_and_fewer_pixels_than_ranks_assembles_the_frame) {
     // 7 ranks, 5 pixels: some ranks own nothing. Rank i paints only pixel i % 5, so the oracle is known.
     for (int n : {3, 5, 7}) {
-        std::vector<render::image> partials;
-        render::image expect(5, 1);
+        std::vector<tvvr::image> partials;
+        tvvr::image expect(5, 1);
         for (int r = 0; r < n; ++r) {
-            render::image im(5, 1);
+            tvvr::image im(5, 1);
             const std::size_t px = static_cast<std::size_t>(r % 5);
             im.rgba[4 * px + 0] = 0.1f * static_cast<float>(r + 1);
             im.rgba[4 * px + 3] = 0.5f;
@@ -95,14 +95,14 @@ BOOST_AUTO_TEST_CASE(visibility_order_puts_every_ray_s_bricks_front_to_back) {
     for (int n : {2, 3, 5, 7, 8})
         for (double dist : {2.0, 0.6, 0.2})
             for (double az : {0.0, 35.0, 130.0, 250.0}) {
-                render::camera_params p;
+                tvvr::camera_params p;
                 p.azimuth_deg = az;
                 p.elevation_deg = 20;
                 p.distance = dist;
                 p.width = p.height = 12;
                 const auto cam = render::make_camera(p, d, {1, 1, 1}, 0);
                 const auto dec = decompose(d, n);
-                const auto order = visibility_order(dec, cam);
+                const auto order = visibility_order(dec, {cam.ortho, cam.eye, cam.forward});
                 BOOST_REQUIRE_EQUAL(order.size(), static_cast<std::size_t>(n));
                 std::vector<int> pos(static_cast<std::size_t>(n));
                 for (int i = 0; i < n; ++i) pos[static_cast<std::size_t>(order[static_cast<std::size_t>(i)])] = i;

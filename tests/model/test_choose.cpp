@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "model/choose.hpp"
 
@@ -29,8 +30,9 @@ double value(const prediction& r, criterion c) {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(valid_partitions_are_the_divisors_of_p) {
-    BOOST_TEST(valid_partitions(12) == (std::vector<int>{1, 2, 3, 4, 6, 12}), tt::per_element());
-    BOOST_CHECK_THROW(valid_partitions(0), tvvr::error);
+    BOOST_TEST(tvvr::divisors(12) == (std::vector<int>{1, 2, 3, 4, 6, 12}), tt::per_element());
+    BOOST_TEST(tvvr::divisors(7) == (std::vector<int>{1, 7}), tt::per_element());
+    BOOST_TEST(tvvr::divisors(0).empty());
 }
 
 BOOST_AUTO_TEST_CASE(chosen_l_is_the_argmin_for_every_criterion) {

@@ -21,8 +21,8 @@ struct temp_dir {
 };
 
 // A frame with a smooth ramp of valid premultiplied colours and fully clear corners.
-render::image test_frame(int w, int h) {
-    render::image im(w, h);
+tvvr::image test_frame(int w, int h) {
+    tvvr::image im(w, h);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             float* p = &im.rgba[4 * (static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x))];
@@ -72,7 +72,7 @@ BOOST_AUTO_TEST_CASE(an_exr_read_back_equals_the_frame_within_half_precision_and
 
 BOOST_AUTO_TEST_CASE(a_png_is_the_frame_over_the_background_in_8_bits) {
     const temp_dir dir;
-    render::image im(2, 1);
+    tvvr::image im(2, 1);
     // Pixel 0: clear, shows the background. Pixel 1: half-transparent red (premultiplied 0.5, 0, 0, 0.5).
     im.rgba = {0, 0, 0, 0, 0.5f, 0, 0, 0.5f};
     const fs::path p = dir.path / frame_name(3, format::png);

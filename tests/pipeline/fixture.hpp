@@ -7,10 +7,10 @@
 #include <string>
 
 #include "pipeline/animator.hpp"
-#include "support/temp_dir.hpp"
 #include "render/brick.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
+#include "support/temp_dir.hpp"
 #include "volume/bricked.hpp"
 #include "volume/series.hpp"
 #include "volume/synth.hpp"
@@ -35,19 +35,19 @@ inline pipeline::options small_options(int P, int L) {
 }
 
 // The frame of series step `step` rendered by one brick, in one thread, with no pipeline.
-inline render::image reference_frame(const series& s, int step, const pipeline::options& o) {
+inline tvvr::image reference_frame(const series& s, int step, const pipeline::options& o) {
     const value_range range = resolve_range(s, o.range).range;
     const std::vector<std::byte> voxels = read_step(s, step);
     const box3 all = box3::whole(s.dims);
     const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
     const render::camera cam = render::make_camera(o.camera, s.dims, s.spacing, step);
     const render::transfer_function tf = render::load_transfer_function(o.transfer_function, range);
-    render::image img;
+    tvvr::image img;
     render::render_brick(b, cam, tf, o.render, img);
     return img;
 }
 
-inline float max_difference(const render::image& a, const render::image& b) {
+inline float max_difference(const tvvr::image& a, const tvvr::image& b) {
     if (a.width != b.width || a.height != b.height) return INFINITY;
     float m = 0;
     for (std::size_t i = 0; i < a.rgba.size(); ++i) m = std::max(m, std::fabs(a.rgba[i] - b.rgba[i]));
@@ -57,12 +57,12 @@ inline float max_difference(const render::image& a, const render::image& b) {
 // Runs the animator and keeps every assembled frame by series step.
 struct captured {
     pipeline::result result;
-    std::map<int, render::image> frames;
+    std::map<int, tvvr::image> frames;
     int mixed = 0;  // a step delivered twice
 };
 inline captured run_capturing(const series& s, pipeline::options o) {
     captured c;
-    o.on_image = [&c](int step, const render::image& img) {
+    o.on_image = [&c](int step, const tvvr::image& img) {
         if (!c.frames.emplace(step, img).second) ++c.mixed;
     };
     c.result = pipeline::animate(s, o);

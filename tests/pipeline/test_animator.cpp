@@ -2,6 +2,7 @@
 // every partitioning, distribution, sync mode, I/O backend and read-ahead depth.
 #include <boost/test/unit_test.hpp>
 
+#include "common/divisors.hpp"
 #include "fixture.hpp"
 #include "metrics/metrics.hpp"
 #include "runtime/partition.hpp"
@@ -15,7 +16,7 @@ namespace {
 struct synth_series {
     temp_dir dir;
     series s;
-    std::vector<render::image> reference;
+    std::vector<tvvr::image> reference;
     synth_series(dims3 d, int steps, const pipeline::options& o) {
         write_synth_series(dir.path() / "plain", d, scalar_type::f32, steps);
         s = open_series({(dir.path() / "plain").string()});
@@ -49,7 +50,7 @@ BOOST_AUTO_TEST_CASE(every_partitioning_distribution_and_sync_renders_the_single
     const auto base = small_options(1, 1);
     synth_series data({21, 18, 24}, 5, base);
     for (int p : {1, 2, 4}) {
-        for (int l : runtime::partition::valid_groups(p)) {
+        for (int l : divisors(p)) {
             for (auto dist : {pipeline::distribution::slices, pipeline::distribution::bricks, pipeline::distribution::direct}) {
                 for (auto sync : {pipeline::sync_mode::dataflow, pipeline::sync_mode::lockstep}) {
                     auto o = small_options(p, l);
@@ -104,9 +105,9 @@ BOOST_AUTO_TEST_CASE(two_hundred_tiny_steps_never_mix_and_stay_within_the_memory
         o.readahead = k;
         const captured c = run_capturing(data.s, o);
         check_frames(data, c, "P=4 L=4 K=" + std::to_string(k));
-        BOOST_TEST(c.result.max_steps_in_flight >= 1);
-        BOOST_TEST(c.result.max_steps_in_flight <= c.result.steps_in_flight_bound,
-                   c.result.max_steps_in_flight << " steps in flight, bound " << c.result.steps_in_flight_bound);
+        BOOST_TEST(c.result.max_frames_in_flight >= 1);
+        BOOST_TEST(c.result.max_frames_in_flight <= c.result.frames_in_flight_bound,
+                   c.result.max_frames_in_flight << " frames in flight, bound " << c.result.frames_in_flight_bound);
     }
 }
 

@@ -153,7 +153,7 @@ BOOST_AUTO_TEST_CASE(groups_are_contiguous_and_steps_go_round_robin) {
     BOOST_TEST(part.group_of(5) == 2);
     BOOST_TEST(part.rank_of(5) == 1);
     BOOST_TEST(part.node_of(3, 1) == 7);
-    BOOST_TEST(part.group_for_step(9) == 1);
+    BOOST_TEST(part.group_for_frame(9) == 1);
 }
 
 BOOST_AUTO_TEST_CASE(an_l_that_does_not_divide_p_is_an_error_listing_the_valid_values) {

@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 
+#include "common/divisors.hpp"
 #include "counted.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
@@ -75,7 +76,7 @@ observed run_stress(int p, int l, int steps) {
             auto [it, fresh] = last.try_emplace(rep.from, -1);
             if (rep.seq != it->second + 1) ++seen.fifo_violations;
             it->second = rep.seq;
-            if (part.group_of(rep.from) != part.group_for_step(rep.step)) ++seen.wrong_group;
+            if (part.group_of(rep.from) != part.group_for_frame(rep.step)) ++seen.wrong_group;
             ++seen.reports;
         }
     };
@@ -84,7 +85,7 @@ observed run_stress(int p, int l, int steps) {
             m.spawn(host_id, collect());
             std::vector<int> seq(static_cast<std::size_t>(p), 0);
             for (int s = 0; s < steps; ++s) {
-                const int g = part.group_for_step(s);
+                const int g = part.group_for_frame(s);
                 for (int r = 0; r < gs; ++r) {
                     const int n = part.node_of(g, r);
                     co_await inbox[static_cast<std::size_t>(n)]->send(
@@ -101,7 +102,7 @@ observed run_stress(int p, int l, int steps) {
                 if (msg.seq != it->second + 1) ++seen.fifo_violations;
                 it->second = msg.seq;
                 if (msg.payload.value == from_host) {
-                    if (part.group_for_step(msg.step) != part.group_of(node)) ++seen.wrong_group;
+                    if (part.group_for_frame(msg.step) != part.group_of(node)) ++seen.wrong_group;
                     m.spawn(node, step_on_node(node, msg.step));
                 } else {
                     auto& slot = st.slot[msg.step];
@@ -120,7 +121,7 @@ BOOST_AUTO_TEST_SUITE(stress)
 BOOST_AUTO_TEST_CASE(steps_through_groups_never_mix_and_every_sender_stays_in_order, *utf::timeout(240)) {
     constexpr int steps = 120;
     for (int p : {1, 2, 3, 4, 5, 7, 8}) {
-        for (int l : partition::valid_groups(p)) {
+        for (int l : tvvr::divisors(p)) {
             counted::reset();
             const observed seen = run_stress(p, l, steps);
             BOOST_TEST_CONTEXT("P = " << p << ", L = " << l) {

@@ -4,7 +4,7 @@
 #include <cstddef>
 #include <vector>
 
-namespace tvvr::render {
+namespace tvvr {
 
 // Row-major, row 0 at the top, 4 floats per pixel (r, g, b, a), colour premultiplied by alpha.
 // A partial image of one brick has the size of the whole frame and is transparent (all zero)
@@ -14,8 +14,9 @@ struct image {
     std::vector<float> rgba;
 
     image() = default;
-    image(int w, int h) : width(w), height(h), rgba(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4, 0.0f) {}
+    image(int w, int h)
+        : width(w), height(h), rgba(static_cast<std::size_t>(w) * static_cast<std::size_t>(h) * 4, 0.0f) {}
     std::size_t pixels() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
 };
 
-}  // namespace tvvr::render
+}  // namespace tvvr

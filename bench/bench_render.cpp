@@ -71,7 +71,7 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
     for (std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
         hwy::SetSupportedTargetsForTest(target);
         render::brick b;
-        render::image out;
+        tvvr::image out;
         std::vector<double> init[2], cast[2];
         render::render_stats st[2];
         for (int rep = 0; rep < o.repeats + 1; ++rep) {
@@ -117,17 +117,16 @@ void nodes_table(const render_bench_options& o, const scene& s, csv_writer& csv)
     const char* isa = hwy::TargetName(hwy::SupportedAndGeneratedTargets().front());
     std::printf("%5s %-12s %10s %10s %10s %10s %12s %14s\n", "nodes", "strategy", "init_ms", "init_max", "cast_ms",
                 "cast_max", "comp_ms", "bytes_sent");
-    const auto order_cam = s.cam;
     for (int n = 1; n <= o.max_nodes; ++n) {
         const decomposition dec = decompose(s.d, n);
         std::vector<std::vector<std::byte>> raw;
         for (int i = 0; i < n; ++i) raw.push_back(render::testing::extract(s.field, s.d, dec.data_box(i)));
-        const auto order = composite::visibility_order(dec, order_cam);
+        const auto order = composite::visibility_order(dec, {s.cam.ortho, s.cam.eye, s.cam.forward});
         std::vector<composite::strategy> kinds{composite::strategy::direct_send};
         if ((n & (n - 1)) == 0 && n > 1) kinds.insert(kinds.begin(), composite::strategy::binary_swap);
 
         std::vector<double> init_total, cast_total, init_max, cast_max;
-        std::vector<render::image> partials(static_cast<std::size_t>(n));
+        std::vector<tvvr::image> partials(static_cast<std::size_t>(n));
         std::vector<render::brick> bricks(static_cast<std::size_t>(n));  // kept across repeats, as a node keeps its brick
         render::render_stats st;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {  // the first run warms caches and pages, not counted
@@ -161,7 +160,7 @@ void nodes_table(const render_bench_options& o, const scene& s, csv_writer& csv)
         for (auto kind : kinds) {
             std::vector<double> comp;
             composite::exchange_record rec;
-            render::image frame;
+            tvvr::image frame;
             const auto sched = composite::make_schedule(kind, order, static_cast<std::int64_t>(o.image) * o.image);
             for (int rep = 0; rep < o.repeats + 1; ++rep) {
                 const double t0 = cpu_s();
@@ -198,7 +197,7 @@ void quality_table(const render_bench_options& o, const scene& s) {
     auto ro = s.ro;
     ro.step_voxels = 0.125;
     ro.jitter = false;
-    render::image ref;
+    tvvr::image ref;
     render::render_brick(b, s.cam, s.tf, ro, ref);
     csv_writer csv(o.quality_csv, "volume,image,tf,shaded,ert,step,jitter,reference_step,rms_error,max_error,rms_error_4x4_means,raycast_cpu_ms");
     std::printf("%6s %6s %12s %12s %14s %9s\n", "step", "jitter", "rms", "max", "rms_4x4_means", "cast_ms");
@@ -206,7 +205,7 @@ void quality_table(const render_bench_options& o, const scene& s) {
         for (bool jitter : {false, true}) {
             ro.step_voxels = step;
             ro.jitter = jitter;
-            render::image img;
+            tvvr::image img;
             std::vector<double> ms;
             for (int rep = 0; rep < o.repeats; ++rep) {
                 const double t0 = cpu_s();
@@ -247,7 +246,7 @@ void run(const render_bench_options& o) {
     s.d = dims3{o.size, o.size, o.size};
     s.field = render::testing::vortex_rings(s.d);
     s.tf = render::load_transfer_function(o.tf, {0, 1});
-    render::camera_params cp;
+    tvvr::camera_params cp;
     cp.width = cp.height = o.image;
     cp.distance = o.distance;
     s.cam = render::make_camera(cp, s.d, {1, 1, 1}, 0);

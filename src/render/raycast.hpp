@@ -3,9 +3,9 @@
 
 #include <atomic>
 
+#include "common/image.hpp"
 #include "render/brick.hpp"
 #include "render/camera.hpp"
-#include "render/image.hpp"
 #include "render/transfer_function.hpp"
 
 namespace tvvr::render {

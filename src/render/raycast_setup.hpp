@@ -10,7 +10,7 @@
 
 #include "render/brick.hpp"
 #include "render/camera.hpp"
-#include "render/image.hpp"
+#include "common/image.hpp"
 #include "render/raycast.hpp"
 
 namespace tvvr::render::detail {

@@ -12,11 +12,6 @@
 
 namespace tvvr::app {
 
-void not_built(context& ctx, const char* name, int issue) {
-    std::fprintf(stderr, "tvvr %s: not built yet (issue %d)\n", name, issue);
-    ctx.status = 2;
-}
-
 namespace {
 
 // "tvvr render": the command line's deepest subcommand parsed so far, for the --help hint.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
 #include "model/choose.hpp"
@@ -103,6 +104,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
+    exit_on_signal_before_the_run();
     const raw_options raw = parse_input_options(a);
 
     pipeline::options o;
@@ -121,7 +123,9 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     }
     o.readahead = a.readahead;
     o.io.backend = pick<io::backend_kind>(a.io, "--io", {{"auto", io::backend_kind::automatic}, {"uring", io::backend_kind::uring}, {"pread", io::backend_kind::pread}});
-    if (!(a.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
+    // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
+    if (!(a.bandwidth_mbps == 0 || (a.bandwidth_mbps >= 0.001 && std::isfinite(a.bandwidth_mbps))))
+        throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
     o.io.bandwidth_mbps = a.bandwidth_mbps;
     o.io.direct = a.direct;
     o.dist = pick<pipeline::distribution>(a.dist, "--distribution", {{"slices", pipeline::distribution::slices}, {"bricks", pipeline::distribution::bricks}, {"direct", pipeline::distribution::direct}});
@@ -238,6 +242,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     }
     for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());
     if (r.error) std::rethrow_exception(r.error);  // main prints it as one line
+    // --on-error skip that skipped everything made nothing: that is not a success.
+    if (!r.signal && r.log.frames.empty() && !r.skipped.empty())
+        throw error(dataset_label + ": every one of the " + std::to_string(r.skipped.size()) +
+                    " steps was skipped (--on-error skip); no frame was made");
     return r.signal ? 128 + r.signal : 0;
 }
 

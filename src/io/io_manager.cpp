@@ -193,7 +193,21 @@ asio::awaitable<void> io_manager::read_many(std::vector<read_piece> pieces) {
     if (req.failure) std::rethrow_exception(req.failure);
 }
 
+void io_manager::cancel() {
+    cancelled_ = true;
+    throttle_.cancel();
+    pump();
+}
+
 void io_manager::pump() {
+    if (cancelled_) {
+        while (!pending_.empty()) {
+            chunk& c = *pending_.front();
+            pending_.pop_front();
+            fail(c, "read cancelled: the run is stopping");
+        }
+        return;
+    }
     const bool was_idle = in_flight_ == 0;
     bool submitted = false;
     while (in_flight_ < opts_.queue_depth && !pending_.empty()) {
@@ -208,8 +222,10 @@ void io_manager::pump() {
             if (wait > 0) {
                 if (!throttle_armed_) {
                     throttle_armed_ = true;
+                    // At most an hour a wait (then the bucket is asked again): a tiny bandwidth's
+                    // debt in seconds would overflow the clock's nanoseconds.
                     throttle_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                        std::chrono::duration<double>(wait)));
+                        std::chrono::duration<double>(std::min(wait, 3600.0))));
                     std::weak_ptr<int> alive = alive_;
                     throttle_.async_wait([this, alive](std::error_code) {
                         if (alive.expired()) return;

@@ -61,6 +61,11 @@ public:
     // The same for several pieces at once, all in flight together (one node's bricks of a step).
     asio::awaitable<void> read_many(std::vector<read_piece> pieces);
 
+    // Stops reading: every chunk not yet submitted, now or later, fails its request with "read
+    // cancelled", and the bandwidth limit's timer is cancelled, so a slow limit (or a huge debt)
+    // cannot keep the host's loop alive after a stop. Reads already in flight complete. Host only.
+    void cancel();
+
     // Metrics: bytes delivered so far, and the time during which at least one read was in flight.
     std::uint64_t bytes_read() const { return bytes_read_; }
     std::chrono::duration<double> busy_time() const;
@@ -89,6 +94,7 @@ private:
     std::optional<token_bucket> bucket_;
     asio::steady_timer throttle_;
     bool throttle_armed_ = false;
+    bool cancelled_ = false;
     std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
     std::chrono::steady_clock::time_point busy_since_{};
     std::chrono::steady_clock::duration busy_{};

@@ -137,6 +137,7 @@ read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_
 void read_ahead::cancel() {
     st_->stop = true;
     st_->changed.notify_all();
+    st_->io.cancel();  // a throttled read in flight must not keep the run alive
 }
 
 read_ahead::~read_ahead() {

@@ -116,7 +116,7 @@ result run_animation(const series& s, const options& o) {
                               " bytes; lower --readahead or -L");
     }
     result res;
-    res.range = resolve_range(s, o.range);
+    res.range = resolve_range(s, o.range, o.skip_unreadable_steps);
     plan.range = res.range.range;
     plan.tf = render::load_transfer_function(o.transfer_function, plan.range);
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);  // bad camera options fail here, not on a node

@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "common/divisors.hpp"
+#include "common/error.hpp"
 #include "pipeline/animator.hpp"
 
 namespace tvvr::pipeline {
@@ -45,6 +46,11 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         for (int i = 0; i < std::min(n, steps * L); ++i)
             probe.steps.push_back(o.steps.empty() ? i : o.steps[static_cast<std::size_t>(i)]);
         runs.emplace_back(p, animate(s, probe).log);
+        // With --on-error skip every calibration step may have been skipped: nothing measured,
+        // and nothing to choose L from (this read frames.front() of an empty log: SIGSEGV).
+        if (runs.back().second.frames.empty())
+            throw error("-L auto: none of the " + std::to_string(probe.steps.size()) +
+                        " calibration steps could be read (--on-error skip skipped them all); give -L explicitly");
         setup.push_back(runs.back().second.frames.front().read_start);
     }
     out.cal = model::calibrate_pipelined(runs);

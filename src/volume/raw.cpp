@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
@@ -105,6 +106,9 @@ value_range parse_range(std::string_view s, const std::string& what) {
     };
     if (c == std::string_view::npos || !num(s.substr(0, c), lo) || !num(s.substr(c + 1), hi) || !(lo < hi))
         throw error(what + ": expected lo,hi with lo < hi, got '" + std::string(s) + "'");
+    // An infinite end maps every value to one end of the colour map (black frames, exit 0).
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(hi - lo))
+        throw error(what + ": lo and hi must be finite numbers whose difference is finite, got '" + std::string(s) + "'");
     return {lo, hi};
 }
 

@@ -340,7 +340,7 @@ value_range scan_range(std::span<const std::byte> voxels, scalar_type type) {
     return {lo, hi};
 }
 
-resolved_range resolve_range(const series& s, std::optional<value_range> option) {
+resolved_range resolve_range(const series& s, std::optional<value_range> option, bool skip_unreadable) {
     resolved_range r;
     if (option) {
         r.range = *option;
@@ -354,11 +354,25 @@ resolved_range resolve_range(const series& s, std::optional<value_range> option)
         for (int i : {0, n / 2, n - 1})
             if (r.scanned.empty() || r.scanned.back() != i) r.scanned.push_back(i);
         value_range acc{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+        std::vector<int> read;
+        std::string last_error;
         for (int i : r.scanned) {
-            const auto v = scan_range(read_step(s, i), s.type);
+            std::vector<std::byte> voxels;
+            try {
+                voxels = read_step(s, i);
+            } catch (const error& e) {
+                if (!skip_unreadable) throw;
+                last_error = e.what();
+                continue;
+            }
+            const auto v = scan_range(voxels, s.type);
             acc.lo = std::min(acc.lo, v.lo);
             acc.hi = std::max(acc.hi, v.hi);
+            read.push_back(i);
         }
+        if (read.empty())
+            throw error("the value-range scan could read none of its steps (--range lo,hi avoids the scan): " + last_error);
+        r.scanned = read;
         r.range = acc;
     }
     if (!(r.range.lo < r.range.hi)) r.range.hi = r.range.lo + 1.0;

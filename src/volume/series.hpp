@@ -72,7 +72,9 @@ struct resolved_range {
 };
 // `option` (--range) wins; else the headers' min/max; else a scan of the first, middle and last
 // steps. A constant field (lo == hi) is widened to [lo, lo + 1] so the transfer function is defined.
-resolved_range resolve_range(const series& s, std::optional<value_range> option);
+// With `skip_unreadable` (--on-error skip) a scanned step that cannot be read is left out of the
+// scan (and of `scanned`); when none can be read the last reason is thrown.
+resolved_range resolve_range(const series& s, std::optional<value_range> option, bool skip_unreadable = false);
 const char* range_source_name(range_source r);
 
 // "a2" < "a10": digit runs compare as numbers, the rest byte by byte.

@@ -336,6 +336,9 @@ std::vector<bad_case> generated_cases() {
                          while (text.size() < (1u << 20) + 100) text += "# " + std::string(60, 'c') + "\n";
                          write_bytes(d / "long.nrrd", text + "\n" + std::string(512, '\1'));
                      }});
+    cases.push_back({"a bandwidth that would take for ever", good({"--io-bandwidth", "1e-300"}), {"--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s"}, {}});
+    cases.push_back({"an infinite --range", good({"--range=-inf,inf"}), {"--range: lo and hi must be finite"}, {}});
+    cases.push_back({"a --range whose width overflows", good({"--range=-1e308,1e308"}), {"--range: lo and hi must be finite"}, {}});
     cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},
                      {"--dims: expected N or XxYxZ with positive sizes, got '0x8x8'"}, {}});
     cases.push_back({"--dims whose product overflows", {"render", "raw_unnamed.raw", "--dims", "99999999999x99999999999x99999999999", "--type", "u8", "-o", "OUT", "-q"},

@@ -287,6 +287,71 @@ BOOST_AUTO_TEST_CASE(metrics_and_summary_writes_that_fail_leave_no_temporary_and
     BOOST_TEST(read_all(sum) == before);
 }
 
+BOOST_AUTO_TEST_CASE(on_error_skip_covers_the_range_scan_and_a_run_that_skipped_every_step_fails) {
+    temp_dir d;
+    // Three 8^3 uint8 steps; the middle one's gzip CRC is wrong. No header range: the range is
+    // scanned from steps 0, 1 and 2, and step 1 cannot be read.
+    fs::create_directory(d / "some");
+    std::string raw = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 8 8 8\nencoding: raw\n\n" + std::string(512, '\x40');
+    d.write("some/s_0.nrrd", raw);
+    fs::copy_file(bad_data("gzip_crc_flipped.nrrd"), d / "some/s_1.nrrd");
+    d.write("some/s_2.nrrd", raw);
+    const auto r = run_tvvr({"render", (d / "some").string(), "-o", (d / "o1").string(), "-P", "2", "-q", "--format", "png",
+                             "--on-error", "skip"}, d / "err");
+    BOOST_TEST(r.status == 0, r.err);
+    BOOST_TEST(r.err.find("skipped step 1: ") != std::string::npos, r.err);
+    BOOST_TEST(snapshot(d / "o1").size() == 2u);
+    // Every step unreadable: exit 1 with one line saying so, after the line per skipped step.
+    fs::create_directory(d / "none");
+    for (int i = 0; i < 3; ++i) fs::copy_file(bad_data("gzip_crc_flipped.nrrd"), d / ("none/s_" + std::to_string(i) + ".nrrd"));
+    for (const std::string L : {"1", "auto"}) {
+        const auto all = run_tvvr({"render", (d / "none").string(), "-o", (d / ("o" + L)).string(), "-P", "2", "-L", L, "-q",
+                                   "--on-error", "skip", "--range", "0,255"}, d / "err");
+        BOOST_TEST_CONTEXT("-L " << L << ": " << all.err) {
+            BOOST_TEST(all.signal == 0);  // -L auto died of SIGSEGV on the empty calibration log
+            BOOST_TEST(all.status == 1);
+            const std::string last = all.err.substr(all.err.rfind('\n', all.err.size() - 2) + 1);
+            BOOST_TEST(last.find(L == "1" ? "every one of the 3 steps was skipped (--on-error skip)"
+                                          : "-L auto: none of the") != std::string::npos);
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(sigint_stops_a_throttled_read_and_a_calibration_with_exit_130, *boost::unit_test::timeout(120)) {
+    temp_dir d;
+    // 128^3 uint8 steps are 2 MiB: the bandwidth limit's first burst (one chunk) passes, the rest
+    // waits at 1 kB/s, for about 17 minutes a step.
+    synth(d, "in", "128", "u8", 2);
+    auto stop_when_running = [&](int threads) {
+        return [threads](pid_t pid) {
+            // The nodes' threads exist: the run (or the calibration) has started.
+            const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+            while (std::chrono::steady_clock::now() < give_up) {
+                std::error_code ec;
+                int n = 0;
+                for (auto it = fs::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec);
+                     !ec && it != fs::directory_iterator(); ++it)
+                    ++n;
+                if (n >= threads) break;
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into the throttled read
+            kill(pid, SIGINT);
+        };
+    };
+    for (const std::string L : {"1", "auto"}) {
+        const auto r = run_tvvr({"render", (d / "in").string(), "-o", (d / ("o" + L)).string(), "-P", "2", "-L", L, "--range", "0,1",
+                                 "--io-bandwidth", "0.001", "--no-output"},
+                                d / "err", {}, stop_when_running(3), std::chrono::seconds(20));
+        BOOST_TEST_CONTEXT("-L " << L << ": " << r.err) {
+            BOOST_TEST(!r.timed_out);  // a throttled read kept the run alive for ever
+            BOOST_TEST(r.signal == 0);  // during -L auto's calibration SIGINT killed the process
+            BOOST_TEST(r.status == 130);
+            BOOST_TEST(lines_of(r.err) == 1u);
+        }
+    }
+}
+
 BOOST_AUTO_TEST_CASE(the_model_refuses_infinite_times_and_a_simulation_too_large_to_hold) {
     temp_dir d;
     d.write("inf.csv", "group_size,t_io,t_or\n1,0.1,inf\n2,0.1,0.2\n");

@@ -207,8 +207,12 @@ void add_io_bench(CLI::App& app, int& status) {
     sub->add_option("--files", o->files, "files, one step each")->capture_default_str();
     sub->add_option("--file-mib", o->file_mib, "size of each file in MiB")->capture_default_str();
     sub->add_option("--repeats", o->repeats, "repeats per variant (median reported)")->capture_default_str();
-    sub->add_option("--chunk-kib", o->chunk_kib, "read size per request in KiB")->capture_default_str();
-    sub->add_option("--queue-depth", o->queue_depth, "chunks in flight")->capture_default_str();
+    sub->add_option("--chunk-kib", o->chunk_kib, "read size per request in KiB")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1 << 20));
+    sub->add_option("--queue-depth", o->queue_depth, "chunks in flight")
+        ->capture_default_str()
+        ->check(CLI::Range(1u, 4096u));
     sub->add_flag("--drop-caches", o->drop_caches, "drop the page cache before each run (needs root)");
     sub->callback([o, &status] {
         run_io_bench(*o);

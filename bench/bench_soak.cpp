@@ -84,7 +84,7 @@ void run(const soak_options& o) {
         po.range = value_range{0, 255};
         extremes& e = per_pass[static_cast<std::size_t>(pass - 1)];
         // Called on the host thread as each frame appears; /proc reads are cheap next to a frame.
-        po.on_frame = [&](int done, int total) {
+        const pipeline::progress_fn on_frame = [&](int done, int total) {
             if (done % o.every != 0 && done != total) return;
             const long r = rss_kib();
             const int f = open_fds();
@@ -98,7 +98,7 @@ void run(const soak_options& o) {
             e.fds_max = std::max(e.fds_max, f);
             sample(pass, done);
         };
-        const pipeline::result r = pipeline::animate(s, po);
+        const pipeline::result r = pipeline::animate(s, po, on_frame);
         if (static_cast<int>(r.log.frames.size()) != o.steps)
             throw std::runtime_error("pass " + std::to_string(pass) + " made " + std::to_string(r.log.frames.size()) + " frames");
     }

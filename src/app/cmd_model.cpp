@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/choice.hpp"
 #include "app/cli.hpp"
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
@@ -40,7 +41,7 @@ void add_common(CLI::App* sub, model_args& a) {
 void report(const model_args& a, bool simulated) {
     const auto cal = model::read_calibration_csv(a.calibration);
     std::optional<model::criterion> only;
-    if (a.criterion) only = model::parse_criterion(*a.criterion);
+    if (a.criterion) only = parse_choice(model::criterion_names, *a.criterion, "--criterion");
     const auto s = simulated ? model::simulate_all(cal, a.P, a.N, a.K) : model::predict(cal, a.P, a.N, a.K);
 
     std::printf("%s: P = %d, N = %d, K = %d, calibration %s\n",

@@ -1,44 +1,49 @@
-// The options of tvvr render (shared by tvvr demo): parsed once into pipeline::options.
+// The options of tvvr render (shared by tvvr demo): text -> pipeline::options -> the run plan.
 #pragma once
 
+#include <array>
 #include <string>
-#include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "app/choice.hpp"
 #include "app/input_options.hpp"
-#include "pipeline/animator.hpp"
+#include "model/choose.hpp"
+#include "pipeline/options.hpp"
 
 namespace tvvr::app {
 
-// What the command line says, as text where the text needs checking later (enums, sizes).
+// "R,G,B" of a colour, as --background takes it.
+std::string rgb_text(const std::array<float, 3>& c);
+
+// What the command line says. Numbers and flags are bound straight into `o`, so their defaults
+// are the library's (pipeline::options and the structs in it), written once; what needs parsing
+// is kept as text here, its default the text of the library's default.
 struct render_args : input_args {
+    pipeline::options o;
     std::string out = "frames";
-    int processors = 0;  // 0: the number of cores
-    std::string partitions = "1";
-    int readahead = 1;
-    std::string io = "auto";
-    double bandwidth_mbps = 0;
-    bool direct = false;
-    std::string dist = "bricks", sync = "dataflow", pin = "auto", format = "exr", compositor = "auto";
-    std::string criterion = "overall";
+    int processors = 0;            // 0: the number of cores
+    std::string partitions = "1";  // an integer dividing P, or auto
+    std::string criterion = choice_text(model::criterion_names, model::criterion::overall);
+    std::string io = choice_text(io::backend_kind_names, o.io.backend);
+    std::string dist = choice_text(pipeline::distribution_names, o.dist);
+    std::string sync = choice_text(pipeline::sync_mode_names, o.sync);
+    std::string pin = choice_text(runtime::pin_mode_names, o.pin);
+    std::string format = choice_text(pipeline::frame_format_names, o.format);
+    std::string compositor = choice_text(composite::strategy_names, o.compositor);
+    std::string shading = choice_text(on_off_names, o.render.shaded);
+    std::string on_error = choice_text(on_error_names, o.skip_unreadable_steps);
+    std::string image = std::to_string(o.camera.width) + "x" + std::to_string(o.camera.height);
+    std::string background = rgb_text(o.background);
     bool no_output = false, quiet = false, resume = false;
-    std::string on_error = "stop";
     std::string metrics, summary;
-    double azimuth = 35, elevation = 25, distance = 2, fov = 30, orbit = 0;
-    bool ortho = false;
-    std::string image = "256x256", background = "0,0,0";
-    std::string tf = "vorticity";
-    double step = 1.0;
-    std::string shading = "on";
-    double ert = 0.98;
 };
 
 // Adds every render option to `sub` (INPUT positional only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);
 
-// Opens the series, runs the animator with a progress line and prints the summary; writes
-// --metrics and --summary. Returns the exit status (0, or 128 + signal when interrupted).
+// Opens the series, makes the plan, runs it with a progress line and reports it (run_report).
+// Returns the exit status (0, or 128 + signal when interrupted).
 int run_render(const render_args& a, const std::string& dataset_label);
 
 }  // namespace tvvr::app

@@ -6,10 +6,13 @@
 #include <vector>
 
 #include "common/image.hpp"
+#include "common/names.hpp"
 
 namespace tvvr::composite {
 
 enum class strategy { automatic, binary_swap, direct_send };
+inline constexpr enum_name<strategy> strategy_names[] = {
+    {strategy::automatic, "auto"}, {strategy::binary_swap, "binary-swap"}, {strategy::direct_send, "direct-send"}};
 
 // automatic: binary swap for a power-of-two group, direct send otherwise.
 strategy resolve(strategy s, int group_size);

@@ -11,14 +11,16 @@
 #include <span>
 #include <string_view>
 
+#include "common/names.hpp"
+
 namespace asio { class io_context; }
 
 namespace tvvr::io {
 
 enum class backend_kind { automatic, uring, pread };
-const char* backend_name(backend_kind k);  // "auto", "uring", "pread"
-// Parses the value of --io: "auto", "uring" or "pread"; nothing for anything else.
-std::optional<backend_kind> parse_backend_kind(std::string_view s);
+inline constexpr enum_name<backend_kind> backend_kind_names[] = {
+    {backend_kind::automatic, "auto"}, {backend_kind::uring, "uring"}, {backend_kind::pread, "pread"}};
+inline const char* backend_name(backend_kind k) { return name_in(backend_kind_names, k).data(); }
 
 // One read of `len` bytes at `offset` of `fd` into `buf`. buf_index >= 0 names a buffer
 // registered with register_buffers (buf lies inside it).
@@ -52,7 +54,7 @@ struct uring_result {
     std::unique_ptr<backend> ok;
     int setup_errno = 0;
 };
-// `fake_setup_errno` != 0 makes ring setup fail with that errno (tests, TVVR_FAKE_URING_ERRNO).
+// `fake_setup_errno` != 0 makes ring setup fail with that errno (tests).
 uring_result make_uring_backend(asio::io_context& host, unsigned depth, completion_fn done, int fake_setup_errno);
 std::unique_ptr<backend> make_pread_backend(asio::io_context& host, completion_fn done);
 

@@ -5,9 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cassert>
 #include <cerrno>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 
 #include <asio/redirect_error.hpp>
@@ -17,21 +17,6 @@
 #include "runtime/event.hpp"
 
 namespace tvvr::io {
-
-const char* backend_name(backend_kind k) {
-    switch (k) {
-        case backend_kind::automatic: return "auto";
-        case backend_kind::uring: return "uring";
-        case backend_kind::pread: return "pread";
-    }
-    return "?";
-}
-
-std::optional<backend_kind> parse_backend_kind(std::string_view s) {
-    for (auto k : {backend_kind::automatic, backend_kind::uring, backend_kind::pread})
-        if (s == backend_name(k)) return k;
-    return std::nullopt;
-}
 
 // A chunk is one piece's bytes [want_off, want_off + want_len) read into `dst`. Buffered, it is
 // read in place; direct, the aligned range around it is read into a bounce buffer and copied.
@@ -66,19 +51,17 @@ struct io_manager::request {
     runtime::event done_event;
 };
 
-io_manager::io_manager(asio::io_context& host, io_options opts) : host_(host), opts_(opts), throttle_(host) {
-    opts_.chunk_bytes = std::max<std::size_t>(direct_alignment, (opts_.chunk_bytes + direct_alignment - 1) /
-                                                                    direct_alignment * direct_alignment);
-    if (opts_.chunk_bytes > (std::size_t{1} << 30)) throw error("--io-chunk: at most 1 GiB");
-    opts_.queue_depth = std::clamp(opts_.queue_depth, 1u, 4096u);
+io_manager::io_manager(asio::io_context& host, io_options opts, int fake_ring_errno)
+    : host_(host), opts_(opts), throttle_(host) {
+    assert(opts_.chunk_bytes <= (std::size_t{1} << 30) && opts_.queue_depth >= 1 && opts_.queue_depth <= 4096);
+    opts_.chunk_bytes = std::max<std::size_t>(
+        direct_alignment, (opts_.chunk_bytes + direct_alignment - 1) / direct_alignment * direct_alignment);
     std::weak_ptr<int> alive = alive_;
     completion_fn done = [this, alive](std::uint64_t tag, int res) {
         if (!alive.expired()) on_complete(tag, res);
     };
-    int fake = opts_.fake_ring_errno;
-    if (const char* e = std::getenv("TVVR_FAKE_URING_ERRNO"); e && !fake) fake = std::atoi(e);
     if (opts_.backend != backend_kind::pread) {
-        auto r = make_uring_backend(host, opts_.queue_depth, done, fake);
+        auto r = make_uring_backend(host, opts_.queue_depth, done, fake_ring_errno);
         if (r.ok) {
             backend_ = std::move(r.ok);
         } else {

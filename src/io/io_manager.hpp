@@ -27,8 +27,7 @@ struct io_options {
     bool direct = false;             // O_DIRECT through aligned bounce buffers; buffered where refused
     double bandwidth_mbps = 0;       // limit in MB/s (10^6 bytes); 0 = unlimited
     std::size_t chunk_bytes = 1 << 20;  // reads are split into chunks of at most this (rounded to 4096)
-    unsigned queue_depth = 16;       // chunks in flight at most
-    int fake_ring_errno = 0;         // tests: ring setup fails with this errno (also TVVR_FAKE_URING_ERRNO)
+    unsigned queue_depth = 16;          // chunks in flight at most (1 .. 4096)
 };
 
 // One piece of a request: fill `dst` with the bytes at [offset, offset + dst.size()) of `path`.
@@ -44,7 +43,9 @@ class io_manager {
 public:
     // Probes the backend. `automatic` uses io_uring and falls back to the pread thread when ring
     // setup fails with EPERM, ENOSYS or EINVAL, saying so once on stderr; `uring` then throws.
-    io_manager(asio::io_context& host, io_options opts);
+    // `opts` must be valid (chunk_bytes at most 1 GiB; the plan checks). Tests only:
+    // `fake_ring_errno` != 0 makes ring setup fail with that errno.
+    io_manager(asio::io_context& host, io_options opts, int fake_ring_errno = 0);
     ~io_manager();
     io_manager(const io_manager&) = delete;
     io_manager& operator=(const io_manager&) = delete;

@@ -2,6 +2,7 @@
 #include "io/read_ahead.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cstring>
 
 #include <asio/co_spawn.hpp>
@@ -102,7 +103,7 @@ asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
 
 read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts,
                        std::vector<aligned_buffer> pool) {
-    if (opts.depth < 0) throw error("--readahead: must be at least 0, got " + std::to_string(opts.depth));
+    assert(opts.depth >= 0);  // the plan checks --readahead
     if (opts.pool_steps <= 0) opts.pool_steps = opts.depth + 2;
     st_ = std::make_shared<state>(io, io.context().get_executor());
     std::uint64_t largest = 0;

@@ -1,6 +1,7 @@
 // Sweeps over L by closed form or by simulation, and the argmin per criterion.
 #include "model/choose.hpp"
 
+#include <cassert>
 #include <cmath>
 #include <string>
 
@@ -11,33 +12,15 @@
 
 namespace tvvr::model {
 
-std::string_view criterion_name(criterion c) {
-    switch (c) {
-        case criterion::overall: return "overall";
-        case criterion::startup: return "startup";
-        case criterion::interframe: return "interframe";
-    }
-    return "?";
-}
-
-criterion parse_criterion(std::string_view text) {
-    for (criterion c : {criterion::overall, criterion::startup, criterion::interframe})
-        if (text == criterion_name(c)) return c;
-    throw error("--criterion: expected overall, startup or interframe, got '" + std::string(text) + "'");
-}
-
 namespace {
 
 template <typename Predict>
 sweep over_partitions(const calibration& cal, int P, int N, int K, Predict&& one) {
-    if (N < 1) throw error("-N: need at least one step, got " + std::to_string(N));
-    if (K < 0) throw error("--readahead: need K >= 0, got " + std::to_string(K));
+    assert(P >= 1 && N >= 1 && K >= 0);  // the callers' edges check what the user asked for
     if (K > 0 && !cal.has_read_split())
-        throw error("--readahead " + std::to_string(K) +
-                    ": the calibration has no t_read column; read-ahead needs the split of t_io "
-                    "into disk read and distribution");
+        throw error("read-ahead K = " + std::to_string(K) +
+                    " needs the split of t_io into disk read and distribution: the calibration has no t_read column");
     sweep out;
-    if (P < 1) throw error("-P: need at least one node, got " + std::to_string(P));
     for (int L : divisors(P)) {
         const int p = P / L;
         if (!cal.has(p)) {

@@ -4,14 +4,15 @@
 #include <string_view>
 #include <vector>
 
+#include "common/names.hpp"
 #include "model/calibration.hpp"
 
 namespace tvvr::model {
 
 enum class criterion { overall, startup, interframe };
-std::string_view criterion_name(criterion c);
-// "overall", "startup" or "interframe"; throws tvvr::error otherwise.
-criterion parse_criterion(std::string_view text);
+inline constexpr enum_name<criterion> criterion_names[] = {
+    {criterion::overall, "overall"}, {criterion::startup, "startup"}, {criterion::interframe, "interframe"}};
+inline std::string_view criterion_name(criterion c) { return name_in(criterion_names, c); }
 
 struct prediction {
     int L = 0;
@@ -26,6 +27,7 @@ struct sweep {
     std::vector<int> skipped;      // valid L whose group size P / L the calibration lacks
 };
 
+// P >= 1, N >= 1 and K >= 0 in all three sweeps (asserted).
 // Closed form for every valid L whose group size is calibrated: K = 0 is the corrected
 // (4.3) for any N; K >= 1 is overall_readahead_unbounded (needs t_read in the calibration,
 // and is a lower bound on the simulated time). Throws tvvr::error when no L is calibrated,

@@ -8,18 +8,19 @@
 #include "io/backend.hpp"
 #include "metrics/metrics.hpp"
 #include "pipeline/options.hpp"
+#include "pipeline/plan.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::pipeline {
 
 struct result {
-    metrics::run_log log;         // one frame_record per rendered step, one node_record per node
+    metrics::run_log log;         // one frame_record per frame that appeared, one node_record per node
     resolved_range range;         // the value range the transfer function used, and its source
     io::backend_kind backend = io::backend_kind::automatic;  // the I/O backend that ran
     std::string placement_note;   // non-empty when nodes shared cores
     bool pinned = false;          // nodes ran on distinct cores
     int max_frames_in_flight = 0;       // most frames between read start and appearance at once
-    int frames_in_flight_bound = 0;     // what K, L and the node window allow (docs/pipeline.md)
+    int frames_in_flight_bound = 0;     // what K, L and the node window allow (run_plan)
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why
@@ -28,16 +29,19 @@ struct result {
     std::exception_ptr error;
 };
 
-// Renders `s` with `o`. Blocks the calling thread until every frame has appeared (or the run
-// stopped); the frames are in o.out_dir unless o.write_frames is false. Throws tvvr::error for
-// bad options (an L that does not divide P, a direct distribution without a matching bricked
-// store) and runtime::run_error, naming the node, when anything fails during the run; frames
-// already written stay intact.
-result animate(const series& s, const options& o);
+// Runs `plan` (make_plan): P node threads and the host render every frame, and this returns
+// when every frame has appeared or the run stopped; the frames are in plan.out_dir unless
+// plan.write_frames is false. A failure during the run (runtime::run_error, naming the node)
+// is returned in result::error with the log of what appeared before it (the CLI writes its
+// CSVs, then reports it); frames already written stay intact. Blocks the calling thread, which
+// must not be a node of another run. `on_frame` and `hooks` are called on the host's thread.
+result run_animation(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {});
 
-// The same, but a failure during the run is returned in result::error with the log of what
-// appeared before it, instead of being thrown (the CLI writes its CSVs, then reports it). Bad
-// options still throw before anything runs.
-result run_animation(const series& s, const options& o);
+// The same, but a failure during the run is thrown as runtime::run_error.
+result animate(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {});
+
+// make_plan(s, o), then animate: the tests' and benchmarks' way in. Bad options throw
+// tvvr::error before anything runs.
+result animate(const series& s, const options& o, const progress_fn& on_frame = {}, const run_hooks& hooks = {});
 
 }  // namespace tvvr::pipeline

@@ -18,6 +18,7 @@ model::sweep predict_pipeline(const model::calibration& cal, const options& o, i
 
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
+    (void)check_partition(o.processors, 1);  // a bad -P fails here, not in a calibration run
     partition_choice out;
     const int n = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
     out.calibration_steps = std::min(n, steps);
@@ -30,10 +31,7 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         probe.partitions = L;
         probe.readahead = 0;
         probe.write_frames = false;
-        probe.on_frame = nullptr;
-        probe.on_image = nullptr;
         probe.catch_signals = false;
-        probe.inject_failure_at = -1;
         if (o.dist == distribution::direct) probe.dist = distribution::bricks;  // the store is bricked for P/L only
         // All P nodes, as L groups of p, `steps` steps each: the steps after each group's first
         // are warm (bricks reused, pages touched), and the groups contend for the cores, memory

@@ -1,4 +1,4 @@
-// The messages of the pipeline and the state one run shares read-only with all its coroutines.
+// The messages of the pipeline, and what one run shares read-only with all its coroutines.
 //
 // The flow of one frame (this is where it is declared, and why it cannot deadlock):
 //
@@ -29,13 +29,9 @@
 #include "io/buffer.hpp"
 #include "io/read_ahead.hpp"
 #include "metrics/metrics.hpp"
-#include "pipeline/options.hpp"
-#include "render/camera.hpp"
-#include "render/transfer_function.hpp"
+#include "pipeline/plan.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
-#include "runtime/partition.hpp"
-#include "volume/decompose.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::pipeline {
@@ -77,27 +73,19 @@ struct host_msg {
     std::string message;                // skipped: why
 };
 
-// Everything a run's coroutines read; built before the machine starts, never written after.
-struct run_plan {
-    const series* input = nullptr;
-    options opt;
-    std::vector<int> steps;  // series step of each frame, in order
-    runtime::partition part{1, 1};
-    decomposition decomp;    // of the volume into one group's bricks
-    value_range range;
-    render::transfer_function tf;
-    int window = 2;                 // frames a node works on at once
-    std::size_t data_capacity = 1;  // data inbox, in messages
+// What a run's coroutines read besides the plan: the test hooks, the progress callback, and
+// the clock of every metric. Built by run_animation() before the machine starts, never
+// written after; every member is borrowed from run_animation()'s frame.
+struct run_context {
+    const run_plan& plan;
+    const run_hooks& hooks;
+    const progress_fn& on_frame;
     std::chrono::steady_clock::time_point t0;
 
     double since_start(std::chrono::steady_clock::time_point t) const {
         return std::chrono::duration<double>(t - t0).count();
     }
     double now() const { return since_start(std::chrono::steady_clock::now()); }
-    render::camera camera_for(int frame) const;
-    // Messages a node of this plan receives per frame on its peer inbox.
-    int peer_messages_per_frame(int rank) const;
-    std::vector<int> frames_of_group(int group) const;
 };
 
 // The mailboxes of a run, owned by animate() and outliving the machine's run.
@@ -123,22 +111,22 @@ std::vector<io::step_spec> read_plan(const run_plan& plan);
 // The host's main coroutine: reads every frame through `ra`, distributes it to its group, and
 // (in a collector it starts and joins) assembles, writes and measures the frames.
 // Runs on the host's thread only (runtime::host_id of `m`), once per run; `ra` and the I/O
-// manager under it belong to the host's loop. `m`, `plan`, `boxes` and `ra` are borrowed: they
-// must outlive the coroutine (animate() owns them); `plan` is only read. `out` is written on
+// manager under it belong to the host's loop. `m`, `run`, `boxes` and `ra` are borrowed: they
+// must outlive the coroutine (run_animation() owns them); `run` is only read. `out` is written on
 // the host's thread only, and holds every finished frame, the nodes' totals and the skipped
 // frames once m.run() has returned, also when the run failed. On return no read is in flight
 // and the frame writer has finished.
-asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
+asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
                                 host_totals& out);
 
 // Node `node`'s main coroutine: receives its part of each of its group's frames from its data
 // inbox, in frame order, and runs one frame task per frame (at most plan.window at once).
-// Runs on node `node`'s thread only, once per run. `m`, `plan` and `boxes` are borrowed and
+// Runs on node `node`'s thread only, once per run. `m`, `run` and `boxes` are borrowed and
 // must outlive it; the node touches only its own inboxes (boxes.data[node], boxes.peer[node])
 // and sends to its group's peer inboxes and the host's inbox. Every payload it receives is
 // its own; what it sends (pixels, read buffers given back) belongs to the receiver. Returns
 // after every task it started has ended and, unless the run stopped, after sending the host
 // its node_done totals.
-asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node);
+asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mailboxes& boxes, int node);
 
 }  // namespace tvvr::pipeline

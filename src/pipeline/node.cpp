@@ -24,6 +24,7 @@ using metrics::stage;
 // Node-local state: touched only by this node's coroutines, all on this node's thread.
 struct node_state {
     runtime::machine& m;
+    const run_context& run;
     const run_plan& plan;
     mailboxes& boxes;
     int node, group, rank;
@@ -43,15 +44,16 @@ struct node_state {
     // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
     runtime::local_semaphore window;
 
-    node_state(runtime::machine& m_, const run_plan& p, mailboxes& b, int n, asio::any_io_executor ex)
+    node_state(runtime::machine& m_, const run_context& r, mailboxes& b, int n, asio::any_io_executor ex)
         : m(m_),
-          plan(p),
+          run(r),
+          plan(r.plan),
           boxes(b),
           node(n),
-          group(p.part.group_of(n)),
-          rank(p.part.rank_of(n)),
-          slot_capacity(static_cast<std::size_t>(p.peer_messages_per_frame(rank)) + 1),
-          window(ex, p.window) {
+          group(r.plan.part.group_of(n)),
+          rank(r.plan.part.rank_of(n)),
+          slot_capacity(static_cast<std::size_t>(r.plan.peer_messages_per_frame(rank)) + 1),
+          window(ex, r.plan.window) {
         totals.node = n;
         totals.group = group;
     }
@@ -142,12 +144,12 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     const run_plan& plan = st.plan;
     const series& in = *plan.input;
     const int gs = plan.part.group_size();
-    const bool lockstep = plan.opt.sync == sync_mode::lockstep;
+    const bool lockstep = plan.sync == sync_mode::lockstep;
     host_msg report;
-    report.distributed = plan.since_start(received);
+    report.distributed = st.run.since_start(received);
 
-    if (frame == plan.opt.inject_failure_at && st.rank == 0)
-        throw std::runtime_error("injected failure at step " + std::to_string(plan.steps[static_cast<std::size_t>(frame)]));
+    if (frame == st.run.hooks.inject_failure_at && st.rank == 0)
+        throw std::runtime_error("injected failure at step " + std::to_string(plan.step_of(frame)));
 
     // init
     auto t = clock::now();
@@ -158,11 +160,11 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     } else {
         b = std::make_unique<render::brick>();
     }
-    render::init_brick(*b, data.voxels(), in.type, plan.decomp.data_box(st.rank), plan.decomp.cores[static_cast<std::size_t>(st.rank)],
-                       in.dims, plan.range);
+    render::init_brick(*b, data.voxels(), in.type, plan.decomp.data_box(st.rank),
+                       plan.decomp.cores[static_cast<std::size_t>(st.rank)], in.dims, plan.range.range);
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
-    report.init_end = plan.now();
+    report.init_end = st.run.now();
     if (data.buffer) {  // direct: the read buffer goes back to the host's pool
         host_msg back;
         back.kind = host_msg::buffer_back;
@@ -178,10 +180,10 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     t = clock::now();
     const render::camera cam = plan.camera_for(frame);
     tvvr::image partial;
-    render::render_brick(*b, cam, plan.tf, plan.opt.render, partial);
+    render::render_brick(*b, cam, plan.tf, plan.render, partial);
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
-    report.raycast_end = plan.now();
+    report.raycast_end = st.run.now();
     if (lockstep) co_await st.barrier(frame, 1);
 
     // composite: the same schedule on every node of the group (same view, same order)
@@ -190,7 +192,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     if (gs > 1) {
         const std::vector<int> order = composite::visibility_order(plan.decomp, {cam.ortho, cam.eye, cam.forward});
         const composite::schedule sched =
-            composite::make_schedule(plan.opt.compositor, order, static_cast<std::int64_t>(partial.pixels()));
+            composite::make_schedule(plan.compositor, order, static_cast<std::int64_t>(partial.pixels()));
         const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(st.rank)];
         for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
@@ -214,7 +216,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
         owned = mine.owned;
     }
     st.add_busy(stage::composite, t);
-    report.composite_end = plan.now();
+    report.composite_end = st.run.now();
     if (lockstep) co_await st.barrier(frame, 2);
     st.slots.erase(frame);
 
@@ -244,9 +246,10 @@ void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const data_ms
 
 }  // namespace
 
-asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node) {
+asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mailboxes& boxes, int node) {
     const auto ex = co_await asio::this_coro::executor;
-    node_state st(m, plan, boxes, node, ex);
+    node_state st(m, run, boxes, node, ex);
+    const run_plan& plan = run.plan;
     // The router and the frame tasks refer to st; the scopes make this coroutine wait for all of
     // them, however it ends, so st outlives them.
     runtime::local_scope router(ex), scope(ex);
@@ -272,7 +275,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailb
             }
             data_msg mine;
             mine.frame = frame;
-            if (plan.opt.dist == distribution::slices) {
+            if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
                 mine.bytes.resize(static_cast<std::size_t>(box.count()) * elem);
                 const std::int64_t nz = plan.input->dims.z;

@@ -3,15 +3,14 @@
 
 #include <array>
 #include <filesystem>
-#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "common/image.hpp"
+#include "common/camera_params.hpp"
+#include "common/names.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
-#include "render/camera.hpp"
 #include "render/raycast.hpp"
 #include "runtime/pinning.hpp"
 #include "volume/scalar.hpp"
@@ -31,9 +30,17 @@ enum class sync_mode {
 };
 enum class frame_format { exr, png, both };
 
-const char* distribution_name(distribution d);
-const char* sync_name(sync_mode s);
+inline constexpr enum_name<distribution> distribution_names[] = {
+    {distribution::slices, "slices"}, {distribution::bricks, "bricks"}, {distribution::direct, "direct"}};
+inline constexpr enum_name<sync_mode> sync_mode_names[] = {{sync_mode::dataflow, "dataflow"},
+                                                           {sync_mode::lockstep, "lockstep"}};
+inline constexpr enum_name<frame_format> frame_format_names[] = {
+    {frame_format::exr, "exr"}, {frame_format::png, "png"}, {frame_format::both, "both"}};
+inline const char* distribution_name(distribution d) { return name_in(distribution_names, d).data(); }
+inline const char* sync_name(sync_mode s) { return name_in(sync_mode_names, s).data(); }
 
+// What a caller asks of one run, with the library's defaults (the CLI starts from these too).
+// Unchecked: make_plan (plan.hpp) checks it against the series and derives the run plan.
 struct options {
     int processors = 1;  // P
     int partitions = 1;  // L; must divide P
@@ -60,15 +67,6 @@ struct options {
 
     // The series' steps to render, in order (empty: all). --resume passes the missing ones.
     std::vector<int> steps;
-
-    // Called on the host thread after each frame appears: frames done, frames in all.
-    std::function<void(int, int)> on_frame;
-    // Called on the host thread with each assembled frame (series step, premultiplied RGBA)
-    // before it is written: tests compare frames in float, before any file format rounds them.
-    std::function<void(int, const tvvr::image&)> on_image;
-    // Fault injection for tests: the node of rank 0 of the step's group throws when it starts
-    // this frame (index into the run's steps); -1 never.
-    int inject_failure_at = -1;
     // SIGINT and SIGTERM stop the run: no new step is read, frames in flight are dropped, the
     // frames that appeared are kept and reported. A second signal ends the process at once.
     bool catch_signals = false;

@@ -1,14 +1,17 @@
 // P nodes split into L groups of P/L: the paper's virtual rendering nodes.
 #pragma once
 
+#include <cassert>
+
 namespace tvvr::runtime {
 
 // Group g holds nodes g*size .. g*size+size-1; a node's rank in its group is its brick id.
 class partition {
 public:
-    // Throws tvvr::error when P < 1, or L does not divide P (L < 1 and L > P included); the
-    // message lists the valid values of L.
-    partition(int processors, int groups);
+    // P >= 1 and L dividing P (pipeline::make_plan checks what the user asked for).
+    partition(int processors, int groups) : p_(processors), l_(groups) {
+        assert(processors >= 1 && groups >= 1 && processors % groups == 0);
+    }
 
     int processors() const { return p_; }
     int groups() const { return l_; }

@@ -3,9 +3,13 @@
 
 #include <vector>
 
+#include "common/names.hpp"
+
 namespace tvvr::runtime {
 
 enum class pin_mode { automatic, on, off };
+inline constexpr enum_name<pin_mode> pin_mode_names[] = {
+    {pin_mode::automatic, "auto"}, {pin_mode::on, "on"}, {pin_mode::off, "off"}};
 
 // Cores this process may run on (sched_getaffinity of the process), ascending.
 std::vector<int> usable_cores();

@@ -24,9 +24,10 @@ struct span_req {
 };
 
 // Reads every request with `opts` and checks each against the pattern; returns the backend used.
-backend_kind read_and_check(const std::filesystem::path& file, io_options opts, const std::vector<span_req>& reqs) {
+backend_kind read_and_check(const std::filesystem::path& file, io_options opts, const std::vector<span_req>& reqs,
+                            int fake_ring_errno = 0) {
     asio::io_context ctx(1);
-    io_manager io(ctx, opts);
+    io_manager io(ctx, opts, fake_ring_errno);
     test::run_coroutine(ctx, [&]() -> asio::awaitable<void> {
         for (const auto& r : reqs) {
             std::vector<std::byte> dst(r.length);
@@ -137,19 +138,14 @@ BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_an
     const auto file = dir / "p.bin";
     test::write_pattern(file, 777777);
     for (int e : {EPERM, ENOSYS, EINVAL}) {
-        io_options o;
-        o.fake_ring_errno = e;
-        BOOST_TEST((read_and_check(file, o, random_requests(777777, 10)) == backend_kind::pread));
+        BOOST_TEST((read_and_check(file, {}, random_requests(777777, 10), e) == backend_kind::pread));
     }
     // asked for explicitly, or failing for another reason, it is an error
     asio::io_context ctx(1);
     io_options u;
     u.backend = backend_kind::uring;
-    u.fake_ring_errno = EPERM;
-    BOOST_CHECK_THROW(io_manager(ctx, u), tvvr::error);
-    io_options other;
-    other.fake_ring_errno = ENOMEM;
-    BOOST_CHECK_THROW(io_manager(ctx, other), tvvr::error);
+    BOOST_CHECK_THROW(io_manager(ctx, u, EPERM), tvvr::error);
+    BOOST_CHECK_THROW(io_manager(ctx, {}, ENOMEM), tvvr::error);
     // with the ring available, automatic is io_uring (this machine has it unless the test ran with
     // TVVR_FAKE_URING_ERRNO set)
     io_options a;
@@ -159,8 +155,8 @@ BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_an
 
 BOOST_AUTO_TEST_CASE(backend_names_parse_back_to_their_kinds) {
     for (auto k : {backend_kind::automatic, backend_kind::uring, backend_kind::pread})
-        BOOST_TEST((parse_backend_kind(backend_name(k)) == k));
-    BOOST_TEST(!parse_backend_kind("aio").has_value());
+        BOOST_TEST((value_in(backend_kind_names, backend_name(k)) == k));
+    BOOST_TEST(!value_in(backend_kind_names, "aio").has_value());
 }
 
 BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_with_the_ring) {

@@ -62,10 +62,11 @@ struct captured {
 };
 inline captured run_capturing(const series& s, pipeline::options o) {
     captured c;
-    o.on_image = [&c](int step, const tvvr::image& img) {
+    pipeline::run_hooks hooks;
+    hooks.on_image = [&c](int step, const tvvr::image& img) {
         if (!c.frames.emplace(step, img).second) ++c.mixed;
     };
-    c.result = pipeline::animate(s, o);
+    c.result = pipeline::animate(s, o, {}, hooks);
     return c;
 }
 

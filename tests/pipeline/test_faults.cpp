@@ -21,12 +21,13 @@ BOOST_AUTO_TEST_CASE(a_node_failing_mid_run_stops_it_with_its_error_and_keeps_wr
         auto o = small_options(p, l);
         o.write_frames = true;
         o.out_dir = out;
-        o.inject_failure_at = 7;
+        pipeline::run_hooks hooks;
+        hooks.inject_failure_at = 7;
         int appeared = 0;
-        o.on_frame = [&](int done, int) { appeared = done; };
+        const pipeline::progress_fn count = [&](int done, int) { appeared = done; };
         BOOST_TEST_CONTEXT("P=" << p << " L=" << l) {
             try {
-                pipeline::animate(s, o);
+                pipeline::animate(s, o, count, hooks);
                 BOOST_FAIL("the run did not fail");
             } catch (const runtime::run_error& e) {
                 BOOST_TEST(std::string(e.what()).find("injected failure at step 7") != std::string::npos, e.what());
@@ -94,7 +95,7 @@ BOOST_AUTO_TEST_CASE(a_step_truncated_after_the_start_stops_the_run_naming_the_f
     auto o = small_options(2, 2);
     o.write_frames = true;
     o.out_dir = data.dir.path() / "out";
-    const pipeline::result r = pipeline::run_animation(data.s, o);
+    const pipeline::result r = pipeline::run_animation(pipeline::make_plan(data.s, o));
     BOOST_REQUIRE(r.error);
     try {
         std::rethrow_exception(r.error);

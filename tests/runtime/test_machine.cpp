@@ -147,30 +147,13 @@ BOOST_AUTO_TEST_SUITE_END()
 
 BOOST_AUTO_TEST_SUITE(partitions)
 
-BOOST_AUTO_TEST_CASE(groups_are_contiguous_and_steps_go_round_robin) {
+BOOST_AUTO_TEST_CASE(groups_are_contiguous_and_frames_go_round_robin) {
     partition part(8, 4);
     BOOST_TEST(part.group_size() == 2);
     BOOST_TEST(part.group_of(5) == 2);
     BOOST_TEST(part.rank_of(5) == 1);
     BOOST_TEST(part.node_of(3, 1) == 7);
     BOOST_TEST(part.group_for_frame(9) == 1);
-}
-
-BOOST_AUTO_TEST_CASE(an_l_that_does_not_divide_p_is_an_error_listing_the_valid_values) {
-    auto message_of = [](int p, int l) -> std::string {
-        try {
-            partition part(p, l);
-        } catch (const tvvr::error& e) {
-            return e.what();
-        }
-        return "";
-    };
-    BOOST_TEST(message_of(12, 5) ==
-               "-L 5: the number of partitions must divide P = 12; valid values: 1, 2, 3, 4, 6, 12");
-    BOOST_TEST(message_of(4, 0) == "-L 0: the number of partitions must divide P = 4; valid values: 1, 2, 4");
-    BOOST_TEST(message_of(4, 8) == "-L 8: the number of partitions must divide P = 4; valid values: 1, 2, 4");
-    BOOST_TEST(message_of(0, 1) == "-P 0: the number of processors must be at least 1");
-    BOOST_TEST(message_of(6, 3).empty());
 }
 
 BOOST_AUTO_TEST_SUITE_END()

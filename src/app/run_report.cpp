@@ -1,0 +1,81 @@
+// The report of a run: one warning per kind, the summary lines, the CSV files.
+#include "app/run_report.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "metrics/csv.hpp"
+#include "volume/scalar.hpp"
+
+namespace tvvr::app {
+
+int report_run(const run_report& rep) {
+    const render_args& a = rep.a;
+    const pipeline::run_plan& plan = rep.plan;
+    const pipeline::result& r = rep.r;
+    const series& s = *plan.input;
+    const int P = plan.part.processors(), L = plan.part.groups();
+    if (!a.quiet && !r.placement_note.empty()) std::fprintf(stderr, "tvvr: %s\n", r.placement_note.c_str());
+
+    std::uint64_t nonfinite = 0;
+    for (const auto& n : r.log.nodes) nonfinite += n.nonfinite_voxels;
+    if (nonfinite > 0)  // a warning, not an error: the frames are made, with those voxels clear
+        std::fprintf(
+            stderr,
+            "tvvr: warning: %s: %llu voxels were NaN or infinite (over %zu frames); they are rendered transparent\n",
+            rep.dataset_label.c_str(), static_cast<unsigned long long>(nonfinite), r.log.frames.size());
+    // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
+    if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
+    const bool complete = !r.log.frames.empty();
+    metrics::derived d;
+    if (complete) d = metrics::derive(r.log);
+    if (!a.summary.empty() && complete) {
+        char img[32];
+        std::snprintf(img, sizeof img, "%dx%d", plan.camera.width, plan.camera.height);
+        metrics::append_summary_csv(a.summary,
+                                    {{"P", std::to_string(P)},
+                                     {"L", std::to_string(L)},
+                                     {"K", std::to_string(plan.readahead)},
+                                     {"image", img},
+                                     {"distribution", pipeline::distribution_name(plan.dist)},
+                                     {"sync", pipeline::sync_name(plan.sync)},
+                                     {"compositor", std::string(name_in(composite::strategy_names, plan.compositor))},
+                                     {"io", io::backend_name(r.backend)},
+                                     {"bandwidth_mbps", metrics::csv::format(plan.io.bandwidth_mbps)},
+                                     {"direct", plan.io.direct ? "1" : "0"},
+                                     {"pinned", r.pinned ? "1" : "0"},
+                                     {"partitions", rep.auto_l ? "auto" : "fixed"},
+                                     {"calibration_s", metrics::csv::format(rep.calibration_s)},
+                                     {"dataset", rep.dataset_label},
+                                     {"cores", std::to_string(sysconf(_SC_NPROCESSORS_ONLN))}},
+                                    d);
+    }
+    if (!a.quiet) {
+        if (r.signal) std::fprintf(stderr, "tvvr: stopped by signal %d: frames in flight were dropped\n", r.signal);
+        if (complete) {
+            const std::string where =
+                plan.write_frames
+                    ? " in " + a.out + "/ (" + std::string(name_in(pipeline::frame_format_names, plan.format)) + ")"
+                    : " (no output)";
+            std::printf("tvvr: %d frames of %s (%lldx%lldx%lld %s)%s\n", d.frames, rep.dataset_label.c_str(),
+                        static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
+                        static_cast<long long>(s.dims.z), std::string(scalar_name(s.type)).c_str(), where.c_str());
+            std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
+                        pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
+                        io::backend_name(r.backend), r.pinned ? " pinned" : "");
+            std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
+                        d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
+            if (rep.auto_l)
+                std::printf("  with the calibration: overall %.3f s (calibration %.3f s)\n",
+                            d.overall_s + rep.calibration_s, rep.calibration_s);
+            std::printf("  per step: t_io %.4f s, t_or %.4f s; node utilisation %.0f%%, host I/O %.0f%%\n",
+                        d.t_io_mean_s, d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
+        }
+    }
+    for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());
+    if (r.error) std::rethrow_exception(r.error);  // main prints it as one line
+    return r.signal ? 128 + r.signal : 0;
+}
+
+}  // namespace tvvr::app

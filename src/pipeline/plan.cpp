@@ -1,0 +1,157 @@
+// make_plan(): every check of a run's options and every size derived from them, in one place.
+#include "pipeline/plan.hpp"
+
+#include <unistd.h>
+
+#include <string>
+#include <system_error>
+
+#include "common/checked.hpp"
+#include "common/divisors.hpp"
+#include "common/error.hpp"
+#include "common/memory.hpp"
+
+namespace tvvr::pipeline {
+namespace {
+
+std::string list(const std::vector<int>& v) {
+    std::string out;
+    for (int x : v) out += (out.empty() ? "" : ", ") + std::to_string(x);
+    return out;
+}
+
+}  // namespace
+
+runtime::partition check_partition(int P, int L) {
+    if (P < 1) throw tvvr::error("-P " + std::to_string(P) + ": the number of processors must be at least 1");
+    if (L < 1 || L > P || P % L != 0)
+        throw tvvr::error("-L " + std::to_string(L) + ": the number of partitions must divide P = " +
+                          std::to_string(P) + "; valid values: " + list(divisors(P)));
+    return runtime::partition(P, L);
+}
+
+namespace {
+
+void check_output_dir(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) throw tvvr::error(dir.string() + ": cannot create the output directory: " + ec.message());
+    if (::access(dir.c_str(), W_OK) != 0) throw tvvr::error(dir.string() + ": the output directory is not writable");
+}
+
+// Refuse before anything is allocated: the read-ahead pool holds `pool_steps` whole steps (and
+// the step being decoded), and each group's bricks hold about 12 bytes a voxel after init
+// (values and gradients).
+std::uint64_t check_memory(const series& s, const run_plan& p) {
+    const std::uint64_t voxels = static_cast<std::uint64_t>(s.dims.count());
+    auto need = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
+    const auto bricks = checked_mul(voxels, 12 * static_cast<std::uint64_t>(p.part.groups()));
+    if (need && bricks) need = checked_add(*need, *bricks);
+    const std::uint64_t memory = usable_memory_bytes();
+    if (!need || *need > memory)
+        throw tvvr::error(s.steps[0].source.string() + ": steps of " + std::to_string(s.voxel_bytes()) +
+                          " bytes need about " + (need ? std::to_string(*need) : std::string("more than 2^64")) +
+                          " bytes of memory with --readahead " + std::to_string(p.readahead) + " and -L " +
+                          std::to_string(p.part.groups()) + ", more than this machine's " + std::to_string(memory) +
+                          " bytes; lower --readahead or -L");
+    return *need;
+}
+
+}  // namespace
+
+run_plan make_plan(const series& s, const options& o) {
+    if (s.size() == 0) throw tvvr::error("the series has no steps");
+    run_plan p;
+    p.input = &s;
+    p.part = check_partition(o.processors, o.partitions);
+    const int gs = p.part.group_size();
+    const int L = p.part.groups();
+    p.pin = o.pin;
+    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
+    p.readahead = o.readahead;
+    if (!(o.io.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
+    p.io = o.io;
+
+    p.steps = o.steps;
+    if (p.steps.empty())
+        for (int i = 0; i < s.size(); ++i) p.steps.push_back(i);
+    for (int st : p.steps)
+        if (st < 0 || st >= s.size()) throw tvvr::error("step " + std::to_string(st) + " is not in the series");
+
+    p.dist = o.dist;
+    if (o.dist == distribution::direct) {
+        if (!s.bricked)
+            throw tvvr::error(
+                "--distribution direct needs a bricked store: make one with tvvr convert INPUT -o DIR --bricks " +
+                std::to_string(gs));
+        if (s.bricked->decomp.size() != gs)
+            throw tvvr::error("--distribution direct: the store is bricked for " +
+                              std::to_string(s.bricked->decomp.size()) + " nodes, but a group has " +
+                              std::to_string(gs) + " (P/L); convert it with --bricks " + std::to_string(gs));
+        p.decomp = s.bricked->decomp;
+    } else {
+        p.decomp = decompose(s.dims, gs);
+    }
+    p.sync = o.sync;
+    if (o.compositor == composite::strategy::binary_swap && (gs & (gs - 1)) != 0)
+        throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
+                          std::to_string(gs) + "; use direct-send or auto");
+    p.compositor = o.compositor;
+    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
+        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
+    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
+    p.render = o.render;
+
+    p.write_frames = o.write_frames;
+    p.out_dir = o.out_dir;
+    p.format = o.format;
+    p.background = o.background;
+    if (o.write_frames) check_output_dir(o.out_dir);
+    p.skip_unreadable_steps = o.skip_unreadable_steps;
+    p.catch_signals = o.catch_signals;
+
+    p.window = o.sync == sync_mode::lockstep ? 1 : 2;
+    p.data_capacity = o.dist == distribution::slices ? 16 : 1;
+    p.peer_capacity = static_cast<std::size_t>(4 * gs);
+    p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
+    // K steps read ahead, the one being distributed, the one the collector may still hold;
+    // with direct, each group's nodes keep a read buffer until their init ends.
+    p.pool_steps = o.readahead + 2 + (o.dist == distribution::direct ? L : 0);
+    // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
+    // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
+    p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
+    p.memory_bytes = check_memory(s, p);
+
+    p.range = resolve_range(s, o.range);
+    p.tf = render::load_transfer_function(o.transfer_function, p.range.range);
+    p.camera = o.camera;
+    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);  // bad camera options fail here, not on a node
+    return p;
+}
+
+render::camera run_plan::camera_for(int frame) const {
+    return render::make_camera(camera, input->dims, input->spacing, step_of(frame));
+}
+
+int run_plan::peer_messages_per_frame(int rank) const {
+    const int gs = part.group_size();
+    if (gs == 1) return 0;
+    // The number of receives of a rank does not depend on the view (only the order of blending
+    // does), so any order gives it.
+    std::vector<int> order(static_cast<std::size_t>(gs));
+    for (int i = 0; i < gs; ++i) order[static_cast<std::size_t>(i)] = i;
+    const composite::schedule s = composite::make_schedule(compositor, order, 64);
+    int n = 0;
+    for (const auto& round : s.ranks[static_cast<std::size_t>(rank)].rounds)
+        n += static_cast<int>(round.receives.size());
+    if (sync == sync_mode::lockstep) n += 3 * (gs - 1);
+    return n;
+}
+
+std::vector<int> run_plan::frames_of_group(int group) const {
+    std::vector<int> out;
+    for (int f = group; f < frames(); f += part.groups()) out.push_back(f);
+    return out;
+}
+
+}  // namespace tvvr::pipeline

@@ -1,0 +1,109 @@
+// The checked run plan: everything one run decides, validated and derived once, before the first read.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "common/camera_params.hpp"
+#include "common/image.hpp"
+#include "composite/schedule.hpp"
+#include "io/io_manager.hpp"
+#include "pipeline/options.hpp"
+#include "render/camera.hpp"
+#include "render/raycast.hpp"
+#include "render/transfer_function.hpp"
+#include "runtime/partition.hpp"
+#include "runtime/pinning.hpp"
+#include "volume/decompose.hpp"
+#include "volume/series.hpp"
+
+namespace tvvr::pipeline {
+
+// Words: a *frame* is a position in the run (0 .. frames() - 1, the order in which the host
+// reads, distributes and the groups take them: frame f goes to group f mod L); a *step* is a
+// time step of the series. steps[f] is the step frame f shows; the two differ when the run
+// renders part of the series (--resume).
+//
+// make_plan() is the only place that checks what a caller asked for, and its errors are the
+// only ones that speak of command-line options. Below it (runtime, io, model, the coroutines)
+// values are valid by construction and only asserted.
+struct run_plan {
+    const series* input = nullptr;  // borrowed: the series must outlive the plan
+    std::vector<int> steps;         // steps[frame]: the series step of each frame, in order
+
+    // What was asked, checked.
+    runtime::partition part{1, 1};
+    runtime::pin_mode pin = runtime::pin_mode::automatic;
+    int readahead = 1;  // K
+    io::io_options io;
+    distribution dist = distribution::bricks;
+    sync_mode sync = sync_mode::dataflow;
+    camera_params camera;
+    render::render_options render;
+    composite::strategy compositor = composite::strategy::automatic;
+    bool write_frames = true;
+    std::filesystem::path out_dir;  // exists and is writable when write_frames
+    frame_format format = frame_format::exr;
+    std::array<float, 3> background{0.0f, 0.0f, 0.0f};
+    bool skip_unreadable_steps = false;
+    bool catch_signals = false;
+
+    // Resolved from the data.
+    resolved_range range;  // the transfer function's value range, and where it came from
+    render::transfer_function tf;
+    decomposition decomp;  // of the volume into one group's bricks (the store's with direct)
+
+    // Derived sizes (docs/pipeline.md).
+    int window = 2;                  // frames a node works on at once: 2 dataflow, 1 lockstep
+    std::size_t data_capacity = 1;   // a node's data inbox, in messages: 1, or 16 slices
+    std::size_t peer_capacity = 4;   // a node's peer inbox: a frame's pieces from every peer fit
+    std::size_t host_capacity = 4;   // the host's inbox
+    int pool_steps = 3;              // read-ahead buffers, in steps: K + 2 (+ L with direct)
+    std::uint64_t memory_bytes = 0;  // what the run needs at most (pool and bricks), checked
+    int frames_in_flight_bound = 0;  // K + 1 + L (window + 2): frames between read and appearance
+
+    int frames() const { return static_cast<int>(steps.size()); }
+    int step_of(int frame) const { return steps[static_cast<std::size_t>(frame)]; }
+    // The camera of a frame; the orbit turns with the series step, so a resumed run's frames
+    // equal those of the whole run.
+    render::camera camera_for(int frame) const;
+    // Messages a node of rank `rank` receives per frame on its peer inbox.
+    int peer_messages_per_frame(int rank) const;
+    // The frames group `group` renders, in order.
+    std::vector<int> frames_of_group(int group) const;
+};
+
+// Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
+// (or the file) and the problem: -P below 1, an L that does not divide P (listing the valid
+// ones), a negative --readahead, a step not in the series, --distribution direct without a
+// store bricked for P/L, --compositor binary-swap for a group size that is not a power of two,
+// an output directory that cannot be made or written, a run that needs more memory than the
+// machine has, a bad camera, transfer function or value range. Creates o.out_dir when frames
+// are written. Any thread; reads the series' headers only (and scans it for a range when no
+// header gives one).
+run_plan make_plan(const series& s, const options& o);
+
+// Checks -P and -L alone (make_plan does too): throws tvvr::error naming them, listing the
+// valid L for a bad L.
+runtime::partition check_partition(int processors, int partitions);
+
+// Test hooks: production code never fills them (the CLI passes none). Read by the run's
+// coroutines on the threads named below.
+struct run_hooks {
+    // Host thread, with each assembled frame (series step, premultiplied RGBA) before it is
+    // written: tests compare frames in float, before any file format rounds them.
+    std::function<void(int, const tvvr::image&)> on_image;
+    // The node of rank 0 of the frame's group throws when it starts this frame; -1 never.
+    int inject_failure_at = -1;
+    // The I/O manager's ring setup fails with this errno (0: it does not): the fallback path.
+    int fake_ring_errno = 0;
+};
+
+// Called on the host thread after each frame appears: frames done, frames in all.
+using progress_fn = std::function<void(int, int)>;
+
+}  // namespace tvvr::pipeline

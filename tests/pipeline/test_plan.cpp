@@ -1,0 +1,145 @@
+// make_plan: the one place that checks a run's options and derives its sizes. Every message
+// names the option; every derived size is the hand-computed number.
+#include <boost/test/unit_test.hpp>
+
+#include <string>
+
+#include "common/error.hpp"
+#include "fixture.hpp"
+#include "io/backend.hpp"
+#include "model/choose.hpp"
+#include "pipeline/plan.hpp"
+
+using namespace tvvr;
+using namespace tvvr::testing;
+namespace utf = boost::unit_test;
+
+namespace {
+
+std::string message_of(const series& s, const pipeline::options& o) {
+    try {
+        (void)pipeline::make_plan(s, o);
+    } catch (const tvvr::error& e) {
+        return e.what();
+    }
+    return "";
+}
+
+// Every value of the table has one text and parses back to itself.
+template <class E, std::size_t N>
+void check_round_trip(const enum_name<E> (&table)[N]) {
+    for (const auto& n : table) {
+        BOOST_TEST(name_in(table, n.value) == n.text);
+        BOOST_TEST((value_in(table, n.text) == n.value));
+    }
+    BOOST_TEST(!value_in(table, "no-such-name").has_value());
+}
+
+struct small_series {
+    temp_dir dir;
+    series s;
+    small_series() {
+        write_synth_series(dir.path() / "in", {12, 10, 8}, scalar_type::f32, 5);
+        s = open_series({(dir.path() / "in").string()});
+    }
+};
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(plan)
+
+BOOST_AUTO_TEST_CASE(an_l_that_does_not_divide_p_is_an_error_listing_the_valid_values) {
+    auto msg = [](int p, int l) -> std::string {
+        try {
+            (void)pipeline::check_partition(p, l);
+        } catch (const tvvr::error& e) {
+            return e.what();
+        }
+        return "";
+    };
+    BOOST_TEST(msg(12, 5) == "-L 5: the number of partitions must divide P = 12; valid values: 1, 2, 3, 4, 6, 12");
+    BOOST_TEST(msg(4, 0) == "-L 0: the number of partitions must divide P = 4; valid values: 1, 2, 4");
+    BOOST_TEST(msg(4, 8) == "-L 8: the number of partitions must divide P = 4; valid values: 1, 2, 4");
+    BOOST_TEST(msg(0, 1) == "-P 0: the number of processors must be at least 1");
+    BOOST_TEST(msg(6, 3).empty());
+}
+
+BOOST_AUTO_TEST_CASE(bad_options_fail_with_one_message_naming_the_option) {
+    small_series d;
+    auto o = small_options(4, 2);
+    BOOST_TEST(message_of(d.s, o).empty());
+    o.readahead = -1;
+    BOOST_TEST(message_of(d.s, o) == "--readahead -1: must be 0 or more");
+    o = small_options(6, 2);
+    o.compositor = composite::strategy::binary_swap;
+    BOOST_TEST(message_of(d.s, o) ==
+               "--compositor binary-swap needs a group size that is a power of two, not 3; use direct-send or auto");
+    o = small_options(2, 1);
+    o.dist = pipeline::distribution::direct;
+    BOOST_TEST(message_of(d.s, o).find("--distribution direct needs a bricked store") == 0);
+    o = small_options(2, 1);
+    o.steps = {0, 5};
+    BOOST_TEST(message_of(d.s, o) == "step 5 is not in the series");
+    o = small_options(2, 1);
+    o.io.bandwidth_mbps = -1;
+    BOOST_TEST(message_of(d.s, o) == "--io-bandwidth: must be 0 (unlimited) or more");
+    o = small_options(2, 1);
+    o.render.ert = 0;
+    BOOST_TEST(message_of(d.s, o) == "--ert: the termination opacity must be in (0, 1]");
+    o = small_options(2, 1);
+    o.render.step_voxels = 65;
+    BOOST_TEST(message_of(d.s, o) == "--step: the sample distance must be in (0, 64] voxels");
+}
+
+BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
+    small_series d;
+    auto o = small_options(6, 3);
+    o.readahead = 2;
+    pipeline::run_plan p = pipeline::make_plan(d.s, o);
+    BOOST_TEST(p.part.group_size() == 2);
+    BOOST_TEST(p.window == 2);
+    BOOST_TEST(p.data_capacity == 1u);
+    BOOST_TEST(p.peer_capacity == 8u);           // 4 x group size
+    BOOST_TEST(p.host_capacity == 14u);          // 2P + 2
+    BOOST_TEST(p.pool_steps == 4);               // K + 2
+    BOOST_TEST(p.frames_in_flight_bound == 15);  // K + 1 + L (window + 2) = 2 + 1 + 3 * 4
+    // pool + the step being decoded, and 12 bytes a voxel per group's bricks
+    BOOST_TEST(p.memory_bytes == d.s.voxel_bytes() * 5 + 12 * 960 * 3);
+    o.sync = pipeline::sync_mode::lockstep;
+    o.dist = pipeline::distribution::slices;
+    p = pipeline::make_plan(d.s, o);
+    BOOST_TEST(p.window == 1);
+    BOOST_TEST(p.data_capacity == 16u);
+    BOOST_TEST(p.frames_in_flight_bound == 12);  // 2 + 1 + 3 * 3
+}
+
+BOOST_AUTO_TEST_CASE(frames_map_to_the_series_steps_asked_for_and_go_round_robin_by_frame) {
+    small_series d;
+    auto o = small_options(2, 2);
+    o.steps = {1, 3, 4};  // what --resume passes when frames 0 and 2 exist
+    const pipeline::run_plan p = pipeline::make_plan(d.s, o);
+    BOOST_TEST(p.frames() == 3);
+    BOOST_TEST(p.step_of(0) == 1);
+    BOOST_TEST(p.step_of(2) == 4);
+    // by frame, not by step: steps 1 and 3 are both odd, but frames 0 and 1 go to groups 0 and 1
+    BOOST_TEST(p.frames_of_group(0) == (std::vector<int>{0, 2}), boost::test_tools::per_element());
+    BOOST_TEST(p.frames_of_group(1) == (std::vector<int>{1}), boost::test_tools::per_element());
+    // the orbit turns by series step, so a resumed frame equals the whole run's frame
+    BOOST_TEST(p.camera_for(1).eye == render::make_camera(o.camera, d.s.dims, d.s.spacing, 3).eye,
+               boost::test_tools::per_element());
+    o.steps.clear();
+    BOOST_TEST(pipeline::make_plan(d.s, o).frames() == 5);
+}
+
+BOOST_AUTO_TEST_CASE(every_enum_table_round_trips) {
+    check_round_trip(pipeline::distribution_names);
+    check_round_trip(pipeline::sync_mode_names);
+    check_round_trip(pipeline::frame_format_names);
+    check_round_trip(io::backend_kind_names);
+    check_round_trip(runtime::pin_mode_names);
+    check_round_trip(composite::strategy_names);
+    check_round_trip(model::criterion_names);
+    BOOST_TEST(names_in(pipeline::distribution_names) == "slices, bricks or direct");
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,4 +1,6 @@
-// The init stage: normalization, central-difference gradients over the ghost layer, macro cells.
+// The init stage: normalization, central-difference gradients over the ghost layer, macro cells;
+// compiled for every Highway target and dispatched at run time, so its loops vectorize for the
+// widest instruction set the CPU has without -march=native.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -11,8 +13,15 @@
 #include "render/brick.hpp"
 #include "render/init_simd.hpp"
 
-namespace tvvr::render {
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "render/init.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace tvvr::render::HWY_NAMESPACE {
 namespace {
+
 
 // Returns the number of voxels that were NaN or infinite; they become NaN, which the ray caster
 // renders transparent (an infinity would otherwise clamp to 1, the most opaque value).
@@ -48,12 +57,6 @@ std::uint64_t count_nan(const brick& b, const box3& core) {
     return n;
 }
 
-std::string box_text(const box3& b) {
-    std::string s = "[";
-    for (int a = 0; a < 3; ++a)
-        s += (a ? ", " : "") + std::to_string(b.lo[a]) + ".." + std::to_string(b.hi[a]);
-    return s + ")";
-}
 
 // Neighbours of local index i along an axis for a central difference, and 1 / their distance:
 // clamped to the volume (one-sided at its faces, as the whole volume does) and to the data box
@@ -70,27 +73,10 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 
 }  // namespace
 
-brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range) {
-    brick b;
-    init_brick(b, raw, type, data_box, core, volume_dims, range);
-    return b;
-}
-
-void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range) {
-    if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
-        throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
-                    " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
-                    std::to_string(volume_dims.z) + " volume");
-    const auto bytes = checked_mul(static_cast<std::uint64_t>(data_box.count()), scalar_size(type));
-    if (!bytes || *bytes != raw.size())
-        throw error("brick " + box_text(data_box) + ": got " + std::to_string(raw.size()) + " bytes of " +
-                    std::string(scalar_name(type)) + ", need " + (bytes ? std::to_string(*bytes) : "too many"));
-
-    b.data_box = data_box;
-    b.core = core;
-    b.volume_dims = volume_dims;
+// Everything after the checks: fills b (whose boxes are set) from raw.
+void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range) {
+    const box3 data_box = b.data_box, core = b.core;
+    const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
     const auto n = static_cast<std::size_t>(data_box.count());
     b.values.resize(n);
@@ -175,4 +161,47 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
             }
 }
 
+}  // namespace tvvr::render::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace tvvr::render {
+namespace {
+
+std::string box_text(const box3& b) {
+    std::string s = "[";
+    for (int a = 0; a < 3; ++a)
+        s += (a ? ", " : "") + std::to_string(b.lo[a]) + ".." + std::to_string(b.hi[a]);
+    return s + ")";
+}
+
+}  // namespace
+
+HWY_EXPORT(fill);
+
+brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                 value_range range) {
+    brick b;
+    init_brick(b, raw, type, data_box, core, volume_dims, range);
+    return b;
+}
+
+void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                value_range range) {
+    if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
+        throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
+                    " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
+                    std::to_string(volume_dims.z) + " volume");
+    const auto bytes = checked_mul(static_cast<std::uint64_t>(data_box.count()), scalar_size(type));
+    if (!bytes || *bytes != raw.size())
+        throw error("brick " + box_text(data_box) + ": got " + std::to_string(raw.size()) + " bytes of " +
+                    std::string(scalar_name(type)) + ", need " + (bytes ? std::to_string(*bytes) : "too many"));
+
+    b.data_box = data_box;
+    b.core = core;
+    b.volume_dims = volume_dims;
+    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range);
+}
+
 }  // namespace tvvr::render
+#endif  // HWY_ONCE

@@ -35,6 +35,7 @@ struct render_bench_options {
     std::string png;
     std::string quality_csv;
     double distance = 2.0;
+    double azimuth = 35.0, elevation = 25.0;
     std::string tf = "vorticity";
 };
 
@@ -249,6 +250,8 @@ void run(const render_bench_options& o) {
     tvvr::camera_params cp;
     cp.width = cp.height = o.image;
     cp.distance = o.distance;
+    cp.azimuth_deg = o.azimuth;
+    cp.elevation_deg = o.elevation;
     s.cam = render::make_camera(cp, s.d, {1, 1, 1}, 0);
     s.ro = render::render_options{o.step, o.shaded, o.ert};
     s.ro.jitter = o.jitter;
@@ -277,6 +280,8 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--png", opt->png, "also write the single-node frame as PNG");
     sub->add_option("--quality-csv", opt->quality_csv, "also measure the error of steps 1, 0.5, 0.25 (with and without jitter) "
                                                        "against step 0.125, into this CSV");
+    sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
+    sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);
     sub->callback([opt, &status] {
         run(*opt);

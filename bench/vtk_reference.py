@@ -7,11 +7,17 @@ needs), and prints one CSV line: steps,seconds_total,seconds_per_step. Run it as
 and time the process too (`/usr/bin/time`): the target compares whole jobs, start-up included.
 
     xvfb-run -a /usr/bin/python3 bench/vtk_reference.py demo-data
+    xvfb-run -a /usr/bin/python3 bench/vtk_reference.py demo-data --tf bench/opaque_shaded_tf.json
+
+--tf FILE uses a ParaView colour-map JSON (RGBPoints, Points; x in data values) instead of the
+default: tvvr render --tf FILE reads the same file (bench/opaque_shaded_tf.json is the opaque,
+shaded reference scene, most of the volume visible).
 
 Needs Debian's python3-vtk9, python3-numpy and xvfb (VTK 9.1 there renders through X, so
 offscreen rendering still needs a display). Not part of the build or the tests.
 """
 import glob
+import json
 import os
 import sys
 import time
@@ -43,8 +49,27 @@ def read_nrrd(path):
     return img
 
 
+def load_tf(path, ctf, otf):
+    with open(path) as f:
+        cm = json.load(f)
+    if isinstance(cm, list):
+        cm = cm[0]
+    rgb = cm["RGBPoints"]
+    for i in range(0, len(rgb), 4):
+        ctf.AddRGBPoint(*rgb[i:i + 4])
+    pts = cm.get("Points", [])
+    for i in range(0, len(pts), 4):
+        otf.AddPoint(pts[i], pts[i + 1])
+
+
 def main():
-    d = sys.argv[1]
+    args = sys.argv[1:]
+    tf_file = None
+    if "--tf" in args:
+        i = args.index("--tf")
+        tf_file = args[i + 1]
+        del args[i:i + 2]
+    d = args[0]
     files = sorted(glob.glob(os.path.join(d, "*.nrrd")))
     if not files:
         sys.exit(f"{d}: no .nrrd files")
@@ -56,11 +81,13 @@ def main():
     win.SetSize(256, 256)
     ctf = vtk.vtkColorTransferFunction()
     otf = vtk.vtkPiecewiseFunction()
+    if tf_file:
+        load_tf(tf_file, ctf, otf)
     # tvvr's "vorticity" preset over [0, 1] (the synth series' range is about that).
-    for x, r, g, b in [(0.0, .05, .05, .25), (0.2, .1, .35, .75), (0.4, .2, .75, .85),
+    for x, r, g, b in [] if tf_file else [(0.0, .05, .05, .25), (0.2, .1, .35, .75), (0.4, .2, .75, .85),
                        (0.6, .95, .85, .3), (0.8, .95, .4, .1), (1.0, 1, .95, .9)]:
         ctf.AddRGBPoint(x, r, g, b)
-    for x, a in [(0.0, 0), (0.12, 0), (0.3, .04), (0.6, .25), (1.0, .6)]:
+    for x, a in [] if tf_file else [(0.0, 0), (0.12, 0), (0.3, .04), (0.6, .25), (1.0, .6)]:
         otf.AddPoint(x, a)
     prop = vtk.vtkVolumeProperty()
     prop.SetColor(ctf)

@@ -20,7 +20,7 @@ struct render_options {
     bool skip_empty = true;  // macro-cell empty-space skipping (off only to test that it changes nothing)
     // Start each ray a deterministic fraction of a step in, a hash of the global pixel (the same in
     // every brick and for every P): trades the wood-grain rings of 1-voxel steps for fine noise.
-    bool jitter = false;
+    bool jitter = true;
     // Checked once per image row: when it reads true the call returns early with `stopped` set and
     // an incomplete image (SIGINT stops a long frame within a row's time). Not owned; may be null.
     const std::atomic<bool>* stop = nullptr;

@@ -38,7 +38,9 @@ inline bool setup_ray(const cast_setup& cs, int px, int py, ray_run& s) {
     const interval mine = slab(ry, cs.box_lo, cs.box_hi);
     if (!(mine.enter <= mine.exit)) return false;
     const double step = cs.step;
-    const double t0 = whole.enter + (cs.jitter ? pixel_jitter(px, py) * step : 0.0);
+    // The jitter moves the first sample by a fraction of a step, or of the ray's length inside the
+    // volume where that is shorter, so a ray through a volume one voxel thick keeps its sample.
+    const double t0 = whole.enter + (cs.jitter ? pixel_jitter(px, py) * std::min(step, whole.exit - whole.enter) : 0.0);
     const double span = std::floor((whole.exit - t0) / step);
     if (span < 0) return false;
     const auto last = static_cast<std::int64_t>(std::min(span, 2.0e9));

@@ -97,3 +97,25 @@ BOOST_AUTO_TEST_CASE(anisotropic_spacing_and_half_voxel_steps_keep_the_invarianc
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(jittered_sampling)
+
+// The jitter is a hash of the global pixel, so every decomposition shifts a ray by the same amount.
+BOOST_AUTO_TEST_CASE(jittered_frames_of_1_to_4_bricks_are_identical_and_differ_from_unjittered_ones) {
+    const scene s;
+    render::render_options opt{1.0, true, 1.0};
+    opt.jitter = true;
+    render::render_options plain = opt;
+    plain.jitter = false;
+    for (const auto& v : views()) {
+        const auto cam = render::make_camera(v.p, s.dims, {1, 1, 1}, 0);
+        const auto reference = render_frame(s, cam, 1, strategy::direct_send, opt);
+        BOOST_TEST_CONTEXT(v.name) { BOOST_TEST(max_difference(reference, render_frame(s, cam, 1, strategy::direct_send, plain)) > 1e-3); }
+        for (int n = 2; n <= 4; ++n)
+            BOOST_TEST_CONTEXT(v.name << ", " << n << " bricks") {
+                BOOST_TEST(max_difference(render_frame(s, cam, n, strategy::direct_send, opt), reference) <= 1e-5);
+            }
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -13,6 +13,13 @@ using namespace tvvr::render;
 
 namespace {
 
+// Samples at t0 + k * step exactly (no per-pixel jitter): the analytic answers below count them.
+render_options unjittered(double step, bool shaded, double ert) {
+    render_options o{step, shaded, ert};
+    o.jitter = false;
+    return o;
+}
+
 transfer_function constant_tf(double r, double g, double b, double a) {
     transfer_function tf;
     tf.colors = {{0.0, r, g, b}, {1.0, r, g, b}};
@@ -53,7 +60,7 @@ BOOST_AUTO_TEST_CASE(uniform_cube_along_an_axis_has_opacity_one_minus_one_minus_
     const cube_view v(n);
     const double a = 0.05;
     image out;
-    render_brick(v.b, v.cam, constant_tf(1.0, 0.5, 0.25, a), {1.0, false, 1.0}, out);
+    render_brick(v.b, v.cam, constant_tf(1.0, 0.5, 0.25, a), unjittered(1.0, false, 1.0), out);
     BOOST_REQUIRE_EQUAL(out.width, 48);
     const double expect = 1 - std::pow(1 - a, static_cast<double>(n));  // samples at x = 16, 15, ..., 0
     int inside = 0, outside = 0;
@@ -83,7 +90,7 @@ BOOST_AUTO_TEST_CASE(opacity_correction_makes_half_steps_give_the_same_opacity_p
     const cube_view v(n);
     const double a = 0.05;
     image out;
-    render_brick(v.b, v.cam, constant_tf(1, 1, 1, a), {0.5, false, 1.0}, out);
+    render_brick(v.b, v.cam, constant_tf(1, 1, 1, a), unjittered(0.5, false, 1.0), out);
     // 2n - 1 samples at half a voxel apart, each with opacity 1 - (1 - a)^0.5.
     const double expect = 1 - std::pow(1 - a, (2.0 * n - 1) / 2);
     const int x = 24, y = 20;
@@ -95,7 +102,7 @@ BOOST_AUTO_TEST_CASE(early_ray_termination_stops_a_ray_at_the_threshold) {
     const cube_view v(33);
     const double a = 0.2;
     image out;
-    render_brick(v.b, v.cam, constant_tf(1, 1, 1, a), {1.0, false, 0.9}, out);
+    render_brick(v.b, v.cam, constant_tf(1, 1, 1, a), unjittered(1.0, false, 0.9), out);
     // The first k with 1 - 0.8^k >= 0.9 is k = 11.
     const double expect = 1 - std::pow(0.8, 11);
     BOOST_TEST(out.rgba[4 * (20 * 48 + 24) + 3] == expect, boost::test_tools::tolerance(1e-5));
@@ -108,7 +115,7 @@ BOOST_AUTO_TEST_CASE(shading_keeps_every_pixel_a_valid_premultiplied_colour) {
     camera_params p;
     p.width = p.height = 32;
     image out;
-    const auto st = render_brick(b, make_camera(p, d, {1, 1, 1}, 0), load_transfer_function("vorticity", {0, 1}), {}, out);
+    const auto st = render_brick(b, make_camera(p, d, {1, 1, 1}, 0), load_transfer_function("vorticity", {0, 1}), unjittered(1.0, true, 0.98), out);
     BOOST_TEST(st.samples > 0u);
     double sum = 0;
     for (std::size_t i = 0; i < out.pixels(); ++i) {
@@ -139,7 +146,7 @@ BOOST_AUTO_TEST_CASE(nan_and_infinite_voxels_are_transparent_and_counted_once_pe
     BOOST_TEST(bad == static_cast<std::uint64_t>(8 * n * n));
     const cube_view v(n);
     image out;
-    render_brick(b, v.cam, constant_tf(1, 1, 1, 0.5), {1.0, true, 1.0}, out);
+    render_brick(b, v.cam, constant_tf(1, 1, 1, 0.5), unjittered(1.0, true, 1.0), out);
     int clear = 0, opaque = 0;
     for (int y = 0; y < out.height; ++y)
         for (int x = 0; x < out.width; ++x) {

@@ -12,6 +12,13 @@ using namespace tvvr::render;
 
 namespace {
 
+// Samples at t0 + k * step exactly (no per-pixel jitter): the analytic answers below count them.
+render_options unjittered(double step, bool shaded, double ert) {
+    render_options o{step, shaded, ert};
+    o.jitter = false;
+    return o;
+}
+
 double trilinear(const std::vector<float>& f, dims3 d, const double p[3]) {
     std::int64_t i[3];
     double w[3];
@@ -75,7 +82,7 @@ BOOST_AUTO_TEST_CASE(unshaded_frames_match_a_plain_double_precision_ray_marcher)
             p.elevation_deg = -20;
             const camera cam = make_camera(p, d, {1, 1, 1}, 0);
             image out;
-            render_brick(b, cam, tf, {step, false, 1.0}, out);
+            render_brick(b, cam, tf, unjittered(step, false, 1.0), out);
             double worst = 0, covered = 0;
             for (int y = 0; y < p.height; y += 2)
                 for (int x = 0; x < p.width; x += 2) {

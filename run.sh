@@ -17,7 +17,7 @@ FORMAT_PACKAGES=()  # volume readers: NetCDF, HDF5, XML; fixture writers
 
 FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
 
-KERNEL_PACKAGES=(libhwy-dev)  # SIMD ray caster (Google Highway, runtime dispatch)
+KERNEL_PACKAGES=(libhwy-dev xvfb)  # SIMD ray caster (Google Highway, runtime dispatch); xvfb for bench/vtk_compare.sh
 
 SERVE_PACKAGES=()   # live view server and its browser test
 

@@ -47,7 +47,6 @@ double cpu_s() {
 }
 
 const char* strategy_name(composite::strategy s) { return s == composite::strategy::binary_swap ? "binary-swap" : "direct-send"; }
-const char* kernel_name(kernel_kind k) { return k == kernel_kind::simd ? "simd" : "scalar"; }
 
 constexpr const char* header =
     "isa,kernel,volume,image,nodes,strategy,shaded,step,ert,jitter,repeats,"
@@ -72,41 +71,56 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
     for (std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
         hwy::SetSupportedTargetsForTest(target);
         render::brick b;
-        tvvr::image out;
-        std::vector<double> init[2], cast[2];
-        render::render_stats st[2];
+        tvvr::image out, first;
+        // 0: scalar, 1: SIMD, 2: SIMD with gradients from the values (the on-the-fly experiment)
+        constexpr int variants = 3;
+        std::vector<double> init[variants], cast[variants];
+        render::render_stats st[variants];
+        double max_diff = 0;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {
-            for (int j = 0; j < 2; ++j) {
-                const int which = (rep + j) % 2;  // alternate which kernel goes first
+            for (int j = 0; j < variants; ++j) {
+                const int which = (rep + j) % variants;  // rotate which variant goes first
                 auto ro = s.ro;
                 ro.kernel = which == 0 ? kernel_kind::scalar : kernel_kind::simd;
+                if (which == 2) ro.gradients = render::render_options::gradient_source::from_values;
                 const double t0 = cpu_s();
                 render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
                 const double t1 = cpu_s();
                 st[which] = render::render_brick(b, s.cam, s.tf, ro, out);
                 const double t2 = cpu_s();
-                if (rep == 0) continue;  // warm-up
+                if (rep == 0) {  // warm-up; the frames of 0 and 2 give the experiment's image difference
+                    if (which == 0) first = out;
+                    continue;
+                }
                 init[which].push_back((t1 - t0) * 1e3);
                 cast[which].push_back((t2 - t1) * 1e3);
             }
+            if (rep == 0) {
+                auto ro = s.ro;
+                ro.gradients = render::render_options::gradient_source::from_values;
+                render::render_brick(b, s.cam, s.tf, ro, out);
+                for (std::size_t i = 0; i < out.rgba.size() && i < first.rgba.size(); ++i)
+                    max_diff = std::max(max_diff, static_cast<double>(std::abs(out.rgba[i] - first.rgba[i])));
+            }
         }
         const double scalar_ms = summarize(cast[0]).median;
-        for (int which = 0; which < 2; ++which) {
+        for (int which = 0; which < variants; ++which) {
             const stats is = summarize(init[which]), cs = summarize(cast[which]);
             const double sps = static_cast<double>(st[which].samples) / (cs.median / 1e3);
             const double steps = static_cast<double>(st[which].samples + st[which].skipped);
             const double speedup = scalar_ms / cs.median;
-            const auto k = which == 0 ? kernel_kind::scalar : kernel_kind::simd;
+            const char* kname = which == 0 ? "scalar" : which == 1 ? "simd" : "simd-gradients-from-values";
             char row[1024];
             std::snprintf(row, sizeof row,
                           "%s,%s,%d^3,%dx%d,1,direct-send,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,%.3f",
-                          hwy::TargetName(target), kernel_name(k), o.size, o.image, o.image, o.shaded ? 1 : 0, o.step, o.ert,
+                          hwy::TargetName(target), kname, o.size, o.image, o.image, o.shaded ? 1 : 0, o.step, o.ert,
                           o.jitter ? 1 : 0, o.repeats, is.median, is.spread(), is.median, cs.median, cs.spread(), cs.median,
                           static_cast<unsigned long long>(st[which].rays), static_cast<unsigned long long>(st[which].samples),
                           static_cast<unsigned long long>(steps), sps, steps / (cs.median / 1e3), speedup);
             csv.row(row);
-            std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f\n", hwy::TargetName(target), kernel_name(k), is.median,
-                        cs.median, sps / 1e6, steps / (cs.median / 1e3) / 1e6, speedup);
+            std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f%s\n", hwy::TargetName(target), which == 2 ? "simd-gv" : kname,
+                        is.median, cs.median, sps / 1e6, steps / (cs.median / 1e3) / 1e6, speedup,
+                        which == 2 ? ("  (max difference to precomputed gradients " + std::to_string(max_diff) + ")").c_str() : "");
         }
     }
     hwy::SetSupportedTargetsForTest(0);

@@ -133,6 +133,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.visible = visible.data();
     cs.skip_empty = opt.skip_empty;
     cs.shaded = opt.shaded;
+    cs.gradients_from_values = opt.gradients == render_options::gradient_source::from_values;
     cs.ert = static_cast<float>(opt.ert);
     cs.step = opt.step_voxels;
     cs.jitter = opt.jitter;

@@ -17,6 +17,11 @@ struct render_options {
     // Which loop casts: the SIMD kernel (one ray per lane), or the scalar reference it is tested
     // against. Both run at the widest instruction set the CPU has (runtime dispatch).
     enum class kernel_kind { simd, scalar } kernel = kernel_kind::simd;
+    // Where shading takes its gradient: the init stage's central differences (trilinearly
+    // interpolated half4 words, 16 more gathers a SIMD step), or the derivative of the trilinear
+    // interpolant of the 8 values the sample already read (no more memory reads; a coarser,
+    // cell-wise gradient). An experiment of issue 12 (docs/rendering.md); precomputed is the default.
+    enum class gradient_source { precomputed, from_values } gradients = gradient_source::precomputed;
     bool skip_empty = true;  // macro-cell empty-space skipping (off only to test that it changes nothing)
     // Start each ray a deterministic fraction of a step in, a hash of the global pixel (the same in
     // every brick and for every P): trades the wood-grain rings of 1-voxel steps for fine noise.

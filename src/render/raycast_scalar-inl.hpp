@@ -186,15 +186,27 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                 if (alpha <= 0.0f) continue;
 
                 if (cs.shaded) {
-                    const half4* g = grads + base;
-                    auto cv = [](half4 h) { return half4_to_f4(h); };
-                    const f4 g00 = cv(g[0]) + f[0] * (cv(g[ox]) - cv(g[0]));
-                    const f4 g10 = cv(g[oy]) + f[0] * (cv(g[oy + ox]) - cv(g[oy]));
-                    const f4 g01 = cv(g[oz]) + f[0] * (cv(g[oz + ox]) - cv(g[oz]));
-                    const f4 g11 = cv(g[oz + oy]) + f[0] * (cv(g[oz + oy + ox]) - cv(g[oz + oy]));
-                    const f4 g0 = g00 + f[1] * (g10 - g00);
-                    const f4 g1 = g01 + f[1] * (g11 - g01);
-                    const f4 gw = (g0 + f[2] * (g1 - g0)) * inv_spacing;
+                    f4 gw;
+                    if (cs.gradients_from_values) {
+                        // The derivative of the trilinear interpolant, from the 8 values read.
+                        const float c0 = v[0], c1 = v[ox], c2 = v[oy], c3 = v[oy + ox], c4 = v[oz], c5 = v[oz + ox],
+                                    c6 = v[oz + oy], c7 = v[oz + oy + ox];
+                        auto lerp = [](float a, float b2, float t) { return a + t * (b2 - a); };
+                        const float gx = ox ? lerp(lerp(c1 - c0, c3 - c2, f[1]), lerp(c5 - c4, c7 - c6, f[1]), f[2]) : 0.0f;
+                        const float gy = oy ? lerp(lerp(c2 - c0, c3 - c1, f[0]), lerp(c6 - c4, c7 - c5, f[0]), f[2]) : 0.0f;
+                        const float gz = oz ? lerp(lerp(c4 - c0, c5 - c1, f[0]), lerp(c6 - c2, c7 - c3, f[0]), f[1]) : 0.0f;
+                        gw = f4{gx, gy, gz, 0.0f} * inv_spacing;
+                    } else {
+                        const half4* g = grads + base;
+                        auto cv = [](half4 h) { return half4_to_f4(h); };
+                        const f4 g00 = cv(g[0]) + f[0] * (cv(g[ox]) - cv(g[0]));
+                        const f4 g10 = cv(g[oy]) + f[0] * (cv(g[oy + ox]) - cv(g[oy]));
+                        const f4 g01 = cv(g[oz]) + f[0] * (cv(g[oz + ox]) - cv(g[oz]));
+                        const f4 g11 = cv(g[oz + oy]) + f[0] * (cv(g[oz + oy + ox]) - cv(g[oz + oy]));
+                        const f4 g0 = g00 + f[1] * (g10 - g00);
+                        const f4 g1 = g01 + f[1] * (g11 - g01);
+                        gw = (g0 + f[2] * (g1 - g0)) * inv_spacing;
+                    }
                     const float len2 = gw[0] * gw[0] + gw[1] * gw[1] + gw[2] * gw[2];
                     float diffuse = ambient + diffuse_k, spec = 0.0f;
                     if (len2 > 1e-12f) {

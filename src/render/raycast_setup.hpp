@@ -50,6 +50,7 @@ struct cast_setup {
     const std::int32_t* visible = nullptr;  // per macro cell: 1 when the table shows any of its range
     bool skip_empty = true;
     bool shaded = true;
+    bool gradients_from_values = false;  // render_options::gradient_source::from_values
     float ert = 1.0f;
     double step = 1.0;
     bool jitter = false;

@@ -233,20 +233,29 @@ render_stats cast_simd(const cast_setup& cs) {
             if (hn::AllFalse(df, contributes)) continue;
 
             if (cs.shaded) {
-                const VI gb = hn::ShiftLeft<1>(hn::IfThenElseZero(hn::RebindMask(di, contributes), base));
-                VF g[3][8];
-                for (int c = 0; c < 8; ++c) {
-                    const VI w0 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c])));
-                    const VI w1 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c] + 1)));
-                    g[0][c] = half_lo(w0);
-                    g[1][c] = half_hi(w0);
-                    g[2][c] = half_lo(w1);
-                }
                 VF gw[3];
-                for (int a = 0; a < 3; ++a) {
-                    const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);
-                    const VF g01 = lerp(g[a][4], g[a][5], f[0]), g11 = lerp(g[a][6], g[a][7], f[0]);
-                    gw[a] = hn::Mul(lerp(lerp(g00, g10, f[1]), lerp(g01, g11, f[1]), f[2]), inv_sp[a]);
+                if (cs.gradients_from_values) {
+                    // The derivative of the trilinear interpolant, from the 8 values read.
+                    const VF zero_v = hn::Zero(df);
+                    gw[0] = ox ? lerp(lerp(hn::Sub(v8[1], v8[0]), hn::Sub(v8[3], v8[2]), f[1]), lerp(hn::Sub(v8[5], v8[4]), hn::Sub(v8[7], v8[6]), f[1]), f[2]) : zero_v;
+                    gw[1] = oy ? lerp(lerp(hn::Sub(v8[2], v8[0]), hn::Sub(v8[3], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[4]), hn::Sub(v8[7], v8[5]), f[0]), f[2]) : zero_v;
+                    gw[2] = oz ? lerp(lerp(hn::Sub(v8[4], v8[0]), hn::Sub(v8[5], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[2]), hn::Sub(v8[7], v8[3]), f[0]), f[1]) : zero_v;
+                    for (int a = 0; a < 3; ++a) gw[a] = hn::Mul(gw[a], inv_sp[a]);
+                } else {
+                    const VI gb = hn::ShiftLeft<1>(hn::IfThenElseZero(hn::RebindMask(di, contributes), base));
+                    VF g[3][8];
+                    for (int c = 0; c < 8; ++c) {
+                        const VI w0 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c])));
+                        const VI w1 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c] + 1)));
+                        g[0][c] = half_lo(w0);
+                        g[1][c] = half_hi(w0);
+                        g[2][c] = half_lo(w1);
+                    }
+                    for (int a = 0; a < 3; ++a) {
+                        const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);
+                        const VF g01 = lerp(g[a][4], g[a][5], f[0]), g11 = lerp(g[a][6], g[a][7], f[0]);
+                        gw[a] = hn::Mul(lerp(lerp(g00, g10, f[1]), lerp(g01, g11, f[1]), f[2]), inv_sp[a]);
+                    }
                 }
                 const VF len2 = hn::MulAdd(gw[2], gw[2], hn::MulAdd(gw[1], gw[1], hn::Mul(gw[0], gw[0])));
                 const auto lit = hn::Gt(len2, hn::Set(df, 1e-12f));

@@ -117,6 +117,17 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_an_odd_sized_volume_and_image_at_ever
     check_kernels_agree(v.b, view(v.d, 33, 31, 60, 20, 0.15, false), tf, {1.0, true, 0.98}, "eye inside the volume");
 }
 
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_with_gradients_from_the_values) {
+    const volume v({37, 29, 23});
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    render_options o{1.0, true, 0.98};
+    o.gradients = render_options::gradient_source::from_values;
+    check_kernels_agree(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, o, "gradients from values");
+    const volume thin({19, 17, 1});
+    check_kernels_agree(thin.b, view(thin.d, 29, 27, 20, 60, 2, false), load_transfer_function("grayscale", {0, 1}), o,
+                        "gradients from values, 1 voxel thick");
+}
+
 BOOST_AUTO_TEST_CASE(simd_equals_scalar_for_rays_parallel_to_each_axis) {
     const volume v({24, 20, 18});
     const auto tf = load_transfer_function("grayscale", {0, 1});

@@ -31,7 +31,7 @@ struct render_bench_options {
     bool shaded = true;
     double step = 1.0;
     double ert = 0.98;
-    bool jitter = false;
+    bool jitter = true;  // as render_options (the default since issue 12)
     std::string png;
     std::string quality_csv;
     double distance = 2.0;
@@ -49,7 +49,7 @@ double cpu_s() {
 const char* strategy_name(composite::strategy s) { return s == composite::strategy::binary_swap ? "binary-swap" : "direct-send"; }
 
 constexpr const char* header =
-    "isa,kernel,volume,image,nodes,strategy,shaded,step,ert,jitter,repeats,"
+    "isa,loop,volume,image,nodes,strategy,shaded,step,ert,jitter,repeats,"
     "init_cpu_ms_median,init_cpu_ms_spread,init_max_node_cpu_ms,"
     "raycast_cpu_ms_median,raycast_cpu_ms_spread,raycast_max_node_cpu_ms,"
     "composite_cpu_ms_median,composite_cpu_ms_spread,composite_bytes_sent,"

@@ -21,8 +21,9 @@
 
 #include <chrono>
 #include <cstdint>
-#include <string>
 #include <memory>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "composite/schedule.hpp"
@@ -36,42 +37,72 @@
 
 namespace tvvr::pipeline {
 
-// Host -> node: a node's part of one frame. With `slices`, one message per z-slice (box is that
-// slice); otherwise one message holding the voxels of the node's data box.
-struct data_msg {
+// Every message kind is its own struct, and each inbox takes a std::variant of its kinds.
+
+// Host -> node (data inbox): a node's part of one frame, in one of three kinds.
+// slices and bricks: voxels the host cut from the read buffer (one message per z-slice to
+// every node of the group with `slices`, the box being that slice; one message holding the
+// node's data box with `bricks`).
+struct voxels_cut {
     int frame = -1;  // position in the run (index into run_plan::steps)
     box3 box;
-    std::vector<std::byte> bytes;  // slices and bricks: cut by the host
-    io::aligned_buffer buffer;     // direct: the read buffer itself
-    int piece = -1;                // direct: which piece of the frame's read buffer (given back to the host)
-    bool skipped = false;          // --on-error skip: the frame's step could not be read; nothing follows
-    std::span<const std::byte> voxels() const { return buffer ? buffer.span() : std::span<const std::byte>(bytes); }
+    std::vector<std::byte> bytes;
 };
-
-// Node -> node within a group: a layer of the partial image (compositing) or a barrier token.
-struct peer_msg {
-    // `done` is a node's note to its own router that its frames are over (sent last, to itself).
-    enum kind_t : std::uint8_t { piece, barrier, done } kind = piece;
+// direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
+struct voxels_read {
     int frame = -1;
-    int round = 0;  // piece: compositing round; barrier: the stage it ends
+    box3 box;
+    io::aligned_buffer buffer;
+};
+// --on-error skip: the frame's step could not be read; nothing else of this frame follows.
+struct frame_skipped {
+    int frame = -1;
+};
+using data_msg = std::variant<voxels_cut, voxels_read, frame_skipped>;
+
+// Node -> node within a group (peer inbox).
+// A layer of the partial image: what rank `from` sends in compositing round `round`.
+struct peer_piece {
+    int frame = -1;
+    int round = 0;
     int from = -1;  // the sender's rank in the group
     std::vector<float> pixels;
 };
+// Lockstep: rank `from` reached the end of stage `stage` (0 init, 1 ray casting, 2 compositing).
+struct peer_barrier {
+    int frame = -1;
+    int stage = 0;
+    int from = -1;
+};
+// A node's note to its own router that its frames are over (sent last, to itself).
+struct peers_done {};
+using peer_msg = std::variant<peer_piece, peer_barrier, peers_done>;
 
-// Node -> host: a finished span of the frame, a read buffer to give back, or the node's totals.
-struct host_msg {
-    // `skipped`: the host's note to its own collector that a frame was skipped (--on-error skip).
-    enum kind_t : std::uint8_t { frame_piece, buffer_back, node_done, skipped } kind = frame_piece;
+// Node -> host (host inbox), and the host's notes to its own collector.
+// A finished span of a frame from node `from`, with the moments its stages ended there.
+struct frame_span {
     int frame = -1;
     int from = -1;  // node id
     composite::pixel_span span;
     std::vector<float> pixels;
     double init_end = 0, raycast_end = 0, composite_end = 0, distributed = 0;
-    io::aligned_buffer buffer;
-    metrics::node_record totals;
-    std::uint64_t composite_bytes = 0;  // node_done: bytes this node sent to its peers
-    std::string message;                // skipped: why
 };
+// direct: a read buffer the node is done with, back to the read-ahead's pool.
+struct buffer_back {
+    io::aligned_buffer buffer;
+};
+// A node's totals, sent once, after its last frame.
+struct node_done {
+    int from = -1;
+    metrics::node_record totals;
+    std::uint64_t composite_bytes = 0;  // bytes this node sent to its peers
+};
+// The host's note to its collector: a frame was skipped (--on-error skip), and why.
+struct skip_note {
+    int frame = -1;
+    std::string why;
+};
+using host_msg = std::variant<frame_span, buffer_back, node_done, skip_note>;
 
 // What a run's coroutines read besides the plan: the test hooks, the progress callback, and
 // the clock of every metric. Built by run_animation() before the machine starts, never

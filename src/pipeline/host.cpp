@@ -2,6 +2,7 @@
 // group, and collects, assembles and writes the frames.
 #include <cstring>
 #include <map>
+#include <variant>
 
 #include <asio/co_spawn.hpp>
 #include <asio/this_coro.hpp>
@@ -17,6 +18,23 @@
 
 namespace tvvr::pipeline {
 namespace {
+
+// Host-local state: touched only by the host's coroutines (host_main, its collector), all on
+// the host's thread, so it needs no locks. host_main owns it and outlives the collector.
+struct host_state {
+    runtime::machine& m;
+    const run_context& run;
+    const run_plan& plan;
+    mailboxes& boxes;
+    io::read_ahead& ra;
+    host_totals& out;
+    asio::thread_pool writer{1};                   // frame files, off the host's loop
+    std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
+    int in_flight = 0;                             // frames read (or skipped) but not yet done
+
+    host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o)
+        : m(m_), run(r), plan(r.plan), boxes(b), ra(ra_), out(o) {}
+};
 
 // What the host reads for one frame: the whole step file, or (direct) one piece per brick.
 io::step_spec spec_of(const run_plan& plan, int frame) {
@@ -56,38 +74,39 @@ struct assembling {
 
 // Receives everything nodes send the host until every frame has appeared and every node has
 // reported its totals. Never waits on anything but its inbox and the frame writer.
-asio::awaitable<void> collector(const run_context& run, mailboxes& boxes, host_totals& out, io::read_ahead& ra,
-                                asio::thread_pool& writer, std::map<int, metrics::frame_record>& started,
-                                int& in_flight) {
-    const run_plan& plan = run.plan;
+asio::awaitable<void> collector(host_state& hs) {
+    const run_plan& plan = hs.plan;
+    const run_context& run = hs.run;
+    host_totals& out = hs.out;
     const int n = plan.frames();
     const int gs = plan.part.group_size();
     const int w = plan.camera.width, h = plan.camera.height;
     std::map<int, assembling> open;
     int frames_done = 0, nodes_done = 0;
     while (frames_done < n || nodes_done < plan.part.processors()) {
-        host_msg msg = co_await boxes.host->receive();
-        if (msg.kind == host_msg::buffer_back) {
-            ra.give_back(std::move(msg.buffer));
+        host_msg received = co_await hs.boxes.host->receive();
+        if (auto* back = std::get_if<buffer_back>(&received)) {
+            hs.ra.give_back(std::move(back->buffer));
             continue;
         }
-        if (msg.kind == host_msg::skipped) {
-            out.skipped.emplace_back(plan.step_of(msg.frame), std::move(msg.message));
-            started.erase(msg.frame);
-            --in_flight;
+        if (auto* skip = std::get_if<skip_note>(&received)) {
+            out.skipped.emplace_back(plan.step_of(skip->frame), std::move(skip->why));
+            hs.started.erase(skip->frame);
+            --hs.in_flight;
             ++frames_done;
             continue;
         }
-        if (msg.kind == host_msg::node_done) {
-            out.nodes.push_back(msg.totals);
-            out.composite_bytes += msg.composite_bytes;
+        if (auto* done = std::get_if<node_done>(&received)) {
+            out.nodes.push_back(done->totals);
+            out.composite_bytes += done->composite_bytes;
             ++nodes_done;
             continue;
         }
+        frame_span& msg = std::get<frame_span>(received);
         assembling& a = open[msg.frame];
         if (a.pieces == 0) {
             a.image = tvvr::image(w, h);
-            a.rec = started.at(msg.frame);
+            a.rec = hs.started.at(msg.frame);
             a.rec.init_end = a.rec.raycast_end = a.rec.composite_end = 0;
         }
         std::memcpy(a.image.rgba.data() + msg.span.begin * 4, msg.pixels.data(), msg.pixels.size() * sizeof(float));
@@ -103,13 +122,14 @@ asio::awaitable<void> collector(const run_context& run, mailboxes& boxes, host_t
         rec.written = std::numeric_limits<double>::quiet_NaN();
         if (plan.write_frames) {
             tvvr::image img = std::move(a.image);
-            co_await asio::co_spawn(writer, write_frame(plan, msg.frame, img), asio::use_awaitable);
+            co_await asio::co_spawn(hs.writer, write_frame(plan, msg.frame, img), asio::use_awaitable);
             rec.written = run.now();
         }
-        open.erase(msg.frame);
-        started.erase(msg.frame);
+        const int frame = msg.frame;  // msg lives in `received`; erase after its last use
+        open.erase(frame);
+        hs.started.erase(frame);
         out.frames.push_back(rec);
-        --in_flight;
+        --hs.in_flight;
         ++frames_done;
         if (run.on_frame) run.on_frame(frames_done, n);
     }
@@ -137,39 +157,30 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
 }
 
 // Tells every node of the frame's group that the frame is skipped, and the collector too.
-asio::awaitable<void> skip_frame(const run_plan& plan, mailboxes& boxes, int frame, std::string why) {
+asio::awaitable<void> skip_frame(host_state& hs, int frame, std::string why) {
+    const run_plan& plan = hs.plan;
     const int group = plan.part.group_for_frame(frame);
-    for (int r = 0; r < plan.part.group_size(); ++r) {
-        data_msg msg;
-        msg.frame = frame;
-        msg.skipped = true;
-        co_await boxes.data[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(msg));
-    }
-    host_msg note;
-    note.kind = host_msg::skipped;
-    note.frame = frame;
-    note.message = std::move(why);
-    co_await boxes.host->send(std::move(note));
+    for (int r = 0; r < plan.part.group_size(); ++r)
+        co_await hs.boxes.data[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(
+            data_msg{frame_skipped{frame}});
+    co_await hs.boxes.host->send(host_msg{skip_note{frame, std::move(why)}});
 }
 
 // Cuts one frame's step into its group's parts and sends them. Returns when the last node of the group
 // has its part admitted to its mailbox (the frame's "distributed" moment).
-asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::read_ahead& ra, int frame,
-                                 io::step_data data, std::vector<std::byte> decoded) {
+asio::awaitable<void> distribute(host_state& hs, int frame, io::step_data data, std::vector<std::byte> decoded) {
+    const run_plan& plan = hs.plan;
+    mailboxes& boxes = hs.boxes;
     const series& in = *plan.input;
     const int group = plan.part.group_for_frame(frame);
     const int gs = plan.part.group_size();
     auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
 
     if (plan.dist == distribution::direct) {
-        for (int r = 0; r < gs; ++r) {
-            data_msg msg;
-            msg.frame = frame;
-            msg.box = in.bricked->bricks[static_cast<std::size_t>(r)].box;
-            msg.buffer = std::move(data.pieces[static_cast<std::size_t>(r)]);
-            msg.piece = r;
-            co_await boxes.data[node_of(r)]->send(std::move(msg));
-        }
+        for (int r = 0; r < gs; ++r)
+            co_await boxes.data[node_of(r)]->send(
+                data_msg{voxels_read{frame, in.bricked->bricks[static_cast<std::size_t>(r)].box,
+                                     std::move(data.pieces[static_cast<std::size_t>(r)])}});
         co_return;
     }
 
@@ -178,26 +189,21 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
 
     if (plan.dist == distribution::bricks) {
         for (int r = 0; r < gs; ++r) {
-            data_msg msg;
-            msg.frame = frame;
-            msg.box = plan.decomp.data_box(r);
-            msg.bytes = extract_box(voxels, in.dims, in.type, msg.box);
-            co_await boxes.data[node_of(r)]->send(std::move(msg));
+            const box3 box = plan.decomp.data_box(r);
+            co_await boxes.data[node_of(r)]->send(
+                data_msg{voxels_cut{frame, box, extract_box(voxels, in.dims, in.type, box)}});
         }
     } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
         for (std::int64_t z = 0; z < in.dims.z; ++z) {
             const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
-            for (int r = 0; r < gs; ++r) {
-                data_msg msg;
-                msg.frame = frame;
-                msg.box = box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}};
-                msg.bytes.assign(slice.begin(), slice.end());
-                co_await boxes.data[node_of(r)]->send(std::move(msg));
-            }
+            for (int r = 0; r < gs; ++r)
+                co_await boxes.data[node_of(r)]->send(
+                    data_msg{voxels_cut{frame, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}},
+                                        std::vector<std::byte>(slice.begin(), slice.end())}});
         }
     }
-    for (auto& b : data.pieces) ra.give_back(std::move(b));
+    for (auto& b : data.pieces) hs.ra.give_back(std::move(b));
 }
 
 }  // namespace
@@ -211,12 +217,10 @@ std::vector<io::step_spec> read_plan(const run_plan& plan) {
 asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
                                 host_totals& out) {
     const run_plan& plan = run.plan;
-    asio::thread_pool writer(1);
-    std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
-    int in_flight = 0;
-    // The collector refers to the locals above; the scope makes this coroutine wait for it.
+    host_state hs(m, run, boxes, ra, out);
+    // The collector refers to hs; the scope makes this coroutine wait for it.
     runtime::local_scope scope(co_await asio::this_coro::executor);
-    scope.spawn(m, runtime::host_id, collector(run, boxes, out, ra, writer, started, in_flight));
+    scope.spawn(m, runtime::host_id, collector(hs));
 
     std::exception_ptr failure;
     try {
@@ -235,8 +239,8 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 for (auto& b : data.pieces) ra.give_back(std::move(b));
             }
             if (!unreadable.empty()) {
-                ++in_flight;
-                co_await skip_frame(plan, boxes, frame, std::move(unreadable));
+                ++hs.in_flight;
+                co_await skip_frame(hs, frame, std::move(unreadable));
                 continue;
             }
             metrics::frame_record rec;
@@ -244,11 +248,11 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             rec.group = plan.part.group_for_frame(frame);
             rec.read_start = run.since_start(data.read_start);
             rec.read_end = run.since_start(data.read_end);
-            started[frame] = rec;
+            hs.started[frame] = rec;
             // In flight: this frame, those read ahead of it, and those not yet appeared.
-            ++in_flight;
-            out.max_in_flight = std::max(out.max_in_flight, in_flight + (ra.steps_read() - (frame + 1)));
-            co_await distribute(plan, boxes, ra, frame, std::move(data), std::move(decoded));
+            ++hs.in_flight;
+            out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - (frame + 1)));
+            co_await distribute(hs, frame, std::move(data), std::move(decoded));
         }
     } catch (...) {
         failure = std::current_exception();
@@ -257,7 +261,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
     co_await scope.join();
     if (failure) ra.cancel();
     co_await ra.idle();  // no read may be in flight when the I/O manager goes
-    writer.join();
+    hs.writer.join();
 }
 
 }  // namespace tvvr::pipeline

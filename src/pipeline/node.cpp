@@ -3,6 +3,8 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <span>
+#include <variant>
 
 #include <asio/this_coro.hpp>
 
@@ -20,6 +22,18 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 using metrics::stage;
+
+// The frame a peer piece or barrier belongs to (-1 for the done note).
+int frame_of_peer(const peer_msg& m) {
+    if (const auto* p = std::get_if<peer_piece>(&m)) return p->frame;
+    if (const auto* b = std::get_if<peer_barrier>(&m)) return b->frame;
+    return -1;
+}
+
+// The frame a data message belongs to.
+int frame_of_data(const data_msg& m) {
+    return std::visit([](const auto& x) { return x.frame; }, m);
+}
 
 // Node-local state: touched only by this node's coroutines, all on this node's thread.
 struct node_state {
@@ -74,23 +88,30 @@ struct node_state {
         window.close();
     }
 
-    // The peer message of `frame` of this kind, round and sender; others that arrive first wait.
-    asio::awaitable<peer_msg> take(int frame, peer_msg::kind_t kind, int round, int from) {
+    // The first peer message of `frame` of kind M for which `wanted` holds; others that arrive
+    // first wait in the slot.
+    template <class M, class Wanted>
+    asio::awaitable<M> take(int frame, Wanted wanted) {
         slot& s = slot_of(frame);
         for (;;) {
             for (auto it = s.early.begin(); it != s.early.end(); ++it) {
-                if (it->kind == kind && it->round == round && (from < 0 || it->from == from)) {
-                    peer_msg got = std::move(*it);
+                if (const M* m = std::get_if<M>(&*it); m && wanted(*m)) {
+                    M got = std::get<M>(std::move(*it));
                     s.early.erase(it);
                     co_return got;
                 }
             }
             peer_msg msg = co_await s.box->receive();
-            if (msg.frame != frame)
-                throw std::logic_error("peer message of frame " + std::to_string(msg.frame) + " in the slot of frame " +
-                                       std::to_string(frame));
+            if (frame_of_peer(msg) != frame)
+                throw std::logic_error("peer message of frame " + std::to_string(frame_of_peer(msg)) +
+                                       " in the slot of frame " + std::to_string(frame));
             s.early.push_back(std::move(msg));
         }
+    }
+    // The piece of compositing round `round` from rank `from`.
+    asio::awaitable<peer_piece> take_piece(int frame, int round, int from) {
+        co_return co_await take<peer_piece>(
+            frame, [round, from](const peer_piece& p) { return p.round == round && p.from == from; });
     }
 
     // Group-wide barrier of the lockstep mode: everyone says it reached `stage_end`, then waits
@@ -99,14 +120,12 @@ struct node_state {
         const int gs = plan.part.group_size();
         for (int r = 0; r < gs; ++r) {
             if (r == rank) continue;
-            peer_msg token;
-            token.kind = peer_msg::barrier;
-            token.frame = frame;
-            token.round = stage_end;
-            token.from = rank;
-            co_await boxes.peer[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(std::move(token));
+            co_await boxes.peer[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(
+                peer_msg{peer_barrier{frame, stage_end, rank}});
         }
-        for (int i = 0; i < gs - 1; ++i) (void)co_await take(frame, peer_msg::barrier, stage_end, -1);
+        for (int i = 0; i < gs - 1; ++i)
+            (void)co_await take<peer_barrier>(frame,
+                                              [stage_end](const peer_barrier& b) { return b.stage == stage_end; });
     }
 
     void add_busy(stage s, clock::time_point since) {
@@ -116,15 +135,15 @@ struct node_state {
 
 // Moves every message of the peer inbox into the slot of its frame. Never waits on anything but
 // the inbox (the slots are sized for a frame's messages), so it cannot hold a peer back.
-// Ends on the `done` note the node sends itself once all its frame tasks have ended: no peer
+// Ends on the peers_done note the node sends itself once all its frame tasks have ended: no peer
 // message for this node can come after that, since each is awaited by one of those tasks.
 asio::awaitable<void> peer_router(node_state& st) {
     auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
     try {
         for (;;) {
             peer_msg msg = co_await inbox.receive();
-            if (msg.kind == peer_msg::done) break;
-            const int frame = msg.frame;
+            if (std::holds_alternative<peers_done>(msg)) break;
+            const int frame = frame_of_peer(msg);
             co_await st.slot_of(frame).box->send(std::move(msg));
         }
     } catch (const runtime::stopped&) {
@@ -145,7 +164,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     const series& in = *plan.input;
     const int gs = plan.part.group_size();
     const bool lockstep = plan.sync == sync_mode::lockstep;
-    host_msg report;
+    frame_span report;
     report.distributed = st.run.since_start(received);
 
     if (frame == st.run.hooks.inject_failure_at && st.rank == 0)
@@ -160,20 +179,17 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     } else {
         b = std::make_unique<render::brick>();
     }
-    render::init_brick(*b, data.voxels(), in.type, plan.decomp.data_box(st.rank),
+    voxels_read* read = std::get_if<voxels_read>(&data);
+    const std::span<const std::byte> voxels =
+        read ? read->buffer.span() : std::span<const std::byte>(std::get<voxels_cut>(data).bytes);
+    render::init_brick(*b, voxels, in.type, plan.decomp.data_box(st.rank),
                        plan.decomp.cores[static_cast<std::size_t>(st.rank)], in.dims, plan.range.range);
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
-    if (data.buffer) {  // direct: the read buffer goes back to the host's pool
-        host_msg back;
-        back.kind = host_msg::buffer_back;
-        back.frame = frame;
-        back.from = st.node;
-        back.buffer = std::move(data.buffer);
-        co_await st.boxes.host->send(std::move(back));
-    }
-    data = data_msg{};
+    if (read)  // direct: the read buffer goes back to the host's pool
+        co_await st.boxes.host->send(host_msg{buffer_back{std::move(read->buffer)}});
+    data = data_msg{};  // the voxels are in the brick now
     if (lockstep) co_await st.barrier(frame, 0);
 
     // ray cast
@@ -197,18 +213,15 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
         for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
             for (const composite::send_step& send : round.sends) {
-                peer_msg piece;
-                piece.frame = frame;
-                piece.round = r;
-                piece.from = st.rank;
-                piece.pixels = composite::pack(partial, send.span);
+                peer_piece piece{frame, r, st.rank, composite::pack(partial, send.span)};
                 st.composite_bytes += piece.pixels.size() * sizeof(float);
-                co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(std::move(piece));
+                co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(
+                    peer_msg{std::move(piece)});
             }
             for (const composite::receive_step& recv : round.receives) {
                 // Waiting here is not busy time: the node is free to run another frame meanwhile.
                 st.add_busy(stage::composite, t);
-                peer_msg piece = co_await st.take(frame, peer_msg::piece, r, recv.from);
+                peer_piece piece = co_await st.take_piece(frame, r, recv.from);
                 t = clock::now();
                 composite::blend_received(partial, recv, piece.pixels);
             }
@@ -222,20 +235,20 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
 
     // deliver
     t = clock::now();
-    report.kind = host_msg::frame_piece;
     report.frame = frame;
     report.from = st.node;
     report.span = owned;
     report.pixels = composite::pack(partial, owned);
-    co_await st.boxes.host->send(std::move(report));
+    co_await st.boxes.host->send(host_msg{std::move(report)});
     st.add_busy(stage::deliver, t);
 }
 
 // Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.
-void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const data_msg& slice, dims3 dims, std::size_t elem) {
+void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const voxels_cut& slice, dims3 dims,
+                     std::size_t elem) {
     const std::int64_t z = slice.box.lo[2];
     const std::size_t row = static_cast<std::size_t>(box.extent(0)) * elem;
-    const auto src = slice.voxels();
+    const std::span<const std::byte> src(slice.bytes);
     for (std::int64_t y = box.lo[1]; y < box.hi[1]; ++y) {
         const std::size_t from = (static_cast<std::size_t>(y) * static_cast<std::size_t>(dims.x) + static_cast<std::size_t>(box.lo[0])) * elem;
         const std::size_t to = (static_cast<std::size_t>(z - box.lo[2]) * static_cast<std::size_t>(box.extent(1)) +
@@ -266,29 +279,30 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             co_await st.window.acquire();
             data_msg first = co_await inbox.receive();
             auto t = clock::now();
-            if (first.frame != frame)
+            if (frame_of_data(first) != frame)
                 throw std::logic_error("expected frame " + std::to_string(frame) + ", got " +
-                                       std::to_string(first.frame));
-            if (first.skipped) {  // the host could not read it; the whole group skips it
+                                       std::to_string(frame_of_data(first)));
+            if (std::holds_alternative<frame_skipped>(first)) {  // the host could not read it; the group skips it
                 st.window.release();
                 continue;
             }
             data_msg mine;
-            mine.frame = frame;
             if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
-                mine.bytes.resize(static_cast<std::size_t>(box.count()) * elem);
+                voxels_cut kept{frame, box, std::vector<std::byte>(static_cast<std::size_t>(box.count()) * elem)};
                 const std::int64_t nz = plan.input->dims.z;
                 for (std::int64_t z = 0; z < nz; ++z) {
-                    data_msg slice = z == 0 ? std::move(first) : co_await inbox.receive();
+                    data_msg msg = z == 0 ? std::move(first) : co_await inbox.receive();
                     if (z > 0) t = clock::now();
-                    if (slice.frame != frame)
-                        throw std::logic_error("slice of frame " + std::to_string(slice.frame) + " during frame " +
-                                               std::to_string(frame));
-                    if (slice.box.lo[2] >= box.lo[2] && slice.box.lo[2] < box.hi[2])
-                        keep_slice_part(mine.bytes, box, slice, plan.input->dims, elem);
+                    const voxels_cut* slice = std::get_if<voxels_cut>(&msg);
+                    if (!slice || slice->frame != frame)
+                        throw std::logic_error("slice of frame " + std::to_string(frame_of_data(msg)) +
+                                               " during frame " + std::to_string(frame));
+                    if (slice->box.lo[2] >= box.lo[2] && slice->box.lo[2] < box.hi[2])
+                        keep_slice_part(kept.bytes, box, *slice, plan.input->dims, elem);
                     st.add_busy(stage::receive, t);
                 }
+                mine = std::move(kept);
             } else {
                 mine = std::move(first);
                 st.add_busy(stage::receive, t);
@@ -305,9 +319,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     co_await scope.join();
     if (peers && !failure) {
         try {
-            peer_msg note;
-            note.kind = peer_msg::done;
-            co_await boxes.peer[static_cast<std::size_t>(node)]->send(std::move(note));
+            co_await boxes.peer[static_cast<std::size_t>(node)]->send(peer_msg{peers_done{}});
         } catch (const runtime::stopped&) {
             failure = std::current_exception();  // the router ends by the stop instead
         }
@@ -315,12 +327,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     co_await router.join();
     if (failure) co_return;
 
-    host_msg done;
-    done.kind = host_msg::node_done;
-    done.from = node;
-    done.totals = st.totals;
-    done.composite_bytes = st.composite_bytes;
-    co_await boxes.host->send(std::move(done));
+    co_await boxes.host->send(host_msg{node_done{node, st.totals, st.composite_bytes}});
 }
 
 }  // namespace tvvr::pipeline

@@ -13,9 +13,11 @@
 #include "helpers.hpp"
 #include "io/io_manager.hpp"
 #include "support/temp_dir.hpp"
+#include "support/uring_probe.hpp"
 
 using namespace tvvr;
 using namespace tvvr::io;
+namespace utf = boost::unit_test;
 
 namespace {
 
@@ -73,22 +75,30 @@ std::string short_file_error(const std::filesystem::path& file, io_options opts,
 
 BOOST_AUTO_TEST_SUITE(io_manager_)
 
-BOOST_AUTO_TEST_CASE(uring_and_pread_deliver_identical_bytes_at_random_offsets_and_lengths) {
+void check_exact_bytes_at_random_offsets(backend_kind kind) {
     test::temp_dir dir;
     const std::uint64_t size = 3 * 1000 * 1000 + 123;  // not a multiple of 4096 or of the chunk
     const auto file = dir / "pattern.bin";
     test::write_pattern(file, size);
     const auto reqs = random_requests(size, 40);
-    for (bool direct : {false, true})
-        for (auto kind : {backend_kind::uring, backend_kind::pread}) {
-            io_options o;
-            o.backend = kind;
-            o.direct = direct;
-            o.chunk_bytes = 64 * 1024 + 100;  // rounded to 68 KiB: many chunks per read
-            o.queue_depth = 8;
-            BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : " buffered"));
-            BOOST_TEST((read_and_check(file, o, reqs) == kind));
-        }
+    for (bool direct : {false, true}) {
+        io_options o;
+        o.backend = kind;
+        o.direct = direct;
+        o.chunk_bytes = 64 * 1024 + 100;  // rounded to 68 KiB: many chunks per read
+        o.queue_depth = 8;
+        BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : " buffered"));
+        BOOST_TEST((read_and_check(file, o, reqs) == kind));
+    }
+}
+
+BOOST_AUTO_TEST_CASE(uring_delivers_the_exact_bytes_at_random_offsets_and_lengths,
+                     *utf::precondition(test::needs_io_uring)) {
+    check_exact_bytes_at_random_offsets(backend_kind::uring);
+}
+
+BOOST_AUTO_TEST_CASE(pread_delivers_the_exact_bytes_at_random_offsets_and_lengths) {
+    check_exact_bytes_at_random_offsets(backend_kind::pread);
 }
 
 BOOST_AUTO_TEST_CASE(several_pieces_of_several_files_complete_together) {
@@ -112,25 +122,34 @@ BOOST_AUTO_TEST_CASE(several_pieces_of_several_files_complete_together) {
     BOOST_TEST(io.bytes_read() == 200000u + 300001u + 10u);
 }
 
-BOOST_AUTO_TEST_CASE(a_file_shorter_than_asked_is_an_error_naming_file_offset_and_sizes) {
+void check_short_file_error(backend_kind kind) {
     test::temp_dir dir;
     const auto file = dir / "short.bin";
     test::write_pattern(file, 10000);
-    for (bool direct : {false, true})
-        for (auto kind : {backend_kind::uring, backend_kind::pread}) {
-            io_options o;
-            o.backend = kind;
-            o.direct = direct;
-            o.chunk_bytes = 4096;
-            const auto e = short_file_error(file, o, 5000, 8000);
-            BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : ""));
-            BOOST_TEST(e.find(file.string() + ": file is shorter than asked: 8000 bytes at offset 5000") !=
-                           std::string::npos, e);
-            BOOST_TEST(e.find("the file has 10000") != std::string::npos, e);
-        }
+    for (bool direct : {false, true}) {
+        io_options o;
+        o.backend = kind;
+        o.direct = direct;
+        o.chunk_bytes = 4096;
+        const auto e = short_file_error(file, o, 5000, 8000);
+        BOOST_TEST_INFO(backend_name(kind) << (direct ? " direct" : ""));
+        BOOST_TEST(
+            e.find(file.string() + ": file is shorter than asked: 8000 bytes at offset 5000") != std::string::npos, e);
+        BOOST_TEST(e.find("the file has 10000") != std::string::npos, e);
+    }
     io_options o;
+    o.backend = kind;
     const auto missing = short_file_error(dir / "missing.bin", o, 0, 10);
     BOOST_TEST(missing.find("missing.bin: cannot open") != std::string::npos, missing);
+}
+
+BOOST_AUTO_TEST_CASE(with_uring_a_file_shorter_than_asked_is_an_error_naming_file_offset_and_sizes,
+                     *utf::precondition(test::needs_io_uring)) {
+    check_short_file_error(backend_kind::uring);
+}
+
+BOOST_AUTO_TEST_CASE(with_pread_a_file_shorter_than_asked_is_an_error_naming_file_offset_and_sizes) {
+    check_short_file_error(backend_kind::pread);
 }
 
 BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_and_reads_the_same_bytes) {
@@ -146,11 +165,11 @@ BOOST_AUTO_TEST_CASE(automatic_falls_back_to_pread_when_ring_setup_is_refused_an
     u.backend = backend_kind::uring;
     BOOST_CHECK_THROW(io_manager(ctx, u, EPERM), tvvr::error);
     BOOST_CHECK_THROW(io_manager(ctx, {}, ENOMEM), tvvr::error);
-    // with the ring available, automatic is io_uring (this machine has it unless the test ran with
-    // TVVR_FAKE_URING_ERRNO set)
-    io_options a;
-    io_manager real(ctx, a);
-    if (real.backend() != backend_kind::uring) BOOST_TEST_MESSAGE("SKIP: io_uring unavailable here; automatic chose pread");
+    // unfaked, automatic is io_uring exactly where the kernel lets a ring be set up (probed
+    // directly with liburing)
+    io_manager real(ctx, {});
+    const backend_kind expected = test::kernel_has_io_uring() ? backend_kind::uring : backend_kind::pread;
+    BOOST_TEST((real.backend() == expected));
 }
 
 BOOST_AUTO_TEST_CASE(backend_names_parse_back_to_their_kinds) {
@@ -159,17 +178,20 @@ BOOST_AUTO_TEST_CASE(backend_names_parse_back_to_their_kinds) {
     BOOST_TEST(!value_in(backend_kind_names, "aio").has_value());
 }
 
-BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_with_the_ring) {
+// Registration needs RLIMIT_MEMLOCK room on older kernels; where it is refused the reads still
+// work with plain reads into the same buffers (checked by the tests above). The oracle is a
+// probe that registers the same buffers (queue depth of them, one chunk each) with liburing
+// directly: the manager must register exactly when the kernel allows it.
+BOOST_AUTO_TEST_CASE(direct_reads_register_their_bounce_buffers_exactly_when_the_kernel_allows,
+                     *utf::precondition(test::needs_io_uring)) {
     asio::io_context ctx(1);
     io_options o;
     o.backend = backend_kind::uring;
     o.direct = true;
     o.chunk_bytes = 1 << 16;
     io_manager io(ctx, o);
-    // Registration needs RLIMIT_MEMLOCK room on older kernels; where it is refused the reads
-    // still work with plain reads into the same buffers (checked by the tests above).
-    if (!io.buffers_registered()) BOOST_TEST_MESSAGE("SKIP: the kernel refused io_uring_register_buffers");
-    else BOOST_TEST(io.buffers_registered());
+    const bool allowed = test::kernel_registers_buffers(o.queue_depth, o.chunk_bytes);
+    BOOST_TEST(io.buffers_registered() == allowed);
 }
 
 BOOST_AUTO_TEST_SUITE_END()
@@ -179,11 +201,11 @@ BOOST_AUTO_TEST_SUITE(io_manager_limits)
 // The bucket's rate is tested exactly with a fake clock (test_token_bucket.cpp); this checks the
 // wiring on a real clock, with the only bound that holds on any machine: a limited read can
 // never beat the limit (a busy machine only makes it slower).
-BOOST_AUTO_TEST_CASE(a_bandwidth_limited_read_is_never_faster_than_the_limit) {
+void check_bandwidth_limit(backend_kind kind) {
     test::temp_dir dir;
     const std::uint64_t size = 12 * 1000 * 1000;
     test::write_pattern(dir / "f", size);
-    for (auto kind : {backend_kind::uring, backend_kind::pread}) {
+    {
         asio::io_context ctx(1);
         io_options o;
         o.backend = kind;
@@ -200,6 +222,15 @@ BOOST_AUTO_TEST_CASE(a_bandwidth_limited_read_is_never_faster_than_the_limit) {
         BOOST_TEST(s >= floor, backend_name(kind) << ": " << s << " s, the limit allows no less than " << floor);
         BOOST_TEST((dst[size - 1] == test::pattern_byte(size - 1)));
     }
+}
+
+BOOST_AUTO_TEST_CASE(a_bandwidth_limited_uring_read_is_never_faster_than_the_limit,
+                     *utf::precondition(test::needs_io_uring)) {
+    check_bandwidth_limit(backend_kind::uring);
+}
+
+BOOST_AUTO_TEST_CASE(a_bandwidth_limited_pread_read_is_never_faster_than_the_limit) {
+    check_bandwidth_limit(backend_kind::pread);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -4,6 +4,7 @@
 
 #include "common/divisors.hpp"
 #include "fixture.hpp"
+#include "support/uring_probe.hpp"
 #include "metrics/metrics.hpp"
 #include "runtime/partition.hpp"
 
@@ -67,10 +68,10 @@ BOOST_AUTO_TEST_CASE(every_partitioning_distribution_and_sync_renders_the_single
     }
 }
 
-BOOST_AUTO_TEST_CASE(io_backends_and_read_ahead_depths_render_the_same_frames, *utf::timeout(240)) {
+void check_read_ahead_depths(io::backend_kind backend) {
     const auto base = small_options(1, 1);
     synth_series data({20, 20, 20}, 6, base);
-    for (auto backend : {io::backend_kind::uring, io::backend_kind::pread}) {
+    {
         for (int k : {0, 1, 3}) {
             for (auto [p, l] : {std::pair{2, 1}, {2, 2}, {4, 2}}) {
                 auto o = small_options(p, l);
@@ -83,6 +84,15 @@ BOOST_AUTO_TEST_CASE(io_backends_and_read_ahead_depths_render_the_same_frames, *
             }
         }
     }
+}
+
+BOOST_AUTO_TEST_CASE(with_uring_read_ahead_depths_render_the_same_frames,
+                     *utf::timeout(240) * utf::precondition(tvvr::test::needs_io_uring)) {
+    check_read_ahead_depths(io::backend_kind::uring);
+}
+
+BOOST_AUTO_TEST_CASE(with_pread_read_ahead_depths_render_the_same_frames, *utf::timeout(240)) {
+    check_read_ahead_depths(io::backend_kind::pread);
 }
 
 BOOST_AUTO_TEST_CASE(binary_swap_and_direct_send_agree_with_the_single_node_frames, *utf::timeout(120)) {

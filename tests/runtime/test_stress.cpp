@@ -25,6 +25,13 @@ struct observed {
     int fifo_violations = 0;
     int mixed_steps = 0;
     int wrong_group = 0;
+    observed& operator+=(const observed& o) {
+        reports += o.reports;
+        fifo_violations += o.fifo_violations;
+        mixed_steps += o.mixed_steps;
+        wrong_group += o.wrong_group;
+        return *this;
+    }
 };
 
 // The traffic of the pipeline in miniature. The host sends step s to every node of group
@@ -43,13 +50,16 @@ observed run_stress(int p, int l, int steps) {
         for (auto& b : inbox) b->close();
         host_inbox.close();
     });
-    observed seen;
+    // What the host's collector saw; written on the host's thread only.
+    observed host_seen;
 
-    // Node-local state, touched only by its node's thread.
+    // Node-local state, touched only by its node's thread; each node counts what it sees in its
+    // own `seen`, summed on the caller's thread after run() has joined every thread.
     struct node_state {
         std::map<int, std::unique_ptr<mailbox<test_message>>> slot;  // ring message by step
         std::map<int, int> last_seq_from;                            // FIFO check per sender
         int ring_seq = 0, report_seq = 0;
+        observed seen;
     };
     std::vector<node_state> state(static_cast<std::size_t>(p));
 
@@ -63,7 +73,7 @@ observed run_stress(int p, int l, int steps) {
         test_message got = co_await slot->receive();
         st.slot.erase(step);
         const int prev = part.node_of(g, (r + gs - 1) % gs);
-        if (got.step != step || got.from != prev) ++seen.mixed_steps;  // read on the caller's thread after join
+        if (got.step != step || got.from != prev) ++st.seen.mixed_steps;
         co_await host_inbox.send(test_message{step, node, st.report_seq++, counted{}});
     };
 
@@ -74,10 +84,10 @@ observed run_stress(int p, int l, int steps) {
         for (int i = 0; i < steps * gs; ++i) {
             test_message rep = co_await host_inbox.receive();
             auto [it, fresh] = last.try_emplace(rep.from, -1);
-            if (rep.seq != it->second + 1) ++seen.fifo_violations;
+            if (rep.seq != it->second + 1) ++host_seen.fifo_violations;
             it->second = rep.seq;
-            if (part.group_of(rep.from) != part.group_for_frame(rep.step)) ++seen.wrong_group;
-            ++seen.reports;
+            if (part.group_of(rep.from) != part.group_for_frame(rep.step)) ++host_seen.wrong_group;
+            ++host_seen.reports;
         }
     };
     m.run(
@@ -99,10 +109,10 @@ observed run_stress(int p, int l, int steps) {
             for (int i = 0; i < 2 * mine; ++i) {
                 test_message msg = co_await inbox[static_cast<std::size_t>(node)]->receive();
                 auto [it, fresh] = st.last_seq_from.try_emplace(msg.from, -1);
-                if (msg.seq != it->second + 1) ++seen.fifo_violations;
+                if (msg.seq != it->second + 1) ++st.seen.fifo_violations;
                 it->second = msg.seq;
                 if (msg.payload.value == from_host) {
-                    if (part.group_for_frame(msg.step) != part.group_of(node)) ++seen.wrong_group;
+                    if (part.group_for_frame(msg.step) != part.group_of(node)) ++st.seen.wrong_group;
                     m.spawn(node, step_on_node(node, msg.step));
                 } else {
                     auto& slot = st.slot[msg.step];
@@ -111,6 +121,8 @@ observed run_stress(int p, int l, int steps) {
                 }
             }
         });
+    observed seen = host_seen;
+    for (const node_state& st : state) seen += st.seen;
     return seen;
 }
 

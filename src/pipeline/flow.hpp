@@ -1,4 +1,4 @@
-// The messages of the pipeline and the state one run shares read-only with all its coroutines.
+// The messages of the pipeline, and what one run shares read-only with all its coroutines.
 //
 // The flow of one frame (this is where it is declared, and why it cannot deadlock):
 //
@@ -21,83 +21,102 @@
 
 #include <chrono>
 #include <cstdint>
-#include <string>
 #include <memory>
+#include <string>
+#include <variant>
 #include <vector>
 
 #include "composite/schedule.hpp"
 #include "io/buffer.hpp"
 #include "io/read_ahead.hpp"
 #include "metrics/metrics.hpp"
-#include "pipeline/options.hpp"
-#include "render/camera.hpp"
-#include "render/transfer_function.hpp"
+#include "pipeline/plan.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
-#include "runtime/partition.hpp"
-#include "volume/decompose.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::pipeline {
 
-// Host -> node: a node's part of one frame. With `slices`, one message per z-slice (box is that
-// slice); otherwise one message holding the voxels of the node's data box.
-struct data_msg {
+// Every message kind is its own struct, and each inbox takes a std::variant of its kinds.
+
+// Host -> node (data inbox): a node's part of one frame, in one of three kinds.
+// slices and bricks: voxels the host cut from the read buffer (one message per z-slice to
+// every node of the group with `slices`, the box being that slice; one message holding the
+// node's data box with `bricks`).
+struct voxels_cut {
     int frame = -1;  // position in the run (index into run_plan::steps)
     box3 box;
-    std::vector<std::byte> bytes;  // slices and bricks: cut by the host
-    io::aligned_buffer buffer;     // direct: the read buffer itself
-    int piece = -1;                // direct: which piece of the frame's read buffer (given back to the host)
-    bool skipped = false;          // --on-error skip: the frame's step could not be read; nothing follows
-    std::span<const std::byte> voxels() const { return buffer ? buffer.span() : std::span<const std::byte>(bytes); }
+    std::vector<std::byte> bytes;
 };
-
-// Node -> node within a group: a layer of the partial image (compositing) or a barrier token.
-struct peer_msg {
-    // `done` is a node's note to its own router that its frames are over (sent last, to itself).
-    enum kind_t : std::uint8_t { piece, barrier, done } kind = piece;
+// direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
+struct voxels_read {
     int frame = -1;
-    int round = 0;  // piece: compositing round; barrier: the stage it ends
+    box3 box;
+    io::aligned_buffer buffer;
+};
+// --on-error skip: the frame's step could not be read; nothing else of this frame follows.
+struct frame_skipped {
+    int frame = -1;
+};
+using data_msg = std::variant<voxels_cut, voxels_read, frame_skipped>;
+
+// Node -> node within a group (peer inbox).
+// A layer of the partial image: what rank `from` sends in compositing round `round`.
+struct peer_piece {
+    int frame = -1;
+    int round = 0;
     int from = -1;  // the sender's rank in the group
     std::vector<float> pixels;
 };
+// Lockstep: rank `from` reached the end of stage `stage` (0 init, 1 ray casting, 2 compositing).
+struct peer_barrier {
+    int frame = -1;
+    int stage = 0;
+    int from = -1;
+};
+// A node's note to its own router that its frames are over (sent last, to itself).
+struct peers_done {};
+using peer_msg = std::variant<peer_piece, peer_barrier, peers_done>;
 
-// Node -> host: a finished span of the frame, a read buffer to give back, or the node's totals.
-struct host_msg {
-    // `skipped`: the host's note to its own collector that a frame was skipped (--on-error skip).
-    enum kind_t : std::uint8_t { frame_piece, buffer_back, node_done, skipped } kind = frame_piece;
+// Node -> host (host inbox), and the host's notes to its own collector.
+// A finished span of a frame from node `from`, with the moments its stages ended there.
+struct frame_span {
     int frame = -1;
     int from = -1;  // node id
     composite::pixel_span span;
     std::vector<float> pixels;
     double init_end = 0, raycast_end = 0, composite_end = 0, distributed = 0;
-    io::aligned_buffer buffer;
-    metrics::node_record totals;
-    std::uint64_t composite_bytes = 0;  // node_done: bytes this node sent to its peers
-    std::string message;                // skipped: why
 };
+// direct: a read buffer the node is done with, back to the read-ahead's pool.
+struct buffer_back {
+    io::aligned_buffer buffer;
+};
+// A node's totals, sent once, after its last frame.
+struct node_done {
+    int from = -1;
+    metrics::node_record totals;
+    std::uint64_t composite_bytes = 0;  // bytes this node sent to its peers
+};
+// The host's note to its collector: a frame was skipped (--on-error skip), and why.
+struct skip_note {
+    int frame = -1;
+    std::string why;
+};
+using host_msg = std::variant<frame_span, buffer_back, node_done, skip_note>;
 
-// Everything a run's coroutines read; built before the machine starts, never written after.
-struct run_plan {
-    const series* input = nullptr;
-    options opt;
-    std::vector<int> steps;  // series step of each frame, in order
-    runtime::partition part{1, 1};
-    decomposition decomp;    // of the volume into one group's bricks
-    value_range range;
-    render::transfer_function tf;
-    int window = 2;                 // frames a node works on at once
-    std::size_t data_capacity = 1;  // data inbox, in messages
+// What a run's coroutines read besides the plan: the test hooks, the progress callback, and
+// the clock of every metric. Built by run_animation() before the machine starts, never
+// written after; every member is borrowed from run_animation()'s frame.
+struct run_context {
+    const run_plan& plan;
+    const run_hooks& hooks;
+    const progress_fn& on_frame;
     std::chrono::steady_clock::time_point t0;
 
     double since_start(std::chrono::steady_clock::time_point t) const {
         return std::chrono::duration<double>(t - t0).count();
     }
     double now() const { return since_start(std::chrono::steady_clock::now()); }
-    render::camera camera_for(int frame) const;
-    // Messages a node of this plan receives per frame on its peer inbox.
-    int peer_messages_per_frame(int rank) const;
-    std::vector<int> frames_of_group(int group) const;
 };
 
 // The mailboxes of a run, owned by animate() and outliving the machine's run.
@@ -123,22 +142,22 @@ std::vector<io::step_spec> read_plan(const run_plan& plan);
 // The host's main coroutine: reads every frame through `ra`, distributes it to its group, and
 // (in a collector it starts and joins) assembles, writes and measures the frames.
 // Runs on the host's thread only (runtime::host_id of `m`), once per run; `ra` and the I/O
-// manager under it belong to the host's loop. `m`, `plan`, `boxes` and `ra` are borrowed: they
-// must outlive the coroutine (animate() owns them); `plan` is only read. `out` is written on
+// manager under it belong to the host's loop. `m`, `run`, `boxes` and `ra` are borrowed: they
+// must outlive the coroutine (run_animation() owns them); `run` is only read. `out` is written on
 // the host's thread only, and holds every finished frame, the nodes' totals and the skipped
 // frames once m.run() has returned, also when the run failed. On return no read is in flight
 // and the frame writer has finished.
-asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
+asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
                                 host_totals& out);
 
 // Node `node`'s main coroutine: receives its part of each of its group's frames from its data
 // inbox, in frame order, and runs one frame task per frame (at most plan.window at once).
-// Runs on node `node`'s thread only, once per run. `m`, `plan` and `boxes` are borrowed and
+// Runs on node `node`'s thread only, once per run. `m`, `run` and `boxes` are borrowed and
 // must outlive it; the node touches only its own inboxes (boxes.data[node], boxes.peer[node])
 // and sends to its group's peer inboxes and the host's inbox. Every payload it receives is
 // its own; what it sends (pixels, read buffers given back) belongs to the receiver. Returns
 // after every task it started has ended and, unless the run stopped, after sending the host
 // its node_done totals.
-asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node);
+asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mailboxes& boxes, int node);
 
 }  // namespace tvvr::pipeline

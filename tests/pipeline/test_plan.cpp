@@ -82,7 +82,7 @@ BOOST_AUTO_TEST_CASE(bad_options_fail_with_one_message_naming_the_option) {
     BOOST_TEST(message_of(d.s, o) == "step 5 is not in the series");
     o = small_options(2, 1);
     o.io.bandwidth_mbps = -1;
-    BOOST_TEST(message_of(d.s, o) == "--io-bandwidth: must be 0 (unlimited) or more");
+    BOOST_TEST(message_of(d.s, o) == "--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
     o = small_options(2, 1);
     o.render.ert = 0;
     BOOST_TEST(message_of(d.s, o) == "--ert: the termination opacity must be in (0, 1]");

@@ -133,6 +133,10 @@ struct brick {
     // Voxels of the core that were NaN or infinite: their values are NaN and every sample that
     // interpolates one is transparent.
     std::uint64_t nonfinite = 0;
+    // Whether any voxel of the data box (ghost layer included) is NaN or infinite: a transfer
+    // function with a NaN colour then turns empty-space skipping off for this brick (macro cells
+    // do not see NaN), so every NaN sample is composited in every decomposition alike.
+    bool has_nan = false;
 
     std::size_t index(std::int64_t x, std::int64_t y, std::int64_t z) const {
         return static_cast<std::size_t>((x - data_box.lo[0]) + size[0] * ((y - data_box.lo[1]) + size[1] * (z - data_box.lo[2])));

@@ -110,6 +110,7 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     // Counted over the core only, so that the bricks of a step count each voxel once; the
     // second pass runs only when there is something to count.
     b.nonfinite = nonfinite > 0 ? count_nan(b, core) : 0;
+    b.has_nan = nonfinite > 0;
 
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
     b.gradients.resize(n);

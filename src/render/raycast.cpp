@@ -118,9 +118,12 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     std::vector<f4> lut(table.entries.size());
     for (std::size_t i = 0; i < lut.size(); ++i)
         lut[i] = f4{table.entries[i][0], table.entries[i][1], table.entries[i][2], table.entries[i][3]};
+    // NaN samples take the table's NaN colour (ParaView's NanColor) where it is not clear.
+    const bool nan_shows = b.has_nan && table.nan_entry[3] > 0;
+    const f4 nan_sample{table.nan_entry[0], table.nan_entry[1], table.nan_entry[2], table.nan_entry[3]};
     std::vector<unsigned char> visible(b.cell_range.size());
     for (std::size_t i = 0; i < visible.size(); ++i)
-        visible[i] = table.any_visible(b.cell_range[i][0], b.cell_range[i][1]) ? 1 : 0;
+        visible[i] = nan_shows || table.any_visible(b.cell_range[i][0], b.cell_range[i][1]) ? 1 : 0;
 
     const dims3 D = b.volume_dims;
     const vec3 whole_lo{0, 0, 0}, whole_hi{double(D.x - 1), double(D.y - 1), double(D.z - 1)};
@@ -258,14 +261,18 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                 const float v0 = v00 + f[1] * (v10 - v00);
                 const float v1 = v01 + f[1] * (v11 - v01);
                 const float value = v0 + f[2] * (v1 - v0);
-                // NaN (a NaN or infinite voxel nearby) is transparent; cast to int it would index
-                // the table anywhere.
-                if (std::isnan(value)) continue;
-
-                const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
-                const int li = std::min(static_cast<int>(x), lut_n - 2);
-                const float lf = x - static_cast<float>(li);
-                f4 e = lut[li] + lf * (lut[li + 1] - lut[li]);
+                // NaN (a NaN or infinite voxel nearby) takes the NaN colour, transparent unless the
+                // transfer function has one; cast to int it would index the table anywhere.
+                f4 e;
+                if (std::isnan(value)) {
+                    if (!nan_shows) continue;
+                    e = nan_sample;
+                } else {
+                    const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
+                    const int li = std::min(static_cast<int>(x), lut_n - 2);
+                    const float lf = x - static_cast<float>(li);
+                    e = lut[li] + lf * (lut[li + 1] - lut[li]);
+                }
                 const float alpha = e[3];
                 if (alpha <= 0.0f) continue;
 

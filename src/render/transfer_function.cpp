@@ -1,10 +1,11 @@
-// Presets, ParaView colour-map JSON, and the opacity-corrected lookup table.
+// Colour maps read as ParaView applies them (built-in presets and JSON files), and the table.
 #include "render/transfer_function.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
@@ -12,39 +13,28 @@
 #include "common/regular_file.hpp"
 
 namespace tvvr::render {
+
+// src/render/presets/*.json, embedded by the build (presets/embed.py).
+extern const std::string_view builtin_preset_files[];
+extern const int builtin_preset_files_count;
+
 namespace {
 
-template <class P, class F>
-double piecewise(const std::vector<P>& pts, double s, F value) {
-    if (pts.empty()) return 0;
-    if (s <= pts.front().x) return value(pts.front());
-    if (s >= pts.back().x) return value(pts.back());
-    auto it = std::upper_bound(pts.begin(), pts.end(), s, [](double v, const P& p) { return v < p.x; });
-    const P& b = *it;
-    const P& a = *(it - 1);
-    const double w = b.x > a.x ? (s - a.x) / (b.x - a.x) : 1.0;
-    return value(a) + w * (value(b) - value(a));
+// The built-in maps, tvvr's first: parsed once, read only afterwards.
+const std::vector<nlohmann::json>& builtin_maps() {
+    static const std::vector<nlohmann::json> maps = [] {
+        std::vector<nlohmann::json> v;
+        for (int i = 0; i < builtin_preset_files_count; ++i)
+            for (auto& m : nlohmann::json::parse(builtin_preset_files[i])) v.push_back(std::move(m));
+        return v;
+    }();
+    return maps;
 }
 
-transfer_function preset(const std::string& name) {
-    transfer_function tf;
-    tf.name = name;
-    if (name == "vorticity") {
-        // Vorticity magnitude is mostly small: the bulk stays clear, the tubes and sheets show.
-        tf.colors = {{0.0, 0.05, 0.05, 0.25}, {0.2, 0.10, 0.35, 0.75}, {0.4, 0.20, 0.75, 0.85},
-                     {0.6, 0.95, 0.85, 0.30}, {0.8, 0.95, 0.40, 0.10}, {1.0, 1.00, 0.95, 0.90}};
-        tf.opacities = {{0.0, 0.0}, {0.12, 0.0}, {0.3, 0.04}, {0.6, 0.25}, {1.0, 0.6}};
-    } else if (name == "cool-warm") {
-        tf.colors = {{0.0, 0.23, 0.30, 0.75}, {0.5, 0.87, 0.87, 0.87}, {1.0, 0.71, 0.02, 0.15}};
-        tf.opacities = {{0.0, 0.0}, {0.1, 0.0}, {1.0, 0.5}};
-    } else if (name == "grayscale") {
-        tf.colors = {{0.0, 0.0, 0.0, 0.0}, {1.0, 1.0, 1.0, 1.0}};
-        tf.opacities = {{0.0, 0.0}, {1.0, 0.3}};
-    } else if (name == "hot") {
-        tf.colors = {{0.0, 0.0, 0.0, 0.0}, {0.35, 0.9, 0.0, 0.0}, {0.7, 1.0, 0.9, 0.0}, {1.0, 1.0, 1.0, 1.0}};
-        tf.opacities = {{0.0, 0.0}, {0.2, 0.0}, {1.0, 0.5}};
-    }
-    return tf;
+// ParaView 5.10 renamed the matplotlib maps; both names find them.
+std::string canonical_preset(const std::string& name) {
+    if (name == "Viridis" || name == "Inferno" || name == "Plasma") return name + " (matplotlib)";
+    return name;
 }
 
 std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_t group, const std::string& where) {
@@ -64,77 +54,192 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_
     return v;
 }
 
-transfer_function from_paraview(const std::string& path, value_range range) {
-    require_regular_file(path, "a preset name or a ParaView colour-map JSON file");  // a FIFO would block
-    std::ifstream in(path);
-    if (!in) throw error(path + ": no such preset (" + [] {
-        std::string s;
-        for (const auto& n : preset_names()) s += (s.empty() ? "" : ", ") + n;
-        return s;
-    }() + ") and cannot open it as a file");
-    std::stringstream text;
-    text << in.rdbuf();
-    nlohmann::json doc;
-    try {
-        doc = nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::exception& e) {
-        // Not only parse_error: a number too large for a double (1e999) is an out_of_range.
-        throw error(path + ": not valid JSON: " + e.what());
+std::string list_names(const std::vector<std::string>& names) {
+    std::string s;
+    for (std::size_t i = 0; i < names.size() && i < 12; ++i) s += (i ? ", " : "") + ("\"" + names[i] + "\"");
+    if (names.size() > 12) s += ", ... (" + std::to_string(names.size()) + " in all)";
+    return s;
+}
+
+// The one colour map of `doc` that the request names.
+const nlohmann::json& pick_map(const nlohmann::json& doc, const std::string& want, const std::string& where) {
+    if (!doc.is_array()) {
+        if (!want.empty() && !(doc.contains("Name") && doc["Name"] == want))
+            throw error(where + ": holds no colour map named \"" + want + "\"");
+        return doc;
     }
-    if (doc.is_array()) {
-        if (doc.empty()) throw error(path + ": an empty list, expected a ParaView colour map object");
-        doc = doc.front();
+    if (doc.empty()) throw error(where + ": an empty list, expected a ParaView colour map object");
+    std::vector<std::string> names;
+    for (const auto& m : doc)
+        if (m.is_object() && m.contains("Name") && m["Name"].is_string()) names.push_back(m["Name"].get<std::string>());
+    if (want.empty()) {
+        if (doc.size() == 1) return doc.front();
+        throw error(where + ": holds " + std::to_string(doc.size()) + " colour maps; pick one with --tf-name (" +
+                    list_names(names) + ")");
     }
-    if (!doc.is_object() || !doc.contains("RGBPoints"))
-        throw error(path + ": not a ParaView colour map: no \"RGBPoints\"");
+    for (const auto& m : doc)
+        if (m.is_object() && m.contains("Name") && m["Name"] == want) return m;
+    throw error(where + ": holds no colour map named \"" + want + "\" (it has " + list_names(names) + ")");
+}
+
+transfer_function from_json(const nlohmann::json& doc, const std::string& where, const tf_request& req, value_range range) {
+    if (!doc.is_object()) throw error(where + ": not a ParaView colour map object");
+    if (!doc.contains("RGBPoints")) {
+        if (doc.contains("IndexedColors"))
+            throw error(where + ": an indexed (categorical) colour map; tvvr needs one with \"RGBPoints\"");
+        throw error(where + ": not a ParaView colour map: no \"RGBPoints\"");
+    }
     const double span = range.hi - range.lo;
-    if (!(span > 0)) throw error(path + ": the value range is empty, cannot place the colour map");
-    auto norm = [&](double x) {
-        const double n = (x - range.lo) / span;
-        if (!std::isfinite(n))
-            throw error(path + ": x value " + std::to_string(x) + " is too far outside the value range [" +
-                        std::to_string(range.lo) + ", " + std::to_string(range.hi) + "] to place");
-        return n;
-    };
+    if (!(span > 0)) throw error(where + ": the value range is empty, cannot place the colour map");
     // Colours and opacities outside [0, 1] would make table entries that are not premultiplied
     // colours (rgb > alpha) or not colours at all; ParaView's own maps stay inside.
     auto unit = [&](double v, const char* key, const char* what) {
         if (!(v >= 0.0 && v <= 1.0))
-            throw error(path + ": \"" + key + "\": " + what + " " + std::to_string(v) + " is outside [0, 1]");
+            throw error(where + ": \"" + key + "\": " + what + " " + std::to_string(v) + " is outside [0, 1]");
         return v;
     };
 
     transfer_function tf;
-    tf.name = doc.contains("Name") && doc["Name"].is_string() ? doc["Name"].get<std::string>() : path;
-    const auto rgb = numbers(doc, "RGBPoints", 4, path);
+    tf.name = doc.contains("Name") && doc["Name"].is_string() ? doc["Name"].get<std::string>() : where;
+    if (doc.contains("ColorSpace")) {
+        if (!doc["ColorSpace"].is_string()) throw error(where + ": \"ColorSpace\" is not a name");
+        tf.space = parse_colour_space(doc["ColorSpace"].get<std::string>(), where);
+    }
+    const auto rgb = numbers(doc, "RGBPoints", 4, where);
+
+    // The map from file x to normalized [0, 1]: ParaView's rescale takes the colour points' span
+    // onto the data range, i.e. onto [0, 1] here; otherwise x is a data value.
+    double x0 = range.lo, xspan = span;
+    if (req.placement == tf_placement::data_range) {
+        x0 = rgb.front();
+        xspan = rgb[rgb.size() - 4] - rgb.front();
+        if (!(xspan > 0)) xspan = 1;  // one colour point (or all at one x): a constant map
+    }
+    auto norm = [&](double x) {
+        const double n = (x - x0) / xspan;
+        if (!std::isfinite(n))
+            throw error(where + ": x value " + std::to_string(x) + " is too far outside the value range [" +
+                        std::to_string(range.lo) + ", " + std::to_string(range.hi) + "] to place");
+        return n;
+    };
     for (std::size_t i = 0; i < rgb.size(); i += 4)
         tf.colors.push_back({norm(rgb[i]), unit(rgb[i + 1], "RGBPoints", "colour component"),
                              unit(rgb[i + 2], "RGBPoints", "colour component"), unit(rgb[i + 3], "RGBPoints", "colour component")});
     if (doc.contains("Points")) {
-        const auto pts = numbers(doc, "Points", 4, path);
-        for (std::size_t i = 0; i < pts.size(); i += 4) tf.opacities.push_back({norm(pts[i]), unit(pts[i + 1], "Points", "opacity")});
+        const auto pts = numbers(doc, "Points", 4, where);
+        for (std::size_t i = 0; i < pts.size(); i += 4)
+            tf.opacities.push_back({norm(pts[i]), unit(pts[i + 1], "Points", "opacity"), unit(pts[i + 2], "Points", "midpoint"),
+                                    unit(pts[i + 3], "Points", "sharpness")});
     } else {
         tf.opacities = {{tf.colors.front().x, 0.0}, {tf.colors.back().x, 0.2}};
     }
+    if (doc.contains("NanColor")) {
+        const auto& n = doc["NanColor"];
+        if (!n.is_array() || n.size() != 3 || !n[0].is_number() || !n[1].is_number() || !n[2].is_number())
+            throw error(where + ": \"NanColor\" is not [r, g, b]");
+        double opacity = 1.0;
+        if (doc.contains("NanOpacity")) {
+            if (!doc["NanOpacity"].is_number()) throw error(where + ": \"NanOpacity\" is not a number");
+            opacity = unit(doc["NanOpacity"].get<double>(), "NanOpacity", "opacity");
+        }
+        tf.nan_color = std::array<double, 4>{unit(n[0].get<double>(), "NanColor", "colour component"),
+                                             unit(n[1].get<double>(), "NanColor", "colour component"),
+                                             unit(n[2].get<double>(), "NanColor", "colour component"), opacity};
+    }
+    if (!(req.opacity_scale >= 0 && std::isfinite(req.opacity_scale)))
+        throw error("--opacity-scale " + std::to_string(req.opacity_scale) + ": must be 0 or more");
+    tf.opacity_scale = req.opacity_scale;
     return tf;
+}
+
+nlohmann::json read_json_file(const std::string& path) {
+    require_regular_file(path, "a preset name or a ParaView colour-map JSON file");  // a FIFO would block
+    std::ifstream in(path);
+    if (!in) throw error(path + ": no such preset (" + list_names(preset_names()) + ") and cannot open it as a file");
+    std::stringstream text;
+    text << in.rdbuf();
+    try {
+        return nlohmann::json::parse(text.str());
+    } catch (const nlohmann::json::exception& e) {
+        // Not only parse_error: a number too large for a double (1e999) is an out_of_range.
+        throw error(path + ": not valid JSON: " + e.what());
+    }
 }
 
 }  // namespace
 
-std::array<double, 4> transfer_function::evaluate(double s) const {
-    return {piecewise(colors, s, [](const color_point& p) { return p.r; }),
-            piecewise(colors, s, [](const color_point& p) { return p.g; }),
-            piecewise(colors, s, [](const color_point& p) { return p.b; }),
-            std::clamp(piecewise(opacities, s, [](const opacity_point& p) { return p.alpha; }), 0.0, 1.0)};
+double piecewise_opacity(const opacity_point& a, const opacity_point& b, double x) {
+    if (!(b.x > a.x)) return b.alpha;
+    double s = (x - a.x) / (b.x - a.x);
+    // The midpoint moves where the segment reaches the mean of its ends; kept off the ends.
+    const double mid = std::clamp(a.midpoint, 0.00001, 0.99999);
+    s = s < mid ? 0.5 * s / mid : 0.5 + 0.5 * (s - mid) / (1.0 - mid);
+    if (a.sharpness > 0.99) return s < 0.5 ? a.alpha : b.alpha;  // a step at the midpoint
+    if (a.sharpness < 0.01) return (1 - s) * a.alpha + s * b.alpha;
+    // Sharper: compress s towards the ends, then a cubic Hermite curve whose end tangents shrink
+    // with the sharpness; the result stays between the two opacities.
+    const double p = 1.0 + 10.0 * a.sharpness;
+    if (s < 0.5) s = 0.5 * std::pow(2 * s, p);
+    else if (s > 0.5) s = 1.0 - 0.5 * std::pow(2 * (1 - s), p);
+    const double s2 = s * s, s3 = s2 * s;
+    const double tangent = (1.0 - a.sharpness) * (b.alpha - a.alpha);
+    const double v = (2 * s3 - 3 * s2 + 1) * a.alpha + (-2 * s3 + 3 * s2) * b.alpha + (s3 - 2 * s2 + s) * tangent + (s3 - s2) * tangent;
+    return std::clamp(v, std::min(a.alpha, b.alpha), std::max(a.alpha, b.alpha));
 }
 
-std::vector<std::string> preset_names() { return {"vorticity", "cool-warm", "grayscale", "hot"}; }
+std::array<double, 4> transfer_function::evaluate(double s) const {
+    std::array<double, 4> out{0, 0, 0, 0};
+    if (!colors.empty()) {
+        rgb c;
+        if (s <= colors.front().x) {
+            c = {colors.front().r, colors.front().g, colors.front().b};
+        } else if (s >= colors.back().x) {
+            c = {colors.back().r, colors.back().g, colors.back().b};
+        } else {
+            auto it = std::upper_bound(colors.begin(), colors.end(), s, [](double v, const color_point& p) { return v < p.x; });
+            const color_point& b = *it;
+            const color_point& a = *(it - 1);
+            const double w = b.x > a.x ? (s - a.x) / (b.x - a.x) : 1.0;
+            c = interpolate(space, {a.r, a.g, a.b}, {b.r, b.g, b.b}, w);
+        }
+        out = {c[0], c[1], c[2], 0};
+    }
+    double alpha = 0;
+    if (!opacities.empty()) {
+        if (s <= opacities.front().x) {
+            alpha = opacities.front().alpha;
+        } else if (s >= opacities.back().x) {
+            alpha = opacities.back().alpha;
+        } else {
+            auto it = std::upper_bound(opacities.begin(), opacities.end(), s, [](double v, const opacity_point& p) { return v < p.x; });
+            alpha = piecewise_opacity(*(it - 1), *it, s);
+        }
+    }
+    out[3] = std::clamp(alpha * opacity_scale, 0.0, 1.0);
+    return out;
+}
+
+std::vector<std::string> preset_names() {
+    std::vector<std::string> names;
+    for (const auto& m : builtin_maps()) names.push_back(m["Name"].get<std::string>());
+    return names;
+}
+
+transfer_function load_transfer_function(const tf_request& req, value_range range) {
+    const std::string want = req.preset_or_path.empty() ? preset_names().front() : canonical_preset(req.preset_or_path);
+    for (const auto& m : builtin_maps())
+        if (m["Name"] == want) {
+            if (!req.name.empty()) throw error("--tf-name " + req.name + ": only for a file that holds several colour maps, not the preset \"" + want + "\"");
+            return from_json(m, "preset \"" + want + "\"", req, range);
+        }
+    const nlohmann::json doc = read_json_file(req.preset_or_path);
+    return from_json(pick_map(doc, req.name, req.preset_or_path), req.preset_or_path, req, range);
+}
 
 transfer_function load_transfer_function(const std::string& preset_or_path, value_range range) {
-    const auto names = preset_names();
-    if (preset_or_path.empty()) return preset(names.front());
-    if (std::find(names.begin(), names.end(), preset_or_path) != names.end()) return preset(preset_or_path);
-    return from_paraview(preset_or_path, range);
+    tf_request req;
+    req.preset_or_path = preset_or_path;
+    return load_transfer_function(req, range);
 }
 
 bool tf_table::any_visible(float lo, float hi) const {
@@ -146,6 +251,13 @@ bool tf_table::any_visible(float lo, float hi) const {
     return nonzero_prefix[static_cast<std::size_t>(b)] - nonzero_prefix[static_cast<std::size_t>(a)] > 0;
 }
 
+namespace {
+std::array<float, 4> corrected(const std::array<double, 4>& c, double step_voxels) {
+    const double a = c[3] >= 1.0 ? 1.0 : 1.0 - std::pow(1.0 - c[3], step_voxels);
+    return {static_cast<float>(c[0] * a), static_cast<float>(c[1] * a), static_cast<float>(c[2] * a), static_cast<float>(a)};
+}
+}  // namespace
+
 tf_table make_table(const transfer_function& tf, double step_voxels, int size) {
     if (size < 2) throw error("transfer function table needs at least 2 entries");
     if (!(step_voxels > 0)) throw error("sample step must be positive");
@@ -153,11 +265,14 @@ tf_table make_table(const transfer_function& tf, double step_voxels, int size) {
     t.entries.resize(static_cast<std::size_t>(size));
     t.nonzero_prefix.assign(static_cast<std::size_t>(size) + 1, 0);
     for (int i = 0; i < size; ++i) {
-        const auto c = tf.evaluate(static_cast<double>(i) / (size - 1));
-        const double a = c[3] >= 1.0 ? 1.0 : 1.0 - std::pow(1.0 - c[3], step_voxels);
-        t.entries[static_cast<std::size_t>(i)] = {static_cast<float>(c[0] * a), static_cast<float>(c[1] * a),
-                                                  static_cast<float>(c[2] * a), static_cast<float>(a)};
-        t.nonzero_prefix[static_cast<std::size_t>(i) + 1] = t.nonzero_prefix[static_cast<std::size_t>(i)] + (a > 0 ? 1 : 0);
+        const auto e = corrected(tf.evaluate(static_cast<double>(i) / (size - 1)), step_voxels);
+        t.entries[static_cast<std::size_t>(i)] = e;
+        t.nonzero_prefix[static_cast<std::size_t>(i) + 1] = t.nonzero_prefix[static_cast<std::size_t>(i)] + (e[3] > 0 ? 1 : 0);
+    }
+    if (tf.nan_color) {
+        auto c = *tf.nan_color;
+        c[3] = std::clamp(c[3] * tf.opacity_scale, 0.0, 1.0);
+        t.nan_entry = corrected(c, step_voxels);
     }
     return t;
 }

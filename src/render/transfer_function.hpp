@@ -1,10 +1,14 @@
-// Transfer functions: piecewise-linear colour and opacity over the normalized value range [0, 1].
+// Transfer functions: colour and opacity over the normalized value range [0, 1], read the way
+// ParaView applies a colour map (rescaled to the data range, its colour space, midpoint and
+// sharpness, NaN colour), and the opacity-corrected table the ray caster samples.
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "render/colour_space.hpp"
 #include "volume/scalar.hpp"
 
 namespace tvvr::render {
@@ -16,28 +20,57 @@ struct color_point {
 struct opacity_point {
     double x = 0;      // normalized value in [0, 1]
     double alpha = 0;  // opacity of one sample at a step of one voxel
+    // ParaView's piecewise function: the segment to the next point reaches the mean of the two
+    // opacities at `midpoint` (a fraction of the segment), and `sharpness` bends it from linear
+    // (0) towards a step (1).
+    double midpoint = 0.5, sharpness = 0.0;
 };
 
-// Points sorted by x; outside the first and last point the end values hold.
+// Points sorted by x; outside the first and last point the end values hold (ParaView's clamping).
 struct transfer_function {
     std::string name;
+    colour_space space = colour_space::rgb;
     std::vector<color_point> colors;
     std::vector<opacity_point> opacities;
+    // ParaView's NanColor with its NanOpacity (1 where the file gives none): the colour of samples
+    // that touch a NaN or infinite voxel. Without it such samples are transparent.
+    std::optional<std::array<double, 4>> nan_color;
+    // --opacity-scale: every opacity is multiplied by it (then clamped to 1).
+    double opacity_scale = 1.0;
 
     // Straight (not premultiplied) colour and opacity at normalized value s.
     std::array<double, 4> evaluate(double s) const;
 };
 
-// The named presets, the first being the default ("vorticity": dark low values transparent,
-// vortex cores opaque and warm, suited to the vorticity magnitude of turbulence).
+// The opacity of ParaView's piecewise function (vtkPiecewiseFunction) at x between two points.
+double piecewise_opacity(const opacity_point& a, const opacity_point& b, double x);
+
+// Where a colour map's x values land (--tf-range).
+enum class tf_placement {
+    data_range,    // ParaView's "rescale to data range": the colour points' span maps onto the range
+    preset_range,  // the x values are data values, placed through the range as they are
+};
+
+struct tf_request {
+    std::string preset_or_path = "vorticity";  // a preset name or a ParaView colour-map JSON file
+    std::string name;                          // --tf-name: which map of a file that holds several
+    tf_placement placement = tf_placement::data_range;
+    double opacity_scale = 1.0;
+};
+
+// The built-in presets, tvvr's own first ("vorticity", the default: dark low values transparent,
+// vortex cores opaque and warm), then ParaView's under ParaView's names ("Cool to Warm", ...).
 std::vector<std::string> preset_names();
 
 // A preset by name, or a ParaView colour-map JSON file (as exported by ParaView's colour map
-// editor): a list of objects (or one object) with "RGBPoints" [x, r, g, b, ...] and optionally
-// "Points" [x, opacity, midpoint, sharpness, ...]. Its x values are data values; `range` maps them
-// to [0, 1] the way ParaView shows them for that range. Without "Points" the opacity is a ramp from
-// 0 to 0.2 over the colour points' span. Midpoint and sharpness are ignored (linear segments).
-// Throws tvvr::error naming the file and the problem for unreadable or malformed input.
+// editor, or ParaView's own ColorMaps.json): a list of objects (or one object) with "RGBPoints"
+// [x, r, g, b, ...], optionally "Points" [x, opacity, midpoint, sharpness, ...], "ColorSpace",
+// "NanColor" [r, g, b] and "NanOpacity". Without "Points" the opacity is a ramp from 0 to 0.2 over
+// the colour points. Both lists are placed with one map: by default the one that takes the colour
+// points' span [x_first, x_last] onto `range` (ParaView's rescale), with tf_placement::preset_range
+// the data values as written. Throws tvvr::error naming the file and the problem for unreadable
+// or malformed input, an unknown colour space, or a missing --tf-name.
+transfer_function load_transfer_function(const tf_request& request, value_range range);
 transfer_function load_transfer_function(const std::string& preset_or_path, value_range range);
 
 // The lookup table the ray caster samples: `size` entries over [0, 1], premultiplied RGBA with
@@ -48,6 +81,9 @@ struct tf_table {
     // nonzero_prefix[i] = number of entries j < i with alpha > 0: whether a value interval can
     // contribute anything is two lookups (empty-space skipping).
     std::vector<int> nonzero_prefix;
+    // The sample of a NaN value, premultiplied and corrected like the entries; all zero when the
+    // transfer function has no NaN colour.
+    std::array<float, 4> nan_entry{0, 0, 0, 0};
     bool any_visible(float lo, float hi) const;
 };
 tf_table make_table(const transfer_function& tf, double step_voxels, int size = 1024);

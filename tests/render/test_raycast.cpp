@@ -1,6 +1,7 @@
 // The ray caster against analytic answers: a uniform cube seen along an axis.
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -165,6 +166,53 @@ BOOST_AUTO_TEST_CASE(nan_and_infinite_voxels_are_transparent_and_counted_once_pe
         sum += init_brick(testing::extract(field, d, db), scalar_type::f32, db, dec.cores[static_cast<std::size_t>(i)], d, {0, 1}).nonfinite;
     }
     BOOST_TEST(sum == bad);
+}
+
+BOOST_AUTO_TEST_CASE(a_nan_colour_paints_nan_samples_and_bricks_agree_with_the_whole_volume) {
+    // A 17^3 field clear everywhere (value 0 under a map clear at 0) with a NaN slab y < 6: with
+    // NanColor yellow at opacity 0.5 the slab shows yellow, and a 5-brick render composited in
+    // visibility order equals the one-brick render (skipping must not hide NaN in any brick).
+    const std::int64_t n = 17;
+    const dims3 d{n, n, n};
+    const auto field = testing::sample_field(d, [](double, double y, double) {
+        return y < 6 ? std::numeric_limits<float>::quiet_NaN() : 0.0f;
+    });
+    transfer_function tf = constant_tf(1, 1, 1, 0.0);
+    tf.nan_color = std::array<double, 4>{1, 1, 0, 0.5};
+    const cube_view v(n);
+    const brick whole = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1});
+    image one;
+    render_brick(whole, v.cam, tf, {1.0, false, 1.0}, one);
+    const decomposition dec = decompose(d, 5);
+    image sum(v.cam.width, v.cam.height);
+    // Along -x every brick's partial image is disjoint or ordered by x; compose front (high x) to back.
+    std::vector<int> order(static_cast<std::size_t>(dec.size()));
+    for (int i = 0; i < dec.size(); ++i) order[static_cast<std::size_t>(i)] = i;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return dec.cores[static_cast<std::size_t>(a)].lo[0] > dec.cores[static_cast<std::size_t>(b)].lo[0]; });
+    for (int i : order) {
+        const box3 db = dec.data_box(i);
+        const brick bi = init_brick(testing::extract(field, d, db), scalar_type::f32, db, dec.cores[static_cast<std::size_t>(i)], d, {0, 1});
+        image part;
+        render_brick(bi, v.cam, tf, {1.0, false, 1.0}, part);
+        for (std::size_t p = 0; p < sum.pixels(); ++p) {
+            const float t = 1.0f - sum.rgba[4 * p + 3];
+            for (int c = 0; c < 4; ++c) sum.rgba[4 * p + static_cast<std::size_t>(c)] += t * part.rgba[4 * p + static_cast<std::size_t>(c)];
+        }
+    }
+    int yellow = 0;
+    for (int y = 0; y < one.height; ++y)
+        for (int x = 0; x < one.width; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(one.width) + static_cast<std::size_t>(x);
+            for (int c = 0; c < 4; ++c) BOOST_TEST(sum.rgba[4 * p + static_cast<std::size_t>(c)] == one.rgba[4 * p + static_cast<std::size_t>(c)], boost::test_tools::tolerance(1e-5f));
+            if (v.inside_margin(x, y) > 0.5 && v.cam.ray_through(x, y).origin[1] < 4.5) {
+                BOOST_TEST(one.rgba[4 * p + 3] > 0.99f);  // 17 samples at opacity 0.5
+                BOOST_TEST(one.rgba[4 * p + 2] == 0.0f);  // yellow: no blue
+                ++yellow;
+            } else if (v.inside_margin(x, y) > 0.5 && v.cam.ray_through(x, y).origin[1] > 7.5) {
+                BOOST_TEST(one.rgba[4 * p + 3] == 0.0f);
+            }
+        }
+    BOOST_TEST(yellow > 0);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -50,9 +50,12 @@ BOOST_AUTO_TEST_CASE(a_paraview_colour_map_json_loads_with_its_points_in_data_un
     BOOST_TEST(q[1] == 0.5, boost::test_tools::tolerance(1e-12));
 }
 
-BOOST_AUTO_TEST_CASE(the_value_range_places_paraview_points) {
+BOOST_AUTO_TEST_CASE(with_tf_range_preset_the_value_range_places_paraview_points_as_data_values) {
     const temp_file f(R"({"RGBPoints" : [10, 0, 0, 0,  20, 1, 1, 1]})");
-    const transfer_function tf = load_transfer_function(f.path.string(), {0, 40});
+    tf_request req;
+    req.preset_or_path = f.path.string();
+    req.placement = tf_placement::preset_range;
+    const transfer_function tf = load_transfer_function(req, {0, 40});
     BOOST_TEST(tf.evaluate(0.375)[0] == 0.5, boost::test_tools::tolerance(1e-12));  // data value 15
     BOOST_TEST(tf.evaluate(0.1)[0] == 0.0);                                          // below the first point
     BOOST_TEST(tf.evaluate(0.5)[3] == 0.2, boost::test_tools::tolerance(1e-12));     // default ramp's end
@@ -116,8 +119,12 @@ BOOST_AUTO_TEST_CASE(colours_and_opacities_outside_0_1_are_refused) {
 
 BOOST_AUTO_TEST_CASE(an_x_value_that_cannot_be_placed_in_the_range_is_refused) {
     // 1e300 over a range 2e-300 wide normalizes to infinity; the table would hold NaN.
+    // (With --tf-range preset: rescaled to the data range, the points always land in [0, 1].)
     const temp_file f(R"({"RGBPoints":[0,0,0,0,1e300,1,1,1]})");
-    BOOST_CHECK_EXCEPTION(load_transfer_function(f.path.string(), {-1e-300, 1e-300}), tvvr::error,
+    tf_request req;
+    req.preset_or_path = f.path.string();
+    req.placement = tf_placement::preset_range;
+    BOOST_CHECK_EXCEPTION(load_transfer_function(req, {-1e-300, 1e-300}), tvvr::error,
                           [](const tvvr::error& e) { return names(e, "too far outside the value range"); });
 }
 

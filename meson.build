@@ -48,6 +48,10 @@ cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
 exr_dep = dependency('OpenEXR', version : '>=3.0', include_type : 'system')
 zlib_dep = dependency('zlib')
 png_dep = dependency('libpng', include_type : 'system')
+# Annotations (FreeType) and the movie encoder (FFmpeg's libraries).
+freetype_dep = dependency('freetype2', include_type : 'system')
+av_deps = [dependency('libavformat', include_type : 'system'), dependency('libavcodec', include_type : 'system'),
+           dependency('libswscale', include_type : 'system'), dependency('libavutil', include_type : 'system')]
 json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
 boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'), include_type : 'system')
 

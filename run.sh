@@ -15,7 +15,7 @@ PACKAGES=(meson ninja-build clang g++ pkg-config python3
 # Feature packages, one line per area (parallel work edits only its own line).
 FORMAT_PACKAGES=()  # volume readers: NetCDF, HDF5, XML; fixture writers
 
-FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
+FRAME_PACKAGES=(libfreetype-dev fonts-dejavu-core libavformat-dev libavcodec-dev libswscale-dev libavutil-dev)   # annotations (FreeType, fonts), movie (FFmpeg libraries)
 
 KERNEL_PACKAGES=()  # SIMD ray caster
 

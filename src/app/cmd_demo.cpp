@@ -7,6 +7,7 @@
 #include "app/render_options.hpp"
 #include "common/error.hpp"
 #include "output/frame.hpp"
+#include "output/layout.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
 #include "volume/synth.hpp"
@@ -46,11 +47,18 @@ void add_demo_command(CLI::App& app, context& ctx) {
         }
         a->inputs = {d->dir};
         ctx.status = run_render(*a, d->dir);
-        if (ctx.status != 0 || a->no_output || a->format == "exr") return;
+        if (ctx.status != 0 || a->no_output || a->format == "none") return;
+        // Tiles from the bare frames (EXR over the background) where there are some, so that each
+        // tile carries one readable label instead of a shrunken legend.
+        const bool exr = a->format != "png";
         std::vector<std::filesystem::path> frames;
-        for (int i = 0; i < d->steps; ++i) frames.push_back(std::filesystem::path(a->out) / output::frame_name(i, output::format::png));
+        std::vector<std::string> labels;
+        for (int i = 0; i < d->steps; ++i) {
+            frames.push_back(std::filesystem::path(a->out) / output::frame_name(i, exr ? output::format::exr : output::format::png));
+            labels.push_back(output::time_label(std::nullopt, i, d->steps));
+        }
         const auto sheet = std::filesystem::path(a->out) / "contact_sheet.png";
-        write_contact_sheet(frames, sheet, 4, d->steps > 8);
+        write_contact_sheet(frames, labels, sheet, 4, d->steps > 8, parse_background(a->background));
         if (!a->quiet) std::printf("  contact sheet: %s\n", sheet.string().c_str());
     });
 }

@@ -1,41 +1,55 @@
-// Reads the frames back with the PNG reader and writes the grid with the PNG writer.
+// Reads the frames back (PNG, or EXR over the background), tiles them, labels each tile with
+// the annotation font, and writes the grid with the PNG writer.
 #include "app/contact_sheet.hpp"
 
+#include <algorithm>
+
 #include "common/error.hpp"
+#include "output/annotate.hpp"
 #include "output/frame.hpp"
-#include "render/image.hpp"
+#include "output/text.hpp"
 
 namespace tvvr::app {
+namespace {
 
-void write_contact_sheet(const std::vector<std::filesystem::path>& frames, const std::filesystem::path& out, int columns,
-                         bool half) {
+output::rgb_image read_frame(const std::filesystem::path& p, std::array<float, 3> background) {
+    if (p.extension() == ".exr") return output::over_background(output::read_exr(p).image, background);
+    return output::read_png(p);
+}
+
+}  // namespace
+
+void write_contact_sheet(const std::vector<std::filesystem::path>& frames, const std::vector<std::string>& labels,
+                         const std::filesystem::path& out, int columns, bool half, std::array<float, 3> background) {
     if (frames.empty()) throw tvvr::error(out.string() + ": no frames for a contact sheet");
-    const output::png_pixels first = output::read_png(frames.front());
+    const output::rgb_image first = read_frame(frames.front(), background);
     const int f = half ? 2 : 1;
     const int tw = first.width / f, th = first.height / f;
     const int cols = std::min<int>(columns, static_cast<int>(frames.size()));
     const int rows = (static_cast<int>(frames.size()) + cols - 1) / cols;
-    render::image sheet(tw * cols, th * rows);
+    output::rgb_image sheet(tw * cols, th * rows);
+    const output::font label_font(std::max(9, std::min(tw, th) / 14));
+    const auto ink = output::annotator::ink_for(background);
     for (std::size_t i = 0; i < frames.size(); ++i) {
-        const output::png_pixels p = i == 0 ? first : output::read_png(frames[i]);
+        const output::rgb_image p = i == 0 ? first : read_frame(frames[i], background);
         if (p.width != first.width || p.height != first.height)
             throw tvvr::error(frames[i].string() + ": not the size of the other frames");
         const int ox = static_cast<int>(i) % cols * tw, oy = static_cast<int>(i) / cols * th;
         for (int y = 0; y < th; ++y)
             for (int x = 0; x < tw; ++x) {
-                float rgb[3] = {0, 0, 0};
+                int rgb[3] = {0, 0, 0};
                 for (int dy = 0; dy < f; ++dy)  // a box filter when halving
                     for (int dx = 0; dx < f; ++dx)
-                        for (int c = 0; c < 3; ++c)
-                            rgb[c] += p.rgb[(static_cast<std::size_t>(y * f + dy) * static_cast<std::size_t>(p.width) +
-                                             static_cast<std::size_t>(x * f + dx)) * 3 + static_cast<std::size_t>(c)];
-                float* px = sheet.rgba.data() + (static_cast<std::size_t>(oy + y) * static_cast<std::size_t>(sheet.width) +
-                                                 static_cast<std::size_t>(ox + x)) * 4;
-                for (int c = 0; c < 3; ++c) px[c] = rgb[c] / (255.0f * static_cast<float>(f * f));
-                px[3] = 1.0f;  // opaque: the frames were already composited over their background
+                        for (int c = 0; c < 3; ++c) rgb[c] += p.at(x * f + dx, y * f + dy)[c];
+                unsigned char* px = sheet.at(ox + x, oy + y);
+                for (int c = 0; c < 3; ++c) px[c] = static_cast<unsigned char>((rgb[c] + f * f / 2) / (f * f));
             }
+        if (i < labels.size()) {
+            const int pad = std::max(2, label_font.pixel_size() / 3);
+            label_font.draw(sheet, ox + pad, oy + pad + label_font.ascent(), labels[i], ink);
+        }
     }
-    output::write_png(out, sheet, {0, 0, 0});
+    output::write_png(out, sheet);
 }
 
 }  // namespace tvvr::app

@@ -28,16 +28,6 @@ E pick(const std::string& value, const char* option, std::initializer_list<std::
     throw tvvr::error(std::string(option) + " " + value + ": expected one of " + valid);
 }
 
-std::array<float, 3> parse_rgb(const std::string& s) {
-    std::array<float, 3> c{};
-    double r, g, b;
-    char tail;
-    if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 || !(r >= 0 && r <= 1 && g >= 0 && g <= 1 && b >= 0 && b <= 1))
-        throw tvvr::error("--background " + s + ": expected R,G,B with each in [0, 1]");
-    c = {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b)};
-    return c;
-}
-
 void parse_image(const std::string& s, render::camera_params& cam) {
     int w = 0, h = 0;
     char tail;
@@ -67,6 +57,16 @@ struct progress {
 
 }  // namespace
 
+std::array<float, 3> parse_background(const std::string& s) {
+    std::array<float, 3> c{};
+    double r, g, b;
+    char tail;
+    if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 || !(r >= 0 && r <= 1 && g >= 0 && g <= 1 && b >= 0 && b <= 1))
+        throw tvvr::error("--background " + s + ": expected R,G,B with each in [0, 1]");
+    c = {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b)};
+    return c;
+}
+
 void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     add_input_options(sub, a, with_input, "value range lo,hi of the transfer function");
     sub->add_option("-o,--output", a.out, "directory for the frames")->capture_default_str();
@@ -80,7 +80,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--distribution", a.dist, "slices, bricks or direct (a store from tvvr convert)")->capture_default_str();
     sub->add_option("--sync", a.sync, "dataflow or lockstep")->capture_default_str();
     sub->add_option("--pin", a.pin, "pin nodes to cores: auto, on or off")->capture_default_str();
-    sub->add_option("--format", a.format, "exr, png or both")->capture_default_str();
+    sub->add_option("--format", a.format, "exr, png, both, or none (only the movie)")->capture_default_str();
     sub->add_flag("--no-output", a.no_output, "render but write no frames (for measurement)");
     sub->add_option("--metrics", a.metrics, "write one CSV row per frame to FILE");
     sub->add_option("--summary", a.summary, "append one CSV row for the run to FILE");
@@ -95,7 +95,17 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--image", a.image, "frame size WxH")->capture_default_str();
     sub->add_option("--orbit", a.orbit, "turn the camera by DEG per frame")->capture_default_str();
     sub->add_option("--background", a.background, "R,G,B of PNG frames, each in [0, 1]")->capture_default_str();
-    sub->add_option("--tf", a.tf, "transfer function: a preset or a ParaView colour-map JSON file")->capture_default_str();
+    std::string presets;
+    for (const auto& n : render::preset_names()) presets += (presets.empty() ? "" : ", ") + n;
+    sub->add_option("--tf", a.tf, "transfer function: a ParaView colour-map JSON file or a preset (" + presets + ")")->capture_default_str();
+    sub->add_option("--tf-name", a.tf_name, "the colour map to use from a --tf file that holds several");
+    sub->add_option("--tf-range", a.tf_range, "data: rescale the colour map to the value range (ParaView's default); preset: its x values are data values")->capture_default_str();
+    sub->add_option("--opacity-scale", a.opacity_scale, "multiply every opacity of the transfer function by S")->capture_default_str();
+    sub->add_option("--annotate", a.annotate, "what PNG and movie frames show: a list of time, legend, outline, axes; or none")->capture_default_str();
+    sub->add_option("--title", a.title, "a title drawn at the top of PNG and movie frames");
+    sub->add_option("--movie", a.movie, "also write the animation as a movie: FILE.mp4 (H.264) or FILE.webm (VP9), yuv420p");
+    sub->add_option("--fps", a.fps, "frames per second of the movie")->capture_default_str();
+    sub->add_option("--crf", a.crf, "movie quality, FFmpeg's constant rate factor (lower is better; default 23 for H.264, 31 for VP9)");
     sub->add_option("--step", a.step, "sample distance in voxels")->capture_default_str();
     sub->add_option("--shading", a.shading, "on or off")->capture_default_str();
     sub->add_option("--ert", a.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
@@ -127,7 +137,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.dist = pick<pipeline::distribution>(a.dist, "--distribution", {{"slices", pipeline::distribution::slices}, {"bricks", pipeline::distribution::bricks}, {"direct", pipeline::distribution::direct}});
     o.sync = pick<pipeline::sync_mode>(a.sync, "--sync", {{"dataflow", pipeline::sync_mode::dataflow}, {"lockstep", pipeline::sync_mode::lockstep}});
     o.pin = pick<runtime::pin_mode>(a.pin, "--pin", {{"auto", runtime::pin_mode::automatic}, {"on", runtime::pin_mode::on}, {"off", runtime::pin_mode::off}});
-    o.format = pick<pipeline::frame_format>(a.format, "--format", {{"exr", pipeline::frame_format::exr}, {"png", pipeline::frame_format::png}, {"both", pipeline::frame_format::both}});
+    o.format = pick<pipeline::frame_format>(a.format, "--format", {{"exr", pipeline::frame_format::exr}, {"png", pipeline::frame_format::png}, {"both", pipeline::frame_format::both}, {"none", pipeline::frame_format::none}});
     o.compositor = pick<composite::strategy>(a.compositor, "--compositor", {{"auto", composite::strategy::automatic}, {"binary-swap", composite::strategy::binary_swap}, {"direct-send", composite::strategy::direct_send}});
     o.camera.azimuth_deg = a.azimuth;
     o.camera.elevation_deg = a.elevation;
@@ -136,8 +146,25 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.camera.ortho = a.ortho;
     o.camera.orbit_deg_per_frame = a.orbit;
     parse_image(a.image, o.camera);
-    o.background = parse_rgb(a.background);
-    o.transfer_function = a.tf;
+    o.background = parse_background(a.background);
+    o.transfer_function.preset_or_path = a.tf;
+    o.transfer_function.name = a.tf_name;
+    o.transfer_function.placement = pick<render::tf_placement>(a.tf_range, "--tf-range", {{"data", render::tf_placement::data_range}, {"preset", render::tf_placement::preset_range}});
+    if (!(a.opacity_scale >= 0 && std::isfinite(a.opacity_scale))) throw tvvr::error("--opacity-scale: must be 0 or more");
+    o.transfer_function.opacity_scale = a.opacity_scale;
+    o.annotations = output::parse_annotations(a.annotate);
+    o.annotations.title = a.title;
+    if (!a.movie.empty()) {
+        if (a.no_output) throw tvvr::error("--movie " + a.movie + ": cannot go with --no-output");
+        if (a.resume) throw tvvr::error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
+        output::check_movie_path(a.movie);
+        o.movie = a.movie;
+    }
+    if (a.fps < 1 || a.fps > 240) throw tvvr::error("--fps " + std::to_string(a.fps) + ": expected 1 to 240");
+    if (a.crf < -1 || a.crf > 63) throw tvvr::error("--crf " + std::to_string(a.crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)");
+    o.movie_settings = {.fps = a.fps, .crf = a.crf};
+    if (o.format == pipeline::frame_format::none && o.movie.empty() && !a.no_output)
+        throw tvvr::error("--format none writes no frames: give --movie FILE, or --no-output to render without writing");
     if (!(a.step > 0 && a.step <= 64)) throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
     o.render.step_voxels = a.step;
     o.render.shaded = pick<bool>(a.shading, "--shading", {{"on", true}, {"off", false}});

@@ -28,11 +28,18 @@ struct render_args : input_args {
     double azimuth = 35, elevation = 25, distance = 2, fov = 30, orbit = 0;
     bool ortho = false;
     std::string image = "256x256", background = "0,0,0";
-    std::string tf = "vorticity";
+    std::string tf = "vorticity", tf_name, tf_range = "data";
+    double opacity_scale = 1.0;
+    std::string annotate = "time,legend", title;
+    std::string movie;
+    int fps = 24, crf = -1;
     double step = 1.0;
     std::string shading = "on";
     double ert = 0.98;
 };
+
+// --background R,G,B, each in [0, 1]; throws tvvr::error.
+std::array<float, 3> parse_background(const std::string& s);
 
 // Adds every render option to `sub` (INPUT positional only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);

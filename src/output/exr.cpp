@@ -1,4 +1,5 @@
 // OpenEXR frames: half RGBA, premultiplied, with tvvr's attributes in the header.
+#include <ImfDoubleAttribute.h>
 #include <ImfFloatAttribute.h>
 #include <ImfHeader.h>
 #include <ImfIntAttribute.h>
@@ -61,6 +62,12 @@ void write_exr(const std::filesystem::path& path, const render::image& frame, co
         h.insert("tvvr.elevation", Imf::FloatAttribute(static_cast<float>(attrs.camera.elevation_deg)));
         h.insert("tvvr.distance", Imf::FloatAttribute(static_cast<float>(attrs.camera.distance)));
         h.insert("tvvr.fov", Imf::FloatAttribute(static_cast<float>(attrs.camera.fov_deg)));
+        if (attrs.time) h.insert("tvvr.time", Imf::DoubleAttribute(*attrs.time));
+        if (!attrs.time_label.empty()) h.insert("tvvr.timeLabel", Imf::StringAttribute(attrs.time_label));
+        if (!attrs.transfer_function.empty()) h.insert("tvvr.transferFunction", Imf::StringAttribute(attrs.transfer_function));
+        h.insert("tvvr.rangeMin", Imf::DoubleAttribute(attrs.range_lo));
+        h.insert("tvvr.rangeMax", Imf::DoubleAttribute(attrs.range_hi));
+        if (!attrs.title.empty()) h.insert("tvvr.title", Imf::StringAttribute(attrs.title));
         std::vector<Imf::Rgba> px(frame.pixels());
         for (std::size_t i = 0; i < px.size(); ++i)
             px[i] = Imf::Rgba(frame.rgba[4 * i], frame.rgba[4 * i + 1], frame.rgba[4 * i + 2], frame.rgba[4 * i + 3]);
@@ -104,6 +111,12 @@ exr_frame read_exr(const std::filesystem::path& path) {
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.elevation")) f.attributes.camera.elevation_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.distance")) f.attributes.camera.distance = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.fov")) f.attributes.camera.fov_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.time")) f.attributes.time = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.timeLabel")) f.attributes.time_label = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.transferFunction")) f.attributes.transfer_function = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMin")) f.attributes.range_lo = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMax")) f.attributes.range_hi = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.title")) f.attributes.title = a->value();
         f.attributes.camera.width = w;
         f.attributes.camera.height = h;
         return f;

@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <string>
 
+#include <optional>
+
+#include "output/rgb_image.hpp"
 #include "render/camera.hpp"
 #include "render/image.hpp"
 
@@ -18,6 +21,12 @@ struct frame_attributes {
     std::string source_file;  // the volume it was rendered from
     render::camera_params camera{};
     int frame_index = 0;      // the orbit's frame (usually time_step)
+    // What PNG and movie frames draw as annotations, recorded instead of drawn (EXR pixels stay data).
+    std::optional<double> time;    // tvvr.time: the step's physical time, when the series has one
+    std::string time_label;        // tvvr.timeLabel: "t = 12.50" or "step 13 / 32"
+    std::string transfer_function; // tvvr.transferFunction: the colour map's name
+    double range_lo = 0, range_hi = 1;  // tvvr.rangeMin / tvvr.rangeMax: the data values it spans
+    std::string title;             // tvvr.title, when --title gave one
 };
 
 // "frame_0000.exr", "frame_0001.png": zero-padded to 4 digits (more when the index needs them),
@@ -33,6 +42,8 @@ void write_exr(const std::filesystem::path& path, const render::image& frame, co
 // PNG, 8-bit RGB: the frame composited over `background` (linear values, no gamma curve, as the
 // transfer function's colours are meant to be seen). Same temporary-then-rename rule.
 void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background);
+// PNG of a picture already over its background (and annotated).
+void write_png(const std::filesystem::path& path, const rgb_image& picture);
 
 struct exr_frame {
     render::image image;  // premultiplied RGBA floats from the halves
@@ -42,10 +53,7 @@ struct exr_frame {
 exr_frame read_exr(const std::filesystem::path& path);
 
 // Reads a PNG as 8-bit RGB (3 bytes a pixel, row-major) with its size; throws tvvr::error.
-struct png_pixels {
-    int width = 0, height = 0;
-    std::vector<unsigned char> rgb;
-};
+using png_pixels = rgb_image;
 png_pixels read_png(const std::filesystem::path& path);
 
 // Whether `path` is a complete, readable frame (by its extension, .exr or .png): --resume keeps

@@ -18,23 +18,35 @@ std::string frame_name(int index, format f) {
     return buf;
 }
 
-void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background) {
-    if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
-        throw error(path.string() + ": cannot write an empty or malformed frame");
-    std::vector<unsigned char> rgb(frame.pixels() * 3);
+rgb_image over_background(const render::image& frame, std::array<float, 3> background) {
+    rgb_image out(frame.width, frame.height);
     for (std::size_t i = 0; i < frame.pixels(); ++i) {
         const float* p = &frame.rgba[4 * i];
         for (int c = 0; c < 3; ++c) {
             const float v = p[c] + (1.0f - p[3]) * background[static_cast<std::size_t>(c)];
-            rgb[3 * i + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+            out.rgb[3 * i + static_cast<std::size_t>(c)] = static_cast<unsigned char>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
         }
     }
+    return out;
+}
+
+void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background) {
+    if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
+        throw error(path.string() + ": cannot write an empty or malformed frame");
+    write_png(path, over_background(frame, background));
+}
+
+void write_png(const std::filesystem::path& path, const rgb_image& picture) {
+    if (picture.width < 1 || picture.height < 1 || picture.rgb.size() != static_cast<std::size_t>(picture.width) * static_cast<std::size_t>(picture.height) * 3)
+        throw error(path.string() + ": cannot write an empty or malformed frame");
+    const auto& rgb = picture.rgb;
+    const int width = picture.width, height = picture.height;
     write_via_temporary(path, [&](const std::filesystem::path& tmp) {
         png_image img;
         std::memset(&img, 0, sizeof img);
         img.version = PNG_IMAGE_VERSION;
-        img.width = static_cast<png_uint_32>(frame.width);
-        img.height = static_cast<png_uint_32>(frame.height);
+        img.width = static_cast<png_uint_32>(width);
+        img.height = static_cast<png_uint_32>(height);
         img.format = PNG_FORMAT_RGB;
         // Encoded in memory, then written with checked writes (see write_bytes_checked).
         png_alloc_size_t size = 0;

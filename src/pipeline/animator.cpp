@@ -14,6 +14,7 @@
 #include "common/memory.hpp"
 #include "composite/schedule.hpp"
 #include "pipeline/flow.hpp"
+#include "pipeline/frame_output.hpp"
 
 namespace tvvr::pipeline {
 
@@ -120,6 +121,10 @@ result run_animation(const series& s, const options& o) {
     plan.range = res.range.range;
     plan.tf = render::load_transfer_function(o.transfer_function, plan.range);
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);  // bad camera options fail here, not on a node
+    if (!o.movie.empty()) output::check_movie_path(o.movie);
+    // The font and the movie file are set up here: a missing font or an unwritable movie fails
+    // before the first read.
+    frame_output frames(plan);
     plan.window = o.sync == sync_mode::lockstep ? 1 : 2;
     plan.data_capacity = o.dist == distribution::slices ? 16 : 1;
 
@@ -159,12 +164,19 @@ result run_animation(const series& s, const options& o) {
     host_totals totals;
     plan.t0 = std::chrono::steady_clock::now();
     try {
-        m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals); },
+        m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, plan, boxes, node); });
     } catch (const runtime::run_error&) {
         res.error = std::current_exception();  // every thread is joined: totals are safe to read
     }
 
+    // The movie of the frames that came in order (all of them, unless the run stopped early).
+    try {
+        frames.finish();
+    } catch (const tvvr::error&) {
+        if (!res.error) res.error = std::current_exception();
+    }
+    res.movie_frames = frames.movie_frames();
     res.backend = io.backend();
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();

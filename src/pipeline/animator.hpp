@@ -22,6 +22,7 @@ struct result {
     int steps_in_flight_bound = 0;  // what K, L and the node window allow (docs/pipeline.md)
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
+    int movie_frames = 0;         // frames in the movie (--movie)
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why
     // Set when the run failed (runtime::run_error, naming the node): `log` then holds exactly the
     // frames that appeared before it stopped.

@@ -115,8 +115,9 @@ struct host_totals {
 
 // The host's reads, one step_spec per frame, in order.
 std::vector<io::step_spec> read_plan(const run_plan& plan);
+class frame_output;
 asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
-                                host_totals& out);
+                                host_totals& out, frame_output& frames);
 asio::awaitable<void> node_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, int node);
 
 }  // namespace tvvr::pipeline

@@ -11,6 +11,7 @@
 #include "io/read_ahead.hpp"
 #include "output/frame.hpp"
 #include "pipeline/flow.hpp"
+#include "pipeline/frame_output.hpp"
 #include "render/image.hpp"
 #include "runtime/local_scope.hpp"
 #include "volume/bricked.hpp"
@@ -33,20 +34,14 @@ io::step_spec spec_of(const run_plan& plan, int frame) {
     return spec;
 }
 
-// Frames are written on a thread of their own: an EXR write takes milliseconds that the host's
-// event loop needs for I/O completions and distribution.
-asio::awaitable<void> write_frame(const run_plan& plan, int frame, const render::image& img) {
-    const int step = plan.steps[static_cast<std::size_t>(frame)];
-    output::frame_attributes attrs;
-    attrs.time_step = step;
-    attrs.frame_index = step;
-    attrs.camera = plan.opt.camera;
-    attrs.source_file = plan.input->steps[static_cast<std::size_t>(step)].source.string();
-    const auto& dir = plan.opt.out_dir;
-    if (plan.opt.format != frame_format::png)
-        output::write_exr(dir / output::frame_name(step, output::format::exr), img, attrs);
-    if (plan.opt.format != frame_format::exr)
-        output::write_png(dir / output::frame_name(step, output::format::png), img, plan.opt.background);
+// Frames are written on a thread of their own: an EXR write, annotations and the movie's
+// encoder take milliseconds that the host's event loop needs for I/O completions and distribution.
+asio::awaitable<void> write_frame(frame_output& frames, int frame, const render::image& img) {
+    frames.write(frame, img);
+    co_return;
+}
+asio::awaitable<void> skip_in_output(frame_output& frames, int frame) {
+    frames.skip(frame);
     co_return;
 }
 
@@ -60,7 +55,7 @@ struct assembling {
 // reported its totals. Never waits on anything but its inbox and the frame writer.
 asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_totals& out, io::read_ahead& ra,
                                 asio::thread_pool& writer, std::map<int, metrics::frame_record>& started,
-                                int& in_flight) {
+                                int& in_flight, frame_output& frames) {
     const int n = static_cast<int>(plan.steps.size());
     const int gs = plan.part.group_size();
     const int w = plan.opt.camera.width, h = plan.opt.camera.height;
@@ -74,6 +69,7 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
         }
         if (msg.kind == host_msg::skipped) {
             out.skipped.emplace_back(plan.steps[static_cast<std::size_t>(msg.step)], std::move(msg.message));
+            if (plan.opt.write_frames) co_await asio::co_spawn(writer, skip_in_output(frames, msg.step), asio::use_awaitable);
             started.erase(msg.step);
             --in_flight;
             ++frames_done;
@@ -104,7 +100,7 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
         rec.written = std::numeric_limits<double>::quiet_NaN();
         if (plan.opt.write_frames) {
             render::image img = std::move(a.image);
-            co_await asio::co_spawn(writer, write_frame(plan, msg.step, img), asio::use_awaitable);
+            co_await asio::co_spawn(writer, write_frame(frames, msg.step, img), asio::use_awaitable);
             rec.written = plan.now();
         }
         open.erase(msg.step);
@@ -210,13 +206,13 @@ std::vector<io::step_spec> read_plan(const run_plan& plan) {
 }
 
 asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
-                                host_totals& out) {
+                                host_totals& out, frame_output& frames) {
     asio::thread_pool writer(1);
     std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
     int in_flight = 0;
     // The collector refers to the locals above; the scope makes this coroutine wait for it.
     runtime::local_scope scope(co_await asio::this_coro::executor);
-    scope.spawn(m, runtime::host_id, collector(plan, boxes, out, ra, writer, started, in_flight));
+    scope.spawn(m, runtime::host_id, collector(plan, boxes, out, ra, writer, started, in_flight, frames));
 
     std::exception_ptr failure;
     try {

@@ -10,9 +10,12 @@
 
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
+#include "output/annotate.hpp"
+#include "output/movie.hpp"
 #include "render/camera.hpp"
 #include "render/image.hpp"
 #include "render/raycast.hpp"
+#include "render/transfer_function.hpp"
 #include "runtime/pinning.hpp"
 #include "volume/scalar.hpp"
 
@@ -29,7 +32,7 @@ enum class sync_mode {
     dataflow,  // a node runs on as soon as its inputs are there, two steps at a time
     lockstep,  // a group-wide barrier after init, ray casting and compositing, one step at a time
 };
-enum class frame_format { exr, png, both };
+enum class frame_format { exr, png, both, none };  // none: only the movie
 
 const char* distribution_name(distribution d);
 const char* sync_name(sync_mode s);
@@ -44,7 +47,7 @@ struct options {
     runtime::pin_mode pin = runtime::pin_mode::automatic;
 
     render::camera_params camera;
-    std::string transfer_function = "vorticity";  // a preset name or a ParaView JSON file
+    render::tf_request transfer_function;  // --tf, --tf-name, --tf-range, --opacity-scale
     render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;
     std::optional<value_range> range;  // --range; else the headers', else a scan
@@ -53,6 +56,10 @@ struct options {
     std::filesystem::path out_dir;
     frame_format format = frame_format::exr;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
+    output::annotation_set annotations;  // drawn on PNG and movie frames, recorded in EXR headers
+    std::string variable;                // the legend's caption (may be empty)
+    std::filesystem::path movie;         // --movie: .mp4 or .webm, empty for none
+    output::movie_settings movie_settings;
 
     // --on-error skip: a step that cannot be read or decoded (vanished, truncated, corrupt) is
     // skipped and reported in the result; otherwise it stops the run.

@@ -1,0 +1,218 @@
+// libavformat/libavcodec: container and encoder set-up, RGB -> yuv420p with swscale, packets out.
+#include "output/movie.hpp"
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+#include <libswscale/swscale.h>
+}
+
+#include <cstring>
+#include <string>
+
+#include "common/error.hpp"
+
+namespace tvvr::output {
+namespace {
+
+std::string av_text(int code) {
+    char buf[AV_ERROR_MAX_STRING_SIZE] = {};
+    av_strerror(code, buf, sizeof buf);
+    return buf;
+}
+
+struct container_kind {
+    const char* format;        // libavformat's muxer
+    const char* encoder;       // the preferred encoder
+    AVCodecID codec;           // any encoder of this codec otherwise
+    int default_crf;
+};
+container_kind kind_of(const std::filesystem::path& path) {
+    const auto ext = path.extension().string();
+    if (ext == ".mp4") return {"mp4", "libx264", AV_CODEC_ID_H264, 23};
+    if (ext == ".webm") return {"webm", "libvpx-vp9", AV_CODEC_ID_VP9, 31};
+    throw error(path.string() + ": a movie must end in .mp4 (H.264) or .webm (VP9)");
+}
+
+}  // namespace
+
+void check_movie_path(const std::filesystem::path& path) { (void)kind_of(path); }
+
+struct movie_writer::impl {
+    std::filesystem::path path, tmp;
+    int width = 0, height = 0, enc_w = 0, enc_h = 0;
+    AVFormatContext* fmt = nullptr;
+    AVCodecContext* enc = nullptr;
+    AVStream* stream = nullptr;
+    SwsContext* sws = nullptr;
+    AVFrame* frame = nullptr;
+    AVPacket* packet = nullptr;
+    std::vector<unsigned char> padded;  // the frame grown to even sizes
+    int count = 0;
+    bool header_written = false, finished = false;
+
+    void fail(const std::string& what, int code) const {
+        throw error(path.string() + ": " + what + (code ? ": " + av_text(code) : std::string()));
+    }
+
+    // Sends `f` (nullptr: flush) and writes every packet the encoder has ready.
+    void encode(AVFrame* f) {
+        int r = avcodec_send_frame(enc, f);
+        if (r < 0) fail("cannot encode a frame", r);
+        while ((r = avcodec_receive_packet(enc, packet)) >= 0) {
+            av_packet_rescale_ts(packet, enc->time_base, stream->time_base);
+            packet->stream_index = stream->index;
+            const int w = av_interleaved_write_frame(fmt, packet);  // takes the packet's data
+            if (w < 0) fail("cannot write the movie", w);
+        }
+        if (r != AVERROR(EAGAIN) && r != AVERROR_EOF) fail("cannot encode a frame", r);
+    }
+
+    void close_all() {
+        if (fmt && fmt->pb) avio_closep(&fmt->pb);
+        if (fmt) avformat_free_context(fmt);
+        fmt = nullptr;
+        avcodec_free_context(&enc);
+        av_frame_free(&frame);
+        av_packet_free(&packet);
+        sws_freeContext(sws);
+        sws = nullptr;
+    }
+
+    void finalise() {
+        encode(nullptr);
+        const int r = av_write_trailer(fmt);
+        if (r < 0) fail("cannot finish the movie", r);
+        if (fmt->pb) {
+            avio_flush(fmt->pb);
+            if (fmt->pb->error < 0) fail("cannot write the movie", fmt->pb->error);
+            const int c = avio_closep(&fmt->pb);
+            if (c < 0) fail("cannot write the movie", c);
+        }
+        std::error_code ec;
+        std::filesystem::rename(tmp, path, ec);
+        if (ec) throw error(path.string() + ": cannot rename the finished movie into place: " + ec.message());
+        finished = true;
+    }
+
+    ~impl() {
+        close_all();
+        if (!finished) {
+            std::error_code ignore;
+            std::filesystem::remove(tmp, ignore);
+        }
+    }
+};
+
+movie_writer::movie_writer(const std::filesystem::path& path, int width, int height, const movie_settings& s)
+    : impl_(std::make_unique<impl>()) {
+    impl& m = *impl_;
+    m.path = path;
+    m.tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+    m.width = width;
+    m.height = height;
+    m.enc_w = width + (width & 1);
+    m.enc_h = height + (height & 1);
+    const container_kind k = kind_of(path);
+    // FFmpeg's encoders report their settings on stderr at the default level; only errors are news.
+    av_log_set_level(AV_LOG_ERROR);
+    if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
+    if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
+    const int crf = s.crf < 0 ? k.default_crf : s.crf;
+    if (crf > 63) m.fail("--crf " + std::to_string(crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)", 0);
+
+    int r = avformat_alloc_output_context2(&m.fmt, nullptr, k.format, m.tmp.c_str());
+    if (r < 0 || !m.fmt) m.fail(std::string("cannot set up the ") + k.format + " container", r);
+    const AVCodec* codec = avcodec_find_encoder_by_name(k.encoder);
+    if (!codec) codec = avcodec_find_encoder(k.codec);
+    if (!codec) m.fail(std::string("this FFmpeg has no ") + avcodec_get_name(k.codec) + " encoder", 0);
+    m.stream = avformat_new_stream(m.fmt, nullptr);
+    m.enc = avcodec_alloc_context3(codec);
+    m.frame = av_frame_alloc();
+    m.packet = av_packet_alloc();
+    if (!m.stream || !m.enc || !m.frame || !m.packet) m.fail("out of memory setting up the encoder", 0);
+    m.enc->width = m.enc_w;
+    m.enc->height = m.enc_h;
+    m.enc->pix_fmt = AV_PIX_FMT_YUV420P;
+    m.enc->time_base = AVRational{1, s.fps};
+    m.enc->framerate = AVRational{s.fps, 1};
+    m.enc->gop_size = 2 * s.fps;
+    m.enc->thread_count = 1;  // the encoder stays on the host's writer thread, off the nodes' cores
+    // Full-range RGB to limited-range BT.601, tagged so that players convert back the same way.
+    m.enc->color_range = AVCOL_RANGE_MPEG;
+    m.enc->colorspace = AVCOL_SPC_BT470BG;
+    m.enc->color_primaries = AVCOL_PRI_BT709;
+    m.enc->color_trc = AVCOL_TRC_IEC61966_2_1;
+    if (m.fmt->oformat->flags & AVFMT_GLOBALHEADER) m.enc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
+    const std::string crf_text = std::to_string(crf);
+    av_opt_set(m.enc->priv_data, "crf", crf_text.c_str(), 0);
+    if (k.codec == AV_CODEC_ID_H264) av_opt_set(m.enc->priv_data, "preset", "fast", 0);
+    if (k.codec == AV_CODEC_ID_VP9) {
+        m.enc->bit_rate = 0;  // constant quality
+        av_opt_set(m.enc->priv_data, "deadline", "realtime", 0);
+        av_opt_set(m.enc->priv_data, "cpu-used", "8", 0);
+    }
+    r = avcodec_open2(m.enc, codec, nullptr);
+    if (r < 0) m.fail(std::string("cannot open the ") + codec->name + " encoder", r);
+    r = avcodec_parameters_from_context(m.stream->codecpar, m.enc);
+    if (r < 0) m.fail("cannot set up the movie stream", r);
+    m.stream->time_base = m.enc->time_base;
+    m.stream->avg_frame_rate = AVRational{s.fps, 1};
+    m.frame->format = AV_PIX_FMT_YUV420P;
+    m.frame->width = m.enc_w;
+    m.frame->height = m.enc_h;
+    r = av_frame_get_buffer(m.frame, 0);
+    if (r < 0) m.fail("out of memory for a movie frame", r);
+    m.sws = sws_getContext(m.enc_w, m.enc_h, AV_PIX_FMT_RGB24, m.enc_w, m.enc_h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
+                           nullptr);
+    if (!m.sws) m.fail("cannot set up the colour conversion", 0);
+    r = avio_open(&m.fmt->pb, m.tmp.c_str(), AVIO_FLAG_WRITE);
+    if (r < 0) m.fail("cannot create " + m.tmp.string(), r);
+    r = avformat_write_header(m.fmt, nullptr);
+    if (r < 0) m.fail("cannot write the movie's header", r);
+    m.header_written = true;
+    m.padded.resize(static_cast<std::size_t>(m.enc_w) * static_cast<std::size_t>(m.enc_h) * 3);
+}
+
+movie_writer::~movie_writer() {
+    if (!impl_ || impl_->finished || !impl_->header_written || impl_->count == 0) return;
+    try {
+        impl_->finalise();  // a playable movie of the frames that were done
+    } catch (const std::exception&) {
+        // The temporary goes with impl; no file appears under the final name.
+    }
+}
+
+void movie_writer::add(const rgb_image& f) {
+    impl& m = *impl_;
+    if (f.width != m.width || f.height != m.height)
+        m.fail("frame of " + std::to_string(f.width) + "x" + std::to_string(f.height) + ", the movie is " + std::to_string(m.width) +
+                   "x" + std::to_string(m.height),
+               0);
+    const std::size_t row = static_cast<std::size_t>(m.width) * 3, prow = static_cast<std::size_t>(m.enc_w) * 3;
+    for (int y = 0; y < m.enc_h; ++y) {
+        const unsigned char* src = f.rgb.data() + static_cast<std::size_t>(std::min(y, m.height - 1)) * row;
+        unsigned char* dst = m.padded.data() + static_cast<std::size_t>(y) * prow;
+        std::memcpy(dst, src, row);
+        if (m.enc_w > m.width) std::memcpy(dst + row, src + row - 3, 3);  // repeat the last column
+    }
+    int r = av_frame_make_writable(m.frame);
+    if (r < 0) m.fail("out of memory for a movie frame", r);
+    const uint8_t* planes[1] = {m.padded.data()};
+    const int strides[1] = {static_cast<int>(prow)};
+    sws_scale(m.sws, planes, strides, 0, m.enc_h, m.frame->data, m.frame->linesize);
+    m.frame->pts = m.count;
+    m.encode(m.frame);
+    ++m.count;
+}
+
+void movie_writer::finish() {
+    if (impl_->finished || impl_->count == 0) return;  // no frames: no movie (the temporary goes)
+    impl_->finalise();
+}
+
+int movie_writer::frames() const { return impl_->count; }
+
+}  // namespace tvvr::output

@@ -1,0 +1,73 @@
+// The frame writer's work: EXR, annotated PNG, and the movie's reorder buffer.
+#include "pipeline/frame_output.hpp"
+
+#include "output/layout.hpp"
+
+namespace tvvr::pipeline {
+
+frame_output::frame_output(const run_plan& plan) : plan_(plan) {
+    const options& o = plan.opt;
+    const bool pictures = o.write_frames && (o.format == frame_format::png || o.format == frame_format::both || !o.movie.empty());
+    if (pictures && o.annotations.any())
+        annotator_ = std::make_unique<output::annotator>(o.annotations, plan.tf, plan.range, o.variable, o.background, o.camera.width,
+                                                         o.camera.height);
+    if (o.write_frames && !o.movie.empty()) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
+}
+
+void frame_output::write(int frame, const render::image& img) {
+    const options& o = plan_.opt;
+    const int step = plan_.steps[static_cast<std::size_t>(frame)];
+    const int steps = plan_.input->size();
+    const std::optional<double> time = std::nullopt;  // the series' physical time, once the readers provide it
+    const render::camera cam = plan_.camera_for(frame);
+    if (o.format == frame_format::exr || o.format == frame_format::both) {
+        output::frame_attributes attrs;
+        attrs.time_step = step;
+        attrs.frame_index = step;
+        attrs.camera = o.camera;
+        attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
+        attrs.time = time;
+        attrs.time_label = output::time_label(time, step, steps);
+        attrs.transfer_function = plan_.tf.name;
+        attrs.range_lo = plan_.range.lo;
+        attrs.range_hi = plan_.range.hi;
+        attrs.title = o.annotations.title;
+        output::write_exr(o.out_dir / output::frame_name(step, output::format::exr), img, attrs);
+    }
+    const bool png = o.format == frame_format::png || o.format == frame_format::both;
+    if (!png && !movie_) return;
+    output::rgb_image picture = output::over_background(img, o.background);
+    if (annotator_) {
+        output::frame_label label;
+        label.step = step;
+        label.steps = steps;
+        label.time = time;
+        label.camera = &cam;
+        annotator_->draw(picture, label);
+    }
+    if (png) output::write_png(o.out_dir / output::frame_name(step, output::format::png), picture);
+    if (movie_) {
+        pending_.emplace(frame, std::move(picture));
+        feed_movie();
+    }
+}
+
+void frame_output::skip(int frame) {
+    if (!movie_) return;
+    pending_.emplace(frame, std::nullopt);
+    feed_movie();
+}
+
+void frame_output::feed_movie() {
+    for (auto it = pending_.find(next_); it != pending_.end(); it = pending_.find(next_)) {
+        if (it->second) movie_->add(*it->second);
+        pending_.erase(it);
+        ++next_;
+    }
+}
+
+void frame_output::finish() {
+    if (movie_) movie_->finish();
+}
+
+}  // namespace tvvr::pipeline

@@ -1,0 +1,124 @@
+// Annotations drawn into 8-bit frames: text through FreeType, the legend's colours, the outline
+// where the camera projects the volume's corners; and EXR pixels untouched by any of it.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+
+#include "output/annotate.hpp"
+#include "output/frame.hpp"
+#include "render/camera.hpp"
+#include "render/transfer_function.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace tvvr;
+using namespace tvvr::output;
+
+namespace {
+
+int differing(const rgb_image& a, const rgb_image& b, int x0, int y0, int x1, int y1) {
+    int n = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x)
+            for (int c = 0; c < 3; ++c) n += a.at(x, y)[c] != b.at(x, y)[c] ? 1 : 0;
+    return n;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(annotate)
+
+BOOST_AUTO_TEST_CASE(text_is_antialiased_and_as_wide_as_freetype_says) {
+    const font f(20);
+    rgb_image img(200, 40);
+    const int end = f.draw(img, 10, 30, "t = 12.50", {255, 255, 255});
+    BOOST_TEST(end - 10 == f.width("t = 12.50"));
+    int full = 0, partial = 0, right_of_end = 0;
+    for (int y = 0; y < 40; ++y)
+        for (int x = 0; x < 200; ++x) {
+            const int v = img.at(x, y)[0];
+            full += v == 255;
+            partial += v > 0 && v < 255;
+            right_of_end += x > end + 2 && v > 0;
+        }
+    BOOST_TEST(full > 20);
+    BOOST_TEST(partial > 20);  // antialiased edges, not a bitmap font
+    BOOST_TEST(right_of_end == 0);
+}
+
+BOOST_AUTO_TEST_CASE(the_legend_bar_shows_the_colour_maps_ends_at_its_top_and_bottom) {
+    const auto tf = render::load_transfer_function("Cool to Warm", {0, 10});
+    annotation_set only_legend;
+    only_legend.time = false;
+    const annotator a(only_legend, tf, {0, 10}, "pressure", {0, 0, 0}, 256, 256);
+    rgb_image img(256, 256);
+    a.draw(img, {});
+    const annotation_layout l = layout_for(256, 256);
+    const auto* top = img.at(l.bar_x + l.bar_w / 2, l.bar_y + 1);
+    const auto* bottom = img.at(l.bar_x + l.bar_w / 2, l.bar_y + l.bar_h - 2);
+    BOOST_TEST(top[0] > top[2]);        // warm red at the high end
+    BOOST_TEST(bottom[2] > bottom[0]);  // cool blue at the low end
+    // Tick labels right of the bar and the variable name above it.
+    const rgb_image blank(256, 256);
+    BOOST_TEST(differing(img, blank, l.bar_x + l.bar_w + 2, l.bar_y, 256, l.bar_y + l.bar_h) > 50);
+    BOOST_TEST(differing(img, blank, l.bar_x - 30, 0, 256, l.bar_y - 2) > 20);
+    // Nothing on the left half, where the time label is off.
+    BOOST_TEST(differing(img, blank, 0, 0, 100, 256) == 0);
+}
+
+BOOST_AUTO_TEST_CASE(the_outline_passes_through_the_projected_corners_of_the_volume) {
+    render::camera_params p;
+    p.width = p.height = 128;
+    const render::camera cam = render::make_camera(p, {16, 16, 16}, {1, 1, 1}, 0);
+    annotation_set outline_only;
+    outline_only.time = outline_only.legend = false;
+    outline_only.outline = true;
+    const annotator a(outline_only, render::load_transfer_function("vorticity", {0, 1}), {0, 1}, "", {0, 0, 0}, 128, 128);
+    rgb_image img(128, 128);
+    frame_label label;
+    label.camera = &cam;
+    a.draw(img, label);
+    for (int i = 0; i < 8; ++i) {
+        const render::vec3 q{(i & 1) ? 15.0 : 0.0, (i & 2) ? 15.0 : 0.0, (i & 4) ? 15.0 : 0.0};
+        const auto px = project(cam, q);
+        BOOST_TEST_REQUIRE(px.has_value());
+        const int x = static_cast<int>(std::floor((*px)[0])), y = static_cast<int>(std::floor((*px)[1]));
+        BOOST_TEST(img.at(x, y)[0] > 60, "corner " << i << " at " << x << "," << y);
+    }
+    // The projection agrees with the ray caster's rays: the ray through a pixel hits what projects there.
+    const render::ray r = cam.ray_through(40, 70);
+    const render::vec3 q{r.origin[0] + 30 * r.dir[0], r.origin[1] + 30 * r.dir[1], r.origin[2] + 30 * r.dir[2]};
+    const auto px = project(cam, q);
+    BOOST_TEST((*px)[0] == 40.5, boost::test_tools::tolerance(1e-9));
+    BOOST_TEST((*px)[1] == 70.5, boost::test_tools::tolerance(1e-9));
+}
+
+BOOST_AUTO_TEST_CASE(exr_frames_are_identical_with_and_without_annotations) {
+    // Annotations draw on the 8-bit picture only; the EXR of a frame is the same bytes of pixels.
+    test::temp_dir dir;
+    render::image frame(32, 32);
+    for (std::size_t i = 0; i < frame.rgba.size(); ++i) frame.rgba[i] = static_cast<float>(i % 7) / 14.0f;
+    for (std::size_t i = 3; i < frame.rgba.size(); i += 4) frame.rgba[i] = 0.5f;
+    frame_attributes plain, annotated;
+    annotated.time = 12.5;
+    annotated.time_label = "t = 12.50";
+    annotated.transfer_function = "Cool to Warm";
+    annotated.range_lo = -1;
+    annotated.range_hi = 3;
+    annotated.title = "run 7";
+    write_exr(dir / "plain.exr", frame, plain);
+    // What the frame writer does for PNG and movie frames, on its own copy.
+    rgb_image picture = over_background(frame, {0, 0, 0});
+    annotator(annotation_set{}, render::load_transfer_function("Cool to Warm", {-1, 3}), {-1, 3}, "v", {0, 0, 0}, 32, 32).draw(picture, {});
+    write_exr(dir / "annotated.exr", frame, annotated);
+    const auto a = read_exr(dir / "plain.exr"), b = read_exr(dir / "annotated.exr");
+    BOOST_TEST(a.image.rgba == b.image.rgba, boost::test_tools::per_element());
+    BOOST_TEST(b.attributes.time_label == "t = 12.50");
+    BOOST_TEST(b.attributes.time.value_or(0) == 12.5);
+    BOOST_TEST(b.attributes.transfer_function == "Cool to Warm");
+    BOOST_TEST(b.attributes.range_lo == -1);
+    BOOST_TEST(b.attributes.range_hi == 3);
+    BOOST_TEST(b.attributes.title == "run 7");
+    BOOST_TEST(!a.attributes.time.has_value());
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -1,0 +1,151 @@
+// The movie encoder, checked by decoding what it wrote with libavformat/libavcodec: codec, pixel
+// format, frame count, frame rate, the pictures themselves; odd sizes; interrupted runs.
+#include <boost/test/unit_test.hpp>
+
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+}
+
+#include <cmath>
+
+#include "common/error.hpp"
+#include "output/movie.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace tvvr;
+using namespace tvvr::output;
+
+namespace {
+
+struct probed {
+    AVCodecID codec = AV_CODEC_ID_NONE;
+    int pix_fmt = -1;
+    int width = 0, height = 0;
+    int frames = 0;  // decoded pictures
+    AVRational rate{0, 1};
+    double mean_red_first = 0;  // mean Y-derived brightness of the first picture, as a sanity check
+};
+
+probed probe(const std::filesystem::path& path) {
+    probed p;
+    AVFormatContext* fmt = nullptr;
+    BOOST_TEST_REQUIRE(avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) == 0);
+    BOOST_TEST_REQUIRE(avformat_find_stream_info(fmt, nullptr) >= 0);
+    const int si = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
+    BOOST_TEST_REQUIRE(si >= 0);
+    const AVStream* st = fmt->streams[si];
+    p.codec = st->codecpar->codec_id;
+    p.pix_fmt = st->codecpar->format;
+    p.width = st->codecpar->width;
+    p.height = st->codecpar->height;
+    p.rate = st->avg_frame_rate;
+    const AVCodec* dec = avcodec_find_decoder(p.codec);
+    BOOST_TEST_REQUIRE(dec != nullptr);
+    AVCodecContext* ctx = avcodec_alloc_context3(dec);
+    avcodec_parameters_to_context(ctx, st->codecpar);
+    BOOST_TEST_REQUIRE(avcodec_open2(ctx, dec, nullptr) == 0);
+    AVPacket* pkt = av_packet_alloc();
+    AVFrame* f = av_frame_alloc();
+    auto drain = [&] {
+        while (avcodec_receive_frame(ctx, f) == 0) {
+            if (p.frames == 0) {
+                double sum = 0;
+                for (int y = 0; y < f->height; ++y)
+                    for (int x = 0; x < f->width; ++x) sum += f->data[0][y * f->linesize[0] + x];
+                p.mean_red_first = sum / (f->width * f->height);
+            }
+            ++p.frames;
+        }
+    };
+    while (av_read_frame(fmt, pkt) >= 0) {
+        if (pkt->stream_index == si) {
+            avcodec_send_packet(ctx, pkt);
+            drain();
+        }
+        av_packet_unref(pkt);
+    }
+    avcodec_send_packet(ctx, nullptr);
+    drain();
+    av_frame_free(&f);
+    av_packet_free(&pkt);
+    avcodec_free_context(&ctx);
+    avformat_close_input(&fmt);
+    return p;
+}
+
+rgb_image gradient(int w, int h, int k) {
+    rgb_image img(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            unsigned char* p = img.at(x, y);
+            p[0] = static_cast<unsigned char>((x * 255) / std::max(1, w - 1));
+            p[1] = static_cast<unsigned char>((y * 255) / std::max(1, h - 1));
+            p[2] = static_cast<unsigned char>((k * 40) % 256);
+        }
+    return img;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(movie)
+
+BOOST_AUTO_TEST_CASE(an_mp4_decodes_as_h264_yuv420p_with_every_frame_at_the_asked_rate) {
+    test::temp_dir dir;
+    const auto path = dir / "out.mp4";
+    {
+        movie_writer m(path, 64, 48, {.fps = 12});
+        for (int k = 0; k < 7; ++k) m.add(gradient(64, 48, k));
+        BOOST_TEST(!std::filesystem::exists(path));  // only the temporary while it is written
+        m.finish();
+    }
+    const probed p = probe(path);
+    BOOST_TEST(p.codec == AV_CODEC_ID_H264);
+    BOOST_TEST(p.pix_fmt == AV_PIX_FMT_YUV420P);
+    BOOST_TEST(p.frames == 7);
+    BOOST_TEST(p.rate.num == 12);
+    BOOST_TEST(p.rate.den == 1);
+    BOOST_TEST(p.width == 64);
+    BOOST_TEST(std::abs(p.mean_red_first - 128) < 40);  // a picture, not a black or blank one
+    BOOST_TEST(!std::filesystem::exists(dir / ".out.mp4.tmp"));
+}
+
+BOOST_AUTO_TEST_CASE(odd_sizes_are_padded_to_even_ones_and_webm_is_vp9) {
+    test::temp_dir dir;
+    const auto path = dir / "odd.webm";
+    {
+        movie_writer m(path, 33, 17, {.fps = 24});
+        for (int k = 0; k < 5; ++k) m.add(gradient(33, 17, k));
+        m.finish();
+    }
+    const probed p = probe(path);
+    BOOST_TEST(p.codec == AV_CODEC_ID_VP9);
+    BOOST_TEST(p.pix_fmt == AV_PIX_FMT_YUV420P);
+    BOOST_TEST(p.frames == 5);
+    BOOST_TEST(p.width == 34);
+    BOOST_TEST(p.height == 18);
+    BOOST_TEST(p.rate.num == 24);
+}
+
+BOOST_AUTO_TEST_CASE(a_writer_dropped_mid_run_leaves_a_playable_movie_of_the_frames_done_or_none) {
+    test::temp_dir dir;
+    {
+        movie_writer m(dir / "cut.mp4", 32, 32, {});
+        for (int k = 0; k < 3; ++k) m.add(gradient(32, 32, k));
+        // An exception unwinding the run drops the writer here, without finish().
+    }
+    BOOST_TEST(probe(dir / "cut.mp4").frames == 3);
+    { movie_writer m(dir / "none.mp4", 32, 32, {}); }
+    BOOST_TEST(!std::filesystem::exists(dir / "none.mp4"));
+    BOOST_TEST(!std::filesystem::exists(dir / ".none.mp4.tmp"));
+}
+
+BOOST_AUTO_TEST_CASE(an_unknown_container_or_a_frame_of_another_size_is_refused) {
+    test::temp_dir dir;
+    BOOST_CHECK_EXCEPTION(check_movie_path(dir / "x.avi"), tvvr::error,
+                          [](const tvvr::error& e) { return std::string(e.what()).find(".mp4 (H.264) or .webm (VP9)") != std::string::npos; });
+    movie_writer m(dir / "y.mp4", 32, 32, {});
+    BOOST_CHECK_THROW(m.add(gradient(16, 16, 0)), tvvr::error);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

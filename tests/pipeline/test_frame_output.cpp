@@ -1,0 +1,110 @@
+// The host's frame output end to end: the movie holds one frame per step in step order whatever
+// group finished first, PNG frames carry annotations, EXR frames are the same with and without.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+
+#include "fixture.hpp"
+#include "output/frame.hpp"
+#include "support/movie_probe.hpp"
+
+using namespace tvvr;
+using namespace tvvr::testing;
+namespace utf = boost::unit_test;
+
+namespace {
+
+// BT.601 limited-range luma of an 8-bit RGB picture, as swscale makes it for the encoder.
+std::vector<double> luma_of(const output::rgb_image& img) {
+    std::vector<double> y(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
+    for (std::size_t i = 0; i < y.size(); ++i)
+        y[i] = 16 + 219.0 * (0.299 * img.rgb[3 * i] + 0.587 * img.rgb[3 * i + 1] + 0.114 * img.rgb[3 * i + 2]) / 255.0;
+    return y;
+}
+double mean_abs(const std::vector<double>& a, const std::vector<unsigned char>& b) {
+    double s = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) s += std::abs(a[i] - b[i]);
+    return s / static_cast<double>(a.size());
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(frame_output)
+
+BOOST_AUTO_TEST_CASE(the_movie_has_one_frame_per_step_in_step_order_from_three_groups, *utf::timeout(120)) {
+    temp_dir dir;
+    const int steps = 7;
+    write_synth_series(dir.path() / "data", {24, 20, 16}, scalar_type::f32, steps);
+    const series s = open_series({(dir.path() / "data").string()});
+    pipeline::options o = small_options(3, 3);  // three groups of one: frames arrive out of order
+    o.camera.width = 64;
+    o.camera.height = 48;
+    o.camera.orbit_deg_per_frame = 25;  // each frame clearly different
+    o.write_frames = true;
+    o.out_dir = dir.path() / "out";
+    o.format = pipeline::frame_format::png;
+    o.movie = dir.path() / "out" / "movie.mp4";
+    o.movie_settings.fps = 10;
+    o.movie_settings.crf = 10;
+    const pipeline::result r = pipeline::animate(s, o);
+    BOOST_TEST(r.movie_frames == steps);
+    const test::movie_probe m = test::probe_movie(o.movie);
+    BOOST_TEST(m.codec == AV_CODEC_ID_H264);
+    BOOST_TEST(m.pix_fmt == AV_PIX_FMT_YUV420P);
+    BOOST_TEST(m.rate.num == 10);
+    BOOST_TEST(m.rate.den == 1);
+    BOOST_TEST_REQUIRE(m.frames() == steps);
+    // Movie frame k is PNG frame k: the closest of all the PNGs, by far.
+    std::vector<std::vector<double>> png;
+    for (int i = 0; i < steps; ++i) png.push_back(luma_of(output::read_png(o.out_dir / output::frame_name(i, output::format::png))));
+    for (int k = 0; k < steps; ++k) {
+        int best = -1;
+        double best_d = 1e9;
+        for (int i = 0; i < steps; ++i) {
+            const double d = mean_abs(png[static_cast<std::size_t>(i)], m.luma[static_cast<std::size_t>(k)]);
+            if (d < best_d) {
+                best_d = d;
+                best = i;
+            }
+        }
+        BOOST_TEST(best == k, "movie frame " << k << " looks like step " << best);
+        BOOST_TEST(best_d < 3.0);
+    }
+}
+
+BOOST_AUTO_TEST_CASE(png_frames_are_annotated_and_exr_frames_are_identical_with_and_without, *utf::timeout(120)) {
+    temp_dir dir;
+    write_synth_series(dir.path() / "data", {16, 16, 16}, scalar_type::f32, 2);
+    const series s = open_series({(dir.path() / "data").string()});
+    pipeline::options o = small_options(2, 1);
+    o.camera.width = 96;
+    o.camera.height = 80;
+    o.write_frames = true;
+    o.format = pipeline::frame_format::both;
+    o.out_dir = dir.path() / "plain";
+    o.annotations = output::parse_annotations("none");
+    pipeline::animate(s, o);
+    o.out_dir = dir.path() / "annotated";
+    o.annotations = output::parse_annotations("time,legend,outline,axes");
+    o.annotations.title = "a title";
+    pipeline::animate(s, o);
+    for (int i = 0; i < 2; ++i) {
+        const auto a = output::read_exr(dir.path() / "plain" / output::frame_name(i, output::format::exr));
+        const auto b = output::read_exr(dir.path() / "annotated" / output::frame_name(i, output::format::exr));
+        BOOST_TEST(a.image.rgba == b.image.rgba, boost::test_tools::per_element());
+        BOOST_TEST(b.attributes.time_label == (i == 0 ? "step 1 / 2" : "step 2 / 2"));
+        BOOST_TEST(b.attributes.title == "a title");
+        const auto pa = output::read_png(dir.path() / "plain" / output::frame_name(i, output::format::png));
+        const auto pb = output::read_png(dir.path() / "annotated" / output::frame_name(i, output::format::png));
+        std::size_t changed = 0;
+        for (std::size_t k = 0; k < pa.rgb.size(); ++k) changed += pa.rgb[k] != pb.rgb[k];
+        BOOST_TEST(changed > pa.rgb.size() / 50);  // legend, labels, outline, axes drawn
+        // The bare PNG is the EXR's pixels over the background (within the EXR's half rounding).
+        const auto from_exr = output::over_background(a.image, o.background);
+        int off = 0;
+        for (std::size_t k = 0; k < pa.rgb.size(); ++k) off += std::abs(int(pa.rgb[k]) - int(from_exr.rgb[k])) > 1;
+        BOOST_TEST(off == 0);
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -10,7 +10,6 @@
 namespace tvvr::output {
 namespace {
 
-using render::vec3;
 using colour = std::array<unsigned char, 3>;
 
 double det3(const vec3& a, const vec3& b, const vec3& c) {
@@ -59,7 +58,7 @@ annotation_set parse_annotations(const std::string& list) {
     return s;
 }
 
-std::optional<std::array<double, 2>> project(const render::camera& cam, const vec3& q) {
+std::optional<std::array<double, 2>> project(const view& cam, const vec3& q) {
     // A ray's direction to continuous pixel position (u, v) is corner + u dx + v dy (perspective)
     // or the point corner + u dx + v dy + t forward lies on it (orthographic).
     if (cam.ortho) {
@@ -100,21 +99,32 @@ std::array<unsigned char, 3> annotator::ink_for(std::array<float, 3> bg) {
     return luminance > 0.45f ? colour{20, 20, 20} : colour{235, 235, 235};
 }
 
-annotator::annotator(annotation_set what, const render::transfer_function& tf, value_range range, std::string variable,
+annotator::annotator(annotation_set what, std::vector<std::array<double, 4>> legend, value_range range, std::string variable,
                      std::array<float, 3> background, int width, int height)
-    : what_(std::move(what)), tf_(tf), range_(range), variable_(std::move(variable)), background_(background),
+    : what_(std::move(what)), legend_(std::move(legend)), range_(range), variable_(std::move(variable)), background_(background),
       ink_(ink_for(background)), layout_(layout_for(width, height)) {
     if (what_.time || what_.legend || !what_.title.empty() || what_.axes) font_ = std::make_unique<font>(layout_.font_px);
 }
 
 annotator::~annotator() = default;
 
+std::array<double, 4> annotator::legend_at(double f) const {
+    if (legend_.empty()) return {0, 0, 0, 0};
+    if (legend_.size() == 1) return legend_.front();
+    const double x = std::clamp(f, 0.0, 1.0) * static_cast<double>(legend_.size() - 1);
+    const std::size_t i = std::min(static_cast<std::size_t>(x), legend_.size() - 2);
+    const double w = x - static_cast<double>(i);
+    std::array<double, 4> c;
+    for (std::size_t k = 0; k < 4; ++k) c[k] = legend_[i][k] + w * (legend_[i + 1][k] - legend_[i][k]);
+    return c;
+}
+
 void annotator::draw(rgb_image& img, const frame_label& label) const {
     const annotation_layout& l = layout_;
     const colour bg8 = to8(background_);
     if (what_.outline && label.camera) {
-        const render::camera& cam = *label.camera;
-        const vec3 hi{static_cast<double>(cam.dims.x - 1), static_cast<double>(cam.dims.y - 1), static_cast<double>(cam.dims.z - 1)};
+        const view& cam = *label.camera;
+        const vec3 hi{static_cast<double>(cam.dims[0] - 1), static_cast<double>(cam.dims[1] - 1), static_cast<double>(cam.dims[2] - 1)};
         auto corner = [&](int i) { return vec3{(i & 1) ? hi[0] : 0.0, (i & 2) ? hi[1] : 0.0, (i & 4) ? hi[2] : 0.0}; };
         for (int i = 0; i < 8; ++i)
             for (int bit : {1, 2, 4}) {
@@ -124,7 +134,7 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
             }
     }
     if (what_.axes && label.camera) {
-        const render::camera& cam = *label.camera;
+        const view& cam = *label.camera;
         const vec3 right = unit_world(cam.pixel_dx, cam.spacing), down = unit_world(cam.pixel_dy, cam.spacing);
         const colour axis_colour[3] = {{230, 70, 60}, {70, 190, 70}, {80, 130, 255}};
         const char* names[3] = {"x", "y", "z"};
@@ -141,10 +151,10 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
     if (what_.legend) {
         // The bar: each row the colour of its value; left of it, the opacity as a filled profile.
         double max_alpha = 0;
-        for (int r = 0; r < l.bar_h; ++r) max_alpha = std::max(max_alpha, tf_.evaluate(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1))[3]);
+        for (int r = 0; r < l.bar_h; ++r) max_alpha = std::max(max_alpha, legend_at(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1))[3]);
         const int prof_w = l.bar_w, prof_x = l.bar_x - prof_w - 2;
         for (int r = 0; r < l.bar_h; ++r) {
-            const auto c = tf_.evaluate(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1));
+            const auto c = legend_at(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1));
             const colour c8 = to8({static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])});
             for (int x = 0; x < l.bar_w; ++x) img.blend(l.bar_x + x, l.bar_y + r, c8, 1.0f);
             if (max_alpha > 0) {

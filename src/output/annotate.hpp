@@ -4,15 +4,15 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "output/layout.hpp"
 #include "output/rgb_image.hpp"
 #include "output/text.hpp"
-#include "render/camera.hpp"
-#include "render/transfer_function.hpp"
 #include "volume/scalar.hpp"
 
 namespace tvvr::output {
@@ -28,19 +28,33 @@ struct annotation_set {
 // unknown word and the known ones.
 annotation_set parse_annotations(const std::string& list);
 
+using vec3 = std::array<double, 3>;
+
+// How a frame's camera maps voxel coordinates (voxel centres at integers) to pixels, as the ray
+// caster's camera (render::camera) casts its rays: perspective rays leave `eye` towards
+// corner + u pixel_dx + v pixel_dy for continuous pixel position (u, v); orthographic rays start
+// at corner + u pixel_dx + v pixel_dy and run along `forward`.
+struct view {
+    bool ortho = false;
+    vec3 eye{}, corner{}, pixel_dx{}, pixel_dy{}, forward{};
+    vec3 spacing{1, 1, 1};                 // world units of one voxel step per axis
+    std::array<std::int64_t, 3> dims{1, 1, 1};  // the volume's voxels per axis
+};
+
 // What one frame's annotations show.
 struct frame_label {
     int step = 0, steps = 1;       // the series step and the series' length
     std::optional<double> time;    // the step's physical time, when the series has one
-    const render::camera* camera = nullptr;  // the camera the frame was rendered with (outline, axes)
+    const view* camera = nullptr;  // the camera the frame was rendered with (outline, axes)
 };
 
 // Draws annotations for one run. Owned and called by one thread (the host's frame writer).
 class annotator {
 public:
-    // `range` is the value range the transfer function spans, in data units; `variable` names
-    // the data (may be empty). The font is loaded here: a missing font fails before any frame.
-    annotator(annotation_set what, const render::transfer_function& tf, value_range range, std::string variable,
+    // `legend` holds the transfer function's straight RGBA at evenly spaced values from range.lo
+    // (first) to range.hi (last), at least two; `range` is in data units; `variable` names the
+    // data (may be empty). The font is loaded here: a missing font fails before any frame.
+    annotator(annotation_set what, std::vector<std::array<double, 4>> legend, value_range range, std::string variable,
               std::array<float, 3> background, int width, int height);
     ~annotator();
     annotator(const annotator&) = delete;
@@ -53,7 +67,8 @@ public:
 
 private:
     annotation_set what_;
-    render::transfer_function tf_;
+    std::vector<std::array<double, 4>> legend_;
+    std::array<double, 4> legend_at(double fraction) const;  // 0: range.lo, 1: range.hi
     value_range range_;
     std::string variable_;
     std::array<float, 3> background_;
@@ -69,6 +84,6 @@ void draw_line(rgb_image& img, double x0, double y0, double x1, double y1, const
 
 // Where a point in voxel coordinates lands on the frame of `cam` (pixel coordinates), or nothing
 // when it lies at or behind the eye.
-std::optional<std::array<double, 2>> project(const render::camera& cam, const render::vec3& voxel_point);
+std::optional<std::array<double, 2>> project(const view& cam, const vec3& voxel_point);
 
 }  // namespace tvvr::output

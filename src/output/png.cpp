@@ -18,7 +18,7 @@ std::string frame_name(int index, format f) {
     return buf;
 }
 
-rgb_image over_background(const render::image& frame, std::array<float, 3> background) {
+rgb_image over_background(const tvvr::image& frame, std::array<float, 3> background) {
     rgb_image out(frame.width, frame.height);
     for (std::size_t i = 0; i < frame.pixels(); ++i) {
         const float* p = &frame.rgba[4 * i];
@@ -30,7 +30,7 @@ rgb_image over_background(const render::image& frame, std::array<float, 3> backg
     return out;
 }
 
-void write_png(const std::filesystem::path& path, const render::image& frame, std::array<float, 3> background) {
+void write_png(const std::filesystem::path& path, const tvvr::image& frame, std::array<float, 3> background) {
     if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
         throw error(path.string() + ": cannot write an empty or malformed frame");
     write_png(path, over_background(frame, background));

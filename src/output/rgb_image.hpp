@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "render/image.hpp"
+#include "common/image.hpp"
 
 namespace tvvr::output {
 
@@ -32,6 +32,6 @@ struct rgb_image {
 
 // The premultiplied frame composited over `background` (linear values, no gamma curve, as the
 // transfer function's colours are meant to be seen), rounded to 8 bits.
-rgb_image over_background(const render::image& frame, std::array<float, 3> background);
+rgb_image over_background(const tvvr::image& frame, std::array<float, 3> background);
 
 }  // namespace tvvr::output

@@ -4,22 +4,45 @@
 #include "output/layout.hpp"
 
 namespace tvvr::pipeline {
+namespace {
+
+output::view view_of(const render::camera& c) {
+    output::view v;
+    v.ortho = c.ortho;
+    v.eye = c.eye;
+    v.corner = c.corner;
+    v.pixel_dx = c.pixel_dx;
+    v.pixel_dy = c.pixel_dy;
+    v.forward = c.forward;
+    v.spacing = c.spacing;
+    v.dims = {c.dims.x, c.dims.y, c.dims.z};
+    return v;
+}
+
+// The transfer function as the legend draws it: 256 straight RGBA samples over the range.
+std::vector<std::array<double, 4>> legend_of(const render::transfer_function& tf) {
+    std::vector<std::array<double, 4>> v(256);
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = tf.evaluate(static_cast<double>(i) / static_cast<double>(v.size() - 1));
+    return v;
+}
+
+}  // namespace
 
 frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     const options& o = plan.opt;
     const bool pictures = o.write_frames && (o.format == frame_format::png || o.format == frame_format::both || !o.movie.empty());
     if (pictures && o.annotations.any())
-        annotator_ = std::make_unique<output::annotator>(o.annotations, plan.tf, plan.range, o.variable, o.background, o.camera.width,
+        annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range, o.variable, o.background, o.camera.width,
                                                          o.camera.height);
     if (o.write_frames && !o.movie.empty()) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
 }
 
-void frame_output::write(int frame, const render::image& img) {
+void frame_output::write(int frame, const tvvr::image& img) {
     const options& o = plan_.opt;
     const int step = plan_.steps[static_cast<std::size_t>(frame)];
     const int steps = plan_.input->size();
     const std::optional<double> time = std::nullopt;  // the series' physical time, once the readers provide it
-    const render::camera cam = plan_.camera_for(frame);
+    const output::view cam = view_of(plan_.camera_for(frame));
     if (o.format == frame_format::exr || o.format == frame_format::both) {
         output::frame_attributes attrs;
         attrs.time_step = step;

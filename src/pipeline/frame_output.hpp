@@ -23,7 +23,7 @@ public:
 
     // Frame `frame` (index into plan.steps) is assembled: writes its files and, in order, its
     // movie frame. `img` is not changed. Throws tvvr::error naming the file that failed.
-    void write(int frame, const render::image& img);
+    void write(int frame, const tvvr::image& img);
     // Frame `frame` will never come (--on-error skip): the movie goes on without it.
     void skip(int frame);
     // Finalises the movie with every frame that came in order; frames after a gap that never

@@ -8,12 +8,12 @@
 #include <string>
 #include <vector>
 
+#include "common/image.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
 #include "render/camera.hpp"
-#include "render/image.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/pinning.hpp"
@@ -46,7 +46,7 @@ struct options {
     sync_mode sync = sync_mode::dataflow;
     runtime::pin_mode pin = runtime::pin_mode::automatic;
 
-    render::camera_params camera;
+    tvvr::camera_params camera;
     render::tf_request transfer_function;  // --tf, --tf-name, --tf-range, --opacity-scale
     render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;
@@ -72,7 +72,7 @@ struct options {
     std::function<void(int, int)> on_frame;
     // Called on the host thread with each assembled frame (series step, premultiplied RGBA)
     // before it is written: tests compare frames in float, before any file format rounds them.
-    std::function<void(int, const render::image&)> on_image;
+    std::function<void(int, const tvvr::image&)> on_image;
     // Fault injection for tests: the node of rank 0 of the step's group throws when it starts
     // this frame (index into the run's steps); -1 never.
     int inject_failure_at = -1;

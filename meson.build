@@ -52,6 +52,9 @@ png_dep = dependency('libpng', include_type : 'system')
 freetype_dep = dependency('freetype2', include_type : 'system')
 av_deps = [dependency('libavformat', include_type : 'system'), dependency('libavcodec', include_type : 'system'),
            dependency('libswscale', include_type : 'system'), dependency('libavutil', include_type : 'system')]
+# Google Highway: the ray caster's SIMD kernels, compiled for every x86/ARM target and
+# dispatched at run time (no -march=native needed for full speed).
+hwy_dep = dependency('libhwy')
 json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
 boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'), include_type : 'system')
 

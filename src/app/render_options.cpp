@@ -91,6 +91,11 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--elevation", a.elevation, "camera elevation in degrees")->capture_default_str();
     sub->add_option("--distance", a.distance, "camera distance in volume diagonals")->capture_default_str();
     sub->add_option("--fov", a.fov, "vertical field of view in degrees")->capture_default_str();
+    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world units (voxel index times spacing; default: the volume's centre)");
+    sub->add_option("--up", a.up, "view-up direction X,Y,Z (world)")->capture_default_str();
+    sub->add_option("--roll", a.roll, "turn the view up about the view direction by DEG (as ParaView's Roll)")->capture_default_str();
+    sub->add_option("--zoom", a.zoom, "divide the view angle (or, with --ortho, the view height) by F")->capture_default_str();
+    sub->add_option("--camera-path", a.camera_path, "JSON keyframes of the camera (docs/rendering.md); --orbit is its shorthand");
     sub->add_flag("--ortho", a.ortho, "orthographic projection");
     sub->add_option("--image", a.image, "frame size WxH")->capture_default_str();
     sub->add_option("--orbit", a.orbit, "turn the camera by DEG per frame")->capture_default_str();
@@ -145,6 +150,21 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.camera.fov_deg = a.fov;
     o.camera.ortho = a.ortho;
     o.camera.orbit_deg_per_frame = a.orbit;
+    auto vec3_of = [](const std::string& s, const char* option) {
+        double x, y, z;
+        char tail;
+        if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+            throw tvvr::error(std::string(option) + " " + s + ": expected X,Y,Z");
+        return std::array<double, 3>{x, y, z};
+    };
+    if (!a.focus.empty()) o.camera.focus = vec3_of(a.focus, "--focus");
+    o.camera.up = vec3_of(a.up, "--up");
+    if (o.camera.up[0] == 0 && o.camera.up[1] == 0 && o.camera.up[2] == 0) throw tvvr::error("--up " + a.up + ": must not be zero");
+    if (!std::isfinite(a.roll)) throw tvvr::error("--roll: must be finite");
+    o.camera.roll_deg = a.roll;
+    if (!(a.zoom > 0 && std::isfinite(a.zoom))) throw tvvr::error("--zoom: must be positive");
+    o.camera.zoom = a.zoom;
+    o.camera_path = a.camera_path;
     parse_image(a.image, o.camera);
     o.background = parse_background(a.background);
     o.transfer_function.preset_or_path = a.tf;

@@ -25,7 +25,8 @@ struct render_args : input_args {
     bool no_output = false, quiet = false, resume = false;
     std::string on_error = "stop";
     std::string metrics, summary;
-    double azimuth = 35, elevation = 25, distance = 2, fov = 30, orbit = 0;
+    double azimuth = 35, elevation = 25, distance = 2, fov = 30, orbit = 0, roll = 0, zoom = 1;
+    std::string focus, up = "0,0,1", camera_path;
     bool ortho = false;
     std::string image = "256x256", background = "0,0,0";
     std::string tf = "vorticity", tf_name, tf_range = "data";

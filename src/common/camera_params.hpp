@@ -1,6 +1,9 @@
 // The camera as the command line gives it: the currency render, composite and output share.
 #pragma once
 
+#include <array>
+#include <optional>
+
 namespace tvvr {
 
 // What --azimuth, --elevation, --distance, --fov, --ortho, --image and --orbit set; render/
@@ -15,6 +18,14 @@ struct camera_params {
     bool ortho = false;
     int width = 256, height = 256;
     double orbit_deg_per_frame = 0.0;  // added to the azimuth once per frame index
+    // The focal point in world units (voxel index times spacing); unset: the volume's centre.
+    // The eye sits `distance` diagonals from it, in the direction azimuth and elevation give.
+    std::optional<std::array<double, 3>> focus;
+    // View-up hint in world units; the view up is its part orthogonal to the view direction
+    // (ParaView's ViewUp). Along the view direction it falls back to +y, then +z.
+    std::array<double, 3> up{0, 0, 1};
+    double roll_deg = 0.0;  // turns the view up about the view direction, as VTK's Roll(angle)
+    double zoom = 1.0;      // divides the view angle (perspective) or the view height (ortho), as ParaView's Zoom
 };
 
 }  // namespace tvvr

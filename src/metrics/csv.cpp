@@ -114,9 +114,13 @@ void write_atomically(const std::filesystem::path& file, const std::string& text
 
 namespace {
 
-constexpr std::array<std::string_view, 11> frame_columns = {
+// The timing columns, then the camera of each frame (files from before the camera columns, with
+// the first 11 only, still read).
+constexpr std::array<std::string_view, 20> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
-    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s"};
+    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
+    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z"};
+constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
     std::string out;
@@ -140,6 +144,14 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
         for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
                          f.composite_end, f.assembled, f.written, appears(f, log)})
             out << ',' << csv::format(t);
+        const auto cam = std::find_if(log.cameras.begin(), log.cameras.end(), [&](const frame_camera& c) { return c.step == f.step; });
+        if (cam == log.cameras.end()) {
+            out << ",,,,,,,,,";  // camera unknown (a log from elsewhere)
+        } else {
+            for (double v : {cam->azimuth_deg, cam->elevation_deg, cam->distance, cam->fov_deg, cam->roll_deg, cam->zoom,
+                             cam->focus[0], cam->focus[1], cam->focus[2]})
+                out << ',' << csv::format(v);
+        }
         out << '\n';
     }
     csv::write_atomically(file, out.str());
@@ -149,16 +161,17 @@ run_log read_frames_csv(const std::filesystem::path& file) {
     const auto lines = csv::read_lines(file);
     if (lines.empty()) throw error(file.string() + ": empty, expected a frames CSV header");
     const auto header = csv::split(lines[0]);
-    if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.end()))
+    const std::size_t columns = header.size() == timing_columns ? timing_columns : frame_columns.size();
+    if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
     run_log log;
     log.frames_written = false;
     for (std::size_t i = 1; i < lines.size(); ++i) {
         const int line = static_cast<int>(i) + 1;
         const auto fields = csv::split(lines[i]);
-        if (fields.size() != frame_columns.size())
+        if (fields.size() != columns)
             throw error(file.string() + ":" + std::to_string(line) + ": expected " +
-                        std::to_string(frame_columns.size()) + " fields, got " +
+                        std::to_string(columns) + " fields, got " +
                         std::to_string(fields.size()));
         auto num = [&](std::size_t c) { return csv::parse_double(fields[c], file, line, frame_columns[c]); };
         frame_record f;
@@ -172,6 +185,18 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         f.composite_end = num(7);
         f.assembled = num(8);
         f.written = num(9);
+        if (columns == frame_columns.size() && !fields[11].empty()) {
+            frame_camera c;
+            c.step = f.step;
+            c.azimuth_deg = num(11);
+            c.elevation_deg = num(12);
+            c.distance = num(13);
+            c.fov_deg = num(14);
+            c.roll_deg = num(15);
+            c.zoom = num(16);
+            c.focus = {num(17), num(18), num(19)};
+            log.cameras.push_back(c);
+        }
         if (!std::isnan(f.written)) log.frames_written = true;
         log.frames.push_back(f);
     }

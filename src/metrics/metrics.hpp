@@ -48,8 +48,16 @@ struct node_record {
 // Everything one run measured. The pipeline appends one frame_record per step (any order)
 // and one node_record per rendering node (all P of them, idle ones included, since
 // utilisation divides by their number).
+// The camera one frame was rendered with (its camera path's values at its step).
+struct frame_camera {
+    int step = 0;
+    double azimuth_deg = 0, elevation_deg = 0, distance = 0, fov_deg = 0, roll_deg = 0, zoom = 1;
+    std::array<double, 3> focus{0, 0, 0};  // world units
+};
+
 struct run_log {
     std::vector<frame_record> frames;
+    std::vector<frame_camera> cameras;  // by step; the frames CSV joins them to `frames`
     std::vector<node_record> nodes;
     double host_io_busy = 0;      // seconds the host's I/O (reads, plus distribution) was busy
     bool frames_written = true;   // false with --no-output: frames appear when assembled

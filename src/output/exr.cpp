@@ -5,6 +5,7 @@
 #include <ImfIntAttribute.h>
 #include <ImfRgbaFile.h>
 #include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
 
 #include <sstream>
 #include <vector>
@@ -23,7 +24,9 @@ namespace {
 std::string camera_text(const tvvr::camera_params& c) {
     std::ostringstream s;
     s << "azimuth=" << c.azimuth_deg << " elevation=" << c.elevation_deg << " distance=" << c.distance << " fov=" << c.fov_deg
-      << " ortho=" << (c.ortho ? 1 : 0) << " orbit=" << c.orbit_deg_per_frame << " image=" << c.width << "x" << c.height;
+      << " ortho=" << (c.ortho ? 1 : 0) << " roll=" << c.roll_deg << " zoom=" << c.zoom << " up=" << c.up[0] << "," << c.up[1]
+      << "," << c.up[2] << " image=" << c.width << "x" << c.height;
+    if (c.focus) s << " focus=" << (*c.focus)[0] << "," << (*c.focus)[1] << "," << (*c.focus)[2];
     return s.str();
 }
 
@@ -62,6 +65,10 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         h.insert("tvvr.elevation", Imf::FloatAttribute(static_cast<float>(attrs.camera.elevation_deg)));
         h.insert("tvvr.distance", Imf::FloatAttribute(static_cast<float>(attrs.camera.distance)));
         h.insert("tvvr.fov", Imf::FloatAttribute(static_cast<float>(attrs.camera.fov_deg)));
+        h.insert("tvvr.roll", Imf::FloatAttribute(static_cast<float>(attrs.camera.roll_deg)));
+        h.insert("tvvr.zoom", Imf::FloatAttribute(static_cast<float>(attrs.camera.zoom)));
+        if (attrs.camera.focus)
+            h.insert("tvvr.focus", Imf::V3dAttribute(Imath::V3d((*attrs.camera.focus)[0], (*attrs.camera.focus)[1], (*attrs.camera.focus)[2])));
         if (attrs.time) h.insert("tvvr.time", Imf::DoubleAttribute(*attrs.time));
         if (!attrs.time_label.empty()) h.insert("tvvr.timeLabel", Imf::StringAttribute(attrs.time_label));
         if (!attrs.transfer_function.empty()) h.insert("tvvr.transferFunction", Imf::StringAttribute(attrs.transfer_function));
@@ -111,6 +118,10 @@ exr_frame read_exr(const std::filesystem::path& path) {
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.elevation")) f.attributes.camera.elevation_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.distance")) f.attributes.camera.distance = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.fov")) f.attributes.camera.fov_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.roll")) f.attributes.camera.roll_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.zoom")) f.attributes.camera.zoom = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::V3dAttribute>("tvvr.focus"))
+            f.attributes.camera.focus = std::array<double, 3>{a->value().x, a->value().y, a->value().z};
         if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.time")) f.attributes.time = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.timeLabel")) f.attributes.time_label = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.transferFunction")) f.attributes.transfer_function = a->value();

@@ -28,8 +28,23 @@ const char* distribution_name(distribution d) {
 }
 const char* sync_name(sync_mode s) { return s == sync_mode::lockstep ? "lockstep" : "dataflow"; }
 
+tvvr::camera_params run_plan::params_for(int frame) const {
+    const int step = steps[static_cast<std::size_t>(frame)];
+    tvvr::camera_params p = opt.camera;
+    if (!path.empty()) {
+        p = render::camera_at(path, opt.camera, step);
+        p.orbit_deg_per_frame = 0;  // the path holds the orbit
+    }
+    if (!p.focus)
+        // The volume's centre, computed as make_camera computes it (bit for bit).
+        p.focus = std::array<double, 3>{0.5 * (static_cast<double>(input->dims.x - 1) * input->spacing[0]),
+                                        0.5 * (static_cast<double>(input->dims.y - 1) * input->spacing[1]),
+                                        0.5 * (static_cast<double>(input->dims.z - 1) * input->spacing[2])};
+    return p;
+}
+
 render::camera run_plan::camera_for(int frame) const {
-    return render::make_camera(opt.camera, input->dims, input->spacing, steps[static_cast<std::size_t>(frame)]);
+    return render::make_camera(params_for(frame), input->dims, input->spacing, steps[static_cast<std::size_t>(frame)]);
 }
 
 int run_plan::peer_messages_per_frame(int rank) const {
@@ -120,7 +135,16 @@ result run_animation(const series& s, const options& o) {
     res.range = resolve_range(s, o.range);
     plan.range = res.range.range;
     plan.tf = render::load_transfer_function(o.transfer_function, plan.range);
-    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);  // bad camera options fail here, not on a node
+    if (!o.camera_path.empty()) {
+        if (o.camera.orbit_deg_per_frame != 0) throw tvvr::error("--orbit cannot go with --camera-path (give the azimuth in the path)");
+        plan.path = render::load_camera_path(o.camera_path.string());
+        if (plan.path.by_time)
+            throw tvvr::error(o.camera_path.string() + ": keyframes at \"time\" need a series with physical times; this one has none (use \"frame\")");
+    } else if (o.camera.orbit_deg_per_frame != 0) {
+        plan.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, s.size() - 1);
+    }
+    // Bad camera options (or a path that leaves the valid range) fail here, not on a node.
+    for (int f = 0; f < static_cast<int>(plan.steps.size()); ++f) (void)plan.camera_for(f);
     if (!o.movie.empty()) output::check_movie_path(o.movie);
     // The font and the movie file are set up here: a missing font or an unwritable movie fails
     // before the first read.
@@ -188,6 +212,11 @@ result run_animation(const series& s, const options& o) {
     res.signal = caught;
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
+    for (const auto& f : res.log.frames) {
+        const auto at = std::find(plan.steps.begin(), plan.steps.end(), f.step);
+        const tvvr::camera_params c = plan.params_for(static_cast<int>(at - plan.steps.begin()));
+        res.log.cameras.push_back({f.step, c.azimuth_deg, c.elevation_deg, c.distance, c.fov_deg, c.roll_deg, c.zoom, c.focus.value_or(std::array<double, 3>{0, 0, 0})});
+    }
     std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
     res.log.nodes = std::move(totals.nodes);
     std::sort(res.log.nodes.begin(), res.log.nodes.end(), [](const auto& a, const auto& b) { return a.node < b.node; });

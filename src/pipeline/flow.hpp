@@ -31,6 +31,7 @@
 #include "metrics/metrics.hpp"
 #include "pipeline/options.hpp"
 #include "render/camera.hpp"
+#include "render/camera_path.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
@@ -94,6 +95,11 @@ struct run_plan {
         return std::chrono::duration<double>(t - t0).count();
     }
     double now() const { return since_start(std::chrono::steady_clock::now()); }
+    // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
+    render::camera_path path;
+    // The camera parameters of frame `frame` as it is rendered and recorded: the path's values
+    // at its step, the focus filled in (the volume's centre unless set).
+    tvvr::camera_params params_for(int frame) const;
     render::camera camera_for(int frame) const;
     // Messages a node of this plan receives per frame on its peer inbox.
     int peer_messages_per_frame(int rank) const;

@@ -47,7 +47,7 @@ void frame_output::write(int frame, const tvvr::image& img) {
         output::frame_attributes attrs;
         attrs.time_step = step;
         attrs.frame_index = step;
-        attrs.camera = o.camera;
+        attrs.camera = plan_.params_for(frame);
         attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
         attrs.time = time;
         attrs.time_label = output::time_label(time, step, steps);

@@ -47,6 +47,7 @@ struct options {
     runtime::pin_mode pin = runtime::pin_mode::automatic;
 
     tvvr::camera_params camera;
+    std::filesystem::path camera_path;  // --camera-path: JSON keyframes (render/camera_path.hpp)
     render::tf_request transfer_function;  // --tf, --tf-name, --tf-range, --opacity-scale
     render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;

@@ -33,12 +33,15 @@ camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spa
         throw error("image size " + std::to_string(p.width) + "x" + std::to_string(p.height) + ": need at least 1x1");
     if (!(p.distance > 0)) throw error("camera distance must be positive");
     if (!(p.fov_deg > 0 && p.fov_deg < 180)) throw error("field of view must lie in (0, 180) degrees");
+    if (!(p.zoom > 0 && std::isfinite(p.zoom))) throw error("zoom must be positive");
+    if (!(std::isfinite(p.roll_deg))) throw error("roll must be finite");
+    if (!(dot(p.up, p.up) > 0) || !std::isfinite(dot(p.up, p.up))) throw error("view up must be a non-zero vector");
     for (double s : spacing)
         if (!(s > 0)) throw error("voxel spacing must be positive");
     if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw error("camera for an empty volume");
 
     const vec3 extent{(dims.x - 1) * spacing[0], (dims.y - 1) * spacing[1], (dims.z - 1) * spacing[2]};
-    const vec3 centre = 0.5 * extent;
+    const vec3 centre = p.focus ? *p.focus : 0.5 * extent;
     double diagonal = std::sqrt(dot(extent, extent));
     if (diagonal == 0) diagonal = 1;  // a single voxel: any scale shows it
 
@@ -47,14 +50,23 @@ camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spa
     const vec3 towards_eye{std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
     const vec3 eye = centre + (p.distance * diagonal) * towards_eye;
     const vec3 fwd = -1.0 * towards_eye;
-    vec3 up_hint{0, 0, 1};
-    if (std::abs(dot(fwd, up_hint)) > 0.999) up_hint = {0, 1, 0};  // looking straight down or up
-    const vec3 right = normalize(cross(fwd, up_hint));
-    const vec3 up = cross(right, fwd);
+    vec3 up_hint = normalize(p.up);
+    // Looking along the hint: fall back to +y (then +z), as when looking straight down z.
+    if (std::abs(dot(fwd, up_hint)) > 0.999) up_hint = {0, 1, 0};
+    if (std::abs(dot(fwd, up_hint)) > 0.999) up_hint = {0, 0, 1};
+    const vec3 right0 = normalize(cross(fwd, up_hint));
+    const vec3 up0 = cross(right0, fwd);
+    // Roll turns the view up towards the image's right by roll_deg, so the picture turns
+    // counterclockwise: the sign of vtkCamera::Roll (tested against VTK's ViewUp).
+    const double cr = std::cos(rad(p.roll_deg)), sr = std::sin(rad(p.roll_deg));
+    const vec3 up = cr * up0 + sr * right0;
+    const vec3 right = cr * right0 - sr * up0;
 
     // Half height of the view at the centre's distance; ortho uses it as the fixed view height
     // so that --ortho frames the volume like the perspective view does.
-    const double half_h = p.distance * diagonal * std::tan(rad(p.fov_deg) / 2);
+    // Zoom divides the view angle (perspective) or the view height (ortho), as ParaView's Zoom.
+    const double half_h = p.ortho ? p.distance * diagonal * std::tan(rad(p.fov_deg) / 2) / p.zoom
+                                  : p.distance * diagonal * std::tan(rad(p.fov_deg / p.zoom) / 2);
     const double aspect = static_cast<double>(p.width) / p.height;
     const double half_w = half_h * aspect;
 

@@ -36,6 +36,7 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
     scratch s;
     run_log log;
     for (int i = 4; i >= 0; --i) log.frames.push_back(sample(i, 0.3 * i));
+    for (int i = 0; i < 5; ++i) log.cameras.push_back({i, 35 + i / 3.0, -12.5, 1.0 / 3.0, 30, 7, 1.25, {0.1, 64, -3}});
     write_frames_csv(s.dir / "m.csv", log);
     BOOST_TEST(!fs::exists(s.dir / "m.csv.tmp"));
     const auto back = read_frames_csv(s.dir / "m.csv");
@@ -53,6 +54,16 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
         BOOST_TEST(a.written == b.written);
     }
     BOOST_TEST(derive(back).overall_s == derive(log).overall_s);
+    // And the camera of every frame, bit for bit.
+    BOOST_REQUIRE(back.cameras.size() == 5u);
+    for (int i = 0; i < 5; ++i) {
+        const auto& c = back.cameras[static_cast<std::size_t>(i)];
+        BOOST_TEST(c.step == i);
+        BOOST_TEST(c.azimuth_deg == 35 + i / 3.0);
+        BOOST_TEST(c.distance == 1.0 / 3.0);
+        BOOST_TEST(c.zoom == 1.25);
+        BOOST_TEST(c.focus[2] == -3.0);
+    }
 }
 
 BOOST_AUTO_TEST_CASE(frames_csv_without_written_times_reads_back_as_no_output) {

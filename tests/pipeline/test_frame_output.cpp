@@ -2,7 +2,9 @@
 // group finished first, PNG frames carry annotations, EXR frames are the same with and without.
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include "fixture.hpp"
 #include "output/frame.hpp"
@@ -105,6 +107,64 @@ BOOST_AUTO_TEST_CASE(png_frames_are_annotated_and_exr_frames_are_identical_with_
         for (std::size_t k = 0; k < pa.rgb.size(); ++k) off += std::abs(int(pa.rgb[k]) - int(from_exr.rgb[k])) > 1;
         BOOST_TEST(off == 0);
     }
+}
+
+BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_and_records_its_camera, *utf::timeout(120)) {
+    temp_dir dir;
+    const int steps = 6;
+    write_synth_series(dir.path() / "data", {20, 18, 16}, scalar_type::f32, steps);
+    const series s = open_series({(dir.path() / "data").string()});
+    const auto path_file = dir.path() / "path.json";
+    std::ofstream(path_file) << R"({"keyframes": [
+        {"frame": 0, "azimuth": 10, "elevation": 15, "distance": 2.2},
+        {"frame": 2, "azimuth": 80, "roll": 20, "zoom": 1.3, "focus": [8, 8, 6]},
+        {"frame": 5, "azimuth": 200, "elevation": 60, "distance": 1.6, "roll": -10}]})";
+    pipeline::options o = small_options(4, 2);
+    o.camera.orbit_deg_per_frame = 0;
+    o.camera_path = path_file;
+    o.write_frames = true;
+    o.out_dir = dir.path() / "out";
+    o.format = pipeline::frame_format::exr;
+    const captured c = run_capturing(s, o);
+    const render::camera_path path = render::load_camera_path(path_file.string());
+    BOOST_TEST(c.frames.size() == static_cast<std::size_t>(steps));
+    const value_range range = resolve_range(s, o.range).range;
+    const render::transfer_function tf = render::load_transfer_function(o.transfer_function, range);
+    for (int st = 0; st < steps; ++st) {
+        tvvr::camera_params p = render::camera_at(path, o.camera, st);
+        const std::vector<std::byte> voxels = read_step(s, st);
+        const box3 all = box3::whole(s.dims);
+        const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
+        tvvr::image ref;
+        render::render_brick(b, render::make_camera(p, s.dims, s.spacing, st), tf, o.render, ref);
+        const float diff = max_difference(c.frames.at(st), ref);
+        BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
+        const auto exr = output::read_exr(o.out_dir / output::frame_name(st, output::format::exr));
+        BOOST_TEST(exr.attributes.camera.azimuth_deg == p.azimuth_deg, utf::tolerance(1e-4));
+        BOOST_TEST(exr.attributes.camera.zoom == p.zoom, utf::tolerance(1e-5));
+        BOOST_TEST(exr.attributes.camera.roll_deg == p.roll_deg, utf::tolerance(1e-4));
+        BOOST_TEST_REQUIRE(exr.attributes.camera.focus.has_value());
+        const auto& rec = *std::find_if(c.result.log.cameras.begin(), c.result.log.cameras.end(), [&](const auto& r) { return r.step == st; });
+        BOOST_TEST(rec.azimuth_deg == p.azimuth_deg, utf::tolerance(1e-12));
+        BOOST_TEST(rec.elevation_deg == p.elevation_deg, utf::tolerance(1e-12));
+    }
+    // The keyframes themselves are met exactly.
+    BOOST_TEST(render::camera_at(path, o.camera, 2).azimuth_deg == 80.0, utf::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::timeout(60)) {
+    temp_dir dir;
+    write_synth_series(dir.path() / "data", {12, 12, 12}, scalar_type::f32, 3);
+    const series s = open_series({(dir.path() / "data").string()});
+    pipeline::options o = small_options(1, 1);
+    o.camera.azimuth_deg = 20;
+    o.camera.orbit_deg_per_frame = 15;
+    o.write_frames = true;
+    o.out_dir = dir.path() / "out";
+    pipeline::animate(s, o);
+    for (int st = 0; st < 3; ++st)
+        BOOST_TEST(output::read_exr(o.out_dir / output::frame_name(st, output::format::exr)).attributes.camera.azimuth_deg == 20.0 + 15.0 * st,
+                   utf::tolerance(1e-4));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -8,6 +8,7 @@
 
 #include "fixture.hpp"
 #include "output/frame.hpp"
+#include "render/camera_path.hpp"
 #include "support/movie_probe.hpp"
 
 using namespace tvvr;
@@ -140,16 +141,16 @@ BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_
         const float diff = max_difference(c.frames.at(st), ref);
         BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
         const auto exr = output::read_exr(o.out_dir / output::frame_name(st, output::format::exr));
-        BOOST_TEST(exr.attributes.camera.azimuth_deg == p.azimuth_deg, utf::tolerance(1e-4));
-        BOOST_TEST(exr.attributes.camera.zoom == p.zoom, utf::tolerance(1e-5));
-        BOOST_TEST(exr.attributes.camera.roll_deg == p.roll_deg, utf::tolerance(1e-4));
+        BOOST_TEST(exr.attributes.camera.azimuth_deg == p.azimuth_deg, boost::test_tools::tolerance(1e-4));
+        BOOST_TEST(exr.attributes.camera.zoom == p.zoom, boost::test_tools::tolerance(1e-5));
+        BOOST_TEST(exr.attributes.camera.roll_deg == p.roll_deg, boost::test_tools::tolerance(1e-4));
         BOOST_TEST_REQUIRE(exr.attributes.camera.focus.has_value());
         const auto& rec = *std::find_if(c.result.log.cameras.begin(), c.result.log.cameras.end(), [&](const auto& r) { return r.step == st; });
-        BOOST_TEST(rec.azimuth_deg == p.azimuth_deg, utf::tolerance(1e-12));
-        BOOST_TEST(rec.elevation_deg == p.elevation_deg, utf::tolerance(1e-12));
+        BOOST_TEST(rec.azimuth_deg == p.azimuth_deg, boost::test_tools::tolerance(1e-12));
+        BOOST_TEST(rec.elevation_deg == p.elevation_deg, boost::test_tools::tolerance(1e-12));
     }
     // The keyframes themselves are met exactly.
-    BOOST_TEST(render::camera_at(path, o.camera, 2).azimuth_deg == 80.0, utf::tolerance(1e-12));
+    BOOST_TEST(render::camera_at(path, o.camera, 2).azimuth_deg == 80.0, boost::test_tools::tolerance(1e-12));
 }
 
 BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::timeout(60)) {
@@ -164,7 +165,7 @@ BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::
     pipeline::animate(s, o);
     for (int st = 0; st < 3; ++st)
         BOOST_TEST(output::read_exr(o.out_dir / output::frame_name(st, output::format::exr)).attributes.camera.azimuth_deg == 20.0 + 15.0 * st,
-                   utf::tolerance(1e-4));
+                   boost::test_tools::tolerance(1e-4));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -1,6 +1,7 @@
 // The frame writer's work: EXR, annotated PNG, and the movie's reorder buffer.
 #include "pipeline/frame_output.hpp"
 
+#include "common/error.hpp"
 #include "output/layout.hpp"
 
 namespace tvvr::pipeline {
@@ -29,17 +30,17 @@ std::vector<std::array<double, 4>> legend_of(const render::transfer_function& tf
 }  // namespace
 
 frame_output::frame_output(const run_plan& plan) : plan_(plan) {
-    const options& o = plan.opt;
+    const run_plan& o = plan;
     const bool pictures = o.write_frames && (o.format == frame_format::png || o.format == frame_format::both || !o.movie.empty());
     if (pictures && o.annotations.any())
-        annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range, o.variable, o.background, o.camera.width,
+        annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range.range, o.variable, o.background, o.camera.width,
                                                          o.camera.height);
     if (o.write_frames && !o.movie.empty()) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
 }
 
 void frame_output::write(int frame, const tvvr::image& img) {
-    const options& o = plan_.opt;
-    const int step = plan_.steps[static_cast<std::size_t>(frame)];
+    const run_plan& o = plan_;
+    const int step = plan_.step_of(frame);
     const int steps = plan_.input->size();
     const std::optional<double> time = std::nullopt;  // the series' physical time, once the readers provide it
     const output::view cam = view_of(plan_.camera_for(frame));
@@ -52,8 +53,8 @@ void frame_output::write(int frame, const tvvr::image& img) {
         attrs.time = time;
         attrs.time_label = output::time_label(time, step, steps);
         attrs.transfer_function = plan_.tf.name;
-        attrs.range_lo = plan_.range.lo;
-        attrs.range_hi = plan_.range.hi;
+        attrs.range_lo = plan_.range.range.lo;
+        attrs.range_hi = plan_.range.range.hi;
         attrs.title = o.annotations.title;
         output::write_exr(o.out_dir / output::frame_name(step, output::format::exr), img, attrs);
     }

@@ -10,7 +10,7 @@
 #include "output/annotate.hpp"
 #include "output/frame.hpp"
 #include "output/movie.hpp"
-#include "pipeline/flow.hpp"
+#include "pipeline/plan.hpp"
 
 namespace tvvr::pipeline {
 

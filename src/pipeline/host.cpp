@@ -22,9 +22,9 @@ namespace {
 // What the host reads for one frame: the whole step file, or (direct) one piece per brick.
 io::step_spec spec_of(const run_plan& plan, int frame) {
     const series& in = *plan.input;
-    const step_file& f = in.steps[static_cast<std::size_t>(plan.steps[static_cast<std::size_t>(frame)])];
+    const step_file& f = in.steps[static_cast<std::size_t>(plan.step_of(frame))];
     io::step_spec spec;
-    if (plan.opt.dist == distribution::direct) {
+    if (plan.dist == distribution::direct) {
         for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
     } else {
         spec.pieces.push_back({f.data, f.offset, f.length});
@@ -51,12 +51,13 @@ struct assembling {
 
 // Receives everything nodes send the host until every frame has appeared and every node has
 // reported its totals. Never waits on anything but its inbox and the frame writer.
-asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_totals& out, io::read_ahead& ra,
+asio::awaitable<void> collector(const run_context& run, mailboxes& boxes, host_totals& out, io::read_ahead& ra,
                                 asio::thread_pool& writer, std::map<int, metrics::frame_record>& started,
                                 int& in_flight, frame_output& frames) {
-    const int n = static_cast<int>(plan.steps.size());
+    const run_plan& plan = run.plan;
+    const int n = plan.frames();
     const int gs = plan.part.group_size();
-    const int w = plan.opt.camera.width, h = plan.opt.camera.height;
+    const int w = plan.camera.width, h = plan.camera.height;
     std::map<int, assembling> open;
     int frames_done = 0, nodes_done = 0;
     while (frames_done < n || nodes_done < plan.part.processors()) {
@@ -66,8 +67,8 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
             continue;
         }
         if (msg.kind == host_msg::skipped) {
-            out.skipped.emplace_back(plan.steps[static_cast<std::size_t>(msg.frame)], std::move(msg.message));
-            if (plan.opt.write_frames) co_await asio::co_spawn(writer, skip_in_output(frames, msg.frame), asio::use_awaitable);
+            out.skipped.emplace_back(plan.step_of(msg.frame), std::move(msg.message));
+            if (plan.write_frames) co_await asio::co_spawn(writer, skip_in_output(frames, msg.frame), asio::use_awaitable);
             started.erase(msg.frame);
             --in_flight;
             ++frames_done;
@@ -93,20 +94,20 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
         if (++a.pieces < gs) continue;
 
         metrics::frame_record rec = a.rec;
-        rec.assembled = plan.now();
-        if (plan.opt.on_image) plan.opt.on_image(plan.steps[static_cast<std::size_t>(msg.frame)], a.image);
+        rec.assembled = run.now();
+        if (run.hooks.on_image) run.hooks.on_image(plan.step_of(msg.frame), a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
-        if (plan.opt.write_frames) {
+        if (plan.write_frames) {
             tvvr::image img = std::move(a.image);
             co_await asio::co_spawn(writer, write_frame(frames, msg.frame, img), asio::use_awaitable);
-            rec.written = plan.now();
+            rec.written = run.now();
         }
         open.erase(msg.frame);
         started.erase(msg.frame);
         out.frames.push_back(rec);
         --in_flight;
         ++frames_done;
-        if (plan.opt.on_frame) plan.opt.on_frame(frames_done, n);
+        if (run.on_frame) run.on_frame(frames_done, n);
     }
 }
 
@@ -115,8 +116,8 @@ asio::awaitable<void> collector(const run_plan& plan, mailboxes& boxes, host_tot
 // naming the file when they are not what the header promised.
 std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const io::step_data& data) {
     const series& in = *plan.input;
-    if (plan.opt.dist == distribution::direct) return {};
-    const int step = plan.steps[static_cast<std::size_t>(frame)];
+    if (plan.dist == distribution::direct) return {};
+    const int step = plan.step_of(frame);
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     std::vector<std::byte> decoded;
     std::uint64_t size = data.pieces[0].size();
@@ -156,7 +157,7 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
     const int gs = plan.part.group_size();
     auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
 
-    if (plan.opt.dist == distribution::direct) {
+    if (plan.dist == distribution::direct) {
         for (int r = 0; r < gs; ++r) {
             data_msg msg;
             msg.frame = frame;
@@ -171,7 +172,7 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
     std::span<const std::byte> voxels = decoded.empty() ? std::span<const std::byte>(data.pieces[0].span())
                                                         : std::span<const std::byte>(decoded);
 
-    if (plan.opt.dist == distribution::bricks) {
+    if (plan.dist == distribution::bricks) {
         for (int r = 0; r < gs; ++r) {
             data_msg msg;
             msg.frame = frame;
@@ -199,22 +200,23 @@ asio::awaitable<void> distribute(const run_plan& plan, mailboxes& boxes, io::rea
 
 std::vector<io::step_spec> read_plan(const run_plan& plan) {
     std::vector<io::step_spec> specs;
-    for (int i = 0; i < static_cast<int>(plan.steps.size()); ++i) specs.push_back(spec_of(plan, i));
+    for (int i = 0; i < plan.frames(); ++i) specs.push_back(spec_of(plan, i));
     return specs;
 }
 
-asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailboxes& boxes, io::read_ahead& ra,
+asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
                                 host_totals& out, frame_output& frames) {
+    const run_plan& plan = run.plan;
     asio::thread_pool writer(1);
     std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
     int in_flight = 0;
     // The collector refers to the locals above; the scope makes this coroutine wait for it.
     runtime::local_scope scope(co_await asio::this_coro::executor);
-    scope.spawn(m, runtime::host_id, collector(plan, boxes, out, ra, writer, started, in_flight, frames));
+    scope.spawn(m, runtime::host_id, collector(run, boxes, out, ra, writer, started, in_flight, frames));
 
     std::exception_ptr failure;
     try {
-        const int n = static_cast<int>(plan.steps.size());
+        const int n = plan.frames();
         for (int frame = 0; frame < n; ++frame) {
             if (m.stop_requested()) throw runtime::stopped{};
             io::step_data data;
@@ -224,7 +226,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
                 data = co_await ra.next();
                 decoded = decode_if_needed(plan, frame, data);
             } catch (const tvvr::error& e) {
-                if (!plan.opt.skip_unreadable_steps) throw;
+                if (!plan.skip_unreadable_steps) throw;
                 unreadable = e.what();
                 for (auto& b : data.pieces) ra.give_back(std::move(b));
             }
@@ -234,10 +236,10 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
                 continue;
             }
             metrics::frame_record rec;
-            rec.step = plan.steps[static_cast<std::size_t>(frame)];
+            rec.step = plan.step_of(frame);
             rec.group = plan.part.group_for_frame(frame);
-            rec.read_start = plan.since_start(data.read_start);
-            rec.read_end = plan.since_start(data.read_end);
+            rec.read_start = run.since_start(data.read_start);
+            rec.read_end = run.since_start(data.read_end);
             started[frame] = rec;
             // In flight: this frame, those read ahead of it, and those not yet appeared.
             ++in_flight;

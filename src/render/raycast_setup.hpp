@@ -52,6 +52,7 @@ struct cast_setup {
     float nan_rgba[4]{};        // the table's NaN entry: premultiplied, step-corrected
     bool skip_empty = true;
     bool shaded = true;
+    bool gradients_from_values = false;  // render_options::gradient_source::from_values
     float ert = 1.0f;
     double step = 1.0;
     bool jitter = false;

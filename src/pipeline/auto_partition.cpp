@@ -18,7 +18,7 @@ model::sweep predict_pipeline(const model::calibration& cal, const options& o, i
 
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
-    (void)check_partition(o.processors, 1);  // a bad -P fails here, not in a calibration run
+    check_options(o, false);  // bad options fail here, before a calibration run
     partition_choice out;
     const int n = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
     out.calibration_steps = std::min(n, steps);

@@ -59,17 +59,25 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
 
 }  // namespace
 
+void check_options(const options& o, bool with_partitions) {
+    (void)check_partition(o.processors, with_partitions ? o.partitions : 1);
+    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
+    if (!(o.io.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
+    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
+        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
+    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
+}
+
 run_plan make_plan(const series& s, const options& o) {
     if (s.size() == 0) throw tvvr::error("the series has no steps");
+    check_options(o, true);
     run_plan p;
     p.input = &s;
-    p.part = check_partition(o.processors, o.partitions);
+    p.part = runtime::partition(o.processors, o.partitions);
     const int gs = p.part.group_size();
     const int L = p.part.groups();
     p.pin = o.pin;
-    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
     p.readahead = o.readahead;
-    if (!(o.io.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
     p.io = o.io;
 
     p.steps = o.steps;
@@ -97,9 +105,6 @@ run_plan make_plan(const series& s, const options& o) {
         throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
                           std::to_string(gs) + "; use direct-send or auto");
     p.compositor = o.compositor;
-    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
-        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
-    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
     p.render = o.render;
 
     p.write_frames = o.write_frames;

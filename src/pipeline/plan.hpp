@@ -91,6 +91,10 @@ run_plan make_plan(const series& s, const options& o);
 // valid L for a bad L.
 runtime::partition check_partition(int processors, int partitions);
 
+// The checks of make_plan that need no series: -P, -L (unless `with_partitions` is false, as
+// for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert.
+void check_options(const options& o, bool with_partitions);
+
 // Test hooks: production code never fills them (the CLI passes none). Read by the run's
 // coroutines on the threads named below.
 struct run_hooks {

@@ -306,6 +306,14 @@ std::vector<bad_case> generated_cases() {
     cases.push_back({"an empty image", good({"--image", "0x0"}), {"--image 0x0: expected WxH"}, {}});
     cases.push_back({"a zero step", good({"--step", "0"}), {"--step: the sample distance must be in (0, 64]"}, {}});
     cases.push_back({"a negative read-ahead", good({"--readahead", "-1"}), {"--readahead -1: must be 0 or more"}, {}});
+    cases.push_back({"a negative read-ahead with -L auto",
+                     good({"-L", "auto", "--readahead", "-1"}),
+                     {"--readahead -1: must be 0 or more"},
+                     {}});
+    cases.push_back({"a negative P with -L auto",
+                     good({"-L", "auto", "-P", "-2"}),
+                     {"-P -2: the number of processors must be at least 1"},
+                     {}});
     cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr --help"}, {}});
     cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
     cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
@@ -20,7 +21,7 @@
 namespace tvvr::app {
 namespace {
 
-std::array<float, 3> parse_rgb(const std::string& s) {
+std::array<float, 3> parse_rgb_text(const std::string& s) {
     double r, g, b;
     char tail;
     if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 ||
@@ -87,6 +88,8 @@ std::string rgb_text(const std::array<float, 3>& c) {
     return text;
 }
 
+std::array<float, 3> parse_background(const std::string& s) { return parse_rgb_text(s); }
+
 void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     pipeline::options& o = a.o;
     add_input_options(sub, a, with_input, "value range lo,hi of the transfer function");
@@ -117,12 +120,33 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--elevation", o.camera.elevation_deg, "camera elevation in degrees")->capture_default_str();
     sub->add_option("--distance", o.camera.distance, "camera distance in volume diagonals")->capture_default_str();
     sub->add_option("--fov", o.camera.fov_deg, "vertical field of view in degrees")->capture_default_str();
+    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world units (voxel index times spacing; default: the volume's centre)");
+    sub->add_option("--up", a.up, "view-up direction X,Y,Z (world)")->capture_default_str();
+    sub->add_option("--roll", o.camera.roll_deg, "turn the view up about the view direction by DEG (as ParaView's Roll)")
+        ->capture_default_str();
+    sub->add_option("--zoom", o.camera.zoom, "divide the view angle (or, with --ortho, the view height) by F")->capture_default_str();
+    sub->add_option("--camera-path", a.camera_path, "JSON keyframes of the camera (docs/rendering.md); --orbit is its shorthand");
     sub->add_flag("--ortho", o.camera.ortho, "orthographic projection");
     sub->add_option("--image", a.image, "frame size WxH")->capture_default_str();
     sub->add_option("--orbit", o.camera.orbit_deg_per_frame, "turn the camera by DEG per frame")->capture_default_str();
     sub->add_option("--background", a.background, "R,G,B of PNG frames, each in [0, 1]")->capture_default_str();
-    sub->add_option("--tf", o.transfer_function, "transfer function: a preset or a ParaView colour-map JSON file")
+    std::string presets;
+    for (const auto& n : render::preset_names()) presets += (presets.empty() ? "" : ", ") + n;
+    sub->add_option("--tf", a.tf, "transfer function: a ParaView colour-map JSON file or a preset (" + presets + ")")
         ->capture_default_str();
+    sub->add_option("--tf-name", o.transfer_function.name, "the colour map to use from a --tf file that holds several");
+    sub->add_option("--tf-range", a.tf_range,
+                    "data: rescale the colour map to the value range (ParaView's default); preset: its x values are data values")
+        ->capture_default_str();
+    sub->add_option("--opacity-scale", o.transfer_function.opacity_scale, "multiply every opacity of the transfer function by S")
+        ->capture_default_str();
+    sub->add_option("--annotate", a.annotate, "what PNG and movie frames show: a list of time, legend, outline, axes; or none")
+        ->capture_default_str();
+    sub->add_option("--title", o.annotations.title, "a title drawn at the top of PNG and movie frames");
+    sub->add_option("--movie", a.movie, "also write the animation as a movie: FILE.mp4 (H.264) or FILE.webm (VP9), yuv420p");
+    sub->add_option("--fps", o.movie_settings.fps, "frames per second of the movie")->capture_default_str();
+    sub->add_option("--crf", o.movie_settings.crf,
+                    "movie quality, FFmpeg's constant rate factor (lower is better; default 23 for H.264, 31 for VP9)");
     sub->add_option("--step", o.render.step_voxels, "sample distance in voxels")->capture_default_str();
     sub->add_option("--shading", a.shading, names_in(on_off_names))->capture_default_str();
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
@@ -148,7 +172,31 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.render.shaded = parse_choice(on_off_names, a.shading, "--shading");
     o.skip_unreadable_steps = parse_choice(on_error_names, a.on_error, "--on-error");
     parse_image(a.image, o.camera);
-    o.background = parse_rgb(a.background);
+    o.background = parse_background(a.background);
+    o.transfer_function.preset_or_path = a.tf;
+    o.transfer_function.placement = a.tf_range == "data"     ? render::tf_placement::data_range
+                                    : a.tf_range == "preset" ? render::tf_placement::preset_range
+                                                             : throw tvvr::error("--tf-range " + a.tf_range + ": expected data or preset");
+    {
+        const std::string title = o.annotations.title;
+        o.annotations = output::parse_annotations(a.annotate);
+        o.annotations.title = title;
+    }
+    auto vec3_of = [](const std::string& s, const char* option) {
+        double x, y, z;
+        char tail;
+        if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+            throw tvvr::error(std::string(option) + " " + s + ": expected X,Y,Z");
+        return std::array<double, 3>{x, y, z};
+    };
+    if (!a.focus.empty()) o.camera.focus = vec3_of(a.focus, "--focus");
+    o.camera.up = vec3_of(a.up, "--up");
+    if (o.camera.up[0] == 0 && o.camera.up[1] == 0 && o.camera.up[2] == 0) throw tvvr::error("--up " + a.up + ": must not be zero");
+    if (!(o.camera.zoom > 0 && std::isfinite(o.camera.zoom))) throw tvvr::error("--zoom: must be positive");
+    if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
+    o.camera_path = a.camera_path;
+    o.movie = a.movie;
+    if (!a.movie.empty() && a.resume) throw tvvr::error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
     o.write_frames = !a.no_output;
     o.out_dir = a.out;

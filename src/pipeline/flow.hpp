@@ -147,8 +147,10 @@ std::vector<io::step_spec> read_plan(const run_plan& plan);
 // the host's thread only, and holds every finished frame, the nodes' totals and the skipped
 // frames once m.run() has returned, also when the run failed. On return no read is in flight
 // and the frame writer has finished.
+class frame_output;
+// `frames` (borrowed) is used on the frame writer's thread only.
 asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
-                                host_totals& out);
+                                host_totals& out, frame_output& frames);
 
 // Node `node`'s main coroutine: receives its part of each of its group's frames from its data
 // inbox, in frame order, and runs one frame task per frame (at most plan.window at once).

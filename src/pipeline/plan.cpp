@@ -60,15 +60,24 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
 
 }  // namespace
 
+void check_options(const options& o, bool with_partitions) {
+    (void)check_partition(o.processors, with_partitions ? o.partitions : 1);
+    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
+    if (!(o.io.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
+    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
+        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
+    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
+}
+
 run_plan make_plan(const series& s, const options& o) {
     if (s.size() == 0) throw tvvr::error("the series has no steps");
+    check_options(o, true);
     run_plan p;
     p.input = &s;
-    p.part = check_partition(o.processors, o.partitions);
+    p.part = runtime::partition(o.processors, o.partitions);
     const int gs = p.part.group_size();
     const int L = p.part.groups();
     p.pin = o.pin;
-    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
     p.readahead = o.readahead;
     // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
     if (!(o.io.bandwidth_mbps == 0 || (o.io.bandwidth_mbps >= 0.001 && std::isfinite(o.io.bandwidth_mbps))))
@@ -100,9 +109,6 @@ run_plan make_plan(const series& s, const options& o) {
         throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
                           std::to_string(gs) + "; use direct-send or auto");
     p.compositor = o.compositor;
-    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
-        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
-    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
     p.render = o.render;
 
     p.write_frames = o.write_frames;
@@ -128,12 +134,51 @@ run_plan make_plan(const series& s, const options& o) {
     p.range = resolve_range(s, o.range, o.skip_unreadable_steps);
     p.tf = render::load_transfer_function(o.transfer_function, p.range.range);
     p.camera = o.camera;
-    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);  // bad camera options fail here, not on a node
+    if (!o.camera_path.empty()) {
+        if (o.camera.orbit_deg_per_frame != 0) throw tvvr::error("--orbit cannot go with --camera-path (give the azimuth in the path)");
+        p.path = render::load_camera_path(o.camera_path.string());
+        if (p.path.by_time)
+            throw tvvr::error(o.camera_path.string() +
+                              ": keyframes at \"time\" need a series with physical times; this one has none (use \"frame\")");
+    } else if (o.camera.orbit_deg_per_frame != 0) {
+        p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, s.size() - 1);
+    }
+    // Bad camera options (or a path that leaves the valid range) fail here, not on a node.
+    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
+    for (int f = 0; f < p.frames(); ++f) (void)p.camera_for(f);
+
+    p.annotations = o.annotations;
+    p.variable = o.variable;
+    if (!o.movie.empty()) {
+        if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
+        output::check_movie_path(o.movie);
+    }
+    p.movie = o.movie;
+    if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)
+        throw tvvr::error("--fps " + std::to_string(o.movie_settings.fps) + ": expected 1 to 240");
+    if (o.movie_settings.crf < -1 || o.movie_settings.crf > 63)
+        throw tvvr::error("--crf " + std::to_string(o.movie_settings.crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)");
+    p.movie_settings = o.movie_settings;
+    if (o.format == frame_format::none && o.movie.empty() && o.write_frames)
+        throw tvvr::error("--format none writes no frames: give --movie FILE, or --no-output to render without writing");
     return p;
 }
 
+camera_params run_plan::params_for(int frame) const {
+    camera_params c = camera;
+    if (!path.empty()) {
+        c = render::camera_at(path, camera, step_of(frame));
+        c.orbit_deg_per_frame = 0;  // the path holds the orbit
+    }
+    if (!c.focus)  // the volume's centre, computed as make_camera computes it (bit for bit)
+        c.focus = std::array<double, 3>{0.5 * (static_cast<double>(input->dims.x - 1) * input->spacing[0]),
+                                        0.5 * (static_cast<double>(input->dims.y - 1) * input->spacing[1]),
+                                        0.5 * (static_cast<double>(input->dims.z - 1) * input->spacing[2])};
+    return c;
+}
+
 render::camera run_plan::camera_for(int frame) const {
-    return render::make_camera(camera, input->dims, input->spacing, step_of(frame));
+    return render::make_camera(params_for(frame), input->dims, input->spacing, step_of(frame));
 }
 
 int run_plan::peer_messages_per_frame(int rank) const {

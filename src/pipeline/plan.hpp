@@ -13,7 +13,10 @@
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "pipeline/options.hpp"
+#include "output/annotate.hpp"
+#include "output/movie.hpp"
 #include "render/camera.hpp"
+#include "render/camera_path.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/partition.hpp"
@@ -49,6 +52,12 @@ struct run_plan {
     std::filesystem::path out_dir;  // exists and is writable when write_frames
     frame_format format = frame_format::exr;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
+    output::annotation_set annotations;  // drawn on PNG and movie frames
+    std::string variable;                // the legend's caption
+    std::filesystem::path movie;         // empty: no movie; else .mp4 or .webm, checked
+    output::movie_settings movie_settings;
+    // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
+    render::camera_path path;
     bool skip_unreadable_steps = false;
     bool catch_signals = false;
 
@@ -71,6 +80,9 @@ struct run_plan {
     // The camera of a frame; the orbit turns with the series step, so a resumed run's frames
     // equal those of the whole run.
     render::camera camera_for(int frame) const;
+    // The camera parameters frame `frame` is rendered and recorded with: the path's values at
+    // its step, the focus filled in (the volume's centre unless set).
+    camera_params params_for(int frame) const;
     // Messages a node of rank `rank` receives per frame on its peer inbox.
     int peer_messages_per_frame(int rank) const;
     // The frames group `group` renders, in order.
@@ -90,6 +102,10 @@ run_plan make_plan(const series& s, const options& o);
 // Checks -P and -L alone (make_plan does too): throws tvvr::error naming them, listing the
 // valid L for a bad L.
 runtime::partition check_partition(int processors, int partitions);
+
+// The checks of make_plan that need no series: -P, -L (unless `with_partitions` is false, as
+// for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert.
+void check_options(const options& o, bool with_partitions);
 
 // Test hooks: production code never fills them (the CLI passes none). Read by the run's
 // coroutines on the threads named below.

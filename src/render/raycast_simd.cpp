@@ -64,6 +64,8 @@ render_stats cast_simd(const cast_setup& cs) {
     using VF = hn::Vec<decltype(df)>;
     using VI = hn::Vec<decltype(di)>;
     const std::size_t N = hn::Lanes(df);
+    // All lanes where NaN samples show (a NaN colour), none otherwise.
+    const auto nan_lanes = hn::Ne(hn::Set(df, cs.nan_shows ? 1.0f : 0.0f), hn::Zero(df));
 
     const brick& b = *cs.b;
     const camera& cam = *cs.cam;
@@ -217,7 +219,7 @@ render_stats cast_simd(const cast_setup& cs) {
             const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
             const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
             const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
-            // NaN (a NaN or infinite voxel nearby) is transparent.
+            // NaN (a NaN or infinite voxel nearby) is transparent unless the map has a NaN colour.
             const auto finite = hn::Eq(value, value);
             const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
             const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
@@ -229,7 +231,9 @@ render_stats cast_simd(const cast_setup& cs) {
                 const VF e1 = hn::GatherIndex(df, lut, hn::Add(l4, hn::Set(di, c + 4)));
                 e[c] = lerp(e0, e1, lf);
             }
-            const auto contributes = hn::And(hn::And(sample, finite), hn::Gt(e[3], zero));
+            if (cs.nan_shows)  // NaN lanes take the NaN colour
+                for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
+            const auto contributes = hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
             if (hn::AllFalse(df, contributes)) continue;
 
             if (cs.shaded) {

@@ -320,6 +320,14 @@ std::vector<bad_case> generated_cases() {
     cases.push_back({"an empty image", good({"--image", "0x0"}), {"--image 0x0: expected WxH"}, {}});
     cases.push_back({"a zero step", good({"--step", "0"}), {"--step: the sample distance must be in (0, 64]"}, {}});
     cases.push_back({"a negative read-ahead", good({"--readahead", "-1"}), {"--readahead -1: must be 0 or more"}, {}});
+    cases.push_back({"a negative read-ahead with -L auto",
+                     good({"-L", "auto", "--readahead", "-1"}),
+                     {"--readahead -1: must be 0 or more"},
+                     {}});
+    cases.push_back({"a negative P with -L auto",
+                     good({"-L", "auto", "-P", "-2"}),
+                     {"-P -2: the number of processors must be at least 1"},
+                     {}});
     cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr render --help"}, {}});
     cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
     cases.push_back({"a colour map nested 100 000 deep", {"render", "good.nrrd", "--tf", "deep.json", "-o", "OUT", "-q", "-P", "2"},

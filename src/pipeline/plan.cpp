@@ -63,7 +63,9 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
 void check_options(const options& o, bool with_partitions) {
     (void)check_partition(o.processors, with_partitions ? o.partitions : 1);
     if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
-    if (!(o.io.bandwidth_mbps >= 0)) throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or more");
+    // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
+    if (!(o.io.bandwidth_mbps == 0 || (o.io.bandwidth_mbps >= 0.001 && std::isfinite(o.io.bandwidth_mbps))))
+        throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
     if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
         throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
     if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
@@ -79,9 +81,6 @@ run_plan make_plan(const series& s, const options& o) {
     const int L = p.part.groups();
     p.pin = o.pin;
     p.readahead = o.readahead;
-    // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
-    if (!(o.io.bandwidth_mbps == 0 || (o.io.bandwidth_mbps >= 0.001 && std::isfinite(o.io.bandwidth_mbps))))
-        throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
     p.io = o.io;
 
     p.steps = o.steps;

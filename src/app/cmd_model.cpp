@@ -1,5 +1,6 @@
 // tvvr model: predict (closed form) or simulate (discrete events) T(L), start-up and
-// inter-frame delay for every valid L, choose L per criterion, and calibrate from runs.
+// inter-frame delay for every valid L by tvvr's pipeline model or the paper's, choose L per
+// criterion, and calibrate from runs.
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -24,7 +25,17 @@ struct model_args {
     int K = 0;
     std::optional<std::string> criterion;
     std::string csv;
+    std::string model = "tvvr";
+    std::string distribution = "bricks";
 };
+
+// The steps a group's inbox holds (model::simulate_queued's queue), as pipeline::group_queue
+// gives it for the distribution mode: the model CLI does not link the pipeline.
+int queue_of(const std::string& distribution) {
+    if (distribution == "slices") return 0;
+    if (distribution == "bricks" || distribution == "direct") return 1;
+    throw error("--distribution " + distribution + ": expected slices, bricks or direct");
+}
 
 void add_common(CLI::App* sub, model_args& a) {
     sub->add_option("--calibration", a.calibration, "CSV group_size,t_io,t_or[,t_read] in seconds")
@@ -35,17 +46,27 @@ void add_common(CLI::App* sub, model_args& a) {
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--criterion", a.criterion, "overall, startup or interframe: print only that choice");
     sub->add_option("--csv", a.csv, "write L,group_size,overall_s,startup_s,interframe_s");
+    sub->add_option("--model", a.model, "tvvr (its own pipeline: the next step waits in the group's inbox) or paper (4.1-4.3)")
+        ->capture_default_str();
+    sub->add_option("--distribution", a.distribution, "slices, bricks or direct: what a group's inbox holds (--model tvvr)")
+        ->capture_default_str();
+}
+
+model::sweep sweep_for(const model_args& a, bool simulated) {
+    const auto cal = model::read_calibration_csv(a.calibration);
+    return model::sweep_of(model::parse_model(a.model), simulated, cal, a.P, a.N, a.K, queue_of(a.distribution));
 }
 
 void report(const model_args& a, bool simulated) {
-    const auto cal = model::read_calibration_csv(a.calibration);
     std::optional<model::criterion> only;
     if (a.criterion) only = model::parse_criterion(*a.criterion);
-    const auto s = simulated ? model::simulate_all(cal, a.P, a.N, a.K) : model::predict(cal, a.P, a.N, a.K);
+    const model::model_kind kind = model::parse_model(a.model);
+    const auto s = sweep_for(a, simulated);
 
-    std::printf("%s: P = %d, N = %d, K = %d, calibration %s\n",
-                simulated ? "simulated" : "predicted", a.P, a.N, a.K, a.calibration.c_str());
-    if (!simulated && a.K > 0)
+    std::printf("%s by the %s model: P = %d, N = %d, K = %d, calibration %s\n", simulated ? "simulated" : "predicted",
+                kind == model::model_kind::tvvr ? "tvvr pipeline's (simulate_queued)" : "paper's", a.P, a.N, a.K,
+                a.calibration.c_str());
+    if (kind == model::model_kind::paper && !simulated && a.K > 0)
         std::printf("(K >= 1: closed form with unbounded buffers, a lower bound; 'simulate' is exact)\n");
     std::printf("%6s %6s %12s %12s %14s\n", "L", "P/L", "overall_s", "startup_s", "interframe_s");
     for (const auto& r : s.rows)
@@ -120,6 +141,18 @@ void add_model_command(CLI::App& app, context& ctx) {
     add_common(simulate, *args);
     simulate->callback([args, &ctx] {
         report(*args, true);
+        ctx.status = 0;
+    });
+
+    auto* choose = sub->add_subcommand("choose", "the best L for a criterion, one line");
+    add_common(choose, *args);
+    choose->callback([args, &ctx] {
+        const auto s = sweep_for(*args, true);
+        const model::criterion c = model::parse_criterion(args->criterion.value_or("overall"));
+        const auto& best = model::choose(s.rows, c);
+        std::printf("L = %d (groups of %d) by the %s model for %s: overall %.4f s, start-up %.4f s, %.4f s between frames\n",
+                    best.L, best.group_size, args->model.c_str(), std::string(model::criterion_name(c)).c_str(),
+                    best.overall_s, best.startup_s, best.interframe_s);
         ctx.status = 0;
     });
 

@@ -25,6 +25,14 @@ criterion parse_criterion(std::string_view text) {
     throw error("--criterion: expected overall, startup or interframe, got '" + std::string(text) + "'");
 }
 
+std::string_view model_name(model_kind m) { return m == model_kind::paper ? "paper" : "tvvr"; }
+
+model_kind parse_model(std::string_view text) {
+    for (model_kind m : {model_kind::tvvr, model_kind::paper})
+        if (text == model_name(m)) return m;
+    throw error("--model: expected tvvr or paper, got '" + std::string(text) + "'");
+}
+
 std::vector<int> valid_partitions(int P) {
     if (P < 1) throw error("-P: need at least one node, got " + std::to_string(P));
     std::vector<int> out;
@@ -97,6 +105,11 @@ sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue
         r.startup_s = d.startup_latency_s;
         return r;
     });
+}
+
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue) {
+    if (m == model_kind::tvvr) return simulate_all_queued(cal, P, N, K, queue);
+    return simulated ? simulate_all(cal, P, N, K) : predict(cal, P, N, K);
 }
 
 const prediction& choose(const std::vector<prediction>& rows, criterion c) {

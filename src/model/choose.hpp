@@ -9,6 +9,14 @@
 namespace tvvr::model {
 
 enum class criterion { overall, startup, interframe };
+
+// Whose pipeline a prediction describes: tvvr's own (simulate_queued: a group's inbox holds a
+// step, so the host reads and sends the next step while the group renders), or the paper's
+// machine (equations 4.1-4.3: a step's I/O starts only when its group is free).
+enum class model_kind { tvvr, paper };
+std::string_view model_name(model_kind m);
+// "tvvr" or "paper"; throws tvvr::error otherwise.
+model_kind parse_model(std::string_view text);
 std::string_view criterion_name(criterion c);
 // "overall", "startup" or "interframe"; throws tvvr::error otherwise.
 criterion parse_criterion(std::string_view text);
@@ -41,6 +49,11 @@ sweep simulate_all(const calibration& cal, int P, int N, int K);
 // The same rows by simulate_queued: tvvr's pipeline, whose groups hold `queue` steps in their
 // inboxes (docs/model.md, "tvvr's pipeline"). K >= 1 needs t_read in the calibration.
 sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue);
+
+// The rows of `m` for every valid L: tvvr -> simulate_all_queued(queue) (closed form and
+// simulation are the same rows); paper -> predict (closed form) or, with `simulated`,
+// simulate_all (discrete events, exact for any K).
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue);
 
 // The row with the least value of the criterion. Ties (within a relative 1e-9) go to the
 // smallest L: fewer groups hold fewer volumes in memory at once and start up sooner.

@@ -47,6 +47,12 @@ double overall_readahead_unbounded(int N, int L, const step_cost& c) {
     return longest + t_g;
 }
 
+double overall_inbox(int N, int L, const step_cost& c) {
+    const double t_g = c.t_or - c.t_io;
+    const int rounds = (N + L - 1) / L;  // ceil(N / L): the steps of the last step's group
+    return std::max(N * c.t_io + t_g, ((N - 1) % L + 1) * c.t_io + rounds * t_g);
+}
+
 double startup(const step_cost& c) { return c.t_or; }
 
 double interframe(int N, double overall, double start) {

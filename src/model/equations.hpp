@@ -46,6 +46,15 @@ double overall_no_readahead(int N, int L, const step_cost& c);
 // A lower bound on the simulated time for any finite K >= 1, reached when K is large enough.
 double overall_readahead_unbounded(int N, int L, const step_cost& c);
 
+// tvvr's pipeline (simulate_queued with queue 1, K = 0) when distribution costs nothing beside
+// the read (t_read = t_io): a group's inbox holds one step, so the host reads and sends step
+// s + L while the group renders step s. With t_g = t_or - t_io, the group's own work,
+//   T = max{ N t_io + t_g,  ((N - 1) mod L + 1) t_io + ceil(N / L) t_g }:
+// I/O-bound (L t_io >= t_g) the host never waits and the last step ends t_g after the last read;
+// CPU-bound every group renders back to back after its first read, and the group of the last
+// step holds ceil(N / L) of them. At L = 1 CPU-bound it is t_io + N t_g where (4.1) gives N t_or.
+double overall_inbox(int N, int L, const step_cost& c);
+
 // The first frame appears t_or after the run starts, whatever L and K.
 double startup(const step_cost& c);
 

@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include "common/error.hpp"
 #include "model/choose.hpp"
+#include "model/equations.hpp"
 
 using namespace tvvr::model;
 namespace tt = boost::test_tools;
@@ -102,4 +105,40 @@ BOOST_AUTO_TEST_CASE(no_calibrated_partitioning_is_an_error_listing_the_calibrat
 
 BOOST_AUTO_TEST_CASE(readahead_without_a_t_read_column_is_an_error) {
     BOOST_CHECK_THROW(predict(table_1(1.0), 16, 16, 1), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(the_model_choices_give_the_closed_forms_on_the_papers_table_1_calibration) {
+    // docs/table1-calibration.csv, the file the docs feed to tvvr model: Table 1 at t_io = 3.5 s.
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    const calibration cal = read_calibration_csv(std::string(src) + "/docs/table1-calibration.csv");
+    for (int P : {16, 32})
+        for (int N : {P, 2 * P + 3}) {
+            for (bool simulated : {false, true}) {
+                const auto paper = sweep_of(model_kind::paper, simulated, cal, P, N, 0, 1);
+                const auto tvvr = sweep_of(model_kind::tvvr, simulated, cal, P, N, 0, 1);
+                BOOST_TEST(paper.rows.size() == valid_partitions(P).size());
+                BOOST_TEST(tvvr.rows.size() == paper.rows.size());
+                for (std::size_t i = 0; i < paper.rows.size(); ++i) {
+                    const int L = paper.rows[i].L;
+                    const step_cost& c = cal.at(P / L);
+                    BOOST_TEST_CONTEXT("P " << P << " N " << N << " L " << L << " simulated " << simulated) {
+                        BOOST_TEST(paper.rows[i].overall_s == overall_no_readahead(N, L, c), tt::tolerance(1e-9));
+                        if (N % L == 0) BOOST_TEST(paper.rows[i].overall_s == eq_4_3(N, L, c.t_io, c.t_or), tt::tolerance(1e-9));
+                        BOOST_TEST(tvvr.rows[i].overall_s == overall_inbox(N, L, c), tt::tolerance(1e-9));
+                        BOOST_TEST(tvvr.rows[i].startup_s == c.t_or, tt::tolerance(1e-9));
+                    }
+                }
+            }
+            // (4.1) at L = 1; tvvr's host reads the next step while the group renders: t_io + N t_g.
+            const step_cost& whole = cal.at(P);
+            BOOST_TEST(sweep_of(model_kind::paper, false, cal, P, N, 0, 1).rows.front().overall_s == eq_4_1(N, whole.t_or),
+                       tt::tolerance(1e-9));
+            BOOST_TEST(sweep_of(model_kind::tvvr, false, cal, P, N, 0, 1).rows.front().overall_s ==
+                           whole.t_io + N * (whole.t_or - whole.t_io),
+                       tt::tolerance(1e-9));
+        }
+    BOOST_TEST((parse_model("paper") == model_kind::paper));
+    BOOST_TEST((parse_model("tvvr") == model_kind::tvvr));
+    BOOST_CHECK_THROW(parse_model("Paper"), tvvr::error);
 }

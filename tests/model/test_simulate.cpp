@@ -151,3 +151,14 @@ BOOST_AUTO_TEST_CASE(queued_readahead_reads_no_earlier_than_k_steps_ahead_and_on
         }
     BOOST_CHECK_THROW(simulate_queued(c, 4, 1, 0, -1), tvvr::error);
 }
+
+BOOST_AUTO_TEST_CASE(the_inbox_closed_form_equals_the_queued_simulator_without_distribution_cost) {
+    // Both regimes and the boundary between them, N a multiple of L or not.
+    for (int L : {1, 2, 3, 4, 8})
+        for (int N : {1, 2, 7, 16, 33})
+            for (double t_io : {0.1, 0.5, 1.0, 2.0, 4.0}) {
+                const step_cost c{t_io, t_io + 2.0, t_io};
+                BOOST_TEST_CONTEXT("L " << L << " N " << N << " t_io " << t_io)
+                BOOST_TEST(queued_overall(c, N, L, 0, 1) == overall_inbox(N, L, c), tt::tolerance(1e-12));
+            }
+}

@@ -114,8 +114,8 @@ void write_atomically(const std::filesystem::path& file, const std::string& text
 
 namespace {
 
-constexpr std::array<std::string_view, 11> frame_columns = {
-    "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
+constexpr std::array<std::string_view, 12> frame_columns = {
+    "step", "group", "L", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s"};
 
 std::string join(const std::vector<std::string>& fields) {
@@ -136,7 +136,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     std::ostringstream out;
     out << join({frame_columns.begin(), frame_columns.end()}) << '\n';
     for (const auto& f : frames) {
-        out << f.step << ',' << f.group;
+        out << f.step << ',' << f.group << ',' << f.partitions;
         for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
                          f.composite_end, f.assembled, f.written, appears(f, log)})
             out << ',' << csv::format(t);
@@ -148,14 +148,18 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
 run_log read_frames_csv(const std::filesystem::path& file) {
     const auto lines = csv::read_lines(file);
     if (lines.empty()) throw error(file.string() + ": empty, expected a frames CSV header");
-    const auto header = csv::split(lines[0]);
+    auto header = csv::split(lines[0]);
+    // Files written before the L column read as L unknown (0).
+    const bool with_l = header.size() > 2 && header[2] == "L";
+    if (!with_l && header.size() > 2) header.insert(header.begin() + 2, "L");
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.end()))
-        throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
+        throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,L,read_start_s')");
     run_log log;
     log.frames_written = false;
     for (std::size_t i = 1; i < lines.size(); ++i) {
         const int line = static_cast<int>(i) + 1;
-        const auto fields = csv::split(lines[i]);
+        auto fields = csv::split(lines[i]);
+        if (!with_l && fields.size() > 2) fields.insert(fields.begin() + 2, "0");
         if (fields.size() != frame_columns.size())
             throw error(file.string() + ":" + std::to_string(line) + ": expected " +
                         std::to_string(frame_columns.size()) + " fields, got " +
@@ -164,14 +168,15 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         frame_record f;
         f.step = csv::parse_int(fields[0], file, line, frame_columns[0]);
         f.group = csv::parse_int(fields[1], file, line, frame_columns[1]);
-        f.read_start = num(2);
-        f.read_end = num(3);
-        f.distributed = num(4);
-        f.init_end = num(5);
-        f.raycast_end = num(6);
-        f.composite_end = num(7);
-        f.assembled = num(8);
-        f.written = num(9);
+        f.partitions = csv::parse_int(fields[2], file, line, frame_columns[2]);
+        f.read_start = num(3);
+        f.read_end = num(4);
+        f.distributed = num(5);
+        f.init_end = num(6);
+        f.raycast_end = num(7);
+        f.composite_end = num(8);
+        f.assembled = num(9);
+        f.written = num(10);
         if (!std::isnan(f.written)) log.frames_written = true;
         log.frames.push_back(f);
     }
@@ -180,7 +185,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
 
 std::vector<std::string> summary_derived_columns() {
     return {"frames",          "startup_latency_s", "overall_s",        "interframe_s",
-            "gap_max_s",       "gap_spread_s",      "t_io_mean_s",      "t_or_mean_s",
+            "gap_max_s",       "gap_spread_s",      "t_io_mean_s",      "t_wait_mean_s",     "t_or_mean_s",
             "node_utilisation", "io_utilisation"};
 }
 
@@ -196,7 +201,7 @@ void append_summary_csv(const std::filesystem::path& file,
     for (auto& c : summary_derived_columns()) header.push_back(std::move(c));
     row.push_back(std::to_string(d.frames));
     for (double v : {d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s,
-                     d.gap_spread_s, d.t_io_mean_s, d.t_or_mean_s, d.node_utilisation,
+                     d.gap_spread_s, d.t_io_mean_s, d.t_wait_mean_s, d.t_or_mean_s, d.node_utilisation,
                      d.io_utilisation})
         row.push_back(csv::format(v));
 

@@ -33,6 +33,7 @@ derived derive(const run_log& log) {
     std::vector<double> times;
     times.reserve(log.frames.size());
     double io_sum = 0;
+    double wait_sum = 0;
     double or_sum = 0;
     for (const auto& f : log.frames) {
         const double t = appears(f, log);
@@ -40,7 +41,8 @@ derived derive(const run_log& log) {
             throw error("metrics: frame of step " + std::to_string(f.step) + " never appeared (" +
                         (log.frames_written ? "written" : "assembled") + " is not set)");
         times.push_back(t);
-        io_sum += f.distributed - f.read_start;
+        io_sum += f.read_end - f.read_start;
+        wait_sum += f.distributed - f.read_end;
         or_sum += t - f.read_start;
     }
     // Gaps are between consecutive appearances, whatever order the steps finished in.
@@ -49,6 +51,7 @@ derived derive(const run_log& log) {
     d.startup_latency_s = times.front();
     d.overall_s = times.back();
     d.t_io_mean_s = io_sum / n;
+    d.t_wait_mean_s = wait_sum / n;
     d.t_or_mean_s = or_sum / n;
     if (times.size() > 1) {
         d.interframe_s = (d.overall_s - d.startup_latency_s) / (n - 1);

@@ -32,6 +32,7 @@ struct frame_record {
     double composite_end = 0; // the last node finished compositing
     double assembled = 0;     // the host holds the whole frame
     double written = 0;       // the frame file is in place (renamed); NaN with --no-output
+    int partitions = 0;       // L, the partitioning the run had when it rendered this step (0: unknown)
 };
 
 // One rendering node: seconds it spent busy in each stage over the whole run.
@@ -65,9 +66,10 @@ struct derived {
     double interframe_s = 0;       // (overall - startup) / (N - 1); 0 when N = 1
     double gap_max_s = 0;          // largest gap between consecutive appearances; 0 when N = 1
     double gap_spread_s = 0;       // population standard deviation of those gaps; 0 when N = 1
-    double t_io_mean_s = 0;        // mean of distributed - read_start
+    double t_io_mean_s = 0;        // mean of read_end - read_start: the read's own duration
+    double t_wait_mean_s = 0;      // mean of distributed - read_end: distribution and queueing (host buffer, inbox)
     double t_or_mean_s = 0;        // mean of appears - read_start
-    double node_utilisation = 0;   // sum of all busy / (nodes x overall)
+    double node_utilisation = 0;   // sum of all busy / (nodes x overall); busy never counts a wait, so <= 1
     double io_utilisation = 0;     // host_io_busy / overall
     int frames = 0;                // N
 };

@@ -1,5 +1,6 @@
 // A rendering node: receives its part of each of its group's steps, then runs one coroutine per
 // step through init, ray casting, compositing with its group, and delivery to the host.
+#include <cassert>
 #include <cstring>
 #include <map>
 #include <memory>
@@ -104,9 +105,17 @@ struct node_state {
         for (int i = 0; i < gs - 1; ++i) (void)co_await take(step, peer_msg::barrier, stage_end, -1);
     }
 
+    // Counts [since, now) as computing in stage s. Callers time only code between two
+    // suspension points (a co_await ends an interval and a new one starts after it), so no wait
+    // is counted and, the node's coroutines sharing one thread, no two intervals overlap: the
+    // sum is at most the node's lifetime, utilisation at most 1. The assert holds us to it.
     void add_busy(stage s, clock::time_point since) {
-        totals[s] += std::chrono::duration<double>(clock::now() - since).count();
+        const auto now = clock::now();
+        assert(since >= last_busy_end_ && "a busy interval spans a wait or overlaps another");
+        totals[s] += std::chrono::duration<double>(now - since).count();
+        last_busy_end_ = now;
     }
+    clock::time_point last_busy_end_{};
 };
 
 // Moves every message of the peer inbox into the slot of its step. Never waits on anything but
@@ -198,7 +207,10 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
                 piece.from = st.rank;
                 piece.pixels = composite::pack(partial, send.span);
                 st.composite_bytes += piece.pixels.size() * sizeof(float);
+                // A full peer inbox is a wait, not compositing.
+                st.add_busy(stage::composite, t);
                 co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(std::move(piece));
+                t = clock::now();
             }
             for (const composite::receive_step& recv : round.receives) {
                 // Waiting here is not busy time: the node is free to run another step meanwhile.
@@ -222,8 +234,10 @@ asio::awaitable<void> step_task(node_state& st, int frame, data_msg data, clock:
     report.from = st.node;
     report.span = owned;
     report.pixels = composite::pack(partial, owned);
-    co_await st.boxes.host->send(std::move(report));
+    // Deliver's own work is packing its span; waiting for room in the host's inbox (a host busy
+    // writing frames) is not: counting it once made utilisation 110-137% with --format both.
     st.add_busy(stage::deliver, t);
+    co_await st.boxes.host->send(std::move(report));
 }
 
 // Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.

@@ -68,6 +68,28 @@ BOOST_AUTO_TEST_CASE(frames_csv_without_written_times_reads_back_as_no_output) {
     BOOST_TEST(derive(back).overall_s == 2.75);
 }
 
+BOOST_AUTO_TEST_CASE(the_l_column_reads_back_and_a_file_without_it_reads_as_unknown) {
+    scratch s;
+    run_log log;
+    log.frames = {sample(0, 0.0), sample(1, 1.0)};
+    log.frames[0].partitions = 2;
+    log.frames[1].partitions = 4;  // the run moved from L = 2 to L = 4 after step 0
+    write_frames_csv(s.dir / "m.csv", log);
+    const auto back = read_frames_csv(s.dir / "m.csv");
+    BOOST_TEST(back.frames[0].partitions == 2);
+    BOOST_TEST(back.frames[1].partitions == 4);
+    {
+        std::ofstream out(s.dir / "old.csv");
+        out << "step,group,read_start_s,read_end_s,distributed_s,init_end_s,raycast_end_s,"
+               "composite_end_s,assembled_s,written_s,appears_s\n"
+            << "0,0,0.1,0.2,0.3,,,,0.5,0.6,0.6\n";
+    }
+    const auto old = read_frames_csv(s.dir / "old.csv");
+    BOOST_TEST(old.frames[0].partitions == 0);
+    BOOST_TEST(old.frames[0].read_end == 0.2);
+    BOOST_TEST(old.frames[0].written == 0.6);
+}
+
 BOOST_AUTO_TEST_CASE(a_malformed_frames_csv_names_the_file_line_and_column) {
     scratch s;
     {

@@ -65,10 +65,22 @@ BOOST_AUTO_TEST_CASE(gaps_are_taken_between_frames_sorted_by_appearance) {
     BOOST_TEST(d.gap_spread_s == std::sqrt(2.0 / 3.0), boost::test_tools::tolerance(1e-12));
 }
 
-BOOST_AUTO_TEST_CASE(t_io_and_t_or_are_means_over_steps_from_read_start) {
+BOOST_AUTO_TEST_CASE(t_io_is_the_reads_own_duration_and_the_wait_after_it_is_apart) {
+    auto log = four_frames();
+    // read_end - read_start: 0.5, 0.5, 0.5, 1 -> 0.625; distributed - read_end the same here.
+    auto d = derive(log);
+    BOOST_TEST(d.t_io_mean_s == 0.625, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(d.t_wait_mean_s == 0.625, boost::test_tools::tolerance(1e-12));
+    // A step that waits 4 s for its group (the inbox full) moves t_wait, not t_io.
+    log.frames[0].distributed += 4.0;
+    d = derive(log);
+    BOOST_TEST(d.t_io_mean_s == 0.625, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(d.t_wait_mean_s == 1.625, boost::test_tools::tolerance(1e-12));
+}
+
+BOOST_AUTO_TEST_CASE(t_or_is_the_mean_over_steps_from_read_start) {
     const auto d = derive(four_frames());
-    // distributed - read_start: 1, 1, 1, 2 -> 1.25; appears - read_start: 3, 3, 4, 6 -> 4.
-    BOOST_TEST(d.t_io_mean_s == 1.25, boost::test_tools::tolerance(1e-12));
+    // appears - read_start: 3, 3, 4, 6 -> 4.
     BOOST_TEST(d.t_or_mean_s == 4.0, boost::test_tools::tolerance(1e-12));
 }
 

@@ -143,6 +143,7 @@ struct plot_inputs {
     std::vector<sweep_summary> measured;   // from sweeps on this machine
     std::vector<sweep_summary> simulated;  // predicted only (P beyond the machine): pred_* filled
     int fig6_P = 2;                        // the P of the Fig. 6 panel
+    std::string about;                     // data size, I/O limit and machine, for every title
 };
 std::vector<std::string> write_plots(const std::string& dir, const plot_inputs& in);
 

@@ -292,6 +292,12 @@ void run(const paper_options& po) {
         if (r.key.K == 0 && r.key.distribution == "bricks" && r.key.bandwidth_mbps == bandwidth) pin.measured.push_back(r);
     pin.simulated = simulated;
     pin.fig6_P = std::min(2, po.max_P);
+    {
+        char about[256];
+        std::snprintf(about, sizeof about, "%d^3 f32, %d steps, image %s, --io-bandwidth %.1f MB/s; %d-core %s", po.size, po.steps,
+                      po.image.c_str(), bandwidth, mi.cores, mi.cpu.c_str());
+        pin.about = about;
+    }
     const std::vector<std::string> pngs = write_plots(out.string(), pin);
 
     // 5. The report.
@@ -325,7 +331,9 @@ void run(const paper_options& po) {
     md << "\nLargest |error| of the tvvr prediction: **" << pct(worst).substr(1) << "** (target: 10%).\n\n";
 
     md << "## -L auto against the best fixed L\n\n";
-    md << "| P | chosen L | overall + calibration (s) | calibration (s) | best fixed L | its overall (s) | ratio | "
+    md << "-L auto renders its calibration as the run's first frames (no cache here: every repeat is a first run), so "
+          "its overall time counts everything.\n\n";
+    md << "| P | chosen L | overall, everything counted (s) | calibration (s) | best fixed L | its overall (s) | ratio | "
           "L = 1 (s) | best vs L = 1 |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const auto& r : pin.measured) {
         if (!r.key.automatic) continue;

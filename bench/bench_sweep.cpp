@@ -12,6 +12,7 @@
 #include "model/choose.hpp"
 #include "pipeline/animator.hpp"
 #include "pipeline/auto_partition.hpp"
+#include "pipeline/auto_run.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::bench {
@@ -116,7 +117,19 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                     auto measure = [&](int L, bool automatic) {
                         pipeline::options run = o;
                         run.partitions = L;
-                        const pipeline::result res = pipeline::animate(s, run);
+                        pipeline::result res;
+                        if (automatic) {
+                            // -L auto as tvvr render runs it: its calibration is the run's first
+                            // frames, so it is inside overall_s; no cache, so every repeat pays it.
+                            pipeline::auto_settings set;
+                            set.calibration_steps = cfg.calibration_steps;
+                            pipeline::auto_result ar = pipeline::animate_auto(s, run, set);
+                            if (ar.run.error) std::rethrow_exception(ar.run.error);
+                            L = ar.initial_L;
+                            res = std::move(ar.run);
+                        } else {
+                            res = pipeline::animate(s, run);
+                        }
                         const metrics::derived d = metrics::derive(res.log);
                         sweep_run r;
                         r.key = {cfg.P, L, K, dist_name, sync_name, cfg.bandwidth_mbps, automatic};
@@ -140,7 +153,7 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                         r.io_utilisation = d.io_utilisation;
                         stage_means(res.log, L, r);
                         r.setup_s = choice.setup_s;
-                        r.calibration_s = choice.calibration_s;
+                        r.calibration_s = automatic ? 0.0 : choice.calibration_s;  // auto: inside overall_s
                         if (const auto* p = row_of(choice.predicted, L)) {
                             r.pred_overall_s = p->overall_s + choice.setup_s;
                             r.pred_startup_s = p->startup_s + choice.setup_s;
@@ -260,7 +273,7 @@ void add_sweep_bench(CLI::App& app, int& status) {
 
 void add_plot_bench(CLI::App& app, int& status) {
     struct plot_cli {
-        std::string csv, out;
+        std::string csv, out, about;
         int P = 2;
     };
     auto opt = std::make_shared<plot_cli>();
@@ -268,10 +281,22 @@ void add_plot_bench(CLI::App& app, int& status) {
     sub->add_option("--csv", opt->csv, "run CSV written by tvvr-bench sweep")->required();
     sub->add_option("--out", opt->out, "directory for the .dat, .gp and .png files")->required();
     sub->add_option("--fig6-processors", opt->P, "the P of Figs. 6 and 7")->capture_default_str();
+    sub->add_option("--about", opt->about, "second title line: data size, I/O limit, machine (default: from the CSV)");
     sub->callback([opt, &status] {
         plot_inputs in;
-        in.measured = summarize_sweep(read_sweep_runs(opt->csv));
+        const auto runs = read_sweep_runs(opt->csv);
+        in.measured = summarize_sweep(runs);
         in.fig6_P = opt->P;
+        in.about = opt->about;
+        if (in.about.empty() && !runs.empty()) {
+            // What the CSV knows: the dataset, image, I/O limit; the machine is this one's.
+            const machine_info mi = this_machine();
+            const auto& r = runs.front();
+            char about[512];
+            std::snprintf(about, sizeof about, "%s, %zu frames, image %s, --io-bandwidth %g MB/s; %d-core %s", r.dataset.c_str(),
+                          static_cast<std::size_t>(r.frames), r.image.c_str(), r.key.bandwidth_mbps, mi.cores, mi.cpu.c_str());
+            in.about = about;
+        }
         for (const auto& png : write_plots(opt->out, in)) std::printf("%s/%s\n", opt->out.c_str(), png.c_str());
         status = 0;
     });

@@ -50,6 +50,23 @@ std::set<int> processors_of(const std::vector<sweep_summary>& rows) {
     return ps;
 }
 
+// One colour per line, never repeated within a figure (gnuplot's default cycle repeats after 8
+// and gives measured and simulated curves of one P the same colour).
+const char* colour(int i) {
+    static const char* c[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+                              "#7f7f7f", "#bcbd22", "#000000", "#aec7e8"};
+    return c[static_cast<std::size_t>(i) % (sizeof c / sizeof c[0])];
+}
+
+std::string lc(int i) { return std::string(" lc rgb '") + colour(i) + "'"; }
+
+// A point's label, P and L, as a quoted data column.
+std::string label(int P, int L) { return "\"P" + std::to_string(P) + " L" + std::to_string(L) + "\""; }
+
+std::string titled(const std::string& what, const plot_inputs& in) {
+    return "set title \"" + what + (in.about.empty() ? "" : "\\n" + in.about) + "\" noenhanced\n";
+}
+
 const char* preamble =
     "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) { set terminal pngcairo size 900,600 font 'sans,11' } "
     "else { set terminal png size 900,600 }\n"
@@ -67,38 +84,41 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
     fs::create_directories(dir);
     std::vector<std::string> scripts, pngs;
 
-    // Fig. 5: overall time against L (log2) for several P: measured (median, min-max) and simulated.
-    {
+    // Fig. 5: overall time against L, measured (median, min-max) and simulated in two figures,
+    // linear time from zero, every point labelled with its P and L.
+    for (const bool simulated : {false, true}) {
+        const auto& source = simulated ? in.simulated : in.measured;
         std::string plot;
-        for (int P : processors_of(in.measured)) {
-            const auto rows = fixed_of(in.measured, P);
+        int line = 0;
+        for (int P : processors_of(source)) {
+            const auto rows = fixed_of(source, P);
             if (rows.empty()) continue;
-            std::string dat = "# L overall_median overall_min overall_max predicted\n";
-            for (const auto* r : rows)
-                dat += std::to_string(r->key.L) + " " + g(r->overall.median) + " " + g(r->overall.min) + " " +
-                       g(r->overall.max) + " " + g(r->pred_overall.median) + "\n";
-            const std::string f = "fig5_measured_P" + std::to_string(P) + ".dat";
+            std::string dat = "# L overall_median overall_min overall_max predicted label\n";
+            for (const auto* r : rows) {
+                const double y = simulated ? r->pred_overall.median : r->overall.median;
+                dat += std::to_string(r->key.L) + " " + g(y) + " " + g(simulated ? y : r->overall.min) + " " +
+                       g(simulated ? y : r->overall.max) + " " + g(r->pred_overall.median) + " " + label(P, r->key.L) + "\n";
+            }
+            const std::string f = std::string(simulated ? "fig5_simulated_P" : "fig5_measured_P") + std::to_string(P) + ".dat";
             write_file(dir / f, dat);
-            plot += std::string(plot.empty() ? "" : ", ") + "'" + f + "' using 1:2:3:4 with yerrorlines lw 2 title 'P = " +
-                    std::to_string(P) + " measured'";
+            plot += std::string(plot.empty() ? "" : ", ") + "'" + f + "' using 1:2" +
+                    (simulated ? std::string(" with linespoints lw 2 pt 7") : std::string(":3:4 with yerrorlines lw 2 pt 7")) +
+                    lc(line) + " title 'P = " + std::to_string(P) + (simulated ? " simulated" : " measured") + "', '" + f +
+                    "' using 1:2:6 with labels offset 0,1 font ',9'" + lc(line) + " notitle";
+            ++line;
         }
-        for (int P : processors_of(in.simulated)) {
-            const auto rows = fixed_of(in.simulated, P);
-            if (rows.empty()) continue;
-            std::string dat = "# L predicted_overall\n";
-            for (const auto* r : rows) dat += std::to_string(r->key.L) + " " + g(r->pred_overall.median) + "\n";
-            const std::string f = "fig5_simulated_P" + std::to_string(P) + ".dat";
-            write_file(dir / f, dat);
-            plot += std::string(plot.empty() ? "" : ", ") + "'" + f + "' using 1:2 with linespoints dt 2 title 'P = " +
-                    std::to_string(P) + " simulated'";
-        }
-        if (!plot.empty()) {
-            write_file(dir / "fig5.gp", std::string(preamble) + "set output 'fig5_overall_vs_L.png'\n" +
-                                            "set logscale x 2\nset logscale y\nset xlabel 'partitions L'\nset ylabel 'overall time (s)'\n"
-                                            "set title 'Overall time against L (Fig. 5): measured N = series, simulated N = P'\nplot " + plot + "\n");
-            scripts.push_back("fig5.gp");
-            pngs.push_back("fig5_overall_vs_L.png");
-        }
+        if (plot.empty()) continue;
+        const std::string png = simulated ? "fig5_simulated_vs_L.png" : "fig5_overall_vs_L.png";
+        const std::string gp = simulated ? "fig5_simulated.gp" : "fig5.gp";
+        write_file(dir / gp, std::string(preamble) + "set output '" + png + "'\n" +
+                                 "set logscale x 2\nset yrange [0:*]\nset offsets 0.2, 0.2, 0, 0\n"
+                                 "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\n" +
+                                 titled(simulated ? "Overall time against L (Fig. 5), simulated (tvvr model), N = P"
+                                                  : "Overall time against L (Fig. 5), measured: median, min-max",
+                                        in) +
+                                 "plot " + plot + "\n");
+        scripts.push_back(gp);
+        pngs.push_back(png);
     }
 
     // Fig. 6: start-up latency, overall and inter-frame delay against L for one P.
@@ -119,35 +139,35 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         write_file(dir / "fig6.gp",
                    std::string(preamble) + "set output 'fig6_criteria_vs_L.png'\nset logscale x 2\n"
                    "set xlabel 'partitions L'\nset ylabel 'time (s)'\nset y2label 'inter-frame delay (s)'\n"
-                   "set ytics nomirror\nset y2tics\nset title 'Start-up, overall and inter-frame against L, P = " + P +
-                   " (Fig. 6)'\n"
-                   "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 title 'overall', "
-                   "'' using 1:5:6:7 with yerrorlines lw 2 title 'start-up latency', "
-                   "'' using 1:8:9:10 axes x1y2 with yerrorlines lw 2 title 'inter-frame (right)', "
-                   "'' using 1:11 with lines dt 2 lc 1 title 'overall predicted', "
-                   "'' using 1:12 with lines dt 2 lc 2 title 'start-up predicted', "
-                   "'' using 1:13 axes x1y2 with lines dt 2 lc 3 title 'inter-frame predicted'\n");
+                   "set ytics nomirror\nset y2tics\nset yrange [0:*]\nset y2range [0:*]\n" +
+                   titled("Start-up, overall and inter-frame against L, P = " + P + " (Fig. 6): measured solid, predicted dashed", in) +
+                   "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 pt 7" + lc(0) + " title 'overall measured', "
+                   "'' using 1:5:6:7 with yerrorlines lw 2 pt 5" + lc(1) + " title 'start-up measured', "
+                   "'' using 1:8:9:10 axes x1y2 with yerrorlines lw 2 pt 9" + lc(2) + " title 'inter-frame measured (right)', "
+                   "'' using 1:11 with linespoints dt 2 pt 6" + lc(3) + " title 'overall predicted', "
+                   "'' using 1:12 with linespoints dt 2 pt 4" + lc(4) + " title 'start-up predicted', "
+                   "'' using 1:13 axes x1y2 with linespoints dt 2 pt 8" + lc(5) + " title 'inter-frame predicted (right)'\n");
         scripts.push_back("fig6.gp");
         pngs.push_back("fig6_criteria_vs_L.png");
         write_file(dir / "fig7.gp",
                    std::string(preamble) + "set output 'fig7_measured_vs_predicted.png'\nset logscale x 2\n"
-                   "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\nset yrange [0:*]\n"
-                   "set title 'Measured against predicted overall time, P = " + P + " (Fig. 7)'\n"
-                   "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 title 'measured (median, min-max)', "
-                   "'' using 1:11 with linespoints lw 2 title 'predicted: tvvr pipeline', "
-                   "'' using 1:14 with linespoints dt 2 title 'predicted: paper (4.3)'\n");
+                   "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\nset yrange [0:*]\n" +
+                   titled("Measured against predicted overall time, P = " + P + " (Fig. 7)", in) +
+                   "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 pt 7" + lc(0) + " title 'measured (median, min-max)', "
+                   "'' using 1:11 with linespoints lw 2 dt 2 pt 6" + lc(1) + " title 'predicted: tvvr pipeline', "
+                   "'' using 1:14 with linespoints lw 2 dt 3 pt 4" + lc(2) + " title 'predicted: paper (4.3)'\n");
         scripts.push_back("fig7.gp");
         pngs.push_back("fig7_measured_vs_predicted.png");
     }
 
     // Every measured configuration: predicted against measured, with y = x.
     {
-        std::string dat = "# measured_overall predicted_overall paper_overall P L\n";
+        std::string dat = "# measured_overall predicted_overall paper_overall P L label\n";
         int n = 0;
         for (const auto& r : in.measured)
             if (!r.key.automatic) {
                 dat += g(r.overall.median) + " " + g(r.pred_overall.median) + " " + g(r.paper_overall.median) + " " +
-                       std::to_string(r.key.P) + " " + std::to_string(r.key.L) + "\n";
+                       std::to_string(r.key.P) + " " + std::to_string(r.key.L) + " " + label(r.key.P, r.key.L) + "\n";
                 ++n;
             }
         if (n > 0) {
@@ -155,11 +175,12 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
             write_file(dir / "fig7_scatter.gp",
                        std::string(preamble) + "set output 'fig7_scatter.png'\nset xlabel 'measured overall (s)'\n"
                        "set ylabel 'predicted overall (s)'\nset size ratio -1\nset xrange [0:*]\nset yrange [0:*]\n"
-                       "set title 'Every measured configuration against its prediction'\n"
+                       + titled("Every measured configuration against its prediction", in) +
                        "plot x with lines lc rgb 'gray' title 'y = x', 1.1*x with lines dt 3 lc rgb 'gray' title '+10%', "
                        "0.9*x with lines dt 3 lc rgb 'gray' title '-10%', "
-                       "'fig7_scatter.dat' using 1:2 with points pt 7 ps 1.5 title 'tvvr pipeline', "
-                       "'' using 1:3 with points pt 6 ps 1.5 title 'paper (4.3)'\n");
+                       "'fig7_scatter.dat' using 1:2 with points pt 7 ps 1.5" + lc(0) + " title 'tvvr pipeline (simulate_queued)', "
+                       "'' using 1:3 with points pt 6 ps 1.5" + lc(1) + " title 'paper (4.3)', "
+                       "'' using 1:2:6 with labels offset 0,1 font ',9'" + lc(0) + " notitle\n");
             scripts.push_back("fig7_scatter.gp");
             pngs.push_back("fig7_scatter.png");
         }
@@ -185,7 +206,7 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
                        std::string(preamble) + "set output 'table1_breakdown.png'\nset style data histograms\n"
                        "set style histogram rowstacked\nset style fill solid 0.8 border -1\nset boxwidth 0.6\n"
                        "set xlabel 'nodes in the group'\nset ylabel 'busy time per frame per node (ms)'\n"
-                       "set title 'Per-node time per frame by stage (Table 1)'\n"
+                       + titled("Per-node time per frame by stage (Table 1)", in) +
                        "plot 'table1.dat' using 3:xtic(1) title 'init', '' using 4 title 'ray cast', "
                        "'' using 5 title 'composite', '' using 2 title 'receive', '' using 6 title 'deliver'\n");
             scripts.push_back("table1.gp");

@@ -11,7 +11,8 @@
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
 #include "model/choose.hpp"
-#include "pipeline/auto_partition.hpp"
+#include "model/calibration_cache.hpp"
+#include "pipeline/auto_run.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
 
@@ -73,6 +74,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("-P,--processors", a.processors, "rendering nodes (default: the number of cores)");
     sub->add_option("-L,--partitions", a.partitions, "groups of P/L nodes, an integer dividing P, or auto")->capture_default_str();
     sub->add_option("--criterion", a.criterion, "what -L auto minimises: overall, startup or interframe")->capture_default_str();
+    sub->add_flag("--recalibrate", a.recalibrate, "-L auto: ignore the cached calibration ($XDG_CACHE_HOME/tvvr/) and measure again");
     sub->add_option("--readahead", a.readahead, "steps the host reads ahead (0: read each step when needed)")->capture_default_str();
     sub->add_option("--io", a.io, "I/O backend: auto, uring or pread")->capture_default_str();
     sub->add_option("--io-bandwidth", a.bandwidth_mbps, "limit reads to MBPS (10^6 bytes/s), 0 = unlimited")->capture_default_str();
@@ -168,22 +170,39 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         if (!a.quiet) std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", kept, s.size(), o.steps.size());
         if (o.steps.empty()) return 0;
     }
-    double calibration_s = 0;
-    if (auto_l) {
-        const pipeline::partition_choice choice = pipeline::choose_partitions(s, o, criterion);
-        o.partitions = choice.L;
-        calibration_s = choice.calibration_s;
-        if (!a.quiet)
-            std::printf("tvvr: -L auto: %s (calibrated on %d steps per group size in %.2f s)\n", choice.why.c_str(),
-                        choice.calibration_steps, choice.calibration_s);
-    }
     progress prog;
     prog.on = !a.quiet && isatty(STDERR_FILENO);
     prog.P = o.processors;
     prog.L = o.partitions;
     o.on_frame = [&prog](int done, int total) { prog(done, total); };
 
-    const pipeline::result r = pipeline::run_animation(s, o);
+    // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
+    // to another L between frames; its calibration is part of the run, not added to it.
+    double calibration_s = 0;
+    pipeline::result r;
+    if (auto_l) {
+        pipeline::auto_settings set;
+        set.criterion = criterion;
+        set.cache = model::cache_dir();
+        set.recalibrate = a.recalibrate;
+        pipeline::auto_result ar = pipeline::animate_auto(s, o, set);
+        if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
+        calibration_s = ar.calibration_s;
+        if (!a.quiet) {
+            if (ar.cache == model::cache_status::used)
+                std::printf("tvvr: -L auto: calibration from the cache, %s\n", ar.cache_file.c_str());
+            else if (ar.calibration_frames > 0)
+                std::printf("tvvr: -L auto: calibrated on the run's first %d frames (rendered and kept, %.2f s)\n",
+                            ar.calibration_frames, ar.calibration_s);
+            if (!ar.why.empty()) std::printf("tvvr: -L auto: %s\n", ar.why.c_str());
+            for (const auto& c : ar.changes)
+                std::printf("tvvr: -L auto: L %d -> %d after %d frames: %s\n", c.from, c.to, c.after_frames, c.why.c_str());
+        }
+        o.partitions = ar.changes.empty() ? ar.initial_L : ar.changes.back().to;  // the L the run ended with
+        r = std::move(ar.run);
+    } else {
+        r = pipeline::run_animation(s, o);
+    }
     if (!a.quiet && !r.placement_note.empty()) std::fprintf(stderr, "tvvr: %s\n", r.placement_note.c_str());
 
     std::uint64_t nonfinite = 0;
@@ -229,11 +248,11 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                         r.pinned ? " pinned" : "");
             std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
                         d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
-            if (auto_l)
-                std::printf("  with the calibration: overall %.3f s (calibration %.3f s)\n", d.overall_s + calibration_s,
-                            calibration_s);
-            std::printf("  per step: t_io %.4f s, t_or %.4f s; node utilisation %.0f%%, host I/O %.0f%%\n", d.t_io_mean_s,
-                        d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
+            if (auto_l && calibration_s > 0)
+                std::printf("  of which the calibration's frames took %.3f s (rendered once, part of the run)\n", calibration_s);
+            std::printf("  per step: read %.4f s, then %.4f s to its group (distribution, queues), t_or %.4f s; "
+                        "node utilisation %.0f%% (compute only), host I/O %.0f%%\n",
+                        d.t_io_mean_s, d.t_wait_mean_s, d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
         }
     }
     for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());

@@ -22,7 +22,7 @@ struct render_args : input_args {
     bool direct = false;
     std::string dist = "bricks", sync = "dataflow", pin = "auto", format = "exr", compositor = "auto";
     std::string criterion = "overall";
-    bool no_output = false, quiet = false, resume = false;
+    bool no_output = false, quiet = false, resume = false, recalibrate = false;
     std::string on_error = "stop";
     std::string metrics, summary;
     double azimuth = 35, elevation = 25, distance = 2, fov = 30, orbit = 0;

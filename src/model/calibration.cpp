@@ -131,6 +131,10 @@ calibration on_shared_cores(const calibration& cal, int P, int cores) {
 }
 
 void write_calibration_csv(const std::filesystem::path& file, const calibration& c) {
+    metrics::csv::write_atomically(file, calibration_csv(c));
+}
+
+std::string calibration_csv(const calibration& c) {
     const bool split = c.has_read_split();
     std::ostringstream out;
     out << "group_size,t_io,t_or" << (split ? ",t_read" : "") << '\n';
@@ -139,7 +143,7 @@ void write_calibration_csv(const std::filesystem::path& file, const calibration&
         if (split) out << ',' << metrics::csv::format(s.t_read);
         out << '\n';
     }
-    metrics::csv::write_atomically(file, out.str());
+    return out.str();
 }
 
 calibration read_calibration_csv(const std::filesystem::path& file) {

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <map>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -68,6 +69,7 @@ calibration on_shared_cores(const calibration& cal, int P, int cores);
 // CSV with the header group_size,t_io,t_or[,t_read] (seconds), one row per group size.
 // t_read is written only when every entry knows it.
 void write_calibration_csv(const std::filesystem::path& file, const calibration& c);
+std::string calibration_csv(const calibration& c);  // the text write_calibration_csv writes
 calibration read_calibration_csv(const std::filesystem::path& file);
 
 }  // namespace tvvr::model

@@ -174,8 +174,10 @@ result run_animation(const series& s, const options& o) {
     res.steps_in_flight_bound = o.readahead + 1 + plan.part.groups() * (plan.window + 2);
     res.composite_bytes = totals.composite_bytes;
     res.signal = caught;
+    res.t0 = plan.t0;
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
+    for (auto& f : res.log.frames) f.partitions = plan.part.groups();
     std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
     res.log.nodes = std::move(totals.nodes);
     std::sort(res.log.nodes.begin(), res.log.nodes.end(), [](const auto& a, const auto& b) { return a.node < b.node; });

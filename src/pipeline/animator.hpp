@@ -2,6 +2,7 @@
 // ahead, distributes, collects and writes; every moment of every step is measured.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <string>
 
@@ -23,6 +24,7 @@ struct result {
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why
+    std::chrono::steady_clock::time_point t0;  // the moment the log's times count from
     // Set when the run failed (runtime::run_error, naming the node): `log` then holds exactly the
     // frames that appeared before it stopped.
     std::exception_ptr error;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "pipeline/auto_partition.hpp"
 
@@ -59,8 +60,8 @@ struct merged {
         }
         all.log.host_io_busy += r.log.host_io_busy;
         all.pinned = all.pinned && r.pinned;
-        all.max_steps_in_flight = std::max(all.max_steps_in_flight, r.max_steps_in_flight);
-        all.steps_in_flight_bound = std::max(all.steps_in_flight_bound, r.steps_in_flight_bound);
+        all.max_frames_in_flight = std::max(all.max_frames_in_flight, r.max_frames_in_flight);
+        all.frames_in_flight_bound = std::max(all.frames_in_flight_bound, r.frames_in_flight_bound);
         all.composite_bytes += r.composite_bytes;
         if (r.signal) all.signal = r.signal;
         for (auto& sk : r.skipped) all.skipped.push_back(std::move(sk));
@@ -123,7 +124,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     const int N = static_cast<int>(frames.size());
     const int P = o.processors;
 
-    std::vector<int> Ls = model::valid_partitions(P);
+    std::vector<int> Ls = divisors(P);
     if (o.dist == distribution::direct && s.bricked) {
         // A bricked store serves one group size: the L it was converted for is the only one.
         const int gs = s.bricked->decomp.size();

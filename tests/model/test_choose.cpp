@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "model/choose.hpp"
 #include "model/equations.hpp"
@@ -32,8 +33,9 @@ double value(const prediction& r, criterion c) {
 }  // namespace
 
 BOOST_AUTO_TEST_CASE(valid_partitions_are_the_divisors_of_p) {
-    BOOST_TEST(valid_partitions(12) == (std::vector<int>{1, 2, 3, 4, 6, 12}), tt::per_element());
-    BOOST_CHECK_THROW(valid_partitions(0), tvvr::error);
+    BOOST_TEST(tvvr::divisors(12) == (std::vector<int>{1, 2, 3, 4, 6, 12}), tt::per_element());
+    BOOST_TEST(tvvr::divisors(7) == (std::vector<int>{1, 7}), tt::per_element());
+    BOOST_TEST(tvvr::divisors(0).empty());
 }
 
 BOOST_AUTO_TEST_CASE(chosen_l_is_the_argmin_for_every_criterion) {
@@ -117,7 +119,7 @@ BOOST_AUTO_TEST_CASE(the_model_choices_give_the_closed_forms_on_the_papers_table
             for (bool simulated : {false, true}) {
                 const auto paper = sweep_of(model_kind::paper, simulated, cal, P, N, 0, 1);
                 const auto tvvr = sweep_of(model_kind::tvvr, simulated, cal, P, N, 0, 1);
-                BOOST_TEST(paper.rows.size() == valid_partitions(P).size());
+                BOOST_TEST(paper.rows.size() == tvvr::divisors(P).size());
                 BOOST_TEST(tvvr.rows.size() == paper.rows.size());
                 for (std::size_t i = 0; i < paper.rows.size(); ++i) {
                     const int L = paper.rows[i].L;

@@ -18,7 +18,7 @@ namespace {
 struct auto_fixture {
     temp_dir dir;
     series s;
-    std::vector<render::image> reference;
+    std::vector<tvvr::image> reference;
     static constexpr int steps = 24;
     auto_fixture() {
         write_synth_series(dir.path() / "s", {16, 16, 16}, scalar_type::f32, steps);
@@ -26,18 +26,18 @@ struct auto_fixture {
         for (int i = 0; i < steps; ++i) reference.push_back(reference_frame(s, i, small_options(1, 1)));
     }
     // Runs -L auto at P = 2, writing PNG frames to out/, keeping every assembled frame.
-    pipeline::auto_result run(pipeline::auto_settings set, std::map<int, render::image>& frames, int& twice) {
+    pipeline::auto_result run(pipeline::auto_settings set, std::map<int, tvvr::image>& frames, int& twice) {
         auto o = small_options(2, 1);
         o.write_frames = true;
         o.out_dir = dir.path() / "out";
         o.format = pipeline::frame_format::png;
-        o.on_image = [&](int step, const render::image& img) {
+        o.on_image = [&](int step, const tvvr::image& img) {
             if (!frames.emplace(step, img).second) ++twice;
         };
         if (set.cache.empty()) set.cache = dir.path() / "cache";
         return pipeline::animate_auto(s, o, set);
     }
-    void check_once_and_equal(const pipeline::auto_result& r, const std::map<int, render::image>& frames, int twice) {
+    void check_once_and_equal(const pipeline::auto_result& r, const std::map<int, tvvr::image>& frames, int twice) {
         BOOST_TEST(!r.run.error);
         BOOST_TEST(twice == 0);
         BOOST_TEST(frames.size() == static_cast<std::size_t>(steps));
@@ -64,7 +64,7 @@ BOOST_AUTO_TEST_SUITE(auto_run)
 
 BOOST_AUTO_TEST_CASE(the_calibration_renders_the_runs_first_frames_once_each, *utf::timeout(120)) {
     auto_fixture fx;
-    std::map<int, render::image> frames;
+    std::map<int, tvvr::image> frames;
     int twice = 0;
     const auto r = fx.run({}, frames, twice);
     fx.check_once_and_equal(r, frames, twice);
@@ -82,12 +82,12 @@ BOOST_AUTO_TEST_CASE(the_calibration_renders_the_runs_first_frames_once_each, *u
 BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_or_foreign, *utf::timeout(180)) {
     auto_fixture fx;
     {
-        std::map<int, render::image> frames;
+        std::map<int, tvvr::image> frames;
         int twice = 0;
         (void)fx.run({}, frames, twice);  // measures and stores
     }
     {
-        std::map<int, render::image> frames;
+        std::map<int, tvvr::image> frames;
         int twice = 0;
         const auto r = fx.run({}, frames, twice);
         BOOST_TEST(static_cast<int>(r.cache) == static_cast<int>(model::cache_status::used));
@@ -99,7 +99,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
     {
         pipeline::auto_settings stale;
         stale.cache_max_age_s = -1;  // anything written is older than that
-        std::map<int, render::image> frames;
+        std::map<int, tvvr::image> frames;
         int twice = 0;
         const auto r = fx.run(stale, frames, twice);
         BOOST_TEST(static_cast<int>(r.cache) == static_cast<int>(model::cache_status::stale));
@@ -119,7 +119,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
         const auto cache = fx.dir.path() / "cache";
         model::store_cached(cache, other, e);
         std::filesystem::rename(model::cache_file(cache, other), model::cache_file(cache, key));
-        std::map<int, render::image> frames;
+        std::map<int, tvvr::image> frames;
         int twice = 0;
         const auto r = fx.run({}, frames, twice);
         BOOST_TEST(static_cast<int>(r.cache) == static_cast<int>(model::cache_status::foreign));
@@ -130,7 +130,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
     {
         pipeline::auto_settings again;
         again.recalibrate = true;
-        std::map<int, render::image> frames;
+        std::map<int, tvvr::image> frames;
         int twice = 0;
         const auto r = fx.run(again, frames, twice);
         BOOST_TEST(r.calibration_frames > 0);  // --recalibrate: the cache is not read
@@ -142,7 +142,7 @@ BOOST_AUTO_TEST_CASE(a_forced_change_of_l_mid_run_loses_and_duplicates_nothing, 
     pipeline::auto_settings set;
     // At every point where it may, the run moves to the other L.
     set.force_partitions = [](int, int L) { return L == 1 ? 2 : 1; };
-    std::map<int, render::image> frames;
+    std::map<int, tvvr::image> frames;
     int twice = 0;
     const auto r = fx.run(set, frames, twice);
     fx.check_once_and_equal(r, frames, twice);

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/choice.hpp"
 #include "app/cli.hpp"
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
@@ -54,13 +55,13 @@ void add_common(CLI::App* sub, model_args& a) {
 
 model::sweep sweep_for(const model_args& a, bool simulated) {
     const auto cal = model::read_calibration_csv(a.calibration);
-    return model::sweep_of(model::parse_model(a.model), simulated, cal, a.P, a.N, a.K, queue_of(a.distribution));
+    return model::sweep_of(parse_choice(model::model_kind_names, a.model, "--model"), simulated, cal, a.P, a.N, a.K, queue_of(a.distribution));
 }
 
 void report(const model_args& a, bool simulated) {
     std::optional<model::criterion> only;
-    if (a.criterion) only = model::parse_criterion(*a.criterion);
-    const model::model_kind kind = model::parse_model(a.model);
+    if (a.criterion) only = parse_choice(model::criterion_names, *a.criterion, "--criterion");
+    const model::model_kind kind = parse_choice(model::model_kind_names, a.model, "--model");
     const auto s = sweep_for(a, simulated);
 
     std::printf("%s by the %s model: P = %d, N = %d, K = %d, calibration %s\n", simulated ? "simulated" : "predicted",
@@ -148,7 +149,7 @@ void add_model_command(CLI::App& app, context& ctx) {
     add_common(choose, *args);
     choose->callback([args, &ctx] {
         const auto s = sweep_for(*args, true);
-        const model::criterion c = model::parse_criterion(args->criterion.value_or("overall"));
+        const model::criterion c = parse_choice(model::criterion_names, args->criterion.value_or("overall"), "--criterion");
         const auto& best = model::choose(s.rows, c);
         std::printf("L = %d (groups of %d) by the %s model for %s: overall %.4f s, start-up %.4f s, %.4f s between frames\n",
                     best.L, best.group_size, args->model.c_str(), std::string(model::criterion_name(c)).c_str(),

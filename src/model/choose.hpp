@@ -4,22 +4,22 @@
 #include <string_view>
 #include <vector>
 
+#include "common/names.hpp"
 #include "model/calibration.hpp"
 
 namespace tvvr::model {
 
 enum class criterion { overall, startup, interframe };
+inline constexpr enum_name<criterion> criterion_names[] = {
+    {criterion::overall, "overall"}, {criterion::startup, "startup"}, {criterion::interframe, "interframe"}};
+inline std::string_view criterion_name(criterion c) { return name_in(criterion_names, c); }
 
 // Whose pipeline a prediction describes: tvvr's own (simulate_queued: a group's inbox holds a
 // step, so the host reads and sends the next step while the group renders), or the paper's
 // machine (equations 4.1-4.3: a step's I/O starts only when its group is free).
 enum class model_kind { tvvr, paper };
-std::string_view model_name(model_kind m);
-// "tvvr" or "paper"; throws tvvr::error otherwise.
-model_kind parse_model(std::string_view text);
-std::string_view criterion_name(criterion c);
-// "overall", "startup" or "interframe"; throws tvvr::error otherwise.
-criterion parse_criterion(std::string_view text);
+inline constexpr enum_name<model_kind> model_kind_names[] = {{model_kind::tvvr, "tvvr"}, {model_kind::paper, "paper"}};
+inline std::string_view model_name(model_kind m) { return name_in(model_kind_names, m); }
 
 struct prediction {
     int L = 0;
@@ -34,6 +34,7 @@ struct sweep {
     std::vector<int> skipped;      // valid L whose group size P / L the calibration lacks
 };
 
+// P >= 1, N >= 1 and K >= 0 in all three sweeps (asserted).
 // Closed form for every valid L whose group size is calibrated: K = 0 is the corrected
 // (4.3) for any N; K >= 1 is overall_readahead_unbounded (needs t_read in the calibration,
 // and is a lower bound on the simulated time). Throws tvvr::error when no L is calibrated,

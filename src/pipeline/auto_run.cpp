@@ -116,7 +116,8 @@ model::cache_key cache_key_of(const series& s, const options& o) {
                        fmt(o.io.bandwidth_mbps) + " MB/s"}};
 }
 
-auto_result animate_auto(const series& s, const options& o, const auto_settings& set) {
+auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
+                         const run_hooks& hooks) {
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     std::vector<int> frames = o.steps;
     if (frames.empty())
@@ -141,8 +142,9 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         r.readahead = K;
         r.steps.assign(frames.begin() + done, frames.begin() + done + n);
         const int base = done;
-        if (o.on_frame) r.on_frame = [&o, base, N](int d, int) { o.on_frame(base + d, N); };
-        result res = run_animation(s, r);
+        progress_fn progress;
+        if (on_frame) progress = [&on_frame, base, N](int d, int) { on_frame(base + d, N); };
+        result res = run_animation(make_plan(s, r), progress, hooks);
         metrics::run_log log = res.log;
         done += n;
         run.add(std::move(res));

@@ -12,6 +12,7 @@
 #include "model/choose.hpp"
 #include "pipeline/animator.hpp"
 #include "pipeline/options.hpp"
+#include "pipeline/plan.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::pipeline {
@@ -67,6 +68,7 @@ model::cache_key cache_key_of(const series& s, const options& o);
 //  - the measured costs are stored back in the cache.
 // Times in the merged log count from the start of the first stretch. Throws like animate()
 // for bad options; a failure during the run is in result::error, as run_animation().
-auto_result animate_auto(const series& s, const options& o, const auto_settings& settings);
+auto_result animate_auto(const series& s, const options& o, const auto_settings& settings, const progress_fn& on_frame = {},
+                         const run_hooks& hooks = {});
 
 }  // namespace tvvr::pipeline

@@ -140,7 +140,6 @@ BOOST_AUTO_TEST_CASE(the_model_choices_give_the_closed_forms_on_the_papers_table
                            whole.t_io + N * (whole.t_or - whole.t_io),
                        tt::tolerance(1e-9));
         }
-    BOOST_TEST((parse_model("paper") == model_kind::paper));
-    BOOST_TEST((parse_model("tvvr") == model_kind::tvvr));
-    BOOST_CHECK_THROW(parse_model("Paper"), tvvr::error);
+    BOOST_TEST(model_name(model_kind::paper) == "paper");
+    BOOST_TEST(model_name(model_kind::tvvr) == "tvvr");
 }

@@ -31,11 +31,12 @@ struct auto_fixture {
         o.write_frames = true;
         o.out_dir = dir.path() / "out";
         o.format = pipeline::frame_format::png;
-        o.on_image = [&](int step, const tvvr::image& img) {
+        pipeline::run_hooks hooks;
+        hooks.on_image = [&](int step, const tvvr::image& img) {
             if (!frames.emplace(step, img).second) ++twice;
         };
         if (set.cache.empty()) set.cache = dir.path() / "cache";
-        return pipeline::animate_auto(s, o, set);
+        return pipeline::animate_auto(s, o, set, {}, hooks);
     }
     void check_once_and_equal(const pipeline::auto_result& r, const std::map<int, tvvr::image>& frames, int twice) {
         BOOST_TEST(!r.run.error);

@@ -118,6 +118,7 @@ model::cache_key cache_key_of(const series& s, const options& o) {
 
 auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
                          const run_hooks& hooks) {
+    check_options(o, false);  // bad options fail here, before the first stretch (L is chosen here)
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     std::vector<int> frames = o.steps;
     if (frames.empty())

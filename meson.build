@@ -48,6 +48,10 @@ cli11_dep = dependency('CLI11', fallback : ['cli11', 'CLI11_dep'])
 exr_dep = dependency('OpenEXR', version : '>=3.0', include_type : 'system')
 zlib_dep = dependency('zlib')
 png_dep = dependency('libpng', include_type : 'system')
+# Annotations (FreeType) and the movie encoder (FFmpeg's libraries).
+freetype_dep = dependency('freetype2', include_type : 'system')
+av_deps = [dependency('libavformat', include_type : 'system'), dependency('libavcodec', include_type : 'system'),
+           dependency('libswscale', include_type : 'system'), dependency('libavutil', include_type : 'system')]
 # Google Highway: the ray caster's SIMD kernels, compiled for every x86/ARM target and
 # dispatched at run time (no -march=native needed for full speed).
 hwy_dep = dependency('libhwy')

@@ -15,6 +15,8 @@ namespace tvvr::app {
 
 // "R,G,B" of a colour, as --background takes it.
 std::string rgb_text(const std::array<float, 3>& c);
+// --background R,G,B, each in [0, 1]; throws tvvr::error.
+std::array<float, 3> parse_background(const std::string& s);
 
 // What the command line says. Numbers and flags are bound straight into `o`, so their defaults
 // are the library's (pipeline::options and the structs in it), written once; what needs parsing
@@ -35,6 +37,10 @@ struct render_args : input_args {
     std::string on_error = choice_text(on_error_names, o.skip_unreadable_steps);
     std::string image = std::to_string(o.camera.width) + "x" + std::to_string(o.camera.height);
     std::string background = rgb_text(o.background);
+    std::string tf = o.transfer_function.preset_or_path;
+    std::string tf_range = "data";                    // data or preset
+    std::string annotate = "time,legend";             // or none
+    std::string focus, up = "0,0,1", movie, camera_path;
     bool no_output = false, quiet = false, resume = false, recalibrate = false;
     std::string metrics, summary;
 };

@@ -114,9 +114,14 @@ void write_atomically(const std::filesystem::path& file, const std::string& text
 
 namespace {
 
-constexpr std::array<std::string_view, 12> frame_columns = {
-    "step", "group", "L", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
-    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s"};
+// The timing columns, then the camera of each frame (files from before the camera columns, with
+// the first 11 only, still read).
+constexpr std::array<std::string_view, 21> frame_columns = {
+    "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
+    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
+    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L"};
+constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
+constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
     std::string out;
@@ -136,11 +141,19 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     std::ostringstream out;
     out << join({frame_columns.begin(), frame_columns.end()}) << '\n';
     for (const auto& f : frames) {
-        out << f.step << ',' << f.group << ',' << f.partitions;
+        out << f.step << ',' << f.group;
         for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
                          f.composite_end, f.assembled, f.written, appears(f, log)})
             out << ',' << csv::format(t);
-        out << '\n';
+        const auto cam = std::find_if(log.cameras.begin(), log.cameras.end(), [&](const frame_camera& c) { return c.step == f.step; });
+        if (cam == log.cameras.end()) {
+            out << ",,,,,,,,,";  // camera unknown (a log from elsewhere)
+        } else {
+            for (double v : {cam->azimuth_deg, cam->elevation_deg, cam->distance, cam->fov_deg, cam->roll_deg, cam->zoom,
+                             cam->focus[0], cam->focus[1], cam->focus[2]})
+                out << ',' << csv::format(v);
+        }
+        out << ',' << f.partitions << '\n';
     }
     csv::write_atomically(file, out.str());
 }
@@ -148,35 +161,46 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
 run_log read_frames_csv(const std::filesystem::path& file) {
     const auto lines = csv::read_lines(file);
     if (lines.empty()) throw error(file.string() + ": empty, expected a frames CSV header");
-    auto header = csv::split(lines[0]);
-    // Files written before the L column read as L unknown (0).
-    const bool with_l = header.size() > 2 && header[2] == "L";
-    if (!with_l && header.size() > 2) header.insert(header.begin() + 2, "L");
-    if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.end()))
-        throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,L,read_start_s')");
+    const auto header = csv::split(lines[0]);
+    const std::size_t columns = header.size() == timing_columns   ? timing_columns
+                                : header.size() == camera_columns ? camera_columns
+                                                                  : frame_columns.size();
+    if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
+        throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
     run_log log;
     log.frames_written = false;
     for (std::size_t i = 1; i < lines.size(); ++i) {
         const int line = static_cast<int>(i) + 1;
-        auto fields = csv::split(lines[i]);
-        if (!with_l && fields.size() > 2) fields.insert(fields.begin() + 2, "0");
-        if (fields.size() != frame_columns.size())
+        const auto fields = csv::split(lines[i]);
+        if (fields.size() != columns)
             throw error(file.string() + ":" + std::to_string(line) + ": expected " +
-                        std::to_string(frame_columns.size()) + " fields, got " +
+                        std::to_string(columns) + " fields, got " +
                         std::to_string(fields.size()));
         auto num = [&](std::size_t c) { return csv::parse_double(fields[c], file, line, frame_columns[c]); };
         frame_record f;
         f.step = csv::parse_int(fields[0], file, line, frame_columns[0]);
         f.group = csv::parse_int(fields[1], file, line, frame_columns[1]);
-        f.partitions = csv::parse_int(fields[2], file, line, frame_columns[2]);
-        f.read_start = num(3);
-        f.read_end = num(4);
-        f.distributed = num(5);
-        f.init_end = num(6);
-        f.raycast_end = num(7);
-        f.composite_end = num(8);
-        f.assembled = num(9);
-        f.written = num(10);
+        f.read_start = num(2);
+        f.read_end = num(3);
+        f.distributed = num(4);
+        f.init_end = num(5);
+        f.raycast_end = num(6);
+        f.composite_end = num(7);
+        f.assembled = num(8);
+        f.written = num(9);
+        if (columns == frame_columns.size()) f.partitions = csv::parse_int(fields[20], file, line, frame_columns[20]);
+        if (columns >= camera_columns && !fields[11].empty()) {
+            frame_camera c;
+            c.step = f.step;
+            c.azimuth_deg = num(11);
+            c.elevation_deg = num(12);
+            c.distance = num(13);
+            c.fov_deg = num(14);
+            c.roll_deg = num(15);
+            c.zoom = num(16);
+            c.focus = {num(17), num(18), num(19)};
+            log.cameras.push_back(c);
+        }
         if (!std::isnan(f.written)) log.frames_written = true;
         log.frames.push_back(f);
     }
@@ -185,7 +209,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
 
 std::vector<std::string> summary_derived_columns() {
     return {"frames",          "startup_latency_s", "overall_s",        "interframe_s",
-            "gap_max_s",       "gap_spread_s",      "t_io_mean_s",      "t_wait_mean_s",     "t_or_mean_s",
+            "gap_max_s",       "gap_spread_s",      "t_io_mean_s",      "t_or_mean_s",
             "node_utilisation", "io_utilisation"};
 }
 
@@ -201,7 +225,7 @@ void append_summary_csv(const std::filesystem::path& file,
     for (auto& c : summary_derived_columns()) header.push_back(std::move(c));
     row.push_back(std::to_string(d.frames));
     for (double v : {d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s,
-                     d.gap_spread_s, d.t_io_mean_s, d.t_wait_mean_s, d.t_or_mean_s, d.node_utilisation,
+                     d.gap_spread_s, d.t_io_mean_s, d.t_or_mean_s, d.node_utilisation,
                      d.io_utilisation})
         row.push_back(csv::format(v));
 

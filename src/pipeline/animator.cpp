@@ -8,6 +8,7 @@
 #include <asio/signal_set.hpp>
 
 #include "pipeline/flow.hpp"
+#include "pipeline/frame_output.hpp"
 
 namespace tvvr::pipeline {
 
@@ -63,15 +64,25 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
         });
     }
 
+    // The font and the movie file are set up here: a missing font or an unwritable movie fails
+    // before the first read.
+    frame_output frames(plan);
     host_totals totals;
     const run_context run{plan, hooks, on_frame, std::chrono::steady_clock::now()};
     try {
-        m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals); },
+        m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });
     } catch (const runtime::run_error&) {
         res.error = std::current_exception();  // every thread is joined: totals are safe to read
     }
 
+    // The movie of the frames that came in order (all of them, unless the run stopped early).
+    try {
+        frames.finish();
+    } catch (const tvvr::error&) {
+        if (!res.error) res.error = std::current_exception();
+    }
+    res.movie_frames = frames.movie_frames();
     res.backend = io.backend();
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();
@@ -83,6 +94,12 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
     for (auto& f : res.log.frames) f.partitions = plan.part.groups();
+    for (const auto& f : res.log.frames) {
+        const auto at = std::find(plan.steps.begin(), plan.steps.end(), f.step);
+        const camera_params c = plan.params_for(static_cast<int>(at - plan.steps.begin()));
+        res.log.cameras.push_back({f.step, c.azimuth_deg, c.elevation_deg, c.distance, c.fov_deg, c.roll_deg, c.zoom,
+                                   c.focus.value_or(std::array<double, 3>{0, 0, 0})});
+    }
     std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
     res.log.nodes = std::move(totals.nodes);
     std::sort(res.log.nodes.begin(), res.log.nodes.end(), [](const auto& a, const auto& b) { return a.node < b.node; });

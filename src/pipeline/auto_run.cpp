@@ -108,7 +108,7 @@ model::cache_key cache_key_of(const series& s, const options& o) {
             {"step", fmt(o.render.step_voxels)},
             {"shading", o.render.shaded ? "on" : "off"},
             {"ert", fmt(o.render.ert)},
-            {"transfer_function", o.transfer_function},
+            {"transfer_function", o.transfer_function.preset_or_path},
             {"distribution", distribution_name(o.dist)},
             {"sync", sync_name(o.sync)},
             {"compositor", std::to_string(static_cast<int>(o.compositor))},

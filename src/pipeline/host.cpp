@@ -13,6 +13,7 @@
 #include "io/read_ahead.hpp"
 #include "output/frame.hpp"
 #include "pipeline/flow.hpp"
+#include "pipeline/frame_output.hpp"
 #include "runtime/local_scope.hpp"
 #include "volume/bricked.hpp"
 
@@ -28,12 +29,13 @@ struct host_state {
     mailboxes& boxes;
     io::read_ahead& ra;
     host_totals& out;
+    frame_output& frames;                          // used on the writer's thread only
     asio::thread_pool writer{1};                   // frame files, off the host's loop
     std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
     int in_flight = 0;                             // frames read (or skipped) but not yet done
 
-    host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o)
-        : m(m_), run(r), plan(r.plan), boxes(b), ra(ra_), out(o) {}
+    host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o, frame_output& f)
+        : m(m_), run(r), plan(r.plan), boxes(b), ra(ra_), out(o), frames(f) {}
 };
 
 // What the host reads for one frame: the whole step file, or (direct) one piece per brick.
@@ -49,20 +51,14 @@ io::step_spec spec_of(const run_plan& plan, int frame) {
     return spec;
 }
 
-// Frames are written on a thread of their own: an EXR write takes milliseconds that the host's
-// event loop needs for I/O completions and distribution.
-asio::awaitable<void> write_frame(const run_plan& plan, int frame, const tvvr::image& img) {
-    const int step = plan.step_of(frame);
-    output::frame_attributes attrs;
-    attrs.time_step = step;
-    attrs.frame_index = step;
-    attrs.camera = plan.camera;
-    attrs.source_file = plan.input->steps[static_cast<std::size_t>(step)].source.string();
-    const auto& dir = plan.out_dir;
-    if (plan.format != frame_format::png)
-        output::write_exr(dir / output::frame_name(step, output::format::exr), img, attrs);
-    if (plan.format != frame_format::exr)
-        output::write_png(dir / output::frame_name(step, output::format::png), img, plan.background);
+// Frames are written on a thread of their own: an EXR write, annotations and the movie's
+// encoder take milliseconds that the host's event loop needs for I/O completions and distribution.
+asio::awaitable<void> write_frame(frame_output& frames, int frame, const tvvr::image& img) {
+    frames.write(frame, img);
+    co_return;
+}
+asio::awaitable<void> skip_in_output(frame_output& frames, int frame) {
+    frames.skip(frame);
     co_return;
 }
 
@@ -91,6 +87,7 @@ asio::awaitable<void> collector(host_state& hs) {
         }
         if (auto* skip = std::get_if<skip_note>(&received)) {
             out.skipped.emplace_back(plan.step_of(skip->frame), std::move(skip->why));
+            if (plan.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
             hs.started.erase(skip->frame);
             --hs.in_flight;
             ++frames_done;
@@ -122,7 +119,7 @@ asio::awaitable<void> collector(host_state& hs) {
         rec.written = std::numeric_limits<double>::quiet_NaN();
         if (plan.write_frames) {
             tvvr::image img = std::move(a.image);
-            co_await asio::co_spawn(hs.writer, write_frame(plan, msg.frame, img), asio::use_awaitable);
+            co_await asio::co_spawn(hs.writer, write_frame(hs.frames, msg.frame, img), asio::use_awaitable);
             rec.written = run.now();
         }
         const int frame = msg.frame;  // msg lives in `received`; erase after its last use
@@ -215,9 +212,9 @@ std::vector<io::step_spec> read_plan(const run_plan& plan) {
 }
 
 asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mailboxes& boxes, io::read_ahead& ra,
-                                host_totals& out) {
+                                host_totals& out, frame_output& frames) {
     const run_plan& plan = run.plan;
-    host_state hs(m, run, boxes, ra, out);
+    host_state hs(m, run, boxes, ra, out, frames);
     // The collector refers to hs; the scope makes this coroutine wait for it.
     runtime::local_scope scope(co_await asio::this_coro::executor);
     scope.spawn(m, runtime::host_id, collector(hs));

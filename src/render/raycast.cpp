@@ -86,9 +86,12 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     }
 
     const tf_table table = make_table(tf, opt.step_voxels);
+    // NaN samples take the table's NaN colour (ParaView's NanColor) where it is not clear; macro
+    // cells do not see NaN, so such a brick skips no cell.
+    const bool nan_shows = b.has_nan && table.nan_entry[3] > 0;
     std::vector<std::int32_t> visible(b.cell_range.size());
     for (std::size_t i = 0; i < visible.size(); ++i)
-        visible[i] = table.any_visible(b.cell_range[i][0], b.cell_range[i][1]) ? 1 : 0;
+        visible[i] = nan_shows || table.any_visible(b.cell_range[i][0], b.cell_range[i][1]) ? 1 : 0;
 
     const dims3 D = b.volume_dims;
     const vec3 whole_lo{0, 0, 0}, whole_hi{double(D.x - 1), double(D.y - 1), double(D.z - 1)};
@@ -131,6 +134,8 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.lut = table.entries.front().data();
     cs.lut_n = static_cast<int>(table.entries.size());
     cs.visible = visible.data();
+    cs.nan_shows = nan_shows;
+    for (int c = 0; c < 4; ++c) cs.nan_rgba[c] = table.nan_entry[static_cast<std::size_t>(c)];
     cs.skip_empty = opt.skip_empty;
     cs.shaded = opt.shaded;
     cs.gradients_from_values = opt.gradients == render_options::gradient_source::from_values;

@@ -174,14 +174,18 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                 const float v0 = v00 + f[1] * (v10 - v00);
                 const float v1 = v01 + f[1] * (v11 - v01);
                 const float value = v0 + f[2] * (v1 - v0);
-                // NaN (a NaN or infinite voxel nearby) is transparent; cast to int it would index
-                // the table anywhere.
-                if (std::isnan(value)) continue;
-
-                const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
-                const int li = std::min(static_cast<int>(x), lut_n - 2);
-                const float lf = x - static_cast<float>(li);
-                f4 e = lut[li] + lf * (lut[li + 1] - lut[li]);
+                // NaN (a NaN or infinite voxel nearby) takes the NaN colour, transparent unless the
+                // transfer function has one; cast to int it would index the table anywhere.
+                f4 e;
+                if (std::isnan(value)) {
+                    if (!cs.nan_shows) continue;
+                    e = f4{cs.nan_rgba[0], cs.nan_rgba[1], cs.nan_rgba[2], cs.nan_rgba[3]};
+                } else {
+                    const float x = std::clamp(value, 0.0f, 1.0f) * lut_scale;
+                    const int li = std::min(static_cast<int>(x), lut_n - 2);
+                    const float lf = x - static_cast<float>(li);
+                    e = lut[li] + lf * (lut[li + 1] - lut[li]);
+                }
                 const float alpha = e[3];
                 if (alpha <= 0.0f) continue;
 

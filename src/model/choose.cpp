@@ -93,6 +93,11 @@ sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue
     });
 }
 
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue) {
+    if (m == model_kind::tvvr) return simulate_all_queued(cal, P, N, K, queue);
+    return simulated ? simulate_all(cal, P, N, K) : predict(cal, P, N, K);
+}
+
 const prediction& choose(const std::vector<prediction>& rows, criterion c) {
     if (rows.empty()) throw error("choose: no partitioning to choose from");
     auto value = [c](const prediction& r) {

@@ -14,6 +14,13 @@ inline constexpr enum_name<criterion> criterion_names[] = {
     {criterion::overall, "overall"}, {criterion::startup, "startup"}, {criterion::interframe, "interframe"}};
 inline std::string_view criterion_name(criterion c) { return name_in(criterion_names, c); }
 
+// Whose pipeline a prediction describes: tvvr's own (simulate_queued: a group's inbox holds a
+// step, so the host reads and sends the next step while the group renders), or the paper's
+// machine (equations 4.1-4.3: a step's I/O starts only when its group is free).
+enum class model_kind { tvvr, paper };
+inline constexpr enum_name<model_kind> model_kind_names[] = {{model_kind::tvvr, "tvvr"}, {model_kind::paper, "paper"}};
+inline std::string_view model_name(model_kind m) { return name_in(model_kind_names, m); }
+
 struct prediction {
     int L = 0;
     int group_size = 0;  // P / L
@@ -40,6 +47,11 @@ sweep simulate_all(const calibration& cal, int P, int N, int K);
 // The same rows by simulate_queued: tvvr's pipeline, whose groups hold `queue` steps in their
 // inboxes (docs/model.md, "tvvr's pipeline"). K >= 1 needs t_read in the calibration.
 sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue);
+
+// The rows of `m` for every valid L: tvvr -> simulate_all_queued(queue) (closed form and
+// simulation are the same rows); paper -> predict (closed form) or, with `simulated`,
+// simulate_all (discrete events, exact for any K).
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue);
 
 // The row with the least value of the criterion. Ties (within a relative 1e-9) go to the
 // smallest L: fewer groups hold fewer volumes in memory at once and start up sooner.

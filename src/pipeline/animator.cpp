@@ -90,8 +90,10 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.frames_in_flight_bound = plan.frames_in_flight_bound;
     res.composite_bytes = totals.composite_bytes;
     res.signal = caught;
+    res.t0 = run.t0;
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
+    for (auto& f : res.log.frames) f.partitions = plan.part.groups();
     for (const auto& f : res.log.frames) {
         const auto at = std::find(plan.steps.begin(), plan.steps.end(), f.step);
         const camera_params c = plan.params_for(static_cast<int>(at - plan.steps.begin()));

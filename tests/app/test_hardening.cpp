@@ -311,8 +311,8 @@ BOOST_AUTO_TEST_CASE(on_error_skip_covers_the_range_scan_and_a_run_that_skipped_
             BOOST_TEST(all.signal == 0);  // -L auto died of SIGSEGV on the empty calibration log
             BOOST_TEST(all.status == 1);
             const std::string last = all.err.substr(all.err.rfind('\n', all.err.size() - 2) + 1);
-            BOOST_TEST(last.find(L == "1" ? "every one of the 3 steps was skipped (--on-error skip)"
-                                          : "-L auto: none of the") != std::string::npos);
+            // -L auto runs its calibration as the run's first stretch, so it ends like any run.
+            BOOST_TEST(last.find("every one of the 3 steps was skipped (--on-error skip)") != std::string::npos);
         }
     }
 }

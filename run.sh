@@ -13,7 +13,7 @@ PACKAGES=(meson ninja-build clang g++ pkg-config python3
           libasio-dev liburing-dev libcli11-dev libopenexr-dev libboost-test-dev
           libpng-dev zlib1g-dev nlohmann-json3-dev gnuplot-nox)
 # Feature packages, one line per area (parallel work edits only its own line).
-FORMAT_PACKAGES=()  # volume readers: NetCDF, HDF5, XML; fixture writers
+FORMAT_PACKAGES=(libnetcdf-dev libhdf5-dev libpugixml-dev)  # volume readers: NetCDF, HDF5, XML (fixture writers, development only: python3-vtk9 python3-netcdf4 python3-h5py python3-numpy)
 
 FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
 
@@ -148,12 +148,12 @@ case $cmd in
         configure build-fuzz -Dfuzz=true -Dtests=false
         # Only the fuzz targets: the rest of build-fuzz is never needed.
         log=$(mktemp)
-        if ! ninja -C build-fuzz fuzz/fuzz_nrrd fuzz/fuzz_tf >"$log" 2>&1; then
+        if ! ninja -C build-fuzz fuzz/fuzz_nrrd fuzz/fuzz_tf fuzz/fuzz_bov fuzz/fuzz_legacy_vtk fuzz/fuzz_vtk_blocks >"$log" 2>&1; then
             cat "$log" >&2; rm -f "$log"; say "build failed"; exit 1
         fi
         rm -f "$log"
         rc=0
-        for t in nrrd tf; do
+        for t in nrrd tf bov legacy_vtk vtk_blocks; do
             # New inputs go to the first folder (build-fuzz/corpus/T); the seeds stay as committed.
             mkdir -p "build-fuzz/corpus/$t" "build-fuzz/artifacts"
             say "fuzz_$t for $secs s"

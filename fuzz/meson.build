@@ -16,3 +16,23 @@ fuzz_tf = executable('fuzz_tf',
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,
   dependencies : [common_dep, json_dep])
+# The BOV and legacy VTK parsers are built alone (TVVR_PARSER_ONLY leaves out the readers that
+# need the rest of volume/).
+fuzz_bov = executable('fuzz_bov',
+  files('fuzz_bov.cpp', '../src/volume/bov.cpp'),
+  include_directories : inc,
+  cpp_args : fuzz_flags + ['-DTVVR_PARSER_ONLY'],
+  link_args : fuzz_flags,
+  dependencies : [common_dep])
+fuzz_legacy_vtk = executable('fuzz_legacy_vtk',
+  files('fuzz_legacy_vtk.cpp', '../src/volume/legacy_vtk.cpp', '../src/volume/ascii.cpp'),
+  include_directories : inc,
+  cpp_args : fuzz_flags + ['-DTVVR_PARSER_ONLY'],
+  link_args : fuzz_flags,
+  dependencies : [common_dep])
+fuzz_vtk_blocks = executable('fuzz_vtk_blocks',
+  files('fuzz_vtk_blocks.cpp', '../src/volume/vtk_blocks.cpp'),
+  include_directories : inc,
+  cpp_args : fuzz_flags,
+  link_args : fuzz_flags,
+  dependencies : [common_dep, zlib_dep])

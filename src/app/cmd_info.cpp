@@ -10,9 +10,24 @@
 #include "volume/series.hpp"
 
 namespace tvvr::app {
+namespace {
+const char* encoding_name(const step_file& f) {
+    switch (f.enc) {
+        case encoding::raw: return "raw";
+        case encoding::gzip: return "gzip";
+        case encoding::vtk_blocks:
+            return f.vtk_zlib ? (f.vtk_base64 ? "VTK zlib blocks, base64" : "VTK zlib blocks")
+                              : (f.vtk_base64 ? "VTK base64" : "VTK raw block");
+        case encoding::ascii: return "ASCII";
+        case encoding::hdf5: return "HDF5 (chunked or filtered: decoded by libhdf5)";
+        case encoding::netcdf: return "NetCDF (decoded by libnetcdf)";
+    }
+    return "?";
+}
+}  // namespace
 
 void add_info_command(CLI::App& app, context& ctx) {
-    auto* sub = app.add_subcommand("info", "describe a series: steps, sizes, type, spacing, bytes, range");
+    auto* sub = app.add_subcommand("info", "describe a series: format, variable, steps, sizes, type, spacing, origin, times, bytes, range");
     using options = input_args;
     auto o = std::make_shared<options>();
     add_input_options(sub, *o, true, "value range lo,hi (instead of headers or a scan)");
@@ -20,6 +35,8 @@ void add_info_command(CLI::App& app, context& ctx) {
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
         const auto r = resolve_range(s, raw.range);
+        std::printf("format:   %s\n", s.format.c_str());
+        if (!s.variable.empty()) std::printf("variable: %s\n", s.variable.c_str());
         std::printf("steps:    %d\n", s.size());
         std::printf("first:    %s\nlast:     %s\n", s.steps.front().source.string().c_str(),
                     s.steps.back().source.string().c_str());
@@ -27,9 +44,16 @@ void add_info_command(CLI::App& app, context& ctx) {
                     static_cast<long long>(s.dims.y), static_cast<long long>(s.dims.z));
         std::printf("type:     %s\n", std::string(scalar_name(s.type)).c_str());
         std::printf("spacing:  %g %g %g\n", s.spacing[0], s.spacing[1], s.spacing[2]);
+        std::printf("origin:   %g %g %g\n", s.origin[0], s.origin[1], s.origin[2]);
+        if (s.time_of(0) && s.time_of(s.size() - 1)) {
+            const std::string units = s.time_units.empty() ? "" : " (" + s.time_units + ")";
+            std::printf("time:     %.9g .. %.9g%s\n", *s.time_of(0), *s.time_of(s.size() - 1), units.c_str());
+        } else {
+            std::printf("time:     not in the files (frames are numbered by step)\n");
+        }
         const auto& f = s.steps.front();
-        std::printf("encoding: %s%s\n", f.enc == encoding::gzip ? "gzip" : "raw",
-                    scalar_size(s.type) > 1 ? (f.big_endian ? ", big endian" : ", little endian") : "");
+        std::printf("encoding: %s%s\n", encoding_name(f),
+                    scalar_size(f.stored) > 1 ? (f.big_endian ? ", big endian" : ", little endian") : "");
         std::uint64_t disk = 0;
         for (const auto& st : s.steps) disk += st.length;
         const double mib = 1024.0 * 1024.0;
@@ -38,10 +62,7 @@ void add_info_command(CLI::App& app, context& ctx) {
                     static_cast<unsigned long long>(s.voxel_bytes() * static_cast<std::uint64_t>(s.size())),
                     static_cast<double>(s.voxel_bytes()) * s.size() / mib, static_cast<unsigned long long>(disk));
         std::string how = range_source_name(r.source);
-        if (r.source == range_source::scan) {
-            how += " of steps";
-            for (int i : r.scanned) how += " " + std::to_string(i);
-        }
+        if (r.source == range_source::scan) how += " of all " + std::to_string(r.scanned.size()) + " steps";
         std::printf("range:    %g .. %g (from %s)\n", r.range.lo, r.range.hi, how.c_str());
         if (s.bricked) {
             std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",

@@ -11,6 +11,10 @@ void add_input_options(CLI::App* sub, input_args& a, bool with_input, const char
     sub->add_option("--type", a.type, "type of raw files (uint8, int16, float, ...)");
     sub->add_flag("--big-endian", a.big_endian, "raw files are big endian");
     sub->add_option("--range", a.range, range_help);
+    sub->add_option("--var", a.var,
+                    "the array, variable or dataset to render: NAME, NAME:N (component N) or NAME:magnitude "
+                    "(VTK, NetCDF, HDF5 /path)");
+    sub->add_flag("--time-axis", a.time_axis, "a 4-D NRRD's last axis is time even without 'kinds: ... time'");
 }
 
 raw_options parse_input_options(const input_args& a) {
@@ -21,6 +25,8 @@ raw_options parse_input_options(const input_args& a) {
         if (!raw.type) throw tvvr::error("--type: unknown type '" + a.type + "'");
     }
     raw.big_endian = a.big_endian;
+    raw.variable = a.var;
+    raw.time_axis = a.time_axis;
     if (!a.range.empty()) raw.range = parse_range(a.range, "--range");
     return raw;
 }

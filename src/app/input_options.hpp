@@ -13,11 +13,11 @@ namespace tvvr::app {
 
 struct input_args {
     std::vector<std::string> inputs;
-    std::string dims, type, range;
-    bool big_endian = false;
+    std::string dims, type, range, var;
+    bool big_endian = false, time_axis = false;
 };
 
-// Adds INPUT (when `with_input`), --dims, --type, --big-endian and --range to `sub`.
+// Adds INPUT (when `with_input`), --dims, --type, --big-endian, --var, --time-axis and --range to `sub`.
 void add_input_options(CLI::App* sub, input_args& a, bool with_input, const char* range_help);
 
 // The raw_options the readers take; throws tvvr::error naming the option for a bad value.

@@ -128,7 +128,7 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     std::vector<std::byte> decoded;
     std::uint64_t size = data.pieces[0].size();
-    if (f.enc != encoding::raw || f.big_endian || in.bricked) {
+    if (f.enc != encoding::raw || f.big_endian || f.components != 1 || f.component != 0 || in.bricked) {
         const auto raw = data.pieces[0].span();
         decoded = decode_step(in, step, std::vector<std::byte>(raw.begin(), raw.end()));
         size = decoded.size();

@@ -142,11 +142,12 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
                         std::string(line.substr(0, 60)) + "'");
         const std::string field = lower(line.substr(0, colon));
         const std::string_view value = trim(line.substr(colon + 2));
-        const auto w = words(value);
+        auto w = words(value);
         if (field == "dimension") {
             if (w.size() != 1) fail(field, "expected one integer");
             dimension = parse_int(w[0], field, fail);
-            if (*dimension != 3) fail(field, "only 3-dimensional volumes are supported, got " + std::to_string(*dimension));
+            if (*dimension != 3 && *dimension != 4)
+                fail(field, "only 3-dimensional volumes (and 4-D, time last) are supported, got " + std::to_string(*dimension));
         } else if (field == "sizes") {
             sizes.clear();
             for (auto x : w) sizes.push_back(parse_int(x, field, fail));
@@ -168,12 +169,29 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
             else fail(field, "expected little or big, got '" + std::string(value) + "'");
             have_endian = true;
         } else if (field == "spacings") {
-            if (w.size() != 3) fail(field, "expected 3 values, got " + std::to_string(w.size()));
+            const std::size_t want = dimension.value_or(3) == 4 ? 4 : 3;
+            if (w.size() != want) fail(field, "expected " + std::to_string(want) + " values, got " + std::to_string(w.size()));
             for (int a = 0; a < 3; ++a) {
                 const double s = parse_double(w[static_cast<std::size_t>(a)], field, fail);
                 h.spacing[static_cast<std::size_t>(a)] = std::isfinite(s) && s > 0 ? s : 1.0;
             }
+            if (want == 4 && std::isfinite(parse_double(w[3], field, fail))) h.time_spacing = parse_double(w[3], field, fail);
+        } else if (field == "kinds") {
+            if (w.size() == 4 && lower(w[3]) == "time") h.time_kind = true;
+        } else if (field == "axis mins" || field == "axismins") {
+            if (w.size() == 4 && std::isfinite(parse_double(w[3], field, fail))) h.time_origin = parse_double(w[3], field, fail);
+        } else if (field == "space origin") {
+            if (value.size() < 2 || value.front() != '(' || value.back() != ')') fail(field, "expected a vector like (0,0,0)");
+            std::string_view in = value.substr(1, value.size() - 2);
+            for (std::size_t a = 0; a < 3; ++a) {
+                const auto comma = in.find(',');
+                if ((comma == std::string_view::npos) != (a == 2)) fail(field, "expected 3 components");
+                h.origin[a] = parse_double(trim(in.substr(0, comma)), field, fail);
+                if (comma != std::string_view::npos) in.remove_prefix(comma + 1);
+            }
         } else if (field == "space directions") {
+            // 4-D: the time axis has no direction ('none', as the 4th of 4).
+            if (w.size() == 4 && dimension.value_or(3) == 4 && w[3] == "none") w.pop_back();
             if (w.size() != 3) fail(field, "expected 3 vectors, got " + std::to_string(w.size()));
             for (int a = 0; a < 3; ++a) {
                 auto n = direction_norm(w[static_cast<std::size_t>(a)], fail);
@@ -202,7 +220,8 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     }
     if (!dimension) fail("dimension", "missing");
     if (sizes.empty()) fail("sizes", "missing");
-    if (sizes.size() != 3) fail("sizes", "expected 3 values, got " + std::to_string(sizes.size()));
+    if (sizes.size() != static_cast<std::size_t>(*dimension))
+        fail("sizes", "expected " + std::to_string(*dimension) + " values, got " + std::to_string(sizes.size()));
     for (auto s : sizes)
         if (s < 1) fail("sizes", "every size must be at least 1, got " + std::to_string(s));
     if (!have_type) fail("type", "missing");
@@ -211,10 +230,14 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
         fail("endian", "missing (required for " + std::string(scalar_name(h.type)) + " data)");
     if (h.byte_skip == -1 && h.enc != encoding::raw) fail("byte skip", "-1 is only allowed with raw encoding");
     h.dims = {sizes[0], sizes[1], sizes[2]};
+    h.dimension = static_cast<int>(*dimension);
+    if (*dimension == 4) h.time_steps = sizes[3];
     auto n = checked_mul(static_cast<std::uint64_t>(sizes[0]), static_cast<std::uint64_t>(sizes[1]));
     if (n) n = checked_mul(*n, static_cast<std::uint64_t>(sizes[2]));
     if (n) n = checked_mul(*n, scalar_size(h.type));
     if (!n) fail("sizes", "the voxel count overflows 64 bits");
+    if (n && *dimension == 4 && !checked_mul(*n, static_cast<std::uint64_t>(h.time_steps)))
+        fail("sizes", "the voxel count overflows 64 bits");
     if (*n > max_step_bytes)
         fail("sizes", "asks for " + std::to_string(*n) + " bytes per step, more than the limit of " +
                           std::to_string(max_step_bytes));

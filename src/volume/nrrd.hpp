@@ -15,8 +15,10 @@
 
 namespace tvvr {
 
-// How the voxel bytes lie on disk.
-enum class encoding : std::uint8_t { raw, gzip };
+// How the voxel bytes lie on disk: raw; gzip (NRRD); VTK XML data blocks (base64 and/or zlib,
+// see vtk_blocks.hpp); ASCII numbers (VTK); a whole HDF5 or NetCDF file that the format's own
+// library decodes from memory (hdf5.hpp, netcdf.hpp).
+enum class encoding : std::uint8_t { raw, gzip, vtk_blocks, ascii, hdf5, netcdf };
 
 // No step may ask for more than this many bytes of voxels; a header that does is refused
 // before anything is allocated (a corrupt or hostile `sizes` line must not exhaust memory).
@@ -34,7 +36,14 @@ struct nrrd_header {
     std::int64_t byte_skip = 0;     // -1: the data are the last bytes of the file (raw only)
     std::int64_t line_skip = 0;     // lines of the data file skipped before byte_skip
     std::size_t header_bytes = 0;   // attached: where the data start (just past the blank line)
-    std::uint64_t voxel_bytes() const;  // dims.count() * scalar_size(type), checked at parse time
+    // dimension 4: the last axis is time (its size is the step count).
+    int dimension = 3;
+    std::int64_t time_steps = 1;
+    bool time_kind = false;          // `kinds` names the last axis `time`
+    std::optional<double> time_spacing;  // the last of `spacings`, when finite
+    double time_origin = 0;
+    std::array<double, 3> origin{0.0, 0.0, 0.0};  // `space origin`
+    std::uint64_t voxel_bytes() const;  // of one step: dims.count() * scalar_size(type), checked at parse time
 };
 
 // Parses a header held in `text` (the whole header; anything past the first blank line is

@@ -17,6 +17,8 @@ struct raw_options {
     std::optional<scalar_type> type;    // --type, overrides the file name
     bool big_endian = false;            // --big-endian
     std::optional<value_range> range;   // --range lo,hi
+    std::string variable;               // --var NAME, NAME:N or NAME:magnitude (VTK, NetCDF, HDF5, BOV)
+    bool time_axis = false;             // --time-axis: a 4-D NRRD's last axis is time without `kinds`
 };
 
 // dims and type read from a name like "skull_256x256x256_uint8.raw" (Open SciVis datasets).

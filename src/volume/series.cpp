@@ -14,6 +14,7 @@
 #include "common/error.hpp"
 #include "common/memory.hpp"
 #include "common/regular_file.hpp"
+#include "volume/reader.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
@@ -46,19 +47,11 @@ namespace {
 
 bool volume_extension(const fs::path& p) {
     const auto e = p.extension().string();
-    return e == ".nrrd" || e == ".nhdr" || e == ".raw";
-}
-
-std::string dims_text(dims3 d) {
-    return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
-}
-
-std::uint64_t file_size_of(const fs::path& p) {
-    require_regular_file(p, "a data file");
-    std::error_code ec;
-    const auto n = fs::file_size(p, ec);
-    if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
-    return n;
+    const auto name = p.filename().string();
+    if (name.size() > 7 && name.ends_with(".series")) return true;
+    for (const char* x : {".nrrd", ".nhdr", ".raw", ".vti", ".pvd", ".vtk", ".bov", ".nc", ".nc4", ".cdf", ".h5", ".hdf5", ".he5"})
+        if (e == x) return true;
+    return false;
 }
 
 // Bytes taken by the first `lines` lines of `path`, starting at `from`.
@@ -75,21 +68,42 @@ std::uint64_t skip_lines(const fs::path& path, std::uint64_t from, std::int64_t 
     return pos;
 }
 
-struct described {
-    step_file file;
-    dims3 dims;
-    scalar_type type;
-    std::array<double, 3> spacing{1.0, 1.0, 1.0};
-};
+}  // namespace
 
-described describe_nrrd(const fs::path& path) {
+std::string dims_text(dims3 d) {
+    return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
+}
+
+std::uint64_t file_size_of(const fs::path& p) {
+    require_regular_file(p, "a data file");
+    std::error_code ec;
+    const auto n = fs::file_size(p, ec);
+    if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
+    return n;
+}
+
+void require_bytes(const fs::path& data, std::uint64_t offset, std::uint64_t length, const std::string& who) {
+    const std::uint64_t size = file_size_of(data);
+    const auto end = checked_add(offset, length);
+    if (!end || *end > size)
+        throw error(data.string() + ": has " + std::to_string(size) + " bytes, but " + who + " needs " +
+                    std::to_string(length) + " bytes from offset " + std::to_string(offset));
+}
+
+std::vector<described> describe_nrrd(const fs::path& path, const raw_options& opt) {
     const nrrd_header h = read_nrrd_header(path);
+    if (h.dimension == 4 && !h.time_kind && !opt.time_axis)
+        throw error(path.string() + ": field 'kinds': a 4-D volume needs 'time' as the kind of its last axis "
+                    "(or --time-axis)");
     described d;
+    d.format = h.dimension == 4 ? "NRRD (4-D, time last)" : "NRRD";
     d.dims = h.dims;
     d.type = h.type;
     d.spacing = h.spacing;
+    d.origin = h.origin;
     step_file& f = d.file;
     f.source = path;
+    f.stored = h.type;
     f.enc = h.enc;
     f.big_endian = h.big_endian;
     if (h.min && h.max && std::isfinite(*h.min) && std::isfinite(*h.max)) f.header_range = value_range{*h.min, *h.max};
@@ -101,7 +115,7 @@ described describe_nrrd(const fs::path& path) {
     }
     const std::uint64_t size = file_size_of(f.data);
     std::uint64_t start = skip_lines(f.data, h.header_bytes, h.line_skip);
-    const std::uint64_t voxels = h.voxel_bytes();
+    const std::uint64_t voxels = h.voxel_bytes() * static_cast<std::uint64_t>(h.time_steps);
     if (h.enc == encoding::raw) {
         if (h.byte_skip == -1) {
             if (size < voxels) start = size + 1;  // reported as short below
@@ -110,7 +124,7 @@ described describe_nrrd(const fs::path& path) {
             start += static_cast<std::uint64_t>(h.byte_skip);
         }
         f.offset = start;
-        f.length = voxels;
+        f.length = h.voxel_bytes();
         auto end = checked_add(start, voxels);
         if (!end || *end > size)
             throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, but " + path.string() +
@@ -127,11 +141,25 @@ described describe_nrrd(const fs::path& path) {
         f.length = size - start;
         f.skip_decoded = static_cast<std::uint64_t>(h.byte_skip);
     }
-    return d;
+    std::vector<described> out;
+    for (std::int64_t t = 0; t < h.time_steps; ++t) {
+        described e = d;
+        if (h.dimension == 4) {
+            // Raw: step t is its own range. Gzip: the stream is read whole and step t's bytes
+            // are skipped to (a gzip stream cannot be entered in the middle).
+            if (h.enc == encoding::raw) e.file.offset = start + static_cast<std::uint64_t>(t) * h.voxel_bytes();
+            else e.file.skip_decoded += static_cast<std::uint64_t>(t) * h.voxel_bytes();
+            e.file.time_index = t;
+            if (h.time_spacing) e.file.time = h.time_origin + static_cast<double>(t) * *h.time_spacing;
+        }
+        out.push_back(std::move(e));
+    }
+    return out;
 }
 
 described describe_raw(const fs::path& path, const raw_options& raw) {
     described d;
+    d.format = "raw";
     auto named = parse_raw_name(path.filename().string());
     if (raw.dims) d.dims = *raw.dims;
     else if (named) d.dims = named->dims;
@@ -141,6 +169,7 @@ described describe_raw(const fs::path& path, const raw_options& raw) {
         throw error(path.string() + ": a raw file needs its sizes and type: name it like skull_256x256x256_uint8.raw "
                     "or pass --dims and --type");
     d.file.source = d.file.data = path;
+    d.file.stored = d.type;
     d.file.big_endian = raw.big_endian;
     d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);
     const auto size = file_size_of(path);
@@ -149,6 +178,8 @@ described describe_raw(const fs::path& path, const raw_options& raw) {
                     std::string(scalar_name(d.type)) + " volume needs " + std::to_string(d.file.length));
     return d;
 }
+
+namespace {
 
 std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {
     std::vector<fs::path> files;
@@ -200,26 +231,59 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
     for (const auto& f : files) {
         const auto ext = f.extension().string();
         if (ext == ".nhdr" || ext == ".nrrd") {
-            steps.push_back(describe_nrrd(f));
+            for (auto& d : describe_nrrd(f, raw)) steps.push_back(std::move(d));
             if (steps.back().file.data != f) data_files.insert(fs::weakly_canonical(steps.back().file.data));
         }
     }
-    for (const auto& f : files)
-        if (f.extension() == ".raw" && !data_files.count(fs::weakly_canonical(f))) steps.push_back(describe_raw(f, raw));
-        else if (f.extension() != ".raw" && f.extension() != ".nhdr" && f.extension() != ".nrrd")
-            throw error(f.string() + ": not a volume file (expected .nrrd, .nhdr or .raw)");
+    // A collection orders its steps by their times; it is the whole input.
+    bool collection = false;
+    for (const auto& f : files) {
+        const auto ext = f.extension().string();
+        const auto name = f.filename().string();
+        auto add = [&](std::vector<described> v) {
+            for (auto& d : v) steps.push_back(std::move(d));
+        };
+        if (ext == ".nhdr" || ext == ".nrrd") continue;
+        if (ext == ".raw") {
+            if (!data_files.count(fs::weakly_canonical(f))) steps.push_back(describe_raw(f, raw));
+        } else if (ext == ".vti") {
+            steps.push_back(describe_vti(f, raw));
+        } else if (ext == ".pvd" || (name.size() > 7 && name.ends_with(".series"))) {
+            if (files.size() > 1)
+                throw error(f.string() + ": a collection (.pvd, .series) must be the only input; it orders its steps by time");
+            add(describe_collection(f, raw));
+            collection = true;
+        } else if (ext == ".vtk") {
+            add(describe_legacy_vtk(f, raw));
+        } else if (ext == ".bov") {
+            add(describe_bov(f, raw));
+        } else if (ext == ".nc" || ext == ".nc4" || ext == ".cdf") {
+            add(describe_netcdf(f, raw));
+        } else if (ext == ".h5" || ext == ".hdf5" || ext == ".he5") {
+            add(describe_hdf5(f, raw));
+        } else {
+            throw error(f.string() + ": not a volume file (expected .nrrd, .nhdr, .raw, .vti, .pvd, .series, .vtk, .bov, "
+                        ".nc or .h5)");
+        }
+    }
     if (steps.empty()) {
         std::string what;
         for (const auto& i : inputs) what += (what.empty() ? "" : " ") + i;
-        throw error(what + ": no volume files (.nrrd, .nhdr, .raw) found");
+        throw error(what + ": no volume files found (.nrrd, .nhdr, .raw, .vti, .pvd, .series, .vtk, .bov, .nc, .h5)");
     }
-    std::stable_sort(steps.begin(), steps.end(), [](const described& a, const described& b) {
-        return natural_less(a.file.source.filename().string(), b.file.source.filename().string());
-    });
+    // Natural order of the file names; the steps of one file keep their order (stable).
+    if (!collection)
+        std::stable_sort(steps.begin(), steps.end(), [](const described& a, const described& b) {
+            return natural_less(a.file.source.filename().string(), b.file.source.filename().string());
+        });
     series s;
     s.dims = steps[0].dims;
     s.type = steps[0].type;
     s.spacing = steps[0].spacing;
+    s.origin = steps[0].origin;
+    s.format = steps[0].format;
+    s.variable = steps[0].variable;
+    s.time_units = steps[0].time_units;
     bool all_ranges = true;
     value_range r{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (std::size_t i = 0; i < steps.size(); ++i) {
@@ -245,43 +309,6 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
                     " step needs " + std::to_string(s.voxel_bytes()) + " bytes, more than this machine's " +
                     std::to_string(memory) + " bytes of memory");
     return s;
-}
-
-std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::byte> file_bytes) {
-    const step_file& f = s.steps.at(static_cast<std::size_t>(step));
-    if (file_bytes.size() != f.length)
-        throw error(f.data.string() + ": step " + std::to_string(step) + ": got " + std::to_string(file_bytes.size()) +
-                    " bytes to decode, expected " + std::to_string(f.length));
-    if (s.bricked) {
-        std::vector<std::byte> whole(s.voxel_bytes());
-        for (int b = 0; b < s.bricked->decomp.size(); ++b) {
-            const auto& e = s.bricked->bricks[static_cast<std::size_t>(b)];
-            insert_box(whole, s.dims, s.type, std::span(file_bytes).subspan(e.offset, e.length), e.box,
-                       s.bricked->decomp.cores[static_cast<std::size_t>(b)]);
-        }
-        return whole;
-    }
-    std::vector<std::byte> out;
-    if (f.enc == encoding::gzip) {
-        out.resize(s.voxel_bytes());
-        gunzip_into(file_bytes, f.skip_decoded, out, f.data.string());
-    } else {
-        out = std::move(file_bytes);
-    }
-    if (f.big_endian) byte_swap(out, scalar_size(s.type));
-    return out;
-}
-
-std::vector<std::byte> read_step(const series& s, int step) {
-    const step_file& f = s.steps.at(static_cast<std::size_t>(step));
-    std::vector<std::byte> bytes(f.length);
-    std::ifstream in(f.data, std::ios::binary);
-    in.seekg(static_cast<std::streamoff>(f.offset));
-    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    if (!in || static_cast<std::uint64_t>(in.gcount()) != f.length)
-        throw error(f.data.string() + ": cannot read " + std::to_string(f.length) + " bytes at offset " +
-                    std::to_string(f.offset));
-    return decode_step(s, step, std::move(bytes));
 }
 
 namespace {
@@ -332,9 +359,8 @@ resolved_range resolve_range(const series& s, std::optional<value_range> option)
         r.source = range_source::header;
     } else {
         r.source = range_source::scan;
-        const int n = s.size();
-        for (int i : {0, n / 2, n - 1})
-            if (r.scanned.empty() || r.scanned.back() != i) r.scanned.push_back(i);
+        // Every step: a burst in a few middle steps must not be clipped (a sample of steps was).
+        for (int i = 0; i < s.size(); ++i) r.scanned.push_back(i);
         value_range acc{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
         for (int i : r.scanned) {
             const auto v = scan_range(read_step(s, i), s.type);

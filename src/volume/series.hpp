@@ -27,8 +27,20 @@ struct step_file {
     std::uint64_t length = 0;       // bytes to read (the compressed length for gzip)
     encoding enc = encoding::raw;
     bool big_endian = false;
-    std::uint64_t skip_decoded = 0; // gzip: decompressed bytes to drop before the voxels (byte skip)
+    std::uint64_t skip_decoded = 0; // gzip: decompressed bytes to drop before the voxels (byte skip, time index)
     std::optional<value_range> header_range;  // min/max of this step's header
+    std::optional<double> time;     // physical time, when the format says it
+
+    // What the decoded bytes hold before they are voxels: `components` interleaved values of
+    // `stored` per voxel; the series keeps `component` (or the magnitude, component < 0).
+    scalar_type stored = scalar_type::u8;
+    int components = 1;
+    int component = 0;
+    bool vtk_base64 = false;        // vtk_blocks: the block is base64 text
+    bool vtk_zlib = false;          // vtk_blocks: vtkZLibDataCompressor blocks
+    int vtk_header_bytes = 4;       // vtk_blocks: UInt32 (4) or UInt64 (8) header integers
+    std::string variable;           // hdf5, netcdf: the dataset or variable to read
+    std::int64_t time_index = -1;   // hdf5, netcdf: index along the time dimension; -1 for 3-D
 };
 
 struct series {
@@ -38,6 +50,13 @@ struct series {
     std::array<double, 3> spacing{1.0, 1.0, 1.0};  // of the first step
     std::optional<value_range> header_range;       // union of the headers' min/max, when every step has them
     std::optional<bricked_layout> bricked;         // set for a bricked store (tvvr convert)
+    std::array<double, 3> origin{0.0, 0.0, 0.0};   // of the first step
+    std::string format;        // "NRRD", "VTK XML ImageData", "NetCDF", ... (tvvr info)
+    std::string variable;      // the array, variable or dataset read; empty where a file has one
+    std::string time_units;    // of the steps' times, when the format says (NetCDF CF units)
+
+    // The physical time of step `step`, when the files say it.
+    std::optional<double> time_of(int step) const { return steps.at(static_cast<std::size_t>(step)).time; }
 
     int size() const { return static_cast<int>(steps.size()); }
     std::uint64_t voxel_bytes() const { return static_cast<std::uint64_t>(dims.count()) * scalar_size(type); }
@@ -68,10 +87,10 @@ enum class range_source : std::uint8_t { option, header, scan };
 struct resolved_range {
     value_range range;
     range_source source = range_source::scan;
-    std::vector<int> scanned;  // the steps scanned (first, middle, last), when source == scan
+    std::vector<int> scanned;  // the steps scanned (all of them), when source == scan
 };
-// `option` (--range) wins; else the headers' min/max; else a scan of the first, middle and last
-// steps. A constant field (lo == hi) is widened to [lo, lo + 1] so the transfer function is defined.
+// `option` (--range) wins; else the headers' min/max (every step has them); else a scan of every
+// step. A constant field (lo == hi) is widened to [lo, lo + 1] so the transfer function is defined.
 resolved_range resolve_range(const series& s, std::optional<value_range> option);
 const char* range_source_name(range_source r);
 

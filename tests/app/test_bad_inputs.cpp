@@ -180,7 +180,7 @@ std::vector<bad_case> corpus_cases() {
         {"missing_encoding.nrrd", {"field 'encoding': missing"}},
         {"missing_endian.nrrd", {"field 'endian': missing (required for float data)"}},
         {"dimension_contradicts_sizes.nrrd", {"field 'sizes': expected 3 values, got 4"}},
-        {"dimension_4.nrrd", {"field 'dimension': only 3-dimensional volumes are supported, got 4"}},
+        {"dimension_4.nrrd", {"dimension_4.nrrd: field 'kinds': a 4-D volume needs 'time' as the kind of its last axis"}},
         {"sizes_two.nrrd", {"field 'sizes': expected 3 values, got 2"}},
         {"size_zero.nrrd", {"field 'sizes': every size must be at least 1, got 0"}},
         {"size_negative.nrrd", {"field 'sizes': every size must be at least 1, got -5"}},
@@ -211,9 +211,51 @@ std::vector<bad_case> corpus_cases() {
         {"raw_short_8x8x8_uint8.raw", {"raw_short_8x8x8_uint8.raw: has 100 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_long_8x8x8_uint8.raw", {"raw_long_8x8x8_uint8.raw: has 513 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_unnamed.raw", {"raw_unnamed.raw: a raw file needs its sizes and type"}},
+        // The other formats (written by tests/data/formats/make_bad.py from the real tools' files).
+        {"fmt_vti_truncated.vti", {"fmt_vti_truncated.vti: array 'rho': a compressed data block claims 15 blocks, more than its 40 bytes can hold"}},
+        {"fmt_vti_bad_zlib.vti", {"fmt_vti_bad_zlib.vti: compressed block 0 of 15 does not inflate (corrupt)"}},
+        {"fmt_vti_block_size_lies.vti", {"fmt_vti_block_size_lies.vti: array 'rho': compressed data blocks hold", "the array needs 3840"}},
+        {"fmt_vti_not_xml.vti", {"fmt_vti_not_xml.vti: not well-formed XML"}},
+        {"fmt_vti_lz4.vti", {"fmt_vti_lz4.vti: compressor 'vtkLZ4DataCompressor' (only vtkZLibDataCompressor is read)"}},
+        {"fmt_vti_int64.vti", {"fmt_vti_int64.vti: array 'rho': type 'Int64'", "64-bit integers are not"}},
+        {"fmt_vti_polydata.vti", {"fmt_vti_polydata.vti: VTKFile type 'PolyData' (only ImageData is a volume)"}},
+        {"fmt_vti_ascii_short.vti", {"fmt_vti_ascii_short.vti: holds 959 ASCII values, the array needs 960"}},
+        {"fmt_vti_ascii_word.vti", {"fmt_vti_ascii_word.vti: value", "is not a number: 'zero'"}},
+        {"fmt_missing.pvd", {"fmt_missing.pvd: names fmt_nowhere.vti, which does not exist"}},
+        {"fmt_same_time.pvd", {"fmt_same_time.pvd: two files have the time 1"}},
+        {"fmt_series_no_time.vti.series", {"fmt_series_no_time.vti.series: fmt_step.vti: \"time\" is missing or not a number"}},
+        {"fmt_mixed", {"step 1 (fmt_mixed/a_1.vti) is 12x10x7 float, but the first step (fmt_mixed/a_0.vti) is 12x10x8 float"}},
+        {"fmt_legacy_truncated.vtk", {"fmt_legacy_truncated.vtk: line 10: array 'rho' needs 3840 bytes", "(truncated?)"}},
+        {"fmt_legacy_unstructured.vtk", {"fmt_legacy_unstructured.vtk: line 4: DATASET UNSTRUCTURED_GRID (only STRUCTURED_POINTS is a volume)"}},
+        {"fmt_legacy_points.vtk", {"fmt_legacy_points.vtk: line 8: POINT_DATA 961, but DIMENSIONS give 960 points"}},
+        {"fmt_legacy_magic.vtk", {"fmt_legacy_magic.vtk: not a legacy VTK file"}},
+        {"fmt_bov_short.bov", {"fmt_rho.dat: has 3840 bytes, but fmt_bov_short.bov needs 4320 bytes from offset 0"}},
+        {"fmt_bov_no_file.bov", {"fmt_bov_no_file.bov: DATA_FILE: missing"}},
+        {"fmt_bov_format.bov", {"fmt_bov_format.bov: DATA_FORMAT: 'COMPLEX_FLOAT'"}},
+        {"fmt_bov_size_word.bov", {"fmt_bov_size_word.bov: DATA_SIZE: expected a number, got 'ten'"}},
+        {"fmt_truncated.nc", {"fmt_truncated.nc: libnetcdf cannot open it"}},
+        {"fmt_text.nc", {"fmt_text.nc: libnetcdf cannot open it"}},
+        {"fmt_two_vars.nc", {"fmt_two_vars.nc: give the variable with --var NAME (variables that fit: temp(time=3,z=8,y=10,x=12), salt("}},
+        {"fmt_truncated.h5", {"fmt_truncated.h5: libhdf5 cannot open it"}},
+        {"fmt_text.h5", {"fmt_text.h5: not an HDF5 file"}},
+        {"fmt_two_sets.h5", {"fmt_two_sets.h5: give the dataset with --var /path (its 3-D/4-D datasets: /fields/density (8x10x12), /fields/pressure (8x10x12))"}},
+        {"fmt_4d_no_kinds.nrrd", {"fmt_4d_no_kinds.nrrd: field 'kinds': a 4-D volume needs 'time' as the kind of its last axis (or --time-axis)"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
+    // A wrong --var: the message names the file and what it holds.
+    const std::vector<std::pair<std::vector<std::string>, std::string>> vars = {
+        {{"fmt_two_vars.nc", "--var", "pressure"}, "fmt_two_vars.nc: no variable 'pressure' of 3 dimensions, or 4 with time first (variables that fit: temp("},
+        {{"fmt_two_sets.h5", "--var", "/nope"}, "fmt_two_sets.h5: no 3-D or 4-D numeric dataset /nope (its 3-D/4-D datasets: /fields/density"},
+        {{"fmt_step.vti", "--var", "velocity"}, "fmt_step.vti: no point data array 'velocity' (it has: rho)"},
+        {{"fmt_step.vti", "--var", "rho:2"}, "fmt_step.vti: array 'rho': has 1 component, --var asks for component 2"},
+        {{"fmt_step.vti", "--var", "rho:x"}, "--var rho:x: expected NAME, NAME:N (a component, from 0) or NAME:magnitude"},
+    };
+    for (const auto& [a, e] : vars) {
+        std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
+        args.insert(args.end(), a.begin() + 1, a.end());
+        cases.push_back({a[0] + " " + a[2], args, {e}, {}});
+    }
 
     // Transfer functions, with a good volume.
     const std::vector<file_case> tfs = {

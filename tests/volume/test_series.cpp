@@ -82,7 +82,7 @@ BOOST_AUTO_TEST_CASE(an_empty_directory_is_an_error_naming_it) {
     BOOST_TEST(what_of({(dir / "missing.nrrd").string()}).find("no such file") != std::string::npos);
 }
 
-BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_scan_of_three_steps) {
+BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_scan_of_every_step) {
     test::temp_dir dir;
     const dims3 d{8, 8, 8};
     for (int i = 0; i < 5; ++i) write_step(dir / ("s" + std::to_string(i) + ".nrrd"), d, i);
@@ -90,9 +90,9 @@ BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_sca
     BOOST_TEST(!s.header_range.has_value());
     const auto r = resolve_range(s, std::nullopt);
     BOOST_TEST((r.source == range_source::scan));
-    BOOST_TEST(r.scanned == (std::vector<int>{0, 2, 4}));
+    BOOST_TEST(r.scanned == (std::vector<int>{0, 1, 2, 3, 4}));
     value_range expect{1e9, -1e9};
-    for (int i : {0, 2, 4}) {
+    for (int i : {0, 1, 2, 3, 4}) {
         const auto v = scan_range(synth_step(d, scalar_type::u8, i, 12), scalar_type::u8);
         expect.lo = std::min(expect.lo, v.lo);
         expect.hi = std::max(expect.hi, v.hi);

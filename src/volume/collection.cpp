@@ -1,0 +1,95 @@
+// ParaView collections: .pvd (XML, pugixml) and .vti.series (JSON, nlohmann::json). Each names
+// files with a time; the steps are those files in the order of their times.
+#include <pugixml.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/error.hpp"
+#include "common/regular_file.hpp"
+#include "volume/reader.hpp"
+
+namespace tvvr {
+namespace fs = std::filesystem;
+namespace {
+
+struct entry {
+    fs::path file;
+    double time;
+};
+
+std::vector<entry> read_pvd(const fs::path& path) {
+    pugi::xml_document doc;
+    const auto r = doc.load_file(path.c_str());
+    if (!r) throw error(path.string() + ": not well-formed XML (" + r.description() + " at byte " + std::to_string(r.offset) + ")");
+    const auto c = doc.child("VTKFile").child("Collection");
+    if (!c) throw error(path.string() + ": not a ParaView collection (no VTKFile/Collection)");
+    std::vector<entry> out;
+    std::set<std::string> parts;
+    for (auto d : c.children("DataSet")) {
+        const auto file = d.attribute("file");
+        if (!file || std::string_view(file.as_string()).empty())
+            throw error(path.string() + ": a DataSet without a file");
+        if (d.attribute("part")) parts.insert(d.attribute("part").as_string());
+        const char* t = d.attribute("timestep").as_string("");
+        char* end = nullptr;
+        const double time = std::strtod(t, &end);
+        if (*t == '\0' || *end != '\0')
+            throw error(path.string() + ": DataSet " + file.as_string() + ": timestep '" + t + "' is not a number");
+        out.push_back({file.as_string(), time});
+    }
+    if (parts.size() > 1)
+        throw error(path.string() + ": has " + std::to_string(parts.size()) + " parts per time (one volume per time is read)");
+    return out;
+}
+
+std::vector<entry> read_series_json(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw error(path.string() + ": cannot open");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const auto j = nlohmann::json::parse(ss.str(), nullptr, false);
+    if (j.is_discarded() || !j.is_object()) throw error(path.string() + ": not valid JSON");
+    if (!j.contains("files") || !j["files"].is_array()) throw error(path.string() + ": no \"files\" array");
+    std::vector<entry> out;
+    for (const auto& f : j["files"]) {
+        if (!f.is_object() || !f.contains("name") || !f["name"].is_string())
+            throw error(path.string() + ": a file entry without a \"name\"");
+        if (!f.contains("time") || !f["time"].is_number())
+            throw error(path.string() + ": " + f["name"].get<std::string>() + ": \"time\" is missing or not a number");
+        out.push_back({f["name"].get<std::string>(), f["time"].get<double>()});
+    }
+    return out;
+}
+
+}  // namespace
+
+std::vector<described> describe_collection(const fs::path& path, const raw_options& opt) {
+    require_regular_file(path, "a collection file");
+    std::vector<entry> list = path.extension() == ".pvd" ? read_pvd(path) : read_series_json(path);
+    if (list.empty()) throw error(path.string() + ": the collection names no files");
+    std::stable_sort(list.begin(), list.end(), [](const entry& a, const entry& b) { return a.time < b.time; });
+    for (std::size_t i = 1; i < list.size(); ++i)
+        if (list[i].time == list[i - 1].time)
+            throw error(path.string() + ": two files have the time " + std::to_string(list[i].time) + " (" +
+                        list[i - 1].file.string() + ", " + list[i].file.string() + ")");
+    std::vector<described> out;
+    for (const auto& e : list) {
+        const fs::path f = e.file.is_absolute() ? e.file : path.parent_path() / e.file;
+        std::error_code ec;
+        if (!fs::exists(f, ec)) throw error(path.string() + ": names " + e.file.string() + ", which does not exist");
+        if (f.extension() != ".vti")
+            throw error(path.string() + ": names " + e.file.string() + " (only .vti files are read from a collection)");
+        described d = describe_vti(f, opt);
+        d.file.time = e.time;
+        d.format = (path.extension() == ".pvd" ? "ParaView .pvd of " : "ParaView .series of ") + d.format;
+        out.push_back(std::move(d));
+    }
+    return out;
+}
+
+}  // namespace tvvr

@@ -1,0 +1,132 @@
+// From the bytes read for a step to native voxels: the decoders each encoding names, then the
+// byte order, then the component. See series.hpp (decode_step) and docs/formats.md.
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "common/error.hpp"
+#include "volume/ascii.hpp"
+#include "volume/hdf5.hpp"
+#include "volume/netcdf.hpp"
+#include "volume/series.hpp"
+#include "volume/vtk_blocks.hpp"
+
+namespace tvvr {
+namespace {
+
+template <class T>
+double as_double(const std::byte* p) {
+    T v;
+    std::memcpy(&v, p, sizeof v);
+    return static_cast<double>(v);
+}
+
+double element(const std::byte* p, scalar_type t) {
+    switch (t) {
+        case scalar_type::i8: return as_double<std::int8_t>(p);
+        case scalar_type::u8: return as_double<std::uint8_t>(p);
+        case scalar_type::i16: return as_double<std::int16_t>(p);
+        case scalar_type::u16: return as_double<std::uint16_t>(p);
+        case scalar_type::i32: return as_double<std::int32_t>(p);
+        case scalar_type::u32: return as_double<std::uint32_t>(p);
+        case scalar_type::f32: return as_double<float>(p);
+        case scalar_type::f64: return as_double<double>(p);
+    }
+    return 0;
+}
+
+// Keeps one component of interleaved values, or their magnitude (float, double for double).
+std::vector<std::byte> pick_component(const step_file& f, scalar_type out_type, std::vector<std::byte> in,
+                                      std::uint64_t voxels) {
+    const std::size_t es = scalar_size(f.stored);
+    const auto nc = static_cast<std::size_t>(f.components);
+    std::vector<std::byte> out(voxels * scalar_size(out_type));
+    for (std::uint64_t v = 0; v < voxels; ++v) {
+        const std::byte* src = in.data() + v * nc * es;
+        if (f.component >= 0) {
+            std::memcpy(out.data() + v * es, src + static_cast<std::size_t>(f.component) * es, es);
+            continue;
+        }
+        double sum = 0;
+        for (std::size_t c = 0; c < nc; ++c) sum += std::pow(element(src + c * es, f.stored), 2);
+        const double m = std::sqrt(sum);
+        if (out_type == scalar_type::f64) {
+            std::memcpy(out.data() + v * 8, &m, 8);
+        } else {
+            const float x = static_cast<float>(m);
+            std::memcpy(out.data() + v * 4, &x, 4);
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::byte> file_bytes) {
+    const step_file& f = s.steps.at(static_cast<std::size_t>(step));
+    if (file_bytes.size() != f.length)
+        throw error(f.data.string() + ": step " + std::to_string(step) + ": got " + std::to_string(file_bytes.size()) +
+                    " bytes to decode, expected " + std::to_string(f.length));
+    if (s.bricked) {
+        std::vector<std::byte> whole(s.voxel_bytes());
+        for (int b = 0; b < s.bricked->decomp.size(); ++b) {
+            const auto& e = s.bricked->bricks[static_cast<std::size_t>(b)];
+            insert_box(whole, s.dims, s.type, std::span(file_bytes).subspan(e.offset, e.length), e.box,
+                       s.bricked->decomp.cores[static_cast<std::size_t>(b)]);
+        }
+        return whole;
+    }
+    const auto voxels = static_cast<std::uint64_t>(s.dims.count());
+    const std::uint64_t stored_bytes = voxels * static_cast<std::uint64_t>(f.components) * scalar_size(f.stored);
+    const std::string name = f.data.string();
+    std::vector<std::byte> out;
+    bool native = false;  // the decoder already gave native byte order
+    switch (f.enc) {
+        case encoding::raw: out = std::move(file_bytes); break;
+        case encoding::gzip:
+            out.resize(stored_bytes);
+            gunzip_into(file_bytes, f.skip_decoded, out, name);
+            break;
+        case encoding::vtk_blocks: {
+            vtk_block_layout l;
+            l.base64 = f.vtk_base64;
+            l.zlib = f.vtk_zlib;
+            l.header_bytes = f.vtk_header_bytes;
+            l.big_endian = f.big_endian;
+            out = decode_vtk_block(file_bytes, l, stored_bytes, name);
+            break;
+        }
+        case encoding::ascii:
+            out = parse_ascii_values(file_bytes, f.stored, voxels * static_cast<std::uint64_t>(f.components), name);
+            native = true;
+            break;
+        case encoding::hdf5:
+            out = read_hdf5_image(file_bytes, f, stored_bytes);
+            native = true;
+            break;
+        case encoding::netcdf:
+            out = read_netcdf_image(file_bytes, f, stored_bytes);
+            native = true;
+            break;
+    }
+    if (out.size() != stored_bytes)
+        throw error(name + ": step " + std::to_string(step) + " decodes to " + std::to_string(out.size()) +
+                    " bytes, expected " + std::to_string(stored_bytes));
+    if (f.big_endian && !native) byte_swap(out, scalar_size(f.stored));
+    if (f.components != 1 || f.component < 0) out = pick_component(f, s.type, std::move(out), voxels);
+    return out;
+}
+
+std::vector<std::byte> read_step(const series& s, int step) {
+    const step_file& f = s.steps.at(static_cast<std::size_t>(step));
+    std::vector<std::byte> bytes(f.length);
+    std::ifstream in(f.data, std::ios::binary);
+    in.seekg(static_cast<std::streamoff>(f.offset));
+    in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    if (!in || static_cast<std::uint64_t>(in.gcount()) != f.length)
+        throw error(f.data.string() + ": cannot read " + std::to_string(f.length) + " bytes at offset " +
+                    std::to_string(f.offset));
+    return decode_step(s, step, std::move(bytes));
+}
+
+}  // namespace tvvr

@@ -1,0 +1,235 @@
+// HDF5 through libhdf5 (and its file-image API from hdf5_hl for chunked/filtered datasets).
+// libhdf5 (Debian's serial build) is not thread-safe: only the host thread and the tools call it.
+#include "volume/hdf5.hpp"
+
+#include <hdf5.h>
+#include <hdf5_hl.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/error.hpp"
+#include "volume/reader.hpp"
+
+namespace tvvr {
+namespace fs = std::filesystem;
+namespace {
+
+// An hid_t closed by its own close function.
+struct handle {
+    hid_t id = -1;
+    herr_t (*close)(hid_t) = nullptr;
+    handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+    handle(const handle&) = delete;
+    handle& operator=(const handle&) = delete;
+    ~handle() {
+        if (id >= 0 && close) close(id);
+    }
+    explicit operator bool() const { return id >= 0; }
+};
+
+void quiet() {
+    static const bool once = [] {
+        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our messages, not stack dumps on stderr
+        return true;
+    }();
+    (void)once;
+}
+
+std::optional<scalar_type> type_of(hid_t t) {
+    const H5T_class_t c = H5Tget_class(t);
+    const std::size_t size = H5Tget_size(t);
+    if (c == H5T_FLOAT) {
+        if (size == 4) return scalar_type::f32;
+        if (size == 8) return scalar_type::f64;
+    } else if (c == H5T_INTEGER) {
+        const bool sign = H5Tget_sign(t) == H5T_SGN_2;
+        if (size == 1) return sign ? scalar_type::i8 : scalar_type::u8;
+        if (size == 2) return sign ? scalar_type::i16 : scalar_type::u16;
+        if (size == 4) return sign ? scalar_type::i32 : scalar_type::u32;
+    }
+    return std::nullopt;
+}
+
+hid_t native_of(scalar_type t) {
+    switch (t) {
+        case scalar_type::i8: return H5T_NATIVE_SCHAR;
+        case scalar_type::u8: return H5T_NATIVE_UCHAR;
+        case scalar_type::i16: return H5T_NATIVE_SHORT;
+        case scalar_type::u16: return H5T_NATIVE_USHORT;
+        case scalar_type::i32: return H5T_NATIVE_INT;
+        case scalar_type::u32: return H5T_NATIVE_UINT;
+        case scalar_type::f32: return H5T_NATIVE_FLOAT;
+        case scalar_type::f64: return H5T_NATIVE_DOUBLE;
+    }
+    return H5T_NATIVE_UCHAR;
+}
+
+struct candidate {
+    std::string path;
+    int rank = 0;
+    std::string shape;
+};
+
+// Every dataset of rank 3 or 4 with a type tvvr reads.
+herr_t visit(hid_t g, const char* name, const H5L_info_t* info, void* data) {
+    if (info->type != H5L_TYPE_HARD) return 0;
+    handle ds(H5Dopen2(g, name, H5P_DEFAULT), H5Dclose);
+    if (!ds) return 0;
+    handle sp(H5Dget_space(ds.id), H5Sclose);
+    handle ty(H5Dget_type(ds.id), H5Tclose);
+    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    if ((rank == 3 || rank == 4) && type_of(ty.id)) {
+        hsize_t d[4];
+        H5Sget_simple_extent_dims(sp.id, d, nullptr);
+        std::string shape;
+        for (int i = 0; i < rank; ++i) shape += (i ? "x" : "") + std::to_string(d[i]);
+        static_cast<std::vector<candidate>*>(data)->push_back({"/" + std::string(name), rank, shape});
+    }
+    return 0;
+}
+
+std::string listing(const std::vector<candidate>& c) {
+    if (c.empty()) return "it has no 3-D or 4-D numeric dataset";
+    std::string s = "its 3-D/4-D datasets: ";
+    for (std::size_t i = 0; i < c.size(); ++i) s += (i ? ", " : "") + c[i].path + " (" + c[i].shape + ")";
+    return s;
+}
+
+// A numeric attribute of `obj` with `n` values, as doubles.
+std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::size_t n) {
+    if (H5Aexists(obj, name) <= 0) return std::nullopt;
+    handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
+    handle sp(H5Aget_space(a.id), H5Sclose);
+    if (!a || H5Sget_simple_extent_npoints(sp.id) != static_cast<hssize_t>(n)) return std::nullopt;
+    std::vector<double> v(n);
+    if (H5Aread(a.id, H5T_NATIVE_DOUBLE, v.data()) < 0) return std::nullopt;
+    return v;
+}
+
+}  // namespace
+
+std::vector<described> describe_hdf5(const fs::path& path, const raw_options& opt) {
+    quiet();
+    const std::string name = path.string();
+    const std::uint64_t size = file_size_of(path);
+    if (H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
+    handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    if (!file) throw error(name + ": libhdf5 cannot open it (truncated or corrupt?)");
+    std::vector<candidate> found;
+    H5Lvisit(file.id, H5_INDEX_NAME, H5_ITER_NATIVE, visit, &found);
+    const variable_spec spec = parse_variable(opt.variable);
+    std::string want = spec.name;
+    if (want.empty()) {
+        if (found.size() != 1)
+            throw error(name + ": give the dataset with --var /path (" + listing(found) + ")");
+        want = found.front().path;
+    }
+    if (want.front() != '/') want = "/" + want;
+    const auto hit = std::find_if(found.begin(), found.end(), [&](const candidate& c) { return c.path == want; });
+    if (hit == found.end()) throw error(name + ": no 3-D or 4-D numeric dataset " + want + " (" + listing(found) + ")");
+    handle ds(H5Dopen2(file.id, want.c_str(), H5P_DEFAULT), H5Dclose);
+    handle sp(H5Dget_space(ds.id), H5Sclose);
+    handle ty(H5Dget_type(ds.id), H5Tclose);
+    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    hsize_t shape[4] = {1, 1, 1, 1};
+    H5Sget_simple_extent_dims(sp.id, shape, nullptr);
+    const int o = rank == 4 ? 1 : 0;  // C order: (time,) z, y, x
+    described d;
+    d.format = "HDF5";
+    d.variable = want;
+    for (hsize_t x : shape)
+        if (x < 1 || x > (hsize_t{1} << 31)) throw error(name + ": " + want + " has an empty or too large dimension");
+    d.dims = {static_cast<std::int64_t>(shape[o + 2]), static_cast<std::int64_t>(shape[o + 1]),
+              static_cast<std::int64_t>(shape[o])};
+    const std::string where = name + ": " + want;
+    choose_component(d, *type_of(ty.id), 1, spec, where);
+    if (auto s = attribute(ds.id, "spacing", 3))
+        for (std::size_t a = 0; a < 3; ++a) d.spacing[a] = std::isfinite((*s)[a]) && (*s)[a] > 0 ? (*s)[a] : 1.0;
+    if (auto s = attribute(ds.id, "origin", 3)) d.origin = {(*s)[0], (*s)[1], (*s)[2]};
+    const std::uint64_t step_bytes = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.file.stored);
+    if (step_bytes > max_step_bytes) throw error(where + ": asks for " + std::to_string(step_bytes) + " bytes per step");
+    const std::int64_t steps = rank == 4 ? static_cast<std::int64_t>(shape[0]) : 1;
+    // Times: a 1-D dataset `time` beside the 4-D one (or at the root), else a `time` attribute.
+    std::vector<std::optional<double>> times(static_cast<std::size_t>(steps));
+    {
+        const std::string dir = want.substr(0, want.rfind('/') + 1);
+        for (const std::string& t : {dir + "time", std::string("/time")}) {
+            if (H5Lexists(file.id, t.c_str(), H5P_DEFAULT) <= 0) continue;
+            handle td(H5Dopen2(file.id, t.c_str(), H5P_DEFAULT), H5Dclose);
+            handle ts(H5Dget_space(td.id), H5Sclose);
+            if (!td || H5Sget_simple_extent_npoints(ts.id) != static_cast<hssize_t>(steps)) continue;
+            std::vector<double> v(static_cast<std::size_t>(steps));
+            if (H5Dread(td.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) continue;
+            for (std::size_t i = 0; i < v.size(); ++i) times[i] = v[i];
+            break;
+        }
+        if (steps == 1 && !times[0]) {
+            if (auto a = attribute(ds.id, "time", 1)) times[0] = (*a)[0];
+            else if (auto r = attribute(file.id, "time", 1)) times[0] = (*r)[0];
+        }
+    }
+    handle dcpl(H5Dget_create_plist(ds.id), H5Pclose);
+    const bool plain = H5Pget_layout(dcpl.id) == H5D_CONTIGUOUS && H5Pget_nfilters(dcpl.id) == 0;
+    haddr_t base = HADDR_UNDEF;
+    if (plain) {
+        base = H5Dget_offset(ds.id);
+        if (base == HADDR_UNDEF) throw error(where + ": the dataset has no data in the file (never written)");
+    }
+    std::vector<described> out;
+    for (std::int64_t t = 0; t < steps; ++t) {
+        described e = d;
+        step_file& f = e.file;
+        f.source = f.data = path;
+        f.time = times[static_cast<std::size_t>(t)];
+        if (plain) {
+            f.enc = encoding::raw;
+            f.big_endian = H5Tget_order(ty.id) == H5T_ORDER_BE;
+            f.offset = static_cast<std::uint64_t>(base) + static_cast<std::uint64_t>(t) * step_bytes;
+            f.length = step_bytes;
+            require_bytes(path, f.offset, f.length, where);
+        } else {
+            f.enc = encoding::hdf5;
+            f.offset = 0;
+            f.length = size;
+            f.variable = want;
+            f.time_index = rank == 4 ? t : -1;
+        }
+        out.push_back(std::move(e));
+    }
+    return out;
+}
+
+std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
+    quiet();
+    const std::string where = f.data.string() + ": " + f.variable;
+    // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
+    handle file(H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
+                                    H5LT_FILE_IMAGE_DONT_COPY | H5LT_FILE_IMAGE_DONT_RELEASE),
+                H5Fclose);
+    if (!file) throw error(f.data.string() + ": libhdf5 cannot open the bytes read (the file changed or is corrupt)");
+    handle ds(H5Dopen2(file.id, f.variable.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!ds) throw error(where + ": the dataset is gone (the file changed since it was opened)");
+    handle sp(H5Dget_space(ds.id), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    hsize_t shape[4] = {1, 1, 1, 1};
+    H5Sget_simple_extent_dims(sp.id, shape, nullptr);
+    std::vector<std::byte> out(out_bytes);
+    hsize_t count = 1;
+    for (int i = 0; i < rank; ++i) count *= (f.time_index >= 0 && i == 0) ? 1 : shape[i];
+    if (count * scalar_size(f.stored) != out_bytes) throw error(where + ": the dataset changed shape since it was opened");
+    hid_t file_space = H5S_ALL;
+    handle mem(H5Screate_simple(1, &count, nullptr), H5Sclose);
+    if (f.time_index >= 0) {
+        const hsize_t start[4] = {static_cast<hsize_t>(f.time_index), 0, 0, 0};
+        const hsize_t block[4] = {1, shape[1], shape[2], shape[3]};
+        if (H5Sselect_hyperslab(sp.id, H5S_SELECT_SET, start, nullptr, block, nullptr) < 0)
+            throw error(where + ": cannot select time index " + std::to_string(f.time_index));
+        file_space = sp.id;
+    }
+    if (H5Dread(ds.id, native_of(f.stored), f.time_index >= 0 ? mem.id : H5S_ALL, file_space, H5P_DEFAULT, out.data()) < 0)
+        throw error(where + ": libhdf5 cannot read the data (a chunk does not inflate, or the file is truncated)");
+    return out;
+}
+
+}  // namespace tvvr

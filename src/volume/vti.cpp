@@ -1,0 +1,247 @@
+// VTK XML ImageData (.vti): the XML is parsed with pugixml; the data array chosen becomes one
+// step descriptor (inline text, or a block of the appended data), decoded by vtk_blocks.cpp.
+#include <pugixml.hpp>
+
+#include <algorithm>
+#include <charconv>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "common/checked.hpp"
+#include "common/error.hpp"
+#include "common/regular_file.hpp"
+#include "volume/reader.hpp"
+#include "volume/vtk_blocks.hpp"
+
+namespace tvvr {
+namespace fs = std::filesystem;
+namespace {
+
+std::optional<scalar_type> vtk_type(std::string_view t) {
+    if (t == "Int8") return scalar_type::i8;
+    if (t == "UInt8") return scalar_type::u8;
+    if (t == "Int16") return scalar_type::i16;
+    if (t == "UInt16") return scalar_type::u16;
+    if (t == "Int32") return scalar_type::i32;
+    if (t == "UInt32") return scalar_type::u32;
+    if (t == "Float32") return scalar_type::f32;
+    if (t == "Float64") return scalar_type::f64;
+    return std::nullopt;
+}
+
+std::vector<double> numbers(const char* text, std::size_t want, const std::string& where) {
+    std::vector<double> v;
+    std::string_view s(text);
+    std::size_t i = 0;
+    while (i < s.size()) {
+        while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\n' || s[i] == '\r')) ++i;
+        if (i >= s.size()) break;
+        std::size_t j = i;
+        while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\n' && s[j] != '\r') ++j;
+        double x = 0;
+        auto [p, ec] = std::from_chars(s.data() + i, s.data() + j, x);
+        if (ec != std::errc{} || p != s.data() + j)
+            throw error(where + ": expected numbers, got '" + std::string(s.substr(i, std::min<std::size_t>(j - i, 30))) + "'");
+        v.push_back(x);
+        i = j;
+    }
+    if (v.size() != want)
+        throw error(where + ": expected " + std::to_string(want) + " numbers, got " + std::to_string(v.size()));
+    return v;
+}
+
+// Reads the file up to its appended data (the XML part), or whole when there is none. An
+// appended section holds raw bytes that are not XML, so only what precedes it is parsed.
+struct vti_text {
+    std::string xml;                 // well-formed XML (an appended section closed by us)
+    std::uint64_t appended_start = 0;  // first byte after the '_' marker
+    std::uint64_t appended_end = 0;    // where '</AppendedData>' starts (or the file's end)
+    std::string appended_encoding;   // "raw" or "base64"; empty without appended data
+};
+
+vti_text read_vti_text(const fs::path& path) {
+    require_regular_file(path, "a VTK XML file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw error(path.string() + ": cannot open");
+    const std::uint64_t size = file_size_of(path);
+    vti_text t;
+    std::string buf;
+    constexpr std::size_t max_xml = std::size_t{256} << 20;  // XML text with inline data, at most
+    char chunk[1 << 16];
+    std::size_t marker = std::string::npos;
+    while (in && buf.size() < max_xml) {
+        in.read(chunk, sizeof chunk);
+        const auto got = static_cast<std::size_t>(in.gcount());
+        const std::size_t from = buf.size() > 20 ? buf.size() - 20 : 0;
+        buf.append(chunk, got);
+        marker = buf.find("<AppendedData", from);
+        if (marker != std::string::npos) break;
+    }
+    if (in.bad()) throw error(path.string() + ": cannot read");
+    if (marker == std::string::npos) {
+        if (buf.size() < size) throw error(path.string() + ": more than 256 MiB of XML before any appended data");
+        t.xml = std::move(buf);
+        return t;
+    }
+    // The AppendedData tag itself: up to its '>', then the '_' that starts the data.
+    while (buf.find('>', marker) == std::string::npos && in) {
+        in.read(chunk, 4096);
+        buf.append(chunk, static_cast<std::size_t>(in.gcount()));
+    }
+    const std::size_t close = buf.find('>', marker);
+    if (close == std::string::npos) throw error(path.string() + ": the AppendedData tag is not closed");
+    pugi::xml_document tag;
+    const std::string tag_text = buf.substr(marker, close - marker + 1) + "</AppendedData>";
+    if (!tag.load_string(tag_text.c_str())) throw error(path.string() + ": malformed AppendedData tag");
+    t.appended_encoding = tag.child("AppendedData").attribute("encoding").as_string("");
+    if (t.appended_encoding != "raw" && t.appended_encoding != "base64")
+        throw error(path.string() + ": AppendedData encoding '" + t.appended_encoding + "' (raw and base64 are read)");
+    std::size_t u = close + 1;
+    while (true) {
+        while (u >= buf.size() && in) {
+            in.read(chunk, 4096);
+            buf.append(chunk, static_cast<std::size_t>(in.gcount()));
+        }
+        if (u >= buf.size()) throw error(path.string() + ": the appended data have no '_' marker");
+        const char c = buf[u];
+        if (c == '_') break;
+        if (c != ' ' && c != '\n' && c != '\r' && c != '\t') throw error(path.string() + ": the appended data do not start with '_'");
+        ++u;
+    }
+    t.appended_start = u + 1;
+    t.xml = buf.substr(0, marker) + "</VTKFile>";
+    // The end: the last '</AppendedData>' of the file (its tail is read, not the data).
+    const std::uint64_t tail = std::min<std::uint64_t>(size, 4096);
+    std::string end(tail, '\0');
+    std::ifstream again(path, std::ios::binary);
+    again.seekg(static_cast<std::streamoff>(size - tail));
+    again.read(end.data(), static_cast<std::streamsize>(tail));
+    const auto e = end.rfind("</AppendedData>");
+    t.appended_end = e == std::string::npos ? size : size - tail + e;
+    if (t.appended_end < t.appended_start) t.appended_end = t.appended_start;
+    return t;
+}
+
+}  // namespace
+
+described describe_vti(const fs::path& path, const raw_options& opt) {
+    const std::string name = path.string();
+    vti_text text = read_vti_text(path);
+    pugi::xml_document doc;
+    const auto parsed = doc.load_buffer(text.xml.data(), text.xml.size(), pugi::parse_default, pugi::encoding_utf8);
+    if (!parsed) throw error(name + ": not well-formed XML (" + parsed.description() + " at byte " + std::to_string(parsed.offset) + ")");
+    const auto file = doc.child("VTKFile");
+    if (!file) throw error(name + ": not a VTK XML file (no VTKFile element)");
+    if (std::string_view(file.attribute("type").as_string()) != "ImageData")
+        throw error(name + ": VTKFile type '" + file.attribute("type").as_string() + "' (only ImageData is a volume)");
+    const std::string order = file.attribute("byte_order").as_string("LittleEndian");
+    if (order != "LittleEndian" && order != "BigEndian") throw error(name + ": byte_order '" + order + "'");
+    const std::string header = file.attribute("header_type").as_string("UInt32");
+    if (header != "UInt32" && header != "UInt64") throw error(name + ": header_type '" + header + "' (UInt32 and UInt64 are)");
+    const std::string compressor = file.attribute("compressor").as_string("");
+    if (!compressor.empty() && compressor != "vtkZLibDataCompressor")
+        throw error(name + ": compressor '" + compressor + "' (only vtkZLibDataCompressor is read)");
+    const auto image = file.child("ImageData");
+    if (!image) throw error(name + ": no ImageData element");
+    const auto ext = numbers(image.attribute("WholeExtent").as_string(), 6, name + ": WholeExtent");
+    described d;
+    d.format = "VTK XML ImageData";
+    std::int64_t n[3];
+    for (int a = 0; a < 3; ++a) {
+        n[a] = static_cast<std::int64_t>(ext[static_cast<std::size_t>(2 * a + 1)] - ext[static_cast<std::size_t>(2 * a)]) + 1;
+        if (n[a] < 1 || n[a] > (std::int64_t{1} << 31)) throw error(name + ": WholeExtent gives a size of " + std::to_string(n[a]));
+    }
+    d.dims = {n[0], n[1], n[2]};
+    if (image.attribute("Spacing")) {
+        const auto sp = numbers(image.attribute("Spacing").as_string(), 3, name + ": Spacing");
+        for (int a = 0; a < 3; ++a) d.spacing[static_cast<std::size_t>(a)] = std::abs(sp[static_cast<std::size_t>(a)]) > 0 ? std::abs(sp[static_cast<std::size_t>(a)]) : 1.0;
+    }
+    if (image.attribute("Origin")) {
+        const auto o = numbers(image.attribute("Origin").as_string(), 3, name + ": Origin");
+        for (int a = 0; a < 3; ++a) d.origin[static_cast<std::size_t>(a)] = o[static_cast<std::size_t>(a)];
+    }
+    auto pieces = image.children("Piece");
+    const auto count = std::distance(pieces.begin(), pieces.end());
+    if (count != 1) throw error(name + ": has " + std::to_string(count) + " pieces (one piece covering WholeExtent is read)");
+    const auto piece = image.child("Piece");
+    if (piece.attribute("Extent") && numbers(piece.attribute("Extent").as_string(), 6, name + ": Extent") != ext)
+        throw error(name + ": the piece's Extent differs from WholeExtent");
+    const auto point = piece.child("PointData");
+    std::vector<pugi::xml_node> arrays;
+    for (auto a : point.children("DataArray")) arrays.push_back(a);
+    std::string names;
+    for (auto a : arrays) names += std::string(names.empty() ? "" : ", ") + a.attribute("Name").as_string();
+    if (arrays.empty()) throw error(name + ": no point data arrays (cell data are not read)");
+    const variable_spec spec = parse_variable(opt.variable);
+    std::string want = spec.name;
+    if (want.empty()) want = point.attribute("Scalars").as_string("");
+    pugi::xml_node array;
+    if (want.empty()) array = arrays.front();
+    for (auto a : arrays)
+        if (!want.empty() && want == a.attribute("Name").as_string()) array = a;
+    if (!array) throw error(name + ": no point data array '" + want + "' (it has: " + names + ")");
+    const std::string aname = array.attribute("Name").as_string();
+    d.variable = aname;
+    const std::string where = name + ": array '" + aname + "'";
+    const std::string tname = array.attribute("type").as_string();
+    const auto stored = vtk_type(tname);
+    if (!stored) throw error(where + ": type '" + tname + "' (Int8..UInt32, Float32 and Float64 are read; 64-bit integers are not)");
+    const int components = array.attribute("NumberOfComponents").as_int(1);
+    if (components < 1 || components > 64) throw error(where + ": NumberOfComponents " + std::to_string(components));
+    choose_component(d, *stored, components, spec, where);
+    step_file& f = d.file;
+    f.source = f.data = path;
+    f.big_endian = order == "BigEndian";
+    const std::uint64_t stored_bytes = static_cast<std::uint64_t>(d.dims.count()) * static_cast<std::uint64_t>(components) *
+                                       scalar_size(*stored);
+    if (stored_bytes > max_step_bytes) throw error(where + ": asks for " + std::to_string(stored_bytes) + " bytes per step");
+    // VTK writes RangeMin/RangeMax of the values (the magnitude for several components).
+    if (array.attribute("RangeMin") && array.attribute("RangeMax") && (components == 1 || f.component < 0))
+        f.header_range = value_range{array.attribute("RangeMin").as_double(), array.attribute("RangeMax").as_double()};
+    f.vtk_header_bytes = header == "UInt64" ? 8 : 4;
+    f.vtk_zlib = !compressor.empty();
+    const std::string fmt = array.attribute("format").as_string();
+    if (fmt == "ascii" || fmt == "binary") {
+        // Inline: the element's text, in place in the file (pugixml keeps its offset).
+        const auto pc = array.first_child();
+        if (!pc || pc.type() != pugi::node_pcdata) throw error(where + ": no data in the element");
+        f.offset = static_cast<std::uint64_t>(pc.offset_debug());
+        f.length = std::strlen(pc.value());
+        if (fmt == "ascii") {
+            f.enc = encoding::ascii;
+            f.big_endian = false;
+        } else {
+            f.enc = encoding::vtk_blocks;
+            f.vtk_base64 = true;
+        }
+    } else if (fmt == "appended") {
+        if (text.appended_encoding.empty()) throw error(where + ": format 'appended' but the file has no AppendedData");
+        const auto off = array.attribute("offset");
+        if (!off) throw error(where + ": an appended array without an offset");
+        const std::uint64_t rel = off.as_ullong();
+        f.enc = encoding::vtk_blocks;
+        f.vtk_base64 = text.appended_encoding == "base64";
+        const auto start = checked_add(text.appended_start, rel);
+        if (!start || *start > text.appended_end)
+            throw error(where + ": offset " + std::to_string(rel) + " lies past the appended data");
+        f.offset = *start;
+        vtk_block_layout l{f.vtk_base64, f.vtk_zlib, f.vtk_header_bytes, f.big_endian};
+        std::ifstream in(path, std::ios::binary);
+        auto prefix = [&](std::uint64_t bytes) {
+            std::vector<std::byte> b(bytes);
+            in.clear();
+            in.seekg(static_cast<std::streamoff>(f.offset));
+            in.read(reinterpret_cast<char*>(b.data()), static_cast<std::streamsize>(bytes));
+            b.resize(static_cast<std::size_t>(in.gcount()));
+            return b;
+        };
+        f.length = vtk_block_length(prefix, text.appended_end - f.offset, l, stored_bytes, where);
+    } else {
+        throw error(where + ": format '" + fmt + "' (ascii, binary and appended are read)");
+    }
+    require_bytes(f.data, f.offset, f.length, where);
+    return d;
+}
+
+}  // namespace tvvr

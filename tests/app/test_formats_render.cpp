@@ -1,0 +1,114 @@
+// Each reader through the real tvvr binary: `tvvr render` of a series in each format gives the
+// same frames, byte for byte, as the NRRD of the same data (tests/data/formats/ref/), and
+// `tvvr info` reports the format, variable and times as written.
+#include <boost/test/unit_test.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string source(const std::string& rel) {
+    const char* s = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(s != nullptr);
+    return (fs::path(s) / "tests/data/formats" / rel).string();
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+// Runs build/tvvr with `args` (each single-quoted), stdout to `out_file`; returns the status.
+int tvvr(const std::vector<std::string>& args, const fs::path& out_file) {
+    const char* b = std::getenv("TVVR_BUILD_DIR");
+    BOOST_TEST_REQUIRE(b != nullptr);
+    std::string cmd = std::string("'") + b + "/tvvr'";
+    for (const auto& a : args) cmd += " '" + a + "'";
+    cmd += " > '" + out_file.string() + "' 2>&1 < /dev/null";
+    return std::system(cmd.c_str());
+}
+
+struct scratch {
+    fs::path path = fs::temp_directory_path() / ("tvvr-formats-" + std::to_string(::getpid()));
+    scratch() { fs::create_directories(path); }
+    ~scratch() {
+        std::error_code ec;
+        fs::remove_all(path, ec);
+    }
+};
+
+std::vector<std::string> frames(const fs::path& dir) {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().extension() == ".png") v.push_back(e.path().filename().string());
+    std::sort(v.begin(), v.end());
+    return v;
+}
+
+// Renders `input` (+ `extra`) and the reference glob, and compares every frame file.
+void same_frames(const scratch& s, const std::string& tag, const std::vector<std::string>& input,
+                 const std::string& ref_glob, int steps) {
+    BOOST_TEST_CONTEXT(tag) {
+        const std::vector<std::string> common = {"-q", "-P", "2", "--format", "png", "--image", "48x40", "--orbit", "20"};
+        const fs::path a = s.path / (tag + "_fmt"), r = s.path / (tag + "_ref");
+        std::vector<std::string> args = {"render"};
+        args.insert(args.end(), input.begin(), input.end());
+        args.insert(args.end(), {"-o", a.string()});
+        args.insert(args.end(), common.begin(), common.end());
+        BOOST_TEST_REQUIRE(tvvr(args, s.path / "log") == 0, slurp(s.path / "log"));
+        args = {"render", source(ref_glob), "-o", r.string()};
+        args.insert(args.end(), common.begin(), common.end());
+        BOOST_TEST_REQUIRE(tvvr(args, s.path / "log") == 0, slurp(s.path / "log"));
+        const auto fa = frames(a), fr = frames(r);
+        BOOST_TEST(fa.size() == static_cast<std::size_t>(steps));
+        BOOST_TEST_REQUIRE((fa == fr));
+        for (const auto& f : fa) BOOST_TEST((slurp(a / f) == slurp(r / f)), f << " differs");
+    }
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(every_format_renders_the_frames_of_the_nrrd_of_the_same_data) {
+    scratch s;
+    same_frames(s, "pvd", {source("pvd/flow.pvd")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "series", {source("pvd/flow.vti.series")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "legacy", {source("legacy/bin_*.vtk")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "netcdf4d", {source("netcdf/classic_4d.nc"), "--var", "temp"}, "ref/float_*.nrrd", 3);
+    same_frames(s, "netcdf4", {source("netcdf/nc4_4d.nc"), "--var", "temp"}, "ref/int16_*.nrrd", 3);
+    same_frames(s, "hdf5", {source("hdf5/per_file"), "--var", "/fields/density"}, "ref/float_*.nrrd", 3);
+    same_frames(s, "hdf5chunked", {source("hdf5/chunked_4d.h5")}, "ref/uint16_*.nrrd", 3);
+    same_frames(s, "bov", {source("bov")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "nrrd4d", {source("nrrd4d/flow.nrrd")}, "ref/float_*.nrrd", 3);
+}
+
+BOOST_AUTO_TEST_CASE(info_reports_format_variable_geometry_and_times) {
+    scratch s;
+    BOOST_TEST_REQUIRE(tvvr({"info", source("netcdf/classic_4d.nc"), "--var", "temp"}, s.path / "info") == 0);
+    const std::string i = slurp(s.path / "info");
+    BOOST_TEST(i.find("format:   NetCDF classic") != std::string::npos, i);
+    BOOST_TEST(i.find("variable: temp") != std::string::npos, i);
+    BOOST_TEST(i.find("steps:    3") != std::string::npos, i);
+    BOOST_TEST(i.find("sizes:    12 x 10 x 8") != std::string::npos, i);
+    BOOST_TEST(i.find("type:     float") != std::string::npos, i);
+    BOOST_TEST(i.find("spacing:  0.5 1 2") != std::string::npos, i);
+    BOOST_TEST(i.find("origin:   1 -2 3.5") != std::string::npos, i);
+    BOOST_TEST(i.find("time:     0 .. 0.75 (days since 2000-01-01 00:00:00)") != std::string::npos, i);
+    BOOST_TEST_REQUIRE(tvvr({"info", source("pvd/flow.pvd")}, s.path / "info") == 0);
+    const std::string p = slurp(s.path / "info");
+    BOOST_TEST(p.find("format:   ParaView .pvd of VTK XML ImageData") != std::string::npos, p);
+    BOOST_TEST(p.find("variable: rho") != std::string::npos, p);
+    BOOST_TEST(p.find("time:     0 .. 0.75") != std::string::npos, p);
+    BOOST_TEST(p.find("(from headers)") != std::string::npos, p);  // RangeMin/RangeMax of every step
+}

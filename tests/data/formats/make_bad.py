@@ -1,0 +1,76 @@
+#!/usr/bin/python3
+"""Writes the format cases of tests/data/bad/ (fmt_*) from the good fixtures beside this script:
+truncated, corrupted and contradictory files of every new reader. Development time only; the
+app suite (tests/app/test_bad_inputs.cpp) reads the committed files."""
+import os
+import shutil
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+BAD = os.path.join(HERE, "..", "bad")
+
+
+def src(rel):
+    return open(os.path.join(HERE, rel), "rb").read()
+
+
+def put(name, data):
+    with open(os.path.join(BAD, name), "wb") as f:
+        f.write(data if isinstance(data, bytes) else data.encode())
+
+
+vti = src("vti/appended-raw_zlib_u32_le.vti")
+u = vti.index(b"_", vti.index(b"<AppendedData")) + 1
+put("fmt_vti_truncated.vti", vti[: u + 40])
+# A zlib block whose bytes are corrupt: flip bytes inside the first compressed block.
+hdr = 4 * 4  # UInt32: nblocks, block size, last size, first compressed size ... (>= 4 ints)
+nb = int.from_bytes(vti[u:u + 4], "little")
+data_start = u + 4 * (3 + nb)
+corrupt = bytearray(vti)
+for i in range(data_start + 2, data_start + 30):
+    corrupt[i] ^= 0x5A
+put("fmt_vti_bad_zlib.vti", bytes(corrupt))
+# A header that says the block inflates to more than the array holds.
+big = bytearray(vti)
+big[u + 4:u + 8] = (int.from_bytes(vti[u + 4:u + 8], "little") * 2).to_bytes(4, "little")
+put("fmt_vti_block_size_lies.vti", bytes(big))
+put("fmt_vti_not_xml.vti", src("vti/ascii.vti").replace(b"</PointData>", b"</PointDta>"))
+put("fmt_vti_lz4.vti", src("vti/ascii.vti").replace(b'header_type="UInt32"', b'header_type="UInt32" compressor="vtkLZ4DataCompressor"'))
+put("fmt_vti_int64.vti", src("vti/ascii.vti").replace(b'type="Float32"', b'type="Int64"'))
+put("fmt_vti_polydata.vti", src("vti/ascii.vti").replace(b'type="ImageData"', b'type="PolyData"'))
+put("fmt_vti_ascii_short.vti", src("vti/ascii.vti").replace(b"0.25 0.375", b"0.25", 1))
+put("fmt_vti_ascii_word.vti", src("vti/ascii.vti").replace(b"0.25 0.375", b"0.25 zero", 1))
+# A collection naming a file that is not there, and one with two files at one time.
+put("fmt_missing.pvd", '<?xml version="1.0"?>\n<VTKFile type="Collection"><Collection>\n'
+    '<DataSet timestep="0" file="fmt_nowhere.vti"/>\n</Collection></VTKFile>\n')
+shutil.copy(os.path.join(HERE, "vti/ascii.vti"), os.path.join(BAD, "fmt_step.vti"))
+put("fmt_same_time.pvd", '<?xml version="1.0"?>\n<VTKFile type="Collection"><Collection>\n'
+    '<DataSet timestep="1" file="fmt_step.vti"/>\n<DataSet timestep="1" file="fmt_step.vti"/>\n'
+    '</Collection></VTKFile>\n')
+put("fmt_series_no_time.vti.series", '{"file-series-version": "1.0", "files": [{"name": "fmt_step.vti"}]}')
+# Sizes that disagree across files of one series.
+os.makedirs(os.path.join(BAD, "fmt_mixed"), exist_ok=True)
+shutil.copy(os.path.join(HERE, "vti/ascii.vti"), os.path.join(BAD, "fmt_mixed/a_0.vti"))
+put("fmt_mixed/a_1.vti", src("vti/ascii.vti").replace(b'WholeExtent="0 11 0 9 0 7"', b'WholeExtent="0 11 0 9 0 6"')
+    .replace(b'Extent="0 11 0 9 0 7"', b'Extent="0 11 0 9 0 6"'))
+# Legacy VTK: truncated binary, another data set, a point count that contradicts the sizes.
+leg = src("legacy/bin_0.vtk")
+put("fmt_legacy_truncated.vtk", leg[:-200])
+put("fmt_legacy_unstructured.vtk", leg.replace(b"STRUCTURED_POINTS", b"UNSTRUCTURED_GRID"))
+put("fmt_legacy_points.vtk", leg.replace(b"POINT_DATA 960", b"POINT_DATA 961"))
+put("fmt_legacy_magic.vtk", b"# not a vtk file\n" + leg)
+# BOV: a data file shorter than the header says, no DATA_FILE, an unknown format.
+bov = src("bov/rho_0.bov").decode()
+shutil.copy(os.path.join(HERE, "bov/rho_0.dat"), os.path.join(BAD, "fmt_rho.dat"))
+put("fmt_bov_short.bov", bov.replace("rho_0.dat", "fmt_rho.dat").replace("DATA_SIZE: 12 10 8", "DATA_SIZE: 12 10 9"))
+put("fmt_bov_no_file.bov", "\n".join(l for l in bov.splitlines() if not l.startswith("DATA_FILE")))
+put("fmt_bov_format.bov", bov.replace("rho_0.dat", "fmt_rho.dat").replace("FLOAT", "COMPLEX_FLOAT"))
+put("fmt_bov_size_word.bov", bov.replace("rho_0.dat", "fmt_rho.dat").replace("DATA_SIZE: 12 10 8", "DATA_SIZE: 12 ten 8"))
+# NetCDF and HDF5: truncated files and files that are not what their names say.
+put("fmt_truncated.nc", src("netcdf/classic_4d.nc")[:300])
+put("fmt_text.nc", "this is not netcdf\n")
+put("fmt_truncated.h5", src("hdf5/chunked_4d.h5")[:1500])
+put("fmt_text.h5", "this is not hdf5\n")
+shutil.copy(os.path.join(HERE, "netcdf/classic_4d.nc"), os.path.join(BAD, "fmt_two_vars.nc"))
+shutil.copy(os.path.join(HERE, "hdf5/per_file/dump_0000.h5"), os.path.join(BAD, "fmt_two_sets.h5"))
+# A 4-D NRRD whose last axis is not marked as time.
+shutil.copy(os.path.join(HERE, "nrrd4d/no_kinds.nrrd"), os.path.join(BAD, "fmt_4d_no_kinds.nrrd"))

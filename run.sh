@@ -17,7 +17,7 @@ FORMAT_PACKAGES=(libnetcdf-dev libhdf5-dev libpugixml-dev)  # volume readers: Ne
 
 FRAME_PACKAGES=()   # annotations (FreeType, fonts), movie (FFmpeg libraries)
 
-KERNEL_PACKAGES=()  # SIMD ray caster
+KERNEL_PACKAGES=(libhwy-dev)  # SIMD ray caster (Google Highway, runtime dispatch)
 
 SERVE_PACKAGES=()   # live view server and its browser test
 

@@ -191,6 +191,27 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (nonfinite > 0)  // a warning, not an error: the frames are made, with those voxels clear
         std::fprintf(stderr, "tvvr: warning: %s: %llu voxels were NaN or infinite (over %zu frames); they are rendered transparent\n",
                      dataset_label.c_str(), static_cast<unsigned long long>(nonfinite), r.log.frames.size());
+    {
+        // Nothing clips silently: the steps whose voxels fall outside the range, and how many.
+        std::uint64_t clipped = 0, seen = 0;
+        std::string steps;
+        int listed = 0, with = 0;
+        for (const auto& f : r.log.frames) {
+            if (std::isnan(f.clipped)) continue;
+            seen += static_cast<std::uint64_t>(s.dims.count());
+            if (f.clipped <= 0) continue;
+            clipped += static_cast<std::uint64_t>(f.clipped);
+            ++with;
+            if (listed++ < 8) steps += (steps.empty() ? "" : ", ") + std::to_string(f.step);
+        }
+        if (with > 8) steps += " and " + std::to_string(with - 8) + " more";
+        if (clipped > 0)
+            std::fprintf(stderr, "tvvr: warning: %s: %.3g%% of the voxels (%llu) lie outside the range %g .. %g (from %s) and "
+                         "were clipped to its ends, in steps %s\n",
+                         dataset_label.c_str(), 100.0 * static_cast<double>(clipped) / static_cast<double>(seen),
+                         static_cast<unsigned long long>(clipped), r.range.range.lo, r.range.range.hi,
+                         range_source_name(r.range.source), steps.c_str());
+    }
     // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
     if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
     const bool complete = !r.log.frames.empty();
@@ -224,6 +245,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                         static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y), static_cast<long long>(s.dims.z),
                         std::string(scalar_name(s.type)).c_str(), o.write_frames ? " in " : "",
                         o.write_frames ? (a.out + "/ (" + a.format + ")").c_str() : " (no output)");
+            std::string from = range_source_name(r.range.source);
+            if (r.range.source == range_source::scan)
+                from = "a scan of all " + std::to_string(r.range.scanned.size()) + " steps, in the start-up latency";
+            std::printf("  range %g .. %g (from %s)\n", r.range.range.lo, r.range.range.hi, from.c_str());
             std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", o.processors, o.partitions, o.readahead,
                         pipeline::distribution_name(o.dist), pipeline::sync_name(o.sync), io::backend_name(r.backend),
                         r.pinned ? " pinned" : "");

@@ -114,9 +114,9 @@ void write_atomically(const std::filesystem::path& file, const std::string& text
 
 namespace {
 
-constexpr std::array<std::string_view, 11> frame_columns = {
+constexpr std::array<std::string_view, 13> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
-    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s"};
+    "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s", "time", "clipped"};
 
 std::string join(const std::vector<std::string>& fields) {
     std::string out;
@@ -138,7 +138,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     for (const auto& f : frames) {
         out << f.step << ',' << f.group;
         for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
-                         f.composite_end, f.assembled, f.written, appears(f, log)})
+                         f.composite_end, f.assembled, f.written, appears(f, log), f.time, f.clipped})
             out << ',' << csv::format(t);
         out << '\n';
     }
@@ -172,6 +172,8 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         f.composite_end = num(7);
         f.assembled = num(8);
         f.written = num(9);
+        f.time = num(11);
+        f.clipped = num(12);
         if (!std::isnan(f.written)) log.frames_written = true;
         log.frames.push_back(f);
     }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <cstdint>
 #include <cstddef>
 #include <string_view>
@@ -32,6 +33,8 @@ struct frame_record {
     double composite_end = 0; // the last node finished compositing
     double assembled = 0;     // the host holds the whole frame
     double written = 0;       // the frame file is in place (renamed); NaN with --no-output
+    double time = std::numeric_limits<double>::quiet_NaN();  // the step's physical time (series::time_of); NaN when the files give none
+    double clipped = std::numeric_limits<double>::quiet_NaN();  // voxels outside the run's value range; NaN where the host does not see the voxels (direct)
 };
 
 // One rendering node: seconds it spent busy in each stage over the whole run.

@@ -1,4 +1,5 @@
 // OpenEXR frames: half RGBA, premultiplied, with tvvr's attributes in the header.
+#include <ImfDoubleAttribute.h>
 #include <ImfFloatAttribute.h>
 #include <ImfHeader.h>
 #include <ImfIntAttribute.h>
@@ -56,6 +57,8 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         h.insert("tvvr.timeStep", Imf::IntAttribute(attrs.time_step));
         h.insert("tvvr.frameIndex", Imf::IntAttribute(attrs.frame_index));
         h.insert("tvvr.sourceFile", Imf::StringAttribute(attrs.source_file));
+        if (attrs.time) h.insert("tvvr.time", Imf::DoubleAttribute(*attrs.time));
+        if (!attrs.time_units.empty()) h.insert("tvvr.timeUnits", Imf::StringAttribute(attrs.time_units));
         h.insert("tvvr.camera", Imf::StringAttribute(camera_text(attrs.camera)));
         h.insert("tvvr.azimuth", Imf::FloatAttribute(static_cast<float>(attrs.camera.azimuth_deg)));
         h.insert("tvvr.elevation", Imf::FloatAttribute(static_cast<float>(attrs.camera.elevation_deg)));
@@ -100,6 +103,8 @@ exr_frame read_exr(const std::filesystem::path& path) {
         if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.timeStep")) f.attributes.time_step = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.frameIndex")) f.attributes.frame_index = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.sourceFile")) f.attributes.source_file = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.time")) f.attributes.time = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.timeUnits")) f.attributes.time_units = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.azimuth")) f.attributes.camera.azimuth_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.elevation")) f.attributes.camera.elevation_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.distance")) f.attributes.camera.distance = a->value();

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "common/camera_params.hpp"
@@ -18,6 +19,8 @@ struct frame_attributes {
     std::string source_file;  // the volume it was rendered from
     tvvr::camera_params camera{};
     int frame_index = 0;      // the orbit's frame (usually time_step)
+    std::optional<double> time;  // the step's physical time, when the files give one (series::time_of)
+    std::string time_units;      // e.g. "days since 2000-01-01" (NetCDF CF units); empty when unknown
 };
 
 // "frame_0000.exr", "frame_0001.png": zero-padded to 4 digits (more when the index needs them),
@@ -26,6 +29,7 @@ std::string frame_name(int index, format f);
 
 // OpenEXR, half RGBA, premultiplied (the EXR convention), zip compression, with the attributes
 // tvvr.timeStep, tvvr.frameIndex, tvvr.sourceFile and tvvr.camera (a "key=value ..." string),
+// tvvr.time (double) and tvvr.timeUnits (string) when the step has a physical time,
 // plus tvvr.azimuth / elevation / distance / fov (floats). Written to ".NAME.tmp" in the same
 // directory, then renamed: the file appears only complete. Throws tvvr::error naming the path.
 void write_exr(const std::filesystem::path& path, const tvvr::image& frame, const frame_attributes& attrs);

@@ -116,6 +116,9 @@ result run_animation(const series& s, const options& o) {
                               " bytes; lower --readahead or -L");
     }
     result res;
+    // A scan of every step for the range is part of the wait for the first frame: the run's
+    // clock starts before it (start-up latency includes it).
+    const auto range_start = std::chrono::steady_clock::now();
     res.range = resolve_range(s, o.range);
     plan.range = res.range.range;
     plan.tf = render::load_transfer_function(o.transfer_function, plan.range);
@@ -157,7 +160,7 @@ result run_animation(const series& s, const options& o) {
     }
 
     host_totals totals;
-    plan.t0 = std::chrono::steady_clock::now();
+    plan.t0 = res.range.source == range_source::scan ? range_start : std::chrono::steady_clock::now();
     try {
         m.run([&]() -> asio::awaitable<void> { co_await host_main(m, plan, boxes, ra, totals); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, plan, boxes, node); });

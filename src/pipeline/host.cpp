@@ -40,6 +40,8 @@ asio::awaitable<void> write_frame(const run_plan& plan, int frame, const tvvr::i
     attrs.frame_index = step;
     attrs.camera = plan.opt.camera;
     attrs.source_file = plan.input->steps[static_cast<std::size_t>(step)].source.string();
+    attrs.time = plan.input->time_of(step);
+    attrs.time_units = plan.input->time_units;
     const auto& dir = plan.opt.out_dir;
     if (plan.opt.format != frame_format::png)
         output::write_exr(dir / output::frame_name(step, output::format::exr), img, attrs);
@@ -133,6 +135,34 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
         throw tvvr::error(f.source.string() + ": holds " + std::to_string(size) + " bytes of voxels, expected " +
                           std::to_string(in.voxel_bytes()));
     return decoded;
+}
+
+// Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). NaN and
+// infinities are counted apart, by the nodes (rendered transparent).
+template <class T>
+std::uint64_t outside_typed(std::span<const std::byte> v, value_range r) {
+    std::uint64_t n = 0;
+    const std::size_t count = v.size() / sizeof(T);
+    for (std::size_t i = 0; i < count; ++i) {
+        T x;
+        std::memcpy(&x, v.data() + i * sizeof(T), sizeof(T));
+        const double d = static_cast<double>(x);
+        n += (d < r.lo || d > r.hi) ? 1 : 0;  // NaN compares false: not counted here
+    }
+    return n;
+}
+std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_range r) {
+    switch (t) {
+        case scalar_type::i8: return outside_typed<std::int8_t>(v, r);
+        case scalar_type::u8: return outside_typed<std::uint8_t>(v, r);
+        case scalar_type::i16: return outside_typed<std::int16_t>(v, r);
+        case scalar_type::u16: return outside_typed<std::uint16_t>(v, r);
+        case scalar_type::i32: return outside_typed<std::int32_t>(v, r);
+        case scalar_type::u32: return outside_typed<std::uint32_t>(v, r);
+        case scalar_type::f32: return outside_typed<float>(v, r);
+        case scalar_type::f64: return outside_typed<double>(v, r);
+    }
+    return 0;
 }
 
 // Tells every node of the frame's group that the frame is skipped, and the collector too.
@@ -242,6 +272,11 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_plan& plan, mailb
             rec.group = plan.part.group_for_frame(frame);
             rec.read_start = plan.since_start(data.read_start);
             rec.read_end = plan.since_start(data.read_end);
+            rec.time = plan.input->time_of(rec.step).value_or(std::numeric_limits<double>::quiet_NaN());
+            if (plan.opt.dist != distribution::direct)
+                rec.clipped = static_cast<double>(
+                    count_clipped(decoded.empty() ? std::span<const std::byte>(data.pieces[0].span()) : std::span<const std::byte>(decoded),
+                                  plan.input->type, plan.range));
             started[frame] = rec;
             // In flight: this frame, those read ahead of it, and those not yet appeared.
             ++in_flight;

@@ -93,6 +93,38 @@ BOOST_AUTO_TEST_CASE(every_format_renders_the_frames_of_the_nrrd_of_the_same_dat
     same_frames(s, "nrrd4d", {source("nrrd4d/flow.nrrd")}, "ref/float_*.nrrd", 3);
 }
 
+BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
+    scratch s;
+    const fs::path m = s.path / "m.csv";
+    BOOST_TEST_REQUIRE(tvvr({"render", source("pvd/flow.pvd"), "-o", (s.path / "f").string(), "-q", "-P", "2",
+                             "--image", "16x16", "--no-output", "--metrics", m.string()},
+                            s.path / "log") == 0);
+    std::istringstream in(slurp(m));
+    std::string line;
+    std::getline(in, line);
+    BOOST_TEST(line.substr(line.rfind(',') + 1) == "time", line);
+    std::vector<std::string> times;
+    while (std::getline(in, line)) times.push_back(line.substr(line.rfind(',') + 1));
+    BOOST_TEST((times == std::vector<std::string>{"0", "0.25", "0.75"}));
+}
+
+BOOST_AUTO_TEST_CASE(the_summary_names_the_range_and_its_source_and_clipping_is_a_warning) {
+    scratch s;
+    BOOST_TEST_REQUIRE(tvvr({"render", source("pvd/flow.pvd"), "-o", (s.path / "f").string(), "-P", "2", "--image",
+                             "16x16", "--no-output"},
+                            s.path / "log") == 0);
+    const std::string a = slurp(s.path / "log");
+    BOOST_TEST(a.find("range 0 .. 8.125 (from headers)") != std::string::npos, a);
+    BOOST_TEST(a.find("clipped") == std::string::npos, a);
+    BOOST_TEST_REQUIRE(tvvr({"render", source("ref/float_*.nrrd"), "-o", (s.path / "f").string(), "-P", "2", "--image",
+                             "16x16", "--no-output", "--range", "0,5"},
+                            s.path / "log") == 0);
+    const std::string b = slurp(s.path / "log");
+    BOOST_TEST(b.find("range 0 .. 5 (from --range)") != std::string::npos, b);
+    BOOST_TEST(b.find("lie outside the range 0 .. 5 (from --range) and were clipped to its ends, in steps 0, 1, 2") !=
+               std::string::npos, b);
+}
+
 BOOST_AUTO_TEST_CASE(info_reports_format_variable_geometry_and_times) {
     scratch s;
     BOOST_TEST_REQUIRE(tvvr({"info", source("netcdf/classic_4d.nc"), "--var", "temp"}, s.path / "info") == 0);

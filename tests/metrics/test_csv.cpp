@@ -36,6 +36,8 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
     scratch s;
     run_log log;
     for (int i = 4; i >= 0; --i) log.frames.push_back(sample(i, 0.3 * i));
+    for (auto& f : log.frames) f.time = f.step == 2 ? std::numeric_limits<double>::quiet_NaN() : 0.1 * f.step;  // step 2: none
+    for (auto& f : log.frames) f.clipped = 7.0 * f.step;
     write_frames_csv(s.dir / "m.csv", log);
     BOOST_TEST(!fs::exists(s.dir / "m.csv.tmp"));
     const auto back = read_frames_csv(s.dir / "m.csv");
@@ -51,6 +53,9 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
         BOOST_TEST(a.init_end == b.init_end);
         BOOST_TEST(a.raycast_end == b.raycast_end);
         BOOST_TEST(a.written == b.written);
+        if (i == 2) BOOST_TEST(std::isnan(a.time));  // the physical time, when the files give one
+        else BOOST_TEST(a.time == 0.1 * i);
+        BOOST_TEST(a.clipped == 7.0 * i);
     }
     BOOST_TEST(derive(back).overall_s == derive(log).overall_s);
 }
@@ -73,8 +78,8 @@ BOOST_AUTO_TEST_CASE(a_malformed_frames_csv_names_the_file_line_and_column) {
     {
         std::ofstream out(s.dir / "bad.csv");
         out << "step,group,read_start_s,read_end_s,distributed_s,init_end_s,raycast_end_s,"
-               "composite_end_s,assembled_s,written_s,appears_s\n"
-            << "0,0,0.1,x,,,,,,,\n";
+               "composite_end_s,assembled_s,written_s,appears_s,time,clipped\n"
+            << "0,0,0.1,x,,,,,,,,,\n";
     }
     try {
         read_frames_csv(s.dir / "bad.csv");

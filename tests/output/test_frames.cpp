@@ -54,6 +54,8 @@ BOOST_AUTO_TEST_CASE(an_exr_read_back_equals_the_frame_within_half_precision_and
     attrs.source_file = "data/step_0012.nhdr";
     attrs.camera.azimuth_deg = 40;
     attrs.camera.distance = 1.5;
+    attrs.time = 0.375;
+    attrs.time_units = "days since 2000-01-01";
     const fs::path p = dir.path / frame_name(12, format::exr);
     write_exr(p, frame, attrs);
     BOOST_TEST(files_in(dir.path) == 1u);  // no temporary left behind
@@ -67,6 +69,9 @@ BOOST_AUTO_TEST_CASE(an_exr_read_back_equals_the_frame_within_half_precision_and
     BOOST_TEST(back.attributes.source_file == "data/step_0012.nhdr");
     BOOST_TEST(back.attributes.camera.azimuth_deg == 40.0);
     BOOST_TEST(back.attributes.camera.distance == 1.5);
+    BOOST_TEST_REQUIRE(back.attributes.time.has_value());
+    BOOST_TEST(*back.attributes.time == 0.375);
+    BOOST_TEST(back.attributes.time_units == "days since 2000-01-01");
     BOOST_TEST(is_valid_frame(p));
 }
 

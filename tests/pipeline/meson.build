@@ -1,5 +1,5 @@
 test_pipeline = executable('test_pipeline',
-  files('main.cpp', 'test_animator.cpp', 'test_faults.cpp', 'test_cli_faults.cpp'),
+  files('main.cpp', 'test_animator.cpp', 'test_faults.cpp', 'test_cli_faults.cpp', 'test_range.cpp'),
   cpp_args : boost_test_args,
   dependencies : [pipeline_dep, boost_test_dep, test_support_dep])
 test('pipeline', test_pipeline, suite : 'pipeline', timeout : 300, env : test_env)

@@ -4,6 +4,7 @@
 #include <glob.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -359,6 +360,7 @@ resolved_range resolve_range(const series& s, std::optional<value_range> option)
         r.source = range_source::header;
     } else {
         r.source = range_source::scan;
+        const auto start = std::chrono::steady_clock::now();
         // Every step: a burst in a few middle steps must not be clipped (a sample of steps was).
         for (int i = 0; i < s.size(); ++i) r.scanned.push_back(i);
         value_range acc{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
@@ -368,6 +370,7 @@ resolved_range resolve_range(const series& s, std::optional<value_range> option)
             acc.hi = std::max(acc.hi, v.hi);
         }
         r.range = acc;
+        r.scan_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
     if (!(r.range.lo < r.range.hi)) r.range.hi = r.range.lo + 1.0;
     return r;

@@ -88,6 +88,7 @@ struct resolved_range {
     value_range range;
     range_source source = range_source::scan;
     std::vector<int> scanned;  // the steps scanned (all of them), when source == scan
+    double scan_seconds = 0;   // how long the scan took (counted in the run's start-up latency)
 };
 // `option` (--range) wins; else the headers' min/max (every step has them); else a scan of every
 // step. A constant field (lo == hi) is widened to [lo, lo + 1] so the transfer function is defined.

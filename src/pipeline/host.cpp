@@ -1,5 +1,6 @@
 // The host: reads the steps through the I/O manager with read-ahead, distributes each to its
 // group, and collects, assembles and writes the frames.
+#include <cmath>
 #include <cstring>
 #include <map>
 
@@ -148,7 +149,7 @@ std::uint64_t outside_typed(std::span<const std::byte> v, value_range r) {
         T x;
         std::memcpy(&x, v.data() + i * sizeof(T), sizeof(T));
         const double d = static_cast<double>(x);
-        n += (d < r.lo || d > r.hi) ? 1 : 0;  // NaN compares false: not counted here
+        n += (std::isfinite(d) && (d < r.lo || d > r.hi)) ? 1 : 0;  // NaN and infinities: counted by the nodes
     }
     return n;
 }

@@ -102,9 +102,15 @@ BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     std::istringstream in(slurp(m));
     std::string line;
     std::getline(in, line);
-    BOOST_TEST(line.substr(line.rfind(',') + 1) == "time", line);
+    // ...,time,clipped: the time is the second-to-last column.
+    auto second_last = [](const std::string& l) {
+        const auto last = l.rfind(',');
+        const auto before = l.rfind(',', last - 1);
+        return l.substr(before + 1, last - before - 1);
+    };
+    BOOST_TEST(second_last(line) == "time", line);
     std::vector<std::string> times;
-    while (std::getline(in, line)) times.push_back(line.substr(line.rfind(',') + 1));
+    while (std::getline(in, line)) times.push_back(second_last(line));
     BOOST_TEST((times == std::vector<std::string>{"0", "0.25", "0.75"}));
 }
 

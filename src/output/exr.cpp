@@ -5,6 +5,7 @@
 #include <ImfIntAttribute.h>
 #include <ImfRgbaFile.h>
 #include <ImfStringAttribute.h>
+#include <ImfVecAttribute.h>
 
 #include <sstream>
 #include <vector>
@@ -23,7 +24,9 @@ namespace {
 std::string camera_text(const tvvr::camera_params& c) {
     std::ostringstream s;
     s << "azimuth=" << c.azimuth_deg << " elevation=" << c.elevation_deg << " distance=" << c.distance << " fov=" << c.fov_deg
-      << " ortho=" << (c.ortho ? 1 : 0) << " orbit=" << c.orbit_deg_per_frame << " image=" << c.width << "x" << c.height;
+      << " ortho=" << (c.ortho ? 1 : 0) << " roll=" << c.roll_deg << " zoom=" << c.zoom << " up=" << c.up[0] << "," << c.up[1]
+      << "," << c.up[2] << " image=" << c.width << "x" << c.height;
+    if (c.focus) s << " focus=" << (*c.focus)[0] << "," << (*c.focus)[1] << "," << (*c.focus)[2];
     return s.str();
 }
 
@@ -57,13 +60,21 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         h.insert("tvvr.timeStep", Imf::IntAttribute(attrs.time_step));
         h.insert("tvvr.frameIndex", Imf::IntAttribute(attrs.frame_index));
         h.insert("tvvr.sourceFile", Imf::StringAttribute(attrs.source_file));
-        if (attrs.time) h.insert("tvvr.time", Imf::DoubleAttribute(*attrs.time));
-        if (!attrs.time_units.empty()) h.insert("tvvr.timeUnits", Imf::StringAttribute(attrs.time_units));
         h.insert("tvvr.camera", Imf::StringAttribute(camera_text(attrs.camera)));
         h.insert("tvvr.azimuth", Imf::FloatAttribute(static_cast<float>(attrs.camera.azimuth_deg)));
         h.insert("tvvr.elevation", Imf::FloatAttribute(static_cast<float>(attrs.camera.elevation_deg)));
         h.insert("tvvr.distance", Imf::FloatAttribute(static_cast<float>(attrs.camera.distance)));
         h.insert("tvvr.fov", Imf::FloatAttribute(static_cast<float>(attrs.camera.fov_deg)));
+        h.insert("tvvr.roll", Imf::FloatAttribute(static_cast<float>(attrs.camera.roll_deg)));
+        h.insert("tvvr.zoom", Imf::FloatAttribute(static_cast<float>(attrs.camera.zoom)));
+        if (attrs.camera.focus)
+            h.insert("tvvr.focus", Imf::V3dAttribute(Imath::V3d((*attrs.camera.focus)[0], (*attrs.camera.focus)[1], (*attrs.camera.focus)[2])));
+        if (attrs.time) h.insert("tvvr.time", Imf::DoubleAttribute(*attrs.time));
+        if (!attrs.time_label.empty()) h.insert("tvvr.timeLabel", Imf::StringAttribute(attrs.time_label));
+        if (!attrs.transfer_function.empty()) h.insert("tvvr.transferFunction", Imf::StringAttribute(attrs.transfer_function));
+        h.insert("tvvr.rangeMin", Imf::DoubleAttribute(attrs.range_lo));
+        h.insert("tvvr.rangeMax", Imf::DoubleAttribute(attrs.range_hi));
+        if (!attrs.title.empty()) h.insert("tvvr.title", Imf::StringAttribute(attrs.title));
         std::vector<Imf::Rgba> px(frame.pixels());
         for (std::size_t i = 0; i < px.size(); ++i)
             px[i] = Imf::Rgba(frame.rgba[4 * i], frame.rgba[4 * i + 1], frame.rgba[4 * i + 2], frame.rgba[4 * i + 3]);
@@ -103,12 +114,20 @@ exr_frame read_exr(const std::filesystem::path& path) {
         if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.timeStep")) f.attributes.time_step = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::IntAttribute>("tvvr.frameIndex")) f.attributes.frame_index = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.sourceFile")) f.attributes.source_file = a->value();
-        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.time")) f.attributes.time = a->value();
-        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.timeUnits")) f.attributes.time_units = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.azimuth")) f.attributes.camera.azimuth_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.elevation")) f.attributes.camera.elevation_deg = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.distance")) f.attributes.camera.distance = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.fov")) f.attributes.camera.fov_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.roll")) f.attributes.camera.roll_deg = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::FloatAttribute>("tvvr.zoom")) f.attributes.camera.zoom = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::V3dAttribute>("tvvr.focus"))
+            f.attributes.camera.focus = std::array<double, 3>{a->value().x, a->value().y, a->value().z};
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.time")) f.attributes.time = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.timeLabel")) f.attributes.time_label = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.transferFunction")) f.attributes.transfer_function = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMin")) f.attributes.range_lo = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMax")) f.attributes.range_hi = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.title")) f.attributes.title = a->value();
         f.attributes.camera.width = w;
         f.attributes.camera.height = h;
         return f;

@@ -48,6 +48,8 @@ struct cast_setup {
     const float* lut = nullptr;  // lut_n entries of premultiplied, step-corrected RGBA
     int lut_n = 0;
     const std::int32_t* visible = nullptr;  // per macro cell: 1 when the table shows any of its range
+    bool nan_shows = false;     // NaN samples composite nan_rgba instead of being skipped
+    float nan_rgba[4]{};        // the table's NaN entry: premultiplied, step-corrected
     bool skip_empty = true;
     bool shaded = true;
     bool gradients_from_values = false;  // render_options::gradient_source::from_values

@@ -10,9 +10,10 @@
 
 #include "app/run_report.hpp"
 #include "common/error.hpp"
+#include "model/calibration_cache.hpp"
 #include "output/frame.hpp"
 #include "pipeline/animator.hpp"
-#include "pipeline/auto_partition.hpp"
+#include "pipeline/auto_run.hpp"
 #include "pipeline/plan.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
@@ -97,6 +98,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("-L,--partitions", a.partitions, "groups of P/L nodes, an integer dividing P, or auto")->capture_default_str();
     sub->add_option("--criterion", a.criterion, "what -L auto minimises: " + names_in(model::criterion_names))
         ->capture_default_str();
+    sub->add_flag("--recalibrate", a.recalibrate, "-L auto: ignore the cached calibration ($XDG_CACHE_HOME/tvvr/) and measure again");
     sub->add_option("--readahead", o.readahead, "steps the host reads ahead (0: read each step when needed)")
         ->capture_default_str();
     sub->add_option("--io", a.io, "I/O backend: " + names_in(io::backend_kind_names))->capture_default_str();
@@ -208,28 +210,39 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         if (!a.quiet) std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", kept, s.size(), o.steps.size());
         if (o.steps.empty()) return 0;
     }
-    double calibration_s = 0;
-    if (auto_l) {
-        const pipeline::partition_choice choice = pipeline::choose_partitions(s, o, criterion);
-        o.partitions = choice.L;
-        calibration_s = choice.calibration_s;
-        if (!a.quiet)
-            std::printf("tvvr: -L auto: %s (calibrated on %d steps per group size in %.2f s)\n", choice.why.c_str(),
-                        choice.calibration_steps, choice.calibration_s);
-    }
-    const pipeline::run_plan plan = pipeline::make_plan(s, o);
-
     progress prog;
     prog.on = !a.quiet && isatty(STDERR_FILENO);
-    prog.P = plan.part.processors();
-    prog.L = plan.part.groups();
-    const pipeline::result r = pipeline::run_animation(plan, [&prog](int done, int total) { prog(done, total); });
-    return report_run({.a = a,
-                       .plan = plan,
-                       .r = r,
-                       .dataset_label = dataset_label,
-                       .auto_l = auto_l,
-                       .calibration_s = calibration_s});
+    prog.P = o.processors;
+    prog.L = o.partitions;
+    const pipeline::progress_fn on_frame = [&prog](int done, int total) { prog(done, total); };
+    if (!auto_l) {
+        const pipeline::run_plan plan = pipeline::make_plan(s, o);
+        prog.L = plan.part.groups();
+        const pipeline::result r = pipeline::run_animation(plan, on_frame);
+        return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
+    }
+    // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
+    // to another L between frames; its calibration is part of the run, not added to it.
+    pipeline::auto_settings set;
+    set.criterion = criterion;
+    set.cache = model::cache_dir();
+    set.recalibrate = a.recalibrate;
+    pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame);
+    if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
+    if (!a.quiet) {
+        if (ar.cache == model::cache_status::used)
+            std::printf("tvvr: -L auto: calibration from the cache, %s\n", ar.cache_file.c_str());
+        else if (ar.calibration_frames > 0)
+            std::printf("tvvr: -L auto: calibrated on the run's first %d frames (rendered and kept, %.2f s)\n",
+                        ar.calibration_frames, ar.calibration_s);
+        if (!ar.why.empty()) std::printf("tvvr: -L auto: %s\n", ar.why.c_str());
+        for (const auto& c : ar.changes)
+            std::printf("tvvr: -L auto: L %d -> %d after %d frames: %s\n", c.from, c.to, c.after_frames, c.why.c_str());
+    }
+    o.partitions = ar.changes.empty() ? ar.initial_L : ar.changes.back().to;  // the L the run ended with
+    const pipeline::run_plan plan = pipeline::make_plan(s, o);  // for the report: the L it ended with
+    return report_run({.a = a, .plan = plan, .r = ar.run, .dataset_label = dataset_label, .auto_l = true,
+                       .calibration_s = ar.calibration_s});
 }
 
 }  // namespace tvvr::app

@@ -95,10 +95,11 @@ int report_run(const run_report& rep) {
             std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
                         d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
             if (rep.auto_l)
-                std::printf("  with the calibration: overall %.3f s (calibration %.3f s)\n",
-                            d.overall_s + rep.calibration_s, rep.calibration_s);
-            std::printf("  per step: t_io %.4f s, t_or %.4f s; node utilisation %.0f%%, host I/O %.0f%%\n",
-                        d.t_io_mean_s, d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
+                std::printf("  of which the calibration's frames took %.3f s (rendered once, part of the run)\n",
+                            rep.calibration_s);
+            std::printf("  per step: read %.4f s, then %.4f s to its group (distribution, queues), t_or %.4f s; "
+                        "node utilisation %.0f%% (compute only), host I/O %.0f%%\n",
+                        d.t_io_mean_s, d.t_wait_mean_s, d.t_or_mean_s, 100 * d.node_utilisation, 100 * d.io_utilisation);
         }
     }
     for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());

@@ -116,11 +116,13 @@ namespace {
 
 // The timing columns, then the camera of each frame (files from before the camera columns, with
 // the first 11 only, still read).
-constexpr std::array<std::string_view, 22> frame_columns = {
+constexpr std::array<std::string_view, 23> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
-    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z",
+    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L",
     "time", "clipped"};
+constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
+constexpr std::size_t l_columns = 21;       // files from before the time and clipped columns
 constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
@@ -153,8 +155,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
                              cam->focus[0], cam->focus[1], cam->focus[2]})
                 out << ',' << csv::format(v);
         }
-        out << ',' << csv::format(f.time) << ',' << csv::format(f.clipped);
-        out << '\n';
+        out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << '\n';
     }
     csv::write_atomically(file, out.str());
 }
@@ -163,7 +164,10 @@ run_log read_frames_csv(const std::filesystem::path& file) {
     const auto lines = csv::read_lines(file);
     if (lines.empty()) throw error(file.string() + ": empty, expected a frames CSV header");
     const auto header = csv::split(lines[0]);
-    const std::size_t columns = header.size() == timing_columns ? timing_columns : frame_columns.size();
+    const std::size_t columns = header.size() == timing_columns   ? timing_columns
+                                : header.size() == camera_columns ? camera_columns
+                                : header.size() == l_columns      ? l_columns
+                                                                  : frame_columns.size();
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
     run_log log;
@@ -187,7 +191,12 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         f.composite_end = num(7);
         f.assembled = num(8);
         f.written = num(9);
-        if (columns == frame_columns.size() && !fields[11].empty()) {
+        if (columns >= l_columns) f.partitions = csv::parse_int(fields[20], file, line, frame_columns[20]);
+        if (columns == frame_columns.size()) {
+            f.time = num(21);
+            f.clipped = num(22);
+        }
+        if (columns >= camera_columns && !fields[11].empty()) {
             frame_camera c;
             c.step = f.step;
             c.azimuth_deg = num(11);
@@ -198,10 +207,6 @@ run_log read_frames_csv(const std::filesystem::path& file) {
             c.zoom = num(16);
             c.focus = {num(17), num(18), num(19)};
             log.cameras.push_back(c);
-        }
-        if (columns == frame_columns.size()) {
-            f.time = num(20);
-            f.clipped = num(21);
         }
         if (!std::isnan(f.written)) log.frames_written = true;
         log.frames.push_back(f);

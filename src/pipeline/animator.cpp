@@ -68,7 +68,11 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // before the first read.
     frame_output frames(plan);
     host_totals totals;
-    const run_context run{plan, hooks, on_frame, std::chrono::steady_clock::now()};
+    // A scan of every step for the value range (make_plan) is part of the wait for the first
+    // frame: the run's clock starts that much earlier, so the start-up latency includes it.
+    const auto scan = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(plan.range.scan_seconds));
+    const run_context run{plan, hooks, on_frame, std::chrono::steady_clock::now() - scan};
     try {
         m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });

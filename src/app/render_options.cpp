@@ -6,6 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <system_error>
+#include <vector>
 #include <stdexcept>
 
 #include "app/run_report.hpp"
@@ -15,6 +18,8 @@
 #include "output/frame.hpp"
 #include "pipeline/animator.hpp"
 #include "pipeline/auto_run.hpp"
+#include "pipeline/manifest.hpp"
+#include "metrics/csv.hpp"
 #include "pipeline/plan.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
@@ -67,18 +72,22 @@ struct progress {
     }
 };
 
-// --resume: the series steps whose frames are missing or do not read back (empty: all there).
-std::vector<int> missing_steps(const series& s, const render_args& a, pipeline::frame_format format) {
-    std::vector<int> missing;
-    for (int i = 0; i < s.size(); ++i) {
-        auto valid = [&](output::format f) {
-            return output::is_valid_frame(std::filesystem::path(a.out) / output::frame_name(i, f));
-        };
-        const bool done = (format == pipeline::frame_format::png || valid(output::format::exr)) &&
-                          (format == pipeline::frame_format::exr || valid(output::format::png));
-        if (!done) missing.push_back(i);
+// --metrics and --summary can be written: checked before the output directory is made, so a
+// missing directory fails now, not after every frame.
+void check_csv_output(const std::string& file, const char* option, const std::vector<std::string>* summary_header) {
+    if (file.empty()) return;
+    const std::filesystem::path p(file);
+    std::error_code ec;
+    const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+    if (!std::filesystem::is_directory(dir, ec))
+        throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " does not exist");
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " is not writable");
+    if (std::filesystem::exists(p, ec)) {
+        if (!std::filesystem::is_regular_file(p, ec)) throw tvvr::error(std::string(option) + " " + file + ": not a regular file");
+        if (::access(p.c_str(), W_OK) != 0) throw tvvr::error(std::string(option) + " " + file + ": not writable");
+        if (summary_header) (void)metrics::check_summary_header(p, *summary_header);
     }
-    return missing;
 }
 
 }  // namespace
@@ -116,7 +125,8 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--metrics", a.metrics, "write one CSV row per frame to FILE");
     sub->add_option("--summary", a.summary, "append one CSV row for the run to FILE");
     sub->add_flag("-q,--quiet", a.quiet, "no progress line and no summary");
-    sub->add_flag("--resume", a.resume, "keep frames that exist and read back valid; render the rest");
+    sub->add_flag("--resume", a.resume, "keep the frames of the same run (the directory's manifest) that read back; render the rest");
+    sub->add_flag("--overwrite", a.overwrite, "replace the frames of another run in the output directory (else refused)");
     sub->add_option("--on-error", a.on_error, "a step that cannot be read: stop the run, or skip the step")->capture_default_str();
     sub->add_option("--azimuth", o.camera.azimuth_deg, "camera azimuth in degrees")->capture_default_str();
     sub->add_option("--elevation", o.camera.elevation_deg, "camera elevation in degrees")->capture_default_str();
@@ -204,23 +214,64 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.out_dir = a.out;
     o.catch_signals = true;
 
+    if (a.resume && a.no_output) throw tvvr::error("--resume needs frames: it cannot go with --no-output");
     const series s = open_series(a.inputs, raw);
+    // Every output is checked before the first frame, and before the output directory is made
+    // (make_plan makes it last, once every other check passed).
+    check_csv_output(a.metrics, "--metrics", nullptr);
+    {
+        const std::vector<std::string> header = summary_columns();
+        check_csv_output(a.summary, "--summary", &header);
+    }
+    o.partitions = auto_l ? 0 : o.partitions;
+    const pipeline::existing_frames mode = a.resume ? (a.overwrite ? pipeline::existing_frames::resume_or_overwrite
+                                                                   : pipeline::existing_frames::resume)
+                                                    : (a.overwrite ? pipeline::existing_frames::overwrite
+                                                                   : pipeline::existing_frames::refuse);
+    pipeline::output_decision out = pipeline::decide_output(s, o, mode);
+    bool run_auto = auto_l;
     if (a.resume) {
-        if (a.no_output) throw tvvr::error("--resume needs frames: it cannot go with --no-output");
-        o.steps = missing_steps(s, a, o.format);
-        const int kept = s.size() - static_cast<int>(o.steps.size());
-        if (!a.quiet) std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", kept, s.size(), o.steps.size());
+        if (out.partitions > 0) {
+            // The frames there were made at that L: the rest must be too (another L composites
+            // in another order, equal only within 1e-5).
+            run_auto = false;
+            o.partitions = out.partitions;
+            if (!a.quiet) std::printf("tvvr: --resume: -L auto resumes with L = %d, the L of the frames there\n", out.partitions);
+        }
+        if (!a.quiet) {
+            if (out.resuming)
+                std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", out.kept, s.size(),
+                            out.steps.size());
+            else if (out.clear)
+                std::printf("tvvr: --resume --overwrite: the frames there are of another run; replacing them, rendering %zu\n",
+                            out.steps.size());
+        }
+        o.steps = out.steps;
         if (o.steps.empty()) return 0;
     }
+    // Once the plan is made: the old frames go (--overwrite) and the manifest names this run's
+    // L, before the first frame (-L auto: before each stretch, as its L may change).
+    int manifest_L = -1;
+    auto start_output = [&](int L) {
+        if (!o.write_frames || L == manifest_L) return;
+        if (out.clear) pipeline::clear_frames(o.out_dir);
+        out.clear = false;
+        pipeline::options m = o;
+        m.partitions = L;
+        pipeline::write_manifest(o.out_dir, pipeline::manifest_of(s, m));
+        manifest_L = L;
+    };
     progress prog;
     prog.on = !a.quiet && isatty(STDERR_FILENO);
     prog.P = o.processors;
     prog.L = o.partitions;
     const pipeline::progress_fn on_frame = [&prog](int done, int total) { prog(done, total); };
-    if (!auto_l) {
+    if (!run_auto) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
+        start_output(plan.part.groups());
         const pipeline::result r = pipeline::run_animation(plan, on_frame);
+        if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
         return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
     }
     // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
@@ -229,7 +280,9 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.criterion = criterion;
     set.cache = model::cache_dir();
     set.recalibrate = a.recalibrate;
+    set.before_stretch = [&](int L) { start_output(L); };
     pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame);
+    if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {
         if (ar.cache == model::cache_status::used)

@@ -41,7 +41,7 @@ struct render_args : input_args {
     std::string tf_range = "data";                    // data or preset
     std::string annotate = "time,legend";             // or none
     std::string focus, up = "0,0,1", movie, camera_path;
-    bool no_output = false, quiet = false, resume = false, recalibrate = false;
+    bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
     std::string metrics, summary;
 };
 

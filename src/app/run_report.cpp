@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <iterator>
+#include <stdexcept>
 #include <string>
 
 #include "common/error.hpp"
@@ -12,6 +14,12 @@
 #include "volume/scalar.hpp"
 
 namespace tvvr::app {
+
+std::vector<std::string> summary_columns() {
+    std::vector<std::string> v(std::begin(summary_option_columns), std::end(summary_option_columns));
+    for (auto& c : metrics::summary_derived_columns()) v.push_back(std::move(c));
+    return v;
+}
 
 int report_run(const run_report& rep) {
     const render_args& a = rep.a;
@@ -58,23 +66,25 @@ int report_run(const run_report& rep) {
     if (!a.summary.empty() && complete) {
         char img[32];
         std::snprintf(img, sizeof img, "%dx%d", plan.camera.width, plan.camera.height);
-        metrics::append_summary_csv(a.summary,
-                                    {{"P", std::to_string(P)},
-                                     {"L", std::to_string(L)},
-                                     {"K", std::to_string(plan.readahead)},
-                                     {"image", img},
-                                     {"distribution", pipeline::distribution_name(plan.dist)},
-                                     {"sync", pipeline::sync_name(plan.sync)},
-                                     {"compositor", std::string(name_in(composite::strategy_names, plan.compositor))},
-                                     {"io", io::backend_name(r.backend)},
-                                     {"bandwidth_mbps", metrics::csv::format(plan.io.bandwidth_mbps)},
-                                     {"direct", plan.io.direct ? "1" : "0"},
-                                     {"pinned", r.pinned ? "1" : "0"},
-                                     {"partitions", rep.auto_l ? "auto" : "fixed"},
-                                     {"calibration_s", metrics::csv::format(rep.calibration_s)},
-                                     {"dataset", rep.dataset_label},
-                                     {"cores", std::to_string(sysconf(_SC_NPROCESSORS_ONLN))}},
-                                    d);
+        const std::vector<std::string> values = {std::to_string(P),
+                                                 std::to_string(L),
+                                                 std::to_string(plan.readahead),
+                                                 img,
+                                                 pipeline::distribution_name(plan.dist),
+                                                 pipeline::sync_name(plan.sync),
+                                                 std::string(name_in(composite::strategy_names, plan.compositor)),
+                                                 io::backend_name(r.backend),
+                                                 metrics::csv::format(plan.io.bandwidth_mbps),
+                                                 plan.io.direct ? "1" : "0",
+                                                 r.pinned ? "1" : "0",
+                                                 rep.auto_l ? "auto" : "fixed",
+                                                 metrics::csv::format(rep.calibration_s),
+                                                 rep.dataset_label,
+                                                 std::to_string(sysconf(_SC_NPROCESSORS_ONLN))};
+        if (values.size() != std::size(summary_option_columns)) throw std::logic_error("summary: a value per column");
+        std::vector<std::pair<std::string, std::string>> row;
+        for (std::size_t i = 0; i < values.size(); ++i) row.emplace_back(summary_option_columns[i], values[i]);
+        metrics::append_summary_csv(a.summary, row, d);
     }
     if (!a.quiet) {
         if (r.signal) std::fprintf(stderr, "tvvr: stopped by signal %d: frames in flight were dropped\n", r.signal);

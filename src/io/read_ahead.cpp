@@ -1,6 +1,8 @@
 // The read-ahead's reader coroutine and the buffer pool it fills from.
 #include "io/read_ahead.hpp"
 
+#include "common/memory.hpp"
+
 #include <algorithm>
 #include <cassert>
 #include <cstring>
@@ -58,7 +60,7 @@ struct read_ahead::state {
                 pooled -= free.back().capacity();
                 free.pop_back();
             }
-            b = aligned_buffer(static_cast<std::size_t>(n));
+            b = allocating("a read-ahead buffer", cap, [&] { return aligned_buffer(static_cast<std::size_t>(n)); });
         }
         b.resize(static_cast<std::size_t>(n));
         in_use += b.capacity();

@@ -213,6 +213,23 @@ std::vector<std::string> summary_derived_columns() {
             "node_utilisation", "io_utilisation"};
 }
 
+bool check_summary_header(const std::filesystem::path& file, const std::vector<std::string>& header) {
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec) || std::filesystem::file_size(file, ec) == 0 || ec) return false;
+    const auto lines = csv::read_lines(file);
+    if (lines.empty()) return false;
+    const auto have = csv::split(lines[0]);
+    if (have != header) {
+        std::size_t i = 0;
+        while (i < have.size() && i < header.size() && have[i] == header[i]) ++i;
+        const std::string theirs = i < have.size() ? "'" + have[i] + "'" : "nothing";
+        const std::string ours = i < header.size() ? "'" + header[i] + "'" : "nothing";
+        throw error(file.string() + ": summary header differs at column " + std::to_string(i + 1) + ": the file has " +
+                    theirs + ", this run writes " + ours + "; use another --summary file");
+    }
+    return true;
+}
+
 void append_summary_csv(const std::filesystem::path& file,
                         const std::vector<std::pair<std::string, std::string>>& run_options,
                         const derived& d) {
@@ -229,24 +246,7 @@ void append_summary_csv(const std::filesystem::path& file,
                      d.io_utilisation})
         row.push_back(csv::format(v));
 
-    bool write_header = true;
-    std::error_code ec;
-    if (std::filesystem::exists(file, ec) && std::filesystem::file_size(file, ec) > 0) {
-        const auto lines = csv::read_lines(file);
-        if (!lines.empty()) {
-            const auto have = csv::split(lines[0]);
-            if (have != header) {
-                std::size_t i = 0;
-                while (i < have.size() && i < header.size() && have[i] == header[i]) ++i;
-                const std::string theirs = i < have.size() ? "'" + have[i] + "'" : "nothing";
-                const std::string ours = i < header.size() ? "'" + header[i] + "'" : "nothing";
-                throw error(file.string() + ": summary header differs at column " +
-                            std::to_string(i + 1) + ": the file has " + theirs +
-                            ", this run writes " + ours + "; use another --summary file");
-            }
-            write_header = false;
-        }
-    }
+    const bool write_header = !check_summary_header(file, header);
     std::string text = (write_header ? join(header) + '\n' : std::string()) + join(row) + '\n';
     if (write_header) {
         // A new (or empty) file appears whole, never as a 0-byte or header-only file.

@@ -23,6 +23,11 @@ run_log read_frames_csv(const std::filesystem::path& file);
 // The columns of the summary row after the run options, in order.
 std::vector<std::string> summary_derived_columns();
 
+// Whether `file` already has a summary header, and that it is `header` (the run options'
+// names, then summary_derived_columns()): false when the file is missing or empty; throws
+// tvvr::error naming the first column that differs. append_summary_csv checks the same.
+bool check_summary_header(const std::filesystem::path& file, const std::vector<std::string>& header);
+
 // --summary FILE: appends one row (run_options in the given order, then the derived
 // figures). Writes the header when the file is new or empty; throws tvvr::error when the
 // file's header differs from this row's, naming the first column that differs.

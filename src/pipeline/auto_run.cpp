@@ -145,7 +145,9 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         const int base = done;
         progress_fn progress;
         if (on_frame) progress = [&on_frame, base, N](int d, int) { on_frame(base + d, N); };
-        result res = run_animation(make_plan(s, r), progress, hooks);
+        const run_plan plan = make_plan(s, r);
+        if (set.before_stretch) set.before_stretch(L);
+        result res = run_animation(plan, progress, hooks);
         metrics::run_log log = res.log;
         done += n;
         run.add(std::move(res));

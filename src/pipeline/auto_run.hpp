@@ -27,6 +27,10 @@ struct auto_settings {
     // Test hook, never set in production: called at each point where the run may change L, with
     // the frames done and the current L; a non-zero return is the L to move to.
     std::function<int(int, int)> force_partitions;
+    // Called on the calling thread before each stretch's first frame, once its plan is made (so
+    // every check has passed and the output directory exists), with the stretch's L: the CLI
+    // records it in the output directory's manifest.
+    std::function<void(int)> before_stretch;
 };
 
 // One change of L during the run.

@@ -10,6 +10,7 @@
 #include <asio/thread_pool.hpp>
 #include <asio/use_awaitable.hpp>
 
+#include "common/memory.hpp"
 #include "common/image.hpp"
 #include "io/read_ahead.hpp"
 #include "output/frame.hpp"
@@ -103,7 +104,8 @@ asio::awaitable<void> collector(host_state& hs) {
         frame_span& msg = std::get<frame_span>(received);
         assembling& a = open[msg.frame];
         if (a.pieces == 0) {
-            a.image = tvvr::image(w, h);
+            a.image = allocating("a frame being assembled", static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h) * 16,
+                                 [&] { return tvvr::image(w, h); });
             a.rec = hs.started.at(msg.frame);
             a.rec.init_end = a.rec.raycast_end = a.rec.composite_end = 0;
         }
@@ -145,7 +147,9 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
     std::uint64_t size = data.pieces[0].size();
     if (f.enc != encoding::raw || f.big_endian || f.components != 1 || f.component != 0 || in.bricked) {
         const auto raw = data.pieces[0].span();
-        decoded = decode_step(in, step, std::vector<std::byte>(raw.begin(), raw.end()));
+        decoded = decode_step(in, step, allocating("a copy of a step to decode", raw.size(), [&] {
+                                  return std::vector<std::byte>(raw.begin(), raw.end());
+                              }));
         size = decoded.size();
     }
     if (size != in.voxel_bytes())

@@ -13,6 +13,7 @@
 #include "runtime/local_semaphore.hpp"
 
 #include "common/image.hpp"
+#include "common/memory.hpp"
 #include "composite/visibility.hpp"
 #include "pipeline/flow.hpp"
 #include "render/brick.hpp"
@@ -222,7 +223,9 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
         for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
             for (const composite::send_step& send : round.sends) {
-                peer_piece piece{frame, r, st.rank, composite::pack(partial, send.span)};
+                peer_piece piece{frame, r, st.rank,
+                                 allocating("a piece of a partial image", 16 * static_cast<std::uint64_t>(send.span.size()),
+                                            [&] { return composite::pack(partial, send.span); })};
                 st.composite_bytes += piece.pixels.size() * sizeof(float);
                 // A full peer inbox is a wait, not compositing.
                 st.add_busy(stage::composite, t);
@@ -250,7 +253,8 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     report.frame = frame;
     report.from = st.node;
     report.span = owned;
-    report.pixels = composite::pack(partial, owned);
+    report.pixels = allocating("a node's part of a frame", 16 * static_cast<std::uint64_t>(owned.size()),
+                               [&] { return composite::pack(partial, owned); });
     // Deliver's own work is packing its span; waiting for room in the host's inbox (a host busy
     // writing frames) is not: counting it once made utilisation 110-137% with --format both.
     st.add_busy(stage::deliver, t);

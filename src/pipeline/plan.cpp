@@ -1,9 +1,13 @@
 // make_plan(): every check of a run's options and every size derived from them, in one place.
 #include "pipeline/plan.hpp"
 
+#include <pthread.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <cstdio>
 #include <string>
 #include <system_error>
 
@@ -14,6 +18,12 @@
 
 namespace tvvr::pipeline {
 namespace {
+
+std::string fmt(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+}
 
 std::string list(const std::vector<int>& v) {
     std::string out;
@@ -40,28 +50,95 @@ void check_output_dir(const std::filesystem::path& dir) {
     if (::access(dir.c_str(), W_OK) != 0) throw tvvr::error(dir.string() + ": the output directory is not writable");
 }
 
-// Refuse before anything is allocated: the read-ahead pool holds `pool_steps` whole steps (and
-// the step being decoded), and each group's bricks hold about 12 bytes a voxel after init
-// (values and gradients).
+// Refuse before anything is allocated. What a run holds at most:
+//  - steps: the read-ahead pool's `pool_steps` whole steps and the step being decoded;
+//  - bricks: 12 bytes a voxel of each brick's data box (values and gradients, ghost layer
+//    included, which dominates when bricks are small), for the `window` frames a node works
+//    on, in every group;
+//  - images: 16 bytes a pixel per image: each node's partial images (window) and the pieces it
+//    receives (about one image), the host's frames being assembled and waiting to be written
+//    (per group window + 2), and the one being written;
+//  - nodes: their threads, coroutine frames and mailboxes, node_overhead_bytes each; under an
+//    address-space limit (ulimit -v) each thread's whole stack reservation instead.
 std::uint64_t check_memory(const series& s, const run_plan& p) {
-    const std::uint64_t voxels = static_cast<std::uint64_t>(s.dims.count());
-    auto need = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
-    const auto bricks = checked_mul(voxels, 12 * static_cast<std::uint64_t>(p.part.groups()));
-    if (need && bricks) need = checked_add(*need, *bricks);
+    const int P = p.part.processors(), L = p.part.groups();
+    const std::uint64_t image = 16ull * static_cast<std::uint64_t>(p.camera.width) * static_cast<std::uint64_t>(p.camera.height);
+    std::uint64_t brick_voxels = 0;
+    for (int b = 0; b < p.decomp.size(); ++b) brick_voxels += static_cast<std::uint64_t>(p.decomp.data_box(b).count());
+    std::uint64_t per_node = node_overhead_bytes;
+    if (address_space_limited()) {
+        pthread_attr_t attr;
+        std::size_t stack = 8u << 20;
+        if (pthread_getattr_default_np(&attr) == 0) {
+            (void)pthread_attr_getstacksize(&attr, &stack);
+            pthread_attr_destroy(&attr);
+        }
+        per_node += stack;
+    }
+    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
+    const auto bricks = checked_mul(brick_voxels, 12ull * static_cast<std::uint64_t>(p.window) * static_cast<std::uint64_t>(L));
+    const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
+                                       static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
+    const auto images = checked_mul(image, images_count);
+    const auto nodes = checked_mul(per_node, static_cast<std::uint64_t>(P) + 1);
+    std::optional<std::uint64_t> need;
+    if (steps && bricks && images && nodes)
+        if (const auto a = checked_add(*steps, *bricks))
+            if (const auto b = checked_add(*a, *images)) need = checked_add(*b, *nodes);
     const std::uint64_t memory = usable_memory_bytes();
-    if (!need || *need > memory)
-        throw tvvr::error(s.steps[0].source.string() + ": steps of " + std::to_string(s.voxel_bytes()) +
-                          " bytes need about " + (need ? std::to_string(*need) : std::string("more than 2^64")) +
-                          " bytes of memory with --readahead " + std::to_string(p.readahead) + " and -L " +
-                          std::to_string(p.part.groups()) + ", more than this machine's " + std::to_string(memory) +
-                          " bytes; lower --readahead or -L");
+    if (!need || *need > memory) {
+        auto n = [](const std::optional<std::uint64_t>& v) { return v ? std::to_string(*v) : std::string("more than 2^64"); };
+        throw tvvr::error(s.steps[0].source.string() + ": the run needs about " + n(need) + " bytes of memory (steps " +
+                          n(steps) + ", bricks " + n(bricks) + ", images " + n(images) + ", nodes " + n(nodes) +
+                          ") with -P " + std::to_string(P) + ", -L " + std::to_string(L) + ", --readahead " +
+                          std::to_string(p.readahead) + " and --image " + std::to_string(p.camera.width) + "x" +
+                          std::to_string(p.camera.height) + ", more than this machine's " + std::to_string(memory) +
+                          " bytes; lower -P, --image, --readahead or -L");
+    }
     return *need;
+}
+
+// Work per frame has a limit, so that a typo cannot make a run that never ends: the samples
+// of one ray (the volume's diagonal over --step) and the samples of a frame (that times the
+// pixels).
+void check_work(const series& s, const options& o) {
+    const double diag = std::sqrt(static_cast<double>(s.dims.x) * static_cast<double>(s.dims.x) +
+                                  static_cast<double>(s.dims.y) * static_cast<double>(s.dims.y) +
+                                  static_cast<double>(s.dims.z) * static_cast<double>(s.dims.z));
+    const double per_ray = diag / o.render.step_voxels;
+    char text[256];
+    if (per_ray > max_samples_per_ray) {
+        std::snprintf(text, sizeof text,
+                      "--step %g: %.3g samples per ray through this %lldx%lldx%lld volume, more than the limit of %.0e; "
+                      "use --step %.3g or more",
+                      o.render.step_voxels, per_ray, static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
+                      static_cast<long long>(s.dims.z), max_samples_per_ray, diag / max_samples_per_ray);
+        throw tvvr::error(text);
+    }
+    const double per_frame = per_ray * static_cast<double>(o.camera.width) * static_cast<double>(o.camera.height);
+    if (per_frame > max_samples_per_frame) {
+        std::snprintf(text, sizeof text,
+                      "--image %dx%d with --step %g: %.3g samples per frame, more than the limit of %.0e; lower --image "
+                      "or raise --step",
+                      o.camera.width, o.camera.height, o.render.step_voxels, per_frame, max_samples_per_frame);
+        throw tvvr::error(text);
+    }
 }
 
 }  // namespace
 
+int max_processors() {
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    return static_cast<int>(std::max<long>(64, 16 * std::max<long>(1, cores)));
+}
+
 void check_options(const options& o, bool with_partitions) {
     (void)check_partition(o.processors, with_partitions ? o.partitions : 1);
+    if (o.processors > max_processors())
+        throw tvvr::error("-P " + std::to_string(o.processors) + ": at most " + std::to_string(max_processors()) +
+                          " nodes on this machine's " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) +
+                          " cores (16 a core, at least 64): beyond that a run is all switching between threads and "
+                          "messages between them");
     if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
     // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
     if (!(o.io.bandwidth_mbps == 0 || (o.io.bandwidth_mbps >= 0.001 && std::isfinite(o.io.bandwidth_mbps))))
@@ -101,7 +178,14 @@ run_plan make_plan(const series& s, const options& o) {
                               std::to_string(gs) + " (P/L); convert it with --bricks " + std::to_string(gs));
         p.decomp = s.bricked->decomp;
     } else {
-        p.decomp = decompose(s.dims, gs);
+        try {
+            p.decomp = decompose(s.dims, gs);
+        } catch (const tvvr::error&) {
+            throw tvvr::error("-P " + std::to_string(o.processors) + " -L " + std::to_string(L) + ": a " +
+                              std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" + std::to_string(s.dims.z) +
+                              " volume is too small for groups of " + std::to_string(gs) +
+                              " nodes (P/L; each node needs a brick of at least one voxel); lower -P or raise -L");
+        }
     }
     p.sync = o.sync;
     if (o.compositor == composite::strategy::binary_swap && (gs & (gs - 1)) != 0)
@@ -109,12 +193,12 @@ run_plan make_plan(const series& s, const options& o) {
                           std::to_string(gs) + "; use direct-send or auto");
     p.compositor = o.compositor;
     p.render = o.render;
+    check_work(s, o);
 
     p.write_frames = o.write_frames;
     p.out_dir = o.out_dir;
     p.format = o.format;
     p.background = o.background;
-    if (o.write_frames) check_output_dir(o.out_dir);
     p.skip_unreadable_steps = o.skip_unreadable_steps;
     p.catch_signals = o.catch_signals;
 
@@ -128,11 +212,12 @@ run_plan make_plan(const series& s, const options& o) {
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
     p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
-    p.memory_bytes = check_memory(s, p);
+
+    p.camera = o.camera;
+    p.memory_bytes = check_memory(s, p);  // before the range scan reads the series
 
     p.range = resolve_range(s, o.range, o.skip_unreadable_steps);
     p.tf = render::load_transfer_function(o.transfer_function, p.range.range);
-    p.camera = o.camera;
     if (!o.camera_path.empty()) {
         if (o.camera.orbit_deg_per_frame != 0) throw tvvr::error("--orbit cannot go with --camera-path (give the azimuth in the path)");
         p.path = render::load_camera_path(o.camera_path.string());
@@ -140,11 +225,37 @@ run_plan make_plan(const series& s, const options& o) {
             throw tvvr::error(o.camera_path.string() +
                               ": keyframes at \"time\" need a series with physical times; this one has none (use \"frame\")");
     } else if (o.camera.orbit_deg_per_frame != 0) {
+        const int last = std::max(1, s.size() - 1);
+        const double end = o.camera.azimuth_deg + o.camera.orbit_deg_per_frame * last;
+        if (!(std::abs(end) <= render::max_azimuth_deg))
+            throw tvvr::error("--orbit " + fmt(o.camera.orbit_deg_per_frame) + ": the azimuth reaches " + fmt(end) +
+                              " degrees at step " + std::to_string(last) + ", beyond +-1e9 (the limit)");
         p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, s.size() - 1);
     }
     // Bad camera options (or a path that leaves the valid range) fail here, not on a node.
+    if (!std::isfinite(o.camera.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
+    if (!std::isfinite(o.camera.elevation_deg)) throw tvvr::error("--elevation: must be a finite number of degrees");
+    if (!std::isfinite(o.camera.distance)) throw tvvr::error("--distance: must be finite");
+    if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
-    for (int f = 0; f < p.frames(); ++f) (void)p.camera_for(f);
+    // Every step of the series, not only this plan's: -L auto plans its run in stretches, and a
+    // path or orbit that leaves the valid range late must fail before the first stretch.
+    {
+        run_plan all = p;
+        all.steps.clear();
+        for (int i = 0; i < s.size(); ++i) all.steps.push_back(i);
+        for (int f = 0; f < all.frames(); ++f) {
+            try {
+                (void)all.camera_for(f);
+            } catch (const tvvr::error& e) {
+                const std::string where = !o.camera_path.empty() ? o.camera_path.string()
+                                          : o.camera.orbit_deg_per_frame != 0
+                                              ? "--orbit " + fmt(o.camera.orbit_deg_per_frame)
+                                              : std::string("the camera");
+                throw tvvr::error(where + ": at step " + std::to_string(f) + ": " + e.what());
+            }
+        }
+    }
 
     p.annotations = o.annotations;
     p.variable = o.variable;
@@ -160,6 +271,8 @@ run_plan make_plan(const series& s, const options& o) {
     p.movie_settings = o.movie_settings;
     if (o.format == frame_format::none && o.movie.empty() && o.write_frames)
         throw tvvr::error("--format none writes no frames: give --movie FILE, or --no-output to render without writing");
+    // Last, once every check passed: a refused run leaves no empty output directory behind.
+    if (o.write_frames) check_output_dir(o.out_dir);
     return p;
 }
 

@@ -72,7 +72,7 @@ struct run_plan {
     std::size_t peer_capacity = 4;   // a node's peer inbox: a frame's pieces from every peer fit
     std::size_t host_capacity = 4;   // the host's inbox
     int pool_steps = 3;              // read-ahead buffers, in steps: K + 2 (+ L with direct)
-    std::uint64_t memory_bytes = 0;  // what the run needs at most (pool and bricks), checked
+    std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes), checked
     int frames_in_flight_bound = 0;  // K + 1 + L (window + 2): frames between read and appearance
 
     int frames() const { return static_cast<int>(steps.size()); }
@@ -89,6 +89,15 @@ struct run_plan {
     std::vector<int> frames_of_group(int group) const;
 };
 
+// Limits on the work of one frame (make_plan refuses beyond them, naming the option): samples
+// along one ray (the volume's diagonal in voxels over --step), and over the whole frame (times
+// the pixels of --image). 10^12 samples is minutes per frame on a workstation.
+inline constexpr double max_samples_per_ray = 1e6;
+// What a node costs besides its bricks and images, in make_plan's memory check: its thread's
+// touched stack, coroutine frames, mailboxes and event loop.
+inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
+inline constexpr double max_samples_per_frame = 1e12;
+
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
 // (or the file) and the problem: -P below 1, an L that does not divide P (listing the valid
 // ones), a negative --readahead, a step not in the series, --distribution direct without a
@@ -102,6 +111,9 @@ run_plan make_plan(const series& s, const options& o);
 // Checks -P and -L alone (make_plan does too): throws tvvr::error naming them, listing the
 // valid L for a bad L.
 runtime::partition check_partition(int processors, int partitions);
+
+// The most nodes a run may have on this machine: 16 a core, at least 64 (check_options).
+int max_processors();
 
 // The checks of make_plan that need no series: -P, -L (unless `with_partitions` is false, as
 // for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert.

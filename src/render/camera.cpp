@@ -2,6 +2,7 @@
 #include "render/camera.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <string>
 
@@ -19,6 +20,12 @@ vec3 normalize(vec3 a) { return (1.0 / std::sqrt(dot(a, a))) * a; }
 vec3 to_voxel(vec3 w, vec3 spacing) { return {w[0] / spacing[0], w[1] / spacing[1], w[2] / spacing[2]}; }
 double rad(double deg) { return deg * std::numbers::pi / 180.0; }
 
+std::string fmt_deg(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+}
+
 }  // namespace
 
 ray camera::ray_through(int px, int py) const {
@@ -31,7 +38,20 @@ ray camera::ray_through(int px, int py) const {
 camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spacing, int frame_index) {
     if (p.width < 1 || p.height < 1)
         throw error("image size " + std::to_string(p.width) + "x" + std::to_string(p.height) + ": need at least 1x1");
-    if (!(p.distance > 0)) throw error("camera distance must be positive");
+    // Every number that reaches the rays is finite and in range: a NaN or infinite one gave a
+    // black frame with exit 0.
+    {
+        const double az = p.azimuth_deg + p.orbit_deg_per_frame * frame_index;
+        if (!(std::abs(az) <= max_azimuth_deg))  // NaN fails too
+            throw error("the azimuth of frame " + std::to_string(frame_index) + " is " + fmt_deg(az) +
+                        " degrees: it must be finite and within +-1e9");
+        if (!(std::abs(p.elevation_deg) <= max_azimuth_deg))
+            throw error("the elevation is " + fmt_deg(p.elevation_deg) + " degrees: it must be finite and within +-1e9");
+    }
+    if (!(p.distance > 0 && std::isfinite(p.distance))) throw error("camera distance must be positive and finite");
+    if (p.focus)
+        for (double f : *p.focus)
+            if (!std::isfinite(f)) throw error("focus must be finite");
     if (!(p.fov_deg > 0 && p.fov_deg < 180)) throw error("field of view must lie in (0, 180) degrees");
     if (!(p.zoom > 0 && std::isfinite(p.zoom))) throw error("zoom must be positive");
     if (!(std::isfinite(p.roll_deg))) throw error("roll must be finite");

@@ -35,8 +35,14 @@ struct camera {
     ray ray_through(int px, int py) const;
 };
 
+// Angles beyond this many degrees are refused: past it a double no longer holds a degree's
+// fraction, and an --orbit that large is a typo.
+inline constexpr double max_azimuth_deg = 1e9;
+
 // The camera of frame `frame_index`: the orbit turns the azimuth by orbit_deg_per_frame per frame.
-// Throws tvvr::error for a non-positive image size, distance, spacing or fov outside (0, 180).
+// Throws tvvr::error for a non-positive image size, a non-positive or infinite distance, spacing
+// or fov outside (0, 180), and a NaN or infinite azimuth, elevation, orbit or focus (or an
+// azimuth of this frame beyond max_azimuth_deg).
 camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spacing, int frame_index);
 
 }  // namespace tvvr::render

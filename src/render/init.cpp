@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 
+#include "common/memory.hpp"
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "render/brick.hpp"
@@ -79,7 +80,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
     const auto n = static_cast<std::size_t>(data_box.count());
-    b.values.resize(n);
+    allocating("the values of a brick", n * sizeof(float), [&] { b.values.resize(n); });
     std::uint64_t nonfinite = 0;
     switch (type) {
         case scalar_type::i8: normalize<std::int8_t>(raw, b.values, range); break;
@@ -97,7 +98,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     b.has_nan = nonfinite > 0;
 
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
-    b.gradients.resize(n);
+    allocating("the gradients of a brick", n * sizeof(half4), [&] { b.gradients.resize(n); });
     const float* v = b.values.data();
     const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
     const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);

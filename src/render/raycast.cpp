@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/memory.hpp"
 #include "common/error.hpp"
 #include "render/raycast_kernels.hpp"
 
@@ -76,7 +77,8 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                           image& out) {
     if (!(opt.step_voxels > 0)) throw error("sample step must be positive");
     if (out.width != cam.width || out.height != cam.height || out.rgba.size() != out.pixels() * 4)
-        out = image(cam.width, cam.height);
+        out = allocating("a partial image", static_cast<std::uint64_t>(cam.width) * static_cast<std::uint64_t>(cam.height) * 16,
+                         [&] { return image(cam.width, cam.height); });
     else
         std::fill(out.rgba.begin(), out.rgba.end(), 0.0f);
     render_stats stats;

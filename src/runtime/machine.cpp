@@ -1,6 +1,9 @@
 // Threads, pinning, and the stop protocol of the emulated machine.
 #include "runtime/machine.hpp"
 
+#include <new>
+#include <system_error>
+
 #include <asio/co_spawn.hpp>
 #include <asio/executor_work_guard.hpp>
 
@@ -12,6 +15,14 @@ namespace {
 std::string describe(const std::exception_ptr& e) {
     try {
         std::rethrow_exception(e);
+    } catch (const std::bad_alloc&) {
+        // The large allocations name themselves (common/memory.hpp); this is a small one.
+        return "not enough memory: an allocation failed";
+    } catch (const std::system_error& x) {
+        // A thread that cannot be made (its stack under ulimit -v, the process's thread limit).
+        if (x.code() == std::errc::resource_unavailable_try_again)
+            return std::string("not enough memory (or threads) to start a thread: ") + x.what();
+        return x.what();
     } catch (const std::exception& x) {
         return x.what();
     } catch (...) {

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "common/memory.hpp"
 #include "common/error.hpp"
 #include "volume/ascii.hpp"
 #include "volume/hdf5.hpp"
@@ -40,7 +41,8 @@ std::vector<std::byte> pick_component(const step_file& f, scalar_type out_type, 
                                       std::uint64_t voxels) {
     const std::size_t es = scalar_size(f.stored);
     const auto nc = static_cast<std::size_t>(f.components);
-    std::vector<std::byte> out(voxels * scalar_size(out_type));
+    std::vector<std::byte> out = allocating("the voxels of a step", voxels * scalar_size(out_type),
+                                            [&] { return std::vector<std::byte>(voxels * scalar_size(out_type)); });
     for (std::uint64_t v = 0; v < voxels; ++v) {
         const std::byte* src = in.data() + v * nc * es;
         if (f.component >= 0) {
@@ -84,7 +86,7 @@ std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::b
     switch (f.enc) {
         case encoding::raw: out = std::move(file_bytes); break;
         case encoding::gzip:
-            out.resize(stored_bytes);
+            allocating("a step's inflated data", stored_bytes, [&] { out.resize(stored_bytes); });
             gunzip_into(file_bytes, f.skip_decoded, out, name);
             break;
         case encoding::vtk_blocks: {

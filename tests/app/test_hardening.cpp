@@ -164,7 +164,9 @@ BOOST_AUTO_TEST_CASE(a_two_member_gzip_step_renders_exactly_as_the_same_voxels_r
         a.insert(a.end(), opts.begin(), opts.end());
         const auto r = run_tvvr(a, d / "err");
         BOOST_TEST_REQUIRE(r.status == 0, r.err);
-        return snapshot(d / out);
+        auto files = snapshot(d / out);
+        BOOST_TEST(files.erase("tvvr_run.json") == 1u);  // the manifests differ: another series
+        return files;
     };
     const auto gz = render(bad_data("gzip_two_members.nrrd"), "gz");
     const auto plain = render(d / "raw.nrrd", "raw");
@@ -300,12 +302,12 @@ BOOST_AUTO_TEST_CASE(on_error_skip_covers_the_range_scan_and_a_run_that_skipped_
                              "--on-error", "skip"}, d / "err");
     BOOST_TEST(r.status == 0, r.err);
     BOOST_TEST(r.err.find("skipped step 1: ") != std::string::npos, r.err);
-    BOOST_TEST(snapshot(d / "o1").size() == 2u);
+    BOOST_TEST(snapshot(d / "o1").size() == 3u);  // two frames and the manifest
     // Every step unreadable: exit 1 with one line saying so, after the line per skipped step.
     fs::create_directory(d / "none");
     for (int i = 0; i < 3; ++i) fs::copy_file(bad_data("gzip_crc_flipped.nrrd"), d / ("none/s_" + std::to_string(i) + ".nrrd"));
     for (const std::string L : {"1", "auto"}) {
-        const auto all = run_tvvr({"render", (d / "none").string(), "-o", (d / ("o" + L)).string(), "-P", "2", "-L", L, "-q",
+        const auto all = run_tvvr({"render", (d / "none").string(), "-o", (d / ("none" + L)).string(), "-P", "2", "-L", L, "-q",
                                    "--on-error", "skip", "--range", "0,255"}, d / "err");
         BOOST_TEST_CONTEXT("-L " << L << ": " << all.err) {
             BOOST_TEST(all.signal == 0);  // -L auto died of SIGSEGV on the empty calibration log
@@ -373,6 +375,78 @@ BOOST_AUTO_TEST_CASE(the_model_refuses_infinite_times_and_a_simulation_too_large
     BOOST_TEST(ten.status == 0);
     auto table = [](const std::string& s) { return s.substr(s.find('\n')); };  // the first line names K
     BOOST_TEST(table(deep.out) == table(ten.out));
+}
+
+// ASan reserves terabytes of shadow address space, so a process under ulimit -v cannot start.
+#if defined(__SANITIZE_ADDRESS__)
+#define TVVR_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TVVR_UNDER_ASAN 1
+#endif
+#endif
+
+boost::test_tools::assertion_result address_space_can_be_limited(boost::unit_test::test_unit_id) {
+#ifdef TVVR_UNDER_ASAN
+    boost::test_tools::assertion_result r(false);
+    r.message() << "under ASan ulimit -v cannot work (its shadow memory is reserved at start): the memory-capped case is skipped";
+    return r;
+#else
+    return true;
+#endif
+}
+
+BOOST_AUTO_TEST_CASE(a_run_under_ulimit_v_is_refused_or_fails_with_one_line_naming_the_memory_never_a_crash,
+                     *boost::unit_test::precondition(address_space_can_be_limited)) {
+    temp_dir d;
+    synth(d, "in", "32", "f32", 2);
+    // -P 4 with 1024x1024 images needs about 330 MB by the up-front count; the limits run from
+    // below what tvvr's libraries map to well above what the run needs, so they cross the up-front
+    // check, the allocation sites (images, buffers, threads) and success.
+    int refused = 0, ran = 0;
+    for (const int mb : {300, 400, 450, 500, 525, 550, 575, 600, 700, 1200}) {
+        const std::string cmd = "ulimit -v " + std::to_string(mb * 1000) + "; exec " + tvvr::testing::tvvr_binary().string() + " render " +
+                                (d / "in").string() + " --no-output -q -P 4 --image 1024x1024";
+        const auto r = run_program("/bin/bash", {"-c", cmd}, d / "err", {}, {}, {}, std::chrono::seconds(60));
+        BOOST_TEST_CONTEXT("ulimit -v " << mb << " MB: " << r.err) {
+            BOOST_TEST(!r.timed_out);
+            BOOST_TEST(r.signal == 0);  // -P 4096 under a cap died of SIGSEGV in a coroutine frame
+            if (r.status == 127 && r.err.find("error while loading shared libraries") != std::string::npos) continue;  // too small to start
+            BOOST_TEST((r.status == 0 || r.status == 1));
+            if (r.status == 1) {
+                ++refused;
+                BOOST_TEST(lines_of(r.err) == 1u);
+                BOOST_TEST(r.err.find("memory") != std::string::npos);
+                BOOST_TEST(r.err.find("bad_alloc") == std::string::npos);
+                BOOST_TEST(r.err.find("internal error") == std::string::npos);
+            } else {
+                ++ran;
+            }
+        }
+    }
+    BOOST_TEST(refused >= 1);
+    BOOST_TEST(ran >= 1);
+}
+
+BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_option_to_lower) {
+    temp_dir d;
+    synth(d, "in", "32", "u8", 1);
+    synth(d, "tiny", "3", "u8", 1);
+    const auto r = run_tvvr({"render", (d / "in").string(), "--no-output", "-q", "-P", "4096"}, d / "err", {}, {}, std::chrono::seconds(30));
+    BOOST_TEST(!r.timed_out);  // it ran for minutes
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(lines_of(r.err) == 1u);
+    BOOST_TEST(r.err.find("-P 4096: at most ") != std::string::npos, r.err);
+    const auto t = run_tvvr({"render", (d / "tiny").string(), "--no-output", "-q", "-P", "32", "-L", "2"}, d / "err");
+    BOOST_TEST(t.status == 1);
+    BOOST_TEST(t.err.find("-P 32 -L 2: a 3x3x3 volume is too small for groups of 16 nodes (P/L; each node needs a brick of at "
+                          "least one voxel); lower -P or raise -L") != std::string::npos,
+               t.err);
+    // Images count: 64 nodes with 16384x16384 frames would need about 850 GB.
+    const auto m = run_tvvr({"render", (d / "in").string(), "--no-output", "-q", "-P", "64", "--image", "16384x16384"}, d / "err");
+    BOOST_TEST(m.status == 1);
+    BOOST_TEST(m.err.find("bytes of memory (steps ") != std::string::npos, m.err);
+    BOOST_TEST(m.err.find("lower -P, --image, --readahead or -L") != std::string::npos, m.err);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

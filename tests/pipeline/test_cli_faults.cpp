@@ -21,6 +21,7 @@ int frame_files(const std::filesystem::path& dir, bool& all_valid) {
     all_valid = true;
     if (!std::filesystem::exists(dir)) return 0;
     for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        if (e.path().filename() == "tvvr_run.json") continue;  // the run's manifest, written before the first frame
         ++n;
         all_valid = all_valid && output::is_valid_frame(e.path());
     }

@@ -1,0 +1,309 @@
+// The output directory's manifest, and the decision what a run does with the frames it finds.
+#include "pipeline/manifest.hpp"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "common/error.hpp"
+#include "common/parse_json.hpp"
+#include "common/version.hpp"
+#include "common/write_file.hpp"
+#include "output/frame.hpp"
+#include "render/transfer_function.hpp"
+
+namespace tvvr::pipeline {
+namespace {
+
+// The shortest text that reads back as the same double.
+std::string num(double v) {
+    char b[40];
+    const auto r = std::to_chars(b, b + sizeof b, v);
+    return std::string(b, r.ptr);
+}
+
+std::string vec(const std::array<double, 3>& v) { return num(v[0]) + "," + num(v[1]) + "," + num(v[2]); }
+
+// FNV-1a, 64 bits: an identity, not a defence against a forger.
+struct digest {
+    std::uint64_t h = 0xcbf29ce484222325ull;
+    void add(std::string_view s) {
+        for (unsigned char c : s) {
+            h ^= c;
+            h *= 0x100000001b3ull;
+        }
+        h ^= 0xff;  // a separator, so "ab"+"c" differs from "a"+"bc"
+        h *= 0x100000001b3ull;
+    }
+    void add(std::uint64_t v) { add(std::to_string(v)); }
+    std::string hex() const {
+        char b[20];
+        std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+        return b;
+    }
+};
+
+void add_file_identity(digest& d, const std::filesystem::path& p) {
+    d.add(p.filename().string());
+    struct stat st {};
+    if (::stat(p.c_str(), &st) == 0) {
+        d.add(static_cast<std::uint64_t>(st.st_size));
+        d.add(static_cast<std::uint64_t>(st.st_mtim.tv_sec) * 1000000000ull + static_cast<std::uint64_t>(st.st_mtim.tv_nsec));
+    }
+}
+
+// A small file's content as a digest; empty when it cannot be read (the run fails on it later).
+std::string content_digest(const std::filesystem::path& p) {
+    // Only a regular file of a sane size: a FIFO would block here, a directory would throw; the
+    // run refuses those when it loads them.
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec) || std::filesystem::file_size(p, ec) > (64u << 20) || ec) return "";
+    std::ifstream in(p, std::ios::binary);
+    if (!in) return "";
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    digest d;
+    d.add(text);
+    return d.hex();
+}
+
+bool is_frame_name(const std::string& n) {
+    static const std::regex frame(R"(^frame_[0-9]+\.(exr|png)$)");
+    static const std::regex tmp(R"(^\.frame_[0-9]+\.(exr|png)\.tmp$)");
+    return std::regex_match(n, frame) || std::regex_match(n, tmp);
+}
+
+std::string what_made(const std::string& field) {
+    // Field names are the options' names where there is one.
+    return field;
+}
+
+}  // namespace
+
+const std::string* run_manifest::get(const std::string& name) const {
+    for (const auto& [k, v] : fields)
+        if (k == name) return &v;
+    return nullptr;
+}
+
+void run_manifest::set(const std::string& name, std::string value) {
+    for (auto& [k, v] : fields)
+        if (k == name) {
+            v = std::move(value);
+            return;
+        }
+    fields.emplace_back(name, std::move(value));
+}
+
+run_manifest manifest_of(const series& s, const options& o) {
+    run_manifest m;
+    auto put = [&m](const std::string& k, std::string v) { m.fields.emplace_back(k, std::move(v)); };
+    put("tvvr", tvvr::version);
+    put("series.steps", std::to_string(s.size()));
+    put("series.dims", std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" + std::to_string(s.dims.z));
+    put("series.type", std::string(scalar_name(s.type)));
+    put("series.spacing", vec(s.spacing));
+    put("series.origin", vec(s.origin));
+    put("series.variable", s.variable);
+    {
+        digest d;
+        for (const auto& st : s.steps) {
+            add_file_identity(d, st.source);
+            if (st.data != st.source) add_file_identity(d, st.data);
+            d.add(st.offset);
+            d.add(st.length);
+            d.add(st.variable);
+            d.add(static_cast<std::uint64_t>(st.time_index + 1));
+            d.add(static_cast<std::uint64_t>(st.component + 1));
+        }
+        put("series.files", d.hex());
+    }
+    const camera_params& c = o.camera;
+    put("image", std::to_string(c.width) + "x" + std::to_string(c.height));
+    put("azimuth", num(c.azimuth_deg));
+    put("elevation", num(c.elevation_deg));
+    put("distance", num(c.distance));
+    put("fov", num(c.fov_deg));
+    put("ortho", c.ortho ? "on" : "off");
+    put("orbit", num(c.orbit_deg_per_frame));
+    put("focus", c.focus ? vec(*c.focus) : "centre");
+    put("up", vec(c.up));
+    put("roll", num(c.roll_deg));
+    put("zoom", num(c.zoom));
+    put("camera-path", o.camera_path.empty() ? "" : o.camera_path.string() + " " + content_digest(o.camera_path));
+    {
+        const std::string& tf = o.transfer_function.preset_or_path;
+        const auto presets = render::preset_names();
+        const bool preset = std::find(presets.begin(), presets.end(), tf) != presets.end();
+        put("tf", preset ? tf : tf + " " + content_digest(tf));
+    }
+    put("tf-name", o.transfer_function.name);
+    put("tf-range", o.transfer_function.placement == render::tf_placement::data_range ? "data" : "preset");
+    put("opacity-scale", num(o.transfer_function.opacity_scale));
+    put("range", o.range ? num(o.range->lo) + "," + num(o.range->hi) : "from the data");
+    put("step", num(o.render.step_voxels));
+    put("shading", o.render.shaded ? "on" : "off");
+    put("ert", num(o.render.ert));
+    put("compositor", std::string(name_in(composite::strategy_names, o.compositor)));
+    put("format", std::string(name_in(frame_format_names, o.format)));
+    put("background", num(o.background[0]) + "," + num(o.background[1]) + "," + num(o.background[2]));
+    {
+        const auto& a = o.annotations;
+        std::string list;
+        for (const auto& [on, name] : {std::pair{a.time, "time"}, {a.legend, "legend"}, {a.outline, "outline"}, {a.axes, "axes"}})
+            if (on) list += (list.empty() ? "" : ",") + std::string(name);
+        put("annotate", list.empty() ? "none" : list);
+        put("title", a.title);
+    }
+    put("P", std::to_string(o.processors));
+    put("L", o.partitions > 0 ? std::to_string(o.partitions) : "auto");
+    return m;
+}
+
+std::optional<std::string> manifest_difference(const run_manifest& there, const run_manifest& here,
+                                               const std::vector<std::string>& ignore) {
+    auto ignored = [&](const std::string& k) { return std::find(ignore.begin(), ignore.end(), k) != ignore.end(); };
+    auto shown = [](const std::string* v) { return v ? (v->empty() ? std::string("(none)") : *v) : std::string("(not recorded)"); };
+    for (const auto& [k, v] : here.fields) {
+        if (ignored(k)) continue;
+        const std::string* t = there.get(k);
+        if (!t || *t != v) return what_made(k) + " " + shown(t) + " there, " + shown(&v) + " here";
+    }
+    for (const auto& [k, v] : there.fields)
+        if (!ignored(k) && !here.get(k)) return what_made(k) + " " + shown(&v) + " there, (not recorded) here";
+    return std::nullopt;
+}
+
+output_dir_state inspect_output_dir(const std::filesystem::path& dir) {
+    output_dir_state st;
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) return st;
+    st.exists = true;
+    for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
+        if (is_frame_name(it->path().filename().string())) ++st.frames;
+    const auto file = dir / manifest_file_name;
+    if (!std::filesystem::exists(file, ec)) return st;
+    std::ifstream in(file, std::ios::binary);
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    try {
+        if (!in.good() && !in.eof()) throw error(file.string() + ": cannot read");
+        if (text.size() > (1u << 20)) throw error(file.string() + ": larger than 1 MiB, not a tvvr manifest");
+        const nlohmann::json j = parse_json(text, file.string());
+        if (!j.is_object()) throw error(file.string() + ": not a tvvr run manifest (expected a JSON object)");
+        run_manifest m;
+        for (const auto& [k, v] : j.items()) {
+            if (!v.is_string()) throw error(file.string() + ": not a tvvr run manifest (\"" + k + "\" is not a string)");
+            m.fields.emplace_back(k, v.get<std::string>());
+        }
+        if (!m.get("tvvr")) throw error(file.string() + ": not a tvvr run manifest (no \"tvvr\" field)");
+        st.manifest = std::move(m);
+    } catch (const error& e) {
+        st.manifest_error = e.what();
+    }
+    return st;
+}
+
+void write_manifest(const std::filesystem::path& dir, const run_manifest& m) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::object();
+    for (const auto& [k, v] : m.fields) j[k] = v;
+    replace_file(dir / manifest_file_name, j.dump(2) + "\n");
+}
+
+void clear_frames(const std::filesystem::path& dir) {
+    std::error_code ec;
+    std::vector<std::filesystem::path> doomed;
+    for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
+        if (is_frame_name(it->path().filename().string())) doomed.push_back(it->path());
+    if (ec) throw error(dir.string() + ": cannot list the output directory: " + ec.message());
+    doomed.push_back(dir / manifest_file_name);
+    for (const auto& p : doomed) {
+        std::filesystem::remove(p, ec);
+        if (ec) throw error(p.string() + ": cannot remove (--overwrite): " + ec.message());
+    }
+}
+
+void drop_manifest_without_frames(const std::filesystem::path& dir) {
+    const output_dir_state st = inspect_output_dir(dir);
+    if (!st.exists || st.frames > 0) return;
+    std::error_code ec;
+    std::filesystem::remove(dir / manifest_file_name, ec);
+}
+
+output_decision decide_output(const series& s, const options& o, existing_frames mode) {
+    output_decision d;
+    if (!o.write_frames) return d;
+    const bool resume = mode == existing_frames::resume || mode == existing_frames::resume_or_overwrite;
+    const bool overwrite = mode == existing_frames::overwrite || mode == existing_frames::resume_or_overwrite;
+    const output_dir_state st = inspect_output_dir(o.out_dir);
+    const std::string dir = o.out_dir.string();
+    const run_manifest here = manifest_of(s, o);
+    auto all_steps = [&] {
+        std::vector<int> v;
+        if (o.steps.empty())
+            for (int i = 0; i < s.size(); ++i) v.push_back(i);
+        else
+            v = o.steps;
+        return v;
+    };
+    if (st.frames == 0) {
+        // Nothing of an earlier run's frames: a manifest alone (a run that failed before its
+        // first frame) is replaced.
+        if (resume) d.steps = all_steps();
+        d.clear = st.exists && (st.manifest || !st.manifest_error.empty());
+        return d;
+    }
+    std::optional<std::string> differs;
+    if (!st.manifest_error.empty()) {
+        differs = st.manifest_error;
+    } else if (!st.manifest) {
+        differs = "no " + std::string(manifest_file_name) + " says what made them";
+    } else if (resume) {
+        // Every field counts: another L or P composites in another order (equal within 1e-5,
+        // not bit for bit), another version may sample differently. -L auto takes the L there.
+        std::vector<std::string> ignore = {};
+        if (o.partitions == 0) ignore.push_back("L");
+        differs = manifest_difference(*st.manifest, here, ignore);
+        if (!differs && o.partitions == 0) {
+            const std::string* L = st.manifest->get("L");
+            int l = 0;
+            if (L && std::sscanf(L->c_str(), "%d", &l) == 1 && l >= 1 && o.processors % l == 0) d.partitions = l;
+            else differs = "L " + (L ? *L : std::string("(not recorded)")) + " there: not an L that divides P = " + std::to_string(o.processors);
+        }
+    } else {
+        // Rendering again over the same run's frames replaces each with the same picture.
+        differs = manifest_difference(*st.manifest, here, {"tvvr", "P", "L"});
+    }
+    if (!differs) {
+        if (resume) {
+            d.resuming = true;
+            for (int step : all_steps()) {
+                auto valid = [&](output::format f) { return output::is_valid_frame(o.out_dir / output::frame_name(step, f)); };
+                const bool done = (o.format == frame_format::png || o.format == frame_format::none || valid(output::format::exr)) &&
+                                  (o.format == frame_format::exr || o.format == frame_format::none || valid(output::format::png));
+                if (done) ++d.kept;
+                else d.steps.push_back(step);
+            }
+        }
+        return d;
+    }
+    if (overwrite) {
+        d.clear = true;
+        if (resume) d.steps = all_steps();
+        return d;
+    }
+    if (resume)
+        throw error(dir + ": --resume: its " + std::to_string(st.frames) + " frames are of another run (" + *differs +
+                    "); give --overwrite to replace them, or another -o");
+    throw error(dir + ": holds " + std::to_string(st.frames) + " frames of another run (" + *differs +
+                "); give --overwrite to replace them, or another -o");
+}
+
+}  // namespace tvvr::pipeline

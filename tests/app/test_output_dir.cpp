@@ -1,0 +1,207 @@
+// The output directory knows its run (issue 15), through the real binary: the manifest beside
+// the frames, --resume that keeps only the same run's frames (and -L auto resuming with the L
+// recorded), a directory of another run refused unless --overwrite, and every output and
+// option checked before the output directory is made.
+#include <boost/test/unit_test.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "support/spawn.hpp"
+#include "support/temp_dir.hpp"
+
+namespace fs = std::filesystem;
+using tvvr::test::temp_dir;
+using tvvr::testing::child_result;
+using tvvr::testing::run_program;
+using tvvr::testing::run_tvvr;
+
+namespace {
+
+std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+std::string read_all(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+    std::map<std::string, std::string> m;
+    if (!fs::exists(dir)) return m;
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.is_regular_file()) m[e.path().filename().string()] = read_all(e.path());
+    return m;
+}
+
+void synth(const temp_dir& d, const std::string& out, int steps) {
+    const auto r = run_tvvr({"synth", "-o", (d / out).string(), "--size", "12", "--steps", std::to_string(steps)}, d / "synth.err");
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+}
+
+// tvvr render IN -o OUT ARGS... (-P 2 and --image 24x24 unless ARGS give them), stdout kept;
+// -L auto's cache in the temp dir.
+child_result render(const temp_dir& d, const std::string& in, const std::string& out, std::vector<std::string> args) {
+    std::vector<std::string> all = {"render", (d / in).string(), "-o", (d / out).string()};
+    auto has = [&](const std::string& o) { return std::find(args.begin(), args.end(), o) != args.end(); };
+    if (!has("-P")) all.insert(all.end(), {"-P", "2"});
+    if (!has("--image")) all.insert(all.end(), {"--image", "24x24"});
+    all.insert(all.end(), args.begin(), args.end());
+    const std::string cache = (d / "cache").string();
+    return run_program(tvvr::testing::tvvr_binary().string(), all, d / "err", d / "out",
+                       [cache] { setenv("XDG_CACHE_HOME", cache.c_str(), 1); });
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(output_dir)
+
+BOOST_AUTO_TEST_CASE(a_run_writes_its_manifest_and_a_directory_of_another_run_is_refused_unless_overwrite) {
+    temp_dir d;
+    synth(d, "long", 6);
+    synth(d, "short", 3);
+    BOOST_TEST_REQUIRE(render(d, "long", "o", {"-q"}).status == 0);
+    const std::string manifest = read_all(d / "o/tvvr_run.json");
+    for (const std::string field : {"\"tvvr\"", "\"series.files\"", "\"image\": \"24x24\"", "\"step\"", "\"tf\"", "\"L\": \"1\""})
+        BOOST_TEST(manifest.find(field) != std::string::npos, field);
+    // The same run again renders over its own frames.
+    BOOST_TEST(render(d, "long", "o", {"-q"}).status == 0);
+    const auto before = snapshot(d / "o");
+    BOOST_TEST(before.size() == 7u);  // 6 frames and the manifest
+    // Another run into it: refused with one line naming what differs, nothing touched (today 3 new
+    // frames over 6 old left 6, and ffmpeg mixed two runs).
+    struct other {
+        std::string in;
+        std::vector<std::string> args;
+        std::string why;
+    };
+    const std::vector<other> others = {
+        {"short", {"-q"}, "series.steps 6 there, 3 here"},
+        {"long", {"-q", "--image", "32x24"}, "image 24x24 there, 32x24 here"},
+        {"long", {"-q", "--step", "0.5"}, "step 1 there, 0.5 here"},
+        {"long", {"-q", "--tf", "hot"}, "tf vorticity there, hot here"},
+    };
+    for (const auto& o : others) {
+        const auto r = render(d, o.in, "o", o.args);
+        BOOST_TEST_CONTEXT(o.why << ": " << r.err) {
+            BOOST_TEST(r.status == 1);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.find("holds 6 frames of another run (" + o.why + "); give --overwrite") != std::string::npos);
+            BOOST_TEST((snapshot(d / "o") == before));
+        }
+    }
+    // --overwrite clears them first: 3 frames and the new manifest, none of the old 6.
+    const auto r = render(d, "short", "o", {"-q", "--overwrite"});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    const auto after = snapshot(d / "o");
+    BOOST_TEST(after.size() == 4u);
+    BOOST_TEST(after.count("frame_0003.exr") == 0u);
+    BOOST_TEST(after.at("tvvr_run.json").find("\"series.steps\": \"3\"") != std::string::npos);
+    // Frames without a manifest (another program's, an older tvvr's) are another run too; the
+    // user's own files stay through --overwrite.
+    fs::create_directory(d / "bare");
+    fs::copy_file(d / "o/frame_0000.exr", d / "bare/frame_0000.exr");
+    d.write("bare/notes.txt", "keep me");
+    const auto bare = render(d, "short", "bare", {"-q"});
+    BOOST_TEST(bare.status == 1);
+    BOOST_TEST(bare.err.find("bare: holds 1 frames of another run (no tvvr_run.json says what made them)") != std::string::npos, bare.err);
+    BOOST_TEST(render(d, "short", "bare", {"-q", "--overwrite"}).status == 0);
+    BOOST_TEST(read_all(d / "bare/notes.txt") == "keep me");
+}
+
+BOOST_AUTO_TEST_CASE(resume_keeps_only_the_frames_of_the_same_run_and_the_result_equals_an_uninterrupted_run) {
+    temp_dir d;
+    synth(d, "in", 6);
+    BOOST_TEST_REQUIRE(render(d, "in", "whole", {"-q"}).status == 0);
+    BOOST_TEST_REQUIRE(render(d, "in", "o", {"-q"}).status == 0);
+    fs::remove(d / "o/frame_0002.exr");
+    d.write("o/frame_0004.exr", "not an EXR");  // a frame that does not read back
+    const auto r = render(d, "in", "o", {"--resume"});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.out.find("--resume: 4 of 6 frames are there and valid; rendering 2") != std::string::npos, r.out);
+    BOOST_TEST((snapshot(d / "o") == snapshot(d / "whole")));
+    // Resuming with other settings keeps nothing of them: refused, naming the difference (today
+    // it kept frames of another image size, step or transfer function).
+    fs::remove(d / "o/frame_0001.exr");
+    for (const auto& [args, why] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+             {{"--image", "32x24"}, "image 24x24 there, 32x24 here"},
+             {{"--step", "0.5"}, "step 1 there, 0.5 here"},
+             {{"--tf", "hot"}, "tf vorticity there, hot here"},
+             {{"-P", "1"}, "P 2 there, 1 here"}}) {
+        std::vector<std::string> a = {"--resume"};
+        a.insert(a.end(), args.begin(), args.end());
+        const auto x = render(d, "in", "o", a);
+        BOOST_TEST_CONTEXT(why << ": " << x.err) {
+            BOOST_TEST(x.status == 1);
+            BOOST_TEST(lines_of(x.err) == 1u);
+            BOOST_TEST(x.err.find("--resume: its 5 frames are of another run (" + why + ")") != std::string::npos);
+        }
+    }
+    // --resume --overwrite: another run's frames go, every frame is rendered.
+    const auto o = render(d, "in", "o", {"--resume", "--overwrite", "--image", "32x24"});
+    BOOST_TEST_REQUIRE(o.status == 0, o.err);
+    BOOST_TEST(o.out.find("replacing them, rendering 6") != std::string::npos, o.out);
+    BOOST_TEST(snapshot(d / "o").size() == 7u);
+}
+
+BOOST_AUTO_TEST_CASE(l_auto_resumes_with_the_l_the_manifest_records) {
+    temp_dir d;
+    synth(d, "in", 6);
+    BOOST_TEST_REQUIRE(render(d, "in", "o", {"-q", "-L", "2"}).status == 0);
+    const auto whole = snapshot(d / "o");
+    fs::remove(d / "o/frame_0003.exr");
+    fs::remove(d / "o/frame_0005.exr");
+    const auto r = render(d, "in", "o", {"-L", "auto", "--resume", "--metrics", (d / "m.csv").string()});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.out.find("-L auto resumes with L = 2, the L of the frames there") != std::string::npos, r.out);
+    BOOST_TEST((snapshot(d / "o") == whole));  // bit for bit: the same L composites in the same order
+    const std::string csv = read_all(d / "m.csv");
+    BOOST_TEST(csv.find(",2,") != std::string::npos, csv);  // the L column
+    // A fixed L other than the manifest's is another run.
+    fs::remove(d / "o/frame_0003.exr");
+    const auto other = render(d, "in", "o", {"-L", "1", "--resume"});
+    BOOST_TEST(other.status == 1);
+    BOOST_TEST(other.err.find("(L 2 there, 1 here)") != std::string::npos, other.err);
+}
+
+BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_directory_is_made) {
+    temp_dir d;
+    synth(d, "in", 3);
+    d.write("other.csv", "a,b\n1,2\n");
+    d.write("path.json", R"({"keyframes": [{"frame": 0, "azimuth": 0}, {"frame": 2, "distance": -1}]})");
+    struct refused {
+        std::vector<std::string> args;
+        std::string why;
+    };
+    const std::vector<refused> cases = {
+        {{"--metrics", (d / "no/m.csv").string()}, "--metrics " + (d / "no/m.csv").string() + ": the directory"},
+        {{"--summary", (d / "no/s.csv").string()}, "does not exist"},
+        {{"--summary", (d / "other.csv").string()}, "other.csv: summary header differs at column 1: the file has 'a', this run writes 'P'"},
+        {{"--tf", (d / "none.json").string()}, "none.json"},
+        {{"--azimuth", "nan"}, "--azimuth: must be a finite number of degrees"},
+        {{"--elevation", "inf"}, "--elevation: must be a finite number of degrees"},
+        {{"--distance", "inf"}, "--distance: must be finite"},
+        {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
+        {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
+        {{"--step", "1e-9"}, "--step 1e-09: 2.08e+10 samples per ray through this 12x12x12 volume, more than the limit of 1e+06"},
+        {{"--image", "16384x16384", "--step", "0.002"}, "--image 16384x16384 with --step 0.002: 2.79e+12 samples per frame, more than the limit of 1e+12"},
+    };
+    for (const auto& c : cases) {
+        std::vector<std::string> a = {"-q"};
+        a.insert(a.end(), c.args.begin(), c.args.end());
+        const auto r = render(d, "in", "made/out", a);
+        BOOST_TEST_CONTEXT(c.why << ": " << r.err) {
+            BOOST_TEST(r.status == 1);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.find(c.why) != std::string::npos);
+            BOOST_TEST(!fs::exists(d / "made"));  // today it was made first and left empty
+        }
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -30,7 +30,12 @@ if cpp.get_id() == 'clang'
 endif
 
 # Asio is compiled once (asio_impl.cpp); every other translation unit sees only the declarations.
-add_project_arguments('-DASIO_SEPARATE_COMPILATION', '-DASIO_NO_DEPRECATED', language : 'cpp')
+# Not ASIO_NO_DEPRECATED: websocketpp (src/serve/) needs Asio's deprecated names, and under
+# separate compilation that macro must be the same in every translation unit: it changes the
+# return type of the compiled asio_handler_allocate and the virtual functions of
+# io_context::service, so a mix crashes (docs/live-view.md). New code still uses only the
+# current names (io_context, post, expires_after).
+add_project_arguments('-DASIO_SEPARATE_COMPILATION', language : 'cpp')
 if get_option('native')
   add_project_arguments('-march=native', language : 'cpp')
 endif

@@ -19,7 +19,7 @@ FRAME_PACKAGES=(libfreetype-dev fonts-dejavu-core libavformat-dev libavcodec-dev
 
 KERNEL_PACKAGES=(libhwy-dev xvfb)  # SIMD ray caster (Google Highway, runtime dispatch); xvfb for bench/vtk_compare.sh
 
-SERVE_PACKAGES=()   # live view server and its browser test
+SERVE_PACKAGES=(libwebsocketpp-dev chromium)   # live view server and its browser test
 
 EXTRA_PACKAGES=()   # hardening, partitioning
 

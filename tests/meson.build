@@ -4,6 +4,6 @@ boost_test_args = ['-DBOOST_TEST_DYN_LINK']
 test_support_dep = declare_dependency(include_directories : include_directories('.'))
 test_env = environment({'BOOST_TEST_LOG_LEVEL' : 'test_suite', 'TVVR_BUILD_DIR' : meson.project_build_root(),
                           'TVVR_SOURCE_DIR' : meson.project_source_root()})
-foreach m : ['runtime', 'volume', 'io', 'render', 'composite', 'output', 'metrics', 'model', 'pipeline', 'app', 'bench']
+foreach m : ['runtime', 'volume', 'io', 'render', 'composite', 'output', 'metrics', 'model', 'serve', 'pipeline', 'app', 'bench']
   subdir(m)
 endforeach

@@ -20,6 +20,7 @@ int run(int argc, char** argv) {
     add_render_command(app, ctx);
     add_convert_command(app, ctx);
     add_model_command(app, ctx);
+    add_view_command(app, ctx);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

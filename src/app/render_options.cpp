@@ -152,6 +152,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--shading", a.shading, names_in(on_off_names))->capture_default_str();
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, names_in(composite::strategy_names))->capture_default_str();
+    add_serve_options(sub, a.serve, true);
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
@@ -215,10 +216,17 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     prog.P = o.processors;
     prog.L = o.partitions;
     const pipeline::progress_fn on_frame = [&prog](int done, int total) { prog(done, total); };
+    const int frames = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
+    const auto live = start_live_view(
+        a.serve, serve::frame_store(run_info_of(o, dataset_label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, frames), 64u << 20));
+    pipeline::appear_fn on_appear;
+    if (live) on_appear = appear_in(*live);
     if (!auto_l) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
-        const pipeline::result r = pipeline::run_animation(plan, on_frame);
+        const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, on_appear);
+        // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
+        if (live) end_live_view(a.serve, *live, r.signal == 0);
         return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
     }
     // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
@@ -227,7 +235,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.criterion = criterion;
     set.cache = model::cache_dir();
     set.recalibrate = a.recalibrate;
-    pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame);
+    pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame, {}, on_appear);
+    if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {
         if (ar.cache == model::cache_status::used)

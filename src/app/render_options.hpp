@@ -8,6 +8,7 @@
 
 #include "app/choice.hpp"
 #include "app/input_options.hpp"
+#include "app/live_view.hpp"
 #include "model/choose.hpp"
 #include "pipeline/options.hpp"
 
@@ -43,6 +44,7 @@ struct render_args : input_args {
     std::string focus, up = "0,0,1", movie, camera_path;
     bool no_output = false, quiet = false, resume = false, recalibrate = false;
     std::string metrics, summary;
+    serve_args serve;  // --serve: the live view
 };
 
 // Adds every render option to `sub` (INPUT positional only when `with_input`).

@@ -134,6 +134,13 @@ std::string join(const std::vector<std::string>& fields) {
 
 }  // namespace
 
+std::span<const std::string_view> frame_csv_columns() { return frame_columns; }
+
+std::array<double, 9> frame_csv_times(const frame_record& f, const run_log& log) {
+    return {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
+            f.composite_end, f.assembled, f.written, appears(f, log)};
+}
+
 void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     std::vector<frame_record> frames = log.frames;
     std::sort(frames.begin(), frames.end(),
@@ -142,8 +149,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     out << join({frame_columns.begin(), frame_columns.end()}) << '\n';
     for (const auto& f : frames) {
         out << f.step << ',' << f.group;
-        for (double t : {f.read_start, f.read_end, f.distributed, f.init_end, f.raycast_end,
-                         f.composite_end, f.assembled, f.written, appears(f, log)})
+        for (double t : frame_csv_times(f, log))
             out << ',' << csv::format(t);
         const auto cam = std::find_if(log.cameras.begin(), log.cameras.end(), [&](const frame_camera& c) { return c.step == f.step; });
         if (cam == log.cameras.end()) {

@@ -2,7 +2,9 @@
 // CSV reader/writer they and the model's calibration file share.
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -15,6 +17,11 @@ namespace tvvr::metrics {
 // --metrics FILE: one row per frame, sorted by step. Written to FILE.tmp and renamed, so a
 // reader never sees half a file. Throws tvvr::error naming the file when it cannot write.
 void write_frames_csv(const std::filesystem::path& file, const run_log& log);
+
+// The columns of that file, in order: step, group, then the nine times of frame_csv_times.
+std::span<const std::string_view> frame_csv_columns();
+// The times of one row, in column order after step and group (NaN: an empty field).
+std::array<double, 9> frame_csv_times(const frame_record& f, const run_log& log);
 
 // Reads what write_frames_csv wrote: the frames and frames_written (false when no row has
 // a written time). Node records and host_io_busy are not in that file; they stay empty.

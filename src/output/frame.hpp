@@ -2,8 +2,10 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <optional>
 
@@ -44,6 +46,10 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
 void write_png(const std::filesystem::path& path, const tvvr::image& frame, std::array<float, 3> background);
 // PNG of a picture already over its background (and annotated).
 void write_png(const std::filesystem::path& path, const rgb_image& picture);
+
+// The bytes of that PNG file, encoded in memory (the live view serves them). Throws tvvr::error.
+std::vector<std::byte> encode_png(const tvvr::image& frame, std::array<float, 3> background);
+std::vector<std::byte> encode_png(const rgb_image& picture);
 
 struct exr_frame {
     tvvr::image image;  // premultiplied RGBA floats from the halves

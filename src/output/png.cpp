@@ -36,34 +36,46 @@ void write_png(const std::filesystem::path& path, const tvvr::image& frame, std:
     write_png(path, over_background(frame, background));
 }
 
-void write_png(const std::filesystem::path& path, const rgb_image& picture) {
+std::vector<std::byte> encode_png(const rgb_image& picture) {
     if (picture.width < 1 || picture.height < 1 || picture.rgb.size() != static_cast<std::size_t>(picture.width) * static_cast<std::size_t>(picture.height) * 3)
-        throw error(path.string() + ": cannot write an empty or malformed frame");
-    const auto& rgb = picture.rgb;
-    const int width = picture.width, height = picture.height;
-    write_via_temporary(path, [&](const std::filesystem::path& tmp) {
-        png_image img;
-        std::memset(&img, 0, sizeof img);
-        img.version = PNG_IMAGE_VERSION;
-        img.width = static_cast<png_uint_32>(width);
-        img.height = static_cast<png_uint_32>(height);
-        img.format = PNG_FORMAT_RGB;
-        // Encoded in memory, then written with checked writes (see write_bytes_checked).
-        png_alloc_size_t size = 0;
-        if (!png_image_write_to_memory(&img, nullptr, &size, 0, rgb.data(), 0, nullptr)) {
-            const std::string msg = img.message;
-            png_image_free(&img);
-            throw error(path.string() + ": cannot write PNG: " + msg);
-        }
-        std::vector<std::byte> bytes(size);
-        if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, rgb.data(), 0, nullptr)) {
-            const std::string msg = img.message;
-            png_image_free(&img);
-            throw error(path.string() + ": cannot write PNG: " + msg);
-        }
-        bytes.resize(size);
-        write_bytes_checked(tmp, bytes, path);
-    });
+        throw error("cannot encode an empty or malformed frame as PNG");
+    png_image img;
+    std::memset(&img, 0, sizeof img);
+    img.version = PNG_IMAGE_VERSION;
+    img.width = static_cast<png_uint_32>(picture.width);
+    img.height = static_cast<png_uint_32>(picture.height);
+    img.format = PNG_FORMAT_RGB;
+    png_alloc_size_t size = 0;
+    if (!png_image_write_to_memory(&img, nullptr, &size, 0, picture.rgb.data(), 0, nullptr)) {
+        const std::string msg = img.message;
+        png_image_free(&img);
+        throw error("cannot encode PNG: " + msg);
+    }
+    std::vector<std::byte> bytes(size);
+    if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, picture.rgb.data(), 0, nullptr)) {
+        const std::string msg = img.message;
+        png_image_free(&img);
+        throw error("cannot encode PNG: " + msg);
+    }
+    bytes.resize(size);
+    return bytes;
+}
+
+std::vector<std::byte> encode_png(const tvvr::image& frame, std::array<float, 3> background) {
+    if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
+        throw error("cannot encode an empty or malformed frame as PNG");
+    return encode_png(over_background(frame, background));
+}
+
+void write_png(const std::filesystem::path& path, const rgb_image& picture) {
+    std::vector<std::byte> bytes;
+    try {
+        bytes = encode_png(picture);
+    } catch (const error& e) {
+        throw error(path.string() + ": " + e.what());
+    }
+    // Encoded in memory, then written with checked writes (see write_bytes_checked).
+    write_via_temporary(path, [&](const std::filesystem::path& tmp) { write_bytes_checked(tmp, bytes, path); });
 }
 
 png_pixels read_png(const std::filesystem::path& path) {

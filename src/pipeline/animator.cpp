@@ -28,7 +28,7 @@ result animate(const series& s, const options& o, const progress_fn& on_frame, c
     return animate(make_plan(s, o), on_frame, hooks);
 }
 
-result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks) {
+result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const appear_fn& on_appear) {
     const int P = plan.part.processors();
     result res;
     res.range = plan.range;
@@ -68,7 +68,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // before the first read.
     frame_output frames(plan);
     host_totals totals;
-    const run_context run{plan, hooks, on_frame, std::chrono::steady_clock::now()};
+    const run_context run{plan, hooks, on_frame, on_appear, std::chrono::steady_clock::now()};
     try {
         m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });

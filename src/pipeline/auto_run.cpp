@@ -117,7 +117,7 @@ model::cache_key cache_key_of(const series& s, const options& o) {
 }
 
 auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
-                         const run_hooks& hooks) {
+                         const run_hooks& hooks, const appear_fn& on_appear) {
     check_options(o, false);  // bad options fail here, before the first stretch (L is chosen here)
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     std::vector<int> frames = o.steps;
@@ -145,7 +145,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         const int base = done;
         progress_fn progress;
         if (on_frame) progress = [&on_frame, base, N](int d, int) { on_frame(base + d, N); };
-        result res = run_animation(make_plan(s, r), progress, hooks);
+        result res = run_animation(make_plan(s, r), progress, hooks, on_appear);
         metrics::run_log log = res.log;
         done += n;
         run.add(std::move(res));

@@ -69,6 +69,6 @@ model::cache_key cache_key_of(const series& s, const options& o);
 // Times in the merged log count from the start of the first stretch. Throws like animate()
 // for bad options; a failure during the run is in result::error, as run_animation().
 auto_result animate_auto(const series& s, const options& o, const auto_settings& settings, const progress_fn& on_frame = {},
-                         const run_hooks& hooks = {});
+                         const run_hooks& hooks = {}, const appear_fn& on_appear = {});
 
 }  // namespace tvvr::pipeline

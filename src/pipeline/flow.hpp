@@ -111,6 +111,7 @@ struct run_context {
     const run_plan& plan;
     const run_hooks& hooks;
     const progress_fn& on_frame;
+    const appear_fn& on_appear;
     std::chrono::steady_clock::time_point t0;
 
     double since_start(std::chrono::steady_clock::time_point t) const {

@@ -117,11 +117,12 @@ asio::awaitable<void> collector(host_state& hs) {
         rec.assembled = run.now();
         if (run.hooks.on_image) run.hooks.on_image(plan.step_of(msg.frame), a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
+        tvvr::image img = std::move(a.image);
         if (plan.write_frames) {
-            tvvr::image img = std::move(a.image);
             co_await asio::co_spawn(hs.writer, write_frame(hs.frames, msg.frame, img), asio::use_awaitable);
             rec.written = run.now();
         }
+        if (run.on_appear) run.on_appear(rec, std::move(img));
         const int frame = msg.frame;  // msg lives in `received`; erase after its last use
         open.erase(frame);
         hs.started.erase(frame);

@@ -12,6 +12,7 @@
 #include "common/image.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
+#include "metrics/metrics.hpp"
 #include "pipeline/options.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
@@ -121,5 +122,10 @@ struct run_hooks {
 
 // Called on the host thread after each frame appears: frames done, frames in all.
 using progress_fn = std::function<void(int, int)>;
+
+// Called on the host thread when a frame has appeared, with its metrics row and the assembled
+// frame, which the host no longer needs and moves out (the live view hands both to its
+// server's thread). It must not block: the host's loop waits for it.
+using appear_fn = std::function<void(const metrics::frame_record&, tvvr::image&&)>;
 
 }  // namespace tvvr::pipeline

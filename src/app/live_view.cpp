@@ -1,0 +1,85 @@
+// --serve for tvvr render and tvvr view (see live_view.hpp).
+#include "app/live_view.hpp"
+
+#include <cstdio>
+
+#include "common/error.hpp"
+#include "serve/rules.hpp"
+
+namespace tvvr::app {
+
+void add_serve_options(CLI::App* sub, serve_args& a, bool linger) {
+    sub->add_option("--serve", a.listen, "live view: serve the run's page at ADDR:PORT (port 0: a free one)");
+    sub->add_option("--serve-token", a.token, "the live view's token (default: generated when ADDR is not loopback)");
+    if (linger) sub->add_flag("--serve-linger", a.linger, "keep serving the finished run until Ctrl-C");
+    sub->add_option("--serve-max-connections", a.max_connections, "live view: open connections at most; the next gets 503")
+        ->capture_default_str();
+}
+
+std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store) {
+    if (a.listen.empty()) return nullptr;
+    const serve::listen_address where = serve::parse_listen(a.listen, "--serve");
+    if (a.max_connections < 1)
+        throw tvvr::error("--serve-max-connections " + std::to_string(a.max_connections) + ": must be at least 1");
+    if (!a.token.empty() && a.token.find_first_of("&?# \t\r\n") != std::string::npos)
+        throw tvvr::error("--serve-token: may not hold '&', '?', '#' or white space");
+    serve::settings s;
+    s.address = where.address;
+    s.port = where.port;
+    s.max_connections = a.max_connections;
+    // Loopback needs no token unless one is given; any other address always has one.
+    s.token = !a.token.empty() ? a.token : where.loopback ? std::string() : serve::new_token();
+    auto live = std::make_unique<serve::server>(std::move(s), std::move(store), [](const std::string& line) {
+        std::fprintf(stderr, "%s\n", line.c_str());
+    });
+    std::fprintf(stderr, "tvvr: live view at %s\n", live->url().c_str());
+    std::fflush(stderr);
+    return live;
+}
+
+serve::run_info run_info_of(const pipeline::options& o, const std::string& dataset, int steps_in_series,
+                            const std::array<long long, 3>& dims, int frames) {
+    serve::run_info info;
+    auto dim = [&] { return std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]); };
+    info.settings = {
+        {"series", dataset},
+        {"steps", std::to_string(steps_in_series) + " of " + dim()},
+        {"P (nodes)", std::to_string(o.processors)},
+        {"L (groups)", std::to_string(o.partitions)},
+        {"K (read-ahead)", std::to_string(o.readahead)},
+        {"distribution", pipeline::distribution_name(o.dist)},
+        {"sync", pipeline::sync_name(o.sync)},
+        {"image", std::to_string(o.camera.width) + " x " + std::to_string(o.camera.height)},
+        {"I/O bandwidth", o.io.bandwidth_mbps > 0 ? std::to_string(o.io.bandwidth_mbps) + " MB/s" : std::string("unlimited")},
+        {"output", o.write_frames ? o.out_dir.string() : std::string("none (--no-output)")},
+    };
+    info.groups = o.partitions;
+    info.frames_total = frames;
+    info.width = o.camera.width;
+    info.height = o.camera.height;
+    info.background = o.background;
+    info.frames_written = o.write_frames;
+    if (o.write_frames) {
+        info.frames_dir = o.out_dir;
+        info.png_files = o.format != pipeline::frame_format::exr;
+        info.exr_files = o.format != pipeline::frame_format::png;
+    }
+    return info;
+}
+
+pipeline::appear_fn appear_in(serve::server& live) {
+    return [&live](const metrics::frame_record& row, tvvr::image&& img) { live.publish(row, std::move(img)); };
+}
+
+void end_live_view(const serve_args& a, serve::server& live, bool may_linger) {
+    live.finish();
+    if (!a.linger || !may_linger) {
+        live.stop();
+        return;
+    }
+    std::fprintf(stderr, "tvvr: the run ended; the live view serves on until Ctrl-C\n");
+    std::fflush(stderr);
+    live.serve_until_signal();
+}
+
+}  // namespace tvvr::app

@@ -1,0 +1,120 @@
+// Routes, tokens and the listen address of the live view (see rules.hpp).
+#include "serve/rules.hpp"
+
+#include <array>
+#include <charconv>
+#include <random>
+
+#include <asio/ip/address.hpp>
+
+#include "common/error.hpp"
+
+namespace tvvr::serve {
+
+namespace {
+bool all_digits(std::string_view s) {
+    if (s.empty() || s.size() > 9) return false;
+    for (char c : s)
+        if (c < '0' || c > '9') return false;
+    return true;
+}
+}  // namespace
+
+route match_route(std::string_view target) {
+    route r;
+    r.path = target.substr(0, target.find('?'));
+    const std::string_view p = r.path;
+    if (p == "/" || p == "/app.js" || p == "/style.css") {
+        r.kind = route_kind::asset;
+    } else if (p == "/api/run") {
+        r.kind = route_kind::api_run;
+    } else if (p == "/api/frames") {
+        r.kind = route_kind::api_frames;
+    } else if (p == "/frames/latest.png") {
+        r.kind = route_kind::latest_png;
+    } else if (p == "/ws") {
+        r.kind = route_kind::websocket;
+    } else if (p.starts_with("/frames/") && p.ends_with(".png")) {
+        const std::string_view n = p.substr(8, p.size() - 8 - 4);
+        if (all_digits(n)) {
+            r.kind = route_kind::frame_png;
+            std::from_chars(n.data(), n.data() + n.size(), r.step);
+        }
+    }
+    return r;
+}
+
+std::optional<std::string_view> query_param(std::string_view target, std::string_view name) {
+    const auto q = target.find('?');
+    if (q == std::string_view::npos) return std::nullopt;
+    std::string_view rest = target.substr(q + 1);
+    while (!rest.empty()) {
+        const auto amp = rest.find('&');
+        const std::string_view pair = rest.substr(0, amp);
+        const auto eq = pair.find('=');
+        if (pair.substr(0, eq) == name) return eq == std::string_view::npos ? std::string_view{} : pair.substr(eq + 1);
+        if (amp == std::string_view::npos) break;
+        rest = rest.substr(amp + 1);
+    }
+    return std::nullopt;
+}
+
+namespace {
+// Equal strings of equal length, in time that depends only on the length.
+bool same(std::string_view a, std::string_view b) {
+    if (a.size() != b.size()) return false;
+    unsigned diff = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i]);
+    return diff == 0;
+}
+}  // namespace
+
+bool token_ok(std::string_view expected, std::string_view target, std::string_view authorization) {
+    if (expected.empty()) return true;
+    if (const auto t = query_param(target, "token"); t && same(*t, expected)) return true;
+    constexpr std::string_view bearer = "Bearer ";
+    return authorization.starts_with(bearer) && same(authorization.substr(bearer.size()), expected);
+}
+
+std::string new_token() {
+    std::random_device rd;  // getrandom(2) on Linux
+    constexpr char hex[] = "0123456789abcdef";
+    std::string out;
+    for (int i = 0; i < 4; ++i) {
+        std::uint32_t v = rd();
+        for (int k = 0; k < 8; ++k, v >>= 4) out += hex[v & 15];
+    }
+    return out;
+}
+
+listen_address parse_listen(std::string_view text, std::string_view option) {
+    auto bad = [&](const std::string& why) -> tvvr::error {
+        return tvvr::error(std::string(option) + " '" + std::string(text) + "': " + why);
+    };
+    const auto colon = text.rfind(':');
+    if (colon == std::string_view::npos) throw bad("expected ADDRESS:PORT, e.g. 127.0.0.1:0");
+    std::string_view host = text.substr(0, colon);
+    const std::string_view port = text.substr(colon + 1);
+    if (host.size() >= 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+    listen_address out;
+    out.address = host.empty() ? "127.0.0.1" : std::string(host);
+    unsigned v = 0;
+    const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), v);
+    if (port.empty() || ec != std::errc{} || end != port.data() + port.size() || v > 65535)
+        throw bad("the port must be a number from 0 to 65535 (0: a free port)");
+    out.port = static_cast<std::uint16_t>(v);
+    asio::error_code aec;
+    const asio::ip::address a = asio::ip::make_address(out.address, aec);
+    if (aec) throw bad("'" + out.address + "' is not a numeric IPv4 or IPv6 address");
+    out.loopback = a.is_loopback();
+    return out;
+}
+
+std::string page_url(const std::string& address, std::uint16_t port, const std::string& token) {
+    const bool v6 = address.find(':') != std::string::npos;
+    std::string url = "http://" + (v6 ? "[" + address + "]" : address) + ":" + std::to_string(port) + "/";
+    if (!token.empty()) url += "?token=" + token;
+    return url;
+}
+
+}  // namespace tvvr::serve

@@ -1,0 +1,420 @@
+// The live view's server: websocketpp on standalone Asio, one thread, one io_context.
+//
+// websocketpp 0.8.2 still names Asio's deprecated types (io_service, io_service::strand,
+// expires_from_now). Building only this file without ASIO_NO_DEPRECATED crashed: under separate
+// compilation the macro changes what runtime/asio_impl.cpp compiles (asio_handler_allocate's
+// return type, io_context::service's virtual functions), so the project defines it nowhere.
+#ifdef ASIO_NO_DEPRECATED
+#error "websocketpp needs Asio's deprecated names, and the macro must match runtime/asio_impl.cpp: see meson.build"
+#endif
+
+#include "serve/server.hpp"
+
+#include <atomic>
+#include <charconv>
+#include <csignal>
+#include <optional>
+#include <thread>
+
+#include <asio/signal_set.hpp>
+#include <websocketpp/config/asio_no_tls.hpp>
+#include <websocketpp/server.hpp>
+
+#include "common/error.hpp"
+#include "output/frame.hpp"
+#include "runtime/coalescing_slot.hpp"
+#include "serve/assets.hpp"
+#include "serve/rules.hpp"
+
+namespace tvvr::serve {
+
+namespace {
+using endpoint = websocketpp::server<websocketpp::config::asio>;
+using connection_ptr = endpoint::connection_ptr;
+using hdl_t = websocketpp::connection_hdl;
+namespace http_status = websocketpp::http::status_code;
+using clock = std::chrono::steady_clock;
+
+// What the host hands over between two takes: every row, and only the newest image.
+struct update {
+    std::vector<metrics::frame_record> rows;
+    std::optional<tvvr::image> image;
+    int image_step = -1;
+    bool finished = false;
+};
+void merge(update& waiting, update&& next) {
+    waiting.rows.insert(waiting.rows.end(), next.rows.begin(), next.rows.end());
+    if (next.image) {
+        waiting.image = std::move(next.image);  // latest-frame-wins
+        waiting.image_step = next.image_step;
+    }
+    waiting.finished = waiting.finished || next.finished;
+}
+
+bool same_connection(const hdl_t& a, const hdl_t& b) { return !a.owner_before(b) && !b.owner_before(a); }
+}  // namespace
+
+struct server::impl {
+    settings cfg;
+    frame_store store;
+    std::function<void(const std::string&)> warn;
+    server_hooks hooks;
+
+    asio::io_context ctx{1};
+    endpoint ep;
+    asio::steady_timer sweep{ctx};
+    std::optional<asio::signal_set> signals;
+    std::thread thread;
+    std::uint16_t port = 0;
+
+    runtime::coalescing_slot<update> slot;
+    // Set once by the server's thread after a server error (release: the warning and the
+    // closing of connections happen before); read by the producer (acquire) to stop handing over.
+    std::atomic<bool> failed{false};
+    // Set by stop() (any thread) so that it runs once; relaxed: stop() itself orders the rest
+    // through the post and the join.
+    std::atomic<bool> stopping{false};
+
+    // Written by the server's thread, read by statistics(); relaxed: counts with no other data.
+    std::atomic<std::size_t> most_buffered{0}, largest_message{0};
+    std::atomic<int> frames_skipped{0};
+
+    // Server thread only, from here on.
+    struct open_connection {
+        hdl_t hdl;
+        clock::time_point since;
+    };
+    std::vector<open_connection> open;  // every connection accepted and not yet gone
+    std::vector<hdl_t> refused;         // accepted over the limit: they get 503
+    struct client {
+        hdl_t hdl;
+        std::size_t rows_sent = 0;
+    };
+    std::vector<client> clients;  // open WebSockets
+    bool closing = false;
+    clock::time_point last_ping = clock::now();
+
+    impl(settings s, frame_store st, std::function<void(const std::string&)> w, server_hooks h)
+        : cfg(std::move(s)), store(std::move(st)), warn(std::move(w)), hooks(std::move(h)) {}
+
+    void prune() {
+        std::erase_if(open, [](const open_connection& c) { return c.hdl.expired(); });
+        std::erase_if(refused, [](const hdl_t& h) { return h.expired(); });
+        std::erase_if(clients, [](const client& c) { return c.hdl.expired(); });
+    }
+    bool is_refused(const hdl_t& h) const {
+        for (const auto& r : refused)
+            if (same_connection(r, h)) return true;
+        return false;
+    }
+
+    void on_accept(hdl_t h) {
+        prune();
+        if (closing || static_cast<int>(open.size()) >= cfg.max_connections) {
+            // Answered 503 once its request is in; beyond twice the limit not even that.
+            if (static_cast<int>(refused.size()) >= cfg.max_connections) {
+                if (auto con = ep.get_con_from_hdl(h)) con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+                return;
+            }
+            refused.push_back(h);
+            return;
+        }
+        open.push_back({h, clock::now()});
+    }
+
+    static void set_common_headers(const connection_ptr& con) {
+        con->append_header("Cache-Control", "no-store");
+        con->append_header("X-Content-Type-Options", "nosniff");
+        con->append_header("Content-Security-Policy",
+                           "default-src 'self'; img-src 'self' blob:; connect-src 'self'; frame-ancestors 'none'");
+    }
+    static void reply(const connection_ptr& con, http_status::value code, std::string body,
+                      std::string_view type = "text/plain; charset=utf-8") {
+        con->set_status(code);
+        con->replace_header("Content-Type", std::string(type));
+        con->set_body(std::move(body));
+    }
+
+    void on_http(hdl_t h) {
+        const connection_ptr con = ep.get_con_from_hdl(h);
+        const std::string target = con->get_resource();
+        if (hooks.on_request) hooks.on_request(target);
+        set_common_headers(con);
+        if (is_refused(h)) {
+            con->append_header("Retry-After", "1");
+            return reply(con, http_status::service_unavailable, "too many connections\n");
+        }
+        if (con->get_request().get_method() != "GET") {
+            con->append_header("Allow", "GET");
+            return reply(con, http_status::method_not_allowed, "GET only\n");
+        }
+        if (!token_ok(cfg.token, target, con->get_request_header("Authorization"))) {
+            con->append_header("WWW-Authenticate", "Bearer");
+            return reply(con, http_status::unauthorized, "a token is needed: ?token=... or Authorization: Bearer ...\n");
+        }
+        try {
+            answer(con, match_route(target), target);
+        } catch (const tvvr::error& e) {
+            reply(con, http_status::internal_server_error, std::string(e.what()) + "\n");
+        }
+    }
+
+    void answer(const connection_ptr& con, const route& r, std::string_view target) {
+        switch (r.kind) {
+            case route_kind::asset: {
+                const asset* a = find_asset(r.path);
+                if (!a) return reply(con, http_status::not_found, "not found\n");
+                return reply(con, http_status::ok, std::string(a->body), a->content_type);
+            }
+            case route_kind::api_run: return reply(con, http_status::ok, store.run_json(), "application/json");
+            case route_kind::api_frames: {
+                std::size_t from = 0;
+                if (const auto f = query_param(target, "from")) {
+                    const auto [end, ec] = std::from_chars(f->data(), f->data() + f->size(), from);
+                    if (ec != std::errc{} || end != f->data() + f->size())
+                        return reply(con, http_status::bad_request, "from: expected a number\n");
+                }
+                return reply(con, http_status::ok, store.frames_json(from), "application/json");
+            }
+            case route_kind::frame_png:
+            case route_kind::latest_png: {
+                const int step = r.kind == route_kind::latest_png ? store.latest_step() : r.step;
+                const png_bytes png = step < 0 ? nullptr : store.png(step);
+                if (!png) return reply(con, http_status::not_found, "no such frame (yet)\n");
+                con->append_header("X-Frame-Step", std::to_string(step));
+                return reply(con, http_status::ok, *png, "image/png");
+            }
+            case route_kind::websocket: return reply(con, http_status::upgrade_required, "a WebSocket\n");
+            case route_kind::not_found: break;
+        }
+        reply(con, http_status::not_found, "not found\n");
+    }
+
+    bool on_validate(hdl_t h) {
+        const connection_ptr con = ep.get_con_from_hdl(h);
+        const std::string target = con->get_resource();
+        if (hooks.on_request) hooks.on_request(target);
+        if (is_refused(h)) {
+            con->set_status(http_status::service_unavailable);
+            return false;
+        }
+        if (!token_ok(cfg.token, target, con->get_request_header("Authorization"))) {
+            con->set_status(http_status::unauthorized);
+            return false;
+        }
+        if (match_route(target).kind != route_kind::websocket) {
+            con->set_status(http_status::not_found);
+            return false;
+        }
+        return true;
+    }
+
+    void on_open(hdl_t h) {
+        clients.push_back({h, 0});
+        send_news(clients.back(), store.latest_step(), store.latest_step() >= 0 ? store.png(store.latest_step()) : nullptr);
+    }
+
+    // One client's share of an update: the rows it lacks, the newest frame, the end of the run.
+    // A client whose send buffer is over the limit gets nothing this time (it catches up on the
+    // rows later, and misses this frame): a stalled browser never makes the server hold more.
+    void send_news(client& c, int step, const png_bytes& png) {
+        asio::error_code ec;
+        const connection_ptr con = ep.get_con_from_hdl(c.hdl, ec);
+        if (!con || con->get_state() != websocketpp::session::state::open) return;
+        if (con->get_buffered_amount() > cfg.client_buffer_bytes) {
+            if (png) frames_skipped.fetch_add(1, std::memory_order_relaxed);
+            return;
+        }
+        const auto done = static_cast<std::size_t>(store.frames_done());
+        if (c.rows_sent < done) {
+            ec = con->send("{\"type\":\"rows\",\"from\":" + std::to_string(c.rows_sent) + ",\"rows\":" + store.rows_json(c.rows_sent) + "}",
+                           websocketpp::frame::opcode::text);
+            if (!ec) c.rows_sent = done;
+        }
+        if (png && !ec) {
+            ec = con->send("{\"type\":\"frame\",\"step\":" + std::to_string(step) + "}", websocketpp::frame::opcode::text);
+            if (!ec) ec = con->send(png->data(), png->size(), websocketpp::frame::opcode::binary);
+        }
+        if (png) largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), png->size()), std::memory_order_relaxed);
+        most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()), std::memory_order_relaxed);
+        if (store.finished() && !ec) ec = con->send(std::string("{\"type\":\"finished\"}"), websocketpp::frame::opcode::text);
+    }
+
+    // Server thread: takes what the host handed over and tells every client.
+    void drain() {
+        std::optional<update> u = slot.take();
+        if (!u || closing) return;
+        store.add_rows(u->rows);
+        png_bytes png;
+        if (u->image) {
+            const auto bytes = output::encode_png(*u->image, store.info().background);
+            png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+            store.put_png(u->image_step, png);
+        }
+        if (u->finished) store.finish();
+        prune();
+        for (auto& c : clients) send_news(c, u->image_step, png);
+    }
+
+    // Every second: closes connections that have sent no complete request for idle_timeout
+    // (and plain HTTP ones that have lived that long: a client that never reads its answer),
+    // and pings the WebSockets (one that answers no ping in idle_timeout is closed).
+    void arm_sweep() {
+        sweep.expires_after(std::chrono::seconds(1));
+        sweep.async_wait([this](const asio::error_code& ec) {
+            if (ec || closing) return;
+            prune();
+            const auto now = clock::now();
+            const bool ping = now - last_ping >= cfg.idle_timeout / 2;
+            if (ping) last_ping = now;
+            for (const auto& c : open) {
+                asio::error_code e;
+                const connection_ptr con = ep.get_con_from_hdl(c.hdl, e);
+                if (!con) continue;
+                const bool websocket = con->get_state() == websocketpp::session::state::open;
+                if (websocket && ping) con->ping("", e);
+                if (!websocket && now - c.since >= cfg.idle_timeout)
+                    con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+            }
+            arm_sweep();
+        });
+    }
+
+    // Server thread: no new connections; every open one is closed. run() returns once they are gone.
+    void close_all() {
+        if (closing) return;
+        closing = true;
+        sweep.cancel();
+        if (signals) signals->cancel();
+        websocketpp::lib::error_code ec;
+        ep.stop_listening(ec);
+        prune();
+        for (const auto& c : open) {
+            const connection_ptr con = ep.get_con_from_hdl(c.hdl, ec);
+            if (!con) continue;
+            if (con->get_state() == websocketpp::session::state::open)
+                con->close(websocketpp::close::status::going_away, "the run ended", ec);
+            else if (con->get_state() == websocketpp::session::state::connecting)
+                con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+        }
+        for (const auto& h : refused)
+            if (const connection_ptr con = ep.get_con_from_hdl(h, ec))
+                con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+    }
+
+    void fail(const std::string& what) {
+        warn("tvvr: the live view stopped after an error (the run goes on): " + what);
+        failed.store(true, std::memory_order_release);
+    }
+
+    // The server's thread. An exception out of a handler is a server error: one warning, then
+    // the connections are closed and the loop drained; the run never sees it.
+    void loop() {
+        for (int attempt = 0; attempt < 3; ++attempt) {
+            try {
+                ctx.run();
+                return;
+            } catch (const std::exception& e) {
+                if (!failed.load(std::memory_order_relaxed)) fail(e.what());
+            } catch (...) {
+                if (!failed.load(std::memory_order_relaxed)) fail("unknown error");
+            }
+            try {
+                close_all();
+            } catch (...) {
+            }
+        }
+        ctx.stop();
+    }
+};
+
+server::server(settings s, frame_store store, std::function<void(const std::string&)> warn, server_hooks hooks)
+    : impl_(std::make_unique<impl>(std::move(s), std::move(store), std::move(warn), std::move(hooks))) {
+    impl& m = *impl_;
+    m.ep.clear_access_channels(websocketpp::log::alevel::all);
+    m.ep.clear_error_channels(websocketpp::log::elevel::all);
+    m.ep.init_asio(&m.ctx);
+    const long idle_ms = static_cast<long>(m.cfg.idle_timeout.count());
+    m.ep.set_open_handshake_timeout(idle_ms);
+    m.ep.set_close_handshake_timeout(1000);
+    m.ep.set_pong_timeout(idle_ms);
+    m.ep.set_max_http_body_size(0);   // GET only: no request has a body
+    m.ep.set_max_message_size(4096);  // the page sends nothing over its WebSocket
+    m.ep.set_listen_backlog(m.cfg.max_connections);
+    m.ep.set_tcp_pre_init_handler([&m](hdl_t h) { m.on_accept(h); });
+    m.ep.set_http_handler([&m](hdl_t h) { m.on_http(h); });
+    m.ep.set_validate_handler([&m](hdl_t h) { return m.on_validate(h); });
+    m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });
+    m.ep.set_message_handler([](hdl_t, endpoint::message_ptr) {});
+
+    websocketpp::lib::error_code ec;
+    asio::error_code aec;
+    const auto address = asio::ip::make_address(m.cfg.address, aec);
+    const std::string where = m.cfg.address + ":" + std::to_string(m.cfg.port);
+    if (aec) throw tvvr::error("--serve " + where + ": not a numeric address");
+    m.ep.listen(asio::ip::tcp::endpoint(address, m.cfg.port), ec);
+    if (!ec) m.ep.start_accept(ec);
+    if (ec) throw tvvr::error("--serve " + where + ": cannot listen: " + ec.message());
+    m.port = m.ep.get_local_endpoint(aec).port();
+    if (aec) throw tvvr::error("--serve " + where + ": " + aec.message());
+    m.arm_sweep();
+    m.thread = std::thread([&m] { m.loop(); });
+}
+
+server::~server() { stop(); }
+
+std::uint16_t server::port() const { return impl_->port; }
+
+std::string server::url() const { return page_url(impl_->cfg.address, impl_->port, impl_->cfg.token); }
+
+server::stats server::statistics() const {
+    stats s;
+    s.most_buffered = impl_->most_buffered.load(std::memory_order_relaxed);
+    s.largest_message = impl_->largest_message.load(std::memory_order_relaxed);
+    s.frames_skipped = impl_->frames_skipped.load(std::memory_order_relaxed);
+    return s;
+}
+
+bool server::failed() const { return impl_->failed.load(std::memory_order_acquire); }
+
+void server::publish(const metrics::frame_record& row, tvvr::image image) {
+    impl& m = *impl_;
+    if (m.failed.load(std::memory_order_acquire)) return;
+    update u;
+    u.rows.push_back(row);
+    if (image.width > 0) {
+        u.image = std::move(image);
+        u.image_step = row.step;
+    }
+    if (m.slot.put(std::move(u), merge)) asio::post(m.ctx, [&m] { m.drain(); });
+}
+
+void server::finish() {
+    impl& m = *impl_;
+    if (m.failed.load(std::memory_order_acquire)) return;
+    update u;
+    u.finished = true;
+    if (m.slot.put(std::move(u), merge)) asio::post(m.ctx, [&m] { m.drain(); });
+}
+
+void server::stop() {
+    impl& m = *impl_;
+    if (m.stopping.exchange(true, std::memory_order_relaxed)) return;
+    asio::post(m.ctx, [&m] { m.close_all(); });
+    if (m.thread.joinable()) m.thread.join();
+}
+
+void server::serve_until_signal() {
+    impl& m = *impl_;
+    asio::post(m.ctx, [&m] {
+        if (m.closing) return;
+        m.signals.emplace(m.ctx, SIGINT, SIGTERM);
+        m.signals->async_wait([&m](const asio::error_code& ec, int) {
+            if (!ec) m.close_all();
+        });
+    });
+    if (m.thread.joinable()) m.thread.join();
+    stop();
+}
+
+}  // namespace tvvr::serve

@@ -1,0 +1,386 @@
+// The live view's server, for real, on loopback: every endpoint, the token, traversal attempts,
+// oversized and non-GET requests, idle and never-reading clients, the connection limit, pushes
+// over the WebSocket, the end of a run with clients connected, and a server error.
+#include <boost/test/unit_test.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <thread>
+
+#include "client.hpp"
+#include "metrics/csv.hpp"
+#include "output/frame.hpp"
+#include "serve/server.hpp"
+#include "support/temp_dir.hpp"
+
+using namespace tvvr;
+using namespace tvvr::serve;
+using tvvr::test::get;
+using tvvr::test::raw_request;
+using tvvr::test::tcp_client;
+using tvvr::test::ws_client;
+
+namespace {
+
+// Waits for a condition that the server makes true (never for a time), with a generous bound.
+template <class F>
+bool eventually(F f) {
+    for (int i = 0; i < 3000; ++i) {
+        if (f()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+}
+
+metrics::frame_record row(int step, int group, double t) {
+    metrics::frame_record r;
+    r.step = step;
+    r.group = group;
+    r.read_start = t;
+    r.read_end = t + 0.125;
+    r.distributed = t + 0.25;
+    r.init_end = t + 0.375;
+    r.raycast_end = t + 0.5;
+    r.composite_end = t + 0.625;
+    r.assembled = t + 0.75;
+    r.written = t + 0.875;
+    return r;
+}
+
+// An opaque image of one colour, so the PNG's pixels can be checked.
+tvvr::image solid(int w, int h, float r, float g, float b) {
+    tvvr::image img(w, h);
+    for (std::size_t i = 0; i < img.pixels(); ++i) {
+        img.rgba[4 * i] = r;
+        img.rgba[4 * i + 1] = g;
+        img.rgba[4 * i + 2] = b;
+        img.rgba[4 * i + 3] = 1.0f;
+    }
+    return img;
+}
+
+struct warnings {
+    std::mutex m;
+    std::vector<std::string> lines;
+    std::function<void(const std::string&)> sink() {
+        return [this](const std::string& s) {
+            std::lock_guard l(m);
+            lines.push_back(s);
+        };
+    }
+    std::size_t count() {
+        std::lock_guard l(m);
+        return lines.size();
+    }
+};
+
+run_info two_groups(int total) {
+    run_info info;
+    info.settings = {{"P", "4"}, {"L", "2"}, {"series", "test"}};
+    info.groups = 2;
+    info.frames_total = total;
+    info.width = 8;
+    info.height = 6;
+    return info;
+}
+
+settings loopback(int max_connections = 32, std::chrono::milliseconds idle = std::chrono::milliseconds(10000)) {
+    settings s;
+    s.address = "127.0.0.1";
+    s.port = 0;
+    s.max_connections = max_connections;
+    s.idle_timeout = idle;
+    return s;
+}
+
+int rows_served(std::uint16_t port, const std::string& q = "") {
+    const auto r = get(port, "/api/frames" + q);
+    if (r.status != 200) return -1;
+    return static_cast<int>(nlohmann::json::parse(r.body)["rows"].size());
+}
+
+std::vector<unsigned char> pixels_of_png(const std::string& png) {
+    tvvr::test::temp_dir d;
+    std::ofstream(d / "f.png", std::ios::binary) << png;
+    return output::read_png(d / "f.png").rgb;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(every_endpoint_answers_with_the_run_its_rows_and_its_frames) {
+    warnings w;
+    server srv(loopback(), frame_store(two_groups(3), 1 << 20), w.sink());
+    BOOST_TEST(srv.url() == "http://127.0.0.1:" + std::to_string(srv.port()) + "/");
+    const auto red = solid(8, 6, 1, 0, 0), blue = solid(8, 6, 0, 0, 1);
+    const std::uint16_t port = srv.port();
+    // The server has taken the first before the second comes (else the second replaces it:
+    // latest-frame-wins, and frame 0 would never have been encoded).
+    srv.publish(row(0, 0, 0.0), red);
+    BOOST_REQUIRE(eventually([&] { return rows_served(port) == 1; }));
+    srv.publish(row(1, 1, 0.5), blue);
+    BOOST_REQUIRE(eventually([&] { return rows_served(port) == 2; }));
+
+    const auto page = get(port, "/");
+    BOOST_TEST(page.status == 200);
+    BOOST_TEST(page.header("Content-Type").starts_with("text/html"));
+    BOOST_TEST(page.body.find("<canvas id=\"timeline\"") != std::string::npos);
+    BOOST_TEST(get(port, "/app.js").body.find("drawTimeline") != std::string::npos);
+    BOOST_TEST(get(port, "/style.css").status == 200);
+
+    const auto run = nlohmann::json::parse(get(port, "/api/run").body);
+    BOOST_TEST(run["frames_total"].get<int>() == 3);
+    BOOST_TEST(run["frames_done"].get<int>() == 2);
+    BOOST_TEST(run["groups"].get<int>() == 2);
+    BOOST_TEST(run["settings"][1][0].get<std::string>() == "L");
+    BOOST_TEST(!run["finished"].get<bool>());
+
+    const auto frames = nlohmann::json::parse(get(port, "/api/frames").body);
+    BOOST_TEST(frames["columns"].size() == metrics::frame_csv_columns().size());
+    BOOST_TEST(frames["rows"][1][0].get<int>() == 1);
+    BOOST_TEST(frames["rows"][1][1].get<int>() == 1);
+    BOOST_TEST(frames["rows"][1][4].get<double>() == 0.75);  // distributed_s
+    BOOST_TEST(nlohmann::json::parse(get(port, "/api/frames?from=1").body)["rows"].size() == 1u);
+    BOOST_TEST(get(port, "/api/frames?from=x").status == 400);
+
+    const auto latest = get(port, "/frames/latest.png");
+    BOOST_TEST(latest.status == 200);
+    BOOST_TEST(latest.header("Content-Type") == "image/png");
+    BOOST_TEST(latest.header("X-Frame-Step") == "1");
+    const auto px = pixels_of_png(latest.body);
+    BOOST_TEST(px.size() == 8u * 6u * 3u);
+    BOOST_TEST((px[0] == 0 && px[1] == 0 && px[2] == 255));  // blue, the newest
+
+    const auto first = get(port, "/frames/0.png");
+    BOOST_TEST(first.status == 200);
+    BOOST_TEST(pixels_of_png(first.body)[0] == 255);  // red
+    BOOST_TEST(get(port, "/frames/2.png").status == 404);  // not done yet
+    BOOST_TEST(get(port, "/nothing").status == 404);
+    BOOST_TEST(get(port, "/ws").status == 426);
+    BOOST_TEST(w.count() == 0u);
+}
+
+BOOST_AUTO_TEST_CASE(with_a_token_every_request_without_it_gets_401) {
+    warnings w;
+    settings s = loopback();
+    s.token = "0123456789abcdef0123456789abcdef";
+    server srv(s, frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    BOOST_TEST(srv.url().ends_with("/?token=" + s.token));
+    for (const char* target : {"/", "/app.js", "/api/run", "/api/frames", "/frames/latest.png", "/frames/0.png", "/nothing"})
+        BOOST_TEST(get(port, target).status == 401, target);
+    BOOST_TEST(get(port, "/?token=wrong").status == 401);
+    BOOST_TEST(get(port, "/", "Authorization: Bearer wrong\r\n").status == 401);
+    BOOST_TEST(get(port, "/?token=" + s.token).status == 200);
+    BOOST_TEST(get(port, "/api/run", "Authorization: Bearer " + s.token + "\r\n").status == 200);
+    BOOST_TEST(ws_client(port, "/ws").status() == 401);
+    BOOST_TEST(ws_client(port, "/ws?token=" + s.token).status() == 101);
+}
+
+BOOST_AUTO_TEST_CASE(no_url_reaches_the_file_system) {
+    tvvr::test::temp_dir dir;
+    std::ofstream(dir / "secret.txt") << "root:x:0:0 secret";
+    std::filesystem::create_directories(dir / "frames");
+    std::ofstream(dir / "frames" / "secret.png") << "root:x:0:0 secret";
+    run_info info = two_groups(1);
+    info.frames_dir = dir / "frames";
+    info.png_files = true;
+    warnings w;
+    server srv(loopback(), frame_store(info, 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    for (const char* target :
+         {"/frames/../../etc/passwd", "/frames/%2e%2e/%2e%2e/etc/passwd", "/frames/..%2F..%2Fetc%2Fpasswd", "/../secret.txt",
+          "/frames/../secret.txt", "/frames/secret.png", "/frames/%2e%2e%2fsecret.txt", "/%2e%2e/%2e%2e/etc/passwd",
+          "/frames/..%252f..%252fetc%252fpasswd", "/frames/0.png/../../secret.txt", "//etc/passwd", "/etc/passwd",
+          "/frames/%30.png", "/frames/0.png%00.txt", "/app.js/../../secret.txt", "/.%2e/secret.txt"}) {
+        const auto r = get(port, target);
+        BOOST_TEST((r.status == 404 || r.status == 400), target << " gave " << r.status);
+        BOOST_TEST(r.body.find("root:") == std::string::npos, target);
+    }
+}
+
+BOOST_AUTO_TEST_CASE(only_get_is_answered) {
+    warnings w;
+    server srv(loopback(), frame_store(two_groups(1), 1 << 20), w.sink());
+    for (const char* method : {"POST", "PUT", "DELETE", "HEAD", "OPTIONS", "PATCH"}) {
+        const auto r = raw_request(srv.port(), std::string(method) + " / HTTP/1.1\r\nHost: x\r\nContent-Length: 0\r\nConnection: close\r\n\r\n");
+        BOOST_TEST(r.status == 405, method << " gave " << r.status);
+        if (r.status == 405) BOOST_TEST(r.header("Allow") == "GET");
+    }
+    // A body is refused whatever the method.
+    const auto body = raw_request(srv.port(), "POST /api/run HTTP/1.1\r\nHost: x\r\nContent-Length: 100000\r\n\r\n" + std::string(100000, 'x'));
+    BOOST_TEST((body.status == 405 || body.status == 413 || body.status == 0), body.status);
+    BOOST_TEST(get(srv.port(), "/").status == 200);  // and the server serves on
+}
+
+BOOST_AUTO_TEST_CASE(oversized_request_lines_and_headers_are_refused) {
+    warnings w;
+    server srv(loopback(), frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    const auto long_line = raw_request(port, "GET /" + std::string(20000, 'a') + " HTTP/1.1\r\nHost: x\r\n\r\n");
+    BOOST_TEST((long_line.status >= 400 || long_line.status == 0), long_line.status);
+    BOOST_TEST(long_line.status != 404);  // refused by its size, not looked up
+    const auto long_header = raw_request(port, "GET / HTTP/1.1\r\nHost: x\r\nX-Big: " + std::string(20000, 'b') + "\r\n\r\n");
+    BOOST_TEST((long_header.status >= 400 || long_header.status == 0), long_header.status);
+    std::string many = "GET / HTTP/1.1\r\nHost: x\r\n";
+    for (int i = 0; i < 2000; ++i) many += "X-" + std::to_string(i) + ": yyyyyy\r\n";
+    const auto many_headers = raw_request(port, many + "\r\n");
+    BOOST_TEST((many_headers.status >= 400 || many_headers.status == 0), many_headers.status);
+    BOOST_TEST(get(port, "/").status == 200);
+}
+
+BOOST_AUTO_TEST_CASE(a_connection_that_sends_nothing_is_closed_after_the_idle_timeout) {
+    warnings w;
+    server srv(loopback(32, std::chrono::milliseconds(500)), frame_store(two_groups(1), 1 << 20), w.sink());
+    tcp_client silent(srv.port());
+    // read_all returns when the server closes; with a live connection it would run into the
+    // client's 20 s deadline and report that instead.
+    asio::error_code ec;
+    char c;
+    silent.socket().read_some(asio::buffer(&c, 1), ec);
+    BOOST_TEST((ec == asio::error::eof || ec == asio::error::connection_reset), ec.message());
+    // Half a request is no better than none.
+    tcp_client half(srv.port());
+    half.send("GET / HTTP/1.1\r\nHost: x\r\n");
+    half.socket().read_some(asio::buffer(&c, 1), ec);
+    BOOST_TEST((ec == asio::error::eof || ec == asio::error::connection_reset), ec.message());
+}
+
+BOOST_AUTO_TEST_CASE(the_connection_after_the_limit_gets_503_until_one_closes) {
+    warnings w;
+    server srv(loopback(3), frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    auto a = std::make_unique<ws_client>(port, "/ws");
+    ws_client b(port, "/ws"), c(port, "/ws");
+    BOOST_TEST(a->status() == 101);
+    BOOST_TEST(b.status() == 101);
+    BOOST_TEST(c.status() == 101);
+    const auto refused = get(port, "/");
+    BOOST_TEST(refused.status == 503);
+    BOOST_TEST(refused.header("Retry-After") == "1");
+    BOOST_TEST(ws_client(port, "/ws").status() == 503);
+    a.reset();  // one closes: the next is served
+    BOOST_TEST(eventually([&] { return get(port, "/").status == 200; }));
+}
+
+BOOST_AUTO_TEST_CASE(a_websocket_gets_the_rows_and_the_newest_frame_pushed) {
+    warnings w;
+    server srv(loopback(), frame_store(two_groups(2), 1 << 20), w.sink());
+    ws_client ws(srv.port(), "/ws");
+    BOOST_REQUIRE(ws.status() == 101);
+    BOOST_REQUIRE(eventually([&] { return nlohmann::json::parse(get(srv.port(), "/api/run").body)["frames_done"] == 0; }));
+    const auto green = solid(8, 6, 0, 1, 0);
+    srv.publish(row(0, 0, 0.0), green);
+    const auto rows = nlohmann::json::parse(ws.next().payload);
+    BOOST_TEST(rows["type"].get<std::string>() == "rows");
+    BOOST_TEST(rows["from"].get<int>() == 0);
+    BOOST_TEST(rows["rows"][0][0].get<int>() == 0);
+    const auto frame = nlohmann::json::parse(ws.next().payload);
+    BOOST_TEST(frame["type"].get<std::string>() == "frame");
+    BOOST_TEST(frame["step"].get<int>() == 0);
+    const auto png = ws.next();
+    BOOST_TEST(png.opcode == 2);
+    BOOST_TEST(pixels_of_png(png.payload)[1] == 255);
+    srv.publish(row(1, 1, 1.0), {});  // a row without an image: rows only
+    const auto more = nlohmann::json::parse(ws.next().payload);
+    BOOST_TEST(more["from"].get<int>() == 1);
+    BOOST_TEST(more["rows"].size() == 1u);
+}
+
+BOOST_AUTO_TEST_CASE(a_client_that_never_reads_costs_bounded_memory_and_never_holds_the_producer) {
+    warnings w;
+    settings s = loopback();
+    s.client_buffer_bytes = 256 << 10;
+    server srv(s, frame_store(two_groups(100), 8 << 20), w.sink());
+    ws_client stalled(srv.port(), "/ws");
+    BOOST_REQUIRE(stalled.status() == 101);
+    int rcv = 4096;
+    ::setsockopt(stalled.tcp().socket().native_handle(), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    ws_client reader(srv.port(), "/ws");
+    BOOST_REQUIRE(reader.status() == 101);
+    // Noise does not compress: each PNG is about 256x256x3 bytes, 100 of them far more than
+    // the socket buffers hold.
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0, 1);
+    tvvr::image noise(256, 256);
+    for (std::size_t i = 0; i < noise.pixels(); ++i) {
+        for (int c = 0; c < 3; ++c) noise.rgba[4 * i + static_cast<std::size_t>(c)] = u(rng);
+        noise.rgba[4 * i + 3] = 1;
+    }
+    // Each frame is published once the reader has it, so every one is sent to both clients.
+    int rows = 0;
+    for (int f = 0; f < 100; ++f) {
+        noise.rgba[0] = static_cast<float>(f) / 100.0f;
+        srv.publish(row(f, f % 2, f), noise);
+        for (;;) {
+            const auto m = reader.next();
+            if (m.opcode == 2) break;
+            const auto j = nlohmann::json::parse(m.payload);
+            if (j["type"] == "rows") rows = j["from"].get<int>() + static_cast<int>(j["rows"].size());
+        }
+    }
+    srv.finish();
+    for (;;) {
+        const auto m = reader.next();
+        if (m.opcode == 1 && nlohmann::json::parse(m.payload)["type"] == "finished") break;
+    }
+    BOOST_TEST(rows == 100);
+    const server::stats st = srv.statistics();
+    BOOST_TEST(st.most_buffered <= s.client_buffer_bytes + 3 * st.largest_message,
+               st.most_buffered << " buffered, limit " << s.client_buffer_bytes << ", messages up to " << st.largest_message);
+    BOOST_TEST(st.frames_skipped > 0);  // the stalled client missed frames instead of queueing them
+    srv.stop();             // and it does not keep the server from stopping
+}
+
+BOOST_AUTO_TEST_CASE(a_run_that_ends_with_clients_connected_closes_them_with_going_away) {
+    warnings w;
+    auto srv = std::make_unique<server>(loopback(), frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv->port();
+    ws_client ws(port, "/ws");
+    BOOST_REQUIRE(ws.status() == 101);
+    tcp_client idle(port);  // connected, no request yet
+    const auto img = solid(8, 6, 1, 1, 1);
+    srv->publish(row(0, 0, 0), img);
+    srv->finish();
+    std::string last;
+    for (;;) {
+        const auto m = ws.next();
+        if (m.opcode == 1) last = nlohmann::json::parse(m.payload)["type"].get<std::string>();
+        if (last == "finished") break;
+    }
+    BOOST_TEST(nlohmann::json::parse(get(port, "/api/run").body)["finished"].get<bool>());
+    srv->stop();
+    const auto close = ws.next();
+    BOOST_TEST(close.opcode == 8);
+    BOOST_TEST(close.close_code() == 1001);
+    asio::error_code ec;
+    char c;
+    idle.socket().read_some(asio::buffer(&c, 1), ec);
+    BOOST_TEST((ec == asio::error::eof || ec == asio::error::connection_reset), ec.message());
+    srv.reset();
+    BOOST_TEST(w.count() == 0u);
+    // Nothing listens any more.
+    BOOST_CHECK_THROW(tcp_client gone(port), std::exception);
+}
+
+BOOST_AUTO_TEST_CASE(a_server_error_ends_the_server_with_one_warning_and_publishing_goes_on) {
+    warnings w;
+    server_hooks hooks;
+    hooks.on_request = [](const std::string& target) {
+        if (target == "/boom") throw std::runtime_error("injected failure");
+    };
+    server srv(loopback(), frame_store(two_groups(100), 1 << 20), w.sink(), hooks);
+    BOOST_TEST(get(srv.port(), "/").status == 200);
+    ws_client ws(srv.port(), "/ws");
+    BOOST_TEST(get(srv.port(), "/boom").status == 0);  // the connection just ends
+    BOOST_TEST(eventually([&] { return srv.failed(); }));
+    BOOST_TEST(w.count() == 1u);
+    BOOST_TEST(w.lines.at(0).find("injected failure") != std::string::npos);
+    const auto img = solid(8, 6, 1, 1, 1);
+    for (int f = 0; f < 100; ++f) srv.publish(row(f, 0, f), img);  // returns at once: nothing is kept
+    srv.finish();
+    srv.stop();
+    BOOST_TEST(w.count() == 1u);
+}

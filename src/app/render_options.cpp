@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "app/run_report.hpp"
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "model/calibration_cache.hpp"
 #include "output/frame.hpp"
@@ -156,6 +157,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
+    exit_on_signal_before_the_run();
     const raw_options raw = parse_input_options(a);
 
     // Text -> options. Everything else is checked by make_plan, once the series is open.

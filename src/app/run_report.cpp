@@ -3,8 +3,11 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <string>
 
+#include "common/error.hpp"
 #include "metrics/csv.hpp"
 #include "volume/scalar.hpp"
 
@@ -25,6 +28,28 @@ int report_run(const run_report& rep) {
             stderr,
             "tvvr: warning: %s: %llu voxels were NaN or infinite (over %zu frames); they are rendered transparent\n",
             rep.dataset_label.c_str(), static_cast<unsigned long long>(nonfinite), r.log.frames.size());
+    {
+        // Nothing clips silently: the steps whose voxels fall outside the range, and how many.
+        std::uint64_t clipped = 0, seen = 0;
+        std::string steps;
+        int listed = 0, with = 0;
+        for (const auto& f : r.log.frames) {
+            if (std::isnan(f.clipped)) continue;
+            seen += static_cast<std::uint64_t>(s.dims.count());
+            if (f.clipped <= 0) continue;
+            clipped += static_cast<std::uint64_t>(f.clipped);
+            ++with;
+            if (listed++ < 8) steps += (steps.empty() ? "" : ", ") + std::to_string(f.step);
+        }
+        if (with > 8) steps += " and " + std::to_string(with - 8) + " more";
+        if (clipped > 0)
+            std::fprintf(stderr,
+                         "tvvr: warning: %s: %.3g%% of the voxels (%llu) lie outside the range %g .. %g (from %s) and "
+                         "were clipped to its ends, in steps %s\n",
+                         rep.dataset_label.c_str(), 100.0 * static_cast<double>(clipped) / static_cast<double>(seen),
+                         static_cast<unsigned long long>(clipped), plan.range.range.lo, plan.range.range.hi,
+                         range_source_name(plan.range.source), steps.c_str());
+    }
     // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
     if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
     const bool complete = !r.log.frames.empty();
@@ -61,6 +86,10 @@ int report_run(const run_report& rep) {
             std::printf("tvvr: %d frames of %s (%lldx%lldx%lld %s)%s\n", d.frames, rep.dataset_label.c_str(),
                         static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
                         static_cast<long long>(s.dims.z), std::string(scalar_name(s.type)).c_str(), where.c_str());
+            std::string from = range_source_name(plan.range.source);
+            if (plan.range.source == range_source::scan)
+                from = "a scan of all " + std::to_string(plan.range.scanned.size()) + " steps, in the start-up latency";
+            std::printf("  range %g .. %g (from %s)\n", plan.range.range.lo, plan.range.range.hi, from.c_str());
             std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
                         pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
                         io::backend_name(r.backend), r.pinned ? " pinned" : "");
@@ -76,6 +105,10 @@ int report_run(const run_report& rep) {
     }
     for (const auto& [step, why] : r.skipped) std::fprintf(stderr, "tvvr: skipped step %d: %s\n", step, why.c_str());
     if (r.error) std::rethrow_exception(r.error);  // main prints it as one line
+    // --on-error skip that skipped everything made nothing: that is not a success.
+    if (!r.signal && r.log.frames.empty() && !r.skipped.empty())
+        throw error(rep.dataset_label + ": every one of the " + std::to_string(r.skipped.size()) +
+                    " steps was skipped (--on-error skip); no frame was made");
     return r.signal ? 128 + r.signal : 0;
 }
 

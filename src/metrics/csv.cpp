@@ -1,6 +1,8 @@
 // CSV of frames and runs: shortest round-trip numbers, header checks, atomic writes.
 #include "metrics/csv.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -11,6 +13,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::metrics {
 namespace csv {
@@ -96,18 +99,8 @@ std::vector<std::string> read_lines(const std::filesystem::path& file) {
 }
 
 void write_atomically(const std::filesystem::path& file, const std::string& text) {
-    auto tmp = file;
-    tmp += ".tmp";
-    {
-        std::ofstream out(tmp, std::ios::trunc);
-        if (!out) throw error(tmp.string() + ": cannot open for writing");
-        out << text;
-        out.flush();
-        if (!out) throw error(tmp.string() + ": write failed");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, file, ec);
-    if (ec) throw error(file.string() + ": cannot rename " + tmp.string() + ": " + ec.message());
+    // A temporary that is removed on failure: no .tmp and no half file survive a full disk.
+    replace_file(file, text);
 }
 
 }  // namespace csv
@@ -116,11 +109,13 @@ namespace {
 
 // The timing columns, then the camera of each frame (files from before the camera columns, with
 // the first 11 only, still read).
-constexpr std::array<std::string_view, 21> frame_columns = {
+constexpr std::array<std::string_view, 23> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
-    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L"};
+    "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L",
+    "time", "clipped"};
 constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
+constexpr std::size_t l_columns = 21;       // files from before the time and clipped columns
 constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
@@ -159,7 +154,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
                              cam->focus[0], cam->focus[1], cam->focus[2]})
                 out << ',' << csv::format(v);
         }
-        out << ',' << f.partitions << '\n';
+        out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << '\n';
     }
     csv::write_atomically(file, out.str());
 }
@@ -170,6 +165,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
     const auto header = csv::split(lines[0]);
     const std::size_t columns = header.size() == timing_columns   ? timing_columns
                                 : header.size() == camera_columns ? camera_columns
+                                : header.size() == l_columns      ? l_columns
                                                                   : frame_columns.size();
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
@@ -194,7 +190,11 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         f.composite_end = num(7);
         f.assembled = num(8);
         f.written = num(9);
-        if (columns == frame_columns.size()) f.partitions = csv::parse_int(fields[20], file, line, frame_columns[20]);
+        if (columns >= l_columns) f.partitions = csv::parse_int(fields[20], file, line, frame_columns[20]);
+        if (columns == frame_columns.size()) {
+            f.time = num(21);
+            f.clipped = num(22);
+        }
         if (columns >= camera_columns && !fields[11].empty()) {
             frame_camera c;
             c.step = f.step;
@@ -253,12 +253,22 @@ void append_summary_csv(const std::filesystem::path& file,
             write_header = false;
         }
     }
-    std::ofstream out(file, std::ios::app);
-    if (!out) throw error(file.string() + ": cannot open for appending");
-    if (write_header) out << join(header) << '\n';
-    out << join(row) << '\n';
-    out.flush();
-    if (!out) throw error(file.string() + ": write failed");
+    std::string text = (write_header ? join(header) + '\n' : std::string()) + join(row) + '\n';
+    if (write_header) {
+        // A new (or empty) file appears whole, never as a 0-byte or header-only file.
+        replace_file(file, text);
+        return;
+    }
+    // One appended write; on failure the file is cut back to its old length, so a full disk
+    // leaves the rows that were there and no half row.
+    std::error_code size_ec;
+    const auto old_size = std::filesystem::file_size(file, size_ec);
+    try {
+        write_bytes_checked(file, std::as_bytes(std::span(text.data(), text.size())), file, O_APPEND);
+    } catch (...) {
+        if (!size_ec) ::truncate(file.c_str(), static_cast<off_t>(old_size));
+        throw;
+    }
 }
 
 }  // namespace tvvr::metrics

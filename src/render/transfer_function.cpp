@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 
 namespace tvvr::render {
@@ -158,12 +159,8 @@ nlohmann::json read_json_file(const std::string& path) {
     if (!in) throw error(path + ": no such preset (" + list_names(preset_names()) + ") and cannot open it as a file");
     std::stringstream text;
     text << in.rdbuf();
-    try {
-        return nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::exception& e) {
-        // Not only parse_error: a number too large for a double (1e999) is an out_of_range.
-        throw error(path + ": not valid JSON: " + e.what());
-    }
+    // Depth-limited: 100 000 nested arrays overflowed the stack when the document was copied.
+    return parse_json(text.str(), path);
 }
 
 }  // namespace

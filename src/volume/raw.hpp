@@ -17,6 +17,8 @@ struct raw_options {
     std::optional<scalar_type> type;    // --type, overrides the file name
     bool big_endian = false;            // --big-endian
     std::optional<value_range> range;   // --range lo,hi
+    std::string variable;               // --var NAME, NAME:N or NAME:magnitude (VTK, NetCDF, HDF5, BOV)
+    bool time_axis = false;             // --time-axis: a 4-D NRRD's last axis is time without `kinds`
 };
 
 // dims and type read from a name like "skull_256x256x256_uint8.raw" (Open SciVis datasets).
@@ -25,6 +27,10 @@ struct raw_name {
     scalar_type type;
 };
 std::optional<raw_name> parse_raw_name(std::string_view filename);
+// Why a name that follows the convention's shape (NAME_AxBxC_TYPE.raw) gives no sizes and type:
+// "the sizes 99999x99999x99999 in the name overflow ..." or "the type 'complex' in the name is
+// unknown ..."; empty when the name parses or does not try the convention at all.
+std::string raw_name_problem(std::string_view filename);
 
 // "128" (a cube) or "256x128x64"; throws tvvr::error naming `what` when malformed.
 dims3 parse_dims(std::string_view s, const std::string& what);

@@ -180,7 +180,7 @@ std::vector<bad_case> corpus_cases() {
         {"missing_encoding.nrrd", {"field 'encoding': missing"}},
         {"missing_endian.nrrd", {"field 'endian': missing (required for float data)"}},
         {"dimension_contradicts_sizes.nrrd", {"field 'sizes': expected 3 values, got 4"}},
-        {"dimension_4.nrrd", {"field 'dimension': only 3-dimensional volumes are supported, got 4"}},
+        {"dimension_4.nrrd", {"dimension_4.nrrd: field 'kinds': a 4-D volume needs 'time' as the kind of its last axis"}},
         {"sizes_two.nrrd", {"field 'sizes': expected 3 values, got 2"}},
         {"size_zero.nrrd", {"field 'sizes': every size must be at least 1, got 0"}},
         {"size_negative.nrrd", {"field 'sizes': every size must be at least 1, got -5"}},
@@ -211,9 +211,65 @@ std::vector<bad_case> corpus_cases() {
         {"raw_short_8x8x8_uint8.raw", {"raw_short_8x8x8_uint8.raw: has 100 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_long_8x8x8_uint8.raw", {"raw_long_8x8x8_uint8.raw: has 513 bytes, a 8x8x8 uint8 volume needs 512"}},
         {"raw_unnamed.raw", {"raw_unnamed.raw: a raw file needs its sizes and type"}},
+        // Hardening (issue 15): gzip checked as gzip checks it, headers never cut or doubled.
+        {"gzip_crc_flipped.nrrd", {"gzip_crc_flipped.nrrd: gzip data are corrupt (incorrect data check)"}},
+        {"gzip_isize_flipped.nrrd", {"gzip_isize_flipped.nrrd: gzip data are corrupt (incorrect length check)"}},
+        {"gzip_payload_flipped.nrrd", {"gzip_payload_flipped.nrrd: gzip data are corrupt"}},
+        {"gzip_long.nrrd", {"gzip_long.nrrd: gzip data inflate to more than the 512 bytes of voxels"}},
+        {"gzip_trailing_garbage.nrrd", {"gzip_trailing_garbage.nrrd: 8 bytes after the end of the gzip data"}},
+        {"gzip_no_trailer.nrrd", {"gzip_no_trailer.nrrd: gzip data end before the trailer of member 1"}},
+        {"field_twice.nrrd", {"field_twice.nrrd: field 'sizes': given twice (line 6)"}},
+        {"bom.nrrd", {"bom.nrrd: starts with a UTF-8 byte-order mark"}},
+        {"space_directions_infinite.nrrd", {"space_directions_infinite.nrrd: field 'space directions': component 'inf' is not finite"}},
+        {"spacing_infinite.nrrd", {"spacing_infinite.nrrd: field 'spacings': 'inf' is not a spacing"}},
+        {"min_above_max.nrrd", {"min_above_max.nrrd: field 'min': 10.000000 is above max 2.000000"}},
+        {"raw_8x8x8_complex.raw", {"raw_8x8x8_complex.raw: the type 'complex' in the name is unknown"}},
+        {"raw_99999999x99999999x99999999_uint8.raw", {"the sizes 99999999x99999999x99999999 in the name are zero or overflow"}},
+        // The other formats (written by tests/data/formats/make_bad.py from the real tools' files).
+        {"fmt_vti_truncated.vti", {"fmt_vti_truncated.vti: array 'rho': a compressed data block claims 15 blocks, more than its 40 bytes can hold"}},
+        {"fmt_vti_bad_zlib.vti", {"fmt_vti_bad_zlib.vti: compressed block 0 of 15 does not inflate (corrupt)"}},
+        {"fmt_vti_block_size_lies.vti", {"fmt_vti_block_size_lies.vti: array 'rho': compressed data blocks hold", "the array needs 3840"}},
+        {"fmt_vti_not_xml.vti", {"fmt_vti_not_xml.vti: not well-formed XML"}},
+        {"fmt_vti_lz4.vti", {"fmt_vti_lz4.vti: compressor 'vtkLZ4DataCompressor' (only vtkZLibDataCompressor is read)"}},
+        {"fmt_vti_int64.vti", {"fmt_vti_int64.vti: array 'rho': type 'Int64'", "64-bit integers are not"}},
+        {"fmt_vti_polydata.vti", {"fmt_vti_polydata.vti: VTKFile type 'PolyData' (only ImageData is a volume)"}},
+        {"fmt_vti_ascii_short.vti", {"fmt_vti_ascii_short.vti: holds 959 ASCII values, the array needs 960"}},
+        {"fmt_vti_ascii_word.vti", {"fmt_vti_ascii_word.vti: value", "is not a number: 'zero'"}},
+        {"fmt_missing.pvd", {"fmt_missing.pvd: names fmt_nowhere.vti, which does not exist"}},
+        {"fmt_same_time.pvd", {"fmt_same_time.pvd: two files have the time 1"}},
+        {"fmt_series_no_time.vti.series", {"fmt_series_no_time.vti.series: fmt_step.vti: \"time\" is missing or not a number"}},
+        {"fmt_mixed", {"step 1 (fmt_mixed/a_1.vti) is 12x10x7 float, but the first step (fmt_mixed/a_0.vti) is 12x10x8 float"}},
+        {"fmt_legacy_truncated.vtk", {"fmt_legacy_truncated.vtk: line 10: array 'rho' needs 3840 bytes", "(truncated?)"}},
+        {"fmt_legacy_unstructured.vtk", {"fmt_legacy_unstructured.vtk: line 4: DATASET UNSTRUCTURED_GRID (only STRUCTURED_POINTS is a volume)"}},
+        {"fmt_legacy_points.vtk", {"fmt_legacy_points.vtk: line 8: POINT_DATA 961, but DIMENSIONS give 960 points"}},
+        {"fmt_legacy_magic.vtk", {"fmt_legacy_magic.vtk: not a legacy VTK file"}},
+        {"fmt_bov_short.bov", {"fmt_rho.dat: has 3840 bytes, but fmt_bov_short.bov needs 4320 bytes from offset 0"}},
+        {"fmt_bov_no_file.bov", {"fmt_bov_no_file.bov: DATA_FILE: missing"}},
+        {"fmt_bov_format.bov", {"fmt_bov_format.bov: DATA_FORMAT: 'COMPLEX_FLOAT'"}},
+        {"fmt_bov_size_word.bov", {"fmt_bov_size_word.bov: DATA_SIZE: expected a number, got 'ten'"}},
+        {"fmt_truncated.nc", {"fmt_truncated.nc: libnetcdf cannot open it"}},
+        {"fmt_text.nc", {"fmt_text.nc: libnetcdf cannot open it"}},
+        {"fmt_two_vars.nc", {"fmt_two_vars.nc: give the variable with --var NAME (variables that fit: temp(time=3,z=8,y=10,x=12), salt("}},
+        {"fmt_truncated.h5", {"fmt_truncated.h5: libhdf5 cannot open it"}},
+        {"fmt_text.h5", {"fmt_text.h5: not an HDF5 file"}},
+        {"fmt_two_sets.h5", {"fmt_two_sets.h5: give the dataset with --var /path (its 3-D/4-D datasets: /fields/density (8x10x12), /fields/pressure (8x10x12))"}},
+        {"fmt_4d_no_kinds.nrrd", {"fmt_4d_no_kinds.nrrd: field 'kinds': a 4-D volume needs 'time' as the kind of its last axis (or --time-axis)"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
+    // A wrong --var: the message names the file and what it holds.
+    const std::vector<std::pair<std::vector<std::string>, std::string>> vars = {
+        {{"fmt_two_vars.nc", "--var", "pressure"}, "fmt_two_vars.nc: no variable 'pressure' of 3 dimensions, or 4 with time first (variables that fit: temp("},
+        {{"fmt_two_sets.h5", "--var", "/nope"}, "fmt_two_sets.h5: no 3-D or 4-D numeric dataset /nope (its 3-D/4-D datasets: /fields/density"},
+        {{"fmt_step.vti", "--var", "velocity"}, "fmt_step.vti: no point data array 'velocity' (it has: rho)"},
+        {{"fmt_step.vti", "--var", "rho:2"}, "fmt_step.vti: array 'rho': has 1 component, --var asks for component 2"},
+        {{"fmt_step.vti", "--var", "rho:x"}, "--var rho:x: expected NAME, NAME:N (a component, from 0) or NAME:magnitude"},
+    };
+    for (const auto& [a, e] : vars) {
+        std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
+        args.insert(args.end(), a.begin() + 1, a.end());
+        cases.push_back({a[0] + " " + a[2], args, {e}, {}});
+    }
 
     // Transfer functions, with a good volume.
     const std::vector<file_case> tfs = {
@@ -314,8 +370,25 @@ std::vector<bad_case> generated_cases() {
                      good({"-L", "auto", "-P", "-2"}),
                      {"-P -2: the number of processors must be at least 1"},
                      {}});
-    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr --help"}, {}});
+    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr render --help"}, {}});
     cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
+    cases.push_back({"a colour map nested 100 000 deep", {"render", "good.nrrd", "--tf", "deep.json", "-o", "OUT", "-q", "-P", "2"},
+                     {"deep.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
+                         write_bytes(d / "deep.json", std::string(100000, '[') + std::string(100000, ']'));
+                     }});
+    cases.push_back({"a file name with a newline and an escape", {"render", "bad\nname\x1b[31m.nrrd", "-o", "OUT", "-q"},
+                     {"bad\\nname\\x1B[31m.nrrd: field 'sizes': given twice"}, [](const fs::path& d) {
+                         fs::copy_file(d / "field_twice.nrrd", d / "bad\nname\x1b[31m.nrrd");
+                     }});
+    cases.push_back({"a header longer than the limit", {"render", "long.nrrd", "-o", "OUT", "-q"},
+                     {"long.nrrd: the header is longer than the limit of 1048576 bytes"}, [](const fs::path& d) {
+                         std::string text = header("uchar", "8 8 8");
+                         while (text.size() < (1u << 20) + 100) text += "# " + std::string(60, 'c') + "\n";
+                         write_bytes(d / "long.nrrd", text + "\n" + std::string(512, '\1'));
+                     }});
+    cases.push_back({"a bandwidth that would take for ever", good({"--io-bandwidth", "1e-300"}), {"--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s"}, {}});
+    cases.push_back({"an infinite --range", good({"--range=-inf,inf"}), {"--range: lo and hi must be finite"}, {}});
+    cases.push_back({"a --range whose width overflows", good({"--range=-1e308,1e308"}), {"--range: lo and hi must be finite"}, {}});
     cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},
                      {"--dims: expected N or XxYxZ with positive sizes, got '0x8x8'"}, {}});
     cases.push_back({"--dims whose product overflows", {"render", "raw_unnamed.raw", "--dims", "99999999999x99999999999x99999999999", "--type", "u8", "-o", "OUT", "-q"},

@@ -61,7 +61,8 @@ BOOST_AUTO_TEST_CASE(every_malformed_header_names_its_field_and_problem) {
         {"", "not a NRRD file"},
         {"NRRX0004\n" + good + "\n", "not a NRRD file"},
         {header("type: float\nsizes: 4 5 6\nencoding: raw\nendian: little\n"), "'dimension': missing"},
-        {header("type: float\ndimension: 4\nsizes: 4 5 6 7\nencoding: raw\nendian: little\n"), "only 3-dimensional"},
+        {header("type: float\ndimension: 5\nsizes: 4 5 6 7 8\nencoding: raw\nendian: little\n"), "only 3-dimensional volumes (and 4-D, time last)"},
+        {header("type: float\ndimension: 4\nsizes: 4 5 6\nencoding: raw\nendian: little\n"), "expected 4 values, got 3"},
         {header("type: float\ndimension: 3\nencoding: raw\nendian: little\n"), "'sizes': missing"},
         {header("type: float\ndimension: 3\nsizes: 4 5\nencoding: raw\nendian: little\n"), "expected 3 values, got 2"},
         {header("type: float\ndimension: 3\nsizes: 4 0 6\nencoding: raw\nendian: little\n"), "at least 1, got 0"},
@@ -86,7 +87,7 @@ BOOST_AUTO_TEST_CASE(every_malformed_header_names_its_field_and_problem) {
         {header("type: double\ndimension: 3\nsizes: 4294967296 4294967296 2\nencoding: raw\nendian: little\n"),
          "overflows 64 bits"},
         {"NRRD0004\n" + good, "names no 'data file' and has no blank line"},
-        {header(good + "encoding: gzip\nbyte skip: -1\n"), "-1 is only allowed with raw"},
+        {header("type: float\ndimension: 3\nsizes: 4 5 6\nencoding: gzip\nendian: little\nbyte skip: -1\n"), "-1 is only allowed with raw"},
     };
     BOOST_TEST(table.size() >= 15u);
     for (const auto& b : table) {

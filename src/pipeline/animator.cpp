@@ -18,8 +18,8 @@ void mailboxes::close_all() {
     host->close();
 }
 
-result animate(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks) {
-    result r = run_animation(plan, on_frame, hooks);
+result animate(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup) {
+    result r = run_animation(plan, on_frame, hooks, regroup);
     if (r.error) std::rethrow_exception(r.error);
     return r;
 }
@@ -28,7 +28,7 @@ result animate(const series& s, const options& o, const progress_fn& on_frame, c
     return animate(make_plan(s, o), on_frame, hooks);
 }
 
-result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks) {
+result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup) {
     const int P = plan.part.processors();
     result res;
     res.range = plan.range;
@@ -72,7 +72,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // frame: the run's clock starts that much earlier, so the start-up latency includes it.
     const auto scan = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(plan.range.scan_seconds));
-    const run_context run{plan, hooks, on_frame, std::chrono::steady_clock::now() - scan};
+    const run_context run{plan, hooks, on_frame, regroup, std::chrono::steady_clock::now() - scan};
     try {
         m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });
@@ -97,7 +97,6 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.t0 = run.t0;
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
-    for (auto& f : res.log.frames) f.partitions = plan.part.groups();
     for (const auto& f : res.log.frames) {
         const auto at = std::find(plan.steps.begin(), plan.steps.end(), f.step);
         const camera_params c = plan.params_for(static_cast<int>(at - plan.steps.begin()));

@@ -37,11 +37,14 @@ struct result {
 // plan.write_frames is false. A failure during the run (runtime::run_error, naming the node)
 // is returned in result::error with the log of what appeared before it (the CLI writes its
 // CSVs, then reports it); frames already written stay intact. Blocks the calling thread, which
-// must not be a node of another run. `on_frame` and `hooks` are called on the host's thread.
-result run_animation(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {});
+// must not be a node of another run. `on_frame`, `hooks` and `regroup` are called on the host's
+// thread; `regroup` (plan.hpp) picks each frame's L when the plan allows more than one.
+result run_animation(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {},
+                     const regroup_fn& regroup = {});
 
 // The same, but a failure during the run is thrown as runtime::run_error.
-result animate(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {});
+result animate(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {},
+               const regroup_fn& regroup = {});
 
 // make_plan(s, o), then animate: the tests' and benchmarks' way in. Bad options throw
 // tvvr::error before anything runs.

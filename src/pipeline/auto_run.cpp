@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 #include "common/divisors.hpp"
 #include "common/error.hpp"
@@ -23,53 +24,7 @@ std::string fmt(double v) {
     return b;
 }
 
-// The stretches' results as one run: times shifted to the first stretch's clock, node busy
-// times added up node by node.
-struct merged {
-    result all;
-    clock::time_point t0{};
-    bool any = false;
-
-    void add(result&& r) {
-        if (!any) {
-            t0 = r.t0;
-            all.range = r.range;
-            all.backend = r.backend;
-            all.placement_note = r.placement_note;
-            all.pinned = r.pinned;
-            all.log.frames_written = r.log.frames_written;
-            any = true;
-        }
-        const double off = std::chrono::duration<double>(r.t0 - t0).count();
-        for (auto f : r.log.frames) {
-            for (double* t : {&f.read_start, &f.read_end, &f.distributed, &f.init_end, &f.raycast_end, &f.composite_end,
-                              &f.assembled, &f.written})
-                *t += off;  // NaN stays NaN
-            all.log.frames.push_back(f);
-        }
-        if (all.log.nodes.empty()) {
-            all.log.nodes = r.log.nodes;
-        } else {
-            for (const auto& n : r.log.nodes)
-                for (auto& m : all.log.nodes)
-                    if (m.node == n.node) {
-                        for (std::size_t i = 0; i < m.busy.size(); ++i) m.busy[i] += n.busy[i];
-                        m.nonfinite_voxels += n.nonfinite_voxels;
-                        m.group = n.group;
-                    }
-        }
-        all.log.host_io_busy += r.log.host_io_busy;
-        all.pinned = all.pinned && r.pinned;
-        all.max_frames_in_flight = std::max(all.max_frames_in_flight, r.max_frames_in_flight);
-        all.frames_in_flight_bound = std::max(all.frames_in_flight_bound, r.frames_in_flight_bound);
-        all.composite_bytes += r.composite_bytes;
-        if (r.signal) all.signal = r.signal;
-        for (auto& sk : r.skipped) all.skipped.push_back(std::move(sk));
-        if (r.error) all.error = r.error;
-    }
-};
-
-// What one stretch measured of its group size: its costs, the first step's extra time, the set-up.
+// What one stretch of frames measured of its group size: its costs, its first step's extra time.
 struct measured {
     int group_size = 0;
     model::step_cost cost;
@@ -118,13 +73,15 @@ model::cache_key cache_key_of(const series& s, const options& o) {
 
 auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
                          const run_hooks& hooks) {
-    check_options(o, false);  // bad options fail here, before the first stretch (L is chosen here)
+    check_options(o, false);  // bad options fail here, before the plan (L is chosen here)
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     std::vector<int> frames = o.steps;
     if (frames.empty())
         for (int i = 0; i < s.size(); ++i) frames.push_back(i);
     const int N = static_cast<int>(frames.size());
     const int P = o.processors;
+    std::map<int, int> position;  // series step -> frame
+    for (int f = 0; f < N; ++f) position[frames[static_cast<std::size_t>(f)]] = f;
 
     std::vector<int> Ls = divisors(P);
     if (o.dist == distribution::direct && s.bricked) {
@@ -134,25 +91,6 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     }
 
     auto_result out;
-    merged run;
-    int done = 0;
-    // One stretch: frames [done, done + n) at L with read-ahead K, as a complete run.
-    auto stretch = [&](int L, int K, int n) -> metrics::run_log {
-        options r = o;
-        r.partitions = L;
-        r.readahead = K;
-        r.steps.assign(frames.begin() + done, frames.begin() + done + n);
-        const int base = done;
-        progress_fn progress;
-        if (on_frame) progress = [&on_frame, base, N](int d, int) { on_frame(base + d, N); };
-        result res = run_animation(make_plan(s, r), progress, hooks);
-        metrics::run_log log = res.log;
-        done += n;
-        run.add(std::move(res));
-        return log;
-    };
-    auto stopped = [&] { return run.all.error || run.all.signal; };
-
     model::cached_calibration known;  // what the cache held and this run measured
     bool have = false;
     const model::cache_key key = cache_key_of(s, o);
@@ -176,92 +114,128 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         }
     }
 
-    std::vector<measured> ran;  // every stretch's measurement, for the cache
-    if (!have) {
-        // The calibration: each L in turn, `k` frames per group, at most a third of the run.
-        int sum = 0;
-        for (int L : Ls) sum += L;
-        const int k = std::clamp(N / (3 * sum), 2, std::max(2, set.calibration_steps));
-        const auto t = clock::now();
-        std::vector<double> setups;
-        for (int L : Ls) {
-            if (done >= N || stopped()) break;
-            const int n = std::min(k * L, N - done);
-            const metrics::run_log log = stretch(L, 0, n);
-            if (stopped()) break;
-            if (log.frames.empty()) continue;  // every step skipped (--on-error skip)
-            ran.push_back(measure(log, P / L));
-            known.cal.set(P / L, ran.back().cost);
-            known.cold_s[P / L] = ran.back().cold_s;
-            setups.push_back(ran.back().setup_s);
-        }
-        out.calibration_frames = done;
-        out.calibration_s = std::chrono::duration<double>(clock::now() - t).count();
-        if (!setups.empty()) {
-            std::sort(setups.begin(), setups.end());
-            known.setup_s = setups[setups.size() / 2];
-        }
-    }
-
     // The model the decisions use: the calibration, drifted by what the run measures.
     model::calibration model_cal = known.cal;
-    auto predicted = [&](int remaining) {
+    // Every L predicted for the `remaining` frames; `current` (0: none, the run has not started)
+    // is warm, every other L pays a cold first step per group (fresh bricks of another size, and
+    // the frames of the old partitioning still draining).
+    auto predicted = [&](int remaining, int current) {
         model::sweep sw = predict_pipeline(model_cal, o, remaining);
         for (auto& r : sw.rows) {
-            const double cold = known.cold_s.count(r.group_size) ? known.cold_s.at(r.group_size) : 0.0;
-            r.overall_s += cold + known.setup_s;
-            r.startup_s += cold + known.setup_s;
+            double extra = current == 0 ? known.setup_s : 0.0;
+            if (r.L != current) extra += known.cold_s.count(r.group_size) ? known.cold_s.at(r.group_size) : 0.0;
+            r.overall_s += extra;
+            r.startup_s += extra;
         }
         // Only partitionings this run may take (direct: the store's).
         std::erase_if(sw.rows, [&](const model::prediction& r) { return std::find(Ls.begin(), Ls.end(), r.L) == Ls.end(); });
         return sw;
     };
+    auto value = [&](const model::prediction& r) {
+        return set.criterion == model::criterion::overall   ? r.overall_s
+               : set.criterion == model::criterion::startup ? r.startup_s
+                                                            : r.interframe_s;
+    };
+    auto first_choice = [&](int remaining, int current) {
+        const model::sweep sw = predicted(remaining, current);
+        if (sw.rows.empty()) return current == 0 ? Ls.back() : current;
+        const model::prediction& best = model::choose(sw.rows, set.criterion);
+        char why[256];
+        std::snprintf(why, sizeof why,
+                      "L = %d (groups of %d) minimises the predicted %s time of the %d frames left: %.3f s overall, "
+                      "%.3f s start-up, %.4f s between frames",
+                      best.L, best.group_size, std::string(model::criterion_name(set.criterion)).c_str(), remaining,
+                      best.overall_s, best.startup_s, best.interframe_s);
+        out.why = why;
+        return best.L;
+    };
 
-    int L = Ls.back();
-    if (done < N && !stopped()) {
-        const model::sweep sw = predicted(N - done);
-        if (!sw.rows.empty()) {
-            const model::prediction& best = model::choose(sw.rows, set.criterion);
-            L = best.L;
-            char why[256];
-            std::snprintf(why, sizeof why,
-                          "L = %d (groups of %d) minimises the predicted %s time of the %d frames left: %.3f s overall, "
-                          "%.3f s start-up, %.4f s between frames",
-                          best.L, best.group_size, std::string(model::criterion_name(set.criterion)).c_str(), N - done,
-                          best.overall_s, best.startup_s, best.interframe_s);
-            out.why = why;
+    // The calibration (without a usable cache): each L in turn, `k` frames per group, at most a
+    // third of the run; they are frames of the run, rendered under that L inside the one pipeline.
+    struct segment {
+        int L, begin, end;
+    };
+    std::vector<segment> calibration;
+    if (!have) {
+        int sum = 0;
+        for (int L : Ls) sum += L;
+        const int k = std::clamp(N / (3 * sum), 2, std::max(2, set.calibration_steps));
+        int f = 0;
+        for (int L : Ls) {
+            if (f >= N) break;
+            const int n = std::min(k * L, N - f);
+            calibration.push_back({L, f, f + n});
+            f += n;
         }
     }
-    out.initial_L = L;
+    const int calibration_end = calibration.empty() ? 0 : calibration.back().end;
 
-    // The rest, in stretches: a few, so that the run can move when the machine changes, and long,
-    // because each is a restart of the pipeline (it drains, and its first step is cold).
-    const int rest = N - done;
-    const int length = std::max(16 * L, (rest + 2) / 3);
-    int stretches = 0;
-    while (done < N && !stopped()) {
-        if (set.force_partitions && stretches++ > 0) {
-            const int forced = set.force_partitions(done, L);
-            if (forced > 0 && forced != L) {
-                if (P % forced != 0) throw tvvr::error("force_partitions: L = " + std::to_string(forced) + " does not divide P");
-                out.changes.push_back({done, L, forced, "forced by the test hook"});
-                L = forced;
-            }
+    // The log of the frames that appeared with positions in [begin, end) under L.
+    auto frames_of = [&](const std::vector<metrics::frame_record>& appeared, int begin, int end, int L) {
+        metrics::run_log log;
+        log.frames_written = o.write_frames;
+        for (const auto& f : appeared) {
+            const int at = position.at(f.step);
+            if (at >= begin && at < end && f.partitions == L) log.frames.push_back(f);
         }
-        int n = std::min(length, N - done);
-        if (N - done - n < std::max(8 * L, length / 2)) n = N - done;  // no short last stretch
-        if (set.force_partitions) n = std::min(n, std::max(1, 4 * L));   // the hook sees many boundaries
-        const metrics::run_log log = stretch(L, o.readahead, n);
-        if (stopped() || done >= N) {
-            if (!stopped() && log.frames.size() >= 2) ran.push_back(measure(log, P / L));
-            break;
+        return log;
+    };
+
+    std::vector<measured> ran;  // every stretch's measurement, for the cache
+    int L = have ? first_choice(N, 0) : calibration.front().L;
+    out.initial_L = L;
+    bool decided = have;       // the calibration is over and L was chosen from it
+    int window = 0;            // the frame where the current stretch of measurement began
+    int pending = 0, seen = 0;  // a better L the last check predicted, and at how many checks in a row
+    const int rest = N - calibration_end;
+    const int interval = std::max(8 * Ls.back(), rest / 6);  // frames between two checks
+    const int force_interval = 2;                            // (per group) with the test hook
+
+    // Called by the host before it distributes each frame (run_plan::may_regroup).
+    // `apply`: move to the choice (not with the test hook, which moves L itself).
+    auto decide_after_calibration = [&](int f, const std::vector<metrics::frame_record>& appeared, bool apply) {
+        // Decide once every calibration frame has appeared (at most the in-flight bound later).
+        int missing = 0;
+        for (const segment& c : calibration)
+            missing += (c.end - c.begin) - static_cast<int>(frames_of(appeared, c.begin, c.end, c.L).frames.size());
+        const int bound = o.readahead + 1 + Ls.back() * 4;
+        if (missing > 0 && f - calibration_end < bound + 2) return;
+        std::vector<double> setups;
+        double last = 0;
+        for (const segment& c : calibration) {
+            const metrics::run_log log = frames_of(appeared, c.begin, c.end, c.L);
+            if (log.frames.empty()) continue;  // every step skipped (--on-error skip)
+            ran.push_back(measure(log, P / c.L));
+            known.cal.set(P / c.L, ran.back().cost);
+            if (c.begin == 0) known.setup_s = ran.back().setup_s;  // only the run's first frames start cold
+            known.cold_s[P / c.L] = ran.back().cold_s;
+            for (const auto& r : log.frames) last = std::max(last, metrics::appears(r, log));
         }
-        // What this stretch measured against what the model said for its group size; the other
-        // sizes drift by the same factors (the disk's for reads, the cores' for rendering).
+        model_cal = known.cal;
+        decided = true;
+        out.calibration_frames = f;
+        out.calibration_s = last;
+        if (!apply) return;
+        window = f;
+        if (!std::all_of(Ls.begin(), Ls.end(), [&](int l) { return model_cal.has(P / l); })) return;
+        const int chosen = first_choice(N - f, L);
+        out.initial_L = chosen;
+        if (chosen != L) {
+            out.changes.push_back({f, L, chosen, "the calibration's choice"});
+            L = chosen;
+        }
+    };
+
+    // The costs measured since `window` replace the model's for the current group size; the
+    // other sizes drift by the same factors (the disk's for reads, the cores' for rendering).
+    auto check = [&](int f, const std::vector<metrics::frame_record>& appeared) {
         const int p = P / L;
-        if (log.frames.size() < 2) continue;
+        const metrics::run_log log = frames_of(appeared, window, f, L);
+        if (static_cast<int>(log.frames.size()) < 2 * L) return;  // too few yet: look again at the next frame
+        window = f;
         const measured m = measure(log, p);
         ran.push_back(m);
+        if (!model_cal.has(p)) return;
         const model::step_cost before = model_cal.at(p);
         const double g0 = before.t_or - before.t_io, g1 = m.cost.t_or - m.cost.t_io;
         const double read0 = std::isnan(before.t_read) ? before.t_io : before.t_read;
@@ -278,30 +252,74 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
             next.set(q, {io, io + (c.t_or - c.t_io) * fg, std::isnan(c.t_read) ? c.t_read : rd});
         }
         model_cal = next;
-        if (set.force_partitions) continue;
-        const model::sweep sw = predicted(N - done);
+        const model::sweep sw = predicted(N - f, L);
         const model::prediction* cur = row_of(sw, L);
-        if (!cur || sw.rows.empty()) continue;
+        if (!cur || sw.rows.empty()) return;
         const model::prediction& best = model::choose(sw.rows, set.criterion);
-        if (best.L == L) continue;
-        auto value = [&](const model::prediction& r) {
-            return set.criterion == model::criterion::overall   ? r.overall_s
-                   : set.criterion == model::criterion::startup ? r.startup_s
-                                                                : r.interframe_s;
-        };
-        // Hysteresis: the new L must win by a margin, so that noise does not make the run flap.
-        if (!(value(best) < (1.0 - set.hysteresis) * value(*cur))) continue;
-        char why[256];
+        // Hysteresis: the new L must win by a margin, at two checks in a row, so that noise (one
+        // slow stretch, a neighbour's short burst) does not make the run flap.
+        if (best.L == L || !(value(best) < (1.0 - set.hysteresis) * value(*cur))) {
+            pending = seen = 0;
+            return;
+        }
+        seen = best.L == pending ? seen + 1 : 1;
+        pending = best.L;
+        if (seen < set.confirmations) return;
+        char why[320];
         std::snprintf(why, sizeof why,
                       "measured t_g %.4f s, t_read %.4f s at groups of %d (the model had %.4f, %.4f): L = %d predicted "
-                      "%.3f s for the %d frames left, L = %d %.3f s",
-                      g1, read1, p, g0, read0, best.L, value(best), N - done, L, value(*cur));
-        out.changes.push_back({done, L, best.L, why});
+                      "%.3f s for the %d frames left, L = %d %.3f s (%d checks in a row)",
+                      g1, read1, p, g0, read0, best.L, value(best), N - f, L, value(*cur), seen);
+        out.changes.push_back({f, L, best.L, why});
         L = best.L;
+        pending = seen = 0;
+    };
+
+    const regroup_fn regroup = [&](int f, int, const std::vector<metrics::frame_record>& appeared) -> int {
+        if (!decided) {
+            for (const segment& c : calibration)
+                if (f >= c.begin && f < c.end) {
+                    L = c.L;
+                    return L;
+                }
+            if (set.force_partitions && window < calibration_end) window = calibration_end;
+            decide_after_calibration(f, appeared, !set.force_partitions);
+        }
+        if (set.force_partitions) {  // the test hook alone moves L, from the calibration's end on
+            if (f - window >= force_interval * L) {
+                window = f;
+                const int forced = set.force_partitions(f, L);
+                if (forced > 0 && forced != L) {
+                    if (std::find(Ls.begin(), Ls.end(), forced) == Ls.end())
+                        throw tvvr::error("force_partitions: L = " + std::to_string(forced) + " is not a valid L");
+                    out.changes.push_back({f, L, forced, "forced by the test hook"});
+                    L = forced;
+                }
+            }
+            return L;
+        }
+        if (decided && f - window >= interval) check(f, appeared);
+        return L;
+    };
+
+    options r = o;
+    r.partitions = L;
+    r.regroup_to = Ls;
+    const run_plan plan = make_plan(s, r);
+    result res = run_animation(plan, on_frame, hooks, regroup);
+    const bool stopped = res.error || res.signal;
+    if (!stopped && !decided) {
+        // A run no longer than its calibration (and the wait for its frames): what it measured
+        // still goes to the cache, and the L it ended with is its L.
+        decide_after_calibration(N, res.log.frames, false);
+        if (out.changes.empty()) out.initial_L = L;
+    } else if (!stopped) {
+        const metrics::run_log tail = frames_of(res.log.frames, window, N, L);
+        if (tail.frames.size() >= 2) ran.push_back(measure(tail, P / L));
     }
 
     // Remember what was measured (never the drifted guesses of the sizes that did not run).
-    if (!set.cache.empty() && !ran.empty() && !stopped()) {
+    if (!set.cache.empty() && !ran.empty() && !stopped) {
         model::cached_calibration fresh;
         for (const auto& m : ran) {
             fresh.cal.set(m.group_size, m.cost);
@@ -315,9 +333,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
             if (out.cache_warning.empty()) out.cache_warning = e.what();
         }
     }
-    out.run = std::move(run.all);
-    std::sort(out.run.log.frames.begin(), out.run.log.frames.end(),
-              [](const auto& a, const auto& b) { return a.step < b.step; });
+    out.run = std::move(res);
     return out;
 }
 

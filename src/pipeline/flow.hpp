@@ -1,6 +1,7 @@
 // The messages of the pipeline, and what one run shares read-only with all its coroutines.
 //
 // The flow of one frame (this is where it is declared, and why it cannot deadlock):
+// (each frame carries the L it is rendered under; with regrouping, see the end of this comment)
 //
 //   host distributor --data--> node (its group's nodes; data inbox, bounded)
 //   node frame task  --peer--> the other nodes of its group (peer inbox, drained by a router)
@@ -13,6 +14,15 @@
 // peer routers and the host collector never wait on anything but their own inbox (the
 // collector also awaits frame writes, which depend on nothing). So every wait is on work that
 // is already admitted further down the flow, and each frame completes.
+//
+// Regrouping (run_plan::may_regroup): the host picks each frame's L as it distributes it, and a
+// node learns its group and rank for a frame from the frame's data message. The argument above
+// still holds frame by frame: every node receives its frames in increasing order and the host
+// sends each frame to all of its group before the next, so the earliest unfinished frame has all
+// its nodes' earlier frames finished, a free permit on each, and its data in their inboxes; its
+// peers' pieces exist. Peer messages are routed by frame (slots sized for the largest group), so
+// frames of the old and the new partitioning never mix; the host's inbox counts a frame's pieces
+// by that frame's group size.
 //
 // Words: a *frame* is a position in the run (0 .. frames - 1, the order the host reads and
 // distributes in); a *step* is a time step of the series. run_plan::steps maps the one to the
@@ -45,20 +55,29 @@ namespace tvvr::pipeline {
 // node's data box with `bricks`).
 struct voxels_cut {
     int frame = -1;  // position in the run (index into run_plan::steps)
+    int partitions = 1;  // the L this frame is rendered under (the receiver's group and rank follow)
     box3 box;
     std::vector<std::byte> bytes;
 };
 // direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
 struct voxels_read {
     int frame = -1;
+    int partitions = 1;
     box3 box;
     io::aligned_buffer buffer;
 };
 // --on-error skip: the frame's step could not be read; nothing else of this frame follows.
 struct frame_skipped {
     int frame = -1;
+    int partitions = 1;
 };
-using data_msg = std::variant<voxels_cut, voxels_read, frame_skipped>;
+// After the last frame, to every node: no frame follows (a node does not know in advance which
+// frames are its own when the run may regroup).
+struct frames_over {
+    int frame = -1;  // none
+    int partitions = 0;
+};
+using data_msg = std::variant<voxels_cut, voxels_read, frame_skipped, frames_over>;
 
 // Node -> node within a group (peer inbox).
 // A layer of the partial image: what rank `from` sends in compositing round `round`.
@@ -111,6 +130,7 @@ struct run_context {
     const run_plan& plan;
     const run_hooks& hooks;
     const progress_fn& on_frame;
+    const regroup_fn& regroup;  // empty: every frame at plan.part
     std::chrono::steady_clock::time_point t0;
 
     double since_start(std::chrono::steady_clock::time_point t) const {

@@ -1,5 +1,6 @@
 // The host: reads the steps through the I/O manager with read-ahead, distributes each to its
 // group, and collects, assembles and writes the frames.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -32,7 +33,7 @@ struct host_state {
     host_totals& out;
     frame_output& frames;                          // used on the writer's thread only
     asio::thread_pool writer{1};                   // frame files, off the host's loop
-    std::map<int, metrics::frame_record> started;  // frames read but not yet appeared
+    std::map<int, metrics::frame_record> started;  // frames read but not yet appeared (with their L)
     int in_flight = 0;                             // frames read (or skipped) but not yet done
 
     host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o, frame_output& f)
@@ -76,7 +77,7 @@ asio::awaitable<void> collector(host_state& hs) {
     const run_context& run = hs.run;
     host_totals& out = hs.out;
     const int n = plan.frames();
-    const int gs = plan.part.group_size();
+    const int P = plan.part.processors();
     const int w = plan.camera.width, h = plan.camera.height;
     std::map<int, assembling> open;
     int frames_done = 0, nodes_done = 0;
@@ -112,7 +113,7 @@ asio::awaitable<void> collector(host_state& hs) {
         a.rec.raycast_end = std::max(a.rec.raycast_end, msg.raycast_end);
         a.rec.composite_end = std::max(a.rec.composite_end, msg.composite_end);
         a.rec.distributed = std::max(a.rec.distributed, msg.distributed);
-        if (++a.pieces < gs) continue;
+        if (++a.pieces < P / a.rec.partitions) continue;  // the frame's own group size
 
         metrics::frame_record rec = a.rec;
         rec.assembled = run.now();
@@ -182,30 +183,32 @@ std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_r
     return 0;
 }
 
-// Tells every node of the frame's group that the frame is skipped, and the collector too.
-asio::awaitable<void> skip_frame(host_state& hs, int frame, std::string why) {
-    const run_plan& plan = hs.plan;
-    const int group = plan.part.group_for_frame(frame);
-    for (int r = 0; r < plan.part.group_size(); ++r)
-        co_await hs.boxes.data[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(
-            data_msg{frame_skipped{frame}});
+// Tells every node of the frame's group (under `part`, the frame's L) that the frame is skipped,
+// and the collector too.
+asio::awaitable<void> skip_frame(host_state& hs, runtime::partition part, int frame, std::string why) {
+    const int group = part.group_for_frame(frame);
+    for (int r = 0; r < part.group_size(); ++r)
+        co_await hs.boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(
+            data_msg{frame_skipped{frame, part.groups()}});
     co_await hs.boxes.host->send(host_msg{skip_note{frame, std::move(why)}});
 }
 
 // Cuts one frame's step into its group's parts and sends them. Returns when the last node of the group
 // has its part admitted to its mailbox (the frame's "distributed" moment).
-asio::awaitable<void> distribute(host_state& hs, int frame, io::step_data data, std::vector<std::byte> decoded) {
+asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, io::step_data data,
+                                 std::vector<std::byte> decoded) {
     const run_plan& plan = hs.plan;
     mailboxes& boxes = hs.boxes;
     const series& in = *plan.input;
-    const int group = plan.part.group_for_frame(frame);
-    const int gs = plan.part.group_size();
-    auto node_of = [&](int r) { return static_cast<std::size_t>(plan.part.node_of(group, r)); };
+    const int group = part.group_for_frame(frame);
+    const int gs = part.group_size();
+    const int L = part.groups();
+    auto node_of = [&](int r) { return static_cast<std::size_t>(part.node_of(group, r)); };
 
     if (plan.dist == distribution::direct) {
         for (int r = 0; r < gs; ++r)
             co_await boxes.data[node_of(r)]->send(
-                data_msg{voxels_read{frame, in.bricked->bricks[static_cast<std::size_t>(r)].box,
+                data_msg{voxels_read{frame, L, in.bricked->bricks[static_cast<std::size_t>(r)].box,
                                      std::move(data.pieces[static_cast<std::size_t>(r)])}});
         co_return;
     }
@@ -214,10 +217,11 @@ asio::awaitable<void> distribute(host_state& hs, int frame, io::step_data data, 
                                                         : std::span<const std::byte>(decoded);
 
     if (plan.dist == distribution::bricks) {
+        const decomposition& decomp = plan.decomp_for(gs);
         for (int r = 0; r < gs; ++r) {
-            const box3 box = plan.decomp.data_box(r);
+            const box3 box = decomp.data_box(r);
             co_await boxes.data[node_of(r)]->send(
-                data_msg{voxels_cut{frame, box, extract_box(voxels, in.dims, in.type, box)}});
+                data_msg{voxels_cut{frame, L, box, extract_box(voxels, in.dims, in.type, box)}});
         }
     } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
@@ -225,7 +229,7 @@ asio::awaitable<void> distribute(host_state& hs, int frame, io::step_data data, 
             const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
             for (int r = 0; r < gs; ++r)
                 co_await boxes.data[node_of(r)]->send(
-                    data_msg{voxels_cut{frame, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}},
+                    data_msg{voxels_cut{frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}},
                                         std::vector<std::byte>(slice.begin(), slice.end())}});
         }
     }
@@ -251,8 +255,17 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
     std::exception_ptr failure;
     try {
         const int n = plan.frames();
+        const int P = plan.part.processors();
+        int L = plan.part.groups();
         for (int frame = 0; frame < n; ++frame) {
             if (m.stop_requested()) throw runtime::stopped{};
+            if (run.regroup && plan.may_regroup()) {
+                const int next = run.regroup(frame, L, out.frames);
+                if (std::find(plan.allowed_L.begin(), plan.allowed_L.end(), next) == plan.allowed_L.end())
+                    throw std::logic_error("regroup: L = " + std::to_string(next) + " is not one this run allows");
+                L = next;
+            }
+            const runtime::partition part(P, L);
             io::step_data data;
             std::vector<std::byte> decoded;
             std::string unreadable;
@@ -266,12 +279,13 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             }
             if (!unreadable.empty()) {
                 ++hs.in_flight;
-                co_await skip_frame(hs, frame, std::move(unreadable));
+                co_await skip_frame(hs, part, frame, std::move(unreadable));
                 continue;
             }
             metrics::frame_record rec;
             rec.step = plan.step_of(frame);
-            rec.group = plan.part.group_for_frame(frame);
+            rec.group = part.group_for_frame(frame);
+            rec.partitions = L;
             rec.read_start = run.since_start(data.read_start);
             rec.read_end = run.since_start(data.read_end);
             rec.time = plan.input->time_of(rec.step).value_or(std::numeric_limits<double>::quiet_NaN());
@@ -283,8 +297,10 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             // In flight: this frame, those read ahead of it, and those not yet appeared.
             ++hs.in_flight;
             out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - (frame + 1)));
-            co_await distribute(hs, frame, std::move(data), std::move(decoded));
+            co_await distribute(hs, part, frame, std::move(data), std::move(decoded));
         }
+        // The nodes do not know which frames are theirs (a regrouping run decides as it goes).
+        for (auto& box : boxes.data) co_await box->send(data_msg{frames_over{}});
     } catch (...) {
         failure = std::current_exception();
     }

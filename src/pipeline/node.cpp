@@ -1,5 +1,6 @@
 // A rendering node: receives its part of each of its group's frames, then runs one coroutine per
 // frame through init, ray casting, compositing with its group, and delivery to the host.
+#include <algorithm>
 #include <cassert>
 #include <cstring>
 #include <map>
@@ -42,7 +43,7 @@ struct node_state {
     const run_context& run;
     const run_plan& plan;
     mailboxes& boxes;
-    int node, group, rank;
+    int node;
     metrics::node_record totals;
     std::uint64_t composite_bytes = 0;
 
@@ -55,9 +56,21 @@ struct node_state {
     // Bricks kept from frame to frame: init reuses their memory (no fresh page faults).
     std::vector<std::unique_ptr<render::brick>> spare;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
-    std::size_t slot_capacity;  // a frame's peer messages for this rank, +1: the router never waits
+    // A frame's peer messages for this node, +1, in the largest of its possible groups: a peer's
+    // piece may arrive before this node has the frame's data (and so its L), and the router
+    // never waits.
+    std::size_t slot_capacity;
     // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
     runtime::local_semaphore window;
+
+    static std::size_t capacity_of(const run_plan& p, int node) {
+        int most = 0;
+        for (int l : p.allowed_L) {
+            const runtime::partition part(p.part.processors(), l);
+            most = std::max(most, p.peer_messages_per_frame(part.group_size(), part.rank_of(node)));
+        }
+        return static_cast<std::size_t>(most) + 1;
+    }
 
     node_state(runtime::machine& m_, const run_context& r, mailboxes& b, int n, asio::any_io_executor ex)
         : m(m_),
@@ -65,12 +78,10 @@ struct node_state {
           plan(r.plan),
           boxes(b),
           node(n),
-          group(r.plan.part.group_of(n)),
-          rank(r.plan.part.rank_of(n)),
-          slot_capacity(static_cast<std::size_t>(r.plan.peer_messages_per_frame(rank)) + 1),
+          slot_capacity(capacity_of(r.plan, n)),
           window(ex, r.plan.window) {
         totals.node = n;
-        totals.group = group;
+        totals.group = r.plan.part.group_of(n);
     }
 
     slot& slot_of(int frame) {
@@ -116,12 +127,13 @@ struct node_state {
     }
 
     // Group-wide barrier of the lockstep mode: everyone says it reached `stage_end`, then waits
-    // for all the others.
-    asio::awaitable<void> barrier(int frame, int stage_end) {
-        const int gs = plan.part.group_size();
+    // for all the others (of the frame's group, under `part`, the frame's L).
+    asio::awaitable<void> barrier(runtime::partition part, int frame, int stage_end) {
+        const int gs = part.group_size();
+        const int group = part.group_of(node), rank = part.rank_of(node);
         for (int r = 0; r < gs; ++r) {
             if (r == rank) continue;
-            co_await boxes.peer[static_cast<std::size_t>(plan.part.node_of(group, r))]->send(
+            co_await boxes.peer[static_cast<std::size_t>(part.node_of(group, r))]->send(
                 peer_msg{peer_barrier{frame, stage_end, rank}});
         }
         for (int i = 0; i < gs - 1; ++i)
@@ -162,7 +174,8 @@ asio::awaitable<void> peer_router(node_state& st) {
 }
 
 // One frame on this node: init, ray cast, composite, deliver.
-asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock::time_point received) {
+asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int frame, data_msg data,
+                                 clock::time_point received) {
     // The permit goes back however the task ends, so the node's main loop never waits on a
     // frame that died.
     struct permit {
@@ -171,12 +184,14 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     } held{st.window};
     const run_plan& plan = st.plan;
     const series& in = *plan.input;
-    const int gs = plan.part.group_size();
+    const int gs = part.group_size();
+    const int group = part.group_of(st.node), rank = part.rank_of(st.node);
+    const decomposition& decomp = plan.decomp_for(gs);
     const bool lockstep = plan.sync == sync_mode::lockstep;
     frame_span report;
     report.distributed = st.run.since_start(received);
 
-    if (frame == st.run.hooks.inject_failure_at && st.rank == 0)
+    if (frame == st.run.hooks.inject_failure_at && rank == 0)
         throw std::runtime_error("injected failure at step " + std::to_string(plan.step_of(frame)));
 
     // init
@@ -191,15 +206,15 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     voxels_read* read = std::get_if<voxels_read>(&data);
     const std::span<const std::byte> voxels =
         read ? read->buffer.span() : std::span<const std::byte>(std::get<voxels_cut>(data).bytes);
-    render::init_brick(*b, voxels, in.type, plan.decomp.data_box(st.rank),
-                       plan.decomp.cores[static_cast<std::size_t>(st.rank)], in.dims, plan.range.range);
+    render::init_brick(*b, voxels, in.type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
+                       plan.range.range);
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
     if (read)  // direct: the read buffer goes back to the host's pool
         co_await st.boxes.host->send(host_msg{buffer_back{std::move(read->buffer)}});
     data = data_msg{};  // the voxels are in the brick now
-    if (lockstep) co_await st.barrier(frame, 0);
+    if (lockstep) co_await st.barrier(part, frame, 0);
 
     // ray cast
     t = clock::now();
@@ -209,24 +224,24 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();
-    if (lockstep) co_await st.barrier(frame, 1);
+    if (lockstep) co_await st.barrier(part, frame, 1);
 
     // composite: the same schedule on every node of the group (same view, same order)
     t = clock::now();
     composite::pixel_span owned{0, static_cast<std::int64_t>(partial.pixels())};
     if (gs > 1) {
-        const std::vector<int> order = composite::visibility_order(plan.decomp, {cam.ortho, cam.eye, cam.forward});
+        const std::vector<int> order = composite::visibility_order(decomp, {cam.ortho, cam.eye, cam.forward});
         const composite::schedule sched =
             composite::make_schedule(plan.compositor, order, static_cast<std::int64_t>(partial.pixels()));
-        const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(st.rank)];
+        const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(rank)];
         for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
             for (const composite::send_step& send : round.sends) {
-                peer_piece piece{frame, r, st.rank, composite::pack(partial, send.span)};
+                peer_piece piece{frame, r, rank, composite::pack(partial, send.span)};
                 st.composite_bytes += piece.pixels.size() * sizeof(float);
                 // A full peer inbox is a wait, not compositing.
                 st.add_busy(stage::composite, t);
-                co_await st.boxes.peer[static_cast<std::size_t>(plan.part.node_of(st.group, send.to))]->send(
+                co_await st.boxes.peer[static_cast<std::size_t>(part.node_of(group, send.to))]->send(
                     peer_msg{std::move(piece)});
                 t = clock::now();
             }
@@ -242,7 +257,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     }
     st.add_busy(stage::composite, t);
     report.composite_end = st.run.now();
-    if (lockstep) co_await st.barrier(frame, 2);
+    if (lockstep) co_await st.barrier(part, frame, 2);
     st.slots.erase(frame);
 
     // deliver
@@ -281,21 +296,29 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     // them, however it ends, so st outlives them.
     runtime::local_scope router(ex), scope(ex);
     std::exception_ptr failure;
-    const bool peers = plan.part.group_size() > 1;
+    const bool peers = plan.part.processors() / plan.allowed_L.front() > 1;  // in some group of 2 or more
     if (peers) router.spawn(m, node, peer_router(st));
     try {
-        const std::vector<int> frames = plan.frames_of_group(st.group);
-
         auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
-        const box3 box = plan.decomp.data_box(st.rank);
         const std::size_t elem = scalar_size(plan.input->type);
-        for (int frame : frames) {
+        const int P = plan.part.processors();
+        int last = -1;
+        for (;;) {
             co_await st.window.acquire();
             data_msg first = co_await inbox.receive();
             auto t = clock::now();
-            if (frame_of_data(first) != frame)
-                throw std::logic_error("expected frame " + std::to_string(frame) + ", got " +
-                                       std::to_string(frame_of_data(first)));
+            if (std::holds_alternative<frames_over>(first)) {
+                st.window.release();
+                break;
+            }
+            const int frame = frame_of_data(first);
+            // The host sends a node its frames in order (flow.hpp: why this cannot deadlock).
+            if (frame <= last)
+                throw std::logic_error("frame " + std::to_string(frame) + " after frame " + std::to_string(last));
+            last = frame;
+            const int L = std::visit([](const auto& x) { return x.partitions; }, first);
+            const runtime::partition part(P, L);
+            st.totals.group = part.group_of(node);
             if (std::holds_alternative<frame_skipped>(first)) {  // the host could not read it; the group skips it
                 st.window.release();
                 continue;
@@ -303,7 +326,8 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             data_msg mine;
             if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
-                voxels_cut kept{frame, box, std::vector<std::byte>(static_cast<std::size_t>(box.count()) * elem)};
+                const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
+                voxels_cut kept{frame, L, box, std::vector<std::byte>(static_cast<std::size_t>(box.count()) * elem)};
                 const std::int64_t nz = plan.input->dims.z;
                 for (std::int64_t z = 0; z < nz; ++z) {
                     data_msg msg = z == 0 ? std::move(first) : co_await inbox.receive();
@@ -321,7 +345,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
                 mine = std::move(first);
                 st.add_busy(stage::receive, t);
             }
-            scope.spawn(m, node, frame_task(st, frame, std::move(mine), clock::now()));
+            scope.spawn(m, node, frame_task(st, part, frame, std::move(mine), clock::now()));
         }
     } catch (...) {
         failure = std::current_exception();

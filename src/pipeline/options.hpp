@@ -46,7 +46,10 @@ inline const char* sync_name(sync_mode s) { return name_in(sync_mode_names, s).d
 // Unchecked: make_plan (plan.hpp) checks it against the series and derives the run plan.
 struct options {
     int processors = 1;  // P
-    int partitions = 1;  // L; must divide P
+    int partitions = 1;  // L; must divide P (the L of the first frame when the run may regroup)
+    // Other L the run may move to between frames without stopping (-L auto: every divisor of P);
+    // each must divide P. Which L each frame gets is then decided during the run (regroup_fn).
+    std::vector<int> regroup_to;
     int readahead = 1;   // K: steps the host reads ahead of the one it distributes
     io::io_options io;
     distribution dist = distribution::bricks;

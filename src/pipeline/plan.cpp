@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <system_error>
@@ -46,14 +47,14 @@ void check_output_dir(const std::filesystem::path& dir) {
 std::uint64_t check_memory(const series& s, const run_plan& p) {
     const std::uint64_t voxels = static_cast<std::uint64_t>(s.dims.count());
     auto need = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
-    const auto bricks = checked_mul(voxels, 12 * static_cast<std::uint64_t>(p.part.groups()));
+    const auto bricks = checked_mul(voxels, 12 * static_cast<std::uint64_t>(p.allowed_L.back()));
     if (need && bricks) need = checked_add(*need, *bricks);
     const std::uint64_t memory = usable_memory_bytes();
     if (!need || *need > memory)
         throw tvvr::error(s.steps[0].source.string() + ": steps of " + std::to_string(s.voxel_bytes()) +
                           " bytes need about " + (need ? std::to_string(*need) : std::string("more than 2^64")) +
                           " bytes of memory with --readahead " + std::to_string(p.readahead) + " and -L " +
-                          std::to_string(p.part.groups()) + ", more than this machine's " + std::to_string(memory) +
+                          std::to_string(p.allowed_L.back()) + ", more than this machine's " + std::to_string(memory) +
                           " bytes; lower --readahead or -L");
     return *need;
 }
@@ -78,7 +79,17 @@ run_plan make_plan(const series& s, const options& o) {
     p.input = &s;
     p.part = runtime::partition(o.processors, o.partitions);
     const int gs = p.part.group_size();
-    const int L = p.part.groups();
+    p.allowed_L = {o.partitions};
+    for (int l : o.regroup_to) {
+        (void)check_partition(o.processors, l);
+        p.allowed_L.push_back(l);
+    }
+    std::sort(p.allowed_L.begin(), p.allowed_L.end());
+    p.allowed_L.erase(std::unique(p.allowed_L.begin(), p.allowed_L.end()), p.allowed_L.end());
+    const int L = p.allowed_L.back();  // the most groups: the sizes below are for the largest
+    const int max_gs = o.processors / p.allowed_L.front();
+    if (o.dist == distribution::direct && p.may_regroup())
+        throw tvvr::error("--distribution direct: a bricked store serves one group size, so the run cannot regroup");
     p.pin = o.pin;
     p.readahead = o.readahead;
     p.io = o.io;
@@ -100,13 +111,18 @@ run_plan make_plan(const series& s, const options& o) {
                               std::to_string(s.bricked->decomp.size()) + " nodes, but a group has " +
                               std::to_string(gs) + " (P/L); convert it with --bricks " + std::to_string(gs));
         p.decomp = s.bricked->decomp;
+        p.decomps[gs] = p.decomp;
     } else {
-        p.decomp = decompose(s.dims, gs);
+        for (int l : p.allowed_L) p.decomps[o.processors / l] = decompose(s.dims, o.processors / l);
+        p.decomp = p.decomps.at(gs);
     }
     p.sync = o.sync;
-    if (o.compositor == composite::strategy::binary_swap && (gs & (gs - 1)) != 0)
-        throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
-                          std::to_string(gs) + "; use direct-send or auto");
+    for (int l : p.allowed_L) {
+        const int g = o.processors / l;
+        if (o.compositor == composite::strategy::binary_swap && (g & (g - 1)) != 0)
+            throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
+                              std::to_string(g) + "; use direct-send or auto");
+    }
     p.compositor = o.compositor;
     p.render = o.render;
 
@@ -120,7 +136,7 @@ run_plan make_plan(const series& s, const options& o) {
 
     p.window = o.sync == sync_mode::lockstep ? 1 : 2;
     p.data_capacity = o.dist == distribution::slices ? 16 : 1;
-    p.peer_capacity = static_cast<std::size_t>(4 * gs);
+    p.peer_capacity = static_cast<std::size_t>(4 * max_gs);
     p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
     // K steps read ahead, the one being distributed, the one the collector may still hold;
     // with direct, each group's nodes keep a read buffer until their init ends.
@@ -180,8 +196,7 @@ render::camera run_plan::camera_for(int frame) const {
     return render::make_camera(params_for(frame), input->dims, input->spacing, step_of(frame));
 }
 
-int run_plan::peer_messages_per_frame(int rank) const {
-    const int gs = part.group_size();
+int run_plan::peer_messages_per_frame(int gs, int rank) const {
     if (gs == 1) return 0;
     // The number of receives of a rank does not depend on the view (only the order of blending
     // does), so any order gives it.
@@ -193,12 +208,6 @@ int run_plan::peer_messages_per_frame(int rank) const {
         n += static_cast<int>(round.receives.size());
     if (sync == sync_mode::lockstep) n += 3 * (gs - 1);
     return n;
-}
-
-std::vector<int> run_plan::frames_of_group(int group) const {
-    std::vector<int> out;
-    for (int f = group; f < frames(); f += part.groups()) out.push_back(f);
-    return out;
 }
 
 }  // namespace tvvr::pipeline

@@ -6,12 +6,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <vector>
 
 #include "common/camera_params.hpp"
 #include "common/image.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
+#include "metrics/metrics.hpp"
 #include "pipeline/options.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
@@ -39,7 +41,9 @@ struct run_plan {
     std::vector<int> steps;         // steps[frame]: the series step of each frame, in order
 
     // What was asked, checked.
-    runtime::partition part{1, 1};
+    runtime::partition part{1, 1};  // the partitioning of the first frame
+    // Every L the run may render a frame under (part.groups() and options::regroup_to), ascending.
+    std::vector<int> allowed_L;
     runtime::pin_mode pin = runtime::pin_mode::automatic;
     int readahead = 1;  // K
     io::io_options io;
@@ -64,7 +68,8 @@ struct run_plan {
     // Resolved from the data.
     resolved_range range;  // the transfer function's value range, and where it came from
     render::transfer_function tf;
-    decomposition decomp;  // of the volume into one group's bricks (the store's with direct)
+    decomposition decomp;  // of the volume into one group's bricks (the store's with direct), at part
+    std::map<int, decomposition> decomps;  // by group size, for every L in allowed_L
 
     // Derived sizes (docs/pipeline.md).
     int window = 2;                  // frames a node works on at once: 2 dataflow, 1 lockstep
@@ -73,7 +78,7 @@ struct run_plan {
     std::size_t host_capacity = 4;   // the host's inbox
     int pool_steps = 3;              // read-ahead buffers, in steps: K + 2 (+ L with direct)
     std::uint64_t memory_bytes = 0;  // what the run needs at most (pool and bricks), checked
-    int frames_in_flight_bound = 0;  // K + 1 + L (window + 2): frames between read and appearance
+    int frames_in_flight_bound = 0;  // K + 1 + L (window + 2), the largest L: frames between read and appearance
 
     int frames() const { return static_cast<int>(steps.size()); }
     int step_of(int frame) const { return steps[static_cast<std::size_t>(frame)]; }
@@ -83,10 +88,11 @@ struct run_plan {
     // The camera parameters frame `frame` is rendered and recorded with: the path's values at
     // its step, the focus filled in (the volume's centre unless set).
     camera_params params_for(int frame) const;
-    // Messages a node of rank `rank` receives per frame on its peer inbox.
-    int peer_messages_per_frame(int rank) const;
-    // The frames group `group` renders, in order.
-    std::vector<int> frames_of_group(int group) const;
+    // Messages a node of rank `rank` in a group of `group_size` receives per frame on its peer inbox.
+    int peer_messages_per_frame(int group_size, int rank) const;
+    // The decomposition of a group of `group_size` (one of allowed_L's group sizes).
+    const decomposition& decomp_for(int group_size) const { return decomps.at(group_size); }
+    bool may_regroup() const { return allowed_L.size() > 1; }
 };
 
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
@@ -121,5 +127,13 @@ struct run_hooks {
 
 // Called on the host thread after each frame appears: frames done, frames in all.
 using progress_fn = std::function<void(int, int)>;
+
+// A run that may regroup (run_plan::may_regroup) asks this, on the host's thread, for the L of
+// each frame before it distributes it: the frame, the L of the frame before (part.groups() for
+// frame 0), and the records of the frames that have appeared so far (their `partitions` and
+// `group` filled in). It returns one of plan.allowed_L. A change takes effect between two frames:
+// the frames already sent finish under their own L while the next ones start under the new one
+// (docs/pipeline.md, "Regrouping"); nothing stops, drains or is read again.
+using regroup_fn = std::function<int(int frame, int L, const std::vector<metrics::frame_record>& appeared)>;
 
 }  // namespace tvvr::pipeline

@@ -3,6 +3,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include "common/divisors.hpp"
+#include "common/error.hpp"
 #include "fixture.hpp"
 #include "support/uring_probe.hpp"
 #include "metrics/metrics.hpp"
@@ -66,6 +67,57 @@ BOOST_AUTO_TEST_CASE(every_partitioning_distribution_and_sync_renders_the_single
             }
         }
     }
+}
+
+BOOST_AUTO_TEST_CASE(a_run_that_regroups_at_every_frame_renders_each_frame_once_as_the_single_node_frame,
+                     *utf::timeout(240)) {
+    const auto base = small_options(1, 1);
+    synth_series data({21, 18, 24}, 13, base);
+    for (auto dist : {pipeline::distribution::slices, pipeline::distribution::bricks}) {
+        for (auto sync : {pipeline::sync_mode::dataflow, pipeline::sync_mode::lockstep}) {
+            for (int k : {0, 2}) {
+                auto o = small_options(4, 1);
+                o.regroup_to = {2, 4};
+                o.dist = dist;
+                o.sync = sync;
+                o.readahead = k;
+                // L = 1, 2, 4, 2, 1, ... : every change between two neighbours, both ways, while
+                // the frames of the L before are still in flight.
+                std::vector<int> asked;
+                const pipeline::regroup_fn regroup = [&asked](int frame, int L, const std::vector<metrics::frame_record>&) {
+                    static constexpr int cycle[] = {1, 2, 4, 2};
+                    const int next = cycle[frame % 4];
+                    BOOST_TEST(L == (frame == 0 ? 1 : cycle[(frame - 1) % 4]));
+                    asked.push_back(next);
+                    return next;
+                };
+                captured c;
+                pipeline::run_hooks hooks;
+                hooks.on_image = [&c](int step, const tvvr::image& img) {
+                    if (!c.frames.emplace(step, img).second) ++c.mixed;
+                };
+                c.result = pipeline::animate(pipeline::make_plan(data.s, o), {}, hooks, regroup);
+                const std::string what = std::string(pipeline::distribution_name(dist)) + " " + pipeline::sync_name(sync) +
+                                         " K=" + std::to_string(k);
+                check_frames(data, c, what);
+                BOOST_TEST_CONTEXT(what) {
+                    BOOST_TEST(asked.size() == data.reference.size());
+                    for (const auto& f : c.result.log.frames) {
+                        BOOST_TEST(f.partitions == asked[static_cast<std::size_t>(f.step)]);
+                        BOOST_TEST(f.group == f.step % f.partitions);
+                    }
+                    BOOST_TEST(c.result.max_frames_in_flight <= c.result.frames_in_flight_bound);
+                    for (const auto& n : c.result.log.nodes) BOOST_TEST(n.busy[static_cast<std::size_t>(metrics::stage::raycast)] > 0);
+                }
+            }
+        }
+    }
+    // A bricked store serves one group size: such a run cannot regroup.
+    auto o = small_options(2, 1);
+    o.regroup_to = {2};
+    o.dist = pipeline::distribution::direct;
+    const series b = data.bricked(2);
+    BOOST_CHECK_THROW((void)pipeline::make_plan(b, o), tvvr::error);
 }
 
 void check_read_ahead_depths(io::backend_kind backend) {

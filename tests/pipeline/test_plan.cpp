@@ -122,8 +122,9 @@ BOOST_AUTO_TEST_CASE(frames_map_to_the_series_steps_asked_for_and_go_round_robin
     BOOST_TEST(p.step_of(0) == 1);
     BOOST_TEST(p.step_of(2) == 4);
     // by frame, not by step: steps 1 and 3 are both odd, but frames 0 and 1 go to groups 0 and 1
-    BOOST_TEST(p.frames_of_group(0) == (std::vector<int>{0, 2}), boost::test_tools::per_element());
-    BOOST_TEST(p.frames_of_group(1) == (std::vector<int>{1}), boost::test_tools::per_element());
+    BOOST_TEST(p.part.group_for_frame(0) == 0);
+    BOOST_TEST(p.part.group_for_frame(1) == 1);
+    BOOST_TEST(p.part.group_for_frame(2) == 0);
     // the orbit turns by series step, so a resumed frame equals the whole run's frame
     BOOST_TEST(p.camera_for(1).eye == render::make_camera(o.camera, d.s.dims, d.s.spacing, 3).eye,
                boost::test_tools::per_element());

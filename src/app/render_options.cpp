@@ -226,7 +226,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!auto_l) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
-        const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, on_appear);
+        const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
         // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
         if (live) end_live_view(a.serve, *live, r.signal == 0);
         return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});

@@ -219,8 +219,14 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     prog.L = o.partitions;
     const pipeline::progress_fn on_frame = [&prog](int done, int total) { prog(done, total); };
     const int frames = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
-    const auto live = start_live_view(
-        a.serve, serve::frame_store(run_info_of(o, dataset_label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, frames), 64u << 20));
+    serve::run_info info = run_info_of(o, dataset_label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, frames);
+    if (auto_l) {
+        // -L auto chooses (and may change) L during the run: lanes for the most groups it can take.
+        for (auto& [name, value] : info.settings)
+            if (name == "L (groups)") value = "auto";
+        info.groups = o.processors;
+    }
+    const auto live = start_live_view(a.serve, serve::frame_store(std::move(info), 64u << 20));
     pipeline::appear_fn on_appear;
     if (live) on_appear = appear_in(*live);
     if (!auto_l) {

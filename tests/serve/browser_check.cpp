@@ -1,10 +1,15 @@
 // A real browser against a real run: Debian's Chromium, headless, loads the live view while
 // `tvvr render --serve` runs slowed by --io-bandwidth, and the page is read through the DevTools
-// protocol: the frame image and the frame counter must advance and the timeline canvas must be
-// drawn. Exit 77 (meson: skipped) when no Chromium is installed; the test never passes then.
+// protocol: the frame image must advance (three different steps decoded at the frame's size), the
+// frame counter must advance, and the timeline canvas must hold bars of the host's reads and of
+// the groups' stages (counted by their colours in the canvas's pixels, not by what the page says
+// of itself).
+// Exit 77 (meson: skipped) when no Chromium is installed; the test never passes then.
+//
+//   browser_check [SCREENSHOT.png]   (TVVR_BUILD_DIR: where tvvr is; the screenshot is optional)
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,11 +28,15 @@
 #include "client.hpp"
 #include "support/temp_dir.hpp"
 
-extern char** environ;
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using clock_type = std::chrono::steady_clock;
 
 namespace {
+
+// The whole check ends by then, whatever the browser does (meson's timeout is 90 s).
+const auto deadline = clock_type::now() + 75s;
+bool late() { return clock_type::now() > deadline; }
 
 std::string find_in_path(const std::vector<std::string>& names) {
     const char* path = std::getenv("PATH");
@@ -38,24 +47,27 @@ std::string find_in_path(const std::vector<std::string>& names) {
     return {};
 }
 
-// Starts argv in a process group of its own with stdout and stderr to `log`.
+// Starts argv in a process group of its own with stdout and stderr to `log`. The child is
+// killed when this process dies (PR_SET_PDEATHSIG), so a test killed by its timeout leaves no
+// browser behind.
 pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawnattr_t at;
-    posix_spawnattr_init(&at);
-    posix_spawnattr_setpgroup(&at, 0);
-    posix_spawnattr_setflags(&at, POSIX_SPAWN_SETPGROUP);
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
-    pid_t pid = -1;
-    if (posix_spawnp(&pid, args[0], &fa, &at, args.data(), environ) != 0) pid = -1;
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&at);
-    return pid;
+    const pid_t parent = ::getpid();
+    const pid_t pid = ::fork();
+    if (pid != 0) return pid;
+    ::setpgid(0, 0);
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::close(fd);
+    }
+    ::execvp(args[0], args.data());
+    ::_exit(127);
 }
 
 std::string slurp(const fs::path& p) {
@@ -70,82 +82,118 @@ int fail(const std::string& why) {
     return 1;
 }
 
-// One Runtime.evaluate over the page's DevTools WebSocket; the value it returned.
-nlohmann::json evaluate(tvvr::test::ws_client& ws, int id, const std::string& expression) {
-    ws.send_text(nlohmann::json{{"id", id}, {"method", "Runtime.evaluate"},
-                                {"params", {{"expression", expression}, {"returnByValue", true}}}}
-                     .dump());
+// Chromium's DevTools HTTP server keeps the connection open whatever the request says, so the
+// answer is read by its Content-Length.
+tvvr::test::http_response devtools_get(std::uint16_t port, const std::string& target) {
+    tvvr::test::tcp_client c(port, 5);
+    c.send("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+    tvvr::test::http_response r = tvvr::test::parse_response(c.read_head());
+    std::string length = r.header("Content-Length");
+    if (length.empty()) {
+        const auto p = r.head.find("Content-Length:");
+        if (p != std::string::npos) length = r.head.substr(p + 15, r.head.find("\r\n", p) - p - 15);
+    }
+    r.body = c.read_exactly(length.empty() ? 0 : std::stoul(length));
+    return r;
+}
+
+// One DevTools command over the page's WebSocket; its result object.
+nlohmann::json command(tvvr::test::ws_client& ws, int id, const std::string& method, const nlohmann::json& params) {
+    ws.send_text(nlohmann::json{{"id", id}, {"method", method}, {"params", params}}.dump());
     for (;;) {
         const auto m = ws.next();
         if (m.opcode == 8) throw std::runtime_error("DevTools closed the connection");
         const auto j = nlohmann::json::parse(m.payload);
-        if (j.value("id", -1) != id) continue;
-        const auto& r = j["result"]["result"];
-        return r.contains("value") ? nlohmann::json::parse(r["value"].get<std::string>()) : nlohmann::json();
+        if (j.value("id", -1) != id) continue;  // events
+        if (j.contains("error")) throw std::runtime_error(method + ": " + j["error"].dump());
+        return j["result"];
     }
 }
 
+// Runtime.evaluate of an expression that returns a JSON string; that JSON parsed.
+nlohmann::json evaluate(tvvr::test::ws_client& ws, int id, const std::string& expression) {
+    const auto r = command(ws, id, "Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}})["result"];
+    return r.contains("value") && r["value"].is_string() ? nlohmann::json::parse(r["value"].get<std::string>()) : nlohmann::json();
+}
+
+// The page's state as the user sees it: the counter's text, the step and size of the decoded
+// frame image, and the timeline canvas's pixels in the read and ray-cast colours of app.js.
 const char* probe = R"JS(JSON.stringify((() => {
   const c = document.getElementById('timeline');
   const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-  let painted = 0;
-  for (let i = 3; i < d.length; i += 4) if (d[i] > 0) ++painted;
+  // The stage colours of app.js: read (the host's lane), then the group lanes' stages.
+  const colours = [[0x8c, 0x7a, 0xe6], [0xe1, 0xb1, 0x2c], [0x44, 0xbd, 0x32], [0x00, 0x97, 0xe6],
+                   [0xe8, 0x41, 0x18], [0xc8, 0xd6, 0xe5]];
+  const counts = colours.map(() => 0);
+  for (let i = 0; i < d.length; i += 4) {
+    if (d[i + 3] === 0) continue;
+    for (let k = 0; k < colours.length; ++k)
+      if (Math.abs(d[i] - colours[k][0]) + Math.abs(d[i + 1] - colours[k][1]) + Math.abs(d[i + 2] - colours[k][2]) <= 6) ++counts[k];
+  }
   const img = document.getElementById('frame');
   return { counter: document.getElementById('counter').textContent, step: Number(img.dataset.step),
-           width: img.naturalWidth, bars: Number(c.dataset.bars), painted,
+           width: img.naturalWidth, height: img.naturalHeight, complete: img.complete,
+           read: counts[0], group: counts.slice(1).reduce((a, b) => a + b, 0),
            state: document.getElementById('state').textContent };
 })()))JS";
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
     const std::string chromium = find_in_path({"chromium", "chromium-browser", "google-chrome"});
     if (chromium.empty()) {
         std::printf("browser_check: SKIP: no chromium on PATH (./run.sh installs Debian's chromium)\n");
         return 77;
     }
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
     const char* build = std::getenv("TVVR_BUILD_DIR");
     const std::string tvvr = (fs::path(build ? build : ".") / "tvvr").string();
     tvvr::test::temp_dir tmp;
 
-    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", "16", "--size", "48"}, tmp / "synth.log");
+    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", "24", "--size", "32"}, tmp / "synth.log");
     int status = 0;
     if (synth < 0 || waitpid(synth, &status, 0) != synth || status != 0) return fail("tvvr synth: " + slurp(tmp / "synth.log"));
     std::uintmax_t bytes = 0;
     for (const auto& e : fs::directory_iterator(tmp / "series")) bytes += e.file_size();
-    // The 16 steps take about 24 s to read: long enough for Chromium to start and watch.
-    const double mbps = static_cast<double>(bytes) / 24.0 / 1e6;
+    // The 24 steps take about 20 s to read (less the token bucket's first burst): long enough for Chromium to start and watch frames
+    // appear, short enough for the suite.
+    const double mbps = static_cast<double>(bytes) / 20.0 / 1e6;
     const pid_t run = spawn({tvvr, "render", (tmp / "series").string(), "-o", (tmp / "out").string(), "-P", "2", "-L", "2",
-                             "--readahead", "0", "--format", "png", "--io-bandwidth", std::to_string(mbps), "-q", "--serve",
-                             "127.0.0.1:0"},
+                             "--readahead", "0", "--format", "png", "--image", "160x120", "--io-bandwidth", std::to_string(mbps),
+                             "-q", "--serve", "127.0.0.1:0"},
                             tmp / "render.log");
     if (run < 0) return fail("cannot start tvvr render");
     std::string url;
-    for (int i = 0; i < 600 && url.empty(); ++i) {
+    while (url.empty() && !late()) {
         const std::string log = slurp(tmp / "render.log");
         if (const auto p = log.find("tvvr: live view at "); p != std::string::npos && log.find('\n', p) != std::string::npos)
             url = log.substr(p + 19, log.find('\n', p) - p - 19);
+        else if (waitpid(run, &status, WNOHANG) == run)
+            return fail("tvvr render ended without serving: " + log);
         else
-            std::this_thread::sleep_for(50ms);
+            std::this_thread::sleep_for(20ms);
     }
     if (url.empty()) return fail("no URL line from tvvr render: " + slurp(tmp / "render.log"));
 
     const pid_t browser = spawn({chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                                  "--no-first-run", "--no-default-browser-check", "--disable-extensions",
-                                 "--user-data-dir=" + (tmp / "profile").string(), "--remote-debugging-port=0",
-                                 "--window-size=1300,900", url},
+                                 "--disable-background-networking", "--user-data-dir=" + (tmp / "profile").string(),
+                                 "--remote-debugging-port=0", "--window-size=1300,900", url},
                                 tmp / "chromium.log");
     if (browser < 0) return fail("cannot start " + chromium);
+    bool run_reaped = false;
     auto finish = [&](int code) {
         ::kill(-browser, SIGTERM);
         waitpid(browser, nullptr, 0);
-        ::kill(run, SIGTERM);
-        waitpid(run, nullptr, 0);
+        if (!run_reaped) {
+            ::kill(run, SIGTERM);
+            waitpid(run, nullptr, 0);
+        }
         return code;
     };
 
     int devtools_port = 0;
-    for (int i = 0; i < 1200 && devtools_port == 0; ++i) {
+    while (devtools_port == 0 && !late()) {
         std::ifstream in(tmp / "profile" / "DevToolsActivePort");
         if (!(in >> devtools_port)) {
             devtools_port = 0;
@@ -154,53 +202,67 @@ int main() {
     }
     if (devtools_port == 0) return finish(fail("Chromium opened no DevTools port: " + slurp(tmp / "chromium.log")));
 
+    const std::string origin = url.substr(0, url.find('/', 8));  // http://127.0.0.1:PORT
     std::string page_path;
-    for (int i = 0; i < 200 && page_path.empty(); ++i) {
-        const auto list = tvvr::test::get(static_cast<std::uint16_t>(devtools_port), "/json/list");
-        if (list.status == 200)
-            for (const auto& t : nlohmann::json::parse(list.body))
-                if (t.value("type", "") == "page" && t.value("url", "").starts_with(url.substr(0, url.find('/', 8))))
-                    page_path = t["webSocketDebuggerUrl"].get<std::string>();
+    while (page_path.empty() && !late()) {
+        try {
+            const auto list = devtools_get(static_cast<std::uint16_t>(devtools_port), "/json/list");
+            if (list.status == 200)
+                for (const auto& t : nlohmann::json::parse(list.body))
+                    if (t.value("type", "") == "page" && t.value("url", "").starts_with(origin))
+                        page_path = t["webSocketDebuggerUrl"].get<std::string>();
+        } catch (const std::exception&) {
+        }
         if (page_path.empty()) std::this_thread::sleep_for(100ms);
     }
-    if (page_path.empty()) return finish(fail("no page target in Chromium's /json/list"));
+    if (page_path.empty()) return finish(fail("no page of " + origin + " in Chromium's /json/list"));
     page_path = page_path.substr(page_path.find('/', std::string("ws://").size()));
 
     try {
         tvvr::test::ws_client ws(static_cast<std::uint16_t>(devtools_port), page_path);
         if (ws.status() != 101) return finish(fail("DevTools WebSocket answered " + std::to_string(ws.status())));
         std::set<int> steps_seen;
-        int first_done = -1, last_done = -1, most_bars = 0, most_painted = 0;
-        bool pushed = false;
-        for (int id = 1; id < 400; ++id) {
-            const auto v = evaluate(ws, id, probe);
+        int first_done = -1, last_done = -1, most_read = 0, most_group = 0, id = 0;
+        bool pushed = false, finished = false;
+        while (!late()) {
+            const auto v = evaluate(ws, ++id, probe);
             if (v.is_object()) {
                 const int done = std::atoi(v["counter"].get<std::string>().c_str());
-                if (first_done < 0 && v["state"].get<std::string>() != "connecting") first_done = done;
+                const std::string state = v["state"].get<std::string>();
+                if (first_done < 0 && state != "connecting") first_done = done;
                 last_done = done;
-                if (v["width"].get<int>() == 256 && v["step"].get<int>() >= 0) steps_seen.insert(v["step"].get<int>());
-                most_bars = std::max(most_bars, v["bars"].get<int>());
-                most_painted = std::max(most_painted, v["painted"].get<int>());
-                pushed = pushed || v["state"].get<std::string>() == "live (WebSocket)";
+                if (v["complete"].get<bool>() && v["width"].get<int>() == 160 && v["height"].get<int>() == 120 && v["step"].get<int>() >= 0)
+                    steps_seen.insert(v["step"].get<int>());
+                most_read = std::max(most_read, v["read"].get<int>());
+                most_group = std::max(most_group, v["group"].get<int>());
+                pushed = pushed || state == "live (WebSocket)";
+                finished = state == "run finished";
                 std::printf("browser_check: %s\n", v.dump().c_str());
-                if (steps_seen.size() >= 3 && last_done > first_done && most_bars > 0 && most_painted > 0 && pushed) break;
-                if (v["state"].get<std::string>() == "run finished") break;
+                if (steps_seen.size() >= 3 && last_done > first_done && most_read > 0 && most_group > 0 && pushed) break;
+                if (finished) break;
             }
-            std::this_thread::sleep_for(250ms);
+            std::this_thread::sleep_for(200ms);
         }
-        if (steps_seen.size() < 2) return finish(fail("the frame image did not advance (" + std::to_string(steps_seen.size()) + " frames shown)"));
+        if (argc > 1) {
+            const auto shot = command(ws, ++id, "Page.captureScreenshot", {{"format", "png"}});
+            std::ofstream(argv[1], std::ios::binary) << tvvr::test::base64_decode(shot["data"].get<std::string>());
+        }
+        if (steps_seen.size() < 3)
+            return finish(fail("the frame image did not advance (" + std::to_string(steps_seen.size()) + " different frames shown)"));
         if (!(last_done > first_done)) return finish(fail("the frame counter did not advance"));
-        if (most_bars == 0 || most_painted == 0) return finish(fail("the timeline canvas was not drawn"));
+        if (most_read == 0 || most_group == 0) return finish(fail("the timeline canvas has no read bars or no group-stage bars"));
         if (!pushed) return finish(fail("the page never had its WebSocket"));
-        std::printf("browser_check: %zu frames shown, counter %d -> %d, %d bars, %d pixels painted\n", steps_seen.size(),
-                    first_done, last_done, most_bars, most_painted);
+        std::printf("browser_check: %zu frames shown, counter %d -> %d, %d read and %d group-stage pixels in the timeline\n",
+                    steps_seen.size(), first_done, last_done, most_read, most_group);
     } catch (const std::exception& e) {
         return finish(fail(std::string("DevTools: ") + e.what()));
     }
     ::kill(-browser, SIGTERM);
     waitpid(browser, nullptr, 0);
     // The run itself finishes normally with the browser gone.
-    if (waitpid(run, &status, 0) != run || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-        return fail("tvvr render did not exit 0: " + slurp(tmp / "render.log"));
+    while (!late() && waitpid(run, &status, WNOHANG) == 0) std::this_thread::sleep_for(50ms);
+    if (late()) return finish(fail("tvvr render did not end in time"));
+    run_reaped = true;
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return fail("tvvr render did not exit 0: " + slurp(tmp / "render.log"));
     return 0;
 }

@@ -99,6 +99,30 @@ inline http_response get(std::uint16_t port, const std::string& target, const st
     return raw_request(port, "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra_headers + "Connection: close\r\n\r\n");
 }
 
+// Standard base64 (RFC 4648) to bytes; what DevTools sends screenshots in.
+inline std::string base64_decode(const std::string& in) {
+    auto value = [](char c) -> int {
+        if (c >= 'A' && c <= 'Z') return c - 'A';
+        if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+        if (c >= '0' && c <= '9') return c - '0' + 52;
+        return c == '+' ? 62 : c == '/' ? 63 : -1;
+    };
+    std::string out;
+    unsigned bits = 0;
+    int n = 0;
+    for (char c : in) {
+        const int v = value(c);
+        if (v < 0) continue;  // '=' and line breaks
+        bits = (bits << 6) | static_cast<unsigned>(v);
+        n += 6;
+        if (n >= 8) {
+            n -= 8;
+            out += static_cast<char>((bits >> n) & 0xff);
+        }
+    }
+    return out;
+}
+
 // A WebSocket over a tcp_client: handshake, then whole messages (server frames are unmasked;
 // client frames are masked, with a zero key, as RFC 6455 requires of clients).
 class ws_client {

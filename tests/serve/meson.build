@@ -3,3 +3,9 @@ test_serve = executable('test_serve',
   cpp_args : boost_test_args,
   dependencies : [serve_dep, json_dep, boost_test_dep, test_support_dep])
 test('serve', test_serve, suite : 'serve', timeout : 120, env : test_env)
+# Debian's Chromium, headless, against a real `tvvr render --serve` (exit 77, skipped, when no
+# Chromium is installed). Not parallel: it watches a run paced by --io-bandwidth.
+browser_check = executable('browser_check',
+  files('browser_check.cpp'),
+  dependencies : [runtime_dep, json_dep, test_support_dep])
+test('browser', browser_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)

@@ -102,13 +102,15 @@ function sizeCanvas(c) {
 function drawTimeline(f) {
   const c = $('timeline');
   sizeCanvas(c);
-  const groups = state.run ? state.run.groups : 1;
+  const rows = state.rows.filter((r) => r.length > C.appears);
+  // As many lanes as the run has groups, or more when a row names a higher group (-L auto).
+  let groups = state.run ? state.run.groups : 1;
+  for (const r of rows) groups = Math.max(groups, r[C.group] + 1);
   const lanes = groups + 1;
   const laneH = 26, top = 18, left = 80;
   c.height = top + lanes * laneH + 30;
   const g = c.getContext('2d');
   g.clearRect(0, 0, c.width, c.height);
-  const rows = state.rows.filter((r) => r.length > C.appears);
   let tmax = 0;
   for (const r of rows) tmax = Math.max(tmax, r[C.appears] || 0, r[C.assembled] || 0);
   if (tmax <= 0) tmax = 1;

@@ -1,20 +1,32 @@
 #!/usr/bin/env python3
-"""What --serve costs a run: the same render with and without the live view, 20 clients
-connected through the whole run (half WebSockets reading every pushed frame, half polling
-/api/frames and /frames/latest.png as the page's fallback does), interleaved, several times.
-Prints one CSV row per run and the median overall_s of each variant with their ratio.
+"""What --serve costs a run: the same render without the live view, with it and no client, and
+with it and N clients connected through the whole run (half WebSockets reading every pushed
+frame, half polling /api/frames and /frames/latest.png five times a second, as the page's
+fallback does once a second), alternated run by run so a drifting load hits every variant alike.
+Prints one CSV row per run and the medians of overall_s (the run's own clock, as --summary
+writes it) and of the process's wall time, with their ratios to the run without --serve.
+The clients run on the same machine as the render (here: its 2 cores), so their own CPU is
+counted in the overhead, which a remote browser would not cost.
 
-    bench/serve_overhead.py BUILD_DIR [--runs 5] [--clients 20] [--steps 48] [--size 64]
+    flock -x /tmp/tvvr-cpu.lock bench/serve_overhead.py BUILD_DIR [--runs 7] [--clients 20]
+        [--steps 96] [--size 64] [-P 2] [-L 2] [--format png|exr]
 """
 import argparse, base64, csv, os, re, socket, statistics, subprocess, sys, tempfile, threading, time
 
 
-def ws_reader(port, stop, counts, i):
+def ws_reader(port, stop, counts, i, upgraded):
+    """A WebSocket client as a browser is one: reads every message, answers pings, and answers
+    the server's close (at the end of the run) with its own, so the close handshake is done."""
     s = socket.create_connection(('127.0.0.1', port))
     key = base64.b64encode(os.urandom(16)).decode()
     s.sendall(('GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
                'Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n' % key).encode())
     s.settimeout(0.5)
+    buf, head = b'', True
+
+    def send(opcode, payload):  # a masked client frame (zero key), payload under 126 bytes
+        s.sendall(bytes([0x80 | opcode, 0x80 | len(payload)]) + b'\0\0\0\0' + payload)
+
     while not stop.is_set():
         try:
             b = s.recv(1 << 16)
@@ -25,10 +37,39 @@ def ws_reader(port, stop, counts, i):
         if not b:
             break
         counts[i] += len(b)
+        buf += b
+        if head:
+            end = buf.find(b'\r\n\r\n')
+            if end < 0:
+                continue
+            upgraded[i] = int(buf.startswith(b'HTTP/1.1 101'))
+            buf, head = buf[end + 4:], False
+        while len(buf) >= 2:
+            op, n, at = buf[0] & 0x0f, buf[1] & 0x7f, 2
+            if n == 126:
+                if len(buf) < 4:
+                    break
+                n, at = int.from_bytes(buf[2:4], 'big'), 4
+            elif n == 127:
+                if len(buf) < 10:
+                    break
+                n, at = int.from_bytes(buf[2:10], 'big'), 10
+            if len(buf) < at + n:
+                break
+            payload, buf = buf[at:at + n], buf[at + n:]
+            if op == 9:
+                send(10, payload[:125])
+            elif op == 8:
+                try:
+                    send(8, payload[:2])
+                except OSError:
+                    pass
+                s.close()
+                return
     s.close()
 
 
-def poller(port, stop, counts, i):
+def poller(port, stop, counts, i, upgraded):
     while not stop.is_set():
         for path in ('/api/frames', '/frames/latest.png'):
             try:
@@ -45,22 +86,24 @@ def poller(port, stop, counts, i):
         time.sleep(0.2)
 
 
-def one_run(tvvr, series, out, summary, serve, clients):
-    cmd = [tvvr, 'render', series, '-o', out, '-P', '2', '-L', '2', '--format', 'png', '-q', '--summary', summary]
+def one_run(tvvr, series, out, summary, serve, clients, P, L, fmt):
+    cmd = [tvvr, 'render', series, '-o', out, '-P', str(P), '-L', str(L), '--format', fmt, '-q', '--summary', summary]
     if serve:
         cmd += ['--serve', '127.0.0.1:0', '--serve-max-connections', str(clients + 8)]
+    t0 = time.monotonic()
     p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    stop, threads, counts = threading.Event(), [], [0] * clients
+    stop, threads, counts, upgraded = threading.Event(), [], [0] * clients, [0] * clients
     if serve:
         line = p.stderr.readline()
         port = int(re.search(r':(\d+)/', line).group(1))
         for i in range(clients):
             f = ws_reader if i % 2 == 0 else poller
-            t = threading.Thread(target=f, args=(port, stop, counts, i), daemon=True)
+            t = threading.Thread(target=f, args=(port, stop, counts, i, upgraded), daemon=True)
             t.start()
             threads.append(t)
     err = p.stderr.read()
     p.wait()
+    wall = time.monotonic() - t0
     stop.set()
     for t in threads:
         t.join(5)
@@ -68,32 +111,45 @@ def one_run(tvvr, series, out, summary, serve, clients):
         sys.exit('tvvr render failed: ' + err)
     with open(summary) as f:
         rows = list(csv.DictReader(f))
-    return float(rows[-1]['overall_s']), sum(counts)
+    return float(rows[-1]['overall_s']), wall, sum(counts), sum(upgraded)
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('build')
-    ap.add_argument('--runs', type=int, default=5)
+    ap.add_argument('--runs', type=int, default=7)
     ap.add_argument('--clients', type=int, default=20)
-    ap.add_argument('--steps', type=int, default=48)
+    ap.add_argument('--steps', type=int, default=96)
     ap.add_argument('--size', type=int, default=64)
+    ap.add_argument('-P', type=int, default=2)
+    ap.add_argument('-L', type=int, default=2)
+    ap.add_argument('--format', default='png', help='the frames the run writes: png (the server sends those files) or exr (it encodes PNGs)')
     a = ap.parse_args()
     tvvr = os.path.join(a.build, 'tvvr')
+    variants = [('none', False, 0), ('serve', True, 0), ('clients', True, a.clients)]
     with tempfile.TemporaryDirectory() as d:
         series = os.path.join(d, 'series')
         subprocess.run([tvvr, 'synth', '-o', series, '--steps', str(a.steps), '--size', str(a.size)], check=True,
                        stdout=subprocess.DEVNULL)
-        times = {False: [], True: []}
-        print('run,serve,clients,overall_s,client_bytes,loadavg1')
+        one_run(tvvr, series, os.path.join(d, 'out'), os.path.join(d, 'summary.csv'), False, 0, a.P, a.L, a.format)  # warm-up
+        overall = {v[0]: [] for v in variants}
+        wall = {v[0]: [] for v in variants}
+        print('run,variant,clients,overall_s,wall_s,client_bytes,websockets_open,loadavg1')
         for r in range(a.runs):
-            for serve in (False, True):  # interleaved, so drifting load hits both alike
-                t, b = one_run(tvvr, series, os.path.join(d, 'out'), os.path.join(d, 'summary.csv'), serve, a.clients)
-                times[serve].append(t)
-                print('%d,%d,%d,%.4f,%d,%.2f' % (r, serve, a.clients if serve else 0, t, b, os.getloadavg()[0]))
-        base, live = statistics.median(times[False]), statistics.median(times[True])
-        print('# median overall_s without --serve %.4f, with %d clients %.4f: ratio %.3f (load average %s)'
-              % (base, a.clients, live, live / base, ' '.join('%.2f' % x for x in os.getloadavg())))
+            order = variants[r % 3:] + variants[:r % 3]  # rotated, so no variant always follows another
+            for name, serve, clients in order:
+                t, w, b, ws = one_run(tvvr, series, os.path.join(d, 'out'), os.path.join(d, 'summary.csv'), serve, clients,
+                                      a.P, a.L, a.format)
+                overall[name].append(t)
+                wall[name].append(w)
+                print('%d,%s,%d,%.4f,%.4f,%d,%d,%.2f' % (r, name, clients, t, w, b, ws, os.getloadavg()[0]), flush=True)
+        base_o, base_w = statistics.median(overall['none']), statistics.median(wall['none'])
+        for name, _, clients in variants:
+            mo, mw = statistics.median(overall[name]), statistics.median(wall[name])
+            print('# %-7s (%2d clients): median overall_s %.4f (ratio %.3f), median wall_s %.4f (ratio %.3f), %d runs'
+                  % (name, clients, mo, mo / base_o, mw, mw / base_w, len(overall[name])))
+        print('# --format %s, %d steps of %d^3, -P %d -L %d' % (a.format, a.steps, a.size, a.P, a.L))
+        print('# load average %s' % ' '.join('%.2f' % x for x in os.getloadavg()))
 
 
 if __name__ == '__main__':

@@ -45,12 +45,9 @@ std::vector<std::byte> encode_png(const rgb_image& picture) {
     img.width = static_cast<png_uint_32>(picture.width);
     img.height = static_cast<png_uint_32>(picture.height);
     img.format = PNG_FORMAT_RGB;
-    png_alloc_size_t size = 0;
-    if (!png_image_write_to_memory(&img, nullptr, &size, 0, picture.rgb.data(), 0, nullptr)) {
-        const std::string msg = img.message;
-        png_image_free(&img);
-        throw error("cannot encode PNG: " + msg);
-    }
+    // One pass into a buffer of libpng's bound for this image (a first call with no buffer to
+    // learn the size would compress the whole image twice).
+    png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(img);
     std::vector<std::byte> bytes(size);
     if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, picture.rgb.data(), 0, nullptr)) {
         const std::string msg = img.message;

@@ -29,6 +29,8 @@ public:
     void add_step(int step);
     // The encoded PNG of a frame just assembled: kept newest first within the cache's bytes.
     void put_png(int step, png_bytes png);
+    // The newest frame is `step`, left in its file (not encoded: nobody was connected).
+    void set_latest(int step) { pushed_latest_ = step; }
     // The run ended (or a finished run's directory was read): nothing more will come.
     void finish() { finished_ = true; }
     bool finished() const { return finished_; }

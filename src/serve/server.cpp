@@ -211,7 +211,8 @@ struct server::impl {
 
     void on_open(hdl_t h) {
         clients.push_back({h, 0});
-        send_news(clients.back(), store.latest_step(), store.latest_step() >= 0 ? store.png(store.latest_step()) : nullptr);
+        const int latest = store.latest_step();
+        send_news(clients.back(), latest, latest >= 0 ? store.png(latest) : nullptr);
     }
 
     // One client's share of an update: the rows it lacks, the newest frame, the end of the run.
@@ -240,16 +241,39 @@ struct server::impl {
         if (store.finished() && !ec) ec = con->send(std::string("{\"type\":\"finished\"}"), websocketpp::frame::opcode::text);
     }
 
-    // Server thread: takes what the host handed over and tells every client.
+    // Server thread: takes what the host handed over and tells every client. Encoding a PNG is
+    // the server's one real cost to the run (it shares the run's cores), so it is done only when
+    // the frame cannot be had otherwise: a frame the run wrote as PNG is that file, read back;
+    // a frame with a file (PNG or EXR) that nobody is connected to see is left there, to be read
+    // or converted if it is asked for; only a frame with no file (--no-output) or an EXR-only
+    // frame with someone connected is encoded from the image.
     void drain() {
         std::optional<update> u = slot.take();
         if (!u || closing) return;
         store.add_rows(u->rows);
         png_bytes png;
         if (u->image) {
-            const auto bytes = output::encode_png(*u->image, store.info().background);
-            png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-            store.put_png(u->image_step, png);
+            prune();
+            const run_info& info = store.info();
+            const bool has_file = !info.frames_dir.empty() && (info.png_files || info.exr_files);
+            if (has_file && open.empty()) {
+                store.set_latest(u->image_step);
+            } else {
+                if (info.png_files) {
+                    try {
+                        png = store.png(u->image_step);
+                    } catch (const tvvr::error&) {
+                        // unreadable file: encoded from the image below
+                    }
+                }
+                if (png) {
+                    store.put_png(u->image_step, png);
+                } else {
+                    const auto bytes = output::encode_png(*u->image, info.background);
+                    png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+                    store.put_png(u->image_step, png);
+                }
+            }
         }
         if (u->finished) store.finish();
         prune();

@@ -384,3 +384,58 @@ BOOST_AUTO_TEST_CASE(a_server_error_ends_the_server_with_one_warning_and_publish
     srv.stop();
     BOOST_TEST(w.count() == 1u);
 }
+
+// A frame the run wrote as PNG is that file (as the user will see it, annotations and all), so
+// the server sends the file's bytes; a frame with a file and nobody connected is not encoded at
+// all, and is made from its file when someone asks. The images published here differ from the
+// files on purpose, so the answer shows which one it came from.
+BOOST_AUTO_TEST_CASE(a_frame_with_a_file_is_served_from_it_and_encoded_only_for_someone_connected) {
+    tvvr::test::temp_dir dir;
+    const auto red = solid(8, 6, 1, 0, 0);
+    {
+        run_info info = two_groups(2);
+        info.frames_dir = dir.path();
+        info.png_files = true;
+        output::write_png(dir / output::frame_name(0, output::format::png), solid(8, 6, 1, 0, 1), {0, 0, 0});
+        output::write_png(dir / output::frame_name(1, output::format::png), solid(8, 6, 0, 1, 0), {0, 0, 0});
+        warnings w;
+        server srv(loopback(), frame_store(info, 1 << 20), w.sink());
+        srv.publish(row(0, 0, 0.0), red);  // nobody connected
+        BOOST_REQUIRE(eventually([&] { return rows_served(srv.port()) == 1; }));
+        const auto latest = get(srv.port(), "/frames/latest.png");
+        BOOST_TEST(latest.header("X-Frame-Step") == "0");
+        const auto px = pixels_of_png(latest.body);
+        BOOST_TEST((px[0] == 255 && px[1] == 0 && px[2] == 255));  // the file's magenta, not the image's red
+
+        ws_client ws(srv.port(), "/ws");
+        BOOST_REQUIRE(ws.status() == 101);
+        BOOST_TEST(nlohmann::json::parse(ws.next().payload)["type"].get<std::string>() == "rows");
+        BOOST_TEST(nlohmann::json::parse(ws.next().payload)["step"].get<int>() == 0);
+        ws.next();  // frame 0's PNG
+        srv.publish(row(1, 1, 0.5), red);
+        BOOST_TEST(nlohmann::json::parse(ws.next().payload)["type"].get<std::string>() == "rows");
+        BOOST_TEST(nlohmann::json::parse(ws.next().payload)["step"].get<int>() == 1);
+        const auto pushed = pixels_of_png(ws.next().payload);
+        BOOST_TEST((pushed[0] == 0 && pushed[1] == 255 && pushed[2] == 0));  // the file's green
+        BOOST_TEST(w.count() == 0u);
+    }
+    {
+        // EXR files only: with nobody connected the frame is left in its file and converted on
+        // request; the image published was never encoded.
+        tvvr::test::temp_dir exr_dir;
+        run_info info = two_groups(1);
+        info.frames_dir = exr_dir.path();
+        info.exr_files = true;
+        output::write_exr(exr_dir / output::frame_name(0, output::format::exr), solid(8, 6, 0, 0, 1), {});
+        warnings w;
+        server srv(loopback(), frame_store(info, 1 << 20), w.sink());
+        srv.publish(row(0, 0, 0.0), red);
+        BOOST_REQUIRE(eventually([&] { return rows_served(srv.port()) == 1; }));
+        const auto frame = get(srv.port(), "/frames/0.png");
+        BOOST_TEST(frame.status == 200);
+        const auto px = pixels_of_png(frame.body);
+        BOOST_TEST((px[0] == 0 && px[1] == 0 && px[2] == 255));  // from the EXR file
+        BOOST_TEST(get(srv.port(), "/frames/latest.png").header("X-Frame-Step") == "0");
+        BOOST_TEST(w.count() == 0u);
+    }
+}

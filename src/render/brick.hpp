@@ -1,4 +1,5 @@
-// A brick after the init stage: normalized values, gradients and macro cells, ready to ray-cast.
+// A brick after the init stage: normalized values, voxel words (gradient and quantized value) and
+// macro cells, ready to ray-cast.
 #pragma once
 
 #if defined(__F16C__)
@@ -6,11 +7,13 @@
 #endif
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <new>
 #include <span>
 #include <utility>
 #include <vector>
@@ -91,10 +94,18 @@ inline float4v from_half4(half4 h) {
 }
 #endif
 
+// The mappings of uninitialized_allocator's large buffers (init.cpp): `bytes` a multiple of 2 MiB.
+void* map_huge(std::size_t bytes);
+void unmap_huge(void* p, std::size_t bytes) noexcept;
+
 // An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
-// and zero-filling 12 bytes a voxel first costs as much as computing the gradients.
+// and zero-filling 12 bytes a voxel first costs as much as computing the gradients. Buffers of
+// 2 MiB and more are mapped on 2 MiB boundaries and advised as transparent huge pages: the ray
+// caster's gathers then walk 8 pages instead of 4096 for a 128^3 brick (TLB misses), and a fresh
+// buffer costs one page fault per 2 MiB instead of per 4 KiB.
 template <class T>
 struct uninitialized_allocator : std::allocator<T> {
+    using value_type = T;
     template <class U>
     struct rebind {
         using other = uninitialized_allocator<U>;
@@ -102,6 +113,20 @@ struct uninitialized_allocator : std::allocator<T> {
     uninitialized_allocator() = default;
     template <class U>
     uninitialized_allocator(const uninitialized_allocator<U>&) {}
+    static constexpr std::size_t huge = std::size_t{2} << 20;
+    T* allocate(std::size_t n) {
+        if (n > SIZE_MAX / sizeof(T)) throw std::bad_alloc();
+        const std::size_t bytes = n * sizeof(T);
+        if (bytes < huge) return std::allocator<T>::allocate(n);
+        return static_cast<T*>(map_huge(round_up(bytes)));
+    }
+    void deallocate(T* p, std::size_t n) noexcept {
+        const std::size_t bytes = n * sizeof(T);
+        if (bytes < huge)
+            std::allocator<T>::deallocate(p, n);
+        else
+            unmap_huge(p, round_up(bytes));
+    }
     template <class U>
     void construct(U* p) noexcept {
         ::new (static_cast<void*>(p)) U;
@@ -110,6 +135,10 @@ struct uninitialized_allocator : std::allocator<T> {
     void construct(U* p, A&&... a) {
         ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
     }
+    friend bool operator==(const uninitialized_allocator&, const uninitialized_allocator&) { return true; }
+
+private:
+    static std::size_t round_up(std::size_t bytes) { return (bytes + huge - 1) & ~(huge - 1); }
 };
 
 // Everything is indexed over data_box, x fastest; positions in the public accessors are global
@@ -120,10 +149,17 @@ struct brick {
     dims3 volume_dims;
     std::array<std::int64_t, 3> size{};  // extents of data_box
     std::vector<float, uninitialized_allocator<float>> values;           // normalized to [0, 1] over the series' value range
-    // Central differences of `values` per voxel in normalized value per voxel length (gx, gy, gz, 0);
-    // exact at every voxel a sample of this brick can touch (lo..hi per axis), one-sided only at
-    // the faces of the volume, where the whole-volume render does the same.
-    std::vector<half4, uninitialized_allocator<half4>> gradients;
+    // What the ray caster reads: one 64-bit word per voxel, so a shaded trilinear sample is 8
+    // loads (8 64-bit gathers in SIMD) instead of 8 for the values plus 8 for the gradients.
+    // Lanes 0..2: the central differences of `values` in normalized value per voxel length
+    // (gx, gy, gz) as half floats; exact at every voxel a sample of this brick can touch (lo..hi per
+    // axis), one-sided only at the faces of the volume, where the whole-volume render does the
+    // same. Lane 3: the value quantized to a multiple of 2^-15 (value_code), or nan_code.
+    std::vector<half4, uninitialized_allocator<half4>> voxels;
+    // The value code: round(value * value_scale), 0..65534, decoded as code * (1 / value_scale) in
+    // both kernels (an error of at most 7.7e-6, 0.008 of a table entry); nan_code marks NaN.
+    static constexpr float value_scale = 65534.0f;
+    static constexpr std::uint16_t nan_code = 0xFFFF;
 
     // Empty-space skipping: macro cells of 2^cell_shift sample cells per axis. cell_range holds the
     // min and max value over the voxels a sample in the cell interpolates, widened by one voxel.
@@ -143,8 +179,13 @@ struct brick {
     }
     float value(std::int64_t x, std::int64_t y, std::int64_t z) const { return values[index(x, y, z)]; }
     std::array<float, 3> gradient(std::int64_t x, std::int64_t y, std::int64_t z) const {
-        const float4v g = from_half4(gradients[index(x, y, z)]);
+        const float4v g = from_half4(voxels[index(x, y, z)] & half4{0xFFFF, 0xFFFF, 0xFFFF, 0});
         return {g[0], g[1], g[2]};
+    }
+    // The value as the ray caster sees it (quantized; NaN for nan_code).
+    float sampled_value(std::int64_t x, std::int64_t y, std::int64_t z) const {
+        const std::uint16_t c = voxels[index(x, y, z)][3];
+        return c == nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(c) * (1.0f / value_scale);
     }
 };
 

@@ -8,6 +8,8 @@
 #include <cstring>
 #include <string>
 
+#include <sys/mman.h>
+
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "render/brick.hpp"
@@ -97,7 +99,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     b.has_nan = nonfinite > 0;
 
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
-    b.gradients.resize(n);
+    b.voxels.resize(n);
     const float* v = b.values.data();
     const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
     const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);
@@ -112,7 +114,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
             const float* rzm = v + sx * (y + sy * zn.minus);
             const float* rzp = v + sx * (y + sy * zn.plus);
             detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
-                                               reinterpret_cast<std::uint32_t*>(b.gradients.data() + row)});
+                                               reinterpret_cast<std::uint32_t*>(b.voxels.data() + row)});
         }
     }
 
@@ -179,6 +181,23 @@ std::string box_text(const box3& b) {
 }  // namespace
 
 HWY_EXPORT(fill);
+
+void* map_huge(std::size_t bytes) {
+    constexpr std::size_t align = std::size_t{2} << 20;
+    // Over-map by one huge page and trim, so the buffer starts on a 2 MiB boundary.
+    void* raw = ::mmap(nullptr, bytes + align, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    const auto start = reinterpret_cast<std::uintptr_t>(raw);
+    const std::uintptr_t aligned = (start + align - 1) & ~(align - 1);
+    if (aligned > start) ::munmap(raw, aligned - start);
+    const std::uintptr_t end = start + bytes + align, used_end = aligned + bytes;
+    if (end > used_end) ::munmap(reinterpret_cast<void*>(used_end), end - used_end);
+    // Advice only: without THP (or with it off) the buffer is ordinary pages.
+    ::madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
+    return reinterpret_cast<void*>(aligned);
+}
+
+void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                  value_range range) {

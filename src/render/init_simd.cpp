@@ -8,6 +8,7 @@
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
 
+#include "render/brick.hpp"
 #include "render/init_simd.hpp"
 
 HWY_BEFORE_NAMESPACE();
@@ -16,8 +17,8 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 namespace {
 
-// Central differences of lanes x..x+N-1 of a row as two 32-bit words per voxel: (gx | gy << 16)
-// and (gz | 0) in half-float bits, the layout of half4. Every voxel, in a vector or in the
+// Central differences of lanes x..x+N-1 of a row and their values as two 32-bit words per voxel:
+// (gx | gy << 16) and (gz | code << 16), gradients in half-float bits, the layout of brick::voxels. Every voxel, in a vector or in the
 // one-lane tail, goes through the same conversion, so a voxel's gradient has the same bits
 // whichever brick computes it.
 template <class D>
@@ -30,7 +31,11 @@ void row_part(D d, const gradient_row& a, std::int64_t x, float xinv, std::int64
     const auto gy = hn::Mul(hn::Sub(hn::LoadU(d, a.ryp + x), hn::LoadU(d, a.rym + x)), hn::Set(d, a.yinv));
     const auto gz = hn::Mul(hn::Sub(hn::LoadU(d, a.rzp + x), hn::LoadU(d, a.rzm + x)), hn::Set(d, a.zinv));
     const auto w0 = hn::Or(bits(gx), hn::ShiftLeft<16>(bits(gy)));
-    const auto w1 = bits(gz);
+    // The value code: round(v * 2^15), exact to decode; NaN (a non-finite voxel) gets nan_code.
+    const auto v = hn::LoadU(d, a.r + x);
+    const auto q = hn::BitCast(du, hn::NearestInt(hn::Mul(v, hn::Set(d, brick::value_scale))));
+    const auto code = hn::IfThenElse(hn::RebindMask(du, hn::Eq(v, v)), q, hn::Set(du, brick::nan_code));
+    const auto w1 = hn::Or(bits(gz), hn::ShiftLeft<16>(code));
     HWY_ALIGN std::uint32_t t0[HWY_MAX_BYTES / 4], t1[HWY_MAX_BYTES / 4];
     hn::Store(w0, du, t0);
     hn::Store(w1, du, t1);

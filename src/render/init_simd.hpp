@@ -12,7 +12,8 @@ struct neighbours {
 };
 
 // One row of sx voxels: r is the row, rym/ryp and rzm/rzp the rows of its neighbours along y and
-// z; out receives two 32-bit words a voxel (the half4 layout: gx | gy << 16, gz | 0).
+// z; out receives two 32-bit words a voxel (brick::voxels' layout: gx | gy << 16, gz | code << 16,
+// the value code of r).
 struct gradient_row {
     const float *r, *rym, *ryp, *rzm, *rzp;
     float yinv, zinv;

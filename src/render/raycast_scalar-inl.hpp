@@ -100,8 +100,8 @@ inline render_stats cast_scalar(const cast_setup& cs) {
     const std::int64_t sx = b.size[0], sxy = b.size[0] * b.size[1];
     // Corner offsets: along an axis of one voxel the upper corner is the lower one.
     const std::int64_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
-    const float* values = b.values.data();
-    const half4* grads = b.gradients.data();
+    const half4* words = b.voxels.data();
+    const float inv_value_scale = 1.0f / brick::value_scale;
     const std::int64_t cw = std::int64_t{1} << brick::cell_shift;
     const f4 inv_spacing{float(1 / cam.spacing[0]), float(1 / cam.spacing[1]), float(1 / cam.spacing[2]), 0.0f};
     const f4 light{float(cam.light[0]), float(cam.light[1]), float(cam.light[2]), 0.0f};
@@ -166,11 +166,18 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                 }
                 ++samples;
                 const std::int64_t base = i[0] + sx * i[1] + sxy * i[2];
-                const float* v = values + base;
-                const float v00 = v[0] + f[0] * (v[ox] - v[0]);
-                const float v10 = v[oy] + f[0] * (v[oy + ox] - v[oy]);
-                const float v01 = v[oz] + f[0] * (v[oz + ox] - v[oz]);
-                const float v11 = v[oz + oy] + f[0] * (v[oz + oy + ox] - v[oz + oy]);
+                // One 64-bit word a corner: the gradient (lanes 0..2) and the value code (lane 3).
+                const half4* w = words + base;
+                auto val = [&](std::int64_t o) {
+                    const std::uint16_t c = w[o][3];
+                    return c == brick::nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(c) * inv_value_scale;
+                };
+                const float c0 = val(0), c1 = val(ox), c2 = val(oy), c3 = val(oy + ox), c4 = val(oz), c5 = val(oz + ox),
+                            c6 = val(oz + oy), c7 = val(oz + oy + ox);
+                const float v00 = c0 + f[0] * (c1 - c0);
+                const float v10 = c2 + f[0] * (c3 - c2);
+                const float v01 = c4 + f[0] * (c5 - c4);
+                const float v11 = c6 + f[0] * (c7 - c6);
                 const float v0 = v00 + f[1] * (v10 - v00);
                 const float v1 = v01 + f[1] * (v11 - v01);
                 const float value = v0 + f[2] * (v1 - v0);
@@ -193,20 +200,18 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                     f4 gw;
                     if (cs.gradients_from_values) {
                         // The derivative of the trilinear interpolant, from the 8 values read.
-                        const float c0 = v[0], c1 = v[ox], c2 = v[oy], c3 = v[oy + ox], c4 = v[oz], c5 = v[oz + ox],
-                                    c6 = v[oz + oy], c7 = v[oz + oy + ox];
                         auto lerp = [](float a, float b2, float t) { return a + t * (b2 - a); };
                         const float gx = ox ? lerp(lerp(c1 - c0, c3 - c2, f[1]), lerp(c5 - c4, c7 - c6, f[1]), f[2]) : 0.0f;
                         const float gy = oy ? lerp(lerp(c2 - c0, c3 - c1, f[0]), lerp(c6 - c4, c7 - c5, f[0]), f[2]) : 0.0f;
                         const float gz = oz ? lerp(lerp(c4 - c0, c5 - c1, f[0]), lerp(c6 - c2, c7 - c3, f[0]), f[1]) : 0.0f;
                         gw = f4{gx, gy, gz, 0.0f} * inv_spacing;
                     } else {
-                        const half4* g = grads + base;
-                        auto cv = [](half4 h) { return half4_to_f4(h); };
-                        const f4 g00 = cv(g[0]) + f[0] * (cv(g[ox]) - cv(g[0]));
-                        const f4 g10 = cv(g[oy]) + f[0] * (cv(g[oy + ox]) - cv(g[oy]));
-                        const f4 g01 = cv(g[oz]) + f[0] * (cv(g[oz + ox]) - cv(g[oz]));
-                        const f4 g11 = cv(g[oz + oy]) + f[0] * (cv(g[oz + oy + ox]) - cv(g[oz + oy]));
+                        const half4 grad_only{0xFFFF, 0xFFFF, 0xFFFF, 0};  // lane 3 is the value code
+                        auto cv = [&](std::int64_t o) { return half4_to_f4(w[o] & grad_only); };
+                        const f4 g00 = cv(0) + f[0] * (cv(ox) - cv(0));
+                        const f4 g10 = cv(oy) + f[0] * (cv(oy + ox) - cv(oy));
+                        const f4 g01 = cv(oz) + f[0] * (cv(oz + ox) - cv(oz));
+                        const f4 g11 = cv(oz + oy) + f[0] * (cv(oz + oy + ox) - cv(oz + oy));
                         const f4 g0 = g00 + f[1] * (g10 - g00);
                         const f4 g1 = g01 + f[1] * (g11 - g01);
                         gw = (g0 + f[2] * (g1 - g0)) * inv_spacing;

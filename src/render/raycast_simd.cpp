@@ -70,8 +70,8 @@ render_stats cast_simd(const cast_setup& cs) {
     const brick& b = *cs.b;
     const camera& cam = *cs.cam;
     render_stats stats;
-    // Gather indices are 32-bit (the gradients' in units of 4 bytes): larger bricks take the
-    // scalar loop, which gives the same frame.
+    // Gather indices are computed in 32 bits: larger bricks take the scalar loop, which gives the
+    // same frame.
     if (b.values.size() >= (std::size_t{1} << 29)) return cast_scalar(cs);
 
     const dims3 D = b.volume_dims;
@@ -84,9 +84,12 @@ render_stats cast_simd(const cast_setup& cs) {
     const std::int32_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
     const std::int32_t corner[8] = {0, ox, oy, oy + ox, oz, oz + ox, oz + oy, oz + oy + ox};
     const VI cells0 = hn::Set(di, int(b.cells[0])), cells1 = hn::Set(di, int(b.cells[1]));
-    const float* values = b.values.data();
-    const auto* gwords = reinterpret_cast<const std::int32_t*>(b.gradients.data());  // (gx | gy << 16), (gz | 0)
-    const float* lut = cs.lut;
+    // 64-bit words: a voxel's (gx | gy << 16) and (gz | code << 16); a table entry's (r, g) and (b, a).
+    const auto* words = reinterpret_cast<const std::int64_t*>(b.voxels.data());
+    const auto* lut = reinterpret_cast<const std::int64_t*>(cs.lut);
+    const bool has_nan = b.has_nan;
+    const VF inv_value_scale = hn::Set(df, 1.0f / brick::value_scale);
+    const VI nan_code = hn::Set(di, brick::nan_code);
     const VF lut_scale = hn::Set(df, static_cast<float>(cs.lut_n - 1));
     const VI lut_last = hn::Set(di, cs.lut_n - 2);
     const float dt = static_cast<float>(cs.step);
@@ -154,6 +157,17 @@ render_stats cast_simd(const cast_setup& cs) {
         return hn::PromoteTo(df, hn::BitCast(df16, hn::DemoteTo(du16, hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w))))));
     };
     auto lerp = [](VF a, VF b2, VF f) { return hn::MulAdd(f, hn::Sub(b2, a), a); };
+    // One 64-bit word per lane at base[idx] (two gathers of N/2 64-bit lanes), as its low and high
+    // 32-bit halves in lane order: half the gather instructions of two 32-bit gathers at AVX3,
+    // and half the elements.
+    const hn::Repartition<std::int64_t, decltype(df)> d64;
+    const hn::Half<decltype(di)> dih;
+    auto gather64 = [&](const std::int64_t* base, VI idx, VI& low, VI& high) {
+        const auto g0 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::LowerHalf(dih, idx))));
+        const auto g1 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::UpperHalf(dih, idx))));
+        low = hn::ConcatEven(di, g1, g0);
+        high = hn::ConcatOdd(di, g1, g0);
+    };
 
     VI skipped_v = hn::Zero(di);
     while (refill()) {
@@ -214,8 +228,15 @@ render_stats cast_simd(const cast_setup& cs) {
             n_samples += hn::CountTrue(df, sample);
 
             const VI base = hn::IfThenElseZero(hn::RebindMask(di, sample), hn::Add(hn::Add(i[0], hn::Mul(vsx, i[1])), hn::Mul(vsxy, i[2])));
+            // The 8 corners' words: gradients and value codes in one 64-bit gather each.
+            VI w0[8], w1[8];
             VF v8[8];
-            for (int c = 0; c < 8; ++c) v8[c] = hn::GatherIndex(df, values, hn::Add(base, hn::Set(di, corner[c])));
+            for (int c = 0; c < 8; ++c) {
+                gather64(words, hn::Add(base, hn::Set(di, corner[c])), w0[c], w1[c]);
+                const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
+                v8[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
+                if (has_nan) v8[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), v8[c]);
+            }
             const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
             const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
             const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
@@ -224,13 +245,15 @@ render_stats cast_simd(const cast_setup& cs) {
             const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
             const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
             const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
-            const VI l4 = hn::ShiftLeft<2>(li);
-            VF e[4];
-            for (int c = 0; c < 4; ++c) {
-                const VF e0 = hn::GatherIndex(df, lut, hn::Add(l4, hn::Set(di, c)));
-                const VF e1 = hn::GatherIndex(df, lut, hn::Add(l4, hn::Set(di, c + 4)));
-                e[c] = lerp(e0, e1, lf);
-            }
+            // Entries li and li + 1, each as two 64-bit words (r, g) and (b, a).
+            const VI l2 = hn::ShiftLeft<1>(li);
+            VI rg0, rg1, ba0, ba1, rg0h, rg1h, ba0h, ba1h;
+            gather64(lut, l2, rg0, rg0h);
+            gather64(lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
+            gather64(lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
+            gather64(lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
+            VF e[4] = {lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf), lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf),
+                       lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf), lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf)};
             if (cs.nan_shows)  // NaN lanes take the NaN colour
                 for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
             const auto contributes = hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
@@ -246,14 +269,11 @@ render_stats cast_simd(const cast_setup& cs) {
                     gw[2] = oz ? lerp(lerp(hn::Sub(v8[4], v8[0]), hn::Sub(v8[5], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[2]), hn::Sub(v8[7], v8[3]), f[0]), f[1]) : zero_v;
                     for (int a = 0; a < 3; ++a) gw[a] = hn::Mul(gw[a], inv_sp[a]);
                 } else {
-                    const VI gb = hn::ShiftLeft<1>(hn::IfThenElseZero(hn::RebindMask(di, contributes), base));
                     VF g[3][8];
                     for (int c = 0; c < 8; ++c) {
-                        const VI w0 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c])));
-                        const VI w1 = hn::GatherIndex(di, gwords, hn::Add(gb, hn::Set(di, 2 * corner[c] + 1)));
-                        g[0][c] = half_lo(w0);
-                        g[1][c] = half_hi(w0);
-                        g[2][c] = half_lo(w1);
+                        g[0][c] = half_lo(w0[c]);
+                        g[1][c] = half_hi(w0[c]);
+                        g[2][c] = half_lo(w1[c]);
                     }
                     for (int a = 0; a < 3; ++a) {
                         const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);

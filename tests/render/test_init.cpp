@@ -2,6 +2,8 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "common/error.hpp"
 #include "render/brick.hpp"
@@ -51,6 +53,29 @@ BOOST_AUTO_TEST_CASE(values_map_linearly_from_the_range_and_clamp) {
     BOOST_TEST(b.value(0, 0, 0) == 0.0f);
     BOOST_TEST(b.value(1, 0, 0) == 0.5f);
     BOOST_TEST(b.value(2, 0, 0) == 1.0f);
+}
+
+BOOST_AUTO_TEST_CASE(voxel_words_hold_the_value_to_16_bits_and_nan_as_the_nan_code) {
+    // 80^3: the voxel words (4 MB) and values (2 MB) take uninitialized_allocator's huge-page path.
+    const dims3 d{80, 80, 80};
+    auto field = testing::sample_field(d, [](double x, double y, double z) { return static_cast<float>(std::sin(0.37 * x + 0.11 * y) * std::cos(0.05 * z)); });
+    field[0] = std::numeric_limits<float>::quiet_NaN();
+    field[1] = std::numeric_limits<float>::infinity();
+    const brick b = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {-1, 1});
+    BOOST_TEST(reinterpret_cast<std::uintptr_t>(b.voxels.data()) % (std::uintptr_t{2} << 20) == 0u);
+    BOOST_TEST(std::isnan(b.sampled_value(0, 0, 0)));
+    BOOST_TEST(std::isnan(b.sampled_value(1, 0, 0)));
+    double worst = 0;
+    for (std::int64_t z = 0; z < d.z; ++z)
+        for (std::int64_t y = 0; y < d.y; ++y)
+            for (std::int64_t x = (y == 0 && z == 0) ? 2 : 0; x < d.x; ++x)
+                worst = std::max(worst, std::abs(double(b.sampled_value(x, y, z)) - double(b.value(x, y, z))));
+    BOOST_TEST(worst <= 0.5 / brick::value_scale + 1e-7);
+    BOOST_TEST(worst > 0.0);  // it is quantized
+    // The gradient lanes are untouched by the value in lane 3.
+    const auto g = b.gradient(40, 40, 40);
+    const float v = b.value(41, 40, 40) - b.value(39, 40, 40);
+    BOOST_TEST(g[0] == 0.5f * v, boost::test_tools::tolerance(2e-3f));
 }
 
 BOOST_AUTO_TEST_CASE(a_raw_buffer_of_the_wrong_size_is_a_clear_error) {

@@ -28,7 +28,8 @@ result animate(const series& s, const options& o, const progress_fn& on_frame, c
     return animate(make_plan(s, o), on_frame, hooks);
 }
 
-result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup) {
+result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup,
+                     const appear_fn& on_appear) {
     const int P = plan.part.processors();
     result res;
     res.range = plan.range;
@@ -72,7 +73,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // frame: the run's clock starts that much earlier, so the start-up latency includes it.
     const auto scan = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
         std::chrono::duration<double>(plan.range.scan_seconds));
-    const run_context run{plan, hooks, on_frame, regroup, std::chrono::steady_clock::now() - scan};
+    const run_context run{plan, hooks, on_frame, regroup, on_appear, std::chrono::steady_clock::now() - scan};
     try {
         m.run([&]() -> asio::awaitable<void> { co_await host_main(m, run, boxes, ra, totals, frames); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });

@@ -136,4 +136,9 @@ using progress_fn = std::function<void(int, int)>;
 // (docs/pipeline.md, "Regrouping"); nothing stops, drains or is read again.
 using regroup_fn = std::function<int(int frame, int L, const std::vector<metrics::frame_record>& appeared)>;
 
+// Called on the host thread when a frame has appeared, with its metrics row and the assembled
+// frame, which the host no longer needs and moves out (the live view hands both to its
+// server's thread). It must not block: the host's loop waits for it.
+using appear_fn = std::function<void(const metrics::frame_record&, tvvr::image&&)>;
+
 }  // namespace tvvr::pipeline

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <system_error>
 #include <vector>
 #include <stdexcept>
@@ -56,18 +57,35 @@ int parse_partitions(const std::string& s) {
     }
 }
 
-// One line on a terminal, rewritten in place: frames done, frames per second, ETA.
+// Progress. On a terminal: one line, rewritten in place (frames done, frames per second, ETA).
+// Elsewhere (a batch job's log): a whole line to stderr when 10 s have passed since the last
+// one or another tenth of the frames is done, and at the end; lines come as frames appear.
 struct progress {
+    static constexpr double log_interval_s = 10;
     bool on = false;
+    bool tty = false;
     int P = 0, L = 0;
     std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-    void operator()(int done, int total) const {
-        if (!on) return;
+    double last_line_s = 0;
+    int last_tenth = 0;
+    std::string l_text() const { return L > 0 ? std::to_string(L) : std::string("auto"); }
+    void operator()(int done, int total) {
+        if (!on || total <= 0) return;
         const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const double fps = t > 0 ? done / t : 0;
         const double eta = fps > 0 ? (total - done) / fps : 0;
-        std::fprintf(stderr, "\r  frame %d/%d  %.1f fps  ETA %.1f s  P=%d L=%d   ", done, total, fps, eta, P, L);
-        if (done == total) std::fprintf(stderr, "\n");
+        if (tty) {
+            std::fprintf(stderr, "\r  frame %d/%d  %.1f fps  ETA %.1f s  P=%d L=%s   ", done, total, fps, eta, P, l_text().c_str());
+            if (done == total) std::fprintf(stderr, "\n");
+            std::fflush(stderr);
+            return;
+        }
+        const int tenth = static_cast<int>(10LL * done / total);
+        if (tenth <= last_tenth && t - last_line_s < log_interval_s && done != total) return;
+        last_tenth = tenth;
+        last_line_s = t;
+        std::fprintf(stderr, "tvvr: frame %d/%d (%d%%), %.1f fps, ETA %.1f s, P=%d L=%s\n", done, total,
+                     static_cast<int>(100LL * done / total), fps, eta, P, l_text().c_str());
         std::fflush(stderr);
     }
 };
@@ -163,6 +181,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--shading", a.shading, names_in(on_off_names))->capture_default_str();
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, names_in(composite::strategy_names))->capture_default_str();
+    add_serve_options(sub, a.serve, true);
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
@@ -262,16 +281,34 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         manifest_L = L;
     };
     progress prog;
-    prog.on = !a.quiet && isatty(STDERR_FILENO);
+    prog.on = !a.quiet;
+    prog.tty = isatty(STDERR_FILENO) != 0;
     prog.P = o.processors;
     prog.L = o.partitions;
-    const pipeline::progress_fn on_frame = [&prog](int done, int total) { prog(done, total); };
+    std::mutex prog_mutex;  // frames appear on the host's thread; the progress is its own
+    const pipeline::progress_fn on_frame = [&prog, &prog_mutex](int done, int total) {
+        const std::lock_guard lock(prog_mutex);
+        prog(done, total);
+    };
+    const int frames = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
+    serve::run_info info = run_info_of(o, dataset_label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, frames);
+    if (run_auto) {
+        // -L auto chooses (and may change) L during the run: lanes for the most groups it can take.
+        for (auto& [name, value] : info.settings)
+            if (name == "L (groups)") value = "auto";
+        info.groups = o.processors;
+    }
+    const auto live = start_live_view(a.serve, serve::frame_store(std::move(info), 64u << 20));
+    pipeline::appear_fn on_appear;
+    if (live) on_appear = appear_in(*live);
     if (!run_auto) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
         start_output(plan.part.groups());
-        const pipeline::result r = pipeline::run_animation(plan, on_frame);
+        const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
         if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
+        // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
+        if (live) end_live_view(a.serve, *live, r.signal == 0);
         return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
     }
     // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
@@ -280,9 +317,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.criterion = criterion;
     set.cache = model::cache_dir();
     set.recalibrate = a.recalibrate;
-    set.before_stretch = [&](int L) { start_output(L); };
-    pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame);
+    set.on_partitions = [&](int L) { start_output(L); };
+    pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame, {}, on_appear);
     if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
+    if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {
         if (ar.cache == model::cache_status::used)

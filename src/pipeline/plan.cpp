@@ -61,10 +61,16 @@ void check_output_dir(const std::filesystem::path& dir) {
 //  - nodes: their threads, coroutine frames and mailboxes, node_overhead_bytes each; under an
 //    address-space limit (ulimit -v) each thread's whole stack reservation instead.
 std::uint64_t check_memory(const series& s, const run_plan& p) {
-    const int P = p.part.processors(), L = p.part.groups();
+    // With -L auto the run may regroup: the most groups hold the most bricks and images.
+    const int P = p.part.processors(), L = p.allowed_L.back();
     const std::uint64_t image = 16ull * static_cast<std::uint64_t>(p.camera.width) * static_cast<std::uint64_t>(p.camera.height);
-    std::uint64_t brick_voxels = 0;
-    for (int b = 0; b < p.decomp.size(); ++b) brick_voxels += static_cast<std::uint64_t>(p.decomp.data_box(b).count());
+    std::uint64_t group_voxels = 0;  // data boxes of all groups, at the L that has the most
+    for (int l : p.allowed_L) {
+        const decomposition& d = p.decomp_for(P / l);
+        std::uint64_t v = 0;
+        for (int b = 0; b < d.size(); ++b) v += static_cast<std::uint64_t>(d.data_box(b).count());
+        group_voxels = std::max(group_voxels, v * static_cast<std::uint64_t>(l));
+    }
     std::uint64_t per_node = node_overhead_bytes;
     if (address_space_limited()) {
         pthread_attr_t attr;
@@ -76,7 +82,7 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         per_node += stack;
     }
     const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
-    const auto bricks = checked_mul(brick_voxels, 12ull * static_cast<std::uint64_t>(p.window) * static_cast<std::uint64_t>(L));
+    const auto bricks = checked_mul(group_voxels, 12ull * static_cast<std::uint64_t>(p.window));
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
     const auto images = checked_mul(image, images_count);
@@ -155,7 +161,17 @@ run_plan make_plan(const series& s, const options& o) {
     p.input = &s;
     p.part = runtime::partition(o.processors, o.partitions);
     const int gs = p.part.group_size();
-    const int L = p.part.groups();
+    p.allowed_L = {o.partitions};
+    for (int l : o.regroup_to) {
+        (void)check_partition(o.processors, l);
+        p.allowed_L.push_back(l);
+    }
+    std::sort(p.allowed_L.begin(), p.allowed_L.end());
+    p.allowed_L.erase(std::unique(p.allowed_L.begin(), p.allowed_L.end()), p.allowed_L.end());
+    const int L = p.allowed_L.back();  // the most groups: the sizes below are for the largest
+    const int max_gs = o.processors / p.allowed_L.front();
+    if (o.dist == distribution::direct && p.may_regroup())
+        throw tvvr::error("--distribution direct: a bricked store serves one group size, so the run cannot regroup");
     p.pin = o.pin;
     p.readahead = o.readahead;
     p.io = o.io;
@@ -177,20 +193,28 @@ run_plan make_plan(const series& s, const options& o) {
                               std::to_string(s.bricked->decomp.size()) + " nodes, but a group has " +
                               std::to_string(gs) + " (P/L); convert it with --bricks " + std::to_string(gs));
         p.decomp = s.bricked->decomp;
+        p.decomps[gs] = p.decomp;
     } else {
-        try {
-            p.decomp = decompose(s.dims, gs);
-        } catch (const tvvr::error&) {
-            throw tvvr::error("-P " + std::to_string(o.processors) + " -L " + std::to_string(L) + ": a " +
-                              std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" + std::to_string(s.dims.z) +
-                              " volume is too small for groups of " + std::to_string(gs) +
-                              " nodes (P/L; each node needs a brick of at least one voxel); lower -P or raise -L");
+        for (int l : p.allowed_L) {
+            const int g = o.processors / l;
+            try {
+                p.decomps[g] = decompose(s.dims, g);
+            } catch (const tvvr::error&) {
+                throw tvvr::error("-P " + std::to_string(o.processors) + " -L " + std::to_string(l) + ": a " +
+                                  std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" +
+                                  std::to_string(s.dims.z) + " volume is too small for groups of " + std::to_string(g) +
+                                  " nodes (P/L; each node needs a brick of at least one voxel); lower -P or raise -L");
+            }
         }
+        p.decomp = p.decomps.at(gs);
     }
     p.sync = o.sync;
-    if (o.compositor == composite::strategy::binary_swap && (gs & (gs - 1)) != 0)
-        throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
-                          std::to_string(gs) + "; use direct-send or auto");
+    for (int l : p.allowed_L) {
+        const int g = o.processors / l;
+        if (o.compositor == composite::strategy::binary_swap && (g & (g - 1)) != 0)
+            throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
+                              std::to_string(g) + "; use direct-send or auto");
+    }
     p.compositor = o.compositor;
     p.render = o.render;
     check_work(s, o);
@@ -204,7 +228,7 @@ run_plan make_plan(const series& s, const options& o) {
 
     p.window = o.sync == sync_mode::lockstep ? 1 : 2;
     p.data_capacity = o.dist == distribution::slices ? 16 : 1;
-    p.peer_capacity = static_cast<std::size_t>(4 * gs);
+    p.peer_capacity = static_cast<std::size_t>(4 * max_gs);
     p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
     // K steps read ahead, the one being distributed, the one the collector may still hold;
     // with direct, each group's nodes keep a read buffer until their init ends.
@@ -293,8 +317,7 @@ render::camera run_plan::camera_for(int frame) const {
     return render::make_camera(params_for(frame), input->dims, input->spacing, step_of(frame));
 }
 
-int run_plan::peer_messages_per_frame(int rank) const {
-    const int gs = part.group_size();
+int run_plan::peer_messages_per_frame(int gs, int rank) const {
     if (gs == 1) return 0;
     // The number of receives of a rank does not depend on the view (only the order of blending
     // does), so any order gives it.
@@ -306,12 +329,6 @@ int run_plan::peer_messages_per_frame(int rank) const {
         n += static_cast<int>(round.receives.size());
     if (sync == sync_mode::lockstep) n += 3 * (gs - 1);
     return n;
-}
-
-std::vector<int> run_plan::frames_of_group(int group) const {
-    std::vector<int> out;
-    for (int f = group; f < frames(); f += part.groups()) out.push_back(f);
-    return out;
 }
 
 }  // namespace tvvr::pipeline

@@ -1,6 +1,7 @@
 // Threads, pinning, and the stop protocol of the emulated machine.
 #include "runtime/machine.hpp"
 
+#include <cerrno>
 #include <new>
 #include <system_error>
 
@@ -20,7 +21,7 @@ std::string describe(const std::exception_ptr& e) {
         return "not enough memory: an allocation failed";
     } catch (const std::system_error& x) {
         // A thread that cannot be made (its stack under ulimit -v, the process's thread limit).
-        if (x.code() == std::errc::resource_unavailable_try_again)
+        if (x.code() == std::errc::resource_unavailable_try_again || x.code().value() == EAGAIN)
             return std::string("not enough memory (or threads) to start a thread: ") + x.what();
         return x.what();
     } catch (const std::exception& x) {

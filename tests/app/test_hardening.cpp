@@ -428,6 +428,24 @@ BOOST_AUTO_TEST_CASE(a_run_under_ulimit_v_is_refused_or_fails_with_one_line_nami
     BOOST_TEST(ran >= 1);
 }
 
+BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_frames_and_q_silences_it) {
+    temp_dir d;
+    synth(d, "in", "8", "u8", 20);
+    // stderr is a file here, as in a batch job's log: whole lines, no carriage returns.
+    const auto r = run_tvvr({"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "1", "--image", "16x16"}, d / "err");
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.err.find('\r') == std::string::npos);
+    // Every tenth (2 frames) is a line; a slow machine may add one at 10 s.
+    BOOST_TEST(r.err.find("tvvr: frame 2/20 (10%), ") != std::string::npos, r.err);
+    BOOST_TEST(r.err.find("tvvr: frame 10/20 (50%), ") != std::string::npos, r.err);
+    BOOST_TEST(r.err.find("tvvr: frame 20/20 (100%), ") != std::string::npos, r.err);
+    BOOST_TEST(lines_of(r.err) >= 10u);
+    BOOST_TEST(lines_of(r.err) <= 20u);
+    const auto q = run_tvvr({"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "1", "--image", "16x16", "-q"}, d / "err");
+    BOOST_TEST(q.status == 0);
+    BOOST_TEST(q.err.empty(), q.err);
+}
+
 BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_option_to_lower) {
     temp_dir d;
     synth(d, "in", "32", "u8", 1);

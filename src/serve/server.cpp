@@ -83,6 +83,7 @@ struct server::impl {
     struct open_connection {
         hdl_t hdl;
         clock::time_point since;
+        clock::time_point heard;  // a WebSocket's opening or its last pong
     };
     std::vector<open_connection> open;  // every connection accepted and not yet gone
     std::vector<hdl_t> refused;         // accepted over the limit: they get 503
@@ -119,7 +120,12 @@ struct server::impl {
             refused.push_back(h);
             return;
         }
-        open.push_back({h, clock::now()});
+        open.push_back({h, clock::now(), clock::now()});
+    }
+    // A WebSocket opened or answered a ping: it is alive for another idle_timeout.
+    void heard(const hdl_t& h) {
+        for (auto& c : open)
+            if (same_connection(c.hdl, h)) c.heard = clock::now();
     }
 
     static void set_common_headers(const connection_ptr& con) {
@@ -210,6 +216,7 @@ struct server::impl {
     }
 
     void on_open(hdl_t h) {
+        heard(h);
         clients.push_back({h, 0});
         const int latest = store.latest_step();
         send_news(clients.back(), latest, latest >= 0 ? store.png(latest) : nullptr);
@@ -280,11 +287,13 @@ struct server::impl {
         for (auto& c : clients) send_news(c, u->image_step, png);
     }
 
-    // Every second: closes connections that have sent no complete request for idle_timeout
-    // (and plain HTTP ones that have lived that long: a client that never reads its answer),
-    // and pings the WebSockets (one that answers no ping in idle_timeout is closed).
+    // Every second (or idle_timeout / 4 when shorter): closes connections that have sent no
+    // complete request for idle_timeout (and plain HTTP ones that have lived that long: a
+    // client that never reads its answer), pings the WebSockets every idle_timeout / 2, and
+    // closes a WebSocket whose last pong is idle_timeout old. (websocketpp's own pong timeout
+    // is not used: it acts only through a handler, and each new ping restarts its timer.)
     void arm_sweep() {
-        sweep.expires_after(std::chrono::seconds(1));
+        sweep.expires_after(std::min<clock::duration>(std::chrono::seconds(1), cfg.idle_timeout / 4));
         sweep.async_wait([this](const asio::error_code& ec) {
             if (ec || closing) return;
             prune();
@@ -296,7 +305,10 @@ struct server::impl {
                 const connection_ptr con = ep.get_con_from_hdl(c.hdl, e);
                 if (!con) continue;
                 const bool websocket = con->get_state() == websocketpp::session::state::open;
-                if (websocket && ping) con->ping("", e);
+                if (websocket && now - c.heard >= cfg.idle_timeout)
+                    con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+                else if (websocket && ping)
+                    con->ping("", e);
                 if (!websocket && now - c.since >= cfg.idle_timeout)
                     con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
             }
@@ -361,7 +373,6 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     const long idle_ms = static_cast<long>(m.cfg.idle_timeout.count());
     m.ep.set_open_handshake_timeout(idle_ms);
     m.ep.set_close_handshake_timeout(1000);
-    m.ep.set_pong_timeout(idle_ms);
     m.ep.set_max_http_body_size(0);   // GET only: no request has a body
     m.ep.set_max_message_size(4096);  // the page sends nothing over its WebSocket
     m.ep.set_listen_backlog(m.cfg.max_connections);
@@ -369,6 +380,7 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     m.ep.set_http_handler([&m](hdl_t h) { m.on_http(h); });
     m.ep.set_validate_handler([&m](hdl_t h) { return m.on_validate(h); });
     m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });
+    m.ep.set_pong_handler([&m](hdl_t h, std::string) { m.heard(h); });
     m.ep.set_message_handler([](hdl_t, endpoint::message_ptr) {});
 
     websocketpp::lib::error_code ec;

@@ -1,8 +1,9 @@
 test_serve = executable('test_serve',
-  files('main.cpp', 'test_rules.cpp', 'test_server.cpp'),
+  files('main.cpp', 'test_rules.cpp', 'test_server.cpp', 'test_cli.cpp'),
   cpp_args : boost_test_args,
   dependencies : [serve_dep, json_dep, boost_test_dep, test_support_dep])
-test('serve', test_serve, suite : 'serve', timeout : 120, env : test_env)
+# test_cli.cpp runs the real build/tvvr, so the suite depends on it.
+test('serve', test_serve, suite : 'serve', timeout : 120, env : test_env, depends : [tvvr])
 # Debian's Chromium, headless, against a real `tvvr render --serve` (exit 77, skipped, when no
 # Chromium is installed). Not parallel: it watches a run paced by --io-bandwidth.
 browser_check = executable('browser_check',

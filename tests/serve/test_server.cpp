@@ -439,3 +439,69 @@ BOOST_AUTO_TEST_CASE(a_frame_with_a_file_is_served_from_it_and_encoded_only_for_
         BOOST_TEST(w.count() == 0u);
     }
 }
+
+// Plain HTTP connections live at most the idle timeout from when they were accepted: one kept
+// alive after its answer, and one that asked for a frame and never reads it, are both closed,
+// and with a limit of one connection the next request is served only once that happened.
+BOOST_AUTO_TEST_CASE(an_http_connection_that_stays_or_never_reads_is_closed_after_the_idle_timeout) {
+    warnings w;
+    server srv(loopback(1, std::chrono::milliseconds(500)), frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    {
+        tcp_client kept(port);
+        kept.send("GET /api/run HTTP/1.1\r\nHost: x\r\n\r\n");  // keep-alive: the server may keep it open
+        const std::string all = kept.read_all();                // ends when the server closes, not at 20 s
+        BOOST_TEST(all.starts_with("HTTP/1.1 200"));
+        asio::error_code ec;
+        char c;
+        kept.socket().read_some(asio::buffer(&c, 1), ec);
+        BOOST_TEST((ec == asio::error::eof || ec == asio::error::connection_reset), ec.message());
+    }
+    // Noise so the PNG is large (about 200 kB) against a 4 kB receive buffer that is never read.
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0, 1);
+    tvvr::image noise(256, 256);
+    for (std::size_t i = 0; i < noise.pixels(); ++i) {
+        for (int c = 0; c < 3; ++c) noise.rgba[4 * i + static_cast<std::size_t>(c)] = u(rng);
+        noise.rgba[4 * i + 3] = 1;
+    }
+    srv.publish(row(0, 0, 0), noise);
+    BOOST_REQUIRE(eventually([&] { return rows_served(port) == 1; }));
+    BOOST_REQUIRE(eventually([&] { return get(port, "/").status == 200; }));
+    tcp_client stalled(port);
+    int rcv = 4096;
+    ::setsockopt(stalled.socket().native_handle(), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    stalled.send("GET /frames/latest.png HTTP/1.1\r\nHost: x\r\n\r\n");
+    // The one connection allowed is the stalled one: 503 until the server has closed it.
+    BOOST_TEST(eventually([&] { return get(port, "/").status == 200; }));
+    const std::string got = stalled.read_all();  // what fitted in the buffers, then the close
+    BOOST_TEST(got.size() < 200000u, got.size());
+    BOOST_TEST(w.count() == 0u);
+}
+
+// A WebSocket that answers no ping is closed after the idle timeout; one that sends more than
+// the 4096 bytes a message may have is closed with 1009 (message too big).
+BOOST_AUTO_TEST_CASE(a_websocket_that_answers_no_ping_or_sends_too_much_is_closed) {
+    warnings w;
+    server srv(loopback(1, std::chrono::milliseconds(500)), frame_store(two_groups(1), 1 << 20), w.sink());
+    const std::uint16_t port = srv.port();
+    {
+        tcp_client mute(port);  // the handshake, then nothing: never reads, never answers a ping
+        mute.send("GET /ws HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
+        BOOST_TEST(tvvr::test::parse_response(mute.read_head()).status == 101);
+        // With a limit of one, the next connection is served only once the mute one is gone.
+        BOOST_TEST(eventually([&] { return get(port, "/").status == 200; }));
+    }
+    BOOST_REQUIRE(eventually([&] { return get(port, "/").status == 200; }));
+    ws_client big(port, "/ws");
+    BOOST_REQUIRE(big.status() == 101);
+    big.send_text(std::string(5000, 'x'));
+    for (;;) {
+        const auto m = big.next();
+        if (m.opcode != 8) continue;  // the pushes of the run so far
+        BOOST_TEST(m.close_code() == 1009);
+        break;
+    }
+    BOOST_TEST(w.count() == 0u);
+}

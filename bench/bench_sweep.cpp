@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "bench_common.hpp"
@@ -293,8 +294,16 @@ void add_plot_bench(CLI::App& app, int& status) {
             // What the CSV knows: the dataset, image, I/O limit; the machine is this one's.
             const machine_info mi = this_machine();
             const auto& r = runs.front();
+            // The data size, read off the series when it is still there (the CSV names its path).
+            std::string data = r.dataset;
+            try {
+                const series s = open_series({r.dataset});
+                data = std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" + std::to_string(s.dims.z) + " " +
+                       std::string(scalar_name(s.type)) + " (" + std::filesystem::path(r.dataset).filename().string() + ")";
+            } catch (const tvvr::error&) {
+            }
             char about[512];
-            std::snprintf(about, sizeof about, "%s, %zu frames, image %s, --io-bandwidth %g MB/s; %d-core %s", r.dataset.c_str(),
+            std::snprintf(about, sizeof about, "%s, %zu frames, image %s, --io-bandwidth %g MB/s; %d-core %s", data.c_str(),
                           static_cast<std::size_t>(r.frames), r.image.c_str(), r.key.bandwidth_mbps, mi.cores, mi.cpu.c_str());
             in.about = about;
         }

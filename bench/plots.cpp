@@ -1,4 +1,5 @@
 // The paper's figures from sweep summaries: gnuplot data files and scripts, rendered to PNG.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -59,18 +60,26 @@ const char* colour(int i) {
 }
 
 std::string lc(int i) { return std::string(" lc rgb '") + colour(i) + "'"; }
+// Labels take a text colour; gnuplot 5.4 refuses `lc` after `with labels`.
+std::string tc(int i) { return std::string(" tc rgb '") + colour(i) + "'"; }
 
 // A point's label, P and L, as a quoted data column.
 std::string label(int P, int L) { return "\"P" + std::to_string(P) + " L" + std::to_string(L) + "\""; }
 
+// The title, with the data size and I/O limit on one line and the machine on the next (the
+// about text's "; "), so that no line is wider than the figure (a long one was cut at both ends).
 std::string titled(const std::string& what, const plot_inputs& in) {
-    return "set title \"" + what + (in.about.empty() ? "" : "\\n" + in.about) + "\" noenhanced\n";
+    std::string about = in.about;
+    for (std::size_t at; (at = about.find("; ")) != std::string::npos;) about.replace(at, 2, "\\n");
+    return "set title \"" + what + (about.empty() ? "" : "\\n" + about) + "\" noenhanced\n";
 }
 
 const char* preamble =
     "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) { set terminal pngcairo size 900,600 font 'sans,11' } "
     "else { set terminal png size 900,600 }\n"
-    "set datafile missing 'NaN'\nset key outside right top\nset grid\n";
+    // noenhanced: "simulate_queued" in a key is a name, not a subscript. The key goes below, so
+    // the plot and its title have the figure's whole width.
+    "set termoption noenhanced\nset datafile missing 'NaN'\nset key outside below\nset grid\n";
 
 bool run_gnuplot(const fs::path& dir, const std::string& script) {
     const std::string cmd = "cd '" + dir.string() + "' && gnuplot '" + script + "' 2> '" + script + ".log'";
@@ -104,14 +113,14 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
             plot += std::string(plot.empty() ? "" : ", ") + "'" + f + "' using 1:2" +
                     (simulated ? std::string(" with linespoints lw 2 pt 7") : std::string(":3:4 with yerrorlines lw 2 pt 7")) +
                     lc(line) + " title 'P = " + std::to_string(P) + (simulated ? " simulated" : " measured") + "', '" + f +
-                    "' using 1:2:6 with labels offset 0,1 font ',9'" + lc(line) + " notitle";
+                    "' using 1:2:6 with labels offset 0,1 font ',9'" + tc(line) + " notitle";
             ++line;
         }
         if (plot.empty()) continue;
         const std::string png = simulated ? "fig5_simulated_vs_L.png" : "fig5_overall_vs_L.png";
         const std::string gp = simulated ? "fig5_simulated.gp" : "fig5.gp";
         write_file(dir / gp, std::string(preamble) + "set output '" + png + "'\n" +
-                                 "set logscale x 2\nset yrange [0:*]\nset offsets 0.2, 0.2, 0, 0\n"
+                                 "set logscale x 2\nset yrange [0:*]\nset offsets graph 0.05, graph 0.05, 0, 0\n"
                                  "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\n" +
                                  titled(simulated ? "Overall time against L (Fig. 5), simulated (tvvr model), N = P"
                                                   : "Overall time against L (Fig. 5), measured: median, min-max",
@@ -137,7 +146,7 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         write_file(dir / "fig6.dat", dat);
         const std::string P = std::to_string(in.fig6_P);
         write_file(dir / "fig6.gp",
-                   std::string(preamble) + "set output 'fig6_criteria_vs_L.png'\nset logscale x 2\n"
+                   std::string(preamble) + "set output 'fig6_criteria_vs_L.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, 0, 0\n"
                    "set xlabel 'partitions L'\nset ylabel 'time (s)'\nset y2label 'inter-frame delay (s)'\n"
                    "set ytics nomirror\nset y2tics\nset yrange [0:*]\nset y2range [0:*]\n" +
                    titled("Start-up, overall and inter-frame against L, P = " + P + " (Fig. 6): measured solid, predicted dashed", in) +
@@ -150,7 +159,7 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         scripts.push_back("fig6.gp");
         pngs.push_back("fig6_criteria_vs_L.png");
         write_file(dir / "fig7.gp",
-                   std::string(preamble) + "set output 'fig7_measured_vs_predicted.png'\nset logscale x 2\n"
+                   std::string(preamble) + "set output 'fig7_measured_vs_predicted.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, 0, 0\n"
                    "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\nset yrange [0:*]\n" +
                    titled("Measured against predicted overall time, P = " + P + " (Fig. 7)", in) +
                    "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 pt 7" + lc(0) + " title 'measured (median, min-max)', "
@@ -164,8 +173,11 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
     {
         std::string dat = "# measured_overall predicted_overall paper_overall P L label\n";
         int n = 0;
+        double top = 0;  // one range for both axes, so that y = x is the diagonal
         for (const auto& r : in.measured)
             if (!r.key.automatic) {
+                for (double v : {r.overall.median, r.pred_overall.median, r.paper_overall.median})
+                    if (std::isfinite(v)) top = std::max(top, v);
                 dat += g(r.overall.median) + " " + g(r.pred_overall.median) + " " + g(r.paper_overall.median) + " " +
                        std::to_string(r.key.P) + " " + std::to_string(r.key.L) + " " + label(r.key.P, r.key.L) + "\n";
                 ++n;
@@ -174,13 +186,14 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
             write_file(dir / "fig7_scatter.dat", dat);
             write_file(dir / "fig7_scatter.gp",
                        std::string(preamble) + "set output 'fig7_scatter.png'\nset xlabel 'measured overall (s)'\n"
-                       "set ylabel 'predicted overall (s)'\nset size ratio -1\nset xrange [0:*]\nset yrange [0:*]\n"
+                       "set ylabel 'predicted overall (s)'\nset size ratio -1\nset xrange [0:" + g(1.1 * top) +
+                       "]\nset yrange [0:" + g(1.1 * top) + "]\n"
                        + titled("Every measured configuration against its prediction", in) +
                        "plot x with lines lc rgb 'gray' title 'y = x', 1.1*x with lines dt 3 lc rgb 'gray' title '+10%', "
                        "0.9*x with lines dt 3 lc rgb 'gray' title '-10%', "
                        "'fig7_scatter.dat' using 1:2 with points pt 7 ps 1.5" + lc(0) + " title 'tvvr pipeline (simulate_queued)', "
                        "'' using 1:3 with points pt 6 ps 1.5" + lc(1) + " title 'paper (4.3)', "
-                       "'' using 1:2:6 with labels offset 0,1 font ',9'" + lc(0) + " notitle\n");
+                       "'' using 1:2:6 with labels offset 0,1 font ',9'" + tc(0) + " notitle\n");
             scripts.push_back("fig7_scatter.gp");
             pngs.push_back("fig7_scatter.png");
         }

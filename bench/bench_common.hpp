@@ -155,5 +155,6 @@ void add_soak_bench(CLI::App& app, int& status);
 void add_sweep_bench(CLI::App& app, int& status);
 void add_plot_bench(CLI::App& app, int& status);
 void add_paper_bench(CLI::App& app, int& status);
+void add_regroup_bench(CLI::App& app, int& status);
 
 }  // namespace tvvr::bench

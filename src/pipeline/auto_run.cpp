@@ -1,5 +1,5 @@
-// -L auto: stretches of the run at one L each; the first stretches are the calibration, the costs
-// they measure choose the L of the next stretch, and the cache keeps them for the next run.
+// -L auto: one pipeline that regroups between frames; its first frames are the calibration (each L
+// in turn), the costs they measure choose L, checks during the run move it, the cache keeps them.
 #include "pipeline/auto_run.hpp"
 
 #include <algorithm>

@@ -72,7 +72,7 @@ model::cache_key cache_key_of(const series& s, const options& o) {
 }
 
 auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
-                         const run_hooks& hooks) {
+                         const run_hooks& hooks, const appear_fn& on_appear) {
     check_options(o, false);  // bad options fail here, before the plan (L is chosen here)
     if (s.size() == 0) throw tvvr::error("the series has no steps");
     std::vector<int> frames = o.steps;
@@ -306,7 +306,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     r.partitions = L;
     r.regroup_to = Ls;
     const run_plan plan = make_plan(s, r);
-    result res = run_animation(plan, on_frame, hooks, regroup);
+    result res = run_animation(plan, on_frame, hooks, regroup, on_appear);
     const bool stopped = res.error || res.signal;
     if (!stopped && !decided) {
         // A run no longer than its calibration (and the wait for its frames): what it measured

@@ -131,6 +131,7 @@ struct run_context {
     const run_hooks& hooks;
     const progress_fn& on_frame;
     const regroup_fn& regroup;  // empty: every frame at plan.part
+    const appear_fn& on_appear;
     std::chrono::steady_clock::time_point t0;
 
     double since_start(std::chrono::steady_clock::time_point t) const {

@@ -280,6 +280,19 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         pipeline::write_manifest(o.out_dir, pipeline::manifest_of(s, m));
         manifest_L = L;
     };
+    // However the run ends (an error, a stop, an exception from the run itself), a manifest
+    // beside no frame goes: a failed run leaves nothing behind.
+    struct drop_lonely_manifest {
+        const std::filesystem::path& dir;
+        const int& L;
+        ~drop_lonely_manifest() {
+            if (L == -1) return;
+            try {
+                pipeline::drop_manifest_without_frames(dir);
+            } catch (...) {  // NOLINT(bugprone-empty-catch): best effort in a destructor
+            }
+        }
+    } const drop{o.out_dir, manifest_L};
     progress prog;
     prog.on = !a.quiet;
     prog.tty = isatty(STDERR_FILENO) != 0;
@@ -306,7 +319,6 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         prog.L = plan.part.groups();
         start_output(plan.part.groups());
         const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
-        if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
         // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
         if (live) end_live_view(a.serve, *live, r.signal == 0);
         return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
@@ -319,7 +331,6 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.recalibrate = a.recalibrate;
     set.on_partitions = [&](int L) { start_output(L); };
     pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame, {}, on_appear);
-    if (manifest_L != -1) pipeline::drop_manifest_without_frames(o.out_dir);
     if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {

@@ -2,6 +2,7 @@
 #include "runtime/machine.hpp"
 
 #include <cerrno>
+#include <condition_variable>
 #include <new>
 #include <system_error>
 
@@ -122,13 +123,18 @@ void machine::run(std::function<asio::awaitable<void>()> host_main,
                   std::function<asio::awaitable<void>(int node)> node_main) {
     if (ran_) throw tvvr::error("a machine runs once");
     ran_ = true;
-    running_.store(nodes() + 1, std::memory_order_release);
-
-    // Spawn before the threads start so no loop can find itself without work and return.
-    start(host_->ctx, host_id, host_main());
-    for (int i = 0; i < nodes(); ++i) start(nodes_[static_cast<std::size_t>(i)]->ctx, i, node_main(i));
-
-    auto loop = [](thread_state& t, int core) {
+    // Every thread is made first, parked: a thread that cannot be made (its stack under
+    // ulimit -v, the process's thread limit) fails the run before any coroutine started, so the
+    // threads already made simply return and nothing is left half running.
+    std::mutex gate_mutex;
+    std::condition_variable gate_cv;
+    int gate = 0;  // 0: wait, 1: run, -1: give up
+    auto loop = [&gate_mutex, &gate_cv, &gate](thread_state& t, int core) {
+        {
+            std::unique_lock lock(gate_mutex);
+            gate_cv.wait(lock, [&] { return gate != 0; });
+            if (gate < 0) return;
+        }
         if (core >= 0) pin_this_thread(core);
         t.placed.requested_core = core;
         t.placed.affinity = this_thread_affinity();
@@ -137,10 +143,33 @@ void machine::run(std::function<asio::awaitable<void>()> host_main,
         auto guard = asio::make_work_guard(t.ctx);
         t.ctx.run();
     };
-    for (int i = 0; i < nodes(); ++i)
-        nodes_[static_cast<std::size_t>(i)]->thread =
-            std::thread(loop, std::ref(*nodes_[static_cast<std::size_t>(i)]), core_of_[static_cast<std::size_t>(i)]);
-    host_->thread = std::thread(loop, std::ref(*host_), -1);
+    try {
+        for (int i = 0; i < nodes(); ++i)
+            nodes_[static_cast<std::size_t>(i)]->thread =
+                std::thread(loop, std::ref(*nodes_[static_cast<std::size_t>(i)]), core_of_[static_cast<std::size_t>(i)]);
+        host_->thread = std::thread(loop, std::ref(*host_), -1);
+    } catch (const std::system_error& e) {
+        {
+            const std::lock_guard lock(gate_mutex);
+            gate = -1;
+        }
+        gate_cv.notify_all();
+        for (auto& t : nodes_)
+            if (t->thread.joinable()) t->thread.join();
+        if (host_->thread.joinable()) host_->thread.join();
+        throw tvvr::error("not enough memory (or threads) to start the threads of " + std::to_string(nodes()) +
+                          " nodes and the host: " + e.what());
+    }
+
+    running_.store(nodes() + 1, std::memory_order_release);
+    // Spawn before the loops run so no loop can find itself without work and return.
+    start(host_->ctx, host_id, host_main());
+    for (int i = 0; i < nodes(); ++i) start(nodes_[static_cast<std::size_t>(i)]->ctx, i, node_main(i));
+    {
+        const std::lock_guard lock(gate_mutex);
+        gate = 1;
+    }
+    gate_cv.notify_all();
 
     for (auto& t : nodes_) t->thread.join();
     host_->thread.join();

@@ -72,8 +72,9 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
         hwy::SetSupportedTargetsForTest(target);
         render::brick b;
         tvvr::image out, first;
-        // 0: scalar, 1: SIMD, 2: SIMD with gradients from the values (the on-the-fly experiment)
-        constexpr int variants = 3;
+        // 0: scalar, 1: SIMD, 2: SIMD with gradients from the values (the on-the-fly experiment),
+        // 3 and 4: SIMD and scalar with the voxel words in linear order instead of 8^3 blocks
+        constexpr int variants = 5;
         std::vector<double> init[variants], cast[variants];
         render::render_stats st[variants];
         double max_diff = 0;
@@ -81,10 +82,11 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
             for (int j = 0; j < variants; ++j) {
                 const int which = (rep + j) % variants;  // rotate which variant goes first
                 auto ro = s.ro;
-                ro.kernel = which == 0 ? kernel_kind::scalar : kernel_kind::simd;
+                ro.kernel = which == 0 || which == 4 ? kernel_kind::scalar : kernel_kind::simd;
                 if (which == 2) ro.gradients = render::render_options::gradient_source::from_values;
+                const auto order = which >= 3 ? render::voxel_order::linear : render::voxel_order::blocked;
                 const double t0 = cpu_s();
-                render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
+                render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1}, order);
                 const double t1 = cpu_s();
                 st[which] = render::render_brick(b, s.cam, s.tf, ro, out);
                 const double t2 = cpu_s();
@@ -97,6 +99,7 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
             }
             if (rep == 0) {
                 auto ro = s.ro;
+                render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
                 ro.gradients = render::render_options::gradient_source::from_values;
                 render::render_brick(b, s.cam, s.tf, ro, out);
                 for (std::size_t i = 0; i < out.rgba.size() && i < first.rgba.size(); ++i)
@@ -109,7 +112,11 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
             const double sps = static_cast<double>(st[which].samples) / (cs.median / 1e3);
             const double steps = static_cast<double>(st[which].samples + st[which].skipped);
             const double speedup = scalar_ms / cs.median;
-            const char* kname = which == 0 ? "scalar" : which == 1 ? "simd" : "simd-gradients-from-values";
+            const char* kname = which == 0   ? "scalar"
+                                : which == 1 ? "simd"
+                                : which == 2 ? "simd-gradients-from-values"
+                                : which == 3 ? "simd-linear-order"
+                                             : "scalar-linear-order";
             char row[1024];
             std::snprintf(row, sizeof row,
                           "%s,%s,%d^3,%dx%d,1,direct-send,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,%.3f",
@@ -118,7 +125,8 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
                           static_cast<unsigned long long>(st[which].rays), static_cast<unsigned long long>(st[which].samples),
                           static_cast<unsigned long long>(steps), sps, steps / (cs.median / 1e3), speedup);
             csv.row(row);
-            std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f%s\n", hwy::TargetName(target), which == 2 ? "simd-gv" : kname,
+            std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f%s\n", hwy::TargetName(target),
+                        which == 2 ? "simd-gv" : which == 3 ? "simd-lin" : which == 4 ? "scal-lin" : kname,
                         is.median, cs.median, sps / 1e6, steps / (cs.median / 1e3) / 1e6, speedup,
                         which == 2 ? ("  (max difference to precomputed gradients " + std::to_string(max_diff) + ")").c_str() : "");
         }

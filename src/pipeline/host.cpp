@@ -2,6 +2,7 @@
 // group, and collects, assembles and writes the frames.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <map>
 #include <variant>
@@ -158,15 +159,25 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const i
 
 // Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). NaN and
 // infinities are counted apart, by the nodes (rendered transparent).
+// On the host's path from each read to its distribution, so written to vectorize: no branches,
+// and blocks of 4096 voxels counted in 32 bits (the scalar loop with a branch per voxel took
+// 14 % of a 16-step run's CPU time, more than the ray cast of a node).
 template <class T>
 std::uint64_t outside_typed(std::span<const std::byte> v, value_range r) {
     std::uint64_t n = 0;
     const std::size_t count = v.size() / sizeof(T);
-    for (std::size_t i = 0; i < count; ++i) {
-        T x;
-        std::memcpy(&x, v.data() + i * sizeof(T), sizeof(T));
-        const double d = static_cast<double>(x);
-        n += (std::isfinite(d) && (d < r.lo || d > r.hi)) ? 1 : 0;  // NaN and infinities: counted by the nodes
+    constexpr double big = std::numeric_limits<double>::max();
+    for (std::size_t i0 = 0; i0 < count; i0 += 4096) {
+        const std::size_t i1 = std::min(count, i0 + 4096);
+        std::uint32_t m = 0;
+        for (std::size_t i = i0; i < i1; ++i) {
+            T x;
+            std::memcpy(&x, v.data() + i * sizeof(T), sizeof(T));
+            const double d = static_cast<double>(x);
+            // NaN and infinities are counted by the nodes: |d| <= max is false for both.
+            m += static_cast<std::uint32_t>((d < r.lo) | (d > r.hi)) & static_cast<std::uint32_t>(std::abs(d) <= big);
+        }
+        n += m;
     }
     return n;
 }

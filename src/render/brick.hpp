@@ -177,14 +177,32 @@ struct brick {
     std::size_t index(std::int64_t x, std::int64_t y, std::int64_t z) const {
         return static_cast<std::size_t>((x - data_box.lo[0]) + size[0] * ((y - data_box.lo[1]) + size[1] * (z - data_box.lo[2])));
     }
+    // The position of local voxel (lx, ly, lz) in `voxels`, separable per axis:
+    // sum over a of (l_a >> shift) * outer_a + (l_a & mask) * inner_a. Linear order (x fastest):
+    // shift 0, mask 0, outer = the axis' stride. Blocked order (8^3 blocks of 512 words, 4 KiB,
+    // x fastest inside and between blocks): shift 3, mask 7, inner 1, 8, 64 and outer the block
+    // strides times 512. Both kernels compute a corner's position with exactly this formula.
+    struct axis_order {
+        int shift = 0;
+        std::int64_t mask = 0, outer = 0, inner = 0;
+        std::int64_t part(std::int64_t l) const { return (l >> shift) * outer + (l & mask) * inner; }
+    };
+    std::array<axis_order, 3> order{};
+    bool blocked = false;
+    std::size_t word_index(std::int64_t lx, std::int64_t ly, std::int64_t lz) const {
+        return static_cast<std::size_t>(order[0].part(lx) + order[1].part(ly) + order[2].part(lz));
+    }
+    std::size_t word_index_global(std::int64_t x, std::int64_t y, std::int64_t z) const {
+        return word_index(x - data_box.lo[0], y - data_box.lo[1], z - data_box.lo[2]);
+    }
     float value(std::int64_t x, std::int64_t y, std::int64_t z) const { return values[index(x, y, z)]; }
     std::array<float, 3> gradient(std::int64_t x, std::int64_t y, std::int64_t z) const {
-        const float4v g = from_half4(voxels[index(x, y, z)] & half4{0xFFFF, 0xFFFF, 0xFFFF, 0});
+        const float4v g = from_half4(voxels[word_index_global(x, y, z)] & half4{0xFFFF, 0xFFFF, 0xFFFF, 0});
         return {g[0], g[1], g[2]};
     }
     // The value as the ray caster sees it (quantized; NaN for nan_code).
     float sampled_value(std::int64_t x, std::int64_t y, std::int64_t z) const {
-        const std::uint16_t c = voxels[index(x, y, z)][3];
+        const std::uint16_t c = voxels[word_index_global(x, y, z)][3];
         return c == nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(c) * (1.0f / value_scale);
     }
 };
@@ -194,12 +212,15 @@ struct brick {
 // decomposition::data_box gives it (or the whole volume for a single brick). Values map linearly
 // from `range` to [0, 1] and are clamped. Pure: the returned brick owns copies of everything.
 // Throws tvvr::error when sizes disagree or the boxes do not nest.
+// The order of brick::voxels: 8^3 blocks (the default; faster, docs/rendering.md) or x fastest.
+enum class voxel_order { blocked, linear };
+
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range);
+                 value_range range, voxel_order order = voxel_order::blocked);
 
 // The same into `out`, reusing its buffers: a node that keeps one brick from step to step
 // saves the page faults of fresh memory (a third of the init time for 128^3 on this machine).
 void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range);
+                value_range range, voxel_order order = voxel_order::blocked);
 
 }  // namespace tvvr::render

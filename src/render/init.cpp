@@ -99,13 +99,27 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     b.has_nan = nonfinite > 0;
 
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
-    b.voxels.resize(n);
+    // The voxel words' order (brick::axis_order): blocked pads each axis to whole 8^3 blocks.
+    if (b.blocked) {
+        const std::int64_t bx = (sx + 7) / 8, by = (sy + 7) / 8, bz = (sz + 7) / 8;
+        b.order = {brick::axis_order{3, 7, 512, 1}, brick::axis_order{3, 7, 512 * bx, 8}, brick::axis_order{3, 7, 512 * bx * by, 64}};
+        b.voxels.resize(static_cast<std::size_t>(512 * bx * by * bz));
+    } else {
+        b.order = {brick::axis_order{0, 0, 1, 0}, brick::axis_order{0, 0, sx, 0}, brick::axis_order{0, 0, sx * sy, 0}};
+        b.voxels.resize(n);
+    }
     const float* v = b.values.data();
     const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
     const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);
-    for (std::int64_t z = 0; z < sz; ++z) {
+    // Rows in the order of the words: in blocked order the 8 x 8 rows of a row of blocks in turn,
+    // so the row of blocks (sx / 8 blocks of 4 KiB) is filled line after line before the next
+    // (measured: x-fastest rows cost 4.6 ms more for 128^3, the stores spread over 256 blocks).
+    const std::int64_t ry = b.blocked ? 8 : sy, rz = b.blocked ? 8 : sz;
+    for (std::int64_t z0 = 0; z0 < sz; z0 += rz)
+    for (std::int64_t y0 = 0; y0 < sy; y0 += ry)
+    for (std::int64_t z = z0; z < std::min(z0 + rz, sz); ++z) {
         const auto zn = around(z, data_box.lo[2], sz, volume_dims.z);
-        for (std::int64_t y = 0; y < sy; ++y) {
+        for (std::int64_t y = y0; y < std::min(y0 + ry, sy); ++y) {
             const auto yn = around(y, data_box.lo[1], sy, volume_dims.y);
             const std::int64_t row = sx * (y + sy * z);
             const float* r = v + row;
@@ -114,7 +128,8 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
             const float* rzm = v + sx * (y + sy * zn.minus);
             const float* rzp = v + sx * (y + sy * zn.plus);
             detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
-                                               reinterpret_cast<std::uint32_t*>(b.voxels.data() + row)});
+                                               reinterpret_cast<std::uint32_t*>(b.voxels.data() + b.word_index(0, y, z)),
+                                               b.order[0].shift, b.order[0].outer});
         }
     }
 
@@ -122,46 +137,53 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     // [c*8, c*8+9); one more voxel each side absorbs rounding at cell faces.
     constexpr std::int64_t w = std::int64_t{1} << brick::cell_shift;
     for (int a = 0; a < 3; ++a) b.cells[a] = (b.size[a] + w - 1) / w;
-    // Separable: windows along x over every row, then along y, then along z, so each voxel is
-    // read about 1.4 times instead of (11/8)^3 = 2.6 times.
+    // Separable: windows along z over whole planes, then along y, then along x, so each voxel is
+    // read about 1.4 times instead of (11/8)^3 = 2.6 times, and the two passes over full rows
+    // (z, y) run along x, contiguous, in SIMD; the x pass, scalar, sees 1/64 of the voxels.
+    // (x first, as before, was a scalar min and max per voxel: 4 ms of a 128^3 init.)
+    // std::min(lo, x) keeps lo when x is NaN: NaN voxels stay out of the ranges.
     const std::int64_t cx_n = b.cells[0], cy_n = b.cells[1], cz_n = b.cells[2];
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
-    std::vector<std::array<float, 2>> along_x(static_cast<std::size_t>(cx_n * sy * sz));
-    for (std::int64_t row = 0; row < sy * sz; ++row) {
-        const float* r = v + sx * row;
-        for (std::int64_t cx = 0; cx < cx_n; ++cx) {
-            float lo = 1.0f, hi = 0.0f;
-            for (std::int64_t x = lo_of(cx), x1 = hi_of(cx, sx); x < x1; ++x) {
-                lo = std::min(lo, r[x]);
-                hi = std::max(hi, r[x]);
+    const std::size_t plane = static_cast<std::size_t>(sx * sy);
+    std::vector<float> zlo(plane * static_cast<std::size_t>(cz_n), 1.0f), zhi(plane * static_cast<std::size_t>(cz_n), 0.0f);
+    for (std::int64_t cz = 0; cz < cz_n; ++cz) {
+        float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
+        float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
+        for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z) {
+            const float* in = v + plane * static_cast<std::size_t>(z);
+            for (std::size_t i = 0; i < plane; ++i) {
+                lo[i] = std::min(lo[i], in[i]);
+                hi[i] = std::max(hi[i], in[i]);
             }
-            along_x[static_cast<std::size_t>(cx + cx_n * row)] = {lo, hi};
         }
     }
-    std::vector<std::array<float, 2>> along_y(static_cast<std::size_t>(cx_n * cy_n * sz), {1.0f, 0.0f});
-    for (std::int64_t z = 0; z < sz; ++z)
+    const auto row = static_cast<std::size_t>(sx);
+    std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
+    for (std::int64_t cz = 0; cz < cz_n; ++cz)
         for (std::int64_t cy = 0; cy < cy_n; ++cy) {
-            auto* out = &along_y[static_cast<std::size_t>(cx_n * (cy + cy_n * z))];
+            float* lo = ylo.data() + row * static_cast<std::size_t>(cy + cy_n * cz);
+            float* hi = yhi.data() + row * static_cast<std::size_t>(cy + cy_n * cz);
             for (std::int64_t y = lo_of(cy), y1 = hi_of(cy, sy); y < y1; ++y) {
-                const auto* in = &along_x[static_cast<std::size_t>(cx_n * (y + sy * z))];
-                for (std::int64_t cx = 0; cx < cx_n; ++cx) {
-                    out[cx][0] = std::min(out[cx][0], in[cx][0]);
-                    out[cx][1] = std::max(out[cx][1], in[cx][1]);
+                const float* inlo = zlo.data() + plane * static_cast<std::size_t>(cz) + row * static_cast<std::size_t>(y);
+                const float* inhi = zhi.data() + plane * static_cast<std::size_t>(cz) + row * static_cast<std::size_t>(y);
+                for (std::size_t x = 0; x < row; ++x) {
+                    lo[x] = std::min(lo[x], inlo[x]);
+                    hi[x] = std::max(hi[x], inhi[x]);
                 }
             }
         }
     b.cell_range.assign(static_cast<std::size_t>(cx_n * cy_n * cz_n), {1.0f, 0.0f});
-    for (std::int64_t cz = 0; cz < cz_n; ++cz)
-        for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z)
-            for (std::int64_t cy = 0; cy < cy_n; ++cy) {
-                auto* out = &b.cell_range[static_cast<std::size_t>(cx_n * (cy + cy_n * cz))];
-                const auto* in = &along_y[static_cast<std::size_t>(cx_n * (cy + cy_n * z))];
-                for (std::int64_t cx = 0; cx < cx_n; ++cx) {
-                    out[cx][0] = std::min(out[cx][0], in[cx][0]);
-                    out[cx][1] = std::max(out[cx][1], in[cx][1]);
-                }
+    for (std::int64_t r = 0; r < cy_n * cz_n; ++r) {
+        const float* lo = ylo.data() + row * static_cast<std::size_t>(r);
+        const float* hi = yhi.data() + row * static_cast<std::size_t>(r);
+        auto* out = &b.cell_range[static_cast<std::size_t>(cx_n * r)];
+        for (std::int64_t cx = 0; cx < cx_n; ++cx)
+            for (std::int64_t x = lo_of(cx), x1 = hi_of(cx, sx); x < x1; ++x) {
+                out[cx][0] = std::min(out[cx][0], lo[x]);
+                out[cx][1] = std::max(out[cx][1], hi[x]);
             }
+    }
 }
 
 }  // namespace tvvr::render::HWY_NAMESPACE
@@ -200,14 +222,14 @@ void* map_huge(std::size_t bytes) {
 void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range) {
+                 value_range range, voxel_order order) {
     brick b;
-    init_brick(b, raw, type, data_box, core, volume_dims, range);
+    init_brick(b, raw, type, data_box, core, volume_dims, range, order);
     return b;
 }
 
 void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range) {
+                value_range range, voxel_order order) {
     if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
         throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
                     " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
@@ -220,6 +242,7 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     b.data_box = data_box;
     b.core = core;
     b.volume_dims = volume_dims;
+    b.blocked = order == voxel_order::blocked;
     HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range);
 }
 

@@ -2,6 +2,9 @@
 // runtime dispatch to the widest instruction set the CPU has (Highway).
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <algorithm>
+#include <vector>
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "render/init_simd.cpp"
@@ -39,7 +42,7 @@ void row_part(D d, const gradient_row& a, std::int64_t x, float xinv, std::int64
     HWY_ALIGN std::uint32_t t0[HWY_MAX_BYTES / 4], t1[HWY_MAX_BYTES / 4];
     hn::Store(w0, du, t0);
     hn::Store(w1, du, t1);
-    std::uint32_t* out = a.out + 2 * x;
+    std::uint32_t* out = a.out + 2 * x;  // linear (gradients_of_row copies blocked rows in place)
     for (std::size_t j = 0; j < hn::Lanes(d); ++j) {
         out[2 * j] = t0[j];
         out[2 * j + 1] = t1[j];
@@ -48,7 +51,16 @@ void row_part(D d, const gradient_row& a, std::int64_t x, float xinv, std::int64
 
 }  // namespace
 
-void gradients_of_row(const gradient_row& a) {
+void gradients_of_row(const gradient_row& blocked_or_linear) {
+    // Blocked order: the row in linear order into a scratch row, then each run of 8 voxels (64
+    // bytes, one cache line) to its block; per-voxel scattered stores cost 1 ms more for 128^3.
+    thread_local std::vector<std::uint32_t> scratch;
+    gradient_row a = blocked_or_linear;
+    const bool blocked = a.x_shift != 0;
+    if (blocked) {
+        scratch.resize(static_cast<std::size_t>(2 * a.sx));
+        a.out = scratch.data();
+    }
     const hn::ScalableTag<float> d;
     const hn::CappedTag<float, 1> d1;
     const auto n = static_cast<std::int64_t>(hn::Lanes(d));
@@ -60,6 +72,12 @@ void gradients_of_row(const gradient_row& a) {
     // The ends, with their clamped neighbours (a.x_lo, a.x_hi).
     row_part(d1, a, 0, a.x_lo.inv, a.x_lo.minus, a.x_lo.plus);
     if (sx > 1) row_part(d1, a, sx - 1, a.x_hi.inv, a.x_hi.minus, a.x_hi.plus);
+    if (blocked) {
+        const gradient_row& b = blocked_or_linear;  // x_part(x) = (x >> 3) * x_outer + (x & 7)
+        for (std::int64_t x0 = 0; x0 < sx; x0 += 8)
+            std::memcpy(b.out + 2 * ((x0 >> b.x_shift) * b.x_outer), scratch.data() + 2 * x0,
+                        static_cast<std::size_t>(std::min<std::int64_t>(8, sx - x0)) * 2 * sizeof(std::uint32_t));
+    }
 }
 
 }  // namespace tvvr::render::detail::HWY_NAMESPACE

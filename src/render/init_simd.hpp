@@ -19,7 +19,11 @@ struct gradient_row {
     float yinv, zinv;
     neighbours x_lo, x_hi;  // the neighbours of x = 0 and x = sx - 1
     std::int64_t sx;
-    std::uint32_t* out;
+    std::uint32_t* out;  // the row's first voxel word; voxel x's is out + 2 * x_part(x)
+    // brick::axis_order of x: x_part(x) = x (linear: x_shift 0) or, blocked (x_shift 3),
+    // (x >> 3) * x_outer + (x & 7).
+    int x_shift;
+    std::int64_t x_outer;
 };
 
 void dispatch_gradients_of_row(const gradient_row& a);

@@ -100,6 +100,7 @@ inline render_stats cast_scalar(const cast_setup& cs) {
     const std::int64_t sx = b.size[0], sxy = b.size[0] * b.size[1];
     // Corner offsets: along an axis of one voxel the upper corner is the lower one.
     const std::int64_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
+    const std::int64_t up[3] = {b.size[0] > 1 ? 1 : 0, b.size[1] > 1 ? 1 : 0, b.size[2] > 1 ? 1 : 0};
     const half4* words = b.voxels.data();
     const float inv_value_scale = 1.0f / brick::value_scale;
     const std::int64_t cw = std::int64_t{1} << brick::cell_shift;
@@ -165,15 +166,17 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                     run_end = k_exit;
                 }
                 ++samples;
-                const std::int64_t base = i[0] + sx * i[1] + sxy * i[2];
-                // One 64-bit word a corner: the gradient (lanes 0..2) and the value code (lane 3).
-                const half4* w = words + base;
-                auto val = [&](std::int64_t o) {
-                    const std::uint16_t c = w[o][3];
-                    return c == brick::nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(c) * inv_value_scale;
+                // One 64-bit word a corner: the gradient (lanes 0..2) and the value code (lane 3),
+                // at brick::word_index of the corner (corner c: x + (c & 1), y + (c >> 1 & 1), z + (c >> 2)).
+                const std::int64_t xp[2] = {b.order[0].part(i[0]), b.order[0].part(i[0] + up[0])};
+                const std::int64_t yp[2] = {b.order[1].part(i[1]), b.order[1].part(i[1] + up[1])};
+                const std::int64_t zp[2] = {b.order[2].part(i[2]), b.order[2].part(i[2] + up[2])};
+                auto word = [&](int c) { return words[xp[c & 1] + yp[(c >> 1) & 1] + zp[c >> 2]]; };
+                auto val = [&](int c) {
+                    const std::uint16_t code = word(c)[3];
+                    return code == brick::nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(code) * inv_value_scale;
                 };
-                const float c0 = val(0), c1 = val(ox), c2 = val(oy), c3 = val(oy + ox), c4 = val(oz), c5 = val(oz + ox),
-                            c6 = val(oz + oy), c7 = val(oz + oy + ox);
+                const float c0 = val(0), c1 = val(1), c2 = val(2), c3 = val(3), c4 = val(4), c5 = val(5), c6 = val(6), c7 = val(7);
                 const float v00 = c0 + f[0] * (c1 - c0);
                 const float v10 = c2 + f[0] * (c3 - c2);
                 const float v01 = c4 + f[0] * (c5 - c4);
@@ -207,11 +210,11 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                         gw = f4{gx, gy, gz, 0.0f} * inv_spacing;
                     } else {
                         const half4 grad_only{0xFFFF, 0xFFFF, 0xFFFF, 0};  // lane 3 is the value code
-                        auto cv = [&](std::int64_t o) { return half4_to_f4(w[o] & grad_only); };
-                        const f4 g00 = cv(0) + f[0] * (cv(ox) - cv(0));
-                        const f4 g10 = cv(oy) + f[0] * (cv(oy + ox) - cv(oy));
-                        const f4 g01 = cv(oz) + f[0] * (cv(oz + ox) - cv(oz));
-                        const f4 g11 = cv(oz + oy) + f[0] * (cv(oz + oy + ox) - cv(oz + oy));
+                        auto cv = [&](int c) { return half4_to_f4(word(c) & grad_only); };
+                        const f4 g00 = cv(0) + f[0] * (cv(1) - cv(0));
+                        const f4 g10 = cv(2) + f[0] * (cv(3) - cv(2));
+                        const f4 g01 = cv(4) + f[0] * (cv(5) - cv(4));
+                        const f4 g11 = cv(6) + f[0] * (cv(7) - cv(6));
                         const f4 g0 = g00 + f[1] * (g10 - g00);
                         const f4 g1 = g01 + f[1] * (g11 - g01);
                         gw = (g0 + f[2] * (g1 - g0)) * inv_spacing;

@@ -72,7 +72,7 @@ render_stats cast_simd(const cast_setup& cs) {
     render_stats stats;
     // Gather indices are computed in 32 bits: larger bricks take the scalar loop, which gives the
     // same frame.
-    if (b.values.size() >= (std::size_t{1} << 29)) return cast_scalar(cs);
+    if (b.voxels.size() >= (std::size_t{1} << 29)) return cast_scalar(cs);
 
     const dims3 D = b.volume_dims;
     const VF pmax[3] = {hn::Set(df, float(D.x - 1)), hn::Set(df, float(D.y - 1)), hn::Set(df, float(D.z - 1))};
@@ -80,9 +80,19 @@ render_stats cast_simd(const cast_setup& cs) {
                         hn::Set(di, std::max<std::int32_t>(int(D.z) - 2, 0))};
     const VI lo[3] = {hn::Set(di, int(b.data_box.lo[0])), hn::Set(di, int(b.data_box.lo[1])), hn::Set(di, int(b.data_box.lo[2]))};
     const auto sx = static_cast<std::int32_t>(b.size[0]), sxy = static_cast<std::int32_t>(b.size[0] * b.size[1]);
-    const VI vsx = hn::Set(di, sx), vsxy = hn::Set(di, sxy);
     const std::int32_t ox = b.size[0] > 1 ? 1 : 0, oy = b.size[1] > 1 ? sx : 0, oz = b.size[2] > 1 ? sxy : 0;
-    const std::int32_t corner[8] = {0, ox, oy, oy + ox, oz, oz + ox, oz + oy, oz + oy + ox};
+    // A corner's word is at brick::word_index: per axis (l >> shift) * outer + (l & mask) * inner.
+    const VI up[3] = {hn::Set(di, b.size[0] > 1 ? 1 : 0), hn::Set(di, b.size[1] > 1 ? 1 : 0), hn::Set(di, b.size[2] > 1 ? 1 : 0)};
+    const int ord_shift = b.order[0].shift;  // the same on every axis
+    VI ord_mask[3], ord_outer[3], ord_inner[3];
+    for (int a = 0; a < 3; ++a) {
+        ord_mask[a] = hn::Set(di, static_cast<std::int32_t>(b.order[static_cast<std::size_t>(a)].mask));
+        ord_outer[a] = hn::Set(di, static_cast<std::int32_t>(b.order[static_cast<std::size_t>(a)].outer));
+        ord_inner[a] = hn::Set(di, static_cast<std::int32_t>(b.order[static_cast<std::size_t>(a)].inner));
+    }
+    auto part = [&](int a, VI l) {
+        return hn::Add(hn::Mul(hn::ShiftRightSame(l, ord_shift), ord_outer[a]), hn::Mul(hn::And(l, ord_mask[a]), ord_inner[a]));
+    };
     const VI cells0 = hn::Set(di, int(b.cells[0])), cells1 = hn::Set(di, int(b.cells[1]));
     // 64-bit words: a voxel's (gx | gy << 16) and (gz | code << 16); a table entry's (r, g) and (b, a).
     const auto* words = reinterpret_cast<const std::int64_t*>(b.voxels.data());
@@ -227,12 +237,24 @@ render_stats cast_simd(const cast_setup& cs) {
             if (hn::AllFalse(df, sample)) continue;
             n_samples += hn::CountTrue(df, sample);
 
-            const VI base = hn::IfThenElseZero(hn::RebindMask(di, sample), hn::Add(hn::Add(i[0], hn::Mul(vsx, i[1])), hn::Mul(vsxy, i[2])));
+            VI xp[2], yzp[4];
+            {
+                const auto sm = hn::RebindMask(di, sample);
+                const VI l0 = hn::IfThenElseZero(sm, i[0]), l1 = hn::IfThenElseZero(sm, i[1]), l2 = hn::IfThenElseZero(sm, i[2]);
+                xp[0] = part(0, l0);
+                xp[1] = part(0, hn::Add(l0, up[0]));
+                const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
+                const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
+                yzp[0] = hn::Add(y0, z0);
+                yzp[1] = hn::Add(y1, z0);
+                yzp[2] = hn::Add(y0, z1);
+                yzp[3] = hn::Add(y1, z1);
+            }
             // The 8 corners' words: gradients and value codes in one 64-bit gather each.
             VI w0[8], w1[8];
             VF v8[8];
             for (int c = 0; c < 8; ++c) {
-                gather64(words, hn::Add(base, hn::Set(di, corner[c])), w0[c], w1[c]);
+                gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
                 const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
                 v8[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
                 if (has_nan) v8[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), v8[c]);

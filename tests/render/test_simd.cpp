@@ -12,6 +12,7 @@
 
 #include "render/raycast.hpp"
 #include "render/testing_fields.hpp"
+#include "volume/decompose.hpp"
 
 using namespace tvvr;
 using namespace tvvr::render;
@@ -158,6 +159,37 @@ BOOST_AUTO_TEST_CASE(empty_space_skipping_changes_no_bit_in_either_kernel) {
                 BOOST_TEST(b.skipped == 0u);
                 BOOST_TEST(coverage(skipping) > 0.5);
                 BOOST_TEST(std::memcmp(skipping.rgba.data(), marching.rgba.data(), skipping.rgba.size() * sizeof(float)) == 0);
+            }
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(blocked_and_linear_voxel_order_give_the_same_bits_in_both_kernels) {
+    // The order only moves the words: both kernels read the same words whichever the order, on a
+    // volume whose sides are not multiples of the 8^3 blocks, and on bricks of a decomposition.
+    const dims3 d{37, 29, 23};
+    const auto field = testing::vortex_rings(d, 0.25);
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cam = view(d, 61, 47, 35, 25, 1.2, false);
+    const decomposition dec = decompose(d, 3);
+    for (int i = 0; i < dec.size(); ++i) {
+        const box3 db = dec.data_box(i), core = dec.cores[static_cast<std::size_t>(i)];
+        const auto raw = testing::extract(field, d, db);
+        const brick blocked = init_brick(raw, scalar_type::f32, db, core, d, {0, 1}, voxel_order::blocked);
+        const brick linear = init_brick(raw, scalar_type::f32, db, core, d, {0, 1}, voxel_order::linear);
+        BOOST_TEST(blocked.blocked);
+        BOOST_TEST(!linear.blocked);
+        check_kernels_agree(linear, cam, tf, {1.0, true, 0.98}, "linear order, brick " + std::to_string(i));
+        for (std::int64_t t : targets()) {
+            const forced_target force(t);
+            for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+                image a, b;
+                render_brick(blocked, cam, tf, with({1.0, true, 0.98}, k), a);
+                render_brick(linear, cam, tf, with({1.0, true, 0.98}, k), b);
+                BOOST_TEST_CONTEXT("brick " << i << " at " << hwy::TargetName(t) << (k == kernel_kind::simd ? " simd" : " scalar")) {
+                    BOOST_TEST(coverage(a) > 0.1);
+                    BOOST_TEST(std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0);
+                }
             }
         }
     }

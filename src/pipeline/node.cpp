@@ -55,6 +55,8 @@ struct node_state {
     std::map<int, slot> slots;
     // Bricks kept from frame to frame: init reuses their memory (no fresh page faults).
     std::vector<std::unique_ptr<render::brick>> spare;
+    // Partial images kept from frame to frame likewise (render_brick clears them).
+    std::vector<tvvr::image> spare_images;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
     // A frame's peer messages for this node, +1, in the largest of its possible groups: a peer's
     // piece may arrive before this node has the frame's data (and so its L), and the router
@@ -220,6 +222,10 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     t = clock::now();
     const render::camera cam = plan.camera_for(frame);
     tvvr::image partial;
+    if (!st.spare_images.empty()) {
+        partial = std::move(st.spare_images.back());
+        st.spare_images.pop_back();
+    }
     render::render_brick(*b, cam, plan.tf, plan.render, partial);
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
@@ -266,6 +272,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     report.from = st.node;
     report.span = owned;
     report.pixels = composite::pack(partial, owned);
+    st.spare_images.push_back(std::move(partial));
     // Deliver's own work is packing its span; waiting for room in the host's inbox (a host busy
     // writing frames) is not: counting it once made utilisation 110-137% with --format both.
     st.add_busy(stage::deliver, t);
@@ -298,6 +305,13 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     std::exception_ptr failure;
     const bool peers = plan.part.processors() / plan.allowed_L.front() > 1;  // in some group of 2 or more
     if (peers) router.spawn(m, node, peer_router(st));
+    // Start-up: fault in one brick's buffers now, while the host reads the first step, instead
+    // of in the first step's init (24 MiB of fresh pages for 128^3 on one node).
+    if (plan.decomps.count(plan.part.group_size()) != 0) {
+        auto b = std::make_unique<render::brick>();
+        render::prepare_brick(*b, plan.decomp_for(plan.part.group_size()).data_box(plan.part.rank_of(node)));
+        st.spare.push_back(std::move(b));
+    }
     try {
         auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
         const std::size_t elem = scalar_size(plan.input->type);

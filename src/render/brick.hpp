@@ -223,4 +223,9 @@ brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box
 void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                 value_range range, voxel_order order = voxel_order::blocked);
 
+// Sizes b's buffers for a brick of `data_box` in `order` and touches every page, so that the first
+// init_brick into b (the reuse overload, same box) pays no page faults: a node calls it before
+// its first step arrives, while the host is still reading.
+void prepare_brick(brick& b, box3 data_box, voxel_order order = voxel_order::blocked);
+
 }  // namespace tvvr::render

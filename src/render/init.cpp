@@ -221,6 +221,24 @@ void* map_huge(std::size_t bytes) {
 
 void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
 
+void prepare_brick(brick& b, box3 data_box, voxel_order order) {
+    if (data_box.empty()) return;
+    std::int64_t words = data_box.count();
+    if (order == voxel_order::blocked) {
+        words = 512;
+        for (int a = 0; a < 3; ++a) words *= (data_box.extent(a) + 7) / 8;
+    }
+    b.values.resize(static_cast<std::size_t>(data_box.count()));
+    b.voxels.resize(static_cast<std::size_t>(words));
+    // One write a 4 KiB page (a 2 MiB huge page takes its first); volatile, so it is not elided.
+    auto touch = [](void* p, std::size_t bytes) {
+        auto* c = static_cast<volatile unsigned char*>(p);
+        for (std::size_t i = 0; i < bytes; i += 4096) c[i] = 0;
+    };
+    touch(b.values.data(), b.values.size() * sizeof(float));
+    touch(b.voxels.data(), b.voxels.size() * sizeof(half4));
+}
+
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                  value_range range, voxel_order order) {
     brick b;

@@ -274,13 +274,9 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     report.frame = frame;
     report.from = st.node;
     report.span = owned;
-<<<<<<< HEAD
     report.pixels = allocating("a node's part of a frame", 16 * static_cast<std::uint64_t>(owned.size()),
                                [&] { return composite::pack(partial, owned); });
-=======
-    report.pixels = composite::pack(partial, owned);
     st.spare_images.push_back(std::move(partial));
->>>>>>> main
     // Deliver's own work is packing its span; waiting for room in the host's inbox (a host busy
     // writing frames) is not: counting it once made utilisation 110-137% with --format both.
     st.add_busy(stage::deliver, t);

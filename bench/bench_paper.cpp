@@ -234,7 +234,7 @@ void run(const paper_options& po) {
     // 3. Beyond the machine: a calibration for group sizes 1..64 from each size's rendering cost
     // measured brick by brick on one core, plus what the real pipeline adds (t_io, and the rest
     // of t_g: receive, deliver, messages), taken from the measured calibration of group size 1.
-    const resolved_range range = resolve_range(s, std::nullopt);
+    const pipeline::resolved_range range = pipeline::resolve_range(s, {});
     const auto tf = render::load_transfer_function("vorticity", range.range);
     const render::camera cam = render::make_camera(probe.camera, s.dims, s.spacing, 0);
     std::vector<serial_cost> serial;

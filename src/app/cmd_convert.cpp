@@ -7,6 +7,7 @@
 #include "app/cli.hpp"
 #include "app/input_options.hpp"
 #include "common/error.hpp"
+#include "pipeline/range.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::app {
@@ -22,13 +23,15 @@ void add_convert_command(CLI::App& app, context& ctx) {
     sub->add_option("-o,--output", o->out, "directory of the bricked store")->required();
     sub->add_option("--bricks", o->bricks, "bricks per step: the nodes of one group")->required();
     sub->callback([o, &ctx] {
+        if (o->range == "per-step") throw tvvr::error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
-        const auto r = resolve_range(s, raw.range);
+        if (raw.range) pipeline::check_range(*raw.range, "--range");
+        const auto r = pipeline::resolve_range(s, {.option = raw.range});
         const auto l = convert_to_bricked(s, o->out, o->bricks, r.range);
         std::printf("wrote %d steps as %d bricks each to %s (%llu bytes per step file, range %g .. %g from %s)\n",
                     s.size(), l.decomp.size(), o->out.c_str(), static_cast<unsigned long long>(l.step_file_bytes),
-                    r.range.lo, r.range.hi, range_source_name(r.source));
+                    r.range.lo, r.range.hi, pipeline::range_source_name(r.source));
         ctx.status = 0;
     });
 }

@@ -7,6 +7,7 @@
 #include "app/cli.hpp"
 #include "app/input_options.hpp"
 #include "common/error.hpp"
+#include "pipeline/range.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::app {
@@ -32,9 +33,11 @@ void add_info_command(CLI::App& app, context& ctx) {
     auto o = std::make_shared<options>();
     add_input_options(sub, *o, true, "value range lo,hi (instead of headers or a scan)");
     sub->callback([o, &ctx] {
+        if (o->range == "per-step") throw tvvr::error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
-        const auto r = resolve_range(s, raw.range);
+        if (raw.range) pipeline::check_range(*raw.range, "--range");
+        const auto r = pipeline::resolve_range(s, {.option = raw.range});
         std::printf("format:   %s\n", s.format.c_str());
         if (!s.variable.empty()) std::printf("variable: %s\n", s.variable.c_str());
         std::printf("steps:    %d\n", s.size());
@@ -61,8 +64,8 @@ void add_info_command(CLI::App& app, context& ctx) {
                     static_cast<unsigned long long>(s.voxel_bytes()), static_cast<double>(s.voxel_bytes()) / mib,
                     static_cast<unsigned long long>(s.voxel_bytes() * static_cast<std::uint64_t>(s.size())),
                     static_cast<double>(s.voxel_bytes()) * s.size() / mib, static_cast<unsigned long long>(disk));
-        std::string how = range_source_name(r.source);
-        if (r.source == range_source::scan) how += " of all " + std::to_string(r.scanned.size()) + " steps";
+        std::string how = pipeline::range_source_name(r.source);
+        if (r.source == pipeline::range_source::scan) how += " of all " + std::to_string(r.scanned.size()) + " steps";
         std::printf("range:    %g .. %g (from %s)\n", r.range.lo, r.range.hi, how.c_str());
         if (s.bricked) {
             std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",

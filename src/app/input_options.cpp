@@ -27,7 +27,8 @@ raw_options parse_input_options(const input_args& a) {
     raw.big_endian = a.big_endian;
     raw.variable = a.var;
     raw.time_axis = a.time_axis;
-    if (!a.range.empty()) raw.range = parse_range(a.range, "--range");
+    // "per-step" is tvvr render's (pipeline::range_mode); the others refuse it by name.
+    if (!a.range.empty() && a.range != "per-step") raw.range = parse_range(a.range, "--range");
     return raw;
 }
 

@@ -93,7 +93,8 @@ std::array<float, 3> parse_background(const std::string& s) { return parse_rgb_t
 
 void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     pipeline::options& o = a.o;
-    add_input_options(sub, a, with_input, "value range lo,hi of the transfer function");
+    add_input_options(sub, a, with_input,
+                      "value range lo,hi of the transfer function, or per-step: each frame by its own step's min/max");
     sub->add_option("-o,--output", a.out, "directory for the frames")->capture_default_str();
     sub->add_option("-P,--processors", a.processors, "rendering nodes (default: the number of cores)");
     sub->add_option("-L,--partitions", a.partitions, "groups of P/L nodes, an integer dividing P, or auto")->capture_default_str();
@@ -200,6 +201,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.movie = a.movie;
     if (!a.movie.empty() && a.resume) throw tvvr::error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
+    if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
     o.catch_signals = true;
@@ -242,6 +244,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
             std::printf("tvvr: -L auto: L %d -> %d after %d frames: %s\n", c.from, c.to, c.after_frames, c.why.c_str());
     }
     o.partitions = ar.changes.empty() ? ar.initial_L : ar.changes.back().to;  // the L the run ended with
+    o.known_range = ar.run.range;  // not scanned again
     const pipeline::run_plan plan = pipeline::make_plan(s, o);  // for the report: the L it ended with
     return report_run({.a = a, .plan = plan, .r = ar.run, .dataset_label = dataset_label, .auto_l = true,
                        .calibration_s = ar.calibration_s});

@@ -48,7 +48,7 @@ int report_run(const run_report& rep) {
                          "were clipped to its ends, in steps %s\n",
                          rep.dataset_label.c_str(), 100.0 * static_cast<double>(clipped) / static_cast<double>(seen),
                          static_cast<unsigned long long>(clipped), plan.range.range.lo, plan.range.range.hi,
-                         range_source_name(plan.range.source), steps.c_str());
+                         pipeline::range_source_name(plan.range.source), steps.c_str());
     }
     // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
     if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
@@ -86,10 +86,19 @@ int report_run(const run_report& rep) {
             std::printf("tvvr: %d frames of %s (%lldx%lldx%lld %s)%s\n", d.frames, rep.dataset_label.c_str(),
                         static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
                         static_cast<long long>(s.dims.z), std::string(scalar_name(s.type)).c_str(), where.c_str());
-            std::string from = range_source_name(plan.range.source);
-            if (plan.range.source == range_source::scan)
-                from = "a scan of all " + std::to_string(plan.range.scanned.size()) + " steps, in the start-up latency";
-            std::printf("  range %g .. %g (from %s)\n", plan.range.range.lo, plan.range.range.hi, from.c_str());
+            const pipeline::resolved_range& rr = plan.range;
+            std::string from = pipeline::range_source_name(rr.source);
+            if (rr.source == pipeline::range_source::scan) {
+                from = "a scan of all " + std::to_string(rr.scanned.size()) + " steps, in the start-up latency; ";
+                from += rr.kept > 0 && rr.kept >= plan.frames()
+                            ? "read once: the scan's reads are the frames' reads"
+                            : "the series is read twice, by the scan and by the run";
+            }
+            if (rr.mode == pipeline::range_mode::per_step)
+                std::printf("  range per-step: each frame by its own step's min/max, %g .. %g over the run (from %s)\n",
+                            rr.range.lo, rr.range.hi, from.c_str());
+            else
+                std::printf("  range %g .. %g (from %s)\n", rr.range.lo, rr.range.hi, from.c_str());
             std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
                         pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
                         io::backend_name(r.backend), r.pinned ? " pinned" : "");

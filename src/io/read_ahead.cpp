@@ -71,6 +71,10 @@ namespace {
 asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
     while (!st->stop && st->next_read < static_cast<int>(st->steps.size())) {
         const int i = st->next_read;
+        if (st->ready.count(i)) {  // preloaded
+            ++st->next_read;
+            continue;
+        }
         if (!st->may_read(i)) {
             st->changed.notify_all();  // tells idle() the reader waits
             co_await st->changed.wait();
@@ -102,7 +106,7 @@ asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
 }  // namespace
 
 read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts,
-                       std::vector<aligned_buffer> pool) {
+                       std::vector<aligned_buffer> pool, std::map<int, step_data> preloaded) {
     assert(opts.depth >= 0);  // the plan checks --readahead
     if (opts.pool_steps <= 0) opts.pool_steps = opts.depth + 2;
     st_ = std::make_shared<state>(io, io.context().get_executor());
@@ -115,8 +119,14 @@ read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_
     st_->steps = std::move(steps);
     st_->opts = opts;
     st_->bound = largest * static_cast<std::uint64_t>(opts.pool_steps);
+    for (auto& [i, d] : preloaded) {
+        assert(i >= 0 && i < static_cast<int>(st_->steps.size()));
+        for (const auto& b : d.pieces) st_->in_use += b.capacity();
+        st_->ready.emplace(i, std::move(d));
+    }
+    assert(st_->in_use <= st_->bound);
     for (auto& b : pool) {
-        if (!b || st_->pooled + b.capacity() > st_->bound) continue;  // what does not fit is freed
+        if (!b || st_->in_use + st_->pooled + b.capacity() > st_->bound) continue;  // what does not fit is freed
         st_->pooled += b.capacity();
         st_->free.push_back(std::move(b));
     }
@@ -125,7 +135,7 @@ read_ahead::read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_
                                             [](const step_spec& a, const step_spec& b) { return a.bytes() < b.bytes(); });
         for (int i = 0; i < opts.pool_steps; ++i)
             for (const auto& p : big.pieces) {
-                if (st_->pooled + p.length > st_->bound) break;
+                if (st_->in_use + st_->pooled + p.length > st_->bound) break;
                 aligned_buffer b(static_cast<std::size_t>(p.length));
                 std::memset(b.data(), 0xA5, b.capacity());  // not 0: the kernel may give zero-filled huge pages back (THP shrinker)
                 st_->pooled += b.capacity();

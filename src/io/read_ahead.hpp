@@ -57,8 +57,11 @@ class read_ahead {
 public:
     // `pool`: buffers to start the pool with (e.g. those of an earlier read_ahead, see
     // take_pool); they count towards the bound, and preallocation only tops the pool up.
+    // `preloaded`: steps (by index into `steps`) already read, e.g. by a scan of the series
+    // (pipeline/range.hpp): next() hands them out as read and the reader skips them; their
+    // buffers count towards the bound, so it must hold them (pool_steps).
     read_ahead(io_manager& io, std::vector<step_spec> steps, read_ahead_options opts,
-               std::vector<aligned_buffer> pool = {});
+               std::vector<aligned_buffer> pool = {}, std::map<int, step_data> preloaded = {});
     ~read_ahead();
     read_ahead(const read_ahead&) = delete;
     read_ahead& operator=(const read_ahead&) = delete;
@@ -77,7 +80,7 @@ public:
     asio::awaitable<void> idle();
 
     int size() const;
-    int steps_read() const;           // steps whose read has completed
+    int steps_read() const;           // steps whose read has completed (preloaded ones included)
     std::uint64_t bytes_allocated() const;  // handed out + ready + being read + pooled
     std::uint64_t bytes_bound() const;      // pool_steps * largest step
 

@@ -109,13 +109,14 @@ namespace {
 
 // The timing columns, then the camera of each frame (files from before the camera columns, with
 // the first 11 only, still read).
-constexpr std::array<std::string_view, 23> frame_columns = {
+constexpr std::array<std::string_view, 26> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
     "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L",
-    "time", "clipped"};
+    "time", "clipped", "range_lo", "range_hi", "range"};
 constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
 constexpr std::size_t l_columns = 21;       // files from before the time and clipped columns
+constexpr std::size_t clipped_columns = 23; // files from before the range columns
 constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
@@ -148,7 +149,9 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
                              cam->focus[0], cam->focus[1], cam->focus[2]})
                 out << ',' << csv::format(v);
         }
-        out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << '\n';
+        out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << ','
+            << csv::format(f.range_lo) << ',' << csv::format(f.range_hi) << ',' << (f.range_per_step ? "per-step" : "series")
+            << '\n';
     }
     csv::write_atomically(file, out.str());
 }
@@ -160,6 +163,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
     const std::size_t columns = header.size() == timing_columns   ? timing_columns
                                 : header.size() == camera_columns ? camera_columns
                                 : header.size() == l_columns      ? l_columns
+                                : header.size() == clipped_columns ? clipped_columns
                                                                   : frame_columns.size();
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
@@ -185,9 +189,17 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         f.assembled = num(8);
         f.written = num(9);
         if (columns >= l_columns) f.partitions = csv::parse_int(fields[20], file, line, frame_columns[20]);
-        if (columns == frame_columns.size()) {
+        if (columns >= clipped_columns) {
             f.time = num(21);
             f.clipped = num(22);
+        }
+        if (columns == frame_columns.size()) {
+            f.range_lo = num(23);
+            f.range_hi = num(24);
+            if (fields[25] != "series" && fields[25] != "per-step")
+                throw error(file.string() + ":" + std::to_string(line) + ": range: expected series or per-step, got '" +
+                            fields[25] + "'");
+            f.range_per_step = fields[25] == "per-step";
         }
         if (columns >= camera_columns && !fields[11].empty()) {
             frame_camera c;

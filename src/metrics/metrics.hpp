@@ -36,6 +36,10 @@ struct frame_record {
     int partitions = 0;       // L, the partitioning the run had when it rendered this step (0: unknown)
     double time = std::numeric_limits<double>::quiet_NaN();  // the step's physical time (series::time_of); NaN when the files give none
     double clipped = std::numeric_limits<double>::quiet_NaN();  // voxels outside the run's value range; NaN where the host does not see the voxels (direct)
+    // The value range the frame was normalised by, and whether it is its own step's (--range
+    // per-step) rather than the run's; NaN when unknown (a file from before these columns).
+    double range_lo = std::numeric_limits<double>::quiet_NaN(), range_hi = std::numeric_limits<double>::quiet_NaN();
+    bool range_per_step = false;
 };
 
 // One rendering node: seconds it spent busy in each stage over the whole run.

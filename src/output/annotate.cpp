@@ -108,14 +108,14 @@ annotator::annotator(annotation_set what, std::vector<std::array<double, 4>> leg
 
 annotator::~annotator() = default;
 
-std::array<double, 4> annotator::legend_at(double f) const {
-    if (legend_.empty()) return {0, 0, 0, 0};
-    if (legend_.size() == 1) return legend_.front();
-    const double x = std::clamp(f, 0.0, 1.0) * static_cast<double>(legend_.size() - 1);
-    const std::size_t i = std::min(static_cast<std::size_t>(x), legend_.size() - 2);
+std::array<double, 4> annotator::legend_at(const std::vector<std::array<double, 4>>& legend, double f) const {
+    if (legend.empty()) return {0, 0, 0, 0};
+    if (legend.size() == 1) return legend.front();
+    const double x = std::clamp(f, 0.0, 1.0) * static_cast<double>(legend.size() - 1);
+    const std::size_t i = std::min(static_cast<std::size_t>(x), legend.size() - 2);
     const double w = x - static_cast<double>(i);
     std::array<double, 4> c;
-    for (std::size_t k = 0; k < 4; ++k) c[k] = legend_[i][k] + w * (legend_[i + 1][k] - legend_[i][k]);
+    for (std::size_t k = 0; k < 4; ++k) c[k] = legend[i][k] + w * (legend[i + 1][k] - legend[i][k]);
     return c;
 }
 
@@ -150,11 +150,14 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
     }
     if (what_.legend) {
         // The bar: each row the colour of its value; left of it, the opacity as a filled profile.
+        const auto& legend = label.legend ? *label.legend : legend_;
+        const value_range range = label.own_range.value_or(range_);
         double max_alpha = 0;
-        for (int r = 0; r < l.bar_h; ++r) max_alpha = std::max(max_alpha, legend_at(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1))[3]);
+        for (int r = 0; r < l.bar_h; ++r)
+            max_alpha = std::max(max_alpha, legend_at(legend, 1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1))[3]);
         const int prof_w = l.bar_w, prof_x = l.bar_x - prof_w - 2;
         for (int r = 0; r < l.bar_h; ++r) {
-            const auto c = legend_at(1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1));
+            const auto c = legend_at(legend, 1.0 - static_cast<double>(r) / std::max(1, l.bar_h - 1));
             const colour c8 = to8({static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2])});
             for (int x = 0; x < l.bar_w; ++x) img.blend(l.bar_x + x, l.bar_y + r, c8, 1.0f);
             if (max_alpha > 0) {
@@ -171,10 +174,10 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
         draw_line(img, l.bar_x - 0.5, l.bar_y - 0.5, l.bar_x - 0.5, l.bar_y + l.bar_h + 0.5, frame_ink);
         draw_line(img, l.bar_x + l.bar_w + 0.5, l.bar_y - 0.5, l.bar_x + l.bar_w + 0.5, l.bar_y + l.bar_h + 0.5, frame_ink);
         const int max_ticks = std::max(2, static_cast<int>(l.bar_h / (1.8 * l.font_px)));
-        const auto ticks = nice_ticks(range_.lo, range_.hi, max_ticks);
-        const double spacing = ticks.size() > 1 ? ticks[1] - ticks[0] : range_.hi - range_.lo;
+        const auto ticks = nice_ticks(range.lo, range.hi, max_ticks);
+        const double spacing = ticks.size() > 1 ? ticks[1] - ticks[0] : range.hi - range.lo;
         for (double t : ticks) {
-            const int row = legend_row(t, range_.lo, range_.hi, l.bar_y, l.bar_h);
+            const int row = legend_row(t, range.lo, range.hi, l.bar_y, l.bar_h);
             const double tick_end = l.bar_x + l.bar_w + 0.5 + std::max(3, l.bar_w / 2);
             draw_line(img, l.bar_x + l.bar_w + 0.5, row + 0.5, tick_end, row + 0.5, frame_ink);
             font_->draw(img, static_cast<int>(tick_end) + 2, row + font_->ascent() / 2 - 1, tick_label(t, spacing), ink_);
@@ -183,6 +186,12 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
             const int w = font_->width(variable_);
             const int x = std::clamp(l.bar_x + l.bar_w / 2 - w / 2, 0, std::max(0, img.width - w - 1));
             font_->draw(img, x, l.bar_y - font_->descent() - l.font_px / 2, variable_, ink_);
+        }
+        if (label.own_range) {  // ticks that change from frame to frame must say so
+            const std::string note = "per-step range";
+            const int w = font_->width(note);
+            const int x = std::clamp(l.bar_x + l.bar_w / 2 - w / 2, 0, std::max(0, img.width - w - 1));
+            font_->draw(img, x, l.bar_y + l.bar_h + font_->ascent() + l.font_px / 2, note, ink_);
         }
     }
     int title_x = img.width;

@@ -46,6 +46,12 @@ struct frame_label {
     int step = 0, steps = 1;       // the series step and the series' length
     std::optional<double> time;    // the step's physical time, when the series has one
     const view* camera = nullptr;  // the camera the frame was rendered with (outline, axes)
+    // The frame's own value range (--range per-step: the legend's ticks are this step's, and it
+    // says "per-step range"); nullopt: the run's.
+    std::optional<value_range> own_range;
+    // The frame's own legend colours (a camera path that changes the transfer function), laid
+    // out as the annotator's `legend`; null: the run's.
+    const std::vector<std::array<double, 4>>* legend = nullptr;
 };
 
 // Draws annotations for one run. Owned and called by one thread (the host's frame writer).
@@ -68,7 +74,7 @@ public:
 private:
     annotation_set what_;
     std::vector<std::array<double, 4>> legend_;
-    std::array<double, 4> legend_at(double fraction) const;  // 0: range.lo, 1: range.hi
+    std::array<double, 4> legend_at(const std::vector<std::array<double, 4>>& legend, double fraction) const;  // 0: lo, 1: hi
     value_range range_;
     std::string variable_;
     std::array<float, 3> background_;

@@ -74,6 +74,7 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         if (!attrs.transfer_function.empty()) h.insert("tvvr.transferFunction", Imf::StringAttribute(attrs.transfer_function));
         h.insert("tvvr.rangeMin", Imf::DoubleAttribute(attrs.range_lo));
         h.insert("tvvr.rangeMax", Imf::DoubleAttribute(attrs.range_hi));
+        h.insert("tvvr.range", Imf::StringAttribute(attrs.range_per_step ? "per-step" : "series"));
         if (!attrs.title.empty()) h.insert("tvvr.title", Imf::StringAttribute(attrs.title));
         std::vector<Imf::Rgba> px(frame.pixels());
         for (std::size_t i = 0; i < px.size(); ++i)
@@ -127,6 +128,7 @@ exr_frame read_exr(const std::filesystem::path& path) {
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.transferFunction")) f.attributes.transfer_function = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMin")) f.attributes.range_lo = a->value();
         if (auto* a = hd.findTypedAttribute<Imf::DoubleAttribute>("tvvr.rangeMax")) f.attributes.range_hi = a->value();
+        if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.range")) f.attributes.range_per_step = a->value() == "per-step";
         if (auto* a = hd.findTypedAttribute<Imf::StringAttribute>("tvvr.title")) f.attributes.title = a->value();
         f.attributes.camera.width = w;
         f.attributes.camera.height = h;

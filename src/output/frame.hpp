@@ -26,6 +26,7 @@ struct frame_attributes {
     std::string time_label;        // tvvr.timeLabel: "t = 12.50" or "step 13 / 32"
     std::string transfer_function; // tvvr.transferFunction: the colour map's name
     double range_lo = 0, range_hi = 1;  // tvvr.rangeMin / tvvr.rangeMax: the data values it spans
+    bool range_per_step = false;        // tvvr.range: "per-step" (its own step's min/max) or "series"
     std::string title;             // tvvr.title, when --title gave one
 };
 

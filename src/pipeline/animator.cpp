@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <map>
 
 #include <asio/signal_set.hpp>
 
@@ -44,7 +45,19 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // The I/O manager and its read-ahead belong to the host's loop; they are built here, before
     // the host's thread starts, so a stop hook can reach them.
     io::io_manager io(m.host_context(), plan.io, hooks.fake_ring_errno);
-    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps});
+    // The range scan's reads of the frames' steps, when it kept them: not read again.
+    std::map<int, io::step_data> preloaded;
+    if (plan.kept) {
+        for (int f = 0; f < plan.frames(); ++f) {
+            const auto it = plan.kept->by_step.find(plan.step_of(f));
+            if (it == plan.kept->by_step.end()) continue;
+            preloaded.emplace(f, std::move(it->second));
+            plan.kept->by_step.erase(it);
+        }
+        plan.kept->by_step.clear();  // a step given twice in plan.steps: read again, the rest freed
+    }
+    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps}, {},
+                      std::move(preloaded));
     m.on_stop([&] {
         boxes.close_all();
         asio::post(m.host_context(), [&ra] { ra.cancel(); });

@@ -137,15 +137,19 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     merged run;
     int done = 0;
     // One stretch: frames [done, done + n) at L with read-ahead K, as a complete run.
+    std::optional<resolved_range> first_range;  // the first stretch's range: later ones do not scan again
     auto stretch = [&](int L, int K, int n) -> metrics::run_log {
         options r = o;
+        r.known_range = first_range;
         r.partitions = L;
         r.readahead = K;
         r.steps.assign(frames.begin() + done, frames.begin() + done + n);
         const int base = done;
         progress_fn progress;
         if (on_frame) progress = [&on_frame, base, N](int d, int) { on_frame(base + d, N); };
-        result res = run_animation(make_plan(s, r), progress, hooks);
+        const run_plan plan = make_plan(s, r);
+        if (!first_range) first_range = plan.range;
+        result res = run_animation(plan, progress, hooks);
         metrics::run_log log = res.log;
         done += n;
         run.add(std::move(res));

@@ -42,7 +42,9 @@ void frame_output::write(int frame, const tvvr::image& img) {
     const run_plan& o = plan_;
     const int step = plan_.step_of(frame);
     const int steps = plan_.input->size();
-    const std::optional<double> time = std::nullopt;  // the series' physical time, once the readers provide it
+    const std::optional<double> time = plan_.input->time_of(step);
+    const value_range range = plan_.range_of(frame);
+    const bool per_step = plan_.range.mode == range_mode::per_step;
     const output::view cam = view_of(plan_.camera_for(frame));
     if (o.format == frame_format::exr || o.format == frame_format::both) {
         output::frame_attributes attrs;
@@ -52,9 +54,10 @@ void frame_output::write(int frame, const tvvr::image& img) {
         attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
         attrs.time = time;
         attrs.time_label = output::time_label(time, step, steps);
-        attrs.transfer_function = plan_.tf.name;
-        attrs.range_lo = plan_.range.range.lo;
-        attrs.range_hi = plan_.range.range.hi;
+        attrs.transfer_function = plan_.tf_of(frame).name;
+        attrs.range_lo = range.lo;
+        attrs.range_hi = range.hi;
+        attrs.range_per_step = per_step;
         attrs.title = o.annotations.title;
         output::write_exr(o.out_dir / output::frame_name(step, output::format::exr), img, attrs);
     }
@@ -67,6 +70,12 @@ void frame_output::write(int frame, const tvvr::image& img) {
         label.steps = steps;
         label.time = time;
         label.camera = &cam;
+        if (per_step) label.own_range = range;
+        std::vector<std::array<double, 4>> legend;
+        if (!plan_.tf_keys.empty() || !plan_.opacity_keys.empty()) {  // the path changes the map
+            legend = legend_of(plan_.tf_of(frame));
+            label.legend = &legend;
+        }
         annotator_->draw(picture, label);
     }
     if (png) output::write_png(o.out_dir / output::frame_name(step, output::format::png), picture);

@@ -137,21 +137,8 @@ asio::awaitable<void> collector(host_state& hs) {
 // them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
 // naming the file when they are not what the header promised.
 std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const io::step_data& data) {
-    const series& in = *plan.input;
     if (plan.dist == distribution::direct) return {};
-    const int step = plan.step_of(frame);
-    const step_file& f = in.steps[static_cast<std::size_t>(step)];
-    std::vector<std::byte> decoded;
-    std::uint64_t size = data.pieces[0].size();
-    if (f.enc != encoding::raw || f.big_endian || f.components != 1 || f.component != 0 || in.bricked) {
-        const auto raw = data.pieces[0].span();
-        decoded = decode_step(in, step, std::vector<std::byte>(raw.begin(), raw.end()));
-        size = decoded.size();
-    }
-    if (size != in.voxel_bytes())
-        throw tvvr::error(f.source.string() + ": holds " + std::to_string(size) + " bytes of voxels, expected " +
-                          std::to_string(in.voxel_bytes()));
-    return decoded;
+    return decode_read(*plan.input, plan.step_of(frame), data.pieces[0].span());
 }
 
 // Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). NaN and
@@ -275,10 +262,13 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             rec.read_start = run.since_start(data.read_start);
             rec.read_end = run.since_start(data.read_end);
             rec.time = plan.input->time_of(rec.step).value_or(std::numeric_limits<double>::quiet_NaN());
+            rec.range_lo = plan.range_of(frame).lo;
+            rec.range_hi = plan.range_of(frame).hi;
+            rec.range_per_step = plan.range.mode == range_mode::per_step;
             if (plan.dist != distribution::direct)
                 rec.clipped = static_cast<double>(
                     count_clipped(decoded.empty() ? std::span<const std::byte>(data.pieces[0].span()) : std::span<const std::byte>(decoded),
-                                  plan.input->type, plan.range.range));
+                                  plan.input->type, plan.range_of(frame)));
             hs.started[frame] = rec;
             // In flight: this frame, those read ahead of it, and those not yet appeared.
             ++hs.in_flight;

@@ -192,7 +192,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     const std::span<const std::byte> voxels =
         read ? read->buffer.span() : std::span<const std::byte>(std::get<voxels_cut>(data).bytes);
     render::init_brick(*b, voxels, in.type, plan.decomp.data_box(st.rank),
-                       plan.decomp.cores[static_cast<std::size_t>(st.rank)], in.dims, plan.range.range);
+                       plan.decomp.cores[static_cast<std::size_t>(st.rank)], in.dims, plan.range_of(frame));
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
@@ -205,7 +205,7 @@ asio::awaitable<void> frame_task(node_state& st, int frame, data_msg data, clock
     t = clock::now();
     const render::camera cam = plan.camera_for(frame);
     tvvr::image partial;
-    render::render_brick(*b, cam, plan.tf, plan.render, partial);
+    render::render_brick(*b, cam, plan.tf_of(frame), plan.render, partial);
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();

@@ -13,6 +13,7 @@
 #include "io/io_manager.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
+#include "pipeline/range.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/pinning.hpp"
@@ -59,13 +60,17 @@ struct options {
     render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;
     std::optional<value_range> range;  // --range; else the headers', else a scan
+    range_mode range_scope = range_mode::series;  // --range per-step: each frame by its own step's min/max
+    // The range an earlier plan of the same run resolved (-L auto's stretches, the report's plan):
+    // taken as it is, so the series is not scanned again.
+    std::optional<resolved_range> known_range;
 
     bool write_frames = true;  // false: --no-output (frames appear when assembled)
     std::filesystem::path out_dir;
     frame_format format = frame_format::exr;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
     output::annotation_set annotations;  // drawn on PNG and movie frames, recorded in EXR headers
-    std::string variable;                // the legend's caption (may be empty)
+    std::string variable;                // the legend's caption; empty: the series' variable (--var or the reader's choice)
     std::filesystem::path movie;         // --movie: .mp4 or .webm, empty for none
     output::movie_settings movie_settings;
 

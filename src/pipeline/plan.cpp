@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <system_error>
@@ -58,6 +59,65 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
     return *need;
 }
 
+// Every check of the value range, and the range itself: --range, an earlier plan's, the
+// headers', or a scan. The scan keeps its read buffers for the run when the frames' steps take
+// at most a quarter of the machine's memory: the run then reads nothing twice. Beyond that the
+// series is read twice (the scan, then the run), and the summary says so.
+resolved_range plan_range(const series& s, const options& o, run_plan& p) {
+    if (o.known_range) {
+        if (o.known_range->mode != o.range_scope)
+            throw tvvr::error("--range: the range of an earlier plan of this run is per series, this one per step, or the reverse");
+        return *o.known_range;
+    }
+    range_request rq;
+    rq.option = o.range;
+    rq.mode = o.range_scope;
+    rq.skip_unreadable = o.skip_unreadable_steps;
+    rq.io = o.io;
+    rq.readahead = o.readahead;
+    const bool every_step_has_one =
+        std::all_of(s.steps.begin(), s.steps.end(), [](const step_file& f) { return f.header_range.has_value(); });
+    const bool scans = !o.range && (o.range_scope == range_mode::per_step ? !every_step_has_one : !s.header_range);
+    if (!scans || o.dist == distribution::direct) return resolve_range(s, rq);
+    std::uint64_t kept_bytes = 0;
+    for (int st : p.steps) {
+        const std::uint64_t n = s.steps[static_cast<std::size_t>(st)].length;
+        kept_bytes += (n + io::direct_alignment - 1) / io::direct_alignment * io::direct_alignment;
+    }
+    if (kept_bytes > usable_memory_bytes() / 4) return resolve_range(s, rq);
+    // The read-ahead pool holds the whole run, plus room to read a step the scan could not.
+    p.pool_steps = p.frames() + 2;
+    p.memory_bytes = check_memory(s, p);
+    p.frames_in_flight_bound = std::max(p.frames_in_flight_bound, p.frames());
+    rq.keep = p.steps;
+    p.kept = std::make_shared<kept_reads>();
+    return resolve_range(s, rq, p.kept.get());
+}
+
+// The maps and opacity scales the camera path's keyframes set, loaded once here (a bad file
+// fails before the first read). A relative "tf" is looked up beside the path's JSON first.
+void load_path_tfs(run_plan& p, const options& o) {
+    const auto dir = o.camera_path.parent_path();
+    for (std::size_t k = 0; k < p.path.keys.size(); ++k) {
+        const render::camera_keyframe& key = p.path.keys[k];
+        if (key.opacity_scale) p.opacity_keys.emplace_back(key.at, *key.opacity_scale);
+        if (!key.tf) continue;
+        render::tf_request rq = o.transfer_function;
+        rq.preset_or_path = *key.tf;
+        rq.name.clear();
+        rq.opacity_scale = 1.0;
+        std::error_code ec;
+        const std::filesystem::path beside = dir / *key.tf;
+        if (std::filesystem::path(*key.tf).is_relative() && std::filesystem::is_regular_file(beside, ec))
+            rq.preset_or_path = beside.string();
+        try {
+            p.tf_keys.push_back({key.at, *key.tf, render::load_transfer_function(rq, p.range.range)});
+        } catch (const tvvr::error& e) {
+            throw tvvr::error(o.camera_path.string() + ": keyframe " + std::to_string(k) + ": \"tf\": " + e.what());
+        }
+    }
+}
+
 }  // namespace
 
 void check_options(const options& o, bool with_partitions) {
@@ -69,6 +129,8 @@ void check_options(const options& o, bool with_partitions) {
     if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
         throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
     if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
+    if (o.range) check_range(*o.range, "--range");
+    if (o.range && o.range_scope == range_mode::per_step) throw tvvr::error("--range: per-step or lo,hi, not both");
 }
 
 run_plan make_plan(const series& s, const options& o) {
@@ -130,15 +192,31 @@ run_plan make_plan(const series& s, const options& o) {
     p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
     p.memory_bytes = check_memory(s, p);
 
-    p.range = resolve_range(s, o.range, o.skip_unreadable_steps);
+    p.range = plan_range(s, o, p);
+    if (p.range.mode == range_mode::per_step && o.transfer_function.placement == render::tf_placement::preset_range)
+        throw tvvr::error("--range per-step cannot go with --tf-range preset: the colour map's data values would land "
+                          "somewhere else in every frame; use --tf-range data");
     p.tf = render::load_transfer_function(o.transfer_function, p.range.range);
     p.camera = o.camera;
     if (!o.camera_path.empty()) {
         if (o.camera.orbit_deg_per_frame != 0) throw tvvr::error("--orbit cannot go with --camera-path (give the azimuth in the path)");
         p.path = render::load_camera_path(o.camera_path.string());
-        if (p.path.by_time)
-            throw tvvr::error(o.camera_path.string() +
-                              ": keyframes at \"time\" need a series with physical times; this one has none (use \"frame\")");
+        if (p.path.by_time) {
+            std::vector<double> times;
+            for (int i = 0; i < s.size(); ++i) {
+                const auto t = s.time_of(i);
+                if (!t) {
+                    times.clear();
+                    break;
+                }
+                if (!times.empty() && *t < times.back())
+                    throw tvvr::error(o.camera_path.string() + ": keyframes at \"time\" need the series' times in order, but step " +
+                                      std::to_string(i) + "'s comes before step " + std::to_string(i - 1) + "'s");
+                times.push_back(*t);
+            }
+            p.path = render::place_on_steps(p.path, times, o.camera_path.string());
+        }
+        load_path_tfs(p, o);
     } else if (o.camera.orbit_deg_per_frame != 0) {
         p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, s.size() - 1);
     }
@@ -147,7 +225,7 @@ run_plan make_plan(const series& s, const options& o) {
     for (int f = 0; f < p.frames(); ++f) (void)p.camera_for(f);
 
     p.annotations = o.annotations;
-    p.variable = o.variable;
+    p.variable = o.variable.empty() ? s.variable : o.variable;  // the legend's caption: --var, or the reader's choice
     if (!o.movie.empty()) {
         if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
         output::check_movie_path(o.movie);
@@ -174,6 +252,42 @@ camera_params run_plan::params_for(int frame) const {
                                         0.5 * (static_cast<double>(input->dims.y - 1) * input->spacing[1]),
                                         0.5 * (static_cast<double>(input->dims.z - 1) * input->spacing[2])};
     return c;
+}
+
+render::transfer_function run_plan::tf_of(int frame) const {
+    if (tf_keys.empty() && opacity_keys.empty()) return tf;
+    const double at = step_of(frame);
+    double scale = tf.opacity_scale;
+    if (!opacity_keys.empty()) {
+        if (at <= opacity_keys.front().first) {
+            scale = opacity_keys.front().second;
+        } else if (at >= opacity_keys.back().first) {
+            scale = opacity_keys.back().second;
+        } else {
+            const auto it = std::upper_bound(opacity_keys.begin(), opacity_keys.end(), at,
+                                             [](double v, const std::pair<double, double>& k) { return v < k.first; });
+            const auto& [a0, s0] = *(it - 1);
+            const auto& [a1, s1] = *it;
+            scale = s0 + (at - a0) / (a1 - a0) * (s1 - s0);
+        }
+    }
+    render::transfer_function out = tf;
+    if (!tf_keys.empty()) {
+        if (at <= tf_keys.front().at) {
+            out = tf_keys.front().tf;
+        } else if (at >= tf_keys.back().at) {
+            out = tf_keys.back().tf;
+        } else {
+            const auto it = std::upper_bound(tf_keys.begin(), tf_keys.end(), at, [](double v, const tf_key& k) { return v < k.at; });
+            const tf_key& a = *(it - 1);
+            const tf_key& b = *it;
+            const double w = (at - a.at) / (b.at - a.at);
+            if (a.what == b.what || w == 0.0) out = a.tf;  // the same map on both sides: nothing to blend
+            else return render::blend(a.tf, b.tf, w, scale);
+        }
+    }
+    out.opacity_scale = scale;
+    return out;
 }
 
 render::camera run_plan::camera_for(int frame) const {

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "common/camera_params.hpp"
@@ -13,6 +14,7 @@
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "pipeline/options.hpp"
+#include "pipeline/range.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
 #include "render/camera.hpp"
@@ -62,8 +64,21 @@ struct run_plan {
     bool catch_signals = false;
 
     // Resolved from the data.
-    resolved_range range;  // the transfer function's value range, and where it came from
-    render::transfer_function tf;
+    resolved_range range;  // the transfer function's value range (or each step's), and where it came from
+    // The range scan's read buffers of the frames' steps, when the series fits the memory the
+    // scan may keep (docs/formats.md): the run's read-ahead takes them instead of reading the
+    // steps again. Null, or empty once a run took them.
+    std::shared_ptr<kept_reads> kept;
+    render::transfer_function tf;  // --tf; a camera path may change it frame by frame (tf_of)
+    // The camera path's keyframes that set a transfer function (position on the path, what the
+    // keyframe named, the map loaded) or an opacity scale, in path order; both empty without.
+    struct tf_key {
+        double at = 0;
+        std::string what;
+        render::transfer_function tf;
+    };
+    std::vector<tf_key> tf_keys;
+    std::vector<std::pair<double, double>> opacity_keys;  // (position, opacity scale)
     decomposition decomp;  // of the volume into one group's bricks (the store's with direct)
 
     // Derived sizes (docs/pipeline.md).
@@ -77,12 +92,19 @@ struct run_plan {
 
     int frames() const { return static_cast<int>(steps.size()); }
     int step_of(int frame) const { return steps[static_cast<std::size_t>(frame)]; }
+    // The value range frame `frame` is normalised by: the run's, or with --range per-step its step's.
+    value_range range_of(int frame) const { return range.of_step(step_of(frame)); }
     // The camera of a frame; the orbit turns with the series step, so a resumed run's frames
     // equal those of the whole run.
     render::camera camera_for(int frame) const;
     // The camera parameters frame `frame` is rendered and recorded with: the path's values at
     // its step, the focus filled in (the volume's centre unless set).
     camera_params params_for(int frame) const;
+    // The transfer function frame `frame` is rendered with: plan.tf, or on a camera path that
+    // changes it, the keyframes' maps blended (render::blend) and their opacity scale
+    // interpolated linearly, both held beyond the first and last keyframe that sets them. A
+    // pure function of the frame's step: every node of a group gets the same one. Any thread.
+    render::transfer_function tf_of(int frame) const;
     // Messages a node of rank `rank` receives per frame on its peer inbox.
     int peer_messages_per_frame(int rank) const;
     // The frames group `group` renders, in order.
@@ -94,9 +116,10 @@ struct run_plan {
 // ones), a negative --readahead, a step not in the series, --distribution direct without a
 // store bricked for P/L, --compositor binary-swap for a group size that is not a power of two,
 // an output directory that cannot be made or written, a run that needs more memory than the
-// machine has, a bad camera, transfer function or value range. Creates o.out_dir when frames
-// are written. Any thread; reads the series' headers only (and scans it for a range when no
-// header gives one).
+// machine has, a bad camera, transfer function or value range (every check of --range is
+// here). Creates o.out_dir when frames are written. Any thread; reads the series' headers only,
+// and scans every step through an I/O manager of its own when no header gives the range
+// (o.known_range aside), keeping the read buffers for the run when the series fits.
 run_plan make_plan(const series& s, const options& o);
 
 // Checks -P and -L alone (make_plan does too): throws tvvr::error naming them, listing the
@@ -104,7 +127,7 @@ run_plan make_plan(const series& s, const options& o);
 runtime::partition check_partition(int processors, int partitions);
 
 // The checks of make_plan that need no series: -P, -L (unless `with_partitions` is false, as
-// for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert.
+// for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert, --range.
 void check_options(const options& o, bool with_partitions);
 
 // Test hooks: production code never fills them (the CLI passes none). Read by the run's

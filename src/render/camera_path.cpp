@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -61,11 +62,15 @@ camera_path load_camera_path(const std::string& path) {
             else if (name == "focus") {
                 if (!v.is_array() || v.size() != 3) throw error(where + ": \"focus\" is not [x, y, z]");
                 key.focus = std::array<double, 3>{number(v[0], "focus", where), number(v[1], "focus", where), number(v[2], "focus", where)};
-            } else if (name == "tf" || name == "opacity_scale") {
-                throw error(where + ": \"" + name + "\" per keyframe is not supported yet (use --tf and --opacity-scale for the whole run)");
+            } else if (name == "tf") {
+                if (!v.is_string() || v.get<std::string>().empty()) throw error(where + ": \"tf\" is not a preset name or a file");
+                key.tf = v.get<std::string>();
+            } else if (name == "opacity_scale") {
+                key.opacity_scale = number(v, "opacity_scale", where);
+                if (*key.opacity_scale < 0) throw error(where + ": \"opacity_scale\" must not be negative");
             } else {
                 throw error(where + ": unknown key \"" + name +
-                            "\" (expected frame or time, azimuth, elevation, distance, fov, roll, zoom, focus)");
+                            "\" (expected frame or time, azimuth, elevation, distance, fov, roll, zoom, focus, tf, opacity_scale)");
             }
         }
         if (key.distance && !(*key.distance > 0)) throw error(where + ": \"distance\" must be positive");
@@ -74,6 +79,36 @@ camera_path load_camera_path(const std::string& path) {
         if (!p.keys.empty() && !(key.at > p.keys.back().at))
             throw error(where + ": its " + (p.by_time ? "time" : "frame") + " is not after the previous keyframe's");
         p.keys.push_back(std::move(key));
+    }
+    return p;
+}
+
+bool camera_path::changes_tf() const {
+    return std::any_of(keys.begin(), keys.end(), [](const camera_keyframe& k) { return k.tf || k.opacity_scale; });
+}
+
+camera_path place_on_steps(const camera_path& by_time, const std::vector<double>& times, const std::string& file) {
+    camera_path p = by_time;
+    p.by_time = false;
+    for (std::size_t k = 0; k < p.keys.size(); ++k) {
+        const double t = by_time.keys[k].at;
+        char at[64];
+        std::snprintf(at, sizeof at, "%g", t);
+        const std::string where = file + ": keyframe " + std::to_string(k) + " (\"time\": " + at + ")";
+        if (times.empty())
+            throw error(where + ": the series has no physical times; place keyframes with \"frame\"");
+        if (!(t >= times.front() && t <= times.back())) {
+            char span[96];
+            std::snprintf(span, sizeof span, "%g .. %g", times.front(), times.back());
+            throw error(where + ": outside the series' times " + span);
+        }
+        const std::size_t i = static_cast<std::size_t>(std::upper_bound(times.begin(), times.end(), t) - times.begin());
+        if (i >= times.size()) {
+            p.keys[k].at = static_cast<double>(times.size() - 1);
+        } else {  // times[i - 1] <= t < times[i]
+            const double t0 = times[i - 1], t1 = times[i];
+            p.keys[k].at = static_cast<double>(i - 1) + (t - t0) / (t1 - t0);
+        }
     }
     return p;
 }

@@ -17,20 +17,34 @@ struct camera_keyframe {
     double at = 0;  // frame number or physical time, by the path's kind
     std::optional<double> azimuth, elevation, distance, fov, roll, zoom;
     std::optional<std::array<double, 3>> focus;
+    // The transfer function from this keyframe on (a preset name, or a colour-map file: a relative
+    // path is looked up beside the path's JSON first), and the opacity scale; between two
+    // keyframes that set them the maps are blended and the scale interpolated (tf_at).
+    std::optional<std::string> tf;
+    std::optional<double> opacity_scale;
 };
 
 struct camera_path {
     bool by_time = false;  // keyframes at physical times ("time"), else at frame numbers ("frame")
     std::vector<camera_keyframe> keys;  // sorted by `at`, strictly increasing
     bool empty() const { return keys.empty(); }
+    // Whether a keyframe sets the transfer function or the opacity scale.
+    bool changes_tf() const;
 };
 
 // Reads --camera-path FILE: {"keyframes": [{"frame": 0, "azimuth": 30, ...}, ...]} (or the list
 // alone). Keys: frame | time, azimuth, elevation, distance, fov, roll, zoom, focus [x, y, z]
-// (world units). A transfer function or opacity scale per keyframe ("tf", "opacity_scale") is
-// refused by name: not implemented yet. Throws tvvr::error naming the file and the problem (unknown key, a keyframe with
-// both or neither of frame and time, mixed kinds, positions not increasing, a non-number).
+// (world units), tf (a preset or a colour-map file), opacity_scale. Throws tvvr::error naming the
+// file and the problem (unknown key, a keyframe with both or neither of frame and time, mixed
+// kinds, positions not increasing, a non-number, a negative opacity scale).
 camera_path load_camera_path(const std::string& path);
+
+// A path of "time" keyframes placed on the series' steps: a keyframe at time t between the times
+// of steps i and i + 1 lands at i + (t - t_i) / (t_{i+1} - t_i), so the camera follows physical
+// time however unevenly the steps sample it. `times` holds every step's time (increasing);
+// empty when the series has none. Throws tvvr::error naming `file` and the keyframe when the
+// series has no times, or the keyframe's time lies outside them.
+camera_path place_on_steps(const camera_path& by_time, const std::vector<double>& times, const std::string& file);
 
 // --orbit DEG as a path: the azimuth turns by DEG per frame from `base`'s azimuth (two
 // keyframes, frame 0 and frame `last`, between which the spline is a straight line).

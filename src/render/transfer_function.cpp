@@ -2,7 +2,9 @@
 #include "render/transfer_function.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string_view>
@@ -254,6 +256,41 @@ std::array<float, 4> corrected(const std::array<double, 4>& c, double step_voxel
     return {static_cast<float>(c[0] * a), static_cast<float>(c[1] * a), static_cast<float>(c[2] * a), static_cast<float>(a)};
 }
 }  // namespace
+
+transfer_function blend(const transfer_function& a, const transfer_function& b, double w, double opacity_scale, int samples) {
+    assert(samples >= 2);
+    w = std::clamp(w, 0.0, 1.0);
+    const colour_space space = a.space == b.space && (a.space == colour_space::rgb || a.space == colour_space::hsv ||
+                                                      a.space == colour_space::lab)
+                                   ? a.space
+                                   : colour_space::lab;
+    transfer_function ua = a, ub = b;  // opacities before the scale: the scale is interpolated apart
+    ua.opacity_scale = ub.opacity_scale = 1.0;
+    char weight[32];
+    std::snprintf(weight, sizeof weight, "%.3f", w);
+    transfer_function out;
+    out.name = a.name + " -> " + b.name + " at " + weight;
+    out.space = colour_space::rgb;  // samples this close are joined by straight lines
+    out.opacity_scale = opacity_scale;
+    for (int i = 0; i < samples; ++i) {
+        const double x = static_cast<double>(i) / (samples - 1);
+        const auto ca = ua.evaluate(x), cb = ub.evaluate(x);
+        // At the ends the maps themselves, not a round trip through Lab.
+        const rgb c = w == 0.0   ? rgb{ca[0], ca[1], ca[2]}
+                      : w == 1.0 ? rgb{cb[0], cb[1], cb[2]}
+                                 : interpolate(space, {ca[0], ca[1], ca[2]}, {cb[0], cb[1], cb[2]}, w);
+        out.colors.push_back({x, c[0], c[1], c[2]});
+        out.opacities.push_back({x, ca[3] + w * (cb[3] - ca[3]), 0.5, 0.0});
+    }
+    if (a.nan_color && b.nan_color) {
+        std::array<double, 4> n;
+        for (std::size_t k = 0; k < 4; ++k) n[k] = (*a.nan_color)[k] + w * ((*b.nan_color)[k] - (*a.nan_color)[k]);
+        out.nan_color = n;
+    } else {
+        out.nan_color = w < 0.5 ? a.nan_color : b.nan_color;
+    }
+    return out;
+}
 
 tf_table make_table(const transfer_function& tf, double step_voxels, int size) {
     if (size < 2) throw error("transfer function table needs at least 2 entries");

@@ -73,6 +73,16 @@ std::vector<std::string> preset_names();
 transfer_function load_transfer_function(const tf_request& request, value_range range);
 transfer_function load_transfer_function(const std::string& preset_or_path, value_range range);
 
+// The transfer function a fraction `w` in [0, 1] of the way from `a` to `b` (a camera path that
+// changes the colour map): both are sampled at `samples` evenly spaced values over [0, 1] (the
+// ray caster's table size, so its entries are the blend exactly), the colours interpolated in the
+// colour space the two maps share when it is RGB, HSV or Lab, else in Lab; the opacities (each
+// map's own, before its opacity scale) linearly. The NaN colours blend when both have one, else
+// the nearer map's holds. The result's opacity scale is `opacity_scale`. w = 0 gives `a`'s
+// colours and opacities at the sample points, w = 1 `b`'s.
+transfer_function blend(const transfer_function& a, const transfer_function& b, double w, double opacity_scale,
+                        int samples = 1024);
+
 // The lookup table the ray caster samples: `size` entries over [0, 1], premultiplied RGBA with
 // opacity corrected for a step of `step_voxels` (alpha' = 1 - (1 - alpha)^step), so changing the
 // step does not change the look.

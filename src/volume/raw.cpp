@@ -104,11 +104,10 @@ value_range parse_range(std::string_view s, const std::string& what) {
         auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
         return ec == std::errc{} && p == w.data() + w.size() && !w.empty();
     };
-    if (c == std::string_view::npos || !num(s.substr(0, c), lo) || !num(s.substr(c + 1), hi) || !(lo < hi))
+    // Syntax only: whether the numbers make a range is checked where the range is used
+    // (pipeline::check_range, from make_plan).
+    if (c == std::string_view::npos || !num(s.substr(0, c), lo) || !num(s.substr(c + 1), hi))
         throw error(what + ": expected lo,hi with lo < hi, got '" + std::string(s) + "'");
-    // An infinite end maps every value to one end of the colour map (black frames, exit 0).
-    if (!std::isfinite(lo) || !std::isfinite(hi) || !std::isfinite(hi - lo))
-        throw error(what + ": lo and hi must be finite numbers whose difference is finite, got '" + std::string(s) + "'");
     return {lo, hi};
 }
 

@@ -368,53 +368,5 @@ value_range scan_range(std::span<const std::byte> voxels, scalar_type type) {
     return {lo, hi};
 }
 
-resolved_range resolve_range(const series& s, std::optional<value_range> option, bool skip_unreadable) {
-    resolved_range r;
-    if (option) {
-        r.range = *option;
-        r.source = range_source::option;
-    } else if (s.header_range) {
-        r.range = *s.header_range;
-        r.source = range_source::header;
-    } else {
-        r.source = range_source::scan;
-        const auto start = std::chrono::steady_clock::now();
-        // Every step: a burst in a few middle steps must not be clipped (a sample of steps was).
-        for (int i = 0; i < s.size(); ++i) r.scanned.push_back(i);
-        value_range acc{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-        std::vector<int> read;
-        std::string last_error;
-        for (int i : r.scanned) {
-            std::vector<std::byte> voxels;
-            try {
-                voxels = read_step(s, i);
-            } catch (const error& e) {
-                if (!skip_unreadable) throw;
-                last_error = e.what();
-                continue;
-            }
-            const auto v = scan_range(voxels, s.type);
-            acc.lo = std::min(acc.lo, v.lo);
-            acc.hi = std::max(acc.hi, v.hi);
-            read.push_back(i);
-        }
-        if (read.empty())
-            throw error("the value-range scan could read none of its steps (--range lo,hi avoids the scan): " + last_error);
-        r.scanned = read;
-        r.range = acc;
-        r.scan_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    }
-    if (!(r.range.lo < r.range.hi)) r.range.hi = r.range.lo + 1.0;
-    return r;
-}
-
-const char* range_source_name(range_source r) {
-    switch (r) {
-        case range_source::option: return "--range";
-        case range_source::header: return "headers";
-        case range_source::scan: return "scan";
-    }
-    return "?";
-}
 
 }  // namespace tvvr

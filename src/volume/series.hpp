@@ -1,5 +1,6 @@
 // A time series of volumes on disk: discovery (directory, glob, list), natural order, the
-// per-step read descriptors, decoding of read bytes, and the series-wide value range.
+// per-step read descriptors, decoding of read bytes, and the min/max of voxels (the run's value
+// range is pipeline/range.hpp's).
 #pragma once
 
 #include <array>
@@ -82,20 +83,6 @@ std::vector<std::byte> read_step(const series& s, int step);
 // The smallest and largest finite value of native voxels.
 value_range scan_range(std::span<const std::byte> voxels, scalar_type type);
 
-// Where a series' value range came from.
-enum class range_source : std::uint8_t { option, header, scan };
-struct resolved_range {
-    value_range range;
-    range_source source = range_source::scan;
-    std::vector<int> scanned;  // the steps scanned (all of them), when source == scan
-    double scan_seconds = 0;   // how long the scan took (counted in the run's start-up latency)
-};
-// `option` (--range) wins; else the headers' min/max (every step has them); else a scan of every
-// step. A constant field (lo == hi) is widened to [lo, lo + 1] so the transfer function is defined.
-// With `skip_unreadable` (--on-error skip) a scanned step that cannot be read is left out of the
-// scan (and of `scanned`); when none can be read the last reason is thrown.
-resolved_range resolve_range(const series& s, std::optional<value_range> option, bool skip_unreadable = false);
-const char* range_source_name(range_source r);
 
 // "a2" < "a10": digit runs compare as numbers, the rest byte by byte.
 bool natural_less(std::string_view a, std::string_view b);

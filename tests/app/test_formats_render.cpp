@@ -61,7 +61,10 @@ std::vector<std::string> frames(const fs::path& dir) {
 void same_frames(const scratch& s, const std::string& tag, const std::vector<std::string>& input,
                  const std::string& ref_glob, int steps) {
     BOOST_TEST_CONTEXT(tag) {
-        const std::vector<std::string> common = {"-q", "-P", "2", "--format", "png", "--image", "48x40", "--orbit", "20"};
+        // No annotations: the formats' frames carry their own time labels and variable names
+        // (the NRRD has neither); the pixels rendered must be the same.
+        const std::vector<std::string> common = {"-q", "-P", "2", "--format", "png", "--image", "48x40", "--orbit", "20",
+                                                 "--annotate", "none"};
         const fs::path a = s.path / (tag + "_fmt"), r = s.path / (tag + "_ref");
         std::vector<std::string> args = {"render"};
         args.insert(args.end(), input.begin(), input.end());
@@ -102,15 +105,18 @@ BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     std::istringstream in(slurp(m));
     std::string line;
     std::getline(in, line);
-    // ...,time,clipped: the time is the second-to-last column.
-    auto second_last = [](const std::string& l) {
-        const auto last = l.rfind(',');
-        const auto before = l.rfind(',', last - 1);
-        return l.substr(before + 1, last - before - 1);
+    auto fields = [](const std::string& l) {
+        std::vector<std::string> v;
+        std::stringstream ss(l);
+        for (std::string f; std::getline(ss, f, ',');) v.push_back(f);
+        return v;
     };
-    BOOST_TEST(second_last(line) == "time", line);
+    const auto header = fields(line);
+    const auto at = std::find(header.begin(), header.end(), "time");
+    BOOST_TEST_REQUIRE((at != header.end()), line);
+    const auto column = static_cast<std::size_t>(at - header.begin());
     std::vector<std::string> times;
-    while (std::getline(in, line)) times.push_back(second_last(line));
+    while (std::getline(in, line)) times.push_back(fields(line).at(column));
     BOOST_TEST((times == std::vector<std::string>{"0", "0.25", "0.75"}));
 }
 

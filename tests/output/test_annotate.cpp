@@ -84,6 +84,27 @@ BOOST_AUTO_TEST_CASE(the_legend_bar_shows_the_colour_maps_ends_at_its_top_and_bo
     BOOST_TEST(differing(img, blank, 0, 0, 100, 256) == 0);
 }
 
+BOOST_AUTO_TEST_CASE(a_per_step_range_puts_its_own_ticks_and_says_per_step_range_below_the_bar) {
+    const auto tf = render::load_transfer_function("Cool to Warm", {0, 10});
+    annotation_set only_legend;
+    only_legend.time = false;
+    const annotator a(only_legend, legend_of(tf), {0, 10}, "pressure", {0, 0, 0}, 256, 256);
+    const annotation_layout l = layout_for(256, 256);
+    rgb_image run(256, 256), own(256, 256), same(256, 256);
+    a.draw(run, {});
+    frame_label label;
+    label.own_range = value_range{0, 10};  // the same numbers, but the step's own
+    a.draw(same, label);
+    label.own_range = value_range{-3, 0.5};
+    a.draw(own, label);
+    // The ticks change with the step's range; the bar's colours do not (the map spans any range).
+    BOOST_TEST(differing(run, own, l.bar_x + l.bar_w + 2, l.bar_y, 256, l.bar_y + l.bar_h) > 20);
+    BOOST_TEST(differing(run, own, l.bar_x, l.bar_y, l.bar_x + l.bar_w, l.bar_y + l.bar_h) == 0);
+    // The note below the bar, there only for a per-step range.
+    BOOST_TEST(differing(run, same, 0, l.bar_y + l.bar_h + 2, 256, 256) > 20);
+    BOOST_TEST(differing(run, same, 0, 0, 256, l.bar_y + l.bar_h + 1) == 0);
+}
+
 BOOST_AUTO_TEST_CASE(the_outline_passes_through_the_projected_corners_of_the_volume) {
     tvvr::camera_params p;
     p.width = p.height = 128;

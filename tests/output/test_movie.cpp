@@ -1,16 +1,13 @@
-// The movie encoder, checked by decoding what it wrote with libavformat/libavcodec: codec, pixel
-// format, frame count, frame rate, the pictures themselves; odd sizes; interrupted runs.
+// The movie encoder, checked by decoding what it wrote with libavformat/libavcodec (through
+// tests/support/movie_probe.hpp, as the pipeline's tests do): codec, pixel format, frame count,
+// frame rate, the pictures themselves; odd sizes; interrupted runs.
 #include <boost/test/unit_test.hpp>
-
-extern "C" {
-#include <libavcodec/avcodec.h>
-#include <libavformat/avformat.h>
-}
 
 #include <cmath>
 
 #include "common/error.hpp"
 #include "output/movie.hpp"
+#include "support/movie_probe.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace tvvr;
@@ -18,60 +15,15 @@ using namespace tvvr::output;
 
 namespace {
 
-struct probed {
-    AVCodecID codec = AV_CODEC_ID_NONE;
-    int pix_fmt = -1;
-    int width = 0, height = 0;
-    int frames = 0;  // decoded pictures
-    AVRational rate{0, 1};
-    double mean_red_first = 0;  // mean Y-derived brightness of the first picture, as a sanity check
-};
+using tvvr::test::movie_probe;
+using tvvr::test::probe_movie;
 
-probed probe(const std::filesystem::path& path) {
-    probed p;
-    AVFormatContext* fmt = nullptr;
-    BOOST_TEST_REQUIRE(avformat_open_input(&fmt, path.c_str(), nullptr, nullptr) == 0);
-    BOOST_TEST_REQUIRE(avformat_find_stream_info(fmt, nullptr) >= 0);
-    const int si = av_find_best_stream(fmt, AVMEDIA_TYPE_VIDEO, -1, -1, nullptr, 0);
-    BOOST_TEST_REQUIRE(si >= 0);
-    const AVStream* st = fmt->streams[si];
-    p.codec = st->codecpar->codec_id;
-    p.pix_fmt = st->codecpar->format;
-    p.width = st->codecpar->width;
-    p.height = st->codecpar->height;
-    p.rate = st->avg_frame_rate;
-    const AVCodec* dec = avcodec_find_decoder(p.codec);
-    BOOST_TEST_REQUIRE(dec != nullptr);
-    AVCodecContext* ctx = avcodec_alloc_context3(dec);
-    avcodec_parameters_to_context(ctx, st->codecpar);
-    BOOST_TEST_REQUIRE(avcodec_open2(ctx, dec, nullptr) == 0);
-    AVPacket* pkt = av_packet_alloc();
-    AVFrame* f = av_frame_alloc();
-    auto drain = [&] {
-        while (avcodec_receive_frame(ctx, f) == 0) {
-            if (p.frames == 0) {
-                double sum = 0;
-                for (int y = 0; y < f->height; ++y)
-                    for (int x = 0; x < f->width; ++x) sum += f->data[0][y * f->linesize[0] + x];
-                p.mean_red_first = sum / (f->width * f->height);
-            }
-            ++p.frames;
-        }
-    };
-    while (av_read_frame(fmt, pkt) >= 0) {
-        if (pkt->stream_index == si) {
-            avcodec_send_packet(ctx, pkt);
-            drain();
-        }
-        av_packet_unref(pkt);
-    }
-    avcodec_send_packet(ctx, nullptr);
-    drain();
-    av_frame_free(&f);
-    av_packet_free(&pkt);
-    avcodec_free_context(&ctx);
-    avformat_close_input(&fmt);
-    return p;
+// Mean luma of the first decoded picture: a picture, not a black or blank one.
+double mean_first(const movie_probe& p) {
+    if (p.luma.empty()) return 0;
+    double sum = 0;
+    for (unsigned char y : p.luma.front()) sum += y;
+    return sum / static_cast<double>(p.luma.front().size());
 }
 
 rgb_image gradient(int w, int h, int k) {
@@ -99,14 +51,14 @@ BOOST_AUTO_TEST_CASE(an_mp4_decodes_as_h264_yuv420p_with_every_frame_at_the_aske
         BOOST_TEST(!std::filesystem::exists(path));  // only the temporary while it is written
         m.finish();
     }
-    const probed p = probe(path);
+    const movie_probe p = probe_movie(path);
     BOOST_TEST(p.codec == AV_CODEC_ID_H264);
     BOOST_TEST(p.pix_fmt == AV_PIX_FMT_YUV420P);
-    BOOST_TEST(p.frames == 7);
+    BOOST_TEST(p.frames() == 7);
     BOOST_TEST(p.rate.num == 12);
     BOOST_TEST(p.rate.den == 1);
     BOOST_TEST(p.width == 64);
-    BOOST_TEST(std::abs(p.mean_red_first - 128) < 40);  // a picture, not a black or blank one
+    BOOST_TEST(std::abs(mean_first(p) - 128) < 40);  // a picture, not a black or blank one
     BOOST_TEST(!std::filesystem::exists(dir / ".out.mp4.tmp"));
 }
 
@@ -118,10 +70,10 @@ BOOST_AUTO_TEST_CASE(odd_sizes_are_padded_to_even_ones_and_webm_is_vp9) {
         for (int k = 0; k < 5; ++k) m.add(gradient(33, 17, k));
         m.finish();
     }
-    const probed p = probe(path);
+    const movie_probe p = probe_movie(path);
     BOOST_TEST(p.codec == AV_CODEC_ID_VP9);
     BOOST_TEST(p.pix_fmt == AV_PIX_FMT_YUV420P);
-    BOOST_TEST(p.frames == 5);
+    BOOST_TEST(p.frames() == 5);
     BOOST_TEST(p.width == 34);
     BOOST_TEST(p.height == 18);
     BOOST_TEST(p.rate.num == 24);
@@ -134,7 +86,7 @@ BOOST_AUTO_TEST_CASE(a_writer_dropped_mid_run_leaves_a_playable_movie_of_the_fra
         for (int k = 0; k < 3; ++k) m.add(gradient(32, 32, k));
         // An exception unwinding the run drops the writer here, without finish().
     }
-    BOOST_TEST(probe(dir / "cut.mp4").frames == 3);
+    BOOST_TEST(probe_movie(dir / "cut.mp4").frames() == 3);
     { movie_writer m(dir / "none.mp4", 32, 32, {}); }
     BOOST_TEST(!std::filesystem::exists(dir / "none.mp4"));
     BOOST_TEST(!std::filesystem::exists(dir / ".none.mp4.tmp"));

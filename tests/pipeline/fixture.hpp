@@ -36,7 +36,7 @@ inline pipeline::options small_options(int P, int L) {
 
 // The frame of series step `step` rendered by one brick, in one thread, with no pipeline.
 inline tvvr::image reference_frame(const series& s, int step, const pipeline::options& o) {
-    const value_range range = resolve_range(s, o.range).range;
+    const value_range range = pipeline::resolve_range(s, {.option = o.range}).range;
     const std::vector<std::byte> voxels = read_step(s, step);
     const box3 all = box3::whole(s.dims);
     const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);

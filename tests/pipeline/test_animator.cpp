@@ -26,7 +26,7 @@ struct synth_series {
     // A bricked store for groups of n nodes (the direct distribution).
     series bricked(int n) {
         const auto out = dir.path() / ("bricked" + std::to_string(n));
-        if (!std::filesystem::exists(out)) convert_to_bricked(s, out, n, resolve_range(s, std::nullopt).range);
+        if (!std::filesystem::exists(out)) convert_to_bricked(s, out, n, pipeline::resolve_range(s, {}).range);
         return open_series({out.string()});
     }
 };

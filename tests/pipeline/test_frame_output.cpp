@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 
+#include "common/error.hpp"
 #include "fixture.hpp"
 #include "output/frame.hpp"
 #include "render/camera_path.hpp"
@@ -129,7 +131,7 @@ BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_
     const captured c = run_capturing(s, o);
     const render::camera_path path = render::load_camera_path(path_file.string());
     BOOST_TEST(c.frames.size() == static_cast<std::size_t>(steps));
-    const value_range range = resolve_range(s, o.range).range;
+    const value_range range = pipeline::resolve_range(s, {.option = o.range}).range;
     const render::transfer_function tf = render::load_transfer_function(o.transfer_function, range);
     for (int st = 0; st < steps; ++st) {
         tvvr::camera_params p = render::camera_at(path, o.camera, st);
@@ -169,3 +171,106 @@ BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+namespace {
+// Tables equal entry for entry: the ray caster sees the same transfer function.
+bool same_table(const render::transfer_function& a, const render::transfer_function& b) {
+    const auto ta = render::make_table(a, 1.0), tb = render::make_table(b, 1.0);
+    for (std::size_t i = 0; i < ta.entries.size(); ++i)
+        for (std::size_t k = 0; k < 4; ++k)
+            if (std::fabs(ta.entries[i][k] - tb.entries[i][k]) > 1e-6f) return false;
+    return true;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_path_that_changes_colour_map_and_opacity_renders_every_frame_as_one_node_does, *utf::timeout(120)) {
+    temp_dir dir;
+    const int steps = 6;
+    write_synth_series(dir.path() / "data", {20, 18, 16}, scalar_type::f32, steps);
+    const series s = open_series({(dir.path() / "data").string()});
+    const auto path_file = dir.path() / "path.json";
+    std::ofstream(path_file) << R"json({"keyframes": [
+        {"frame": 0, "azimuth": 10, "tf": "Cool to Warm", "opacity_scale": 0.5},
+        {"frame": 3, "azimuth": 60, "tf": "Viridis (matplotlib)", "opacity_scale": 2},
+        {"frame": 5, "azimuth": 120, "tf": "Viridis (matplotlib)"}]})json";
+    pipeline::options o = small_options(4, 2);
+    o.camera.orbit_deg_per_frame = 0;
+    o.camera_path = path_file;
+    const captured c = run_capturing(s, o);
+    BOOST_TEST_REQUIRE(c.frames.size() == static_cast<std::size_t>(steps));
+    pipeline::options one = o;
+    one.processors = one.partitions = 1;
+    const pipeline::run_plan plan = pipeline::make_plan(s, one);
+    const value_range range = pipeline::resolve_range(s, {}).range;
+    for (int st = 0; st < steps; ++st) {
+        const std::vector<std::byte> voxels = read_step(s, st);
+        const box3 all = box3::whole(s.dims);
+        const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
+        tvvr::image ref;
+        render::render_brick(b, plan.camera_for(st), plan.tf_of(st), o.render, ref);
+        const float diff = max_difference(c.frames.at(st), ref);
+        BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
+    }
+    // At a keyframe the map is the keyframe's, with its opacity scale; past the last scale it holds.
+    auto preset = [&](const char* name, double scale) {
+        render::tf_request rq;
+        rq.preset_or_path = name;
+        rq.opacity_scale = scale;
+        return render::load_transfer_function(rq, range);
+    };
+    BOOST_TEST(same_table(plan.tf_of(0), preset("Cool to Warm", 0.5)));
+    BOOST_TEST(same_table(plan.tf_of(3), preset("Viridis (matplotlib)", 2)));
+    BOOST_TEST(same_table(plan.tf_of(4), preset("Viridis (matplotlib)", 2)));
+    // Between two different maps a blend, a third of the way at frame 1, the scale too.
+    const auto mid = plan.tf_of(1);
+    BOOST_TEST(mid.opacity_scale == 0.5 + (2.0 - 0.5) / 3.0, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(!same_table(mid, preset("Cool to Warm", mid.opacity_scale)));
+    BOOST_TEST(!same_table(mid, preset("Viridis (matplotlib)", mid.opacity_scale)));
+    BOOST_TEST(same_table(mid, render::blend(preset("Cool to Warm", 1), preset("Viridis (matplotlib)", 1), 1.0 / 3.0, mid.opacity_scale)));
+}
+
+BOOST_AUTO_TEST_CASE(time_keyframes_follow_the_series_times_and_are_refused_outside_them, *utf::timeout(60)) {
+    // flow.pvd: three steps at times 0, 0.25 and 0.75 (written by VTK, tests/data/formats).
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    const series s = open_series({(std::filesystem::path(src) / "tests/data/formats/pvd/flow.pvd").string()});
+    BOOST_TEST_REQUIRE(s.size() == 3);
+    temp_dir dir;
+    const auto path_file = dir.path() / "path.json";
+    std::ofstream(path_file) << R"([{"time": 0, "azimuth": 0}, {"time": 0.5, "azimuth": 90}, {"time": 0.75, "azimuth": 100}])";
+    pipeline::options o = small_options(2, 2);
+    o.camera.orbit_deg_per_frame = 0;
+    o.camera_path = path_file;
+    const pipeline::run_plan plan = pipeline::make_plan(s, o);
+    BOOST_TEST(!plan.path.by_time);
+    BOOST_TEST_REQUIRE(plan.path.keys.size() == 3u);
+    BOOST_TEST(plan.path.keys[0].at == 0.0);
+    BOOST_TEST(plan.path.keys[1].at == 1.5);  // halfway from 0.25 (step 1) to 0.75 (step 2)
+    BOOST_TEST(plan.path.keys[2].at == 2.0);
+    BOOST_TEST(plan.params_for(2).azimuth_deg == 100.0, boost::test_tools::tolerance(1e-12));
+    // Partitioned equals single-node on it too.
+    const captured c = run_capturing(s, o);
+    const value_range range = pipeline::resolve_range(s, {}).range;
+    for (int st = 0; st < 3; ++st) {
+        const box3 all = box3::whole(s.dims);
+        const render::brick b = render::init_brick(read_step(s, st), s.type, all, all, s.dims, range);
+        tvvr::image ref;
+        render::render_brick(b, plan.camera_for(st), plan.tf, o.render, ref);
+        BOOST_TEST(max_difference(c.frames.at(st), ref) <= 1e-5f, "step " << st);
+    }
+    auto what = [&](const std::string& json, const series& in) {
+        std::ofstream(path_file) << json;
+        try {
+            (void)pipeline::make_plan(in, o);
+        } catch (const tvvr::error& e) {
+            return std::string(e.what());
+        }
+        return std::string("(no error)");
+    };
+    BOOST_TEST(what(R"([{"time": 0, "azimuth": 0}, {"time": 0.9, "azimuth": 90}])", s) ==
+               path_file.string() + ": keyframe 1 (\"time\": 0.9): outside the series' times 0 .. 0.75");
+    temp_dir plain;
+    write_synth_series(plain.path(), {8, 8, 8}, scalar_type::f32, 2);
+    BOOST_TEST(what(R"([{"time": 0, "azimuth": 0}])", open_series({plain.path().string()})) ==
+               path_file.string() + ": keyframe 0 (\"time\": 0): the series has no physical times; place keyframes with \"frame\"");
+}

@@ -136,10 +136,38 @@ BOOST_AUTO_TEST_CASE(bad_paths_are_one_clear_error_naming_the_file) {
     BOOST_CHECK_EXCEPTION(load_camera_path(order.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "not after"); });
     const temp_file unknown(R"([{"frame": 0, "azimut": 0}])");
     BOOST_CHECK_EXCEPTION(load_camera_path(unknown.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "\"azimut\""); });
-    const temp_file tf(R"([{"frame": 0, "tf": "Jet"}])");
-    BOOST_CHECK_EXCEPTION(load_camera_path(tf.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "not supported yet"); });
+    const temp_file tf(R"([{"frame": 0, "tf": 3}])");
+    BOOST_CHECK_EXCEPTION(load_camera_path(tf.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "\"tf\" is not"); });
+    const temp_file scale(R"([{"frame": 0, "opacity_scale": -1}])");
+    BOOST_CHECK_EXCEPTION(load_camera_path(scale.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "must not be negative"); });
     const temp_file neither(R"([{"azimuth": 0}])");
     BOOST_CHECK_EXCEPTION(load_camera_path(neither.path.string()), tvvr::error, [](const tvvr::error& e) { return names(e, "exactly one of"); });
+}
+
+BOOST_AUTO_TEST_CASE(a_keyframe_may_set_the_transfer_function_and_the_opacity_scale) {
+    const temp_file f(R"([{"frame": 0, "tf": "Jet", "opacity_scale": 0.5}, {"frame": 4, "azimuth": 20}])");
+    const camera_path p = load_camera_path(f.path.string());
+    BOOST_TEST(p.changes_tf());
+    BOOST_TEST(*p.keys[0].tf == "Jet");
+    BOOST_TEST(*p.keys[0].opacity_scale == 0.5);
+    BOOST_TEST(!p.keys[1].tf.has_value());
+    BOOST_TEST(!orbit_path({}, 5, 10).changes_tf());
+}
+
+BOOST_AUTO_TEST_CASE(time_keyframes_land_between_the_steps_whose_times_bracket_them) {
+    camera_path p;
+    p.by_time = true;
+    for (double t : {1.0, 2.5, 4.0, 10.0}) p.keys.push_back({.at = t});
+    const camera_path q = place_on_steps(p, {1.0, 2.0, 4.0, 10.0}, "path.json");
+    BOOST_TEST(!q.by_time);
+    BOOST_TEST(q.keys[0].at == 0.0);
+    BOOST_TEST(q.keys[1].at == 1.25);  // a quarter of the way from t = 2 (step 1) to t = 4 (step 2)
+    BOOST_TEST(q.keys[2].at == 2.0);
+    BOOST_TEST(q.keys[3].at == 3.0);
+    BOOST_CHECK_EXCEPTION(place_on_steps(p, {1.0, 2.0, 4.0}, "path.json"), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "path.json: keyframe 3 (\"time\": 10): outside the series' times 1 .. 4"); });
+    BOOST_CHECK_EXCEPTION(place_on_steps(p, {}, "path.json"), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "keyframe 0 (\"time\": 1): the series has no physical times"); });
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -150,4 +150,46 @@ BOOST_AUTO_TEST_CASE(every_fuzz_seed_loads_to_a_finite_premultiplied_table_or_is
     BOOST_TEST(refused >= 6);
 }
 
+BOOST_AUTO_TEST_CASE(blending_two_maps_interpolates_colour_in_their_space_and_opacity_linearly) {
+    // Two RGB maps: the blend is the componentwise mix, the opacity the linear mix, at any value.
+    transfer_function a, b;
+    a.name = "a";
+    b.name = "b";
+    a.colors = {{0, 1, 0, 0}, {1, 0, 0, 1}};
+    b.colors = {{0, 0, 1, 0}, {1, 1, 1, 1}};
+    a.opacities = {{0, 0.0}, {1, 0.8}};
+    b.opacities = {{0, 0.4}, {1, 0.4}};
+    a.opacity_scale = 3.0;  // each map's own scale is not the blend's
+    const transfer_function m = blend(a, b, 0.25, 1.2);
+    BOOST_TEST(m.opacity_scale == 1.2);
+    for (double x : {0.0, 0.3, 0.5, 1.0}) {
+        a.opacity_scale = 1.0;
+        const auto ca = a.evaluate(x), cb = b.evaluate(x), cm = m.evaluate(x);
+        for (std::size_t k = 0; k < 3; ++k) BOOST_TEST(cm[k] == ca[k] + 0.25 * (cb[k] - ca[k]), boost::test_tools::tolerance(1e-9));
+        BOOST_TEST(cm[3] == 1.2 * (ca[3] + 0.25 * (cb[3] - ca[3])), boost::test_tools::tolerance(1e-9));
+    }
+    // Two Lab maps mix in Lab; maps of different spaces too.
+    a.space = b.space = colour_space::lab;
+    const transfer_function l = blend(a, b, 0.5, 1.0);
+    const auto c = l.evaluate(0.0);
+    const rgb expect = interpolate(colour_space::lab, {1, 0, 0}, {0, 1, 0}, 0.5);
+    for (std::size_t k = 0; k < 3; ++k) BOOST_TEST(c[k] == expect[k], boost::test_tools::tolerance(1e-9));
+    b.space = colour_space::hsv;
+    const auto d = blend(a, b, 0.5, 1.0).evaluate(0.0);
+    for (std::size_t k = 0; k < 3; ++k) BOOST_TEST(d[k] == expect[k], boost::test_tools::tolerance(1e-9));
+    // The ends are the maps themselves, and the blend moves continuously between them.
+    const auto at0 = blend(a, b, 0.0, 1.0), at1 = blend(a, b, 1.0, 1.0);
+    a.opacity_scale = 1.0;
+    for (double x : {0.0, 511.0 / 1023.0, 1.0}) {  // sample points (between them: straight lines)
+        BOOST_TEST(at0.evaluate(x)[0] == a.evaluate(x)[0], boost::test_tools::tolerance(1e-9));
+        BOOST_TEST(at1.evaluate(x)[2] == b.evaluate(x)[2], boost::test_tools::tolerance(1e-9));
+    }
+    double worst = 0;
+    for (double w = 0; w < 1.0; w += 0.01) {
+        const auto p = blend(a, b, w, 1.0).evaluate(0.7), q = blend(a, b, w + 0.01, 1.0).evaluate(0.7);
+        for (std::size_t k = 0; k < 4; ++k) worst = std::max(worst, std::fabs(p[k] - q[k]));
+    }
+    BOOST_TEST(worst < 0.05);
+}
+
 BOOST_AUTO_TEST_SUITE_END()

@@ -3,7 +3,9 @@
 
 #include <sys/stat.h>
 
+#include <cmath>
 #include <filesystem>
+#include <span>
 #include <string>
 
 #include "common/error.hpp"
@@ -82,32 +84,36 @@ BOOST_AUTO_TEST_CASE(an_empty_directory_is_an_error_naming_it) {
     BOOST_TEST(what_of({(dir / "missing.nrrd").string()}).find("no such file") != std::string::npos);
 }
 
-BOOST_AUTO_TEST_CASE(the_range_comes_from_the_option_else_the_headers_else_a_scan_of_every_step) {
+// (Which range a run uses, and the scan of every step, are pipeline/range's: tests/pipeline/test_range.cpp.)
+BOOST_AUTO_TEST_CASE(header_range_is_the_union_of_the_headers_min_max_only_when_every_step_has_one) {
     test::temp_dir dir;
     const dims3 d{8, 8, 8};
-    for (int i = 0; i < 5; ++i) write_step(dir / ("s" + std::to_string(i) + ".nrrd"), d, i);
-    const series s = open_series({dir.path().string()});
-    BOOST_TEST(!s.header_range.has_value());
-    const auto r = resolve_range(s, std::nullopt);
-    BOOST_TEST((r.source == range_source::scan));
-    BOOST_TEST(r.scanned == (std::vector<int>{0, 1, 2, 3, 4}));
-    value_range expect{1e9, -1e9};
-    for (int i : {0, 1, 2, 3, 4}) {
-        const auto v = scan_range(synth_step(d, scalar_type::u8, i, 12), scalar_type::u8);
-        expect.lo = std::min(expect.lo, v.lo);
-        expect.hi = std::max(expect.hi, v.hi);
-    }
-    BOOST_TEST(r.range.lo == expect.lo);
-    BOOST_TEST(r.range.hi == expect.hi);
-    const auto o = resolve_range(s, value_range{-2, 7});
-    BOOST_TEST((o.source == range_source::option));
-    BOOST_TEST(o.range.hi == 7.0);
+    for (int i = 0; i < 3; ++i) write_step(dir / ("s" + std::to_string(i) + ".nrrd"), d, i);
+    BOOST_TEST(!open_series({dir.path().string()}).header_range.has_value());
 
     test::temp_dir synth;
     write_synth_series(synth.path(), d, scalar_type::f32, 3);
-    const auto h = resolve_range(open_series({synth.path().string()}), std::nullopt);
-    BOOST_TEST((h.source == range_source::header));
-    BOOST_TEST(h.range.hi > 0.5);
+    const series h = open_series({synth.path().string()});
+    BOOST_TEST_REQUIRE(h.header_range.has_value());
+    value_range u{1e9, -1e9};
+    for (const auto& f : h.steps) {
+        BOOST_TEST_REQUIRE(f.header_range.has_value());
+        u.lo = std::min(u.lo, f.header_range->lo);
+        u.hi = std::max(u.hi, f.header_range->hi);
+    }
+    BOOST_TEST(h.header_range->lo == u.lo);
+    BOOST_TEST(h.header_range->hi == u.hi);
+}
+
+BOOST_AUTO_TEST_CASE(scan_range_is_the_smallest_and_largest_finite_voxel) {
+    const std::vector<float> v{3.0f, -2.5f, NAN, INFINITY, 7.25f, -INFINITY, 0.0f};
+    const auto r = scan_range(std::as_bytes(std::span(v)), scalar_type::f32);
+    BOOST_TEST(r.lo == -2.5);
+    BOOST_TEST(r.hi == 7.25);
+    const std::vector<std::int16_t> w{5, -300, 42};
+    const auto q = scan_range(std::as_bytes(std::span(w)), scalar_type::i16);
+    BOOST_TEST(q.lo == -300.0);
+    BOOST_TEST(q.hi == 42.0);
 }
 
 // Found by the bad-input corpus (tests/app): each of these hung, or was taken silently.

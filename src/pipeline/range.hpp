@@ -1,0 +1,73 @@
+// The value range a run maps onto its transfer function: --range, the headers' min/max, or a scan
+// of every step read through the I/O manager; one range for the series, or one per step.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "io/io_manager.hpp"
+#include "io/read_ahead.hpp"
+#include "volume/series.hpp"
+
+namespace tvvr::pipeline {
+
+// --range per-step normalises each frame by its own step's min/max; otherwise one range holds
+// for every frame of the run.
+enum class range_mode : std::uint8_t { series, per_step };
+
+// Where a run's value range came from.
+enum class range_source : std::uint8_t { option, header, scan };
+const char* range_source_name(range_source r);
+
+struct resolved_range {
+    value_range range;  // per-step: the union of the steps' ranges (the span of the legends)
+    range_source source = range_source::scan;
+    range_mode mode = range_mode::series;
+    std::vector<value_range> steps;  // by series step, each widened like `range`; per-step mode only
+    std::vector<int> scanned;        // the steps scanned (all of them), when source == scan
+    double scan_seconds = 0;         // how long the scan took (counted in the run's start-up latency)
+    int kept = 0;                    // steps whose scan read is also the read that renders them
+
+    // The range frame of series step `step` is normalised by.
+    value_range of_step(int step) const {
+        return mode == range_mode::per_step ? steps.at(static_cast<std::size_t>(step)) : range;
+    }
+};
+
+// Read buffers the scan keeps for the run that follows, by series step: the run's read-ahead
+// hands them out as if it had just read them (io::read_ahead's `preloaded`).
+struct kept_reads {
+    std::map<int, io::step_data> by_step;
+};
+
+struct range_request {
+    std::optional<value_range> option;  // --range lo,hi (checked: check_range)
+    range_mode mode = range_mode::series;
+    bool skip_unreadable = false;  // --on-error skip: a step the scan cannot read is left out
+    io::io_options io;             // the run's I/O options: the scan reads as the run does
+    int readahead = 1;             // steps the scan reads ahead of the one it scans (at least 1)
+    std::vector<int> keep;         // series steps whose read buffers the scan keeps (into `kept`)
+};
+
+// Throws tvvr::error naming `what` unless lo < hi and both (and hi - lo) are finite.
+void check_range(value_range r, const std::string& what);
+
+// `option` (checked by check_range, in make_plan or by the caller) wins; else the headers' min/max (every step has them); else a scan of every step,
+// read through an I/O manager of its own with read-ahead on the calling thread. Per step: each
+// step's header min/max when every step has them, else the scan. A constant field (lo == hi) is
+// widened to [lo, lo + 1] so the transfer function is defined. With skip_unreadable a scanned
+// step that cannot be read is left out (of `scanned` too); when none can be read the last
+// reason is thrown. With `kept` given, the buffers of the steps in `request.keep` are moved
+// there instead of being freed (only a scan reads any). Any thread.
+resolved_range resolve_range(const series& s, const range_request& request, kept_reads* kept = nullptr);
+
+// The voxels of a step read as [offset, offset + length) of its data file, in native order:
+// empty when `raw` already holds them, else the decoded bytes (gunzip, byte swap, components,
+// a bricked store's bricks). Throws tvvr::error naming the file when the voxels are not what
+// the header promised.
+std::vector<std::byte> decode_read(const series& s, int step, std::span<const std::byte> raw);
+
+}  // namespace tvvr::pipeline

@@ -148,7 +148,8 @@ run_manifest manifest_of(const series& s, const options& o) {
     put("tf-name", o.transfer_function.name);
     put("tf-range", o.transfer_function.placement == render::tf_placement::data_range ? "data" : "preset");
     put("opacity-scale", num(o.transfer_function.opacity_scale));
-    put("range", o.range ? num(o.range->lo) + "," + num(o.range->hi) : "from the data");
+    put("range", (o.range ? num(o.range->lo) + "," + num(o.range->hi) : std::string("from the data")) +
+                     (o.range_scope == range_mode::per_step ? " per-step" : ""));
     put("step", num(o.render.step_voxels));
     put("shading", o.render.shaded ? "on" : "off");
     put("ert", num(o.render.ert));

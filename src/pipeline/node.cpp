@@ -99,7 +99,10 @@ struct node_state {
     // The run is stopping: wake every frame task that waits for a peer.
     void close_peers() {
         peers_closed = true;
-        for (auto& [frame, s] : slots) s.box->close();
+        // A slot whose mailbox could not be allocated (bad_alloc in slot_of) has none: it died of
+        // SIGSEGV here under ulimit -v.
+        for (auto& [frame, s] : slots)
+            if (s.box) s.box->close();
         window.close();
     }
 

@@ -66,6 +66,11 @@ pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
         ::dup2(fd, 2);
         ::close(fd);
     }
+    // Nothing else this process holds reaches the child: a Chromium that outlives the test (its
+    // crash handlers leave the process group) and inherited the descriptor of `flock -s
+    // /tmp/tvvr-cpu.lock ...` holds that shared lock for as long as it lives, and no one can take
+    // the exclusive lock for a timing.
+    ::close_range(3, ~0U, 0);
     ::execvp(args[0], args.data());
     ::_exit(127);
 }
@@ -149,6 +154,8 @@ int main(int argc, char** argv) {
     const char* build = std::getenv("TVVR_BUILD_DIR");
     const std::string tvvr = (fs::path(build ? build : ".") / "tvvr").string();
     tvvr::test::temp_dir tmp;
+    // tvvr's calibration cache and Chromium's caches go to the test's directory, never ~/.cache.
+    ::setenv("XDG_CACHE_HOME", (tmp / "cache").c_str(), 1);
 
     const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", "24", "--size", "32"}, tmp / "synth.log");
     int status = 0;

@@ -152,6 +152,10 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
 
     // The calibration (without a usable cache): each L in turn, `k` frames per group, at most a
     // third of the run; they are frames of the run, rendered under that L inside the one pipeline.
+    // The most groups first: their one-node groups hold the largest bricks, and each later L's
+    // smaller bricks fit in the memory the nodes keep (render::init_brick reuses it), so only the
+    // run's first frames page-fault. Ascending, every change of L grew the bricks: at P = 4 a
+    // first run was 6% slower than a cached one on 32 steps.
     struct segment {
         int L, begin, end;
     };
@@ -161,7 +165,8 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         for (int L : Ls) sum += L;
         const int k = std::clamp(N / (3 * sum), 2, std::max(2, set.calibration_steps));
         int f = 0;
-        for (int L : Ls) {
+        for (auto it = Ls.rbegin(); it != Ls.rend(); ++it) {
+            const int L = *it;
             if (f >= N) break;
             const int n = std::min(k * L, N - f);
             calibration.push_back({L, f, f + n});

@@ -62,9 +62,9 @@ model::cache_key cache_key_of(const series& s, const options& o);
 // regroup between frames (run_plan::may_regroup, regroup_fn), choosing L as it goes:
 //  - with a cached calibration for cache_key_of(s, o) (not stale, not foreign, unless
 //    `recalibrate`), L is chosen before the first frame;
-//  - else the first frames are the calibration: for each valid L in turn, a few frames per
-//    group rendered and written for real at that L, until the costs of every group size are
-//    measured; the frames go on at the last L until the calibration's frames have appeared, then
+//  - else the first frames are the calibration: for each valid L in turn (the most groups
+//    first), a few frames per group rendered and written for real at that L, until the costs of
+//    every group size are measured; the frames go on at the last L until the calibration's frames have appeared, then
 //    model::calibrate_pipelined, predict_pipeline and the criterion choose L for the rest;
 //  - every `interval` frames the costs measured since the last check replace the calibration's
 //    for the current group size (the other sizes scaled by the same drift); when another L is

@@ -70,11 +70,12 @@ BOOST_AUTO_TEST_CASE(the_calibration_renders_the_runs_first_frames_once_each, *u
     const auto r = fx.run({}, frames, twice);
     fx.check_once_and_equal(r, frames, twice);
     BOOST_TEST(static_cast<int>(r.cache) == static_cast<int>(model::cache_status::missing));
-    // The calibration rendered frames under L = 1, then L = 2, and those are frames of the run.
+    // The calibration rendered frames under L = 2, then L = 1 (the largest bricks first), and
+    // those are frames of the run.
     BOOST_TEST(r.calibration_frames >= 3);
     BOOST_TEST(r.calibration_frames < auto_fixture::steps);
-    BOOST_TEST(r.run.log.frames[0].partitions == 1);
-    BOOST_TEST(r.run.log.frames[static_cast<std::size_t>(r.calibration_frames - 1)].partitions == 2);
+    BOOST_TEST(r.run.log.frames[0].partitions == 2);
+    BOOST_TEST(r.run.log.frames[static_cast<std::size_t>(r.calibration_frames - 1)].partitions == 1);
     for (std::size_t i = static_cast<std::size_t>(r.calibration_frames); i < r.run.log.frames.size(); ++i)
         BOOST_TEST(r.run.log.frames[i].partitions >= 1);
     BOOST_TEST(std::filesystem::exists(r.cache_file));

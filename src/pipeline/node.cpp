@@ -209,7 +209,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     const std::span<const std::byte> voxels =
         read ? read->buffer.span() : std::span<const std::byte>(std::get<voxels_cut>(data).bytes);
     render::init_brick(*b, voxels, in.type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
-                       plan.range.range);
+                       plan.range_of(frame));
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
@@ -226,7 +226,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
         partial = std::move(st.spare_images.back());
         st.spare_images.pop_back();
     }
-    render::render_brick(*b, cam, plan.tf, plan.render, partial);
+    render::render_brick(*b, cam, plan.tf_of(frame), plan.render, partial);
     st.spare.push_back(std::move(b));
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();

@@ -62,6 +62,12 @@ const char* colour(int i) {
 std::string lc(int i) { return std::string(" lc rgb '") + colour(i) + "'"; }
 // Labels take a text colour; gnuplot 5.4 refuses `lc` after `with labels`.
 std::string tc(int i) { return std::string(" tc rgb '") + colour(i) + "'"; }
+// Where line i's point labels go: above the point, shifted left or right by line, so that the
+// labels of two P whose points coincide (P = 2 and 4 at L = 1, say) do not print over each other.
+std::string label_offset(int i) {
+    static const char* o[] = {"0,1", "-3,1", "3,1", "0,-1", "-3,-1", "3,-1"};
+    return o[static_cast<std::size_t>(i) % (sizeof o / sizeof o[0])];
+}
 
 // A point's label, P and L, as a quoted data column.
 std::string label(int P, int L) { return "\"P" + std::to_string(P) + " L" + std::to_string(L) + "\""; }
@@ -113,14 +119,14 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
             plot += std::string(plot.empty() ? "" : ", ") + "'" + f + "' using 1:2" +
                     (simulated ? std::string(" with linespoints lw 2 pt 7") : std::string(":3:4 with yerrorlines lw 2 pt 7")) +
                     lc(line) + " title 'P = " + std::to_string(P) + (simulated ? " simulated" : " measured") + "', '" + f +
-                    "' using 1:2:6 with labels offset 0,1 font ',9'" + tc(line) + " notitle";
+                    "' using 1:2:6 with labels offset " + label_offset(line) + " font ',9'" + tc(line) + " notitle";
             ++line;
         }
         if (plot.empty()) continue;
         const std::string png = simulated ? "fig5_simulated_vs_L.png" : "fig5_overall_vs_L.png";
         const std::string gp = simulated ? "fig5_simulated.gp" : "fig5.gp";
         write_file(dir / gp, std::string(preamble) + "set output '" + png + "'\n" +
-                                 "set logscale x 2\nset yrange [0:*]\nset offsets graph 0.05, graph 0.05, 0, 0\n"
+                                 "set logscale x 2\nset yrange [0:*]\nset offsets graph 0.05, graph 0.05, graph 0.08, 0\n"
                                  "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\n" +
                                  titled(simulated ? "Overall time against L (Fig. 5), simulated (tvvr model), N = P"
                                                   : "Overall time against L (Fig. 5), measured: median, min-max",
@@ -146,7 +152,7 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         write_file(dir / "fig6.dat", dat);
         const std::string P = std::to_string(in.fig6_P);
         write_file(dir / "fig6.gp",
-                   std::string(preamble) + "set output 'fig6_criteria_vs_L.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, 0, 0\n"
+                   std::string(preamble) + "set output 'fig6_criteria_vs_L.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, graph 0.08, 0\n"
                    "set xlabel 'partitions L'\nset ylabel 'time (s)'\nset y2label 'inter-frame delay (s)'\n"
                    "set ytics nomirror\nset y2tics\nset yrange [0:*]\nset y2range [0:*]\n" +
                    titled("Start-up, overall and inter-frame against L, P = " + P + " (Fig. 6): measured solid, predicted dashed", in) +
@@ -159,7 +165,7 @@ std::vector<std::string> write_plots(const std::string& dir_name, const plot_inp
         scripts.push_back("fig6.gp");
         pngs.push_back("fig6_criteria_vs_L.png");
         write_file(dir / "fig7.gp",
-                   std::string(preamble) + "set output 'fig7_measured_vs_predicted.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, 0, 0\n"
+                   std::string(preamble) + "set output 'fig7_measured_vs_predicted.png'\nset logscale x 2\nset offsets graph 0.05, graph 0.05, graph 0.08, 0\n"
                    "set xlabel 'partitions L'\nset ylabel 'overall time (s)'\nset yrange [0:*]\n" +
                    titled("Measured against predicted overall time, P = " + P + " (Fig. 7)", in) +
                    "plot 'fig6.dat' using 1:2:3:4 with yerrorlines lw 2 pt 7" + lc(0) + " title 'measured (median, min-max)', "

@@ -248,43 +248,78 @@ struct server::impl {
         if (store.finished() && !ec) ec = con->send(std::string("{\"type\":\"finished\"}"), websocketpp::frame::opcode::text);
     }
 
-    // Server thread: takes what the host handed over and tells every client. Encoding a PNG is
+    // The newest frame not yet sent out (latest-frame-wins), its step, and when a frame was last
+    // sent out: frames go out at most once per cfg.frame_interval.
+    std::optional<tvvr::image> held;
+    int held_step = -1;
+    clock::time_point last_frame{};
+    asio::steady_timer pace{ctx};
+    bool pace_armed = false;
+
+    // The held frame as PNG bytes for the clients, and nothing held afterwards. Encoding a PNG is
     // the server's one real cost to the run (it shares the run's cores), so it is done only when
     // the frame cannot be had otherwise: a frame the run wrote as PNG is that file, read back;
     // a frame with a file (PNG or EXR) that nobody is connected to see is left there, to be read
-    // or converted if it is asked for; only a frame with no file (--no-output) or an EXR-only
-    // frame with someone connected is encoded from the image.
+    // or converted if it is asked for (null is returned); only a frame with no file
+    // (--no-output) or an EXR-only frame with someone connected is encoded from the image.
+    png_bytes send_out_held() {
+        const tvvr::image img = std::move(*held);
+        held.reset();
+        last_frame = clock::now();
+        prune();
+        const run_info& info = store.info();
+        const bool has_file = !info.frames_dir.empty() && (info.png_files || info.exr_files);
+        if (has_file && open.empty()) {
+            store.set_latest(held_step);
+            return nullptr;
+        }
+        png_bytes png;
+        if (info.png_files) {
+            try {
+                png = store.png(held_step);
+            } catch (const tvvr::error&) {
+                // unreadable file: encoded from the image below
+            }
+        }
+        if (!png) {
+            const auto bytes = output::encode_png(img, info.background);
+            png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+        }
+        store.put_png(held_step, png);
+        return png;
+    }
+
+    // Server thread: takes what the host handed over and tells every client: the rows at once,
+    // the newest frame once frame_interval has passed since the last (a timer sends it then;
+    // a frame that comes before is replaced by it), and the end of the run with its last frame.
     void drain() {
         std::optional<update> u = slot.take();
         if (!u || closing) return;
         store.add_rows(u->rows);
-        png_bytes png;
         if (u->image) {
-            prune();
-            const run_info& info = store.info();
-            const bool has_file = !info.frames_dir.empty() && (info.png_files || info.exr_files);
-            if (has_file && open.empty()) {
-                store.set_latest(u->image_step);
-            } else {
-                if (info.png_files) {
-                    try {
-                        png = store.png(u->image_step);
-                    } catch (const tvvr::error&) {
-                        // unreadable file: encoded from the image below
-                    }
-                }
-                if (png) {
-                    store.put_png(u->image_step, png);
-                } else {
-                    const auto bytes = output::encode_png(*u->image, info.background);
-                    png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-                    store.put_png(u->image_step, png);
-                }
-            }
+            held = std::move(u->image);
+            held_step = u->image_step;
         }
         if (u->finished) store.finish();
+        png_bytes png;
+        int step = -1;
+        if (held && (u->finished || clock::now() - last_frame >= cfg.frame_interval)) {
+            step = held_step;
+            png = send_out_held();
+        } else if (held && !pace_armed) {
+            pace_armed = true;
+            pace.expires_at(last_frame + cfg.frame_interval);
+            pace.async_wait([this](const asio::error_code& ec) {
+                pace_armed = false;
+                if (ec || closing || !held) return;
+                const int step = held_step;
+                const png_bytes png = send_out_held();
+                prune();
+                for (auto& c : clients) send_news(c, step, png);
+            });
+        }
         prune();
-        for (auto& c : clients) send_news(c, u->image_step, png);
+        for (auto& c : clients) send_news(c, step, png);
     }
 
     // Every second (or idle_timeout / 4 when shorter): closes connections that have sent no
@@ -321,6 +356,7 @@ struct server::impl {
         if (closing) return;
         closing = true;
         sweep.cancel();
+        pace.cancel();
         if (signals) signals->cancel();
         websocketpp::lib::error_code ec;
         ep.stop_listening(ec);

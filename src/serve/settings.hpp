@@ -26,6 +26,10 @@ struct settings {
     // A WebSocket client with more than this waiting in its send buffer is skipped for a frame
     // (latest-frame-wins): a stalled browser costs at most this much memory.
     std::size_t client_buffer_bytes = 2u << 20;
+    // Frames go out to the clients at most once per this interval (latest-frame-wins; the rows
+    // of every frame go out at once): a page needs no more, and every frame sent out costs the
+    // run's cores a PNG (read back or encoded) and a send to every client.
+    std::chrono::milliseconds frame_interval{100};
     // Encoded PNGs kept for the slider, newest first; older frames are read back from files.
     std::size_t cache_bytes = 32u << 20;
 };

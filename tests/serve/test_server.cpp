@@ -93,6 +93,7 @@ settings loopback(int max_connections = 32, std::chrono::milliseconds idle = std
     s.port = 0;
     s.max_connections = max_connections;
     s.idle_timeout = idle;
+    s.frame_interval = std::chrono::milliseconds(0);  // every frame goes out (pacing has its own test)
     return s;
 }
 
@@ -504,4 +505,62 @@ BOOST_AUTO_TEST_CASE(a_websocket_that_answers_no_ping_or_sends_too_much_is_close
         break;
     }
     BOOST_TEST(w.count() == 0u);
+}
+
+// Frames go out at most once per frame_interval, the newest winning; every row goes out at
+// once, and the end of the run sends the last frame without waiting.
+BOOST_AUTO_TEST_CASE(frames_go_out_paced_with_the_newest_winning_and_every_row_at_once) {
+    auto watch = [](ws_client& ws, std::vector<int>& frames, std::size_t& rows, std::size_t frames_wanted) {
+        for (;;) {
+            const auto m = ws.next();
+            if (m.opcode != 1) continue;
+            const auto j = nlohmann::json::parse(m.payload);
+            if (j["type"] == "rows") rows = j["from"].get<std::size_t>() + j["rows"].size();
+            if (j["type"] == "frame") frames.push_back(j["step"].get<int>());
+            if (j["type"] == "finished" || frames.size() == frames_wanted) return;
+        }
+    };
+    const auto img = solid(8, 6, 1, 1, 1);
+    {
+        // A long interval: the first frame goes out at once, the end sends the last.
+        warnings w;
+        settings s = loopback();
+        s.frame_interval = std::chrono::milliseconds(60000);
+        server srv(s, frame_store(two_groups(10), 1 << 20), w.sink());
+        ws_client ws(srv.port(), "/ws");
+        BOOST_REQUIRE(ws.status() == 101);
+        BOOST_REQUIRE(eventually([&] { return nlohmann::json::parse(get(srv.port(), "/api/run").body)["frames_done"] == 0; }));
+        std::vector<int> frames;
+        std::size_t rows = 0;
+        srv.publish(row(0, 0, 0), img);
+        watch(ws, frames, rows, 1);  // taken before the next come (else the hand-off merges them)
+        for (int f = 1; f < 10; ++f) srv.publish(row(f, f % 2, f), img);
+        srv.finish();
+        watch(ws, frames, rows, 100);
+        BOOST_TEST(rows == 10u);
+        BOOST_REQUIRE(!frames.empty());
+        BOOST_TEST(frames.front() == 0);
+        BOOST_TEST(frames.back() == 9);
+        BOOST_TEST(frames.size() < 10u);  // the ones in between were replaced
+    }
+    {
+        // A short one: the frame held back goes out when the interval has passed (its timer),
+        // with no other event; the one it replaced never does.
+        warnings w;
+        settings s = loopback();
+        s.frame_interval = std::chrono::milliseconds(300);
+        server srv(s, frame_store(two_groups(10), 1 << 20), w.sink());
+        ws_client ws(srv.port(), "/ws");
+        BOOST_REQUIRE(ws.status() == 101);
+        BOOST_REQUIRE(eventually([&] { return nlohmann::json::parse(get(srv.port(), "/api/run").body)["frames_done"] == 0; }));
+        std::vector<int> frames;
+        std::size_t rows = 0;
+        srv.publish(row(0, 0, 0), img);
+        watch(ws, frames, rows, 1);
+        for (int f = 1; f < 3; ++f) srv.publish(row(f, f % 2, f), img);
+        watch(ws, frames, rows, 2);
+        BOOST_TEST(rows == 3u);
+        BOOST_TEST(frames == (std::vector<int>{0, 2}));
+        BOOST_TEST(w.count() == 0u);
+    }
 }

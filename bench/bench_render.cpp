@@ -73,7 +73,7 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
         render::brick b;
         tvvr::image out, first;
         // 0: scalar, 1: SIMD, 2: SIMD with gradients from the values (the on-the-fly experiment),
-        // 3 and 4: SIMD and scalar with the voxel words in linear order instead of 8^3 blocks
+        // 3 and 4: SIMD and scalar with the voxel words in 8^3 blocks instead of linear order
         constexpr int variants = 5;
         std::vector<double> init[variants], cast[variants];
         render::render_stats st[variants];
@@ -84,7 +84,7 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
                 auto ro = s.ro;
                 ro.kernel = which == 0 || which == 4 ? kernel_kind::scalar : kernel_kind::simd;
                 if (which == 2) ro.gradients = render::render_options::gradient_source::from_values;
-                const auto order = which >= 3 ? render::voxel_order::linear : render::voxel_order::blocked;
+                const auto order = which >= 3 ? render::voxel_order::blocked : render::voxel_order::linear;
                 const double t0 = cpu_s();
                 render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1}, order);
                 const double t1 = cpu_s();
@@ -115,8 +115,8 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
             const char* kname = which == 0   ? "scalar"
                                 : which == 1 ? "simd"
                                 : which == 2 ? "simd-gradients-from-values"
-                                : which == 3 ? "simd-linear-order"
-                                             : "scalar-linear-order";
+                                : which == 3 ? "simd-blocked-order"
+                                             : "scalar-blocked-order";
             char row[1024];
             std::snprintf(row, sizeof row,
                           "%s,%s,%d^3,%dx%d,1,direct-send,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,%.3f",
@@ -126,7 +126,7 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
                           static_cast<unsigned long long>(steps), sps, steps / (cs.median / 1e3), speedup);
             csv.row(row);
             std::printf("%-8s %-7s %9.2f %9.2f %12.1f %13.1f %8.2f%s\n", hwy::TargetName(target),
-                        which == 2 ? "simd-gv" : which == 3 ? "simd-lin" : which == 4 ? "scal-lin" : kname,
+                        which == 2 ? "simd-gv" : which == 3 ? "simd-blk" : which == 4 ? "scal-blk" : kname,
                         is.median, cs.median, sps / 1e6, steps / (cs.median / 1e3) / 1e6, speedup,
                         which == 2 ? ("  (max difference to precomputed gradients " + std::to_string(max_diff) + ")").c_str() : "");
         }

@@ -212,20 +212,21 @@ struct brick {
 // decomposition::data_box gives it (or the whole volume for a single brick). Values map linearly
 // from `range` to [0, 1] and are clamped. Pure: the returned brick owns copies of everything.
 // Throws tvvr::error when sizes disagree or the boxes do not nest.
-// The order of brick::voxels: 8^3 blocks (the default; faster, docs/rendering.md) or x fastest.
-enum class voxel_order { blocked, linear };
+// The order of brick::voxels: x fastest (the default: the faster frame, init and ray cast
+// together, docs/rendering.md) or 8^3 blocks (a faster ray cast, a slower init).
+enum class voxel_order { linear, blocked };
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range, voxel_order order = voxel_order::blocked);
+                 value_range range, voxel_order order = voxel_order::linear);
 
 // The same into `out`, reusing its buffers: a node that keeps one brick from step to step
 // saves the page faults of fresh memory (a third of the init time for 128^3 on this machine).
 void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range, voxel_order order = voxel_order::blocked);
+                value_range range, voxel_order order = voxel_order::linear);
 
 // Sizes b's buffers for a brick of `data_box` in `order` and touches every page, so that the first
 // init_brick into b (the reuse overload, same box) pays no page faults: a node calls it before
 // its first step arrives, while the host is still reading.
-void prepare_brick(brick& b, box3 data_box, voxel_order order = voxel_order::blocked);
+void prepare_brick(brick& b, box3 data_box, voxel_order order = voxel_order::linear);
 
 }  // namespace tvvr::render

@@ -179,7 +179,7 @@ BOOST_AUTO_TEST_CASE(blocked_and_linear_voxel_order_give_the_same_bits_in_both_k
         const brick linear = init_brick(raw, scalar_type::f32, db, core, d, {0, 1}, voxel_order::linear);
         BOOST_TEST(blocked.blocked);
         BOOST_TEST(!linear.blocked);
-        check_kernels_agree(linear, cam, tf, {1.0, true, 0.98}, "linear order, brick " + std::to_string(i));
+        check_kernels_agree(blocked, cam, tf, {1.0, true, 0.98}, "blocked order, brick " + std::to_string(i));
         for (std::int64_t t : targets()) {
             const forced_target force(t);
             for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {

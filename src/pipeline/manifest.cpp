@@ -19,6 +19,7 @@
 #include "common/version.hpp"
 #include "common/write_file.hpp"
 #include "output/frame.hpp"
+#include "render/camera_path.hpp"
 #include "render/transfer_function.hpp"
 
 namespace tvvr::pipeline {
@@ -139,6 +140,28 @@ run_manifest manifest_of(const series& s, const options& o) {
     put("roll", num(c.roll_deg));
     put("zoom", num(c.zoom));
     put("camera-path", o.camera_path.empty() ? "" : o.camera_path.string() + " " + content_digest(o.camera_path));
+    if (!o.camera_path.empty()) {
+        // The colour-map files its keyframes name (looked up as plan.cpp's load_path_tfs does:
+        // beside the path's JSON first): a changed map changes pixels although the path file did
+        // not change. make_plan has loaded the path already; one that cannot be read has no maps.
+        digest d;
+        try {
+            const render::camera_path path = render::load_camera_path(o.camera_path.string());
+            const auto presets = render::preset_names();
+            for (const auto& key : path.keys) {
+                if (!key.tf) continue;
+                d.add(*key.tf);
+                if (std::find(presets.begin(), presets.end(), *key.tf) != presets.end()) continue;
+                std::filesystem::path file = *key.tf;
+                std::error_code ec;
+                const auto beside = o.camera_path.parent_path() / file;
+                if (file.is_relative() && std::filesystem::is_regular_file(beside, ec)) file = beside;
+                d.add(content_digest(file));
+            }
+        } catch (const tvvr::error&) {
+        }
+        put("camera-path.tfs", d.hex());
+    }
     {
         const std::string& tf = o.transfer_function.preset_or_path;
         const auto presets = render::preset_names();

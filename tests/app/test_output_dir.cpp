@@ -149,6 +149,35 @@ BOOST_AUTO_TEST_CASE(resume_keeps_only_the_frames_of_the_same_run_and_the_result
     BOOST_TEST(snapshot(d / "o").size() == 7u);
 }
 
+BOOST_AUTO_TEST_CASE(a_colour_map_that_a_camera_path_keyframe_names_is_part_of_the_run) {
+    // The path file is unchanged, the map it names changed: another run's pixels, so the frames
+    // are refused as another run's (the manifest digests the keyframes' maps, found beside the
+    // path's JSON as the render finds them).
+    temp_dir d;
+    synth(d, "in", 3);
+    auto map = [&](const std::string& last_colour) {
+        d.write("map.json", R"([{"Name": "two", "ColorSpace": "RGB", "RGBPoints": [0, 0, 0, 1, 1, )" + last_colour +
+                                R"(], "Points": [0, 0, 0.5, 0, 1, 0.8, 0.5, 0]}])");
+    };
+    map("1, 0, 0");
+    d.write("path.json", R"({"keyframes": [{"frame": 0, "azimuth": 10, "tf": "map.json"}, {"frame": 2, "azimuth": 40}]})");
+    const std::vector<std::string> args = {"-q", "--camera-path", (d / "path.json").string()};
+    const auto first = render(d, "in", "o", args);
+    BOOST_TEST_REQUIRE(first.status == 0, first.err);
+    BOOST_TEST(render(d, "in", "o", args).status == 0);  // the same run again
+    const auto before = snapshot(d / "o");
+    map("0, 1, 0");
+    const auto r = render(d, "in", "o", args);
+    BOOST_TEST(r.status == 1);
+    BOOST_TEST(r.err.find("holds 3 frames of another run (camera-path.tfs ") != std::string::npos, r.err);
+    BOOST_TEST((snapshot(d / "o") == before));
+    std::vector<std::string> resume = args;
+    resume.push_back("--resume");
+    const auto x = render(d, "in", "o", resume);
+    BOOST_TEST(x.status == 1);
+    BOOST_TEST(x.err.find("--resume: its 3 frames are of another run (camera-path.tfs ") != std::string::npos, x.err);
+}
+
 BOOST_AUTO_TEST_CASE(l_auto_resumes_with_the_l_the_manifest_records) {
     temp_dir d;
     synth(d, "in", 6);

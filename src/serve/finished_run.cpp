@@ -7,6 +7,7 @@
 
 #include "common/error.hpp"
 #include "metrics/csv.hpp"
+#include "output/frame.hpp"
 
 namespace tvvr::serve {
 
@@ -56,6 +57,24 @@ frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem:
     if (files.empty() && rows.empty())
         throw tvvr::error(dir.string() + ": no frames (frame_NNNN.png or .exr) and no metrics CSV to show");
     info.frames_written = written;
+    // The frames' size, from the first frame file (a PNG where there is one: the cheaper read).
+    // A frame that does not read leaves it 0; its own request then answers the error.
+    if (!files.empty()) {
+        const int first = *files.begin();
+        try {
+            const auto png = dir / output::frame_name(first, output::format::png);
+            if (info.png_files && std::filesystem::is_regular_file(png, ec)) {
+                const auto px = output::read_png(png);
+                info.width = px.width;
+                info.height = px.height;
+            } else {
+                const auto exr = output::read_exr(dir / output::frame_name(first, output::format::exr));
+                info.width = exr.image.width;
+                info.height = exr.image.height;
+            }
+        } catch (const tvvr::error&) {
+        }
+    }
     for (const auto& r : rows) info.groups = std::max(info.groups, r.group + 1);
     std::set<int> all = files;
     for (const auto& r : rows) all.insert(r.step);

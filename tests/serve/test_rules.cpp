@@ -158,6 +158,8 @@ BOOST_AUTO_TEST_CASE(a_finished_run_is_read_from_its_frames_and_metrics_csv) {
     BOOST_TEST(store.finished());
     BOOST_TEST(store.frames_done() == 3);
     BOOST_TEST(store.info().groups == 2);
+    BOOST_TEST(store.info().width == 4);  // from the first frame file
+    BOOST_TEST(store.info().height == 2);
     BOOST_TEST(store.latest_step() == 2);
     BOOST_TEST(!store.done(12));
     const auto png = store.png(1);  // from the EXR, converted

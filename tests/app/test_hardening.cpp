@@ -18,10 +18,13 @@
 #include <thread>
 #include <vector>
 
+#include "support/files.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using tvvr::test::read_all;
+using tvvr::test::snapshot;
 using tvvr::test::temp_dir;
 using tvvr::testing::child_result;
 using tvvr::testing::run_program;
@@ -42,19 +45,7 @@ std::string bench_binary() {
 
 std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
 
-std::string read_all(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
-// Every file below `dir` (relative name -> bytes): a store or frame folder, to compare whole.
-std::map<std::string, std::string> snapshot(const fs::path& dir) {
-    std::map<std::string, std::string> m;
-    if (!fs::exists(dir)) return m;
-    for (const auto& e : fs::recursive_directory_iterator(dir))
-        if (e.is_regular_file()) m[fs::relative(e.path(), dir).string()] = read_all(e.path());
-    return m;
-}
 
 // Names in `dir` that start with `prefix` (temporaries left behind).
 std::vector<std::string> names_with(const fs::path& dir, const std::string& prefix) {

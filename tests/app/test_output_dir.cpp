@@ -13,10 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "support/files.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using tvvr::test::read_all;
+using tvvr::test::snapshot;
 using tvvr::test::temp_dir;
 using tvvr::testing::child_result;
 using tvvr::testing::run_program;
@@ -26,18 +29,7 @@ namespace {
 
 std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
 
-std::string read_all(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
 
-std::map<std::string, std::string> snapshot(const fs::path& dir) {
-    std::map<std::string, std::string> m;
-    if (!fs::exists(dir)) return m;
-    for (const auto& e : fs::directory_iterator(dir))
-        if (e.is_regular_file()) m[e.path().filename().string()] = read_all(e.path());
-    return m;
-}
 
 void synth(const temp_dir& d, const std::string& out, int steps) {
     const auto r = run_tvvr({"synth", "-o", (d / out).string(), "--size", "12", "--steps", std::to_string(steps)}, d / "synth.err");

@@ -10,12 +10,14 @@
 #include <thread>
 
 #include "client.hpp"
+#include "fixtures.hpp"
 #include "common/image.hpp"
 #include "output/frame.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 
 using tvvr::test::get;
+using tvvr::test::solid;
 using tvvr::test::ws_client;
 using tvvr::testing::run_tvvr;
 
@@ -48,16 +50,6 @@ std::uint16_t port_of(const std::string& url) {
     return std::regex_search(url, m, re) ? static_cast<std::uint16_t>(std::stoi(m[1])) : 0;
 }
 
-tvvr::image solid(int w, int h, float r, float g, float b) {
-    tvvr::image img(w, h);
-    for (std::size_t i = 0; i < img.pixels(); ++i) {
-        img.rgba[4 * i] = r;
-        img.rgba[4 * i + 1] = g;
-        img.rgba[4 * i + 2] = b;
-        img.rgba[4 * i + 3] = 1.0f;
-    }
-    return img;
-}
 
 }  // namespace
 

@@ -12,10 +12,12 @@
 #include "serve/finished_run.hpp"
 #include "serve/frame_store.hpp"
 #include "serve/rules.hpp"
+#include "fixtures.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace tvvr;
 using namespace tvvr::serve;
+using tvvr::test::row;
 
 BOOST_AUTO_TEST_CASE(only_the_fixed_routes_and_frame_numbers_match) {
     BOOST_TEST((match_route("/").kind == route_kind::asset));
@@ -87,20 +89,6 @@ BOOST_AUTO_TEST_CASE(the_slot_merges_into_the_value_not_yet_taken_and_asks_for_o
 }
 
 namespace {
-metrics::frame_record row(int step, int group, double t) {
-    metrics::frame_record r;
-    r.step = step;
-    r.group = group;
-    r.read_start = t;
-    r.read_end = t + 0.1;
-    r.distributed = t + 0.2;
-    r.init_end = t + 0.3;
-    r.raycast_end = t + 0.4;
-    r.composite_end = t + 0.5;
-    r.assembled = t + 0.6;
-    r.written = t + 0.7;
-    return r;
-}
 png_bytes bytes_of(std::size_t n, char c) { return std::make_shared<const std::string>(n, c); }
 }  // namespace
 
@@ -118,7 +106,7 @@ BOOST_AUTO_TEST_CASE(the_store_keeps_rows_in_the_order_frames_appeared_with_the_
     BOOST_TEST(j["rows"][0][0].get<int>() == 3);
     BOOST_TEST(j["rows"][0][1].get<int>() == 1);
     BOOST_TEST(j["rows"][0][2].get<double>() == 1.0);
-    BOOST_TEST(j["rows"][0][10].get<double>() == 1.7);  // appears = written
+    BOOST_TEST(j["rows"][0][10].get<double>() == 1.875);  // appears = written
     BOOST_TEST(nlohmann::json::parse(store.frames_json(1))["rows"].size() == 1u);
     BOOST_TEST(nlohmann::json::parse(store.frames_json(7))["rows"].size() == 0u);
 }

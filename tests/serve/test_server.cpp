@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "client.hpp"
+#include "fixtures.hpp"
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
 #include "serve/server.hpp"
@@ -19,6 +20,8 @@
 using namespace tvvr;
 using namespace tvvr::serve;
 using tvvr::test::get;
+using tvvr::test::row;
+using tvvr::test::solid;
 using tvvr::test::raw_request;
 using tvvr::test::tcp_client;
 using tvvr::test::ws_client;
@@ -35,32 +38,7 @@ bool eventually(F f) {
     return false;
 }
 
-metrics::frame_record row(int step, int group, double t) {
-    metrics::frame_record r;
-    r.step = step;
-    r.group = group;
-    r.read_start = t;
-    r.read_end = t + 0.125;
-    r.distributed = t + 0.25;
-    r.init_end = t + 0.375;
-    r.raycast_end = t + 0.5;
-    r.composite_end = t + 0.625;
-    r.assembled = t + 0.75;
-    r.written = t + 0.875;
-    return r;
-}
 
-// An opaque image of one colour, so the PNG's pixels can be checked.
-tvvr::image solid(int w, int h, float r, float g, float b) {
-    tvvr::image img(w, h);
-    for (std::size_t i = 0; i < img.pixels(); ++i) {
-        img.rgba[4 * i] = r;
-        img.rgba[4 * i + 1] = g;
-        img.rgba[4 * i + 2] = b;
-        img.rgba[4 * i + 3] = 1.0f;
-    }
-    return img;
-}
 
 struct warnings {
     std::mutex m;

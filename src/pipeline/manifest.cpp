@@ -141,9 +141,9 @@ run_manifest manifest_of(const series& s, const options& o) {
     put("zoom", num(c.zoom));
     put("camera-path", o.camera_path.empty() ? "" : o.camera_path.string() + " " + content_digest(o.camera_path));
     if (!o.camera_path.empty()) {
-        // The colour-map files its keyframes name (looked up as plan.cpp's load_path_tfs does:
-        // beside the path's JSON first): a changed map changes pixels although the path file did
-        // not change. make_plan has loaded the path already; one that cannot be read has no maps.
+        // The colour-map files its keyframes name, found as the run finds them: a changed map
+        // changes pixels although the path file did not change. make_plan has loaded the path
+        // already; one that cannot be read has no maps.
         digest d;
         try {
             const render::camera_path path = render::load_camera_path(o.camera_path.string());
@@ -152,11 +152,7 @@ run_manifest manifest_of(const series& s, const options& o) {
                 if (!key.tf) continue;
                 d.add(*key.tf);
                 if (std::find(presets.begin(), presets.end(), *key.tf) != presets.end()) continue;
-                std::filesystem::path file = *key.tf;
-                std::error_code ec;
-                const auto beside = o.camera_path.parent_path() / file;
-                if (file.is_relative() && std::filesystem::is_regular_file(beside, ec)) file = beside;
-                d.add(content_digest(file));
+                d.add(content_digest(render::keyframe_tf_source(o.camera_path, *key.tf)));
             }
         } catch (const tvvr::error&) {
         }

@@ -169,19 +169,14 @@ resolved_range plan_range(const series& s, const options& o, run_plan& p) {
 // The maps and opacity scales the camera path's keyframes set, loaded once here (a bad file
 // fails before the first read). A relative "tf" is looked up beside the path's JSON first.
 void load_path_tfs(run_plan& p, const options& o) {
-    const auto dir = o.camera_path.parent_path();
     for (std::size_t k = 0; k < p.path.keys.size(); ++k) {
         const render::camera_keyframe& key = p.path.keys[k];
         if (key.opacity_scale) p.opacity_keys.emplace_back(key.at, *key.opacity_scale);
         if (!key.tf) continue;
         render::tf_request rq = o.transfer_function;
-        rq.preset_or_path = *key.tf;
+        rq.preset_or_path = render::keyframe_tf_source(o.camera_path, *key.tf);
         rq.name.clear();
         rq.opacity_scale = 1.0;
-        std::error_code ec;
-        const std::filesystem::path beside = dir / *key.tf;
-        if (std::filesystem::path(*key.tf).is_relative() && std::filesystem::is_regular_file(beside, ec))
-            rq.preset_or_path = beside.string();
         try {
             p.tf_keys.push_back({key.at, *key.tf, render::load_transfer_function(rq, p.range.range)});
         } catch (const tvvr::error& e) {

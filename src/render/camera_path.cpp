@@ -83,6 +83,13 @@ camera_path load_camera_path(const std::string& path) {
     return p;
 }
 
+std::string keyframe_tf_source(const std::filesystem::path& path_file, const std::string& tf) {
+    std::error_code ec;
+    const std::filesystem::path beside = path_file.parent_path() / tf;
+    if (std::filesystem::path(tf).is_relative() && std::filesystem::is_regular_file(beside, ec)) return beside.string();
+    return tf;
+}
+
 bool camera_path::changes_tf() const {
     return std::any_of(keys.begin(), keys.end(), [](const camera_keyframe& k) { return k.tf || k.opacity_scale; });
 }

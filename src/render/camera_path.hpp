@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,6 +39,10 @@ struct camera_path {
 // file and the problem (unknown key, a keyframe with both or neither of frame and time, mixed
 // kinds, positions not increasing, a non-number, a negative opacity scale).
 camera_path load_camera_path(const std::string& path);
+
+// What a keyframe's "tf" names, as the run loads it: a relative name that is a file beside the
+// path's JSON is that file; anything else (a preset, an absolute or cwd-relative file) as given.
+std::string keyframe_tf_source(const std::filesystem::path& path_file, const std::string& tf);
 
 // A path of "time" keyframes placed on the series' steps: a keyframe at time t between the times
 // of steps i and i + 1 lands at i + (t - t_i) / (t_{i+1} - t_i), so the camera follows physical

@@ -5,7 +5,7 @@ if cpp.get_id() != 'clang'
 endif
 fuzz_flags = ['-fsanitize=fuzzer,address,undefined', '-fno-sanitize-recover=all', '-fno-omit-frame-pointer']
 fuzz_nrrd = executable('fuzz_nrrd',
-  files('fuzz_nrrd.cpp', '../src/volume/nrrd.cpp'),
+  files('fuzz_nrrd.cpp', '../src/volume/nrrd.cpp', '../src/volume/header_lines.cpp'),
   include_directories : inc,
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,
@@ -19,13 +19,14 @@ fuzz_tf = executable('fuzz_tf',
 # The BOV and legacy VTK parsers are built alone (TVVR_PARSER_ONLY leaves out the readers that
 # need the rest of volume/).
 fuzz_bov = executable('fuzz_bov',
-  files('fuzz_bov.cpp', '../src/volume/bov.cpp'),
+  files('fuzz_bov.cpp', '../src/volume/bov.cpp', '../src/volume/header_lines.cpp'),
   include_directories : inc,
   cpp_args : fuzz_flags + ['-DTVVR_PARSER_ONLY'],
   link_args : fuzz_flags,
   dependencies : [common_dep])
 fuzz_legacy_vtk = executable('fuzz_legacy_vtk',
-  files('fuzz_legacy_vtk.cpp', '../src/volume/legacy_vtk.cpp', '../src/volume/ascii.cpp'),
+  files('fuzz_legacy_vtk.cpp', '../src/volume/legacy_vtk.cpp', '../src/volume/ascii.cpp',
+        '../src/volume/header_lines.cpp'),
   include_directories : inc,
   cpp_args : fuzz_flags + ['-DTVVR_PARSER_ONLY'],
   link_args : fuzz_flags,

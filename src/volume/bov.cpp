@@ -1,51 +1,22 @@
 // VisIt BOV headers; the keys and their meaning follow VisIt's BOV reader (avtBOVFileFormat).
 #include "volume/bov.hpp"
 
-#include <algorithm>
-#include <charconv>
-#include <fstream>
+#include <cmath>
 #include <vector>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
-#include "common/regular_file.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/reader.hpp"
 
 namespace tvvr {
 namespace {
 
-std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-    return s;
-}
-
-std::vector<std::string_view> words(std::string_view s) {
-    std::vector<std::string_view> w;
-    std::size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
-        std::size_t j = i;
-        while (j < s.size() && s[j] != ' ' && s[j] != '\t') ++j;
-        if (j > i) w.push_back(s.substr(i, j - i));
-        i = j;
-    }
-    return w;
-}
-
-std::string upper(std::string_view s) {
-    std::string r(s);
-    std::transform(r.begin(), r.end(), r.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-    return r;
-}
-
-template <class T>
-T number(std::string_view w, const std::string& name, const std::string& key) {
-    T v{};
-    auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (ec != std::errc{} || p != w.data() + w.size())
-        throw error(name + ": " + key + ": expected a number, got '" + std::string(w.substr(0, 40)) + "'");
+// A number of BRICK_ORIGIN, BRICK_SIZE or TIME: geometry and time must be finite.
+double finite(std::string_view w, const std::string& where) {
+    const double v = header_number(w, where);
+    if (!std::isfinite(v)) throw error(where + ": '" + std::string(w.substr(0, 40)) + "' is not finite");
     return v;
 }
 
@@ -64,21 +35,21 @@ std::array<double, 3> bov_header::spacing() const {
 bov_header parse_bov_header(std::string_view text, const std::string& name) {
     bov_header h;
     bool have_file = false, have_size = false, have_format = false;
-    std::size_t pos = 0;
-    int line_no = 0;
-    while (pos < text.size()) {
-        const std::size_t nl = text.find('\n', pos);
-        const std::string_view line = trim(text.substr(pos, (nl == std::string_view::npos ? text.size() : nl) - pos));
-        pos = nl == std::string_view::npos ? text.size() : nl + 1;
-        ++line_no;
+    header_lines lines(text, name, "a BOV header");  // the 1 MiB limit, a byte-order mark
+    if (text.find('\0') != std::string_view::npos) throw error(name + ": not a BOV header (it holds binary bytes)");
+    once_keys seen;
+    while (const auto l = lines.next()) {
+        const std::string_view line = trim_blanks(l->text);
         if (line.empty() || line.front() == '#') continue;
         const auto colon = line.find(':');
         if (colon == std::string_view::npos)
-            throw error(name + ": line " + std::to_string(line_no) + ": expected 'KEY: value', got '" +
+            throw error(name + ": line " + std::to_string(l->number) + ": expected 'KEY: value', got '" +
                         std::string(line.substr(0, 60)) + "'");
-        const std::string key = upper(trim(line.substr(0, colon)));
-        const std::string_view value = trim(line.substr(colon + 1));
-        const auto w = words(value);
+        const std::string key = ascii_upper(trim_blanks(line.substr(0, colon)));
+        const std::string_view value = trim_blanks(line.substr(colon + 1));
+        const auto w = header_words(value);
+        const std::string where = name + ": " + key;
+        seen.once(key, l->number, where);
         auto three = [&](auto parse) {
             if (w.size() != 3) throw error(name + ": " + key + ": expected 3 values, got " + std::to_string(w.size()));
             return std::array{parse(w[0]), parse(w[1]), parse(w[2])};
@@ -90,13 +61,13 @@ bov_header parse_bov_header(std::string_view text, const std::string& name) {
             h.data_file = std::string(value);
             have_file = true;
         } else if (key == "DATA_SIZE") {
-            const auto s = three([&](std::string_view x) { return number<std::int64_t>(x, name, key); });
+            const auto s = three([&](std::string_view x) { return header_integer(x, where); });
             for (auto v : s)
                 if (v < 1 || v > (std::int64_t{1} << 31)) throw error(name + ": DATA_SIZE: every size must be 1..2^31, got " + std::to_string(v));
             h.dims = {s[0], s[1], s[2]};
             have_size = true;
         } else if (key == "DATA_FORMAT") {
-            const std::string f = upper(value);
+            const std::string f = ascii_upper(value);
             if (f == "BYTE" || f == "UCHAR") h.type = scalar_type::u8;
             else if (f == "SHORT") h.type = scalar_type::i16;
             else if (f == "INT") h.type = scalar_type::i32;
@@ -105,31 +76,32 @@ bov_header parse_bov_header(std::string_view text, const std::string& name) {
             else throw error(name + ": DATA_FORMAT: '" + std::string(value) + "' (BYTE, SHORT, INT, FLOAT and DOUBLE are read)");
             have_format = true;
         } else if (key == "DATA_ENDIAN") {
-            const std::string e = upper(value);
+            const std::string e = ascii_upper(value);
             if (e == "LITTLE") h.big_endian = false;
             else if (e == "BIG") h.big_endian = true;
             else throw error(name + ": DATA_ENDIAN: expected LITTLE or BIG, got '" + std::string(value) + "'");
         } else if (key == "DATA_COMPONENTS") {
-            if (upper(value) == "COMPLEX") h.components = 2;
-            else h.components = number<int>(value, name, key);
-            if (h.components < 1 || h.components > 64) throw error(name + ": DATA_COMPONENTS: " + std::string(value));
+            if (ascii_upper(value) == "COMPLEX") h.components = 2;
+            else h.components = static_cast<int>(header_integer(value, 1, 64, where));
         } else if (key == "BYTE_OFFSET") {
-            h.byte_offset = number<std::uint64_t>(value, name, key);
+            const std::int64_t off = header_integer(value, where);
+            if (off < 0) throw error(where + ": must be at least 0, got " + std::to_string(off));
+            h.byte_offset = static_cast<std::uint64_t>(off);
         } else if (key == "TIME") {
-            h.time = number<double>(value, name, key);
+            h.time = finite(value, where);
         } else if (key == "VARIABLE") {
             h.variable = std::string(value);
         } else if (key == "BRICK_ORIGIN") {
-            h.origin = three([&](std::string_view x) { return number<double>(x, name, key); });
+            h.origin = three([&](std::string_view x) { return finite(x, where); });
         } else if (key == "BRICK_SIZE") {
-            h.brick_size = three([&](std::string_view x) { return number<double>(x, name, key); });
+            h.brick_size = three([&](std::string_view x) { return finite(x, where); });
         } else if (key == "CENTERING") {
-            const std::string c = upper(value);
+            const std::string c = ascii_upper(value);
             if (c == "NODAL") h.nodal = true;
             else if (c == "ZONAL") h.nodal = false;
             else throw error(name + ": CENTERING: expected zonal or nodal, got '" + std::string(value) + "'");
         } else if (key == "DIVIDE_BRICK" || key == "DATA_BRICKLETS") {
-            if (upper(value) != "FALSE" && key == "DIVIDE_BRICK")
+            if (ascii_upper(value) != "FALSE" && key == "DIVIDE_BRICK")
                 throw error(name + ": DIVIDE_BRICK: bricked BOV files are not read");
         }
         // Other keys (DATA_BRICKLETS without DIVIDE_BRICK, comments of VisIt's own) do not
@@ -138,23 +110,16 @@ bov_header parse_bov_header(std::string_view text, const std::string& name) {
     if (!have_file) throw error(name + ": DATA_FILE: missing");
     if (!have_size) throw error(name + ": DATA_SIZE: missing");
     if (!have_format) throw error(name + ": DATA_FORMAT: missing");
-    auto n = checked_mul(static_cast<std::uint64_t>(h.dims.x), static_cast<std::uint64_t>(h.dims.y));
-    if (n) n = checked_mul(*n, static_cast<std::uint64_t>(h.dims.z));
-    if (n) n = checked_mul(*n, scalar_size(h.type) * static_cast<std::uint64_t>(h.components));
-    if (!n || *n > max_step_bytes) throw error(name + ": DATA_SIZE: asks for more than " + std::to_string(max_step_bytes) + " bytes per step");
+    checked_step_bytes(h.dims, scalar_size(h.type) * static_cast<std::uint64_t>(h.components), name + ": DATA_SIZE");
     return h;
 }
 
 // The fuzz target builds the parser alone (TVVR_PARSER_ONLY): the reader needs the rest of volume/.
 #ifndef TVVR_PARSER_ONLY
 std::vector<described> describe_bov(const std::filesystem::path& path, const raw_options& opt) {
-    require_regular_file(path, "a BOV header");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw error(path.string() + ": cannot open");
-    std::string text(64 << 10, '\0');
-    in.read(text.data(), static_cast<std::streamsize>(text.size()));
-    text.resize(static_cast<std::size_t>(in.gcount()));
-    if (text.find('\0') != std::string::npos) throw error(path.string() + ": not a BOV header (it holds binary bytes)");
+    // At most max_header_bytes + 1: a longer header is refused by the line reader, not cut (it
+    // read 64 KiB and dropped the keys after them without a word).
+    const std::string text = read_header_text(path, "a BOV header", false);
     const bov_header h = parse_bov_header(text, path.string());
     described d;
     d.format = "VisIt BOV";

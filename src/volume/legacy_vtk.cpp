@@ -3,78 +3,44 @@
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <type_traits>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "common/regular_file.hpp"
 #include "volume/ascii.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/nrrd.hpp"
 #include "volume/reader.hpp"
 
 namespace tvvr {
 namespace {
 
-struct cursor {
-    const std::function<std::vector<std::byte>(std::uint64_t, std::uint64_t)>& read;
-    std::uint64_t size;
-    const std::string& name;
-    std::uint64_t pos = 0;
-    int line_no = 0;
-
-    // The next line (without its newline); `skip_blank` steps over empty lines first.
-    std::optional<std::string> line(bool skip_blank = true) {
-        while (pos < size) {
-            std::string s;
-            while (pos < size) {
-                const auto chunk = read(pos, 256);
-                if (chunk.empty()) break;
-                const auto* c = reinterpret_cast<const char*>(chunk.data());
-                const auto* nl = static_cast<const char*>(std::memchr(c, '\n', chunk.size()));
-                const std::size_t take = nl ? static_cast<std::size_t>(nl - c) : chunk.size();
-                s.append(c, take);
-                pos += take + (nl ? 1 : 0);
-                if (s.size() > 4096) fail("a line longer than 4096 characters");
-                if (nl) break;
-            }
-            ++line_no;
-            while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.pop_back();
-            if (!skip_blank || !s.empty()) return s;
-        }
-        return std::nullopt;
-    }
-    [[noreturn]] void fail(const std::string& what) const {
-        throw error(name + ": line " + std::to_string(line_no) + ": " + what);
-    }
-};
-
 std::vector<std::string> split(const std::string& s) {
     std::vector<std::string> w;
-    std::size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
-        std::size_t j = i;
-        while (j < s.size() && s[j] != ' ' && s[j] != '\t') ++j;
-        if (j > i) w.push_back(s.substr(i, j - i));
-        i = j;
-    }
+    for (const auto x : header_words(s)) w.emplace_back(x);
     return w;
 }
 
-std::string upper(std::string s) {
-    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-    return s;
-}
+std::string upper(const std::string& s) { return ascii_upper(s); }
 
 template <class T>
-T num(const std::string& w, const cursor& c, const std::string& what) {
-    T v{};
-    auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (ec != std::errc{} || p != w.data() + w.size()) c.fail(what + ": expected a number, got '" + w.substr(0, 40) + "'");
-    return v;
+T num(const std::string& w, const header_lines& c, const std::string& what) {
+    // Through the shared parsers: whole tokens, no wrap; the line is named.
+    const std::string where = c.name() + ": line " + std::to_string(c.line_no()) + ": " + what;
+    if constexpr (std::is_floating_point_v<T>) {
+        return static_cast<T>(header_number(w, where));
+    } else {
+        const std::int64_t v = header_integer(w, where);
+        if (v < static_cast<std::int64_t>(std::numeric_limits<T>::min()) ||
+            static_cast<std::uint64_t>(v) > static_cast<std::uint64_t>(std::numeric_limits<T>::max()) || v < 0)
+            c.fail(what + ": " + w + " is out of range");
+        return static_cast<T>(v);
+    }
 }
 
 std::optional<scalar_type> legacy_type(const std::string& t) {
@@ -93,25 +59,29 @@ std::optional<scalar_type> legacy_type(const std::string& t) {
 
 legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(std::uint64_t, std::uint64_t)>& read,
                                    std::uint64_t size, const std::string& name) {
-    cursor c{read, size, name};
+    // The keyword lines through the shared reader (the 1 MiB limit on the lines, not the arrays
+    // between them; a byte-order mark named); the arrays are stepped over with seek().
+    header_lines c(read, size, name, "a legacy VTK header");
     legacy_vtk_layout out;
-    const auto magic = c.line(false);
-    if (!magic || magic->rfind("# vtk DataFile Version", 0) != 0)
+    const auto magic = c.next();
+    if (!magic || magic->text.rfind("# vtk DataFile Version", 0) != 0)
         throw error(name + ": not a legacy VTK file (the first line is not '# vtk DataFile Version x.y')");
-    if (!c.line(false)) c.fail("no title line");
-    const auto mode = c.line();
+    if (!c.next()) c.fail("no title line");
+    const auto mode = c.next_nonblank();
     if (!mode) c.fail("no ASCII or BINARY line");
-    const std::string m = upper(*mode);
+    const std::string m = upper(std::string(trim_blanks(mode->text)));
     if (m == "BINARY") out.binary = true;
-    else if (m != "ASCII") c.fail("expected ASCII or BINARY, got '" + mode->substr(0, 40) + "'");
-    const auto ds = c.line();
-    const auto dw = ds ? split(*ds) : std::vector<std::string>{};
+    else if (m != "ASCII") c.fail("expected ASCII or BINARY, got '" + mode->text.substr(0, 40) + "'");
+    const auto ds = c.next_nonblank();
+    const auto dw = ds ? split(ds->text) : std::vector<std::string>{};
     if (dw.size() != 2 || upper(dw[0]) != "DATASET") c.fail("expected 'DATASET STRUCTURED_POINTS'");
     if (upper(dw[1]) != "STRUCTURED_POINTS")
         c.fail("DATASET " + dw[1] + " (only STRUCTURED_POINTS is a volume)");
+    once_keys keys, array_names;  // a keyword or a point data array given twice is refused
     bool have_dims = false;
     std::uint64_t points = 0;
-    // Steps over (or records) `count` values of `type` starting at c.pos.
+    int array_line = 0;  // the line that names the array (for a name given twice)
+    // Steps over (or records) `count` values of `type` starting at c.pos().
     auto values = [&](const std::string& aname, const std::string& kind, scalar_type type, int comps, bool keep) {
         auto total = checked_mul(points, static_cast<std::uint64_t>(comps));
         if (!total) c.fail("array '" + aname + "' overflows");
@@ -119,24 +89,28 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
         if (out.binary) {
             const auto bytes = checked_mul(*total, scalar_size(type));
             if (!bytes || *bytes > max_step_bytes) c.fail("array '" + aname + "' is too large");
-            a.offset = c.pos;
+            a.offset = c.pos();
             a.length = *bytes;
-            const auto end = checked_add(c.pos, *bytes);
+            const auto end = checked_add(c.pos(), *bytes);
             if (!end || *end > size)
                 c.fail("array '" + aname + "' needs " + std::to_string(*bytes) + " bytes, the file holds " +
-                       std::to_string(size - std::min(size, c.pos)) + " after its header (truncated?)");
-            c.pos = *end;
+                       std::to_string(size - std::min(size, c.pos())) + " after its header (truncated?)");
+            c.seek(*end);
         } else {
-            const auto text = read(c.pos, size - c.pos);
+            const auto text = read(c.pos(), size - c.pos());
             std::size_t first = 0;
             while (first < text.size() && std::isspace(static_cast<unsigned char>(text[first]))) ++first;
             const std::size_t end = skip_ascii_values(text, 0, *total, name + ": array '" + aname + "'");
-            a.offset = c.pos + first;
+            a.offset = c.pos() + first;
             a.length = end - first;
-            for (std::size_t i = 0; i < end; ++i) c.line_no += text[i] == std::byte{'\n'};
-            c.pos += end;
+            int newlines = 0;
+            for (std::size_t i = 0; i < end; ++i) newlines += text[i] == std::byte{'\n'};
+            c.seek(c.pos() + end, newlines);
         }
-        if (keep) out.arrays.push_back(a);
+        if (keep) {
+            array_names.once(aname, array_line, name + ": array '" + aname + "'");
+            out.arrays.push_back(a);
+        }
     };
     auto type_of = [&](const std::string& t, const std::string& aname) {
         const auto ty = legacy_type(t);
@@ -144,9 +118,13 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
         return *ty;
     };
     bool in_points = false;
-    while (auto l = c.line()) {
-        const auto w = split(*l);
+    while (const auto l = c.next_nonblank()) {
+        const auto w = split(l->text);
         const std::string k = upper(w[0]);
+        array_line = l->number;
+        // SPACING and ASPECT_RATIO are one keyword (the older name of SPACING).
+        if (k == "DIMENSIONS" || k == "SPACING" || k == "ASPECT_RATIO" || k == "ORIGIN" || k == "POINT_DATA")
+            keys.once(k == "ASPECT_RATIO" ? "SPACING" : k, l->number, name + ": " + k);
         if (k == "DIMENSIONS" || k == "SPACING" || k == "ASPECT_RATIO" || k == "ORIGIN") {
             if (w.size() != 4) c.fail(k + ": expected 3 values");
             if (k == "DIMENSIONS") {
@@ -156,10 +134,14 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
                     if (d[a] < 1 || d[a] > (std::int64_t{1} << 31)) c.fail("DIMENSIONS: every size must be 1..2^31");
                 }
                 out.dims = {d[0], d[1], d[2]};
+                checked_step_bytes(out.dims, 1, name + ": line " + std::to_string(l->number) + ": DIMENSIONS");
                 have_dims = true;
             } else {
                 auto& dst = k == "ORIGIN" ? out.origin : out.spacing;
                 for (std::size_t a = 0; a < 3; ++a) dst[a] = num<double>(w[a + 1], c, k);
+                if (k == "ORIGIN")
+                    for (std::size_t a = 0; a < 3; ++a)
+                        if (!std::isfinite(dst[a])) c.fail("ORIGIN: '" + w[a + 1].substr(0, 40) + "' is not finite");
                 if (k != "ORIGIN")
                     for (auto& s : dst) s = std::abs(s) > 0 && std::isfinite(s) ? std::abs(s) : 1.0;
             }
@@ -178,8 +160,8 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
             const int comps = w.size() == 4 ? num<int>(w[3], c, k) : 1;
             if (comps < 1 || comps > 4) c.fail("SCALARS: 1 to 4 components, got " + std::to_string(comps));
             const auto ty = type_of(w[2], w[1]);
-            const auto lut = c.line();
-            if (!lut || upper(split(*lut)[0]) != "LOOKUP_TABLE") c.fail("SCALARS " + w[1] + ": expected LOOKUP_TABLE");
+            const auto lut = c.next_nonblank();
+            if (!lut || upper(split(lut->text)[0]) != "LOOKUP_TABLE") c.fail("SCALARS " + w[1] + ": expected LOOKUP_TABLE");
             values(w[1], k, ty, comps, true);
         } else if (k == "VECTORS" || k == "NORMALS" || k == "TENSORS") {
             if (!in_points) c.fail(k + " outside POINT_DATA");
@@ -190,8 +172,9 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
             const int n = num<int>(w[2], c, k);
             if (n < 0 || n > 1024) c.fail("FIELD: count " + w[2]);
             for (int i = 0; i < n; ++i) {
-                const auto fl = c.line();
-                const auto fw = fl ? split(*fl) : std::vector<std::string>{};
+                const auto fl = c.next_nonblank();
+                const auto fw = fl ? split(fl->text) : std::vector<std::string>{};
+                if (fl) array_line = fl->number;
                 if (fw.size() != 4) c.fail("FIELD array: expected 'name components tuples type'");
                 const int comps = num<int>(fw[1], c, "FIELD array");
                 const auto tuples = num<std::uint64_t>(fw[2], c, "FIELD array");
@@ -212,8 +195,8 @@ legacy_vtk_layout parse_legacy_vtk(const std::function<std::vector<std::byte>(st
         } else if (k == "LOOKUP_TABLE" || k == "TEXTURE_COORDINATES") {
             c.fail(k + " arrays are not read (SCALARS, COLOR_SCALARS, VECTORS, NORMALS, TENSORS and FIELD are)");
         } else if (k == "METADATA") {
-            while (auto ml = c.line(false))  // until a blank line
-                if (ml->empty()) break;
+            while (auto ml = c.next())  // until a blank line
+                if (trim_blanks(ml->text).empty()) break;
         } else {
             c.fail("unexpected '" + w[0].substr(0, 40) + "'");
         }

@@ -16,7 +16,7 @@ pugixml_dep = dependency('pugixml')
 volume_lib = static_library('tvvr_volume',
   files('decompose.cpp', 'nrrd.cpp', 'raw.cpp', 'series.cpp', 'bricked.cpp', 'synth.cpp',
         'reader.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
-        'legacy_vtk.cpp', 'bov.cpp', 'hdf5.cpp', 'netcdf.cpp'),
+        'legacy_vtk.cpp', 'bov.cpp', 'hdf5.cpp', 'netcdf.cpp', 'header_lines.cpp'),
   include_directories : inc,
   dependencies : [common_dep, zlib_dep, json_dep, netcdf_dep, pugixml_dep] + hdf5_dep)
 volume_dep = declare_dependency(link_with : volume_lib, include_directories : inc,

@@ -17,31 +17,9 @@
 namespace tvvr {
 namespace {
 
-std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
-    return s;
-}
-
-std::string lower(std::string_view s) {
-    std::string r(s);
-    std::transform(r.begin(), r.end(), r.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    return r;
-}
-
-// Splits on spaces and tabs, dropping empty words.
-std::vector<std::string_view> words(std::string_view s) {
-    std::vector<std::string_view> w;
-    std::size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
-        std::size_t j = i;
-        while (j < s.size() && s[j] != ' ' && s[j] != '\t') ++j;
-        if (j > i) w.push_back(s.substr(i, j - i));
-        i = j;
-    }
-    return w;
-}
+std::string_view trim(std::string_view s) { return trim_blanks(s); }
+std::string lower(std::string_view s) { return ascii_lower(s); }
+std::vector<std::string_view> words(std::string_view s) { return header_words(s); }
 
 struct field_error {
     const std::string& name;
@@ -51,21 +29,12 @@ struct field_error {
 };
 
 std::int64_t parse_int(std::string_view w, std::string_view field, const field_error& fail) {
-    std::int64_t v = 0;
-    auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (ec != std::errc{} || p != w.data() + w.size())
-        fail(field, "expected an integer, got '" + std::string(w) + "'");
-    return v;
+    return header_integer(w, fail.name + ": field '" + std::string(field) + "'");
 }
 
 double parse_double(std::string_view w, std::string_view field, const field_error& fail) {
-    const std::string l = lower(w);
-    if (l == "nan") return std::nan("");
-    double v = 0;
-    auto [p, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
-    if (ec != std::errc{} || p != w.data() + w.size())
-        fail(field, "expected a number, got '" + std::string(w) + "'");
-    return v;
+    if (lower(w) == "nan") return std::nan("");
+    return header_number(w, fail.name + ": field '" + std::string(field) + "'");
 }
 
 std::optional<scalar_type> parse_type(std::string_view v) {
@@ -138,9 +107,7 @@ std::uint64_t nrrd_header::voxel_bytes() const {
 
 nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     const field_error fail{name};
-    if (text.substr(0, 3) == "\xEF\xBB\xBF")
-        throw error(name + ": starts with a UTF-8 byte-order mark (EF BB BF) before 'NRRD000'; a NRRD header is plain "
-                           "ASCII: save it without the mark");
+    header_lines lines(text, name, "a NRRD header");  // a byte-order mark is named here
     if (text.substr(0, 7) != "NRRD000" || text.size() < 8 || text[7] < '1' || text[7] > '9') {
         const auto first = text.substr(0, std::min(text.find('\n'), std::size_t{40}));
         throw error(name + ": not a NRRD file (the first line is '" + std::string(trim(first)) +
@@ -150,37 +117,27 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     std::optional<std::int64_t> dimension;
     std::vector<std::int64_t> sizes;
     bool have_type = false, have_encoding = false, have_endian = false, ended = false;
-    std::vector<std::string> seen;  // canonical field names, to refuse a field given twice (as teem does)
-    std::size_t pos = text.find('\n');
-    if (pos == std::string_view::npos) pos = text.size(); else ++pos;
-    int line_no = 1;
-    while (pos < text.size()) {
-        const std::size_t nl = text.find('\n', pos);
-        const std::size_t end = nl == std::string_view::npos ? text.size() : nl;
-        const std::string_view raw_line = text.substr(pos, end - pos);
-        pos = nl == std::string_view::npos ? text.size() : nl + 1;
-        ++line_no;
-        const std::string_view line = trim(raw_line);
+    once_keys seen;  // canonical field names, to refuse a field given twice (as teem does)
+    lines.next();    // the magic
+    while (const auto l = lines.next()) {
+        const std::string_view line = trim(l->text);
         if (line.empty()) {  // the blank line that ends the header
             ended = true;
-            h.header_bytes = pos;
+            h.header_bytes = l->end;
             break;
         }
-        h.text_end = pos;
+        h.text_end = l->end;
         if (line.front() == '#') continue;
         const auto kv = line.find(":=");
         const auto colon = line.find(": ");
         if (kv != std::string_view::npos && (colon == std::string_view::npos || kv < colon)) continue;  // key/value pair
         if (colon == std::string_view::npos)
-            throw error(name + ": line " + std::to_string(line_no) + ": expected 'field: value', got '" +
+            throw error(name + ": line " + std::to_string(l->number) + ": expected 'field: value', got '" +
                         std::string(line.substr(0, 60)) + "'");
         const std::string field = lower(line.substr(0, colon));
         const std::string_view value = trim(line.substr(colon + 2));
         auto w = words(value);
-        const std::string canon = canonical_field(field);
-        if (std::find(seen.begin(), seen.end(), canon) != seen.end())
-            fail(field, "given twice (line " + std::to_string(line_no) + "); a field may appear once");
-        seen.push_back(canon);
+        seen.once(canonical_field(field), l->number, name + ": field '" + field + "'");
         if (field == "dimension") {
             if (w.size() != 1) fail(field, "expected one integer");
             dimension = parse_int(w[0], field, fail);
@@ -278,15 +235,9 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     h.dims = {sizes[0], sizes[1], sizes[2]};
     h.dimension = static_cast<int>(*dimension);
     if (*dimension == 4) h.time_steps = sizes[3];
-    auto n = checked_mul(static_cast<std::uint64_t>(sizes[0]), static_cast<std::uint64_t>(sizes[1]));
-    if (n) n = checked_mul(*n, static_cast<std::uint64_t>(sizes[2]));
-    if (n) n = checked_mul(*n, scalar_size(h.type));
-    if (!n) fail("sizes", "the voxel count overflows 64 bits");
-    if (n && *dimension == 4 && !checked_mul(*n, static_cast<std::uint64_t>(h.time_steps)))
+    const std::uint64_t n = checked_step_bytes(h.dims, scalar_size(h.type), name + ": field 'sizes'");
+    if (*dimension == 4 && !checked_mul(n, static_cast<std::uint64_t>(h.time_steps)))
         fail("sizes", "the voxel count overflows 64 bits");
-    if (*n > max_step_bytes)
-        fail("sizes", "asks for " + std::to_string(*n) + " bytes per step, more than the limit of " +
-                          std::to_string(max_step_bytes));
     if (h.data_file.empty() && !ended)
         throw error(name + ": header names no 'data file' and has no blank line before attached data");
     if (ended) h.text_end = h.header_bytes;
@@ -296,35 +247,9 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
 }
 
 nrrd_header read_nrrd_header(const std::filesystem::path& path) {
-    require_regular_file(path, "a NRRD file");  // a FIFO would block the open below forever
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw error(path.string() + ": cannot open");
-    std::string text;
-    char buf[4096];
-    bool blank = false;  // a blank line is in the text: the rest are data
-    while (!blank && text.size() <= max_nrrd_header_bytes && in) {
-        in.read(buf, sizeof buf);
-        const std::size_t from = text.size() < 2 ? 0 : text.size() - 2;
-        text.append(buf, static_cast<std::size_t>(in.gcount()));
-        blank = text.find("\n\n", from) != std::string::npos || text.find("\n\r\n", from) != std::string::npos;
-    }
-    // A failed read (EIO from /proc/self/mem, a bad disk) is not an empty header.
-    if (in.bad()) throw error(path.string() + ": cannot read");
-    // Never accept a header cut short: the fields past the cut would be lost without a word.
-    const bool cut = !in.eof() && !blank;
-    auto too_long = [&] {
-        return error(path.string() + ": the header is longer than the limit of " + std::to_string(max_nrrd_header_bytes) +
-                     " bytes");
-    };
-    nrrd_header h;
-    try {
-        h = parse_nrrd_header(text, path.string());
-    } catch (const error&) {
-        if (cut) throw too_long();  // the cut, not the text, is what is wrong
-        throw;
-    }
-    if (h.text_end > max_nrrd_header_bytes || (cut && !h.blank_line)) throw too_long();
-    return h;
+    // The text up to its blank line, or max_header_bytes + 1 bytes: a longer header is refused by
+    // the line reader (never cut: the fields past a cut would be lost without a word).
+    return parse_nrrd_header(read_header_text(path, "a NRRD file", true), path.string());
 }
 
 void byte_swap(std::span<std::byte> bytes, std::size_t size) {

@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "volume/box.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/scalar.hpp"
 
 namespace tvvr {
@@ -20,13 +21,10 @@ namespace tvvr {
 // library decodes from memory (hdf5.hpp, netcdf.hpp).
 enum class encoding : std::uint8_t { raw, gzip, vtk_blocks, ascii, hdf5, netcdf };
 
-// No step may ask for more than this many bytes of voxels; a header that does is refused
-// before anything is allocated (a corrupt or hostile `sizes` line must not exhaust memory).
-inline constexpr std::uint64_t max_step_bytes = std::uint64_t{64} << 30;
-
 // A header (up to its blank line, or a whole detached header) longer than this is refused,
-// never cut: the fields past a cut would be lost without a word.
-inline constexpr std::size_t max_nrrd_header_bytes = std::size_t{1} << 20;
+// never cut: the fields past a cut would be lost without a word (the limit every text header
+// has, header_lines.hpp; max_step_bytes is there too).
+inline constexpr std::size_t max_nrrd_header_bytes = max_header_bytes;
 
 // What a NRRD header says about its data, after validation.
 struct nrrd_header {
@@ -53,8 +51,10 @@ struct nrrd_header {
 };
 
 // Parses a header held in `text` (the whole header; anything past the first blank line is
-// ignored). `name` is used only in error messages. Throws tvvr::error naming `name` and the
-// field for anything malformed or unsupported. Safe on arbitrary input (fuzzable).
+// ignored) with the shared header rules (header_lines.hpp: the 1 MiB limit, byte-order marks,
+// a field given twice, checked integers). `name` is used only in error messages. Throws
+// tvvr::error naming `name` and the field for anything malformed or unsupported. Safe on
+// arbitrary input (fuzzable).
 nrrd_header parse_nrrd_header(std::string_view text, const std::string& name);
 
 // Reads and parses the header at the start of `path` (at most max_nrrd_header_bytes of text).

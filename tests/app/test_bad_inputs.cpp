@@ -218,7 +218,7 @@ std::vector<bad_case> corpus_cases() {
         {"gzip_long.nrrd", {"gzip_long.nrrd: gzip data inflate to more than the 512 bytes of voxels"}},
         {"gzip_trailing_garbage.nrrd", {"gzip_trailing_garbage.nrrd: 8 bytes after the end of the gzip data"}},
         {"gzip_no_trailer.nrrd", {"gzip_no_trailer.nrrd: gzip data end before the trailer of member 1"}},
-        {"field_twice.nrrd", {"field_twice.nrrd: field 'sizes': given twice (line 6)"}},
+        {"field_twice.nrrd", {"field_twice.nrrd: field 'sizes': given twice (lines 4 and 6); it may appear once"}},
         {"bom.nrrd", {"bom.nrrd: starts with a UTF-8 byte-order mark"}},
         {"space_directions_infinite.nrrd", {"space_directions_infinite.nrrd: field 'space directions': component 'inf' is not finite"}},
         {"spacing_infinite.nrrd", {"spacing_infinite.nrrd: field 'spacings': 'inf' is not a spacing"}},
@@ -246,7 +246,7 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_bov_short.bov", {"fmt_rho.dat: has 3840 bytes, but fmt_bov_short.bov needs 4320 bytes from offset 0"}},
         {"fmt_bov_no_file.bov", {"fmt_bov_no_file.bov: DATA_FILE: missing"}},
         {"fmt_bov_format.bov", {"fmt_bov_format.bov: DATA_FORMAT: 'COMPLEX_FLOAT'"}},
-        {"fmt_bov_size_word.bov", {"fmt_bov_size_word.bov: DATA_SIZE: expected a number, got 'ten'"}},
+        {"fmt_bov_size_word.bov", {"fmt_bov_size_word.bov: DATA_SIZE: expected an integer, got 'ten'"}},
         {"fmt_truncated.nc", {"fmt_truncated.nc: libnetcdf cannot open it"}},
         {"fmt_text.nc", {"fmt_text.nc: libnetcdf cannot open it"}},
         {"fmt_two_vars.nc", {"fmt_two_vars.nc: give the variable with --var NAME (variables that fit: temp(time=3,z=8,y=10,x=12), salt("}},
@@ -254,6 +254,22 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_text.h5", {"fmt_text.h5: not an HDF5 file"}},
         {"fmt_two_sets.h5", {"fmt_two_sets.h5: give the dataset with --var /path (its 3-D/4-D datasets: /fields/density (8x10x12), /fields/pressure (8x10x12))"}},
         {"fmt_4d_no_kinds.nrrd", {"fmt_4d_no_kinds.nrrd: field 'kinds': a 4-D volume needs 'time' as the kind of its last axis (or --time-axis)"}},
+        // The shared header rules (src/volume/header_lines.hpp, issue 15) in BOV and legacy VTK.
+        {"fmt_bov_twice.bov", {"tvvr: fmt_bov_twice.bov: DATA_SIZE: given twice (lines 4 and 11); it may appear once\n"}},
+        {"fmt_bov_bom.bov", {"tvvr: fmt_bov_bom.bov: starts with a UTF-8 byte-order mark (EF BB BF), invisible in most editors; a BOV header is plain ASCII: save it without the mark\n"}},
+        {"fmt_bov_size_overflow.bov", {"tvvr: fmt_bov_size_overflow.bov: DATA_SIZE: the voxel count overflows 64 bits\n"}},
+        {"fmt_bov_size_huge.bov", {"tvvr: fmt_bov_size_huge.bov: DATA_SIZE: '99999999999999999999' is out of range (64-bit integers)\n"}},
+        {"fmt_bov_offset_huge.bov", {"tvvr: fmt_bov_offset_huge.bov: BYTE_OFFSET: '18446744073709551615' is out of range (64-bit integers)\n"}},
+        {"fmt_bov_offset_negative.bov", {"tvvr: fmt_bov_offset_negative.bov: BYTE_OFFSET: must be at least 0, got -1\n"}},
+        {"fmt_bov_offset_past_end.bov", {"tvvr: fmt_rho.dat: has 3840 bytes, but fmt_bov_offset_past_end.bov needs 3840 bytes from offset 9223372036854775807\n"}},
+        {"fmt_bov_space.bov", {"tvvr: no such data.dat: cannot open (No such file or directory)\n"}},
+        {"fmt_legacy_twice.vtk", {"tvvr: fmt_legacy_twice.vtk: DIMENSIONS: given twice (lines 5 and 8); it may appear once\n"}},
+        {"fmt_legacy_spacing_twice.vtk", {"tvvr: fmt_legacy_spacing_twice.vtk: ASPECT_RATIO: given twice (lines 6 and 8); it may appear once\n"}},
+        {"fmt_legacy_array_twice.vtk", {"tvvr: fmt_legacy_array_twice.vtk: array 'rho': given twice (lines 9 and 12); it may appear once\n"}},
+        {"fmt_legacy_bom.vtk", {"tvvr: fmt_legacy_bom.vtk: starts with a UTF-8 byte-order mark (EF BB BF), invisible in most editors; a legacy VTK header is plain ASCII: save it without the mark\n"}},
+        {"fmt_legacy_dims_overflow.vtk", {"tvvr: fmt_legacy_dims_overflow.vtk: line 5: DIMENSIONS: the voxel count overflows 64 bits\n"}},
+        {"fmt_legacy_points_huge.vtk", {"tvvr: fmt_legacy_points_huge.vtk: line 8: POINT_DATA: '99999999999999999999' is out of range (64-bit integers)\n"}},
+        {"fmt_legacy_origin_infinite.vtk", {"tvvr: fmt_legacy_origin_infinite.vtk: line 7: ORIGIN: 'inf' is not finite\n"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
@@ -386,6 +402,38 @@ std::vector<bad_case> generated_cases() {
                          while (text.size() < (1u << 20) + 100) text += "# " + std::string(60, 'c') + "\n";
                          write_bytes(d / "long.nrrd", text + "\n" + std::string(512, '\1'));
                      }});
+    // The shared header rules in the formats whose files cannot sit in git as they are: a header
+    // past the 1 MiB limit (BOV read 64 KiB and dropped the keys after them; legacy VTK had no
+    // limit on its lines), a UTF-16 mark, control characters in a file name and in a data file name.
+    const std::string limit_msg = ": the header is longer than the limit of 1048576 bytes\n";
+    cases.push_back({"a BOV header longer than the limit", {"render", "long.bov", "-o", "OUT", "-q"}, {"tvvr: long.bov" + limit_msg},
+                     [](const fs::path& d) {
+                         std::string text = "DATA_FILE: fmt_rho.dat\nDATA_SIZE: 12 10 8\n";
+                         while (text.size() <= (1u << 20)) text += "# " + std::string(70, 'c') + "\n";
+                         write_bytes(d / "long.bov", text + "DATA_FORMAT: FLOAT\n");  // a cut would lose it
+                     }});
+    cases.push_back({"a legacy VTK header longer than the limit", {"render", "long.vtk", "-o", "OUT", "-q"}, {"tvvr: long.vtk" + limit_msg},
+                     [](const fs::path& d) {
+                         std::string text = "# vtk DataFile Version 3.0\n" + std::string((1u << 20) + 10, 't') + "\nASCII\n";
+                         write_bytes(d / "long.vtk", text);
+                     }});
+    cases.push_back({"a UTF-16 BOV header", {"render", "utf16.bov", "-o", "OUT", "-q"},
+                     {"tvvr: utf16.bov: starts with a UTF-16 byte-order mark (FF FE): the file is UTF-16 text; a BOV header is plain ASCII: save it as ASCII\n"},
+                     [](const fs::path& d) {
+                         std::string text = "\xFF\xFE";
+                         for (char c : std::string("DATA_FILE: fmt_rho.dat\n")) text += std::string{c, '\0'};
+                         write_bytes(d / "utf16.bov", text);
+                     }});
+    cases.push_back({"a BOV file name with a newline and an escape", {"render", "bad\nname\x1b[31m.bov", "-o", "OUT", "-q"},
+                     {"tvvr: bad\\nname\\x1B[31m.bov: DATA_SIZE: given twice (lines 4 and 11); it may appear once\n"},
+                     [](const fs::path& d) { fs::copy_file(d / "fmt_bov_twice.bov", d / "bad\nname\x1b[31m.bov"); }});
+    cases.push_back({"a BOV data file name with control characters", {"render", "ctl.bov", "-o", "OUT", "-q"},
+                     {"tvvr: a\\x1B[2J\\x07 b.dat: cannot open (No such file or directory)\n"}, [](const fs::path& d) {
+                         write_bytes(d / "ctl.bov", "DATA_FILE: a\x1b[2J\x07 b.dat\nDATA_SIZE: 12 10 8\nDATA_FORMAT: FLOAT\n");
+                     }});
+    cases.push_back({"a legacy VTK file name with a newline", {"render", "two\nlines.vtk", "-o", "OUT", "-q"},
+                     {"tvvr: two\\nlines.vtk: DIMENSIONS: given twice (lines 5 and 8); it may appear once\n"},
+                     [](const fs::path& d) { fs::copy_file(d / "fmt_legacy_twice.vtk", d / "two\nlines.vtk"); }});
     cases.push_back({"a bandwidth that would take for ever", good({"--io-bandwidth", "1e-300"}), {"--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s"}, {}});
     cases.push_back({"an infinite --range", good({"--range=-inf,inf"}), {"--range: lo and hi must be finite"}, {}});
     cases.push_back({"a --range whose width overflows", good({"--range=-1e308,1e308"}), {"--range: lo and hi must be finite"}, {}});

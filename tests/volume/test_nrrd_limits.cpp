@@ -43,7 +43,7 @@ BOOST_AUTO_TEST_SUITE(nrrd_limits)
 
 BOOST_AUTO_TEST_CASE(a_field_given_twice_is_refused_whichever_spelling_it_uses) {
     const std::vector<std::pair<std::string, std::string>> table = {
-        {good + "sizes: 4 4 4\n\n", "h.nhdr: field 'sizes': given twice (line 6)"},
+        {good + "sizes: 4 4 4\n\n", "h.nhdr: field 'sizes': given twice (lines 4 and 6); it may appear once"},
         {good + "type: float\n\n", "field 'type': given twice"},
         {good + "byte skip: 0\nbyteskip: 4\n\n", "field 'byteskip': given twice"},
         {good + "data file: a.raw\ndatafile: b.raw\n", "field 'datafile': given twice"},

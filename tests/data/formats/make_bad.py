@@ -74,3 +74,24 @@ shutil.copy(os.path.join(HERE, "netcdf/classic_4d.nc"), os.path.join(BAD, "fmt_t
 shutil.copy(os.path.join(HERE, "hdf5/per_file/dump_0000.h5"), os.path.join(BAD, "fmt_two_sets.h5"))
 # A 4-D NRRD whose last axis is not marked as time.
 shutil.copy(os.path.join(HERE, "nrrd4d/no_kinds.nrrd"), os.path.join(BAD, "fmt_4d_no_kinds.nrrd"))
+# The shared header rules (src/volume/header_lines.hpp, issue 15) for BOV and legacy VTK: a key
+# given twice, a byte-order mark, sizes and offsets that overflow, a data file name with a space.
+# (A header over the 1 MiB limit, a UTF-16 mark and control characters in names are made by the
+# app test at run time.)
+good_bov = bov.replace("rho_0.dat", "fmt_rho.dat")
+put("fmt_bov_twice.bov", good_bov + "DATA_SIZE: 12 10 9\n")
+put("fmt_bov_bom.bov", "\ufeff" + good_bov)
+put("fmt_bov_size_overflow.bov", good_bov.replace("DATA_SIZE: 12 10 8", "DATA_SIZE: 2147483648 2147483648 2147483648"))
+put("fmt_bov_size_huge.bov", good_bov.replace("DATA_SIZE: 12 10 8", "DATA_SIZE: 12 99999999999999999999 8"))
+put("fmt_bov_offset_huge.bov", good_bov + "BYTE_OFFSET: 18446744073709551615\n")
+put("fmt_bov_offset_negative.bov", good_bov + "BYTE_OFFSET: -1\n")
+put("fmt_bov_offset_past_end.bov", good_bov + "BYTE_OFFSET: 9223372036854775807\n")
+put("fmt_bov_space.bov", bov.replace("rho_0.dat", "no such data.dat"))
+put("fmt_legacy_twice.vtk", leg.replace(b"ORIGIN 1 -2 3.5\n", b"ORIGIN 1 -2 3.5\nDIMENSIONS 12 10 8\n"))
+put("fmt_legacy_spacing_twice.vtk", leg.replace(b"ORIGIN 1 -2 3.5\n", b"ORIGIN 1 -2 3.5\nASPECT_RATIO 1 1 1\n"))
+lhead = leg.index(b"SCALARS rho float")
+put("fmt_legacy_array_twice.vtk", leg + leg[lhead:])
+put("fmt_legacy_bom.vtk", b"\xef\xbb\xbf" + leg)
+put("fmt_legacy_dims_overflow.vtk", leg.replace(b"DIMENSIONS 12 10 8", b"DIMENSIONS 2147483648 2147483648 2147483648"))
+put("fmt_legacy_points_huge.vtk", leg.replace(b"POINT_DATA 960", b"POINT_DATA 99999999999999999999"))
+put("fmt_legacy_origin_infinite.vtk", leg.replace(b"ORIGIN 1 -2 3.5", b"ORIGIN 1 inf 3.5"))

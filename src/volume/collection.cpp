@@ -4,14 +4,16 @@
 
 #include <algorithm>
 #include <fstream>
+#include <cmath>
 #include <set>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 #include "volume/reader.hpp"
+#include "volume/xml.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
@@ -22,10 +24,33 @@ struct entry {
     double time;
 };
 
+// A collection lists file names and times: 64 MiB is hundreds of thousands of steps. A larger
+// file is refused before it is read into memory (load_file read any size).
+constexpr std::uint64_t max_collection_bytes = std::uint64_t{64} << 20;
+
+std::string read_collection(const fs::path& path) {
+    const std::uint64_t size = file_size_of(path);
+    if (size > max_collection_bytes)
+        throw error(path.string() + ": " + std::to_string(size) + " bytes, more than the limit of " +
+                    std::to_string(max_collection_bytes) + " for a collection file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw error(path.string() + ": cannot open");
+    std::string text(static_cast<std::size_t>(size), '\0');
+    in.read(text.data(), static_cast<std::streamsize>(size));
+    if (in.bad()) throw error(path.string() + ": cannot read");
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    return text;
+}
+
+// A time must be finite: NaN would break the order, infinity the time column and labels.
+double finite_time(double t, const fs::path& path, const std::string& file, const std::string& text) {
+    if (!std::isfinite(t)) throw error(path.string() + ": " + file + ": time '" + text + "' is not finite");
+    return t;
+}
+
 std::vector<entry> read_pvd(const fs::path& path) {
     pugi::xml_document doc;
-    const auto r = doc.load_file(path.c_str());
-    if (!r) throw error(path.string() + ": not well-formed XML (" + r.description() + " at byte " + std::to_string(r.offset) + ")");
+    load_xml(doc, read_collection(path), path.string());
     const auto c = doc.child("VTKFile").child("Collection");
     if (!c) throw error(path.string() + ": not a ParaView collection (no VTKFile/Collection)");
     std::vector<entry> out;
@@ -40,7 +65,7 @@ std::vector<entry> read_pvd(const fs::path& path) {
         const double time = std::strtod(t, &end);
         if (*t == '\0' || *end != '\0')
             throw error(path.string() + ": DataSet " + file.as_string() + ": timestep '" + t + "' is not a number");
-        out.push_back({file.as_string(), time});
+        out.push_back({file.as_string(), finite_time(time, path, file.as_string(), t)});
     }
     if (parts.size() > 1)
         throw error(path.string() + ": has " + std::to_string(parts.size()) + " parts per time (one volume per time is read)");
@@ -48,12 +73,9 @@ std::vector<entry> read_pvd(const fs::path& path) {
 }
 
 std::vector<entry> read_series_json(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw error(path.string() + ": cannot open");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    const auto j = nlohmann::json::parse(ss.str(), nullptr, false);
-    if (j.is_discarded() || !j.is_object()) throw error(path.string() + ": not valid JSON");
+    // Depth-limited, as every JSON tvvr reads (common/parse_json.hpp).
+    const auto j = parse_json(read_collection(path), path.string());
+    if (!j.is_object()) throw error(path.string() + ": not valid JSON (not an object)");
     if (!j.contains("files") || !j["files"].is_array()) throw error(path.string() + ": no \"files\" array");
     std::vector<entry> out;
     for (const auto& f : j["files"]) {
@@ -61,7 +83,8 @@ std::vector<entry> read_series_json(const fs::path& path) {
             throw error(path.string() + ": a file entry without a \"name\"");
         if (!f.contains("time") || !f["time"].is_number())
             throw error(path.string() + ": " + f["name"].get<std::string>() + ": \"time\" is missing or not a number");
-        out.push_back({f["name"].get<std::string>(), f["time"].get<double>()});
+        const double t = f["time"].get<double>();
+        out.push_back({f["name"].get<std::string>(), finite_time(t, path, f["name"].get<std::string>(), f["time"].dump())});
     }
     return out;
 }

@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 
 namespace tvvr {
@@ -147,9 +148,9 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     if (auto s = attribute(ds.id, "spacing", 3))
         for (std::size_t a = 0; a < 3; ++a) d.spacing[a] = std::isfinite((*s)[a]) && (*s)[a] > 0 ? (*s)[a] : 1.0;
     if (auto s = attribute(ds.id, "origin", 3)) d.origin = {(*s)[0], (*s)[1], (*s)[2]};
-    const std::uint64_t step_bytes = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.file.stored);
-    if (step_bytes > max_step_bytes) throw error(where + ": asks for " + std::to_string(step_bytes) + " bytes per step");
-    const std::int64_t steps = rank == 4 ? static_cast<std::int64_t>(shape[0]) : 1;
+    // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
+    const std::uint64_t step_bytes = checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
+    const std::int64_t steps = rank == 4 ? checked_step_count(static_cast<std::int64_t>(shape[0]), where) : 1;
     // Times: a 1-D dataset `time` beside the 4-D one (or at the root), else a `time` attribute.
     std::vector<std::optional<double>> times(static_cast<std::size_t>(steps));
     {

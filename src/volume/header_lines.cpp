@@ -185,6 +185,14 @@ std::uint64_t checked_step_bytes(dims3 d, std::uint64_t element_bytes, const std
     return *n;
 }
 
+std::int64_t checked_step_count(std::int64_t steps, const std::string& where) {
+    if (steps < 1) throw error(where + ": " + std::to_string(steps) + " time steps");
+    if (steps > max_steps_per_file)
+        throw error(where + ": " + std::to_string(steps) + " time steps, more than the limit of " +
+                    std::to_string(max_steps_per_file) + " in one file");
+    return steps;
+}
+
 std::string read_header_text(const std::filesystem::path& path, const std::string& expected, bool blank_line_ends) {
     require_regular_file(path, expected);  // a FIFO would block the open below forever
     std::ifstream in(path, std::ios::binary);

@@ -111,6 +111,13 @@ double header_number(std::string_view token, const std::string& where);
 // M" (max_step_bytes). Every reader computes a step's size through it.
 std::uint64_t checked_step_bytes(dims3 d, std::uint64_t element_bytes, const std::string& where);
 
+// A file with a time axis (4-D NRRD, NetCDF, HDF5) holds at most this many steps: each step is a
+// descriptor in memory, so a header claiming 2^40 steps of one voxel must not be believed.
+inline constexpr std::int64_t max_steps_per_file = std::int64_t{1} << 20;
+// `steps` if 1..max_steps_per_file; else "WHERE: N time steps, more than the limit of 1048576
+// in one file".
+std::int64_t checked_step_count(std::int64_t steps, const std::string& where);
+
 // The first bytes of `path` that a header can take: all of it up to max_header_bytes + 1 (one
 // more than the limit, so a longer header is seen to be longer), or, with `blank_line_ends`, up
 // to the first blank line when that comes first (an attached NRRD's data follow it). Refuses a

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 
 namespace tvvr {
@@ -158,8 +159,8 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     d.dims = {static_cast<std::int64_t>(len[o + 2]), static_cast<std::int64_t>(len[o + 1]), static_cast<std::int64_t>(len[o])};
     const std::string where = name + ": variable '" + want + "'";
     choose_component(d, *type_of(t), 1, spec, where);
-    const std::uint64_t step_bytes = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.file.stored);
-    if (step_bytes > max_step_bytes) throw error(where + ": asks for " + std::to_string(step_bytes) + " bytes per step");
+    // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
+    checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
     // Spacing and origin from evenly spaced coordinate variables x, y, z (else 1 and 0).
     for (int a = 0; a < 3; ++a) {
         const auto c = coordinate(nc.id, dims[o + 2 - a]);
@@ -181,7 +182,8 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
         else if (auto v = number_attribute(nc.id, var, "valid_range", 2)) range = value_range{(*v)[0], (*v)[1]};
     }
     // Times: the time coordinate's values (4-D), or a one-value `time` variable (3-D per file).
-    const std::int64_t steps = nd == 4 ? static_cast<std::int64_t>(len[0]) : 1;
+    const std::int64_t steps =
+        nd == 4 ? checked_step_count(static_cast<std::int64_t>(std::min<size_t>(len[0], size_t{1} << 62)), where) : 1;
     std::vector<std::optional<double>> times(static_cast<std::size_t>(steps));
     int time_var = -1;
     if (nd == 4) {

@@ -234,7 +234,7 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
         fail("min", std::to_string(*h.min) + " is above max " + std::to_string(*h.max));
     h.dims = {sizes[0], sizes[1], sizes[2]};
     h.dimension = static_cast<int>(*dimension);
-    if (*dimension == 4) h.time_steps = sizes[3];
+    if (*dimension == 4) h.time_steps = checked_step_count(sizes[3], name + ": field 'sizes'");
     const std::uint64_t n = checked_step_bytes(h.dims, scalar_size(h.type), name + ": field 'sizes'");
     if (*dimension == 4 && !checked_mul(n, static_cast<std::uint64_t>(h.time_steps)))
         fail("sizes", "the voxel count overflows 64 bits");

@@ -6,13 +6,17 @@
 #include <charconv>
 #include <cstring>
 #include <fstream>
+#include <limits>
+#include <cmath>
 #include <sstream>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "common/regular_file.hpp"
+#include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 #include "volume/vtk_blocks.hpp"
+#include "volume/xml.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
@@ -30,25 +34,35 @@ std::optional<scalar_type> vtk_type(std::string_view t) {
     return std::nullopt;
 }
 
+// The words of an attribute (pugixml turns tabs and newlines in attributes into spaces).
+std::vector<std::string_view> attribute_words(const char* text, std::size_t want, const std::string& where) {
+    const auto w = header_words(text);
+    if (w.size() != want)
+        throw error(where + ": expected " + std::to_string(want) + " numbers, got " + std::to_string(w.size()));
+    return w;
+}
+
+// `want` finite numbers (Spacing, Origin): an infinite one would reach the camera.
 std::vector<double> numbers(const char* text, std::size_t want, const std::string& where) {
     std::vector<double> v;
-    std::string_view s(text);
-    std::size_t i = 0;
-    while (i < s.size()) {
-        while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\n' || s[i] == '\r')) ++i;
-        if (i >= s.size()) break;
-        std::size_t j = i;
-        while (j < s.size() && s[j] != ' ' && s[j] != '\t' && s[j] != '\n' && s[j] != '\r') ++j;
-        double x = 0;
-        auto [p, ec] = std::from_chars(s.data() + i, s.data() + j, x);
-        if (ec != std::errc{} || p != s.data() + j)
-            throw error(where + ": expected numbers, got '" + std::string(s.substr(i, std::min<std::size_t>(j - i, 30))) + "'");
-        v.push_back(x);
-        i = j;
+    for (const auto x : attribute_words(text, want, where)) {
+        v.push_back(header_number(x, where));
+        if (!std::isfinite(v.back())) throw error(where + ": '" + std::string(x.substr(0, 40)) + "' is not finite");
     }
-    if (v.size() != want)
-        throw error(where + ": expected " + std::to_string(want) + " numbers, got " + std::to_string(v.size()));
     return v;
+}
+
+// Extents are integers (a double cast to an integer was undefined past 2^63 and cut 11.9 to 11).
+std::vector<std::int64_t> extent(const char* text, const std::string& where) {
+    std::vector<std::int64_t> v;
+    for (const auto x : attribute_words(text, 6, where)) v.push_back(header_integer(x, -(std::int64_t{1} << 31), std::int64_t{1} << 31, where));
+    return v;
+}
+
+// An integer attribute, whole (pugixml's as_int and as_ullong read "abc" as 0, "-1" as 0 or
+// 2^64 - 1 and "12abc" as 12: an appended offset of "abc" read another array's block).
+std::int64_t integer_attribute(const pugi::xml_attribute& a, std::int64_t lo, std::int64_t hi, const std::string& where) {
+    return header_integer(trim_blanks(a.as_string()), lo, hi, where);
 }
 
 // Reads the file up to its appended data (the XML part), or whole when there is none. An
@@ -94,6 +108,7 @@ vti_text read_vti_text(const fs::path& path) {
     pugi::xml_document tag;
     const std::string tag_text = buf.substr(marker, close - marker + 1) + "</AppendedData>";
     if (!tag.load_string(tag_text.c_str())) throw error(path.string() + ": malformed AppendedData tag");
+    load_xml(tag, tag_text, path.string());  // an attribute given twice
     t.appended_encoding = tag.child("AppendedData").attribute("encoding").as_string("");
     if (t.appended_encoding != "raw" && t.appended_encoding != "base64")
         throw error(path.string() + ": AppendedData encoding '" + t.appended_encoding + "' (raw and base64 are read)");
@@ -129,8 +144,7 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     const std::string name = path.string();
     vti_text text = read_vti_text(path);
     pugi::xml_document doc;
-    const auto parsed = doc.load_buffer(text.xml.data(), text.xml.size(), pugi::parse_default, pugi::encoding_utf8);
-    if (!parsed) throw error(name + ": not well-formed XML (" + parsed.description() + " at byte " + std::to_string(parsed.offset) + ")");
+    load_xml(doc, text.xml, name);
     const auto file = doc.child("VTKFile");
     if (!file) throw error(name + ": not a VTK XML file (no VTKFile element)");
     if (std::string_view(file.attribute("type").as_string()) != "ImageData")
@@ -144,16 +158,17 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
         throw error(name + ": compressor '" + compressor + "' (only vtkZLibDataCompressor is read)");
     const auto image = file.child("ImageData");
     if (!image) throw error(name + ": no ImageData element");
-    const auto ext = numbers(image.attribute("WholeExtent").as_string(), 6, name + ": WholeExtent");
+    const auto ext = extent(image.attribute("WholeExtent").as_string(), name + ": WholeExtent");
     described d;
     d.format = "VTK XML ImageData";
     std::int64_t n[3];
     for (int a = 0; a < 3; ++a) {
-        n[a] = static_cast<std::int64_t>(ext[static_cast<std::size_t>(2 * a + 1)] - ext[static_cast<std::size_t>(2 * a)]) + 1;
+        n[a] = ext[static_cast<std::size_t>(2 * a + 1)] - ext[static_cast<std::size_t>(2 * a)] + 1;
         if (n[a] < 1 || n[a] > (std::int64_t{1} << 31)) throw error(name + ": WholeExtent gives a size of " + std::to_string(n[a]));
     }
     d.dims = {n[0], n[1], n[2]};
     if (image.attribute("Spacing")) {
+        // Finite; 0 is "unknown" (1), a negative spacing flips the axis (its absolute value).
         const auto sp = numbers(image.attribute("Spacing").as_string(), 3, name + ": Spacing");
         for (int a = 0; a < 3; ++a) d.spacing[static_cast<std::size_t>(a)] = std::abs(sp[static_cast<std::size_t>(a)]) > 0 ? std::abs(sp[static_cast<std::size_t>(a)]) : 1.0;
     }
@@ -165,7 +180,7 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     const auto count = std::distance(pieces.begin(), pieces.end());
     if (count != 1) throw error(name + ": has " + std::to_string(count) + " pieces (one piece covering WholeExtent is read)");
     const auto piece = image.child("Piece");
-    if (piece.attribute("Extent") && numbers(piece.attribute("Extent").as_string(), 6, name + ": Extent") != ext)
+    if (piece.attribute("Extent") && extent(piece.attribute("Extent").as_string(), name + ": Extent") != ext)
         throw error(name + ": the piece's Extent differs from WholeExtent");
     const auto point = piece.child("PointData");
     std::vector<pugi::xml_node> arrays;
@@ -187,18 +202,23 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     const std::string tname = array.attribute("type").as_string();
     const auto stored = vtk_type(tname);
     if (!stored) throw error(where + ": type '" + tname + "' (Int8..UInt32, Float32 and Float64 are read; 64-bit integers are not)");
-    const int components = array.attribute("NumberOfComponents").as_int(1);
-    if (components < 1 || components > 64) throw error(where + ": NumberOfComponents " + std::to_string(components));
+    const int components = array.attribute("NumberOfComponents")
+                               ? static_cast<int>(integer_attribute(array.attribute("NumberOfComponents"), 1, 64, where + ": NumberOfComponents"))
+                               : 1;
     choose_component(d, *stored, components, spec, where);
     step_file& f = d.file;
     f.source = f.data = path;
     f.big_endian = order == "BigEndian";
-    const std::uint64_t stored_bytes = static_cast<std::uint64_t>(d.dims.count()) * static_cast<std::uint64_t>(components) *
-                                       scalar_size(*stored);
-    if (stored_bytes > max_step_bytes) throw error(where + ": asks for " + std::to_string(stored_bytes) + " bytes per step");
-    // VTK writes RangeMin/RangeMax of the values (the magnitude for several components).
-    if (array.attribute("RangeMin") && array.attribute("RangeMax") && (components == 1 || f.component < 0))
-        f.header_range = value_range{array.attribute("RangeMin").as_double(), array.attribute("RangeMax").as_double()};
+    const std::uint64_t stored_bytes =
+        checked_step_bytes(d.dims, static_cast<std::uint64_t>(components) * scalar_size(*stored), where);
+    // VTK writes RangeMin/RangeMax of the values (the magnitude for several components). Parsed
+    // whole (as_double read "abc" as 0); a range that is not finite or is inverted is not used:
+    // the values are scanned instead.
+    if (array.attribute("RangeMin") && array.attribute("RangeMax") && (components == 1 || f.component < 0)) {
+        const double lo = header_number(trim_blanks(array.attribute("RangeMin").as_string()), where + ": RangeMin");
+        const double hi = header_number(trim_blanks(array.attribute("RangeMax").as_string()), where + ": RangeMax");
+        if (std::isfinite(lo) && std::isfinite(hi) && lo <= hi) f.header_range = value_range{lo, hi};
+    }
     f.vtk_header_bytes = header == "UInt64" ? 8 : 4;
     f.vtk_zlib = !compressor.empty();
     const std::string fmt = array.attribute("format").as_string();
@@ -219,7 +239,8 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
         if (text.appended_encoding.empty()) throw error(where + ": format 'appended' but the file has no AppendedData");
         const auto off = array.attribute("offset");
         if (!off) throw error(where + ": an appended array without an offset");
-        const std::uint64_t rel = off.as_ullong();
+        const auto rel = static_cast<std::uint64_t>(
+            integer_attribute(off, 0, std::numeric_limits<std::int64_t>::max(), where + ": offset"));
         f.enc = encoding::vtk_blocks;
         f.vtk_base64 = text.appended_encoding == "base64";
         const auto start = checked_add(text.appended_start, rel);

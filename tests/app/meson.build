@@ -3,5 +3,6 @@
 test_app = executable('test_app',
   files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp'),
   cpp_args : boost_test_args,
-  dependencies : [boost_test_dep, test_support_dep])
+  # libnetcdf and libhdf5 write the files whose sizes overflow (a few KB that claim 2^63 voxels).
+  dependencies : [boost_test_dep, test_support_dep, netcdf_dep] + hdf5_dep)
 test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench])

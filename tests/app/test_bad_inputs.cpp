@@ -4,6 +4,8 @@
 #include <boost/test/unit_test.hpp>
 
 #include <fcntl.h>
+#include <hdf5.h>
+#include <netcdf.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/stat.h>
@@ -270,6 +272,19 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_legacy_dims_overflow.vtk", {"tvvr: fmt_legacy_dims_overflow.vtk: line 5: DIMENSIONS: the voxel count overflows 64 bits\n"}},
         {"fmt_legacy_points_huge.vtk", {"tvvr: fmt_legacy_points_huge.vtk: line 8: POINT_DATA: '99999999999999999999' is out of range (64-bit integers)\n"}},
         {"fmt_legacy_origin_infinite.vtk", {"tvvr: fmt_legacy_origin_infinite.vtk: line 7: ORIGIN: 'inf' is not finite\n"}},
+        // VTK XML and collections through pugixml: what it accepts that XML is not, and the numbers it read leniently.
+        {"fmt_vti_attribute_twice.vti", {"tvvr: fmt_vti_attribute_twice.vti: element <DataArray> has the attribute 'Name' twice (not well-formed XML)\n"}},
+        {"fmt_vti_offset_word.vti", {"tvvr: fmt_vti_offset_word.vti: array 'rho': offset: expected an integer, got 'abc'\n"}},
+        {"fmt_vti_offset_negative.vti", {"tvvr: fmt_vti_offset_negative.vti: array 'rho': offset: must be 0..9223372036854775807, got -1\n"}},
+        {"fmt_vti_offset_trailing.vti", {"tvvr: fmt_vti_offset_trailing.vti: array 'rho': offset: expected an integer, got '6780abc'\n"}},
+        {"fmt_vti_offset_huge.vti", {"tvvr: fmt_vti_offset_huge.vti: array 'rho': offset: '18446744073709551615' is out of range (64-bit integers)\n"}},
+        {"fmt_vti_offset_past_end.vti", {"tvvr: fmt_vti_offset_past_end.vti: array 'rho': offset 9223372036854775807 lies past the appended data\n"}},
+        {"fmt_vti_extent_huge.vti", {"tvvr: fmt_vti_extent_huge.vti: WholeExtent: expected an integer, got '1e300'\n"}},
+        {"fmt_vti_extent_overflow.vti", {"tvvr: fmt_vti_extent_overflow.vti: array 'rho': the voxel count overflows 64 bits\n"}},
+        {"fmt_vti_components_word.vti", {"tvvr: fmt_vti_components_word.vti: array 'rho': NumberOfComponents: expected an integer, got '1x'\n"}},
+        {"fmt_vti_spacing_infinite.vti", {"tvvr: fmt_vti_spacing_infinite.vti: Spacing: 'inf' is not finite\n"}},
+        {"fmt_pvd_attribute_twice.pvd", {"tvvr: fmt_pvd_attribute_twice.pvd: element <DataSet> has the attribute 'timestep' twice (not well-formed XML)\n"}},
+        {"fmt_pvd_time_nan.pvd", {"tvvr: fmt_pvd_time_nan.pvd: fmt_step.vti: time 'nan' is not finite\n"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
@@ -434,6 +449,55 @@ std::vector<bad_case> generated_cases() {
     cases.push_back({"a legacy VTK file name with a newline", {"render", "two\nlines.vtk", "-o", "OUT", "-q"},
                      {"tvvr: two\\nlines.vtk: DIMENSIONS: given twice (lines 5 and 8); it may appear once\n"},
                      [](const fs::path& d) { fs::copy_file(d / "fmt_legacy_twice.vtk", d / "two\nlines.vtk"); }});
+    // Collections and container formats: a .vti.series nested 100 000 deep, a .pvd past its
+    // 64 MiB limit (sparse: no disk), NetCDF and HDF5 files of a few KB whose sizes claim 2^63
+    // voxels (each size within 2^31, the product wrapped: 2^63 x 4 bytes is 0 mod 2^64) and an
+    // HDF5 dataset of 2^31 time steps (a descriptor each).
+    cases.push_back({"a .vti.series nested 100 000 deep", {"render", "deep.vti.series", "-o", "OUT", "-q"},
+                     {"tvvr: deep.vti.series: JSON nested deeper than 64 levels (the limit)\n"}, [](const fs::path& d) {
+                         write_bytes(d / "deep.vti.series", "{\"files\": " + std::string(100000, '[') + std::string(100000, ']') + "}");
+                     }});
+    cases.push_back({"a .pvd longer than its limit", {"render", "big.pvd", "-o", "OUT", "-q"},
+                     {"tvvr: big.pvd: 67108865 bytes, more than the limit of 67108864 for a collection file\n"}, [](const fs::path& d) {
+                         const int fd = ::open((d / "big.pvd").c_str(), O_WRONLY | O_CREAT, 0644);
+                         BOOST_TEST_REQUIRE(fd >= 0);
+                         BOOST_TEST_REQUIRE(ftruncate(fd, (std::int64_t{64} << 20) + 1) == 0);
+                         ::close(fd);
+                     }});
+    cases.push_back({"a NetCDF variable whose sizes overflow", {"render", "huge.nc", "-o", "OUT", "-q"},
+                     {"tvvr: huge.nc: variable 'v': the voxel count overflows 64 bits\n"}, [](const fs::path& d) {
+                         int nc = -1, dim[3], v = -1;
+                         BOOST_TEST_REQUIRE(nc_create((d / "huge.nc").c_str(), NC_NETCDF4 | NC_CLOBBER, &nc) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_def_dim(nc, "z", 2, &dim[0]) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_def_dim(nc, "y", std::size_t{1} << 31, &dim[1]) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_def_dim(nc, "x", std::size_t{1} << 31, &dim[2]) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_def_var(nc, "v", NC_FLOAT, 3, dim, &v) == NC_NOERR);
+                         const std::size_t chunk[3] = {1, 1, 1};
+                         BOOST_TEST_REQUIRE(nc_def_var_chunking(nc, v, NC_CHUNKED, chunk) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_def_var_fill(nc, v, NC_NOFILL, nullptr) == NC_NOERR);
+                         BOOST_TEST_REQUIRE(nc_close(nc) == NC_NOERR);
+                     }});
+    auto hdf5_file = [](const fs::path& p, std::vector<hsize_t> dims) {
+        const hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+        BOOST_TEST_REQUIRE(f >= 0);
+        const hid_t sp = H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr);
+        const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+        const std::vector<hsize_t> chunk(dims.size(), 1);
+        H5Pset_chunk(pl, static_cast<int>(chunk.size()), chunk.data());
+        H5Pset_fill_time(pl, H5D_FILL_TIME_NEVER);
+        const hid_t ds = H5Dcreate2(f, "/v", H5T_NATIVE_FLOAT, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+        BOOST_TEST_REQUIRE(ds >= 0);
+        H5Dclose(ds);
+        H5Pclose(pl);
+        H5Sclose(sp);
+        H5Fclose(f);
+    };
+    cases.push_back({"an HDF5 dataset whose sizes overflow", {"render", "huge.h5", "-o", "OUT", "-q"},
+                     {"tvvr: huge.h5: /v: the voxel count overflows 64 bits\n"},
+                     [hdf5_file](const fs::path& d) { hdf5_file(d / "huge.h5", {2, hsize_t{1} << 31, hsize_t{1} << 31}); }});
+    cases.push_back({"an HDF5 dataset of 2^31 time steps", {"render", "steps.h5", "-o", "OUT", "-q"},
+                     {"tvvr: steps.h5: /v: 2147483648 time steps, more than the limit of 1048576 in one file\n"},
+                     [hdf5_file](const fs::path& d) { hdf5_file(d / "steps.h5", {hsize_t{1} << 31, 2, 2, 2}); }});
     cases.push_back({"a bandwidth that would take for ever", good({"--io-bandwidth", "1e-300"}), {"--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s"}, {}});
     cases.push_back({"an infinite --range", good({"--range=-inf,inf"}), {"--range: lo and hi must be finite"}, {}});
     cases.push_back({"a --range whose width overflows", good({"--range=-1e308,1e308"}), {"--range: lo and hi must be finite"}, {}});

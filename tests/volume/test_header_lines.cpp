@@ -151,6 +151,10 @@ BOOST_AUTO_TEST_CASE(integers_are_whole_tokens_that_never_wrap) {
                "w: the voxel count overflows 64 bits");
     BOOST_TEST(error_of([] { checked_step_bytes({4096, 4096, 4097}, 1024, "w"); }) ==
                "w: asks for 70385924046848 bytes per step, more than the limit of 68719476736");
+    BOOST_TEST(error_of([] { checked_step_count(2000000, "w"); }) == "w: 2000000 time steps, more than the limit of 1048576 in one file");
+    BOOST_TEST(error_of([] {
+                   parse_nrrd_header("NRRD0005\ntype: uint8\ndimension: 4\nsizes: 1 1 1 2000000\nencoding: raw\n\n", "h");
+               }) == "h: field 'sizes': 2000000 time steps, more than the limit of 1048576 in one file");
     // through each format
     BOOST_TEST(error_of([] { parse_nrrd_header(nrrd_good + "byte skip: 99999999999999999999\n\n", "h"); }) ==
                "h: field 'byte skip': '99999999999999999999' is out of range (64-bit integers)");

@@ -8,9 +8,11 @@
 #include "bench_common.hpp"
 #include "common/error.hpp"
 #include "common/one_line.hpp"
+#include "common/out_of_memory.hpp"
 #include "common/version.hpp"
 
 int main(int argc, char** argv) {
+    tvvr::prepare_for_out_of_memory("tvvr-bench");
     CLI::App app{"tvvr-bench: measurements of tvvr, written as CSV", "tvvr-bench"};
     app.require_subcommand(1);
     app.set_version_flag("-V,--version", std::string("tvvr-bench ") + tvvr::version);

@@ -8,6 +8,7 @@
 
 #include "common/error.hpp"
 #include "common/one_line.hpp"
+#include "common/out_of_memory.hpp"
 #include "common/version.hpp"
 
 namespace tvvr::app {
@@ -29,6 +30,7 @@ std::string command_path(CLI::App& app) {
 }  // namespace
 
 int run(int argc, char** argv) {
+    prepare_for_out_of_memory("tvvr");
     CLI::App app{"tvvr: a pipelined renderer for time-varying volume data", "tvvr"};
     app.require_subcommand(1);
     app.set_version_flag("-V,--version", std::string("tvvr ") + tvvr::version);

@@ -17,6 +17,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 
 namespace tvvr {
 
@@ -27,9 +28,11 @@ inline std::filesystem::path temporary_for(const std::filesystem::path& path) {
 
 // Calls write(tmp) with temporary_for(path), then renames it to `path` (atomic within a
 // directory). On failure the temporary is removed and the error rethrown; a failed rename
-// reports the rename's own errno.
+// reports the rename's own errno. While it is written, the last net for memory
+// (common/out_of_memory.hpp) removes it too, if the process has to end meanwhile.
 inline void write_via_temporary(const std::filesystem::path& path, const std::function<void(const std::filesystem::path&)>& write) {
     const auto tmp = temporary_for(path);
+    const temporary_in_flight in_flight(tmp);
     try {
         write(tmp);
     } catch (...) {

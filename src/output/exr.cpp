@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "output/frame.hpp"
 
 #include <ImfIO.h>
@@ -76,7 +77,8 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         h.insert("tvvr.rangeMax", Imf::DoubleAttribute(attrs.range_hi));
         h.insert("tvvr.range", Imf::StringAttribute(attrs.range_per_step ? "per-step" : "series"));
         if (!attrs.title.empty()) h.insert("tvvr.title", Imf::StringAttribute(attrs.title));
-        std::vector<Imf::Rgba> px(frame.pixels());
+        std::vector<Imf::Rgba> px = allocating("the pixels of an EXR frame", 8 * static_cast<std::uint64_t>(frame.pixels()),
+                                               [&] { return std::vector<Imf::Rgba>(frame.pixels()); });
         for (std::size_t i = 0; i < px.size(); ++i)
             px[i] = Imf::Rgba(frame.rgba[4 * i], frame.rgba[4 * i + 1], frame.rgba[4 * i + 2], frame.rgba[4 * i + 3]);
         // Encoded in memory first: RgbaOutputFile writes its line-offset table in its destructor,
@@ -87,6 +89,9 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
             Imf::RgbaOutputFile out(mem, h, Imf::WRITE_RGBA);
             out.setFrameBuffer(px.data(), 1, static_cast<std::size_t>(frame.width));
             out.writePixels(frame.height);
+        } catch (const std::bad_alloc&) {
+            throw error(path.string() + ": not enough memory for encoding the EXR frame: " +
+                        std::to_string(8 * static_cast<std::uint64_t>(frame.pixels())) + " bytes of pixels and its encoding");
         } catch (const std::exception& e) {
             throw error(path.string() + ": cannot write EXR: " + e.what());
         }
@@ -135,6 +140,8 @@ exr_frame read_exr(const std::filesystem::path& path) {
         return f;
     } catch (const tvvr::error&) {
         throw;
+    } catch (const std::bad_alloc&) {
+        throw;  // the machine's trouble, not the file's (is_valid_frame must not call it bad)
     } catch (const std::exception& e) {
         throw error(path.string() + ": cannot read EXR: " + e.what());
     }

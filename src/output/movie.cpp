@@ -10,9 +10,11 @@ extern "C" {
 }
 
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 
 namespace tvvr::output {
 namespace {
@@ -42,6 +44,7 @@ void check_movie_path(const std::filesystem::path& path) { (void)kind_of(path); 
 
 struct movie_writer::impl {
     std::filesystem::path path, tmp;
+    std::optional<temporary_in_flight> in_flight;  // the last net for memory removes it too
     int width = 0, height = 0, enc_w = 0, enc_h = 0;
     AVFormatContext* fmt = nullptr;
     AVCodecContext* enc = nullptr;
@@ -111,6 +114,7 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     impl& m = *impl_;
     m.path = path;
     m.tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
+    m.in_flight.emplace(m.tmp);
     m.width = width;
     m.height = height;
     m.enc_w = width + (width & 1);

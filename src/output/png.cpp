@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "output/frame.hpp"
 #include "output/write_file.hpp"
 
@@ -48,10 +49,13 @@ std::vector<std::byte> encode_png(const rgb_image& picture) {
     // One pass into a buffer of libpng's bound for this image (a first call with no buffer to
     // learn the size would compress the whole image twice).
     png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(img);
-    std::vector<std::byte> bytes(size);
+    std::vector<std::byte> bytes =
+        allocating("encoding a PNG frame", size, [&] { return std::vector<std::byte>(size); });
     if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, picture.rgb.data(), 0, nullptr)) {
         const std::string msg = img.message;
         png_image_free(&img);
+        // libpng's own allocations (zlib's state) say "out of memory" or "insufficient memory".
+        if (msg.find("memory") != std::string::npos) throw error("not enough memory for encoding a PNG frame (libpng: " + msg + ")");
         throw error("cannot encode PNG: " + msg);
     }
     bytes.resize(size);
@@ -105,6 +109,8 @@ bool is_valid_frame(const std::filesystem::path& path) {
             (void)read_png(path);
             return true;
         }
+    } catch (const std::bad_alloc&) {
+        throw;  // not a bad frame: a frame that reads back must not be rendered again for it
     } catch (const std::exception&) {
         return false;
     }

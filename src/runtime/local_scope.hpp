@@ -22,9 +22,16 @@ public:
     local_scope& operator=(const local_scope&) = delete;
 
     // Starts `stage` on `node` (which must be the caller's own node) as part of machine `m`'s run.
+    // When it cannot start (no memory for the coroutine frames) the caller gets the exception
+    // and the stage does not count: join() must not wait for a stage that never ran.
     void spawn(machine& m, int node, asio::awaitable<void> stage) {
         ++live_;
-        m.spawn(node, watch(std::move(stage)));
+        try {
+            m.spawn(node, watch(std::move(stage)));
+        } catch (...) {
+            --live_;
+            throw;
+        }
     }
 
     // Suspends until every stage spawned so far has ended (normally or not).

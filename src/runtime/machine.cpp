@@ -2,6 +2,7 @@
 #include "runtime/machine.hpp"
 
 #include <cerrno>
+#include <cstdio>
 #include <condition_variable>
 #include <new>
 #include <system_error>
@@ -9,6 +10,7 @@
 #include <asio/co_spawn.hpp>
 #include <asio/executor_work_guard.hpp>
 
+#include "common/out_of_memory.hpp"
 #include "runtime/mailbox.hpp"
 
 namespace tvvr::runtime {
@@ -70,12 +72,20 @@ void machine::on_stop(std::function<void()> hook) {
 
 void machine::stop_all() {
     if (stopping_.exchange(true, std::memory_order_acq_rel)) return;
-    std::vector<std::function<void()>> hooks;
-    {
-        std::lock_guard lock(mutex_);
-        hooks = hooks_;
+    // A run that stops may be out of memory (the common cause under ulimit -v): the reserve
+    // goes back first, so that closing the mailboxes and waking their coroutines finds memory.
+    release_memory_reserve();
+    // The hooks are registered before run() and never change after: no copy (an allocation
+    // that could fail right here) and no lock needed.
+    for (auto& h : hooks_) {
+        try {
+            h();
+        } catch (const std::bad_alloc&) {
+            // A mailbox that could not wake its coroutines leaves them suspended for ever: the
+            // run can neither finish nor stop, so it ends here, as one line.
+            die_of_memory(TVVR_OOM_MESSAGE("while stopping the run"));
+        }
     }
-    for (auto& h : hooks) h();
 }
 
 void machine::request_stop() { stop_all(); }
@@ -107,8 +117,13 @@ void machine::task_done() {
 
 void machine::start(asio::io_context& ctx, int id, asio::awaitable<void> stage) {
     asio::co_spawn(ctx, std::move(stage), [this, id](std::exception_ptr e) {
+        // The task counts as done however fail() ends: a task never done keeps every loop
+        // running, and the run would hang instead of ending.
+        struct done {
+            machine* m;
+            ~done() { m->task_done(); }
+        } guard{this};
         if (e) fail(id, e);
-        task_done();
     });
 }
 
@@ -116,7 +131,14 @@ void machine::spawn(int node, asio::awaitable<void> stage) {
     // The caller is a running task, so running_ > 0 and cannot reach 0 before this increment:
     // relaxed is enough for the increment itself; task_done's acq_rel orders the rest.
     running_.fetch_add(1, std::memory_order_relaxed);
-    start(node == host_id ? host_->ctx : node_context(node), node, std::move(stage));
+    try {
+        start(node == host_id ? host_->ctx : node_context(node), node, std::move(stage));
+    } catch (...) {
+        // Not started (co_spawn could not allocate its frame): the caller gets the exception,
+        // and the count must not wait for a task that does not exist.
+        task_done();
+        throw;
+    }
 }
 
 void machine::run(std::function<asio::awaitable<void>()> host_main,
@@ -129,26 +151,50 @@ void machine::run(std::function<asio::awaitable<void>()> host_main,
     std::mutex gate_mutex;
     std::condition_variable gate_cv;
     int gate = 0;  // 0: wait, 1: run, -1: give up
-    auto loop = [&gate_mutex, &gate_cv, &gate](thread_state& t, int core) {
+    auto loop = [this, &gate_mutex, &gate_cv, &gate](thread_state& t, int id, int core) {
         {
             std::unique_lock lock(gate_mutex);
             gate_cv.wait(lock, [&] { return gate != 0; });
             if (gate < 0) return;
         }
+        char name[32];
+        std::snprintf(name, sizeof name, id == host_id ? "host" : "node %d", id);
+        name_this_thread_for_memory_errors(name);
         if (core >= 0) pin_this_thread(core);
         t.placed.requested_core = core;
-        t.placed.affinity = this_thread_affinity();
+        try {
+            t.placed.affinity = this_thread_affinity();
+        } catch (...) {
+            // Out of memory before the first handler (a thread's entry is noexcept: this was
+            // std::terminate): the run stops with the error, and this loop still runs below,
+            // so its coroutines wind down.
+            fail(id, std::current_exception());
+        }
         // A coroutine suspended in a mailbox holds no work on the loop; the guard keeps the
         // loop alive until the last main coroutine ends and task_done() stops it.
         auto guard = asio::make_work_guard(t.ctx);
-        t.ctx.run();
+        // A bad_alloc that escapes a handler lost the coroutine that handler was to resume
+        // (Asio's own completion paths): the run can neither finish nor stop, so it ends as one
+        // line. Anything else escaping is a bug and terminates as before.
+        try {
+            t.ctx.run();
+        } catch (const std::bad_alloc&) {
+            die_of_memory(TVVR_OOM_MESSAGE("in an event loop's handler"));
+        }
     };
+    // Nothing runs until every thread exists and every main coroutine was spawned: a failure
+    // in either (a thread's stack, a coroutine frame) lets the parked threads return, so that
+    // none waits at the gate for ever and the error is one line.
     try {
         for (int i = 0; i < nodes(); ++i)
             nodes_[static_cast<std::size_t>(i)]->thread =
-                std::thread(loop, std::ref(*nodes_[static_cast<std::size_t>(i)]), core_of_[static_cast<std::size_t>(i)]);
-        host_->thread = std::thread(loop, std::ref(*host_), -1);
-    } catch (const std::system_error& e) {
+                std::thread(loop, std::ref(*nodes_[static_cast<std::size_t>(i)]), i, core_of_[static_cast<std::size_t>(i)]);
+        host_->thread = std::thread(loop, std::ref(*host_), host_id, -1);
+        running_.store(nodes() + 1, std::memory_order_release);
+        // Spawn before the loops run so no loop can find itself without work and return.
+        start(host_->ctx, host_id, host_main());
+        for (int i = 0; i < nodes(); ++i) start(nodes_[static_cast<std::size_t>(i)]->ctx, i, node_main(i));
+    } catch (...) {
         {
             const std::lock_guard lock(gate_mutex);
             gate = -1;
@@ -157,14 +203,16 @@ void machine::run(std::function<asio::awaitable<void>()> host_main,
         for (auto& t : nodes_)
             if (t->thread.joinable()) t->thread.join();
         if (host_->thread.joinable()) host_->thread.join();
-        throw tvvr::error("not enough memory (or threads) to start the threads of " + std::to_string(nodes()) +
-                          " nodes and the host: " + e.what());
+        try {
+            throw;
+        } catch (const std::bad_alloc&) {
+            throw tvvr::error("not enough memory to start the threads and coroutines of " + std::to_string(nodes()) +
+                              " nodes and the host");
+        } catch (const std::system_error& e) {
+            throw tvvr::error("not enough memory (or threads) to start the threads of " + std::to_string(nodes()) +
+                              " nodes and the host: " + e.what());
+        }
     }
-
-    running_.store(nodes() + 1, std::memory_order_release);
-    // Spawn before the loops run so no loop can find itself without work and return.
-    start(host_->ctx, host_id, host_main());
-    for (int i = 0; i < nodes(); ++i) start(nodes_[static_cast<std::size_t>(i)]->ctx, i, node_main(i));
     {
         const std::lock_guard lock(gate_mutex);
         gate = 1;

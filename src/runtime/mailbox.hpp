@@ -11,9 +11,11 @@
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <new>
 #include <optional>
 #include <utility>
 
+#include "common/out_of_memory.hpp"
 #include "runtime/unique_function.hpp"
 
 namespace tvvr::runtime {
@@ -101,13 +103,20 @@ private:
     using lock_t = std::unique_lock<std::mutex>;
 
     // Completion always goes through the waiter's executor: a coroutine resumes only on its node.
+    // The post allocates; when it cannot, the waiter's handler is gone and its coroutine can
+    // never resume, so the run could neither finish nor stop: it ends as one line
+    // (common/out_of_memory.hpp) instead of hanging or, on a stop, std::terminate.
     template <class Handler>
     static auto resume_later(Handler h) {
         return [h = std::move(h)](auto&&... args) mutable {
             auto ex = asio::get_associated_executor(h);
-            asio::post(ex, [h = std::move(h), ... a = std::forward<decltype(args)>(args)]() mutable {
-                std::move(h)(std::move(a)...);
-            });
+            try {
+                asio::post(ex, [h = std::move(h), ... a = std::forward<decltype(args)>(args)]() mutable {
+                    std::move(h)(std::move(a)...);
+                });
+            } catch (const std::bad_alloc&) {
+                die_of_memory(TVVR_OOM_MESSAGE("while waking a coroutine that waits for a message"));
+            }
         };
     }
 

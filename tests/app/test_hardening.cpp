@@ -9,10 +9,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <functional>
 #include <map>
 #include <string>
 #include <thread>
@@ -387,38 +389,113 @@ boost::test_tools::assertion_result address_space_can_be_limited(boost::unit_tes
 #endif
 }
 
-BOOST_AUTO_TEST_CASE(a_run_under_ulimit_v_is_refused_or_fails_with_one_line_naming_the_memory_never_a_crash,
+// The address-space limit (ulimit -v) of a child, set between fork and exec.
+std::function<void()> address_space_limit(std::uint64_t bytes) {
+    return [bytes] {
+        rlimit lim{bytes, bytes};
+        setrlimit(RLIMIT_AS, &lim);
+    };
+}
+
+// Memory running out anywhere in a run, not only where the up-front check looks: ulimit -v from
+// just below what the check refuses to well past what the run needs. Every limit ends in one of
+// two ways: exit 0 with every frame, or exit 1 with one line naming the memory. Never a signal
+// (SIGSEGV, std::terminate's SIGABRT), never exit 3, never a hang, no temporary left, and every
+// frame that was written is whole (byte for byte the frame of a run without a limit). Between
+// the check and the real need a small allocation mid-run (a coroutine frame, an Asio handler, a
+// mailbox's wake-up, a thread's affinity list) failed and killed the process.
+BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_naming_the_memory_never_a_crash,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
     temp_dir d;
-    synth(d, "in", "32", "f32", 2);
-    // -P 4 with 1024x1024 images needs about 330 MB by the up-front count, more than 300 or
-    // 400 MB leave beside what tvvr's libraries map: refused before anything is allocated, one
-    // line naming the memory (the old count, steps and bricks only, let it start and die).
-    // 1.5 GB is enough. Between the two, a small allocation (a mailbox, a coroutine frame) can
-    // still fail mid-run and crash: that is open (docs/testing.md), so no limit there is tried.
-    int refused = 0, ran = 0;
-    for (const int mb : {300, 400, 1500}) {
-        const std::string cmd = "ulimit -v " + std::to_string(mb * 1000) + "; exec " + tvvr::testing::tvvr_binary().string() + " render " +
-                                (d / "in").string() + " --no-output -q -P 4 --image 1024x1024";
-        const auto r = run_program("/bin/bash", {"-c", cmd}, d / "err", {}, {}, {}, std::chrono::seconds(60));
-        BOOST_TEST_CONTEXT("ulimit -v " << mb << " MB: " << r.err) {
+    synth(d, "in", "32", "f32", 3);
+    // 1024x1024 images make the run's memory (about 330 MB by the up-front count) large beside
+    // what tvvr's libraries map; --step 4 keeps each run short.
+    auto args = [&](const fs::path& out) {
+        std::vector<std::string> a{"render", (d / "in").string(), "-q", "-P", "4", "--image", "1024x1024", "--step", "4"};
+        if (out.empty()) a.push_back("--no-output");
+        else a.insert(a.end(), {"-o", out.string()});
+        return a;
+    };
+    const auto ref = run_tvvr(args(d / "ref"), d / "err");
+    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
+    const auto reference = snapshot(d / "ref");
+    std::vector<std::string> frames;
+    for (const auto& [name, bytes] : reference)
+        if (name.rfind("frame_", 0) == 0) frames.push_back(name);
+    BOOST_TEST_REQUIRE(frames.size() == 3u);
+
+    // The smallest limit the up-front check admits, to a megabyte (a refusal comes before any
+    // rendering, so each try is quick): it depends on what this build's libraries map.
+    auto refused_up_front = [&](std::uint64_t mb) {
+        const auto r = run_tvvr(args({}), d / "err", address_space_limit(mb << 20));
+        if (r.status == 127) return true;  // too little to load the libraries: below the check too
+        return r.status == 1 && r.err.find("the run needs about") != std::string::npos;
+    };
+    std::uint64_t lo = 64, hi = 4096;  // refused at lo, admitted at hi
+    BOOST_TEST_REQUIRE(refused_up_front(lo));
+    BOOST_TEST_REQUIRE(!refused_up_front(hi));
+    while (hi - lo > 1) {
+        const std::uint64_t mid = (lo + hi) / 2;
+        (refused_up_front(mid) ? lo : hi) = mid;
+    }
+    BOOST_TEST_MESSAGE("the up-front check admits -P 4 --image 1024x1024 from ulimit -v " << hi << " MiB");
+
+    // Two limits it refuses, then 12 from the admitted one to 220 MiB above it (the old window
+    // of mid-run failures and crashes ended about 130 MiB above), then one that is plenty.
+    std::vector<std::uint64_t> limits{hi - 8, hi - 1};
+    for (std::uint64_t mb = hi; mb <= hi + 220; mb += 20) limits.push_back(mb);
+    limits.push_back(hi + 1000);
+    int refused = 0, failed = 0, completed = 0;
+    for (const std::uint64_t mb : limits) {
+        const fs::path out = d / ("o" + std::to_string(mb));
+        const auto r = run_tvvr(args(out), d / "err", address_space_limit(mb << 20), {}, std::chrono::seconds(60));
+        BOOST_TEST_MESSAGE("ulimit -v " << mb << " MiB: exit " << r.status << ", signal " << r.signal << ": " << r.err);
+        BOOST_TEST_CONTEXT("ulimit -v " << mb << " MiB (the check admits " << hi << "): exit " << r.status << ", signal "
+                                        << r.signal << ": " << r.err) {
             BOOST_TEST(!r.timed_out);
             BOOST_TEST(r.signal == 0);
-            if (r.status == 127 && r.err.find("error while loading shared libraries") != std::string::npos) continue;  // too small to start
-            if (mb < 1000) {
-                ++refused;
-                BOOST_TEST(r.status == 1);
+            BOOST_TEST((r.status == 0 || r.status == 1));
+            if (r.status == 1) {
                 BOOST_TEST(lines_of(r.err) == 1u);
-                BOOST_TEST(r.err.find("bytes of memory (steps ") != std::string::npos);
-                BOOST_TEST(r.err.find("images ") != std::string::npos);
-            } else {
-                ++ran;
-                BOOST_TEST(r.status == 0);
+                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
+                const bool up_front = r.err.find("the run needs about") != std::string::npos;
+                BOOST_TEST((up_front || r.err.find("not enough memory") != std::string::npos));
+                if (up_front) {
+                    ++refused;
+                    BOOST_TEST(r.err.find("bytes of memory (steps ") != std::string::npos);
+                    BOOST_TEST(r.err.find("images ") != std::string::npos);
+                } else {
+                    ++failed;
+                }
             }
+            if (r.status == 0) {
+                ++completed;
+                BOOST_TEST(r.err.empty());
+            }
+            // Under ulimit -v the up-front count is what the run uses (malloc held to one arena:
+            // each extra arena reserved 64 MiB that ulimit -v counts): 40 MiB above what the
+            // check admits, every run completes. Without that, runs 100 MiB above still failed.
+            if (mb >= hi + 40) BOOST_TEST(r.status == 0);
+            // Whatever the end, every frame there is whole, and no temporary is left.
+            std::size_t kept = 0;
+            if (fs::exists(out))
+                for (const auto& [name, bytes] : snapshot(out)) {
+                    BOOST_TEST_CONTEXT(name) {
+                        BOOST_TEST(name.find(".tmp") == std::string::npos);
+                        if (name.rfind("frame_", 0) == 0) {
+                            ++kept;
+                            BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
+                        }
+                    }
+                }
+            if (r.status == 0) BOOST_TEST(kept == frames.size());
         }
+        std::error_code ignore;
+        fs::remove_all(out, ignore);
     }
-    BOOST_TEST(refused >= 1);
-    BOOST_TEST(ran >= 1);
+    BOOST_TEST_MESSAGE("refused up front " << refused << ", failed mid-run " << failed << ", completed " << completed);
+    BOOST_TEST(refused >= 2);
+    BOOST_TEST(completed >= 1);
 }
 
 BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_frames_and_q_silences_it) {

@@ -1,0 +1,152 @@
+// What a run does when memory runs out where the failure cannot travel back as an error: the
+// last net. The large allocations fail as "not enough memory for <what>: N bytes"
+// (common/memory.hpp) and stop the run in order; what is left are small allocations in places
+// that cannot report them (an Asio initiation, which Asio 1.22 runs inside a noexcept
+// await_suspend; a coroutine woken by a mailbox whose wake-up cannot be posted; a stop hook).
+// Such a failure loses a suspended coroutine, so the run could neither finish nor stop: the
+// process then prints one line naming the memory, removes the temporaries of the files being
+// written (frames already written were renamed into place whole and stay), and exits 1.
+//
+// Three parts, all set up by prepare_for_out_of_memory() at the start of main:
+//  - under ulimit -v, glibc's malloc is held to one arena: each extra arena reserves 64 MiB of
+//    address space that ulimit -v counts although it is never touched, which made a run's real
+//    need 250 MB more than the up-front check counted and depend on thread timing;
+//  - a reserve of address space, given back at the first sign of trouble (the run's stop), so
+//    that the orderly stop (closing mailboxes, waking coroutines, formatting the error) finds
+//    memory;
+//  - a std::terminate handler that turns a std::bad_alloc (or a "not enough memory" error) in
+//    flight into the one line and exit 1; any other exception keeps the default (abort).
+#pragma once
+
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <new>
+#include <string_view>
+
+#include "common/error.hpp"
+#include "common/memory.hpp"
+
+namespace tvvr {
+
+namespace oom_detail {
+inline constexpr std::size_t reserve_bytes = 8u << 20;
+inline std::atomic<void*> reserve{nullptr};
+inline std::atomic<bool> dying{false};
+inline std::terminate_handler previous = nullptr;
+// Files being written through write_via_temporary: removed by the last net.
+inline constexpr int max_temporaries = 64;
+inline std::atomic<const char*> temporaries[max_temporaries];
+// The name of this thread in the last line ("node 3", "host"); empty for the main thread.
+inline thread_local char thread_name[32] = {};
+// The program's name at the start of the line ("tvvr", "tvvr-bench").
+inline const char* program = "tvvr";
+
+inline void append(char* buf, std::size_t cap, std::size_t& n, const char* s) {
+    while (*s && n + 1 < cap) buf[n++] = *s++;
+    buf[n] = '\0';
+}
+}  // namespace oom_detail
+
+// Gives the reserve back (once; any thread; no allocation).
+inline void release_memory_reserve() noexcept {
+    if (void* p = oom_detail::reserve.exchange(nullptr)) ::munmap(p, oom_detail::reserve_bytes);
+}
+
+// Names the calling thread in the last line: "node 3", "host".
+inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
+    const std::size_t n = std::min(name.size(), sizeof oom_detail::thread_name - 1);
+    std::memcpy(oom_detail::thread_name, name.data(), n);
+    oom_detail::thread_name[n] = '\0';
+}
+
+// The last net: one line "<program>: <thread>: <message>" on stderr, the temporaries of files in
+// flight removed, exit 1. Only async-signal-safe calls, no allocation; the first thread to get
+// here prints and exits, any other waits for the exit.
+[[noreturn]] inline void die_of_memory(const char* message) noexcept {
+    if (oom_detail::dying.exchange(true))
+        for (;;) ::pause();
+    release_memory_reserve();
+    for (auto& slot : oom_detail::temporaries)
+        if (const char* p = slot.load()) ::unlink(p);
+    char line[512];
+    std::size_t n = 0;
+    line[0] = '\0';
+    oom_detail::append(line, sizeof line, n, oom_detail::program);
+    oom_detail::append(line, sizeof line, n, ": ");
+    if (oom_detail::thread_name[0]) {
+        oom_detail::append(line, sizeof line, n, oom_detail::thread_name);
+        oom_detail::append(line, sizeof line, n, ": ");
+    }
+    oom_detail::append(line, sizeof line, n, message);
+    if (n + 1 < sizeof line) line[n++] = '\n';
+    for (std::size_t done = 0; done < n;) {
+        const ssize_t w = ::write(STDERR_FILENO, line + done, n - done);
+        if (w <= 0) break;
+        done += static_cast<std::size_t>(w);
+    }
+    ::_exit(1);
+}
+
+// The message of the last net for a small allocation that failed while doing `doing`.
+#define TVVR_OOM_MESSAGE(doing)                                                                          \
+    "not enough memory: a small allocation failed " doing "; lower -P, --image or --readahead, or allow " \
+    "more memory"
+
+// Marks `path` (a temporary being written) for removal by the last net while it lives.
+class temporary_in_flight {
+public:
+    explicit temporary_in_flight(const std::filesystem::path& path) noexcept {
+        for (auto& slot : oom_detail::temporaries) {
+            const char* expected = nullptr;
+            if (slot.compare_exchange_strong(expected, path.c_str())) {
+                slot_ = &slot;
+                return;
+            }
+        }
+    }
+    ~temporary_in_flight() {
+        if (slot_) slot_->store(nullptr);
+    }
+    temporary_in_flight(const temporary_in_flight&) = delete;
+    temporary_in_flight& operator=(const temporary_in_flight&) = delete;
+
+private:
+    std::atomic<const char*>* slot_ = nullptr;
+};
+
+namespace oom_detail {
+[[noreturn]] inline void on_terminate() noexcept {
+    if (const std::exception_ptr e = std::current_exception()) {
+        try {
+            std::rethrow_exception(e);
+        } catch (const std::bad_alloc&) {
+            die_of_memory(TVVR_OOM_MESSAGE("where it cannot be reported (a coroutine's wake-up, an I/O handler)"));
+        } catch (const tvvr::error& x) {
+            if (std::strncmp(x.what(), "not enough memory", 17) == 0) die_of_memory(x.what());
+        } catch (...) {
+        }
+    }
+    if (previous) previous();
+    std::abort();
+}
+}  // namespace oom_detail
+
+// Call first in main, before any thread starts.
+inline void prepare_for_out_of_memory(const char* program) {
+    oom_detail::program = program;
+    if (address_space_limited()) (void)::mallopt(M_ARENA_MAX, 1);
+    void* p = ::mmap(nullptr, oom_detail::reserve_bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p != MAP_FAILED) oom_detail::reserve.store(p);
+    oom_detail::previous = std::set_terminate(oom_detail::on_terminate);
+}
+
+}  // namespace tvvr

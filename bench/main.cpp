@@ -1,6 +1,7 @@
 // tvvr-bench: sweeps and micro-benchmarks that write CSV; never asserts a time.
 #include <cstdio>
 #include <exception>
+#include <new>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -11,8 +12,9 @@
 #include "common/out_of_memory.hpp"
 #include "common/version.hpp"
 
+[[gnu::constructor(101)]] static void prepare_early() { tvvr::prepare_for_out_of_memory("tvvr-bench"); }
+
 int main(int argc, char** argv) {
-    tvvr::prepare_for_out_of_memory("tvvr-bench");
     CLI::App app{"tvvr-bench: measurements of tvvr, written as CSV", "tvvr-bench"};
     app.require_subcommand(1);
     app.set_version_flag("-V,--version", std::string("tvvr-bench ") + tvvr::version);
@@ -31,7 +33,12 @@ int main(int argc, char** argv) {
         if (e.get_exit_code() == 0) return app.exit(e);
         std::fprintf(stderr, "tvvr-bench: %s (see tvvr-bench --help)\n", tvvr::one_line(e.what()).c_str());
         return 2;  // a usage error, as tvvr's
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "tvvr-bench: not enough memory: an allocation failed\n");
+        tvvr::note_error_reported();
+        return 1;
     } catch (const std::exception& e) {
+        tvvr::note_error_reported();
         std::fprintf(stderr, "tvvr-bench: %s\n", tvvr::one_line(e.what()).c_str());
         return 1;
     }

@@ -53,16 +53,20 @@ int run(int argc, char** argv) {
         for (char& c : what)
             if (c == '\n') c = ' ';  // CLI11 wraps some of its own messages
         std::fprintf(stderr, "tvvr: %s (see %s --help)\n", one_line(what).c_str(), command_path(app).c_str());
+        note_error_reported();
         return usage_status;
     } catch (const tvvr::error& e) {
         std::fprintf(stderr, "tvvr: %s\n", one_line(e.what()).c_str());
+        note_error_reported();
         return 1;
     } catch (const std::bad_alloc&) {
         // Sizes are checked against the machine's memory before a run; this is what is left.
         std::fprintf(stderr, "tvvr: not enough memory: an allocation failed\n");
+        note_error_reported();
         return 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "tvvr: internal error: %s\n", one_line(e.what()).c_str());
+        note_error_reported();
         return 3;
     }
     return ctx.status;

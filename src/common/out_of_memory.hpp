@@ -49,6 +49,9 @@ inline std::atomic<const char*> temporaries[max_temporaries];
 inline thread_local char thread_name[32] = {};
 // The program's name at the start of the line ("tvvr", "tvvr-bench").
 inline const char* program = "tvvr";
+inline std::atomic<bool> prepared{false};
+// main printed the run's one line already: the last net then only cleans up and exits.
+inline std::atomic<bool> reported{false};
 
 inline void append(char* buf, std::size_t cap, std::size_t& n, const char* s) {
     while (*s && n + 1 < cap) buf[n++] = *s++;
@@ -77,6 +80,9 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
     release_memory_reserve();
     for (auto& slot : oom_detail::temporaries)
         if (const char* p = slot.load()) ::unlink(p);
+    // A second line after main's own (a destructor failing on the way out) would break the
+    // one-line rule: main's line stands, the status is the same.
+    if (oom_detail::reported.load()) ::_exit(1);
     char line[512];
     std::size_t n = 0;
     line[0] = '\0';
@@ -129,7 +135,7 @@ namespace oom_detail {
         try {
             std::rethrow_exception(e);
         } catch (const std::bad_alloc&) {
-            die_of_memory(TVVR_OOM_MESSAGE("where it cannot be reported (a coroutine's wake-up, an I/O handler)"));
+            die_of_memory(TVVR_OOM_MESSAGE("where it could not be reported"));
         } catch (const tvvr::error& x) {
             if (std::strncmp(x.what(), "not enough memory", 17) == 0) die_of_memory(x.what());
         } catch (...) {
@@ -140,8 +146,13 @@ namespace oom_detail {
 }
 }  // namespace oom_detail
 
-// Call first in main, before any thread starts.
-inline void prepare_for_out_of_memory(const char* program) {
+// main printed the one line of its error: a later last net prints nothing more.
+inline void note_error_reported() noexcept { oom_detail::reported.store(true); }
+
+// Call before any thread starts: from a constructor that runs before the program's static
+// initialisers (CLI11's global validators allocate), and again in main (once is enough).
+inline void prepare_for_out_of_memory(const char* program) noexcept {
+    if (oom_detail::prepared.exchange(true)) return;
     oom_detail::program = program;
     if (address_space_limited()) (void)::mallopt(M_ARENA_MAX, 1);
     void* p = ::mmap(nullptr, oom_detail::reserve_bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);

@@ -4,4 +4,6 @@ test_app = executable('test_app',
   files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp'),
   cpp_args : boost_test_args,
   dependencies : [boost_test_dep, test_support_dep])
-test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench])
+# Preloaded into tvvr by the allocation-failure case (test_hardening.cpp): libfail_malloc.so here.
+fail_malloc = shared_module('fail_malloc', files('../support/fail_malloc.cpp'))
+test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench, fail_malloc])

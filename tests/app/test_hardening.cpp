@@ -498,6 +498,84 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
     BOOST_TEST(completed >= 1);
 }
 
+// Allocations made to fail inside a real run (tests/support/fail_malloc.cpp, preloaded): from
+// the n-th call on, for a burst of 20 calls or for good, at 12 places spread over the run's
+// allocations (the plan, the threads' start, frames in flight, the stop). The ulimit -v sweep
+// above no longer reaches these paths (the up-front count is now what a run uses); this does,
+// wherever the failure lands: exit 0 with every frame, or exit 1 with one line naming the
+// memory, never a signal or a hang, no temporary left, every written frame whole. Before the
+// last net (common/out_of_memory.hpp) nearly every such run ended in std::terminate's SIGABRT.
+BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
+                     *boost::unit_test::precondition(address_space_can_be_limited)) {
+    const char* build = std::getenv("TVVR_BUILD_DIR");
+    const fs::path library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
+    BOOST_TEST_REQUIRE(fs::exists(library), library);
+    temp_dir d;
+    synth(d, "in", "16", "f32", 3);
+    auto args = [&](const fs::path& out) {
+        return std::vector<std::string>{"render", (d / "in").string(), "-o", out.string(), "-q", "-P", "4", "--image", "128x128"};
+    };
+    auto failing = [&](long from, long count, const fs::path& report) {
+        return [=] {
+            setenv("LD_PRELOAD", library.c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
+            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
+        };
+    };
+    // The run without a failure, counting its allocations: the reference frames and the places.
+    // The command line's setup (CLI11: some 7000 allocations, counted by the same command with
+    // --help) comes first; the places are spread over what follows, the run itself.
+    const auto ref = run_tvvr(args(d / "ref"), d / "err", failing(-1, 0, d / "calls"));
+    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
+    const long calls = std::stol(read_all(d / "calls"));
+    auto help = args(d / "help");
+    help.push_back("--help");
+    BOOST_TEST_REQUIRE(run_tvvr(help, d / "err", failing(-1, 0, d / "setup")).status == 0);
+    const long setup = std::stol(read_all(d / "setup"));
+    BOOST_TEST_REQUIRE(calls > setup + 100);
+    const auto reference = snapshot(d / "ref");
+    int failed = 0, completed = 0;
+    for (int k = 0; k < 12; ++k) {
+        const long from = setup + (calls - setup) * k / 12;
+        const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
+        const fs::path out = d / ("o" + std::to_string(k));
+        const auto r = run_tvvr(args(out), d / "err", failing(from, count, {}), {}, std::chrono::seconds(60));
+        BOOST_TEST_MESSAGE("allocations " << from << " to " << from + count << " of " << calls << " fail: exit " << r.status
+                                          << ", signal " << r.signal << ": " << r.err);
+        BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
+                                               << r.status << ", signal " << r.signal << ": " << r.err) {
+            BOOST_TEST(!r.timed_out);
+            BOOST_TEST(r.signal == 0);
+            BOOST_TEST((r.status == 0 || r.status == 1));
+            if (r.status == 1) {
+                ++failed;
+                BOOST_TEST(lines_of(r.err) == 1u);
+                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
+                BOOST_TEST((r.err.find("not enough memory") != std::string::npos ||
+                            r.err.find("Cannot allocate memory") != std::string::npos));
+            }
+            std::size_t kept = 0;
+            if (fs::exists(out))
+                for (const auto& [name, bytes] : snapshot(out)) {
+                    BOOST_TEST_CONTEXT(name) {
+                        BOOST_TEST(name.find(".tmp") == std::string::npos);
+                        if (name.rfind("frame_", 0) == 0) {
+                            ++kept;
+                            BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
+                        }
+                    }
+                }
+            if (r.status == 0) {
+                ++completed;
+                BOOST_TEST(kept == 3u);
+            }
+        }
+    }
+    BOOST_TEST_MESSAGE("failed " << failed << ", completed " << completed);
+    BOOST_TEST(failed >= 6);  // the failures landed in the run, not only where nothing allocates
+}
+
 BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_frames_and_q_silences_it) {
     temp_dir d;
     synth(d, "in", "8", "u8", 20);

@@ -180,6 +180,11 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
                     "movie quality, FFmpeg's constant rate factor (lower is better; default 23 for H.264, 31 for VP9)");
     sub->add_option("--step", o.render.step_voxels, "sample distance in voxels")->capture_default_str();
     sub->add_option("--shading", a.shading, names_in(on_off_names))->capture_default_str();
+    sub->add_option("--sampling", a.sampling,
+                    "where samples sit and what one stands for: " + names_in(render::sampling_names) +
+                        " (per-pixel jittered ray starts; pre-integrated segments, steps up to 1 voxel when a frame is "
+                        "split into bricks; docs/rendering.md)")
+        ->capture_default_str();
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, names_in(composite::strategy_names))->capture_default_str();
     add_serve_options(sub, a.serve, true);
@@ -202,6 +207,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.format = parse_choice(pipeline::frame_format_names, a.format, "--format");
     o.compositor = parse_choice(composite::strategy_names, a.compositor, "--compositor");
     o.render.shaded = parse_choice(on_off_names, a.shading, "--shading");
+    render::set_sampling(o.render, parse_choice(render::sampling_names, a.sampling, "--sampling"));
     o.skip_unreadable_steps = parse_choice(on_error_names, a.on_error, "--on-error");
     parse_image(a.image, o.camera);
     o.background = parse_background(a.background);

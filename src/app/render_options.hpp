@@ -35,6 +35,7 @@ struct render_args : input_args {
     std::string format = choice_text(pipeline::frame_format_names, o.format);
     std::string compositor = choice_text(composite::strategy_names, o.compositor);
     std::string shading = choice_text(on_off_names, o.render.shaded);
+    std::string sampling = choice_text(render::sampling_names, render::sampling_of(o.render));
     std::string on_error = choice_text(on_error_names, o.skip_unreadable_steps);
     std::string image = std::to_string(o.camera.width) + "x" + std::to_string(o.camera.height);
     std::string background = rgb_text(o.background);

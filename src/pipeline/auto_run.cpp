@@ -62,6 +62,7 @@ model::cache_key cache_key_of(const series& s, const options& o) {
             {"image", image},
             {"step", fmt(o.render.step_voxels)},
             {"shading", o.render.shaded ? "on" : "off"},
+            {"sampling", std::string(name_in(render::sampling_names, render::sampling_of(o.render)))},
             {"ert", fmt(o.render.ert)},
             {"transfer_function", o.transfer_function.preset_or_path},
             {"distribution", distribution_name(o.dist)},

@@ -171,6 +171,7 @@ run_manifest manifest_of(const series& s, const options& o) {
                      (o.range_scope == range_mode::per_step ? " per-step" : ""));
     put("step", num(o.render.step_voxels));
     put("shading", o.render.shaded ? "on" : "off");
+    put("sampling", std::string(name_in(render::sampling_names, render::sampling_of(o.render))));
     put("ert", num(o.render.ert));
     put("compositor", std::string(name_in(composite::strategy_names, o.compositor)));
     put("format", std::string(name_in(frame_format_names, o.format)));

@@ -8,6 +8,7 @@
 
 #include "common/memory.hpp"
 #include "common/error.hpp"
+#include "render/preintegration.hpp"
 #include "render/raycast_kernels.hpp"
 
 namespace tvvr::render {
@@ -87,15 +88,48 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
         return stats;
     }
 
-    const tf_table table = make_table(tf, opt.step_voxels);
+    const dims3 D = b.volume_dims;
+    const bool preint = opt.preintegrated;
+    // A segment's front sample lies up to a step before an owned sample: within the one-voxel
+    // ghost layer for steps up to a voxel (the ray direction is a unit vector in voxel space).
+    if (preint && opt.step_voxels > 1 && !(b.data_box == box3::whole(D)))
+        throw error("pre-integrated sampling of a volume split into bricks needs a step of at most one voxel (the ghost "
+                    "layer is one voxel deep)");
+    tf_table table;
+    std::shared_ptr<const preint_table> ptable;
+    if (preint)
+        ptable = shared_preint_table(tf, opt.step_voxels, opt.preint_table_size);
+    else
+        table = make_table(tf, opt.step_voxels);
+    const std::array<float, 4>& nan_entry = preint ? ptable->nan_entry : table.nan_entry;
     // NaN samples take the table's NaN colour (ParaView's NanColor) where it is not clear; macro
     // cells do not see NaN, so such a brick skips no cell.
-    const bool nan_shows = b.has_nan && table.nan_entry[3] > 0;
+    const bool nan_shows = b.has_nan && nan_entry[3] > 0;
     std::vector<std::int32_t> visible(b.cell_range.size());
-    for (std::size_t i = 0; i < visible.size(); ++i)
-        visible[i] = nan_shows || table.any_visible(b.cell_range[i][0], b.cell_range[i][1]) ? 1 : 0;
+    for (std::size_t i = 0; i < visible.size(); ++i) {
+        const float lo = b.cell_range[i][0], hi = b.cell_range[i][1];
+        visible[i] = nan_shows || (preint ? ptable->any_visible(lo, hi) : table.any_visible(lo, hi)) ? 1 : 0;
+    }
+    // Pre-integrated, a sample is transparent when its segment is: both end values must lie in
+    // invisible ranges. Up to a step of one voxel the front sample is within the voxel margin of
+    // the back sample's cell range; up to a step of a cell (8 voxels) it lies in that cell or one
+    // of its 26 neighbours, whose ranges overlap, so a cell is skipped only when all 27 are
+    // invisible; beyond that nothing is skipped.
+    if (preint && opt.step_voxels > 1) {
+        const std::int64_t cw = std::int64_t{1} << brick::cell_shift;
+        const std::vector<std::int32_t> own = visible;
+        for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
+            for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
+                for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
+                    std::int32_t v = opt.step_voxels > static_cast<double>(cw) ? 1 : 0;
+                    for (std::int64_t z = std::max<std::int64_t>(cz - 1, 0); z <= std::min(cz + 1, b.cells[2] - 1) && !v; ++z)
+                        for (std::int64_t y = std::max<std::int64_t>(cy - 1, 0); y <= std::min(cy + 1, b.cells[1] - 1) && !v; ++y)
+                            for (std::int64_t x = std::max<std::int64_t>(cx - 1, 0); x <= std::min(cx + 1, b.cells[0] - 1) && !v; ++x)
+                                v = own[static_cast<std::size_t>(x + b.cells[0] * (y + b.cells[1] * z))];
+                    visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] = v;
+                }
+    }
 
-    const dims3 D = b.volume_dims;
     const vec3 whole_lo{0, 0, 0}, whole_hi{double(D.x - 1), double(D.y - 1), double(D.z - 1)};
     // Owned region; the outer faces of the volume extend to infinity, so a sample that rounds a
     // hair outside the volume still has exactly one owner.
@@ -133,11 +167,16 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.b = &b;
     cs.cam = &cam;
     static_assert(sizeof(table.entries[0]) == 4 * sizeof(float));
-    cs.lut = table.entries.front().data();
-    cs.lut_n = static_cast<int>(table.entries.size());
+    if (preint) {
+        cs.preint = ptable->entries.front().data();
+        cs.preint_n = ptable->size;
+    } else {
+        cs.lut = table.entries.front().data();
+        cs.lut_n = static_cast<int>(table.entries.size());
+    }
     cs.visible = visible.data();
     cs.nan_shows = nan_shows;
-    for (int c = 0; c < 4; ++c) cs.nan_rgba[c] = table.nan_entry[static_cast<std::size_t>(c)];
+    for (int c = 0; c < 4; ++c) cs.nan_rgba[c] = nan_entry[static_cast<std::size_t>(c)];
     cs.skip_empty = opt.skip_empty;
     cs.shaded = opt.shaded;
     cs.gradients_from_values = opt.gradients == render_options::gradient_source::from_values;

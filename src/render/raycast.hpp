@@ -4,6 +4,7 @@
 #include <atomic>
 
 #include "common/image.hpp"
+#include "common/names.hpp"
 #include "render/brick.hpp"
 #include "render/camera.hpp"
 #include "render/transfer_function.hpp"
@@ -26,10 +27,32 @@ struct render_options {
     // Start each ray a deterministic fraction of a step in, a hash of the global pixel (the same in
     // every brick and for every P): trades the wood-grain rings of 1-voxel steps for fine noise.
     bool jitter = true;
+    // Pre-integrated classification (preintegration.hpp): sample k stands for the ray segment from
+    // sample k-1 to k, its colour and opacity looked up by both values in a 2-D table, so a
+    // transfer function steeper than the step shows no slabs. Shading takes the back sample's
+    // gradient. Bricks need the front sample's voxels: with the one-voxel ghost layer that holds for
+    // steps up to one voxel; a brick that is not the whole volume refuses a longer step.
+    bool preintegrated = false;
+    int preint_table_size = 256;  // grid values a side of the table (docs/rendering.md measures it)
     // Checked once per image row: when it reads true the call returns early with `stopped` set and
     // an incomplete image (SIGINT stops a long frame within a row's time). Not owned; may be null.
     const std::atomic<bool>* stop = nullptr;
 };
+
+// --sampling: the jitter and pre-integration switches of render_options as one choice.
+enum class sampling_mode { plain, jitter, preintegrated, preintegrated_jitter };
+inline constexpr enum_name<sampling_mode> sampling_names[] = {{sampling_mode::jitter, "jitter"},
+                                                              {sampling_mode::preintegrated, "preintegrated"},
+                                                              {sampling_mode::preintegrated_jitter, "preintegrated+jitter"},
+                                                              {sampling_mode::plain, "plain"}};
+inline sampling_mode sampling_of(const render_options& o) {
+    return o.preintegrated ? (o.jitter ? sampling_mode::preintegrated_jitter : sampling_mode::preintegrated)
+                           : (o.jitter ? sampling_mode::jitter : sampling_mode::plain);
+}
+inline void set_sampling(render_options& o, sampling_mode m) {
+    o.jitter = m == sampling_mode::jitter || m == sampling_mode::preintegrated_jitter;
+    o.preintegrated = m == sampling_mode::preintegrated || m == sampling_mode::preintegrated_jitter;
+}
 
 // What one call did, for the benchmark's samples per second.
 struct render_stats {

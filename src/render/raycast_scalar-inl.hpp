@@ -108,6 +108,46 @@ inline render_stats cast_scalar(const cast_setup& cs) {
     const f4 light{float(cam.light[0]), float(cam.light[1]), float(cam.light[2]), 0.0f};
     constexpr float ambient = 0.3f, diffuse_k = 0.7f, specular_k = 0.35f;
     const float ert = cs.ert;
+    // Pre-integrated classification: the table, and the value at a segment's front sample where
+    // the previous sample did not leave it (the ray's first owned sample, or after a skip). That
+    // sample may lie outside the core, in the ghost layer: its cell index is clamped to the data
+    // box too, which only a position rounded a hair past the layer ever needs (the frame then
+    // differs from the single-brick frame by that rounding, far below 1e-5).
+    const bool preint = cs.preint != nullptr;
+    const int pn = cs.preint_n;
+    const float p_scale = static_cast<float>(pn - 1);
+    const f4* ptab = reinterpret_cast<const f4*>(cs.preint);
+    const std::int64_t lmax[3] = {std::max<std::int64_t>(b.size[0] - 2, 0), std::max<std::int64_t>(b.size[1] - 2, 0),
+                                  std::max<std::int64_t>(b.size[2] - 2, 0)};
+    // The same arithmetic as the sample below, so a value carried over and one computed here agree
+    // to the bit (skipping changes nothing).
+    auto value_at = [&](const ray_run& s, std::int64_t k) {
+        float p[3];
+        s.at(k, p);
+        std::int64_t i[3];
+        float f[3];
+        for (int a = 0; a < 3; ++a) {
+            const float q = std::clamp(p[a], 0.0f, pmax[a]);
+            const std::int64_t g = std::min(static_cast<std::int64_t>(q), cmax[a]);
+            i[a] = std::clamp<std::int64_t>(g - b.data_box.lo[a], 0, lmax[a]);
+            f[a] = q - static_cast<float>(i[a] + b.data_box.lo[a]);
+        }
+        const std::int64_t xp[2] = {b.order[0].part(i[0]), b.order[0].part(i[0] + up[0])};
+        const std::int64_t yp[2] = {b.order[1].part(i[1]), b.order[1].part(i[1] + up[1])};
+        const std::int64_t zp[2] = {b.order[2].part(i[2]), b.order[2].part(i[2] + up[2])};
+        auto val = [&](int c) {
+            const std::uint16_t code = words[xp[c & 1] + yp[(c >> 1) & 1] + zp[c >> 2]][3];
+            return code == brick::nan_code ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(code) * inv_value_scale;
+        };
+        const float c0 = val(0), c1 = val(1), c2 = val(2), c3 = val(3), c4 = val(4), c5 = val(5), c6 = val(6), c7 = val(7);
+        const float v00 = c0 + f[0] * (c1 - c0);
+        const float v10 = c2 + f[0] * (c3 - c2);
+        const float v01 = c4 + f[0] * (c5 - c4);
+        const float v11 = c6 + f[0] * (c7 - c6);
+        const float v0 = v00 + f[1] * (v10 - v00);
+        const float v1 = v01 + f[1] * (v11 - v01);
+        return v0 + f[2] * (v1 - v0);
+    };
 
     std::uint64_t rays = 0, samples = 0, skipped = 0;  // locals, so the loop keeps them in registers
     for (int py = cs.r.y0; py < cs.r.y1; ++py) {
@@ -131,6 +171,8 @@ inline render_stats cast_scalar(const cast_setup& cs) {
             }
             const float inv_dt = 1.0f / s.dt;
             f4 acc{0, 0, 0, 0};
+            std::int64_t prev_k = ka - 2;  // the sample whose value prev_v holds (none yet)
+            float prev_v = 0.0f;
             std::int64_t run_end = cs.skip_empty ? ka - 1 : kb;  // samples up to here lie in a visible macro cell
             for (std::int64_t k = ka; k <= kb; ++k) {
                 s.at(k, p);
@@ -187,7 +229,27 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                 // NaN (a NaN or infinite voxel nearby) takes the NaN colour, transparent unless the
                 // transfer function has one; cast to int it would index the table anywhere.
                 f4 e;
-                if (std::isnan(value)) {
+                if (preint) {
+                    // The segment from sample k-1 (front) to k: bilinear in the 2-D table. The
+                    // ray's first sample has no front inside the volume (a clamped position there
+                    // would read the face's values off the ray): its segment is constant.
+                    const float front = k == 0 ? value : prev_k == k - 1 ? prev_v : value_at(s, k - 1);
+                    prev_k = k;
+                    prev_v = value;
+                    if (std::isnan(value) || std::isnan(front)) {
+                        if (!cs.nan_shows) continue;
+                        e = f4{cs.nan_rgba[0], cs.nan_rgba[1], cs.nan_rgba[2], cs.nan_rgba[3]};
+                    } else {
+                        const float xf = std::clamp(front, 0.0f, 1.0f) * p_scale, xb = std::clamp(value, 0.0f, 1.0f) * p_scale;
+                        const int fi = std::min(static_cast<int>(xf), pn - 2), bi = std::min(static_cast<int>(xb), pn - 2);
+                        const float ff = xf - static_cast<float>(fi), fb = xb - static_cast<float>(bi);
+                        const f4* r0 = ptab + static_cast<std::ptrdiff_t>(fi) * pn + bi;
+                        const f4* r1 = r0 + pn;
+                        const f4 e0 = r0[0] + fb * (r0[1] - r0[0]);
+                        const f4 e1 = r1[0] + fb * (r1[1] - r1[0]);
+                        e = e0 + ff * (e1 - e0);
+                    }
+                } else if (std::isnan(value)) {
                     if (!cs.nan_shows) continue;
                     e = f4{cs.nan_rgba[0], cs.nan_rgba[1], cs.nan_rgba[2], cs.nan_rgba[3]};
                 } else {

@@ -56,6 +56,10 @@ struct cast_setup {
     float ert = 1.0f;
     double step = 1.0;
     bool jitter = false;
+    // Pre-integrated: preint_n * preint_n entries of premultiplied RGBA, row = front value; null
+    // for one-sample classification through `lut`.
+    const float* preint = nullptr;
+    int preint_n = 0;
     vec3 whole_lo{}, whole_hi{};  // the whole volume box
     vec3 box_lo{}, box_hi{};      // the owned region, clipped to the visible macro cells
     float own_lo[3]{}, own_hi[3]{};  // the ownership test, outer faces at +-infinity

@@ -51,6 +51,9 @@ struct lanes_state {
     HWY_ALIGN float o[3][max_lanes], d[3][max_lanes], inv_d[3][max_lanes], never[3][max_lanes], face[3][max_lanes];
     HWY_ALIGN float t0[max_lanes], acc[4][max_lanes];
     HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], run_end[max_lanes], pixel[max_lanes];
+    // Pre-integrated: the value of sample pk (the last one sampled), the next segment's front.
+    HWY_ALIGN float pv[max_lanes];
+    HWY_ALIGN std::int32_t pk[max_lanes];
 };
 
 }  // namespace
@@ -111,6 +114,17 @@ render_stats cast_simd(const cast_setup& cs) {
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), vert = hn::Set(df, cs.ert);
     const float cw = static_cast<float>(std::int64_t{1} << brick::cell_shift);
     const VI mask16 = hn::Set(di, 0xFFFF);
+    // Pre-integrated classification (see the scalar loop): the 2-D table, entries as two 64-bit
+    // words (r, g) and (b, a), and the front samples' cell indices clamped to the data box.
+    const bool preint = cs.preint != nullptr;
+    const auto* ptab = reinterpret_cast<const std::int64_t*>(cs.preint);
+    const VF p_scale = hn::Set(df, static_cast<float>(cs.preint_n - 1));
+    const VI p_last = hn::Set(di, cs.preint_n - 2), p_n = hn::Set(di, cs.preint_n), p_row = hn::Set(di, 2 * cs.preint_n);
+    const VI lmax[3] = {hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[0] - 2, 0))),
+                        hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[1] - 2, 0))),
+                        hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[2] - 2, 0)))};
+    // The value code is the high half of a word's second 32 bits.
+    const auto* words32 = reinterpret_cast<const std::int32_t*>(b.voxels.data());
 
     lanes_state st;
     ray_stream rays(cs);
@@ -120,6 +134,8 @@ render_stats cast_simd(const cast_setup& cs) {
         st.pixel[j] = -1;
         st.k[j] = 1;
         st.kb[j] = 0;
+        st.pk[j] = -2;
+        st.pv[j] = 0.0f;
         for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
     }
     float* out = cs.out->rgba.data();
@@ -144,6 +160,7 @@ render_stats cast_simd(const cast_setup& cs) {
                     st.kb[j] = s.kb;
                     st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
                     st.t0[j] = s.t0;
+                    st.pk[j] = s.ka - 2;  // no front value yet
                     for (int a = 0; a < 3; ++a) {
                         st.o[a][j] = s.o[a];
                         st.d[a][j] = s.d[a];
@@ -193,6 +210,8 @@ render_stats cast_simd(const cast_setup& cs) {
             face[a] = hn::Load(df, st.face[a]);
         }
         const VF t0 = hn::Load(df, st.t0);
+        VF pv = hn::Load(df, st.pv);
+        VI pk = hn::Load(di, st.pk);
         const auto live = hn::Gt(pixel, hn::Set(di, -1));
         // March until some live lane finishes (or, while rays remain, any lane is idle).
         for (;;) {
@@ -233,6 +252,7 @@ render_stats cast_simd(const cast_setup& cs) {
                 k = hn::IfThenElse(invisible, k_exit, k);
                 sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
             }
+            const VI kc = k;  // the sample's index, for the sampling lanes
             k = hn::IfThenElse(hn::RebindMask(di, alive), hn::Add(k, hn::Set(di, 1)), k);
             if (hn::AllFalse(df, sample)) continue;
             n_samples += hn::CountTrue(df, sample);
@@ -262,6 +282,69 @@ render_stats cast_simd(const cast_setup& cs) {
             const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
             const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
             const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
+            VF e[4];
+            // Pre-integrated: the segment from sample kc-1 to kc, its front value carried over from
+            // the lane's last sample or, after a refill or a skip, computed here with the same
+            // arithmetic as a sample (so skipping changes no bit).
+            auto classify_segment = [&]() {
+                const auto smp = hn::RebindMask(di, sample);
+                const VI kf = hn::Sub(kc, hn::Set(di, 1));
+                // A ray's first sample (k = 0) is its own front (see the scalar loop).
+                const auto first = hn::Eq(kc, hn::Zero(di));
+                const auto need = hn::AndNot(first, hn::And(smp, hn::Ne(pk, kf)));
+                VF front = pv;
+                if (!hn::AllFalse(di, need)) {
+                    const VF tf = hn::MulAdd(hn::ConvertTo(df, kf), vdt, t0);
+                    VI fl[3];
+                    VF ff3[3];
+                    for (int a = 0; a < 3; ++a) {
+                        const VF p = hn::MulAdd(tf, d[a], o[a]);
+                        const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                        const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                        const VI l = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
+                        ff3[a] = hn::Sub(q, hn::ConvertTo(df, hn::Add(l, lo[a])));
+                        fl[a] = hn::IfThenElseZero(need, l);
+                    }
+                    const VI fx[2] = {part(0, fl[0]), part(0, hn::Add(fl[0], up[0]))};
+                    const VI y0 = part(1, fl[1]), y1 = part(1, hn::Add(fl[1], up[1]));
+                    const VI z0 = part(2, fl[2]), z1 = part(2, hn::Add(fl[2], up[2]));
+                    const VI fyz[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
+                    VF fv[8];
+                    for (int c = 0; c < 8; ++c) {
+                        const VI idx = hn::Add(hn::ShiftLeft<1>(hn::Add(fx[c & 1], fyz[c >> 1])), hn::Set(di, 1));
+                        const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, hn::GatherIndex(di, words32, idx))));
+                        fv[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
+                        if (has_nan) fv[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), fv[c]);
+                    }
+                    const VF f00 = lerp(fv[0], fv[1], ff3[0]), f10 = lerp(fv[2], fv[3], ff3[0]);
+                    const VF f01 = lerp(fv[4], fv[5], ff3[0]), f11 = lerp(fv[6], fv[7], ff3[0]);
+                    const VF fval = lerp(lerp(f00, f10, ff3[1]), lerp(f01, f11, ff3[1]), ff3[2]);
+                    front = hn::IfThenElse(hn::RebindMask(df, need), fval, pv);
+                }
+                front = hn::IfThenElse(hn::RebindMask(df, first), value, front);
+                pv = hn::IfThenElse(sample, value, pv);
+                pk = hn::IfThenElse(smp, kc, pk);
+                const auto finite = hn::And(hn::Eq(value, value), hn::Eq(front, front));
+                const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, front), zero), one), p_scale);
+                const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), p_scale);
+                const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
+                const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
+                // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
+                const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
+                VI q[2][4][2];  // [row][word][low, high]
+                for (int r = 0; r < 2; ++r)
+                    for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
+                for (int c = 0; c < 4; ++c) {
+                    // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
+                    auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
+                    const VF e0 = lerp(at(0, 0), at(0, 1), wb), e1 = lerp(at(1, 0), at(1, 1), wb);
+                    e[c] = lerp(e0, e1, wf);
+                }
+                if (cs.nan_shows)
+                    for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
+                return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
+            };
+            auto classify_sample = [&]() {
             // NaN (a NaN or infinite voxel nearby) is transparent unless the map has a NaN colour.
             const auto finite = hn::Eq(value, value);
             const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
@@ -274,11 +357,15 @@ render_stats cast_simd(const cast_setup& cs) {
             gather64(lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
             gather64(lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
             gather64(lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
-            VF e[4] = {lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf), lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf),
-                       lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf), lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf)};
+            e[0] = lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf);
+            e[1] = lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf);
+            e[2] = lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf);
+            e[3] = lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf);
             if (cs.nan_shows)  // NaN lanes take the NaN colour
                 for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
-            const auto contributes = hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
+            return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
+            };
+            const auto contributes = preint ? classify_segment() : classify_sample();
             if (hn::AllFalse(df, contributes)) continue;
 
             if (cs.shaded) {
@@ -319,6 +406,8 @@ render_stats cast_simd(const cast_setup& cs) {
         }
         hn::Store(k, di, st.k);
         hn::Store(run_end, di, st.run_end);
+        hn::Store(pv, df, st.pv);
+        hn::Store(pk, di, st.pk);
         for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
     }
     HWY_ALIGN std::int32_t sk[max_lanes];

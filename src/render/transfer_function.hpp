@@ -16,6 +16,7 @@ namespace tvvr::render {
 struct color_point {
     double x = 0;  // normalized value in [0, 1]
     double r = 0, g = 0, b = 0;
+    bool operator==(const color_point&) const = default;
 };
 struct opacity_point {
     double x = 0;      // normalized value in [0, 1]
@@ -24,6 +25,7 @@ struct opacity_point {
     // opacities at `midpoint` (a fraction of the segment), and `sharpness` bends it from linear
     // (0) towards a step (1).
     double midpoint = 0.5, sharpness = 0.0;
+    bool operator==(const opacity_point&) const = default;
 };
 
 // Points sorted by x; outside the first and last point the end values hold (ParaView's clamping).
@@ -40,6 +42,8 @@ struct transfer_function {
 
     // Straight (not premultiplied) colour and opacity at normalized value s.
     std::array<double, 4> evaluate(double s) const;
+    // Equal maps give equal tables (the pre-integrated table cache keys on this).
+    bool operator==(const transfer_function&) const = default;
 };
 
 // The opacity of ParaView's piecewise function (vtkPiecewiseFunction) at x between two points.

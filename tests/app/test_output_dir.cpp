@@ -124,6 +124,7 @@ BOOST_AUTO_TEST_CASE(resume_keeps_only_the_frames_of_the_same_run_and_the_result
              {{"--image", "32x24"}, "image 24x24 there, 32x24 here"},
              {{"--step", "0.5"}, "step 1 there, 0.5 here"},
              {{"--tf", "hot"}, "tf vorticity there, hot here"},
+             {{"--sampling", "preintegrated"}, "sampling jitter there, preintegrated here"},
              {{"-P", "1"}, "P 2 there, 1 here"}}) {
         std::vector<std::string> a = {"--resume"};
         a.insert(a.end(), args.begin(), args.end());
@@ -209,6 +210,9 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         {{"--distance", "inf"}, "--distance: must be finite"},
         {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
         {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
+        {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain"},
+        {{"--sampling", "preintegrated+jitter", "--step", "2"},
+         "--sampling preintegrated+jitter with --step 2: a frame split into 2 bricks needs a step of at most 1 voxel"},
         {{"--step", "1e-9"}, "--step 1e-09: 2.08e+10 samples per ray through this 12x12x12 volume, more than the limit of 1e+06"},
         {{"--image", "16384x16384", "--step", "0.002"}, "--image 16384x16384 with --step 0.002: 2.79e+12 samples per frame, more than the limit of 1e+12"},
     };

@@ -119,3 +119,44 @@ BOOST_AUTO_TEST_CASE(jittered_frames_of_1_to_4_bricks_are_identical_and_differ_f
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(preintegrated_sampling)
+
+// A segment that crosses a brick face belongs to the brick that owns its back sample, which reads
+// the front sample's value from its ghost layer: the same voxels, the same arithmetic.
+BOOST_AUTO_TEST_CASE(preintegrated_frames_of_1_to_8_bricks_equal_the_single_brick_frame_within_1e_5) {
+    const scene s;
+    for (bool jitter : {false, true}) {
+        render::render_options opt{1.0, true, 1.0};
+        opt.preintegrated = true;
+        opt.jitter = jitter;
+        render::render_options plain = opt;
+        plain.preintegrated = false;
+        for (const auto& v : views()) {
+            const auto cam = render::make_camera(v.p, s.dims, {1, 1, 1}, 0);
+            const auto reference = render_frame(s, cam, 1, strategy::direct_send, opt);
+            BOOST_TEST_CONTEXT(v.name << (jitter ? ", jittered" : "")) {
+                BOOST_TEST(max_difference(reference, render_frame(s, cam, 1, strategy::direct_send, plain)) > 1e-3);
+            }
+            for (int n = 2; n <= 8; ++n)
+                BOOST_TEST_CONTEXT(v.name << (jitter ? ", jittered, " : ", ") << n << " bricks") {
+                    BOOST_TEST(max_difference(render_frame(s, cam, n, strategy::direct_send, opt), reference) <= 1e-5);
+                }
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(preintegrated_frames_keep_the_invariance_with_anisotropic_spacing_and_short_steps) {
+    const scene s;
+    render::render_options opt{0.5, true, 1.0};
+    opt.preintegrated = true;
+    tvvr::camera_params p;
+    p.width = 40;
+    p.height = 40;
+    const auto cam = render::make_camera(p, s.dims, {1.0, 1.5, 0.75}, 3);
+    const auto reference = render_frame(s, cam, 1, strategy::direct_send, opt);
+    for (int n : {3, 4, 6})
+        BOOST_TEST_CONTEXT(n << " bricks") { BOOST_TEST(max_difference(render_frame(s, cam, n, strategy::automatic, opt), reference) <= 1e-5); }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

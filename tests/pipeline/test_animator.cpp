@@ -69,6 +69,26 @@ BOOST_AUTO_TEST_CASE(every_partitioning_distribution_and_sync_renders_the_single
     }
 }
 
+BOOST_AUTO_TEST_CASE(preintegrated_frames_of_every_partitioning_equal_the_single_node_frames, *utf::timeout(120)) {
+    // A segment that crosses a brick face takes its front value from the ghost layer the host or
+    // the bricked store delivers with the brick.
+    auto base = small_options(1, 1);
+    base.render.preintegrated = true;
+    synth_series data({21, 18, 24}, 3, base);
+    for (const auto& [p, l] : {std::pair{2, 1}, std::pair{4, 1}, std::pair{4, 2}})
+        for (auto dist : {pipeline::distribution::slices, pipeline::distribution::bricks, pipeline::distribution::direct}) {
+            auto o = small_options(p, l);
+            o.render.preintegrated = true;
+            o.dist = dist;
+            const series s = dist == pipeline::distribution::direct ? data.bricked(p / l) : data.s;
+            check_frames(data, run_capturing(s, o),
+                         "preintegrated P=" + std::to_string(p) + " L=" + std::to_string(l) + " " + pipeline::distribution_name(dist));
+        }
+    // And the frames are not the one-sample frames (else the comparison proves nothing new).
+    const auto plain = small_options(1, 1);
+    BOOST_TEST(max_difference(data.reference[1], reference_frame(data.s, 1, plain)) > 1e-3f);
+}
+
 BOOST_AUTO_TEST_CASE(a_run_that_regroups_at_every_frame_renders_each_frame_once_as_the_single_node_frame,
                      *utf::timeout(240)) {
     const auto base = small_options(1, 1);

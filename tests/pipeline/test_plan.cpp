@@ -144,6 +144,7 @@ BOOST_AUTO_TEST_CASE(every_enum_table_round_trips) {
     check_round_trip(runtime::pin_mode_names);
     check_round_trip(composite::strategy_names);
     check_round_trip(model::criterion_names);
+    check_round_trip(render::sampling_names);
     BOOST_TEST(names_in(pipeline::distribution_names) == "slices, bricks or direct");
 }
 

@@ -195,6 +195,71 @@ BOOST_AUTO_TEST_CASE(blocked_and_linear_voxel_order_give_the_same_bits_in_both_k
     }
 }
 
+render_options preintegrated(double step, bool shaded, double ert, bool jitter = true) {
+    render_options o{step, shaded, ert};
+    o.preintegrated = true;
+    o.jitter = jitter;
+    return o;
+}
+
+BOOST_AUTO_TEST_CASE(preintegrated_simd_equals_scalar_at_every_target) {
+    const volume v({37, 29, 23});
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    for (double ert : {1.0, 0.98})
+        for (bool shaded : {true, false})
+            for (bool jitter : {true, false})
+                check_kernels_agree(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, preintegrated(1.0, shaded, ert, jitter),
+                                    "preintegrated, ert " + std::to_string(ert) + (shaded ? " shaded" : " unshaded") +
+                                        (jitter ? " jittered" : ""));
+    check_kernels_agree(v.b, view(v.d, 33, 31, 215, -30, 0.55, false), tf, preintegrated(0.37, true, 0.98), "preintegrated, step 0.37");
+    check_kernels_agree(v.b, view(v.d, 33, 31, 60, 20, 0.15, false), tf, preintegrated(1.0, true, 0.98), "preintegrated, eye inside");
+    check_kernels_agree(v.b, view(v.d, 35, 29, 0, 0, 2, true), tf, preintegrated(1.0, true, 1.0, false), "preintegrated, ortho along -x");
+    check_kernels_agree(v.b, view(v.d, 41, 37, 35, 25, 1.2, false), tf, preintegrated(2.0, true, 0.98), "preintegrated, step 2");
+    auto fv = preintegrated(1.0, true, 0.98);
+    fv.gradients = render_options::gradient_source::from_values;
+    check_kernels_agree(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, fv, "preintegrated, gradients from values");
+    const volume thin({19, 17, 1});
+    check_kernels_agree(thin.b, view(thin.d, 29, 27, 20, 60, 2, false), load_transfer_function("grayscale", {0, 1}),
+                        preintegrated(0.5, true, 1.0), "preintegrated, 1 voxel thick");
+}
+
+// The front value computed after a skip and the one carried over from the previous sample are
+// the same bits, and a segment is skipped only when both its ends are invisible.
+BOOST_AUTO_TEST_CASE(preintegrated_empty_space_skipping_changes_no_bit_in_either_kernel) {
+    const volume v({80, 72, 64}, 0.5);  // for steps over a voxel, cells must be clear with all 26 neighbours
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cam = view(v.d, 48, 40, 35, 25, 1.5, false);
+    for (double step : {1.0, 0.6, 2.0, 5.0})
+        for (std::int64_t t : targets()) {
+            const forced_target force(t);
+            for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+                image skipping, marching;
+                const auto a = render_brick(v.b, cam, tf, with(preintegrated(step, true, 0.98), k, true), skipping);
+                const auto b = render_brick(v.b, cam, tf, with(preintegrated(step, true, 0.98), k, false), marching);
+                BOOST_TEST_CONTEXT("step " << step << " at " << hwy::TargetName(t) << (k == kernel_kind::simd ? " simd" : " scalar")) {
+                    BOOST_TEST(a.skipped > 0u);
+                    BOOST_TEST(b.skipped == 0u);
+                    BOOST_TEST(coverage(skipping) > 0.5);
+                    BOOST_TEST(std::memcmp(skipping.rgba.data(), marching.rgba.data(), skipping.rgba.size() * sizeof(float)) == 0);
+                }
+            }
+        }
+}
+
+BOOST_AUTO_TEST_CASE(preintegrated_bricks_of_a_decomposition_agree_between_kernels) {
+    // A brick's first owned sample takes its front value from the ghost layer.
+    const dims3 d{37, 29, 23};
+    const auto field = testing::vortex_rings(d, 0.25);
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cam = view(d, 61, 47, 35, 25, 1.2, false);
+    const decomposition dec = decompose(d, 3);
+    for (int i = 0; i < dec.size(); ++i) {
+        const box3 db = dec.data_box(i), core = dec.cores[static_cast<std::size_t>(i)];
+        const brick br = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, {0, 1}, voxel_order::blocked);
+        check_kernels_agree(br, cam, tf, preintegrated(1.0, true, 0.98), "preintegrated, blocked brick " + std::to_string(i));
+    }
+}
+
 BOOST_AUTO_TEST_CASE(a_raised_stop_flag_ends_the_call_before_it_casts_and_says_so) {
     const volume v({20, 20, 20});
     const auto tf = load_transfer_function("vorticity", {0, 1});

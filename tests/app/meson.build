@@ -5,4 +5,6 @@ test_app = executable('test_app',
   cpp_args : boost_test_args,
   # libnetcdf and libhdf5 write the files whose sizes overflow (a few KB that claim 2^63 voxels).
   dependencies : [boost_test_dep, test_support_dep, netcdf_dep] + hdf5_dep)
-test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench])
+# Preloaded into tvvr by the allocation-failure case (test_hardening.cpp): libfail_malloc.so here.
+fail_malloc = shared_module('fail_malloc', files('../support/fail_malloc.cpp'))
+test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench, fail_malloc])

@@ -1,13 +1,16 @@
 // Wires the subcommands together and is the one place where errors become an exit status.
 #include "app/cli.hpp"
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <new>
 #include <string>
 
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "common/one_line.hpp"
+#include "common/stop_signal.hpp"
 #include "common/version.hpp"
 
 namespace tvvr::app {
@@ -29,6 +32,9 @@ std::string command_path(CLI::App& app) {
 }  // namespace
 
 int run(int argc, char** argv) {
+    // Before anything else: a signal during start-up is one line and 128 + the signal, for
+    // every subcommand (it ended tvvr by the signal).
+    exit_on_signal();
     CLI::App app{"tvvr: a pipelined renderer for time-varying volume data", "tvvr"};
     app.require_subcommand(1);
     app.set_version_flag("-V,--version", std::string("tvvr ") + tvvr::version);
@@ -52,6 +58,11 @@ int run(int argc, char** argv) {
             if (c == '\n') c = ' ';  // CLI11 wraps some of its own messages
         std::fprintf(stderr, "tvvr: %s (see %s --help)\n", one_line(what).c_str(), command_path(app).c_str());
         return usage_status;
+    } catch (const stopped_by_signal& s) {
+        // Only where stop_at_safe_points was on: the work unwound, removing its temporaries.
+        std::fprintf(stderr, "tvvr: stopped by signal %d (%s); nothing partial was left\n", s.signal,
+                     s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM" : "?");
+        return 128 + s.signal;
     } catch (const tvvr::error& e) {
         std::fprintf(stderr, "tvvr: %s\n", one_line(e.what()).c_str());
         return 1;

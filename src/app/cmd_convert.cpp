@@ -6,6 +6,7 @@
 
 #include "app/cli.hpp"
 #include "app/input_options.hpp"
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "pipeline/range.hpp"
 #include "volume/series.hpp"
@@ -28,6 +29,8 @@ void add_convert_command(CLI::App& app, context& ctx) {
         const series s = open_series(o->inputs, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");
         const auto r = pipeline::resolve_range(s, {.option = raw.range});
+        // A signal stops between steps or writes: the temporary store goes, an old store stays.
+        const stop_at_safe_points stop_cleanly;
         const auto l = convert_to_bricked(s, o->out, o->bricks, r.range);
         std::printf("wrote %d steps as %d bricks each to %s (%llu bytes per step file, range %g .. %g from %s)\n",
                     s.size(), l.decomp.size(), o->out.c_str(), static_cast<unsigned long long>(l.step_file_bytes),

@@ -5,6 +5,7 @@
 #include "app/cli.hpp"
 #include "app/contact_sheet.hpp"
 #include "app/render_options.hpp"
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "output/frame.hpp"
 #include "output/layout.hpp"
@@ -43,7 +44,10 @@ void add_demo_command(CLI::App& app, context& ctx) {
         }
         if (!reuse) {
             std::filesystem::remove_all(d->dir);
-            const double t = write_synth_series(d->dir, dims, scalar_type::f32, d->steps);
+            const double t = [&] {
+                const stop_at_safe_points stop_cleanly;  // as tvvr synth
+                return write_synth_series(d->dir, dims, scalar_type::f32, d->steps);
+            }();
             if (!a->quiet) std::printf("tvvr demo: wrote %d steps of %s to %s/ (%.2f s)\n", d->steps, d->size.c_str(), d->dir.c_str(), t);
         }
         a->inputs = {d->dir};

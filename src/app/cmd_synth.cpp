@@ -3,6 +3,7 @@
 #include <string>
 
 #include "app/cli.hpp"
+#include "app/signals.hpp"
 #include "common/error.hpp"
 #include "volume/raw.hpp"
 #include "volume/synth.hpp"
@@ -25,6 +26,9 @@ void add_synth_command(CLI::App& app, context& ctx) {
         const auto t = parse_scalar_type(o->type);
         if (!t || (*t != scalar_type::u8 && *t != scalar_type::u16 && *t != scalar_type::f32))
             throw error("--type: expected u8, u16 or f32, got '" + o->type + "'");
+        // A signal stops between z-slices or writes: the step being written goes, the steps
+        // before it stay (each is whole).
+        const stop_at_safe_points stop_cleanly;
         const double gen = write_synth_series(o->out, d, *t, o->steps);
         std::printf("wrote %d steps of %lldx%lldx%lld %s to %s (%.3f s per step to generate)\n", o->steps,
                     static_cast<long long>(d.x), static_cast<long long>(d.y), static_cast<long long>(d.z),

@@ -15,6 +15,7 @@
 #include "app/run_report.hpp"
 #include "app/signals.hpp"
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 #include "model/calibration_cache.hpp"
 #include "output/frame.hpp"
 #include "pipeline/animator.hpp"
@@ -101,11 +102,15 @@ void check_csv_output(const std::string& file, const char* option, const std::ve
         throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " does not exist");
     if (::access(dir.c_str(), W_OK) != 0)
         throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " is not writable");
-    if (std::filesystem::exists(p, ec)) {
+    const bool exists = std::filesystem::exists(p, ec);
+    if (exists) {
         if (!std::filesystem::is_regular_file(p, ec)) throw tvvr::error(std::string(option) + " " + file + ": not a regular file");
         if (::access(p.c_str(), W_OK) != 0) throw tvvr::error(std::string(option) + " " + file + ": not writable");
         if (summary_header) (void)metrics::check_summary_header(p, *summary_header);
     }
+    // A file written whole (the metrics; a new summary) goes through a temporary beside it: try
+    // to create one now (under /proc, on a read-only mount, the create failed after every frame).
+    if (!summary_header || !exists || std::filesystem::file_size(p, ec) == 0) check_can_create(p, std::string(option) + " " + file);
 }
 
 }  // namespace
@@ -319,6 +324,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!run_auto) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
+        // From the manifest on, something is written: a signal stops at a safe point (the write
+        // in progress removes its temporary; a manifest beside no frame goes), then the run's
+        // own handler takes over.
+        const stop_at_safe_points stop_cleanly;
         start_output(plan.part.groups());
         const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
         // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
@@ -333,6 +342,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.recalibrate = a.recalibrate;
     set.on_partitions = [&](int L) { start_output(L); };
     pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame, {}, on_appear);
+    const stop_at_safe_points stop_cleanly;  // the report's files are written whole or not at all
     if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {

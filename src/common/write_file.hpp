@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/stop_signal.hpp"
 
 namespace tvvr {
 
@@ -47,6 +49,24 @@ inline void write_via_temporary(const std::filesystem::path& path, const std::fu
     }
 }
 
+// Checks, before any work, that `path` can be written as write_via_temporary writes it: its
+// directory exists and a file can be created there (the temporary's name, created with O_EXCL
+// and removed at once). Access bits say nothing to root, and /proc or a read-only mount refuse
+// only the create itself. Throws "LABEL: ..." with the cause.
+inline void check_can_create(const std::filesystem::path& path, const std::string& label) {
+    const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+    std::error_code ec;
+    if (!std::filesystem::is_directory(dir, ec)) throw error(label + ": the directory " + dir.string() + " does not exist");
+    const auto tmp = temporary_for(path);
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        if (errno == EEXIST) return;  // a temporary of an earlier run: the write replaces it
+        throw error(label + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
+    }
+    ::close(fd);
+    ::unlink(tmp.c_str());
+}
+
 // Writes `parts` one after the other to `path` with checked POSIX writes (short writes
 // continued, EINTR retried) and a checked close, so that a full disk is an error here and never
 // a short file that looks complete. `flags` are added to O_WRONLY | O_CREAT | O_CLOEXEC (O_TRUNC
@@ -58,7 +78,14 @@ inline void write_parts_checked(const std::filesystem::path& path, std::initiali
     for (const auto bytes : parts) {
         std::size_t done = 0;
         while (done < bytes.size()) {
-            const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+            // 16 MiB a call, a stop looked at between them (tvvr convert and synth: SIGINT during
+            // a large step's write unwinds within a fraction of a second; the caller's temporary goes).
+            if (stop_signal.load(std::memory_order_relaxed) != 0) {
+                ::close(fd);
+                throw_if_stop_requested();
+            }
+            constexpr std::size_t chunk = std::size_t{16} << 20;
+            const ssize_t n = ::write(fd, bytes.data() + done, std::min(chunk, bytes.size() - done));
             if (n < 0 && errno == EINTR) continue;
             if (n <= 0) {
                 const int e = n < 0 ? errno : ENOSPC;

@@ -13,6 +13,7 @@ extern "C" {
 #include <string>
 
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::output {
 namespace {
@@ -38,7 +39,10 @@ container_kind kind_of(const std::filesystem::path& path) {
 
 }  // namespace
 
-void check_movie_path(const std::filesystem::path& path) { (void)kind_of(path); }
+void check_movie_path(const std::filesystem::path& path) {
+    (void)kind_of(path);
+    check_can_create(path, path.string());  // its directory missing failed after the output directory was made
+}
 
 struct movie_writer::impl {
     std::filesystem::path path, tmp;

@@ -3,11 +3,14 @@
 #include "pipeline/animator.hpp"
 
 #include <algorithm>
+#include <signal.h>
+
 #include <csignal>
 #include <map>
 
 #include <asio/signal_set.hpp>
 
+#include "common/stop_signal.hpp"
 #include "pipeline/flow.hpp"
 #include "pipeline/frame_output.hpp"
 
@@ -64,10 +67,36 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
         asio::post(m.host_context(), [&ra] { ra.cancel(); });
     });
 
+    // The handlers from before the run (app/signals.cpp) come back when it ends: asio resets a
+    // signal to SIG_DFL when its last signal_set goes, and a signal while the report is written
+    // must not end tvvr by the signal. Declared before `signals`, so it runs after asio's reset.
+    struct restore_handlers {
+        struct sigaction int_ {}, term_{};
+        bool saved = false;
+        restore_handlers(const restore_handlers&) = delete;
+        restore_handlers& operator=(const restore_handlers&) = delete;
+        explicit restore_handlers(bool save)
+            : saved(save && sigaction(SIGINT, nullptr, &int_) == 0 && sigaction(SIGTERM, nullptr, &term_) == 0) {}
+        ~restore_handlers() {
+            if (!saved) return;
+            sigaction(SIGINT, &int_, nullptr);
+            sigaction(SIGTERM, &term_, nullptr);
+        }
+    } const restore(plan.catch_signals);
     std::optional<asio::signal_set> signals;
     int caught = 0;
     if (plan.catch_signals) {
         signals.emplace(m.host_context(), SIGINT, SIGTERM);
+        // A signal that came after the plan was made and before this handler took over was only
+        // noted (app::stop_at_safe_points): it stops the run as soon as the host's loop starts.
+        asio::post(m.host_context(), [&] {
+            // Taken (reset to 0): from here it is this run's stop, reported as one, and the
+            // report's files are still written.
+            if (const int sig = stop_signal.exchange(0); sig != 0 && caught == 0) {
+                caught = sig;
+                m.request_stop();
+            }
+        });
         signals->async_wait([&](const asio::error_code& ec, int sig) {
             if (ec) return;
             caught = sig;

@@ -200,6 +200,11 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     if (frame == st.run.hooks.inject_failure_at && rank == 0)
         throw std::runtime_error("injected failure at step " + std::to_string(plan.step_of(frame)));
 
+    // A frame that starts after the stop does no work: with many nodes and large images, each
+    // node's init and its partial image (16 B a pixel, allocated and cleared) kept a stopped
+    // run alive for seconds.
+    if (st.m.stop_requested()) throw runtime::stopped{};
+
     // init
     auto t = clock::now();
     std::unique_ptr<render::brick> b;
@@ -223,6 +228,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     if (lockstep) co_await st.barrier(part, frame, 0);
 
     // ray cast
+    if (st.m.stop_requested()) throw runtime::stopped{};
     t = clock::now();
     const render::camera cam = plan.camera_for(frame);
     tvvr::image partial;
@@ -230,8 +236,13 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
         partial = std::move(st.spare_images.back());
         st.spare_images.pop_back();
     }
-    render::render_brick(*b, cam, plan.tf_of(frame), plan.render, partial);
+    // The machine's stop flag reaches the ray caster, which looks at it once per row: a stop
+    // (SIGINT, another node's error) ends a long frame within a row's time, not the frame's.
+    render::render_options ro = plan.render;
+    ro.stop = &st.m.stop_flag();
+    const render::render_stats cast = render::render_brick(*b, cam, plan.tf_of(frame), ro, partial);
     st.spare.push_back(std::move(b));
+    if (cast.stopped) throw runtime::stopped{};  // the image is incomplete: nothing of it goes on
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();
     if (lockstep) co_await st.barrier(part, frame, 1);

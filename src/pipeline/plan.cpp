@@ -332,6 +332,14 @@ run_plan make_plan(const series& s, const options& o) {
     if (!std::isfinite(o.camera.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
     if (!std::isfinite(o.camera.elevation_deg)) throw tvvr::error("--elevation: must be a finite number of degrees");
     if (!std::isfinite(o.camera.distance)) throw tvvr::error("--distance: must be finite");
+    if (!(o.camera.distance > 0)) throw tvvr::error("--distance " + fmt(o.camera.distance) + ": must be positive");
+    if (!(o.camera.fov_deg > 0 && o.camera.fov_deg < 180))
+        throw tvvr::error("--fov " + fmt(o.camera.fov_deg) + ": the field of view must lie in (0, 180) degrees");
+    {
+        const auto& u = o.camera.up;
+        if (!std::isfinite(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
+            throw tvvr::error("--up " + fmt(u[0]) + "," + fmt(u[1]) + "," + fmt(u[2]) + ": its length overflows a double");
+    }
     if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
     // Every step of the series, not only this plan's: -L auto plans its run in stretches, and a

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 
 namespace tvvr::render {
@@ -30,12 +31,9 @@ camera_path load_camera_path(const std::string& path) {
     if (!in) throw error(path + ": cannot open the camera path");
     std::stringstream text;
     text << in.rdbuf();
-    nlohmann::json doc;
-    try {
-        doc = nlohmann::json::parse(text.str());
-    } catch (const nlohmann::json::exception& e) {
-        throw error(path + ": not valid JSON: " + e.what());
-    }
+    // With the nesting limit: `doc = doc["keyframes"]` below copies recursively (100 000 nested
+    // lists under "keyframes" died of SIGSEGV there).
+    nlohmann::json doc = parse_json(text.str(), path);
     if (doc.is_object()) {
         if (!doc.contains("keyframes")) throw error(path + ": no \"keyframes\" list");
         doc = doc["keyframes"];

@@ -86,6 +86,9 @@ public:
     // Any thread: stop the run as if an error happened, but report none.
     void request_stop();
     bool stop_requested() const { return stopping_.load(std::memory_order_acquire); }
+    // The flag behind stop_requested(), for a long computation that polls it without a
+    // suspension point (the ray caster, once per image row). Set once, never cleared.
+    const std::atomic<bool>& stop_flag() const { return stopping_; }
 
     // Starts `stage` on `node` (host_id for the host) without waiting for it. Call only from a
     // coroutine of this machine while it runs. The stage counts as running: run() returns only

@@ -18,6 +18,7 @@
 
 #include "common/error.hpp"
 #include "common/parse_json.hpp"
+#include "common/stop_signal.hpp"
 #include "common/write_file.hpp"
 #include "volume/series.hpp"
 
@@ -196,6 +197,7 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
             idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
         std::vector<std::byte> file(l.step_file_bytes);
         for (int s = 0; s < in.size(); ++s) {
+            throw_if_stop_requested();  // SIGINT (tvvr convert): the temporary store goes below
             const auto vox = read_step(in, s);
             std::fill(file.begin(), file.end(), std::byte{0});
             for (const auto& e : l.bricks) {

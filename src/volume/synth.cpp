@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "common/error.hpp"
+#include "common/stop_signal.hpp"
 #include "volume/nrrd.hpp"
 
 namespace tvvr {
@@ -75,6 +76,7 @@ std::vector<std::byte> synth_step(dims3 dims, scalar_type type, int step, int st
                 sz = 1.0f / static_cast<float>(dims.z);
     std::size_t o = 0;
     for (std::int64_t z = 0; z < dims.z; ++z) {
+        throw_if_stop_requested();  // a slice of a large step is a fraction of a second
         const float w = (static_cast<float>(z) + 0.5f) * sz;
         for (std::int64_t y = 0; y < dims.y; ++y) {
             const float v = (static_cast<float>(y) + 0.5f) * sy;

@@ -376,6 +376,12 @@ std::vector<bad_case> generated_cases() {
                      {"deep.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
                          write_bytes(d / "deep.json", std::string(100000, '[') + std::string(100000, ']'));
                      }});
+    // The camera path's keyframes list was copied after parsing, without the limit: SIGSEGV.
+    cases.push_back({"a camera path nested 100 000 deep", {"render", "good.nrrd", "--camera-path", "deep_path.json", "-o", "OUT", "-q", "-P", "2"},
+                     {"deep_path.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
+                         write_bytes(d / "deep_path.json",
+                                     "{\"keyframes\": " + std::string(100000, '[') + std::string(100000, ']') + "}");
+                     }});
     cases.push_back({"a file name with a newline and an escape", {"render", "bad\nname\x1b[31m.nrrd", "-o", "OUT", "-q"},
                      {"bad\\nname\\x1B[31m.nrrd: field 'sizes': given twice"}, [](const fs::path& d) {
                          fs::copy_file(d / "field_twice.nrrd", d / "bad\nname\x1b[31m.nrrd");

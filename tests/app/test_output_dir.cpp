@@ -204,7 +204,13 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         {{"--summary", (d / "no/s.csv").string()}, "does not exist"},
         {{"--summary", (d / "other.csv").string()}, "other.csv: summary header differs at column 1: the file has 'a', this run writes 'P'"},
         {{"--tf", (d / "none.json").string()}, "none.json"},
+        // Only the create fails under /proc (root may write anywhere else): it failed after every frame.
+        {{"--metrics", "/proc/m.csv"}, "--metrics /proc/m.csv: cannot create a file in /proc"},
+        {{"--movie", (d / "no/m.mp4").string()}, "m.mp4: the directory " + (d / "no").string() + " does not exist"},
         {{"--azimuth", "nan"}, "--azimuth: must be a finite number of degrees"},
+        {{"--distance", "0"}, "--distance 0: must be positive"},
+        {{"--fov", "180"}, "--fov 180: the field of view must lie in (0, 180) degrees"},
+        {{"--up", "1e308,1e308,0"}, "--up 1e+308,1e+308,0: its length overflows a double"},
         {{"--elevation", "inf"}, "--elevation: must be a finite number of degrees"},
         {{"--distance", "inf"}, "--distance: must be finite"},
         {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "app/usage.hpp"
 #include "bench_common.hpp"
 #include "common/error.hpp"
 #include "common/one_line.hpp"
@@ -27,8 +28,9 @@ int main(int argc, char** argv) {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
         if (e.get_exit_code() == 0) return app.exit(e);
-        std::fprintf(stderr, "tvvr-bench: %s (see tvvr-bench --help)\n", tvvr::one_line(e.what()).c_str());
-        return 2;  // a usage error, as tvvr's
+        // As tvvr's: one line naming the subcommand's --help, status 2.
+        std::fprintf(stderr, "%s\n", tvvr::app::usage_line(app, e.what()).c_str());
+        return 2;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "tvvr-bench: %s\n", tvvr::one_line(e.what()).c_str());
         return 1;

@@ -9,11 +9,11 @@
 
 namespace tvvr::app {
 
-// The value named `text` in `table`; tvvr::error "--OPTION TEXT: expected one of a, b or c".
+// The value named `text` in `table`; tvvr::usage_error "--OPTION TEXT: expected one of a, b or c".
 template <class E, std::size_t N>
 E parse_choice(const enum_name<E> (&table)[N], const std::string& text, const char* option) {
     if (const auto v = value_in(table, text)) return *v;
-    throw tvvr::error(std::string(option) + " " + text + ": expected one of " + names_in(table));
+    throw tvvr::usage_error(std::string(option) + " " + text + ": expected one of " + names_in(table));
 }
 
 // The text a table gives `e`: the default of a text option, written once (by the library).

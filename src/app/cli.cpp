@@ -1,13 +1,16 @@
 // Wires the subcommands together and is the one place where errors become an exit status.
 #include "app/cli.hpp"
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 #include <new>
 #include <string>
 
 #include "app/signals.hpp"
+#include "app/usage.hpp"
 #include "common/error.hpp"
 #include "common/one_line.hpp"
 #include "common/stop_signal.hpp"
@@ -17,24 +20,7 @@ namespace tvvr::app {
 
 namespace {
 
-// "tvvr render": the command line's deepest subcommand parsed so far, for the --help hint.
-std::string command_path(CLI::App& app) {
-    std::string path = app.get_name();
-    for (CLI::App* at = &app;;) {
-        const auto subs = at->get_subcommands();
-        if (subs.empty()) break;
-        at = subs.front();
-        path += " " + at->get_name();
-    }
-    return path;
-}
-
-}  // namespace
-
-int run(int argc, char** argv) {
-    // Before anything else: a signal during start-up is one line and 128 + the signal, for
-    // every subcommand (it ended tvvr by the signal).
-    exit_on_signal();
+int parse_and_run(int argc, char** argv) {
     CLI::App app{"tvvr: a pipelined renderer for time-varying volume data", "tvvr"};
     app.require_subcommand(1);
     app.set_version_flag("-V,--version", std::string("tvvr ") + tvvr::version);
@@ -53,10 +39,11 @@ int run(int argc, char** argv) {
         // every other error (CLI11's own printer adds a second one) and exits 2, the status of
         // a usage error in POSIX tools (CLI11's own codes are 104-109).
         if (e.get_exit_code() == 0) return app.exit(e);
-        std::string what = e.what();
-        for (char& c : what)
-            if (c == '\n') c = ' ';  // CLI11 wraps some of its own messages
-        std::fprintf(stderr, "tvvr: %s (see %s --help)\n", one_line(what).c_str(), command_path(app).c_str());
+        std::fprintf(stderr, "%s\n", usage_line(app, e.what()).c_str());
+        return usage_status;
+    } catch (const tvvr::usage_error& e) {
+        // A value the option does not take, found by tvvr rather than CLI11: the same line.
+        std::fprintf(stderr, "%s\n", usage_line(app, e.what()).c_str());
         return usage_status;
     } catch (const stopped_by_signal& s) {
         // Only where stop_at_safe_points was on: the work unwound, removing its temporaries.
@@ -75,6 +62,24 @@ int run(int argc, char** argv) {
         return 3;
     }
     return ctx.status;
+}
+
+}  // namespace
+
+int run(int argc, char** argv) {
+    // Before anything else: a signal during start-up is one line and 128 + the signal, for
+    // every subcommand (it ended tvvr by the signal).
+    exit_on_signal();
+    const int status = parse_and_run(argc, argv);
+    // What went to stdout (info's table, the model's, the run's summary) is checked too: on a
+    // full disk `tvvr info ... > f` lost it and exited 0.
+    errno = 0;
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+        const int e = errno;
+        std::fprintf(stderr, "tvvr: standard output: cannot write: %s\n", e != 0 ? std::strerror(e) : "an earlier write failed");
+        return status != 0 ? status : 1;
+    }
+    return status;
 }
 
 }  // namespace tvvr::app

@@ -24,7 +24,7 @@ void add_convert_command(CLI::App& app, context& ctx) {
     sub->add_option("-o,--output", o->out, "directory of the bricked store")->required();
     sub->add_option("--bricks", o->bricks, "bricks per step: the nodes of one group")->required();
     sub->callback([o, &ctx] {
-        if (o->range == "per-step") throw tvvr::error("--range per-step: only tvvr render normalises each step by its own range");
+        if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");

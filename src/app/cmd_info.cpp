@@ -33,7 +33,7 @@ void add_info_command(CLI::App& app, context& ctx) {
     auto o = std::make_shared<options>();
     add_input_options(sub, *o, true, "value range lo,hi (instead of headers or a scan)");
     sub->callback([o, &ctx] {
-        if (o->range == "per-step") throw tvvr::error("--range per-step: only tvvr render normalises each step by its own range");
+        if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");

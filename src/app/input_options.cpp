@@ -22,7 +22,7 @@ raw_options parse_input_options(const input_args& a) {
     if (!a.dims.empty()) raw.dims = parse_dims(a.dims, "--dims");
     if (!a.type.empty()) {
         raw.type = parse_scalar_type(a.type);
-        if (!raw.type) throw tvvr::error("--type: unknown type '" + a.type + "'");
+        if (!raw.type) throw tvvr::usage_error("--type: unknown type '" + a.type + "'");
     }
     raw.big_endian = a.big_endian;
     raw.variable = a.var;

@@ -34,7 +34,7 @@ std::array<float, 3> parse_rgb_text(const std::string& s) {
     char tail;
     if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 ||
         !(r >= 0 && r <= 1 && g >= 0 && g <= 1 && b >= 0 && b <= 1))
-        throw tvvr::error("--background " + s + ": expected R,G,B with each in [0, 1]");
+        throw tvvr::usage_error("--background " + s + ": expected R,G,B with each in [0, 1]");
     return {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b)};
 }
 
@@ -42,7 +42,7 @@ void parse_image(const std::string& s, camera_params& cam) {
     int w = 0, h = 0;
     char tail;
     if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
-        throw tvvr::error("--image " + s + ": expected WxH with 1 <= W, H <= 16384");
+        throw tvvr::usage_error("--image " + s + ": expected WxH with 1 <= W, H <= 16384");
     cam.width = w;
     cam.height = h;
 }
@@ -54,7 +54,7 @@ int parse_partitions(const std::string& s) {
         if (used != s.size()) throw std::invalid_argument("");
         return L;
     } catch (const std::exception&) {
-        throw tvvr::error("-L " + s + ": expected an integer dividing P, or auto");
+        throw tvvr::usage_error("-L " + s + ": expected an integer dividing P, or auto");
     }
 }
 
@@ -213,7 +213,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.transfer_function.preset_or_path = a.tf;
     o.transfer_function.placement = a.tf_range == "data"     ? render::tf_placement::data_range
                                     : a.tf_range == "preset" ? render::tf_placement::preset_range
-                                                             : throw tvvr::error("--tf-range " + a.tf_range + ": expected data or preset");
+                                                             : throw tvvr::usage_error("--tf-range " + a.tf_range + ": expected data or preset");
     {
         const std::string title = o.annotations.title;
         o.annotations = output::parse_annotations(a.annotate);
@@ -223,7 +223,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         double x, y, z;
         char tail;
         if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
-            throw tvvr::error(std::string(option) + " " + s + ": expected X,Y,Z");
+            throw tvvr::usage_error(std::string(option) + " " + s + ": expected X,Y,Z");
         return std::array<double, 3>{x, y, z};
     };
     if (!a.focus.empty()) o.camera.focus = vec3_of(a.focus, "--focus");
@@ -233,14 +233,14 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
     o.camera_path = a.camera_path;
     o.movie = a.movie;
-    if (!a.movie.empty() && a.resume) throw tvvr::error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
+    if (!a.movie.empty() && a.resume) throw tvvr::usage_error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
     if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
     o.catch_signals = true;
 
-    if (a.resume && a.no_output) throw tvvr::error("--resume needs frames: it cannot go with --no-output");
+    if (a.resume && a.no_output) throw tvvr::usage_error("--resume needs frames: it cannot go with --no-output");
     const series s = open_series(a.inputs, raw);
     // Every output is checked before the first frame, and before the output directory is made
     // (make_plan makes it last, once every other check passed).

@@ -2,7 +2,7 @@
 # processes, so it depends on them.
 test_app = executable('test_app',
   files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp',
-        'test_signals.cpp'),
+        'test_signals.cpp', 'test_conventions.cpp'),
   cpp_args : boost_test_args,
   dependencies : [boost_test_dep, test_support_dep])
 test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench])

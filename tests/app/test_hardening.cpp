@@ -4,7 +4,6 @@
 #include <boost/test/unit_test.hpp>
 
 #include <signal.h>
-#include <sys/mount.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -19,10 +18,13 @@
 #include <vector>
 
 #include "support/files.hpp"
+#include "support/full_disk.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
+using tvvr::test::can_mount_tmpfs;
+using tvvr::test::full_disk;
 using tvvr::test::read_all;
 using tvvr::test::snapshot;
 using tvvr::test::temp_dir;
@@ -68,30 +70,6 @@ std::function<void()> file_size_limit(rlim_t bytes) {
         rlimit lim{bytes, bytes};
         setrlimit(RLIMIT_FSIZE, &lim);
     };
-}
-
-// A real full disk: a small tmpfs filled to the last block (tests run as root, as CI does).
-struct full_disk {
-    fs::path dir;
-    explicit full_disk(fs::path where) : dir(std::move(where)) {
-        fs::create_directories(dir);
-        BOOST_TEST_REQUIRE(mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=256k") == 0);
-    }
-    ~full_disk() { umount(dir.c_str()); }
-    void fill() const {
-        std::ofstream f(dir / "filler", std::ios::binary);
-        const std::string block(4096, 'f');
-        while (f.write(block.data(), static_cast<std::streamsize>(block.size()))) {}
-    }
-};
-
-boost::test_tools::assertion_result can_mount_tmpfs(boost::unit_test::test_unit_id) {
-    temp_dir d;
-    const bool ok = mount("tmpfs", d.path().c_str(), "tmpfs", 0, "size=64k") == 0;
-    if (ok) umount(d.path().c_str());
-    boost::test_tools::assertion_result r(ok);
-    if (!ok) r.message() << "cannot mount a tmpfs here (not root?): the full-disk case is skipped";
-    return r;
 }
 
 }  // namespace

@@ -121,13 +121,19 @@ BOOST_AUTO_TEST_CASE(a_signal_during_start_up_exits_with_one_line_for_every_subc
     // As soon as tvvr catches the signal (its first action in main): one line, 128 + the signal,
     // never death by the signal. The model's simulation of 3 10^6 frames runs a second or two.
     d.write("cal.csv", "group_size,t_io,t_or,t_read\n1,0.1,0.3,0.05\n2,0.08,0.2,0.04\n");
+    // Two 128^3 steps without a min/max in their headers: the range scan reads them at 1 kB/s.
+    fs::create_directory(d / "scan");
+    const std::string head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 128 128 128\nencoding: raw\n\n";
+    for (const char* n : {"scan/a.nrrd", "scan/b.nrrd"}) d.write(n, head + std::string(128 * 128 * 128, '\x20'));
     const std::vector<std::vector<std::string>> commands = {
         {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--io-bandwidth", "0.001", "--range", "0,1"},
+        {"render", (d / "scan").string(), "-o", (d / "o").string(), "-P", "2", "--io-bandwidth", "0.001"},  // in the scan
         {"info", (d / "in").string()},
         {"model", "simulate", "--calibration", (d / "cal.csv").string(), "-P", "2", "-N", "3000000"},
     };
     for (const auto& c : commands) {
-        const auto r = run_tvvr(c, d / "err", {}, signal_when(catches_sigint, std::chrono::milliseconds(0), SIGINT), std::chrono::seconds(30));
+        const auto settle = std::chrono::milliseconds(c[1] == (d / "scan").string() ? 300 : 0);
+        const auto r = run_tvvr(c, d / "err", {}, signal_when(catches_sigint, settle, SIGINT), std::chrono::seconds(30));
         BOOST_TEST_CONTEXT("tvvr " << c[0] << ": " << r.err) {
             BOOST_TEST(!r.timed_out);
             BOOST_TEST(r.signal == 0);

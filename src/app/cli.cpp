@@ -13,6 +13,7 @@
 #include "app/usage.hpp"
 #include "common/error.hpp"
 #include "common/one_line.hpp"
+#include "common/out_of_memory.hpp"
 #include "common/stop_signal.hpp"
 #include "common/version.hpp"
 
@@ -70,6 +71,7 @@ int run(int argc, char** argv) {
     // Before anything else: a signal during start-up is one line and 128 + the signal, for
     // every subcommand (it ended tvvr by the signal).
     exit_on_signal();
+    prepare_for_out_of_memory("tvvr");
     const int status = parse_and_run(argc, argv);
     // What went to stdout (info's table, the model's, the run's summary) is checked too: on a
     // full disk `tvvr info ... > f` lost it and exited 0.

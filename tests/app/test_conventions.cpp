@@ -4,6 +4,9 @@
 // written to stdout is an error, not exit 0.
 #include <boost/test/unit_test.hpp>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -94,7 +97,12 @@ BOOST_AUTO_TEST_CASE(output_to_a_full_standard_output_is_an_error) {
     const auto s = run_tvvr({"synth", "-o", (d / "in").string(), "--size", "8", "--steps", "2"}, d / "err");
     BOOST_TEST_REQUIRE(s.status == 0, s.err);
     // /dev/full fails every write with ENOSPC, as a file on a full disk does: `info > f` exited 0.
-    const auto r = run_program(tvvr::testing::tvvr_binary().string(), {"info", (d / "in").string()}, d / "err", "/dev/full");
+    // (Given in the child: the harness would read its stdout file back, and /dev/full reads
+    // as zeros without end.)
+    const auto r = run_tvvr({"info", (d / "in").string()}, d / "err", [] {
+        const int fd = ::open("/dev/full", O_WRONLY);
+        ::dup2(fd, 1);
+    });
     BOOST_TEST(r.status == 1);
     BOOST_TEST(lines_of(r.err) == 1u, r.err);
     BOOST_TEST(r.err.find("tvvr: standard output: cannot write: No space left on device") != std::string::npos, r.err);

@@ -15,7 +15,6 @@ extern "C" {
 
 #include "common/error.hpp"
 #include "common/out_of_memory.hpp"
-#include "common/write_file.hpp"
 
 namespace tvvr::output {
 namespace {
@@ -41,10 +40,7 @@ container_kind kind_of(const std::filesystem::path& path) {
 
 }  // namespace
 
-void check_movie_path(const std::filesystem::path& path) {
-    (void)kind_of(path);
-    check_can_create(path, path.string());  // its directory missing failed after the output directory was made
-}
+void check_movie_path(const std::filesystem::path& path) { (void)kind_of(path); }
 
 struct movie_writer::impl {
     std::filesystem::path path, tmp;

@@ -15,6 +15,7 @@
 #include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "common/memory.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -366,6 +367,14 @@ run_plan make_plan(const series& s, const options& o) {
     if (!o.movie.empty()) {
         if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
         output::check_movie_path(o.movie);
+        // Its directory exists and takes a file, unless it is the output directory, made below
+        // (a movie in a missing directory failed after the output directory was made).
+        auto dir_of = [](const std::filesystem::path& d) {  // "frames/" and "frames" alike
+            std::filesystem::path c = std::filesystem::weakly_canonical(d).lexically_normal();
+            return c.has_filename() ? c : c.parent_path();
+        };
+        if (dir_of(o.movie.has_parent_path() ? o.movie.parent_path() : std::filesystem::path(".")) != dir_of(o.out_dir))
+            check_can_create(o.movie, o.movie.string());
     }
     p.movie = o.movie;
     if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)

@@ -199,6 +199,7 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
     struct refused {
         std::vector<std::string> args;
         std::string why;
+        int status = 1;  // 2: a value the option does not take, a usage error
     };
     const std::vector<refused> cases = {
         {{"--metrics", (d / "no/m.csv").string()}, "--metrics " + (d / "no/m.csv").string() + ": the directory"},
@@ -216,7 +217,7 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         {{"--distance", "inf"}, "--distance: must be finite"},
         {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
         {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
-        {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain"},
+        {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain (see tvvr render --help)", 2},
         {{"--sampling", "preintegrated+jitter", "--step", "2"},
          "--sampling preintegrated+jitter with --step 2: a frame split into 2 bricks needs a step of at most 1 voxel"},
         {{"--step", "1e-9"}, "--step 1e-09: 2.08e+10 samples per ray through this 12x12x12 volume, more than the limit of 1e+06"},
@@ -227,7 +228,7 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         a.insert(a.end(), c.args.begin(), c.args.end());
         const auto r = render(d, "in", "made/out", a);
         BOOST_TEST_CONTEXT(c.why << ": " << r.err) {
-            BOOST_TEST(r.status == 1);
+            BOOST_TEST(r.status == c.status);
             BOOST_TEST(lines_of(r.err) == 1u);
             BOOST_TEST(r.err.find(c.why) != std::string::npos);
             BOOST_TEST(!fs::exists(d / "made"));  // today it was made first and left empty

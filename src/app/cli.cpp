@@ -41,25 +41,31 @@ int parse_and_run(int argc, char** argv) {
         // a usage error in POSIX tools (CLI11's own codes are 104-109).
         if (e.get_exit_code() == 0) return app.exit(e);
         std::fprintf(stderr, "%s\n", usage_line(app, e.what()).c_str());
+        note_error_reported();
         return usage_status;
     } catch (const tvvr::usage_error& e) {
         // A value the option does not take, found by tvvr rather than CLI11: the same line.
         std::fprintf(stderr, "%s\n", usage_line(app, e.what()).c_str());
+        note_error_reported();
         return usage_status;
     } catch (const stopped_by_signal& s) {
         // Only where stop_at_safe_points was on: the work unwound, removing its temporaries.
         std::fprintf(stderr, "tvvr: stopped by signal %d (%s); nothing partial was left\n", s.signal,
                      s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM" : "?");
+        note_error_reported();
         return 128 + s.signal;
     } catch (const tvvr::error& e) {
         std::fprintf(stderr, "tvvr: %s\n", one_line(e.what()).c_str());
+        note_error_reported();
         return 1;
     } catch (const std::bad_alloc&) {
         // Sizes are checked against the machine's memory before a run; this is what is left.
         std::fprintf(stderr, "tvvr: not enough memory: an allocation failed\n");
+        note_error_reported();
         return 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "tvvr: internal error: %s\n", one_line(e.what()).c_str());
+        note_error_reported();
         return 3;
     }
     return ctx.status;
@@ -79,6 +85,7 @@ int run(int argc, char** argv) {
     if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
         const int e = errno;
         std::fprintf(stderr, "tvvr: standard output: cannot write: %s\n", e != 0 ? std::strerror(e) : "an earlier write failed");
+        note_error_reported();
         return status != 0 ? status : 1;
     }
     return status;

@@ -13,6 +13,7 @@
 #include "composite/in_memory.hpp"
 #include "composite/visibility.hpp"
 #include "output/frame.hpp"
+#include "render/preintegration.hpp"
 #include "render/raycast.hpp"
 #include "render/testing_fields.hpp"
 #include "volume/decompose.hpp"
@@ -37,6 +38,8 @@ struct render_bench_options {
     double distance = 2.0;
     double azimuth = 35.0, elevation = 25.0;
     std::string tf = "vorticity";
+    int preint_size = 256;      // the pre-integrated table's side (render_options::preint_table_size)
+    bool quality_only = false;  // only the --quality-csv table
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -210,25 +213,41 @@ void nodes_table(const render_bench_options& o, const scene& s, csv_writer& csv)
     }
 }
 
-// The error of coarse steps, with and without the per-pixel jitter, against a 1/8-voxel-step frame:
+// The error of coarse steps for every --sampling mode against a 1/8-voxel-step unjittered frame:
 // RMS and maximum over all channels, and the RMS of the error's low frequencies (4x4 pixel means),
-// where the wood-grain rings of unjittered steps live while jitter's noise averages out.
+// where the wood-grain rings of unjittered steps live while jitter's noise averages out; and the
+// ray-cast time of each (the pre-integrated table is built once, before the timed repeats).
 void quality_table(const render_bench_options& o, const scene& s) {
     const auto raw = render::testing::extract(s.field, s.d, box3::whole(s.d));
     render::brick b;
     render::init_brick(b, raw, scalar_type::f32, box3::whole(s.d), box3::whole(s.d), s.d, {0, 1});
     auto ro = s.ro;
     ro.step_voxels = 0.125;
-    ro.jitter = false;
+    render::set_sampling(ro, render::sampling_mode::plain);
+    ro.preint_table_size = o.preint_size;
     tvvr::image ref;
     render::render_brick(b, s.cam, s.tf, ro, ref);
-    csv_writer csv(o.quality_csv, "volume,image,tf,shaded,ert,step,jitter,reference_step,rms_error,max_error,rms_error_4x4_means,raycast_cpu_ms");
-    std::printf("%6s %6s %12s %12s %14s %9s\n", "step", "jitter", "rms", "max", "rms_4x4_means", "cast_ms");
-    for (double step : {1.0, 0.5, 0.25})
-        for (bool jitter : {false, true}) {
+    // The table's build time, per size (what a frame with a new map pays once).
+    for (int n : {o.preint_size}) {
+        std::vector<double> ms;
+        for (int rep = 0; rep < std::max(3, o.repeats); ++rep) {
+            const double t0 = cpu_s();
+            const auto t = render::make_preint_table(s.tf, 1.0, n);
+            ms.push_back((cpu_s() - t0) * 1e3);
+            if (t.entries.empty()) std::abort();
+        }
+        std::printf("pre-integrated table %dx%d: built in %.2f ms (median of %zu)\n", n, n, summarize(ms).median, ms.size());
+    }
+    csv_writer csv(o.quality_csv, "volume,image,tf,shaded,ert,azimuth,elevation,step,sampling,preint_size,reference_step,rms_error,"
+                                  "max_error,rms_error_4x4_means,raycast_cpu_ms");
+    std::printf("%6s %22s %12s %12s %14s %9s\n", "step", "sampling", "rms", "max", "rms_4x4_means", "cast_ms");
+    for (double step : {1.0, 2.0, 0.5})
+        for (auto mode : {render::sampling_mode::plain, render::sampling_mode::jitter, render::sampling_mode::preintegrated,
+                          render::sampling_mode::preintegrated_jitter}) {
             ro.step_voxels = step;
-            ro.jitter = jitter;
+            render::set_sampling(ro, mode);
             tvvr::image img;
+            render::render_brick(b, s.cam, s.tf, ro, img);  // warm-up (and the table)
             std::vector<double> ms;
             for (int rep = 0; rep < o.repeats; ++rep) {
                 const double t0 = cpu_s();
@@ -256,11 +275,13 @@ void quality_table(const render_bench_options& o, const scene& s) {
             const double rms = std::sqrt(sq / static_cast<double>(img.rgba.size()));
             const double rms4 = std::sqrt(sq4 / std::max(1.0, 4.0 * w4 * h4));
             const double cast = summarize(ms).median;
-            char row[512];
-            std::snprintf(row, sizeof row, "%d^3,%dx%d,%s,%d,%g,%g,%d,0.125,%.6g,%.6g,%.6g,%.3f", o.size, o.image, o.image, o.tf.c_str(),
-                          o.shaded ? 1 : 0, o.ert, step, jitter ? 1 : 0, rms, mx, rms4, cast);
+            const std::string name(name_in(render::sampling_names, mode));
+            char row[640];
+            std::snprintf(row, sizeof row, "%d^3,%dx%d,%s,%d,%g,%g,%g,%g,%s,%d,0.125,%.6g,%.6g,%.6g,%.3f", o.size, o.image, o.image,
+                          o.tf.c_str(), o.shaded ? 1 : 0, o.ert, o.azimuth, o.elevation, step, name.c_str(), o.preint_size, rms, mx,
+                          rms4, cast);
             csv.row(row);
-            std::printf("%6g %6d %12.6f %12.6f %14.6f %9.2f\n", step, jitter ? 1 : 0, rms, mx, rms4, cast);
+            std::printf("%6g %22s %12.6f %12.6f %14.6f %9.2f\n", step, name.c_str(), rms, mx, rms4, cast);
         }
 }
 
@@ -277,9 +298,12 @@ void run(const render_bench_options& o) {
     s.cam = render::make_camera(cp, s.d, {1, 1, 1}, 0);
     s.ro = render::render_options{o.step, o.shaded, o.ert};
     s.ro.jitter = o.jitter;
-    csv_writer csv(o.csv, header);
-    kernels_table(o, s, csv);
-    nodes_table(o, s, csv);
+    s.ro.preint_table_size = o.preint_size;
+    if (!o.quality_only) {
+        csv_writer csv(o.csv, header);
+        kernels_table(o, s, csv);
+        nodes_table(o, s, csv);
+    }
     if (!o.quality_csv.empty()) quality_table(o, s);
 }
 
@@ -300,8 +324,10 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--jitter", opt->jitter, "per-pixel jittered ray starts (1/0)");
     sub->add_option("--tf", opt->tf, "transfer function preset or ParaView JSON file");
     sub->add_option("--png", opt->png, "also write the single-node frame as PNG");
-    sub->add_option("--quality-csv", opt->quality_csv, "also measure the error of steps 1, 0.5, 0.25 (with and without jitter) "
-                                                       "against step 0.125, into this CSV");
+    sub->add_option("--quality-csv", opt->quality_csv, "also measure the error of steps 1, 2 and 0.5 in every --sampling mode "
+                                                       "(plain, jitter, preintegrated, both) against step 0.125, into this CSV");
+    sub->add_option("--quality-only", opt->quality_only, "only the --quality-csv table (1/0)");
+    sub->add_option("--preint-size", opt->preint_size, "side of the pre-integrated table")->check(CLI::Range(2, 4096));
     sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
     sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);

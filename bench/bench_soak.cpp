@@ -50,6 +50,14 @@ int open_fds() {
 void run(const soak_options& o) {
     const fs::path root = o.dir.empty() ? fs::temp_directory_path() / ("tvvr-soak-" + std::to_string(::getpid())) : fs::path(o.dir);
     const fs::path in_dir = root / "series", out_dir = root / "frames";
+    // The temporary folder goes however the soak ends (a run refused for memory left it).
+    struct remove_at_end {
+        fs::path dir;
+        ~remove_at_end() {
+            std::error_code ignore;
+            if (!dir.empty()) fs::remove_all(dir, ignore);
+        }
+    } cleanup{o.dir.empty() ? root : fs::path()};
     fs::create_directories(in_dir);
     const dims3 d{o.size, o.size, o.size};
     std::printf("soak: writing %d steps of %dx%dx%d uint8 to %s\n", o.steps, o.size, o.size, o.size, in_dir.c_str());
@@ -110,7 +118,6 @@ void run(const soak_options& o) {
                     e.rss_max, e.fds_first, e.fds_last, e.fds_max);
     }
     std::printf("soak: after: rss %ld KiB, %d fds\n", rss_kib(), open_fds());
-    if (o.dir.empty()) fs::remove_all(root);
 }
 
 }  // namespace

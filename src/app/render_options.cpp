@@ -15,6 +15,7 @@
 #include "app/run_report.hpp"
 #include "app/signals.hpp"
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 #include "model/calibration_cache.hpp"
 #include "output/frame.hpp"
 #include "pipeline/animator.hpp"
@@ -33,7 +34,7 @@ std::array<float, 3> parse_rgb_text(const std::string& s) {
     char tail;
     if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 ||
         !(r >= 0 && r <= 1 && g >= 0 && g <= 1 && b >= 0 && b <= 1))
-        throw tvvr::error("--background " + s + ": expected R,G,B with each in [0, 1]");
+        throw tvvr::usage_error("--background " + s + ": expected R,G,B with each in [0, 1]");
     return {static_cast<float>(r), static_cast<float>(g), static_cast<float>(b)};
 }
 
@@ -41,7 +42,7 @@ void parse_image(const std::string& s, camera_params& cam) {
     int w = 0, h = 0;
     char tail;
     if (std::sscanf(s.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 1 || h < 1 || w > 16384 || h > 16384)
-        throw tvvr::error("--image " + s + ": expected WxH with 1 <= W, H <= 16384");
+        throw tvvr::usage_error("--image " + s + ": expected WxH with 1 <= W, H <= 16384");
     cam.width = w;
     cam.height = h;
 }
@@ -53,7 +54,7 @@ int parse_partitions(const std::string& s) {
         if (used != s.size()) throw std::invalid_argument("");
         return L;
     } catch (const std::exception&) {
-        throw tvvr::error("-L " + s + ": expected an integer dividing P, or auto");
+        throw tvvr::usage_error("-L " + s + ": expected an integer dividing P, or auto");
     }
 }
 
@@ -101,11 +102,15 @@ void check_csv_output(const std::string& file, const char* option, const std::ve
         throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " does not exist");
     if (::access(dir.c_str(), W_OK) != 0)
         throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " is not writable");
-    if (std::filesystem::exists(p, ec)) {
+    const bool exists = std::filesystem::exists(p, ec);
+    if (exists) {
         if (!std::filesystem::is_regular_file(p, ec)) throw tvvr::error(std::string(option) + " " + file + ": not a regular file");
         if (::access(p.c_str(), W_OK) != 0) throw tvvr::error(std::string(option) + " " + file + ": not writable");
         if (summary_header) (void)metrics::check_summary_header(p, *summary_header);
     }
+    // A file written whole (the metrics; a new summary) goes through a temporary beside it: try
+    // to create one now (under /proc, on a read-only mount, the create failed after every frame).
+    if (!summary_header || !exists || std::filesystem::file_size(p, ec) == 0) check_can_create(p, std::string(option) + " " + file);
 }
 
 }  // namespace
@@ -214,7 +219,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.transfer_function.preset_or_path = a.tf;
     o.transfer_function.placement = a.tf_range == "data"     ? render::tf_placement::data_range
                                     : a.tf_range == "preset" ? render::tf_placement::preset_range
-                                                             : throw tvvr::error("--tf-range " + a.tf_range + ": expected data or preset");
+                                                             : throw tvvr::usage_error("--tf-range " + a.tf_range + ": expected data or preset");
     {
         const std::string title = o.annotations.title;
         o.annotations = output::parse_annotations(a.annotate);
@@ -224,7 +229,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         double x, y, z;
         char tail;
         if (std::sscanf(s.c_str(), "%lf,%lf,%lf%c", &x, &y, &z, &tail) != 3 || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
-            throw tvvr::error(std::string(option) + " " + s + ": expected X,Y,Z");
+            throw tvvr::usage_error(std::string(option) + " " + s + ": expected X,Y,Z");
         return std::array<double, 3>{x, y, z};
     };
     if (!a.focus.empty()) o.camera.focus = vec3_of(a.focus, "--focus");
@@ -234,14 +239,14 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
     o.camera_path = a.camera_path;
     o.movie = a.movie;
-    if (!a.movie.empty() && a.resume) throw tvvr::error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
+    if (!a.movie.empty() && a.resume) throw tvvr::usage_error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
     if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
     o.catch_signals = true;
 
-    if (a.resume && a.no_output) throw tvvr::error("--resume needs frames: it cannot go with --no-output");
+    if (a.resume && a.no_output) throw tvvr::usage_error("--resume needs frames: it cannot go with --no-output");
     const series s = open_series(a.inputs, raw);
     // Every output is checked before the first frame, and before the output directory is made
     // (make_plan makes it last, once every other check passed).
@@ -325,6 +330,10 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!run_auto) {
         const pipeline::run_plan plan = pipeline::make_plan(s, o);
         prog.L = plan.part.groups();
+        // From the manifest on, something is written: a signal stops at a safe point (the write
+        // in progress removes its temporary; a manifest beside no frame goes), then the run's
+        // own handler takes over.
+        const stop_at_safe_points stop_cleanly;
         start_output(plan.part.groups());
         const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
         // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
@@ -339,6 +348,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     set.recalibrate = a.recalibrate;
     set.on_partitions = [&](int L) { start_output(L); };
     pipeline::auto_result ar = pipeline::animate_auto(s, o, set, on_frame, {}, on_appear);
+    const stop_at_safe_points stop_cleanly;  // the report's files are written whole or not at all
     if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (!a.quiet) {

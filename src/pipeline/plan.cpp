@@ -226,11 +226,12 @@ run_plan make_plan(const series& s, const options& o) {
     p.allowed_L.erase(std::unique(p.allowed_L.begin(), p.allowed_L.end()), p.allowed_L.end());
     const int L = p.allowed_L.back();  // the most groups: the sizes below are for the largest
     const int max_gs = o.processors / p.allowed_L.front();
-    // A pre-integrated segment's front sample is read from the brick's one-voxel ghost layer.
-    if (o.render.preintegrated && o.render.step_voxels > 1 && max_gs > 1)
+    // A pre-integrated segment's ends, half a step from its sample, are read from the ghost layer.
+    if (o.render.preintegrated && o.render.step_voxels > 2 && max_gs > 1)
         throw tvvr::error("--sampling " + std::string(name_in(render::sampling_names, render::sampling_of(o.render))) +
                           " with --step " + fmt(o.render.step_voxels) + ": a frame split into " + std::to_string(max_gs) +
-                          " bricks needs a step of at most 1 voxel (the bricks' ghost layer is one voxel deep)");
+                          " bricks needs a step of at most 2 voxels (a segment reaches half a step past its sample; the ghost layer is one "
+                          "voxel deep)");
     if (o.dist == distribution::direct && p.may_regroup())
         throw tvvr::error("--distribution direct: a bricked store serves one group size, so the run cannot regroup");
     p.pin = o.pin;

@@ -90,15 +90,15 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
 
     const dims3 D = b.volume_dims;
     const bool preint = opt.preintegrated;
-    // A segment's front sample lies up to a step before an owned sample: within the one-voxel
-    // ghost layer for steps up to a voxel (the ray direction is a unit vector in voxel space).
-    if (preint && opt.step_voxels > 1 && !(b.data_box == box3::whole(D)))
-        throw error("pre-integrated sampling of a volume split into bricks needs a step of at most one voxel (the ghost "
-                    "layer is one voxel deep)");
+    // A segment's ends lie half a step from an owned sample: within the one-voxel ghost layer for
+    // steps up to two voxels (the ray direction is a unit vector in voxel space).
+    if (preint && opt.step_voxels > 2 && !(b.data_box == box3::whole(D)))
+        throw error("pre-integrated sampling of a volume split into bricks needs a step of at most 2 voxels (a segment "
+                    "reaches half a step past its sample; the ghost layer is one voxel deep)");
     tf_table table;
     std::shared_ptr<const preint_table> ptable;
     if (preint)
-        ptable = shared_preint_table(tf, opt.step_voxels, opt.preint_table_size);
+        ptable = shared_preint_table(tf, opt.step_voxels / 2, opt.preint_table_size);  // half segments
     else
         table = make_table(tf, opt.step_voxels);
     const std::array<float, 4>& nan_entry = preint ? ptable->nan_entry : table.nan_entry;
@@ -111,17 +111,17 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
         visible[i] = nan_shows || (preint ? ptable->any_visible(lo, hi) : table.any_visible(lo, hi)) ? 1 : 0;
     }
     // Pre-integrated, a sample is transparent when its segment is: both end values must lie in
-    // invisible ranges. Up to a step of one voxel the front sample is within the voxel margin of
-    // the back sample's cell range; up to a step of a cell (8 voxels) it lies in that cell or one
-    // of its 26 neighbours, whose ranges overlap, so a cell is skipped only when all 27 are
-    // invisible; beyond that nothing is skipped.
-    if (preint && opt.step_voxels > 1) {
+    // invisible ranges. Up to a step of two voxels the ends (half a step away) are within the voxel
+    // margin of the sample's cell range; up to a step of two cells (16 voxels) they lie in that
+    // cell or one of its 26 neighbours, whose ranges overlap, so a cell is skipped only when all
+    // 27 are invisible; beyond that nothing is skipped.
+    if (preint && opt.step_voxels > 2) {
         const std::int64_t cw = std::int64_t{1} << brick::cell_shift;
         const std::vector<std::int32_t> own = visible;
         for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
             for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
                 for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
-                    std::int32_t v = opt.step_voxels > static_cast<double>(cw) ? 1 : 0;
+                    std::int32_t v = opt.step_voxels > static_cast<double>(2 * cw) ? 1 : 0;
                     for (std::int64_t z = std::max<std::int64_t>(cz - 1, 0); z <= std::min(cz + 1, b.cells[2] - 1) && !v; ++z)
                         for (std::int64_t y = std::max<std::int64_t>(cy - 1, 0); y <= std::min(cy + 1, b.cells[1] - 1) && !v; ++y)
                             for (std::int64_t x = std::max<std::int64_t>(cx - 1, 0); x <= std::min(cx + 1, b.cells[0] - 1) && !v; ++x)

@@ -18,10 +18,12 @@ HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::detail::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// One ray's run of owned samples k = ka..kb, at t_k = fma(k, dt, t0), p = fma(t_k, d, o).
+// One ray's run of owned samples k = ka..kb, at t_k = fma(k, dt, t0), p = fma(t_k, d, o); `last`
+// is the ray's last sample in the whole volume (pre-integrated segments end there).
 struct ray_run {
     float o[3], d[3], t0, dt;
     std::int32_t ka, kb;
+    std::int32_t last = 0;
     void at(std::int64_t k, float p[3]) const {
         const float t = std::fma(static_cast<float>(k), dt, t0);
         for (int a = 0; a < 3; ++a) p[a] = std::fma(t, d[a], o[a]);
@@ -65,6 +67,7 @@ inline bool setup_ray(const cast_setup& cs, int px, int py, ray_run& s) {
     if (ka > kb) return false;
     s.ka = static_cast<std::int32_t>(ka);
     s.kb = static_cast<std::int32_t>(kb);
+    s.last = static_cast<std::int32_t>(last);
     return true;
 }
 
@@ -121,9 +124,11 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                                   std::max<std::int64_t>(b.size[2] - 2, 0)};
     // The same arithmetic as the sample below, so a value carried over and one computed here agree
     // to the bit (skipping changes nothing).
-    auto value_at = [&](const ray_run& s, std::int64_t k) {
+    // At fractional sample index kk (k -+ 0.5: a segment's ends).
+    auto value_at = [&](const ray_run& s, float kk) {
         float p[3];
-        s.at(k, p);
+        const float t = std::fma(kk, s.dt, s.t0);
+        for (int a = 0; a < 3; ++a) p[a] = std::fma(t, s.d[a], s.o[a]);
         std::int64_t i[3];
         float f[3];
         for (int a = 0; a < 3; ++a) {
@@ -230,24 +235,35 @@ inline render_stats cast_scalar(const cast_setup& cs) {
                 // transfer function has one; cast to int it would index the table anywhere.
                 f4 e;
                 if (preint) {
-                    // The segment from sample k-1 (front) to k: bilinear in the 2-D table. The
-                    // ray's first sample has no front inside the volume (a clamped position there
-                    // would read the face's values off the ray): its segment is constant.
-                    const float front = k == 0 ? value : prev_k == k - 1 ? prev_v : value_at(s, k - 1);
+                    // The segment centred on sample k, from t_k - step/2 (front) to t_k + step/2
+                    // (back): bilinear in the 2-D table. Its front is the previous sample's back
+                    // where that was sampled. The ray's first and last samples have no front or
+                    // back inside the volume (a clamped position there would read the face's
+                    // values off the ray): the sample's own value stands in.
+                    const float kf = static_cast<float>(k);
+                    const float front = k == 0 ? value : prev_k == k - 1 ? prev_v : value_at(s, kf - 0.5f);
+                    const float back = k == s.last ? value : value_at(s, kf + 0.5f);
                     prev_k = k;
-                    prev_v = value;
-                    if (std::isnan(value) || std::isnan(front)) {
-                        if (!cs.nan_shows) continue;
-                        e = f4{cs.nan_rgba[0], cs.nan_rgba[1], cs.nan_rgba[2], cs.nan_rgba[3]};
-                    } else {
-                        const float xf = std::clamp(front, 0.0f, 1.0f) * p_scale, xb = std::clamp(value, 0.0f, 1.0f) * p_scale;
+                    prev_v = back;
+                    // Two half segments, front to the sample and the sample to back (the table is for
+                    // half a step), so a value peaking at the sample is not cut off.
+                    auto lookup = [&](float va, float vb) {
+                        const float xf = std::clamp(va, 0.0f, 1.0f) * p_scale, xb = std::clamp(vb, 0.0f, 1.0f) * p_scale;
                         const int fi = std::min(static_cast<int>(xf), pn - 2), bi = std::min(static_cast<int>(xb), pn - 2);
                         const float ff = xf - static_cast<float>(fi), fb = xb - static_cast<float>(bi);
                         const f4* r0 = ptab + static_cast<std::ptrdiff_t>(fi) * pn + bi;
                         const f4* r1 = r0 + pn;
                         const f4 e0 = r0[0] + fb * (r0[1] - r0[0]);
                         const f4 e1 = r1[0] + fb * (r1[1] - r1[0]);
-                        e = e0 + ff * (e1 - e0);
+                        return e0 + ff * (e1 - e0);
+                    };
+                    if (std::isnan(back) || std::isnan(front) || std::isnan(value)) {
+                        if (!cs.nan_shows) continue;
+                        const f4 h{cs.nan_rgba[0], cs.nan_rgba[1], cs.nan_rgba[2], cs.nan_rgba[3]};
+                        e = h + (1.0f - h[3]) * h;
+                    } else {
+                        const f4 e1 = lookup(front, value), e2 = lookup(value, back);
+                        e = e1 + (1.0f - e1[3]) * e2;
                     }
                 } else if (std::isnan(value)) {
                     if (!cs.nan_shows) continue;

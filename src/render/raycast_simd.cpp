@@ -53,7 +53,7 @@ struct lanes_state {
     HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], run_end[max_lanes], pixel[max_lanes];
     // Pre-integrated: the value of sample pk (the last one sampled), the next segment's front.
     HWY_ALIGN float pv[max_lanes];
-    HWY_ALIGN std::int32_t pk[max_lanes];
+    HWY_ALIGN std::int32_t pk[max_lanes], last[max_lanes];
 };
 
 }  // namespace
@@ -135,6 +135,7 @@ render_stats cast_simd(const cast_setup& cs) {
         st.k[j] = 1;
         st.kb[j] = 0;
         st.pk[j] = -2;
+        st.last[j] = 0;
         st.pv[j] = 0.0f;
         for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
     }
@@ -161,6 +162,7 @@ render_stats cast_simd(const cast_setup& cs) {
                     st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
                     st.t0[j] = s.t0;
                     st.pk[j] = s.ka - 2;  // no front value yet
+                    st.last[j] = s.last;
                     for (int a = 0; a < 3; ++a) {
                         st.o[a][j] = s.o[a];
                         st.d[a][j] = s.d[a];
@@ -212,6 +214,7 @@ render_stats cast_simd(const cast_setup& cs) {
         const VF t0 = hn::Load(df, st.t0);
         VF pv = hn::Load(df, st.pv);
         VI pk = hn::Load(di, st.pk);
+        const VI last = hn::Load(di, st.last);
         const auto live = hn::Gt(pixel, hn::Set(di, -1));
         // March until some live lane finishes (or, while rays remain, any lane is idle).
         for (;;) {
@@ -288,13 +291,11 @@ render_stats cast_simd(const cast_setup& cs) {
             // arithmetic as a sample (so skipping changes no bit).
             auto classify_segment = [&]() {
                 const auto smp = hn::RebindMask(di, sample);
-                const VI kf = hn::Sub(kc, hn::Set(di, 1));
-                // A ray's first sample (k = 0) is its own front (see the scalar loop).
-                const auto first = hn::Eq(kc, hn::Zero(di));
-                const auto need = hn::AndNot(first, hn::And(smp, hn::Ne(pk, kf)));
-                VF front = pv;
-                if (!hn::AllFalse(di, need)) {
-                    const VF tf = hn::MulAdd(hn::ConvertTo(df, kf), vdt, t0);
+                const VF kcf = hn::ConvertTo(df, kc), half = hn::Set(df, 0.5f);
+                // The value at fractional sample index kk, for the lanes of `m`: the arithmetic of
+                // a sample, cell indices clamped to the data box (see the scalar loop).
+                auto value_at = [&](VF kk, decltype(smp) m) {
+                    const VF tf = hn::MulAdd(kk, vdt, t0);
                     VI fl[3];
                     VF ff3[3];
                     for (int a = 0; a < 3; ++a) {
@@ -303,7 +304,7 @@ render_stats cast_simd(const cast_setup& cs) {
                         const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
                         const VI l = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
                         ff3[a] = hn::Sub(q, hn::ConvertTo(df, hn::Add(l, lo[a])));
-                        fl[a] = hn::IfThenElseZero(need, l);
+                        fl[a] = hn::IfThenElseZero(m, l);
                     }
                     const VI fx[2] = {part(0, fl[0]), part(0, hn::Add(fl[0], up[0]))};
                     const VI y0 = part(1, fl[1]), y1 = part(1, hn::Add(fl[1], up[1]));
@@ -318,30 +319,46 @@ render_stats cast_simd(const cast_setup& cs) {
                     }
                     const VF f00 = lerp(fv[0], fv[1], ff3[0]), f10 = lerp(fv[2], fv[3], ff3[0]);
                     const VF f01 = lerp(fv[4], fv[5], ff3[0]), f11 = lerp(fv[6], fv[7], ff3[0]);
-                    const VF fval = lerp(lerp(f00, f10, ff3[1]), lerp(f01, f11, ff3[1]), ff3[2]);
-                    front = hn::IfThenElse(hn::RebindMask(df, need), fval, pv);
-                }
+                    return lerp(lerp(f00, f10, ff3[1]), lerp(f01, f11, ff3[1]), ff3[2]);
+                };
+                // A ray's first sample (k = 0) is its own front, its last its own back.
+                const auto first = hn::Eq(kc, hn::Zero(di));
+                const auto need = hn::AndNot(first, hn::And(smp, hn::Ne(pk, hn::Sub(kc, hn::Set(di, 1)))));
+                VF front = pv;
+                if (!hn::AllFalse(di, need)) front = hn::IfThenElse(hn::RebindMask(df, need), value_at(hn::Sub(kcf, half), need), pv);
                 front = hn::IfThenElse(hn::RebindMask(df, first), value, front);
-                pv = hn::IfThenElse(sample, value, pv);
+                const auto at_end = hn::Eq(kc, last);
+                const VF back = hn::IfThenElse(hn::RebindMask(df, at_end), value, value_at(hn::Add(kcf, half), hn::AndNot(at_end, smp)));
+                pv = hn::IfThenElse(sample, back, pv);
                 pk = hn::IfThenElse(smp, kc, pk);
-                const auto finite = hn::And(hn::Eq(value, value), hn::Eq(front, front));
-                const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, front), zero), one), p_scale);
-                const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), p_scale);
-                const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
-                const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
-                // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
-                const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
-                VI q[2][4][2];  // [row][word][low, high]
-                for (int r = 0; r < 2; ++r)
-                    for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
-                for (int c = 0; c < 4; ++c) {
-                    // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
-                    auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
-                    const VF e0 = lerp(at(0, 0), at(0, 1), wb), e1 = lerp(at(1, 0), at(1, 1), wb);
-                    e[c] = lerp(e0, e1, wf);
-                }
+                const auto finite = hn::And(hn::And(hn::Eq(back, back), hn::Eq(front, front)), hn::Eq(value, value));
+                // Two half segments (see the scalar loop), composited front to back.
+                auto lookup = [&](VF va, VF vb, VF out[4]) {
+                    const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, va), zero), one), p_scale);
+                    const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, vb), zero), one), p_scale);
+                    const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
+                    const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
+                    // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
+                    const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
+                    VI q[2][4][2];  // [row][word][low, high]
+                    for (int r = 0; r < 2; ++r)
+                        for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
+                    for (int c = 0; c < 4; ++c) {
+                        // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
+                        auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
+                        const VF e0 = lerp(at(0, 0), at(0, 1), wb), e1 = lerp(at(1, 0), at(1, 1), wb);
+                        out[c] = lerp(e0, e1, wf);
+                    }
+                };
+                VF h1[4], h2[4];
+                lookup(front, value, h1);
+                lookup(value, back, h2);
+                for (int c = 0; c < 4; ++c) e[c] = hn::MulAdd(hn::Sub(one, h1[3]), h2[c], h1[c]);
                 if (cs.nan_shows)
-                    for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
+                    for (int c = 0; c < 4; ++c) {
+                        const VF h = hn::Set(df, cs.nan_rgba[c]);
+                        e[c] = hn::IfThenElse(finite, e[c], hn::MulAdd(hn::Set(df, 1.0f - cs.nan_rgba[3]), h, h));
+                    }
                 return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
             };
             auto classify_sample = [&]() {

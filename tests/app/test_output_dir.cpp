@@ -211,8 +211,8 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
         {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
         {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain"},
-        {{"--sampling", "preintegrated+jitter", "--step", "2"},
-         "--sampling preintegrated+jitter with --step 2: a frame split into 2 bricks needs a step of at most 1 voxel"},
+        {{"--sampling", "preintegrated+jitter", "--step", "2.5"},
+         "--sampling preintegrated+jitter with --step 2.5: a frame split into 2 bricks needs a step of at most 2 voxels"},
         {{"--step", "1e-9"}, "--step 1e-09: 2.08e+10 samples per ray through this 12x12x12 volume, more than the limit of 1e+06"},
         {{"--image", "16384x16384", "--step", "0.002"}, "--image 16384x16384 with --step 0.002: 2.79e+12 samples per frame, more than the limit of 1e+12"},
     };

@@ -148,15 +148,19 @@ BOOST_AUTO_TEST_CASE(preintegrated_frames_of_1_to_8_bricks_equal_the_single_bric
 
 BOOST_AUTO_TEST_CASE(preintegrated_frames_keep_the_invariance_with_anisotropic_spacing_and_short_steps) {
     const scene s;
-    render::render_options opt{0.5, true, 1.0};
-    opt.preintegrated = true;
     tvvr::camera_params p;
     p.width = 40;
     p.height = 40;
     const auto cam = render::make_camera(p, s.dims, {1.0, 1.5, 0.75}, 3);
-    const auto reference = render_frame(s, cam, 1, strategy::direct_send, opt);
-    for (int n : {3, 4, 6})
-        BOOST_TEST_CONTEXT(n << " bricks") { BOOST_TEST(max_difference(render_frame(s, cam, n, strategy::automatic, opt), reference) <= 1e-5); }
+    for (double step : {0.5, 2.0}) {  // a segment reaches half a step past its sample: 2 is the longest
+        render::render_options opt{step, true, 1.0};
+        opt.preintegrated = true;
+        const auto reference = render_frame(s, cam, 1, strategy::direct_send, opt);
+        for (int n : {3, 4, 6})
+            BOOST_TEST_CONTEXT("step " << step << ", " << n << " bricks") {
+                BOOST_TEST(max_difference(render_frame(s, cam, n, strategy::automatic, opt), reference) <= 1e-5);
+            }
+    }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

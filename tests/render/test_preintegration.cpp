@@ -190,9 +190,9 @@ BOOST_AUTO_TEST_CASE(a_brick_of_a_decomposition_refuses_steps_longer_than_the_gh
     p.width = p.height = 16;
     const camera cam = make_camera(p, d, {1, 1, 1}, 0);
     image out;
-    BOOST_CHECK_THROW(render_brick(b, cam, steep_tf(), options(1.5, true), out), tvvr::error);
-    BOOST_CHECK_NO_THROW(render_brick(b, cam, steep_tf(), options(1.0, true), out));
-    BOOST_CHECK_NO_THROW(render_brick(b, cam, steep_tf(), options(1.5, false), out));
+    BOOST_CHECK_THROW(render_brick(b, cam, steep_tf(), options(2.5, true), out), tvvr::error);
+    BOOST_CHECK_NO_THROW(render_brick(b, cam, steep_tf(), options(2.0, true), out));
+    BOOST_CHECK_NO_THROW(render_brick(b, cam, steep_tf(), options(2.5, false), out));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

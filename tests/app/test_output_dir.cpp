@@ -199,18 +199,25 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
     struct refused {
         std::vector<std::string> args;
         std::string why;
+        int status = 1;  // 2: a value the option does not take, a usage error
     };
     const std::vector<refused> cases = {
         {{"--metrics", (d / "no/m.csv").string()}, "--metrics " + (d / "no/m.csv").string() + ": the directory"},
         {{"--summary", (d / "no/s.csv").string()}, "does not exist"},
         {{"--summary", (d / "other.csv").string()}, "other.csv: summary header differs at column 1: the file has 'a', this run writes 'P'"},
         {{"--tf", (d / "none.json").string()}, "none.json"},
+        // Only the create fails under /proc (root may write anywhere else): it failed after every frame.
+        {{"--metrics", "/proc/m.csv"}, "--metrics /proc/m.csv: cannot create a file in /proc"},
+        {{"--movie", (d / "no/m.mp4").string()}, "m.mp4: the directory " + (d / "no").string() + " does not exist"},
         {{"--azimuth", "nan"}, "--azimuth: must be a finite number of degrees"},
+        {{"--distance", "0"}, "--distance 0: must be positive"},
+        {{"--fov", "180"}, "--fov 180: the field of view must lie in (0, 180) degrees"},
+        {{"--up", "1e308,1e308,0"}, "--up 1e+308,1e+308,0: its length overflows a double"},
         {{"--elevation", "inf"}, "--elevation: must be a finite number of degrees"},
         {{"--distance", "inf"}, "--distance: must be finite"},
         {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
         {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
-        {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain"},
+        {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain (see tvvr render --help)", 2},
         {{"--sampling", "preintegrated+jitter", "--step", "2.5"},
          "--sampling preintegrated+jitter with --step 2.5: a frame split into 2 bricks needs a step of at most 2 voxels"},
         {{"--step", "1e-9"}, "--step 1e-09: 2.08e+10 samples per ray through this 12x12x12 volume, more than the limit of 1e+06"},
@@ -221,7 +228,7 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         a.insert(a.end(), c.args.begin(), c.args.end());
         const auto r = render(d, "in", "made/out", a);
         BOOST_TEST_CONTEXT(c.why << ": " << r.err) {
-            BOOST_TEST(r.status == 1);
+            BOOST_TEST(r.status == c.status);
             BOOST_TEST(lines_of(r.err) == 1u);
             BOOST_TEST(r.err.find(c.why) != std::string::npos);
             BOOST_TEST(!fs::exists(d / "made"));  // today it was made first and left empty

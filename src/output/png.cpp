@@ -1,10 +1,16 @@
-// PNG frames for quick looks (libpng's simplified API: no setjmp), names, and the validity check.
+// PNG frames for quick looks (written with libpng's full API, read with its simplified one), names,
+// and the validity check.
 #include <png.h>
+#include <zlib.h>
+
+#include <csetjmp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <string>
+#include <utility>
 
 #include "common/error.hpp"
 #include "output/frame.hpp"
@@ -36,26 +42,65 @@ void write_png(const std::filesystem::path& path, const tvvr::image& frame, std:
     write_png(path, over_background(frame, background));
 }
 
+namespace {
+
+// What encode_png's libpng callbacks share: the output and the first error's text.
+struct png_sink {
+    std::vector<std::byte> bytes;
+    char message[160] = "";
+};
+
+extern "C" void png_sink_write(png_structp p, png_bytep data, png_size_t n) {
+    auto* sink = static_cast<png_sink*>(png_get_io_ptr(p));
+    bool ok = true;
+    try {
+        const auto* b = reinterpret_cast<const std::byte*>(data);
+        sink->bytes.insert(sink->bytes.end(), b, b + n);
+    } catch (...) {  // no exception may cross libpng's C frames
+        ok = false;
+    }
+    if (!ok) png_error(p, "out of memory");
+}
+extern "C" void png_sink_flush(png_structp) {}
+extern "C" [[noreturn]] void png_sink_error(png_structp p, png_const_charp msg) {
+    auto* sink = static_cast<png_sink*>(png_get_error_ptr(p));
+    std::snprintf(sink->message, sizeof sink->message, "%s", msg);
+    png_longjmp(p, 1);
+}
+extern "C" void png_sink_warning(png_structp, png_const_charp) {}
+
+}  // namespace
+
+// libpng's full API, for the compression settings the simplified one does not offer: the Paeth
+// filter on every row and zlib's run-length strategy encode a 256^2 frame 3-4 times faster than
+// the simplified API's adaptive filters at zlib level 6, for files 9-15 % larger (lossless
+// either way; docs/benchmarks.md, "PNG encoding").
 std::vector<std::byte> encode_png(const rgb_image& picture) {
     if (picture.width < 1 || picture.height < 1 || picture.rgb.size() != static_cast<std::size_t>(picture.width) * static_cast<std::size_t>(picture.height) * 3)
         throw error("cannot encode an empty or malformed frame as PNG");
-    png_image img;
-    std::memset(&img, 0, sizeof img);
-    img.version = PNG_IMAGE_VERSION;
-    img.width = static_cast<png_uint_32>(picture.width);
-    img.height = static_cast<png_uint_32>(picture.height);
-    img.format = PNG_FORMAT_RGB;
-    // One pass into a buffer of libpng's bound for this image (a first call with no buffer to
-    // learn the size would compress the whole image twice).
-    png_alloc_size_t size = PNG_IMAGE_PNG_SIZE_MAX(img);
-    std::vector<std::byte> bytes(size);
-    if (!png_image_write_to_memory(&img, bytes.data(), &size, 0, picture.rgb.data(), 0, nullptr)) {
-        const std::string msg = img.message;
-        png_image_free(&img);
-        throw error("cannot encode PNG: " + msg);
+    png_sink sink;
+    sink.bytes.reserve(picture.rgb.size() / 4 + 1024);
+    png_structp p = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, png_sink_error, png_sink_warning);
+    if (p == nullptr) throw error("cannot encode PNG: out of memory");
+    png_infop info = png_create_info_struct(p);
+    const auto* rows = reinterpret_cast<png_const_bytep>(picture.rgb.data());
+    const std::size_t stride = static_cast<std::size_t>(picture.width) * 3;
+    // Only trivially destructible locals live between setjmp and a longjmp to it.
+    if (info == nullptr || setjmp(png_jmpbuf(p))) {
+        png_destroy_write_struct(&p, &info);
+        throw error(std::string("cannot encode PNG: ") + (sink.message[0] ? sink.message : "out of memory"));
     }
-    bytes.resize(size);
-    return bytes;
+    png_set_write_fn(p, &sink, png_sink_write, png_sink_flush);
+    png_set_IHDR(p, info, static_cast<png_uint_32>(picture.width), static_cast<png_uint_32>(picture.height), 8, PNG_COLOR_TYPE_RGB,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_BASE, PNG_FILTER_TYPE_BASE);
+    png_set_filter(p, PNG_FILTER_TYPE_BASE, PNG_FILTER_PAETH);
+    png_set_compression_strategy(p, Z_RLE);
+    png_set_compression_level(p, 1);
+    png_write_info(p, info);
+    for (int y = 0; y < picture.height; ++y) png_write_row(p, rows + static_cast<std::size_t>(y) * stride);
+    png_write_end(p, info);
+    png_destroy_write_struct(&p, &info);
+    return std::move(sink.bytes);
 }
 
 std::vector<std::byte> encode_png(const tvvr::image& frame, std::array<float, 3> background) {

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "output/frame.hpp"
 #include "output/write_file.hpp"
 
@@ -79,16 +80,21 @@ std::vector<std::byte> encode_png(const rgb_image& picture) {
     if (picture.width < 1 || picture.height < 1 || picture.rgb.size() != static_cast<std::size_t>(picture.width) * static_cast<std::size_t>(picture.height) * 3)
         throw error("cannot encode an empty or malformed frame as PNG");
     png_sink sink;
-    sink.bytes.reserve(picture.rgb.size() / 4 + 1024);
+    const std::size_t reserve = picture.rgb.size() / 4 + 1024;
+    allocating("encoding a PNG frame", reserve, [&] { sink.bytes.reserve(reserve); });
     png_structp p = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, png_sink_error, png_sink_warning);
-    if (p == nullptr) throw error("cannot encode PNG: out of memory");
+    if (p == nullptr) throw error("not enough memory for encoding a PNG frame (libpng: cannot create its state)");
     png_infop info = png_create_info_struct(p);
     const auto* rows = reinterpret_cast<png_const_bytep>(picture.rgb.data());
     const std::size_t stride = static_cast<std::size_t>(picture.width) * 3;
     // Only trivially destructible locals live between setjmp and a longjmp to it.
     if (info == nullptr || setjmp(png_jmpbuf(p))) {
         png_destroy_write_struct(&p, &info);
-        throw error(std::string("cannot encode PNG: ") + (sink.message[0] ? sink.message : "out of memory"));
+        const std::string msg = sink.message[0] ? sink.message : "out of memory";
+        // libpng's own allocations (zlib's state) and the output's say "out of memory" or
+        // "insufficient memory".
+        if (msg.find("memory") != std::string::npos) throw error("not enough memory for encoding a PNG frame (libpng: " + msg + ")");
+        throw error("cannot encode PNG: " + msg);
     }
     png_set_write_fn(p, &sink, png_sink_write, png_sink_flush);
     png_set_IHDR(p, info, static_cast<png_uint_32>(picture.width), static_cast<png_uint_32>(picture.height), 8, PNG_COLOR_TYPE_RGB,
@@ -150,6 +156,8 @@ bool is_valid_frame(const std::filesystem::path& path) {
             (void)read_png(path);
             return true;
         }
+    } catch (const std::bad_alloc&) {
+        throw;  // not a bad frame: a frame that reads back must not be rendered again for it
     } catch (const std::exception&) {
         return false;
     }

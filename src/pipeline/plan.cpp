@@ -15,6 +15,7 @@
 #include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "common/memory.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -337,6 +338,14 @@ run_plan make_plan(const series& s, const options& o) {
     if (!std::isfinite(o.camera.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
     if (!std::isfinite(o.camera.elevation_deg)) throw tvvr::error("--elevation: must be a finite number of degrees");
     if (!std::isfinite(o.camera.distance)) throw tvvr::error("--distance: must be finite");
+    if (!(o.camera.distance > 0)) throw tvvr::error("--distance " + fmt(o.camera.distance) + ": must be positive");
+    if (!(o.camera.fov_deg > 0 && o.camera.fov_deg < 180))
+        throw tvvr::error("--fov " + fmt(o.camera.fov_deg) + ": the field of view must lie in (0, 180) degrees");
+    {
+        const auto& u = o.camera.up;
+        if (!std::isfinite(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
+            throw tvvr::error("--up " + fmt(u[0]) + "," + fmt(u[1]) + "," + fmt(u[2]) + ": its length overflows a double");
+    }
     if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
     // Every step of the series, not only this plan's: -L auto plans its run in stretches, and a
@@ -363,6 +372,14 @@ run_plan make_plan(const series& s, const options& o) {
     if (!o.movie.empty()) {
         if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
         output::check_movie_path(o.movie);
+        // Its directory exists and takes a file, unless it is the output directory, made below
+        // (a movie in a missing directory failed after the output directory was made).
+        auto dir_of = [](const std::filesystem::path& d) {  // "frames/" and "frames" alike
+            std::filesystem::path c = std::filesystem::weakly_canonical(d).lexically_normal();
+            return c.has_filename() ? c : c.parent_path();
+        };
+        if (dir_of(o.movie.has_parent_path() ? o.movie.parent_path() : std::filesystem::path(".")) != dir_of(o.out_dir))
+            check_can_create(o.movie, o.movie.string());
     }
     p.movie = o.movie;
     if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)

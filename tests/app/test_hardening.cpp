@@ -49,6 +49,23 @@ std::string bench_binary() {
 
 std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
 
+// What a run that failed or completed left in `out`: no temporary, and every frame byte-equal to
+// the run without a limit (`reference`, by name). Returns how many frames are there.
+std::size_t whole_frames_left(const fs::path& out, const std::map<std::string, std::string>& reference) {
+    std::size_t kept = 0;
+    if (fs::exists(out))
+        for (const auto& [name, bytes] : snapshot(out)) {
+            BOOST_TEST_CONTEXT(name) {
+                BOOST_TEST(name.find(".tmp") == std::string::npos);
+                if (name.rfind("frame_", 0) == 0) {
+                    ++kept;
+                    BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
+                }
+            }
+        }
+    return kept;
+}
+
 
 
 // Names in `dir` that start with `prefix` (temporaries left behind).
@@ -455,17 +472,7 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
             // check admits, every run completes. Without that, runs 100 MiB above still failed.
             if (mb >= hi + 40) BOOST_TEST(r.status == 0);
             // Whatever the end, every frame there is whole, and no temporary is left.
-            std::size_t kept = 0;
-            if (fs::exists(out))
-                for (const auto& [name, bytes] : snapshot(out)) {
-                    BOOST_TEST_CONTEXT(name) {
-                        BOOST_TEST(name.find(".tmp") == std::string::npos);
-                        if (name.rfind("frame_", 0) == 0) {
-                            ++kept;
-                            BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
-                        }
-                    }
-                }
+            const std::size_t kept = whole_frames_left(out, reference);
             if (r.status == 0) BOOST_TEST(kept == frames.size());
         }
         std::error_code ignore;
@@ -533,17 +540,7 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
                 BOOST_TEST((r.err.find("not enough memory") != std::string::npos ||
                             r.err.find("Cannot allocate memory") != std::string::npos));
             }
-            std::size_t kept = 0;
-            if (fs::exists(out))
-                for (const auto& [name, bytes] : snapshot(out)) {
-                    BOOST_TEST_CONTEXT(name) {
-                        BOOST_TEST(name.find(".tmp") == std::string::npos);
-                        if (name.rfind("frame_", 0) == 0) {
-                            ++kept;
-                            BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
-                        }
-                    }
-                }
+            const std::size_t kept = whole_frames_left(out, reference);
             if (r.status == 0) {
                 ++completed;
                 BOOST_TEST(kept == 3u);

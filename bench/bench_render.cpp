@@ -3,11 +3,13 @@
 // Table 1), and optionally the image error of 1-voxel steps against fine steps.
 #include <hwy/targets.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "bench_common.hpp"
 #include "composite/in_memory.hpp"
@@ -40,6 +42,8 @@ struct render_bench_options {
     std::string tf = "vorticity";
     int preint_size = 256;      // the pre-integrated table's side (render_options::preint_table_size)
     bool quality_only = false;  // only the --quality-csv table
+    std::vector<std::string> isa;  // only these instruction sets (Highway's target names); empty: all
+    std::vector<std::string> kernels;  // only these rows of the kernel table (scalar, simd, ...); empty: all
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -68,22 +72,30 @@ struct scene {
 
 // Each (instruction set, kernel) on one brick: scalar and SIMD alternate within every repeat, so a
 // change in the machine's load falls on both.
+constexpr const char* kernel_names[] = {"scalar", "simd", "simd-gradients-from-values", "simd-blocked-order", "scalar-blocked-order"};
+
 void kernels_table(const render_bench_options& o, const scene& s, csv_writer& csv) {
     const auto raw = render::testing::extract(s.field, s.d, box3::whole(s.d));
     std::printf("%-8s %-7s %9s %9s %12s %13s %8s\n", "isa", "kernel", "init_ms", "cast_ms", "Msamples/s", "Msteps/s", "speedup");
     for (std::int64_t target : hwy::SupportedAndGeneratedTargets()) {
+        if (!o.isa.empty() && std::find(o.isa.begin(), o.isa.end(), std::string(hwy::TargetName(target))) == o.isa.end())
+            continue;
         hwy::SetSupportedTargetsForTest(target);
         render::brick b;
         tvvr::image out, first;
         // 0: scalar, 1: SIMD, 2: SIMD with gradients from the values (the on-the-fly experiment),
         // 3 and 4: SIMD and scalar with the voxel words in 8^3 blocks instead of linear order
         constexpr int variants = 5;
+        auto wanted = [&](int which) {
+            return o.kernels.empty() || std::find(o.kernels.begin(), o.kernels.end(), std::string(kernel_names[which])) != o.kernels.end();
+        };
         std::vector<double> init[variants], cast[variants];
         render::render_stats st[variants];
         double max_diff = 0;
         for (int rep = 0; rep < o.repeats + 1; ++rep) {
             for (int j = 0; j < variants; ++j) {
                 const int which = (rep + j) % variants;  // rotate which variant goes first
+                if (!wanted(which)) continue;
                 auto ro = s.ro;
                 ro.kernel = which == 0 || which == 4 ? kernel_kind::scalar : kernel_kind::simd;
                 if (which == 2) ro.gradients = render::render_options::gradient_source::from_values;
@@ -109,17 +121,14 @@ void kernels_table(const render_bench_options& o, const scene& s, csv_writer& cs
                     max_diff = std::max(max_diff, static_cast<double>(std::abs(out.rgba[i] - first.rgba[i])));
             }
         }
-        const double scalar_ms = summarize(cast[0]).median;
+        const double scalar_ms = cast[0].empty() ? std::nan("") : summarize(cast[0]).median;
         for (int which = 0; which < variants; ++which) {
+            if (!wanted(which)) continue;
             const stats is = summarize(init[which]), cs = summarize(cast[which]);
             const double sps = static_cast<double>(st[which].samples) / (cs.median / 1e3);
             const double steps = static_cast<double>(st[which].samples + st[which].skipped);
             const double speedup = scalar_ms / cs.median;
-            const char* kname = which == 0   ? "scalar"
-                                : which == 1 ? "simd"
-                                : which == 2 ? "simd-gradients-from-values"
-                                : which == 3 ? "simd-blocked-order"
-                                             : "scalar-blocked-order";
+            const char* kname = kernel_names[which];
             char row[1024];
             std::snprintf(row, sizeof row,
                           "%s,%s,%d^3,%dx%d,1,direct-send,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,%.3f",
@@ -328,6 +337,11 @@ void add_render_bench(CLI::App& app, int& status) {
                                                        "(plain, jitter, preintegrated, both) against step 0.125, into this CSV");
     sub->add_option("--quality-only", opt->quality_only, "only the --quality-csv table (1/0)");
     sub->add_option("--preint-size", opt->preint_size, "side of the pre-integrated table")->check(CLI::Range(2, 4096));
+    sub->add_option("--isa", opt->isa, "only these instruction sets, by Highway's names (AVX3, AVX2, SSE4, SSSE3, EMU128, ...)")
+        ->delimiter(',');
+    sub->add_option("--kernels", opt->kernels, "only these loops: scalar, simd, simd-gradients-from-values, simd-blocked-order, "
+                                               "scalar-blocked-order (the CSV's kernel names)")
+        ->delimiter(',');
     sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
     sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);

@@ -1,6 +1,7 @@
 // The SIMD ray caster: one ray per lane, lanes refilled from a stream of rays as theirs end, and
 // runtime dispatch (Highway) to the widest instruction set the CPU has.
 #include <cstddef>
+#include <algorithm>
 #include <cstdint>
 
 #undef HWY_TARGET_INCLUDE
@@ -58,6 +59,48 @@ struct lanes_state {
 
 }  // namespace
 
+// Block loads instead of gathers. A gather's cost is per element, and on the x86 CPUs measured
+// (docs/rendering.md) 16 eight-lane 64-bit gathers cost about five times what the same 128 words
+// cost as 64 unaligned 128-bit loads combined into vectors. What a lane needs comes in adjacent
+// pairs: a sample's corners x and x + 1 of one (y, z) row are neighbouring voxel words, and the
+// table entries li and li + 1 are neighbouring RGBA floats. So each lane loads 16 bytes per pair,
+// and a 4 x 4 transpose inside 128-bit blocks turns them into lane-order vectors.
+//
+// load_lanes(d, p, off, q): the vector whose 128-bit block b is the 16 bytes at p[4 b + q] + off,
+// i.e. the blocks of lanes q, 4 + q, 8 + q, ... (so that the transpose below returns lanes in order).
+#if !HWY_HAVE_SCALABLE
+constexpr bool block_loads = hn::MaxLanes(hn::ScalableTag<float>()) >= 4;
+template <class D, class T>
+HWY_INLINE hn::Vec<D> load_lanes(D d, const T* const* p, std::ptrdiff_t off, std::size_t q, std::size_t b0 = 0) {
+    if constexpr (hn::MaxLanes(D()) <= 16 / sizeof(hn::TFromD<D>)) {
+        return hn::LoadU(d, reinterpret_cast<const hn::TFromD<D>*>(p[4 * b0 + q] + off));
+    } else {
+        const hn::Half<D> dh;
+        constexpr std::size_t half_blocks = hn::MaxLanes(D()) * sizeof(hn::TFromD<D>) / 32;
+        return hn::Combine(d, load_lanes(dh, p, off, q, b0 + half_blocks), load_lanes(dh, p, off, q, b0));
+    }
+}
+// The 4 x 4 transpose of 32-bit elements inside each 128-bit block of v0..v3: out e, lane 4 b + i
+// = element e of block b of v i.
+template <class D>
+HWY_INLINE void transpose_blocks(D d, hn::Vec<D> v0, hn::Vec<D> v1, hn::Vec<D> v2, hn::Vec<D> v3, hn::Vec<D> out[4]) {
+    const hn::Repartition<std::uint64_t, D> d64;
+    const auto t0 = hn::BitCast(d64, hn::InterleaveLower(d, v0, v1)), t1 = hn::BitCast(d64, hn::InterleaveLower(d, v2, v3));
+    const auto t2 = hn::BitCast(d64, hn::InterleaveUpper(d, v0, v1)), t3 = hn::BitCast(d64, hn::InterleaveUpper(d, v2, v3));
+    out[0] = hn::BitCast(d, hn::InterleaveLower(d64, t0, t1));
+    out[1] = hn::BitCast(d, hn::InterleaveUpper(d64, t0, t1));
+    out[2] = hn::BitCast(d, hn::InterleaveLower(d64, t2, t3));
+    out[3] = hn::BitCast(d, hn::InterleaveUpper(d64, t2, t3));
+}
+// The 16 bytes at p[j] + off for every lane j, transposed: out e holds 32-bit element e of each lane's.
+template <class D, class T>
+HWY_INLINE void load_transposed(D d, const T* const* p, std::ptrdiff_t off, hn::Vec<D> out[4]) {
+    transpose_blocks(d, load_lanes(d, p, off, 0), load_lanes(d, p, off, 1), load_lanes(d, p, off, 2), load_lanes(d, p, off, 3), out);
+}
+#else
+constexpr bool block_loads = false;
+#endif
+
 render_stats cast_simd(const cast_setup& cs) {
     const hn::ScalableTag<float> df;
     const hn::RebindToSigned<decltype(df)> di;
@@ -113,7 +156,6 @@ render_stats cast_simd(const cast_setup& cs) {
     const VF ambient = hn::Set(df, 0.3f), diffuse_k = hn::Set(df, 0.7f), specular_k = hn::Set(df, 0.35f);
     const VF zero = hn::Zero(df), one = hn::Set(df, 1.0f), vert = hn::Set(df, cs.ert);
     const float cw = static_cast<float>(std::int64_t{1} << brick::cell_shift);
-    const VI mask16 = hn::Set(di, 0xFFFF);
     // Pre-integrated classification (see the scalar loop): the 2-D table, entries as two 64-bit
     // words (r, g) and (b, a), and the front samples' cell indices clamped to the data box.
     const bool preint = cs.preint != nullptr;
@@ -123,10 +165,21 @@ render_stats cast_simd(const cast_setup& cs) {
     const VI lmax[3] = {hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[0] - 2, 0))),
                         hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[1] - 2, 0))),
                         hn::Set(di, static_cast<std::int32_t>(std::max<std::int64_t>(b.size[2] - 2, 0)))};
+    // Pairs of corners by 128-bit loads (linear order, more than one voxel along x); the row
+    // offsets of corners (x, y + 1, z), (x, y, z + 1) and (x, y + 1, z + 1) from (x, y, z).
+    const bool pair_loads = block_loads && !b.blocked && b.size[0] > 1;
+    constexpr std::int32_t prefetch_steps = 2;
+    const std::ptrdiff_t ry = b.size[1] > 1 ? b.order[1].outer : 0, rz = b.size[2] > 1 ? b.order[2].outer : 0;
+    const std::ptrdiff_t row_off[4] = {0, ry, rz, ry + rz};
+    const VI v_ry = hn::Set(di, static_cast<std::int32_t>(ry)), v_rz = hn::Set(di, static_cast<std::int32_t>(rz));
     // The value code is the high half of a word's second 32 bits.
     const auto* words32 = reinterpret_cast<const std::int32_t*>(b.voxels.data());
 
     lanes_state st;
+    // Lanes are refilled once a quarter of them have finished, not at the first: a refill stores
+    // and reloads every lane's state, and waiting for 4 of 16 lanes was 3 % faster than for 1
+    // (measured at AVX3; 2, 3, 4 and 6 were alike).
+    const std::size_t refill_at = std::max<std::size_t>(N / 4, 1);
     ray_stream rays(cs);
     bool exhausted = false;
     std::uint64_t n_rays = 0, n_samples = 0, n_skipped = 0;
@@ -181,10 +234,8 @@ render_stats cast_simd(const cast_setup& cs) {
     };
 
     // Half floats to floats, from the low or high 16 bits of each lane.
-    auto half_lo = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::DemoteTo(du16, hn::And(w, mask16)))); };
-    auto half_hi = [&](VI w) {
-        return hn::PromoteTo(df, hn::BitCast(df16, hn::DemoteTo(du16, hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w))))));
-    };
+    auto half_lo = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::BitCast(du, w)))); };
+    auto half_hi = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(hn::BitCast(du, w))))); };
     auto lerp = [](VF a, VF b2, VF f) { return hn::MulAdd(f, hn::Sub(b2, a), a); };
     // One 64-bit word per lane at base[idx] (two gathers of N/2 64-bit lanes), as its low and high
     // 32-bit halves in lane order: half the gather instructions of two 32-bit gathers at AVX3,
@@ -220,7 +271,7 @@ render_stats cast_simd(const cast_setup& cs) {
         for (;;) {
             const auto alive_i = hn::AndNot(hn::Gt(k, kb), live);
             const auto alive = hn::And(hn::RebindMask(df, alive_i), hn::Lt(acc[3], vert));
-            if (exhausted ? !hn::AllTrue(df, hn::Or(alive, hn::RebindMask(df, hn::Not(live)))) : !hn::AllTrue(df, alive))
+            if (exhausted ? hn::AllFalse(df, alive) : hn::CountTrue(df, hn::Not(alive)) >= refill_at)
                 break;
             const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
             VI i[3];
@@ -260,24 +311,50 @@ render_stats cast_simd(const cast_setup& cs) {
             if (hn::AllFalse(df, sample)) continue;
             n_samples += hn::CountTrue(df, sample);
 
-            VI xp[2], yzp[4];
-            {
-                const auto sm = hn::RebindMask(di, sample);
-                const VI l0 = hn::IfThenElseZero(sm, i[0]), l1 = hn::IfThenElseZero(sm, i[1]), l2 = hn::IfThenElseZero(sm, i[2]);
-                xp[0] = part(0, l0);
-                xp[1] = part(0, hn::Add(l0, up[0]));
-                const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
-                const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
-                yzp[0] = hn::Add(y0, z0);
-                yzp[1] = hn::Add(y1, z0);
-                yzp[2] = hn::Add(y0, z1);
-                yzp[3] = hn::Add(y1, z1);
-            }
-            // The 8 corners' words: gradients and value codes in one 64-bit gather each.
+            // The 8 corners' words: gradients and value codes in one 64-bit word each.
             VI w0[8], w1[8];
             VF v8[8];
+            const auto sm = hn::RebindMask(di, sample);
+            const VI l0 = hn::IfThenElseZero(sm, i[0]), l1 = hn::IfThenElseZero(sm, i[1]), l2 = hn::IfThenElseZero(sm, i[2]);
+            if (pair_loads) {
+                // Linear order: corners x and x + 1 are neighbouring words, and the 4 rows lie at
+                // fixed offsets from the first.
+                HWY_ALIGN std::int32_t at[max_lanes];
+                hn::Store(hn::Add(l0, hn::Add(hn::Mul(l1, v_ry), hn::Mul(l2, v_rz))), di, at);
+                const std::int64_t* ptr[max_lanes];
+                for (std::size_t j = 0; j < N; ++j) ptr[j] = words + at[j];
+                {
+                    // Prefetch the rows of the sample two steps on: 3-4 % at AVX3, 6-7 % at AVX2
+                    // (a frame reads each word only a few times, so most loads miss L1).
+                    const VF tp = hn::MulAdd(hn::ConvertTo(df, hn::Add(kc, hn::Set(di, prefetch_steps))), vdt, t0);
+                    VI l[3];
+                    for (int a = 0; a < 3; ++a) {
+                        const VF p = hn::MulAdd(tp, d[a], o[a]);
+                        const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                        const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                        l[a] = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
+                    }
+                    HWY_ALIGN std::int32_t ahead[max_lanes];
+                    hn::Store(hn::Add(l[0], hn::Add(hn::Mul(l[1], v_ry), hn::Mul(l[2], v_rz))), di, ahead);
+                    for (std::size_t j = 0; j < N; ++j)
+                        for (int r = 0; r < 4; ++r) __builtin_prefetch(words + ahead[j] + row_off[r]);
+                }
+                for (int r = 0; r < 4; ++r) {
+                    VI t[4];
+                    load_transposed(di, ptr, row_off[r], t);
+                    w0[2 * r] = t[0];
+                    w1[2 * r] = t[1];
+                    w0[2 * r + 1] = t[2];
+                    w1[2 * r + 1] = t[3];
+                }
+            } else {
+                const VI xp[2] = {part(0, l0), part(0, hn::Add(l0, up[0]))};
+                const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
+                const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
+                const VI yzp[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
+                for (int c = 0; c < 8; ++c) gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
+            }
             for (int c = 0; c < 8; ++c) {
-                gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
                 const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
                 v8[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
                 if (has_nan) v8[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), v8[c]);
@@ -367,6 +444,17 @@ render_stats cast_simd(const cast_setup& cs) {
             const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
             const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
             const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
+            if constexpr (block_loads) {
+                // Entries li and li + 1: 32 neighbouring bytes a lane.
+                HWY_ALIGN std::int32_t at[max_lanes];
+                hn::Store(li, di, at);
+                const float* ptr[max_lanes];
+                for (std::size_t j = 0; j < N; ++j) ptr[j] = cs.lut + 4 * at[j];
+                VF t0[4], t1[4];
+                load_transposed(df, ptr, 0, t0);
+                load_transposed(df, ptr, 4, t1);
+                for (int c = 0; c < 4; ++c) e[c] = lerp(t0[c], t1[c], lf);
+            } else {
             // Entries li and li + 1, each as two 64-bit words (r, g) and (b, a).
             const VI l2 = hn::ShiftLeft<1>(li);
             VI rg0, rg1, ba0, ba1, rg0h, rg1h, ba0h, ba1h;
@@ -378,6 +466,7 @@ render_stats cast_simd(const cast_setup& cs) {
             e[1] = lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf);
             e[2] = lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf);
             e[3] = lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf);
+            }
             if (cs.nan_shows)  // NaN lanes take the NaN colour
                 for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
             return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));

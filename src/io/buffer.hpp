@@ -6,6 +6,8 @@
 #include <new>
 #include <span>
 
+#include "common/huge_pages.hpp"
+
 namespace tvvr::io {
 
 inline constexpr std::size_t direct_alignment = 4096;
@@ -13,20 +15,34 @@ inline constexpr std::size_t direct_alignment = 4096;
 namespace detail {
 struct aligned_delete {
     std::size_t alignment = direct_alignment;
-    void operator()(std::byte* p) const { ::operator delete(p, std::align_val_t{alignment}); }
+    std::size_t mapped = 0;  // bytes of a huge-page mapping, 0 for the heap
+    void operator()(std::byte* p) const {
+        if (mapped != 0)
+            unmap_huge(p, mapped);
+        else
+            ::operator delete(p, std::align_val_t{alignment});
+    }
 };
 }  // namespace detail
 
-// A heap buffer whose start is aligned to `alignment` and whose capacity is a multiple of it.
-// Move-only. size() is the part in use (set by resize, at most capacity()); the bytes are not
-// initialised. Owned by whoever holds it; it may be moved to another thread with its payload.
+// A buffer whose start is aligned to `alignment` and whose capacity is a multiple of it: from the
+// heap, or from 2 MiB huge pages for 2 MiB and more (common/huge_pages.hpp: a step's buffers
+// otherwise cost a page fault per 4 KiB). Move-only. size() is the part in use (set by resize, at
+// most capacity()); the bytes are not initialised. Owned by whoever holds it; it may be moved to
+// another thread with its payload.
 class aligned_buffer {
 public:
     aligned_buffer() = default;
     explicit aligned_buffer(std::size_t size, std::size_t alignment = direct_alignment)
         : capacity_((size + alignment - 1) / alignment * alignment), size_(size) {
         if (capacity_ == 0) capacity_ = alignment;
-        data_.reset(static_cast<std::byte*>(::operator new(capacity_, std::align_val_t{alignment})));
+        if (capacity_ >= huge_page_bytes && alignment <= huge_page_bytes) {
+            capacity_ = round_up_huge(capacity_);
+            data_.reset(static_cast<std::byte*>(map_huge(capacity_)));
+            data_.get_deleter().mapped = capacity_;
+        } else {
+            data_.reset(static_cast<std::byte*>(::operator new(capacity_, std::align_val_t{alignment})));
+        }
         data_.get_deleter().alignment = alignment;
     }
     std::byte* data() { return data_.get(); }

@@ -57,7 +57,7 @@ struct voxels_cut {
     int frame = -1;  // position in the run (index into run_plan::steps)
     int partitions = 1;  // the L this frame is rendered under (the receiver's group and rank follow)
     box3 box;
-    std::vector<std::byte> bytes;
+    io::aligned_buffer bytes;  // huge pages for a brick: no page fault per 4 KiB (common/huge_pages.hpp)
 };
 // direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
 struct voxels_read {

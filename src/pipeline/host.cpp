@@ -221,17 +221,20 @@ asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int fr
         const decomposition& decomp = plan.decomp_for(gs);
         for (int r = 0; r < gs; ++r) {
             const box3 box = decomp.data_box(r);
-            co_await boxes.data[node_of(r)]->send(
-                data_msg{voxels_cut{frame, L, box, extract_box(voxels, in.dims, in.type, box)}});
+            io::aligned_buffer cut(static_cast<std::size_t>(box.count()) * scalar_size(in.type));
+            extract_box_into(cut.span(), voxels, in.dims, in.type, box);
+            co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{frame, L, box, std::move(cut)}});
         }
     } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
         for (std::int64_t z = 0; z < in.dims.z; ++z) {
             const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
-            for (int r = 0; r < gs; ++r)
+            for (int r = 0; r < gs; ++r) {
+                io::aligned_buffer copy(slice.size());
+                std::memcpy(copy.data(), slice.data(), slice.size());
                 co_await boxes.data[node_of(r)]->send(
-                    data_msg{voxels_cut{frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}},
-                                        std::vector<std::byte>(slice.begin(), slice.end())}});
+                    data_msg{voxels_cut{frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy)}});
+            }
         }
     }
     for (auto& b : data.pieces) hs.ra.give_back(std::move(b));

@@ -216,7 +216,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     }
     voxels_read* read = std::get_if<voxels_read>(&data);
     const std::span<const std::byte> voxels =
-        read ? read->buffer.span() : std::span<const std::byte>(std::get<voxels_cut>(data).bytes);
+        read ? read->buffer.span() : std::get<voxels_cut>(data).bytes.span();
     render::init_brick(*b, voxels, in.type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
                        plan.range_of(frame));
     st.totals.nonfinite_voxels += b->nonfinite;
@@ -298,11 +298,11 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
 }
 
 // Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.
-void keep_slice_part(std::vector<std::byte>& dst, const box3& box, const voxels_cut& slice, dims3 dims,
+void keep_slice_part(io::aligned_buffer& dst, const box3& box, const voxels_cut& slice, dims3 dims,
                      std::size_t elem) {
     const std::int64_t z = slice.box.lo[2];
     const std::size_t row = static_cast<std::size_t>(box.extent(0)) * elem;
-    const std::span<const std::byte> src(slice.bytes);
+    const std::span<const std::byte> src = slice.bytes.span();
     for (std::int64_t y = box.lo[1]; y < box.hi[1]; ++y) {
         const std::size_t from = (static_cast<std::size_t>(y) * static_cast<std::size_t>(dims.x) + static_cast<std::size_t>(box.lo[0])) * elem;
         const std::size_t to = (static_cast<std::size_t>(z - box.lo[2]) * static_cast<std::size_t>(box.extent(1)) +
@@ -359,7 +359,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
                 const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
-                voxels_cut kept{frame, L, box, std::vector<std::byte>(static_cast<std::size_t>(box.count()) * elem)};
+                voxels_cut kept{frame, L, box, io::aligned_buffer(static_cast<std::size_t>(box.count()) * elem)};
                 const std::int64_t nz = plan.input->dims.z;
                 for (std::int64_t z = 0; z < nz; ++z) {
                     data_msg msg = z == 0 ? std::move(first) : co_await inbox.receive();

@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/huge_pages.hpp"
 #include "volume/box.hpp"
 #include "volume/scalar.hpp"
 
@@ -94,9 +95,9 @@ inline float4v from_half4(half4 h) {
 }
 #endif
 
-// The mappings of uninitialized_allocator's large buffers (init.cpp): `bytes` a multiple of 2 MiB.
-void* map_huge(std::size_t bytes);
-void unmap_huge(void* p, std::size_t bytes) noexcept;
+// The mappings of uninitialized_allocator's large buffers: common/huge_pages.hpp.
+using tvvr::map_huge;
+using tvvr::unmap_huge;
 
 // An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
 // and zero-filling 12 bytes a voxel first costs as much as computing the gradients. Buffers of

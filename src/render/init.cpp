@@ -148,7 +148,11 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
     const std::size_t plane = static_cast<std::size_t>(sx * sy);
-    std::vector<float> zlo(plane * static_cast<std::size_t>(cz_n), 1.0f), zhi(plane * static_cast<std::size_t>(cz_n), 0.0f);
+    // Scratch kept per thread from brick to brick: fresh, these 2.3 MiB (128^3) cost 580 page faults an
+    // init, on a VM where a fault costs microseconds.
+    thread_local std::vector<float> zlo, zhi, ylo, yhi;
+    zlo.assign(plane * static_cast<std::size_t>(cz_n), 1.0f);
+    zhi.assign(plane * static_cast<std::size_t>(cz_n), 0.0f);
     for (std::int64_t cz = 0; cz < cz_n; ++cz) {
         float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
         float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
@@ -161,7 +165,8 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         }
     }
     const auto row = static_cast<std::size_t>(sx);
-    std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
+    ylo.assign(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f);
+    yhi.assign(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
     for (std::int64_t cz = 0; cz < cz_n; ++cz)
         for (std::int64_t cy = 0; cy < cy_n; ++cy) {
             float* lo = ylo.data() + row * static_cast<std::size_t>(cy + cy_n * cz);
@@ -205,23 +210,6 @@ std::string box_text(const box3& b) {
 }  // namespace
 
 HWY_EXPORT(fill);
-
-void* map_huge(std::size_t bytes) {
-    constexpr std::size_t align = std::size_t{2} << 20;
-    // Over-map by one huge page and trim, so the buffer starts on a 2 MiB boundary.
-    void* raw = ::mmap(nullptr, bytes + align, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (raw == MAP_FAILED) throw std::bad_alloc();
-    const auto start = reinterpret_cast<std::uintptr_t>(raw);
-    const std::uintptr_t aligned = (start + align - 1) & ~(align - 1);
-    if (aligned > start) ::munmap(raw, aligned - start);
-    const std::uintptr_t end = start + bytes + align, used_end = aligned + bytes;
-    if (end > used_end) ::munmap(reinterpret_cast<void*>(used_end), end - used_end);
-    // Advice only: without THP (or with it off) the buffer is ordinary pages.
-    ::madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
-    return reinterpret_cast<void*>(aligned);
-}
-
-void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
 
 void prepare_brick(brick& b, box3 data_box, voxel_order order) {
     if (data_box.empty()) return;

@@ -52,10 +52,18 @@ void check_box(dims3 dims, const box3& b, const char* what) {
 
 std::vector<std::byte> extract_box(std::span<const std::byte> src, dims3 dims, scalar_type type, const box3& box) {
     check_box(dims, box, "extract_box");
+    std::vector<std::byte> out(static_cast<std::size_t>(box.count()) * scalar_size(type));
+    extract_box_into(out, src, dims, type, box);
+    return out;
+}
+
+void extract_box_into(std::span<std::byte> out, std::span<const std::byte> src, dims3 dims, scalar_type type, const box3& box) {
+    check_box(dims, box, "extract_box");
     const std::size_t vs = scalar_size(type);
     if (src.size() != static_cast<std::uint64_t>(dims.count()) * vs)
         throw error("extract_box: " + std::to_string(src.size()) + " bytes given for the volume");
-    std::vector<std::byte> out(static_cast<std::size_t>(box.count()) * vs);
+    if (out.size() != static_cast<std::uint64_t>(box.count()) * vs)
+        throw error("extract_box: " + std::to_string(out.size()) + " bytes of room for a box of " + std::to_string(box.count()) + " voxels");
     const std::size_t row = static_cast<std::size_t>(box.extent(0)) * vs;
     std::size_t o = 0;
     for (std::int64_t z = box.lo[2]; z < box.hi[2]; ++z)
@@ -64,7 +72,6 @@ std::vector<std::byte> extract_box(std::span<const std::byte> src, dims3 dims, s
             std::memcpy(out.data() + o, src.data() + i, row);
             o += row;
         }
-    return out;
 }
 
 void insert_box(std::span<std::byte> dst, dims3 dims, scalar_type type, std::span<const std::byte> part,

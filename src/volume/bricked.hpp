@@ -39,6 +39,8 @@ bricked_layout make_bricked_layout(dims3 dims, scalar_type type, int n);
 // Copies `box` out of a volume `src` (dims, type, x fastest): box.count()*size bytes, x fastest.
 // Throws tvvr::error when the box is not inside the volume or src has the wrong size.
 std::vector<std::byte> extract_box(std::span<const std::byte> src, dims3 dims, scalar_type type, const box3& box);
+// The same into `out`, which must hold exactly box.count()*size bytes (no zero-fill first).
+void extract_box_into(std::span<std::byte> out, std::span<const std::byte> src, dims3 dims, scalar_type type, const box3& box);
 // Writes `part` (the voxels of `part_box`, x fastest) into `dst`, clipped to `region`
 // (which must lie in both part_box and the volume).
 void insert_box(std::span<std::byte> dst, dims3 dims, scalar_type type, std::span<const std::byte> part,

@@ -1,0 +1,38 @@
+// Large buffers on 2 MiB boundaries, advised as transparent huge pages: one page fault per 2 MiB
+// instead of 512, and 8 TLB entries for a 16 MiB buffer instead of 4096. On the VMs tvvr is
+// measured on a 4 KiB fault costs several microseconds (a 16-step job took 23 000 of them, a
+// third of its CPU time), so every buffer of a step (read-ahead, brick cuts, voxel words) is
+// mapped this way.
+#pragma once
+
+#include <sys/mman.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+
+namespace tvvr {
+
+inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
+
+inline std::size_t round_up_huge(std::size_t bytes) { return (bytes + huge_page_bytes - 1) & ~(huge_page_bytes - 1); }
+
+// `bytes` a multiple of huge_page_bytes; throws std::bad_alloc when the mapping fails.
+inline void* map_huge(std::size_t bytes) {
+    constexpr std::size_t align = huge_page_bytes;
+    // Over-map by one huge page and trim, so the buffer starts on a 2 MiB boundary.
+    void* raw = ::mmap(nullptr, bytes + align, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    const auto start = reinterpret_cast<std::uintptr_t>(raw);
+    const std::uintptr_t aligned = (start + align - 1) & ~(align - 1);
+    if (aligned > start) ::munmap(raw, aligned - start);
+    const std::uintptr_t end = start + bytes + align, used_end = aligned + bytes;
+    if (end > used_end) ::munmap(reinterpret_cast<void*>(used_end), end - used_end);
+    // Advice only: without THP (or with it off) the buffer is ordinary pages.
+    ::madvise(reinterpret_cast<void*>(aligned), bytes, MADV_HUGEPAGE);
+    return reinterpret_cast<void*>(aligned);
+}
+
+inline void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
+
+}  // namespace tvvr

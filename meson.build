@@ -60,6 +60,7 @@ av_deps = [dependency('libavformat', include_type : 'system'), dependency('libav
 # Google Highway: the ray caster's SIMD kernels, compiled for every x86/ARM target and
 # dispatched at run time (no -march=native needed for full speed).
 hwy_dep = dependency('libhwy')
+dl_dep = dependency('dl')
 json_dep = dependency('nlohmann_json', fallback : ['nlohmann_json', 'nlohmann_json_dep'])
 boost_test_dep = dependency('boost', modules : ['unit_test_framework'], required : get_option('tests'), include_type : 'system')
 

@@ -1,16 +1,20 @@
 // libavformat/libavcodec: container and encoder set-up, RGB -> yuv420p with swscale, packets out.
 #include "output/movie.hpp"
 
+#include <dlfcn.h>
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
 #include <libavutil/imgutils.h>
 #include <libavutil/opt.h>
 #include <libswscale/swscale.h>
+#include <libswscale/version.h>
 }
 
 #include <cstring>
 #include <optional>
+#include <type_traits>
 #include <string>
 
 #include "common/error.hpp"
@@ -19,9 +23,102 @@ extern "C" {
 namespace tvvr::output {
 namespace {
 
+// FFmpeg's libraries are loaded when the first movie is opened, not linked: with their codecs'
+// dependencies they are 134 of tvvr's 157 shared libraries, and mapping and relocating them cost
+// every run 40-50 ms of start-up (a 16-step job takes 0.25 s) whether it writes a movie or not.
+// The sonames come from the headers tvvr was built with.
+struct ffmpeg {
+    decltype(&::av_frame_alloc) av_frame_alloc;
+    decltype(&::av_frame_free) av_frame_free;
+    decltype(&::av_frame_get_buffer) av_frame_get_buffer;
+    decltype(&::av_frame_make_writable) av_frame_make_writable;
+    decltype(&::av_interleaved_write_frame) av_interleaved_write_frame;
+    decltype(&::av_log_set_level) av_log_set_level;
+    decltype(&::av_opt_set) av_opt_set;
+    decltype(&::av_packet_alloc) av_packet_alloc;
+    decltype(&::av_packet_free) av_packet_free;
+    decltype(&::av_packet_rescale_ts) av_packet_rescale_ts;
+    decltype(&::av_strerror) av_strerror;
+    decltype(&::av_write_trailer) av_write_trailer;
+    decltype(&::avcodec_alloc_context3) avcodec_alloc_context3;
+    decltype(&::avcodec_find_encoder) avcodec_find_encoder;
+    decltype(&::avcodec_find_encoder_by_name) avcodec_find_encoder_by_name;
+    decltype(&::avcodec_free_context) avcodec_free_context;
+    decltype(&::avcodec_get_name) avcodec_get_name;
+    decltype(&::avcodec_open2) avcodec_open2;
+    decltype(&::avcodec_parameters_from_context) avcodec_parameters_from_context;
+    decltype(&::avcodec_receive_packet) avcodec_receive_packet;
+    decltype(&::avcodec_send_frame) avcodec_send_frame;
+    decltype(&::avformat_alloc_output_context2) avformat_alloc_output_context2;
+    decltype(&::avformat_free_context) avformat_free_context;
+    decltype(&::avformat_new_stream) avformat_new_stream;
+    decltype(&::avformat_write_header) avformat_write_header;
+    decltype(&::avio_closep) avio_closep;
+    decltype(&::avio_flush) avio_flush;
+    decltype(&::avio_open) avio_open;
+    decltype(&::sws_freeContext) sws_freeContext;
+    decltype(&::sws_getContext) sws_getContext;
+    decltype(&::sws_scale) sws_scale;
+};
+
+#define TVVR_SONAME(lib, major) "lib" lib ".so." AV_STRINGIFY(major)
+
+const ffmpeg& av() {
+    static const ffmpeg lib = [] {
+        auto open = [](const char* soname) {
+            void* h = ::dlopen(soname, RTLD_NOW | RTLD_LOCAL);
+            if (!h) throw error(std::string("cannot write a movie: FFmpeg's library ") + soname + " did not load: " + ::dlerror());
+            return h;
+        };
+        void* h_util = open(TVVR_SONAME("avutil", LIBAVUTIL_VERSION_MAJOR));
+        void* h_scale = open(TVVR_SONAME("swscale", LIBSWSCALE_VERSION_MAJOR));
+        void* h_codec = open(TVVR_SONAME("avcodec", LIBAVCODEC_VERSION_MAJOR));
+        void* h_format = open(TVVR_SONAME("avformat", LIBAVFORMAT_VERSION_MAJOR));
+        auto sym = [](void* h, const char* name, auto& out) {
+            void* p = ::dlsym(h, name);
+            if (!p) throw error(std::string("cannot write a movie: FFmpeg's libraries lack ") + name);
+            out = reinterpret_cast<std::remove_reference_t<decltype(out)>>(p);
+        };
+        ffmpeg f{};
+    sym(h_util, "av_frame_alloc", f.av_frame_alloc);
+    sym(h_util, "av_frame_free", f.av_frame_free);
+    sym(h_util, "av_frame_get_buffer", f.av_frame_get_buffer);
+    sym(h_util, "av_frame_make_writable", f.av_frame_make_writable);
+    sym(h_format, "av_interleaved_write_frame", f.av_interleaved_write_frame);
+    sym(h_util, "av_log_set_level", f.av_log_set_level);
+    sym(h_util, "av_opt_set", f.av_opt_set);
+    sym(h_codec, "av_packet_alloc", f.av_packet_alloc);
+    sym(h_codec, "av_packet_free", f.av_packet_free);
+    sym(h_codec, "av_packet_rescale_ts", f.av_packet_rescale_ts);
+    sym(h_util, "av_strerror", f.av_strerror);
+    sym(h_format, "av_write_trailer", f.av_write_trailer);
+    sym(h_codec, "avcodec_alloc_context3", f.avcodec_alloc_context3);
+    sym(h_codec, "avcodec_find_encoder", f.avcodec_find_encoder);
+    sym(h_codec, "avcodec_find_encoder_by_name", f.avcodec_find_encoder_by_name);
+    sym(h_codec, "avcodec_free_context", f.avcodec_free_context);
+    sym(h_codec, "avcodec_get_name", f.avcodec_get_name);
+    sym(h_codec, "avcodec_open2", f.avcodec_open2);
+    sym(h_codec, "avcodec_parameters_from_context", f.avcodec_parameters_from_context);
+    sym(h_codec, "avcodec_receive_packet", f.avcodec_receive_packet);
+    sym(h_codec, "avcodec_send_frame", f.avcodec_send_frame);
+    sym(h_format, "avformat_alloc_output_context2", f.avformat_alloc_output_context2);
+    sym(h_format, "avformat_free_context", f.avformat_free_context);
+    sym(h_format, "avformat_new_stream", f.avformat_new_stream);
+    sym(h_format, "avformat_write_header", f.avformat_write_header);
+    sym(h_format, "avio_closep", f.avio_closep);
+    sym(h_format, "avio_flush", f.avio_flush);
+    sym(h_format, "avio_open", f.avio_open);
+    sym(h_scale, "sws_freeContext", f.sws_freeContext);
+    sym(h_scale, "sws_getContext", f.sws_getContext);
+    sym(h_scale, "sws_scale", f.sws_scale);
+        return f;
+    }();
+    return lib;
+}
+
 std::string av_text(int code) {
     char buf[AV_ERROR_MAX_STRING_SIZE] = {};
-    av_strerror(code, buf, sizeof buf);
+    av().av_strerror(code, buf, sizeof buf);
     return buf;
 }
 
@@ -62,36 +159,36 @@ struct movie_writer::impl {
 
     // Sends `f` (nullptr: flush) and writes every packet the encoder has ready.
     void encode(AVFrame* f) {
-        int r = avcodec_send_frame(enc, f);
+        int r = av().avcodec_send_frame(enc, f);
         if (r < 0) fail("cannot encode a frame", r);
-        while ((r = avcodec_receive_packet(enc, packet)) >= 0) {
-            av_packet_rescale_ts(packet, enc->time_base, stream->time_base);
+        while ((r = av().avcodec_receive_packet(enc, packet)) >= 0) {
+            av().av_packet_rescale_ts(packet, enc->time_base, stream->time_base);
             packet->stream_index = stream->index;
-            const int w = av_interleaved_write_frame(fmt, packet);  // takes the packet's data
+            const int w = av().av_interleaved_write_frame(fmt, packet);  // takes the packet's data
             if (w < 0) fail("cannot write the movie", w);
         }
         if (r != AVERROR(EAGAIN) && r != AVERROR_EOF) fail("cannot encode a frame", r);
     }
 
     void close_all() {
-        if (fmt && fmt->pb) avio_closep(&fmt->pb);
-        if (fmt) avformat_free_context(fmt);
+        if (fmt && fmt->pb) av().avio_closep(&fmt->pb);
+        if (fmt) av().avformat_free_context(fmt);
         fmt = nullptr;
-        avcodec_free_context(&enc);
-        av_frame_free(&frame);
-        av_packet_free(&packet);
-        sws_freeContext(sws);
+        av().avcodec_free_context(&enc);
+        av().av_frame_free(&frame);
+        av().av_packet_free(&packet);
+        av().sws_freeContext(sws);
         sws = nullptr;
     }
 
     void finalise() {
         encode(nullptr);
-        const int r = av_write_trailer(fmt);
+        const int r = av().av_write_trailer(fmt);
         if (r < 0) fail("cannot finish the movie", r);
         if (fmt->pb) {
-            avio_flush(fmt->pb);
+            av().avio_flush(fmt->pb);
             if (fmt->pb->error < 0) fail("cannot write the movie", fmt->pb->error);
-            const int c = avio_closep(&fmt->pb);
+            const int c = av().avio_closep(&fmt->pb);
             if (c < 0) fail("cannot write the movie", c);
         }
         std::error_code ec;
@@ -121,21 +218,21 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     m.enc_h = height + (height & 1);
     const container_kind k = kind_of(path);
     // FFmpeg's encoders report their settings on stderr at the default level; only errors are news.
-    av_log_set_level(AV_LOG_ERROR);
+    av().av_log_set_level(AV_LOG_ERROR);
     if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
     if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
     const int crf = s.crf < 0 ? k.default_crf : s.crf;
     if (crf > 63) m.fail("--crf " + std::to_string(crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)", 0);
 
-    int r = avformat_alloc_output_context2(&m.fmt, nullptr, k.format, m.tmp.c_str());
+    int r = av().avformat_alloc_output_context2(&m.fmt, nullptr, k.format, m.tmp.c_str());
     if (r < 0 || !m.fmt) m.fail(std::string("cannot set up the ") + k.format + " container", r);
-    const AVCodec* codec = avcodec_find_encoder_by_name(k.encoder);
-    if (!codec) codec = avcodec_find_encoder(k.codec);
-    if (!codec) m.fail(std::string("this FFmpeg has no ") + avcodec_get_name(k.codec) + " encoder", 0);
-    m.stream = avformat_new_stream(m.fmt, nullptr);
-    m.enc = avcodec_alloc_context3(codec);
-    m.frame = av_frame_alloc();
-    m.packet = av_packet_alloc();
+    const AVCodec* codec = av().avcodec_find_encoder_by_name(k.encoder);
+    if (!codec) codec = av().avcodec_find_encoder(k.codec);
+    if (!codec) m.fail(std::string("this FFmpeg has no ") + av().avcodec_get_name(k.codec) + " encoder", 0);
+    m.stream = av().avformat_new_stream(m.fmt, nullptr);
+    m.enc = av().avcodec_alloc_context3(codec);
+    m.frame = av().av_frame_alloc();
+    m.packet = av().av_packet_alloc();
     if (!m.stream || !m.enc || !m.frame || !m.packet) m.fail("out of memory setting up the encoder", 0);
     m.enc->width = m.enc_w;
     m.enc->height = m.enc_h;
@@ -151,30 +248,30 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     m.enc->color_trc = AVCOL_TRC_IEC61966_2_1;
     if (m.fmt->oformat->flags & AVFMT_GLOBALHEADER) m.enc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
     const std::string crf_text = std::to_string(crf);
-    av_opt_set(m.enc->priv_data, "crf", crf_text.c_str(), 0);
-    if (k.codec == AV_CODEC_ID_H264) av_opt_set(m.enc->priv_data, "preset", "fast", 0);
+    av().av_opt_set(m.enc->priv_data, "crf", crf_text.c_str(), 0);
+    if (k.codec == AV_CODEC_ID_H264) av().av_opt_set(m.enc->priv_data, "preset", "fast", 0);
     if (k.codec == AV_CODEC_ID_VP9) {
         m.enc->bit_rate = 0;  // constant quality
-        av_opt_set(m.enc->priv_data, "deadline", "realtime", 0);
-        av_opt_set(m.enc->priv_data, "cpu-used", "8", 0);
+        av().av_opt_set(m.enc->priv_data, "deadline", "realtime", 0);
+        av().av_opt_set(m.enc->priv_data, "cpu-used", "8", 0);
     }
-    r = avcodec_open2(m.enc, codec, nullptr);
+    r = av().avcodec_open2(m.enc, codec, nullptr);
     if (r < 0) m.fail(std::string("cannot open the ") + codec->name + " encoder", r);
-    r = avcodec_parameters_from_context(m.stream->codecpar, m.enc);
+    r = av().avcodec_parameters_from_context(m.stream->codecpar, m.enc);
     if (r < 0) m.fail("cannot set up the movie stream", r);
     m.stream->time_base = m.enc->time_base;
     m.stream->avg_frame_rate = AVRational{s.fps, 1};
     m.frame->format = AV_PIX_FMT_YUV420P;
     m.frame->width = m.enc_w;
     m.frame->height = m.enc_h;
-    r = av_frame_get_buffer(m.frame, 0);
+    r = av().av_frame_get_buffer(m.frame, 0);
     if (r < 0) m.fail("out of memory for a movie frame", r);
-    m.sws = sws_getContext(m.enc_w, m.enc_h, AV_PIX_FMT_RGB24, m.enc_w, m.enc_h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
+    m.sws = av().sws_getContext(m.enc_w, m.enc_h, AV_PIX_FMT_RGB24, m.enc_w, m.enc_h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
                            nullptr);
     if (!m.sws) m.fail("cannot set up the colour conversion", 0);
-    r = avio_open(&m.fmt->pb, m.tmp.c_str(), AVIO_FLAG_WRITE);
+    r = av().avio_open(&m.fmt->pb, m.tmp.c_str(), AVIO_FLAG_WRITE);
     if (r < 0) m.fail("cannot create " + m.tmp.string(), r);
-    r = avformat_write_header(m.fmt, nullptr);
+    r = av().avformat_write_header(m.fmt, nullptr);
     if (r < 0) m.fail("cannot write the movie's header", r);
     m.header_written = true;
     m.padded.resize(static_cast<std::size_t>(m.enc_w) * static_cast<std::size_t>(m.enc_h) * 3);
@@ -202,11 +299,11 @@ void movie_writer::add(const rgb_image& f) {
         std::memcpy(dst, src, row);
         if (m.enc_w > m.width) std::memcpy(dst + row, src + row - 3, 3);  // repeat the last column
     }
-    int r = av_frame_make_writable(m.frame);
+    int r = av().av_frame_make_writable(m.frame);
     if (r < 0) m.fail("out of memory for a movie frame", r);
     const uint8_t* planes[1] = {m.padded.data()};
     const int strides[1] = {static_cast<int>(prow)};
-    sws_scale(m.sws, planes, strides, 0, m.enc_h, m.frame->data, m.frame->linesize);
+    av().sws_scale(m.sws, planes, strides, 0, m.enc_h, m.frame->data, m.frame->linesize);
     m.frame->pts = m.count;
     m.encode(m.frame);
     ++m.count;

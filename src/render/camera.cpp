@@ -8,6 +8,11 @@
 
 #include "common/error.hpp"
 
+// No fused multiply-adds anywhere in this file (they would be on targets whose baseline has FMA):
+// the SIMD kernel sets up a row of rays with ray_through's operations one by one
+// (raycast_simd.cpp), and must get the same bits.
+#pragma STDC FP_CONTRACT OFF
+
 namespace tvvr::render {
 namespace {
 

@@ -193,6 +193,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     }
     cs.r = screen_rect(cam, box_lo, box_hi);
     cs.stop = opt.stop;
+    cs.check_setup = opt.check_setup;
     cs.out = &out;
     return opt.kernel == render_options::kernel_kind::scalar ? detail::dispatch_scalar(cs) : detail::dispatch_simd(cs);
 }

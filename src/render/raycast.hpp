@@ -37,6 +37,9 @@ struct render_options {
     // Checked once per image row: when it reads true the call returns early with `stopped` set and
     // an incomplete image (SIGINT stops a long frame within a row's time). Not owned; may be null.
     const std::atomic<bool>* stop = nullptr;
+    // Tests: the SIMD kernel also sets every ray up with the scalar code and counts the rays whose
+    // run (samples, start, origin, direction) differs in any bit (render_stats::setup_mismatches).
+    bool check_setup = false;
 };
 
 // --sampling: the jitter and pre-integration switches of render_options as one choice.
@@ -60,6 +63,7 @@ struct render_stats {
     std::uint64_t samples = 0;  // samples interpolated (after empty-space skipping)
     std::uint64_t skipped = 0;  // samples passed over in empty macro cells
     bool stopped = false;       // render_options::stop was seen: the image is incomplete
+    std::uint64_t setup_mismatches = 0;  // render_options::check_setup: rays set up differently
 };
 
 // Ray-casts the samples brick `b` owns into `out`, resized to the camera's frame and cleared.

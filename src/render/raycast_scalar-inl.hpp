@@ -30,9 +30,31 @@ struct ray_run {
     }
 };
 
+// The owned run of a ray whose whole-volume run is samples 0..last, from the slab estimate
+// ka..kb (widened by one step): positions are monotone in k, so the exact ownership test trims
+// samples another brick owns off both ends. False when none is left.
+inline bool trim_run(const cast_setup& cs, ray_run& s, std::int64_t ka, std::int64_t kb, std::int64_t last) {
+    auto owned = [&](const float p[3]) {
+        return p[0] >= cs.own_lo[0] && p[0] < cs.own_hi[0] && p[1] >= cs.own_lo[1] && p[1] < cs.own_hi[1] &&
+               p[2] >= cs.own_lo[2] && p[2] < cs.own_hi[2];
+    };
+    float p[3];
+    while (ka <= kb && (s.at(ka, p), !owned(p))) ++ka;
+    while (kb >= ka && (s.at(kb, p), !owned(p))) --kb;
+    if (ka > kb) return false;
+    s.ka = static_cast<std::int32_t>(ka);
+    s.kb = static_cast<std::int32_t>(kb);
+    s.last = static_cast<std::int32_t>(last);
+    return true;
+}
+
 // The samples of pixel (px, py)'s ray that this brick owns; false when there are none. Every
-// kernel and every brick runs this same code, so they agree on which brick takes which sample.
+// kernel and every brick runs this arithmetic (the SIMD kernel sets up a row's rays in double
+// lanes with the same operations: setup_rays in raycast_simd.cpp, tested bit for bit), so they
+// agree on which brick takes which sample. No operation here may be fused (contract off): the
+// lanes do each multiplication and addition on its own.
 inline bool setup_ray(const cast_setup& cs, int px, int py, ray_run& s) {
+#pragma clang fp contract(off)
     const ray ry = cs.cam->ray_through(px, py);
     interval whole = slab(ry, cs.whole_lo, cs.whole_hi);
     if (!cs.cam->ortho) whole.enter = std::max(whole.enter, 0.0);
@@ -55,20 +77,9 @@ inline bool setup_ray(const cast_setup& cs, int px, int py, ray_run& s) {
     // The owned samples form one run of k (positions are monotone in k). The slab estimate,
     // widened by one step, covers every owned sample inside the clipped box whatever the
     // rounding; the exact test then trims samples another brick owns.
-    std::int64_t ka = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((mine.enter - t0) / step)) - 1, 0, last);
-    std::int64_t kb = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((mine.exit - t0) / step)) + 1, 0, last);
-    auto owned = [&](const float p[3]) {
-        return p[0] >= cs.own_lo[0] && p[0] < cs.own_hi[0] && p[1] >= cs.own_lo[1] && p[1] < cs.own_hi[1] &&
-               p[2] >= cs.own_lo[2] && p[2] < cs.own_hi[2];
-    };
-    float p[3];
-    while (ka <= kb && (s.at(ka, p), !owned(p))) ++ka;
-    while (kb >= ka && (s.at(kb, p), !owned(p))) --kb;
-    if (ka > kb) return false;
-    s.ka = static_cast<std::int32_t>(ka);
-    s.kb = static_cast<std::int32_t>(kb);
-    s.last = static_cast<std::int32_t>(last);
-    return true;
+    const std::int64_t ka = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((mine.enter - t0) / step)) - 1, 0, last);
+    const std::int64_t kb = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((mine.exit - t0) / step)) + 1, 0, last);
+    return trim_run(cs, s, ka, kb, last);
 }
 
 using f4 = float __attribute__((vector_size(16)));

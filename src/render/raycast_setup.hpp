@@ -65,6 +65,7 @@ struct cast_setup {
     float own_lo[3]{}, own_hi[3]{};  // the ownership test, outer faces at +-infinity
     rect r{};                     // the pixels whose rays can meet box
     const std::atomic<bool>* stop = nullptr;
+    bool check_setup = false;  // render_options::check_setup
     image* out = nullptr;
 };
 

@@ -91,8 +91,11 @@ void check_kernels_agree(const brick& b, const camera& cam, const transfer_funct
         const forced_target force(t);
         image scalar, simd;
         const auto ss = render_brick(b, cam, tf, with(opt, kernel_kind::scalar), scalar);
-        const auto vs = render_brick(b, cam, tf, with(opt, kernel_kind::simd), simd);
+        render_options checked = with(opt, kernel_kind::simd);
+        checked.check_setup = true;  // and every ray's set-up in double lanes against setup_ray's
+        const auto vs = render_brick(b, cam, tf, checked, simd);
         BOOST_TEST_CONTEXT(what << " at " << hwy::TargetName(t)) {
+            BOOST_TEST(vs.setup_mismatches == 0u);
             BOOST_TEST(coverage(scalar) > 0.5);
             BOOST_TEST(max_difference(simd, scalar) <= 1e-5);
             BOOST_TEST(vs.rays == ss.rays);
@@ -142,6 +145,44 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_a_volume_one_voxel_thick) {
     const auto tf = load_transfer_function("grayscale", {0, 1});
     check_kernels_agree(v.b, view(v.d, 29, 27, 0, 90, 2, true), tf, {1.0, true, 1.0}, "1 voxel thick, seen from above");
     check_kernels_agree(v.b, view(v.d, 29, 27, 20, 60, 2, false), tf, {0.5, true, 1.0}, "1 voxel thick, oblique");
+}
+
+BOOST_AUTO_TEST_CASE(rows_of_rays_set_up_in_double_lanes_equal_the_scalar_set_up_bit_for_bit) {
+    // setup_rays (a row's pixels in double lanes) against setup_ray (one pixel, the scalar loop's):
+    // the samples each brick owns, the start, origin and direction, for perspective and orthographic
+    // views (axis-parallel ones too, whose directions have zero components), an eye inside the
+    // volume, jitter on and off, fractional steps, and the bricks of a decomposition.
+    const dims3 d{37, 29, 23};
+    const auto field = testing::vortex_rings(d, 0.25);
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cams[] = {view(d, 61, 47, 35, 25, 1.2, false),  view(d, 33, 31, 215, -30, 0.55, false),
+                           view(d, 33, 31, 60, 20, 0.15, false), view(d, 35, 29, 0, 0, 2, true),
+                           view(d, 35, 29, -90, 0, 2, true),     view(d, 35, 29, 0, 90, 2, true),
+                           view(d, 40, 37, 123, -41, 1.7, true)};
+    const decomposition dec = decompose(d, 4);
+    std::uint64_t rays = 0;
+    for (int i = -1; i < dec.size(); ++i) {
+        const box3 db = i < 0 ? box3::whole(d) : dec.data_box(i), core = i < 0 ? box3::whole(d) : dec.cores[static_cast<std::size_t>(i)];
+        const brick b = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, {0, 1});
+        for (std::int64_t t : targets()) {
+            const forced_target force(t);
+            for (const camera& cam : cams)
+                for (bool jitter : {true, false})
+                    for (double step : {1.0, 0.37}) {
+                        render_options o{step, true, 0.98};
+                        o.jitter = jitter;
+                        o.check_setup = true;
+                        image out;
+                        const auto st = render_brick(b, cam, tf, o, out);
+                        rays += st.rays;
+                        BOOST_TEST_CONTEXT("brick " << i << " at " << hwy::TargetName(t) << (cam.ortho ? " ortho" : " perspective")
+                                                    << (jitter ? " jitter" : "") << " step " << step) {
+                            BOOST_TEST(st.setup_mismatches == 0u);
+                        }
+                    }
+        }
+    }
+    BOOST_TEST(rays > 10000u);
 }
 
 BOOST_AUTO_TEST_CASE(empty_space_skipping_changes_no_bit_in_either_kernel) {

@@ -9,7 +9,12 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <array>
+#include <mutex>
 #include <new>
+#include <utility>
+
+#include "common/memory.hpp"
 
 namespace tvvr {
 
@@ -34,5 +39,47 @@ inline void* map_huge(std::size_t bytes) {
 }
 
 inline void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
+
+// A few freed mappings kept for the next buffer of the same size (io::aligned_buffer: the brick
+// cuts and read buffers of every step have the same sizes): a fresh huge page is zeroed by the
+// kernel on its first touch, 8 % of the CPU time of a 16-step job with two bricks a step. Not
+// under a limited address space (ulimit -v), where kept mappings would count against the limit.
+namespace huge_detail {
+struct mapping_cache {
+    std::mutex m;
+    std::array<std::pair<void*, std::size_t>, 8> kept{};
+    const bool enabled = !address_space_limited();
+};
+inline mapping_cache& cache() {
+    static mapping_cache c;
+    return c;
+}
+}  // namespace huge_detail
+
+inline void* map_huge_reused(std::size_t bytes) {
+    auto& c = huge_detail::cache();
+    if (c.enabled) {
+        const std::lock_guard lock(c.m);
+        for (auto& k : c.kept)
+            if (k.first != nullptr && k.second == bytes) return std::exchange(k.first, nullptr);
+    }
+    return map_huge(bytes);
+}
+
+inline void unmap_huge_reused(void* p, std::size_t bytes) noexcept {
+    auto& c = huge_detail::cache();
+    if (c.enabled) {
+        try {
+            const std::lock_guard lock(c.m);
+            for (auto& k : c.kept)
+                if (k.first == nullptr) {
+                    k = {p, bytes};
+                    return;
+                }
+        } catch (...) {  // a lock that fails: the mapping goes back to the kernel
+        }
+    }
+    unmap_huge(p, bytes);
+}
 
 }  // namespace tvvr

@@ -18,7 +18,7 @@ struct aligned_delete {
     std::size_t mapped = 0;  // bytes of a huge-page mapping, 0 for the heap
     void operator()(std::byte* p) const {
         if (mapped != 0)
-            unmap_huge(p, mapped);
+            unmap_huge_reused(p, mapped);
         else
             ::operator delete(p, std::align_val_t{alignment});
     }
@@ -38,7 +38,7 @@ public:
         if (capacity_ == 0) capacity_ = alignment;
         if (capacity_ >= huge_page_bytes && alignment <= huge_page_bytes) {
             capacity_ = round_up_huge(capacity_);
-            data_.reset(static_cast<std::byte*>(map_huge(capacity_)));
+            data_.reset(static_cast<std::byte*>(map_huge_reused(capacity_)));
             data_.get_deleter().mapped = capacity_;
         } else {
             data_.reset(static_cast<std::byte*>(::operator new(capacity_, std::align_val_t{alignment})));

@@ -151,7 +151,7 @@ struct brick {
     std::array<std::int64_t, 3> size{};  // extents of data_box
     std::vector<float, uninitialized_allocator<float>> values;           // normalized to [0, 1] over the series' value range
     // What the ray caster reads: one 64-bit word per voxel, so a shaded trilinear sample is 8
-    // loads (8 64-bit gathers in SIMD) instead of 8 for the values plus 8 for the gradients.
+    // loads (4 loads of neighbouring pairs a lane in SIMD) instead of 8 for the values plus 8 for the gradients.
     // Lanes 0..2: the central differences of `values` in normalized value per voxel length
     // (gx, gy, gz) as half floats; exact at every voxel a sample of this brick can touch (lo..hi per
     // axis), one-sided only at the faces of the volume, where the whole-volume render does the

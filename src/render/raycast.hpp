@@ -19,7 +19,7 @@ struct render_options {
     // against. Both run at the widest instruction set the CPU has (runtime dispatch).
     enum class kernel_kind { simd, scalar } kernel = kernel_kind::simd;
     // Where shading takes its gradient: the init stage's central differences (trilinearly
-    // interpolated half4 words, 16 more gathers a SIMD step), or the derivative of the trilinear
+    // interpolated half floats of the voxel words), or the derivative of the trilinear
     // interpolant of the 8 values the sample already read (no more memory reads; a coarser,
     // cell-wise gradient). An experiment of issue 12 (docs/rendering.md); precomputed is the default.
     enum class gradient_source { precomputed, from_values } gradients = gradient_source::precomputed;

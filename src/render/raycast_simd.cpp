@@ -206,9 +206,9 @@ struct lanes_state {
 
 }  // namespace
 
-// Block loads instead of gathers. A gather's cost is per element, and on the x86 CPUs measured
-// (docs/rendering.md) 16 eight-lane 64-bit gathers cost about five times what the same 128 words
-// cost as 64 unaligned 128-bit loads combined into vectors. What a lane needs comes in adjacent
+// Block loads instead of gathers. A gather's cost is per element (session 4's Intel VM and session
+// 5's Zen 4 VM alike, docs/rendering.md): on the Zen 4 one, 16 eight-lane 64-bit gathers cost about
+// five times what the same 128 words cost as 64 unaligned 128-bit loads combined into vectors. What a lane needs comes in adjacent
 // pairs: a sample's corners x and x + 1 of one (y, z) row are neighbouring voxel words, and the
 // table entries li and li + 1 are neighbouring RGBA floats. So each lane loads 16 bytes per pair,
 // and a 4 x 4 transpose inside 128-bit blocks turns them into lane-order vectors.

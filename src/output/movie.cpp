@@ -26,39 +26,45 @@ namespace {
 // FFmpeg's libraries are loaded when the first movie is opened, not linked: with their codecs'
 // dependencies they are 134 of tvvr's 157 shared libraries, and mapping and relocating them cost
 // every run 40-50 ms of start-up (a 16-step job takes 0.25 s) whether it writes a movie or not.
-// The sonames come from the headers tvvr was built with.
+// The sonames come from the headers tvvr was built with. The functions movie.cpp calls, each with
+// the library that defines it:
+#define TVVR_FFMPEG_FUNCTIONS(X) \
+    X(util, av_frame_alloc) \
+    X(util, av_frame_free) \
+    X(util, av_frame_get_buffer) \
+    X(util, av_frame_make_writable) \
+    X(format, av_interleaved_write_frame) \
+    X(util, av_log_set_level) \
+    X(util, av_opt_set) \
+    X(codec, av_packet_alloc) \
+    X(codec, av_packet_free) \
+    X(codec, av_packet_rescale_ts) \
+    X(util, av_strerror) \
+    X(format, av_write_trailer) \
+    X(codec, avcodec_alloc_context3) \
+    X(codec, avcodec_find_encoder) \
+    X(codec, avcodec_find_encoder_by_name) \
+    X(codec, avcodec_free_context) \
+    X(codec, avcodec_get_name) \
+    X(codec, avcodec_open2) \
+    X(codec, avcodec_parameters_from_context) \
+    X(codec, avcodec_receive_packet) \
+    X(codec, avcodec_send_frame) \
+    X(format, avformat_alloc_output_context2) \
+    X(format, avformat_free_context) \
+    X(format, avformat_new_stream) \
+    X(format, avformat_write_header) \
+    X(format, avio_closep) \
+    X(format, avio_flush) \
+    X(format, avio_open) \
+    X(scale, sws_freeContext) \
+    X(scale, sws_getContext) \
+    X(scale, sws_scale)
+
 struct ffmpeg {
-    decltype(&::av_frame_alloc) av_frame_alloc;
-    decltype(&::av_frame_free) av_frame_free;
-    decltype(&::av_frame_get_buffer) av_frame_get_buffer;
-    decltype(&::av_frame_make_writable) av_frame_make_writable;
-    decltype(&::av_interleaved_write_frame) av_interleaved_write_frame;
-    decltype(&::av_log_set_level) av_log_set_level;
-    decltype(&::av_opt_set) av_opt_set;
-    decltype(&::av_packet_alloc) av_packet_alloc;
-    decltype(&::av_packet_free) av_packet_free;
-    decltype(&::av_packet_rescale_ts) av_packet_rescale_ts;
-    decltype(&::av_strerror) av_strerror;
-    decltype(&::av_write_trailer) av_write_trailer;
-    decltype(&::avcodec_alloc_context3) avcodec_alloc_context3;
-    decltype(&::avcodec_find_encoder) avcodec_find_encoder;
-    decltype(&::avcodec_find_encoder_by_name) avcodec_find_encoder_by_name;
-    decltype(&::avcodec_free_context) avcodec_free_context;
-    decltype(&::avcodec_get_name) avcodec_get_name;
-    decltype(&::avcodec_open2) avcodec_open2;
-    decltype(&::avcodec_parameters_from_context) avcodec_parameters_from_context;
-    decltype(&::avcodec_receive_packet) avcodec_receive_packet;
-    decltype(&::avcodec_send_frame) avcodec_send_frame;
-    decltype(&::avformat_alloc_output_context2) avformat_alloc_output_context2;
-    decltype(&::avformat_free_context) avformat_free_context;
-    decltype(&::avformat_new_stream) avformat_new_stream;
-    decltype(&::avformat_write_header) avformat_write_header;
-    decltype(&::avio_closep) avio_closep;
-    decltype(&::avio_flush) avio_flush;
-    decltype(&::avio_open) avio_open;
-    decltype(&::sws_freeContext) sws_freeContext;
-    decltype(&::sws_getContext) sws_getContext;
-    decltype(&::sws_scale) sws_scale;
+#define TVVR_MEMBER(lib, name) decltype(&::name) name;
+    TVVR_FFMPEG_FUNCTIONS(TVVR_MEMBER)
+#undef TVVR_MEMBER
 };
 
 #define TVVR_SONAME(lib, major) "lib" lib ".so." AV_STRINGIFY(major)
@@ -70,47 +76,19 @@ const ffmpeg& av() {
             if (!h) throw error(std::string("cannot write a movie: FFmpeg's library ") + soname + " did not load: " + ::dlerror());
             return h;
         };
-        void* h_util = open(TVVR_SONAME("avutil", LIBAVUTIL_VERSION_MAJOR));
-        void* h_scale = open(TVVR_SONAME("swscale", LIBSWSCALE_VERSION_MAJOR));
-        void* h_codec = open(TVVR_SONAME("avcodec", LIBAVCODEC_VERSION_MAJOR));
-        void* h_format = open(TVVR_SONAME("avformat", LIBAVFORMAT_VERSION_MAJOR));
+        void* const util = open(TVVR_SONAME("avutil", LIBAVUTIL_VERSION_MAJOR));
+        void* const scale = open(TVVR_SONAME("swscale", LIBSWSCALE_VERSION_MAJOR));
+        void* const codec = open(TVVR_SONAME("avcodec", LIBAVCODEC_VERSION_MAJOR));
+        void* const format = open(TVVR_SONAME("avformat", LIBAVFORMAT_VERSION_MAJOR));
         auto sym = [](void* h, const char* name, auto& out) {
             void* p = ::dlsym(h, name);
             if (!p) throw error(std::string("cannot write a movie: FFmpeg's libraries lack ") + name);
             out = reinterpret_cast<std::remove_reference_t<decltype(out)>>(p);
         };
         ffmpeg f{};
-    sym(h_util, "av_frame_alloc", f.av_frame_alloc);
-    sym(h_util, "av_frame_free", f.av_frame_free);
-    sym(h_util, "av_frame_get_buffer", f.av_frame_get_buffer);
-    sym(h_util, "av_frame_make_writable", f.av_frame_make_writable);
-    sym(h_format, "av_interleaved_write_frame", f.av_interleaved_write_frame);
-    sym(h_util, "av_log_set_level", f.av_log_set_level);
-    sym(h_util, "av_opt_set", f.av_opt_set);
-    sym(h_codec, "av_packet_alloc", f.av_packet_alloc);
-    sym(h_codec, "av_packet_free", f.av_packet_free);
-    sym(h_codec, "av_packet_rescale_ts", f.av_packet_rescale_ts);
-    sym(h_util, "av_strerror", f.av_strerror);
-    sym(h_format, "av_write_trailer", f.av_write_trailer);
-    sym(h_codec, "avcodec_alloc_context3", f.avcodec_alloc_context3);
-    sym(h_codec, "avcodec_find_encoder", f.avcodec_find_encoder);
-    sym(h_codec, "avcodec_find_encoder_by_name", f.avcodec_find_encoder_by_name);
-    sym(h_codec, "avcodec_free_context", f.avcodec_free_context);
-    sym(h_codec, "avcodec_get_name", f.avcodec_get_name);
-    sym(h_codec, "avcodec_open2", f.avcodec_open2);
-    sym(h_codec, "avcodec_parameters_from_context", f.avcodec_parameters_from_context);
-    sym(h_codec, "avcodec_receive_packet", f.avcodec_receive_packet);
-    sym(h_codec, "avcodec_send_frame", f.avcodec_send_frame);
-    sym(h_format, "avformat_alloc_output_context2", f.avformat_alloc_output_context2);
-    sym(h_format, "avformat_free_context", f.avformat_free_context);
-    sym(h_format, "avformat_new_stream", f.avformat_new_stream);
-    sym(h_format, "avformat_write_header", f.avformat_write_header);
-    sym(h_format, "avio_closep", f.avio_closep);
-    sym(h_format, "avio_flush", f.avio_flush);
-    sym(h_format, "avio_open", f.avio_open);
-    sym(h_scale, "sws_freeContext", f.sws_freeContext);
-    sym(h_scale, "sws_getContext", f.sws_getContext);
-    sym(h_scale, "sws_scale", f.sws_scale);
+#define TVVR_LOAD(lib, name) sym(lib, #name, f.name);
+        TVVR_FFMPEG_FUNCTIONS(TVVR_LOAD)
+#undef TVVR_LOAD
         return f;
     }();
     return lib;

@@ -338,10 +338,21 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--quality-only", opt->quality_only, "only the --quality-csv table (1/0)");
     sub->add_option("--preint-size", opt->preint_size, "side of the pre-integrated table")->check(CLI::Range(2, 4096));
     sub->add_option("--isa", opt->isa, "only these instruction sets, by Highway's names (AVX3, AVX2, SSE4, SSSE3, EMU128, ...)")
-        ->delimiter(',');
+        ->delimiter(',')
+        ->check(CLI::Validator(
+            [](std::string& name) {
+                std::string here;
+                for (std::int64_t t : hwy::SupportedAndGeneratedTargets()) {
+                    if (name == hwy::TargetName(t)) return std::string();
+                    here += std::string(here.empty() ? "" : ", ") + hwy::TargetName(t);
+                }
+                return name + " is not an instruction set this CPU runs in this build (" + here + ")";
+            },
+            "ISA"));
     sub->add_option("--kernels", opt->kernels, "only these loops: scalar, simd, simd-gradients-from-values, simd-blocked-order, "
                                                "scalar-blocked-order (the CSV's kernel names)")
-        ->delimiter(',');
+        ->delimiter(',')
+        ->check(CLI::IsMember(std::vector<std::string>(std::begin(kernel_names), std::end(kernel_names))));
     sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
     sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);

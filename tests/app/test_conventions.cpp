@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,8 @@ BOOST_AUTO_TEST_CASE(every_subcommands_usage_error_exits_2_naming_its_own_help) 
         {bench, {"runtime", "--bogus"}, "(see tvvr-bench runtime --help)"},
         {bench, {"io"}, "(see tvvr-bench io --help)"},
         {bench, {"render"}, "(see tvvr-bench render --help)"},
+        {bench, {"render", "--csv", "c.csv", "--isa", "AVX9"}, "--isa: AVX9 is not an instruction set this CPU runs"},
+        {bench, {"render", "--csv", "c.csv", "--kernels", "simd,fast"}, "--kernels: fast not in {scalar,simd,"},
         {bench, {"soak", "--steps", "x"}, "(see tvvr-bench soak --help)"},
         {bench, {"sweep"}, "(see tvvr-bench sweep --help)"},
         {bench, {"plot"}, "(see tvvr-bench plot --help)"},
@@ -80,6 +83,22 @@ BOOST_AUTO_TEST_CASE(every_subcommands_usage_error_exits_2_naming_its_own_help) 
             BOOST_TEST(r.err.find(c.hint) != std::string::npos);
         }
     }
+}
+
+BOOST_AUTO_TEST_CASE(the_render_benchmark_restricted_to_one_target_and_two_loops_writes_just_their_rows) {
+    // --isa and --kernels (profiling, A/B runs): the kernel table has one row per loop asked for,
+    // at the target asked for; the node table follows (one row for --nodes 1).
+    temp_dir d;
+    const auto r = run_program(bench_binary(), {"render", "--csv", (d / "k.csv").string(), "--size", "16", "--image", "16",
+                                                "--repeats", "1", "--nodes", "1", "--isa", "EMU128", "--kernels", "simd,scalar"},
+                               d / "err");
+    BOOST_TEST(r.status == 0, r.err);
+    std::ifstream in(d / "k.csv");
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(in, line);) rows.push_back(line);
+    BOOST_TEST_REQUIRE(rows.size() == 4u);  // header, scalar, simd, one node
+    BOOST_TEST(rows[1].find(",EMU128,scalar,") != std::string::npos, rows[1]);
+    BOOST_TEST(rows[2].find(",EMU128,simd,") != std::string::npos, rows[2]);
 }
 
 BOOST_AUTO_TEST_CASE(a_rename_that_fails_names_its_own_errno_and_leaves_no_temporary) {

@@ -365,19 +365,20 @@ BOOST_AUTO_TEST_CASE(the_model_refuses_infinite_times_and_a_simulation_too_large
     BOOST_TEST(table(deep.out) == table(ten.out));
 }
 
-// ASan reserves terabytes of shadow address space, so a process under ulimit -v cannot start.
-#if defined(__SANITIZE_ADDRESS__)
-#define TVVR_UNDER_ASAN 1
+// ASan and TSan reserve terabytes of shadow address space, so a process under ulimit -v cannot
+// start (TSan's runtime fails a CHECK; the dynamic loader cannot map the libraries).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define TVVR_UNDER_SHADOW_SANITIZER 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define TVVR_UNDER_ASAN 1
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define TVVR_UNDER_SHADOW_SANITIZER 1
 #endif
 #endif
 
 boost::test_tools::assertion_result address_space_can_be_limited(boost::unit_test::test_unit_id) {
-#ifdef TVVR_UNDER_ASAN
+#ifdef TVVR_UNDER_SHADOW_SANITIZER
     boost::test_tools::assertion_result r(false);
-    r.message() << "under ASan ulimit -v cannot work (its shadow memory is reserved at start): the memory-capped case is skipped";
+    r.message() << "under ASan or TSan ulimit -v cannot work (their shadow memory is reserved at start): the memory-capped case is skipped";
     return r;
 #else
     return true;

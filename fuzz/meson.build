@@ -11,7 +11,7 @@ fuzz_nrrd = executable('fuzz_nrrd',
   link_args : fuzz_flags,
   dependencies : [common_dep, zlib_dep])
 fuzz_tf = executable('fuzz_tf',
-  files('fuzz_tf.cpp', '../src/render/transfer_function.cpp'),
+  files('fuzz_tf.cpp', '../src/render/transfer_function.cpp', '../src/render/colour_space.cpp'), builtin_presets,
   include_directories : inc,
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,

@@ -9,11 +9,15 @@
 #include "app/usage.hpp"
 #include "bench_common.hpp"
 #include "common/error.hpp"
+#include "common/huge_pages.hpp"
 #include "common/one_line.hpp"
 #include "common/out_of_memory.hpp"
 #include "common/version.hpp"
 
-[[gnu::constructor(101)]] static void prepare_early() { tvvr::prepare_for_out_of_memory("tvvr-bench"); }
+[[gnu::constructor(101)]] static void prepare_early() {
+    tvvr::prepare_for_out_of_memory("tvvr-bench");
+    tvvr::keep_freed_memory();  // common/huge_pages.hpp
+}
 
 int main(int argc, char** argv) {
     CLI::App app{"tvvr-bench: measurements of tvvr, written as CSV", "tvvr-bench"};

@@ -5,6 +5,7 @@
 // mapped this way.
 #pragma once
 
+#include <malloc.h>
 #include <sys/mman.h>
 
 #include <cstddef>
@@ -39,6 +40,16 @@ inline void* map_huge(std::size_t bytes) {
 }
 
 inline void unmap_huge(void* p, std::size_t bytes) noexcept { ::munmap(p, bytes); }
+
+// Freed heap memory stays in the process for the next step's buffers of the same sizes (partial
+// images, composite pieces, frames): glibc's default maps blocks of 128 KiB and more fresh and
+// trims freed heap tops, so a step pays its page faults again. Fixed thresholds also stop glibc's
+// dynamic ones from moving with the first frees. Measured on the 16-step job: about 700 fewer
+// faults (7.0 -> 6.3 thousand), inside the noise of its wall time. Called once, before threads.
+inline void keep_freed_memory() noexcept {
+    (void)::mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    (void)::mallopt(M_TRIM_THRESHOLD, 256 << 20);
+}
 
 // A few freed mappings kept for the next buffer of the same size (io::aligned_buffer: the brick
 // cuts and read buffers of every step have the same sizes): a fresh huge page is zeroed by the

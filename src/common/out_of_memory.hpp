@@ -155,13 +155,6 @@ inline void prepare_for_out_of_memory(const char* program) noexcept {
     if (oom_detail::prepared.exchange(true)) return;
     oom_detail::program = program;
     if (address_space_limited()) (void)::mallopt(M_ARENA_MAX, 1);
-    // Freed memory stays in the process for the next step's buffers of the same sizes (partial
-    // images, composite pieces, frames): glibc's default maps blocks of 128 KiB and more fresh
-    // and trims freed heap tops, so each step paid its page faults again (thousands a 16-step
-    // job; several microseconds each on the VMs measured). Fixed thresholds also stop glibc's
-    // dynamic ones from moving with the first frees.
-    (void)::mallopt(M_MMAP_THRESHOLD, 32 << 20);
-    (void)::mallopt(M_TRIM_THRESHOLD, 256 << 20);
     void* p = ::mmap(nullptr, oom_detail::reserve_bytes, PROT_NONE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
     if (p != MAP_FAILED) oom_detail::reserve.store(p);
     oom_detail::previous = std::set_terminate(oom_detail::on_terminate);

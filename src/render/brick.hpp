@@ -96,7 +96,9 @@ inline float4v from_half4(half4 h) {
 #endif
 
 // The mappings of uninitialized_allocator's large buffers: common/huge_pages.hpp.
+using tvvr::huge_page_bytes;
 using tvvr::map_huge;
+using tvvr::round_up_huge;
 using tvvr::unmap_huge;
 
 // An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
@@ -114,19 +116,18 @@ struct uninitialized_allocator : std::allocator<T> {
     uninitialized_allocator() = default;
     template <class U>
     uninitialized_allocator(const uninitialized_allocator<U>&) {}
-    static constexpr std::size_t huge = std::size_t{2} << 20;
     T* allocate(std::size_t n) {
         if (n > SIZE_MAX / sizeof(T)) throw std::bad_alloc();
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < huge) return std::allocator<T>::allocate(n);
-        return static_cast<T*>(map_huge(round_up(bytes)));
+        if (bytes < huge_page_bytes) return std::allocator<T>::allocate(n);
+        return static_cast<T*>(map_huge(round_up_huge(bytes)));
     }
     void deallocate(T* p, std::size_t n) noexcept {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < huge)
+        if (bytes < huge_page_bytes)
             std::allocator<T>::deallocate(p, n);
         else
-            unmap_huge(p, round_up(bytes));
+            unmap_huge(p, round_up_huge(bytes));
     }
     template <class U>
     void construct(U* p) noexcept {
@@ -138,8 +139,6 @@ struct uninitialized_allocator : std::allocator<T> {
     }
     friend bool operator==(const uninitialized_allocator&, const uninitialized_allocator&) { return true; }
 
-private:
-    static std::size_t round_up(std::size_t bytes) { return (bytes + huge - 1) & ~(huge - 1); }
 };
 
 // Everything is indexed over data_box, x fastest; positions in the public accessors are global

@@ -1,0 +1,201 @@
+// The SIMD kernel's stream of rays: a row's pixels set up in double lanes (setup_rays), bit for bit
+// the scalar loop's setup_ray, and handed out one owned run at a time (ray_stream).
+// Included once per Highway target by raycast_simd.cpp.
+#if defined(TVVR_RENDER_RAYCAST_RAYS_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef TVVR_RENDER_RAYCAST_RAYS_INL_H_
+#undef TVVR_RENDER_RAYCAST_RAYS_INL_H_
+#else
+#define TVVR_RENDER_RAYCAST_RAYS_INL_H_
+#endif
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+#include "render/raycast_scalar-inl.hpp"
+#include <hwy/highway.h>
+
+HWY_BEFORE_NAMESPACE();
+namespace tvvr::render::detail::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+constexpr std::size_t max_dlanes = HWY_MAX_BYTES / sizeof(double);
+
+// The set-up of pixels px0 .. px0 + n - 1 of row py (n at most the double lanes), in double lanes:
+// setup_ray's arithmetic operation by operation (camera::ray_through, the two slab tests, the
+// jitter, the whole-volume and owned runs; IEEE division, square root, floor and ceil give the same
+// bits in a lane as in a scalar, and neither side fuses), then trim_run per ray. ok[j]: whether
+// pixel px0 + j has owned samples, its run in runs[j]. A fifth of the kernel's time was the
+// scalar set-up of one ray after another.
+inline void setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* runs, bool* ok) {
+    const hn::ScalableTag<double> dd;
+    using VD = hn::Vec<decltype(dd)>;
+    const hn::Rebind<std::int32_t, decltype(dd)> di32;
+    const hn::Rebind<std::uint32_t, decltype(dd)> du32;
+    const std::size_t M = hn::Lanes(dd);
+    const camera& cam = *cs.cam;
+    HWY_ALIGN double fxs[max_dlanes];
+    HWY_ALIGN std::int32_t pxs[max_dlanes];
+    for (std::size_t j = 0; j < M; ++j) {
+        pxs[j] = px0 + std::min(static_cast<int>(j), n - 1);
+        fxs[j] = pxs[j] + 0.5;
+    }
+    const VD fx = hn::Load(dd, fxs), fy = hn::Set(dd, py + 0.5);
+    VD o[3], d[3];
+    {
+        VD off[3];
+        for (int a = 0; a < 3; ++a)
+            off[a] = hn::Add(hn::Add(hn::Set(dd, cam.corner[a]), hn::Mul(fx, hn::Set(dd, cam.pixel_dx[a]))),
+                             hn::Mul(fy, hn::Set(dd, cam.pixel_dy[a])));
+        if (cam.ortho) {
+            for (int a = 0; a < 3; ++a) {
+                o[a] = off[a];
+                d[a] = hn::Set(dd, cam.forward[a]);
+            }
+        } else {
+            const VD len2 = hn::Add(hn::Add(hn::Mul(off[0], off[0]), hn::Mul(off[1], off[1])), hn::Mul(off[2], off[2]));
+            const VD inv = hn::Div(hn::Set(dd, 1.0), hn::Sqrt(len2));
+            for (int a = 0; a < 3; ++a) {
+                o[a] = hn::Set(dd, cam.eye[a]);
+                d[a] = hn::Mul(inv, off[a]);
+            }
+        }
+    }
+    const VD zero = hn::Zero(dd);
+    // slab(): std::max(a, b) is a < b ? b : a, std::min(a, b) is b < a ? b : a.
+    auto slab_v = [&](const vec3& lo, const vec3& hi, VD& enter, VD& exit) {
+        enter = hn::Set(dd, -inf);
+        exit = hn::Set(dd, inf);
+        auto empty = hn::Lt(zero, zero);
+        for (int a = 0; a < 3; ++a) {
+            const VD l = hn::Set(dd, lo[a]), h = hn::Set(dd, hi[a]);
+            const auto parallel = hn::Eq(d[a], zero);
+            empty = hn::Or(empty, hn::And(parallel, hn::Or(hn::Lt(o[a], l), hn::Gt(o[a], h))));
+            const VD t1 = hn::Div(hn::Sub(l, o[a]), d[a]), t2 = hn::Div(hn::Sub(h, o[a]), d[a]);
+            const auto swap = hn::Gt(t1, t2);
+            const VD near = hn::IfThenElse(swap, t2, t1), far = hn::IfThenElse(swap, t1, t2);
+            enter = hn::IfThenElse(parallel, enter, hn::IfThenElse(hn::Lt(enter, near), near, enter));
+            exit = hn::IfThenElse(parallel, exit, hn::IfThenElse(hn::Lt(far, exit), far, exit));
+        }
+        return hn::AndNot(empty, hn::Le(enter, exit));
+    };
+    VD we, wx, me, mx;
+    auto hit = slab_v(cs.whole_lo, cs.whole_hi, we, wx);
+    if (!cam.ortho) we = hn::IfThenElse(hn::Lt(we, zero), zero, we);
+    hit = hn::And(hit, hn::Le(we, wx));
+    hit = hn::And(hit, slab_v(cs.box_lo, cs.box_hi, me, mx));
+    const VD step = hn::Set(dd, cs.step);
+    VD jit = zero;
+    if (cs.jitter) {
+        // pixel_jitter (lowbias32 of the pixel) in 32-bit lanes: the top 24 bits as a fraction.
+        auto h = hn::Xor(hn::Mul(hn::BitCast(du32, hn::Load(di32, pxs)), hn::Set(du32, 0x9E3779B1u)),
+                         hn::Set(du32, static_cast<std::uint32_t>(py) * 0x85EBCA77u));
+        h = hn::Xor(h, hn::ShiftRight<16>(h));
+        h = hn::Mul(h, hn::Set(du32, 0x7feb352du));
+        h = hn::Xor(h, hn::ShiftRight<15>(h));
+        h = hn::Mul(h, hn::Set(du32, 0x846ca68bu));
+        h = hn::Xor(h, hn::ShiftRight<16>(h));
+        const VD frac = hn::Mul(hn::PromoteTo(dd, hn::BitCast(di32, hn::ShiftRight<8>(h))), hn::Set(dd, 1.0 / 16777216.0));
+        const VD len = hn::Sub(wx, we);
+        jit = hn::Mul(frac, hn::IfThenElse(hn::Lt(len, step), len, step));
+    }
+    const VD t0 = hn::Add(we, jit);
+    const VD span = hn::Floor(hn::Div(hn::Sub(wx, t0), step));
+    hit = hn::AndNot(hn::Lt(span, zero), hit);
+    const VD cap = hn::Set(dd, 2.0e9);
+    const VD last = hn::IfThenElse(hn::Lt(cap, span), cap, span);
+    // std::clamp(v, 0, last): v < 0 ? 0 : last < v ? last : v (the values are integers).
+    auto clamp0 = [&](VD v) { return hn::IfThenElse(hn::Lt(v, zero), zero, hn::IfThenElse(hn::Lt(last, v), last, v)); };
+    const VD ka = clamp0(hn::Sub(hn::Ceil(hn::Div(hn::Sub(me, t0), step)), hn::Set(dd, 1.0)));
+    const VD kb = clamp0(hn::Add(hn::Floor(hn::Div(hn::Sub(mx, t0), step)), hn::Set(dd, 1.0)));
+    HWY_ALIGN double so[3][max_dlanes], sd[3][max_dlanes], st0[max_dlanes], ska[max_dlanes], skb[max_dlanes], slast[max_dlanes];
+    for (int a = 0; a < 3; ++a) {
+        hn::Store(o[a], dd, so[a]);
+        hn::Store(d[a], dd, sd[a]);
+    }
+    hn::Store(t0, dd, st0);
+    hn::Store(ka, dd, ska);
+    hn::Store(kb, dd, skb);
+    hn::Store(last, dd, slast);
+    HWY_ALIGN std::int64_t shit[max_dlanes];
+    hn::Store(hn::VecFromMask(hn::RebindToSigned<decltype(dd)>(), hn::RebindMask(hn::RebindToSigned<decltype(dd)>(), hit)),
+              hn::RebindToSigned<decltype(dd)>(), shit);
+    for (int j = 0; j < n; ++j) {
+        ok[j] = false;
+        if (!shit[j]) continue;
+        ray_run& r = runs[j];
+        r = ray_run{{float(so[0][j]), float(so[1][j]), float(so[2][j])}, {float(sd[0][j]), float(sd[1][j]), float(sd[2][j])},
+                    float(st0[j]), float(cs.step), 0, 0};
+        ok[j] = trim_run(cs, r, static_cast<std::int64_t>(ska[j]), static_cast<std::int64_t>(skb[j]),
+                         static_cast<std::int64_t>(slast[j]));
+    }
+}
+
+// The rays of the image rectangle in row order, set up a row's double lanes at a time
+// (setup_rays); the stop flag is looked at once per row. With check_setup, every ray is also set
+// up by setup_ray, the scalar code, and a ray whose run differs in any bit is counted.
+struct ray_stream {
+    const cast_setup& cs;
+    int px, py;
+    bool stopped = false;
+    std::uint64_t mismatches = 0;
+    ray_run runs[max_dlanes];
+    bool ok[max_dlanes];
+    int have = 0, at = 0, first_px = 0;
+    explicit ray_stream(const cast_setup& c) : cs(c), px(c.r.x0), py(c.r.y0) {}
+    // The next ray with owned samples and its pixel index; false when none is left.
+    bool next(ray_run& s, std::int32_t& pixel) {
+        for (;;) {
+            for (; at < have; ++at)
+                if (ok[at]) {
+                    s = runs[at];
+                    pixel = py_of_batch * cs.cam->width + first_px + at;
+                    ++at;
+                    return true;
+                }
+            if (py >= cs.r.y1) return false;
+            if (px == cs.r.x0 && stop_requested(cs)) {
+                stopped = true;
+                py = cs.r.y1;
+                return false;
+            }
+            const int n = std::min(static_cast<int>(hn::Lanes(hn::ScalableTag<double>())), cs.r.x1 - px);
+            setup_rays(cs, px, py, n, runs, ok);
+            if (cs.check_setup) check(px, py, n);
+            first_px = px;
+            py_of_batch = py;
+            have = n;
+            at = 0;
+            px += n;
+            if (px == cs.r.x1) {
+                px = cs.r.x0;
+                ++py;
+            }
+        }
+    }
+
+private:
+    int py_of_batch = 0;
+    void check(int x0, int y, int n) {
+        for (int j = 0; j < n; ++j) {
+            ray_run r{};
+            const bool want = setup_ray(cs, x0 + j, y, r);
+            if (want != ok[j]) {
+                ++mismatches;
+                continue;
+            }
+            if (!want) continue;
+            const ray_run& g = runs[j];
+            bool same = g.ka == r.ka && g.kb == r.kb && g.last == r.last && std::memcmp(&g.t0, &r.t0, sizeof r.t0) == 0;
+            for (int a = 0; a < 3; ++a)
+                same = same && std::memcmp(&g.o[a], &r.o[a], sizeof(float)) == 0 && std::memcmp(&g.d[a], &r.d[a], sizeof(float)) == 0;
+            if (!same) ++mismatches;
+        }
+    }
+};
+
+}  // namespace tvvr::render::detail::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // include guard

@@ -25,7 +25,8 @@ namespace {
 
 // FFmpeg's libraries are loaded when the first movie is opened, not linked: with their codecs'
 // dependencies they are 134 of tvvr's 157 shared libraries, and mapping and relocating them cost
-// every run 40-50 ms of start-up (a 16-step job takes 0.25 s) whether it writes a movie or not.
+// every run about 40 ms of start-up (`tvvr --version` 0.07 s against 0.03 s now; a 16-step job
+// takes 0.25 s) whether it writes a movie or not.
 // The sonames come from the headers tvvr was built with. The functions movie.cpp calls, each with
 // the library that defines it:
 #define TVVR_FFMPEG_FUNCTIONS(X) \

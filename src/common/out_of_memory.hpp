@@ -18,6 +18,8 @@
 //    flight into the one line and exit 1; any other exception keeps the default (abort).
 #pragma once
 
+#include <dirent.h>
+#include <fcntl.h>
 #include <malloc.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -45,6 +47,9 @@ inline std::terminate_handler previous = nullptr;
 // Files being written through write_via_temporary: removed by the last net.
 inline constexpr int max_temporaries = 64;
 inline std::atomic<const char*> temporaries[max_temporaries];
+// Directories being written whole (tvvr convert's store): removed by the last net.
+inline constexpr int max_temporary_dirs = 4;
+inline std::atomic<const char*> temporary_dirs[max_temporary_dirs];
 // The name of this thread in the last line ("node 3", "host"); empty for the main thread.
 inline thread_local char thread_name[32] = {};
 // The program's name at the start of the line ("tvvr", "tvvr-bench").
@@ -58,6 +63,37 @@ inline void append(char* buf, std::size_t cap, std::size_t& n, const char* s) {
     buf[n] = '\0';
 }
 }  // namespace oom_detail
+
+// Removes a directory of plain files (a bricked store, complete or not) with system calls only:
+// no allocation, async-signal-safe, so it works where memory has run out. std::filesystem's
+// remove_all allocates, and under a failed allocation it ends in std::terminate (a noexcept
+// frame inside libstdc++), which left a convert's temporary store behind. True when the
+// directory is gone (or was never there); a subdirectory inside is left, and so is the directory.
+inline bool remove_flat_directory(const char* path) noexcept {
+    const int fd = ::open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) return errno == ENOENT;
+    alignas(8) char buf[4096];
+    // Entries removed while reading may shift the rest: read again from the start until a pass
+    // removes nothing (a bounded number of passes).
+    for (int pass = 0; pass < 64; ++pass) {
+        if (::lseek(fd, 0, SEEK_SET) != 0) break;
+        bool removed = false;
+        for (;;) {
+            const ssize_t n = ::getdents64(fd, buf, sizeof buf);
+            if (n <= 0) break;
+            for (ssize_t off = 0; off < n;) {
+                const auto* e = reinterpret_cast<const struct dirent64*>(buf + off);
+                off += e->d_reclen;
+                const char* name = e->d_name;
+                if (name[0] == '.' && (name[1] == '\0' || (name[1] == '.' && name[2] == '\0'))) continue;
+                if (::unlinkat(fd, name, 0) == 0) removed = true;
+            }
+        }
+        if (!removed) break;
+    }
+    ::close(fd);
+    return ::rmdir(path) == 0 || errno == ENOENT;
+}
 
 // Gives the reserve back (once; any thread; no allocation).
 inline void release_memory_reserve() noexcept {
@@ -80,6 +116,8 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
     release_memory_reserve();
     for (auto& slot : oom_detail::temporaries)
         if (const char* p = slot.load()) ::unlink(p);
+    for (auto& slot : oom_detail::temporary_dirs)
+        if (const char* p = slot.load()) (void)remove_flat_directory(p);
     // A second line after main's own (a destructor failing on the way out) would break the
     // one-line rule: main's line stands, the status is the same.
     if (oom_detail::reported.load()) ::_exit(1);
@@ -124,6 +162,29 @@ public:
     }
     temporary_in_flight(const temporary_in_flight&) = delete;
     temporary_in_flight& operator=(const temporary_in_flight&) = delete;
+
+private:
+    std::atomic<const char*>* slot_ = nullptr;
+};
+
+// Marks `path` (a directory of plain files being written whole) for removal by the last net
+// while it lives; `path` must outlive it.
+class temporary_directory_in_flight {
+public:
+    explicit temporary_directory_in_flight(const std::filesystem::path& path) noexcept {
+        for (auto& slot : oom_detail::temporary_dirs) {
+            const char* expected = nullptr;
+            if (slot.compare_exchange_strong(expected, path.c_str())) {
+                slot_ = &slot;
+                return;
+            }
+        }
+    }
+    ~temporary_directory_in_flight() {
+        if (slot_) slot_->store(nullptr);
+    }
+    temporary_directory_in_flight(const temporary_directory_in_flight&) = delete;
+    temporary_directory_in_flight& operator=(const temporary_directory_in_flight&) = delete;
 
 private:
     std::atomic<const char*>* slot_ = nullptr;

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 #include "common/parse_json.hpp"
 #include "common/stop_signal.hpp"
 #include "common/write_file.hpp"
@@ -132,10 +133,8 @@ void remove_stale_temporaries(const fs::path& parent, const std::string& prefix)
         if (name.rfind(prefix, 0) != 0) continue;
         const std::string pid_text = name.substr(prefix.size());
         const int pid = std::atoi(pid_text.c_str());
-        if (pid > 0 && std::to_string(pid) == pid_text && ::kill(pid, 0) != 0 && errno == ESRCH) {
-            std::error_code ignore;
-            fs::remove_all(e.path(), ignore);
-        }
+        if (pid > 0 && std::to_string(pid) == pid_text && ::kill(pid, 0) != 0 && errno == ESRCH)
+            (void)remove_flat_directory(e.path().c_str());
     }
 }
 
@@ -156,6 +155,7 @@ void publish(const fs::path& tmp, const fs::path& out) {
         // A file system without RENAME_EXCHANGE: move the old store aside first. A reader in
         // between finds no store (an error), still never a mix.
         const fs::path old = tmp.string() + ".old";
+        const temporary_directory_in_flight old_in_flight(old);
         if (::rename(out.c_str(), old.c_str()) != 0)
             throw error(out.string() + ": cannot move the old store aside: " + std::strerror(errno));
         if (::rename(tmp.c_str(), out.c_str()) != 0) {
@@ -163,10 +163,10 @@ void publish(const fs::path& tmp, const fs::path& out) {
             ::rename(old.c_str(), out.c_str());
             throw error(out.string() + ": cannot rename the finished store into place: " + std::strerror(r));
         }
-        fs::remove_all(old, ec);
+        (void)remove_flat_directory(old.c_str());
         return;
     }
-    fs::remove_all(tmp, ec);  // now the old store
+    (void)remove_flat_directory(tmp.c_str());  // now the old store
 }
 
 }  // namespace
@@ -186,7 +186,10 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
     const std::string prefix = "." + out.filename().string() + ".tmp-";
     remove_stale_temporaries(parent, prefix);
     const fs::path tmp = parent / (prefix + std::to_string(::getpid()));
-    fs::remove_all(tmp, ec);
+    (void)remove_flat_directory(tmp.c_str());
+    // From here until it is published or removed, the last net (an allocation failing where it
+    // cannot be reported) removes the temporary store too.
+    const temporary_directory_in_flight in_flight(tmp);
     if (!fs::create_directory(tmp, ec) || ec)
         throw error(out.string() + ": cannot create a temporary directory beside it (" + ec.message() + ")");
     try {
@@ -219,8 +222,7 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                             out / bricked_index_name);
         publish(tmp, out);
     } catch (...) {
-        std::error_code ignore;
-        fs::remove_all(tmp, ignore);
+        (void)remove_flat_directory(tmp.c_str());
         throw;
     }
     return l;

@@ -552,6 +552,69 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
     BOOST_TEST(failed >= 6);  // the failures landed in the run, not only where nothing allocates
 }
 
+// The same for tvvr convert, over a store it replaces: wherever the failure lands, exit 0 with
+// the new store, or exit 1 with one line and the old store as it was (or the new one, when the
+// failure came after it was put in place); never a signal, never a mix, and no temporary
+// directory left beside it. Before remove_flat_directory, 3 of these 12 runs left one: the
+// std::filesystem::remove_all of the failure path allocates, and failing ends in std::terminate.
+BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_convert_leaves_the_old_store_or_the_new_and_no_temporary,
+                     *boost::unit_test::precondition(address_space_can_be_limited)) {
+    const char* build = std::getenv("TVVR_BUILD_DIR");
+    const fs::path library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
+    BOOST_TEST_REQUIRE(fs::exists(library), library);
+    temp_dir d;
+    synth(d, "old", "12", "u8", 2);
+    synth(d, "new", "16", "f32", 4);
+    auto args = [&](const fs::path& store) {
+        return std::vector<std::string>{"convert", (d / "new").string(), "-o", store.string(), "--bricks", "4"};
+    };
+    auto failing = [&](long from, long count, const fs::path& report) {
+        return [=] {
+            setenv("LD_PRELOAD", library.c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
+            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
+        };
+    };
+    const auto ref = run_tvvr(args(d / "ref"), d / "err", failing(-1, 0, d / "calls"));
+    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
+    const long calls = std::stol(read_all(d / "calls"));
+    auto help = args(d / "help");
+    help.push_back("--help");
+    BOOST_TEST_REQUIRE(run_tvvr(help, d / "err", failing(-1, 0, d / "setup")).status == 0);
+    const long setup = std::stol(read_all(d / "setup"));
+    BOOST_TEST_REQUIRE(calls > setup + 50);
+    const auto new_store = snapshot(d / "ref");
+    int failed = 0, completed = 0;
+    for (int k = 0; k < 12; ++k) {
+        const fs::path store = d / ("s" + std::to_string(k));
+        BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "old").string(), "-o", store.string(), "--bricks", "2"}, d / "err").status == 0);
+        const auto old_store = snapshot(store);
+        const long from = setup + (calls - setup) * k / 12;
+        const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
+        const auto r = run_tvvr(args(store), d / "err", failing(from, count, {}), {}, std::chrono::seconds(60));
+        BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
+                                               << r.status << ", signal " << r.signal << ": " << r.err) {
+            BOOST_TEST(!r.timed_out);
+            BOOST_TEST(r.signal == 0);
+            BOOST_TEST((r.status == 0 || r.status == 1));
+            const auto now = snapshot(store);
+            if (r.status == 0) {
+                ++completed;
+                BOOST_TEST((now == new_store));
+            } else {
+                ++failed;
+                BOOST_TEST(lines_of(r.err) == 1u);
+                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
+                BOOST_TEST((now == old_store || now == new_store));
+            }
+            BOOST_TEST(names_with(d.path(), ".s" + std::to_string(k) + ".tmp").empty());
+        }
+    }
+    BOOST_TEST_MESSAGE("convert: failed " << failed << ", completed " << completed);
+    BOOST_TEST(failed >= 6);
+}
+
 BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_frames_and_q_silences_it) {
     temp_dir d;
     synth(d, "in", "8", "u8", 20);

@@ -143,6 +143,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     }
     // Clip to the bounding box of the visible macro cells (widened by a voxel): every owned sample
     // outside it is exactly transparent, so rays and ray ends outside it are never marched.
+    double invisible_fraction = 0;
     if (opt.skip_empty) {
         std::int64_t vlo[3] = {b.cells[0], b.cells[1], b.cells[2]}, vhi[3] = {-1, -1, -1};
         for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
@@ -156,6 +157,14 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     }
                 }
         if (vhi[0] < 0) return stats;  // nothing this brick owns can be seen
+        std::int64_t in_box = 0, shown = 0;
+        for (std::int64_t cz = vlo[2]; cz <= vhi[2]; ++cz)
+            for (std::int64_t cy = vlo[1]; cy <= vhi[1]; ++cy)
+                for (std::int64_t cx = vlo[0]; cx <= vhi[0]; ++cx) {
+                    ++in_box;
+                    shown += visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] ? 1 : 0;
+                }
+        invisible_fraction = 1.0 - static_cast<double>(shown) / static_cast<double>(in_box);
         for (int a = 0; a < 3; ++a) {
             box_lo[a] = std::max(box_lo[a], static_cast<double>(b.data_box.lo[a] + (vlo[a] << brick::cell_shift) - 1));
             box_hi[a] = std::min(box_hi[a], static_cast<double>(b.data_box.lo[a] + ((vhi[a] + 1) << brick::cell_shift) + 1));
@@ -175,6 +184,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
         cs.lut_n = static_cast<int>(table.entries.size());
     }
     cs.visible = visible.data();
+    cs.invisible_fraction = invisible_fraction;
     cs.nan_shows = nan_shows;
     for (int c = 0; c < 4; ++c) cs.nan_rgba[c] = nan_entry[static_cast<std::size_t>(c)];
     cs.skip_empty = opt.skip_empty;
@@ -194,6 +204,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.r = screen_rect(cam, box_lo, box_hi);
     cs.stop = opt.stop;
     cs.check_setup = opt.check_setup;
+    cs.march = static_cast<int>(opt.march);
     cs.out = &out;
     return opt.kernel == render_options::kernel_kind::scalar ? detail::dispatch_scalar(cs) : detail::dispatch_simd(cs);
 }

@@ -40,6 +40,9 @@ struct render_options {
     // Tests: the SIMD kernel also sets every ray up with the scalar code and counts the rays whose
     // run (samples, start, origin, direction) differs in any bit (render_stats::setup_mismatches).
     bool check_setup = false;
+    // The SIMD kernel's march: walked runs or the march's own cell checks, both exactly the scalar
+    // loop's samples; automatic picks by the brick and the map (raycast_simd.cpp). Tests force each.
+    enum class simd_march { automatic, walked, direct } march = simd_march::automatic;
 };
 
 // --sampling: the jitter and pre-integration switches of render_options as one choice.

@@ -48,6 +48,7 @@ struct cast_setup {
     const float* lut = nullptr;  // lut_n entries of premultiplied, step-corrected RGBA
     int lut_n = 0;
     const std::int32_t* visible = nullptr;  // per macro cell: 1 when the table shows any of its range
+    double invisible_fraction = 0;  // of the macro cells in the clip box (raycast.cpp)
     bool nan_shows = false;     // NaN samples composite nan_rgba instead of being skipped
     float nan_rgba[4]{};        // the table's NaN entry: premultiplied, step-corrected
     bool skip_empty = true;
@@ -66,6 +67,7 @@ struct cast_setup {
     rect r{};                     // the pixels whose rays can meet box
     const std::atomic<bool>* stop = nullptr;
     bool check_setup = false;  // render_options::check_setup
+    int march = 0;             // render_options::march: 0 automatic, 1 walked, 2 direct
     image* out = nullptr;
 };
 

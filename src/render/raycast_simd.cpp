@@ -2,7 +2,11 @@
 // runtime dispatch (Highway) to the widest instruction set the CPU has.
 #include <cstddef>
 #include <algorithm>
+#include <type_traits>
+#include <cstring>
 #include <cstdint>
+#include <limits>
+#include <vector>
 
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "render/raycast_simd.cpp"
@@ -14,6 +18,9 @@
 #include "render/raycast_rays-inl.hpp"
 #include "render/block_loads-inl.hpp"
 
+#ifndef TVVR_WALK_G
+#define TVVR_WALK_G 2
+#endif
 HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::detail::HWY_NAMESPACE {
 namespace {
@@ -22,12 +29,25 @@ constexpr std::size_t max_lanes = HWY_MAX_BYTES / sizeof(float);
 
 // Per-lane state, kept in memory between refills and in vectors while marching.
 struct lanes_state {
-    HWY_ALIGN float o[3][max_lanes], d[3][max_lanes], inv_d[3][max_lanes], never[3][max_lanes], face[3][max_lanes];
+    HWY_ALIGN float o[3][max_lanes], d[3][max_lanes];
+    // The direct march's constants of the macro-cell exit (the walk's, when it looks at the cells itself).
+    HWY_ALIGN float inv_d[3][max_lanes], never[3][max_lanes], face[3][max_lanes];
     HWY_ALIGN float t0[max_lanes], acc[4][max_lanes];
-    HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], run_end[max_lanes], pixel[max_lanes];
+    // kb: the end of the ray's last visible run; ray_kb: the end of its owned samples; ri: the
+    // index of the run being marched in the walk's runs, run_end its last sample.
+    HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], ray_kb[max_lanes], run_end[max_lanes], ri[max_lanes], pixel[max_lanes];
     // Pre-integrated: the value of sample pk (the last one sampled), the next segment's front.
     HWY_ALIGN float pv[max_lanes];
     HWY_ALIGN std::int32_t pk[max_lanes], last[max_lanes];
+};
+
+// A ray after the walk: its set-up, its pixel and its visible runs, runs[first .. first + count).
+struct walked_ray {
+    ray_run s;
+    std::int32_t pixel, first, count;
+};
+struct sample_run {
+    std::int32_t lo, hi;  // samples lo..hi, all in visible macro cells
 };
 
 }  // namespace
@@ -107,43 +127,263 @@ render_stats cast_simd(const cast_setup& cs) {
     // The value code is the high half of a word's second 32 bits.
     const auto* words32 = reinterpret_cast<const std::int32_t*>(b.voxels.data());
 
-    lanes_state st;
     // Lanes are refilled once a quarter of them have finished, not at the first: a refill stores
     // and reloads every lane's state, and waiting for 4 of 16 lanes was 3 % faster than for 1
     // (measured at AVX3; 2, 3, 4 and 6 were alike).
     const std::size_t refill_at = std::max<std::size_t>(N / 4, 1);
-    ray_stream rays(cs);
-    bool exhausted = false;
     std::uint64_t n_rays = 0, n_samples = 0, n_skipped = 0;
+
+    // Phase 1, the walk: every ray of the rectangle through the macro cells, in lanes, exactly as
+    // the scalar loop walks them (a cell's last sample from its exit face, its visibility), into
+    // runs of samples in visible cells. The march then takes only those samples: a lane reaching
+    // the end of a run goes straight to the next one in the same step. Before, a lane entering an
+    // invisible cell spent a whole step of the march (all its loads and arithmetic masked off) on
+    // jumping over it: a third of the lane-steps of the default scene.
+    // The walk costs a whole ray's cells, whatever the march then takes: it pays where many cells
+    // are skipped, or where no ray stops early. Where nearly every cell is visible and rays end by
+    // their opacity (the opaque scene: about 12 samples a ray), walking whole rays was 15 % slower
+    // than the march's own cell checks, so those bricks march directly. Measured at AVX3, in one
+    // process each (ray cast time against the scalar loop): default scene (55-67 % of the cells
+    // invisible) 2.52x direct, 2.88x walked; steep map (75 %) 2.57x, 2.91x; opaque (0 %, ERT 0.98)
+    // 3.07x, 2.61x; opaque without ERT 3.27x, 3.51x; grayscale (0 %, long rays) 3.29x, 3.54x,
+    // which the rule below leaves direct. Walking in rounds of a few cells a ray (so that rays
+    // that stop early are not walked to their end) lost more to the rounds than it saved.
+    const bool walk = cs.skip_empty && (cs.march == 0 ? cs.invisible_fraction > 0.3 || cs.ert >= 1.0f : cs.march == 1);
+    thread_local std::vector<walked_ray> walked;
+    thread_local std::vector<sample_run> runs;
+    ray_stream rays(cs);
+    // The walk and the march take the rays a chunk at a time: their records stay small (in L2)
+    // however large the image.
+    constexpr std::size_t chunk_rays = 4096;
+    bool stream_done = false;
+    auto walk_chunk = [&]() {
+        walked.clear();
+        runs.clear();
+        {
+            // Each step of a lane's walk depends on its previous one (the next entry is the last
+            // cell's exit), so one packet of lanes waits on its own latency: G independent packets
+            // walk in one loop.
+            constexpr std::size_t G = TVVR_WALK_G;
+            constexpr std::size_t W = G * max_lanes;
+            struct {
+                HWY_ALIGN float o[3][W], d[3][W], inv_d[3][W], never[3][W], face[3][W];
+                HWY_ALIGN float t0[W];
+                // The current run rs..re (rs < 0: none yet; re = -2 matches no k - 1).
+                HWY_ALIGN std::int32_t k[W], kb[W], ray[W], rs[W], re[W];
+            } w;
+            thread_local std::vector<sample_run> lane_runs[W];
+            const std::size_t NW = G * N;
+            bool done_all = false;
+            for (std::size_t j = 0; j < NW; ++j) {
+                w.ray[j] = -1;
+                w.k[j] = 1;
+                w.kb[j] = 0;
+                w.rs[j] = -1;
+                w.re[j] = -2;
+                lane_runs[j].clear();
+            }
+            auto refill_walk = [&]() {
+                bool any = false;
+                for (std::size_t j = 0; j < NW; ++j) {
+                    if (w.ray[j] >= 0 && w.k[j] > w.kb[j]) {
+                        if (w.rs[j] >= 0) lane_runs[j].push_back({w.rs[j], w.re[j]});
+                        walked_ray& r = walked[static_cast<std::size_t>(w.ray[j])];
+                        r.first = static_cast<std::int32_t>(runs.size());
+                        r.count = static_cast<std::int32_t>(lane_runs[j].size());
+                        runs.insert(runs.end(), lane_runs[j].begin(), lane_runs[j].end());
+                        lane_runs[j].clear();
+                        w.ray[j] = -1;
+                    }
+                    if (w.ray[j] < 0 && !done_all && walked.size() == chunk_rays) done_all = true;
+                    if (w.ray[j] < 0 && !done_all) {
+                        // The stream sets the ray up in its slot (a copy from the scalar stores
+                        // just made stalls store forwarding).
+                        walked_ray& r = walked.emplace_back();
+                        if (rays.next(r.s, r.pixel)) {
+                            const ray_run& s = r.s;
+                            w.ray[j] = static_cast<std::int32_t>(walked.size() - 1);
+                            w.k[j] = s.ka;
+                            w.kb[j] = s.kb;
+                            w.rs[j] = -1;
+                            w.re[j] = -2;
+                            w.t0[j] = s.t0;
+                            for (int a = 0; a < 3; ++a) {
+                                w.o[a][j] = s.o[a];
+                                w.d[a][j] = s.d[a];
+                            }
+                        } else {
+                            walked.pop_back();
+                            done_all = stream_done = true;
+                        }
+                    }
+                    any = any || w.ray[j] >= 0;
+                }
+                return any;
+            };
+            // One entry of packet g's lanes: the entry sample's cell (the march's arithmetic, so
+            // the same cell), the last sample before the ray leaves it, and whether the table
+            // shows anything in it. A visible cell right after a visible one extends the lane's
+            // run; after an invisible one (or first) it starts a new run, and the previous run is
+            // complete. Returns the lanes still walking before this entry.
+            auto entry = [&](std::size_t g, VI& k, VI& rs, VI& re) {
+                const std::size_t o0 = g * N;
+                const VI kb = hn::Load(di, w.kb + o0);
+                const auto active = hn::AndNot(hn::Gt(k, kb), hn::Gt(hn::Load(di, w.ray + o0), hn::Set(di, -1)));
+                const VF t0 = hn::Load(df, w.t0 + o0);
+                const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
+                VI i[3];
+                for (int a = 0; a < 3; ++a) {
+                    const VF p = hn::MulAdd(t, hn::Load(df, w.d[a] + o0), hn::Load(df, w.o[a] + o0));
+                    const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                    const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                    i[a] = hn::IfThenElseZero(active, hn::Sub(ii, lo[a]));
+                }
+                const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
+                                     hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
+                                                             hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
+                VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
+                for (int a = 0; a < 3; ++a) {
+                    const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))),
+                                          hn::Load(df, w.face[a] + o0));
+                    t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, hn::Load(df, w.inv_d[a] + o0)), hn::Load(df, w.never[a] + o0)));
+                }
+                const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
+                const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+                const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(active, c));
+                const auto seen = hn::And(active, hn::Ne(vis, hn::Zero(di)));
+                const auto fresh = hn::AndNot(hn::Eq(re, hn::Sub(k, hn::Set(di, 1))), seen);
+                if (!hn::AllFalse(di, fresh)) {
+                    const auto flush = hn::And(fresh, hn::Gt(rs, hn::Set(di, -1)));
+                    if (!hn::AllFalse(di, flush)) {
+                        HWY_ALIGN std::int32_t a_rs[max_lanes], a_re[max_lanes];
+                        std::uint8_t bits[8] = {};
+                        hn::StoreMaskBits(di, flush, bits);
+                        hn::Store(rs, di, a_rs);
+                        hn::Store(re, di, a_re);
+                        std::uint64_t m;
+                        std::memcpy(&m, bits, sizeof m);
+                        for (; m != 0; m &= m - 1) {
+                            const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
+                            lane_runs[o0 + j].push_back({a_rs[j], a_re[j]});
+                        }
+                    }
+                    rs = hn::IfThenElse(fresh, k, rs);
+                }
+                re = hn::IfThenElse(seen, k_exit, re);
+                k = hn::IfThenElse(active, hn::Add(k_exit, hn::Set(di, 1)), k);
+                return active;
+            };
+            const VF inf = hn::Set(df, std::numeric_limits<float>::infinity()), v_cw = hn::Set(df, cw);
+            while (refill_walk()) {
+                // The rays' constants of the cell exit, per lane as the scalar loop computes them
+                // per ray (IEEE division: the same bits): 1 / d (0 where d = 0), +inf for an axis
+                // the ray runs parallel to, and the exit face's offset.
+                for (std::size_t j = 0; j < NW; j += N)
+                    for (int a = 0; a < 3; ++a) {
+                        const VF dv = hn::Load(df, w.d[a] + j), ov = hn::Load(df, w.o[a] + j);
+                        const auto nz = hn::Ne(dv, zero);
+                        hn::Store(hn::IfThenElseZero(nz, hn::Div(one, hn::IfThenElse(nz, dv, one))), df, w.inv_d[a] + j);
+                        hn::Store(hn::IfThenZeroElse(nz, inf), df, w.never[a] + j);
+                        const VF lo_f = hn::Set(df, static_cast<float>(b.data_box.lo[a]));
+                        hn::Store(hn::Sub(hn::Add(lo_f, hn::IfThenElseZero(hn::Gt(dv, zero), v_cw)), ov), df, w.face[a] + j);
+                    }
+                VI k[G], rs[G], re[G];
+                for (std::size_t g = 0; g < G; ++g) {
+                    k[g] = hn::Load(di, w.k + g * N);
+                    rs[g] = hn::Load(di, w.rs + g * N);
+                    re[g] = hn::Load(di, w.re + g * N);
+                }
+                for (;;) {
+                    std::size_t idle = 0;
+                    for (std::size_t g = 0; g < G; ++g) idle += N - hn::CountTrue(di, entry(g, k[g], rs[g], re[g]));
+                    // (an idle lane's entry changes nothing: its k stays past kb)
+                    if (done_all ? idle == NW : idle >= G * refill_at) break;
+                }
+                for (std::size_t g = 0; g < G; ++g) {
+                    hn::Store(k[g], di, w.k + g * N);
+                    hn::Store(rs[g], di, w.rs + g * N);
+                    hn::Store(re[g], di, w.re + g * N);
+                }
+            }
+        }
+    };
+
+    // Phase 2, the march: lanes take the walked rays in order.
+    lanes_state st;
+    std::size_t next_ray = 0;
+    bool exhausted = false;
     for (std::size_t j = 0; j < N; ++j) {
         st.pixel[j] = -1;
         st.k[j] = 1;
         st.kb[j] = 0;
+        st.ray_kb[j] = 0;
+        st.ri[j] = 0;
         st.pk[j] = -2;
         st.last[j] = 0;
         st.pv[j] = 0.0f;
         for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
     }
     float* out = cs.out->rgba.data();
+    // (set for each chunk: runs may move as it grows)
+    const sample_run* run_at = nullptr;
+    const std::int32_t* run_words = nullptr;  // lo, hi of run r at 2r, 2r + 1
 
-    // Writes the finished lanes' pixels and gives them new rays; false when no lane is left.
-    auto refill = [&]() {
+    // Writes the finished lanes' pixels and gives them new rays; false when no lane is left. The
+    // skips the scalar loop counts: the owned samples before a ray's first run, between its runs
+    // (when the march passes them) and after its last (unless its opacity ended it).
+    auto refill = [&](auto walk_tag) {
+        constexpr bool walked_runs = decltype(walk_tag)::value;
         bool any = false;
         for (std::size_t j = 0; j < N; ++j) {
-            const bool done = st.k[j] > st.kb[j] || st.acc[3][j] >= cs.ert;
+            const bool terminated = st.acc[3][j] >= cs.ert;
+            const bool done = st.k[j] > st.kb[j] || terminated;
             if (done && st.pixel[j] >= 0) {
                 float* o = out + 4 * static_cast<std::size_t>(st.pixel[j]);
                 for (int c = 0; c < 4; ++c) o[c] = st.acc[c][j];
+                if (!terminated) n_skipped += static_cast<std::uint64_t>(st.ray_kb[j] - st.kb[j]);
                 st.pixel[j] = -1;
             }
-            if (done && !exhausted) {
-                ray_run s;
-                std::int32_t pixel;
-                if (rays.next(s, pixel)) {
+            while (done && st.pixel[j] < 0 && !exhausted) {
+                if constexpr (walked_runs) {
+                    if (next_ray == walked.size()) {
+                        exhausted = true;
+                        break;
+                    }
+                    const walked_ray& r = walked[next_ray++];
+                    const ray_run& s = r.s;
+                    ++n_rays;
+                    if (r.count == 0) {  // nothing visible: every owned sample skipped
+                        n_skipped += static_cast<std::uint64_t>(s.kb - s.ka) + 1;
+                        float* o = out + 4 * static_cast<std::size_t>(r.pixel);
+                        for (int c = 0; c < 4; ++c) o[c] = 0.0f;
+                        continue;
+                    }
+                    const sample_run& first = run_at[r.first];
+                    n_skipped += static_cast<std::uint64_t>(first.lo - s.ka);
+                    st.pixel[j] = r.pixel;
+                    st.k[j] = first.lo;
+                    st.run_end[j] = first.hi;
+                    st.ri[j] = r.first;
+                    st.kb[j] = run_at[r.first + r.count - 1].hi;
+                    st.ray_kb[j] = s.kb;
+                    st.t0[j] = s.t0;
+                    st.pk[j] = s.ka - 2;  // no front value yet
+                    st.last[j] = s.last;
+                    for (int a = 0; a < 3; ++a) {
+                        st.o[a][j] = s.o[a];
+                        st.d[a][j] = s.d[a];
+                    }
+                } else {
+                    ray_run s;
+                    std::int32_t pixel;
+                    if (!rays.next(s, pixel)) {
+                        exhausted = true;
+                        break;
+                    }
                     ++n_rays;
                     st.pixel[j] = pixel;
                     st.k[j] = s.ka;
-                    st.kb[j] = s.kb;
+                    st.kb[j] = st.ray_kb[j] = s.kb;
                     st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
                     st.t0[j] = s.t0;
                     st.pk[j] = s.ka - 2;  // no front value yet
@@ -155,10 +395,8 @@ render_stats cast_simd(const cast_setup& cs) {
                         st.never[a][j] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
                         st.face[a][j] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? cw : 0.0f) - s.o[a];
                     }
-                    for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
-                } else {
-                    exhausted = true;
                 }
+                for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
             }
             any = any || st.pixel[j] >= 0;
         }
@@ -182,17 +420,21 @@ render_stats cast_simd(const cast_setup& cs) {
     };
 
     VI skipped_v = hn::Zero(di);
-    while (refill()) {
-        VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end);
+    auto march = [&](auto walk_tag) {
+    constexpr bool walked_runs = decltype(walk_tag)::value;
+    while (refill(walk_tag)) {
+        VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end), ri = hn::Load(di, st.ri);
         const VI pixel = hn::Load(di, st.pixel);
         VF acc[4] = {hn::Load(df, st.acc[0]), hn::Load(df, st.acc[1]), hn::Load(df, st.acc[2]), hn::Load(df, st.acc[3])};
         VF o[3], d[3], inv_d[3], never[3], face[3];
         for (int a = 0; a < 3; ++a) {
             o[a] = hn::Load(df, st.o[a]);
             d[a] = hn::Load(df, st.d[a]);
-            inv_d[a] = hn::Load(df, st.inv_d[a]);
-            never[a] = hn::Load(df, st.never[a]);
-            face[a] = hn::Load(df, st.face[a]);
+            if constexpr (!walked_runs) {
+                inv_d[a] = hn::Load(df, st.inv_d[a]);
+                never[a] = hn::Load(df, st.never[a]);
+                face[a] = hn::Load(df, st.face[a]);
+            }
         }
         const VF t0 = hn::Load(df, st.t0);
         VF pv = hn::Load(df, st.pv);
@@ -205,6 +447,17 @@ render_stats cast_simd(const cast_setup& cs) {
             const auto alive = hn::And(hn::RebindMask(df, alive_i), hn::Lt(acc[3], vert));
             if (exhausted ? hn::AllFalse(df, alive) : hn::CountTrue(df, hn::Not(alive)) >= refill_at)
                 break;
+            // Past its run's end, a lane goes on at the next run's first sample (there is one: kb
+            // is the last run's end), counting the skipped samples in between.
+            const auto next_run = hn::And(hn::RebindMask(di, alive), hn::Gt(k, run_end));
+            if (walked_runs && !hn::AllFalse(di, next_run)) {
+                ri = hn::IfThenElse(next_run, hn::Add(ri, hn::Set(di, 1)), ri);
+                const VI at2 = hn::ShiftLeft<1>(hn::IfThenElseZero(next_run, ri));
+                const VI nlo = hn::GatherIndex(di, run_words, at2), nhi = hn::GatherIndex(di, run_words, hn::Add(at2, hn::Set(di, 1)));
+                skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(next_run, hn::Sub(hn::Sub(nlo, run_end), hn::Set(di, 1))));
+                k = hn::IfThenElse(next_run, nlo, k);
+                run_end = hn::IfThenElse(next_run, nhi, run_end);
+            }
             const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
             VI i[3];
             VF f[3];
@@ -216,27 +469,29 @@ render_stats cast_simd(const cast_setup& cs) {
                 i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
             }
             auto sample = alive;
-            const auto enter = hn::And(hn::RebindMask(di, alive), hn::Gt(k, run_end));
-            if (!hn::AllFalse(di, enter)) {
-                // Entering a macro cell: the last sample before the ray leaves it, and whether
-                // the table shows anything in it (exactly as the scalar loop decides).
-                const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
-                                     hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
-                                                             hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
-                VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
-                for (int a = 0; a < 3; ++a) {
-                    const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))), face[a]);
-                    t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
+            if constexpr (!walked_runs) {
+                const auto enter = next_run;
+                if (!hn::AllFalse(di, enter)) {
+                    // Entering a macro cell: the last sample before the ray leaves it, and whether
+                    // the table shows anything in it (exactly as the scalar loop decides).
+                    const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
+                                         hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
+                                                                 hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
+                    VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
+                    for (int a = 0; a < 3; ++a) {
+                        const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))), face[a]);
+                        t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
+                    }
+                    const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
+                    const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+                    const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
+                    const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
+                    skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
+                    run_end = hn::IfThenElse(enter, k_exit, run_end);
+                    // Skipped lanes jump past the cell (k_exit + 1 after the common ++k below).
+                    k = hn::IfThenElse(invisible, k_exit, k);
+                    sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
                 }
-                const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
-                const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
-                const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
-                const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
-                skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
-                run_end = hn::IfThenElse(enter, k_exit, run_end);
-                // Skipped lanes jump past the cell (k_exit + 1 after the common ++k below).
-                k = hn::IfThenElse(invisible, k_exit, k);
-                sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
             }
             const VI kc = k;  // the sample's index, for the sampling lanes
             k = hn::IfThenElse(hn::RebindMask(di, alive), hn::Add(k, hn::Set(di, 1)), k);
@@ -446,9 +701,24 @@ render_stats cast_simd(const cast_setup& cs) {
         }
         hn::Store(k, di, st.k);
         hn::Store(run_end, di, st.run_end);
+        hn::Store(ri, di, st.ri);
         hn::Store(pv, df, st.pv);
         hn::Store(pk, di, st.pk);
         for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
+    }
+    };
+    if (walk) {
+        walked.reserve(chunk_rays);
+        while (!stream_done) {
+            walk_chunk();
+            run_at = runs.data();
+            run_words = reinterpret_cast<const std::int32_t*>(runs.data());
+            next_ray = 0;
+            exhausted = false;
+            march(std::true_type());
+        }
+    } else {
+        march(std::false_type());
     }
     HWY_ALIGN std::int32_t sk[max_lanes];
     hn::Store(skipped_v, di, sk);

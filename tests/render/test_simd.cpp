@@ -91,16 +91,20 @@ void check_kernels_agree(const brick& b, const camera& cam, const transfer_funct
         const forced_target force(t);
         image scalar, simd;
         const auto ss = render_brick(b, cam, tf, with(opt, kernel_kind::scalar), scalar);
-        render_options checked = with(opt, kernel_kind::simd);
-        checked.check_setup = true;  // and every ray's set-up in double lanes against setup_ray's
-        const auto vs = render_brick(b, cam, tf, checked, simd);
-        BOOST_TEST_CONTEXT(what << " at " << hwy::TargetName(t)) {
-            BOOST_TEST(vs.setup_mismatches == 0u);
-            BOOST_TEST(coverage(scalar) > 0.5);
-            BOOST_TEST(max_difference(simd, scalar) <= 1e-5);
-            BOOST_TEST(vs.rays == ss.rays);
-            BOOST_TEST(vs.samples == ss.samples);
-            BOOST_TEST(vs.skipped == ss.skipped);
+        // Both marches of the SIMD kernel: over the runs of the walk and with its own cell checks.
+        for (const auto march : {render_options::simd_march::walked, render_options::simd_march::direct}) {
+            render_options checked = with(opt, kernel_kind::simd);
+            checked.check_setup = true;  // and every ray's set-up in double lanes against setup_ray's
+            checked.march = march;
+            const auto vs = render_brick(b, cam, tf, checked, simd);
+            BOOST_TEST_CONTEXT(what << " at " << hwy::TargetName(t) << (march == render_options::simd_march::walked ? ", walked" : ", direct")) {
+                BOOST_TEST(vs.setup_mismatches == 0u);
+                BOOST_TEST(coverage(scalar) > 0.5);
+                BOOST_TEST(max_difference(simd, scalar) <= 1e-5);
+                BOOST_TEST(vs.rays == ss.rays);
+                BOOST_TEST(vs.samples == ss.samples);
+                BOOST_TEST(vs.skipped == ss.skipped);
+            }
         }
     }
 }
@@ -191,11 +195,15 @@ BOOST_AUTO_TEST_CASE(empty_space_skipping_changes_no_bit_in_either_kernel) {
     const camera cam = view(v.d, 48, 40, 35, 25, 1.5, false);
     for (std::int64_t t : targets()) {
         const forced_target force(t);
-        for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+        for (int variant = 0; variant < 3; ++variant) {  // scalar, SIMD walked, SIMD direct
+            const kernel_kind k = variant == 0 ? kernel_kind::scalar : kernel_kind::simd;
+            render_options o = with({1.0, true, 0.98}, k, true);
+            o.march = variant == 1 ? render_options::simd_march::walked : render_options::simd_march::direct;
             image skipping, marching;
-            const auto a = render_brick(v.b, cam, tf, with({1.0, true, 0.98}, k, true), skipping);
-            const auto b = render_brick(v.b, cam, tf, with({1.0, true, 0.98}, k, false), marching);
-            BOOST_TEST_CONTEXT(hwy::TargetName(t) << (k == kernel_kind::simd ? " simd" : " scalar")) {
+            const auto a = render_brick(v.b, cam, tf, o, skipping);
+            o.skip_empty = false;
+            const auto b = render_brick(v.b, cam, tf, o, marching);
+            BOOST_TEST_CONTEXT(hwy::TargetName(t) << (variant == 0 ? " scalar" : variant == 1 ? " simd walked" : " simd direct")) {
                 BOOST_TEST(a.skipped > 0u);
                 BOOST_TEST(b.skipped == 0u);
                 BOOST_TEST(coverage(skipping) > 0.5);
@@ -273,11 +281,16 @@ BOOST_AUTO_TEST_CASE(preintegrated_empty_space_skipping_changes_no_bit_in_either
     for (double step : {1.0, 0.6, 2.0, 5.0})
         for (std::int64_t t : targets()) {
             const forced_target force(t);
-            for (kernel_kind k : {kernel_kind::scalar, kernel_kind::simd}) {
+            for (int variant = 0; variant < 3; ++variant) {  // scalar, SIMD walked, SIMD direct
+                const kernel_kind k = variant == 0 ? kernel_kind::scalar : kernel_kind::simd;
+                render_options o = with(preintegrated(step, true, 0.98), k, true);
+                o.march = variant == 1 ? render_options::simd_march::walked : render_options::simd_march::direct;
                 image skipping, marching;
-                const auto a = render_brick(v.b, cam, tf, with(preintegrated(step, true, 0.98), k, true), skipping);
-                const auto b = render_brick(v.b, cam, tf, with(preintegrated(step, true, 0.98), k, false), marching);
-                BOOST_TEST_CONTEXT("step " << step << " at " << hwy::TargetName(t) << (k == kernel_kind::simd ? " simd" : " scalar")) {
+                const auto a = render_brick(v.b, cam, tf, o, skipping);
+                o.skip_empty = false;
+                const auto b = render_brick(v.b, cam, tf, o, marching);
+                BOOST_TEST_CONTEXT("step " << step << " at " << hwy::TargetName(t)
+                                           << (variant == 0 ? " scalar" : variant == 1 ? " simd walked" : " simd direct")) {
                     BOOST_TEST(a.skipped > 0u);
                     BOOST_TEST(b.skipped == 0u);
                     BOOST_TEST(coverage(skipping) > 0.5);

@@ -153,14 +153,23 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     thread_local std::vector<float> zlo, zhi, ylo, yhi;
     zlo.assign(plane * static_cast<std::size_t>(cz_n), 1.0f);
     zhi.assign(plane * static_cast<std::size_t>(cz_n), 0.0f);
+    // A block of 512 voxels of a plane at a time through the window's 11 planes: the running
+    // minima and maxima stay in L1 instead of going to L2 and back for every plane (the plane's
+    // 64 KiB of each, at 128^3).
+    constexpr std::size_t block = 512;
     for (std::int64_t cz = 0; cz < cz_n; ++cz) {
         float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
         float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
-        for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z) {
-            const float* in = v + plane * static_cast<std::size_t>(z);
-            for (std::size_t i = 0; i < plane; ++i) {
-                lo[i] = std::min(lo[i], in[i]);
-                hi[i] = std::max(hi[i], in[i]);
+        for (std::size_t i0 = 0; i0 < plane; i0 += block) {
+            const std::size_t n = std::min(block, plane - i0);
+            float* blo = lo + i0;
+            float* bhi = hi + i0;
+            for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z) {
+                const float* in = v + plane * static_cast<std::size_t>(z) + i0;
+                for (std::size_t i = 0; i < n; ++i) {
+                    blo[i] = std::min(blo[i], in[i]);
+                    bhi[i] = std::max(bhi[i], in[i]);
+                }
             }
         }
     }

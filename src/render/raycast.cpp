@@ -144,6 +144,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     // Clip to the bounding box of the visible macro cells (widened by a voxel): every owned sample
     // outside it is exactly transparent, so rays and ray ends outside it are never marched.
     double invisible_fraction = 0;
+    bool all_visible = true;
     if (opt.skip_empty) {
         std::int64_t vlo[3] = {b.cells[0], b.cells[1], b.cells[2]}, vhi[3] = {-1, -1, -1};
         for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
@@ -165,6 +166,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     shown += visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] ? 1 : 0;
                 }
         invisible_fraction = 1.0 - static_cast<double>(shown) / static_cast<double>(in_box);
+        all_visible = std::all_of(visible.begin(), visible.end(), [](std::int32_t v) { return v != 0; });
         for (int a = 0; a < 3; ++a) {
             box_lo[a] = std::max(box_lo[a], static_cast<double>(b.data_box.lo[a] + (vlo[a] << brick::cell_shift) - 1));
             box_hi[a] = std::min(box_hi[a], static_cast<double>(b.data_box.lo[a] + ((vhi[a] + 1) << brick::cell_shift) + 1));
@@ -185,6 +187,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     }
     cs.visible = visible.data();
     cs.invisible_fraction = invisible_fraction;
+    cs.all_visible = all_visible;
     cs.nan_shows = nan_shows;
     for (int c = 0; c < 4; ++c) cs.nan_rgba[c] = nan_entry[static_cast<std::size_t>(c)];
     cs.skip_empty = opt.skip_empty;

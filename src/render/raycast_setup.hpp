@@ -49,6 +49,7 @@ struct cast_setup {
     int lut_n = 0;
     const std::int32_t* visible = nullptr;  // per macro cell: 1 when the table shows any of its range
     double invisible_fraction = 0;  // of the macro cells in the clip box (raycast.cpp)
+    bool all_visible = false;       // every macro cell of the brick is visible: nothing to skip
     bool nan_shows = false;     // NaN samples composite nan_rgba instead of being skipped
     float nan_rgba[4]{};        // the table's NaN entry: premultiplied, step-corrected
     bool skip_empty = true;

@@ -136,7 +136,9 @@ render_stats cast_simd(const cast_setup& cs) {
     // opaque without ERT 3.27x, 3.51x; grayscale (0 %, long rays) 3.29x, 3.54x, which this rule
     // leaves direct. Walking in rounds of 16-64 samples a ray (so that rays that stop early are
     // not walked to their end) lost more to the rounds than it saved, on every scene.
-    const bool walk = cs.skip_empty && (cs.march == 0 ? cs.invisible_fraction > 0.3 || cs.ert >= 1.0f : cs.march == 1);
+    // Where every macro cell of the brick is visible (the opaque scene), a ray's runs are its
+    // owned samples, with no walk at all.
+    const bool walk = cs.skip_empty && (cs.march == 0 ? cs.all_visible || cs.invisible_fraction > 0.3 || cs.ert >= 1.0f : cs.march == 1);
     thread_local std::vector<walked_ray> walked;
     thread_local std::vector<sample_run> runs;
     ray_stream rays(cs);

@@ -63,6 +63,20 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
     const float cw = static_cast<float>(std::int64_t{1} << brick::cell_shift);
     walked.clear();
     runs.clear();
+    if (cs.all_visible) {  // every entry would be visible: one run, the owned samples
+        while (walked.size() < walk_chunk_rays) {
+            walked_ray& r = walked.emplace_back();
+            if (!rays.next(r.s, r.pixel)) {
+                walked.pop_back();
+                stream_done = true;
+                return;
+            }
+            r.first = static_cast<std::int32_t>(runs.size());
+            r.count = 1;
+            runs.push_back({r.s.ka, r.s.kb});
+        }
+        return;
+    }
     {
         // Each step of a lane's walk depends on its previous one (the next entry is the last
         // cell's exit): G independent packets of lanes walk in one loop, to overlap the chains.

@@ -125,6 +125,23 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_an_odd_sized_volume_and_image_at_ever
     check_kernels_agree(v.b, view(v.d, 33, 31, 60, 20, 0.15, false), tf, {1.0, true, 0.98}, "eye inside the volume");
 }
 
+// A map that shows every value: no macro cell is invisible, so the walked march takes each ray's
+// owned samples as one run without walking (raycast_walk-inl.hpp), and still equals the scalar loop.
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_where_every_macro_cell_is_visible) {
+    const volume v({37, 29, 23});
+    auto tf = load_transfer_function("grayscale", {0, 1});
+    for (auto& p : tf.opacities) p.alpha = std::max(p.alpha, 0.05);
+    for (double ert : {1.0, 0.98})
+        for (std::int64_t t : targets()) {
+            const forced_target force(t);
+            image scalar;
+            const auto ss = render_brick(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, with({1.0, true, ert}, kernel_kind::scalar), scalar);
+            BOOST_TEST(ss.skipped == 0u);  // nothing to skip: the case this test is for
+        }
+    for (double ert : {1.0, 0.98, 0.6})
+        check_kernels_agree(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, {1.0, true, ert}, "every cell visible, ert " + std::to_string(ert));
+}
+
 BOOST_AUTO_TEST_CASE(simd_equals_scalar_with_gradients_from_the_values) {
     const volume v({37, 29, 23});
     const auto tf = load_transfer_function("vorticity", {0, 1});

@@ -133,12 +133,11 @@ render_stats cast_simd(const cast_setup& cs) {
     // own cell checks, so those bricks march directly. Measured at AVX3, one process each (ray
     // cast against the scalar loop, direct then walked): default scene (55-67 % of the cells
     // invisible) 2.52x, 2.88x; steep map (75 %) 2.57x, 2.91x; opaque (0 %, ERT 0.98) 3.07x, 2.61x;
-    // opaque without ERT 3.27x, 3.51x; grayscale (0 %, long rays) 3.29x, 3.54x. (Both opaque and
-    // grayscale have every cell visible: they take one run a ray without walking, 3.52x and 3.72x.)
-    // Walking in rounds of 16-64 samples a ray (so that rays that stop early are
-    // not walked to their end) lost more to the rounds than it saved, on every scene.
-    // Where every macro cell of the brick is visible (the opaque scene), a ray's runs are its
-    // owned samples, with no walk at all.
+    // opaque without ERT 3.27x, 3.51x; grayscale (0 %, long rays) 3.29x, 3.54x. Walking in rounds
+    // of 16-64 samples a ray (so that rays that stop early are not walked to their end) lost more
+    // to the rounds than it saved, on every scene. Where every macro cell of the brick is visible
+    // (opaque and grayscale) there is nothing to walk: a ray's run is its owned samples, with no
+    // cell checks in the march (3.52x and 3.72x).
     const bool walk = cs.skip_empty && (cs.march == 0 ? cs.all_visible || cs.invisible_fraction > 0.3 || cs.ert >= 1.0f : cs.march == 1);
     thread_local std::vector<walked_ray> walked;
     thread_local std::vector<sample_run> runs;

@@ -145,50 +145,37 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
     "not enough memory: a small allocation failed " doing "; lower -P, --image or --readahead, or allow " \
     "more memory"
 
+namespace oom_detail {
+// Holds one of `slots` with `path` while it lives (none when all are taken: the last net then
+// misses that one); `path` must outlive it.
+template <std::size_t N, std::atomic<const char*> (&slots)[N]>
+class slot_in_flight {
+public:
+    explicit slot_in_flight(const std::filesystem::path& path) noexcept {
+        for (auto& slot : slots) {
+            const char* expected = nullptr;
+            if (slot.compare_exchange_strong(expected, path.c_str())) {
+                slot_ = &slot;
+                return;
+            }
+        }
+    }
+    ~slot_in_flight() {
+        if (slot_) slot_->store(nullptr);
+    }
+    slot_in_flight(const slot_in_flight&) = delete;
+    slot_in_flight& operator=(const slot_in_flight&) = delete;
+
+private:
+    std::atomic<const char*>* slot_ = nullptr;
+};
+}  // namespace oom_detail
+
 // Marks `path` (a temporary being written) for removal by the last net while it lives.
-class temporary_in_flight {
-public:
-    explicit temporary_in_flight(const std::filesystem::path& path) noexcept {
-        for (auto& slot : oom_detail::temporaries) {
-            const char* expected = nullptr;
-            if (slot.compare_exchange_strong(expected, path.c_str())) {
-                slot_ = &slot;
-                return;
-            }
-        }
-    }
-    ~temporary_in_flight() {
-        if (slot_) slot_->store(nullptr);
-    }
-    temporary_in_flight(const temporary_in_flight&) = delete;
-    temporary_in_flight& operator=(const temporary_in_flight&) = delete;
-
-private:
-    std::atomic<const char*>* slot_ = nullptr;
-};
-
-// Marks `path` (a directory of plain files being written whole) for removal by the last net
-// while it lives; `path` must outlive it.
-class temporary_directory_in_flight {
-public:
-    explicit temporary_directory_in_flight(const std::filesystem::path& path) noexcept {
-        for (auto& slot : oom_detail::temporary_dirs) {
-            const char* expected = nullptr;
-            if (slot.compare_exchange_strong(expected, path.c_str())) {
-                slot_ = &slot;
-                return;
-            }
-        }
-    }
-    ~temporary_directory_in_flight() {
-        if (slot_) slot_->store(nullptr);
-    }
-    temporary_directory_in_flight(const temporary_directory_in_flight&) = delete;
-    temporary_directory_in_flight& operator=(const temporary_directory_in_flight&) = delete;
-
-private:
-    std::atomic<const char*>* slot_ = nullptr;
-};
+using temporary_in_flight = oom_detail::slot_in_flight<oom_detail::max_temporaries, oom_detail::temporaries>;
+// Marks `path` (a directory of plain files being written whole, such as tvvr convert's store)
+// for removal by the last net while it lives.
+using temporary_directory_in_flight = oom_detail::slot_in_flight<oom_detail::max_temporary_dirs, oom_detail::temporary_dirs>;
 
 namespace oom_detail {
 [[noreturn]] inline void on_terminate() noexcept {

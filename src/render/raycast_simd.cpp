@@ -164,6 +164,19 @@ render_stats cast_simd(const cast_setup& cs) {
     const sample_run* run_at = nullptr;
     const std::int32_t* run_words = nullptr;  // lo, hi of run r at 2r, 2r + 1
 
+    // Lane j takes ray s of `pixel`: what both marches set alike.
+    auto start_lane = [&](std::size_t j, const ray_run& s, std::int32_t pixel) {
+        st.pixel[j] = pixel;
+        st.ray_kb[j] = s.kb;
+        st.t0[j] = s.t0;
+        st.pk[j] = s.ka - 2;  // no front value yet
+        st.last[j] = s.last;
+        for (int a = 0; a < 3; ++a) {
+            st.o[a][j] = s.o[a];
+            st.d[a][j] = s.d[a];
+        }
+    };
+
     // Writes the finished lanes' pixels and gives them new rays; false when no lane is left. The
     // skips the scalar loop counts: the owned samples before a ray's first run, between its runs
     // (when the march passes them) and after its last (unless its opacity ended it).
@@ -196,19 +209,11 @@ render_stats cast_simd(const cast_setup& cs) {
                     }
                     const sample_run& first = run_at[r.first];
                     n_skipped += static_cast<std::uint64_t>(first.lo - s.ka);
-                    st.pixel[j] = r.pixel;
+                    start_lane(j, s, r.pixel);
                     st.k[j] = first.lo;
                     st.run_end[j] = first.hi;
                     st.ri[j] = r.first;
                     st.kb[j] = run_at[r.first + r.count - 1].hi;
-                    st.ray_kb[j] = s.kb;
-                    st.t0[j] = s.t0;
-                    st.pk[j] = s.ka - 2;  // no front value yet
-                    st.last[j] = s.last;
-                    for (int a = 0; a < 3; ++a) {
-                        st.o[a][j] = s.o[a];
-                        st.d[a][j] = s.d[a];
-                    }
                 } else {
                     ray_run s;
                     std::int32_t pixel;
@@ -217,16 +222,11 @@ render_stats cast_simd(const cast_setup& cs) {
                         break;
                     }
                     ++n_rays;
-                    st.pixel[j] = pixel;
+                    start_lane(j, s, pixel);
                     st.k[j] = s.ka;
-                    st.kb[j] = st.ray_kb[j] = s.kb;
+                    st.kb[j] = s.kb;
                     st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
-                    st.t0[j] = s.t0;
-                    st.pk[j] = s.ka - 2;  // no front value yet
-                    st.last[j] = s.last;
                     for (int a = 0; a < 3; ++a) {
-                        st.o[a][j] = s.o[a];
-                        st.d[a][j] = s.d[a];
                         st.inv_d[a][j] = s.d[a] != 0.0f ? 1.0f / s.d[a] : 0.0f;
                         st.never[a][j] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
                         st.face[a][j] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? cw : 0.0f) - s.o[a];

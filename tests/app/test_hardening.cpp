@@ -484,6 +484,34 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
     BOOST_TEST(completed >= 1);
 }
 
+// tests/support/fail_malloc.cpp preloaded into a child: its allocations from..from + count - 1
+// fail; with `report`, their count is written there at exit.
+struct failing_allocations {
+    fs::path library;
+    failing_allocations() {
+        const char* build = std::getenv("TVVR_BUILD_DIR");
+        library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
+        BOOST_TEST_REQUIRE(fs::exists(library), library);
+    }
+    std::function<void()> operator()(long from, long count, const fs::path& report = {}) const {
+        return [lib = library, from, count, report] {
+            setenv("LD_PRELOAD", lib.c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
+            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
+            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
+        };
+    }
+    // The allocations of `args` run whole, and of its command line's setup (the same command
+    // with --help: CLI11 makes some 7000): the failures are placed after the setup, in the run.
+    std::pair<long, long> setup_and_total(const temp_dir& d, std::vector<std::string> args) const {
+        const auto ref = run_tvvr(args, d / "err", (*this)(-1, 0, d / "calls"));
+        BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
+        args.push_back("--help");
+        BOOST_TEST_REQUIRE(run_tvvr(args, d / "err", (*this)(-1, 0, d / "setup")).status == 0);
+        return {std::stol(read_all(d / "setup")), std::stol(read_all(d / "calls"))};
+    }
+};
+
 // Allocations made to fail inside a real run (tests/support/fail_malloc.cpp, preloaded): from
 // the n-th call on, for a burst of 20 calls or for good, at 12 places spread over the run's
 // allocations (the plan, the threads' start, frames in flight, the stop). The ulimit -v sweep
@@ -493,32 +521,14 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
 // last net (common/out_of_memory.hpp) nearly every such run ended in std::terminate's SIGABRT.
 BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
-    const char* build = std::getenv("TVVR_BUILD_DIR");
-    const fs::path library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
-    BOOST_TEST_REQUIRE(fs::exists(library), library);
+    const failing_allocations failing;
     temp_dir d;
     synth(d, "in", "16", "f32", 3);
     auto args = [&](const fs::path& out) {
         return std::vector<std::string>{"render", (d / "in").string(), "-o", out.string(), "-q", "-P", "4", "--image", "128x128"};
     };
-    auto failing = [&](long from, long count, const fs::path& report) {
-        return [=] {
-            setenv("LD_PRELOAD", library.c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
-            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
-        };
-    };
-    // The run without a failure, counting its allocations: the reference frames and the places.
-    // The command line's setup (CLI11: some 7000 allocations, counted by the same command with
-    // --help) comes first; the places are spread over what follows, the run itself.
-    const auto ref = run_tvvr(args(d / "ref"), d / "err", failing(-1, 0, d / "calls"));
-    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
-    const long calls = std::stol(read_all(d / "calls"));
-    auto help = args(d / "help");
-    help.push_back("--help");
-    BOOST_TEST_REQUIRE(run_tvvr(help, d / "err", failing(-1, 0, d / "setup")).status == 0);
-    const long setup = std::stol(read_all(d / "setup"));
+    // The run without a failure: the reference frames, and the allocations to place failures among.
+    const auto [setup, calls] = failing.setup_and_total(d, args(d / "ref"));
     BOOST_TEST_REQUIRE(calls > setup + 100);
     const auto reference = snapshot(d / "ref");
     int failed = 0, completed = 0;
@@ -526,7 +536,7 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
         const long from = setup + (calls - setup) * k / 12;
         const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
         const fs::path out = d / ("o" + std::to_string(k));
-        const auto r = run_tvvr(args(out), d / "err", failing(from, count, {}), {}, std::chrono::seconds(60));
+        const auto r = run_tvvr(args(out), d / "err", failing(from, count), {}, std::chrono::seconds(60));
         BOOST_TEST_MESSAGE("allocations " << from << " to " << from + count << " of " << calls << " fail: exit " << r.status
                                           << ", signal " << r.signal << ": " << r.err);
         BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
@@ -559,30 +569,14 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
 // std::filesystem::remove_all of the failure path allocates, and failing ends in std::terminate.
 BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_convert_leaves_the_old_store_or_the_new_and_no_temporary,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
-    const char* build = std::getenv("TVVR_BUILD_DIR");
-    const fs::path library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
-    BOOST_TEST_REQUIRE(fs::exists(library), library);
+    const failing_allocations failing;
     temp_dir d;
     synth(d, "old", "12", "u8", 2);
     synth(d, "new", "16", "f32", 4);
     auto args = [&](const fs::path& store) {
         return std::vector<std::string>{"convert", (d / "new").string(), "-o", store.string(), "--bricks", "4"};
     };
-    auto failing = [&](long from, long count, const fs::path& report) {
-        return [=] {
-            setenv("LD_PRELOAD", library.c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
-            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
-        };
-    };
-    const auto ref = run_tvvr(args(d / "ref"), d / "err", failing(-1, 0, d / "calls"));
-    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
-    const long calls = std::stol(read_all(d / "calls"));
-    auto help = args(d / "help");
-    help.push_back("--help");
-    BOOST_TEST_REQUIRE(run_tvvr(help, d / "err", failing(-1, 0, d / "setup")).status == 0);
-    const long setup = std::stol(read_all(d / "setup"));
+    const auto [setup, calls] = failing.setup_and_total(d, args(d / "ref"));
     BOOST_TEST_REQUIRE(calls > setup + 50);
     const auto new_store = snapshot(d / "ref");
     int failed = 0, completed = 0;
@@ -592,7 +586,7 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_convert_leaves_the_old_
         const auto old_store = snapshot(store);
         const long from = setup + (calls - setup) * k / 12;
         const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
-        const auto r = run_tvvr(args(store), d / "err", failing(from, count, {}), {}, std::chrono::seconds(60));
+        const auto r = run_tvvr(args(store), d / "err", failing(from, count), {}, std::chrono::seconds(60));
         BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
                                                << r.status << ", signal " << r.signal << ": " << r.err) {
             BOOST_TEST(!r.timed_out);

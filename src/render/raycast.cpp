@@ -144,7 +144,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     // Clip to the bounding box of the visible macro cells (widened by a voxel): every owned sample
     // outside it is exactly transparent, so rays and ray ends outside it are never marched.
     double invisible_fraction = 0;
-    bool all_visible = true;
+    bool all_visible = false;
     if (opt.skip_empty) {
         std::int64_t vlo[3] = {b.cells[0], b.cells[1], b.cells[2]}, vhi[3] = {-1, -1, -1};
         for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
@@ -207,7 +207,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.r = screen_rect(cam, box_lo, box_hi);
     cs.stop = opt.stop;
     cs.check_setup = opt.check_setup;
-    cs.march = static_cast<int>(opt.march);
+    cs.march = opt.march;
     cs.out = &out;
     return opt.kernel == render_options::kernel_kind::scalar ? detail::dispatch_scalar(cs) : detail::dispatch_simd(cs);
 }

@@ -68,7 +68,7 @@ struct cast_setup {
     rect r{};                     // the pixels whose rays can meet box
     const std::atomic<bool>* stop = nullptr;
     bool check_setup = false;  // render_options::check_setup
-    int march = 0;             // render_options::march: 0 automatic, 1 walked, 2 direct
+    render_options::simd_march march = render_options::simd_march::automatic;
     image* out = nullptr;
 };
 

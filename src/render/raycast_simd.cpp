@@ -138,7 +138,9 @@ render_stats cast_simd(const cast_setup& cs) {
     // to the rounds than it saved, on every scene. Where every macro cell of the brick is visible
     // (opaque and grayscale) there is nothing to walk: a ray's run is its owned samples, with no
     // cell checks in the march (3.52x and 3.72x).
-    const bool walk = cs.skip_empty && (cs.march == 0 ? cs.all_visible || cs.invisible_fraction > 0.3 || cs.ert >= 1.0f : cs.march == 1);
+    using march_kind = render_options::simd_march;
+    const bool walk = cs.skip_empty && (cs.march == march_kind::automatic ? cs.all_visible || cs.invisible_fraction > 0.3 || cs.ert >= 1.0f
+                                                                          : cs.march == march_kind::walked);
     thread_local std::vector<walked_ray> walked;
     thread_local std::vector<sample_run> runs;
     ray_stream rays(cs);
@@ -257,291 +259,291 @@ render_stats cast_simd(const cast_setup& cs) {
 
     VI skipped_v = hn::Zero(di);
     auto march = [&](auto walk_tag) {
-    constexpr bool walked_runs = decltype(walk_tag)::value;
-    while (refill(walk_tag)) {
-        VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end), ri = hn::Load(di, st.ri);
-        const VI pixel = hn::Load(di, st.pixel);
-        VF acc[4] = {hn::Load(df, st.acc[0]), hn::Load(df, st.acc[1]), hn::Load(df, st.acc[2]), hn::Load(df, st.acc[3])};
-        VF o[3], d[3], inv_d[3], never[3], face[3];
-        for (int a = 0; a < 3; ++a) {
-            o[a] = hn::Load(df, st.o[a]);
-            d[a] = hn::Load(df, st.d[a]);
-            if constexpr (!walked_runs) {
-                inv_d[a] = hn::Load(df, st.inv_d[a]);
-                never[a] = hn::Load(df, st.never[a]);
-                face[a] = hn::Load(df, st.face[a]);
-            }
-        }
-        const VF t0 = hn::Load(df, st.t0);
-        VF pv = hn::Load(df, st.pv);
-        VI pk = hn::Load(di, st.pk);
-        const VI last = hn::Load(di, st.last);
-        const auto live = hn::Gt(pixel, hn::Set(di, -1));
-        // March until some live lane finishes (or, while rays remain, any lane is idle).
-        for (;;) {
-            const auto alive_i = hn::AndNot(hn::Gt(k, kb), live);
-            const auto alive = hn::And(hn::RebindMask(df, alive_i), hn::Lt(acc[3], vert));
-            if (exhausted ? hn::AllFalse(df, alive) : hn::CountTrue(df, hn::Not(alive)) >= refill_at)
-                break;
-            // Past its run's end, a lane goes on at the next run's first sample (there is one: kb
-            // is the last run's end), counting the skipped samples in between.
-            const auto next_run = hn::And(hn::RebindMask(di, alive), hn::Gt(k, run_end));
-            if (walked_runs && !hn::AllFalse(di, next_run)) {
-                ri = hn::IfThenElse(next_run, hn::Add(ri, hn::Set(di, 1)), ri);
-                const VI at2 = hn::ShiftLeft<1>(hn::IfThenElseZero(next_run, ri));
-                const VI nlo = hn::GatherIndex(di, run_words, at2), nhi = hn::GatherIndex(di, run_words, hn::Add(at2, hn::Set(di, 1)));
-                skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(next_run, hn::Sub(hn::Sub(nlo, run_end), hn::Set(di, 1))));
-                k = hn::IfThenElse(next_run, nlo, k);
-                run_end = hn::IfThenElse(next_run, nhi, run_end);
-            }
-            const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
-            VI i[3];
-            VF f[3];
+        constexpr bool walked_runs = decltype(walk_tag)::value;
+        while (refill(walk_tag)) {
+            VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end), ri = hn::Load(di, st.ri);
+            const VI pixel = hn::Load(di, st.pixel);
+            VF acc[4] = {hn::Load(df, st.acc[0]), hn::Load(df, st.acc[1]), hn::Load(df, st.acc[2]), hn::Load(df, st.acc[3])};
+            VF o[3], d[3], inv_d[3], never[3], face[3];
             for (int a = 0; a < 3; ++a) {
-                const VF p = hn::MulAdd(t, d[a], o[a]);
-                const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
-                f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
-                i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
-            }
-            auto sample = alive;
-            if constexpr (!walked_runs) {
-                const auto enter = next_run;
-                if (!hn::AllFalse(di, enter)) {
-                    // Entering a macro cell: the last sample before the ray leaves it, and whether
-                    // the table shows anything in it (exactly as the scalar loop decides).
-                    const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
-                                         hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
-                                                                 hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
-                    VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
-                    for (int a = 0; a < 3; ++a) {
-                        const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))), face[a]);
-                        t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
-                    }
-                    const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
-                    const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
-                    const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
-                    const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
-                    skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
-                    run_end = hn::IfThenElse(enter, k_exit, run_end);
-                    // Skipped lanes jump past the cell (k_exit + 1 after the common ++k below).
-                    k = hn::IfThenElse(invisible, k_exit, k);
-                    sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
+                o[a] = hn::Load(df, st.o[a]);
+                d[a] = hn::Load(df, st.d[a]);
+                if constexpr (!walked_runs) {
+                    inv_d[a] = hn::Load(df, st.inv_d[a]);
+                    never[a] = hn::Load(df, st.never[a]);
+                    face[a] = hn::Load(df, st.face[a]);
                 }
             }
-            const VI kc = k;  // the sample's index, for the sampling lanes
-            k = hn::IfThenElse(hn::RebindMask(di, alive), hn::Add(k, hn::Set(di, 1)), k);
-            if (hn::AllFalse(df, sample)) continue;
-            n_samples += hn::CountTrue(df, sample);
+            const VF t0 = hn::Load(df, st.t0);
+            VF pv = hn::Load(df, st.pv);
+            VI pk = hn::Load(di, st.pk);
+            const VI last = hn::Load(di, st.last);
+            const auto live = hn::Gt(pixel, hn::Set(di, -1));
+            // March until some live lane finishes (or, while rays remain, any lane is idle).
+            for (;;) {
+                const auto alive_i = hn::AndNot(hn::Gt(k, kb), live);
+                const auto alive = hn::And(hn::RebindMask(df, alive_i), hn::Lt(acc[3], vert));
+                if (exhausted ? hn::AllFalse(df, alive) : hn::CountTrue(df, hn::Not(alive)) >= refill_at)
+                    break;
+                // Past its run's end, a lane goes on at the next run's first sample (there is one: kb
+                // is the last run's end), counting the skipped samples in between.
+                const auto next_run = hn::And(hn::RebindMask(di, alive), hn::Gt(k, run_end));
+                if (walked_runs && !hn::AllFalse(di, next_run)) {
+                    ri = hn::IfThenElse(next_run, hn::Add(ri, hn::Set(di, 1)), ri);
+                    const VI at2 = hn::ShiftLeft<1>(hn::IfThenElseZero(next_run, ri));
+                    const VI nlo = hn::GatherIndex(di, run_words, at2), nhi = hn::GatherIndex(di, run_words, hn::Add(at2, hn::Set(di, 1)));
+                    skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(next_run, hn::Sub(hn::Sub(nlo, run_end), hn::Set(di, 1))));
+                    k = hn::IfThenElse(next_run, nlo, k);
+                    run_end = hn::IfThenElse(next_run, nhi, run_end);
+                }
+                const VF t = hn::MulAdd(hn::ConvertTo(df, k), vdt, t0);
+                VI i[3];
+                VF f[3];
+                for (int a = 0; a < 3; ++a) {
+                    const VF p = hn::MulAdd(t, d[a], o[a]);
+                    const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                    const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                    f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
+                    i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
+                }
+                auto sample = alive;
+                if constexpr (!walked_runs) {
+                    const auto enter = next_run;
+                    if (!hn::AllFalse(di, enter)) {
+                        // Entering a macro cell: the last sample before the ray leaves it, and whether
+                        // the table shows anything in it (exactly as the scalar loop decides).
+                        const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
+                                             hn::Mul(cells0, hn::Add(hn::ShiftRight<brick::cell_shift>(i[1]),
+                                                                     hn::Mul(cells1, hn::ShiftRight<brick::cell_shift>(i[2])))));
+                        VF t_exit = hn::Set(df, std::numeric_limits<float>::infinity());
+                        for (int a = 0; a < 3; ++a) {
+                            const VF fc = hn::Add(hn::ConvertTo(df, hn::ShiftLeft<brick::cell_shift>(hn::ShiftRight<brick::cell_shift>(i[a]))), face[a]);
+                            t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
+                        }
+                        const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
+                        const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+                        const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
+                        const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
+                        skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
+                        run_end = hn::IfThenElse(enter, k_exit, run_end);
+                        // Skipped lanes jump past the cell (k_exit + 1 after the common ++k below).
+                        k = hn::IfThenElse(invisible, k_exit, k);
+                        sample = hn::AndNot(hn::RebindMask(df, invisible), sample);
+                    }
+                }
+                const VI kc = k;  // the sample's index, for the sampling lanes
+                k = hn::IfThenElse(hn::RebindMask(di, alive), hn::Add(k, hn::Set(di, 1)), k);
+                if (hn::AllFalse(df, sample)) continue;
+                n_samples += hn::CountTrue(df, sample);
 
-            // The 8 corners' words: gradients and value codes in one 64-bit word each.
-            VI w0[8], w1[8];
-            VF v8[8];
-            const auto sm = hn::RebindMask(di, sample);
-            const VI l0 = hn::IfThenElseZero(sm, i[0]), l1 = hn::IfThenElseZero(sm, i[1]), l2 = hn::IfThenElseZero(sm, i[2]);
-            if (pair_loads) {
-                // Linear order: corners x and x + 1 are neighbouring words, and the 4 rows lie at
-                // fixed offsets from the first.
-                // A corner's word in linear order: x + y * row + z * plane (brick::word_index).
-                auto word_at = [&](VI x, VI y, VI z) { return hn::Add(x, hn::Add(hn::Mul(y, v_ry), hn::Mul(z, v_rz))); };
-                HWY_ALIGN std::int32_t at[max_lanes];
-                hn::Store(word_at(l0, l1, l2), di, at);
-                const std::int64_t* ptr[max_lanes];
-                for (std::size_t j = 0; j < N; ++j) ptr[j] = words + at[j];
-                {
-                    // Prefetch the rows of the sample two steps on: 3-4 % at AVX3, 6-7 % at AVX2
-                    // (a frame reads each word only a few times, so most loads miss L1).
-                    const VF tp = hn::MulAdd(hn::ConvertTo(df, hn::Add(kc, hn::Set(di, prefetch_steps))), vdt, t0);
-                    VI l[3];
-                    for (int a = 0; a < 3; ++a) {
-                        const VF p = hn::MulAdd(tp, d[a], o[a]);
-                        const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                        const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
-                        l[a] = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
+                // The 8 corners' words: gradients and value codes in one 64-bit word each.
+                VI w0[8], w1[8];
+                VF v8[8];
+                const auto sm = hn::RebindMask(di, sample);
+                const VI l0 = hn::IfThenElseZero(sm, i[0]), l1 = hn::IfThenElseZero(sm, i[1]), l2 = hn::IfThenElseZero(sm, i[2]);
+                if (pair_loads) {
+                    // Linear order: corners x and x + 1 are neighbouring words, and the 4 rows lie at
+                    // fixed offsets from the first.
+                    // A corner's word in linear order: x + y * row + z * plane (brick::word_index).
+                    auto word_at = [&](VI x, VI y, VI z) { return hn::Add(x, hn::Add(hn::Mul(y, v_ry), hn::Mul(z, v_rz))); };
+                    HWY_ALIGN std::int32_t at[max_lanes];
+                    hn::Store(word_at(l0, l1, l2), di, at);
+                    const std::int64_t* ptr[max_lanes];
+                    for (std::size_t j = 0; j < N; ++j) ptr[j] = words + at[j];
+                    {
+                        // Prefetch the rows of the sample two steps on: 3-4 % at AVX3, 6-7 % at AVX2
+                        // (a frame reads each word only a few times, so most loads miss L1).
+                        const VF tp = hn::MulAdd(hn::ConvertTo(df, hn::Add(kc, hn::Set(di, prefetch_steps))), vdt, t0);
+                        VI l[3];
+                        for (int a = 0; a < 3; ++a) {
+                            const VF p = hn::MulAdd(tp, d[a], o[a]);
+                            const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                            const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                            l[a] = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
+                        }
+                        HWY_ALIGN std::int32_t ahead[max_lanes];
+                        hn::Store(word_at(l[0], l[1], l[2]), di, ahead);
+                        for (std::size_t j = 0; j < N; ++j)
+                            for (int r = 0; r < 4; ++r) __builtin_prefetch(words + ahead[j] + row_off[r]);
                     }
-                    HWY_ALIGN std::int32_t ahead[max_lanes];
-                    hn::Store(word_at(l[0], l[1], l[2]), di, ahead);
-                    for (std::size_t j = 0; j < N; ++j)
-                        for (int r = 0; r < 4; ++r) __builtin_prefetch(words + ahead[j] + row_off[r]);
-                }
-                for (int r = 0; r < 4; ++r) {
-                    VI t[4];
-                    load_transposed(di, ptr, row_off[r], t);
-                    w0[2 * r] = t[0];
-                    w1[2 * r] = t[1];
-                    w0[2 * r + 1] = t[2];
-                    w1[2 * r + 1] = t[3];
-                }
-            } else {
-                const VI xp[2] = {part(0, l0), part(0, hn::Add(l0, up[0]))};
-                const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
-                const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
-                const VI yzp[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
-                for (int c = 0; c < 8; ++c) gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
-            }
-            for (int c = 0; c < 8; ++c) {
-                const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
-                v8[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
-                if (has_nan) v8[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), v8[c]);
-            }
-            const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
-            const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
-            const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
-            VF e[4];
-            // Pre-integrated: the segment from sample kc-1 to kc, its front value carried over from
-            // the lane's last sample or, after a refill or a skip, computed here with the same
-            // arithmetic as a sample (so skipping changes no bit).
-            auto classify_segment = [&]() {
-                const auto smp = hn::RebindMask(di, sample);
-                const VF kcf = hn::ConvertTo(df, kc), half = hn::Set(df, 0.5f);
-                // The value at fractional sample index kk, for the lanes of `m`: the arithmetic of
-                // a sample, cell indices clamped to the data box (see the scalar loop).
-                auto value_at = [&](VF kk, decltype(smp) m) {
-                    const VF tf = hn::MulAdd(kk, vdt, t0);
-                    VI fl[3];
-                    VF ff3[3];
-                    for (int a = 0; a < 3; ++a) {
-                        const VF p = hn::MulAdd(tf, d[a], o[a]);
-                        const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                        const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
-                        const VI l = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
-                        ff3[a] = hn::Sub(q, hn::ConvertTo(df, hn::Add(l, lo[a])));
-                        fl[a] = hn::IfThenElseZero(m, l);
+                    for (int r = 0; r < 4; ++r) {
+                        VI t[4];
+                        load_transposed(di, ptr, row_off[r], t);
+                        w0[2 * r] = t[0];
+                        w1[2 * r] = t[1];
+                        w0[2 * r + 1] = t[2];
+                        w1[2 * r + 1] = t[3];
                     }
-                    const VI fx[2] = {part(0, fl[0]), part(0, hn::Add(fl[0], up[0]))};
-                    const VI y0 = part(1, fl[1]), y1 = part(1, hn::Add(fl[1], up[1]));
-                    const VI z0 = part(2, fl[2]), z1 = part(2, hn::Add(fl[2], up[2]));
-                    const VI fyz[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
-                    VF fv[8];
-                    for (int c = 0; c < 8; ++c) {
-                        const VI idx = hn::Add(hn::ShiftLeft<1>(hn::Add(fx[c & 1], fyz[c >> 1])), hn::Set(di, 1));
-                        const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, hn::GatherIndex(di, words32, idx))));
-                        fv[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
-                        if (has_nan) fv[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), fv[c]);
-                    }
-                    const VF f00 = lerp(fv[0], fv[1], ff3[0]), f10 = lerp(fv[2], fv[3], ff3[0]);
-                    const VF f01 = lerp(fv[4], fv[5], ff3[0]), f11 = lerp(fv[6], fv[7], ff3[0]);
-                    return lerp(lerp(f00, f10, ff3[1]), lerp(f01, f11, ff3[1]), ff3[2]);
-                };
-                // A ray's first sample (k = 0) is its own front, its last its own back.
-                const auto first = hn::Eq(kc, hn::Zero(di));
-                const auto need = hn::AndNot(first, hn::And(smp, hn::Ne(pk, hn::Sub(kc, hn::Set(di, 1)))));
-                VF front = pv;
-                if (!hn::AllFalse(di, need)) front = hn::IfThenElse(hn::RebindMask(df, need), value_at(hn::Sub(kcf, half), need), pv);
-                front = hn::IfThenElse(hn::RebindMask(df, first), value, front);
-                const auto at_end = hn::Eq(kc, last);
-                const VF back = hn::IfThenElse(hn::RebindMask(df, at_end), value, value_at(hn::Add(kcf, half), hn::AndNot(at_end, smp)));
-                pv = hn::IfThenElse(sample, back, pv);
-                pk = hn::IfThenElse(smp, kc, pk);
-                const auto finite = hn::And(hn::And(hn::Eq(back, back), hn::Eq(front, front)), hn::Eq(value, value));
-                // Two half segments (see the scalar loop), composited front to back.
-                auto lookup = [&](VF va, VF vb, VF out[4]) {
-                    const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, va), zero), one), p_scale);
-                    const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, vb), zero), one), p_scale);
-                    const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
-                    const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
-                    // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
-                    const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
-                    VI q[2][4][2];  // [row][word][low, high]
-                    for (int r = 0; r < 2; ++r)
-                        for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
-                    for (int c = 0; c < 4; ++c) {
-                        // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
-                        auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
-                        const VF e0 = lerp(at(0, 0), at(0, 1), wb), e1 = lerp(at(1, 0), at(1, 1), wb);
-                        out[c] = lerp(e0, e1, wf);
-                    }
-                };
-                VF h1[4], h2[4];
-                lookup(front, value, h1);
-                lookup(value, back, h2);
-                for (int c = 0; c < 4; ++c) e[c] = hn::MulAdd(hn::Sub(one, h1[3]), h2[c], h1[c]);
-                if (cs.nan_shows)
-                    for (int c = 0; c < 4; ++c) {
-                        const VF h = hn::Set(df, cs.nan_rgba[c]);
-                        e[c] = hn::IfThenElse(finite, e[c], hn::MulAdd(hn::Set(df, 1.0f - cs.nan_rgba[3]), h, h));
-                    }
-                return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
-            };
-            auto classify_sample = [&]() {
-            // NaN (a NaN or infinite voxel nearby) is transparent unless the map has a NaN colour.
-            const auto finite = hn::Eq(value, value);
-            const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
-            const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
-            const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
-            if constexpr (block_loads) {
-                // Entries li and li + 1: 32 neighbouring bytes a lane.
-                HWY_ALIGN std::int32_t at[max_lanes];
-                hn::Store(li, di, at);
-                const float* ptr[max_lanes];
-                for (std::size_t j = 0; j < N; ++j) ptr[j] = cs.lut + 4 * at[j];
-                VF t0[4], t1[4];
-                load_transposed(df, ptr, 0, t0);
-                load_transposed(df, ptr, 4, t1);
-                for (int c = 0; c < 4; ++c) e[c] = lerp(t0[c], t1[c], lf);
-            } else {
-            // Entries li and li + 1, each as two 64-bit words (r, g) and (b, a).
-            const VI l2 = hn::ShiftLeft<1>(li);
-            VI rg0, rg1, ba0, ba1, rg0h, rg1h, ba0h, ba1h;
-            gather64(lut, l2, rg0, rg0h);
-            gather64(lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
-            gather64(lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
-            gather64(lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
-            e[0] = lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf);
-            e[1] = lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf);
-            e[2] = lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf);
-            e[3] = lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf);
-            }
-            if (cs.nan_shows)  // NaN lanes take the NaN colour
-                for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
-            return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
-            };
-            const auto contributes = preint ? classify_segment() : classify_sample();
-            if (hn::AllFalse(df, contributes)) continue;
-
-            if (cs.shaded) {
-                VF gw[3];
-                if (cs.gradients_from_values) {
-                    // The derivative of the trilinear interpolant, from the 8 values read.
-                    const VF zero_v = hn::Zero(df);
-                    gw[0] = ox ? lerp(lerp(hn::Sub(v8[1], v8[0]), hn::Sub(v8[3], v8[2]), f[1]), lerp(hn::Sub(v8[5], v8[4]), hn::Sub(v8[7], v8[6]), f[1]), f[2]) : zero_v;
-                    gw[1] = oy ? lerp(lerp(hn::Sub(v8[2], v8[0]), hn::Sub(v8[3], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[4]), hn::Sub(v8[7], v8[5]), f[0]), f[2]) : zero_v;
-                    gw[2] = oz ? lerp(lerp(hn::Sub(v8[4], v8[0]), hn::Sub(v8[5], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[2]), hn::Sub(v8[7], v8[3]), f[0]), f[1]) : zero_v;
-                    for (int a = 0; a < 3; ++a) gw[a] = hn::Mul(gw[a], inv_sp[a]);
                 } else {
-                    VF g[3][8];
-                    for (int c = 0; c < 8; ++c) {
-                        g[0][c] = half_lo(w0[c]);
-                        g[1][c] = half_hi(w0[c]);
-                        g[2][c] = half_lo(w1[c]);
-                    }
-                    for (int a = 0; a < 3; ++a) {
-                        const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);
-                        const VF g01 = lerp(g[a][4], g[a][5], f[0]), g11 = lerp(g[a][6], g[a][7], f[0]);
-                        gw[a] = hn::Mul(lerp(lerp(g00, g10, f[1]), lerp(g01, g11, f[1]), f[2]), inv_sp[a]);
-                    }
+                    const VI xp[2] = {part(0, l0), part(0, hn::Add(l0, up[0]))};
+                    const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
+                    const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
+                    const VI yzp[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
+                    for (int c = 0; c < 8; ++c) gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
                 }
-                const VF len2 = hn::MulAdd(gw[2], gw[2], hn::MulAdd(gw[1], gw[1], hn::Mul(gw[0], gw[0])));
-                const auto lit = hn::Gt(len2, hn::Set(df, 1e-12f));
-                const VF dot = hn::MulAdd(gw[2], light[2], hn::MulAdd(gw[1], light[1], hn::Mul(gw[0], light[0])));
-                const VF ndl = hn::IfThenElseZero(lit, hn::Div(hn::Abs(dot), hn::Sqrt(hn::IfThenElse(lit, len2, one))));
-                const VF diffuse = hn::IfThenElse(lit, hn::MulAdd(diffuse_k, ndl, ambient), hn::Add(ambient, diffuse_k));
-                // ndl^32 only above 0.25, where it cannot go subnormal (see the scalar loop).
-                const VF s2 = hn::Mul(ndl, ndl), s4 = hn::Mul(s2, s2), s8 = hn::Mul(s4, s4), s16 = hn::Mul(s8, s8);
-                const VF spec = hn::IfThenElseZero(hn::And(lit, hn::Gt(ndl, hn::Set(df, 0.25f))),
-                                                   hn::Mul(hn::Mul(specular_k, hn::Mul(s16, s16)), e[3]));
-                for (int c = 0; c < 3; ++c) e[c] = hn::Min(hn::MulAdd(e[c], diffuse, spec), e[3]);
+                for (int c = 0; c < 8; ++c) {
+                    const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
+                    v8[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
+                    if (has_nan) v8[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), v8[c]);
+                }
+                const VF v00 = lerp(v8[0], v8[1], f[0]), v10 = lerp(v8[2], v8[3], f[0]);
+                const VF v01 = lerp(v8[4], v8[5], f[0]), v11 = lerp(v8[6], v8[7], f[0]);
+                const VF value = lerp(lerp(v00, v10, f[1]), lerp(v01, v11, f[1]), f[2]);
+                VF e[4];
+                // Pre-integrated: the segment from sample kc-1 to kc, its front value carried over from
+                // the lane's last sample or, after a refill or a skip, computed here with the same
+                // arithmetic as a sample (so skipping changes no bit).
+                auto classify_segment = [&]() {
+                    const auto smp = hn::RebindMask(di, sample);
+                    const VF kcf = hn::ConvertTo(df, kc), half = hn::Set(df, 0.5f);
+                    // The value at fractional sample index kk, for the lanes of `m`: the arithmetic of
+                    // a sample, cell indices clamped to the data box (see the scalar loop).
+                    auto value_at = [&](VF kk, decltype(smp) m) {
+                        const VF tf = hn::MulAdd(kk, vdt, t0);
+                        VI fl[3];
+                        VF ff3[3];
+                        for (int a = 0; a < 3; ++a) {
+                            const VF p = hn::MulAdd(tf, d[a], o[a]);
+                            const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
+                            const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                            const VI l = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
+                            ff3[a] = hn::Sub(q, hn::ConvertTo(df, hn::Add(l, lo[a])));
+                            fl[a] = hn::IfThenElseZero(m, l);
+                        }
+                        const VI fx[2] = {part(0, fl[0]), part(0, hn::Add(fl[0], up[0]))};
+                        const VI y0 = part(1, fl[1]), y1 = part(1, hn::Add(fl[1], up[1]));
+                        const VI z0 = part(2, fl[2]), z1 = part(2, hn::Add(fl[2], up[2]));
+                        const VI fyz[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
+                        VF fv[8];
+                        for (int c = 0; c < 8; ++c) {
+                            const VI idx = hn::Add(hn::ShiftLeft<1>(hn::Add(fx[c & 1], fyz[c >> 1])), hn::Set(di, 1));
+                            const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, hn::GatherIndex(di, words32, idx))));
+                            fv[c] = hn::Mul(hn::ConvertTo(df, code), inv_value_scale);
+                            if (has_nan) fv[c] = hn::IfThenElse(hn::RebindMask(df, hn::Eq(code, nan_code)), hn::Set(df, std::numeric_limits<float>::quiet_NaN()), fv[c]);
+                        }
+                        const VF f00 = lerp(fv[0], fv[1], ff3[0]), f10 = lerp(fv[2], fv[3], ff3[0]);
+                        const VF f01 = lerp(fv[4], fv[5], ff3[0]), f11 = lerp(fv[6], fv[7], ff3[0]);
+                        return lerp(lerp(f00, f10, ff3[1]), lerp(f01, f11, ff3[1]), ff3[2]);
+                    };
+                    // A ray's first sample (k = 0) is its own front, its last its own back.
+                    const auto first = hn::Eq(kc, hn::Zero(di));
+                    const auto need = hn::AndNot(first, hn::And(smp, hn::Ne(pk, hn::Sub(kc, hn::Set(di, 1)))));
+                    VF front = pv;
+                    if (!hn::AllFalse(di, need)) front = hn::IfThenElse(hn::RebindMask(df, need), value_at(hn::Sub(kcf, half), need), pv);
+                    front = hn::IfThenElse(hn::RebindMask(df, first), value, front);
+                    const auto at_end = hn::Eq(kc, last);
+                    const VF back = hn::IfThenElse(hn::RebindMask(df, at_end), value, value_at(hn::Add(kcf, half), hn::AndNot(at_end, smp)));
+                    pv = hn::IfThenElse(sample, back, pv);
+                    pk = hn::IfThenElse(smp, kc, pk);
+                    const auto finite = hn::And(hn::And(hn::Eq(back, back), hn::Eq(front, front)), hn::Eq(value, value));
+                    // Two half segments (see the scalar loop), composited front to back.
+                    auto lookup = [&](VF va, VF vb, VF out[4]) {
+                        const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, va), zero), one), p_scale);
+                        const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, vb), zero), one), p_scale);
+                        const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
+                        const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
+                        // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
+                        const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
+                        VI q[2][4][2];  // [row][word][low, high]
+                        for (int r = 0; r < 2; ++r)
+                            for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
+                        for (int c = 0; c < 4; ++c) {
+                            // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
+                            auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
+                            const VF e0 = lerp(at(0, 0), at(0, 1), wb), e1 = lerp(at(1, 0), at(1, 1), wb);
+                            out[c] = lerp(e0, e1, wf);
+                        }
+                    };
+                    VF h1[4], h2[4];
+                    lookup(front, value, h1);
+                    lookup(value, back, h2);
+                    for (int c = 0; c < 4; ++c) e[c] = hn::MulAdd(hn::Sub(one, h1[3]), h2[c], h1[c]);
+                    if (cs.nan_shows)
+                        for (int c = 0; c < 4; ++c) {
+                            const VF h = hn::Set(df, cs.nan_rgba[c]);
+                            e[c] = hn::IfThenElse(finite, e[c], hn::MulAdd(hn::Set(df, 1.0f - cs.nan_rgba[3]), h, h));
+                        }
+                    return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
+                };
+                auto classify_sample = [&]() {
+                // NaN (a NaN or infinite voxel nearby) is transparent unless the map has a NaN colour.
+                const auto finite = hn::Eq(value, value);
+                const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
+                const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
+                const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
+                if constexpr (block_loads) {
+                    // Entries li and li + 1: 32 neighbouring bytes a lane.
+                    HWY_ALIGN std::int32_t at[max_lanes];
+                    hn::Store(li, di, at);
+                    const float* ptr[max_lanes];
+                    for (std::size_t j = 0; j < N; ++j) ptr[j] = cs.lut + 4 * at[j];
+                    VF t0[4], t1[4];
+                    load_transposed(df, ptr, 0, t0);
+                    load_transposed(df, ptr, 4, t1);
+                    for (int c = 0; c < 4; ++c) e[c] = lerp(t0[c], t1[c], lf);
+                } else {
+                // Entries li and li + 1, each as two 64-bit words (r, g) and (b, a).
+                const VI l2 = hn::ShiftLeft<1>(li);
+                VI rg0, rg1, ba0, ba1, rg0h, rg1h, ba0h, ba1h;
+                gather64(lut, l2, rg0, rg0h);
+                gather64(lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
+                gather64(lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
+                gather64(lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
+                e[0] = lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf);
+                e[1] = lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf);
+                e[2] = lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf);
+                e[3] = lerp(hn::BitCast(df, ba0h), hn::BitCast(df, ba1h), lf);
+                }
+                if (cs.nan_shows)  // NaN lanes take the NaN colour
+                    for (int c = 0; c < 4; ++c) e[c] = hn::IfThenElse(finite, e[c], hn::Set(df, cs.nan_rgba[c]));
+                return hn::And(hn::And(sample, hn::Or(finite, nan_lanes)), hn::Gt(e[3], zero));
+                };
+                const auto contributes = preint ? classify_segment() : classify_sample();
+                if (hn::AllFalse(df, contributes)) continue;
+
+                if (cs.shaded) {
+                    VF gw[3];
+                    if (cs.gradients_from_values) {
+                        // The derivative of the trilinear interpolant, from the 8 values read.
+                        const VF zero_v = hn::Zero(df);
+                        gw[0] = ox ? lerp(lerp(hn::Sub(v8[1], v8[0]), hn::Sub(v8[3], v8[2]), f[1]), lerp(hn::Sub(v8[5], v8[4]), hn::Sub(v8[7], v8[6]), f[1]), f[2]) : zero_v;
+                        gw[1] = oy ? lerp(lerp(hn::Sub(v8[2], v8[0]), hn::Sub(v8[3], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[4]), hn::Sub(v8[7], v8[5]), f[0]), f[2]) : zero_v;
+                        gw[2] = oz ? lerp(lerp(hn::Sub(v8[4], v8[0]), hn::Sub(v8[5], v8[1]), f[0]), lerp(hn::Sub(v8[6], v8[2]), hn::Sub(v8[7], v8[3]), f[0]), f[1]) : zero_v;
+                        for (int a = 0; a < 3; ++a) gw[a] = hn::Mul(gw[a], inv_sp[a]);
+                    } else {
+                        VF g[3][8];
+                        for (int c = 0; c < 8; ++c) {
+                            g[0][c] = half_lo(w0[c]);
+                            g[1][c] = half_hi(w0[c]);
+                            g[2][c] = half_lo(w1[c]);
+                        }
+                        for (int a = 0; a < 3; ++a) {
+                            const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);
+                            const VF g01 = lerp(g[a][4], g[a][5], f[0]), g11 = lerp(g[a][6], g[a][7], f[0]);
+                            gw[a] = hn::Mul(lerp(lerp(g00, g10, f[1]), lerp(g01, g11, f[1]), f[2]), inv_sp[a]);
+                        }
+                    }
+                    const VF len2 = hn::MulAdd(gw[2], gw[2], hn::MulAdd(gw[1], gw[1], hn::Mul(gw[0], gw[0])));
+                    const auto lit = hn::Gt(len2, hn::Set(df, 1e-12f));
+                    const VF dot = hn::MulAdd(gw[2], light[2], hn::MulAdd(gw[1], light[1], hn::Mul(gw[0], light[0])));
+                    const VF ndl = hn::IfThenElseZero(lit, hn::Div(hn::Abs(dot), hn::Sqrt(hn::IfThenElse(lit, len2, one))));
+                    const VF diffuse = hn::IfThenElse(lit, hn::MulAdd(diffuse_k, ndl, ambient), hn::Add(ambient, diffuse_k));
+                    // ndl^32 only above 0.25, where it cannot go subnormal (see the scalar loop).
+                    const VF s2 = hn::Mul(ndl, ndl), s4 = hn::Mul(s2, s2), s8 = hn::Mul(s4, s4), s16 = hn::Mul(s8, s8);
+                    const VF spec = hn::IfThenElseZero(hn::And(lit, hn::Gt(ndl, hn::Set(df, 0.25f))),
+                                                       hn::Mul(hn::Mul(specular_k, hn::Mul(s16, s16)), e[3]));
+                    for (int c = 0; c < 3; ++c) e[c] = hn::Min(hn::MulAdd(e[c], diffuse, spec), e[3]);
+                }
+                const VF w = hn::IfThenElseZero(contributes, hn::Sub(one, acc[3]));
+                for (int c = 0; c < 4; ++c) acc[c] = hn::MulAdd(w, e[c], acc[c]);
             }
-            const VF w = hn::IfThenElseZero(contributes, hn::Sub(one, acc[3]));
-            for (int c = 0; c < 4; ++c) acc[c] = hn::MulAdd(w, e[c], acc[c]);
+            hn::Store(k, di, st.k);
+            hn::Store(run_end, di, st.run_end);
+            hn::Store(ri, di, st.ri);
+            hn::Store(pv, df, st.pv);
+            hn::Store(pk, di, st.pk);
+            for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
         }
-        hn::Store(k, di, st.k);
-        hn::Store(run_end, di, st.run_end);
-        hn::Store(ri, di, st.ri);
-        hn::Store(pv, df, st.pv);
-        hn::Store(pk, di, st.pk);
-        for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
-    }
     };
     if (walk) {
         walked.reserve(walk_chunk_rays);

@@ -125,6 +125,18 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_on_an_odd_sized_volume_and_image_at_ever
     check_kernels_agree(v.b, view(v.d, 33, 31, 60, 20, 0.15, false), tf, {1.0, true, 0.98}, "eye inside the volume");
 }
 
+// More rays than the walk takes at a time (walk_chunk_rays, 4096): lanes drain at the end of each
+// chunk and start the next, and every chunk's runs are its own.
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_over_several_chunks_of_walked_rays) {
+    const volume v({37, 29, 23});
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const camera cam = view(v.d, 160, 120, 35, 25, 1.2, false);
+    image scalar;
+    const auto ss = render_brick(v.b, cam, tf, with({1.0, true, 0.98}, kernel_kind::scalar), scalar);
+    BOOST_TEST_REQUIRE(ss.rays > 3u * 4096u);  // at least four chunks
+    check_kernels_agree(v.b, cam, tf, {1.0, true, 0.98}, "160x120, several chunks");
+}
+
 // A map that shows every value: no macro cell is invisible, so the walked march takes each ray's
 // owned samples as one run without walking (raycast_walk-inl.hpp), and still equals the scalar loop.
 BOOST_AUTO_TEST_CASE(simd_equals_scalar_where_every_macro_cell_is_visible) {

@@ -627,6 +627,35 @@ BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_fram
     BOOST_TEST(q.err.empty(), q.err);
 }
 
+// The other rule of a log's progress: a line when 10 s have passed since the last, although no
+// new tenth of the frames is done. 1000 steps of 16 KiB read at 0.03 MB/s (after the throttle's
+// first 1 MiB, its burst) reach their first tenth after some 20 s; the run is stopped at 12 s, so
+// a line there can only come from the 10 s rule.
+BOOST_AUTO_TEST_CASE(in_a_log_a_slow_run_writes_a_progress_line_every_10_s_between_tenths) {
+    temp_dir d;
+    synth(d, "in", "16", "f32", 1000);
+    const auto r = run_tvvr({"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "1", "--image", "16x16",
+                             "--io-bandwidth", "0.03", "--range", "0,1"},
+                            d / "err", {},
+                            [](pid_t pid) {
+                                std::this_thread::sleep_for(std::chrono::seconds(12));
+                                kill(pid, SIGINT);
+                            },
+                            std::chrono::seconds(60));
+    BOOST_TEST(!r.timed_out);
+    BOOST_TEST(r.status == 130, r.err);
+    // "tvvr: frame N/1000 (P%), ..." with P below 10: written by the 10 s rule
+    std::size_t lines = 0;
+    bool before_first_tenth = false;
+    for (std::size_t at = r.err.find("tvvr: frame "); at != std::string::npos; at = r.err.find("tvvr: frame ", at + 1)) {
+        ++lines;
+        const std::size_t open = r.err.find('(', at);
+        if (open != std::string::npos && std::stoi(r.err.substr(open + 1)) < 10) before_first_tenth = true;
+    }
+    BOOST_TEST(before_first_tenth, r.err);
+    BOOST_TEST(lines <= 2u, r.err);  // not a line a frame
+}
+
 BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_option_to_lower) {
     temp_dir d;
     synth(d, "in", "32", "u8", 1);

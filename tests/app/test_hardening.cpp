@@ -629,8 +629,8 @@ BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_fram
 
 // The other rule of a log's progress: a line when 10 s have passed since the last, although no
 // new tenth of the frames is done. 1000 steps of 16 KiB read at 0.03 MB/s (after the throttle's
-// first 1 MiB, its burst) reach their first tenth after some 20 s; the run is stopped at 12 s, so
-// a line there can only come from the 10 s rule.
+// first 1 MiB, its burst) reach their first tenth after some 20 s; the run is stopped at 14 s (a
+// slow start-up, a sanitizer build's, has 4 s), so a line there can only come from the 10 s rule.
 BOOST_AUTO_TEST_CASE(in_a_log_a_slow_run_writes_a_progress_line_every_10_s_between_tenths) {
     temp_dir d;
     synth(d, "in", "16", "f32", 1000);
@@ -638,7 +638,7 @@ BOOST_AUTO_TEST_CASE(in_a_log_a_slow_run_writes_a_progress_line_every_10_s_betwe
                              "--io-bandwidth", "0.03", "--range", "0,1"},
                             d / "err", {},
                             [](pid_t pid) {
-                                std::this_thread::sleep_for(std::chrono::seconds(12));
+                                std::this_thread::sleep_for(std::chrono::seconds(14));
                                 kill(pid, SIGINT);
                             },
                             std::chrono::seconds(60));

@@ -117,6 +117,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     // so the row of blocks (sx / 8 blocks of 4 KiB) is filled line after line before the next
     // (measured: x-fastest rows cost 4.6 ms more for 128^3, the stores spread over 256 blocks).
     const std::int64_t ry = b.blocked ? 8 : sy, rz = b.blocked ? 8 : sz;
+    std::vector<std::uint32_t> row_scratch(b.blocked ? static_cast<std::size_t>(2 * sx) : 0);
     for (std::int64_t z0 = 0; z0 < sz; z0 += rz)
     for (std::int64_t y0 = 0; y0 < sy; y0 += ry)
     for (std::int64_t z = z0; z < std::min(z0 + rz, sz); ++z) {
@@ -131,7 +132,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
             const float* rzp = v + sx * (y + sy * zn.plus);
             detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
                                                reinterpret_cast<std::uint32_t*>(b.voxels.data() + b.word_index(0, y, z)),
-                                               b.order[0].shift, b.order[0].outer});
+                                               b.order[0].shift, b.order[0].outer, row_scratch.data()});
         }
     }
 
@@ -148,11 +149,12 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
     const std::size_t plane = static_cast<std::size_t>(sx * sy);
-    // Scratch kept per thread from brick to brick: fresh, these 2.3 MiB (128^3) cost 580 page faults an
-    // init, on a VM where a fault costs microseconds.
-    thread_local std::vector<float> zlo, zhi, ylo, yhi;
-    zlo.assign(plane * static_cast<std::size_t>(cz_n), 1.0f);
-    zhi.assign(plane * static_cast<std::size_t>(cz_n), 0.0f);
+    // Scratch (2.3 MiB at 128^3). Not kept in thread_locals: glibc aborts when it cannot register
+    // a thread_local's destructor, which a failed allocation on a node thread's first init made a
+    // SIGABRT. Fresh memory each init would cost its page faults again (580 at 128^3, microseconds
+    // each on these VMs), but glibc keeps freed blocks of this size in the thread's arena
+    // (keep_freed_memory, common/huge_pages.hpp), so the next init reuses them.
+    std::vector<float> zlo(plane * static_cast<std::size_t>(cz_n), 1.0f), zhi(plane * static_cast<std::size_t>(cz_n), 0.0f);
     // A block of 512 voxels of a plane at a time through the window's 11 planes: the running
     // minima and maxima stay in L1 instead of going to L2 and back for every plane (the plane's
     // 64 KiB of each, at 128^3).
@@ -174,8 +176,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         }
     }
     const auto row = static_cast<std::size_t>(sx);
-    ylo.assign(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f);
-    yhi.assign(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
+    std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
     for (std::int64_t cz = 0; cz < cz_n; ++cz)
         for (std::int64_t cy = 0; cy < cy_n; ++cy) {
             float* lo = ylo.data() + row * static_cast<std::size_t>(cy + cy_n * cz);

@@ -54,13 +54,9 @@ void row_part(D d, const gradient_row& a, std::int64_t x, float xinv, std::int64
 void gradients_of_row(const gradient_row& blocked_or_linear) {
     // Blocked order: the row in linear order into a scratch row, then each run of 8 voxels (64
     // bytes, one cache line) to its block; per-voxel scattered stores cost 1 ms more for 128^3.
-    thread_local std::vector<std::uint32_t> scratch;
     gradient_row a = blocked_or_linear;
     const bool blocked = a.x_shift != 0;
-    if (blocked) {
-        scratch.resize(static_cast<std::size_t>(2 * a.sx));
-        a.out = scratch.data();
-    }
+    if (blocked) a.out = a.scratch;
     const hn::ScalableTag<float> d;
     const hn::CappedTag<float, 1> d1;
     const auto n = static_cast<std::int64_t>(hn::Lanes(d));
@@ -75,7 +71,7 @@ void gradients_of_row(const gradient_row& blocked_or_linear) {
     if (blocked) {
         const gradient_row& b = blocked_or_linear;  // x_part(x) = (x >> 3) * x_outer + (x & 7)
         for (std::int64_t x0 = 0; x0 < sx; x0 += 8)
-            std::memcpy(b.out + 2 * ((x0 >> b.x_shift) * b.x_outer), scratch.data() + 2 * x0,
+            std::memcpy(b.out + 2 * ((x0 >> b.x_shift) * b.x_outer), b.scratch + 2 * x0,
                         static_cast<std::size_t>(std::min<std::int64_t>(8, sx - x0)) * 2 * sizeof(std::uint32_t));
     }
 }

@@ -24,6 +24,10 @@ struct gradient_row {
     // (x >> 3) * x_outer + (x & 7).
     int x_shift;
     std::int64_t x_outer;
+    // Blocked order only: 2 * sx words of the caller's, the row in linear order before it goes to
+    // its blocks (not a thread_local: glibc aborts when it cannot register a thread_local's
+    // destructor, which a failed allocation on a node thread's first init turned into SIGABRT).
+    std::uint32_t* scratch = nullptr;
 };
 
 void dispatch_gradients_of_row(const gradient_row& a);

@@ -141,8 +141,11 @@ render_stats cast_simd(const cast_setup& cs) {
     using march_kind = render_options::simd_march;
     const bool walk = cs.skip_empty && (cs.march == march_kind::automatic ? cs.all_visible || cs.invisible_fraction > 0.3 || cs.ert >= 1.0f
                                                                           : cs.march == march_kind::walked);
-    thread_local std::vector<walked_ray> walked;
-    thread_local std::vector<sample_run> runs;
+    // Not thread_locals: glibc aborts when it cannot register a thread_local's destructor (a
+    // failed allocation on a node thread's first frame was a SIGABRT). A frame's 300 KiB come
+    // back from the thread's malloc arena, which keeps freed blocks (keep_freed_memory).
+    std::vector<walked_ray> walked;
+    std::vector<sample_run> runs;
     ray_stream rays(cs);
     bool stream_done = false;
 

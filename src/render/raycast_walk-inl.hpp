@@ -88,7 +88,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             // The current run rs..re (rs < 0: none yet; re = -2 matches no k - 1).
             HWY_ALIGN std::int32_t k[W], kb[W], ray[W], rs[W], re[W];
         } w;
-        thread_local std::vector<sample_run> lane_runs[W];
+        std::vector<sample_run> lane_runs[W];  // (not thread_local: see cast_simd)
         const std::size_t NW = G * N;
         bool done_all = false;
         for (std::size_t j = 0; j < NW; ++j) {

@@ -1,14 +1,17 @@
 // The output directory's manifest, and the decision what a run does with the frames it finds.
 #include "pipeline/manifest.hpp"
 
+#include <dirent.h>
 #include <sys/stat.h>
 
 #include <algorithm>
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iterator>
+#include <string_view>
 #include <regex>
 #include <system_error>
 
@@ -80,6 +83,25 @@ bool is_frame_name(const std::string& n) {
     static const std::regex frame(R"(^frame_[0-9]+\.(exr|png)$)");
     static const std::regex tmp(R"(^\.frame_[0-9]+\.(exr|png)\.tmp$)");
     return std::regex_match(n, frame) || std::regex_match(n, tmp);
+}
+
+// Calls f with each name in `dir` but . and .., by readdir: std::filesystem::directory_iterator
+// allocates inside noexcept code, so a failed allocation there is std::terminate, not an error
+// (the allocation-failure test found it in the manifest check at the end of a run). False when
+// `dir` cannot be listed.
+template <class F>
+bool for_each_name(const std::filesystem::path& dir, F&& f) {
+    DIR* d = ::opendir(dir.c_str());
+    if (d == nullptr) return false;
+    struct closer {
+        DIR* d;
+        ~closer() { ::closedir(d); }
+    } const close_it{d};
+    while (const dirent* e = ::readdir(d)) {
+        const std::string_view n(e->d_name);
+        if (n != "." && n != "..") f(n);
+    }
+    return true;
 }
 
 std::string what_made(const std::string& field) {
@@ -208,8 +230,7 @@ output_dir_state inspect_output_dir(const std::filesystem::path& dir) {
     std::error_code ec;
     if (!std::filesystem::is_directory(dir, ec)) return st;
     st.exists = true;
-    for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
-        if (is_frame_name(it->path().filename().string())) ++st.frames;
+    (void)for_each_name(dir, [&](std::string_view n) { st.frames += is_frame_name(std::string(n)) ? 1 : 0; });
     const auto file = dir / manifest_file_name;
     if (!std::filesystem::exists(file, ec)) return st;
     std::ifstream in(file, std::ios::binary);
@@ -241,9 +262,10 @@ void write_manifest(const std::filesystem::path& dir, const run_manifest& m) {
 void clear_frames(const std::filesystem::path& dir) {
     std::error_code ec;
     std::vector<std::filesystem::path> doomed;
-    for (auto it = std::filesystem::directory_iterator(dir, ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec))
-        if (is_frame_name(it->path().filename().string())) doomed.push_back(it->path());
-    if (ec) throw error(dir.string() + ": cannot list the output directory: " + ec.message());
+    if (!for_each_name(dir, [&](std::string_view n) {
+            if (is_frame_name(std::string(n))) doomed.push_back(dir / n);
+        }))
+        throw error(dir.string() + ": cannot list the output directory: " + std::strerror(errno));
     doomed.push_back(dir / manifest_file_name);
     for (const auto& p : doomed) {
         std::filesystem::remove(p, ec);

@@ -1,11 +1,11 @@
 # The app suite runs the real build/tvvr and build/tvvr-bench (TVVR_BUILD_DIR) as child
 # processes, so it depends on them.
 test_app = executable('test_app',
-  files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp',
+  files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_memory.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp',
         'test_signals.cpp', 'test_conventions.cpp'),
   cpp_args : boost_test_args,
   # libnetcdf and libhdf5 write the files whose sizes overflow (a few KB that claim 2^63 voxels).
   dependencies : [boost_test_dep, test_support_dep, netcdf_dep] + hdf5_dep)
-# Preloaded into tvvr by the allocation-failure case (test_hardening.cpp): libfail_malloc.so here.
+# Preloaded into tvvr by the allocation-failure cases (test_memory.cpp): libfail_malloc.so here.
 fail_malloc = shared_module('fail_malloc', files('../support/fail_malloc.cpp'))
 test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench, fail_malloc])

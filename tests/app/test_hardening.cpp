@@ -1,6 +1,7 @@
 // Hardening (issue 15) through the real binaries: usage errors exit 2 with the subcommand's
 // hint, versions, gzip members, convert that replaces a store whole, writes that fail leaving
-// nothing, and the model refusing what it cannot compute.
+// nothing, the model refusing what it cannot compute, progress in a log. Memory running out:
+// test_memory.cpp.
 #include <boost/test/unit_test.hpp>
 
 #include <signal.h>
@@ -23,6 +24,7 @@
 #include "support/full_disk.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
+#include "app_helpers.hpp"
 
 namespace fs = std::filesystem;
 using tvvr::test::can_mount_tmpfs;
@@ -33,6 +35,7 @@ using tvvr::test::temp_dir;
 using tvvr::testing::child_result;
 using tvvr::testing::run_program;
 using tvvr::testing::run_tvvr;
+using namespace tvvr::test::app;
 
 namespace {
 
@@ -45,41 +48,6 @@ fs::path bad_data(const std::string& name) {
 std::string bench_binary() {
     const char* dir = std::getenv("TVVR_BUILD_DIR");
     return std::string(dir ? dir : "build") + "/tvvr-bench";
-}
-
-std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
-
-// What a run that failed or completed left in `out`: no temporary, and every frame byte-equal to
-// the run without a limit (`reference`, by name). Returns how many frames are there.
-std::size_t whole_frames_left(const fs::path& out, const std::map<std::string, std::string>& reference) {
-    std::size_t kept = 0;
-    if (fs::exists(out))
-        for (const auto& [name, bytes] : snapshot(out)) {
-            BOOST_TEST_CONTEXT(name) {
-                BOOST_TEST(name.find(".tmp") == std::string::npos);
-                if (name.rfind("frame_", 0) == 0) {
-                    ++kept;
-                    BOOST_TEST((reference.count(name) == 1 && reference.at(name) == bytes));
-                }
-            }
-        }
-    return kept;
-}
-
-
-
-// Names in `dir` that start with `prefix` (temporaries left behind).
-std::vector<std::string> names_with(const fs::path& dir, const std::string& prefix) {
-    std::vector<std::string> v;
-    for (const auto& e : fs::directory_iterator(dir))
-        if (e.path().filename().string().rfind(prefix, 0) == 0) v.push_back(e.path().filename().string());
-    return v;
-}
-
-void synth(const temp_dir& d, const std::string& out, const std::string& size, const std::string& type, int steps) {
-    const auto r = run_tvvr({"synth", "-o", (d / out).string(), "--size", size, "--type", type, "--steps", std::to_string(steps)},
-                            d / "synth.err");
-    BOOST_TEST_REQUIRE(r.status == 0, r.err);
 }
 
 // A file-size limit makes every write past `bytes` fail with EFBIG, as a full disk fails.
@@ -363,250 +331,6 @@ BOOST_AUTO_TEST_CASE(the_model_refuses_infinite_times_and_a_simulation_too_large
     BOOST_TEST(ten.status == 0);
     auto table = [](const std::string& s) { return s.substr(s.find('\n')); };  // the first line names K
     BOOST_TEST(table(deep.out) == table(ten.out));
-}
-
-// ASan and TSan reserve terabytes of shadow address space, so a process under ulimit -v cannot
-// start (TSan's runtime fails a CHECK; the dynamic loader cannot map the libraries).
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define TVVR_UNDER_SHADOW_SANITIZER 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define TVVR_UNDER_SHADOW_SANITIZER 1
-#endif
-#endif
-
-boost::test_tools::assertion_result address_space_can_be_limited(boost::unit_test::test_unit_id) {
-#ifdef TVVR_UNDER_SHADOW_SANITIZER
-    boost::test_tools::assertion_result r(false);
-    r.message() << "under ASan or TSan ulimit -v cannot work (their shadow memory is reserved at start): the memory-capped case is skipped";
-    return r;
-#else
-    return true;
-#endif
-}
-
-// The address-space limit (ulimit -v) of a child, set between fork and exec.
-std::function<void()> address_space_limit(std::uint64_t bytes) {
-    return [bytes] {
-        rlimit lim{bytes, bytes};
-        setrlimit(RLIMIT_AS, &lim);
-    };
-}
-
-// Memory running out anywhere in a run, not only where the up-front check looks: ulimit -v from
-// just below what the check refuses to well past what the run needs. Every limit ends in one of
-// two ways: exit 0 with every frame, or exit 1 with one line naming the memory. Never a signal
-// (SIGSEGV, std::terminate's SIGABRT), never exit 3, never a hang, no temporary left, and every
-// frame that was written is whole (byte for byte the frame of a run without a limit). Between
-// the check and the real need a small allocation mid-run (a coroutine frame, an Asio handler, a
-// mailbox's wake-up, a thread's affinity list) failed and killed the process.
-BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_naming_the_memory_never_a_crash,
-                     *boost::unit_test::precondition(address_space_can_be_limited)) {
-    temp_dir d;
-    synth(d, "in", "32", "f32", 3);
-    // 1024x1024 images make the run's memory (about 330 MB by the up-front count) large beside
-    // what tvvr's libraries map; --step 4 keeps each run short.
-    auto args = [&](const fs::path& out) {
-        std::vector<std::string> a{"render", (d / "in").string(), "-q", "-P", "4", "--image", "1024x1024", "--step", "4"};
-        if (out.empty()) a.push_back("--no-output");
-        else a.insert(a.end(), {"-o", out.string()});
-        return a;
-    };
-    const auto ref = run_tvvr(args(d / "ref"), d / "err");
-    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
-    const auto reference = snapshot(d / "ref");
-    std::vector<std::string> frames;
-    for (const auto& [name, bytes] : reference)
-        if (name.rfind("frame_", 0) == 0) frames.push_back(name);
-    BOOST_TEST_REQUIRE(frames.size() == 3u);
-
-    // The smallest limit the up-front check admits, to a megabyte (a refusal comes before any
-    // rendering, so each try is quick): it depends on what this build's libraries map.
-    auto refused_up_front = [&](std::uint64_t mb) {
-        const auto r = run_tvvr(args({}), d / "err", address_space_limit(mb << 20));
-        if (r.status == 127) return true;  // too little to load the libraries: below the check too
-        return r.status == 1 && r.err.find("the run needs about") != std::string::npos;
-    };
-    std::uint64_t lo = 64, hi = 4096;  // refused at lo, admitted at hi
-    BOOST_TEST_REQUIRE(refused_up_front(lo));
-    BOOST_TEST_REQUIRE(!refused_up_front(hi));
-    while (hi - lo > 1) {
-        const std::uint64_t mid = (lo + hi) / 2;
-        (refused_up_front(mid) ? lo : hi) = mid;
-    }
-    BOOST_TEST_MESSAGE("the up-front check admits -P 4 --image 1024x1024 from ulimit -v " << hi << " MiB");
-
-    // Two limits it refuses, then 12 from the admitted one to 220 MiB above it (the old window
-    // of mid-run failures and crashes ended about 130 MiB above), then one that is plenty.
-    std::vector<std::uint64_t> limits{hi - 8, hi - 1};
-    for (std::uint64_t mb = hi; mb <= hi + 220; mb += 20) limits.push_back(mb);
-    limits.push_back(hi + 1000);
-    int refused = 0, failed = 0, completed = 0;
-    for (const std::uint64_t mb : limits) {
-        const fs::path out = d / ("o" + std::to_string(mb));
-        const auto r = run_tvvr(args(out), d / "err", address_space_limit(mb << 20), {}, std::chrono::seconds(60));
-        BOOST_TEST_MESSAGE("ulimit -v " << mb << " MiB: exit " << r.status << ", signal " << r.signal << ": " << r.err);
-        BOOST_TEST_CONTEXT("ulimit -v " << mb << " MiB (the check admits " << hi << "): exit " << r.status << ", signal "
-                                        << r.signal << ": " << r.err) {
-            BOOST_TEST(!r.timed_out);
-            BOOST_TEST(r.signal == 0);
-            BOOST_TEST((r.status == 0 || r.status == 1));
-            if (r.status == 1) {
-                BOOST_TEST(lines_of(r.err) == 1u);
-                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
-                const bool up_front = r.err.find("the run needs about") != std::string::npos;
-                BOOST_TEST((up_front || r.err.find("not enough memory") != std::string::npos));
-                if (up_front) {
-                    ++refused;
-                    BOOST_TEST(r.err.find("bytes of memory (steps ") != std::string::npos);
-                    BOOST_TEST(r.err.find("images ") != std::string::npos);
-                } else {
-                    ++failed;
-                }
-            }
-            if (r.status == 0) {
-                ++completed;
-                BOOST_TEST(r.err.empty());
-            }
-            // Under ulimit -v the up-front count is what the run uses (malloc held to one arena:
-            // each extra arena reserved 64 MiB that ulimit -v counts): 40 MiB above what the
-            // check admits, every run completes. Without that, runs 100 MiB above still failed.
-            if (mb >= hi + 40) BOOST_TEST(r.status == 0);
-            // Whatever the end, every frame there is whole, and no temporary is left.
-            const std::size_t kept = whole_frames_left(out, reference);
-            if (r.status == 0) BOOST_TEST(kept == frames.size());
-        }
-        std::error_code ignore;
-        fs::remove_all(out, ignore);
-    }
-    BOOST_TEST_MESSAGE("refused up front " << refused << ", failed mid-run " << failed << ", completed " << completed);
-    BOOST_TEST(refused >= 2);
-    BOOST_TEST(completed >= 1);
-}
-
-// tests/support/fail_malloc.cpp preloaded into a child: its allocations from..from + count - 1
-// fail; with `report`, their count is written there at exit.
-struct failing_allocations {
-    fs::path library;
-    failing_allocations() {
-        const char* build = std::getenv("TVVR_BUILD_DIR");
-        library = fs::path(build ? build : "build") / "tests/app/libfail_malloc.so";
-        BOOST_TEST_REQUIRE(fs::exists(library), library);
-    }
-    std::function<void()> operator()(long from, long count, const fs::path& report = {}) const {
-        return [lib = library, from, count, report] {
-            setenv("LD_PRELOAD", lib.c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_FROM", std::to_string(from).c_str(), 1);
-            setenv("TVVR_FAIL_MALLOC_COUNT", std::to_string(count).c_str(), 1);
-            if (!report.empty()) setenv("TVVR_FAIL_MALLOC_REPORT", report.c_str(), 1);
-        };
-    }
-    // The allocations of `args` run whole, and of its command line's setup (the same command
-    // with --help: CLI11 makes some 7000): the failures are placed after the setup, in the run.
-    std::pair<long, long> setup_and_total(const temp_dir& d, std::vector<std::string> args) const {
-        const auto ref = run_tvvr(args, d / "err", (*this)(-1, 0, d / "calls"));
-        BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
-        args.push_back("--help");
-        BOOST_TEST_REQUIRE(run_tvvr(args, d / "err", (*this)(-1, 0, d / "setup")).status == 0);
-        return {std::stol(read_all(d / "setup")), std::stol(read_all(d / "calls"))};
-    }
-};
-
-// Allocations made to fail inside a real run (tests/support/fail_malloc.cpp, preloaded): from
-// the n-th call on, for a burst of 20 calls or for good, at 12 places spread over the run's
-// allocations (the plan, the threads' start, frames in flight, the stop). The ulimit -v sweep
-// above no longer reaches these paths (the up-front count is now what a run uses); this does,
-// wherever the failure lands: exit 0 with every frame, or exit 1 with one line naming the
-// memory, never a signal or a hang, no temporary left, every written frame whole. Before the
-// last net (common/out_of_memory.hpp) nearly every such run ended in std::terminate's SIGABRT.
-BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
-                     *boost::unit_test::precondition(address_space_can_be_limited)) {
-    const failing_allocations failing;
-    temp_dir d;
-    synth(d, "in", "16", "f32", 3);
-    auto args = [&](const fs::path& out) {
-        return std::vector<std::string>{"render", (d / "in").string(), "-o", out.string(), "-q", "-P", "4", "--image", "128x128"};
-    };
-    // The run without a failure: the reference frames, and the allocations to place failures among.
-    const auto [setup, calls] = failing.setup_and_total(d, args(d / "ref"));
-    BOOST_TEST_REQUIRE(calls > setup + 100);
-    const auto reference = snapshot(d / "ref");
-    int failed = 0, completed = 0;
-    for (int k = 0; k < 12; ++k) {
-        const long from = setup + (calls - setup) * k / 12;
-        const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
-        const fs::path out = d / ("o" + std::to_string(k));
-        const auto r = run_tvvr(args(out), d / "err", failing(from, count), {}, std::chrono::seconds(60));
-        BOOST_TEST_MESSAGE("allocations " << from << " to " << from + count << " of " << calls << " fail: exit " << r.status
-                                          << ", signal " << r.signal << ": " << r.err);
-        BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
-                                               << r.status << ", signal " << r.signal << ": " << r.err) {
-            BOOST_TEST(!r.timed_out);
-            BOOST_TEST(r.signal == 0);
-            BOOST_TEST((r.status == 0 || r.status == 1));
-            if (r.status == 1) {
-                ++failed;
-                BOOST_TEST(lines_of(r.err) == 1u);
-                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
-                BOOST_TEST((r.err.find("not enough memory") != std::string::npos ||
-                            r.err.find("Cannot allocate memory") != std::string::npos));
-            }
-            const std::size_t kept = whole_frames_left(out, reference);
-            if (r.status == 0) {
-                ++completed;
-                BOOST_TEST(kept == 3u);
-            }
-        }
-    }
-    BOOST_TEST_MESSAGE("failed " << failed << ", completed " << completed);
-    BOOST_TEST(failed >= 6);  // the failures landed in the run, not only where nothing allocates
-}
-
-// The same for tvvr convert, over a store it replaces: wherever the failure lands, exit 0 with
-// the new store, or exit 1 with one line and the old store as it was (or the new one, when the
-// failure came after it was put in place); never a signal, never a mix, and no temporary
-// directory left beside it. Before remove_flat_directory, 3 of these 12 runs left one: the
-// std::filesystem::remove_all of the failure path allocates, and failing ends in std::terminate.
-BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_convert_leaves_the_old_store_or_the_new_and_no_temporary,
-                     *boost::unit_test::precondition(address_space_can_be_limited)) {
-    const failing_allocations failing;
-    temp_dir d;
-    synth(d, "old", "12", "u8", 2);
-    synth(d, "new", "16", "f32", 4);
-    auto args = [&](const fs::path& store) {
-        return std::vector<std::string>{"convert", (d / "new").string(), "-o", store.string(), "--bricks", "4"};
-    };
-    const auto [setup, calls] = failing.setup_and_total(d, args(d / "ref"));
-    BOOST_TEST_REQUIRE(calls > setup + 50);
-    const auto new_store = snapshot(d / "ref");
-    int failed = 0, completed = 0;
-    for (int k = 0; k < 12; ++k) {
-        const fs::path store = d / ("s" + std::to_string(k));
-        BOOST_TEST_REQUIRE(run_tvvr({"convert", (d / "old").string(), "-o", store.string(), "--bricks", "2"}, d / "err").status == 0);
-        const auto old_store = snapshot(store);
-        const long from = setup + (calls - setup) * k / 12;
-        const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
-        const auto r = run_tvvr(args(store), d / "err", failing(from, count), {}, std::chrono::seconds(60));
-        BOOST_TEST_CONTEXT("allocations from " << from << " of " << calls << " (" << count << " of them) fail: exit "
-                                               << r.status << ", signal " << r.signal << ": " << r.err) {
-            BOOST_TEST(!r.timed_out);
-            BOOST_TEST(r.signal == 0);
-            BOOST_TEST((r.status == 0 || r.status == 1));
-            const auto now = snapshot(store);
-            if (r.status == 0) {
-                ++completed;
-                BOOST_TEST((now == new_store));
-            } else {
-                ++failed;
-                BOOST_TEST(lines_of(r.err) == 1u);
-                BOOST_TEST(r.err.rfind("tvvr: ", 0) == 0u);
-                BOOST_TEST((now == old_store || now == new_store));
-            }
-            BOOST_TEST(names_with(d.path(), ".s" + std::to_string(k) + ".tmp").empty());
-        }
-    }
-    BOOST_TEST_MESSAGE("convert: failed " << failed << ", completed " << completed);
-    BOOST_TEST(failed >= 6);
 }
 
 BOOST_AUTO_TEST_CASE(without_a_terminal_progress_is_a_line_per_tenth_of_the_frames_and_q_silences_it) {

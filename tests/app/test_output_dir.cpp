@@ -16,8 +16,10 @@
 #include "support/files.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
+#include "app_helpers.hpp"
 
 namespace fs = std::filesystem;
+using tvvr::test::app::lines_of;
 using tvvr::test::read_all;
 using tvvr::test::snapshot;
 using tvvr::test::temp_dir;
@@ -26,8 +28,6 @@ using tvvr::testing::run_program;
 using tvvr::testing::run_tvvr;
 
 namespace {
-
-std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
 
 
 

@@ -17,8 +17,11 @@
 #include "support/files.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
+#include "app_helpers.hpp"
 
 namespace fs = std::filesystem;
+using tvvr::test::app::lines_of;
+using tvvr::test::app::synth;
 using tvvr::test::read_all;
 using tvvr::test::snapshot;
 using tvvr::test::temp_dir;
@@ -27,14 +30,6 @@ using tvvr::testing::run_tvvr;
 using clock_type = std::chrono::steady_clock;
 
 namespace {
-
-std::size_t lines_of(const std::string& s) { return static_cast<std::size_t>(std::count(s.begin(), s.end(), '\n')); }
-
-void synth(const temp_dir& d, const std::string& out, const std::string& size, const std::string& type, int steps) {
-    const auto r = run_tvvr({"synth", "-o", (d / out).string(), "--size", size, "--type", type, "--steps", std::to_string(steps)},
-                            d / "synth.err");
-    BOOST_TEST_REQUIRE(r.status == 0, r.err);
-}
 
 int threads_of(pid_t pid) {
     std::error_code ec;

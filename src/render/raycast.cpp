@@ -147,10 +147,12 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     bool all_visible = false;
     if (opt.skip_empty) {
         std::int64_t vlo[3] = {b.cells[0], b.cells[1], b.cells[2]}, vhi[3] = {-1, -1, -1};
+        std::int64_t shown = 0;  // visible cells, all inside the box they span
         for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
             for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
                 for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
                     if (!visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))]) continue;
+                    ++shown;
                     const std::int64_t c[3] = {cx, cy, cz};
                     for (int a = 0; a < 3; ++a) {
                         vlo[a] = std::min(vlo[a], c[a]);
@@ -158,15 +160,9 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
                     }
                 }
         if (vhi[0] < 0) return stats;  // nothing this brick owns can be seen
-        std::int64_t in_box = 0, shown = 0;
-        for (std::int64_t cz = vlo[2]; cz <= vhi[2]; ++cz)
-            for (std::int64_t cy = vlo[1]; cy <= vhi[1]; ++cy)
-                for (std::int64_t cx = vlo[0]; cx <= vhi[0]; ++cx) {
-                    ++in_box;
-                    shown += visible[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))] ? 1 : 0;
-                }
+        const std::int64_t in_box = (vhi[0] - vlo[0] + 1) * (vhi[1] - vlo[1] + 1) * (vhi[2] - vlo[2] + 1);
         invisible_fraction = 1.0 - static_cast<double>(shown) / static_cast<double>(in_box);
-        all_visible = std::all_of(visible.begin(), visible.end(), [](std::int32_t v) { return v != 0; });
+        all_visible = shown == static_cast<std::int64_t>(visible.size());
         for (int a = 0; a < 3; ++a) {
             box_lo[a] = std::max(box_lo[a], static_cast<double>(b.data_box.lo[a] + (vlo[a] << brick::cell_shift) - 1));
             box_hi[a] = std::min(box_hi[a], static_cast<double>(b.data_box.lo[a] + ((vhi[a] + 1) << brick::cell_shift) + 1));

@@ -1,7 +1,6 @@
 // The output directory's manifest, and the decision what a run does with the frames it finds.
 #include "pipeline/manifest.hpp"
 
-#include <dirent.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -18,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/list_dir.hpp"
 #include "common/parse_json.hpp"
 #include "common/version.hpp"
 #include "common/write_file.hpp"
@@ -83,25 +83,6 @@ bool is_frame_name(const std::string& n) {
     static const std::regex frame(R"(^frame_[0-9]+\.(exr|png)$)");
     static const std::regex tmp(R"(^\.frame_[0-9]+\.(exr|png)\.tmp$)");
     return std::regex_match(n, frame) || std::regex_match(n, tmp);
-}
-
-// Calls f with each name in `dir` but . and .., by readdir: std::filesystem::directory_iterator
-// allocates inside noexcept code, so a failed allocation there is std::terminate, not an error
-// (the allocation-failure test found it in the manifest check at the end of a run). False when
-// `dir` cannot be listed.
-template <class F>
-bool for_each_name(const std::filesystem::path& dir, F&& f) {
-    DIR* d = ::opendir(dir.c_str());
-    if (d == nullptr) return false;
-    struct closer {
-        DIR* d;
-        ~closer() { ::closedir(d); }
-    } const close_it{d};
-    while (const dirent* e = ::readdir(d)) {
-        const std::string_view n(e->d_name);
-        if (n != "." && n != "..") f(n);
-    }
-    return true;
 }
 
 std::string what_made(const std::string& field) {

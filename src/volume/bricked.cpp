@@ -13,10 +13,12 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/list_dir.hpp"
 #include "common/out_of_memory.hpp"
 #include "common/parse_json.hpp"
 #include "common/stop_signal.hpp"
@@ -114,28 +116,25 @@ void check_replaceable(const fs::path& out) {
     const auto st = fs::status(out, ec);
     if (!fs::exists(st)) return;
     if (!fs::is_directory(st)) throw error(out.string() + ": exists and is not a directory");
-    for (const auto& e : fs::directory_iterator(out, ec)) {
-        const std::string name = e.path().filename().string();
-        const bool ours = name == bricked_index_name ||
-                          (name.rfind("step_", 0) == 0 && e.path().extension() == ".bricks");
+    const bool listed = for_each_name(out, [&](std::string_view n) {
+        const std::string name(n);
+        const bool ours = name == bricked_index_name || (name.rfind("step_", 0) == 0 && fs::path(name).extension() == ".bricks");
         if (!ours)
             throw error(out.string() + ": holds '" + name +
                         "', which is not part of a bricked store; give a new or empty directory, or a store to replace");
-    }
-    if (ec) throw error(out.string() + ": cannot list (" + ec.message() + ")");
+    });
+    if (!listed) throw error(out.string() + ": cannot list (" + std::strerror(errno) + ")");
 }
 
 // Removes temporaries of earlier converts into `out` whose process is gone (killed mid-write).
 void remove_stale_temporaries(const fs::path& parent, const std::string& prefix) {
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(parent, ec)) {
-        const std::string name = e.path().filename().string();
-        if (name.rfind(prefix, 0) != 0) continue;
-        const std::string pid_text = name.substr(prefix.size());
+    (void)for_each_name(parent, [&](std::string_view name) {
+        if (name.rfind(prefix, 0) != 0) return;
+        const std::string pid_text(name.substr(prefix.size()));
         const int pid = std::atoi(pid_text.c_str());
         if (pid > 0 && std::to_string(pid) == pid_text && ::kill(pid, 0) != 0 && errno == ESRCH)
-            (void)remove_flat_directory(e.path().c_str());
-    }
+            (void)remove_flat_directory((parent / name).c_str());
+    });
 }
 
 // Puts the finished directory `tmp` where `out` is: a plain rename when `out` is absent, an

@@ -187,17 +187,26 @@ render_stats cast_simd(const cast_setup& cs) {
     // (when the march passes them) and after its last (unless its opacity ended it).
     auto refill = [&](auto walk_tag) {
         constexpr bool walked_runs = decltype(walk_tag)::value;
-        bool any = false;
-        for (std::size_t j = 0; j < N; ++j) {
-            const bool terminated = st.acc[3][j] >= cs.ert;
-            const bool done = st.k[j] > st.kb[j] || terminated;
-            if (done && st.pixel[j] >= 0) {
+        // Only the finished lanes are visited (their mask bits, lowest first), not every lane
+        // with an unpredictable branch each.
+        const auto finished = hn::Or(hn::RebindMask(df, hn::Gt(hn::Load(di, st.k), hn::Load(di, st.kb))),
+                                     hn::Ge(hn::Load(df, st.acc[3]), vert));
+        std::uint8_t bits[8] = {};
+        hn::StoreMaskBits(df, finished, bits);
+        std::uint64_t m;
+        std::memcpy(&m, bits, sizeof m);
+        if (N < 64) m &= (std::uint64_t{1} << N) - 1;
+        bool any = m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});  // a lane goes on
+        for (; m != 0; m &= m - 1) {
+            const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
+            if (st.pixel[j] >= 0) {
+                const bool terminated = st.acc[3][j] >= cs.ert;
                 float* o = out + 4 * static_cast<std::size_t>(st.pixel[j]);
                 for (int c = 0; c < 4; ++c) o[c] = st.acc[c][j];
                 if (!terminated) n_skipped += static_cast<std::uint64_t>(st.ray_kb[j] - st.kb[j]);
                 st.pixel[j] = -1;
             }
-            while (done && st.pixel[j] < 0 && !exhausted) {
+            while (st.pixel[j] < 0 && !exhausted) {
                 if constexpr (walked_runs) {
                     if (next_ray == walked.size()) {
                         exhausted = true;

@@ -99,20 +99,34 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             w.re[j] = -2;
             lane_runs[j].clear();
         }
+        // Lanes whose ray is done (k past kb; idle lanes too): their runs go out, and they take
+        // the stream's next rays. Only those lanes are visited (their mask bits, lowest first):
+        // a scan of every lane, each with an unpredictable branch, was 40 % of the walk's time
+        // besides the entries.
         auto refill_walk = [&]() {
             bool any = false;
-            for (std::size_t j = 0; j < NW; ++j) {
-                if (w.ray[j] >= 0 && w.k[j] > w.kb[j]) {
-                    if (w.rs[j] >= 0) lane_runs[j].push_back({w.rs[j], w.re[j]});
-                    walked_ray& r = walked[static_cast<std::size_t>(w.ray[j])];
-                    r.first = static_cast<std::int32_t>(runs.size());
-                    r.count = static_cast<std::int32_t>(lane_runs[j].size());
-                    runs.insert(runs.end(), lane_runs[j].begin(), lane_runs[j].end());
-                    lane_runs[j].clear();
-                    w.ray[j] = -1;
-                }
-                if (w.ray[j] < 0 && !done_all && walked.size() == walk_chunk_rays) done_all = true;
-                if (w.ray[j] < 0 && !done_all) {
+            for (std::size_t g = 0; g < G; ++g) {
+                const std::size_t o0 = g * N;
+                const auto finished = hn::Gt(hn::Load(di, w.k + o0), hn::Load(di, w.kb + o0));
+                std::uint8_t bits[8] = {};
+                hn::StoreMaskBits(di, finished, bits);
+                std::uint64_t m;
+                std::memcpy(&m, bits, sizeof m);
+                if (N < 64) m &= (std::uint64_t{1} << N) - 1;
+                any = any || m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});
+                for (; m != 0; m &= m - 1) {
+                    const std::size_t j = o0 + static_cast<std::size_t>(__builtin_ctzll(m));
+                    if (w.ray[j] >= 0) {
+                        if (w.rs[j] >= 0) lane_runs[j].push_back({w.rs[j], w.re[j]});
+                        walked_ray& r = walked[static_cast<std::size_t>(w.ray[j])];
+                        r.first = static_cast<std::int32_t>(runs.size());
+                        r.count = static_cast<std::int32_t>(lane_runs[j].size());
+                        runs.insert(runs.end(), lane_runs[j].begin(), lane_runs[j].end());
+                        lane_runs[j].clear();
+                        w.ray[j] = -1;
+                    }
+                    if (!done_all && walked.size() == walk_chunk_rays) done_all = true;
+                    if (done_all) continue;
                     // The stream sets the ray up in its slot (a copy from the scalar stores
                     // just made stalls store forwarding).
                     walked_ray& r = walked.emplace_back();
@@ -128,12 +142,12 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
                             w.o[a][j] = s.o[a];
                             w.d[a][j] = s.d[a];
                         }
+                        any = true;
                     } else {
                         walked.pop_back();
                         done_all = stream_done = true;
                     }
                 }
-                any = any || w.ray[j] >= 0;
             }
             return any;
         };

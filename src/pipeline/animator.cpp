@@ -60,7 +60,12 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
         }
         plan.kept->by_step.clear();  // a step given twice in plan.steps: read again, the rest freed
     }
-    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps}, {},
+    // Not preallocated: touching the whole pool (K + 2 steps) before the run delayed its start by
+    // the zeroing of every fresh page, and a pool that rendering keeps drained never needs all of
+    // it. Buffers come as reads need them (from the kept huge mappings, common/huge_pages.hpp).
+    // Measured on the 16-step opaque job (Zen 5 VM, alternated, 6 runs each): 0.283 -> 0.261 s
+    // median wall time, 118 -> 110 MB resident; the default map's job unchanged (0.177 / 0.173 s).
+    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps, .preallocate = false}, {},
                       std::move(preloaded));
     m.on_stop([&] {
         boxes.close_all();

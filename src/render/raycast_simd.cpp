@@ -25,20 +25,6 @@ namespace {
 
 constexpr std::size_t max_lanes = HWY_MAX_BYTES / sizeof(float);
 
-// Per-lane state, kept in memory between refills and in vectors while marching.
-struct lanes_state {
-    HWY_ALIGN float o[3][max_lanes], d[3][max_lanes];
-    // The direct march's constants of the macro-cell exit (the walk's, when it looks at the cells itself).
-    HWY_ALIGN float inv_d[3][max_lanes], never[3][max_lanes], face[3][max_lanes];
-    HWY_ALIGN float t0[max_lanes], acc[4][max_lanes];
-    // kb: the end of the ray's last visible run; ray_kb: the end of its owned samples; ri: the
-    // index of the run being marched in the walk's runs, run_end its last sample.
-    HWY_ALIGN std::int32_t k[max_lanes], kb[max_lanes], ray_kb[max_lanes], run_end[max_lanes], ri[max_lanes], pixel[max_lanes];
-    // Pre-integrated: the value of sample pk (the last one sampled), the next segment's front.
-    HWY_ALIGN float pv[max_lanes];
-    HWY_ALIGN std::int32_t pk[max_lanes], last[max_lanes];
-};
-
 }  // namespace
 
 
@@ -150,108 +136,12 @@ render_stats cast_simd(const cast_setup& cs) {
     bool stream_done = false;
 
     // Phase 2, the march: lanes take the walked rays in order (or, marching directly, the stream's).
-    lanes_state st;
     std::size_t next_ray = 0;
     bool exhausted = false;
-    for (std::size_t j = 0; j < N; ++j) {
-        st.pixel[j] = -1;
-        st.k[j] = 1;
-        st.kb[j] = 0;
-        st.ray_kb[j] = 0;
-        st.ri[j] = 0;
-        st.pk[j] = -2;
-        st.last[j] = 0;
-        st.pv[j] = 0.0f;
-        for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
-    }
     float* out = cs.out->rgba.data();
     // (set for each chunk: runs may move as it grows)
     const sample_run* run_at = nullptr;
     const std::int32_t* run_words = nullptr;  // lo, hi of run r at 2r, 2r + 1
-
-    // Lane j takes ray s of `pixel`: what both marches set alike.
-    auto start_lane = [&](std::size_t j, const ray_run& s, std::int32_t pixel) {
-        st.pixel[j] = pixel;
-        st.ray_kb[j] = s.kb;
-        st.t0[j] = s.t0;
-        st.pk[j] = s.ka - 2;  // no front value yet
-        st.last[j] = s.last;
-        for (int a = 0; a < 3; ++a) {
-            st.o[a][j] = s.o[a];
-            st.d[a][j] = s.d[a];
-        }
-    };
-
-    // Writes the finished lanes' pixels and gives them new rays; false when no lane is left. The
-    // skips the scalar loop counts: the owned samples before a ray's first run, between its runs
-    // (when the march passes them) and after its last (unless its opacity ended it).
-    auto refill = [&](auto walk_tag) {
-        constexpr bool walked_runs = decltype(walk_tag)::value;
-        // Only the finished lanes are visited (their mask bits, lowest first), not every lane
-        // with an unpredictable branch each.
-        const auto finished = hn::Or(hn::RebindMask(df, hn::Gt(hn::Load(di, st.k), hn::Load(di, st.kb))),
-                                     hn::Ge(hn::Load(df, st.acc[3]), vert));
-        std::uint8_t bits[8] = {};
-        hn::StoreMaskBits(df, finished, bits);
-        std::uint64_t m;
-        std::memcpy(&m, bits, sizeof m);
-        if (N < 64) m &= (std::uint64_t{1} << N) - 1;
-        bool any = m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});  // a lane goes on
-        for (; m != 0; m &= m - 1) {
-            const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
-            if (st.pixel[j] >= 0) {
-                const bool terminated = st.acc[3][j] >= cs.ert;
-                float* o = out + 4 * static_cast<std::size_t>(st.pixel[j]);
-                for (int c = 0; c < 4; ++c) o[c] = st.acc[c][j];
-                if (!terminated) n_skipped += static_cast<std::uint64_t>(st.ray_kb[j] - st.kb[j]);
-                st.pixel[j] = -1;
-            }
-            while (st.pixel[j] < 0 && !exhausted) {
-                if constexpr (walked_runs) {
-                    if (next_ray == walked.size()) {
-                        exhausted = true;
-                        break;
-                    }
-                    const walked_ray& r = walked[next_ray++];
-                    const ray_run& s = r.s;
-                    ++n_rays;
-                    if (r.count == 0) {  // nothing visible: every owned sample skipped
-                        n_skipped += static_cast<std::uint64_t>(s.kb - s.ka) + 1;
-                        float* o = out + 4 * static_cast<std::size_t>(r.pixel);
-                        for (int c = 0; c < 4; ++c) o[c] = 0.0f;
-                        continue;
-                    }
-                    const sample_run& first = run_at[r.first];
-                    n_skipped += static_cast<std::uint64_t>(first.lo - s.ka);
-                    start_lane(j, s, r.pixel);
-                    st.k[j] = first.lo;
-                    st.run_end[j] = first.hi;
-                    st.ri[j] = r.first;
-                    st.kb[j] = run_at[r.first + r.count - 1].hi;
-                } else {
-                    ray_run s;
-                    std::int32_t pixel;
-                    if (!rays.next(s, pixel)) {
-                        exhausted = true;
-                        break;
-                    }
-                    ++n_rays;
-                    start_lane(j, s, pixel);
-                    st.k[j] = s.ka;
-                    st.kb[j] = s.kb;
-                    st.run_end[j] = cs.skip_empty ? s.ka - 1 : s.kb;
-                    for (int a = 0; a < 3; ++a) {
-                        st.inv_d[a][j] = s.d[a] != 0.0f ? 1.0f / s.d[a] : 0.0f;
-                        st.never[a][j] = s.d[a] != 0.0f ? 0.0f : std::numeric_limits<float>::infinity();
-                        st.face[a][j] = static_cast<float>(b.data_box.lo[a]) + (s.d[a] > 0 ? cw : 0.0f) - s.o[a];
-                    }
-                }
-                for (int c = 0; c < 4; ++c) st.acc[c][j] = 0.0f;
-            }
-            any = any || st.pixel[j] >= 0;
-        }
-        return any;
-    };
 
     // Half floats to floats, from the low or high 16 bits of each lane.
     auto half_lo = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::BitCast(du, w)))); };
@@ -270,26 +160,120 @@ render_stats cast_simd(const cast_setup& cs) {
     };
 
     VI skipped_v = hn::Zero(di);
+    // The lanes' state lives in vectors for a whole march; a refill writes the new rays' fields
+    // into their lanes with masked broadcasts. Before, the refill stored each new ray's fields
+    // lane by lane into arrays that the march then loaded as vectors: loads that wait for the
+    // scalar stores to reach the cache (no store forwarding from several narrower stores), 12 %
+    // of the ray cast of the opaque scene (a refill every 3.4 steps) and 4 % of the default's
+    // (timed with the TSC and a fence, Zen 5 VM, session 7).
     auto march = [&](auto walk_tag) {
         constexpr bool walked_runs = decltype(walk_tag)::value;
-        while (refill(walk_tag)) {
-            VI k = hn::Load(di, st.k), kb = hn::Load(di, st.kb), run_end = hn::Load(di, st.run_end), ri = hn::Load(di, st.ri);
-            const VI pixel = hn::Load(di, st.pixel);
-            VF acc[4] = {hn::Load(df, st.acc[0]), hn::Load(df, st.acc[1]), hn::Load(df, st.acc[2]), hn::Load(df, st.acc[3])};
-            VF o[3], d[3], inv_d[3], never[3], face[3];
-            for (int a = 0; a < 3; ++a) {
-                o[a] = hn::Load(df, st.o[a]);
-                d[a] = hn::Load(df, st.d[a]);
-                if constexpr (!walked_runs) {
-                    inv_d[a] = hn::Load(df, st.inv_d[a]);
-                    never[a] = hn::Load(df, st.never[a]);
-                    face[a] = hn::Load(df, st.face[a]);
+        const VI iota = hn::Iota(di, 0);
+        // Every lane idle: no pixel, finished (k past kb).
+        VI k = hn::Set(di, 1), kb = hn::Zero(di), run_end = hn::Zero(di), ri = hn::Zero(di), pixel = hn::Set(di, -1);
+        VI ray_kb = hn::Zero(di), pk = hn::Set(di, -2), last = hn::Zero(di);
+        VF acc[4] = {zero, zero, zero, zero}, o[3] = {zero, zero, zero}, d[3] = {zero, zero, zero}, t0 = zero, pv = zero;
+        VF inv_d[3], never[3], face[3];
+        HWY_ALIGN float a_acc[4][max_lanes];
+        HWY_ALIGN std::int32_t a_pixel[max_lanes], a_kb[max_lanes], a_ray_kb[max_lanes];
+        for (;;) {
+            // Writes the finished lanes' pixels and gives them new rays; ends when no lane is
+            // left. The skips the scalar loop counts: the owned samples before a ray's first run,
+            // between its runs (when the march passes them) and after its last (unless its
+            // opacity ended it). Only the finished lanes are visited (their mask bits).
+            const auto finished = hn::Or(hn::RebindMask(df, hn::Gt(k, kb)), hn::Ge(acc[3], vert));
+            std::uint8_t bits[8] = {};
+            hn::StoreMaskBits(df, finished, bits);
+            std::uint64_t m;
+            std::memcpy(&m, bits, sizeof m);
+            if (N < 64) m &= (std::uint64_t{1} << N) - 1;
+            bool any = m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});  // a lane goes on
+            if (m != 0) {
+                for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, a_acc[c]);
+                hn::Store(pixel, di, a_pixel);
+                hn::Store(kb, di, a_kb);
+                hn::Store(ray_kb, di, a_ray_kb);
+            }
+            bool refilled = false;
+            for (; m != 0; m &= m - 1) {
+                const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
+                const auto lane = hn::Eq(iota, hn::Set(di, static_cast<std::int32_t>(j)));
+                const auto lane_f = hn::RebindMask(df, lane);
+                if (a_pixel[j] >= 0) {
+                    float* px = out + 4 * static_cast<std::size_t>(a_pixel[j]);
+                    for (int c = 0; c < 4; ++c) px[c] = a_acc[c][j];
+                    if (!(a_acc[3][j] >= cs.ert)) n_skipped += static_cast<std::uint64_t>(a_ray_kb[j] - a_kb[j]);
+                    pixel = hn::IfThenElse(lane, hn::Set(di, -1), pixel);
+                }
+                while (!exhausted) {
+                    const ray_run* s = nullptr;
+                    std::int32_t px = -1, k0 = 0, end0 = 0, ri0 = 0, kb0 = 0;
+                    ray_run fresh;
+                    if constexpr (walked_runs) {
+                        if (next_ray == walked.size()) {
+                            exhausted = true;
+                            break;
+                        }
+                        const walked_ray& r = walked[next_ray++];
+                        ++n_rays;
+                        if (r.count == 0) {  // nothing visible: every owned sample skipped
+                            n_skipped += static_cast<std::uint64_t>(r.s.kb - r.s.ka) + 1;
+                            float* o0 = out + 4 * static_cast<std::size_t>(r.pixel);
+                            for (int c = 0; c < 4; ++c) o0[c] = 0.0f;
+                            continue;
+                        }
+                        const sample_run& first = run_at[r.first];
+                        n_skipped += static_cast<std::uint64_t>(first.lo - r.s.ka);
+                        s = &r.s;
+                        px = r.pixel;
+                        k0 = first.lo;
+                        end0 = first.hi;
+                        ri0 = r.first;
+                        kb0 = run_at[r.first + r.count - 1].hi;
+                    } else {
+                        if (!rays.next(fresh, px)) {
+                            exhausted = true;
+                            break;
+                        }
+                        ++n_rays;
+                        s = &fresh;
+                        k0 = fresh.ka;
+                        kb0 = fresh.kb;
+                        end0 = cs.skip_empty ? fresh.ka - 1 : fresh.kb;
+                    }
+                    auto put_i = [&](VI& v, std::int32_t x) { v = hn::IfThenElse(lane, hn::Set(di, x), v); };
+                    auto put_f = [&](VF& v, float x) { v = hn::IfThenElse(lane_f, hn::Set(df, x), v); };
+                    put_i(pixel, px);
+                    put_i(ray_kb, s->kb);
+                    put_i(pk, s->ka - 2);  // no front value yet
+                    put_i(last, s->last);
+                    put_i(k, k0);
+                    put_i(kb, kb0);
+                    put_i(run_end, end0);
+                    if constexpr (walked_runs) put_i(ri, ri0);
+                    put_f(t0, s->t0);
+                    for (int a = 0; a < 3; ++a) {
+                        put_f(o[a], s->o[a]);
+                        put_f(d[a], s->d[a]);
+                    }
+                    for (int c = 0; c < 4; ++c) acc[c] = hn::IfThenZeroElse(lane_f, acc[c]);
+                    any = refilled = true;
+                    break;
                 }
             }
-            const VF t0 = hn::Load(df, st.t0);
-            VF pv = hn::Load(df, st.pv);
-            VI pk = hn::Load(di, st.pk);
-            const VI last = hn::Load(di, st.last);
+            if (!any) break;
+            if constexpr (!walked_runs) {
+                // The direct march's constants of the macro-cell exit, per lane as the scalar loop
+                // computes them per ray (IEEE division: the same bits): 1 / d (0 where d = 0), +inf
+                // for an axis the ray runs parallel to, and the exit face's offset.
+                if (refilled)
+                    for (int a = 0; a < 3; ++a) {
+                        const auto nz = hn::Ne(d[a], zero);
+                        inv_d[a] = hn::IfThenElseZero(nz, hn::Div(one, hn::IfThenElse(nz, d[a], one)));
+                        never[a] = hn::IfThenZeroElse(nz, hn::Set(df, std::numeric_limits<float>::infinity()));
+                        face[a] = hn::Sub(hn::Add(hn::Set(df, static_cast<float>(b.data_box.lo[a])), hn::IfThenElseZero(hn::Gt(d[a], zero), hn::Set(df, cw))), o[a]);
+                    }
+            }
             const auto live = hn::Gt(pixel, hn::Set(di, -1));
             // March until some live lane finishes (or, while rays remain, any lane is idle).
             for (;;) {
@@ -549,12 +533,6 @@ render_stats cast_simd(const cast_setup& cs) {
                 const VF w = hn::IfThenElseZero(contributes, hn::Sub(one, acc[3]));
                 for (int c = 0; c < 4; ++c) acc[c] = hn::MulAdd(w, e[c], acc[c]);
             }
-            hn::Store(k, di, st.k);
-            hn::Store(run_end, di, st.run_end);
-            hn::Store(ri, di, st.ri);
-            hn::Store(pv, df, st.pv);
-            hn::Store(pk, di, st.pk);
-            for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, st.acc[c]);
         }
     };
     if (walk) {

@@ -183,7 +183,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(active, c));
             const auto seen = hn::And(active, hn::Ne(vis, hn::Zero(di)));
             const auto fresh = hn::AndNot(hn::Eq(re, hn::Sub(k, hn::Set(di, 1))), seen);
-            if (!hn::AllFalse(di, fresh)) {
+            {
                 const auto flush = hn::And(fresh, hn::Gt(rs, hn::Set(di, -1)));
                 if (!hn::AllFalse(di, flush)) {
                     HWY_ALIGN std::int32_t a_rs[max_lanes], a_re[max_lanes];

@@ -2,10 +2,13 @@
 #include "serve/finished_run.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
+#include <cstring>
 #include <set>
 
 #include "common/error.hpp"
+#include "common/list_dir.hpp"
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
 
@@ -33,15 +36,17 @@ frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem:
     info.frames_dir = dir;
     info.finished = true;
     std::set<int> files;
-    for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
-        if (!e.is_regular_file(ec)) continue;
+    // readdir, not std::filesystem::directory_iterator (common/list_dir.hpp).
+    const bool listed = for_each_name(dir, [&](std::string_view name) {
         std::string ext;
-        const int step = frame_step(e.path().filename().string(), ext);
-        if (step < 0) continue;
+        const int step = frame_step(std::string(name), ext);
+        if (step < 0) return;
+        std::error_code not_regular;
+        if (!std::filesystem::is_regular_file(dir / name, not_regular)) return;
         files.insert(step);
         (ext == ".png" ? info.png_files : info.exr_files) = true;
-    }
-    if (ec) throw tvvr::error(dir.string() + ": cannot list the directory: " + ec.message());
+    });
+    if (!listed) throw tvvr::error(dir.string() + ": cannot list the directory: " + std::strerror(errno));
 
     if (metrics_csv.empty() && std::filesystem::is_regular_file(dir / "metrics.csv", ec)) metrics_csv = dir / "metrics.csv";
     std::vector<metrics::frame_record> rows;

@@ -4,6 +4,7 @@
 #include <glob.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,6 +14,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/list_dir.hpp"
 #include "common/memory.hpp"
 #include "common/regular_file.hpp"
 #include "volume/reader.hpp"
@@ -209,13 +211,17 @@ std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::option
                 bricked_index = fs::path(in) / bricked_index_name;
                 continue;
             }
-            for (const auto& e : fs::directory_iterator(in, ec))
-                if (volume_extension(e.path())) {
+            // readdir, not std::filesystem::directory_iterator, whose increment allocates inside
+            // noexcept code (a failed allocation there is std::terminate: common/list_dir.hpp).
+            const fs::path dir(in);
+            if (!for_each_name(dir, [&](std::string_view name) {
+                    fs::path p = dir / name;
+                    if (!volume_extension(p)) return;
                     // A step that is a directory or a FIFO must not vanish from the series unsaid.
-                    require_regular_file(e.path(), "a volume file");
-                    files.push_back(e.path());
-                }
-            if (ec) throw error(in + ": cannot list (" + ec.message() + ")");
+                    require_regular_file(p, "a volume file");
+                    files.push_back(std::move(p));
+                }))
+                throw error(in + ": cannot list (" + std::strerror(errno) + ")");
         } else if (in.find_first_of("*?[") != std::string::npos) {
             glob_t g{};
             const int rc = glob(in.c_str(), 0, nullptr, &g);

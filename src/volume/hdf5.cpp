@@ -9,12 +9,102 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "common/shared_library.hpp"
 #include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 
 namespace tvvr {
 namespace fs = std::filesystem;
 namespace {
+
+// libhdf5 and libhdf5_hl, loaded on the first HDF5 file (common/shared_library.hpp): every call
+// goes through h5(), and the native types (the header's H5T_NATIVE_* read variables of the
+// library after H5open) through h5().native.
+#define TVVR_HDF5_FUNCTIONS(X) \
+    X(H5Aclose) \
+    X(H5Aexists) \
+    X(H5Aget_space) \
+    X(H5Aopen) \
+    X(H5Aread) \
+    X(H5Dclose) \
+    X(H5Dget_create_plist) \
+    X(H5Dget_offset) \
+    X(H5Dget_space) \
+    X(H5Dget_type) \
+    X(H5Dopen2) \
+    X(H5Dread) \
+    X(H5Eset_auto2) \
+    X(H5Fclose) \
+    X(H5Fis_hdf5) \
+    X(H5Fopen) \
+    X(H5Lexists) \
+    X(H5Lvisit) \
+    X(H5Pclose) \
+    X(H5Pget_layout) \
+    X(H5Pget_nfilters) \
+    X(H5Sclose) \
+    X(H5Screate_simple) \
+    X(H5Sget_simple_extent_dims) \
+    X(H5Sget_simple_extent_ndims) \
+    X(H5Sget_simple_extent_npoints) \
+    X(H5Sselect_hyperslab) \
+    X(H5Tclose) \
+    X(H5Tget_class) \
+    X(H5Tget_order) \
+    X(H5Tget_sign) \
+    X(H5Tget_size) \
+    X(H5check_version) \
+    X(H5open)
+#define TVVR_HDF5_HL_FUNCTIONS(X) X(H5LTopen_file_image)
+#define TVVR_HDF5_TYPES(X) \
+    X(H5T_NATIVE_DOUBLE_g) \
+    X(H5T_NATIVE_FLOAT_g) \
+    X(H5T_NATIVE_INT_g) \
+    X(H5T_NATIVE_SCHAR_g) \
+    X(H5T_NATIVE_SHORT_g) \
+    X(H5T_NATIVE_UCHAR_g) \
+    X(H5T_NATIVE_UINT_g) \
+    X(H5T_NATIVE_USHORT_g)
+
+struct hdf5_api {
+#define TVVR_MEMBER(name) decltype(&::name) name;
+    TVVR_HDF5_FUNCTIONS(TVVR_MEMBER)
+    TVVR_HDF5_HL_FUNCTIONS(TVVR_MEMBER)
+#undef TVVR_MEMBER
+#define TVVR_MEMBER(name) hid_t* name;
+    TVVR_HDF5_TYPES(TVVR_MEMBER)
+#undef TVVR_MEMBER
+    // A native type: H5T_NATIVE_FLOAT is native(H5T_NATIVE_FLOAT_g), as the header's macro.
+    hid_t native(const hid_t* type) const {
+        H5open();
+        return *type;
+    }
+};
+
+// H5F_ACC_RDONLY without the header's H5check and H5open calls (done once, at loading).
+constexpr unsigned read_only = 0x0000u;
+
+const hdf5_api& h5() {
+    static const hdf5_api api = [] {
+        const std::string purpose = "cannot read HDF5 files";
+        void* const lib = load_library(TVVR_HDF5_SONAME, purpose);
+        void* const hl = load_library(TVVR_HDF5_HL_SONAME, purpose);
+        hdf5_api a{};
+#define TVVR_LOAD(name) load_symbol(lib, TVVR_HDF5_SONAME, #name, a.name, purpose);
+        TVVR_HDF5_FUNCTIONS(TVVR_LOAD)
+        TVVR_HDF5_TYPES(TVVR_LOAD)
+#undef TVVR_LOAD
+#define TVVR_LOAD(name) load_symbol(hl, TVVR_HDF5_HL_SONAME, #name, a.name, purpose);
+        TVVR_HDF5_HL_FUNCTIONS(TVVR_LOAD)
+#undef TVVR_LOAD
+        // What the header's H5check does: the library must be the one tvvr was built with.
+        if (a.H5open() < 0 || a.H5check_version(H5_VERS_MAJOR, H5_VERS_MINOR, H5_VERS_RELEASE) < 0)
+            throw error(purpose + ": " + TVVR_HDF5_SONAME + " is not HDF5 " + std::to_string(H5_VERS_MAJOR) + "." +
+                        std::to_string(H5_VERS_MINOR));
+        return a;
+    }();
+    return api;
+}
 
 // An hid_t closed by its own close function.
 struct handle {
@@ -31,20 +121,20 @@ struct handle {
 
 void quiet() {
     static const bool once = [] {
-        H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our messages, not stack dumps on stderr
+        h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our messages, not stack dumps on stderr
         return true;
     }();
     (void)once;
 }
 
 std::optional<scalar_type> type_of(hid_t t) {
-    const H5T_class_t c = H5Tget_class(t);
-    const std::size_t size = H5Tget_size(t);
+    const H5T_class_t c = h5().H5Tget_class(t);
+    const std::size_t size = h5().H5Tget_size(t);
     if (c == H5T_FLOAT) {
         if (size == 4) return scalar_type::f32;
         if (size == 8) return scalar_type::f64;
     } else if (c == H5T_INTEGER) {
-        const bool sign = H5Tget_sign(t) == H5T_SGN_2;
+        const bool sign = h5().H5Tget_sign(t) == H5T_SGN_2;
         if (size == 1) return sign ? scalar_type::i8 : scalar_type::u8;
         if (size == 2) return sign ? scalar_type::i16 : scalar_type::u16;
         if (size == 4) return sign ? scalar_type::i32 : scalar_type::u32;
@@ -54,16 +144,16 @@ std::optional<scalar_type> type_of(hid_t t) {
 
 hid_t native_of(scalar_type t) {
     switch (t) {
-        case scalar_type::i8: return H5T_NATIVE_SCHAR;
-        case scalar_type::u8: return H5T_NATIVE_UCHAR;
-        case scalar_type::i16: return H5T_NATIVE_SHORT;
-        case scalar_type::u16: return H5T_NATIVE_USHORT;
-        case scalar_type::i32: return H5T_NATIVE_INT;
-        case scalar_type::u32: return H5T_NATIVE_UINT;
-        case scalar_type::f32: return H5T_NATIVE_FLOAT;
-        case scalar_type::f64: return H5T_NATIVE_DOUBLE;
+        case scalar_type::i8: return h5().native(h5().H5T_NATIVE_SCHAR_g);
+        case scalar_type::u8: return h5().native(h5().H5T_NATIVE_UCHAR_g);
+        case scalar_type::i16: return h5().native(h5().H5T_NATIVE_SHORT_g);
+        case scalar_type::u16: return h5().native(h5().H5T_NATIVE_USHORT_g);
+        case scalar_type::i32: return h5().native(h5().H5T_NATIVE_INT_g);
+        case scalar_type::u32: return h5().native(h5().H5T_NATIVE_UINT_g);
+        case scalar_type::f32: return h5().native(h5().H5T_NATIVE_FLOAT_g);
+        case scalar_type::f64: return h5().native(h5().H5T_NATIVE_DOUBLE_g);
     }
-    return H5T_NATIVE_UCHAR;
+    return h5().native(h5().H5T_NATIVE_UCHAR_g);
 }
 
 struct candidate {
@@ -75,14 +165,14 @@ struct candidate {
 // Every dataset of rank 3 or 4 with a type tvvr reads.
 herr_t visit(hid_t g, const char* name, const H5L_info_t* info, void* data) {
     if (info->type != H5L_TYPE_HARD) return 0;
-    handle ds(H5Dopen2(g, name, H5P_DEFAULT), H5Dclose);
+    handle ds(h5().H5Dopen2(g, name, H5P_DEFAULT), h5().H5Dclose);
     if (!ds) return 0;
-    handle sp(H5Dget_space(ds.id), H5Sclose);
-    handle ty(H5Dget_type(ds.id), H5Tclose);
-    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    handle sp(h5().H5Dget_space(ds.id), h5().H5Sclose);
+    handle ty(h5().H5Dget_type(ds.id), h5().H5Tclose);
+    const int rank = h5().H5Sget_simple_extent_ndims(sp.id);
     if ((rank == 3 || rank == 4) && type_of(ty.id)) {
         hsize_t d[4];
-        H5Sget_simple_extent_dims(sp.id, d, nullptr);
+        h5().H5Sget_simple_extent_dims(sp.id, d, nullptr);
         std::string shape;
         for (int i = 0; i < rank; ++i) shape += (i ? "x" : "") + std::to_string(d[i]);
         static_cast<std::vector<candidate>*>(data)->push_back({"/" + std::string(name), rank, shape});
@@ -99,12 +189,12 @@ std::string listing(const std::vector<candidate>& c) {
 
 // A numeric attribute of `obj` with `n` values, as doubles.
 std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::size_t n) {
-    if (H5Aexists(obj, name) <= 0) return std::nullopt;
-    handle a(H5Aopen(obj, name, H5P_DEFAULT), H5Aclose);
-    handle sp(H5Aget_space(a.id), H5Sclose);
-    if (!a || H5Sget_simple_extent_npoints(sp.id) != static_cast<hssize_t>(n)) return std::nullopt;
+    if (h5().H5Aexists(obj, name) <= 0) return std::nullopt;
+    handle a(h5().H5Aopen(obj, name, H5P_DEFAULT), h5().H5Aclose);
+    handle sp(h5().H5Aget_space(a.id), h5().H5Sclose);
+    if (!a || h5().H5Sget_simple_extent_npoints(sp.id) != static_cast<hssize_t>(n)) return std::nullopt;
     std::vector<double> v(n);
-    if (H5Aread(a.id, H5T_NATIVE_DOUBLE, v.data()) < 0) return std::nullopt;
+    if (h5().H5Aread(a.id, h5().native(h5().H5T_NATIVE_DOUBLE_g), v.data()) < 0) return std::nullopt;
     return v;
 }
 
@@ -114,11 +204,11 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     quiet();
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
-    if (H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
-    handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+    if (h5().H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
+    handle file(h5().H5Fopen(path.c_str(), read_only, H5P_DEFAULT), h5().H5Fclose);
     if (!file) throw error(name + ": libhdf5 cannot open it (truncated or corrupt?)");
     std::vector<candidate> found;
-    H5Lvisit(file.id, H5_INDEX_NAME, H5_ITER_NATIVE, visit, &found);
+    h5().H5Lvisit(file.id, H5_INDEX_NAME, H5_ITER_NATIVE, visit, &found);
     const variable_spec spec = parse_variable(opt.variable);
     std::string want = spec.name;
     if (want.empty()) {
@@ -129,12 +219,12 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     if (want.front() != '/') want = "/" + want;
     const auto hit = std::find_if(found.begin(), found.end(), [&](const candidate& c) { return c.path == want; });
     if (hit == found.end()) throw error(name + ": no 3-D or 4-D numeric dataset " + want + " (" + listing(found) + ")");
-    handle ds(H5Dopen2(file.id, want.c_str(), H5P_DEFAULT), H5Dclose);
-    handle sp(H5Dget_space(ds.id), H5Sclose);
-    handle ty(H5Dget_type(ds.id), H5Tclose);
-    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    handle ds(h5().H5Dopen2(file.id, want.c_str(), H5P_DEFAULT), h5().H5Dclose);
+    handle sp(h5().H5Dget_space(ds.id), h5().H5Sclose);
+    handle ty(h5().H5Dget_type(ds.id), h5().H5Tclose);
+    const int rank = h5().H5Sget_simple_extent_ndims(sp.id);
     hsize_t shape[4] = {1, 1, 1, 1};
-    H5Sget_simple_extent_dims(sp.id, shape, nullptr);
+    h5().H5Sget_simple_extent_dims(sp.id, shape, nullptr);
     const int o = rank == 4 ? 1 : 0;  // C order: (time,) z, y, x
     described d;
     d.format = "HDF5";
@@ -156,12 +246,12 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     {
         const std::string dir = want.substr(0, want.rfind('/') + 1);
         for (const std::string& t : {dir + "time", std::string("/time")}) {
-            if (H5Lexists(file.id, t.c_str(), H5P_DEFAULT) <= 0) continue;
-            handle td(H5Dopen2(file.id, t.c_str(), H5P_DEFAULT), H5Dclose);
-            handle ts(H5Dget_space(td.id), H5Sclose);
-            if (!td || H5Sget_simple_extent_npoints(ts.id) != static_cast<hssize_t>(steps)) continue;
+            if (h5().H5Lexists(file.id, t.c_str(), H5P_DEFAULT) <= 0) continue;
+            handle td(h5().H5Dopen2(file.id, t.c_str(), H5P_DEFAULT), h5().H5Dclose);
+            handle ts(h5().H5Dget_space(td.id), h5().H5Sclose);
+            if (!td || h5().H5Sget_simple_extent_npoints(ts.id) != static_cast<hssize_t>(steps)) continue;
             std::vector<double> v(static_cast<std::size_t>(steps));
-            if (H5Dread(td.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) continue;
+            if (h5().H5Dread(td.id, h5().native(h5().H5T_NATIVE_DOUBLE_g), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) continue;
             for (std::size_t i = 0; i < v.size(); ++i) times[i] = v[i];
             break;
         }
@@ -170,11 +260,11 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
             else if (auto r = attribute(file.id, "time", 1)) times[0] = (*r)[0];
         }
     }
-    handle dcpl(H5Dget_create_plist(ds.id), H5Pclose);
-    const bool plain = H5Pget_layout(dcpl.id) == H5D_CONTIGUOUS && H5Pget_nfilters(dcpl.id) == 0;
+    handle dcpl(h5().H5Dget_create_plist(ds.id), h5().H5Pclose);
+    const bool plain = h5().H5Pget_layout(dcpl.id) == H5D_CONTIGUOUS && h5().H5Pget_nfilters(dcpl.id) == 0;
     haddr_t base = HADDR_UNDEF;
     if (plain) {
-        base = H5Dget_offset(ds.id);
+        base = h5().H5Dget_offset(ds.id);
         if (base == HADDR_UNDEF) throw error(where + ": the dataset has no data in the file (never written)");
     }
     std::vector<described> out;
@@ -185,7 +275,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
         f.time = times[static_cast<std::size_t>(t)];
         if (plain) {
             f.enc = encoding::raw;
-            f.big_endian = H5Tget_order(ty.id) == H5T_ORDER_BE;
+            f.big_endian = h5().H5Tget_order(ty.id) == H5T_ORDER_BE;
             f.offset = static_cast<std::uint64_t>(base) + static_cast<std::uint64_t>(t) * step_bytes;
             f.length = step_bytes;
             require_bytes(path, f.offset, f.length, where);
@@ -205,30 +295,30 @@ std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const s
     quiet();
     const std::string where = f.data.string() + ": " + f.variable;
     // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
-    handle file(H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
+    handle file(h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
                                     H5LT_FILE_IMAGE_DONT_COPY | H5LT_FILE_IMAGE_DONT_RELEASE),
-                H5Fclose);
+                h5().H5Fclose);
     if (!file) throw error(f.data.string() + ": libhdf5 cannot open the bytes read (the file changed or is corrupt)");
-    handle ds(H5Dopen2(file.id, f.variable.c_str(), H5P_DEFAULT), H5Dclose);
+    handle ds(h5().H5Dopen2(file.id, f.variable.c_str(), H5P_DEFAULT), h5().H5Dclose);
     if (!ds) throw error(where + ": the dataset is gone (the file changed since it was opened)");
-    handle sp(H5Dget_space(ds.id), H5Sclose);
-    const int rank = H5Sget_simple_extent_ndims(sp.id);
+    handle sp(h5().H5Dget_space(ds.id), h5().H5Sclose);
+    const int rank = h5().H5Sget_simple_extent_ndims(sp.id);
     hsize_t shape[4] = {1, 1, 1, 1};
-    H5Sget_simple_extent_dims(sp.id, shape, nullptr);
+    h5().H5Sget_simple_extent_dims(sp.id, shape, nullptr);
     std::vector<std::byte> out(out_bytes);
     hsize_t count = 1;
     for (int i = 0; i < rank; ++i) count *= (f.time_index >= 0 && i == 0) ? 1 : shape[i];
     if (count * scalar_size(f.stored) != out_bytes) throw error(where + ": the dataset changed shape since it was opened");
     hid_t file_space = H5S_ALL;
-    handle mem(H5Screate_simple(1, &count, nullptr), H5Sclose);
+    handle mem(h5().H5Screate_simple(1, &count, nullptr), h5().H5Sclose);
     if (f.time_index >= 0) {
         const hsize_t start[4] = {static_cast<hsize_t>(f.time_index), 0, 0, 0};
         const hsize_t block[4] = {1, shape[1], shape[2], shape[3]};
-        if (H5Sselect_hyperslab(sp.id, H5S_SELECT_SET, start, nullptr, block, nullptr) < 0)
+        if (h5().H5Sselect_hyperslab(sp.id, H5S_SELECT_SET, start, nullptr, block, nullptr) < 0)
             throw error(where + ": cannot select time index " + std::to_string(f.time_index));
         file_space = sp.id;
     }
-    if (H5Dread(ds.id, native_of(f.stored), f.time_index >= 0 ? mem.id : H5S_ALL, file_space, H5P_DEFAULT, out.data()) < 0)
+    if (h5().H5Dread(ds.id, native_of(f.stored), f.time_index >= 0 ? mem.id : H5S_ALL, file_space, H5P_DEFAULT, out.data()) < 0)
         throw error(where + ": libhdf5 cannot read the data (a chunk does not inflate, or the file is truncated)");
     return out;
 }

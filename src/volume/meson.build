@@ -13,11 +13,27 @@ endif
 add_languages('c', native : false, required : true)
 netcdf_dep = dependency('netcdf', language : 'c')
 pugixml_dep = dependency('pugixml')
+# The two libraries are loaded with dlopen on the first file of theirs (common/shared_library.hpp):
+# only their headers here, so that a run binds neither, nor the 38 libraries they bring, at
+# start-up. Their sonames from the linker's cache, as ctypes finds them (ldconfig -p).
+hdf5_name = hdf5_dep[0].name() == 'hdf5-serial' ? 'hdf5_serial' : 'hdf5'
+format_sonames = []
+foreach lib : [['NETCDF', 'netcdf'], ['HDF5', hdf5_name], ['HDF5_HL', hdf5_name + '_hl']]
+  soname = run_command(find_program('python3'), '-c',
+    'import ctypes.util, sys; print(ctypes.util.find_library(sys.argv[1]) or "")', lib[1], check : true).stdout().strip()
+  if soname == ''
+    error('cannot find the soname of lib' + lib[1] + ' (ctypes.util.find_library looks in ldconfig\'s cache)')
+  endif
+  format_sonames += '-DTVVR_' + lib[0] + '_SONAME="' + soname + '"'
+endforeach
+format_headers = [netcdf_dep.partial_dependency(compile_args : true, includes : true),
+                  hdf5_dep[0].partial_dependency(compile_args : true, includes : true)]
 volume_lib = static_library('tvvr_volume',
   files('decompose.cpp', 'nrrd.cpp', 'raw.cpp', 'series.cpp', 'bricked.cpp', 'synth.cpp',
         'reader.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
         'legacy_vtk.cpp', 'bov.cpp', 'hdf5.cpp', 'netcdf.cpp', 'header_lines.cpp'),
   include_directories : inc,
-  dependencies : [common_dep, zlib_dep, json_dep, netcdf_dep, pugixml_dep] + hdf5_dep)
+  cpp_args : format_sonames,
+  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep] + format_headers)
 volume_dep = declare_dependency(link_with : volume_lib, include_directories : inc,
-  dependencies : [common_dep, zlib_dep, json_dep, netcdf_dep, pugixml_dep] + hdf5_dep)
+  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep] + format_headers)

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "common/error.hpp"
+#include "common/shared_library.hpp"
 #include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 
@@ -15,10 +16,58 @@ namespace tvvr {
 namespace fs = std::filesystem;
 namespace {
 
+// libnetcdf, loaded on the first NetCDF file (common/shared_library.hpp): every call goes
+// through netcdf().
+#define TVVR_NETCDF_FUNCTIONS(X) \
+    X(nc_close) \
+    X(nc_get_att_double) \
+    X(nc_get_att_text) \
+    X(nc_get_var_double) \
+    X(nc_get_vara_double) \
+    X(nc_get_vara_float) \
+    X(nc_get_vara_int) \
+    X(nc_get_vara_schar) \
+    X(nc_get_vara_short) \
+    X(nc_get_vara_uchar) \
+    X(nc_get_vara_uint) \
+    X(nc_get_vara_ushort) \
+    X(nc_inq_att) \
+    X(nc_inq_dimlen) \
+    X(nc_inq_dimname) \
+    X(nc_inq_format) \
+    X(nc_inq_nvars) \
+    X(nc_inq_unlimdims) \
+    X(nc_inq_var) \
+    X(nc_inq_vardimid) \
+    X(nc_inq_varid) \
+    X(nc_inq_varndims) \
+    X(nc_open) \
+    X(nc_open_mem) \
+    X(nc_strerror)
+
+struct netcdf_api {
+#define TVVR_MEMBER(name) decltype(&::name) name;
+    TVVR_NETCDF_FUNCTIONS(TVVR_MEMBER)
+#undef TVVR_MEMBER
+};
+
+const netcdf_api& netcdf() {
+    static const netcdf_api api = [] {
+        const std::string purpose = "cannot read NetCDF files";
+        void* const h = load_library(TVVR_NETCDF_SONAME, purpose);
+        netcdf_api a{};
+#define TVVR_LOAD(name) load_symbol(h, TVVR_NETCDF_SONAME, #name, a.name, purpose);
+        TVVR_NETCDF_FUNCTIONS(TVVR_LOAD)
+#undef TVVR_LOAD
+        return a;
+    }();
+    return api;
+}
+
 struct nc_file {
     int id = -1;
     ~nc_file() {
-        if (id >= 0) nc_close(id);
+        if (id >= 0) netcdf().nc_close(id);
     }
 };
 
@@ -38,16 +87,16 @@ std::optional<scalar_type> type_of(nc_type t) {
 
 std::string dim_name(int nc, int dim) {
     char n[NC_MAX_NAME + 1] = {};
-    nc_inq_dimname(nc, dim, n);
+    netcdf().nc_inq_dimname(nc, dim, n);
     return n;
 }
 
 std::string text_attribute(int nc, int var, const char* att) {
     nc_type t;
     size_t len = 0;
-    if (nc_inq_att(nc, var, att, &t, &len) != NC_NOERR || t != NC_CHAR || len > 4096) return {};
+    if (netcdf().nc_inq_att(nc, var, att, &t, &len) != NC_NOERR || t != NC_CHAR || len > 4096) return {};
     std::string s(len, '\0');
-    if (nc_get_att_text(nc, var, att, s.data()) != NC_NOERR) return {};
+    if (netcdf().nc_get_att_text(nc, var, att, s.data()) != NC_NOERR) return {};
     while (!s.empty() && s.back() == '\0') s.pop_back();
     return s;
 }
@@ -55,23 +104,23 @@ std::string text_attribute(int nc, int var, const char* att) {
 std::optional<std::vector<double>> number_attribute(int nc, int var, const char* att, std::size_t n) {
     nc_type t;
     size_t len = 0;
-    if (nc_inq_att(nc, var, att, &t, &len) != NC_NOERR || len != n || t == NC_CHAR || t == NC_STRING) return std::nullopt;
+    if (netcdf().nc_inq_att(nc, var, att, &t, &len) != NC_NOERR || len != n || t == NC_CHAR || t == NC_STRING) return std::nullopt;
     std::vector<double> v(n);
-    if (nc_get_att_double(nc, var, att, v.data()) != NC_NOERR) return std::nullopt;
+    if (netcdf().nc_get_att_double(nc, var, att, v.data()) != NC_NOERR) return std::nullopt;
     return v;
 }
 
 // A 1-D coordinate variable of dimension `dim` (the variable named like it), as doubles.
 std::optional<std::vector<double>> coordinate(int nc, int dim) {
     int var = -1, nd = 0, d0 = -1;
-    if (nc_inq_varid(nc, dim_name(nc, dim).c_str(), &var) != NC_NOERR) return std::nullopt;
-    if (nc_inq_varndims(nc, var, &nd) != NC_NOERR || nd != 1) return std::nullopt;
-    nc_inq_vardimid(nc, var, &d0);
+    if (netcdf().nc_inq_varid(nc, dim_name(nc, dim).c_str(), &var) != NC_NOERR) return std::nullopt;
+    if (netcdf().nc_inq_varndims(nc, var, &nd) != NC_NOERR || nd != 1) return std::nullopt;
+    netcdf().nc_inq_vardimid(nc, var, &d0);
     if (d0 != dim) return std::nullopt;
     size_t len = 0;
-    nc_inq_dimlen(nc, dim, &len);
+    netcdf().nc_inq_dimlen(nc, dim, &len);
     std::vector<double> v(len);
-    if (len == 0 || nc_get_var_double(nc, var, v.data()) != NC_NOERR) return std::nullopt;
+    if (len == 0 || netcdf().nc_get_var_double(nc, var, v.data()) != NC_NOERR) return std::nullopt;
     return v;
 }
 
@@ -79,13 +128,13 @@ std::optional<std::vector<double>> coordinate(int nc, int dim) {
 bool time_dimension(int nc, int dim) {
     int unlimited[NC_MAX_DIMS];
     int nu = 0;
-    if (nc_inq_unlimdims(nc, &nu, unlimited) == NC_NOERR)
+    if (netcdf().nc_inq_unlimdims(nc, &nu, unlimited) == NC_NOERR)
         for (int i = 0; i < nu; ++i)
             if (unlimited[i] == dim) return true;
     const std::string n = dim_name(nc, dim);
     if (n == "time" || n == "t" || n == "Time") return true;
     int var = -1;
-    if (nc_inq_varid(nc, n.c_str(), &var) == NC_NOERR) {
+    if (netcdf().nc_inq_varid(nc, n.c_str(), &var) == NC_NOERR) {
         if (text_attribute(nc, var, "axis") == "T" || text_attribute(nc, var, "standard_name") == "time") return true;
         if (text_attribute(nc, var, "units").find(" since ") != std::string::npos) return true;
     }
@@ -103,24 +152,24 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     nc_file nc;
-    if (const int rc = nc_open(path.c_str(), NC_NOWRITE, &nc.id); rc != NC_NOERR)
-        throw error(name + ": libnetcdf cannot open it: " + nc_strerror(rc));
+    if (const int rc = netcdf().nc_open(path.c_str(), NC_NOWRITE, &nc.id); rc != NC_NOERR)
+        throw error(name + ": libnetcdf cannot open it: " + netcdf().nc_strerror(rc));
     int nvars = 0;
-    nc_inq_nvars(nc.id, &nvars);
+    netcdf().nc_inq_nvars(nc.id, &nvars);
     std::vector<candidate> found;
     for (int v = 0; v < nvars; ++v) {
         char vn[NC_MAX_NAME + 1] = {};
         int nd = 0;
         nc_type t;
-        nc_inq_var(nc.id, v, vn, &t, &nd, nullptr, nullptr);
+        netcdf().nc_inq_var(nc.id, v, vn, &t, &nd, nullptr, nullptr);
         if (!type_of(t) || (nd != 3 && nd != 4)) continue;
         int dims[NC_MAX_VAR_DIMS];
-        nc_inq_vardimid(nc.id, v, dims);
+        netcdf().nc_inq_vardimid(nc.id, v, dims);
         if (nd == 4 && !time_dimension(nc.id, dims[0])) continue;
         std::string shape;
         for (int i = 0; i < nd; ++i) {
             size_t len = 0;
-            nc_inq_dimlen(nc.id, dims[i], &len);
+            netcdf().nc_inq_dimlen(nc.id, dims[i], &len);
             shape += (i ? "," : "") + dim_name(nc.id, dims[i]) + "=" + std::to_string(len);
         }
         found.push_back({vn, shape});
@@ -141,17 +190,17 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
         throw error(name + ": no variable '" + want + "' of 3 dimensions, or 4 with time first (" + listing() + ")");
     int var = -1, nd = 0;
     nc_type t;
-    nc_inq_varid(nc.id, want.c_str(), &var);
-    nc_inq_var(nc.id, var, nullptr, &t, &nd, nullptr, nullptr);
+    netcdf().nc_inq_varid(nc.id, want.c_str(), &var);
+    netcdf().nc_inq_var(nc.id, var, nullptr, &t, &nd, nullptr, nullptr);
     int dims[NC_MAX_VAR_DIMS];
-    nc_inq_vardimid(nc.id, var, dims);
+    netcdf().nc_inq_vardimid(nc.id, var, dims);
     size_t len[4] = {1, 1, 1, 1};
-    for (int i = 0; i < nd; ++i) nc_inq_dimlen(nc.id, dims[i], &len[i]);
+    for (int i = 0; i < nd; ++i) netcdf().nc_inq_dimlen(nc.id, dims[i], &len[i]);
     const int o = nd == 4 ? 1 : 0;  // C order: (time,) z, y, x
     described d;
     d.format = "NetCDF";
     int fmt = 0;
-    if (nc_inq_format(nc.id, &fmt) == NC_NOERR)
+    if (netcdf().nc_inq_format(nc.id, &fmt) == NC_NOERR)
         d.format = fmt == NC_FORMAT_NETCDF4 || fmt == NC_FORMAT_NETCDF4_CLASSIC ? "NetCDF-4" : "NetCDF classic";
     d.variable = want;
     for (int i = o; i < nd; ++i)
@@ -189,18 +238,18 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     if (nd == 4) {
         if (auto c = coordinate(nc.id, dims[0]); c && c->size() == static_cast<std::size_t>(steps))
             for (std::size_t i = 0; i < c->size(); ++i) times[i] = (*c)[i];
-        nc_inq_varid(nc.id, dim_name(nc.id, dims[0]).c_str(), &time_var);
-    } else if (nc_inq_varid(nc.id, "time", &time_var) == NC_NOERR) {
+        netcdf().nc_inq_varid(nc.id, dim_name(nc.id, dims[0]).c_str(), &time_var);
+    } else if (netcdf().nc_inq_varid(nc.id, "time", &time_var) == NC_NOERR) {
         int tnd = 0;
-        nc_inq_varndims(nc.id, time_var, &tnd);
+        netcdf().nc_inq_varndims(nc.id, time_var, &tnd);
         size_t n = 1;
         if (tnd == 1) {
             int td = 0;
-            nc_inq_vardimid(nc.id, time_var, &td);
-            nc_inq_dimlen(nc.id, td, &n);
+            netcdf().nc_inq_vardimid(nc.id, time_var, &td);
+            netcdf().nc_inq_dimlen(nc.id, td, &n);
         }
         double v = 0;
-        if (tnd <= 1 && n == 1 && nc_get_var_double(nc.id, time_var, &v) == NC_NOERR) times[0] = v;
+        if (tnd <= 1 && n == 1 && netcdf().nc_get_var_double(nc.id, time_var, &v) == NC_NOERR) times[0] = v;
     }
     if (time_var >= 0) d.time_units = text_attribute(nc.id, time_var, "units");
     std::vector<described> out;
@@ -224,18 +273,18 @@ std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const
     const std::string where = f.data.string() + ": variable '" + f.variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).
-    if (const int rc = nc_open_mem(f.data.c_str(), NC_NOWRITE, bytes.size(), const_cast<std::byte*>(bytes.data()), &nc.id);
+    if (const int rc = netcdf().nc_open_mem(f.data.c_str(), NC_NOWRITE, bytes.size(), const_cast<std::byte*>(bytes.data()), &nc.id);
         rc != NC_NOERR)
-        throw error(f.data.string() + ": libnetcdf cannot open the bytes read: " + nc_strerror(rc));
+        throw error(f.data.string() + ": libnetcdf cannot open the bytes read: " + netcdf().nc_strerror(rc));
     int var = -1, nd = 0;
-    if (nc_inq_varid(nc.id, f.variable.c_str(), &var) != NC_NOERR || nc_inq_varndims(nc.id, var, &nd) != NC_NOERR)
+    if (netcdf().nc_inq_varid(nc.id, f.variable.c_str(), &var) != NC_NOERR || netcdf().nc_inq_varndims(nc.id, var, &nd) != NC_NOERR)
         throw error(where + ": gone (the file changed since it was opened)");
     int dims[NC_MAX_VAR_DIMS];
-    nc_inq_vardimid(nc.id, var, dims);
+    netcdf().nc_inq_vardimid(nc.id, var, dims);
     size_t start[4] = {0, 0, 0, 0}, count[4] = {1, 1, 1, 1};
     std::uint64_t n = 1;
     for (int i = 0; i < nd && i < 4; ++i) {
-        nc_inq_dimlen(nc.id, dims[i], &count[i]);
+        netcdf().nc_inq_dimlen(nc.id, dims[i], &count[i]);
         if (f.time_index >= 0 && i == 0) {
             start[0] = static_cast<size_t>(f.time_index);
             count[0] = 1;
@@ -247,16 +296,16 @@ std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const
     // nc_get_vara converts from the file's type and byte order to the native one.
     int rc = NC_NOERR;
     switch (f.stored) {
-        case scalar_type::i8: rc = nc_get_vara_schar(nc.id, var, start, count, reinterpret_cast<signed char*>(out.data())); break;
-        case scalar_type::u8: rc = nc_get_vara_uchar(nc.id, var, start, count, reinterpret_cast<unsigned char*>(out.data())); break;
-        case scalar_type::i16: rc = nc_get_vara_short(nc.id, var, start, count, reinterpret_cast<short*>(out.data())); break;
-        case scalar_type::u16: rc = nc_get_vara_ushort(nc.id, var, start, count, reinterpret_cast<unsigned short*>(out.data())); break;
-        case scalar_type::i32: rc = nc_get_vara_int(nc.id, var, start, count, reinterpret_cast<int*>(out.data())); break;
-        case scalar_type::u32: rc = nc_get_vara_uint(nc.id, var, start, count, reinterpret_cast<unsigned int*>(out.data())); break;
-        case scalar_type::f32: rc = nc_get_vara_float(nc.id, var, start, count, reinterpret_cast<float*>(out.data())); break;
-        case scalar_type::f64: rc = nc_get_vara_double(nc.id, var, start, count, reinterpret_cast<double*>(out.data())); break;
+        case scalar_type::i8: rc = netcdf().nc_get_vara_schar(nc.id, var, start, count, reinterpret_cast<signed char*>(out.data())); break;
+        case scalar_type::u8: rc = netcdf().nc_get_vara_uchar(nc.id, var, start, count, reinterpret_cast<unsigned char*>(out.data())); break;
+        case scalar_type::i16: rc = netcdf().nc_get_vara_short(nc.id, var, start, count, reinterpret_cast<short*>(out.data())); break;
+        case scalar_type::u16: rc = netcdf().nc_get_vara_ushort(nc.id, var, start, count, reinterpret_cast<unsigned short*>(out.data())); break;
+        case scalar_type::i32: rc = netcdf().nc_get_vara_int(nc.id, var, start, count, reinterpret_cast<int*>(out.data())); break;
+        case scalar_type::u32: rc = netcdf().nc_get_vara_uint(nc.id, var, start, count, reinterpret_cast<unsigned int*>(out.data())); break;
+        case scalar_type::f32: rc = netcdf().nc_get_vara_float(nc.id, var, start, count, reinterpret_cast<float*>(out.data())); break;
+        case scalar_type::f64: rc = netcdf().nc_get_vara_double(nc.id, var, start, count, reinterpret_cast<double*>(out.data())); break;
     }
-    if (rc != NC_NOERR) throw error(where + ": libnetcdf cannot read step " + std::to_string(f.time_index) + ": " + nc_strerror(rc));
+    if (rc != NC_NOERR) throw error(where + ": libnetcdf cannot read step " + std::to_string(f.time_index) + ": " + netcdf().nc_strerror(rc));
     return out;
 }
 

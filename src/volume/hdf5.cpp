@@ -119,9 +119,16 @@ struct handle {
     explicit operator bool() const { return id >= 0; }
 };
 
-void quiet() {
+// The library, for a read of `file` (where it does not load, the error names the file too), with
+// its error stack quiet: errors become our messages, not stack dumps on stderr.
+void load_for(const fs::path& file) {
+    try {
+        (void)h5();
+    } catch (const error& e) {
+        throw error(file.string() + ": " + e.what());
+    }
     static const bool once = [] {
-        h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become our messages, not stack dumps on stderr
+        h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
         return true;
     }();
     (void)once;
@@ -201,7 +208,7 @@ std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::s
 }  // namespace
 
 std::vector<described> describe_hdf5(const fs::path& path, const raw_options& opt) {
-    quiet();
+    load_for(path);
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     if (h5().H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
@@ -292,7 +299,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
 }
 
 std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
-    quiet();
+    load_for(f.data);
     const std::string where = f.data.string() + ": " + f.variable;
     // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
     handle file(h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),

@@ -64,6 +64,15 @@ const netcdf_api& netcdf() {
     return api;
 }
 
+// The library, for a read of `file`: where it does not load, the error names the file too.
+void load_for(const fs::path& file) {
+    try {
+        (void)netcdf();
+    } catch (const error& e) {
+        throw error(file.string() + ": " + e.what());
+    }
+}
+
 struct nc_file {
     int id = -1;
     ~nc_file() {
@@ -149,6 +158,7 @@ struct candidate {
 }  // namespace
 
 std::vector<described> describe_netcdf(const fs::path& path, const raw_options& opt) {
+    load_for(path);
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     nc_file nc;
@@ -270,6 +280,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
 }
 
 std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
+    load_for(f.data);
     const std::string where = f.data.string() + ": variable '" + f.variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).

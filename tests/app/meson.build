@@ -3,7 +3,8 @@
 test_app = executable('test_app',
   files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_memory.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp',
         'test_signals.cpp', 'test_conventions.cpp'),
-  cpp_args : boost_test_args,
+  # The sonames: for the case where those libraries do not load.
+  cpp_args : boost_test_args + format_sonames,
   # libnetcdf and libhdf5 write the files whose sizes overflow (a few KB that claim 2^63 voxels).
   dependencies : [boost_test_dep, test_support_dep, netcdf_dep] + hdf5_dep)
 # Preloaded into tvvr by the allocation-failure cases (test_memory.cpp): libfail_malloc.so here.

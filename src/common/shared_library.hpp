@@ -1,6 +1,6 @@
 // Libraries loaded on first use with dlopen instead of linked: NetCDF's and HDF5's for a file of
 // theirs (volume/netcdf.cpp, volume/hdf5.cpp), so that a run which reads neither does not map and
-// bind them and the 38 libraries they bring (curl, GnuTLS, Kerberos, LDAP, ICU...) at start-up.
+// bind them and the 34 libraries they bring (curl, GnuTLS, Kerberos, LDAP, ICU...) at start-up.
 // Debian builds every library with BIND_NOW, so each one linked costs every process its symbol
 // lookups: `tvvr --version` took 21 ms with them linked, 10 ms without (docs/benchmarks.md).
 // The sonames come from the build's linker cache (src/volume/meson.build).

@@ -163,9 +163,9 @@ render_stats cast_simd(const cast_setup& cs) {
     // The lanes' state lives in vectors for a whole march; a refill writes the new rays' fields
     // into their lanes with masked broadcasts. Before, the refill stored each new ray's fields
     // lane by lane into arrays that the march then loaded as vectors: loads that wait for the
-    // scalar stores to reach the cache (no store forwarding from several narrower stores), 12 %
-    // of the ray cast of the opaque scene (a refill every 3.4 steps) and 4 % of the default's
-    // (timed with the TSC and a fence, Zen 5 VM, session 7).
+    // scalar stores to reach the cache (no store forwarding from several narrower stores). The
+    // opaque scene, a refill every 3.4 steps, became 3 % faster (Zen 5 VM, session 7; the default
+    // scene within the noise).
     auto march = [&](auto walk_tag) {
         constexpr bool walked_runs = decltype(walk_tag)::value;
         const VI iota = hn::Iota(di, 0);

@@ -14,7 +14,7 @@ add_languages('c', native : false, required : true)
 netcdf_dep = dependency('netcdf', language : 'c')
 pugixml_dep = dependency('pugixml')
 # The two libraries are loaded with dlopen on the first file of theirs (common/shared_library.hpp):
-# only their headers here, so that a run binds neither, nor the 38 libraries they bring, at
+# only their headers here, so that a run binds neither, nor the 34 libraries they bring, at
 # start-up. Their sonames from the linker's cache, as ctypes finds them (ldconfig -p).
 hdf5_name = hdf5_dep[0].name() == 'hdf5-serial' ? 'hdf5_serial' : 'hdf5'
 format_sonames = []

@@ -1,8 +1,6 @@
 // libavformat/libavcodec: container and encoder set-up, RGB -> yuv420p with swscale, packets out.
 #include "output/movie.hpp"
 
-#include <dlfcn.h>
-
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
@@ -14,10 +12,10 @@ extern "C" {
 
 #include <cstring>
 #include <optional>
-#include <type_traits>
 #include <string>
 
 #include "common/error.hpp"
+#include "common/shared_library.hpp"
 #include "common/out_of_memory.hpp"
 
 namespace tvvr::output {
@@ -72,22 +70,13 @@ struct ffmpeg {
 
 const ffmpeg& av() {
     static const ffmpeg lib = [] {
-        auto open = [](const char* soname) {
-            void* h = ::dlopen(soname, RTLD_NOW | RTLD_LOCAL);
-            if (!h) throw error(std::string("cannot write a movie: FFmpeg's library ") + soname + " did not load: " + ::dlerror());
-            return h;
-        };
-        void* const util = open(TVVR_SONAME("avutil", LIBAVUTIL_VERSION_MAJOR));
-        void* const scale = open(TVVR_SONAME("swscale", LIBSWSCALE_VERSION_MAJOR));
-        void* const codec = open(TVVR_SONAME("avcodec", LIBAVCODEC_VERSION_MAJOR));
-        void* const format = open(TVVR_SONAME("avformat", LIBAVFORMAT_VERSION_MAJOR));
-        auto sym = [](void* h, const char* name, auto& out) {
-            void* p = ::dlsym(h, name);
-            if (!p) throw error(std::string("cannot write a movie: FFmpeg's libraries lack ") + name);
-            out = reinterpret_cast<std::remove_reference_t<decltype(out)>>(p);
-        };
+        const std::string purpose = "cannot write a movie";
+        const shared_library util(TVVR_SONAME("avutil", LIBAVUTIL_VERSION_MAJOR), purpose);
+        const shared_library scale(TVVR_SONAME("swscale", LIBSWSCALE_VERSION_MAJOR), purpose);
+        const shared_library codec(TVVR_SONAME("avcodec", LIBAVCODEC_VERSION_MAJOR), purpose);
+        const shared_library format(TVVR_SONAME("avformat", LIBAVFORMAT_VERSION_MAJOR), purpose);
         ffmpeg f{};
-#define TVVR_LOAD(lib, name) sym(lib, #name, f.name);
+#define TVVR_LOAD(lib, name) lib.load(#name, f.name);
         TVVR_FFMPEG_FUNCTIONS(TVVR_LOAD)
 #undef TVVR_LOAD
         return f;

@@ -74,11 +74,9 @@ struct hdf5_api {
 #define TVVR_MEMBER(name) hid_t* name;
     TVVR_HDF5_TYPES(TVVR_MEMBER)
 #undef TVVR_MEMBER
-    // A native type: H5T_NATIVE_FLOAT is native(H5T_NATIVE_FLOAT_g), as the header's macro.
-    hid_t native(const hid_t* type) const {
-        H5open();
-        return *type;
-    }
+    // A native type: H5T_NATIVE_FLOAT is native(H5T_NATIVE_FLOAT_g), the header's macro without
+    // its H5open (done once, at loading; tvvr never closes the library).
+    hid_t native(const hid_t* type) const { return *type; }
 };
 
 // H5F_ACC_RDONLY without the header's H5check and H5open calls (done once, at loading).
@@ -87,20 +85,21 @@ constexpr unsigned read_only = 0x0000u;
 const hdf5_api& h5() {
     static const hdf5_api api = [] {
         const std::string purpose = "cannot read HDF5 files";
-        void* const lib = load_library(TVVR_HDF5_SONAME, purpose);
-        void* const hl = load_library(TVVR_HDF5_HL_SONAME, purpose);
+        const shared_library lib(TVVR_HDF5_SONAME, purpose), hl(TVVR_HDF5_HL_SONAME, purpose);
         hdf5_api a{};
-#define TVVR_LOAD(name) load_symbol(lib, TVVR_HDF5_SONAME, #name, a.name, purpose);
+#define TVVR_LOAD(name) lib.load(#name, a.name);
         TVVR_HDF5_FUNCTIONS(TVVR_LOAD)
         TVVR_HDF5_TYPES(TVVR_LOAD)
 #undef TVVR_LOAD
-#define TVVR_LOAD(name) load_symbol(hl, TVVR_HDF5_HL_SONAME, #name, a.name, purpose);
+#define TVVR_LOAD(name) hl.load(#name, a.name);
         TVVR_HDF5_HL_FUNCTIONS(TVVR_LOAD)
 #undef TVVR_LOAD
         // What the header's H5check does: the library must be the one tvvr was built with.
         if (a.H5open() < 0 || a.H5check_version(H5_VERS_MAJOR, H5_VERS_MINOR, H5_VERS_RELEASE) < 0)
             throw error(purpose + ": " + TVVR_HDF5_SONAME + " is not HDF5 " + std::to_string(H5_VERS_MAJOR) + "." +
                         std::to_string(H5_VERS_MINOR));
+        // Errors become our messages, not HDF5's stack dumps on stderr.
+        a.H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
         return a;
     }();
     return api;
@@ -119,20 +118,6 @@ struct handle {
     explicit operator bool() const { return id >= 0; }
 };
 
-// The library, for a read of `file` (where it does not load, the error names the file too), with
-// its error stack quiet: errors become our messages, not stack dumps on stderr.
-void load_for(const fs::path& file) {
-    try {
-        (void)h5();
-    } catch (const error& e) {
-        throw error(file.string() + ": " + e.what());
-    }
-    static const bool once = [] {
-        h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-        return true;
-    }();
-    (void)once;
-}
 
 std::optional<scalar_type> type_of(hid_t t) {
     const H5T_class_t c = h5().H5Tget_class(t);
@@ -208,7 +193,7 @@ std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::s
 }  // namespace
 
 std::vector<described> describe_hdf5(const fs::path& path, const raw_options& opt) {
-    load_for(path);
+    library_for(path, h5);
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     if (h5().H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
@@ -299,7 +284,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
 }
 
 std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
-    load_for(f.data);
+    library_for(f.data, h5);
     const std::string where = f.data.string() + ": " + f.variable;
     // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
     handle file(h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),

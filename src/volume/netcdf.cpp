@@ -53,10 +53,9 @@ struct netcdf_api {
 
 const netcdf_api& netcdf() {
     static const netcdf_api api = [] {
-        const std::string purpose = "cannot read NetCDF files";
-        void* const h = load_library(TVVR_NETCDF_SONAME, purpose);
+        const shared_library lib(TVVR_NETCDF_SONAME, "cannot read NetCDF files");
         netcdf_api a{};
-#define TVVR_LOAD(name) load_symbol(h, TVVR_NETCDF_SONAME, #name, a.name, purpose);
+#define TVVR_LOAD(name) lib.load(#name, a.name);
         TVVR_NETCDF_FUNCTIONS(TVVR_LOAD)
 #undef TVVR_LOAD
         return a;
@@ -64,14 +63,6 @@ const netcdf_api& netcdf() {
     return api;
 }
 
-// The library, for a read of `file`: where it does not load, the error names the file too.
-void load_for(const fs::path& file) {
-    try {
-        (void)netcdf();
-    } catch (const error& e) {
-        throw error(file.string() + ": " + e.what());
-    }
-}
 
 struct nc_file {
     int id = -1;
@@ -158,7 +149,7 @@ struct candidate {
 }  // namespace
 
 std::vector<described> describe_netcdf(const fs::path& path, const raw_options& opt) {
-    load_for(path);
+    library_for(path, netcdf);
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     nc_file nc;
@@ -280,7 +271,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
 }
 
 std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
-    load_for(f.data);
+    library_for(f.data, netcdf);
     const std::string where = f.data.string() + ": variable '" + f.variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).

@@ -138,14 +138,16 @@ struct movie_writer::impl {
         if (r != AVERROR(EAGAIN) && r != AVERROR_EOF) fail("cannot encode a frame", r);
     }
 
+    // Frees only what was made: where FFmpeg's libraries did not load nothing was, and av() would
+    // throw again, in the destructor (that was std::terminate, not the one-line error).
     void close_all() {
         if (fmt && fmt->pb) av().avio_closep(&fmt->pb);
         if (fmt) av().avformat_free_context(fmt);
         fmt = nullptr;
-        av().avcodec_free_context(&enc);
-        av().av_frame_free(&frame);
-        av().av_packet_free(&packet);
-        av().sws_freeContext(sws);
+        if (enc) av().avcodec_free_context(&enc);
+        if (frame) av().av_frame_free(&frame);
+        if (packet) av().av_packet_free(&packet);
+        if (sws) av().sws_freeContext(sws);
         sws = nullptr;
     }
 
@@ -186,7 +188,7 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     m.enc_h = height + (height & 1);
     const container_kind k = kind_of(path);
     // FFmpeg's encoders report their settings on stderr at the default level; only errors are news.
-    av().av_log_set_level(AV_LOG_ERROR);
+    library_for(path, av).av_log_set_level(AV_LOG_ERROR);  // (loads the libraries: an error names the movie)
     if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
     if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
     const int crf = s.crf < 0 ? k.default_crf : s.crf;

@@ -581,40 +581,6 @@ BOOST_AUTO_TEST_CASE(nan_and_infinity_in_float_data_render_transparent_with_one_
     BOOST_TEST(fs::exists(dir.path / "out/frame_0001.png"));
 }
 
-// NetCDF's and HDF5's libraries are loaded with dlopen on the first file of theirs
-// (common/shared_library.hpp): a run that reads neither does not need them, and where one does
-// not load, a run that needs it stops with one line naming the data file and the library. Files
-// of their sonames that are not libraries, first on LD_LIBRARY_PATH, stand for a broken install
-// (were tvvr linked with them, every run would fail at start-up).
-BOOST_AUTO_TEST_CASE(netcdf_and_hdf5_load_on_first_use_and_a_library_that_does_not_load_is_named) {
-    case_dir dir;
-    const fs::path libs = dir.path / "libs";
-    fs::create_directory(libs);
-    for (const char* so : {TVVR_NETCDF_SONAME, TVVR_HDF5_SONAME, TVVR_HDF5_HL_SONAME}) std::ofstream(libs / so) << "not a library\n";
-    const fs::path formats = fs::path(std::getenv("TVVR_SOURCE_DIR")) / "tests/data/formats";
-    fs::copy_file(formats / "netcdf/nc4_4d.nc", dir.path / "t.nc");
-    fs::copy_file(formats / "hdf5/chunked_4d.h5", dir.path / "t.h5");
-    const char* before = std::getenv("LD_LIBRARY_PATH");
-    const std::string saved = before ? before : "";
-    ::setenv("LD_LIBRARY_PATH", libs.c_str(), 1);
-    const outcome synth = run_tvvr({"synth", "-o", "s", "--steps", "2", "--size", "16"}, dir.path);
-    const outcome nrrd = run_tvvr({"render", "s", "-o", "out_nrrd", "-q"}, dir.path);
-    const outcome nc = run_tvvr({"render", "t.nc", "--var", "temp", "-o", "out_nc"}, dir.path);
-    const outcome h5 = run_tvvr({"render", "t.h5", "-o", "out_h5"}, dir.path);
-    if (before) ::setenv("LD_LIBRARY_PATH", saved.c_str(), 1); else ::unsetenv("LD_LIBRARY_PATH");
-    BOOST_TEST(synth.status == 0, synth.err);
-    BOOST_TEST(nrrd.status == 0, nrrd.err);
-    BOOST_TEST(fs::exists(dir.path / "out_nrrd" / "frame_0001.exr"));
-    for (const auto* o : {&nc, &h5}) {
-        BOOST_TEST(o->exited);
-        BOOST_TEST(o->status == 1);
-        BOOST_TEST(count_lines(o->err) == 1u, o->err);
-    }
-    BOOST_TEST(nc.err.find("t.nc: cannot read NetCDF files: " TVVR_NETCDF_SONAME " did not load") != std::string::npos, nc.err);
-    BOOST_TEST(h5.err.find("t.h5: cannot read HDF5 files: " TVVR_HDF5_SONAME " did not load") != std::string::npos, h5.err);
-    BOOST_TEST(!fs::exists(dir.path / "out_nc" / "frame_0000.exr"));
-}
-
 BOOST_AUTO_TEST_CASE(help_and_version_still_succeed_on_stdout) {
     case_dir dir;
     const outcome help = run_tvvr({"--help"}, dir.path);

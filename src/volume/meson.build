@@ -18,8 +18,9 @@ pugixml_dep = dependency('pugixml')
 # start-up. Their sonames from the linker's cache, as ctypes finds them (ldconfig -p).
 hdf5_name = hdf5_dep[0].name() == 'hdf5-serial' ? 'hdf5_serial' : 'hdf5'
 format_sonames = []
+python3 = find_program('python3')
 foreach lib : [['NETCDF', 'netcdf'], ['HDF5', hdf5_name], ['HDF5_HL', hdf5_name + '_hl']]
-  soname = run_command(find_program('python3'), '-c',
+  soname = run_command(python3, '-c',
     'import ctypes.util, sys; print(ctypes.util.find_library(sys.argv[1]) or "")', lib[1], check : true).stdout().strip()
   if soname == ''
     error('cannot find the soname of lib' + lib[1] + ' (ctypes.util.find_library looks in ldconfig\'s cache)')

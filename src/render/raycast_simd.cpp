@@ -524,8 +524,13 @@ render_stats cast_simd(const cast_setup& cs) {
                     const VF dot = hn::MulAdd(gw[2], light[2], hn::MulAdd(gw[1], light[1], hn::Mul(gw[0], light[0])));
                     const VF ndl = hn::IfThenElseZero(lit, hn::Div(hn::Abs(dot), hn::Sqrt(hn::IfThenElse(lit, len2, one))));
                     const VF diffuse = hn::IfThenElse(lit, hn::MulAdd(diffuse_k, ndl, ambient), hn::Add(ambient, diffuse_k));
-                    // ndl^32 only above 0.25, where it cannot go subnormal (see the scalar loop).
-                    const VF s2 = hn::Mul(ndl, ndl), s4 = hn::Mul(s2, s2), s8 = hn::Mul(s4, s4), s16 = hn::Mul(s8, s8);
+                    // ndl^32 only above 0.25, where it cannot go subnormal (see the scalar loop). The
+                    // powers are taken of max(ndl, 0.25): the lanes below are masked off anyway, and
+                    // their own powers went subnormal (a hundred cycles an operation): 8 % of the
+                    // default scene's ray cast (Zen 5 VM, session 8). Max gives ndl itself above
+                    // 0.25, so no bit changes.
+                    const VF sb = hn::Max(ndl, hn::Set(df, 0.25f));
+                    const VF s2 = hn::Mul(sb, sb), s4 = hn::Mul(s2, s2), s8 = hn::Mul(s4, s4), s16 = hn::Mul(s8, s8);
                     const VF spec = hn::IfThenElseZero(hn::And(lit, hn::Gt(ndl, hn::Set(df, 0.25f))),
                                                        hn::Mul(hn::Mul(specular_k, hn::Mul(s16, s16)), e[3]));
                     for (int c = 0; c < 3; ++c) e[c] = hn::Min(hn::MulAdd(e[c], diffuse, spec), e[3]);

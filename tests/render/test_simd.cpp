@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <cfenv>
 #include <string>
 #include <vector>
 
@@ -340,6 +341,42 @@ BOOST_AUTO_TEST_CASE(preintegrated_bricks_of_a_decomposition_agree_between_kerne
         const box3 db = dec.data_box(i), core = dec.cores[static_cast<std::size_t>(i)];
         const brick br = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, {0, 1}, voxel_order::blocked);
         check_kernels_agree(br, cam, tf, preintegrated(1.0, true, 0.98), "preintegrated, blocked brick " + std::to_string(i));
+    }
+}
+
+// No operation of either kernel's shading goes subnormal. Each one costs about a hundred cycles on
+// x86 (microcode), and nothing in a frame shows them: the specular power of lanes masked off
+// (ndl <= 0.25) went subnormal in every SIMD step until session 8, 8 % of the default scene's ray
+// cast. The underflow flag is raised by any tiny inexact result, so the test sees them without a
+// clock. Plain and pre-integrated sampling, both marches, every target.
+BOOST_AUTO_TEST_CASE(shading_in_either_kernel_computes_no_subnormal_number) {
+    const volume v({37, 29, 23});
+    const camera cam = view(v.d, 61, 47, 35, 25, 1.2, false);
+    auto check = [&](const char* map, bool pre, kernel_kind k, render_options::simd_march march, std::int64_t t) {
+        render_options o = pre ? preintegrated(1.0, true, 0.98) : render_options{1.0, true, 0.98};
+        o.kernel = k;
+        o.march = march;
+        const auto tf = load_transfer_function(map, {0, 1});
+        image out;
+        render_brick(v.b, cam, tf, o, out);  // once, so that tables built on first use are not in the next
+        std::feclearexcept(FE_ALL_EXCEPT);
+        render_brick(v.b, cam, tf, o, out);
+        const bool underflow = std::fetestexcept(FE_UNDERFLOW) != 0;
+        BOOST_TEST_CONTEXT(map << (pre ? ", preintegrated" : ", plain") << " at " << hwy::TargetName(t)
+                               << (k == kernel_kind::scalar ? ", scalar" : ", simd")
+                               << (march == render_options::simd_march::walked ? ", walked" : ", direct")) {
+            BOOST_TEST(coverage(out) > 0.5);
+            BOOST_TEST(!underflow);
+        }
+    };
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        for (const char* map : {"vorticity", "grayscale"})
+            for (bool pre : {false, true}) {
+                check(map, pre, kernel_kind::scalar, render_options::simd_march::automatic, t);
+                for (const auto march : {render_options::simd_march::walked, render_options::simd_march::direct})
+                    check(map, pre, kernel_kind::simd, march, t);
+            }
     }
 }
 

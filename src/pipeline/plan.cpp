@@ -53,9 +53,9 @@ void check_output_dir(const std::filesystem::path& dir) {
 
 // Refuse before anything is allocated. What a run holds at most:
 //  - steps: the read-ahead pool's `pool_steps` whole steps and the step being decoded;
-//  - bricks: 12 bytes a voxel of each brick's data box (values and gradients, ghost layer
-//    included, which dominates when bricks are small), for the `window` frames a node works
-//    on, in every group;
+//  - bricks: 8 bytes a voxel of each brick's data box (the voxel words, ghost layer included,
+//    which dominates when bricks are small), for the `window` frames a node works on, in every
+//    group;
 //  - images: 16 bytes a pixel per image: each node's partial images (window) and the pieces it
 //    receives (about one image), the host's frames being assembled and waiting to be written
 //    (per group window + 2), and the one being written;
@@ -83,7 +83,7 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         per_node += stack;
     }
     const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
-    const auto bricks = checked_mul(group_voxels, 12ull * static_cast<std::uint64_t>(p.window));
+    const auto bricks = checked_mul(group_voxels, 8ull * static_cast<std::uint64_t>(p.window));
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
     const auto images = checked_mul(image, images_count);

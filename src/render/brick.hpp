@@ -1,5 +1,5 @@
-// A brick after the init stage: normalized values, voxel words (gradient and quantized value) and
-// macro cells, ready to ray-cast.
+// A brick after the init stage: voxel words (gradient and quantized value) and macro cells, ready
+// to ray-cast.
 #pragma once
 
 #if defined(__F16C__)
@@ -148,10 +148,10 @@ struct brick {
     box3 core;            // the sample positions this brick owns (decompose.hpp's rule)
     dims3 volume_dims;
     std::array<std::int64_t, 3> size{};  // extents of data_box
-    std::vector<float, uninitialized_allocator<float>> values;           // normalized to [0, 1] over the series' value range
     // What the ray caster reads: one 64-bit word per voxel, so a shaded trilinear sample is 8
     // loads (4 loads of neighbouring pairs a lane in SIMD) instead of 8 for the values plus 8 for the gradients.
-    // Lanes 0..2: the central differences of `values` in normalized value per voxel length
+    // Lanes 0..2: the central differences of the values, normalized to [0, 1] over the series'
+    // value range, in normalized value per voxel length
     // (gx, gy, gz) as half floats; exact at every voxel a sample of this brick can touch (lo..hi per
     // axis), one-sided only at the faces of the volume, where the whole-volume render does the
     // same. Lane 3: the value quantized to a multiple of 2^-15 (value_code), or nan_code.
@@ -174,9 +174,6 @@ struct brick {
     // do not see NaN), so every NaN sample is composited in every decomposition alike.
     bool has_nan = false;
 
-    std::size_t index(std::int64_t x, std::int64_t y, std::int64_t z) const {
-        return static_cast<std::size_t>((x - data_box.lo[0]) + size[0] * ((y - data_box.lo[1]) + size[1] * (z - data_box.lo[2])));
-    }
     // The position of local voxel (lx, ly, lz) in `voxels`, separable per axis:
     // sum over a of (l_a >> shift) * outer_a + (l_a & mask) * inner_a. Linear order (x fastest):
     // shift 0, mask 0, outer = the axis' stride. Blocked order (8^3 blocks of 512 words, 4 KiB,
@@ -195,7 +192,6 @@ struct brick {
     std::size_t word_index_global(std::int64_t x, std::int64_t y, std::int64_t z) const {
         return word_index(x - data_box.lo[0], y - data_box.lo[1], z - data_box.lo[2]);
     }
-    float value(std::int64_t x, std::int64_t y, std::int64_t z) const { return values[index(x, y, z)]; }
     std::array<float, 3> gradient(std::int64_t x, std::int64_t y, std::int64_t z) const {
         const float4v g = from_half4(voxels[word_index_global(x, y, z)] & half4{0xFFFF, 0xFFFF, 0xFFFF, 0});
         return {g[0], g[1], g[2]};

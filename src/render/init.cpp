@@ -51,16 +51,6 @@ std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, va
     return nonfinite;
 }
 
-// NaN values inside `core` (given in the global voxel indices of `b`'s data box).
-std::uint64_t count_nan(const brick& b, const box3& core) {
-    std::uint64_t n = 0;
-    for (std::int64_t z = core.lo[2]; z < core.hi[2]; ++z)
-        for (std::int64_t y = core.lo[1]; y < core.hi[1]; ++y)
-            for (std::int64_t x = core.lo[0]; x < core.hi[0]; ++x) n += std::isnan(b.value(x, y, z)) ? 1 : 0;
-    return n;
-}
-
-
 // Neighbours of local index i along an axis for a central difference, and 1 / their distance:
 // clamped to the volume (one-sided at its faces, as the whole volume does) and to the data box
 // (only for ghost voxels, whose gradients no sample reads).
@@ -76,30 +66,19 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 
 }  // namespace
 
-// Everything after the checks: fills b (whose boxes are set) from raw.
+// Everything after the checks: fills b (whose boxes are set) from raw, a chunk of planes at a
+// time. The normalized values live only in a ring of the planes a chunk's gradients read (the
+// chunk and one plane each side): the brick keeps its voxel words, and normalization, gradients
+// and the macro cells' z windows each read planes that are still in L2. Before (session 7 and
+// earlier), the whole brick was normalized into a values array first (4 bytes a voxel, a third of
+// a brick's memory), which the gradient and macro-cell passes then read back from memory.
 void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range) {
     const box3 data_box = b.data_box, core = b.core;
     const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
     const auto n = static_cast<std::size_t>(data_box.count());
-    allocating("the values of a brick", n * sizeof(float), [&] { b.values.resize(n); });
-    std::uint64_t nonfinite = 0;
-    switch (type) {
-        case scalar_type::i8: normalize<std::int8_t>(raw, b.values, range); break;
-        case scalar_type::u8: normalize<std::uint8_t>(raw, b.values, range); break;
-        case scalar_type::i16: normalize<std::int16_t>(raw, b.values, range); break;
-        case scalar_type::u16: normalize<std::uint16_t>(raw, b.values, range); break;
-        case scalar_type::i32: normalize<std::int32_t>(raw, b.values, range); break;
-        case scalar_type::u32: normalize<std::uint32_t>(raw, b.values, range); break;
-        case scalar_type::f32: nonfinite = normalize<float>(raw, b.values, range); break;
-        case scalar_type::f64: nonfinite = normalize<double>(raw, b.values, range); break;
-    }
-    // Counted over the core only, so that the bricks of a step count each voxel once; the
-    // second pass runs only when there is something to count.
-    b.nonfinite = nonfinite > 0 ? count_nan(b, core) : 0;
-    b.has_nan = nonfinite > 0;
-
     const std::int64_t sx = b.size[0], sy = b.size[1], sz = b.size[2];
+    const std::size_t plane = static_cast<std::size_t>(sx * sy);
     // The voxel words' order (brick::axis_order): blocked pads each axis to whole 8^3 blocks.
     if (b.blocked) {
         const std::int64_t bx = (sx + 7) / 8, by = (sy + 7) / 8, bz = (sz + 7) / 8;
@@ -110,71 +89,102 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         b.order = {brick::axis_order{0, 0, 1, 0}, brick::axis_order{0, 0, sx, 0}, brick::axis_order{0, 0, sx * sy, 0}};
         allocating("the voxel words of a brick", n * sizeof(b.voxels[0]), [&] { b.voxels.resize(n); });
     }
-    const float* v = b.values.data();
-    const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
-    const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);
     // Rows in the order of the words: in blocked order the 8 x 8 rows of a row of blocks in turn,
     // so the row of blocks (sx / 8 blocks of 4 KiB) is filled line after line before the next
-    // (measured: x-fastest rows cost 4.6 ms more for 128^3, the stores spread over 256 blocks).
-    const std::int64_t ry = b.blocked ? 8 : sy, rz = b.blocked ? 8 : sz;
-    std::vector<std::uint32_t> row_scratch(b.blocked ? static_cast<std::size_t>(2 * sx) : 0);
-    for (std::int64_t z0 = 0; z0 < sz; z0 += rz)
-    for (std::int64_t y0 = 0; y0 < sy; y0 += ry)
-    for (std::int64_t z = z0; z < std::min(z0 + rz, sz); ++z) {
-        const auto zn = around(z, data_box.lo[2], sz, volume_dims.z);
-        for (std::int64_t y = y0; y < std::min(y0 + ry, sy); ++y) {
-            const auto yn = around(y, data_box.lo[1], sy, volume_dims.y);
-            const std::int64_t row = sx * (y + sy * z);
-            const float* r = v + row;
-            const float* rym = v + sx * (yn.minus + sy * z);
-            const float* ryp = v + sx * (yn.plus + sy * z);
-            const float* rzm = v + sx * (y + sy * zn.minus);
-            const float* rzp = v + sx * (y + sy * zn.plus);
-            detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
-                                               reinterpret_cast<std::uint32_t*>(b.voxels.data() + b.word_index(0, y, z)),
-                                               b.order[0].shift, b.order[0].outer, row_scratch.data()});
-        }
-    }
+    // (measured: x-fastest rows cost 4.6 ms more for 128^3, the stores spread over 256 blocks);
+    // in linear order a plane at a time.
+    const std::int64_t ry = b.blocked ? 8 : sy, rz = b.blocked ? 8 : 1;
+    // Plane q of the data box is ring slot q % ring_n. A chunk z0 .. z0 + rz - 1 reads planes z0 - 1
+    // .. z0 + rz (the central differences along z), all in the ring once plane z0 + rz is in.
+    const auto ring_n = static_cast<std::size_t>(std::min<std::int64_t>(rz + 2, sz));
+    std::vector<float> ring;  // (not thread_local: see the macro cells' scratch below)
+    allocating("the normalized planes of a brick", ring_n * plane * sizeof(float), [&] { ring.resize(ring_n * plane); });
+    auto slot = [&](std::int64_t q) { return ring.data() + plane * (static_cast<std::size_t>(q) % ring_n); };
 
     // Macro cells over sample cells: cell c covers cells [c*8, c*8+8), which interpolate voxels
     // [c*8, c*8+9); one more voxel each side absorbs rounding at cell faces.
     constexpr std::int64_t w = std::int64_t{1} << brick::cell_shift;
     for (int a = 0; a < 3; ++a) b.cells[a] = (b.size[a] + w - 1) / w;
-    // Separable: windows along z over whole planes, then along y, then along x, so each voxel is
-    // read about 1.4 times instead of (11/8)^3 = 2.6 times, and the two passes over full rows
-    // (z, y) run along x, contiguous, in SIMD; the x pass, scalar, sees 1/64 of the voxels.
-    // (x first, as before, was a scalar min and max per voxel: 4 ms of a 128^3 init.)
-    // std::min(lo, x) keeps lo when x is NaN: NaN voxels stay out of the ranges.
+    // Separable: windows along z over whole planes (as each plane is normalized), then along y,
+    // then along x, so each voxel is read about 1.4 times instead of (11/8)^3 = 2.6 times, and the
+    // two passes over full rows (z, y) run along x, contiguous, in SIMD; the x pass, scalar, sees
+    // 1/64 of the voxels. (x first, as before, was a scalar min and max per voxel: 4 ms of a 128^3
+    // init.) std::min(lo, x) keeps lo when x is NaN: NaN voxels stay out of the ranges.
     const std::int64_t cx_n = b.cells[0], cy_n = b.cells[1], cz_n = b.cells[2];
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
-    const std::size_t plane = static_cast<std::size_t>(sx * sy);
     // Scratch (2.3 MiB at 128^3). Not kept in thread_locals: glibc aborts when it cannot register
     // a thread_local's destructor, which a failed allocation on a node thread's first init made a
     // SIGABRT. Fresh memory each init would cost its page faults again (580 at 128^3, microseconds
     // each on these VMs), but glibc keeps freed blocks of this size in the thread's arena
     // (keep_freed_memory, common/huge_pages.hpp), so the next init reuses them.
     std::vector<float> zlo(plane * static_cast<std::size_t>(cz_n), 1.0f), zhi(plane * static_cast<std::size_t>(cz_n), 0.0f);
-    // A block of 512 voxels of a plane at a time through the window's 11 planes: the running
-    // minima and maxima stay in L1 instead of going to L2 and back for every plane (the plane's
-    // 64 KiB of each, at 128^3).
-    constexpr std::size_t block = 512;
-    for (std::int64_t cz = 0; cz < cz_n; ++cz) {
-        float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
-        float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
-        for (std::size_t i0 = 0; i0 < plane; i0 += block) {
-            const std::size_t n = std::min(block, plane - i0);
-            float* blo = lo + i0;
-            float* bhi = hi + i0;
-            for (std::int64_t z = lo_of(cz), z1 = hi_of(cz, sz); z < z1; ++z) {
-                const float* in = v + plane * static_cast<std::size_t>(z) + i0;
-                for (std::size_t i = 0; i < n; ++i) {
-                    blo[i] = std::min(blo[i], in[i]);
-                    bhi[i] = std::max(bhi[i], in[i]);
-                }
+
+    // Plane q normalized into its slot, its NaN voxels of the core counted (each voxel of a step
+    // once, over the bricks), and folded into the z windows of the macro cells that hold it.
+    std::uint64_t nonfinite = 0, core_nonfinite = 0;
+    const std::size_t elem = scalar_size(type);
+    auto load_plane = [&](std::int64_t q) {
+        float* out = slot(q);
+        const auto in = raw.subspan(static_cast<std::size_t>(q) * plane * elem, plane * elem);
+        const std::span<float> dst(out, plane);
+        std::uint64_t bad = 0;
+        switch (type) {
+            case scalar_type::i8: normalize<std::int8_t>(in, dst, range); break;
+            case scalar_type::u8: normalize<std::uint8_t>(in, dst, range); break;
+            case scalar_type::i16: normalize<std::int16_t>(in, dst, range); break;
+            case scalar_type::u16: normalize<std::uint16_t>(in, dst, range); break;
+            case scalar_type::i32: normalize<std::int32_t>(in, dst, range); break;
+            case scalar_type::u32: normalize<std::uint32_t>(in, dst, range); break;
+            case scalar_type::f32: bad = normalize<float>(in, dst, range); break;
+            case scalar_type::f64: bad = normalize<double>(in, dst, range); break;
+        }
+        nonfinite += bad;
+        const std::int64_t gz = data_box.lo[2] + q;
+        if (bad > 0 && gz >= core.lo[2] && gz < core.hi[2])  // only where there is something to count
+            for (std::int64_t y = core.lo[1]; y < core.hi[1]; ++y)
+                for (std::int64_t x = core.lo[0]; x < core.hi[0]; ++x)
+                    core_nonfinite += std::isnan(out[(x - data_box.lo[0]) + sx * (y - data_box.lo[1])]) ? 1 : 0;
+        for (std::int64_t cz = std::max<std::int64_t>((q - w - 1) / w, 0); cz < cz_n && lo_of(cz) <= q; ++cz) {
+            if (q >= hi_of(cz, sz)) continue;
+            float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
+            float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
+            for (std::size_t i = 0; i < plane; ++i) {
+                lo[i] = std::min(lo[i], out[i]);
+                hi[i] = std::max(hi[i], out[i]);
             }
         }
+    };
+
+    const auto xa = around(0, data_box.lo[0], sx, volume_dims.x);
+    const auto xb = around(sx - 1, data_box.lo[0], sx, volume_dims.x);
+    std::vector<std::uint32_t> row_scratch(b.blocked ? static_cast<std::size_t>(2 * sx) : 0);
+    std::int64_t loaded = 0;  // planes 0 .. loaded - 1 have been normalized
+    for (std::int64_t z0 = 0; z0 < sz; z0 += rz) {
+        for (const std::int64_t need = std::min(z0 + rz + 1, sz); loaded < need; ++loaded) load_plane(loaded);
+        for (std::int64_t y0 = 0; y0 < sy; y0 += ry)
+            for (std::int64_t z = z0; z < std::min(z0 + rz, sz); ++z) {
+                const auto zn = around(z, data_box.lo[2], sz, volume_dims.z);
+                const float* pz = slot(z);
+                const float* pzm = slot(zn.minus);
+                const float* pzp = slot(zn.plus);
+                for (std::int64_t y = y0; y < std::min(y0 + ry, sy); ++y) {
+                    const auto yn = around(y, data_box.lo[1], sy, volume_dims.y);
+                    const float* r = pz + sx * y;
+                    const float* rym = pz + sx * yn.minus;
+                    const float* ryp = pz + sx * yn.plus;
+                    const float* rzm = pzm + sx * y;
+                    const float* rzp = pzp + sx * y;
+                    detail::dispatch_gradients_of_row({r, rym, ryp, rzm, rzp, yn.inv, zn.inv, xa, xb, sx,
+                                                       reinterpret_cast<std::uint32_t*>(b.voxels.data() + b.word_index(0, y, z)),
+                                                       b.order[0].shift, b.order[0].outer, row_scratch.data()});
+                }
+            }
     }
+    // Counted over the core only, so that the bricks of a step count each voxel once.
+    b.nonfinite = core_nonfinite;
+    b.has_nan = nonfinite > 0;
+
     const auto row = static_cast<std::size_t>(sx);
     std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
     for (std::int64_t cz = 0; cz < cz_n; ++cz)
@@ -228,14 +238,12 @@ void prepare_brick(brick& b, box3 data_box, voxel_order order) {
         words = 512;
         for (int a = 0; a < 3; ++a) words *= (data_box.extent(a) + 7) / 8;
     }
-    b.values.resize(static_cast<std::size_t>(data_box.count()));
     b.voxels.resize(static_cast<std::size_t>(words));
     // One write a 4 KiB page (a 2 MiB huge page takes its first); volatile, so it is not elided.
     auto touch = [](void* p, std::size_t bytes) {
         auto* c = static_cast<volatile unsigned char*>(p);
         for (std::size_t i = 0; i < bytes; i += 4096) c[i] = 0;
     };
-    touch(b.values.data(), b.values.size() * sizeof(float));
     touch(b.voxels.data(), b.voxels.size() * sizeof(half4));
 }
 

@@ -64,7 +64,12 @@ void gradients_of_row(const gradient_row& blocked_or_linear) {
     // The interior: x - 1 and x + 1 exist, distance 2.
     std::int64_t x = 1;
     for (; x + n <= sx - 1; x += n) row_part(d, a, x, 0.5f, x - 1, x + 1);
-    for (; x < sx - 1; ++x) row_part(d1, a, x, 0.5f, x - 1, x + 1);
+    // The rest of the interior as one vector ending at sx - 2, over voxels already done (the same
+    // bits again: each lane is the same arithmetic) where the row has a vector's worth; one lane
+    // at a time was a fifth of this function's time at 128^3 (14 of 126 interior voxels a row).
+    if (x < sx - 1 && sx - 1 - n >= 1) row_part(d, a, sx - 1 - n, 0.5f, sx - 2 - n, sx - n);
+    else
+        for (; x < sx - 1; ++x) row_part(d1, a, x, 0.5f, x - 1, x + 1);
     // The ends, with their clamped neighbours (a.x_lo, a.x_hi).
     row_part(d1, a, 0, a.x_lo.inv, a.x_lo.minus, a.x_lo.plus);
     if (sx > 1) row_part(d1, a, sx - 1, a.x_hi.inv, a.x_hi.minus, a.x_hi.plus);

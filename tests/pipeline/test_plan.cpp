@@ -103,11 +103,11 @@ BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
     BOOST_TEST(p.host_capacity == 14u);          // 2P + 2
     BOOST_TEST(p.pool_steps == 4);               // K + 2
     BOOST_TEST(p.frames_in_flight_bound == 15);  // K + 1 + L (window + 2) = 2 + 1 + 3 * 4
-    // Steps: the pool and the step being decoded. Bricks: 12 bytes a voxel of each data box (two
+    // Steps: the pool and the step being decoded. Bricks: 8 bytes a voxel of each data box (two
     // bricks of 12x10x8, cut at x = 6: x 0..7 and 5..11 with the ghost layer, 640 + 560 voxels),
     // for the window of 2 frames, in each of the 3 groups. Images of 40x36 at 16 bytes a pixel:
     // P (window + 1) at the nodes, L (window + 2) + 1 at the host. Nodes: 1 MiB each and the host.
-    BOOST_TEST(p.memory_bytes == d.s.voxel_bytes() * 5 + 12 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
+    BOOST_TEST(p.memory_bytes == d.s.voxel_bytes() * 5 + 8 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
                                      7 * pipeline::node_overhead_bytes);
     o.sync = pipeline::sync_mode::lockstep;
     o.dist = pipeline::distribution::slices;

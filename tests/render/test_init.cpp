@@ -1,6 +1,7 @@
 // The init stage: normalization and central-difference gradients, in one brick and across bricks.
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -36,7 +37,7 @@ BOOST_AUTO_TEST_CASE(gradients_of_a_linear_field_are_exact_at_brick_faces_too) {
                     BOOST_TEST(g[0] == w[0]);
                     BOOST_TEST(g[1] == w[1]);
                     BOOST_TEST(g[2] == w[2]);
-                    BOOST_TEST(b.value(x, y, z) == whole.value(x, y, z));
+                    BOOST_TEST(b.sampled_value(x, y, z) == whole.sampled_value(x, y, z));
                     // Half precision: 11 significant bits.
                     BOOST_TEST(g[0] == ax / span, boost::test_tools::tolerance(2e-3));
                     BOOST_TEST(g[1] == ay / span, boost::test_tools::tolerance(2e-3));
@@ -50,13 +51,16 @@ BOOST_AUTO_TEST_CASE(values_map_linearly_from_the_range_and_clamp) {
     const std::uint16_t raw[3] = {100, 600, 2000};
     const auto bytes = std::as_bytes(std::span(raw));
     const brick b = init_brick(bytes, scalar_type::u16, box3::whole(d), box3::whole(d), d, {100, 1100});
-    BOOST_TEST(b.value(0, 0, 0) == 0.0f);
-    BOOST_TEST(b.value(1, 0, 0) == 0.5f);
-    BOOST_TEST(b.value(2, 0, 0) == 1.0f);
+    // The value codes: round(v * value_scale), decoded exactly to 0, 1/2 and 1.
+    BOOST_TEST(b.voxels[0][3] == 0u);
+    BOOST_TEST(b.voxels[1][3] == 32767u);
+    BOOST_TEST(b.voxels[2][3] == 65534u);
+    BOOST_TEST(b.sampled_value(0, 0, 0) == 0.0f);
+    BOOST_TEST(b.sampled_value(2, 0, 0) == 1.0f);
 }
 
 BOOST_AUTO_TEST_CASE(voxel_words_hold_the_value_to_16_bits_and_nan_as_the_nan_code) {
-    // 80^3: the voxel words (4 MB) and values (2 MB) take uninitialized_allocator's huge-page path.
+    // 80^3: the voxel words (4 MB) take uninitialized_allocator's huge-page path.
     const dims3 d{80, 80, 80};
     auto field = testing::sample_field(d, [](double x, double y, double z) { return static_cast<float>(std::sin(0.37 * x + 0.11 * y) * std::cos(0.05 * z)); });
     field[0] = std::numeric_limits<float>::quiet_NaN();
@@ -65,16 +69,21 @@ BOOST_AUTO_TEST_CASE(voxel_words_hold_the_value_to_16_bits_and_nan_as_the_nan_co
     BOOST_TEST(reinterpret_cast<std::uintptr_t>(b.voxels.data()) % (std::uintptr_t{2} << 20) == 0u);
     BOOST_TEST(std::isnan(b.sampled_value(0, 0, 0)));
     BOOST_TEST(std::isnan(b.sampled_value(1, 0, 0)));
+    // The normalized value, as init computes it: (v - lo) * (1 / span) in float, clamped.
+    auto normalized = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+        const float v = field[static_cast<std::size_t>(x + d.x * (y + d.y * z))];
+        return std::clamp((v - (-1.0f)) * static_cast<float>(1.0 / 2.0), 0.0f, 1.0f);
+    };
     double worst = 0;
     for (std::int64_t z = 0; z < d.z; ++z)
         for (std::int64_t y = 0; y < d.y; ++y)
             for (std::int64_t x = (y == 0 && z == 0) ? 2 : 0; x < d.x; ++x)
-                worst = std::max(worst, std::abs(double(b.sampled_value(x, y, z)) - double(b.value(x, y, z))));
+                worst = std::max(worst, std::abs(double(b.sampled_value(x, y, z)) - double(normalized(x, y, z))));
     BOOST_TEST(worst <= 0.5 / brick::value_scale + 1e-7);
     BOOST_TEST(worst > 0.0);  // it is quantized
     // The gradient lanes are untouched by the value in lane 3.
     const auto g = b.gradient(40, 40, 40);
-    const float v = b.value(41, 40, 40) - b.value(39, 40, 40);
+    const float v = normalized(41, 40, 40) - normalized(39, 40, 40);
     BOOST_TEST(g[0] == 0.5f * v, boost::test_tools::tolerance(2e-3f));
 }
 

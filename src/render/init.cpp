@@ -105,20 +105,26 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     // [c*8, c*8+9); one more voxel each side absorbs rounding at cell faces.
     constexpr std::int64_t w = std::int64_t{1} << brick::cell_shift;
     for (int a = 0; a < 3; ++a) b.cells[a] = (b.size[a] + w - 1) / w;
-    // Separable: windows along z over whole planes (as each plane is normalized), then along y,
-    // then along x, so each voxel is read about 1.4 times instead of (11/8)^3 = 2.6 times, and the
-    // two passes over full rows (z, y) run along x, contiguous, in SIMD; the x pass, scalar, sees
-    // 1/64 of the voxels. (x first, as before, was a scalar min and max per voxel: 4 ms of a 128^3
-    // init.) std::min(lo, x) keeps lo when x is NaN: NaN voxels stay out of the ranges.
+    // Separable: each plane, as it is normalized, through the windows along y (per row of cells
+    // and x), which are then folded into the z windows of the cells that hold the plane; then the
+    // windows along x. Each voxel is read about 1.4 times instead of (11/8)^3 = 2.6 times; the
+    // two passes over rows run along x, contiguous, in SIMD, and the z folds touch 1/8 of a
+    // plane each (L1); the x pass, scalar, sees 1/64 of the voxels. (x first, as before, was a
+    // scalar min and max per voxel: 4 ms of a 128^3 init; z windows over whole planes before y
+    // were 0.2 ms more, their running minima a plane each.) std::min(lo, x) keeps lo when x is
+    // NaN: NaN voxels stay out of the ranges, in any order.
     const std::int64_t cx_n = b.cells[0], cy_n = b.cells[1], cz_n = b.cells[2];
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
-    // Scratch (2.3 MiB at 128^3). Not kept in thread_locals: glibc aborts when it cannot register
+    // Scratch (0.3 MiB at 128^3). Not kept in thread_locals: glibc aborts when it cannot register
     // a thread_local's destructor, which a failed allocation on a node thread's first init made a
-    // SIGABRT. Fresh memory each init would cost its page faults again (580 at 128^3, microseconds
-    // each on these VMs), but glibc keeps freed blocks of this size in the thread's arena
-    // (keep_freed_memory, common/huge_pages.hpp), so the next init reuses them.
-    std::vector<float> zlo(plane * static_cast<std::size_t>(cz_n), 1.0f), zhi(plane * static_cast<std::size_t>(cz_n), 0.0f);
+    // SIGABRT. Fresh memory each init would cost its page faults again, but glibc keeps freed
+    // blocks in the thread's arena (keep_freed_memory, common/huge_pages.hpp), so the next init
+    // reuses them. ylo/yhi: per macro-cell row (cy, cz), per x, the range over its y and z windows;
+    // plo/phi: the same over one plane's y windows.
+    const auto row = static_cast<std::size_t>(sx);
+    std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
+    std::vector<float> plo(row * static_cast<std::size_t>(cy_n)), phi(row * static_cast<std::size_t>(cy_n));
 
     // Plane q normalized into its slot, its NaN voxels of the core counted (each voxel of a step
     // once, over the bricks), and folded into the z windows of the macro cells that hold it.
@@ -145,13 +151,27 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
             for (std::int64_t y = core.lo[1]; y < core.hi[1]; ++y)
                 for (std::int64_t x = core.lo[0]; x < core.hi[0]; ++x)
                     core_nonfinite += std::isnan(out[(x - data_box.lo[0]) + sx * (y - data_box.lo[1])]) ? 1 : 0;
+        std::fill(plo.begin(), plo.end(), 1.0f);
+        std::fill(phi.begin(), phi.end(), 0.0f);
+        for (std::int64_t cy = 0; cy < cy_n; ++cy) {
+            float* lo = plo.data() + row * static_cast<std::size_t>(cy);
+            float* hi = phi.data() + row * static_cast<std::size_t>(cy);
+            for (std::int64_t y = lo_of(cy), y1 = hi_of(cy, sy); y < y1; ++y) {
+                const float* in = out + row * static_cast<std::size_t>(y);
+                for (std::size_t x = 0; x < row; ++x) {
+                    lo[x] = std::min(lo[x], in[x]);
+                    hi[x] = std::max(hi[x], in[x]);
+                }
+            }
+        }
+        const std::size_t cells_row = row * static_cast<std::size_t>(cy_n);
         for (std::int64_t cz = std::max<std::int64_t>((q - w - 1) / w, 0); cz < cz_n && lo_of(cz) <= q; ++cz) {
             if (q >= hi_of(cz, sz)) continue;
-            float* lo = zlo.data() + plane * static_cast<std::size_t>(cz);
-            float* hi = zhi.data() + plane * static_cast<std::size_t>(cz);
-            for (std::size_t i = 0; i < plane; ++i) {
-                lo[i] = std::min(lo[i], out[i]);
-                hi[i] = std::max(hi[i], out[i]);
+            float* lo = ylo.data() + cells_row * static_cast<std::size_t>(cz);
+            float* hi = yhi.data() + cells_row * static_cast<std::size_t>(cz);
+            for (std::size_t i = 0; i < cells_row; ++i) {
+                lo[i] = std::min(lo[i], plo[i]);
+                hi[i] = std::max(hi[i], phi[i]);
             }
         }
     };
@@ -185,21 +205,6 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     b.nonfinite = core_nonfinite;
     b.has_nan = nonfinite > 0;
 
-    const auto row = static_cast<std::size_t>(sx);
-    std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
-    for (std::int64_t cz = 0; cz < cz_n; ++cz)
-        for (std::int64_t cy = 0; cy < cy_n; ++cy) {
-            float* lo = ylo.data() + row * static_cast<std::size_t>(cy + cy_n * cz);
-            float* hi = yhi.data() + row * static_cast<std::size_t>(cy + cy_n * cz);
-            for (std::int64_t y = lo_of(cy), y1 = hi_of(cy, sy); y < y1; ++y) {
-                const float* inlo = zlo.data() + plane * static_cast<std::size_t>(cz) + row * static_cast<std::size_t>(y);
-                const float* inhi = zhi.data() + plane * static_cast<std::size_t>(cz) + row * static_cast<std::size_t>(y);
-                for (std::size_t x = 0; x < row; ++x) {
-                    lo[x] = std::min(lo[x], inlo[x]);
-                    hi[x] = std::max(hi[x], inhi[x]);
-                }
-            }
-        }
     b.cell_range.assign(static_cast<std::size_t>(cx_n * cy_n * cz_n), {1.0f, 0.0f});
     for (std::int64_t r = 0; r < cy_n * cz_n; ++r) {
         const float* lo = ylo.data() + row * static_cast<std::size_t>(r);

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "common/error.hpp"
 #include "render/brick.hpp"
@@ -92,6 +94,57 @@ BOOST_AUTO_TEST_CASE(a_raw_buffer_of_the_wrong_size_is_a_clear_error) {
     std::vector<std::byte> raw(10);
     BOOST_CHECK_EXCEPTION(init_brick(raw, scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1}), tvvr::error,
                           [](const tvvr::error& e) { return std::string(e.what()).find("need 256") != std::string::npos; });
+}
+
+// The macro cells' ranges (empty-space skipping's only input) equal a brute-force min and max over
+// each cell's window of voxels (local [8c - 1, 8c + 10), clamped to the data box), NaN voxels left
+// out, in both voxel orders, for the whole volume and for the bricks of a decomposition.
+BOOST_AUTO_TEST_CASE(macro_cell_ranges_are_the_min_and_max_over_each_cells_window) {
+    const dims3 d{37, 29, 23};
+    auto field = testing::vortex_rings(d, 0.3);
+    for (std::size_t i = 0; i < field.size(); i += 997) field[i] = std::numeric_limits<float>::quiet_NaN();
+    const value_range range{0.05, 0.9};  // some values clamp at both ends
+    auto normalized = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
+        const float v = field[static_cast<std::size_t>(x + d.x * (y + d.y * z))];
+        const float scale = static_cast<float>(1.0 / (range.hi - range.lo)), offset = static_cast<float>(range.lo);
+        return std::isfinite(v) ? std::clamp((v - offset) * scale, 0.0f, 1.0f) : std::numeric_limits<float>::quiet_NaN();
+    };
+    const decomposition dec = decompose(d, 3);
+    std::vector<std::pair<box3, box3>> boxes{{box3::whole(d), box3::whole(d)}};
+    for (int i = 0; i < dec.size(); ++i) boxes.emplace_back(dec.data_box(i), dec.cores[static_cast<std::size_t>(i)]);
+    for (const auto& [db, core] : boxes)
+        for (voxel_order order : {voxel_order::linear, voxel_order::blocked}) {
+            const brick b = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, range, order);
+            std::size_t wrong = 0, cells = 0;
+            for (std::int64_t cz = 0; cz < b.cells[2]; ++cz)
+                for (std::int64_t cy = 0; cy < b.cells[1]; ++cy)
+                    for (std::int64_t cx = 0; cx < b.cells[0]; ++cx) {
+                        float lo = 1.0f, hi = 0.0f;
+                        const std::int64_t c[3] = {cx, cy, cz};
+                        std::int64_t a0[3], a1[3];
+                        for (int a = 0; a < 3; ++a) {
+                            a0[a] = std::max<std::int64_t>(8 * c[a] - 1, 0);
+                            a1[a] = std::min<std::int64_t>(8 * c[a] + 10, b.size[a]);
+                        }
+                        for (std::int64_t z = a0[2]; z < a1[2]; ++z)
+                            for (std::int64_t y = a0[1]; y < a1[1]; ++y)
+                                for (std::int64_t x = a0[0]; x < a1[0]; ++x) {
+                                    const float v = normalized(db.lo[0] + x, db.lo[1] + y, db.lo[2] + z);
+                                    if (std::isnan(v)) continue;
+                                    lo = std::min(lo, v);
+                                    hi = std::max(hi, v);
+                                }
+                        const auto& r = b.cell_range[static_cast<std::size_t>(cx + b.cells[0] * (cy + b.cells[1] * cz))];
+                        wrong += (r[0] != lo || r[1] != hi) ? 1 : 0;
+                        ++cells;
+                    }
+            BOOST_TEST_CONTEXT("data box starting at " << db.lo[0] << "," << db.lo[1] << "," << db.lo[2]
+                                                       << (order == voxel_order::blocked ? ", blocked" : ", linear")) {
+                BOOST_TEST(cells == static_cast<std::size_t>(b.cells[0] * b.cells[1] * b.cells[2]));
+                BOOST_TEST(cells > 1u);
+                BOOST_TEST(wrong == 0u);
+            }
+        }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -116,11 +116,11 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     const std::int64_t cx_n = b.cells[0], cy_n = b.cells[1], cz_n = b.cells[2];
     auto lo_of = [](std::int64_t c) { return std::max<std::int64_t>(c * w - 1, 0); };
     auto hi_of = [](std::int64_t c, std::int64_t n) { return std::min(c * w + w + 2, n); };
-    // Scratch (0.3 MiB at 128^3). Not kept in thread_locals: glibc aborts when it cannot register
-    // a thread_local's destructor, which a failed allocation on a node thread's first init made a
-    // SIGABRT. Fresh memory each init would cost its page faults again, but glibc keeps freed
-    // blocks in the thread's arena (keep_freed_memory, common/huge_pages.hpp), so the next init
-    // reuses them. ylo/yhi: per macro-cell row (cy, cz), per x, the range over its y and z windows;
+    // Scratch (0.3 MiB at 128^3, the ring another 0.2). Not kept in thread_locals: glibc aborts
+    // when it cannot register a thread_local's destructor, which a failed allocation on a node
+    // thread's first init made a SIGABRT. Fresh memory each init would cost its page faults
+    // again, but glibc keeps freed blocks in the thread's arena (keep_freed_memory,
+    // common/huge_pages.hpp), so the next init reuses them. ylo/yhi: per macro-cell row (cy, cz), per x, the range over its y and z windows;
     // plo/phi: the same over one plane's y windows.
     const auto row = static_cast<std::size_t>(sx);
     std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);

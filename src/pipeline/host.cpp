@@ -171,17 +171,7 @@ std::uint64_t outside_typed(std::span<const std::byte> v, value_range r) {
     return n;
 }
 std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_range r) {
-    switch (t) {
-        case scalar_type::i8: return outside_typed<std::int8_t>(v, r);
-        case scalar_type::u8: return outside_typed<std::uint8_t>(v, r);
-        case scalar_type::i16: return outside_typed<std::int16_t>(v, r);
-        case scalar_type::u16: return outside_typed<std::uint16_t>(v, r);
-        case scalar_type::i32: return outside_typed<std::int32_t>(v, r);
-        case scalar_type::u32: return outside_typed<std::uint32_t>(v, r);
-        case scalar_type::f32: return outside_typed<float>(v, r);
-        case scalar_type::f64: return outside_typed<double>(v, r);
-    }
-    return 0;
+    return visit_scalar(t, [&](auto x) { return outside_typed<decltype(x)>(v, r); });
 }
 
 // Tells every node of the frame's group (under `part`, the frame's L) that the frame is skipped,

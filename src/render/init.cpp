@@ -134,17 +134,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         float* out = slot(q);
         const auto in = raw.subspan(static_cast<std::size_t>(q) * plane * elem, plane * elem);
         const std::span<float> dst(out, plane);
-        std::uint64_t bad = 0;
-        switch (type) {
-            case scalar_type::i8: normalize<std::int8_t>(in, dst, range); break;
-            case scalar_type::u8: normalize<std::uint8_t>(in, dst, range); break;
-            case scalar_type::i16: normalize<std::int16_t>(in, dst, range); break;
-            case scalar_type::u16: normalize<std::uint16_t>(in, dst, range); break;
-            case scalar_type::i32: normalize<std::int32_t>(in, dst, range); break;
-            case scalar_type::u32: normalize<std::uint32_t>(in, dst, range); break;
-            case scalar_type::f32: bad = normalize<float>(in, dst, range); break;
-            case scalar_type::f64: bad = normalize<double>(in, dst, range); break;
-        }
+        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range); });
         nonfinite += bad;
         const std::int64_t gz = data_box.lo[2] + q;
         if (bad > 0 && gz >= core.lo[2] && gz < core.hi[2])  // only where there is something to count

@@ -23,17 +23,7 @@ double as_double(const std::byte* p) {
 }
 
 double element(const std::byte* p, scalar_type t) {
-    switch (t) {
-        case scalar_type::i8: return as_double<std::int8_t>(p);
-        case scalar_type::u8: return as_double<std::uint8_t>(p);
-        case scalar_type::i16: return as_double<std::int16_t>(p);
-        case scalar_type::u16: return as_double<std::uint16_t>(p);
-        case scalar_type::i32: return as_double<std::int32_t>(p);
-        case scalar_type::u32: return as_double<std::uint32_t>(p);
-        case scalar_type::f32: return as_double<float>(p);
-        case scalar_type::f64: return as_double<double>(p);
-    }
-    return 0;
+    return visit_scalar(t, [&](auto v) { return as_double<decltype(v)>(p); });
 }
 
 // Keeps one component of interleaved values, or their magnitude (float, double for double).

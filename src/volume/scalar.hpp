@@ -37,6 +37,23 @@ constexpr std::string_view scalar_name(scalar_type t) {
     return "?";
 }
 
+// Calls f with a value-initialized object of t's C++ type (only its type matters) and returns what
+// f returns: the one switch over the types for code templated on the voxel type.
+template <class F>
+constexpr decltype(auto) visit_scalar(scalar_type t, F&& f) {
+    switch (t) {
+        case scalar_type::i8: return f(std::int8_t{});
+        case scalar_type::u8: return f(std::uint8_t{});
+        case scalar_type::i16: return f(std::int16_t{});
+        case scalar_type::u16: return f(std::uint16_t{});
+        case scalar_type::i32: return f(std::int32_t{});
+        case scalar_type::u32: return f(std::uint32_t{});
+        case scalar_type::f32: return f(float{});
+        case scalar_type::f64: break;
+    }
+    return f(double{});
+}
+
 // The data values that map to the ends of the transfer function, one range for a whole series.
 struct value_range {
     double lo = 0.0, hi = 1.0;

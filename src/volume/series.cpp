@@ -360,16 +360,7 @@ void scan_typed(std::span<const std::byte> v, double& lo, double& hi) {
 
 value_range scan_range(std::span<const std::byte> voxels, scalar_type type) {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    switch (type) {
-        case scalar_type::i8: scan_typed<std::int8_t>(voxels, lo, hi); break;
-        case scalar_type::u8: scan_typed<std::uint8_t>(voxels, lo, hi); break;
-        case scalar_type::i16: scan_typed<std::int16_t>(voxels, lo, hi); break;
-        case scalar_type::u16: scan_typed<std::uint16_t>(voxels, lo, hi); break;
-        case scalar_type::i32: scan_typed<std::int32_t>(voxels, lo, hi); break;
-        case scalar_type::u32: scan_typed<std::uint32_t>(voxels, lo, hi); break;
-        case scalar_type::f32: scan_typed<float>(voxels, lo, hi); break;
-        case scalar_type::f64: scan_typed<double>(voxels, lo, hi); break;
-    }
+    visit_scalar(type, [&](auto v) { scan_typed<decltype(v)>(voxels, lo, hi); });
     if (!(lo <= hi)) return {0.0, 1.0};  // no finite value at all
     return {lo, hi};
 }

@@ -21,9 +21,16 @@ namespace tvvr {
 
 inline constexpr std::size_t huge_page_bytes = std::size_t{2} << 20;
 
-inline std::size_t round_up_huge(std::size_t bytes) { return (bytes + huge_page_bytes - 1) & ~(huge_page_bytes - 1); }
+inline constexpr std::size_t small_page_bytes = std::size_t{4} << 10;
 
-// `bytes` a multiple of huge_page_bytes; throws std::bad_alloc when the mapping fails.
+inline std::size_t round_up_small(std::size_t bytes) { return (bytes + small_page_bytes - 1) & ~(small_page_bytes - 1); }
+
+// `bytes` a multiple of small_page_bytes, the start on a 2 MiB boundary: the whole 2 MiB extents
+// are huge pages, a tail of less than 2 MiB (the mapping ends there) ordinary pages, of which only
+// those touched are zeroed. Mappings rounded up to whole huge pages had the kernel zero the rest
+// of the last one too: 1.9 MB of each 4.3 MB brick cut of a 128^3 step in two, and on the VMs
+// measured here a fresh megabyte costs about 1.2 ms of CPU. Throws std::bad_alloc when the
+// mapping fails.
 inline void* map_huge(std::size_t bytes) {
     constexpr std::size_t align = huge_page_bytes;
     // Over-map by one huge page and trim, so the buffer starts on a 2 MiB boundary.

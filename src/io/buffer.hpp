@@ -37,7 +37,7 @@ public:
         : capacity_((size + alignment - 1) / alignment * alignment), size_(size) {
         if (capacity_ == 0) capacity_ = alignment;
         if (capacity_ >= huge_page_bytes && alignment <= huge_page_bytes) {
-            capacity_ = round_up_huge(capacity_);
+            capacity_ = round_up_small(capacity_);
             data_.reset(static_cast<std::byte*>(map_huge_reused(capacity_)));
             data_.get_deleter().mapped = capacity_;
         } else {

@@ -98,7 +98,7 @@ inline float4v from_half4(half4 h) {
 // The mappings of uninitialized_allocator's large buffers: common/huge_pages.hpp.
 using tvvr::huge_page_bytes;
 using tvvr::map_huge;
-using tvvr::round_up_huge;
+using tvvr::round_up_small;
 using tvvr::unmap_huge;
 
 // An allocator that leaves new elements uninitialized: the init stage overwrites every voxel,
@@ -120,14 +120,14 @@ struct uninitialized_allocator : std::allocator<T> {
         if (n > SIZE_MAX / sizeof(T)) throw std::bad_alloc();
         const std::size_t bytes = n * sizeof(T);
         if (bytes < huge_page_bytes) return std::allocator<T>::allocate(n);
-        return static_cast<T*>(map_huge(round_up_huge(bytes)));
+        return static_cast<T*>(map_huge(round_up_small(bytes)));
     }
     void deallocate(T* p, std::size_t n) noexcept {
         const std::size_t bytes = n * sizeof(T);
         if (bytes < huge_page_bytes)
             std::allocator<T>::deallocate(p, n);
         else
-            unmap_huge(p, round_up_huge(bytes));
+            unmap_huge(p, round_up_small(bytes));
     }
     template <class U>
     void construct(U* p) noexcept {

@@ -22,6 +22,23 @@ namespace hn = hwy::HWY_NAMESPACE;
 
 constexpr std::size_t max_dlanes = HWY_MAX_BYTES / sizeof(double);
 
+// The lanes of mask `m` as bits, lane j at bit j (for visiting the set lanes with ctz), and the
+// bits of every lane of `d`: a vector has at most 64 lanes here (512 bits of bytes).
+template <class D>
+HWY_INLINE std::uint64_t lane_bits(D d, hn::Mask<D> m) {
+    std::uint8_t bytes[8] = {};
+    hn::StoreMaskBits(d, m, bytes);
+    std::uint64_t b;
+    std::memcpy(&b, bytes, sizeof b);
+    const std::size_t n = hn::Lanes(d);
+    return n < 64 ? b & ((std::uint64_t{1} << n) - 1) : b;
+}
+template <class D>
+HWY_INLINE std::uint64_t all_lane_bits(D d) {
+    const std::size_t n = hn::Lanes(d);
+    return n < 64 ? (std::uint64_t{1} << n) - 1 : ~std::uint64_t{0};
+}
+
 // The set-up of pixels px0 .. px0 + n - 1 of row py (n at most the double lanes), in double lanes:
 // setup_ray's arithmetic operation by operation (camera::ray_through, the two slab tests, the
 // jitter, the whole-volume and owned runs; IEEE division, square root, floor and ceil give the same

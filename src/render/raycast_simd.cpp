@@ -182,12 +182,8 @@ render_stats cast_simd(const cast_setup& cs) {
             // between its runs (when the march passes them) and after its last (unless its
             // opacity ended it). Only the finished lanes are visited (their mask bits).
             const auto finished = hn::Or(hn::RebindMask(df, hn::Gt(k, kb)), hn::Ge(acc[3], vert));
-            std::uint8_t bits[8] = {};
-            hn::StoreMaskBits(df, finished, bits);
-            std::uint64_t m;
-            std::memcpy(&m, bits, sizeof m);
-            if (N < 64) m &= (std::uint64_t{1} << N) - 1;
-            bool any = m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});  // a lane goes on
+            std::uint64_t m = lane_bits(df, finished);
+            bool any = m != all_lane_bits(df);  // a lane goes on
             if (m != 0) {
                 for (int c = 0; c < 4; ++c) hn::Store(acc[c], df, a_acc[c]);
                 hn::Store(pixel, di, a_pixel);

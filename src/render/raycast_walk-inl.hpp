@@ -109,12 +109,8 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             for (std::size_t g = 0; g < G; ++g) {
                 const std::size_t o0 = g * N;
                 const auto finished = hn::Gt(hn::Load(di, w.k + o0), hn::Load(di, w.kb + o0));
-                std::uint8_t bits[8] = {};
-                hn::StoreMaskBits(di, finished, bits);
-                std::uint64_t m;
-                std::memcpy(&m, bits, sizeof m);
-                if (N < 64) m &= (std::uint64_t{1} << N) - 1;
-                any = any || m != (N < 64 ? (std::uint64_t{1} << N) - 1 : ~std::uint64_t{0});
+                std::uint64_t m = lane_bits(di, finished);
+                any = any || m != all_lane_bits(di);
                 for (; m != 0; m &= m - 1) {
                     const std::size_t j = o0 + static_cast<std::size_t>(__builtin_ctzll(m));
                     if (w.ray[j] >= 0) {
@@ -190,13 +186,9 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             const auto flush = hn::And(fresh, hn::Gt(rs, hn::Set(di, -1)));
             if (!hn::AllFalse(di, flush)) {
                 HWY_ALIGN std::int32_t a_rs[max_lanes], a_re[max_lanes];
-                std::uint8_t bits[8] = {};
-                hn::StoreMaskBits(di, flush, bits);
                 hn::Store(rs, di, a_rs);
                 hn::Store(re, di, a_re);
-                std::uint64_t m;
-                std::memcpy(&m, bits, sizeof m);
-                for (; m != 0; m &= m - 1) {
+                for (std::uint64_t m = lane_bits(di, flush); m != 0; m &= m - 1) {
                     const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
                     lane_runs[o0 + j].push_back({a_rs[j], a_re[j]});
                 }

@@ -39,6 +39,25 @@ HWY_INLINE std::uint64_t all_lane_bits(D d) {
     return n < 64 ? (std::uint64_t{1} << n) - 1 : ~std::uint64_t{0};
 }
 
+// Float to int32 by truncation, for values known to be in int32's range (clamped positions and
+// table coordinates): the bare conversion, without the fix-up for out-of-range lanes that
+// Highway's ConvertTo adds on x86 (three more operations a conversion, on the march's chain).
+template <class DI, class VF>
+HWY_INLINE hn::Vec<DI> trunc_in_range(DI di, VF v) {
+#if HWY_ARCH_X86 && HWY_TARGET != HWY_EMU128 && HWY_TARGET != HWY_SCALAR
+    (void)di;
+    if constexpr (sizeof(v.raw) == 64) {
+        return hn::Vec<DI>{_mm512_cvttps_epi32(v.raw)};
+    } else if constexpr (sizeof(v.raw) == 32) {
+        return hn::Vec<DI>{_mm256_cvttps_epi32(v.raw)};
+    } else {
+        return hn::Vec<DI>{_mm_cvttps_epi32(v.raw)};
+    }
+#else
+    return hn::ConvertTo(di, v);
+#endif
+}
+
 // The set-up of pixels px0 .. px0 + n - 1 of row py (n at most the double lanes), in double lanes:
 // setup_ray's arithmetic operation by operation (camera::ray_through, the two slab tests, the
 // jitter, the whole-volume and owned runs; IEEE division, square root, floor and ceil give the same

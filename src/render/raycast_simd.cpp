@@ -294,7 +294,7 @@ render_stats cast_simd(const cast_setup& cs) {
                 for (int a = 0; a < 3; ++a) {
                     const VF p = hn::MulAdd(t, d[a], o[a]);
                     const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                    const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                    const VI ii = hn::Min(trunc_in_range(di, q), cmax[a]);
                     f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
                     i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
                 }
@@ -461,7 +461,7 @@ render_stats cast_simd(const cast_setup& cs) {
                 // NaN (a NaN or infinite voxel nearby) is transparent unless the map has a NaN colour.
                 const auto finite = hn::Eq(value, value);
                 const VF x = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, value), zero), one), lut_scale);
-                const VI li = hn::Min(hn::ConvertTo(di, x), lut_last);
+                const VI li = hn::Min(trunc_in_range(di, x), lut_last);
                 const VF lf = hn::Sub(x, hn::ConvertTo(df, li));
                 if constexpr (block_loads) {
                     // Entries li and li + 1: 32 neighbouring bytes a lane.

@@ -163,7 +163,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             for (int a = 0; a < 3; ++a) {
                 const VF p = hn::MulAdd(t, hn::Load(df, w.d[a] + o0), hn::Load(df, w.o[a] + o0));
                 const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                const VI ii = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                const VI ii = hn::Min(trunc_in_range(di, q), cmax[a]);
                 i[a] = hn::IfThenElseZero(active, hn::Sub(ii, lo[a]));
             }
             const VI c = hn::Add(hn::ShiftRight<brick::cell_shift>(i[0]),
@@ -176,7 +176,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
                 t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, hn::Load(df, w.inv_d[a] + o0)), hn::Load(df, w.never[a] + o0)));
             }
             const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
-            const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+            const VI k_exit = hn::Max(k, trunc_in_range(di, kf));
             const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(active, c));
             const auto seen = hn::And(active, hn::Ne(vis, hn::Zero(di)));
             const auto fresh = hn::AndNot(hn::Eq(re, hn::Sub(k, hn::Set(di, 1))), seen);

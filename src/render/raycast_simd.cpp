@@ -95,7 +95,6 @@ render_stats cast_simd(const cast_setup& cs) {
     // Pairs of corners by 128-bit loads (linear order, more than one voxel along x); the row
     // offsets of corners (x, y + 1, z), (x, y, z + 1) and (x, y + 1, z + 1) from (x, y, z).
     const bool pair_loads = block_loads && !b.blocked && b.size[0] > 1;
-    constexpr std::int32_t prefetch_steps = 2;
     const std::ptrdiff_t ry = b.size[1] > 1 ? b.order[1].outer : 0, rz = b.size[2] > 1 ? b.order[2].outer : 0;
     const std::ptrdiff_t row_off[4] = {0, ry, rz, ry + rz};
     const VI v_ry = hn::Set(di, static_cast<std::int32_t>(ry)), v_rz = hn::Set(di, static_cast<std::int32_t>(rz));
@@ -342,22 +341,6 @@ render_stats cast_simd(const cast_setup& cs) {
                     hn::Store(word_at(l0, l1, l2), di, at);
                     const std::int64_t* ptr[max_lanes];
                     for (std::size_t j = 0; j < N; ++j) ptr[j] = words + at[j];
-                    {
-                        // Prefetch the rows of the sample two steps on: 3-4 % at AVX3, 6-7 % at AVX2
-                        // (a frame reads each word only a few times, so most loads miss L1).
-                        const VF tp = hn::MulAdd(hn::ConvertTo(df, hn::Add(kc, hn::Set(di, prefetch_steps))), vdt, t0);
-                        VI l[3];
-                        for (int a = 0; a < 3; ++a) {
-                            const VF p = hn::MulAdd(tp, d[a], o[a]);
-                            const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                            const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
-                            l[a] = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
-                        }
-                        HWY_ALIGN std::int32_t ahead[max_lanes];
-                        hn::Store(word_at(l[0], l[1], l[2]), di, ahead);
-                        for (std::size_t j = 0; j < N; ++j)
-                            for (int r = 0; r < 4; ++r) __builtin_prefetch(words + ahead[j] + row_off[r]);
-                    }
                     for (int r = 0; r < 4; ++r) {
                         VI t[4];
                         load_transposed(di, ptr, row_off[r], t);

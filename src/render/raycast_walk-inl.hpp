@@ -82,11 +82,14 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
         // cell's exit): G independent packets of lanes walk in one loop, to overlap the chains.
         constexpr std::size_t G = 2;  // 1: 2.12 ms a 256^2 frame, 2: 1.86, 3: 1.92, 4: 1.89 (AVX3)
         constexpr std::size_t W = G * max_lanes;
+        constexpr int slots = 4;
         struct {
             HWY_ALIGN float o[3][W], d[3][W], inv_d[3][W], never[3][W], face[3][W];
             HWY_ALIGN float t0[W];
             // The current run rs..re (rs < 0: none yet; re = -2 matches no k - 1).
             HWY_ALIGN std::int32_t k[W], kb[W], ray[W], rs[W], re[W];
+            // A lane's completed runs not yet in lane_runs: slots 0 .. cnt - 1 (see entry).
+            HWY_ALIGN std::int32_t cnt[W], slot_rs[slots][W], slot_re[slots][W];
         } w;
         std::vector<sample_run> lane_runs[W];  // (not thread_local: see cast_simd)
         const std::size_t NW = G * N;
@@ -97,6 +100,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             w.kb[j] = 0;
             w.rs[j] = -1;
             w.re[j] = -2;
+            w.cnt[j] = 0;
             lane_runs[j].clear();
         }
         // Lanes whose ray is done (k past kb; idle lanes too): their runs go out, and they take
@@ -114,6 +118,8 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
                 for (; m != 0; m &= m - 1) {
                     const std::size_t j = o0 + static_cast<std::size_t>(__builtin_ctzll(m));
                     if (w.ray[j] >= 0) {
+                        for (int s = 0; s < w.cnt[j]; ++s) lane_runs[j].push_back({w.slot_rs[s][j], w.slot_re[s][j]});
+                        w.cnt[j] = 0;
                         if (w.rs[j] >= 0) lane_runs[j].push_back({w.rs[j], w.re[j]});
                         walked_ray& r = walked[static_cast<std::size_t>(w.ray[j])];
                         r.first = static_cast<std::int32_t>(runs.size());
@@ -153,7 +159,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
         // shows anything in it. A visible cell right after a visible one extends the lane's
         // run; after an invisible one (or first) it starts a new run, and the previous run is
         // complete. Returns the lanes still walking before this entry.
-        auto entry = [&](std::size_t g, VI& k, VI& rs, VI& re) {
+        auto entry = [&](std::size_t g, VI& k, VI& rs, VI& re, VI& cnt) {
             const std::size_t o0 = g * N;
             const VI kb = hn::Load(di, w.kb + o0);
             const auto active = hn::AndNot(hn::Gt(k, kb), hn::Gt(hn::Load(di, w.ray + o0), hn::Set(di, -1)));
@@ -180,18 +186,26 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
             const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(active, c));
             const auto seen = hn::And(active, hn::Ne(vis, hn::Zero(di)));
             const auto fresh = hn::AndNot(hn::Eq(re, hn::Sub(k, hn::Set(di, 1))), seen);
-            // The one branch: a lane completes a run (starts one after an earlier). A branch on
-            // any lane starting a run, first, waited on the visibility gather and went either
-            // way about as often: without it the ray cast was 2 % faster (session 7).
+            // A lane completes a run when it starts one after an earlier: the run goes into the
+            // lane's next slot by masked stores, with no branch. Before, a branch on any lane
+            // completing one (about 10 000 of the default scene's 24 000 entries have one, so
+            // either way) waited on the visibility gather and pushed the runs lane by lane: the
+            // slots made the ray cast 2.4 % faster (Zen 5 VM, session 9). A lane with all its
+            // slots full (a ray with more than 4 runs before its last) moves them to lane_runs.
             const auto flush = hn::And(fresh, hn::Gt(rs, hn::Set(di, -1)));
-            if (!hn::AllFalse(di, flush)) {
-                HWY_ALIGN std::int32_t a_rs[max_lanes], a_re[max_lanes];
-                hn::Store(rs, di, a_rs);
-                hn::Store(re, di, a_re);
-                for (std::uint64_t m = lane_bits(di, flush); m != 0; m &= m - 1) {
-                    const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
-                    lane_runs[o0 + j].push_back({a_rs[j], a_re[j]});
+            for (int s = 0; s < slots; ++s) {
+                const auto at = hn::And(flush, hn::Eq(cnt, hn::Set(di, s)));
+                hn::BlendedStore(rs, at, di, w.slot_rs[s] + o0);
+                hn::BlendedStore(re, at, di, w.slot_re[s] + o0);
+            }
+            cnt = hn::Sub(cnt, hn::VecFromMask(di, flush));
+            const auto full = hn::Eq(cnt, hn::Set(di, slots));
+            if (HWY_UNLIKELY(!hn::AllFalse(di, full))) {
+                for (std::uint64_t m = lane_bits(di, full); m != 0; m &= m - 1) {
+                    const auto j = o0 + static_cast<std::size_t>(__builtin_ctzll(m));
+                    for (int s = 0; s < slots; ++s) lane_runs[j].push_back({w.slot_rs[s][j], w.slot_re[s][j]});
                 }
+                cnt = hn::IfThenZeroElse(full, cnt);
             }
             rs = hn::IfThenElse(fresh, k, rs);
             re = hn::IfThenElse(seen, k_exit, re);
@@ -212,19 +226,21 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
                     const VF lo_f = hn::Set(df, static_cast<float>(b.data_box.lo[a]));
                     hn::Store(hn::Sub(hn::Add(lo_f, hn::IfThenElseZero(hn::Gt(dv, zero), v_cw)), ov), df, w.face[a] + j);
                 }
-            VI k[G], rs[G], re[G];
+            VI k[G], rs[G], re[G], cnt[G];
             for (std::size_t g = 0; g < G; ++g) {
+                cnt[g] = hn::Load(di, w.cnt + g * N);
                 k[g] = hn::Load(di, w.k + g * N);
                 rs[g] = hn::Load(di, w.rs + g * N);
                 re[g] = hn::Load(di, w.re + g * N);
             }
             for (;;) {
                 std::size_t idle = 0;
-                for (std::size_t g = 0; g < G; ++g) idle += N - hn::CountTrue(di, entry(g, k[g], rs[g], re[g]));
+                for (std::size_t g = 0; g < G; ++g) idle += N - hn::CountTrue(di, entry(g, k[g], rs[g], re[g], cnt[g]));
                 // (an idle lane's entry changes nothing: its k stays past kb)
                 if (done_all ? idle == NW : idle >= G * refill_at) break;
             }
             for (std::size_t g = 0; g < G; ++g) {
+                hn::Store(cnt[g], di, w.cnt + g * N);
                 hn::Store(k[g], di, w.k + g * N);
                 hn::Store(rs[g], di, w.rs + g * N);
                 hn::Store(re[g], di, w.re + g * N);

@@ -155,6 +155,31 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_where_every_macro_cell_is_visible) {
         check_kernels_agree(v.b, view(v.d, 61, 47, 35, 25, 1.2, false), tf, {1.0, true, ert}, "every cell visible, ert " + std::to_string(ert));
 }
 
+// Slabs along z, 6 voxels shown and 26 hidden in turn: two macro cells in every four see only hidden
+// voxels (a cell's range spans its 8 voxels and one more each side), so a ray along z crosses 8
+// visible runs, more than the walk's 4 slots of completed runs a lane holds: the walk moves full
+// slots to the lane's list mid-ray (raycast_walk-inl.hpp) and must keep the runs' order.
+BOOST_AUTO_TEST_CASE(simd_equals_scalar_for_rays_through_many_runs) {
+    const dims3 d{40, 36, 256};
+    const auto field = testing::sample_field(d, [](double x, double y, double z) {
+        const bool shown = static_cast<int>(z) % 32 < 6;
+        return static_cast<float>((shown ? 0.8 : 0.1) + 0.1 * std::sin(0.4 * x + 0.3 * y + 0.2 * z));
+    });
+    const brick b = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1});
+    auto tf = load_transfer_function("grayscale", {0, 1});
+    tf.opacities = {{0.0, 0.0}, {0.5, 0.0}, {0.7, 0.01}, {1.0, 0.02}};
+    const camera along_z = view(d, 41, 37, 0, 90, 0.62, false), oblique = view(d, 41, 37, 10, 70, 0.7, false);
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        image scalar;
+        const auto ss = render_brick(b, along_z, tf, with({1.0, true, 1.0}, kernel_kind::scalar), scalar);
+        BOOST_TEST(ss.rays > 500u);
+        BOOST_TEST(ss.skipped > ss.samples / 2);  // the hidden slabs are skipped
+    }
+    check_kernels_agree(b, along_z, tf, {1.0, true, 1.0}, "many runs, along z");
+    check_kernels_agree(b, oblique, tf, {1.0, true, 0.98}, "many runs, oblique");
+}
+
 BOOST_AUTO_TEST_CASE(simd_equals_scalar_with_gradients_from_the_values) {
     const volume v({37, 29, 23});
     const auto tf = load_transfer_function("vorticity", {0, 1});

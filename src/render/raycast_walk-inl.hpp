@@ -107,8 +107,11 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
         // the stream's next rays. Only those lanes are visited (their mask bits, lowest first):
         // a scan of every lane with an unpredictable branch each had been 45 % of the walk's
         // profile (the entries the rest); visiting the finished ones only, the ray cast was 2-3 %
-        // faster (Zen 5 VM, session 7).
-        auto refill_walk = [&]() {
+        // faster (Zen 5 VM, session 7). This lambda and `entry` are forced inline (HWY_ATTR gives
+        // a lambda the target's instruction set): out of line, each call reloaded every captured
+        // reference and realigned the stack; inlined, the ray cast was 1.7 % faster for each, once
+        // the entry's branch was gone (session 9; with it, the entry inlined had been 1 % slower).
+        auto refill_walk = [&]() HWY_ATTR __attribute__((always_inline)) {
             bool any = false;
             for (std::size_t g = 0; g < G; ++g) {
                 const std::size_t o0 = g * N;
@@ -159,7 +162,7 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
         // shows anything in it. A visible cell right after a visible one extends the lane's
         // run; after an invisible one (or first) it starts a new run, and the previous run is
         // complete. Returns the lanes still walking before this entry.
-        auto entry = [&](std::size_t g, VI& k, VI& rs, VI& re, VI& cnt) {
+        auto entry = [&](std::size_t g, VI& k, VI& rs, VI& re, VI& cnt) HWY_ATTR __attribute__((always_inline)) {
             const std::size_t o0 = g * N;
             const VI kb = hn::Load(di, w.kb + o0);
             const auto active = hn::AndNot(hn::Gt(k, kb), hn::Gt(hn::Load(di, w.ray + o0), hn::Set(di, -1)));

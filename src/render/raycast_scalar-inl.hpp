@@ -32,8 +32,9 @@ struct ray_run {
 
 // The owned run of a ray whose whole-volume run is samples 0..last, from the slab estimate
 // ka..kb (widened by one step): positions are monotone in k, so the exact ownership test trims
-// samples another brick owns off both ends. False when none is left.
-inline bool trim_run(const cast_setup& cs, ray_run& s, std::int64_t ka, std::int64_t kb, std::int64_t last) {
+// samples another brick owns off both ends. False when none is left. Forced inline: called once
+// a ray from setup_rays' loop, out of line it cost the SIMD ray cast 2.7 % (session 9).
+HWY_INLINE bool trim_run(const cast_setup& cs, ray_run& s, std::int64_t ka, std::int64_t kb, std::int64_t last) {
     auto owned = [&](const float p[3]) {
         return p[0] >= cs.own_lo[0] && p[0] < cs.own_hi[0] && p[1] >= cs.own_lo[1] && p[1] < cs.own_hi[1] &&
                p[2] >= cs.own_lo[2] && p[2] < cs.own_hi[2];

@@ -121,14 +121,18 @@ inline void walk_chunk(const cast_setup& cs, ray_stream& rays, std::vector<walke
                 for (; m != 0; m &= m - 1) {
                     const std::size_t j = o0 + static_cast<std::size_t>(__builtin_ctzll(m));
                     if (w.ray[j] >= 0) {
-                        for (int s = 0; s < w.cnt[j]; ++s) lane_runs[j].push_back({w.slot_rs[s][j], w.slot_re[s][j]});
-                        w.cnt[j] = 0;
-                        if (w.rs[j] >= 0) lane_runs[j].push_back({w.rs[j], w.re[j]});
                         walked_ray& r = walked[static_cast<std::size_t>(w.ray[j])];
+                        // Its runs in order, straight into the chunk's: those moved from full
+                        // slots, the slots, the last (through lane_runs every time: 1.7 % slower).
                         r.first = static_cast<std::int32_t>(runs.size());
-                        r.count = static_cast<std::int32_t>(lane_runs[j].size());
-                        runs.insert(runs.end(), lane_runs[j].begin(), lane_runs[j].end());
-                        lane_runs[j].clear();
+                        if (!lane_runs[j].empty()) {
+                            runs.insert(runs.end(), lane_runs[j].begin(), lane_runs[j].end());
+                            lane_runs[j].clear();
+                        }
+                        for (int s = 0; s < w.cnt[j]; ++s) runs.push_back({w.slot_rs[s][j], w.slot_re[s][j]});
+                        if (w.rs[j] >= 0) runs.push_back({w.rs[j], w.re[j]});
+                        r.count = static_cast<std::int32_t>(runs.size()) - r.first;
+                        w.cnt[j] = 0;
                         w.ray[j] = -1;
                     }
                     if (!done_all && walked.size() == walk_chunk_rays) done_all = true;

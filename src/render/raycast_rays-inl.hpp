@@ -39,9 +39,11 @@ HWY_INLINE std::uint64_t all_lane_bits(D d) {
     return n < 64 ? (std::uint64_t{1} << n) - 1 : ~std::uint64_t{0};
 }
 
-// Float to int32 by truncation, for values known to be in int32's range (clamped positions and
-// table coordinates): the bare conversion, without the fix-up for out-of-range lanes that
-// Highway's ConvertTo adds on x86 (three more operations a conversion, on the march's chain).
+// Float to int32 by truncation, for values known to be in int32's range (clamped positions, the
+// clamped table coordinate, a cell's last sample bounded by the ray's): the bare conversion,
+// without the fix-up for out-of-range lanes that Highway 1.0's ConvertTo adds on x86 (three more
+// operations a conversion, on the march's chain). A lane whose value is not finite (an idle lane's
+// unset state) gets some integer, which the caller masks off.
 template <class DI, class VF>
 HWY_INLINE hn::Vec<DI> trunc_in_range(DI di, VF v) {
 #if HWY_ARCH_X86 && HWY_TARGET != HWY_EMU128 && HWY_TARGET != HWY_SCALAR

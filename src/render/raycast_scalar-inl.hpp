@@ -18,15 +18,31 @@ HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::detail::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// One ray's run of owned samples k = ka..kb, at t_k = fma(k, dt, t0), p = fma(t_k, d, o); `last`
+// a * b + c exactly as the SIMD kernel's hn::MulAdd computes it on this target: fused where the
+// target has FMA (AVX2, AVX3: the same bits as std::fma), a product and then a sum where it has
+// not (SSE4, SSSE3, EMU128). Sample positions go through it in every kernel, so the scalar loop
+// and the SIMD kernel put every sample at the same float position on every target. (Until session
+// 9 the scalar loop called std::fma, which on a target without FMA is libm's exact fmaf: positions
+// one rounding apart from the SIMD kernel's, a frame difference of up to 1.4e-5 on long rays.)
+// (Through a one-lane hn::MulAdd the scalar loop was 4 % slower at AVX3: the lane moves cost.)
+HWY_INLINE float madd(float a, float b, float c) {
+#if HWY_NATIVE_FMA
+    return std::fma(a, b, c);
+#else
+#pragma clang fp contract(off)
+    return a * b + c;
+#endif
+}
+
+// One ray's run of owned samples k = ka..kb, at t_k = madd(k, dt, t0), p = madd(t_k, d, o); `last`
 // is the ray's last sample in the whole volume (pre-integrated segments end there).
 struct ray_run {
     float o[3], d[3], t0, dt;
     std::int32_t ka, kb;
     std::int32_t last = 0;
     void at(std::int64_t k, float p[3]) const {
-        const float t = std::fma(static_cast<float>(k), dt, t0);
-        for (int a = 0; a < 3; ++a) p[a] = std::fma(t, d[a], o[a]);
+        const float t = madd(static_cast<float>(k), dt, t0);
+        for (int a = 0; a < 3; ++a) p[a] = madd(t, d[a], o[a]);
     }
 };
 
@@ -139,8 +155,8 @@ inline render_stats cast_scalar(const cast_setup& cs) {
     // At fractional sample index kk (k -+ 0.5: a segment's ends).
     auto value_at = [&](const ray_run& s, float kk) {
         float p[3];
-        const float t = std::fma(kk, s.dt, s.t0);
-        for (int a = 0; a < 3; ++a) p[a] = std::fma(t, s.d[a], s.o[a]);
+        const float t = madd(kk, s.dt, s.t0);
+        for (int a = 0; a < 3; ++a) p[a] = madd(t, s.d[a], s.o[a]);
         std::int64_t i[3];
         float f[3];
         for (int a = 0; a < 3; ++a) {

@@ -158,7 +158,9 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_where_every_macro_cell_is_visible) {
 // Slabs along z, 6 voxels shown and 26 hidden in turn: two macro cells in every four see only hidden
 // voxels (a cell's range spans its 8 voxels and one more each side), so a ray along z crosses 8
 // visible runs, more than the walk's 4 slots of completed runs a lane holds: the walk moves full
-// slots to the lane's list mid-ray (raycast_walk-inl.hpp) and must keep the runs' order.
+// slots to the lane's list mid-ray (raycast_walk-inl.hpp) and must keep the runs' order. Its long
+// rays also caught the scalar loop placing samples with libm's fused fmaf on targets without FMA,
+// one rounding away from the SIMD kernel's positions (1.4e-5 apart; raycast_scalar-inl.hpp, madd).
 BOOST_AUTO_TEST_CASE(simd_equals_scalar_for_rays_through_many_runs) {
     const dims3 d{40, 36, 256};
     const auto field = testing::sample_field(d, [](double x, double y, double z) {
@@ -167,7 +169,7 @@ BOOST_AUTO_TEST_CASE(simd_equals_scalar_for_rays_through_many_runs) {
     });
     const brick b = init_brick(testing::extract(field, d, box3::whole(d)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {0, 1});
     auto tf = load_transfer_function("grayscale", {0, 1});
-    tf.opacities = {{0.0, 0.0}, {0.5, 0.0}, {0.7, 0.01}, {1.0, 0.02}};
+    tf.opacities = {{0.0, 0.0}, {0.5, 0.0}, {0.7, 0.02}, {1.0, 0.05}};
     const camera along_z = view(d, 41, 37, 0, 90, 0.62, false), oblique = view(d, 41, 37, 10, 70, 0.7, false);
     for (std::int64_t t : targets()) {
         const forced_target force(t);

@@ -120,8 +120,8 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     // when it cannot register a thread_local's destructor, which a failed allocation on a node
     // thread's first init made a SIGABRT. Fresh memory each init would cost its page faults
     // again, but glibc keeps freed blocks in the thread's arena (keep_freed_memory,
-    // common/huge_pages.hpp), so the next init reuses them. ylo/yhi: per macro-cell row (cy, cz), per x, the range over its y and z windows;
-    // plo/phi: the same over one plane's y windows.
+    // common/huge_pages.hpp), so the next init reuses them. ylo/yhi: per macro-cell row (cy, cz)
+    // and per x, the range over its y and z windows; plo/phi: the same over one plane's y windows.
     const auto row = static_cast<std::size_t>(sx);
     std::vector<float> ylo(row * static_cast<std::size_t>(cy_n * cz_n), 1.0f), yhi(row * static_cast<std::size_t>(cy_n * cz_n), 0.0f);
     std::vector<float> plo(row * static_cast<std::size_t>(cy_n)), phi(row * static_cast<std::size_t>(cy_n));

@@ -312,7 +312,7 @@ render_stats cast_simd(const cast_setup& cs) {
                             t_exit = hn::Min(t_exit, hn::Add(hn::Mul(fc, inv_d[a]), never[a]));
                         }
                         const VF kf = hn::Min(hn::Floor(hn::Mul(hn::Sub(t_exit, t0), inv_dt)), hn::ConvertTo(df, kb));
-                        const VI k_exit = hn::Max(k, hn::ConvertTo(di, kf));
+                        const VI k_exit = hn::Max(k, trunc_in_range(di, kf));
                         const VI vis = hn::GatherIndex(di, cs.visible, hn::IfThenElseZero(enter, c));
                         const auto invisible = hn::And(enter, hn::Eq(vis, hn::Zero(di)));
                         skipped_v = hn::Add(skipped_v, hn::IfThenElseZero(invisible, hn::Add(hn::Sub(k_exit, k), hn::Set(di, 1))));
@@ -380,7 +380,7 @@ render_stats cast_simd(const cast_setup& cs) {
                         for (int a = 0; a < 3; ++a) {
                             const VF p = hn::MulAdd(tf, d[a], o[a]);
                             const VF q = hn::Min(hn::Max(p, zero), pmax[a]);
-                            const VI g = hn::Min(hn::ConvertTo(di, q), cmax[a]);
+                            const VI g = hn::Min(trunc_in_range(di, q), cmax[a]);
                             const VI l = hn::Min(hn::Max(hn::Sub(g, lo[a]), hn::Zero(di)), lmax[a]);
                             ff3[a] = hn::Sub(q, hn::ConvertTo(df, hn::Add(l, lo[a])));
                             fl[a] = hn::IfThenElseZero(m, l);
@@ -415,7 +415,7 @@ render_stats cast_simd(const cast_setup& cs) {
                     auto lookup = [&](VF va, VF vb, VF out[4]) {
                         const VF xf = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, va), zero), one), p_scale);
                         const VF xb = hn::Mul(hn::Min(hn::Max(hn::IfThenElseZero(finite, vb), zero), one), p_scale);
-                        const VI fi = hn::Min(hn::ConvertTo(di, xf), p_last), bi = hn::Min(hn::ConvertTo(di, xb), p_last);
+                        const VI fi = hn::Min(trunc_in_range(di, xf), p_last), bi = hn::Min(trunc_in_range(di, xb), p_last);
                         const VF wf = hn::Sub(xf, hn::ConvertTo(df, fi)), wb = hn::Sub(xb, hn::ConvertTo(df, bi));
                         // Entries (fi, bi), (fi, bi+1) and the next row's two: 64-bit words 2e .. 2e+3.
                         const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);

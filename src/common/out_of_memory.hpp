@@ -113,7 +113,8 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
 [[noreturn]] inline void die_of_memory(const char* message) noexcept {
     if (oom_detail::dying.exchange(true))
         for (;;) ::pause();
-    release_memory_reserve();
+    // The reserve stays: nothing here allocates, and its munmap (a TLB shoot-down on every core)
+    // only lengthened the time in which the other threads still run before the exit.
     for (auto& slot : oom_detail::temporaries)
         if (const char* p = slot.load()) ::unlink(p);
     for (auto& slot : oom_detail::temporary_dirs)

@@ -5,6 +5,7 @@
 
 #include <asio/awaitable.hpp>
 
+#include "common/out_of_memory.hpp"
 #include "runtime/event.hpp"
 #include "runtime/machine.hpp"
 
@@ -20,6 +21,13 @@ public:
     explicit local_scope(asio::any_io_executor ex) : ended_(ex) {}
     local_scope(const local_scope&) = delete;
     local_scope& operator=(const local_scope&) = delete;
+    // Gone with stages still running, the owner's state they refer to would be freed under them
+    // (heap corruption, then SIGSEGV). The owners catch everything between spawn and join, so
+    // the one way here is a join() that could not even start: no memory for its coroutine frame
+    // or its wait. The run then ends as one line (common/out_of_memory.hpp), the state intact.
+    ~local_scope() {
+        if (live_ > 0) die_of_memory(TVVR_OOM_MESSAGE("while waiting for a node's stages to end"));
+    }
 
     // Starts `stage` on `node` (which must be the caller's own node) as part of machine `m`'s run.
     // When it cannot start (no memory for the coroutine frames) the caller gets the exception

@@ -27,6 +27,10 @@ struct stopped : std::exception {
     const char* what() const noexcept override { return "the run was stopped"; }
 };
 
+// The one `stopped` that every close hands its waiters, made before main: making an exception
+// object where memory has run out can fail (std::terminate inside std::make_exception_ptr).
+inline const std::exception_ptr stopped_exception = std::make_exception_ptr(stopped{});
+
 // A bounded FIFO of messages of type T, owned by the node that receives from it.
 //
 // Ownership: send() takes the message by value; from then on the mailbox, and after
@@ -69,20 +73,24 @@ public:
 
     // Wakes every waiter with `stopped` and destroys queued messages. Any thread may call it;
     // calling it twice is harmless. Later sends and receives throw `stopped` at once.
+    //
+    // Allocates nothing (it runs where memory has run out: a stop hook, a node's router): it
+    // used to swap the lists into fresh local deques, and libstdc++'s deque allocates when it is
+    // made, so a close could throw bad_alloc half done and leave a frame task waiting for ever.
+    // Once closed_ is set no other thread touches the queue or the waiter lists (each call looks
+    // at closed_ first, under the lock, and throws `stopped`), so the first close works on them
+    // outside the lock.
     void close() {
-        std::deque<T> dropped;
-        std::deque<send_waiter> senders;
-        std::deque<recv_waiter> receivers;
         {
             std::lock_guard lock(mutex_);
+            if (closed_) return;
             closed_ = true;
-            dropped.swap(queue_);
-            senders.swap(senders_);
-            receivers.swap(receivers_);
         }
-        const auto e = std::make_exception_ptr(stopped{});
-        for (auto& s : senders) s.complete(e);
-        for (auto& r : receivers) r.complete(e, T{});
+        for (auto& s : senders_) s.complete(stopped_exception);
+        for (auto& r : receivers_) r.complete(stopped_exception, T{});
+        senders_.clear();
+        receivers_.clear();
+        queue_.clear();
     }
 
     // The largest number of messages that were queued at once (waiting senders not counted).
@@ -102,17 +110,47 @@ private:
     };
     using lock_t = std::unique_lock<std::mutex>;
 
+    // A waiter's handler, owned until it is invoked. One that is lost instead (a post that could
+    // not allocate, a waiter list that could not grow) is leaked, never destroyed: destroying an
+    // Asio handler that still owns a suspended coroutine posts the unwinding of that coroutine's
+    // stack to its node, which ran it while the process was on its way out of the last net
+    // (another node's frame task, or node_main with the node's state, freed under the coroutines
+    // still using it): heap corruption, SIGSEGV instead of the one line. The run ends on such a
+    // loss anyway (common/out_of_memory.hpp), so the leak lives only until the exit.
+    template <class Handler>
+    class kept_handler {
+    public:
+        explicit kept_handler(Handler h) noexcept : h_(std::move(h)) {}
+        kept_handler(kept_handler&& o) noexcept : h_(std::move(o.h_)), live_(o.live_) { o.live_ = false; }
+        kept_handler& operator=(kept_handler&&) = delete;
+        ~kept_handler() {
+            if (!live_) h_.~Handler();  // invoked or moved from: owns no coroutine any more
+        }
+        auto executor() const noexcept { return asio::get_associated_executor(h_); }
+        template <class... Args>
+        void operator()(Args&&... args) {
+            live_ = false;
+            std::move(h_)(std::forward<Args>(args)...);
+        }
+
+    private:
+        union {
+            Handler h_;
+        };
+        bool live_ = true;
+    };
+
     // Completion always goes through the waiter's executor: a coroutine resumes only on its node.
     // The post allocates; when it cannot, the waiter's handler is gone and its coroutine can
     // never resume, so the run could neither finish nor stop: it ends as one line
     // (common/out_of_memory.hpp) instead of hanging or, on a stop, std::terminate.
     template <class Handler>
     static auto resume_later(Handler h) {
-        return [h = std::move(h)](auto&&... args) mutable {
-            auto ex = asio::get_associated_executor(h);
+        return [h = kept_handler<Handler>(std::move(h))](auto&&... args) mutable {
+            auto ex = h.executor();
             try {
                 asio::post(ex, [h = std::move(h), ... a = std::forward<decltype(args)>(args)]() mutable {
-                    std::move(h)(std::move(a)...);
+                    h(std::move(a)...);
                 });
             } catch (const std::bad_alloc&) {
                 die_of_memory(TVVR_OOM_MESSAGE("while waking a coroutine that waits for a message"));

@@ -2,12 +2,18 @@
 #include <boost/test/unit_test.hpp>
 #include <stdexcept>
 
+#include <asio/co_spawn.hpp>
+#include <asio/detached.hpp>
+#include <asio/io_context.hpp>
+
 #include "counted.hpp"
+#include "failing_new.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
 
 using namespace tvvr::runtime;
 using tvvr::testing::counted;
+using tvvr::testing::failing_allocations;
 using tvvr::testing::test_message;
 
 namespace utf = boost::unit_test;
@@ -100,6 +106,50 @@ BOOST_AUTO_TEST_CASE(closing_a_mailbox_with_messages_in_flight_wakes_everyone_an
                               }),
                           run_error);
         BOOST_TEST(caught_stop_in_sender);
+    }
+    BOOST_TEST(counted::live.load() == 0);
+    BOOST_TEST(counted::copies.load() == 0);
+}
+
+// close() runs where memory has run out (a stop hook, a node's router after a failed
+// allocation): it must allocate nothing. It swapped the lists into fresh local deques, and a
+// libstdc++ deque allocates when it is made: under a failing allocation close() threw half done,
+// the router's close_peers stopped at that slot, and a frame task waited on it for ever.
+BOOST_AUTO_TEST_CASE(closing_allocates_nothing_and_destroys_the_queued_messages,
+                     *utf::timeout(10) * utf::precondition(tvvr::testing::allocation_failures_available)) {
+    counted::reset();
+    {
+        mailbox<test_message> box(4);
+        asio::io_context ctx(1);
+        asio::co_spawn(
+            ctx,
+            [&]() -> asio::awaitable<void> {
+                for (int i = 0; i < 3; ++i) co_await box.send(test_message{0, host_id, i, counted{i}});
+            },
+            asio::detached);
+        ctx.run();
+        BOOST_TEST_REQUIRE(box.max_occupancy() == 3u);
+        BOOST_TEST(counted::live.load() == 3);
+        {
+            const failing_allocations none;
+            BOOST_CHECK_NO_THROW(box.close());
+            BOOST_CHECK_NO_THROW(box.close());  // a second close is harmless, and allocates nothing either
+        }
+        BOOST_TEST(counted::live.load() == 0);  // the queued messages went with the close
+        bool stopped_seen = false;
+        ctx.restart();
+        asio::co_spawn(
+            ctx,
+            [&]() -> asio::awaitable<void> {
+                try {
+                    (void)co_await box.receive();
+                } catch (const stopped&) {
+                    stopped_seen = true;
+                }
+            },
+            asio::detached);
+        ctx.run();
+        BOOST_TEST(stopped_seen);
     }
     BOOST_TEST(counted::live.load() == 0);
     BOOST_TEST(counted::copies.load() == 0);

@@ -1,0 +1,36 @@
+// The global operator new and delete of the runtime tests (failing_new.hpp): malloc and free, or
+// std::bad_alloc on a thread that asked for failures. The over-aligned forms stay libstdc++'s
+// (aligned_alloc and free, a pair of their own).
+#include "failing_new.hpp"
+
+#include <cstdlib>
+#include <new>
+
+namespace tvvr::testing {
+thread_local int allocations_failing = 0;
+}
+
+#ifndef TVVR_TEST_SANITIZER_OWNS_NEW
+namespace {
+void* allocate(std::size_t n) {
+    if (tvvr::testing::allocations_failing == 0)
+        if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+    throw std::bad_alloc();
+}
+void* allocate(std::size_t n, const std::nothrow_t&) noexcept {
+    if (tvvr::testing::allocations_failing != 0) return nullptr;
+    return std::malloc(n == 0 ? 1 : n);
+}
+}  // namespace
+
+void* operator new(std::size_t n) { return allocate(n); }
+void* operator new[](std::size_t n) { return allocate(n); }
+void* operator new(std::size_t n, const std::nothrow_t& t) noexcept { return allocate(n, t); }
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return allocate(n, t); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#endif

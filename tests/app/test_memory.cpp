@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "support/files.hpp"
+#include "support/sanitizers.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 #include "app_helpers.hpp"
@@ -28,24 +29,9 @@ using namespace tvvr::test::app;
 
 namespace {
 
-// ASan and TSan reserve terabytes of shadow address space, so a process under ulimit -v cannot
-// start (TSan's runtime fails a CHECK; the dynamic loader cannot map the libraries).
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define TVVR_UNDER_SHADOW_SANITIZER 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define TVVR_UNDER_SHADOW_SANITIZER 1
-#endif
-#endif
-
 boost::test_tools::assertion_result address_space_can_be_limited(boost::unit_test::test_unit_id) {
-#ifdef TVVR_UNDER_SHADOW_SANITIZER
-    boost::test_tools::assertion_result r(false);
-    r.message() << "under ASan or TSan ulimit -v cannot work (their shadow memory is reserved at start): the memory-capped case is skipped";
-    return r;
-#else
-    return true;
-#endif
+    return tvvr::test::not_under_shadow_sanitizer(
+        "under ASan or TSan ulimit -v cannot work (their shadow memory is reserved at start): the memory-capped case is skipped");
 }
 
 // The address-space limit (ulimit -v) of a child, set between fork and exec.

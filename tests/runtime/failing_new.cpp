@@ -10,7 +10,7 @@ namespace tvvr::testing {
 thread_local int allocations_failing = 0;
 }
 
-#ifndef TVVR_TEST_SANITIZER_OWNS_NEW
+#ifndef TVVR_UNDER_SHADOW_SANITIZER
 namespace {
 void* allocate(std::size_t n) {
     if (tvvr::testing::allocations_failing == 0)

@@ -7,15 +7,7 @@
 // and the tests that need failures are skipped (allocation_failures_available).
 #pragma once
 
-#include <boost/test/unit_test.hpp>
-
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define TVVR_TEST_SANITIZER_OWNS_NEW 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define TVVR_TEST_SANITIZER_OWNS_NEW 1
-#endif
-#endif
+#include "support/sanitizers.hpp"
 
 namespace tvvr::testing {
 
@@ -29,13 +21,8 @@ struct failing_allocations {
 };
 
 inline boost::test_tools::assertion_result allocation_failures_available(boost::unit_test::test_unit_id) {
-#ifdef TVVR_TEST_SANITIZER_OWNS_NEW
-    boost::test_tools::assertion_result r(false);
-    r.message() << "under ASan or TSan the sanitizer owns operator new: allocations cannot be made to fail here";
-    return r;
-#else
-    return true;
-#endif
+    return tvvr::test::not_under_shadow_sanitizer(
+        "under ASan or TSan the sanitizer owns operator new: allocations cannot be made to fail here");
 }
 
 }  // namespace tvvr::testing

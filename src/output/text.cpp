@@ -1,80 +1,160 @@
 // FreeType glyph rendering: 8-bit coverage bitmaps blended as alpha, advances with kerning.
+//
+// Every printable ASCII glyph is rendered once, when the font is made, and drawing only reads
+// those bitmaps: FreeType is not called per frame. A FreeType call that ran out of memory
+// mid-run (FT_Load_Glyph, error 64) left the face broken, and the next frame's text crashed
+// inside FreeType (SIGSEGV, found by the allocation-failure sweeps of session 10). Now memory
+// running out can only meet FreeType while the font is made, before any frame, and is an error
+// naming the memory; the face is gone once the glyphs are cached.
 #include "output/text.hpp"
 
 #include <ft2build.h>
 #include FT_FREETYPE_H
 
 #include <string>
+#include <vector>
 
 #include "common/error.hpp"
 
 namespace tvvr::output {
 
-struct font::impl {
+namespace {
+
+constexpr int first_char = 32, last_char = 126, n_chars = last_char - first_char + 1;
+
+char printable(char c) { return c >= first_char && c <= last_char ? c : '?'; }
+int slot(char c) { return static_cast<unsigned char>(printable(c)) - first_char; }
+
+// FreeType's library and face for the making of a font. A FreeType call that ran out of memory
+// may have left them inconsistent: then they are leaked, not handed back to FreeType.
+struct freetype {
     FT_Library lib = nullptr;
     FT_Face face = nullptr;
-    ~impl() {
+    bool broken = false;
+    ~freetype() {
+        if (broken) return;
         if (face) FT_Done_Face(face);
         if (lib) FT_Done_FreeType(lib);
     }
+    // Throws for an error of FreeType: running out of memory as such, others as `otherwise`.
+    void check(FT_Error e, const std::string& otherwise) {
+        if (e == 0) return;
+        if (e == FT_Err_Out_Of_Memory) {
+            broken = true;
+            throw error("not enough memory for the annotation font (FreeType)");
+        }
+        throw error(otherwise);
+    }
 };
 
-namespace {
-char printable(char c) { return c >= 32 && c < 127 ? c : '?'; }
 }  // namespace
+
+struct font::impl {
+    struct glyph {
+        FT_UInt index = 0;        // 0: the face has no glyph for it
+        bool measured = false;    // its advance for width() (loaded unrendered)
+        long measure_advance = 0;  // 26.6
+        bool drawn = false;       // its bitmap for draw() (loaded and rendered)
+        long draw_advance = 0;     // 26.6
+        int left = 0, top = 0;
+        unsigned width = 0, rows = 0;
+        std::vector<unsigned char> coverage;  // rows x width, 8-bit antialiased
+    };
+    glyph glyphs[n_chars];
+    std::vector<long> kerning;  // n_chars^2, 26.6; empty when the face has none
+    int ascent = 0, descent = 0;
+
+    long kern(int a, int b) const {
+        if (kerning.empty() || glyphs[a].index == 0 || glyphs[b].index == 0) return 0;
+        return kerning[static_cast<std::size_t>(a) * n_chars + static_cast<std::size_t>(b)];
+    }
+};
 
 font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) {
     if (pixel_size < 1) throw error("font size must be at least 1 pixel");
-    if (FT_Init_FreeType(&impl_->lib) != 0) throw error("FreeType cannot start");
-    if (FT_New_Face(impl_->lib, font_path, 0, &impl_->face) != 0)
-        throw error(std::string(font_path) + ": cannot load the annotation font (install fonts-dejavu-core, or use --annotate none)");
-    FT_Set_Pixel_Sizes(impl_->face, 0, static_cast<FT_UInt>(pixel_size));
+    freetype ft;
+    ft.check(FT_Init_FreeType(&ft.lib), "FreeType cannot start");
+    ft.check(FT_New_Face(ft.lib, font_path, 0, &ft.face),
+             std::string(font_path) + ": cannot load the annotation font (install fonts-dejavu-core, or use --annotate none)");
+    FT_Face f = ft.face;
+    ft.check(FT_Set_Pixel_Sizes(f, 0, static_cast<FT_UInt>(pixel_size)),
+             std::string(font_path) + ": cannot size the annotation font to " + std::to_string(pixel_size) + " pixels");
+    impl_->ascent = static_cast<int>(f->size->metrics.ascender >> 6);
+    impl_->descent = static_cast<int>(-(f->size->metrics.descender >> 6));
+    // A glyph FreeType cannot load for another reason is left out, as it always was: no advance
+    // in width(), nothing drawn and no advance in draw().
+    auto loaded = [&](FT_UInt g, FT_Int32 flags) {
+        const FT_Error e = FT_Load_Glyph(f, g, flags);
+        if (e == FT_Err_Out_Of_Memory) ft.check(e, "");
+        return e == 0;
+    };
+    for (int i = 0; i < n_chars; ++i) {
+        impl::glyph& gl = impl_->glyphs[i];
+        gl.index = FT_Get_Char_Index(f, static_cast<FT_ULong>(first_char + i));
+        if ((gl.measured = loaded(gl.index, FT_LOAD_DEFAULT))) gl.measure_advance = f->glyph->advance.x;
+        if ((gl.drawn = loaded(gl.index, FT_LOAD_RENDER))) {
+            const FT_GlyphSlot s = f->glyph;
+            const FT_Bitmap& bm = s->bitmap;
+            gl.draw_advance = s->advance.x;
+            gl.left = s->bitmap_left;
+            gl.top = s->bitmap_top;
+            gl.width = bm.width;
+            gl.rows = bm.rows;
+            gl.coverage.resize(static_cast<std::size_t>(bm.width) * bm.rows);
+            for (unsigned row = 0; row < bm.rows; ++row)
+                for (unsigned col = 0; col < bm.width; ++col)
+                    gl.coverage[static_cast<std::size_t>(row) * bm.width + col] =
+                        bm.buffer[static_cast<std::ptrdiff_t>(row) * bm.pitch + col];
+        }
+    }
+    if (FT_HAS_KERNING(f)) {
+        impl_->kerning.assign(static_cast<std::size_t>(n_chars) * n_chars, 0);
+        for (int a = 0; a < n_chars; ++a)
+            for (int b = 0; b < n_chars; ++b) {
+                const FT_UInt ga = impl_->glyphs[a].index, gb = impl_->glyphs[b].index;
+                if (!ga || !gb) continue;
+                FT_Vector k{0, 0};
+                const FT_Error e = FT_Get_Kerning(f, ga, gb, FT_KERNING_DEFAULT, &k);
+                if (e == FT_Err_Out_Of_Memory) ft.check(e, "");
+                if (e == 0) impl_->kerning[static_cast<std::size_t>(a) * n_chars + static_cast<std::size_t>(b)] = k.x;
+            }
+    }
 }
 
 font::~font() = default;
 
-int font::ascent() const { return static_cast<int>(impl_->face->size->metrics.ascender >> 6); }
-int font::descent() const { return static_cast<int>(-(impl_->face->size->metrics.descender >> 6)); }
+int font::ascent() const { return impl_->ascent; }
+int font::descent() const { return impl_->descent; }
 
 int font::width(std::string_view text) const {
-    FT_Face f = impl_->face;
     long pen = 0;
-    FT_UInt prev = 0;
+    int prev = -1;
     for (char c : text) {
-        const FT_UInt g = FT_Get_Char_Index(f, static_cast<unsigned char>(printable(c)));
-        if (prev && g && FT_HAS_KERNING(f)) {
-            FT_Vector k;
-            FT_Get_Kerning(f, prev, g, FT_KERNING_DEFAULT, &k);
-            pen += k.x;
-        }
-        if (FT_Load_Glyph(f, g, FT_LOAD_DEFAULT) == 0) pen += f->glyph->advance.x;
-        prev = g;
+        const int i = slot(c);
+        if (prev >= 0) pen += impl_->kern(prev, i);
+        const impl::glyph& g = impl_->glyphs[i];
+        if (g.measured) pen += g.measure_advance;
+        prev = i;
     }
     return static_cast<int>((pen + 32) >> 6);
 }
 
 int font::draw(rgb_image& img, int x, int baseline, std::string_view text, const std::array<unsigned char, 3>& colour) const {
-    FT_Face f = impl_->face;
     long pen = static_cast<long>(x) << 6;
-    FT_UInt prev = 0;
+    int prev = -1;
     for (char c : text) {
-        const FT_UInt g = FT_Get_Char_Index(f, static_cast<unsigned char>(printable(c)));
-        if (prev && g && FT_HAS_KERNING(f)) {
-            FT_Vector k;
-            FT_Get_Kerning(f, prev, g, FT_KERNING_DEFAULT, &k);
-            pen += k.x;
-        }
-        prev = g;
-        if (FT_Load_Glyph(f, g, FT_LOAD_RENDER) != 0) continue;  // antialiased 8-bit coverage
-        const FT_GlyphSlot s = f->glyph;
-        const FT_Bitmap& bm = s->bitmap;
-        const int gx = static_cast<int>(pen >> 6) + s->bitmap_left, gy = baseline - s->bitmap_top;
-        for (unsigned row = 0; row < bm.rows; ++row)
-            for (unsigned col = 0; col < bm.width; ++col) {
-                const unsigned char cov = bm.buffer[static_cast<std::ptrdiff_t>(row) * bm.pitch + col];
+        const int i = slot(c);
+        if (prev >= 0) pen += impl_->kern(prev, i);
+        prev = i;
+        const impl::glyph& g = impl_->glyphs[i];
+        if (!g.drawn) continue;
+        const int gx = static_cast<int>(pen >> 6) + g.left, gy = baseline - g.top;
+        for (unsigned row = 0; row < g.rows; ++row)
+            for (unsigned col = 0; col < g.width; ++col) {
+                const unsigned char cov = g.coverage[static_cast<std::size_t>(row) * g.width + col];
                 if (cov) img.blend(gx + static_cast<int>(col), gy + static_cast<int>(row), colour, cov / 255.0f);
             }
-        pen += s->advance.x;
+        pen += g.draw_advance;
     }
     return static_cast<int>(pen >> 6);
 }

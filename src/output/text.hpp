@@ -12,10 +12,12 @@ namespace tvvr::output {
 // The font file tvvr draws with (Debian's fonts-dejavu-core).
 inline constexpr const char* font_path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
-// One face at one pixel size. Not thread-safe: each thread that draws owns its own font.
+// One face at one pixel size, its printable ASCII glyphs rendered when it is made. Read-only
+// after that: drawing calls no FreeType and allocates nothing, and threads may share a font.
 class font {
 public:
-    // Throws tvvr::error naming the font file when it is missing or FreeType cannot read it.
+    // Throws tvvr::error naming the font file when it is missing or FreeType cannot read it, and
+    // "not enough memory for the annotation font" when FreeType runs out of memory.
     explicit font(int pixel_size);
     ~font();
     font(const font&) = delete;

@@ -173,13 +173,17 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
 // wherever the failure lands: exit 0 with every frame, or exit 1 with one line naming the
 // memory, never a signal or a hang, no temporary left, every written frame whole. Before the
 // last net (common/out_of_memory.hpp) nearly every such run ended in std::terminate's SIGABRT.
+// Both formats, so that the PNG frames' annotation is among the places: FreeType out of memory
+// in a frame's text left its face broken, and the next frame's text died of SIGSEGV inside
+// FreeType (session 10; the glyphs are now rendered once, when the font is made).
 BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
     const failing_allocations failing;
     temp_dir d;
     synth(d, "in", "16", "f32", 3);
     auto args = [&](const fs::path& out) {
-        return std::vector<std::string>{"render", (d / "in").string(), "-o", out.string(), "-q", "-P", "4", "--image", "128x128"};
+        return std::vector<std::string>{"render", (d / "in").string(), "-o", out.string(), "-q", "-P", "4", "--image", "128x128",
+                                        "--format", "both"};
     };
     // The run without a failure: the reference frames, and the allocations to place failures among.
     const auto [setup, calls] = failing.setup_and_total(d, args(d / "ref"));
@@ -208,7 +212,7 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
             const std::size_t kept = whole_frames_left(out, reference);
             if (r.status == 0) {
                 ++completed;
-                BOOST_TEST(kept == 3u);
+                BOOST_TEST(kept == 6u);  // 3 steps, EXR and PNG
             }
         }
     }

@@ -12,6 +12,7 @@
 #include "app/choice.hpp"
 #include "app/cli.hpp"
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "metrics/csv.hpp"
 #include "model/choose.hpp"
 
@@ -104,7 +105,7 @@ void report(const model_args& a, bool simulated) {
             out << r.L << ',' << r.group_size << ',' << metrics::csv::format(r.overall_s) << ','
                 << metrics::csv::format(r.startup_s) << ',' << metrics::csv::format(r.interframe_s)
                 << '\n';
-        metrics::csv::write_atomically(a.csv, out.str());
+        metrics::csv::write_atomically(a.csv, text_of(out));
     }
 }
 

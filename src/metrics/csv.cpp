@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "common/write_file.hpp"
 
 namespace tvvr::metrics {
@@ -159,7 +160,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
             << csv::format(f.range_lo) << ',' << csv::format(f.range_hi) << ',' << (f.range_per_step ? "per-step" : "series")
             << '\n';
     }
-    csv::write_atomically(file, out.str());
+    csv::write_atomically(file, text_of(out));
 }
 
 run_log read_frames_csv(const std::filesystem::path& file) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "metrics/csv.hpp"
 
 namespace tvvr::model {
@@ -147,7 +148,7 @@ std::string calibration_csv(const calibration& c) {
         if (split) out << ',' << metrics::csv::format(s.t_read);
         out << '\n';
     }
-    return out.str();
+    return text_of(out);
 }
 
 calibration read_calibration_csv(const std::filesystem::path& file) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "metrics/csv.hpp"
 
 namespace tvvr::model {
@@ -141,7 +142,7 @@ void store_cached(const std::filesystem::path& dir, const cache_key& key, const 
     out << "# setup_s " << metrics::csv::format(entry.setup_s) << '\n';
     for (const auto& [p, v] : entry.cold_s) out << "# cold_s " << p << ' ' << metrics::csv::format(v) << '\n';
     out << "# written " << entry.written << '\n';
-    metrics::csv::write_atomically(file, out.str());
+    metrics::csv::write_atomically(file, text_of(out));
 }
 
 cached_calibration refreshed(const cached_calibration& old, const cached_calibration& fresh) {

@@ -12,8 +12,10 @@
 
 #include "common/error.hpp"
 #include "common/memory.hpp"
+#include "common/stream_text.hpp"
 #include "output/frame.hpp"
 
+#include <IexBaseExc.h>
 #include <ImfIO.h>
 
 #include <cstring>
@@ -28,7 +30,7 @@ std::string camera_text(const tvvr::camera_params& c) {
       << " ortho=" << (c.ortho ? 1 : 0) << " roll=" << c.roll_deg << " zoom=" << c.zoom << " up=" << c.up[0] << "," << c.up[1]
       << "," << c.up[2] << " image=" << c.width << "x" << c.height;
     if (c.focus) s << " focus=" << (*c.focus)[0] << "," << (*c.focus)[1] << "," << (*c.focus)[2];
-    return s.str();
+    return text_of(s);
 }
 
 // An Imf::OStream into a growing buffer.
@@ -47,6 +49,24 @@ public:
 
 private:
     std::vector<char> buf_;
+    std::uint64_t pos_ = 0;
+};
+
+// An Imf::IStream over an encoding in memory, to read it back.
+class memory_istream final : public Imf::IStream {
+public:
+    memory_istream(const char* name, const std::vector<char>& bytes) : Imf::IStream(name), bytes_(bytes) {}
+    bool read(char c[], int n) override {
+        if (n < 0 || pos_ + static_cast<std::uint64_t>(n) > bytes_.size()) throw IEX_NAMESPACE::InputExc("unexpected end of the encoding");
+        std::memcpy(c, bytes_.data() + pos_, static_cast<std::size_t>(n));
+        pos_ += static_cast<std::uint64_t>(n);
+        return pos_ < bytes_.size();
+    }
+    std::uint64_t tellg() override { return pos_; }
+    void seekg(std::uint64_t pos) override { pos_ = pos; }
+
+private:
+    const std::vector<char>& bytes_;
     std::uint64_t pos_ = 0;
 };
 
@@ -93,8 +113,30 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
             throw error(path.string() + ": not enough memory for encoding the EXR frame: " +
                         std::to_string(8 * static_cast<std::uint64_t>(frame.pixels())) + " bytes of pixels and its encoding");
         } catch (const std::exception& e) {
-            throw error(path.string() + ": cannot write EXR: " + e.what());
+            // Into memory, from a frame and header that are valid by construction, the one way
+            // to fail is memory; OpenEXR reports some of those as its own errors ("Cannot open
+            // image file ... File output failed.").
+            throw error(path.string() + ": not enough memory for encoding the EXR frame (OpenEXR: " + e.what() + ")");
         }
+        // OpenEXR 3.1 can lose an allocation failure inside its encoder (an exception whose
+        // message could not be stored, the line-offset table written by a destructor that
+        // swallows errors) and return normally with scan lines left out: the allocation-failure
+        // sweeps of session 10 found such frames renamed into place (8805 bytes of 15458,
+        // "scan line 64 is missing"). So the encoding is read back before it is written: its
+        // header and line-offset table (no pixels decoded: microseconds), and every line there.
+        // Encoding into memory does no I/O, so what is left out was left out for want of memory.
+        bool complete = false;
+        try {
+            memory_istream back(tmp.c_str(), mem.bytes());
+            Imf::RgbaInputFile check(back);
+            complete = check.isComplete();
+        } catch (const std::bad_alloc&) {
+            complete = false;
+        } catch (const std::exception& e) {
+            throw error(path.string() + ": cannot write EXR: its encoding does not read back: " + e.what());
+        }
+        if (!complete)
+            throw error(path.string() + ": not enough memory for encoding the EXR frame: the encoder left scan lines out");
         write_bytes_checked(tmp, std::as_bytes(std::span(mem.bytes())), path);
     });
 }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 
@@ -33,7 +34,7 @@ camera_path load_camera_path(const std::string& path) {
     text << in.rdbuf();
     // With the nesting limit: `doc = doc["keyframes"]` below copies recursively (100 000 nested
     // lists under "keyframes" died of SIGSEGV there).
-    nlohmann::json doc = parse_json(text.str(), path);
+    nlohmann::json doc = parse_json(text_of(text), path);
     if (doc.is_object()) {
         if (!doc.contains("keyframes")) throw error(path + ": no \"keyframes\" list");
         doc = doc["keyframes"];

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "common/parse_json.hpp"
 #include "common/regular_file.hpp"
 
@@ -162,7 +163,7 @@ nlohmann::json read_json_file(const std::string& path) {
     std::stringstream text;
     text << in.rdbuf();
     // Depth-limited: 100 000 nested arrays overflowed the stack when the document was copied.
-    return parse_json(text.str(), path);
+    return parse_json(text_of(text), path);
 }
 
 }  // namespace

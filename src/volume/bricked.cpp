@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/stream_text.hpp"
 #include "common/list_dir.hpp"
 #include "common/out_of_memory.hpp"
 #include "common/parse_json.hpp"
@@ -232,7 +233,7 @@ series open_bricked_store(const fs::path& index) {
     if (!f) throw error(index.string() + ": cannot open");
     std::stringstream text;
     text << f.rdbuf();
-    const auto j = parse_json(text.str(), index.string());
+    const auto j = parse_json(text_of(text), index.string());
     auto bad = [&](const std::string& what) { return error(index.string() + ": " + what); };
     try {
         if (j.at("format") != "tvvr-bricked" || j.at("version") != 1) throw bad("not a tvvr bricked index (version 1)");

@@ -3,10 +3,13 @@
 
 #include <cmath>
 #include <fstream>
+#include <iterator>
+#include <string>
 #include <unistd.h>
 
 #include "common/error.hpp"
 #include "output/frame.hpp"
+#include "support/failing_new.hpp"
 
 using namespace tvvr;
 using namespace tvvr::output;
@@ -68,6 +71,69 @@ BOOST_AUTO_TEST_CASE(an_exr_read_back_equals_the_frame_within_half_precision_and
     BOOST_TEST(back.attributes.camera.azimuth_deg == 40.0);
     BOOST_TEST(back.attributes.camera.distance == 1.5);
     BOOST_TEST(is_valid_frame(p));
+}
+
+// Memory running out anywhere in an EXR frame's write: each allocation of the write made to fail
+// in turn, once or for good. Each ends one of two ways: an exception (a tvvr::error naming the
+// memory, or the bad_alloc itself where even the message could not be made), with no file and no
+// temporary left; or the whole frame, byte for byte the frame written without a failure. OpenEXR
+// 3.1 lost some of these failures and returned with scan lines left out, and such a frame was
+// renamed into place (found by the app's allocation-failure sweeps, session 10); write_exr now
+// reads the encoding back before it writes it.
+BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_an_exr_write_is_an_error_or_the_whole_frame,
+                     *boost::unit_test::precondition(tvvr::testing::allocation_failures_available)) {
+    const temp_dir dir;
+    const auto frame = test_frame(64, 48);
+    frame_attributes attrs;
+    attrs.source_file = "data/step_0003.nhdr";
+    const fs::path ref = dir.path / "ref.exr", p = dir.path / frame_name(3, format::exr);
+    long calls = 0;
+    {
+        const tvvr::testing::failing_allocations count_only(0, 0);
+        write_exr(ref, frame, attrs);
+        calls = tvvr::testing::failing_allocations::calls();
+    }
+    std::ifstream rf(ref, std::ios::binary);
+    const std::string reference((std::istreambuf_iterator<char>(rf)), std::istreambuf_iterator<char>());
+    BOOST_TEST_REQUIRE(calls > 10);
+    int failed = 0, whole = 0;
+    for (long n = 0; n < calls; ++n)
+        for (const long count : {1L, 1L << 40}) {
+            std::error_code ignore;
+            fs::remove(p, ignore);
+            std::string what;
+            bool threw = false;
+            {
+                const tvvr::testing::failing_allocations failing(n, count);
+                try {
+                    write_exr(p, frame, attrs);
+                } catch (const tvvr::error& e) {
+                    threw = true;
+                    try {
+                        what = e.what();
+                    } catch (...) {
+                    }
+                } catch (const std::bad_alloc&) {
+                    threw = true;
+                    what = "std::bad_alloc";
+                }
+            }
+            BOOST_TEST_CONTEXT("allocation " << n << " of " << calls << (count == 1 ? " fails" : " on fail") << ": "
+                                             << (threw ? what : "written")) {
+                BOOST_TEST(files_in(dir.path) == (threw ? 1u : 2u));  // ref.exr, and the frame when written; no temporary
+                if (threw) {
+                    ++failed;
+                    BOOST_TEST((what.find("not enough memory") != std::string::npos || what == "std::bad_alloc"));
+                } else {
+                    ++whole;
+                    std::ifstream f(p, std::ios::binary);
+                    const std::string bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+                    BOOST_TEST((bytes == reference));
+                }
+            }
+        }
+    BOOST_TEST_MESSAGE("an EXR write of 64x48: " << calls << " allocations; failed " << failed << ", whole " << whole);
+    BOOST_TEST(failed > 0);
 }
 
 BOOST_AUTO_TEST_CASE(a_png_is_the_frame_over_the_background_in_8_bits) {

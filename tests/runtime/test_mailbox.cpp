@@ -7,7 +7,7 @@
 #include <asio/io_context.hpp>
 
 #include "counted.hpp"
-#include "failing_new.hpp"
+#include "support/failing_new.hpp"
 #include "runtime/machine.hpp"
 #include "runtime/mailbox.hpp"
 

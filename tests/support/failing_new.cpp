@@ -1,24 +1,30 @@
-// The global operator new and delete of the runtime tests (failing_new.hpp): malloc and free, or
-// std::bad_alloc on a thread that asked for failures. The over-aligned forms stay libstdc++'s
-// (aligned_alloc and free, a pair of their own).
+// The global operator new and delete of the unit tests that link this file (failing_new.hpp):
+// malloc and free, or std::bad_alloc on a thread that asked for failures. The over-aligned forms
+// stay libstdc++'s (aligned_alloc and free, a pair of their own).
 #include "failing_new.hpp"
 
 #include <cstdlib>
 #include <new>
 
 namespace tvvr::testing {
-thread_local int allocations_failing = 0;
+thread_local allocation_plan allocations;
 }
 
 #ifndef TVVR_UNDER_SHADOW_SANITIZER
 namespace {
+bool refused() noexcept {
+    auto& a = tvvr::testing::allocations;
+    if (!a.armed) return false;
+    const long n = a.calls++;
+    return n >= a.from && n - a.from < a.count;
+}
 void* allocate(std::size_t n) {
-    if (tvvr::testing::allocations_failing == 0)
+    if (!refused())
         if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
     throw std::bad_alloc();
 }
 void* allocate(std::size_t n, const std::nothrow_t&) noexcept {
-    if (tvvr::testing::allocations_failing != 0) return nullptr;
+    if (refused()) return nullptr;
     return std::malloc(n == 0 ? 1 : n);
 }
 }  // namespace

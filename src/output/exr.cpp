@@ -118,20 +118,19 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
             // image file ... File output failed.").
             throw error(path.string() + ": not enough memory for encoding the EXR frame (OpenEXR: " + e.what() + ")");
         }
-        // OpenEXR 3.1 can lose an allocation failure inside its encoder (an exception whose
-        // message could not be stored, the line-offset table written by a destructor that
-        // swallows errors) and return normally with scan lines left out: the allocation-failure
-        // sweeps of session 10 found such frames renamed into place (8805 bytes of 15458,
-        // "scan line 64 is missing"). So the encoding is read back before it is written: its
-        // header and line-offset table (no pixels decoded: microseconds), and every line there.
-        // Encoding into memory does no I/O, so what is left out was left out for want of memory.
+        // OpenEXR 3.1 can lose an allocation failure inside its encoder and return normally with
+        // scan lines left out (where it loses it was not traced): the allocation-failure sweeps
+        // of session 10 found such frames renamed into place (8805 bytes of 15458, "scan line 64
+        // is missing"). So the encoding is read back before it is written: its header and
+        // line-offset table (no pixels decoded: microseconds), and every line there. Encoding
+        // into memory does no I/O, so what is left out was left out for want of memory.
         bool complete = false;
         try {
             memory_istream back(tmp.c_str(), mem.bytes());
             Imf::RgbaInputFile check(back);
             complete = check.isComplete();
         } catch (const std::bad_alloc&) {
-            complete = false;
+            throw error(path.string() + ": not enough memory for reading back the EXR frame's encoding");
         } catch (const std::exception& e) {
             throw error(path.string() + ": cannot write EXR: its encoding does not read back: " + e.what());
         }

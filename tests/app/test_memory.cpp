@@ -175,7 +175,9 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
 // last net (common/out_of_memory.hpp) nearly every such run ended in std::terminate's SIGABRT.
 // Both formats, so that the PNG frames' annotation is among the places: FreeType out of memory
 // in a frame's text left its face broken, and the next frame's text died of SIGSEGV inside
-// FreeType (session 10; the glyphs are now rendered once, when the font is made).
+// FreeType (session 10; the glyphs are now rendered once, when the font is made). Both formats
+// then also showed EXR frames renamed into place with scan lines missing, 2 of the 12 places
+// in one run (OpenEXR lost the failure; write_exr now reads its encoding back).
 BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
     const failing_allocations failing;

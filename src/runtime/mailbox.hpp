@@ -113,10 +113,11 @@ private:
     // A waiter's handler, owned until it is invoked. One that is lost instead (a post that could
     // not allocate, a waiter list that could not grow) is leaked, never destroyed: destroying an
     // Asio handler that still owns a suspended coroutine posts the unwinding of that coroutine's
-    // stack to its node, which ran it while the process was on its way out of the last net
-    // (another node's frame task, or node_main with the node's state, freed under the coroutines
-    // still using it): heap corruption, SIGSEGV instead of the one line. The run ends on such a
-    // loss anyway (common/out_of_memory.hpp), so the leak lives only until the exit.
+    // stack to its node, which can run it while another thread is on its way out of the last
+    // net, destructors running on state the exit is leaving behind. With this alone, the
+    // allocation-failure sweep with a slowed exit went from 12 crashes to 3 (session 10); the
+    // rest were local_scope's. The run ends on such a loss anyway (common/out_of_memory.hpp), so
+    // the leak lives only until the exit.
     template <class Handler>
     class kept_handler {
     public:

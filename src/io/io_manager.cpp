@@ -14,6 +14,7 @@
 #include <asio/use_awaitable.hpp>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 #include "runtime/event.hpp"
 
 namespace tvvr::io {
@@ -34,7 +35,26 @@ struct io_manager::chunk {
     std::size_t got = 0;
     int bounce = -1;
     bool charged = false;        // taken from the token bucket
+    chunk* next = nullptr;       // in pending_
 };
+
+void io_manager::chunk_queue::push_back(chunk& c) noexcept {
+    c.next = nullptr;
+    if (tail) tail->next = &c;
+    else head = &c;
+    tail = &c;
+}
+
+void io_manager::chunk_queue::push_front(chunk& c) noexcept {
+    c.next = head;
+    head = &c;
+    if (!tail) tail = &c;
+}
+
+void io_manager::chunk_queue::pop_front() noexcept {
+    head = head->next;
+    if (!head) tail = nullptr;
+}
 
 struct io_manager::request {
     explicit request(asio::io_context& ctx) : done_event(ctx.get_executor()) {}
@@ -170,9 +190,28 @@ asio::awaitable<void> io_manager::read_many(std::vector<read_piece> pieces) {
     }
     req.open = req.chunks.size();
     if (req.open == 0) co_return;
-    for (auto& ch : req.chunks) pending_.push_back(&ch);
-    pump();
-    while (!req.done) co_await req.done_event.wait();
+    // From here the request's chunks are the kernel's (or queued): this frame must not end before
+    // every one of them has completed, or a completion would write into a request, and a read into
+    // a buffer, that are gone. Queueing allocates nothing; what can still fail is a small
+    // allocation inside Asio (the wait on the ring, the bandwidth timer, the pread thread's post,
+    // this coroutine's own wait), and that one cannot be reported without abandoning the reads in
+    // flight: the run ends through the last net, as one line (common/out_of_memory.hpp). Before
+    // session 11 such a failure left the request's chunks queued or in flight with the frame gone,
+    // or the ring's completions unwatched and the run waiting for ever (tests/io's allocation
+    // sweep).
+    for (auto& ch : req.chunks) pending_.push_back(ch);
+    try {
+        pump();
+        while (!req.done) co_await req.done_event.wait();
+    } catch (const std::bad_alloc&) {
+        die_of_memory(TVVR_OOM_MESSAGE("while a read was in flight"));
+    } catch (const std::exception& e) {
+        // The ring refused a submission (io_uring_submit failing again and again): the same
+        // holds, so the run ends with that error as its one line.
+        char line[512];
+        std::snprintf(line, sizeof line, "%s (with reads in flight)", e.what());
+        die_of_memory(line);
+    }
     if (req.failure) std::rethrow_exception(req.failure);
 }
 
@@ -185,7 +224,7 @@ void io_manager::cancel() {
 void io_manager::pump() {
     if (cancelled_) {
         while (!pending_.empty()) {
-            chunk& c = *pending_.front();
+            chunk& c = pending_.front();
             pending_.pop_front();
             fail(c, "read cancelled: the run is stopping");
         }
@@ -194,7 +233,7 @@ void io_manager::pump() {
     const bool was_idle = in_flight_ == 0;
     bool submitted = false;
     while (in_flight_ < opts_.queue_depth && !pending_.empty()) {
-        chunk& c = *pending_.front();
+        chunk& c = pending_.front();
         if (c.req->failure) {  // the request has failed: its chunks not yet in flight are dropped
             pending_.pop_front();
             finish(c);
@@ -204,7 +243,6 @@ void io_manager::pump() {
             const double wait = bucket_->delay(now_s());
             if (wait > 0) {
                 if (!throttle_armed_) {
-                    throttle_armed_ = true;
                     // At most an hour a wait (then the bucket is asked again): a tiny bandwidth's
                     // debt in seconds would overflow the clock's nanoseconds.
                     throttle_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -215,6 +253,7 @@ void io_manager::pump() {
                         throttle_armed_ = false;
                         pump();
                     });
+                    throttle_armed_ = true;  // only once the wait exists: a failed one is tried again
                 }
                 break;
             }
@@ -225,7 +264,6 @@ void io_manager::pump() {
             c.bounce = free_bounce_.back();
             free_bounce_.pop_back();
         }
-        pending_.pop_front();
         read_op op;
         op.fd = c.fd;
         op.offset = c.read_off + c.got;
@@ -237,7 +275,16 @@ void io_manager::pump() {
         } else {
             op.buf = c.dst + c.got;
         }
-        backend_->submit(op);
+        try {
+            backend_->submit(op);
+        } catch (const error& e) {
+            // Not handed to the kernel (no submission entry free): the chunk fails its request
+            // here, never leaving it waiting for a read that does not exist.
+            pending_.pop_front();
+            fail(c, e.what());
+            continue;
+        }
+        pending_.pop_front();  // once submitted: a submission that throws leaves it queued
         ++in_flight_;
         submitted = true;
     }
@@ -276,7 +323,7 @@ void io_manager::on_complete(std::uint64_t tag, int res) {
                     std::to_string(p.offset + p.dst.size()) + " bytes, the file has " + std::to_string(size));
     };
     if (res == -EAGAIN || res == -EINTR) {
-        pending_.push_front(&c);  // retried first, as io_uring-cp does
+        pending_.push_front(c);  // retried first, as io_uring-cp does
     } else if (res < 0) {
         fail(c, p.path.string() + ": read of " + std::to_string(c.read_len - c.got) + " bytes at offset " +
                     std::to_string(c.read_off + c.got) + " failed: " + std::strerror(-res));
@@ -293,7 +340,7 @@ void io_manager::on_complete(std::uint64_t tag, int res) {
         } else if (c.direct && c.got % direct_alignment != 0) {
             short_file();  // O_DIRECT stops short only at the end of the file
         } else {
-            pending_.push_front(&c);  // a short read: the rest is queued again
+            pending_.push_front(c);  // a short read: the rest is queued again
         }
     }
     pump();

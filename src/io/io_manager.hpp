@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -86,7 +85,19 @@ private:
     asio::io_context& host_;
     io_options opts_;
     std::unique_ptr<io::backend> backend_;
-    std::deque<chunk*> pending_;
+    // Chunks waiting to be submitted, linked through the chunks themselves: queueing a read (or
+    // queueing it again after a short read) allocates nothing, so it cannot fail half done with
+    // some of a request's chunks queued and the request gone.
+    struct chunk_queue {
+        chunk* head = nullptr;
+        chunk* tail = nullptr;
+        bool empty() const { return head == nullptr; }
+        chunk& front() const { return *head; }
+        void push_back(chunk& c) noexcept;
+        void push_front(chunk& c) noexcept;
+        void pop_front() noexcept;
+    };
+    chunk_queue pending_;
     unsigned in_flight_ = 0;
     std::vector<aligned_buffer> bounce_;  // direct I/O: one per chunk in flight
     std::vector<int> free_bounce_;

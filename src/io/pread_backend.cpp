@@ -8,6 +8,7 @@
 #include <asio/io_context.hpp>
 #include <asio/post.hpp>
 
+#include "common/out_of_memory.hpp"
 #include "io/backend.hpp"
 
 namespace tvvr::io {
@@ -31,11 +32,17 @@ public:
         asio::post(worker_, [this, op, alive] {
             ssize_t n = ::pread(op.fd, op.buf, op.len, static_cast<off_t>(op.offset));
             const int res = n < 0 ? -errno : static_cast<int>(n);
-            // host_ outlives the backend (the manager is destroyed before its context)
-            asio::post(host_, [this, alive, tag = op.tag, res] {
-                if (alive.expired()) return;
-                done_(tag, res);
-            });
+            // host_ outlives the backend (the manager is destroyed before its context). A result
+            // that cannot be posted (out of memory) is a read the host waits for for ever: the
+            // run ends through the last net instead.
+            try {
+                asio::post(host_, [this, alive, tag = op.tag, res] {
+                    if (alive.expired()) return;
+                    done_(tag, res);
+                });
+            } catch (const std::bad_alloc&) {
+                die_of_memory(TVVR_OOM_MESSAGE("while handing a read's result to the host"));
+            }
         });
     }
 

@@ -36,6 +36,9 @@ struct read_ahead::state {
     std::vector<aligned_buffer> free;  // for reuse
     std::map<int, step_data> ready;
     std::map<int, std::exception_ptr> failed;
+    // The reader's own failure (out of memory for a buffer, a map node, its wait): it has ended,
+    // and every step it did not read fails with this.
+    std::exception_ptr broken;
     runtime::event changed;  // any of the above changed
 
     bool may_read(int i) const {
@@ -70,7 +73,23 @@ struct read_ahead::state {
 
 namespace {
 
+// Runs detached: whatever ends it must reach the consumer through `broken`, or next() (and idle())
+// would wait for ever for a step no one reads, as they did before session 11 when an allocation
+// failed in the reader (tests/io's allocation sweep).
+asio::awaitable<void> read_steps(read_ahead::state& s);
+
 asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
+    try {
+        co_await read_steps(*st);
+    } catch (...) {
+        st->broken = std::current_exception();  // no allocation: the exception exists already
+        st->reading = false;                    // no read of its own is in flight (read_many waits for them)
+    }
+    st->changed.notify_all();
+}
+
+asio::awaitable<void> read_steps(read_ahead::state& s) {
+    read_ahead::state* const st = &s;
     while (!st->stop && st->next_read < static_cast<int>(st->steps.size())) {
         const int i = st->next_read;
         if (st->ready.count(i)) {  // preloaded
@@ -102,7 +121,6 @@ asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
         ++st->next_read;
         st->changed.notify_all();
     }
-    st->changed.notify_all();
 }
 
 }  // namespace
@@ -167,6 +185,7 @@ asio::awaitable<step_data> read_ahead::next() {
     st->changed.notify_all();
     while (!st->ready.count(i)) {
         if (st->stop) throw runtime::stopped{};
+        if (st->broken) std::rethrow_exception(st->broken);
         co_await st->changed.wait();
     }
     step_data d = std::move(st->ready.at(i));
@@ -192,7 +211,7 @@ void read_ahead::give_back(aligned_buffer buffer) {
 
 asio::awaitable<void> read_ahead::idle() {
     auto st = st_;
-    while (st->reading || st->may_read(st->next_read)) co_await st->changed.wait();
+    while (!st->broken && (st->reading || st->may_read(st->next_read))) co_await st->changed.wait();
 }
 
 std::vector<aligned_buffer> read_ahead::take_pool() {

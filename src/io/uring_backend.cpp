@@ -6,6 +6,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <ctime>
 #include <string>
 
 #include <asio/io_context.hpp>
@@ -51,8 +52,19 @@ public:
     }
 
     void flush() override {
-        const int rc = io_uring_submit(&ring_);
-        if (rc < 0 && rc != -EAGAIN && rc != -EBUSY) throw error(std::string("io_uring_submit: ") + std::strerror(-rc));
+        // Every prepared entry must reach the kernel now: an entry left in the submission queue
+        // is counted in flight, and with nothing more to submit its completion would never come
+        // (the run waiting for ever). EAGAIN (the kernel short of memory) and EINTR pass; so does
+        // EBUSY, which needs completions reaped and cannot happen here (at most `depth` reads in
+        // flight, a completion queue twice that). A ring that keeps refusing is an error.
+        for (int tries = 0; io_uring_sq_ready(&ring_) > 0; ++tries) {
+            const int rc = io_uring_submit(&ring_);
+            if (rc > 0) continue;
+            if ((rc < 0 && rc != -EAGAIN && rc != -EINTR && rc != -EBUSY) || tries >= 1000)
+                throw error(std::string("io_uring_submit: ") + (rc < 0 ? std::strerror(-rc) : "the kernel took nothing"));
+            const timespec pause{0, 1000000};  // 1 ms
+            ::nanosleep(&pause, nullptr);
+        }
         arm();
     }
 
@@ -67,13 +79,15 @@ private:
     // host context has no pending work from us.
     void arm() {
         if (armed_ || in_flight_ == 0) return;
-        armed_ = true;
         std::weak_ptr<int> alive = alive_;
         watch_.async_wait(asio::posix::descriptor_base::wait_read, [this, alive](std::error_code ec) {
             if (alive.expired()) return;  // the backend is gone; `this` must not be touched
             armed_ = false;
             if (!ec) reap();
         });
+        // Only once the wait exists: set before, a wait that could not be made (out of memory)
+        // left the flag on and no one watching, and every later read waited for ever.
+        armed_ = true;
     }
 
     void reap() {

@@ -77,7 +77,11 @@ scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept) {
         // No preallocation: kept buffers go to the run, the others are reused at once.
         io::read_ahead ra(io, std::move(specs),
                           {.depth = keeping ? pool - 2 : depth, .pool_steps = pool, .preallocate = false});
-        asio::co_spawn(ctx, scan_steps(s, rq, ra, keeping ? kept : nullptr, out), [](std::exception_ptr) {});
+        // scan_steps keeps its own failures; what escapes it (its last wait could not be made) is
+        // one too, not a scan that passes.
+        asio::co_spawn(ctx, scan_steps(s, rq, ra, keeping ? kept : nullptr, out), [&out](std::exception_ptr e) {
+            if (e && !out.failure) out.failure = e;
+        });
         ctx.run();
     }
     if (out.failure) {

@@ -1,11 +1,28 @@
 // Read-ahead: steps come back in order with their bytes; K and the pool bound what is in memory.
 #include <boost/test/unit_test.hpp>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <optional>
+#include <string>
+#include <thread>
+
 #include <asio/awaitable.hpp>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 #include "helpers.hpp"
 #include "io/read_ahead.hpp"
+#include "support/failing_new.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace tvvr;
@@ -120,6 +137,171 @@ BOOST_AUTO_TEST_CASE(a_read_error_reaches_the_consumer_at_its_step) {
         BOOST_TEST(holds_pattern(d, 1000));
         BOOST_CHECK_THROW(co_await ra.next(), tvvr::error);
     });
+}
+
+namespace {
+
+// Exit statuses of a child that reads under failing allocations.
+constexpr int child_whole = 0;       // every step came back with its bytes
+constexpr int child_last_net = 1;    // die_of_memory: the last net's one line
+constexpr int child_error = 3;       // the consumer got an error naming the memory
+constexpr int child_wrong = 4;       // a step came back with other bytes
+constexpr int child_other = 5;       // the consumer got some other error
+constexpr long counting = 1L << 60;  // a plan whose failures never come: it only counts
+
+// Reads 4 steps through a read-ahead made, run and consumed while this thread's allocations
+// from the `from`-th on fail (`count` of them), as the host does: a bad_alloc escaping a handler
+// ends the process through the last net (runtime/machine.cpp's loop). Then, with allocations
+// working again, the consumer's shutdown: cancel, and wait until no read is in flight. Returns
+// the outcome, or the allocations made when counting.
+int read_under_failures(const std::filesystem::path& f, std::uint64_t sb, io_options opts, long from, long count,
+                        long* made = nullptr) {
+    asio::io_context ctx(1);
+    std::optional<io_manager> io;
+    std::optional<read_ahead> ra;
+    int outcome = child_whole;
+    bool done = false;
+    {
+        const testing::failing_allocations failing(from, count);
+        try {
+            io.emplace(ctx, opts);
+            ra.emplace(*io, steps_of(f, 4, sb), read_ahead_options{.depth = 1, .pool_steps = 0});
+            auto consume = [&]() -> asio::awaitable<void> {
+                for (int i = 0; i < 4; ++i) {
+                    step_data d = co_await ra->next();
+                    if (!holds_pattern(d, sb)) outcome = child_wrong;
+                    for (auto& b : d.pieces) ra->give_back(std::move(b));
+                }
+            };
+            asio::co_spawn(ctx, consume(), [&](std::exception_ptr e) {
+                done = true;
+                if (!e) return;
+                try {
+                    std::rethrow_exception(e);
+                } catch (const std::bad_alloc&) {
+                    outcome = child_error;
+                } catch (const tvvr::error& x) {
+                    outcome = std::strstr(x.what(), "not enough memory") ? child_error : child_other;
+                } catch (...) {
+                    outcome = child_other;
+                }
+            });
+        } catch (const std::bad_alloc&) {
+            return child_error;  // not made: nothing runs, nothing to wait for
+        } catch (const tvvr::error& x) {
+            return std::strstr(x.what(), "not enough memory") ? child_error : child_other;
+        }
+        try {
+            while (!done && ctx.run_one() > 0) {
+            }
+        } catch (const std::bad_alloc&) {
+            die_of_memory(TVVR_OOM_MESSAGE("in an event loop's handler"));
+        }
+        if (made) *made = testing::failing_allocations::calls();
+    }
+    if (!done) return child_other;  // the loop ran out of work with the consumer still waiting
+    ra->cancel();
+    bool idle = false;
+    asio::co_spawn(ctx, ra->idle(), [&](std::exception_ptr) { idle = true; });
+    while (!idle && ctx.run_one() > 0) {
+    }
+    return outcome;
+}
+
+struct child_result {
+    bool hung = false;
+    int status = -1, signal = 0;
+    std::string err;
+};
+
+child_result in_child(const std::function<int()>& body) {
+    char path[] = "/tmp/tvvr-ra-XXXXXX";
+    const int fd = ::mkstemp(path);
+    child_result r;
+    if (fd < 0) return r;
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        ::dup2(fd, STDERR_FILENO);
+        // As tvvr's main: the last net's terminate handler; and a signal is the child's end, not
+        // Boost.Test's to catch in the copy of its monitor.
+        prepare_for_out_of_memory("tvvr");
+        for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+        ::_exit(body());
+    }
+    ::close(fd);
+    int status = 0;
+    pid_t w = 0;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while ((w = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    if (w == 0) {
+        r.hung = true;
+        ::kill(pid, SIGKILL);
+        ::waitpid(pid, &status, 0);
+    }
+    if (WIFEXITED(status)) r.status = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+    if (FILE* in = std::fopen(path, "r")) {
+        char buf[512];
+        while (std::fgets(buf, sizeof buf, in)) r.err += buf;
+        std::fclose(in);
+    }
+    ::unlink(path);
+    return r;
+}
+
+}  // namespace
+
+// Allocations failing at every place in a read-ahead's life: making it, the reader's buffers and
+// bookkeeping, the I/O manager's queue and its waits on the ring, the bandwidth timer and the
+// pread thread's hand-back, the consumer's frames. Each placement (once, or for good) in a child,
+// since the last net ends the process. The consumer gets every step whole or an error naming the
+// memory, or the process ends with the last net's one line; never a wait for ever, a signal or a
+// wrong byte. Before session 11, 1 of 12 placements of the app's allocation test hung in CI: the
+// reader coroutine ran detached, so its bad_alloc vanished and next() waited for ever; a ring
+// wait that could not be made left the backend marked as watching; a read_many that threw left
+// its chunks queued or in flight, pointing into a freed frame.
+BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_read_ahead_is_an_error_or_the_last_net_never_a_hang,
+                     *boost::unit_test::precondition(testing::allocation_failures_available) *
+                         boost::unit_test::timeout(600)) {
+    test::temp_dir dir;
+    const std::uint64_t sb = 3 * 8192 + 100;  // several chunks a step at the small chunk size
+    test::write_pattern(dir / "f", sb * 4);
+    struct variant {
+        const char* name;
+        io_options opts;
+    };
+    const variant variants[] = {
+        {"io_uring", {.backend = backend_kind::uring, .chunk_bytes = 8192, .queue_depth = 2}},
+        {"pread", {.backend = backend_kind::pread, .chunk_bytes = 8192, .queue_depth = 2}},
+        {"io_uring at 20 MB/s",
+         {.backend = backend_kind::uring, .bandwidth_mbps = 20, .chunk_bytes = 8192, .queue_depth = 2}},
+    };
+    for (const auto& v : variants) {
+        long made = 0;
+        BOOST_TEST_REQUIRE(read_under_failures(dir / "f", sb, v.opts, counting, 1, &made) == child_whole);
+        BOOST_TEST_REQUIRE(made > 20);
+        int outcomes[6] = {};
+        for (long from = 0; from <= made; ++from)
+            for (const long count : {1L, 1L << 40}) {
+                const auto r = in_child([&] { return read_under_failures(dir / "f", sb, v.opts, from, count); });
+                BOOST_TEST_CONTEXT(v.name << ": allocations from " << from << " of " << made << " (" << count
+                                          << ") fail: " << (r.hung ? "hung" : "ended") << ", status " << r.status
+                                          << ", signal " << r.signal << ", stderr: " << r.err) {
+                    BOOST_TEST(!r.hung);
+                    BOOST_TEST(r.signal == 0);
+                    BOOST_TEST((r.status == child_whole || r.status == child_last_net || r.status == child_error));
+                    if (r.status == child_last_net) {
+                        BOOST_TEST(r.err.find("not enough memory") != std::string::npos);
+                        BOOST_TEST(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+                    }
+                    if (r.status >= 0 && r.status < 6) ++outcomes[r.status];
+                }
+            }
+        BOOST_TEST_MESSAGE(v.name << ": " << made << " allocations; whole " << outcomes[child_whole] << ", errors "
+                                  << outcomes[child_error] << ", last net " << outcomes[child_last_net]);
+        BOOST_TEST(outcomes[child_error] > 0);  // the failures reached the consumer as errors
+    }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -6,15 +6,28 @@
 // inside FreeType (SIGSEGV, found by the allocation-failure sweeps of session 10). Now memory
 // running out can only meet FreeType while the font is made, before any frame, and is an error
 // naming the memory; the face is gone once the glyphs are cached.
+//
+// FreeType allocates through an FT_Memory of ours, and an allocation of FreeType's that fails
+// ends the process through the last net (common/out_of_memory.hpp): one line, "not enough
+// memory for the annotation font (FreeType)", exit 1. FreeType cannot be trusted with the
+// failure (FreeType 2.12, session 11's sweep of every allocation of a font, one failing at a
+// time): FT_Init_FreeType ignores a module it could not add, and a library without its
+// rasteriser drew no text at all, exit 0 (PNG frames without their annotation); and an
+// allocation failing in the TrueType interpreter's context (TT_New_Context, inside
+// FT_Load_Glyph) crashed FreeType itself (SIGSEGV). The font is made before the first frame
+// (frame_output, the contact sheet), so no frame of the run is in flight.
 #include "output/text.hpp"
 
 #include <ft2build.h>
 #include FT_FREETYPE_H
+#include FT_MODULE_H
 
+#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "common/error.hpp"
+#include "common/out_of_memory.hpp"
 
 namespace tvvr::output {
 
@@ -25,25 +38,53 @@ constexpr int first_char = 32, last_char = 126, n_chars = last_char - first_char
 char printable(char c) { return c >= first_char && c <= last_char ? c : '?'; }
 int slot(char c) { return static_cast<unsigned char>(printable(c)) - first_char; }
 
-// FreeType's library and face for the making of a font. A FreeType call that ran out of memory
-// may have left them inconsistent: then they are leaked, not handed back to FreeType.
+// FreeType's library and face for the making of a font, and the memory they allocate from. A
+// FreeType call that still says it ran out of memory (error 64 without a failed allocation: a
+// size it refuses) may have left them inconsistent: then they are leaked, not handed back to
+// FreeType (nothing calls the leaked library again).
 struct freetype {
+    FT_MemoryRec_ memory{};
     FT_Library lib = nullptr;
     FT_Face face = nullptr;
     bool broken = false;
+
+    [[noreturn]] static void out_of_memory() { die_of_memory("not enough memory for the annotation font (FreeType)"); }
+    freetype() {
+        memory.alloc = [](FT_Memory, long size) -> void* {
+            void* p = std::malloc(static_cast<std::size_t>(size));
+            if (!p && size > 0) out_of_memory();
+            return p;
+        };
+        memory.free = [](FT_Memory, void* block) { std::free(block); };
+        memory.realloc = [](FT_Memory, long, long size, void* block) -> void* {
+            void* p = std::realloc(block, static_cast<std::size_t>(size));
+            if (!p && size > 0) out_of_memory();
+            return p;
+        };
+    }
+    freetype(const freetype&) = delete;
+    freetype& operator=(const freetype&) = delete;
     ~freetype() {
         if (broken) return;
         if (face) FT_Done_Face(face);
-        if (lib) FT_Done_FreeType(lib);
+        if (lib) FT_Done_Library(lib);  // not FT_Done_FreeType: it would free `memory` itself
+    }
+    // What FT_Init_FreeType does, with our memory.
+    void start() {
+        check(FT_New_Library(&memory, &lib), "FreeType cannot start");
+        FT_Add_Default_Modules(lib);
+        FT_Set_Default_Properties(lib);
+    }
+    // Throws when FreeType says it ran out of memory, and then marks the library broken.
+    void check_memory(FT_Error e) {
+        if (e != FT_Err_Out_Of_Memory) return;
+        broken = true;
+        throw error("not enough memory for the annotation font (FreeType)");
     }
     // Throws for an error of FreeType: running out of memory as such, others as `otherwise`.
     void check(FT_Error e, const std::string& otherwise) {
-        if (e == 0) return;
-        if (e == FT_Err_Out_Of_Memory) {
-            broken = true;
-            throw error("not enough memory for the annotation font (FreeType)");
-        }
-        throw error(otherwise);
+        check_memory(e);
+        if (e != 0) throw error(otherwise);
     }
 };
 
@@ -73,7 +114,7 @@ struct font::impl {
 font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) {
     if (pixel_size < 1) throw error("font size must be at least 1 pixel");
     freetype ft;
-    ft.check(FT_Init_FreeType(&ft.lib), "FreeType cannot start");
+    ft.start();
     ft.check(FT_New_Face(ft.lib, font_path, 0, &ft.face),
              std::string(font_path) + ": cannot load the annotation font (install fonts-dejavu-core, or use --annotate none)");
     FT_Face f = ft.face;
@@ -85,7 +126,7 @@ font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) 
     // in width(), nothing drawn and no advance in draw().
     auto loaded = [&](FT_UInt g, FT_Int32 flags) {
         const FT_Error e = FT_Load_Glyph(f, g, flags);
-        if (e == FT_Err_Out_Of_Memory) ft.check(e, "");
+        ft.check_memory(e);
         return e == 0;
     };
     for (int i = 0; i < n_chars; ++i) {
@@ -115,7 +156,7 @@ font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) 
                 if (!ga || !gb) continue;
                 FT_Vector k{0, 0};
                 const FT_Error e = FT_Get_Kerning(f, ga, gb, FT_KERNING_DEFAULT, &k);
-                if (e == FT_Err_Out_Of_Memory) ft.check(e, "");
+                ft.check_memory(e);
                 if (e == 0) impl_->kerning[static_cast<std::size_t>(a) * n_chars + static_cast<std::size_t>(b)] = k.x;
             }
     }

@@ -10,4 +10,6 @@ test_app = executable('test_app',
   dependencies : [boost_test_dep, test_support_dep, netcdf_dep] + hdf5_dep + av_headers)
 # Preloaded into tvvr by the allocation-failure cases (test_memory.cpp): libfail_malloc.so here.
 fail_malloc = shared_module('fail_malloc', files('../support/fail_malloc.cpp'))
-test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench, fail_malloc])
+# The annotation font on its own, for the sweep of allocation failures inside FreeType.
+font_probe = executable('font_probe', files('font_probe.cpp'), dependencies : [output_dep])
+test('app', test_app, suite : 'app', timeout : 300, env : test_env, depends : [tvvr, tvvr_bench, fail_malloc, font_probe])

@@ -222,6 +222,45 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
     BOOST_TEST(failed >= 6);  // the failures landed in the run, not only where nothing allocates
 }
 
+// The annotation font with one allocation failing, at each of its allocations in turn
+// (tests/app/font_probe.cpp, a process of its own: FreeType allocates with malloc, which only
+// the preloaded fail_malloc makes fail): the text drawn exactly as without the failure, or one
+// line naming the memory, never a signal. Session 11 found, with FreeType 2.12: one failure in
+// FT_Init_FreeType (a module it could not add, ignored) gave a font that drew no text, exit 0,
+// which in a run meant PNG frames without their annotation; and one in the TrueType
+// interpreter's context (TT_New_Context, in FT_Load_Glyph) crashed FreeType (SIGSEGV).
+BOOST_AUTO_TEST_CASE(an_allocation_failing_while_the_font_is_made_is_one_line_or_the_same_text,
+                     *boost::unit_test::precondition(address_space_can_be_limited)) {
+    const failing_allocations failing;
+    temp_dir d;
+    const char* build = std::getenv("TVVR_BUILD_DIR");
+    const std::string probe = (fs::path(build ? build : "build") / "tests/app/font_probe").string();
+    const auto ref = tvvr::testing::run_program(probe, {}, d / "err", d / "out", failing(-1, 0, d / "calls"));
+    BOOST_TEST_REQUIRE(ref.status == 0, ref.err);
+    const long calls = std::stol(read_all(d / "calls"));
+    BOOST_TEST_REQUIRE(calls > 100);
+    int same = 0, failed = 0;
+    for (long from = 0; from < calls; ++from) {
+        const auto r = tvvr::testing::run_program(probe, {}, d / "err", d / "out", failing(from, 1));
+        BOOST_TEST_CONTEXT("allocation " << from << " of " << calls << " fails: exit " << r.status << ", signal "
+                                         << r.signal << ", stdout " << r.out << ", stderr " << r.err) {
+            BOOST_TEST(r.signal == 0);
+            BOOST_TEST((r.status == 0 || r.status == 1));
+            if (r.status == 0) {
+                ++same;
+                BOOST_TEST(r.out == ref.out);  // the same pixels: no glyph left out
+            } else {
+                ++failed;
+                BOOST_TEST(lines_of(r.err) == 1u);
+                // FreeType's own allocations end through the last net; the font's are bad_alloc.
+                BOOST_TEST((r.err == "tvvr: not enough memory for the annotation font (FreeType)\n" || r.err == "std::bad_alloc\n"));
+            }
+        }
+    }
+    BOOST_TEST_MESSAGE("font: " << calls << " allocations; the same text " << same << ", one line " << failed);
+    BOOST_TEST(failed > calls / 2);
+}
+
 // The same for tvvr convert, over a store it replaces: wherever the failure lands, exit 0 with
 // the new store, or exit 1 with one line and the old store as it was (or the new one, when the
 // failure came after it was put in place); never a signal, never a mix, and no temporary

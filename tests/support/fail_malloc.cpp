@@ -3,7 +3,10 @@
 // TVVR_FAIL_MALLOC_FROM + TVVR_FAIL_MALLOC_COUNT) return NULL with ENOMEM, as they do when
 // ulimit -v or the machine runs out, at a place the test chooses rather than one the timing of
 // malloc's arenas chooses. With TVVR_FAIL_MALLOC_REPORT set, the number of calls is written to
-// that file at exit (the test's measure of a run). Nothing is faked but the failure.
+// that file at exit (the test's measure of a run). With TVVR_FAIL_MALLOC_TRACE set, each failing
+// call writes its stack to stderr (for a person finding where a failure led; the tests leave it
+// off, since the line breaks the one-line rule they check). Nothing is faked but the failure.
+#include <execinfo.h>
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -23,7 +26,7 @@ void* __libc_memalign(std::size_t, std::size_t) noexcept;
 namespace {
 std::atomic<long> calls{0};
 long from = -1, count = 0;
-bool ready = false;
+bool ready = false, trace = false;
 
 long number(const char* name, long otherwise) {
     const char* v = std::getenv(name);
@@ -33,6 +36,11 @@ long number(const char* name, long otherwise) {
 [[gnu::constructor(101)]] void init() {
     from = number("TVVR_FAIL_MALLOC_FROM", -1);
     count = number("TVVR_FAIL_MALLOC_COUNT", 0);
+    trace = std::getenv("TVVR_FAIL_MALLOC_TRACE") != nullptr;
+    if (trace) {  // backtrace() loads libgcc on its first call, which allocates: done here
+        void* frames[4];
+        (void)backtrace(frames, 4);
+    }
     ready = true;
 }
 
@@ -51,6 +59,14 @@ bool fails() {
     if (!ready) return false;
     const long n = calls.fetch_add(1);
     if (from >= 0 && n >= from && n - from < count) {
+        if (trace) {
+            void* frames[40];
+            const int depth = backtrace(frames, 40);
+            char head[64];
+            const int len = std::snprintf(head, sizeof head, "fail_malloc: call %ld fails:\n", n);
+            if (len > 0) (void)!::write(STDERR_FILENO, head, static_cast<std::size_t>(len));
+            backtrace_symbols_fd(frames, depth, STDERR_FILENO);
+        }
         errno = ENOMEM;
         return true;
     }

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <new>
 #include <span>
 #include <variant>
 
@@ -164,16 +165,22 @@ struct node_state {
 // the inbox (the slots are sized for a frame's messages), so it cannot hold a peer back.
 // Ends on the peers_done note the node sends itself once all its frame tasks have ended: no peer
 // message for this node can come after that, since each is awaited by one of those tasks.
+// However else it ends (the stop, or an error of its own: a receive, a slot or a send that
+// cannot allocate), no message reaches a slot any more, so the slots and the window close: the
+// frame tasks waiting in them, and the node's loop waiting for a permit, wake with `stopped`.
+// Before session 11 only the stop closed them, and a router that died of bad_alloc left its
+// node waiting for ever, the run with it (one allocation failing, in session 11's sweep).
 asio::awaitable<void> peer_router(node_state& st) {
     auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
     try {
         for (;;) {
             peer_msg msg = co_await inbox.receive();
             if (std::holds_alternative<peers_done>(msg)) break;
+            if (st.node == st.run.hooks.router_fails_on) throw std::bad_alloc();
             const int frame = frame_of_peer(msg);
             co_await st.slot_of(frame).box->send(std::move(msg));
         }
-    } catch (const runtime::stopped&) {
+    } catch (...) {
         st.close_peers();
         throw;
     }

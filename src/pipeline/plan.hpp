@@ -158,6 +158,9 @@ struct run_hooks {
     int inject_failure_at = -1;
     // The I/O manager's ring setup fails with this errno (0: it does not): the fallback path.
     int fake_ring_errno = 0;
+    // This node's peer router throws std::bad_alloc when its first message arrives, as when the
+    // message cannot be moved on for want of memory; -1 never.
+    int router_fails_on = -1;
 };
 
 // Called on the host thread after each frame appears: frames done, frames in all.

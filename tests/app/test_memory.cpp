@@ -167,8 +167,8 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
 
 
 // Allocations made to fail inside a real run (tests/support/fail_malloc.cpp, preloaded): from
-// the n-th call on, for a burst of 20 calls or for good, at 12 places spread over the run's
-// allocations (the plan, the threads' start, frames in flight, the stop). The ulimit -v sweep
+// the n-th call on, for a burst of 20 calls, for good, or just the one, at 18 places spread over
+// the run's allocations (the plan, the threads' start, frames in flight, the stop). The ulimit -v sweep
 // above no longer reaches these paths (the up-front count is now what a run uses); this does,
 // wherever the failure lands: exit 0 with every frame, or exit 1 with one line naming the
 // memory, never a signal or a hang, no temporary left, every written frame whole. Before the
@@ -177,7 +177,10 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
 // in a frame's text left its face broken, and the next frame's text died of SIGSEGV inside
 // FreeType (session 10; the glyphs are now rendered once, when the font is made). Both formats
 // then also showed EXR frames renamed into place with scan lines missing, 2 of the 12 places
-// in one run (OpenEXR lost the failure; write_exr now reads its encoding back).
+// in one run (OpenEXR lost the failure; write_exr now reads its encoding back). The single
+// failures came in session 11, after CI hung once on a burst: a run that goes on after one
+// failure is where a lost error shows (frames without their text, exit 0, when FreeType lost a
+// module; a node waiting for ever when its peer router died); docs/testing.md has the sweeps.
 BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_line_never_a_crash,
                      *boost::unit_test::precondition(address_space_can_be_limited)) {
     const failing_allocations failing;
@@ -192,9 +195,9 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_run_ends_it_with_one_li
     BOOST_TEST_REQUIRE(calls > setup + 100);
     const auto reference = snapshot(d / "ref");
     int failed = 0, completed = 0;
-    for (int k = 0; k < 12; ++k) {
-        const long from = setup + (calls - setup) * k / 12;
-        const long count = k % 2 == 0 ? 20 : 1L << 40;  // a burst, or for good
+    for (int k = 0; k < 18; ++k) {
+        const long from = setup + (calls - setup) * k / 18;
+        const long count = k % 3 == 0 ? 20 : k % 3 == 1 ? 1L << 40 : 1;  // a burst, for good, or one
         const fs::path out = d / ("o" + std::to_string(k));
         const auto r = run_tvvr(args(out), d / "err", failing(from, count), {}, std::chrono::seconds(60));
         BOOST_TEST_MESSAGE("allocations " << from << " to " << from + count << " of " << calls << " fail: exit " << r.status

@@ -1,20 +1,13 @@
 // Read-ahead: steps come back in order with their bytes; K and the pool bound what is in memory.
 #include <boost/test/unit_test.hpp>
 
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <csignal>
-#include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include <asio/awaitable.hpp>
 
@@ -23,6 +16,7 @@
 #include "helpers.hpp"
 #include "io/read_ahead.hpp"
 #include "support/failing_new.hpp"
+#include "support/forked_child.hpp"
 #include "support/temp_dir.hpp"
 
 using namespace tvvr;
@@ -208,48 +202,6 @@ int read_under_failures(const std::filesystem::path& f, std::uint64_t sb, io_opt
     return outcome;
 }
 
-struct child_result {
-    bool hung = false;
-    int status = -1, signal = 0;
-    std::string err;
-};
-
-child_result in_child(const std::function<int()>& body) {
-    char path[] = "/tmp/tvvr-ra-XXXXXX";
-    const int fd = ::mkstemp(path);
-    child_result r;
-    if (fd < 0) return r;
-    const pid_t pid = ::fork();
-    if (pid == 0) {
-        ::dup2(fd, STDERR_FILENO);
-        // As tvvr's main: the last net's terminate handler; and a signal is the child's end, not
-        // Boost.Test's to catch in the copy of its monitor.
-        prepare_for_out_of_memory("tvvr");
-        for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
-        ::_exit(body());
-    }
-    ::close(fd);
-    int status = 0;
-    pid_t w = 0;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while ((w = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < until)
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
-    if (w == 0) {
-        r.hung = true;
-        ::kill(pid, SIGKILL);
-        ::waitpid(pid, &status, 0);
-    }
-    if (WIFEXITED(status)) r.status = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
-    if (FILE* in = std::fopen(path, "r")) {
-        char buf[512];
-        while (std::fgets(buf, sizeof buf, in)) r.err += buf;
-        std::fclose(in);
-    }
-    ::unlink(path);
-    return r;
-}
-
 }  // namespace
 
 // Allocations failing at every place in a read-ahead's life: making it, the reader's buffers and
@@ -284,7 +236,15 @@ BOOST_AUTO_TEST_CASE(an_allocation_failing_anywhere_in_a_read_ahead_is_an_error_
         int outcomes[6] = {};
         for (long from = 0; from <= made; ++from)
             for (const long count : {1L, 1L << 40}) {
-                const auto r = in_child([&] { return read_under_failures(dir / "f", sb, v.opts, from, count); });
+                const auto r = test::in_forked_child(
+                    [&] {
+                        // As tvvr's main: the last net's terminate handler; and a signal is the
+                        // child's end, not Boost.Test's to catch in the copy of its monitor.
+                        prepare_for_out_of_memory("tvvr");
+                        for (const int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
+                        return read_under_failures(dir / "f", sb, v.opts, from, count);
+                    },
+                    std::chrono::seconds(20));
                 BOOST_TEST_CONTEXT(v.name << ": allocations from " << from << " of " << made << " (" << count
                                           << ") fail: " << (r.hung ? "hung" : "ended") << ", status " << r.status
                                           << ", signal " << r.signal << ", stderr: " << r.err) {

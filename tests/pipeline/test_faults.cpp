@@ -1,18 +1,14 @@
 // A node that fails mid-run stops the run with its error; frames already written stay intact.
 #include <boost/test/unit_test.hpp>
 
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cstring>
-#include <thread>
 
 #include "common/error.hpp"
 #include "fixture.hpp"
 #include "output/frame.hpp"
 #include "runtime/machine.hpp"
+#include "support/forked_child.hpp"
 
 using namespace tvvr;
 using namespace tvvr::testing;
@@ -66,35 +62,24 @@ BOOST_AUTO_TEST_CASE(a_peer_router_that_fails_stops_the_run_with_its_error_never
     const series s = open_series({(dir.path() / "in").string()});
     for (int node = 0; node < 4; ++node)
         for (int repeat = 0; repeat < 3; ++repeat) {
-            const pid_t pid = ::fork();
-            BOOST_TEST_REQUIRE(pid >= 0);
-            if (pid == 0) {
-                int status = 5;  // completed: the router's failure was lost
-                try {
-                    pipeline::run_hooks hooks;
-                    hooks.router_fails_on = node;
-                    pipeline::animate(s, small_options(4, 1), {}, hooks);
-                } catch (const runtime::run_error& e) {
-                    status = e.node() == node && std::strstr(e.what(), "not enough memory") ? 0 : 3;
-                } catch (...) {
-                    status = 4;
-                }
-                ::_exit(status);
-            }
-            int st = 0;
-            pid_t w = 0;
-            const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-            while ((w = ::waitpid(pid, &st, WNOHANG)) == 0 && std::chrono::steady_clock::now() < until)
-                std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling a child
-            if (w == 0) {
-                ::kill(pid, SIGKILL);
-                ::waitpid(pid, &st, 0);
-            }
+            const auto r = test::in_forked_child(
+                [&] {
+                    try {
+                        pipeline::run_hooks hooks;
+                        hooks.router_fails_on = node;
+                        pipeline::animate(s, small_options(4, 1), {}, hooks);
+                    } catch (const runtime::run_error& e) {
+                        return e.node() == node && std::strstr(e.what(), "not enough memory") ? 0 : 3;
+                    } catch (...) {
+                        return 4;
+                    }
+                    return 5;  // completed: the router's failure was lost
+                },
+                std::chrono::seconds(30));
             BOOST_TEST_CONTEXT("the router of node " << node << " fails, run " << repeat) {
-                BOOST_TEST(w == pid, "hung");
-                BOOST_TEST(WIFEXITED(st));
-                BOOST_TEST(WEXITSTATUS(st) == 0, "0: run_error of the node, naming the memory; 3: another error; 4: "
-                                                 "another exception; 5: completed");
+                BOOST_TEST(!r.hung);
+                BOOST_TEST(r.status == 0, "0: run_error of the node, naming the memory; 3: another error; 4: another "
+                                          "exception; 5: completed; -1: signal " << r.signal);
             }
         }
 }

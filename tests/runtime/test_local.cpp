@@ -2,19 +2,11 @@
 // the primitives themselves on one io_context run by one thread, never by sleeps.
 #include <boost/test/unit_test.hpp>
 
-#include <fcntl.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
-#include <csignal>
-#include <cstdio>
-#include <cstdlib>
 #include <new>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <asio/co_spawn.hpp>
@@ -28,6 +20,7 @@
 #include "runtime/local_scope.hpp"
 #include "runtime/local_semaphore.hpp"
 #include "runtime/machine.hpp"
+#include "support/forked_child.hpp"
 
 using namespace tvvr::runtime;
 
@@ -210,53 +203,32 @@ BOOST_AUTO_TEST_CASE(join_with_no_stage_returns_at_once, *utf::timeout(10)) {
 // In a child process, since that is the end of it; the stage parks for ever, so without the net
 // the child would hang (the parent gives it 20 s).
 BOOST_AUTO_TEST_CASE(a_scope_left_while_a_stage_runs_ends_the_process_with_one_line, *utf::timeout(60)) {
-    char path[] = "/tmp/tvvr-scope-XXXXXX";
-    const int fd = ::mkstemp(path);
-    BOOST_TEST_REQUIRE(fd >= 0);
-    const pid_t pid = ::fork();
-    BOOST_TEST_REQUIRE(pid >= 0);
-    if (pid == 0) {
-        ::dup2(fd, STDERR_FILENO);
-        machine m({.nodes = 1});
-        bool released = false;
-        int ended = 0;
-        try {
-            m.run([]() -> asio::awaitable<void> { co_return; },
-                  [&](int node) -> asio::awaitable<void> {
-                      const auto ex = co_await asio::this_coro::executor;
-                      event go(ex);
-                      local_scope scope(ex);
-                      scope.spawn(m, node, parked_stage(go, released, ended, false));
-                      co_await asio::post(ex, asio::use_awaitable);  // the stage is parked on `go`
-                      throw std::bad_alloc();  // as `co_await scope.join()` throws when its frame cannot be had
-                  });
-        } catch (...) {
-        }
-        ::_exit(3);  // run() returned: the stage was left running
-    }
-    ::close(fd);
-    int status = 0;
-    pid_t r = 0;
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    while ((r = ::waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() < until)
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (r == 0) {
-        ::kill(pid, SIGKILL);
-        ::waitpid(pid, &status, 0);
-    }
-    std::string err;
-    if (FILE* f = std::fopen(path, "r")) {
-        char buf[512];
-        while (std::fgets(buf, sizeof buf, f)) err += buf;
-        std::fclose(f);
-    }
-    ::unlink(path);
-    BOOST_TEST_CONTEXT("child: " << (r == 0 ? "hung" : "ended") << ", status " << status << ", stderr: " << err) {
-        BOOST_TEST_REQUIRE(r == pid);
-        BOOST_TEST(WIFEXITED(status));
-        BOOST_TEST(WEXITSTATUS(status) == 1);
-        BOOST_TEST(err == "tvvr: node 0: not enough memory: a small allocation failed while waiting for a node's stages "
-                          "to end; lower -P, --image or --readahead, or allow more memory\n");
+    const auto r = tvvr::test::in_forked_child(
+        [] {
+            machine m({.nodes = 1});
+            bool released = false;
+            int ended = 0;
+            try {
+                m.run([]() -> asio::awaitable<void> { co_return; },
+                      [&](int node) -> asio::awaitable<void> {
+                          const auto ex = co_await asio::this_coro::executor;
+                          event go(ex);
+                          local_scope scope(ex);
+                          scope.spawn(m, node, parked_stage(go, released, ended, false));
+                          co_await asio::post(ex, asio::use_awaitable);  // the stage is parked on `go`
+                          throw std::bad_alloc();  // as `co_await scope.join()` throws when its frame cannot be had
+                      });
+            } catch (...) {
+            }
+            return 3;  // run() returned: the stage was left running
+        },
+        std::chrono::seconds(20));
+    BOOST_TEST_CONTEXT("child: " << (r.hung ? "hung" : "ended") << ", status " << r.status << ", signal " << r.signal
+                                 << ", stderr: " << r.err) {
+        BOOST_TEST_REQUIRE(!r.hung);
+        BOOST_TEST(r.status == 1);
+        BOOST_TEST(r.err == "tvvr: node 0: not enough memory: a small allocation failed while waiting for a node's stages "
+                            "to end; lower -P, --image or --readahead, or allow more memory\n");
     }
 }
 

@@ -4,8 +4,8 @@
 // those bitmaps: FreeType is not called per frame. A FreeType call that ran out of memory
 // mid-run (FT_Load_Glyph, error 64) left the face broken, and the next frame's text crashed
 // inside FreeType (SIGSEGV, found by the allocation-failure sweeps of session 10). Now memory
-// running out can only meet FreeType while the font is made, before any frame, and is an error
-// naming the memory; the face is gone once the glyphs are cached.
+// running out can only meet FreeType while the font is made, before any frame, and ends the run
+// with one line naming the memory (below); the face is gone once the glyphs are cached.
 //
 // FreeType allocates through an FT_Memory of ours, and an allocation of FreeType's that fails
 // ends the process through the last net (common/out_of_memory.hpp): one line, "not enough

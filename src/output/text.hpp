@@ -16,8 +16,10 @@ inline constexpr const char* font_path = "/usr/share/fonts/truetype/dejavu/DejaV
 // after that: drawing calls no FreeType and allocates nothing, and threads may share a font.
 class font {
 public:
-    // Throws tvvr::error naming the font file when it is missing or FreeType cannot read it, and
-    // "not enough memory for the annotation font" when FreeType runs out of memory.
+    // Throws tvvr::error naming the font file when it is missing or FreeType cannot read it. An
+    // allocation of FreeType's that fails ends the process through the last net (one line, "not
+    // enough memory for the annotation font (FreeType)", exit 1): FreeType 2.12 loses or
+    // crashes on such failures (text.cpp).
     explicit font(int pixel_size);
     ~font();
     font(const font&) = delete;

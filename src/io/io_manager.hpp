@@ -59,6 +59,9 @@ public:
     // tvvr::error naming the file, the offset and the sizes; so is any other read error.
     asio::awaitable<void> read(const std::filesystem::path& path, std::uint64_t offset, std::span<std::byte> dst);
     // The same for several pieces at once, all in flight together (one node's bricks of a step).
+    // Out of memory before its first chunk is queued, it throws; once chunks are queued it
+    // returns only after every one has completed, and a small allocation failing then ends the
+    // process through the last net (docs/io.md, "Out of memory").
     asio::awaitable<void> read_many(std::vector<read_piece> pieces);
 
     // Stops reading: every chunk not yet submitted, now or later, fails its request with "read

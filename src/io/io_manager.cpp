@@ -216,6 +216,10 @@ asio::awaitable<void> io_manager::read_many(std::vector<read_piece> pieces) {
 }
 
 void io_manager::cancel() {
+    // The error every queued chunk fails with is made first: out of memory here, cancel() throws
+    // with the manager as it was, instead of stopping half way through the queue with chunks that
+    // nothing will fail or submit (and their request waiting for ever).
+    if (!cancel_error_) cancel_error_ = std::make_exception_ptr(error("read cancelled: the run is stopping"));
     cancelled_ = true;
     throttle_.cancel();
     pump();
@@ -226,7 +230,8 @@ void io_manager::pump() {
         while (!pending_.empty()) {
             chunk& c = pending_.front();
             pending_.pop_front();
-            fail(c, "read cancelled: the run is stopping");
+            if (!c.req->failure) c.req->failure = cancel_error_;
+            finish(c);
         }
         return;
     }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -110,6 +111,7 @@ private:
     asio::steady_timer throttle_;
     bool throttle_armed_ = false;
     bool cancelled_ = false;
+    std::exception_ptr cancel_error_;  // made by cancel() before anything changes: failing queued chunks allocates nothing
     std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
     std::chrono::steady_clock::time_point busy_since_{};
     std::chrono::steady_clock::duration busy_{};

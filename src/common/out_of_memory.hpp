@@ -29,6 +29,7 @@
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <exception>
 #include <filesystem>
 #include <new>
@@ -57,6 +58,10 @@ inline const char* program = "tvvr";
 inline std::atomic<bool> prepared{false};
 // main printed the run's one line already: the last net then only cleans up and exits.
 inline std::atomic<bool> reported{false};
+// Threads inside write_via_temporary's write (which creates the temporary), and how many of
+// them are this thread: the last net waits for the others before it removes the temporaries.
+inline std::atomic<int> writing{0};
+inline thread_local int writing_here = 0;
 
 inline void append(char* buf, std::size_t cap, std::size_t& n, const char* s) {
     while (*s && n + 1 < cap) buf[n++] = *s++;
@@ -113,6 +118,19 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
 [[noreturn]] inline void die_of_memory(const char* message) noexcept {
     if (oom_detail::dying.exchange(true))
         for (;;) ::pause();
+    // A thread still creating a temporary would create it after the removal below, and the exit
+    // would leave it (the likely cause of the one temporary left in some 2700 runs of session
+    // 11's single-failure sweep at -P 2 -L 2): the net waits for those writes, at most 200 ms. A write that starts from here on parks instead of
+    // creating a file (temporary_being_written: dying is set before `writing` is read here, and
+    // `writing` before `dying` is read there, so one of the two sees the other).
+    timespec start{}, now{};
+    ::clock_gettime(CLOCK_MONOTONIC, &start);
+    while (oom_detail::writing.load() - oom_detail::writing_here > 0) {
+        ::clock_gettime(CLOCK_MONOTONIC, &now);
+        if ((now.tv_sec - start.tv_sec) * 1000000000L + (now.tv_nsec - start.tv_nsec) > 200000000L) break;
+        const timespec pause{0, 1000000};  // 1 ms
+        ::nanosleep(&pause, nullptr);
+    }
     // The reserve stays: nothing here allocates, and its munmap (a TLB shoot-down on every core)
     // only lengthened the time in which the other threads still run before the exit.
     for (auto& slot : oom_detail::temporaries)
@@ -174,6 +192,28 @@ private:
 
 // Marks `path` (a temporary being written) for removal by the last net while it lives.
 using temporary_in_flight = oom_detail::slot_in_flight<oom_detail::max_temporaries, oom_detail::temporaries>;
+
+// While it lives, this thread may create the temporary that a temporary_in_flight names: the
+// last net waits for it before removing the temporaries. Made once the last net has begun, it
+// parks the thread until the exit instead, so that no temporary appears after the removal.
+class temporary_being_written {
+public:
+    temporary_being_written() noexcept {
+        oom_detail::writing.fetch_add(1);
+        ++oom_detail::writing_here;
+        if (oom_detail::dying.load()) {
+            --oom_detail::writing_here;
+            oom_detail::writing.fetch_sub(1);
+            for (;;) ::pause();
+        }
+    }
+    ~temporary_being_written() {
+        --oom_detail::writing_here;
+        oom_detail::writing.fetch_sub(1);
+    }
+    temporary_being_written(const temporary_being_written&) = delete;
+    temporary_being_written& operator=(const temporary_being_written&) = delete;
+};
 // Marks `path` (a directory of plain files being written whole, such as tvvr convert's store)
 // for removal by the last net while it lives.
 using temporary_directory_in_flight = oom_detail::slot_in_flight<oom_detail::max_temporary_dirs, oom_detail::temporary_dirs>;

@@ -36,6 +36,7 @@ inline void write_via_temporary(const std::filesystem::path& path, const std::fu
     const auto tmp = temporary_for(path);
     const temporary_in_flight in_flight(tmp);
     try {
+        const temporary_being_written writing;
         write(tmp);
     } catch (...) {
         std::error_code ignore;

@@ -119,8 +119,8 @@ inline void name_this_thread_for_memory_errors(std::string_view name) noexcept {
     if (oom_detail::dying.exchange(true))
         for (;;) ::pause();
     // A thread still creating a temporary would create it after the removal below, and the exit
-    // would leave it (the likely cause of the one temporary left in some 2700 runs of session
-    // 11's single-failure sweep at -P 2 -L 2): the net waits for those writes, at most 200 ms. A write that starts from here on parks instead of
+    // would leave it (the likely cause of the one temporary left in 2600 runs of session 11's
+    // single-failure sweep at -P 3, lockstep): the net waits for those writes, at most 200 ms. A write that starts from here on parks instead of
     // creating a file (temporary_being_written: dying is set before `writing` is read here, and
     // `writing` before `dying` is read there, so one of the two sees the other).
     timespec start{}, now{};

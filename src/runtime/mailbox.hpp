@@ -179,16 +179,21 @@ private:
 
     // With the lock held: takes the oldest message, admitting the oldest waiting sender in its
     // place (that sender is left in `to_wake`). Nothing when empty. Throws `stopped` when closed.
+    // The one step that allocates (the sender's message onto the queue, a new block of the
+    // deque) comes first: failing, it changes nothing (push_back's strong guarantee) and the
+    // receiver gets the bad_alloc. Taken after the pop, it lost the message taken and the
+    // sender's, and left that sender waiting for ever (session 11's single-failure sweep: a hang
+    // with every loop idle).
     std::optional<T> take_locked(std::optional<send_waiter>& to_wake) {
         if (closed_) throw stopped{};
         std::optional<T> got;
         if (!queue_.empty()) {
+            if (!senders_.empty()) queue_.push_back(std::move(senders_.front().msg));
             got.emplace(std::move(queue_.front()));
             queue_.pop_front();
             if (!senders_.empty()) {
                 to_wake.emplace(std::move(senders_.front()));
                 senders_.pop_front();
-                queue_.push_back(std::move(to_wake->msg));
             }
         } else if (!senders_.empty()) {
             to_wake.emplace(std::move(senders_.front()));

@@ -38,10 +38,11 @@ constexpr int first_char = 32, last_char = 126, n_chars = last_char - first_char
 char printable(char c) { return c >= first_char && c <= last_char ? c : '?'; }
 int slot(char c) { return static_cast<unsigned char>(printable(c)) - first_char; }
 
-// FreeType's library and face for the making of a font, and the memory they allocate from. A
-// FreeType call that still says it ran out of memory (error 64 without a failed allocation: a
-// size it refuses) may have left them inconsistent: then they are leaked, not handed back to
-// FreeType (nothing calls the leaked library again).
+// FreeType's library and face for the making of a font, and the memory they allocate from. With
+// the allocator below, FreeType should never see a failed allocation, so its error 64 (out of
+// memory) is not expected any more; the check stays as a guard (not seen in session 11's sweep of
+// all 284 allocations): a call that says so may have left the library and face inconsistent,
+// and they are then leaked, not handed back to FreeType (nothing calls them again).
 struct freetype {
     FT_MemoryRec_ memory{};
     FT_Library lib = nullptr;

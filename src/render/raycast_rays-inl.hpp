@@ -63,10 +63,10 @@ HWY_INLINE hn::Vec<DI> trunc_in_range(DI di, VF v) {
 // The set-up of pixels px0 .. px0 + n - 1 of row py (n at most the double lanes), in double lanes:
 // setup_ray's arithmetic operation by operation (camera::ray_through, the two slab tests, the
 // jitter, the whole-volume and owned runs; IEEE division, square root, floor and ceil give the same
-// bits in a lane as in a scalar, and neither side fuses), then trim_run per ray. ok[j]: whether
-// pixel px0 + j has owned samples, its run in runs[j]. A fifth of the kernel's time was the
-// scalar set-up of one ray after another.
-inline void setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* runs, bool* ok) {
+// bits in a lane as in a scalar, and neither side fuses), then trim_run per ray. Returns the lanes
+// j whose pixel px0 + j has owned samples (bit j), each with its run in runs[j]. A fifth of the
+// kernel's time was the scalar set-up of one ray after another.
+inline std::uint64_t setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* runs) {
     const hn::ScalableTag<double> dd;
     using VD = hn::Vec<decltype(dd)>;
     const hn::Rebind<std::int32_t, decltype(dd)> di32;
@@ -122,7 +122,11 @@ inline void setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* ru
     auto hit = slab_v(cs.whole_lo, cs.whole_hi, we, wx);
     if (!cam.ortho) we = hn::IfThenElse(hn::Lt(we, zero), zero, we);
     hit = hn::And(hit, hn::Le(we, wx));
+    // Most of an image's pixels miss the volume, and they come in runs: a batch of which no ray
+    // meets the volume ends here, before the brick's slab and the run's divisions.
+    if (hn::AllFalse(dd, hit)) return 0;
     hit = hn::And(hit, slab_v(cs.box_lo, cs.box_hi, me, mx));
+    if (hn::AllFalse(dd, hit)) return 0;
     const VD step = hn::Set(dd, cs.step);
     VD jit = zero;
     if (cs.jitter) {
@@ -156,18 +160,17 @@ inline void setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* ru
     hn::Store(ka, dd, ska);
     hn::Store(kb, dd, skb);
     hn::Store(last, dd, slast);
-    HWY_ALIGN std::int64_t shit[max_dlanes];
-    hn::Store(hn::VecFromMask(hn::RebindToSigned<decltype(dd)>(), hn::RebindMask(hn::RebindToSigned<decltype(dd)>(), hit)),
-              hn::RebindToSigned<decltype(dd)>(), shit);
-    for (int j = 0; j < n; ++j) {
-        ok[j] = false;
-        if (!shit[j]) continue;
+    // (lanes from n on repeat pixel n - 1: not theirs)
+    std::uint64_t ok = 0, m = lane_bits(dd, hit) & ((std::uint64_t{1} << n) - 1);
+    for (; m != 0; m &= m - 1) {
+        const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
         ray_run& r = runs[j];
         r = ray_run{{float(so[0][j]), float(so[1][j]), float(so[2][j])}, {float(sd[0][j]), float(sd[1][j]), float(sd[2][j])},
                     float(st0[j]), float(cs.step), 0, 0};
-        ok[j] = trim_run(cs, r, static_cast<std::int64_t>(ska[j]), static_cast<std::int64_t>(skb[j]),
-                         static_cast<std::int64_t>(slast[j]));
+        if (trim_run(cs, r, static_cast<std::int64_t>(ska[j]), static_cast<std::int64_t>(skb[j]), static_cast<std::int64_t>(slast[j])))
+            ok |= std::uint64_t{1} << j;
     }
+    return ok;
 }
 
 // The rays of the image rectangle in row order, set up a row's double lanes at a time
@@ -179,19 +182,21 @@ struct ray_stream {
     bool stopped = false;
     std::uint64_t mismatches = 0;
     ray_run runs[max_dlanes];
-    bool ok[max_dlanes];
-    int have = 0, at = 0, first_px = 0;
+    std::uint64_t ok = 0;  // the batch's lanes not yet handed out that have owned samples
+    int first_pixel = 0;   // the batch's first pixel index
     explicit ray_stream(const cast_setup& c) : cs(c), px(c.r.x0), py(c.r.y0) {}
-    // The next ray with owned samples and its pixel index; false when none is left.
+    // The next ray with owned samples and its pixel index; false when none is left. Visits the
+    // batch's bits: a test of each lane's flag, a branch the predictor cannot learn, had been a
+    // third of this function's time.
     bool next(ray_run& s, std::int32_t& pixel) {
         for (;;) {
-            for (; at < have; ++at)
-                if (ok[at]) {
-                    s = runs[at];
-                    pixel = py_of_batch * cs.cam->width + first_px + at;
-                    ++at;
-                    return true;
-                }
+            if (ok != 0) {
+                const int j = __builtin_ctzll(ok);
+                ok &= ok - 1;
+                s = runs[j];
+                pixel = first_pixel + j;
+                return true;
+            }
             if (py >= cs.r.y1) return false;
             if (px == cs.r.x0 && stop_requested(cs)) {
                 stopped = true;
@@ -199,12 +204,9 @@ struct ray_stream {
                 return false;
             }
             const int n = std::min(static_cast<int>(hn::Lanes(hn::ScalableTag<double>())), cs.r.x1 - px);
-            setup_rays(cs, px, py, n, runs, ok);
+            ok = setup_rays(cs, px, py, n, runs);
             if (cs.check_setup) check(px, py, n);
-            first_px = px;
-            py_of_batch = py;
-            have = n;
-            at = 0;
+            first_pixel = py * cs.cam->width + px;
             px += n;
             if (px == cs.r.x1) {
                 px = cs.r.x0;
@@ -214,12 +216,11 @@ struct ray_stream {
     }
 
 private:
-    int py_of_batch = 0;
     void check(int x0, int y, int n) {
         for (int j = 0; j < n; ++j) {
             ray_run r{};
             const bool want = setup_ray(cs, x0 + j, y, r);
-            if (want != ok[j]) {
+            if (want != ((ok >> j & 1) != 0)) {
                 ++mismatches;
                 continue;
             }

@@ -151,24 +151,46 @@ inline std::uint64_t setup_rays(const cast_setup& cs, int px0, int py, int n, ra
     auto clamp0 = [&](VD v) { return hn::IfThenElse(hn::Lt(v, zero), zero, hn::IfThenElse(hn::Lt(last, v), last, v)); };
     const VD ka = clamp0(hn::Sub(hn::Ceil(hn::Div(hn::Sub(me, t0), step)), hn::Set(dd, 1.0)));
     const VD kb = clamp0(hn::Add(hn::Floor(hn::Div(hn::Sub(mx, t0), step)), hn::Set(dd, 1.0)));
-    HWY_ALIGN double so[3][max_dlanes], sd[3][max_dlanes], st0[max_dlanes], ska[max_dlanes], skb[max_dlanes], slast[max_dlanes];
+    // The run's fields in float (the conversions of ray_run{float(...)}), and trim_run's first
+    // tests in lanes: a ray whose samples ka and kb are both owned (nearly every ray) keeps them,
+    // and only the others take trim_run's loops. at(k) is madd(float(k), dt, t0), then
+    // madd(t, d, o): MulAdd is madd on every target (one rounding where the target fuses).
+    const hn::Rebind<float, decltype(dd)> dfh;
+    const auto dt = hn::Set(dfh, static_cast<float>(cs.step)), t0f = hn::DemoteTo(dfh, t0);
+    hn::Vec<decltype(dfh)> of[3], df3[3];
     for (int a = 0; a < 3; ++a) {
-        hn::Store(o[a], dd, so[a]);
-        hn::Store(d[a], dd, sd[a]);
+        of[a] = hn::DemoteTo(dfh, o[a]);
+        df3[a] = hn::DemoteTo(dfh, d[a]);
     }
-    hn::Store(t0, dd, st0);
-    hn::Store(ka, dd, ska);
-    hn::Store(kb, dd, skb);
-    hn::Store(last, dd, slast);
+    auto owned_at = [&](VD k) {
+        const auto t = hn::MulAdd(hn::DemoteTo(dfh, k), dt, t0f);
+        auto in = hn::Le(t, t);  // (every lane)
+        for (int a = 0; a < 3; ++a) {
+            const auto p = hn::MulAdd(t, df3[a], of[a]);
+            in = hn::And(in, hn::And(hn::Ge(p, hn::Set(dfh, cs.own_lo[a])), hn::Lt(p, hn::Set(dfh, cs.own_hi[a]))));
+        }
+        return in;
+    };
+    const std::uint64_t kept = lane_bits(dd, hn::Le(ka, kb)) & lane_bits(dfh, hn::And(owned_at(ka), owned_at(kb)));
+    HWY_ALIGN float so[3][max_dlanes], sd[3][max_dlanes], st0[max_dlanes];
+    HWY_ALIGN std::int32_t ska[max_dlanes], skb[max_dlanes], slast[max_dlanes];
+    for (int a = 0; a < 3; ++a) {
+        hn::Store(of[a], dfh, so[a]);
+        hn::Store(df3[a], dfh, sd[a]);
+    }
+    hn::Store(t0f, dfh, st0);
+    // (ka, kb and last are integers in [0, 2e9]: exact in int32)
+    hn::Store(hn::DemoteTo(di32, hn::IfThenElseZero(hit, ka)), di32, ska);
+    hn::Store(hn::DemoteTo(di32, hn::IfThenElseZero(hit, kb)), di32, skb);
+    hn::Store(hn::DemoteTo(di32, hn::IfThenElseZero(hit, last)), di32, slast);
     // (lanes from n on repeat pixel n - 1: not theirs)
-    std::uint64_t ok = 0, m = lane_bits(dd, hit) & ((std::uint64_t{1} << n) - 1);
-    for (; m != 0; m &= m - 1) {
+    const std::uint64_t mine = (std::uint64_t{1} << n) - 1, m_hit = lane_bits(dd, hit) & mine;
+    std::uint64_t ok = m_hit & kept;
+    for (std::uint64_t m = m_hit; m != 0; m &= m - 1) {
         const auto j = static_cast<std::size_t>(__builtin_ctzll(m));
         ray_run& r = runs[j];
-        r = ray_run{{float(so[0][j]), float(so[1][j]), float(so[2][j])}, {float(sd[0][j]), float(sd[1][j]), float(sd[2][j])},
-                    float(st0[j]), float(cs.step), 0, 0};
-        if (trim_run(cs, r, static_cast<std::int64_t>(ska[j]), static_cast<std::int64_t>(skb[j]), static_cast<std::int64_t>(slast[j])))
-            ok |= std::uint64_t{1} << j;
+        r = ray_run{{so[0][j], so[1][j], so[2][j]}, {sd[0][j], sd[1][j], sd[2][j]}, st0[j], static_cast<float>(cs.step), ska[j], skb[j], slast[j]};
+        if (!(ok >> j & 1) && trim_run(cs, r, ska[j], skb[j], slast[j])) ok |= std::uint64_t{1} << j;
     }
     return ok;
 }

@@ -341,6 +341,13 @@ render_stats cast_simd(const cast_setup& cs) {
                     hn::Store(word_at(l0, l1, l2), di, at);
                     const std::int64_t* ptr[max_lanes];
                     for (std::size_t j = 0; j < N; ++j) ptr[j] = words + at[j];
+                    // Unrolled, the rows' words stay in registers: as a loop, clang stored each
+                    // row's four vectors to the stack and read them back for the values and the
+                    // gradients (ray cast 0.984-0.995 of the loop's time, in-process A/B,
+                    // session 12).
+#if defined(__clang__)
+#pragma clang loop unroll(full)
+#endif
                     for (int r = 0; r < 4; ++r) {
                         VI t[4];
                         load_transposed(di, ptr, row_off[r], t);

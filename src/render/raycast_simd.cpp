@@ -494,6 +494,10 @@ render_stats cast_simd(const cast_setup& cs) {
                         for (int a = 0; a < 3; ++a) gw[a] = hn::Mul(gw[a], inv_sp[a]);
                     } else {
                         VF g[3][8];
+                        // Unrolled for the same reason as the corner rows: B/A 0.987-0.994.
+#if defined(__clang__)
+#pragma clang loop unroll(full)
+#endif
                         for (int c = 0; c < 8; ++c) {
                             g[0][c] = half_lo(w0[c]);
                             g[1][c] = half_hi(w0[c]);

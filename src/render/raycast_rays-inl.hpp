@@ -63,9 +63,9 @@ HWY_INLINE hn::Vec<DI> trunc_in_range(DI di, VF v) {
 // The set-up of pixels px0 .. px0 + n - 1 of row py (n at most the double lanes), in double lanes:
 // setup_ray's arithmetic operation by operation (camera::ray_through, the two slab tests, the
 // jitter, the whole-volume and owned runs; IEEE division, square root, floor and ceil give the same
-// bits in a lane as in a scalar, and neither side fuses), then trim_run per ray. Returns the lanes
-// j whose pixel px0 + j has owned samples (bit j), each with its run in runs[j]. A fifth of the
-// kernel's time was the scalar set-up of one ray after another.
+// bits in a lane as in a scalar, and neither side fuses), then trim_run's result (below). Returns
+// the lanes j whose pixel px0 + j has owned samples (bit j), each with its run in runs[j]. A fifth
+// of the kernel's time was the scalar set-up of one ray after another.
 inline std::uint64_t setup_rays(const cast_setup& cs, int px0, int py, int n, ray_run* runs) {
     const hn::ScalableTag<double> dd;
     using VD = hn::Vec<decltype(dd)>;

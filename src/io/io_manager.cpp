@@ -230,8 +230,7 @@ void io_manager::pump() {
         while (!pending_.empty()) {
             chunk& c = pending_.front();
             pending_.pop_front();
-            if (!c.req->failure) c.req->failure = cancel_error_;
-            finish(c);
+            fail(c, cancel_error_);
         }
         return;
     }
@@ -312,7 +311,12 @@ void io_manager::finish(chunk& c) {
 }
 
 void io_manager::fail(chunk& c, std::string message) {
-    if (!c.req->failure) c.req->failure = std::make_exception_ptr(error(std::move(message)));
+    if (c.req->failure) finish(c);
+    else fail(c, std::make_exception_ptr(error(std::move(message))));
+}
+
+void io_manager::fail(chunk& c, const std::exception_ptr& e) {
+    if (!c.req->failure) c.req->failure = e;
     finish(c);
 }
 

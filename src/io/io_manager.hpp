@@ -82,6 +82,7 @@ private:
     void pump();
     void on_complete(std::uint64_t tag, int res);
     void fail(chunk& c, std::string message);
+    void fail(chunk& c, const std::exception_ptr& e);  // allocates nothing
     void finish(chunk& c);
     int open_file(const std::filesystem::path& path, bool& direct);
     double now_s() const;

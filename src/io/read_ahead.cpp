@@ -76,11 +76,11 @@ namespace {
 // Runs detached: whatever ends it must reach the consumer through `broken`, or next() (and idle())
 // would wait for ever for a step no one reads, as they did before session 11 when an allocation
 // failed in the reader (tests/io's allocation sweep).
-asio::awaitable<void> read_steps(read_ahead::state& s);
+asio::awaitable<void> read_steps(read_ahead::state* st);
 
 asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
     try {
-        co_await read_steps(*st);
+        co_await read_steps(st.get());
     } catch (...) {
         st->broken = std::current_exception();  // no allocation: the exception exists already
         st->reading = false;                    // no read of its own is in flight (read_many waits for them)
@@ -88,8 +88,7 @@ asio::awaitable<void> reader(std::shared_ptr<read_ahead::state> st) {
     st->changed.notify_all();
 }
 
-asio::awaitable<void> read_steps(read_ahead::state& s) {
-    read_ahead::state* const st = &s;
+asio::awaitable<void> read_steps(read_ahead::state* st) {
     while (!st->stop && st->next_read < static_cast<int>(st->steps.size())) {
         const int i = st->next_read;
         if (st->ready.count(i)) {  // preloaded

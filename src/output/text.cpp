@@ -77,14 +77,14 @@ struct freetype {
         FT_Set_Default_Properties(lib);
     }
     // Throws when FreeType says it ran out of memory, and then marks the library broken.
-    void check_memory(FT_Error e) {
+    void check_out_of_memory(FT_Error e) {
         if (e != FT_Err_Out_Of_Memory) return;
         broken = true;
         throw error("not enough memory for the annotation font (FreeType)");
     }
     // Throws for an error of FreeType: running out of memory as such, others as `otherwise`.
     void check(FT_Error e, const std::string& otherwise) {
-        check_memory(e);
+        check_out_of_memory(e);
         if (e != 0) throw error(otherwise);
     }
 };
@@ -127,7 +127,7 @@ font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) 
     // in width(), nothing drawn and no advance in draw().
     auto loaded = [&](FT_UInt g, FT_Int32 flags) {
         const FT_Error e = FT_Load_Glyph(f, g, flags);
-        ft.check_memory(e);
+        ft.check_out_of_memory(e);
         return e == 0;
     };
     for (int i = 0; i < n_chars; ++i) {
@@ -157,7 +157,7 @@ font::font(int pixel_size) : impl_(std::make_unique<impl>()), size_(pixel_size) 
                 if (!ga || !gb) continue;
                 FT_Vector k{0, 0};
                 const FT_Error e = FT_Get_Kerning(f, ga, gb, FT_KERNING_DEFAULT, &k);
-                ft.check_memory(e);
+                ft.check_out_of_memory(e);
                 if (e == 0) impl_->kerning[static_cast<std::size_t>(a) * n_chars + static_cast<std::size_t>(b)] = k.x;
             }
     }

@@ -164,7 +164,7 @@ inline std::uint64_t setup_rays(const cast_setup& cs, int px0, int py, int n, ra
     }
     auto owned_at = [&](VD k) {
         const auto t = hn::MulAdd(hn::DemoteTo(dfh, k), dt, t0f);
-        auto in = hn::Le(t, t);  // (every lane)
+        auto in = hn::Le(t, t);  // (every lane with a number; any other takes trim_run)
         for (int a = 0; a < 3; ++a) {
             const auto p = hn::MulAdd(t, df3[a], of[a]);
             in = hn::And(in, hn::And(hn::Ge(p, hn::Set(dfh, cs.own_lo[a])), hn::Lt(p, hn::Set(dfh, cs.own_hi[a]))));
@@ -208,8 +208,8 @@ struct ray_stream {
     int first_pixel = 0;   // the batch's first pixel index
     explicit ray_stream(const cast_setup& c) : cs(c), px(c.r.x0), py(c.r.y0) {}
     // The next ray with owned samples and its pixel index; false when none is left. Visits the
-    // batch's bits: a test of each lane's flag, a branch the predictor cannot learn, had been a
-    // third of this function's time.
+    // batch's bits: the branch on each lane's flag that this replaces held a third of the
+    // function's perf samples (session 12).
     bool next(ray_run& s, std::int32_t& pixel) {
         for (;;) {
             if (ok != 0) {

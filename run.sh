@@ -56,12 +56,15 @@ configure() {
     if [[ -f $dir/build.ninja && -f $dir/.run-sh-options && "$(cat "$dir/.run-sh-options")" == "$want" ]]; then
         return 0
     fi
-    # clang, not g++: see meson.build (GCC 12 destroys co_await temporaries twice).
+    # clang, not g++: see meson.build (GCC 12 destroys co_await temporaries twice). Meson adds
+    # ccache on its own only when CXX is unset, so it is named here where it is installed.
+    local cxx=clang++
+    command -v ccache >/dev/null 2>&1 && cxx="ccache clang++"
     if [[ -f $dir/build.ninja ]]; then
-        CXX=clang++ meson setup --reconfigure "$dir" "$@" >/dev/null
+        CXX=$cxx meson setup --reconfigure "$dir" "$@" >/dev/null
     else
         rm -rf "$dir"
-        CXX=clang++ meson setup "$dir" "$@" >/dev/null
+        CXX=$cxx meson setup "$dir" "$@" >/dev/null
     fi
     echo "$want" >"$dir/.run-sh-options"
 }

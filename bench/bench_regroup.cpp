@@ -43,7 +43,7 @@ void run(const regroup_cli& c) {
     o.io.bandwidth_mbps = c.bandwidth;
     if (std::sscanf(c.image.c_str(), "%dx%d", &o.camera.width, &o.camera.height) != 2) throw error("--image " + c.image + ": expected WxH");
     const int N = c.steps > 0 ? std::min(c.steps, s.size()) : s.size();
-    for (int i = 0; i < N; ++i) o.steps.push_back(i);
+    for (int i = 0; i < N; ++i) o.only_frames.push_back(i);
     auto L_of = [&](int f) { return (f / c.every) % 2 == 0 ? c.a : c.b; };
     const int boundaries = (N - 1) / c.every;
 
@@ -67,7 +67,7 @@ void run(const regroup_cli& c) {
         for (int f = 0; f < N; f += c.every) {
             pipeline::options r = o;
             r.partitions = L_of(f);
-            r.steps.assign(o.steps.begin() + f, o.steps.begin() + std::min(N, f + c.every));
+            r.only_frames.assign(o.only_frames.begin() + f, o.only_frames.begin() + std::min(N, f + c.every));
             (void)pipeline::animate(s, r);
         }
         return now_s() - t0;

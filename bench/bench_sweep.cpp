@@ -92,7 +92,7 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                 o.dist = parse_distribution(dist_name);
                 o.sync = parse_sync(sync_name);
                 parse_image(cfg.image, o.camera);
-                o.steps = steps;
+                o.only_frames = steps;  // one frame per step: frame numbers are step numbers
                 o.write_frames = !cfg.out_dir.empty();
                 o.out_dir = cfg.out_dir;
                 o.format = pipeline::frame_format::exr;
@@ -101,7 +101,7 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                 {
                     pipeline::options w = o;
                     w.partitions = cfg.P;
-                    w.steps = {steps.begin(), steps.begin() + std::min<std::ptrdiff_t>(cfg.P * 2, total)};
+                    w.only_frames = {steps.begin(), steps.begin() + std::min<std::ptrdiff_t>(cfg.P * 2, total)};
                     w.write_frames = false;
                     (void)pipeline::animate(s, w);
                 }

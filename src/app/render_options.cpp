@@ -151,6 +151,18 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_flag("-q,--quiet", a.quiet, "no progress line and no summary");
     sub->add_flag("--resume", a.resume, "keep the frames of the same run (the directory's manifest) that read back; render the rest");
     sub->add_flag("--overwrite", a.overwrite, "replace the frames of another run in the output directory (else refused)");
+    if (with_input)  // tvvr demo's --steps is the size of its built-in series
+        sub->add_option("--steps", a.steps,
+                        "render only steps FIRST to LAST (inclusive, from 0), every STRIDE-th: FIRST:LAST[:STRIDE], as VisIt's "
+                        "movie wizard");
+    sub->add_option("--frames", o.frames,
+                    "N frames spread evenly over the selected steps' time (physical times where the files give them, step "
+                    "indices otherwise); default: one frame per step")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--time-interpolation", a.time_interpolation,
+                    "a frame between two steps: " + names_in(pipeline::time_interpolation_names) +
+                        " (linear blends the two steps' voxels; nearest shows the closer step)")
+        ->capture_default_str();
     sub->add_option("--on-error", a.on_error, "a step that cannot be read: stop the run, or skip the step")->capture_default_str();
     sub->add_option("--azimuth", o.camera.azimuth_deg, "camera azimuth in degrees")->capture_default_str();
     sub->add_option("--elevation", o.camera.elevation_deg, "camera elevation in degrees")->capture_default_str();
@@ -214,6 +226,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.render.shaded = parse_choice(on_off_names, a.shading, "--shading");
     render::set_sampling(o.render, parse_choice(render::sampling_names, a.sampling, "--sampling"));
     o.skip_unreadable_steps = parse_choice(on_error_names, a.on_error, "--on-error");
+    o.interpolation = parse_choice(pipeline::time_interpolation_names, a.time_interpolation, "--time-interpolation");
+    if (!a.steps.empty()) o.steps = pipeline::parse_step_selection(a.steps);
     parse_image(a.image, o.camera);
     o.background = parse_background(a.background);
     o.transfer_function.preset_or_path = a.tf;
@@ -239,7 +253,6 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
     o.camera_path = a.camera_path;
     o.movie = a.movie;
-    if (!a.movie.empty() && a.resume) throw tvvr::usage_error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
     if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
     o.write_frames = !a.no_output;
@@ -261,25 +274,18 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                                                     : (a.overwrite ? pipeline::existing_frames::overwrite
                                                                    : pipeline::existing_frames::refuse);
     pipeline::output_decision out = pipeline::decide_output(s, o, mode);
-    bool run_auto = auto_l;
+    const bool run_auto = auto_l;
     if (a.resume) {
-        if (out.partitions > 0) {
-            // The frames there were made at that L: the rest must be too (another L composites
-            // in another order, equal only within 1e-5).
-            run_auto = false;
-            o.partitions = out.partitions;
-            if (!a.quiet) std::printf("tvvr: --resume: -L auto resumes with L = %d, the L of the frames there\n", out.partitions);
-        }
         if (!a.quiet) {
             if (out.resuming)
-                std::printf("tvvr: --resume: %d of %d frames are there and valid; rendering %zu\n", out.kept, s.size(),
-                            out.steps.size());
+                std::printf("tvvr: --resume: %d of %zu frames are there and valid; rendering %zu\n", out.kept,
+                            static_cast<std::size_t>(out.kept) + out.frames.size(), out.frames.size());
             else if (out.clear)
                 std::printf("tvvr: --resume --overwrite: the frames there are of another run; replacing them, rendering %zu\n",
-                            out.steps.size());
+                            out.frames.size());
         }
-        o.steps = out.steps;
-        if (o.steps.empty()) return 0;
+        o.only_frames = out.frames;
+        if (o.only_frames.empty() && o.movie.empty()) return 0;
     }
     // Once the plan is made: the old frames go (--overwrite) and the manifest names this run's
     // L, before the first frame (-L auto: before each stretch, as its L may change).
@@ -316,7 +322,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         const std::lock_guard lock(prog_mutex);
         prog(done, total);
     };
-    const int frames = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
+    const int frames = o.only_frames.empty() ? pipeline::make_timeline(s, o.steps, o.frames, o.interpolation).size()
+                                             : static_cast<int>(o.only_frames.size());
     serve::run_info info = run_info_of(o, dataset_label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, frames);
     if (run_auto) {
         // -L auto chooses (and may change) L during the run: lanes for the most groups it can take.

@@ -43,12 +43,14 @@ struct render_args : input_args {
     std::string tf_range = "data";                    // data or preset
     std::string annotate = "time,legend";             // or none
     std::string focus, up = "0,0,1", movie, camera_path;
+    std::string steps;  // --steps FIRST:LAST[:STRIDE]; empty: all
+    std::string time_interpolation = choice_text(pipeline::time_interpolation_names, o.interpolation);
     bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
     std::string metrics, summary;
     serve_args serve;  // --serve: the live view
 };
 
-// Adds every render option to `sub` (INPUT positional only when `with_input`).
+// Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);
 
 // Opens the series, makes the plan, runs it with a progress line and reports it (run_report).

@@ -110,14 +110,15 @@ namespace {
 
 // The timing columns, then the camera of each frame (files from before the camera columns, with
 // the first 11 only, still read).
-constexpr std::array<std::string_view, 26> frame_columns = {
+constexpr std::array<std::string_view, 28> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
     "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L",
-    "time", "clipped", "range_lo", "range_hi", "range"};
+    "time", "clipped", "range_lo", "range_hi", "range", "frame", "weight"};
 constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
 constexpr std::size_t l_columns = 21;       // files from before the time and clipped columns
 constexpr std::size_t clipped_columns = 23; // files from before the range columns
+constexpr std::size_t range_columns = 26;   // files from before the timeline (frame = step, weight 0)
 constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
@@ -141,14 +142,14 @@ std::array<double, 9> frame_csv_times(const frame_record& f, const run_log& log)
 void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
     std::vector<frame_record> frames = log.frames;
     std::sort(frames.begin(), frames.end(),
-              [](const frame_record& a, const frame_record& b) { return a.step < b.step; });
+              [](const frame_record& a, const frame_record& b) { return a.frame < b.frame; });
     std::ostringstream out;
     out << join({frame_columns.begin(), frame_columns.end()}) << '\n';
     for (const auto& f : frames) {
         out << f.step << ',' << f.group;
         for (double t : frame_csv_times(f, log))
             out << ',' << csv::format(t);
-        const auto cam = std::find_if(log.cameras.begin(), log.cameras.end(), [&](const frame_camera& c) { return c.step == f.step; });
+        const auto cam = std::find_if(log.cameras.begin(), log.cameras.end(), [&](const frame_camera& c) { return c.frame == f.frame; });
         if (cam == log.cameras.end()) {
             out << ",,,,,,,,,";  // camera unknown (a log from elsewhere)
         } else {
@@ -158,7 +159,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
         }
         out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << ','
             << csv::format(f.range_lo) << ',' << csv::format(f.range_hi) << ',' << (f.range_per_step ? "per-step" : "series")
-            << '\n';
+            << ',' << f.frame << ',' << csv::format(static_cast<double>(f.weight)) << '\n';
     }
     csv::write_atomically(file, text_of(out));
 }
@@ -171,6 +172,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
                                 : header.size() == camera_columns ? camera_columns
                                 : header.size() == l_columns      ? l_columns
                                 : header.size() == clipped_columns ? clipped_columns
+                                : header.size() == range_columns  ? range_columns
                                                                   : frame_columns.size();
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
@@ -200,7 +202,12 @@ run_log read_frames_csv(const std::filesystem::path& file) {
             f.time = num(21);
             f.clipped = num(22);
         }
+        f.frame = f.step;
         if (columns == frame_columns.size()) {
+            f.frame = csv::parse_int(fields[26], file, line, frame_columns[26]);
+            f.weight = static_cast<float>(num(27));
+        }
+        if (columns >= range_columns) {
             f.range_lo = num(23);
             f.range_hi = num(24);
             if (fields[25] != "series" && fields[25] != "per-step")
@@ -210,7 +217,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
         }
         if (columns >= camera_columns && !fields[11].empty()) {
             frame_camera c;
-            c.step = f.step;
+            c.frame = f.frame;
             c.azimuth_deg = num(11);
             c.elevation_deg = num(12);
             c.distance = num(13);

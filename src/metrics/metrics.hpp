@@ -23,7 +23,7 @@ std::string_view stage_name(stage s);
 // A moment the run did not reach (or that does not exist, e.g. written with --no-output)
 // is NaN.
 struct frame_record {
-    int step = 0;             // time-step index in the series, 0-based
+    int step = 0;             // the series step it shows (the nearer of the two it blends), 0-based
     int group = 0;            // the group that rendered it: frame mod L (the frame is its place in the run)
     double read_start = 0;    // the host asked the I/O manager for the step
     double read_end = 0;      // the whole step is in memory (host buffer, or node buffers with direct)
@@ -40,6 +40,8 @@ struct frame_record {
     // per-step) rather than the run's; NaN when unknown (a file from before these columns).
     double range_lo = std::numeric_limits<double>::quiet_NaN(), range_hi = std::numeric_limits<double>::quiet_NaN();
     bool range_per_step = false;
+    int frame = 0;     // its number on the run's timeline (its file name's); the step when frames are steps
+    float weight = 0;  // a blend's weight of its later step (0: one step; pipeline/timeline.hpp)
 };
 
 // One rendering node: seconds it spent busy in each stage over the whole run.
@@ -58,14 +60,14 @@ struct node_record {
 // utilisation divides by their number).
 // The camera one frame was rendered with (its camera path's values at its step).
 struct frame_camera {
-    int step = 0;
+    int frame = 0;  // frame_record::frame
     double azimuth_deg = 0, elevation_deg = 0, distance = 0, fov_deg = 0, roll_deg = 0, zoom = 1;
     std::array<double, 3> focus{0, 0, 0};  // world units
 };
 
 struct run_log {
     std::vector<frame_record> frames;
-    std::vector<frame_camera> cameras;  // by step; the frames CSV joins them to `frames`
+    std::vector<frame_camera> cameras;  // by frame; the frames CSV joins them to `frames`
     std::vector<node_record> nodes;
     double host_io_busy = 0;      // seconds the host's I/O (reads, plus distribution) was busy
     bool frames_written = true;   // false with --no-output: frames appear when assembled

@@ -49,16 +49,16 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // The I/O manager and its read-ahead belong to the host's loop; they are built here, before
     // the host's thread starts, so a stop hook can reach them.
     io::io_manager io(m.host_context(), plan.io, hooks.fake_ring_errno);
-    // The range scan's reads of the frames' steps, when it kept them: not read again.
+    // The range scan's reads of the run's steps, when it kept them: not read again.
     std::map<int, io::step_data> preloaded;
     if (plan.kept) {
-        for (int f = 0; f < plan.frames(); ++f) {
-            const auto it = plan.kept->by_step.find(plan.step_of(f));
+        for (std::size_t i = 0; i < plan.read_steps.size(); ++i) {
+            const auto it = plan.kept->by_step.find(plan.read_steps[i]);
             if (it == plan.kept->by_step.end()) continue;
-            preloaded.emplace(f, std::move(it->second));
+            preloaded.emplace(static_cast<int>(i), std::move(it->second));
             plan.kept->by_step.erase(it);
         }
-        plan.kept->by_step.clear();  // a step given twice in plan.steps: read again, the rest freed
+        plan.kept->by_step.clear();  // the rest freed
     }
     // Not preallocated: touching the whole pool (K + 2 steps) before the run delayed its start by
     // the zeroing of every fresh page, and a pool that rendering keeps drained never needs all of
@@ -146,12 +146,11 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.skipped = std::move(totals.skipped);
     res.log.frames = std::move(totals.frames);
     for (const auto& f : res.log.frames) {
-        const auto at = std::find(plan.steps.begin(), plan.steps.end(), f.step);
-        const camera_params c = plan.params_for(static_cast<int>(at - plan.steps.begin()));
-        res.log.cameras.push_back({f.step, c.azimuth_deg, c.elevation_deg, c.distance, c.fov_deg, c.roll_deg, c.zoom,
+        const camera_params c = plan.params_for(plan.line.frames[static_cast<std::size_t>(f.frame)]);
+        res.log.cameras.push_back({f.frame, c.azimuth_deg, c.elevation_deg, c.distance, c.fov_deg, c.roll_deg, c.zoom,
                                    c.focus.value_or(std::array<double, 3>{0, 0, 0})});
     }
-    std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.step < b.step; });
+    std::sort(res.log.frames.begin(), res.log.frames.end(), [](const auto& a, const auto& b) { return a.frame < b.frame; });
     res.log.nodes = std::move(totals.nodes);
     std::sort(res.log.nodes.begin(), res.log.nodes.end(), [](const auto& a, const auto& b) { return a.node < b.node; });
     // The host's I/O is its reads; distribution (cutting bricks, copying slices) overlaps

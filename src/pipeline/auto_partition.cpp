@@ -21,7 +21,8 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
     const auto t0 = std::chrono::steady_clock::now();
     check_options(o, false);  // bad options fail here, before a calibration run
     partition_choice out;
-    const int n = o.steps.empty() ? s.size() : static_cast<int>(o.steps.size());
+    const int n = o.only_frames.empty() ? make_timeline(s, o.steps, o.frames, o.interpolation).size()
+                                        : static_cast<int>(o.only_frames.size());
     out.calibration_steps = std::min(n, steps);
 
     std::vector<std::pair<int, metrics::run_log>> runs;
@@ -40,14 +41,14 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         // each than one alone). model::calibrate_pipelined reads each group's steps from when the
         // group took them, so waiting in an inbox does not count. (The paper's one-step
         // one-partition runs measured every step cold and alone: 2x the warm t_or at 64^3 here.)
-        probe.steps.clear();
+        probe.only_frames.clear();
         for (int i = 0; i < std::min(n, steps * L); ++i)
-            probe.steps.push_back(o.steps.empty() ? i : o.steps[static_cast<std::size_t>(i)]);
+            probe.only_frames.push_back(o.only_frames.empty() ? i : o.only_frames[static_cast<std::size_t>(i)]);
         runs.emplace_back(p, animate(s, probe).log);
         // With --on-error skip every calibration step may have been skipped: nothing measured,
         // and nothing to choose L from (this read frames.front() of an empty log: SIGSEGV).
         if (runs.back().second.frames.empty())
-            throw error("-L auto: none of the " + std::to_string(probe.steps.size()) +
+            throw error("-L auto: none of the " + std::to_string(probe.only_frames.size()) +
                         " calibration steps could be read (--on-error skip skipped them all); give -L explicitly");
         setup.push_back(runs.back().second.frames.front().read_start);
     }

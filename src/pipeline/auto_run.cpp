@@ -76,12 +76,12 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
                          const run_hooks& hooks, const appear_fn& on_appear) {
     check_options(o, false);  // bad options fail here, before the plan (L is chosen here)
     if (s.size() == 0) throw tvvr::error("the series has no steps");
-    std::vector<int> frames = o.steps;
+    std::vector<int> frames = o.only_frames;  // the timeline's frames this run renders
     if (frames.empty())
-        for (int i = 0; i < s.size(); ++i) frames.push_back(i);
+        for (int i = 0; i < make_timeline(s, o.steps, o.frames, o.interpolation).size(); ++i) frames.push_back(i);
     const int N = static_cast<int>(frames.size());
     const int P = o.processors;
-    std::map<int, int> position;  // series step -> frame
+    std::map<int, int> position;  // timeline frame number -> position in the run
     for (int f = 0; f < N; ++f) position[frames[static_cast<std::size_t>(f)]] = f;
 
     std::vector<int> Ls = divisors(P);
@@ -181,7 +181,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         metrics::run_log log;
         log.frames_written = o.write_frames;
         for (const auto& f : appeared) {
-            const int at = position.at(f.step);
+            const int at = position.at(f.frame);
             if (at >= begin && at < end && f.partitions == L) log.frames.push_back(f);
         }
         return log;

@@ -24,9 +24,10 @@
 // frames of the old and the new partitioning never mix; the host's inbox counts a frame's pieces
 // by that frame's group size.
 //
-// Words: a *frame* is a position in the run (0 .. frames - 1, the order the host reads and
-// distributes in); a *step* is a time step of the series. run_plan::steps maps the one to the
-// other; they differ when the run renders a subset of the series (--resume).
+// Words: a *frame* is a position in the run (0 .. frames - 1, the order the host distributes
+// in); run_plan::points says which frame of the timeline it is and which steps it shows. A *step*
+// is a time step of the series: the host reads each once (run_plan::read_steps) and keeps it
+// while frames need it.
 #pragma once
 
 #include <chrono>
@@ -52,12 +53,17 @@ namespace tvvr::pipeline {
 // Host -> node (data inbox): a node's part of one frame, in one of three kinds.
 // slices and bricks: voxels the host cut from the read buffer (one message per z-slice to
 // every node of the group with `slices`, the box being that slice; one message holding the
-// node's data box with `bricks`).
+// node's data box with `bricks`). A frame that blends two steps (view->point.blends()) has both:
+// with `bricks` the second step's box in `next`; with `slices` every slice of the first step
+// (part 0), then every slice of the second (part 1).
 struct voxels_cut {
-    int frame = -1;  // position in the run (index into run_plan::steps)
+    int frame = -1;  // position in the run (index into run_plan::points)
     int partitions = 1;  // the L this frame is rendered under (the receiver's group and rank follow)
     box3 box;
     io::aligned_buffer bytes;  // huge pages for a brick: no page fault per 4 KiB (common/huge_pages.hpp)
+    io::aligned_buffer next;   // bricks, blending: the second step's voxels of the same box
+    int part = 0;              // slices: 0 the first step's slice, 1 the second's
+    std::shared_ptr<const frame_view> view;  // the frame's camera, map, range and weight (shared, read-only)
 };
 // direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
 struct voxels_read {
@@ -65,6 +71,7 @@ struct voxels_read {
     int partitions = 1;
     box3 box;
     io::aligned_buffer buffer;
+    std::shared_ptr<const frame_view> view;
 };
 // --on-error skip: the frame's step could not be read; nothing else of this frame follows.
 struct frame_skipped {
@@ -119,6 +126,7 @@ struct node_done {
 // The host's note to its collector: a frame was skipped (--on-error skip), and why.
 struct skip_note {
     int frame = -1;
+    int step = -1;  // the step that could not be read
     std::string why;
 };
 using host_msg = std::variant<frame_span, buffer_back, node_done, skip_note>;
@@ -153,11 +161,11 @@ struct host_totals {
     std::vector<metrics::frame_record> frames;
     std::vector<metrics::node_record> nodes;
     int max_in_flight = 0;
-    std::vector<std::pair<int, std::string>> skipped;  // series step, the error
+    std::vector<std::pair<int, std::string>> skipped;  // series step, the error (once per step)
     std::uint64_t composite_bytes = 0;
 };
 
-// The host's reads, one step_spec per frame, in order. Any thread, before the run.
+// The host's reads, one step_spec per step of plan.read_steps, in order. Any thread, before the run.
 std::vector<io::step_spec> read_plan(const run_plan& plan);
 
 // The host's main coroutine: reads every frame through `ra`, distributes it to its group, and

@@ -38,28 +38,32 @@ frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     if (o.write_frames && !o.movie.empty()) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
 }
 
-void frame_output::write(int frame, const tvvr::image& img) {
+void frame_output::write(const frame_view& v, const tvvr::image& img) {
     const run_plan& o = plan_;
-    const int step = plan_.step_of(frame);
+    const int frame = v.frame;
+    const int number = v.point.number;
+    const int step = v.point.nearest_step();  // what the labels name: the step the frame shows most of
     const int steps = plan_.input->size();
-    const std::optional<double> time = plan_.input->time_of(step);
-    const value_range range = plan_.range_of(frame);
+    // The frame's own time on a timeline of physical times (a frame between steps has its own).
+    const std::optional<double> time =
+        plan_.line.physical_times ? std::optional<double>(v.point.time) : v.point.blends() ? std::nullopt : plan_.input->time_of(step);
+    const value_range range = v.range;
     const bool per_step = plan_.range.mode == range_mode::per_step;
-    const output::view cam = view_of(plan_.camera_for(frame));
+    const output::view cam = view_of(v.camera);
     if (o.format == frame_format::exr || o.format == frame_format::both) {
         output::frame_attributes attrs;
         attrs.time_step = step;
-        attrs.frame_index = step;
-        attrs.camera = plan_.params_for(frame);
+        attrs.frame_index = number;
+        attrs.camera = v.params;
         attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
         attrs.time = time;
         attrs.time_label = output::time_label(time, step, steps);
-        attrs.transfer_function = plan_.tf_of(frame).name;
+        attrs.transfer_function = v.tf.name;
         attrs.range_lo = range.lo;
         attrs.range_hi = range.hi;
         attrs.range_per_step = per_step;
         attrs.title = o.annotations.title;
-        output::write_exr(o.out_dir / output::frame_name(step, output::format::exr), img, attrs);
+        output::write_exr(o.out_dir / output::frame_name(number, output::format::exr), img, attrs);
     }
     const bool png = o.format == frame_format::png || o.format == frame_format::both;
     if (!png && !movie_) return;
@@ -73,12 +77,12 @@ void frame_output::write(int frame, const tvvr::image& img) {
         if (per_step) label.own_range = range;
         std::vector<std::array<double, 4>> legend;
         if (!plan_.tf_keys.empty() || !plan_.opacity_keys.empty()) {  // the path changes the map
-            legend = legend_of(plan_.tf_of(frame));
+            legend = legend_of(v.tf);
             label.legend = &legend;
         }
         annotator_->draw(picture, label);
     }
-    if (png) output::write_png(o.out_dir / output::frame_name(step, output::format::png), picture);
+    if (png) output::write_png(o.out_dir / output::frame_name(number, output::format::png), picture);
     if (movie_) {
         pending_.emplace(frame, std::move(picture));
         feed_movie();

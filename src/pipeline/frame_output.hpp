@@ -21,9 +21,10 @@ class frame_output {
 public:
     explicit frame_output(const run_plan& plan);
 
-    // Frame `frame` (index into plan.steps) is assembled: writes its files and, in order, its
-    // movie frame. `img` is not changed. Throws tvvr::error naming the file that failed.
-    void write(int frame, const tvvr::image& img);
+    // The frame of `view` (its position view.frame, its number on the timeline view.point.number)
+    // is assembled: writes its files, named by its number, and, in order, its movie frame. `img`
+    // is not changed. Throws tvvr::error naming the file that failed.
+    void write(const frame_view& view, const tvvr::image& img);
     // Frame `frame` will never come (--on-error skip): the movie goes on without it.
     void skip(int frame);
     // Finalises the movie with every frame that came in order; frames after a gap that never

@@ -2,6 +2,7 @@
 // group, and collects, assembles and writes the frames.
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <cstring>
 #include <map>
@@ -36,16 +37,17 @@ struct host_state {
     frame_output& frames;                          // used on the writer's thread only
     asio::thread_pool writer{1};                   // frame files, off the host's loop
     std::map<int, metrics::frame_record> started;  // frames read but not yet appeared (with their L)
+    std::map<int, std::shared_ptr<const frame_view>> views;  // the same frames' views, for the writer
     int in_flight = 0;                             // frames read (or skipped) but not yet done
 
     host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o, frame_output& f)
         : m(m_), run(r), plan(r.plan), boxes(b), ra(ra_), out(o), frames(f) {}
 };
 
-// What the host reads for one frame: the whole step file, or (direct) one piece per brick.
-io::step_spec spec_of(const run_plan& plan, int frame) {
+// What the host reads for one step: the whole step file, or (direct) one piece per brick.
+io::step_spec spec_of(const run_plan& plan, int step) {
     const series& in = *plan.input;
-    const step_file& f = in.steps[static_cast<std::size_t>(plan.step_of(frame))];
+    const step_file& f = in.steps[static_cast<std::size_t>(step)];
     io::step_spec spec;
     if (plan.dist == distribution::direct) {
         for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
@@ -57,8 +59,8 @@ io::step_spec spec_of(const run_plan& plan, int frame) {
 
 // Frames are written on a thread of their own: an EXR write, annotations and the movie's
 // encoder take milliseconds that the host's event loop needs for I/O completions and distribution.
-asio::awaitable<void> write_frame(frame_output& frames, int frame, const tvvr::image& img) {
-    frames.write(frame, img);
+asio::awaitable<void> write_frame(frame_output& frames, const frame_view& view, const tvvr::image& img) {
+    frames.write(view, img);
     co_return;
 }
 asio::awaitable<void> skip_in_output(frame_output& frames, int frame) {
@@ -90,7 +92,8 @@ asio::awaitable<void> collector(host_state& hs) {
             continue;
         }
         if (auto* skip = std::get_if<skip_note>(&received)) {
-            out.skipped.emplace_back(plan.step_of(skip->frame), std::move(skip->why));
+            if (std::none_of(out.skipped.begin(), out.skipped.end(), [&](const auto& k) { return k.first == skip->step; }))
+                out.skipped.emplace_back(skip->step, std::move(skip->why));
             if (plan.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
             hs.started.erase(skip->frame);
             --hs.in_flight;
@@ -120,17 +123,19 @@ asio::awaitable<void> collector(host_state& hs) {
 
         metrics::frame_record rec = a.rec;
         rec.assembled = run.now();
-        if (run.hooks.on_image) run.hooks.on_image(plan.step_of(msg.frame), a.image);
+        if (run.hooks.on_image) run.hooks.on_image(rec.frame, a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
         tvvr::image img = std::move(a.image);
         if (plan.write_frames) {
-            co_await asio::co_spawn(hs.writer, write_frame(hs.frames, msg.frame, img), asio::use_awaitable);
+            const auto view = hs.views.at(msg.frame);
+            co_await asio::co_spawn(hs.writer, write_frame(hs.frames, *view, img), asio::use_awaitable);
             rec.written = run.now();
         }
         if (run.on_appear) run.on_appear(rec, std::move(img));
         const int frame = msg.frame;  // msg lives in `received`; erase after its last use
         open.erase(frame);
         hs.started.erase(frame);
+        hs.views.erase(frame);
         out.frames.push_back(rec);
         --hs.in_flight;
         ++frames_done;
@@ -141,9 +146,9 @@ asio::awaitable<void> collector(host_state& hs) {
 // The voxels of a whole step in native byte order, when the read buffer does not already hold
 // them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
 // naming the file when they are not what the header promised.
-std::vector<std::byte> decode_if_needed(const run_plan& plan, int frame, const io::step_data& data) {
+std::vector<std::byte> decode_if_needed(const run_plan& plan, int step, const io::step_data& data) {
     if (plan.dist == distribution::direct) return {};
-    return decode_read(*plan.input, plan.step_of(frame), data.pieces[0].span());
+    return decode_read(*plan.input, step, data.pieces[0].span());
 }
 
 // Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). NaN and
@@ -174,20 +179,36 @@ std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_r
     return visit_scalar(t, [&](auto x) { return outside_typed<decltype(x)>(v, r); });
 }
 
+// A step the host has read and keeps while frames need it (the frames' steps increase, so the
+// steps held are the last one or two read, and each is released after the last frame that shows
+// it is distributed).
+struct held_step {
+    int step = -1;
+    io::step_data data;
+    std::vector<std::byte> decoded;  // when the read buffer is not the voxels themselves
+    std::string unreadable;          // --on-error skip: why it could not be read or decoded
+    double clipped = std::numeric_limits<double>::quiet_NaN();  // voxels outside its range (not direct)
+    std::span<const std::byte> voxels() const {
+        return decoded.empty() ? std::span<const std::byte>(data.pieces[0].span()) : std::span<const std::byte>(decoded);
+    }
+};
+
 // Tells every node of the frame's group (under `part`, the frame's L) that the frame is skipped,
 // and the collector too.
-asio::awaitable<void> skip_frame(host_state& hs, runtime::partition part, int frame, std::string why) {
+asio::awaitable<void> skip_frame(host_state& hs, runtime::partition part, int frame, int step, std::string why) {
     const int group = part.group_for_frame(frame);
     for (int r = 0; r < part.group_size(); ++r)
         co_await hs.boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(
             data_msg{frame_skipped{frame, part.groups()}});
-    co_await hs.boxes.host->send(host_msg{skip_note{frame, std::move(why)}});
+    co_await hs.boxes.host->send(host_msg{skip_note{frame, step, std::move(why)}});
 }
 
-// Cuts one frame's step into its group's parts and sends them. Returns when the last node of the group
-// has its part admitted to its mailbox (the frame's "distributed" moment).
-asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, io::step_data data,
-                                 std::vector<std::byte> decoded) {
+// Cuts one frame's step (and with a blend, the second step) into its group's parts and sends
+// them. Returns when the last node of the group has its part admitted to its mailbox (the frame's
+// "distributed" moment). With direct the step's read buffers move to the nodes (a step then
+// serves one frame, make_plan); otherwise the steps stay held.
+asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
+                                 held_step& first, held_step* second) {
     const run_plan& plan = hs.plan;
     mailboxes& boxes = hs.boxes;
     const series& in = *plan.input;
@@ -200,41 +221,47 @@ asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int fr
         for (int r = 0; r < gs; ++r)
             co_await boxes.data[node_of(r)]->send(
                 data_msg{voxels_read{frame, L, in.bricked->bricks[static_cast<std::size_t>(r)].box,
-                                     std::move(data.pieces[static_cast<std::size_t>(r)])}});
+                                     std::move(first.data.pieces[static_cast<std::size_t>(r)]), view}});
+        first.data.pieces.clear();
         co_return;
     }
-
-    std::span<const std::byte> voxels = decoded.empty() ? std::span<const std::byte>(data.pieces[0].span())
-                                                        : std::span<const std::byte>(decoded);
 
     if (plan.dist == distribution::bricks) {
         const decomposition& decomp = plan.decomp_for(gs);
         for (int r = 0; r < gs; ++r) {
             const box3 box = decomp.data_box(r);
-            io::aligned_buffer cut(static_cast<std::size_t>(box.count()) * scalar_size(in.type));
-            extract_box_into(cut.span(), voxels, in.dims, in.type, box);
-            co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{frame, L, box, std::move(cut)}});
+            const std::size_t bytes = static_cast<std::size_t>(box.count()) * scalar_size(in.type);
+            io::aligned_buffer cut(bytes);
+            extract_box_into(cut.span(), first.voxels(), in.dims, in.type, box);
+            io::aligned_buffer next;
+            if (second) {
+                next = io::aligned_buffer(bytes);
+                extract_box_into(next.span(), second->voxels(), in.dims, in.type, box);
+            }
+            co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{frame, L, box, std::move(cut), std::move(next), 0, view}});
         }
     } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
-        for (std::int64_t z = 0; z < in.dims.z; ++z) {
-            const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
-            for (int r = 0; r < gs; ++r) {
-                io::aligned_buffer copy(slice.size());
-                std::memcpy(copy.data(), slice.data(), slice.size());
-                co_await boxes.data[node_of(r)]->send(
-                    data_msg{voxels_cut{frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy)}});
+        for (int which = 0; which < (second ? 2 : 1); ++which) {
+            const std::span<const std::byte> voxels = which == 0 ? first.voxels() : second->voxels();
+            for (std::int64_t z = 0; z < in.dims.z; ++z) {
+                const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
+                for (int r = 0; r < gs; ++r) {
+                    io::aligned_buffer copy(slice.size());
+                    std::memcpy(copy.data(), slice.data(), slice.size());
+                    co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{
+                        frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy), {}, which, view}});
+                }
             }
         }
     }
-    for (auto& b : data.pieces) hs.ra.give_back(std::move(b));
 }
 
 }  // namespace
 
 std::vector<io::step_spec> read_plan(const run_plan& plan) {
     std::vector<io::step_spec> specs;
-    for (int i = 0; i < plan.frames(); ++i) specs.push_back(spec_of(plan, i));
+    for (int st : plan.read_steps) specs.push_back(spec_of(plan, st));
     return specs;
 }
 
@@ -251,6 +278,14 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
         const int n = plan.frames();
         const int P = plan.part.processors();
         int L = plan.part.groups();
+        std::deque<held_step> held;
+        int steps_taken = 0;  // steps taken from the read-ahead
+        std::shared_ptr<const frame_view> last_view;
+        auto find_held = [&](int step) -> held_step& {
+            for (auto& h : held)
+                if (h.step == step) return h;
+            throw std::logic_error("host: step " + std::to_string(step) + " is not held");
+        };
         for (int frame = 0; frame < n; ++frame) {
             if (m.stop_requested()) throw runtime::stopped{};
             if (run.regroup && plan.may_regroup()) {
@@ -260,41 +295,70 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 L = next;
             }
             const runtime::partition part(P, L);
-            io::step_data data;
-            std::vector<std::byte> decoded;
-            std::string unreadable;
-            try {
-                data = co_await ra.next();
-                decoded = decode_if_needed(plan, frame, data);
-            } catch (const tvvr::error& e) {
-                if (!plan.skip_unreadable_steps) throw;
-                unreadable = e.what();
-                for (auto& b : data.pieces) ra.give_back(std::move(b));
+            const frame_point& point = plan.point(frame);
+            // Read up to the last step this frame shows; each step once, in order.
+            while (held.empty() || held.back().step < point.step1) {
+                held_step h;
+                h.step = plan.read_steps[static_cast<std::size_t>(steps_taken)];
+                try {
+                    h.data = co_await ra.next();
+                    ++steps_taken;
+                    h.decoded = decode_if_needed(plan, h.step, h.data);
+                    if (plan.dist != distribution::direct) {
+                        frame_point on_step;
+                        on_step.step0 = on_step.step1 = h.step;
+                        h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step)));
+                    }
+                } catch (const tvvr::error& e) {
+                    if (!plan.skip_unreadable_steps) throw;
+                    ++steps_taken;
+                    h.unreadable = e.what();
+                    for (auto& b : h.data.pieces) ra.give_back(std::move(b));
+                    h.data.pieces.clear();
+                    h.decoded.clear();
+                }
+                held.push_back(std::move(h));
             }
-            if (!unreadable.empty()) {
+            held_step& first = find_held(point.step0);
+            held_step* second = point.blends() ? &find_held(point.step1) : nullptr;
+            const held_step* bad = !first.unreadable.empty() ? &first : second && !second->unreadable.empty() ? second : nullptr;
+            if (bad) {
                 ++hs.in_flight;
-                co_await skip_frame(hs, part, frame, std::move(unreadable));
-                continue;
+                co_await skip_frame(hs, part, frame, bad->step, bad->unreadable);
+            } else {
+                metrics::frame_record rec;
+                rec.frame = point.number;
+                rec.step = point.nearest_step();
+                rec.weight = point.weight;
+                rec.group = part.group_for_frame(frame);
+                rec.partitions = L;
+                // The read of the frame's last step: when the frame could start.
+                const held_step& last_read = second ? *second : first;
+                rec.read_start = run.since_start(first.data.read_start);
+                rec.read_end = run.since_start(last_read.data.read_end);
+                rec.time = plan.line.physical_times ? point.time
+                           : point.blends()     ? std::numeric_limits<double>::quiet_NaN()
+                                                : plan.input->time_of(point.step0).value_or(std::numeric_limits<double>::quiet_NaN());
+                const value_range range = plan.range_of(point);
+                rec.range_lo = range.lo;
+                rec.range_hi = range.hi;
+                rec.range_per_step = plan.range.mode == range_mode::per_step;
+                rec.clipped = (point.nearest_step() == first.step ? first : *second).clipped;
+                hs.started[frame] = rec;
+                auto view = make_view(plan, frame, last_view.get());
+                last_view = view;
+                if (plan.write_frames) hs.views[frame] = view;
+                // In flight: this frame, the steps read ahead of it, and the frames not yet appeared.
+                ++hs.in_flight;
+                out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - steps_taken));
+                co_await distribute(hs, part, frame, std::move(view), first, second);
             }
-            metrics::frame_record rec;
-            rec.step = plan.step_of(frame);
-            rec.group = part.group_for_frame(frame);
-            rec.partitions = L;
-            rec.read_start = run.since_start(data.read_start);
-            rec.read_end = run.since_start(data.read_end);
-            rec.time = plan.input->time_of(rec.step).value_or(std::numeric_limits<double>::quiet_NaN());
-            rec.range_lo = plan.range_of(frame).lo;
-            rec.range_hi = plan.range_of(frame).hi;
-            rec.range_per_step = plan.range.mode == range_mode::per_step;
-            if (plan.dist != distribution::direct)
-                rec.clipped = static_cast<double>(
-                    count_clipped(decoded.empty() ? std::span<const std::byte>(data.pieces[0].span()) : std::span<const std::byte>(decoded),
-                                  plan.input->type, plan.range_of(frame)));
-            hs.started[frame] = rec;
-            // In flight: this frame, those read ahead of it, and those not yet appeared.
-            ++hs.in_flight;
-            out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - (frame + 1)));
-            co_await distribute(hs, part, frame, std::move(data), std::move(decoded));
+            // Steps no later frame shows go back to the pool.
+            const int keep_from = frame + 1 < n ? plan.point(frame + 1).step0 : std::numeric_limits<int>::max();
+            while (!held.empty() && held.front().step < keep_from) {
+                for (auto& b : held.front().data.pieces) ra.give_back(std::move(b));
+                held.pop_front();
+            }
         }
         // The nodes do not know which frames are theirs (a regrouping run decides as it goes).
         for (auto& box : boxes.data) co_await box->send(data_msg{frames_over{}});

@@ -187,6 +187,11 @@ run_manifest manifest_of(const series& s, const options& o) {
         put("annotate", list.empty() ? "none" : list);
         put("title", a.title);
     }
+    put("steps", o.steps ? std::to_string(o.steps->first) + ":" + (o.steps->last < 0 ? std::string("last") : std::to_string(o.steps->last)) +
+                               ":" + std::to_string(o.steps->stride)
+                         : std::string("all"));
+    put("frames", o.frames == 0 ? std::string("one per step") : std::to_string(o.frames));
+    put("time-interpolation", std::string(name_in(time_interpolation_names, o.interpolation)));
     put("P", std::to_string(o.processors));
     put("L", o.partitions > 0 ? std::to_string(o.partitions) : "auto");
     return m;
@@ -269,18 +274,18 @@ output_decision decide_output(const series& s, const options& o, existing_frames
     const output_dir_state st = inspect_output_dir(o.out_dir);
     const std::string dir = o.out_dir.string();
     const run_manifest here = manifest_of(s, o);
-    auto all_steps = [&] {
+    auto all_steps = [&] {  // the timeline's frames this run would render
         std::vector<int> v;
-        if (o.steps.empty())
-            for (int i = 0; i < s.size(); ++i) v.push_back(i);
+        if (o.only_frames.empty())
+            for (int i = 0; i < make_timeline(s, o.steps, o.frames, o.interpolation).size(); ++i) v.push_back(i);
         else
-            v = o.steps;
+            v = o.only_frames;
         return v;
     };
     if (st.frames == 0) {
         // Nothing of an earlier run's frames: a manifest alone (a run that failed before its
         // first frame) is replaced.
-        if (resume) d.steps = all_steps();
+        if (resume) d.frames = all_steps();
         d.clear = st.exists && (st.manifest || !st.manifest_error.empty());
         return d;
     }
@@ -290,17 +295,11 @@ output_decision decide_output(const series& s, const options& o, existing_frames
     } else if (!st.manifest) {
         differs = "no " + std::string(manifest_file_name) + " says what made them";
     } else if (resume) {
-        // Every field counts: another L or P composites in another order (equal within 1e-5,
-        // not bit for bit), another version may sample differently. -L auto takes the L there.
-        std::vector<std::string> ignore = {};
-        if (o.partitions == 0) ignore.push_back("L");
-        differs = manifest_difference(*st.manifest, here, ignore);
-        if (!differs && o.partitions == 0) {
-            const std::string* L = st.manifest->get("L");
-            int l = 0;
-            if (L && std::sscanf(L->c_str(), "%d", &l) == 1 && l >= 1 && o.processors % l == 0) d.partitions = l;
-            else differs = "L " + (L ? *L : std::string("(not recorded)")) + " there: not an L that divides P = " + std::to_string(o.processors);
-        }
+        // Every field that changes pixels counts; another version may sample differently. P and
+        // L are recorded but not compared: another partitioning composites the same samples in
+        // another order (equal within float rounding, docs/pipeline.md), so a batch job restarted
+        // on a node with another core count keeps its frames.
+        differs = manifest_difference(*st.manifest, here, {"P", "L"});
     } else {
         // Rendering again over the same run's frames replaces each with the same picture.
         differs = manifest_difference(*st.manifest, here, {"tvvr", "P", "L"});
@@ -308,19 +307,19 @@ output_decision decide_output(const series& s, const options& o, existing_frames
     if (!differs) {
         if (resume) {
             d.resuming = true;
-            for (int step : all_steps()) {
-                auto valid = [&](output::format f) { return output::is_valid_frame(o.out_dir / output::frame_name(step, f)); };
+            for (int frame : all_steps()) {
+                auto valid = [&](output::format f) { return output::is_valid_frame(o.out_dir / output::frame_name(frame, f)); };
                 const bool done = (o.format == frame_format::png || o.format == frame_format::none || valid(output::format::exr)) &&
                                   (o.format == frame_format::exr || o.format == frame_format::none || valid(output::format::png));
                 if (done) ++d.kept;
-                else d.steps.push_back(step);
+                else d.frames.push_back(frame);
             }
         }
         return d;
     }
     if (overwrite) {
         d.clear = true;
-        if (resume) d.steps = all_steps();
+        if (resume) d.frames = all_steps();
         return d;
     }
     if (resume)

@@ -1,5 +1,6 @@
 // The output directory's manifest: what made the frames beside it (the settings that change
-// pixels, the series' identity, tvvr's version, P and L), so that --resume keeps only frames of
+// pixels, the timeline, the series' identity, tvvr's version; P and L recorded, not compared by
+// --resume), so that --resume keeps only frames of
 // the same run and a run never mixes its frames with another's.
 #pragma once
 
@@ -67,17 +68,16 @@ enum class existing_frames {
 struct output_decision {
     bool clear = false;       // remove the old frames (clear_frames) once the plan is made
     bool resuming = false;    // the frames there are this run's
-    std::vector<int> steps;   // resuming: the steps whose frames are missing or do not read back
+    std::vector<int> frames;  // resuming: the timeline's frames that are missing or do not read back
     int kept = 0;             // resuming: frames kept
-    int partitions = 0;       // resuming with -L auto (o.partitions == 0): the L the manifest records
 };
 
 // Checks o.out_dir against this run (o.partitions 0 for -L auto), creating and writing nothing:
 //  - no frames there (or no directory): nothing to decide;
 //  - frames of the same run (same manifest, P, L and version aside) without --resume: rendered
 //    again over themselves;
-//  - --resume: the manifest must match in every field (-L auto takes the manifest's L); then
-//    the frames that read back are kept;
+//  - --resume: the manifest must match in every field but P and L; then the frames that read
+//    back are kept;
 //  - otherwise (another run, no manifest, a broken one): tvvr::error naming the directory and
 //    the first difference, unless --overwrite, which clears them.
 output_decision decide_output(const series& s, const options& o, existing_frames mode);

@@ -59,6 +59,9 @@ struct node_state {
     std::vector<std::unique_ptr<render::brick>> spare;
     // Partial images kept from frame to frame likewise (render_brick clears them).
     std::vector<tvvr::image> spare_images;
+    // The blend of a frame between two steps, kept from frame to frame likewise (init copies it
+    // into the brick, so one serves every frame task in turn).
+    std::vector<std::byte> blend;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
     // A frame's peer messages for this node, +1, in the largest of its possible groups: a peer's
     // piece may arrive before this node has the frame's data (and so its L), and the router
@@ -204,8 +207,12 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     frame_span report;
     report.distributed = st.run.since_start(received);
 
+    voxels_read* read = std::get_if<voxels_read>(&data);
+    voxels_cut* cut = std::get_if<voxels_cut>(&data);
+    // The frame's view, computed once by the host (shared, read-only).
+    const std::shared_ptr<const frame_view> view = read ? read->view : cut->view;
     if (frame == st.run.hooks.inject_failure_at && rank == 0)
-        throw std::runtime_error("injected failure at step " + std::to_string(plan.step_of(frame)));
+        throw std::runtime_error("injected failure at frame " + std::to_string(view->point.number));
 
     // A frame that starts after the stop does no work: with many nodes and large images, each
     // node's init and its partial image (16 B a pixel, allocated and cleared) kept a stopped
@@ -221,11 +228,16 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     } else {
         b = std::make_unique<render::brick>();
     }
-    voxels_read* read = std::get_if<voxels_read>(&data);
-    const std::span<const std::byte> voxels =
-        read ? read->buffer.span() : std::get<voxels_cut>(data).bytes.span();
-    render::init_brick(*b, voxels, in.type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
-                       plan.range_of(frame));
+    std::span<const std::byte> voxels = read ? read->buffer.span() : cut->bytes.span();
+    scalar_type type = in.type;
+    if (view->point.blends()) {  // between two steps: their voxels blended, on this node's brick
+        type = blend_type(in.type);
+        st.blend.resize(voxels.size() / scalar_size(in.type) * scalar_size(type));
+        blend_voxels(voxels, cut->next.span(), in.type, view->point.weight, st.blend);
+        voxels = st.blend;
+    }
+    render::init_brick(*b, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
+                       view->range);
     st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
@@ -237,7 +249,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     // ray cast
     if (st.m.stop_requested()) throw runtime::stopped{};
     t = clock::now();
-    const render::camera cam = plan.camera_for(frame);
+    const render::camera& cam = view->camera;
     tvvr::image partial;
     if (!st.spare_images.empty()) {
         partial = std::move(st.spare_images.back());
@@ -247,7 +259,8 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     // (SIGINT, another node's error) ends a long frame within a row's time, not the frame's.
     render::render_options ro = plan.render;
     ro.stop = &st.m.stop_flag();
-    const render::render_stats cast = render::render_brick(*b, cam, plan.tf_of(frame), ro, partial);
+    ro.preint = view->preint.get();
+    const render::render_stats cast = render::render_brick(*b, cam, view->tf, ro, partial);
     st.spare.push_back(std::move(b));
     if (cast.stopped) throw runtime::stopped{};  // the image is incomplete: nothing of it goes on
     st.add_busy(stage::raycast, t);
@@ -365,18 +378,23 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             data_msg mine;
             if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
+                // A blending frame's slices come twice: the first step's, then the second's.
                 const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
-                voxels_cut kept{frame, L, box, io::aligned_buffer(static_cast<std::size_t>(box.count()) * elem)};
+                const std::size_t bytes = static_cast<std::size_t>(box.count()) * elem;
+                voxels_cut kept{frame, L, box, io::aligned_buffer(bytes), {}, 0, {}};
+                kept.view = std::get<voxels_cut>(first).view;
+                const int parts = kept.view->point.blends() ? 2 : 1;
+                if (parts == 2) kept.next = io::aligned_buffer(bytes);
                 const std::int64_t nz = plan.input->dims.z;
-                for (std::int64_t z = 0; z < nz; ++z) {
-                    data_msg msg = z == 0 ? std::move(first) : co_await inbox.receive();
-                    if (z > 0) t = clock::now();
+                for (std::int64_t i = 0; i < parts * nz; ++i) {
+                    data_msg msg = i == 0 ? std::move(first) : co_await inbox.receive();
+                    if (i > 0) t = clock::now();
                     const voxels_cut* slice = std::get_if<voxels_cut>(&msg);
-                    if (!slice || slice->frame != frame)
+                    if (!slice || slice->frame != frame || slice->part != i / nz)
                         throw std::logic_error("slice of frame " + std::to_string(frame_of_data(msg)) +
                                                " during frame " + std::to_string(frame));
                     if (slice->box.lo[2] >= box.lo[2] && slice->box.lo[2] < box.hi[2])
-                        keep_slice_part(kept.bytes, box, *slice, plan.input->dims, elem);
+                        keep_slice_part(slice->part == 0 ? kept.bytes : kept.next, box, *slice, plan.input->dims, elem);
                     st.add_busy(stage::receive, t);
                 }
                 mine = std::move(kept);

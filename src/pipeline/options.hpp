@@ -14,6 +14,7 @@
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
 #include "pipeline/range.hpp"
+#include "pipeline/timeline.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/pinning.hpp"
@@ -81,8 +82,15 @@ struct options {
     // skipped and reported in the result; otherwise it stops the run.
     bool skip_unreadable_steps = false;
 
-    // The series' steps to render, in order (empty: all). --resume passes the missing ones.
-    std::vector<int> steps;
+    // The timeline (timeline.hpp): --steps selects the steps before it is built (none: all);
+    // --frames spreads that many frames over the selection's time (0: one frame per step);
+    // --time-interpolation says what a frame between two steps shows.
+    std::optional<step_selection> steps;
+    int frames = 0;
+    time_interpolation interpolation = time_interpolation::linear;
+    // The timeline's frames to render, by number, increasing (empty: all). --resume passes the
+    // missing ones.
+    std::vector<int> only_frames;
     // SIGINT and SIGTERM stop the run: no new step is read, frames in flight are dropped, the
     // frames that appeared are kept and reported. A second signal ends the process at once.
     bool catch_signals = false;

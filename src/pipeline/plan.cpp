@@ -82,8 +82,11 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         }
         per_node += stack;
     }
-    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + 1);
-    const auto bricks = checked_mul(group_voxels, 8ull * static_cast<std::uint64_t>(p.window));
+    // The decoded copies of the steps held (two for a blending frame).
+    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + (p.blends ? 2 : 1));
+    // A blending frame's node also holds the second step's box and the blend in float.
+    const std::uint64_t per_voxel = 8ull + (p.blends ? scalar_size(blend_type(s.type)) + scalar_size(s.type) : 0ull);
+    const auto bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.window));
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
     const auto images = checked_mul(image, images_count);
@@ -98,7 +101,8 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         throw tvvr::error(s.steps[0].source.string() + ": the run needs about " + n(need) + " bytes of memory (steps " +
                           n(steps) + ", bricks " + n(bricks) + ", images " + n(images) + ", nodes " + n(nodes) +
                           ") with -P " + std::to_string(P) + ", -L " + std::to_string(L) + ", --readahead " +
-                          std::to_string(p.readahead) + " and --image " + std::to_string(p.camera.width) + "x" +
+                          std::to_string(p.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
+                          std::to_string(p.frames()) + " frames and --image " + std::to_string(p.camera.width) + "x" +
                           std::to_string(p.camera.height) + ", more than this machine's " + std::to_string(memory) +
                           " bytes; lower -P, --image, --readahead or -L");
     }
@@ -153,16 +157,18 @@ resolved_range plan_range(const series& s, const options& o, run_plan& p) {
     const bool scans = !o.range && (o.range_scope == range_mode::per_step ? !every_step_has_one : !s.header_range);
     if (!scans || o.dist == distribution::direct) return resolve_range(s, rq);
     std::uint64_t kept_bytes = 0;
-    for (int st : p.steps) {
+    for (int st : p.read_steps) {
         const std::uint64_t n = s.steps[static_cast<std::size_t>(st)].length;
         kept_bytes += (n + io::direct_alignment - 1) / io::direct_alignment * io::direct_alignment;
     }
     if (kept_bytes > usable_memory_bytes() / 4) return resolve_range(s, rq);
     // The read-ahead pool holds the whole run, plus room to read a step the scan could not.
-    p.pool_steps = p.frames() + 2;
+    p.pool_steps = static_cast<int>(p.read_steps.size()) + 2;
     p.memory_bytes = check_memory(s, p);
-    p.frames_in_flight_bound = std::max(p.frames_in_flight_bound, p.frames());
-    rq.keep = p.steps;
+    // Every step is read before the first frame: all of them count as read ahead.
+    p.frames_in_flight_bound = std::max(p.frames_in_flight_bound,
+                                        std::min(p.frames(), static_cast<int>(p.read_steps.size()) + p.frames_in_flight_bound));
+    rq.keep = p.read_steps;
     p.kept = std::make_shared<kept_reads>();
     return resolve_range(s, rq, p.kept.get());
 }
@@ -239,11 +245,35 @@ run_plan make_plan(const series& s, const options& o) {
     p.readahead = o.readahead;
     p.io = o.io;
 
-    p.steps = o.steps;
-    if (p.steps.empty())
-        for (int i = 0; i < s.size(); ++i) p.steps.push_back(i);
-    for (int st : p.steps)
-        if (st < 0 || st >= s.size()) throw tvvr::error("step " + std::to_string(st) + " is not in the series");
+    p.line = make_timeline(s, o.steps, o.frames, o.interpolation);
+    if (o.only_frames.empty()) {
+        p.points = p.line.frames;
+    } else {
+        for (int n : o.only_frames) {
+            if (n < 0 || n >= p.line.size())
+                throw tvvr::error("frame " + std::to_string(n) + " is not on the timeline (frames 0 to " +
+                                  std::to_string(p.line.size() - 1) + ")");
+            if (!p.points.empty() && n <= p.points.back().number)
+                throw std::logic_error("options::only_frames must increase");
+            p.points.push_back(p.line.frames[static_cast<std::size_t>(n)]);
+        }
+    }
+    bool shared_step = false;  // some step serves more than one frame
+    for (const frame_point& f : p.points) {
+        p.blends = p.blends || f.blends();
+        for (int k = 0; k < (f.blends() ? 2 : 1); ++k) {
+            const int st = k == 0 ? f.step0 : f.step1;
+            if (!p.read_steps.empty() && p.read_steps.back() == st) {
+                shared_step = true;  // an earlier frame showed it too
+                continue;
+            }
+            p.read_steps.push_back(st);
+        }
+    }
+    if (o.dist == distribution::direct && (p.blends || shared_step))
+        throw tvvr::error("--distribution direct: each step's bricks go to one frame's nodes, but this timeline shows a step in "
+                          "more than one frame" + std::string(p.blends ? " (frames between steps blend two)" : "") +
+                          "; use --distribution bricks");
 
     p.dist = o.dist;
     if (o.dist == distribution::direct) {
@@ -295,7 +325,8 @@ run_plan make_plan(const series& s, const options& o) {
     p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
     // K steps read ahead, the one being distributed, the one the collector may still hold;
     // with direct, each group's nodes keep a read buffer until their init ends.
-    p.pool_steps = o.readahead + 2 + (o.dist == distribution::direct ? L : 0);
+    // A blending frame holds its two steps at once: one more.
+    p.pool_steps = o.readahead + 2 + (p.blends ? 1 : 0) + (o.dist == distribution::direct ? L : 0);
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
     p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
@@ -325,15 +356,17 @@ run_plan make_plan(const series& s, const options& o) {
                 times.push_back(*t);
             }
             p.path = render::place_on_steps(p.path, times, o.camera_path.string());
+            p.path_on_steps = true;
         }
         load_path_tfs(p, o);
     } else if (o.camera.orbit_deg_per_frame != 0) {
-        const int last = std::max(1, s.size() - 1);
+        // The orbit turns by frame of the timeline (a still volume orbits too).
+        const int last = std::max(1, p.line.size() - 1);
         const double end = o.camera.azimuth_deg + o.camera.orbit_deg_per_frame * last;
         if (!(std::abs(end) <= render::max_azimuth_deg))
             throw tvvr::error("--orbit " + fmt(o.camera.orbit_deg_per_frame) + ": the azimuth reaches " + fmt(end) +
-                              " degrees at step " + std::to_string(last) + ", beyond +-1e9 (the limit)");
-        p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, s.size() - 1);
+                              " degrees at frame " + std::to_string(last) + ", beyond +-1e9 (the limit)");
+        p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, p.line.size() - 1);
     }
     // Bad camera options (or a path that leaves the valid range) fail here, not on a node.
     if (!std::isfinite(o.camera.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
@@ -349,22 +382,17 @@ run_plan make_plan(const series& s, const options& o) {
     }
     if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
-    // Every step of the series, not only this plan's: -L auto plans its run in stretches, and a
-    // path or orbit that leaves the valid range late must fail before the first stretch.
-    {
-        run_plan all = p;
-        all.steps.clear();
-        for (int i = 0; i < s.size(); ++i) all.steps.push_back(i);
-        for (int f = 0; f < all.frames(); ++f) {
-            try {
-                (void)all.camera_for(f);
-            } catch (const tvvr::error& e) {
-                const std::string where = !o.camera_path.empty() ? o.camera_path.string()
-                                          : o.camera.orbit_deg_per_frame != 0
-                                              ? "--orbit " + fmt(o.camera.orbit_deg_per_frame)
-                                              : std::string("the camera");
-                throw tvvr::error(where + ": at step " + std::to_string(f) + ": " + e.what());
-            }
+    // Every frame of the timeline, not only this plan's (--resume renders some): a path or
+    // orbit that leaves the valid range late fails before the first frame of any run of it.
+    for (const frame_point& f : p.line.frames) {
+        try {
+            (void)p.camera_for(f);
+        } catch (const tvvr::error& e) {
+            const std::string where = !o.camera_path.empty() ? o.camera_path.string()
+                                      : o.camera.orbit_deg_per_frame != 0
+                                          ? "--orbit " + fmt(o.camera.orbit_deg_per_frame)
+                                          : std::string("the camera");
+            throw tvvr::error(where + ": at frame " + std::to_string(f.number) + ": " + e.what());
         }
     }
 
@@ -395,10 +423,21 @@ run_plan make_plan(const series& s, const options& o) {
     return p;
 }
 
-camera_params run_plan::params_for(int frame) const {
+value_range run_plan::range_of(const frame_point& p) const {
+    if (range.mode != range_mode::per_step) return range.range;
+    const value_range a = range.of_step(p.step0);
+    if (!p.blends()) return a;
+    const value_range b = range.of_step(p.step1);
+    const double w = p.weight;
+    return {a.lo + w * (b.lo - a.lo), a.hi + w * (b.hi - a.hi)};
+}
+
+double run_plan::path_position(const frame_point& p) const { return path_on_steps ? p.step_position() : p.number; }
+
+camera_params run_plan::params_for(const frame_point& p) const {
     camera_params c = camera;
     if (!path.empty()) {
-        c = render::camera_at(path, camera, step_of(frame));
+        c = render::camera_at(path, camera, path_position(p));
         c.orbit_deg_per_frame = 0;  // the path holds the orbit
     }
     if (!c.focus)  // the volume's centre, computed as make_camera computes it (bit for bit)
@@ -408,9 +447,9 @@ camera_params run_plan::params_for(int frame) const {
     return c;
 }
 
-render::transfer_function run_plan::tf_of(int frame) const {
+render::transfer_function run_plan::tf_of(const frame_point& p) const {
     if (tf_keys.empty() && opacity_keys.empty()) return tf;
-    const double at = step_of(frame);
+    const double at = path_position(p);
     double scale = tf.opacity_scale;
     if (!opacity_keys.empty()) {
         if (at <= opacity_keys.front().first) {
@@ -444,8 +483,25 @@ render::transfer_function run_plan::tf_of(int frame) const {
     return out;
 }
 
-render::camera run_plan::camera_for(int frame) const {
-    return render::make_camera(params_for(frame), input->dims, input->spacing, step_of(frame));
+render::camera run_plan::camera_for(const frame_point& p) const {
+    return render::make_camera(params_for(p), input->dims, input->spacing, p.number);
+}
+
+std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous) {
+    auto v = std::make_shared<frame_view>();
+    v->frame = frame;
+    v->point = plan.point(frame);
+    v->params = plan.params_for(v->point);
+    v->camera = render::make_camera(v->params, plan.input->dims, plan.input->spacing, v->point.number);
+    v->tf = plan.tf_of(v->point);
+    v->range = plan.range_of(v->point);
+    if (plan.render.preintegrated) {
+        if (previous && previous->preint && previous->tf == v->tf) v->preint = previous->preint;
+        else
+            v->preint = std::make_shared<const render::preint_table>(
+                render::make_preint_table(v->tf, plan.render.step_voxels / 2, plan.render.preint_table_size));
+    }
+    return v;
 }
 
 int run_plan::peer_messages_per_frame(int gs, int rank) const {

@@ -17,10 +17,12 @@
 #include "metrics/metrics.hpp"
 #include "pipeline/options.hpp"
 #include "pipeline/range.hpp"
+#include "pipeline/timeline.hpp"
 #include "output/annotate.hpp"
 #include "output/movie.hpp"
 #include "render/camera.hpp"
 #include "render/camera_path.hpp"
+#include "render/preintegration.hpp"
 #include "render/raycast.hpp"
 #include "render/transfer_function.hpp"
 #include "runtime/partition.hpp"
@@ -30,17 +32,22 @@
 
 namespace tvvr::pipeline {
 
-// Words: a *frame* is a position in the run (0 .. frames() - 1, the order in which the host
-// reads, distributes and the groups take them: frame f goes to group f mod L); a *step* is a
-// time step of the series. steps[f] is the step frame f shows; the two differ when the run
-// renders part of the series (--resume).
+// Words: a *frame* is a point of the run's timeline (timeline.hpp): its number names its files;
+// in the messages and the coroutines a frame is its position in the run (0 .. frames() - 1, the
+// order in which the host distributes and the groups take them: frame f goes to group f mod L),
+// points[f] says which timeline frame that is (all of them, or with --resume the missing ones).
+// A *step* is a time step of the series: what the host reads, each once (read_steps), and what a
+// frame shows, alone or blended with the next.
 //
 // make_plan() is the only place that checks what a caller asked for, and its errors are the
 // only ones that speak of command-line options. Below it (runtime, io, model, the coroutines)
 // values are valid by construction and only asserted.
 struct run_plan {
     const series* input = nullptr;  // borrowed: the series must outlive the plan
-    std::vector<int> steps;         // steps[frame]: the series step of each frame, in order
+    timeline line;                  // every frame of the run's timeline, and the selected steps
+    std::vector<frame_point> points;  // points[frame]: the timeline frame the run renders at position frame
+    std::vector<int> read_steps;    // the series steps the frames need, increasing: each is read once
+    bool blends = false;            // some frame blends two steps (the host holds two at once)
 
     // What was asked, checked.
     runtime::partition part{1, 1};  // the partitioning of the first frame
@@ -64,6 +71,7 @@ struct run_plan {
     output::movie_settings movie_settings;
     // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
     render::camera_path path;
+    bool path_on_steps = false;  // the path was keyed by time and placed on the steps (render::place_on_steps)
     bool skip_unreadable_steps = false;
     bool catch_signals = false;
 
@@ -95,27 +103,50 @@ struct run_plan {
     std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes), checked
     int frames_in_flight_bound = 0;  // K + 1 + L (window + 2), the largest L: frames between read and appearance
 
-    int frames() const { return static_cast<int>(steps.size()); }
-    int step_of(int frame) const { return steps[static_cast<std::size_t>(frame)]; }
-    // The value range frame `frame` is normalised by: the run's, or with --range per-step its step's.
-    value_range range_of(int frame) const { return range.of_step(step_of(frame)); }
-    // The camera of a frame; the orbit turns with the series step, so a resumed run's frames
-    // equal those of the whole run.
-    render::camera camera_for(int frame) const;
-    // The camera parameters frame `frame` is rendered and recorded with: the path's values at
-    // its step, the focus filled in (the volume's centre unless set).
-    camera_params params_for(int frame) const;
-    // The transfer function frame `frame` is rendered with: plan.tf, or on a camera path that
+    int frames() const { return static_cast<int>(points.size()); }
+    const frame_point& point(int frame) const { return points[static_cast<std::size_t>(frame)]; }
+    // The value range a timeline frame is normalised by: the run's, or with --range per-step its
+    // step's (for a blend, the two steps' ends blended with the frame's weight).
+    value_range range_of(const frame_point& p) const;
+    // Where on the camera path a timeline frame sits: its number for a path keyed by frame (and
+    // --orbit), its position between the steps for one keyed by time (placed on the steps).
+    double path_position(const frame_point& p) const;
+    // The camera of a timeline frame; the orbit turns with the frame number, so a resumed run's
+    // frames equal those of the whole run.
+    render::camera camera_for(const frame_point& p) const;
+    // The camera parameters a timeline frame is rendered and recorded with: the path's values at
+    // its position, the focus filled in (the volume's centre unless set).
+    camera_params params_for(const frame_point& p) const;
+    // The transfer function a timeline frame is rendered with: plan.tf, or on a camera path that
     // changes it, the keyframes' maps blended (render::blend) and their opacity scale
     // interpolated linearly, both held beyond the first and last keyframe that sets them. A
-    // pure function of the frame's step: every node of a group gets the same one. Any thread.
-    render::transfer_function tf_of(int frame) const;
+    // pure function of the frame: every node of a group gets the same one. Any thread.
+    render::transfer_function tf_of(const frame_point& p) const;
     // Messages a node of rank `rank` in a group of `group_size` receives per frame on its peer inbox.
     int peer_messages_per_frame(int group_size, int rank) const;
     // The decomposition of a group of `group_size` (one of allowed_L's group sizes).
     const decomposition& decomp_for(int group_size) const { return decomps.at(group_size); }
     bool may_regroup() const { return allowed_L.size() > 1; }
 };
+
+// Everything a frame is rendered and written with besides its voxels: computed once, on the host,
+// when it distributes the frame, and shared read-only by the frame's nodes and its writer (the
+// OSPRay commit: no node builds a table, and nothing in render/ caches one).
+struct frame_view {
+    int frame = 0;       // position in the run
+    frame_point point;   // the timeline frame: number, time, the steps it shows and their weight
+    camera_params params;
+    render::camera camera;
+    render::transfer_function tf;
+    value_range range;
+    // The pre-integration table of `tf` (render_options::preint) with --sampling
+    // preintegrated; null otherwise.
+    std::shared_ptr<const render::preint_table> preint;
+};
+
+// The view of position `frame`. `previous` (the host's last view, or null) lends its table when
+// the map is the same, so a run builds one per map, not one per frame. Host thread.
+std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous);
 
 // Limits on the work of one frame (make_plan refuses beyond them, naming the option): samples
 // along one ray (the volume's diagonal in voxels over --step), and over the whole frame (times

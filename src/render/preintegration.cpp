@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <mutex>
 
 #include "common/error.hpp"
 
@@ -95,31 +94,5 @@ bool preint_table::any_visible(float lo, float hi) const {
     return nonzero_prefix[static_cast<std::size_t>(2 * b + 1)] - nonzero_prefix[static_cast<std::size_t>(2 * a)] > 0;
 }
 
-std::shared_ptr<const preint_table> shared_preint_table(const transfer_function& tf, double step_voxels, int size) {
-    struct slot {
-        transfer_function tf;
-        double step;
-        int size;
-        std::shared_ptr<const preint_table> table;
-    };
-    static std::mutex m;
-    static std::vector<slot> cache;  // most recent last
-    constexpr std::size_t keep = 4;
-    {
-        const std::lock_guard lock(m);
-        for (auto it = cache.begin(); it != cache.end(); ++it)
-            if (it->step == step_voxels && it->size == size && it->tf == tf) {
-                auto t = it->table;
-                std::rotate(it, it + 1, cache.end());
-                return t;
-            }
-    }
-    // Built outside the lock: bricks of one frame that miss together may each build it once.
-    auto t = std::make_shared<const preint_table>(make_preint_table(tf, step_voxels, size));
-    const std::lock_guard lock(m);
-    if (cache.size() == keep) cache.erase(cache.begin());
-    cache.push_back({tf, step_voxels, size, t});
-    return t;
-}
 
 }  // namespace tvvr::render

@@ -39,9 +39,5 @@ struct preint_table {
 // interval with 16 trapezoids. Throws tvvr::error for size < 2 or a non-positive step.
 preint_table make_preint_table(const transfer_function& tf, double step_voxels, int size = 256);
 
-// The table for (tf, step, size), built once and shared: render_brick is called per brick and per
-// frame, and the table depends only on the map and the step, so a frame's bricks (and frames with
-// the same map) reuse one. Thread-safe; keeps the last few tables.
-std::shared_ptr<const preint_table> shared_preint_table(const transfer_function& tf, double step_voxels, int size = 256);
 
 }  // namespace tvvr::render

@@ -2,6 +2,7 @@
 // the choice of kernel; the loops themselves are in raycast_scalar-inl.hpp and raycast_simd.cpp.
 #include "render/raycast.hpp"
 
+#include <optional>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -96,10 +97,10 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
         throw error("pre-integrated sampling of a volume split into bricks needs a step of at most 2 voxels (a segment "
                     "reaches half a step past its sample; the ghost layer is one voxel deep)");
     tf_table table;
-    std::shared_ptr<const preint_table> ptable;
-    if (preint)
-        ptable = shared_preint_table(tf, opt.step_voxels / 2, opt.preint_table_size);  // half segments
-    else
+    std::optional<preint_table> own_ptable;
+    const preint_table* ptable = opt.preint;
+    if (preint && !ptable) ptable = &own_ptable.emplace(make_preint_table(tf, opt.step_voxels / 2, opt.preint_table_size));  // half segments
+    if (!preint)
         table = make_table(tf, opt.step_voxels);
     const std::array<float, 4>& nan_entry = preint ? ptable->nan_entry : table.nan_entry;
     // NaN samples take the table's NaN colour (ParaView's NanColor) where it is not clear; macro

@@ -34,6 +34,10 @@ struct render_options {
     // steps up to one voxel; a brick that is not the whole volume refuses a longer step.
     bool preintegrated = false;
     int preint_table_size = 256;  // grid values a side of the table (docs/rendering.md measures it)
+    // The pre-integration table of this call's map, built by the caller once for every brick that
+    // uses the map (make_preint_table(tf, step_voxels / 2, preint_table_size): half segments); not
+    // owned. Null: render_brick builds it for the call (tests, one-off renders).
+    const struct preint_table* preint = nullptr;
     // Checked once per image row: when it reads true the call returns early with `stopped` set and
     // an incomplete image (SIGINT stops a long frame within a row's time). Not owned; may be null.
     const std::atomic<bool>* stop = nullptr;

@@ -26,8 +26,11 @@ struct scratch {
 };
 
 frame_record sample(int step, double t0) {
-    return {step, step % 3, t0, t0 + 0.1, t0 + 0.2 / 3.0, t0 + 1e-9, t0 + 1.0 / 7.0, t0 + 2.5,
-            t0 + 2.75, t0 + 3.0};
+    frame_record f{step, step % 3, t0, t0 + 0.1, t0 + 0.2 / 3.0, t0 + 1e-9, t0 + 1.0 / 7.0, t0 + 2.5,
+                   t0 + 2.75, t0 + 3.0};
+    f.frame = 2 * step + 1;  // a timeline of more frames than steps
+    f.weight = step == 3 ? 1.0f / 3.0f : 0.0f;
+    return f;
 }
 
 }  // namespace
@@ -38,7 +41,7 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
     for (int i = 4; i >= 0; --i) log.frames.push_back(sample(i, 0.3 * i));
     for (auto& f : log.frames) f.time = f.step == 2 ? std::numeric_limits<double>::quiet_NaN() : 0.1 * f.step;  // step 2: none
     for (auto& f : log.frames) f.clipped = 7.0 * f.step;
-    for (int i = 0; i < 5; ++i) log.cameras.push_back({i, 35 + i / 3.0, -12.5, 1.0 / 3.0, 30, 7, 1.25, {0.1, 64, -3}});
+    for (int i = 0; i < 5; ++i) log.cameras.push_back({2 * i + 1, 35 + i / 3.0, -12.5, 1.0 / 3.0, 30, 7, 1.25, {0.1, 64, -3}});
     write_frames_csv(s.dir / "m.csv", log);
     BOOST_TEST(!fs::exists(s.dir / "m.csv.tmp"));
     const auto back = read_frames_csv(s.dir / "m.csv");
@@ -57,13 +60,15 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
         if (i == 2) BOOST_TEST(std::isnan(a.time));  // the physical time, when the files give one
         else BOOST_TEST(a.time == 0.1 * i);
         BOOST_TEST(a.clipped == 7.0 * i);
+        BOOST_TEST(a.frame == b.frame);
+        BOOST_TEST(a.weight == b.weight);
     }
     BOOST_TEST(derive(back).overall_s == derive(log).overall_s);
     // And the camera of every frame, bit for bit.
     BOOST_REQUIRE(back.cameras.size() == 5u);
     for (int i = 0; i < 5; ++i) {
         const auto& c = back.cameras[static_cast<std::size_t>(i)];
-        BOOST_TEST(c.step == i);
+        BOOST_TEST(c.frame == 2 * i + 1);
         BOOST_TEST(c.azimuth_deg == 35 + i / 3.0);
         BOOST_TEST(c.distance == 1.0 / 3.0);
         BOOST_TEST(c.zoom == 1.25);

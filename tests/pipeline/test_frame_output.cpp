@@ -147,7 +147,7 @@ BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_
         BOOST_TEST(exr.attributes.camera.zoom == p.zoom, boost::test_tools::tolerance(1e-5));
         BOOST_TEST(exr.attributes.camera.roll_deg == p.roll_deg, boost::test_tools::tolerance(1e-4));
         BOOST_TEST_REQUIRE(exr.attributes.camera.focus.has_value());
-        const auto& rec = *std::find_if(c.result.log.cameras.begin(), c.result.log.cameras.end(), [&](const auto& r) { return r.step == st; });
+        const auto& rec = *std::find_if(c.result.log.cameras.begin(), c.result.log.cameras.end(), [&](const auto& r) { return r.frame == st; });
         BOOST_TEST(rec.azimuth_deg == p.azimuth_deg, boost::test_tools::tolerance(1e-12));
         BOOST_TEST(rec.elevation_deg == p.elevation_deg, boost::test_tools::tolerance(1e-12));
     }
@@ -207,7 +207,7 @@ BOOST_AUTO_TEST_CASE(a_path_that_changes_colour_map_and_opacity_renders_every_fr
         const box3 all = box3::whole(s.dims);
         const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
         tvvr::image ref;
-        render::render_brick(b, plan.camera_for(st), plan.tf_of(st), o.render, ref);
+        render::render_brick(b, plan.camera_for(plan.point(st)), plan.tf_of(plan.point(st)), o.render, ref);
         const float diff = max_difference(c.frames.at(st), ref);
         BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
     }
@@ -218,11 +218,11 @@ BOOST_AUTO_TEST_CASE(a_path_that_changes_colour_map_and_opacity_renders_every_fr
         rq.opacity_scale = scale;
         return render::load_transfer_function(rq, range);
     };
-    BOOST_TEST(same_table(plan.tf_of(0), preset("Cool to Warm", 0.5)));
-    BOOST_TEST(same_table(plan.tf_of(3), preset("Viridis (matplotlib)", 2)));
-    BOOST_TEST(same_table(plan.tf_of(4), preset("Viridis (matplotlib)", 2)));
+    BOOST_TEST(same_table(plan.tf_of(plan.point(0)), preset("Cool to Warm", 0.5)));
+    BOOST_TEST(same_table(plan.tf_of(plan.point(3)), preset("Viridis (matplotlib)", 2)));
+    BOOST_TEST(same_table(plan.tf_of(plan.point(4)), preset("Viridis (matplotlib)", 2)));
     // Between two different maps a blend, a third of the way at frame 1, the scale too.
-    const auto mid = plan.tf_of(1);
+    const auto mid = plan.tf_of(plan.point(1));
     BOOST_TEST(mid.opacity_scale == 0.5 + (2.0 - 0.5) / 3.0, boost::test_tools::tolerance(1e-12));
     BOOST_TEST(!same_table(mid, preset("Cool to Warm", mid.opacity_scale)));
     BOOST_TEST(!same_table(mid, preset("Viridis (matplotlib)", mid.opacity_scale)));
@@ -247,7 +247,7 @@ BOOST_AUTO_TEST_CASE(time_keyframes_follow_the_series_times_and_are_refused_outs
     BOOST_TEST(plan.path.keys[0].at == 0.0);
     BOOST_TEST(plan.path.keys[1].at == 1.5);  // halfway from 0.25 (step 1) to 0.75 (step 2)
     BOOST_TEST(plan.path.keys[2].at == 2.0);
-    BOOST_TEST(plan.params_for(2).azimuth_deg == 100.0, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(plan.params_for(plan.point(2)).azimuth_deg == 100.0, boost::test_tools::tolerance(1e-12));
     // Partitioned equals single-node on it too.
     const captured c = run_capturing(s, o);
     const value_range range = pipeline::resolve_range(s, {}).range;
@@ -255,7 +255,7 @@ BOOST_AUTO_TEST_CASE(time_keyframes_follow_the_series_times_and_are_refused_outs
         const box3 all = box3::whole(s.dims);
         const render::brick b = render::init_brick(read_step(s, st), s.type, all, all, s.dims, range);
         tvvr::image ref;
-        render::render_brick(b, plan.camera_for(st), plan.tf, o.render, ref);
+        render::render_brick(b, plan.camera_for(plan.point(st)), plan.tf, o.render, ref);
         BOOST_TEST(max_difference(c.frames.at(st), ref) <= 1e-5f, "step " << st);
     }
     auto what = [&](const std::string& json, const series& in) {

@@ -78,8 +78,11 @@ BOOST_AUTO_TEST_CASE(bad_options_fail_with_one_message_naming_the_option) {
     o.dist = pipeline::distribution::direct;
     BOOST_TEST(message_of(d.s, o).find("--distribution direct needs a bricked store") == 0);
     o = small_options(2, 1);
-    o.steps = {0, 5};
-    BOOST_TEST(message_of(d.s, o) == "step 5 is not in the series");
+    o.steps = pipeline::step_selection{0, 5, 1};
+    BOOST_TEST(message_of(d.s, o) == "--steps 0:5: the series has steps 0 to 4");
+    o = small_options(2, 1);
+    o.only_frames = {0, 5};
+    BOOST_TEST(message_of(d.s, o) == "frame 5 is not on the timeline (frames 0 to 4)");
     o = small_options(2, 1);
     o.io.bandwidth_mbps = -1;
     BOOST_TEST(message_of(d.s, o) == "--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
@@ -117,22 +120,24 @@ BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
     BOOST_TEST(p.frames_in_flight_bound == 12);  // 2 + 1 + 3 * 3
 }
 
-BOOST_AUTO_TEST_CASE(frames_map_to_the_series_steps_asked_for_and_go_round_robin_by_frame) {
+BOOST_AUTO_TEST_CASE(frames_map_to_the_timeline_frames_asked_for_and_go_round_robin_by_position) {
     small_series d;
     auto o = small_options(2, 2);
-    o.steps = {1, 3, 4};  // what --resume passes when frames 0 and 2 exist
+    o.only_frames = {1, 3, 4};  // what --resume passes when frames 0 and 2 exist
     const pipeline::run_plan p = pipeline::make_plan(d.s, o);
     BOOST_TEST(p.frames() == 3);
-    BOOST_TEST(p.step_of(0) == 1);
-    BOOST_TEST(p.step_of(2) == 4);
+    BOOST_TEST(p.point(0).number == 1);
+    BOOST_TEST(p.point(0).step0 == 1);
+    BOOST_TEST(p.point(2).step0 == 4);
+    BOOST_TEST((p.read_steps == std::vector<int>{1, 3, 4}));
     // by frame, not by step: steps 1 and 3 are both odd, but frames 0 and 1 go to groups 0 and 1
     BOOST_TEST(p.part.group_for_frame(0) == 0);
     BOOST_TEST(p.part.group_for_frame(1) == 1);
     BOOST_TEST(p.part.group_for_frame(2) == 0);
-    // the orbit turns by series step, so a resumed frame equals the whole run's frame
-    BOOST_TEST(p.camera_for(1).eye == render::make_camera(o.camera, d.s.dims, d.s.spacing, 3).eye,
+    // the orbit turns by timeline frame, so a resumed frame equals the whole run's frame
+    BOOST_TEST(p.camera_for(p.point(1)).eye == render::make_camera(o.camera, d.s.dims, d.s.spacing, 3).eye,
                boost::test_tools::per_element());
-    o.steps.clear();
+    o.only_frames.clear();
     BOOST_TEST(pipeline::make_plan(d.s, o).frames() == 5);
 }
 

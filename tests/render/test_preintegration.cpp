@@ -171,14 +171,22 @@ BOOST_AUTO_TEST_CASE(on_a_steep_map_a_one_voxel_step_is_nearer_the_fine_referenc
     }
 }
 
-BOOST_AUTO_TEST_CASE(equal_maps_and_steps_share_one_table) {
+BOOST_AUTO_TEST_CASE(a_table_the_caller_built_renders_what_render_brick_builds_itself) {
+    const scene sc(30, 20);
     const auto tf = steep_tf();
-    auto again = steep_tf();
-    const auto a = shared_preint_table(tf, 1.0, 64), b = shared_preint_table(again, 1.0, 64);
-    BOOST_TEST(a.get() == b.get());
-    BOOST_TEST(shared_preint_table(tf, 0.5, 64).get() != a.get());
-    again.opacity_scale = 0.5;
-    BOOST_TEST(shared_preint_table(again, 1.0, 64).get() != a.get());
+    render_options own = options(1.0, true, true);
+    const preint_table table = make_preint_table(tf, own.step_voxels / 2, own.preint_table_size);
+    render_options given = own;
+    given.preint = &table;
+    const image a = sc.render(tf, own), b = sc.render(tf, given);
+    BOOST_TEST(a.rgba == b.rgba);
+    // The table is what the call uses: another map's table gives another picture.
+    transfer_function other = steep_tf();
+    other.opacity_scale = 0.25;
+    const preint_table thin = make_preint_table(other, own.step_voxels / 2, own.preint_table_size);
+    given.preint = &thin;
+    BOOST_TEST(sc.render(tf, given).rgba == sc.render(other, own).rgba);
+    BOOST_TEST(rms(a, sc.render(tf, given)) > 0);
 }
 
 BOOST_AUTO_TEST_CASE(a_brick_of_a_decomposition_refuses_steps_longer_than_the_ghost_layer) {

@@ -136,6 +136,8 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     }
     res.movie_frames = frames.movie_frames();
     res.backend = io.backend();
+    res.bytes_read = io.bytes_read();
+    res.steps_read = ra.steps_read();
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();
     res.max_frames_in_flight = totals.max_in_flight;

@@ -23,6 +23,10 @@ struct result {
     int max_frames_in_flight = 0;       // most frames between read start and appearance at once
     int frames_in_flight_bound = 0;     // what K, L and the node window allow (run_plan)
     std::uint64_t composite_bytes = 0;  // bytes that crossed between nodes in compositing
+    // The run's reads, by its I/O manager's counters (the range scan's reads that the run took
+    // over are not counted again): bytes read, and steps in memory (read or taken over).
+    std::uint64_t bytes_read = 0;
+    int steps_read = 0;
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
     int movie_frames = 0;         // frames in the movie (--movie)
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why

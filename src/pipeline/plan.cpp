@@ -263,7 +263,7 @@ run_plan make_plan(const series& s, const options& o) {
         p.blends = p.blends || f.blends();
         for (int k = 0; k < (f.blends() ? 2 : 1); ++k) {
             const int st = k == 0 ? f.step0 : f.step1;
-            if (!p.read_steps.empty() && p.read_steps.back() == st) {
+            if (!p.read_steps.empty() && st <= p.read_steps.back()) {  // the frames' steps increase
                 shared_step = true;  // an earlier frame showed it too
                 continue;
             }

@@ -20,6 +20,7 @@
 #include "output/frame.hpp"
 #include "pipeline/animator.hpp"
 #include "pipeline/auto_run.hpp"
+#include "pipeline/frame_output.hpp"
 #include "pipeline/manifest.hpp"
 #include "metrics/csv.hpp"
 #include "pipeline/plan.hpp"
@@ -285,7 +286,16 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                             out.frames.size());
         }
         o.only_frames = out.frames;
-        if (o.only_frames.empty() && o.movie.empty()) return 0;
+        o.movie_from_files = !o.movie.empty();
+        if (o.only_frames.empty()) {
+            if (o.movie.empty()) return 0;
+            // Every frame is there: only the movie is left to make, from their files.
+            const pipeline::run_plan plan = pipeline::make_plan(s, o);
+            const stop_at_safe_points stop_cleanly;
+            const int n = pipeline::write_movie_from_frames(plan);
+            if (!a.quiet) std::printf("tvvr: --resume: every frame is there; %s made from their %d files\n", o.movie.c_str(), n);
+            return 0;
+        }
     }
     // Once the plan is made: the old frames go (--overwrite) and the manifest names this run's
     // L, before the first frame (-L auto: before each stretch, as its L may change).

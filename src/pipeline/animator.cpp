@@ -135,6 +135,14 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
         if (!res.error) res.error = std::current_exception();
     }
     res.movie_frames = frames.movie_frames();
+    // --resume --movie: the movie from the frame files, once every frame is there.
+    if (plan.movie_from_files && !res.error) {
+        try {
+            res.movie_frames = write_movie_from_frames(plan);
+        } catch (const tvvr::error&) {
+            res.error = std::current_exception();
+        }
+    }
     res.backend = io.backend();
     res.bytes_read = io.bytes_read();
     res.steps_read = ra.steps_read();

@@ -35,7 +35,7 @@ frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     if (pictures && o.annotations.any())
         annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range.range, o.variable, o.background, o.camera.width,
                                                          o.camera.height);
-    if (o.write_frames && !o.movie.empty()) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
+    if (o.write_frames && !o.movie.empty() && !o.movie_from_files) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
 }
 
 void frame_output::write(const frame_view& v, const tvvr::image& img) {
@@ -105,6 +105,28 @@ void frame_output::feed_movie() {
 
 void frame_output::finish() {
     if (movie_) movie_->finish();
+}
+
+int write_movie_from_frames(const run_plan& plan) {
+    // Every file is checked before the movie is opened: a movie file appears only when whole.
+    std::vector<std::filesystem::path> files;
+    for (const frame_point& f : plan.line.frames) {
+        files.push_back(plan.out_dir / output::frame_name(f.number, output::format::png));
+        if (!output::is_valid_frame(files.back()))
+            throw tvvr::error(files.back().string() + ": --movie with --resume: the frame is missing or unreadable, so the "
+                              "movie is not written; run again with --resume");
+    }
+    output::movie_writer movie(plan.movie, plan.camera.width, plan.camera.height, plan.movie_settings);
+    for (const auto& file : files) {
+        const output::rgb_image picture = output::read_png(file);
+        if (picture.width != plan.camera.width || picture.height != plan.camera.height)
+            throw tvvr::error(file.string() + ": " + std::to_string(picture.width) + "x" + std::to_string(picture.height) +
+                              ", not the run's --image " + std::to_string(plan.camera.width) + "x" +
+                              std::to_string(plan.camera.height));
+        movie.add(picture);
+    }
+    movie.finish();
+    return movie.frames();
 }
 
 }  // namespace tvvr::pipeline

@@ -43,4 +43,10 @@ private:
     int next_ = 0;  // the frame the movie needs next
 };
 
+// --resume with --movie (plan.movie_from_files): writes plan.movie from the PNG frame files of
+// every frame of the timeline, in order, once all of them are there. Returns the frames in it.
+// Throws tvvr::error naming the first frame file that is missing or unreadable (the movie is then
+// not written). Any thread, after the run.
+int write_movie_from_frames(const run_plan& plan);
+
 }  // namespace tvvr::pipeline

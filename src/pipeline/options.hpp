@@ -77,6 +77,9 @@ struct options {
     std::string variable;                // the legend's caption; empty: the series' variable (--var or the reader's choice)
     std::filesystem::path movie;         // --movie: .mp4 or .webm, empty for none
     output::movie_settings movie_settings;
+    // --resume with --movie: the movie is made from the PNG frame files of the whole timeline once
+    // the run has rendered the missing ones (it needs PNG frames), not fed frame by frame.
+    bool movie_from_files = false;
 
     // --on-error skip: a step that cannot be read or decoded (vanished, truncated, corrupt) is
     // skipped and reported in the result; otherwise it stops the run.

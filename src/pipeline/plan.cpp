@@ -411,6 +411,10 @@ run_plan make_plan(const series& s, const options& o) {
             check_can_create(o.movie, o.movie.string());
     }
     p.movie = o.movie;
+    if (!o.movie.empty() && o.movie_from_files && o.format != frame_format::png && o.format != frame_format::both)
+        throw tvvr::error("--movie " + o.movie.string() + " with --resume: the movie is made from the PNG frame files, so it "
+                          "needs --format png or both, not " + std::string(name_in(frame_format_names, o.format)));
+    p.movie_from_files = !o.movie.empty() && o.movie_from_files;
     if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)
         throw tvvr::error("--fps " + std::to_string(o.movie_settings.fps) + ": expected 1 to 240");
     if (o.movie_settings.crf < -1 || o.movie_settings.crf > 63)

@@ -69,6 +69,7 @@ struct run_plan {
     std::string variable;                // the legend's caption
     std::filesystem::path movie;         // empty: no movie; else .mp4 or .webm, checked
     output::movie_settings movie_settings;
+    bool movie_from_files = false;       // the movie is made from the PNG files after the run (options)
     // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
     render::camera_path path;
     bool path_on_steps = false;  // the path was keyed by time and placed on the steps (render::place_on_steps)

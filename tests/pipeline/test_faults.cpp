@@ -34,7 +34,7 @@ BOOST_AUTO_TEST_CASE(a_node_failing_mid_run_stops_it_with_its_error_and_keeps_wr
                 pipeline::animate(s, o, count, hooks);
                 BOOST_FAIL("the run did not fail");
             } catch (const runtime::run_error& e) {
-                BOOST_TEST(std::string(e.what()).find("injected failure at step 7") != std::string::npos, e.what());
+                BOOST_TEST(std::string(e.what()).find("injected failure at frame 7") != std::string::npos, e.what());
                 BOOST_TEST(e.node() >= 0);
             }
             int files = 0;

@@ -1,7 +1,7 @@
 // The output directory knows its run (issue 15), through the real binary: the manifest beside
-// the frames, --resume that keeps only the same run's frames (and -L auto resuming with the L
-// recorded), a directory of another run refused unless --overwrite, and every output and
-// option checked before the output directory is made.
+// the frames, --resume that keeps only the same run's frames (across -P and -L, which are
+// recorded but not part of the run, and with --movie), a directory of another run refused unless
+// --overwrite, and every output and option checked before the output directory is made.
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
@@ -125,7 +125,8 @@ BOOST_AUTO_TEST_CASE(resume_keeps_only_the_frames_of_the_same_run_and_the_result
              {{"--step", "0.5"}, "step 1 there, 0.5 here"},
              {{"--tf", "hot"}, "tf vorticity there, hot here"},
              {{"--sampling", "preintegrated"}, "sampling jitter there, preintegrated here"},
-             {{"-P", "1"}, "P 2 there, 1 here"}}) {
+             {{"--frames", "9"}, "frames one per step there, 9 here"},
+             {{"--steps", "1:4"}, "steps all there, 1:4:1 here"}}) {
         std::vector<std::string> a = {"--resume"};
         a.insert(a.end(), args.begin(), args.end());
         const auto x = render(d, "in", "o", a);
@@ -171,24 +172,65 @@ BOOST_AUTO_TEST_CASE(a_colour_map_that_a_camera_path_keyframe_names_is_part_of_t
     BOOST_TEST(x.err.find("--resume: its 3 frames are of another run (camera-path.tfs ") != std::string::npos, x.err);
 }
 
-BOOST_AUTO_TEST_CASE(l_auto_resumes_with_the_l_the_manifest_records) {
+BOOST_AUTO_TEST_CASE(resume_keeps_the_frames_across_p_and_l_and_renders_the_rest_at_the_new_ones) {
+    // A batch job restarted on a node with another core count: P and L are recorded, not part of
+    // the run's identity. The frames there stay as they are; the missing ones are those a whole
+    // run at the new P and L makes.
     temp_dir d;
     synth(d, "in", 6);
     BOOST_TEST_REQUIRE(render(d, "in", "o", {"-q", "-L", "2"}).status == 0);
-    const auto whole = snapshot(d / "o");
+    BOOST_TEST_REQUIRE(render(d, "in", "p3", {"-q", "-P", "3", "-L", "1"}).status == 0);
+    const auto there = snapshot(d / "o");
+    const auto at_p3 = snapshot(d / "p3");
     fs::remove(d / "o/frame_0003.exr");
     fs::remove(d / "o/frame_0005.exr");
-    const auto r = render(d, "in", "o", {"-L", "auto", "--resume", "--metrics", (d / "m.csv").string()});
+    const auto r = render(d, "in", "o", {"-P", "3", "-L", "1", "--resume"});
     BOOST_TEST_REQUIRE(r.status == 0, r.err);
-    BOOST_TEST(r.out.find("-L auto resumes with L = 2, the L of the frames there") != std::string::npos, r.out);
-    BOOST_TEST((snapshot(d / "o") == whole));  // bit for bit: the same L composites in the same order
-    const std::string csv = read_all(d / "m.csv");
-    BOOST_TEST(csv.find(",2,") != std::string::npos, csv);  // the L column
-    // A fixed L other than the manifest's is another run.
-    fs::remove(d / "o/frame_0003.exr");
-    const auto other = render(d, "in", "o", {"-L", "1", "--resume"});
-    BOOST_TEST(other.status == 1);
-    BOOST_TEST(other.err.find("(L 2 there, 1 here)") != std::string::npos, other.err);
+    BOOST_TEST(r.out.find("--resume: 4 of 6 frames are there and valid; rendering 2") != std::string::npos, r.out);
+    const auto after = snapshot(d / "o");
+    for (const char* kept : {"frame_0000.exr", "frame_0001.exr", "frame_0002.exr", "frame_0004.exr"})
+        BOOST_TEST(after.at(kept) == there.at(kept), kept);
+    for (const char* made : {"frame_0003.exr", "frame_0005.exr"}) BOOST_TEST(after.at(made) == at_p3.at(made), made);
+    BOOST_TEST(read_all(d / "o/tvvr_run.json").find("\"P\": \"3\"") != std::string::npos);  // recorded
+    // -L auto resumes too, whatever L it chooses.
+    fs::remove(d / "o/frame_0001.exr");
+    const auto a = render(d, "in", "o", {"-L", "auto", "--resume", "-q"});
+    BOOST_TEST_REQUIRE(a.status == 0, a.err);
+    BOOST_TEST(fs::exists(d / "o/frame_0001.exr"));
+    BOOST_TEST(snapshot(d / "o").size() == 7u);
+}
+
+BOOST_AUTO_TEST_CASE(resume_with_a_movie_renders_the_missing_frames_then_makes_the_movie_from_the_files) {
+    temp_dir d;
+    synth(d, "in", 3);
+    const std::vector<std::string> args = {"--frames", "5", "--format", "png", "--movie", (d / "o/m.mp4").string()};
+    std::vector<std::string> first = args;
+    first.push_back("-q");
+    BOOST_TEST_REQUIRE(render(d, "in", "o", first).status == 0);
+    fs::remove(d / "o/m.mp4");
+    fs::remove(d / "o/frame_0002.png");
+    std::vector<std::string> resume = args;
+    resume.insert(resume.end(), {"--resume", "-P", "1"});
+    const auto r = render(d, "in", "o", resume);
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.out.find("rendering 1") != std::string::npos, r.out);
+    BOOST_TEST(fs::exists(d / "o/frame_0002.png"));
+    BOOST_TEST(fs::file_size(d / "o/m.mp4") > 0u);
+    // Every frame there: only the movie is made.
+    fs::remove(d / "o/m.mp4");
+    const auto again = render(d, "in", "o", resume);
+    BOOST_TEST_REQUIRE(again.status == 0, again.err);
+    BOOST_TEST(again.out.find("every frame is there; " + (d / "o/m.mp4").string() + " made from their 5 files") != std::string::npos,
+               again.out);
+    BOOST_TEST(fs::exists(d / "o/m.mp4"));
+    // EXR frames cannot make the movie: one line, before anything is written.
+    const auto exr = render(d, "in", "e", {"--format", "exr", "--movie", (d / "e.mp4").string(), "--resume"});
+    BOOST_TEST(exr.status == 1);
+    BOOST_TEST(lines_of(exr.err) == 1u);
+    BOOST_TEST(exr.err.find("with --resume: the movie is made from the PNG frame files, so it needs --format png or both") !=
+                   std::string::npos,
+               exr.err);
+    BOOST_TEST(!fs::exists(d / "e"));
 }
 
 BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_directory_is_made) {
@@ -215,7 +257,7 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
         {{"--up", "1e308,1e308,0"}, "--up 1e+308,1e+308,0: its length overflows a double"},
         {{"--elevation", "inf"}, "--elevation: must be a finite number of degrees"},
         {{"--distance", "inf"}, "--distance: must be finite"},
-        {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at step 2, beyond +-1e9 (the limit)"},
+        {{"--orbit", "1e308"}, "--orbit 1e+308: the azimuth reaches inf degrees at frame 2, beyond +-1e9 (the limit)"},
         {{"--camera-path", (d / "path.json").string()}, "\"distance\" must be positive"},
         {{"--sampling", "smooth"}, "--sampling smooth: expected one of jitter, preintegrated, preintegrated+jitter or plain (see tvvr render --help)", 2},
         {{"--sampling", "preintegrated+jitter", "--step", "2.5"},

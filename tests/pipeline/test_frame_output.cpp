@@ -77,6 +77,56 @@ BOOST_AUTO_TEST_CASE(the_movie_has_one_frame_per_step_in_step_order_from_three_g
     }
 }
 
+BOOST_AUTO_TEST_CASE(a_resumed_movie_is_made_from_every_frame_file_in_timeline_order, *utf::timeout(120)) {
+    temp_dir dir;
+    write_synth_series(dir.path() / "data", {24, 20, 16}, scalar_type::f32, 3);
+    const series s = open_series({(dir.path() / "data").string()});
+    pipeline::options o = small_options(2, 1);
+    o.camera.width = 64;
+    o.camera.height = 48;
+    o.camera.orbit_deg_per_frame = 25;
+    o.frames = 6;  // more frames than steps
+    o.write_frames = true;
+    o.out_dir = dir.path() / "out";
+    o.format = pipeline::frame_format::png;
+    o.movie = dir.path() / "out" / "movie.mp4";
+    o.movie_settings.crf = 10;
+    // What tvvr render --resume --movie passes when frames 1 and 4 are missing, on another P.
+    (void)pipeline::animate(s, o);
+    std::filesystem::remove(o.movie);
+    for (int f : {1, 4}) std::filesystem::remove(o.out_dir / output::frame_name(f, output::format::png));
+    o.processors = 3;
+    o.only_frames = {1, 4};
+    o.movie_from_files = true;
+    const pipeline::result r = pipeline::animate(s, o);
+    BOOST_TEST(r.log.frames.size() == 2u);
+    BOOST_TEST(r.movie_frames == 6);
+    const test::movie_probe m = test::probe_movie(o.movie);
+    BOOST_TEST_REQUIRE(m.frames() == 6);
+    for (int k = 0; k < 6; ++k) {  // movie frame k is PNG frame k, the closest of all by far
+        const auto png = luma_of(output::read_png(o.out_dir / output::frame_name(k, output::format::png)));
+        BOOST_TEST(mean_abs(png, m.luma[static_cast<std::size_t>(k)]) < 3.0, "movie frame " << k);
+        if (k > 0) {
+            const auto before = luma_of(output::read_png(o.out_dir / output::frame_name(k - 1, output::format::png)));
+            BOOST_TEST(mean_abs(before, m.luma[static_cast<std::size_t>(k)]) > mean_abs(png, m.luma[static_cast<std::size_t>(k)]));
+        }
+    }
+    // A frame file missing at the end: no movie, an error naming the frame.
+    std::filesystem::remove(o.movie);
+    std::filesystem::remove(o.out_dir / output::frame_name(5, output::format::png));
+    o.only_frames = {2};
+    try {
+        (void)pipeline::animate(s, o);
+        BOOST_FAIL("a movie with a frame missing was made");
+    } catch (const tvvr::error& e) {
+        BOOST_TEST(std::string(e.what()).find("frame_0005.png: --movie with --resume: the frame is missing") != std::string::npos, e.what());
+    }
+    BOOST_TEST(!std::filesystem::exists(o.movie));
+    // EXR frames alone cannot make it: refused before anything runs.
+    o.format = pipeline::frame_format::exr;
+    BOOST_CHECK_THROW((void)pipeline::make_plan(s, o), tvvr::error);
+}
+
 BOOST_AUTO_TEST_CASE(png_frames_are_annotated_and_exr_frames_are_identical_with_and_without, *utf::timeout(120)) {
     temp_dir dir;
     write_synth_series(dir.path() / "data", {16, 16, 16}, scalar_type::f32, 2);

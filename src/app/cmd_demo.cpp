@@ -51,20 +51,10 @@ void add_demo_command(CLI::App& app, context& ctx) {
             if (!a->quiet) std::printf("tvvr demo: wrote %d steps of %s to %s/ (%.2f s)\n", d->steps, d->size.c_str(), d->dir.c_str(), t);
         }
         a->inputs = {d->dir};
+        // The sheet of the run's frames (render --contact-sheet), unless nothing is written.
+        if (!a->no_output && a->format != "none" && a->contact_sheet.empty())
+            a->contact_sheet = (std::filesystem::path(a->out) / "contact_sheet.png").string();
         ctx.status = run_render(*a, d->dir);
-        if (ctx.status != 0 || a->no_output || a->format == "none") return;
-        // Tiles from the bare frames (EXR over the background) where there are some, so that each
-        // tile carries one readable label instead of a shrunken legend.
-        const bool exr = a->format != "png";
-        std::vector<std::filesystem::path> frames;
-        std::vector<std::string> labels;
-        for (int i = 0; i < d->steps; ++i) {
-            frames.push_back(std::filesystem::path(a->out) / output::frame_name(i, exr ? output::format::exr : output::format::png));
-            labels.push_back(output::time_label(std::nullopt, i, d->steps));
-        }
-        const auto sheet = std::filesystem::path(a->out) / "contact_sheet.png";
-        write_contact_sheet(frames, labels, sheet, 4, d->steps > 8, parse_background(a->background));
-        if (!a->quiet) std::printf("  contact sheet: %s\n", sheet.string().c_str());
     });
 }
 

@@ -3,10 +3,13 @@
 #include "app/contact_sheet.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "common/error.hpp"
 #include "output/annotate.hpp"
 #include "output/frame.hpp"
+#include "output/layout.hpp"
 #include "output/text.hpp"
 
 namespace tvvr::app {
@@ -50,6 +53,39 @@ void write_contact_sheet(const std::vector<std::filesystem::path>& frames, const
         }
     }
     output::write_png(out, sheet);
+}
+
+std::vector<int> sheet_frames(int frames, int n) {
+    std::vector<int> out;
+    if (n >= frames) {
+        for (int i = 0; i < frames; ++i) out.push_back(i);
+        return out;
+    }
+    for (int i = 0; i < n; ++i)
+        out.push_back(n == 1 ? 0 : static_cast<int>(std::lround(static_cast<double>(i) * (frames - 1) / (n - 1))));
+    return out;
+}
+
+void write_run_contact_sheet(const pipeline::run_plan& plan, const std::filesystem::path& out, int n) {
+    const bool exr = plan.format == pipeline::frame_format::exr || plan.format == pipeline::frame_format::both;
+    const int total = plan.line.size();
+    const bool frames_are_steps = total == static_cast<int>(plan.line.steps.size());
+    std::vector<std::filesystem::path> files;
+    std::vector<std::string> labels;
+    for (int f : sheet_frames(total, n)) {
+        const pipeline::frame_point& p = plan.line.frames[static_cast<std::size_t>(f)];
+        files.push_back(plan.out_dir / output::frame_name(f, exr ? output::format::exr : output::format::png));
+        if (plan.line.physical_times) {
+            labels.push_back(output::time_label(p.time, p.step0, plan.input->size()));
+        } else if (frames_are_steps) {
+            labels.push_back(output::time_label(std::nullopt, p.step0, plan.input->size()));
+        } else {
+            labels.push_back("frame " + std::to_string(f + 1) + " / " + std::to_string(total));
+        }
+    }
+    const int tiles = static_cast<int>(files.size());
+    const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiles))));
+    write_contact_sheet(files, labels, out, columns, tiles > 8, plan.background);
 }
 
 }  // namespace tvvr::app

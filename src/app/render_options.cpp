@@ -12,6 +12,7 @@
 #include <vector>
 #include <stdexcept>
 
+#include "app/contact_sheet.hpp"
 #include "app/run_report.hpp"
 #include "app/signals.hpp"
 #include "common/error.hpp"
@@ -149,6 +150,11 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_flag("--no-output", a.no_output, "render but write no frames (for measurement)");
     sub->add_option("--metrics", a.metrics, "write one CSV row per frame to FILE");
     sub->add_option("--summary", a.summary, "append one CSV row for the run to FILE");
+    sub->add_option("--contact-sheet", a.contact_sheet,
+                    "after the run, write FILE.png: frames of the run side by side, sampled evenly, each labelled with its time");
+    sub->add_option("--contact-sheet-frames", a.sheet_tiles, "how many frames the contact sheet shows")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1024));
     sub->add_flag("-q,--quiet", a.quiet, "no progress line and no summary");
     sub->add_flag("--resume", a.resume, "keep the frames of the same run (the directory's manifest) that read back; render the rest");
     sub->add_flag("--overwrite", a.overwrite, "replace the frames of another run in the output directory (else refused)");
@@ -265,6 +271,20 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     // Every output is checked before the first frame, and before the output directory is made
     // (make_plan makes it last, once every other check passed).
     check_csv_output(a.metrics, "--metrics", nullptr);
+    if (!a.contact_sheet.empty()) {
+        if (a.no_output || o.format == pipeline::frame_format::none)
+            throw tvvr::usage_error("--contact-sheet " + a.contact_sheet + ": needs frame files (not --no-output or --format none)");
+        if (std::filesystem::path(a.contact_sheet).extension() != ".png")
+            throw tvvr::usage_error("--contact-sheet " + a.contact_sheet + ": expected a .png file");
+        // In the output directory (made by the plan, last) it is checked with the frames.
+        auto dir_of = [](const std::filesystem::path& d) {
+            std::filesystem::path c = std::filesystem::weakly_canonical(d).lexically_normal();
+            return c.has_filename() ? c : c.parent_path();
+        };
+        const std::filesystem::path sheet(a.contact_sheet);
+        if (dir_of(sheet.has_parent_path() ? sheet.parent_path() : std::filesystem::path(".")) != dir_of(a.out))
+            check_can_create(sheet, "--contact-sheet " + a.contact_sheet);
+    }
     {
         const std::vector<std::string> header = summary_columns();
         check_csv_output(a.summary, "--summary", &header);
@@ -322,6 +342,14 @@ int run_render(const render_args& a, const std::string& dataset_label) {
             }
         }
     } const drop{o.out_dir, manifest_L};
+    // --contact-sheet, once the run has written every frame: from the frame files.
+    auto finish_sheet = [&](int status, const pipeline::run_plan& plan) {
+        if (status != 0 || a.contact_sheet.empty()) return status;
+        const stop_at_safe_points stop_cleanly;
+        write_run_contact_sheet(plan, a.contact_sheet, a.sheet_tiles);
+        if (!a.quiet) std::printf("  contact sheet: %s\n", a.contact_sheet.c_str());
+        return status;
+    };
     progress prog;
     prog.on = !a.quiet;
     prog.tty = isatty(STDERR_FILENO) != 0;
@@ -355,7 +383,9 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
         // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
         if (live) end_live_view(a.serve, *live, r.signal == 0);
-        return report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
+        const int status =
+            report_run({.a = a, .plan = plan, .r = r, .dataset_label = dataset_label, .auto_l = false, .calibration_s = 0});
+        return finish_sheet(status, plan);
     }
     // -L auto calibrates on the run's own first frames (or takes the cached costs) and may move
     // to another L between frames; its calibration is part of the run, not added to it.
@@ -381,8 +411,9 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.partitions = ar.changes.empty() ? ar.initial_L : ar.changes.back().to;  // the L the run ended with
     o.known_range = ar.run.range;  // not scanned again
     const pipeline::run_plan plan = pipeline::make_plan(s, o);  // for the report: the L it ended with
-    return report_run({.a = a, .plan = plan, .r = ar.run, .dataset_label = dataset_label, .auto_l = true,
-                       .calibration_s = ar.calibration_s});
+    const int status = report_run({.a = a, .plan = plan, .r = ar.run, .dataset_label = dataset_label, .auto_l = true,
+                                   .calibration_s = ar.calibration_s});
+    return finish_sheet(status, plan);
 }
 
 }  // namespace tvvr::app

@@ -32,7 +32,9 @@ struct render_args : input_args {
     std::string dist = choice_text(pipeline::distribution_names, o.dist);
     std::string sync = choice_text(pipeline::sync_mode_names, o.sync);
     std::string pin = choice_text(runtime::pin_mode_names, o.pin);
-    std::string format = choice_text(pipeline::frame_format_names, o.format);
+    // PNG by default on the command line (image viewers show it); --format exr|both for the
+    // linear premultiplied data. The library's default (pipeline::options) stays EXR.
+    std::string format = choice_text(pipeline::frame_format_names, pipeline::frame_format::png);
     std::string compositor = choice_text(composite::strategy_names, o.compositor);
     std::string shading = choice_text(on_off_names, o.render.shaded);
     std::string sampling = choice_text(render::sampling_names, render::sampling_of(o.render));
@@ -47,6 +49,8 @@ struct render_args : input_args {
     std::string time_interpolation = choice_text(pipeline::time_interpolation_names, o.interpolation);
     bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
     std::string metrics, summary;
+    std::string contact_sheet;  // --contact-sheet FILE.png: after the run, sheet_tiles frames side by side
+    int sheet_tiles = 16;       // --contact-sheet-frames
     serve_args serve;  // --serve: the live view
 };
 

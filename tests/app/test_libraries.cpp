@@ -80,10 +80,10 @@ BOOST_AUTO_TEST_CASE(netcdf_and_hdf5_load_on_first_use_and_a_library_that_does_n
     }
     BOOST_TEST(synth.status == 0, synth.err);
     BOOST_TEST(nrrd.status == 0, nrrd.err);
-    BOOST_TEST(fs::exists(d / "out_nrrd" / "frame_0001.exr"));
+    BOOST_TEST(fs::exists(d / "out_nrrd" / "frame_0001.png"));
     one_line_error(nc, "t.nc: cannot read NetCDF files: " TVVR_NETCDF_SONAME " did not load");
     one_line_error(h5, "t.h5: cannot read HDF5 files: " TVVR_HDF5_SONAME " did not load");
-    BOOST_TEST(!fs::exists(d / "out_nc" / "frame_0000.exr"));
+    BOOST_TEST(!fs::exists(d / "out_nc" / "frame_0000.png"));
 }
 
 // FFmpeg's libraries, for --movie: the error was std::terminate (SIGABRT), the movie's
@@ -100,7 +100,7 @@ BOOST_AUTO_TEST_CASE(a_movie_whose_ffmpeg_does_not_load_is_one_line_naming_the_m
     one_line_error(r, "m.mp4: cannot write a movie: " + avutil + " did not load");
     BOOST_TEST(!fs::exists(d / "m.mp4"));
     BOOST_TEST(names_with(d.path(), ".m.mp4").empty());  // no temporary left
-    BOOST_TEST(!fs::exists(d / "out" / "frame_0000.exr"));
+    BOOST_TEST(!fs::exists(d / "out" / "frame_0000.png"));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

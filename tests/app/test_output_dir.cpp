@@ -43,6 +43,7 @@ child_result render(const temp_dir& d, const std::string& in, const std::string&
     auto has = [&](const std::string& o) { return std::find(args.begin(), args.end(), o) != args.end(); };
     if (!has("-P")) all.insert(all.end(), {"-P", "2"});
     if (!has("--image")) all.insert(all.end(), {"--image", "24x24"});
+    if (!has("--format")) all.insert(all.end(), {"--format", "exr"});  // these tests compare EXR frames
     all.insert(all.end(), args.begin(), args.end());
     const std::string cache = (d / "cache").string();
     return run_program(tvvr::testing::tvvr_binary().string(), all, d / "err", d / "out",
@@ -203,7 +204,7 @@ BOOST_AUTO_TEST_CASE(resume_keeps_the_frames_across_p_and_l_and_renders_the_rest
 BOOST_AUTO_TEST_CASE(resume_with_a_movie_renders_the_missing_frames_then_makes_the_movie_from_the_files) {
     temp_dir d;
     synth(d, "in", 3);
-    const std::vector<std::string> args = {"--frames", "5", "--format", "png", "--movie", (d / "o/m.mp4").string()};
+    const std::vector<std::string> args = {"--frames", "5", "--format", "png", "--movie", (d / "o/m.mp4").string()};  // PNG
     std::vector<std::string> first = args;
     first.push_back("-q");
     BOOST_TEST_REQUIRE(render(d, "in", "o", first).status == 0);
@@ -274,6 +275,66 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
             BOOST_TEST(lines_of(r.err) == 1u);
             BOOST_TEST(r.err.find(c.why) != std::string::npos);
             BOOST_TEST(!fs::exists(d / "made"));  // today it was made first and left empty
+        }
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+namespace {
+
+// The width and height a PNG's IHDR chunk gives (bytes 16..23, big-endian).
+std::pair<int, int> png_size(const fs::path& p) {
+    const std::string b = read_all(p);
+    if (b.size() < 24 || b.compare(1, 3, "PNG") != 0) return {0, 0};
+    auto be = [&](std::size_t at) {
+        return (static_cast<unsigned char>(b[at]) << 24) | (static_cast<unsigned char>(b[at + 1]) << 16) |
+               (static_cast<unsigned char>(b[at + 2]) << 8) | static_cast<unsigned char>(b[at + 3]);
+    };
+    return {static_cast<int>(be(16)), static_cast<int>(be(20))};
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(outputs)
+
+BOOST_AUTO_TEST_CASE(frames_are_png_by_default_and_exr_on_request) {
+    temp_dir d;
+    synth(d, "in", 2);
+    BOOST_TEST_REQUIRE(run_tvvr({"render", (d / "in").string(), "-o", (d / "png").string(), "-P", "2", "--image", "24x24", "-q"},
+                                d / "err").status == 0);
+    BOOST_TEST(fs::exists(d / "png/frame_0001.png"));
+    BOOST_TEST(!fs::exists(d / "png/frame_0001.exr"));
+    BOOST_TEST((png_size(d / "png/frame_0001.png") == std::pair<int, int>{24, 24}));
+    BOOST_TEST_REQUIRE(render(d, "in", "exr", {"-q", "--format", "exr"}).status == 0);
+    BOOST_TEST(fs::exists(d / "exr/frame_0001.exr"));
+    BOOST_TEST(!fs::exists(d / "exr/frame_0001.png"));
+}
+
+BOOST_AUTO_TEST_CASE(a_contact_sheet_tiles_frames_sampled_evenly_over_the_timeline) {
+    temp_dir d;
+    synth(d, "in", 3);
+    // 6 frames, all shown: 3 columns of 2 rows of full-size tiles.
+    const auto r = render(d, "in", "o", {"--frames", "6", "--format", "png", "--contact-sheet", (d / "sheet.png").string()});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.out.find("contact sheet: " + (d / "sheet.png").string()) != std::string::npos, r.out);
+    BOOST_TEST((png_size(d / "sheet.png") == std::pair<int, int>{3 * 24, 2 * 24}));
+    // 10 tiles of 20 frames: half-size tiles in 4 columns of 3 rows.
+    const auto ten = render(d, "in", "p", {"-q", "--frames", "20", "--contact-sheet-frames", "10", "--contact-sheet",
+                                            (d / "p/sheet.png").string()});
+    BOOST_TEST_REQUIRE(ten.status == 0, ten.err);
+    BOOST_TEST((png_size(d / "p/sheet.png") == std::pair<int, int>{4 * 12, 3 * 12}));
+    // Refused before anything is written: one line naming the option.
+    for (const auto& [args, why] : std::vector<std::pair<std::vector<std::string>, std::string>>{
+             {{"--contact-sheet", (d / "s.jpg").string()}, "s.jpg: expected a .png file"},
+             {{"--contact-sheet", (d / "s.png").string(), "--no-output"}, "s.png: needs frame files"},
+             {{"--contact-sheet", (d / "no/s.png").string()}, "no/s.png"}}) {
+        const auto x = render(d, "in", "refused", args);
+        BOOST_TEST_CONTEXT(why << ": " << x.err) {
+            BOOST_TEST(x.status != 0);
+            BOOST_TEST(lines_of(x.err) == 1u);
+            BOOST_TEST(x.err.find(why) != std::string::npos);
+            BOOST_TEST(!fs::exists(d / "refused"));
         }
     }
 }

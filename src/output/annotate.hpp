@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "common/value_range.hpp"
 #include "output/layout.hpp"
 #include "output/rgb_image.hpp"
 #include "output/text.hpp"
-#include "volume/scalar.hpp"
 
 namespace tvvr::output {
 

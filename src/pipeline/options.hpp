@@ -9,6 +9,7 @@
 
 #include "common/camera_params.hpp"
 #include "common/names.hpp"
+#include "common/value_range.hpp"
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "output/annotate.hpp"

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/value_range.hpp"
 #include "io/io_manager.hpp"
 #include "io/read_ahead.hpp"
 #include "volume/series.hpp"

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "common/huge_pages.hpp"
+#include "common/value_range.hpp"
 #include "volume/box.hpp"
 #include "volume/scalar.hpp"
 

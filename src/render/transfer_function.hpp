@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/value_range.hpp"
 #include "render/colour_space.hpp"
-#include "volume/scalar.hpp"
 
 namespace tvvr::render {
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/value_range.hpp"
 #include "volume/box.hpp"
 #include "volume/decompose.hpp"
 #include "volume/scalar.hpp"

@@ -10,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "common/value_range.hpp"
 #include "volume/box.hpp"
 #include "volume/header_lines.hpp"
 #include "volume/scalar.hpp"

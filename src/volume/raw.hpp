@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "common/value_range.hpp"
 #include "volume/box.hpp"
 #include "volume/scalar.hpp"
 

@@ -1,4 +1,5 @@
-// Voxel scalar types as read from disk, and the value range that maps them to the transfer function.
+// Voxel scalar types as read from disk (the value range that maps them to the transfer function is
+// common/value_range.hpp's).
 #pragma once
 
 #include <cstddef>
@@ -53,10 +54,5 @@ constexpr decltype(auto) visit_scalar(scalar_type t, F&& f) {
     }
     return f(double{});
 }
-
-// The data values that map to the ends of the transfer function, one range for a whole series.
-struct value_range {
-    double lo = 0.0, hi = 1.0;
-};
 
 }  // namespace tvvr

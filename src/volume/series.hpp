@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "common/value_range.hpp"
 #include "volume/box.hpp"
 #include "volume/bricked.hpp"
 #include "volume/nrrd.hpp"

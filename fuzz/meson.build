@@ -4,10 +4,12 @@ if cpp.get_id() != 'clang'
   error('-Dfuzz=true needs clang (libFuzzer)')
 endif
 fuzz_flags = ['-fsanitize=fuzzer,address,undefined', '-fno-sanitize-recover=all', '-fno-omit-frame-pointer']
+# The NRRD, BOV and legacy VTK parsers are built alone (TVVR_PARSER_ONLY leaves out the readers
+# that need the rest of volume/).
 fuzz_nrrd = executable('fuzz_nrrd',
   files('fuzz_nrrd.cpp', '../src/volume/nrrd.cpp', '../src/volume/header_lines.cpp'),
   include_directories : inc,
-  cpp_args : fuzz_flags,
+  cpp_args : fuzz_flags + ['-DTVVR_PARSER_ONLY'],
   link_args : fuzz_flags,
   dependencies : [common_dep, zlib_dep])
 fuzz_tf = executable('fuzz_tf',
@@ -16,8 +18,6 @@ fuzz_tf = executable('fuzz_tf',
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,
   dependencies : [common_dep, json_dep])
-# The BOV and legacy VTK parsers are built alone (TVVR_PARSER_ONLY leaves out the readers that
-# need the rest of volume/).
 fuzz_bov = executable('fuzz_bov',
   files('fuzz_bov.cpp', '../src/volume/bov.cpp', '../src/volume/header_lines.cpp'),
   include_directories : inc,

@@ -11,21 +11,6 @@
 #include "volume/series.hpp"
 
 namespace tvvr::app {
-namespace {
-const char* encoding_name(const step_file& f) {
-    switch (f.enc) {
-        case encoding::raw: return "raw";
-        case encoding::gzip: return "gzip";
-        case encoding::vtk_blocks:
-            return f.vtk_zlib ? (f.vtk_base64 ? "VTK zlib blocks, base64" : "VTK zlib blocks")
-                              : (f.vtk_base64 ? "VTK base64" : "VTK raw block");
-        case encoding::ascii: return "ASCII";
-        case encoding::hdf5: return "HDF5 (chunked or filtered: decoded by libhdf5)";
-        case encoding::netcdf: return "NetCDF (decoded by libnetcdf)";
-    }
-    return "?";
-}
-}  // namespace
 
 void add_info_command(CLI::App& app, context& ctx) {
     auto* sub = app.add_subcommand("info", "describe a series: format, variable, steps, sizes, type, spacing, origin, times, bytes, range");
@@ -55,7 +40,7 @@ void add_info_command(CLI::App& app, context& ctx) {
             std::printf("time:     not in the files (frames are numbered by step)\n");
         }
         const auto& f = s.steps.front();
-        std::printf("encoding: %s%s\n", encoding_name(f),
+        std::printf("encoding: %s%s\n", encoding_name(f).c_str(),
                     scalar_size(f.stored) > 1 ? (f.big_endian ? ", big endian" : ", little endian") : "");
         std::uint64_t disk = 0;
         for (const auto& st : s.steps) disk += st.length;

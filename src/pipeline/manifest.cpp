@@ -124,8 +124,8 @@ run_manifest manifest_of(const series& s, const options& o) {
             if (st.data != st.source) add_file_identity(d, st.data);
             d.add(st.offset);
             d.add(st.length);
-            d.add(st.variable);
-            d.add(static_cast<std::uint64_t>(st.time_index + 1));
+            d.add(step_variable(st));
+            d.add(static_cast<std::uint64_t>(step_time_index(st) + 1));
             d.add(static_cast<std::uint64_t>(st.component + 1));
         }
         put("series.files", d.hex());

@@ -169,7 +169,7 @@ std::vector<std::byte> decode_read(const series& in, int step, std::span<const s
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     std::vector<std::byte> decoded;
     std::uint64_t size = raw.size();
-    if (f.enc != encoding::raw || f.big_endian || f.components != 1 || f.component != 0 || in.bricked) {
+    if (!read_as_voxels(in, step)) {
         decoded = decode_step(in, step, std::vector<std::byte>(raw.begin(), raw.end()));
         size = decoded.size();
     }

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "common/error.hpp"
+#include "volume/series.hpp"
 
 namespace tvvr {
 namespace {
@@ -81,6 +82,10 @@ std::size_t skip_ascii_values(std::span<const std::byte> bytes, std::size_t from
         while (pos < text.size() && !space(text[pos])) ++pos;
     }
     return pos;
+}
+
+std::vector<std::byte> ascii_text::decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const {
+    return parse_ascii_values(in, f.stored, bytes / scalar_size(f.stored), f.data.string());
 }
 
 }  // namespace tvvr

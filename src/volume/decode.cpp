@@ -1,16 +1,14 @@
-// From the bytes read for a step to native voxels: the decoders each encoding names, then the
-// byte order, then the component. See series.hpp (decode_step) and docs/formats.md.
+// From the bytes read for a step to native voxels: the step's encoding decodes them (each
+// alternative's decoder is in its format's file), then the byte order, then the component. See
+// series.hpp (decode_step) and docs/formats.md.
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <type_traits>
 
 #include "common/memory.hpp"
 #include "common/error.hpp"
-#include "volume/ascii.hpp"
-#include "volume/hdf5.hpp"
-#include "volume/netcdf.hpp"
 #include "volume/series.hpp"
-#include "volume/vtk_blocks.hpp"
 
 namespace tvvr {
 namespace {
@@ -54,6 +52,30 @@ std::vector<std::byte> pick_component(const step_file& f, scalar_type out_type, 
 
 }  // namespace
 
+std::vector<std::byte> raw_bytes::decode(std::vector<std::byte> in, const step_file&, std::uint64_t) const { return in; }
+
+std::string_view step_variable(const step_file& f) {
+    if (const auto* l = std::get_if<hdf5_dataset>(&f.enc)) return l->variable;
+    if (const auto* l = std::get_if<netcdf_variable>(&f.enc)) return l->variable;
+    return {};
+}
+
+std::int64_t step_time_index(const step_file& f) {
+    if (const auto* l = std::get_if<hdf5_dataset>(&f.enc)) return l->time_index;
+    if (const auto* l = std::get_if<netcdf_variable>(&f.enc)) return l->time_index;
+    return -1;
+}
+
+std::string encoding_name(const step_file& f) {
+    return std::visit([](const auto& e) { return e.name(); }, f.enc);
+}
+
+bool read_as_voxels(const series& s, int step) {
+    const step_file& f = s.steps.at(static_cast<std::size_t>(step));
+    return std::holds_alternative<raw_bytes>(f.enc) && !f.big_endian && f.components == 1 && f.component == 0 &&
+           !s.bricked;
+}
+
 std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::byte> file_bytes) {
     const step_file& f = s.steps.at(static_cast<std::size_t>(step));
     if (file_bytes.size() != f.length)
@@ -71,36 +93,8 @@ std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::b
     const auto voxels = static_cast<std::uint64_t>(s.dims.count());
     const std::uint64_t stored_bytes = voxels * static_cast<std::uint64_t>(f.components) * scalar_size(f.stored);
     const std::string name = f.data.string();
-    std::vector<std::byte> out;
-    bool native = false;  // the decoder already gave native byte order
-    switch (f.enc) {
-        case encoding::raw: out = std::move(file_bytes); break;
-        case encoding::gzip:
-            allocating("a step's inflated data", stored_bytes, [&] { out.resize(stored_bytes); });
-            gunzip_into(file_bytes, f.skip_decoded, out, name);
-            break;
-        case encoding::vtk_blocks: {
-            vtk_block_layout l;
-            l.base64 = f.vtk_base64;
-            l.zlib = f.vtk_zlib;
-            l.header_bytes = f.vtk_header_bytes;
-            l.big_endian = f.big_endian;
-            out = decode_vtk_block(file_bytes, l, stored_bytes, name);
-            break;
-        }
-        case encoding::ascii:
-            out = parse_ascii_values(file_bytes, f.stored, voxels * static_cast<std::uint64_t>(f.components), name);
-            native = true;
-            break;
-        case encoding::hdf5:
-            out = read_hdf5_image(file_bytes, f, stored_bytes);
-            native = true;
-            break;
-        case encoding::netcdf:
-            out = read_netcdf_image(file_bytes, f, stored_bytes);
-            native = true;
-            break;
-    }
+    std::vector<std::byte> out = std::visit([&](const auto& e) { return e.decode(std::move(file_bytes), f, stored_bytes); }, f.enc);
+    const bool native = std::visit([](const auto& e) { return std::decay_t<decltype(e)>::native_order; }, f.enc);
     if (out.size() != stored_bytes)
         throw error(name + ": step " + std::to_string(step) + " decodes to " + std::to_string(out.size()) +
                     " bytes, expected " + std::to_string(stored_bytes));

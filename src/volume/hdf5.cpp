@@ -1,6 +1,8 @@
-// HDF5 through libhdf5 (and its file-image API from hdf5_hl for chunked/filtered datasets).
+// HDF5 through libhdf5 (and its file-image API from hdf5_hl for chunked/filtered datasets): a
+// 3-D dataset per file, or a 4-D one with time first. A contiguous, unfiltered dataset is a plain
+// (offset, length) read per step (raw_bytes); a chunked or filtered one is read whole through the
+// I/O manager and decoded by libhdf5 from memory (hdf5_dataset::decode).
 // libhdf5 (Debian's serial build) is not thread-safe: only the host thread and the tools call it.
-#include "volume/hdf5.hpp"
 
 #include <hdf5.h>
 #include <hdf5_hl.h>
@@ -266,32 +268,29 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
         f.source = f.data = path;
         f.time = times[static_cast<std::size_t>(t)];
         if (plain) {
-            f.enc = encoding::raw;
             f.big_endian = h5().H5Tget_order(ty.id) == H5T_ORDER_BE;
             f.offset = static_cast<std::uint64_t>(base) + static_cast<std::uint64_t>(t) * step_bytes;
             f.length = step_bytes;
             require_bytes(path, f.offset, f.length, where);
         } else {
-            f.enc = encoding::hdf5;
+            f.enc = hdf5_dataset{{want, rank == 4 ? t : -1}};
             f.offset = 0;
             f.length = size;
-            f.variable = want;
-            f.time_index = rank == 4 ? t : -1;
         }
         out.push_back(std::move(e));
     }
     return out;
 }
 
-std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
+std::vector<std::byte> hdf5_dataset::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, h5);
-    const std::string where = f.data.string() + ": " + f.variable;
+    const std::string where = f.data.string() + ": " + variable;
     // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
     handle file(h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
                                     H5LT_FILE_IMAGE_DONT_COPY | H5LT_FILE_IMAGE_DONT_RELEASE),
                 h5().H5Fclose);
     if (!file) throw error(f.data.string() + ": libhdf5 cannot open the bytes read (the file changed or is corrupt)");
-    handle ds(h5().H5Dopen2(file.id, f.variable.c_str(), H5P_DEFAULT), h5().H5Dclose);
+    handle ds(h5().H5Dopen2(file.id, variable.c_str(), H5P_DEFAULT), h5().H5Dclose);
     if (!ds) throw error(where + ": the dataset is gone (the file changed since it was opened)");
     handle sp(h5().H5Dget_space(ds.id), h5().H5Sclose);
     const int rank = h5().H5Sget_simple_extent_ndims(sp.id);
@@ -299,18 +298,18 @@ std::vector<std::byte> read_hdf5_image(std::span<const std::byte> bytes, const s
     h5().H5Sget_simple_extent_dims(sp.id, shape, nullptr);
     std::vector<std::byte> out(out_bytes);
     hsize_t count = 1;
-    for (int i = 0; i < rank; ++i) count *= (f.time_index >= 0 && i == 0) ? 1 : shape[i];
+    for (int i = 0; i < rank; ++i) count *= (time_index >= 0 && i == 0) ? 1 : shape[i];
     if (count * scalar_size(f.stored) != out_bytes) throw error(where + ": the dataset changed shape since it was opened");
     hid_t file_space = H5S_ALL;
     handle mem(h5().H5Screate_simple(1, &count, nullptr), h5().H5Sclose);
-    if (f.time_index >= 0) {
-        const hsize_t start[4] = {static_cast<hsize_t>(f.time_index), 0, 0, 0};
+    if (time_index >= 0) {
+        const hsize_t start[4] = {static_cast<hsize_t>(time_index), 0, 0, 0};
         const hsize_t block[4] = {1, shape[1], shape[2], shape[3]};
         if (h5().H5Sselect_hyperslab(sp.id, H5S_SELECT_SET, start, nullptr, block, nullptr) < 0)
-            throw error(where + ": cannot select time index " + std::to_string(f.time_index));
+            throw error(where + ": cannot select time index " + std::to_string(time_index));
         file_space = sp.id;
     }
-    if (h5().H5Dread(ds.id, native_of(f.stored), f.time_index >= 0 ? mem.id : H5S_ALL, file_space, H5P_DEFAULT, out.data()) < 0)
+    if (h5().H5Dread(ds.id, native_of(f.stored), time_index >= 0 ? mem.id : H5S_ALL, file_space, H5P_DEFAULT, out.data()) < 0)
         throw error(where + ": libhdf5 cannot read the data (a chunk does not inflate, or the file is truncated)");
     return out;
 }

@@ -241,7 +241,8 @@ std::vector<described> describe_legacy_vtk(const std::filesystem::path& path, co
     f.source = f.data = path;
     f.offset = a->offset;
     f.length = a->length;
-    f.enc = l.binary ? encoding::raw : encoding::ascii;
+    if (l.binary) f.enc = raw_bytes{};
+    else f.enc = ascii_text{};
     f.big_endian = l.binary;  // legacy binary files are big endian
     return {d};
 }

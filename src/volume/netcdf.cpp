@@ -1,5 +1,7 @@
-// NetCDF through libnetcdf: classic, 64-bit offset and netCDF-4 files alike.
-#include "volume/netcdf.hpp"
+// NetCDF through libnetcdf: classic, 64-bit offset and netCDF-4 files alike. A 3-D variable per
+// file, or a 4-D one with its unlimited (time) dimension first. libnetcdf gives no file offsets,
+// so a step is the whole file, read through the I/O manager and decoded by libnetcdf from memory
+// (nc_open_mem: netcdf_variable::decode).
 
 #include <netcdf.h>
 #include <netcdf_mem.h>
@@ -258,11 +260,9 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
         described e = d;
         step_file& f = e.file;
         f.source = f.data = path;
-        f.enc = encoding::netcdf;
+        f.enc = netcdf_variable{{want, nd == 4 ? s : -1}};
         f.offset = 0;
         f.length = size;
-        f.variable = want;
-        f.time_index = nd == 4 ? s : -1;
         f.time = times[static_cast<std::size_t>(s)];
         f.header_range = range;
         out.push_back(std::move(e));
@@ -270,16 +270,16 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     return out;
 }
 
-std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const step_file& f, std::uint64_t out_bytes) {
+std::vector<std::byte> netcdf_variable::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, netcdf);
-    const std::string where = f.data.string() + ": variable '" + f.variable + "'";
+    const std::string where = f.data.string() + ": variable '" + variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).
     if (const int rc = netcdf().nc_open_mem(f.data.c_str(), NC_NOWRITE, bytes.size(), const_cast<std::byte*>(bytes.data()), &nc.id);
         rc != NC_NOERR)
         throw error(f.data.string() + ": libnetcdf cannot open the bytes read: " + netcdf().nc_strerror(rc));
     int var = -1, nd = 0;
-    if (netcdf().nc_inq_varid(nc.id, f.variable.c_str(), &var) != NC_NOERR || netcdf().nc_inq_varndims(nc.id, var, &nd) != NC_NOERR)
+    if (netcdf().nc_inq_varid(nc.id, variable.c_str(), &var) != NC_NOERR || netcdf().nc_inq_varndims(nc.id, var, &nd) != NC_NOERR)
         throw error(where + ": gone (the file changed since it was opened)");
     int dims[NC_MAX_VAR_DIMS];
     netcdf().nc_inq_vardimid(nc.id, var, dims);
@@ -287,8 +287,8 @@ std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const
     std::uint64_t n = 1;
     for (int i = 0; i < nd && i < 4; ++i) {
         netcdf().nc_inq_dimlen(nc.id, dims[i], &count[i]);
-        if (f.time_index >= 0 && i == 0) {
-            start[0] = static_cast<size_t>(f.time_index);
+        if (time_index >= 0 && i == 0) {
+            start[0] = static_cast<size_t>(time_index);
             count[0] = 1;
         }
         n *= count[i];
@@ -307,7 +307,7 @@ std::vector<std::byte> read_netcdf_image(std::span<const std::byte> bytes, const
         case scalar_type::f32: rc = netcdf().nc_get_vara_float(nc.id, var, start, count, reinterpret_cast<float*>(out.data())); break;
         case scalar_type::f64: rc = netcdf().nc_get_vara_double(nc.id, var, start, count, reinterpret_cast<double*>(out.data())); break;
     }
-    if (rc != NC_NOERR) throw error(where + ": libnetcdf cannot read step " + std::to_string(f.time_index) + ": " + netcdf().nc_strerror(rc));
+    if (rc != NC_NOERR) throw error(where + ": libnetcdf cannot read step " + std::to_string(time_index) + ": " + netcdf().nc_strerror(rc));
     return out;
 }
 

@@ -1,4 +1,5 @@
-// NRRD parsing and writing; the field rules follow the NRRD0005 format description (teem).
+// NRRD: header parsing (the field rules follow the NRRD0005 format description, teem), writing,
+// gzip inflation, and the reader that turns a header into step descriptors.
 #include "volume/nrrd.hpp"
 
 #include <zlib.h>
@@ -13,6 +14,11 @@
 #include "common/error.hpp"
 #include "common/regular_file.hpp"
 #include "common/write_file.hpp"
+#include "common/memory.hpp"
+#include "volume/series.hpp"
+#ifndef TVVR_PARSER_ONLY
+#include "volume/reader.hpp"
+#endif
 
 namespace tvvr {
 namespace {
@@ -153,8 +159,8 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
             have_type = true;
         } else if (field == "encoding") {
             const std::string e = lower(value);
-            if (e == "raw") h.enc = encoding::raw;
-            else if (e == "gzip" || e == "gz") h.enc = encoding::gzip;
+            if (e == "raw") h.enc = nrrd_encoding::raw;
+            else if (e == "gzip" || e == "gz") h.enc = nrrd_encoding::gzip;
             else fail(field, "unsupported encoding '" + std::string(value) + "' (raw and gzip are)");
             have_encoding = true;
         } else if (field == "endian") {
@@ -229,7 +235,7 @@ nrrd_header parse_nrrd_header(std::string_view text, const std::string& name) {
     if (!have_encoding) fail("encoding", "missing");
     if (!have_endian && scalar_size(h.type) > 1)
         fail("endian", "missing (required for " + std::string(scalar_name(h.type)) + " data)");
-    if (h.byte_skip == -1 && h.enc != encoding::raw) fail("byte skip", "-1 is only allowed with raw encoding");
+    if (h.byte_skip == -1 && h.enc != nrrd_encoding::raw) fail("byte skip", "-1 is only allowed with raw encoding");
     if (h.min && h.max && *h.min > *h.max)
         fail("min", std::to_string(*h.min) + " is above max " + std::to_string(*h.max));
     h.dims = {sizes[0], sizes[1], sizes[2]};
@@ -346,7 +352,7 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
         data = swapped;
     }
     std::vector<std::byte> packed;
-    if (opts.enc == encoding::gzip) {
+    if (opts.enc == nrrd_encoding::gzip) {
         // deflateInit2 with 15+16 writes a gzip wrapper, as teem does
         z_stream z{};
         if (deflateInit2(&z, 1, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK)
@@ -368,7 +374,7 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
     char sp[128];
     std::snprintf(sp, sizeof sp, "spacings: %.17g %.17g %.17g\n", opts.spacing[0], opts.spacing[1], opts.spacing[2]);
     h += sp;
-    h += std::string("encoding: ") + (opts.enc == encoding::gzip ? "gzip" : "raw") + "\n";
+    h += std::string("encoding: ") + (opts.enc == nrrd_encoding::gzip ? "gzip" : "raw") + "\n";
     if (scalar_size(type) > 1) h += std::string("endian: ") + (opts.big_endian ? "big" : "little") + "\n";
     if (opts.range) {
         std::snprintf(sp, sizeof sp, "min: %.17g\nmax: %.17g\n", opts.range->lo, opts.range->hi);
@@ -383,7 +389,7 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
     };
     if (opts.detached) {
         std::filesystem::path data_path = path;
-        data_path.replace_extension(opts.enc == encoding::gzip ? ".raw.gz" : ".raw");
+        data_path.replace_extension(opts.enc == nrrd_encoding::gzip ? ".raw.gz" : ".raw");
         h += "data file: " + data_path.filename().string() + "\n";
         write_file(data_path, {}, data);
         write_file(path, h, {});
@@ -392,5 +398,114 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
         write_file(path, h, data);
     }
 }
+
+std::vector<std::byte> gzip_stream::decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const {
+    std::vector<std::byte> out;
+    allocating("a step's inflated data", bytes, [&] { out.resize(bytes); });
+    gunzip_into(in, skip, out, f.data.string());
+    return out;
+}
+
+// The reader needs the rest of volume/; the fuzz target builds the parser alone (TVVR_PARSER_ONLY).
+#ifndef TVVR_PARSER_ONLY
+namespace {
+
+// Where the data start after skipping `lines` lines of `path` from `from`: just past the
+// lines-th newline. A file that ends first is an error (never a wrapped offset).
+std::uint64_t skip_lines(const std::filesystem::path& path, std::uint64_t from, std::int64_t lines) {
+    if (lines == 0) return from;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw error(path.string() + ": cannot open");
+    in.seekg(static_cast<std::streamoff>(from));
+    std::uint64_t pos = from;
+    std::int64_t seen = 0;
+    char buf[4096];
+    while (seen < lines && in) {
+        in.read(buf, sizeof buf);
+        const auto got = static_cast<std::size_t>(in.gcount());
+        for (std::size_t i = 0; i < got; ++i)
+            if (buf[i] == '\n' && ++seen == lines) {
+                pos += i + 1;
+                return pos;
+            }
+        pos += got;
+    }
+    if (in.bad()) throw error(path.string() + ": cannot read");
+    throw error(path.string() + ": field 'line skip': the file has fewer than " + std::to_string(lines) + " lines (" +
+                std::to_string(seen) + " after offset " + std::to_string(from) + ")");
+}
+
+}  // namespace
+
+std::vector<described> describe_nrrd(const std::filesystem::path& path, const raw_options& opt) {
+    const nrrd_header h = read_nrrd_header(path);
+    if (h.dimension == 4 && !h.time_kind && !opt.time_axis)
+        throw error(path.string() + ": field 'kinds': a 4-D volume needs 'time' as the kind of its last axis "
+                    "(or --time-axis)");
+    described d;
+    d.format = h.dimension == 4 ? "NRRD (4-D, time last)" : "NRRD";
+    d.dims = h.dims;
+    d.type = h.type;
+    d.spacing = h.spacing;
+    d.origin = h.origin;
+    step_file& f = d.file;
+    f.source = path;
+    f.stored = h.type;
+    f.big_endian = h.big_endian;
+    if (h.min && h.max && std::isfinite(*h.min) && std::isfinite(*h.max)) f.header_range = value_range{*h.min, *h.max};
+    if (h.data_file.empty()) {
+        f.data = path;
+    } else {
+        std::filesystem::path df = h.data_file;
+        f.data = df.is_absolute() ? df : path.parent_path() / df;
+    }
+    const std::uint64_t size = file_size_of(f.data);
+    std::uint64_t start = skip_lines(f.data, h.header_bytes, h.line_skip);
+    const std::uint64_t voxels = h.voxel_bytes() * static_cast<std::uint64_t>(h.time_steps);
+    if (h.enc == nrrd_encoding::raw) {
+        if (h.byte_skip == -1) {
+            if (size < voxels) start = size + 1;  // reported as short below
+            else start = size - voxels;
+        } else {
+            const auto skipped = checked_add(start, static_cast<std::uint64_t>(h.byte_skip));
+            if (!skipped)
+                throw error(path.string() + ": field 'byte skip': " + std::to_string(h.byte_skip) + " from offset " +
+                            std::to_string(start) + " overflows 64 bits");
+            start = *skipped;  // past the end: reported as short below
+        }
+        f.offset = start;
+        f.length = h.voxel_bytes();
+        auto end = checked_add(start, voxels);
+        if (!end || *end > size)
+            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, but " + path.string() +
+                        " needs " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start));
+        // Bytes past the voxels mean the sizes or the type are wrong (byte skip -1 reads the
+        // last bytes, so only there may the file hold more).
+        if (h.byte_skip != -1 && *end < size)
+            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, " + std::to_string(size - *end) +
+                        " more than the " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start) +
+                        " that " + path.string() + " describes (are its sizes and type right?)");
+    } else {
+        if (start >= size) throw error(f.data.string() + ": no gzip data after offset " + std::to_string(start));
+        f.offset = start;
+        f.length = size - start;
+        f.enc = gzip_stream{static_cast<std::uint64_t>(h.byte_skip)};
+    }
+    std::vector<described> out;
+    for (std::int64_t t = 0; t < h.time_steps; ++t) {
+        described e = d;
+        if (h.dimension == 4) {
+            // Raw: step t is its own range. Gzip: the stream is read whole and step t's bytes
+            // are skipped to (a gzip stream cannot be entered in the middle).
+            if (h.enc == nrrd_encoding::raw) e.file.offset = start + static_cast<std::uint64_t>(t) * h.voxel_bytes();
+            else std::get<gzip_stream>(e.file.enc).skip += static_cast<std::uint64_t>(t) * h.voxel_bytes();
+            if (h.time_spacing) e.file.time = h.time_origin + static_cast<double>(t) * *h.time_spacing;
+        }
+        out.push_back(std::move(e));
+    }
+    return out;
+}
+
+#endif  // TVVR_PARSER_ONLY
 
 }  // namespace tvvr

@@ -17,10 +17,9 @@
 
 namespace tvvr {
 
-// How the voxel bytes lie on disk: raw; gzip (NRRD); VTK XML data blocks (base64 and/or zlib,
-// see vtk_blocks.hpp); ASCII numbers (VTK); a whole HDF5 or NetCDF file that the format's own
-// library decodes from memory (hdf5.hpp, netcdf.hpp).
-enum class encoding : std::uint8_t { raw, gzip, vtk_blocks, ascii, hdf5, netcdf };
+// How a NRRD file's voxel bytes lie on disk (the encodings of every format are series.hpp's
+// step_encoding).
+enum class nrrd_encoding : std::uint8_t { raw, gzip };
 
 // A header (up to its blank line, or a whole detached header) longer than this is refused,
 // never cut: the fields past a cut would be lost without a word (the limit every text header
@@ -31,7 +30,7 @@ inline constexpr std::size_t max_nrrd_header_bytes = max_header_bytes;
 struct nrrd_header {
     dims3 dims;
     scalar_type type = scalar_type::u8;
-    encoding enc = encoding::raw;
+    nrrd_encoding enc = nrrd_encoding::raw;
     bool big_endian = false;
     std::array<double, 3> spacing{1.0, 1.0, 1.0};  // from `spacings` or the norms of `space directions`
     std::optional<double> min, max;
@@ -63,7 +62,7 @@ nrrd_header read_nrrd_header(const std::filesystem::path& path);
 
 // How write_nrrd lays out a file.
 struct nrrd_write_options {
-    encoding enc = encoding::raw;
+    nrrd_encoding enc = nrrd_encoding::raw;
     bool big_endian = false;   // byte-swap the voxels on the way out
     bool detached = false;     // write `path` (.nhdr) plus a data file next to it (.raw or .raw.gz)
     std::optional<value_range> range;  // written as min/max

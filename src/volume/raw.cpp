@@ -1,4 +1,5 @@
-// Raw-file naming and the command-line value parsers, all bounds-checked with from_chars.
+// Raw volumes: the Open SciVis naming convention, the reader of headerless files, and the
+// command-line value parsers, all bounds-checked with from_chars.
 #include "volume/raw.hpp"
 
 #include <algorithm>
@@ -7,6 +8,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "volume/reader.hpp"
 
 namespace tvvr {
 namespace {
@@ -109,6 +111,31 @@ value_range parse_range(std::string_view s, const std::string& what) {
     if (c == std::string_view::npos || !num(s.substr(0, c), lo) || !num(s.substr(c + 1), hi))
         throw error(what + ": expected lo,hi with lo < hi, got '" + std::string(s) + "'");
     return {lo, hi};
+}
+
+described describe_raw(const std::filesystem::path& path, const raw_options& raw) {
+    described d;
+    d.format = "raw";
+    auto named = parse_raw_name(path.filename().string());
+    if (raw.dims) d.dims = *raw.dims;
+    else if (named) d.dims = named->dims;
+    if (raw.type) d.type = *raw.type;
+    else if (named) d.type = named->type;
+    if ((!raw.dims && !named) || (!raw.type && !named)) {
+        const std::string problem = raw_name_problem(path.filename().string());
+        if (!problem.empty()) throw error(path.string() + ": " + problem + "; or pass --dims and --type");
+        throw error(path.string() + ": a raw file needs its sizes and type: name it like skull_256x256x256_uint8.raw "
+                    "or pass --dims and --type");
+    }
+    d.file.source = d.file.data = path;
+    d.file.stored = d.type;
+    d.file.big_endian = raw.big_endian;
+    d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);
+    const auto size = file_size_of(path);
+    if (size != d.file.length)  // longer is as wrong as shorter: the sizes or the type do not fit
+        throw error(path.string() + ": has " + std::to_string(size) + " bytes, a " + dims_text(d.dims) + " " +
+                    std::string(scalar_name(d.type)) + " volume needs " + std::to_string(d.file.length));
+    return d;
 }
 
 }  // namespace tvvr

@@ -1,10 +1,12 @@
 // What every format reader gives open_series: the steps one file holds, as read descriptors
-// plus what they say about the volume. One reader per format, one file each.
+// plus what they say about the volume. One reader per format, one file each, and one table
+// (format_table) from file names to readers.
 #pragma once
 
 #include <array>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,15 +43,33 @@ void choose_component(described& d, scalar_type stored, int components, const va
                       const std::string& where);
 
 // The readers. Each throws tvvr::error naming the file and the problem.
-std::vector<described> describe_nrrd(const std::filesystem::path& path, const raw_options& opt);
-described describe_raw(const std::filesystem::path& path, const raw_options& opt);
-described describe_vti(const std::filesystem::path& path, const raw_options& opt);
+std::vector<described> describe_nrrd(const std::filesystem::path& path, const raw_options& opt);   // nrrd.cpp
+described describe_raw(const std::filesystem::path& path, const raw_options& opt);                // raw.cpp
+described describe_vti(const std::filesystem::path& path, const raw_options& opt);                // vti.cpp
 // .pvd and .vti.series: the steps of the collection in the order of their times.
 std::vector<described> describe_collection(const std::filesystem::path& path, const raw_options& opt);
 std::vector<described> describe_legacy_vtk(const std::filesystem::path& path, const raw_options& opt);
 std::vector<described> describe_bov(const std::filesystem::path& path, const raw_options& opt);
 std::vector<described> describe_netcdf(const std::filesystem::path& path, const raw_options& opt);
 std::vector<described> describe_hdf5(const std::filesystem::path& path, const raw_options& opt);
+
+// One row of the format table: the file names a format is found by, and its reader.
+struct format_reader {
+    std::string_view format;                     // the format's family, as messages name it
+    std::span<const std::string_view> suffixes;  // ".nrrd", ".nhdr"; ".series" ends "x.vti.series"
+    std::vector<described> (*describe)(const std::filesystem::path& path, const raw_options& opt);
+    bool collection = false;  // lists other files as its steps (in time order): the only input
+    bool data_only = false;   // may be the data file that another input's header names (.raw)
+};
+
+// Every format tvvr reads, in the order open_series lists them in messages.
+std::span<const format_reader> format_table();
+
+// The row whose suffix ends `path`'s file name, or nullptr (not a volume file).
+const format_reader* reader_for(const std::filesystem::path& path);
+
+// Every suffix of the table, ", "-separated (the last after `last_separator`), for messages.
+std::string format_suffixes(std::string_view last_separator = ", ");
 
 // Helpers the readers share.
 std::uint64_t file_size_of(const std::filesystem::path& p);

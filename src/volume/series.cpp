@@ -46,44 +46,6 @@ bool natural_less(std::string_view a, std::string_view b) {
     return a.size() - i < b.size() - j;
 }
 
-namespace {
-
-bool volume_extension(const fs::path& p) {
-    const auto e = p.extension().string();
-    const auto name = p.filename().string();
-    if (name.size() > 7 && name.ends_with(".series")) return true;
-    for (const char* x : {".nrrd", ".nhdr", ".raw", ".vti", ".pvd", ".vtk", ".bov", ".nc", ".nc4", ".cdf", ".h5", ".hdf5", ".he5"})
-        if (e == x) return true;
-    return false;
-}
-
-// Where the data start after skipping `lines` lines of `path` from `from`: just past the
-// lines-th newline. A file that ends first is an error (never a wrapped offset).
-std::uint64_t skip_lines(const fs::path& path, std::uint64_t from, std::int64_t lines) {
-    if (lines == 0) return from;
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw error(path.string() + ": cannot open");
-    in.seekg(static_cast<std::streamoff>(from));
-    std::uint64_t pos = from;
-    std::int64_t seen = 0;
-    char buf[4096];
-    while (seen < lines && in) {
-        in.read(buf, sizeof buf);
-        const auto got = static_cast<std::size_t>(in.gcount());
-        for (std::size_t i = 0; i < got; ++i)
-            if (buf[i] == '\n' && ++seen == lines) {
-                pos += i + 1;
-                return pos;
-            }
-        pos += got;
-    }
-    if (in.bad()) throw error(path.string() + ": cannot read");
-    throw error(path.string() + ": field 'line skip': the file has fewer than " + std::to_string(lines) + " lines (" +
-                std::to_string(seen) + " after offset " + std::to_string(from) + ")");
-}
-
-}  // namespace
-
 std::string dims_text(dims3 d) {
     return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
 }
@@ -104,102 +66,6 @@ void require_bytes(const fs::path& data, std::uint64_t offset, std::uint64_t len
                     std::to_string(length) + " bytes from offset " + std::to_string(offset));
 }
 
-std::vector<described> describe_nrrd(const fs::path& path, const raw_options& opt) {
-    const nrrd_header h = read_nrrd_header(path);
-    if (h.dimension == 4 && !h.time_kind && !opt.time_axis)
-        throw error(path.string() + ": field 'kinds': a 4-D volume needs 'time' as the kind of its last axis "
-                    "(or --time-axis)");
-    described d;
-    d.format = h.dimension == 4 ? "NRRD (4-D, time last)" : "NRRD";
-    d.dims = h.dims;
-    d.type = h.type;
-    d.spacing = h.spacing;
-    d.origin = h.origin;
-    step_file& f = d.file;
-    f.source = path;
-    f.stored = h.type;
-    f.enc = h.enc;
-    f.big_endian = h.big_endian;
-    if (h.min && h.max && std::isfinite(*h.min) && std::isfinite(*h.max)) f.header_range = value_range{*h.min, *h.max};
-    if (h.data_file.empty()) {
-        f.data = path;
-    } else {
-        fs::path df = h.data_file;
-        f.data = df.is_absolute() ? df : path.parent_path() / df;
-    }
-    const std::uint64_t size = file_size_of(f.data);
-    std::uint64_t start = skip_lines(f.data, h.header_bytes, h.line_skip);
-    const std::uint64_t voxels = h.voxel_bytes() * static_cast<std::uint64_t>(h.time_steps);
-    if (h.enc == encoding::raw) {
-        if (h.byte_skip == -1) {
-            if (size < voxels) start = size + 1;  // reported as short below
-            else start = size - voxels;
-        } else {
-            const auto skipped = checked_add(start, static_cast<std::uint64_t>(h.byte_skip));
-            if (!skipped)
-                throw error(path.string() + ": field 'byte skip': " + std::to_string(h.byte_skip) + " from offset " +
-                            std::to_string(start) + " overflows 64 bits");
-            start = *skipped;  // past the end: reported as short below
-        }
-        f.offset = start;
-        f.length = h.voxel_bytes();
-        auto end = checked_add(start, voxels);
-        if (!end || *end > size)
-            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, but " + path.string() +
-                        " needs " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start));
-        // Bytes past the voxels mean the sizes or the type are wrong (byte skip -1 reads the
-        // last bytes, so only there may the file hold more).
-        if (h.byte_skip != -1 && *end < size)
-            throw error(f.data.string() + ": has " + std::to_string(size) + " bytes, " + std::to_string(size - *end) +
-                        " more than the " + std::to_string(voxels) + " bytes of voxels from offset " + std::to_string(start) +
-                        " that " + path.string() + " describes (are its sizes and type right?)");
-    } else {
-        if (start >= size) throw error(f.data.string() + ": no gzip data after offset " + std::to_string(start));
-        f.offset = start;
-        f.length = size - start;
-        f.skip_decoded = static_cast<std::uint64_t>(h.byte_skip);
-    }
-    std::vector<described> out;
-    for (std::int64_t t = 0; t < h.time_steps; ++t) {
-        described e = d;
-        if (h.dimension == 4) {
-            // Raw: step t is its own range. Gzip: the stream is read whole and step t's bytes
-            // are skipped to (a gzip stream cannot be entered in the middle).
-            if (h.enc == encoding::raw) e.file.offset = start + static_cast<std::uint64_t>(t) * h.voxel_bytes();
-            else e.file.skip_decoded += static_cast<std::uint64_t>(t) * h.voxel_bytes();
-            e.file.time_index = t;
-            if (h.time_spacing) e.file.time = h.time_origin + static_cast<double>(t) * *h.time_spacing;
-        }
-        out.push_back(std::move(e));
-    }
-    return out;
-}
-
-described describe_raw(const fs::path& path, const raw_options& raw) {
-    described d;
-    d.format = "raw";
-    auto named = parse_raw_name(path.filename().string());
-    if (raw.dims) d.dims = *raw.dims;
-    else if (named) d.dims = named->dims;
-    if (raw.type) d.type = *raw.type;
-    else if (named) d.type = named->type;
-    if ((!raw.dims && !named) || (!raw.type && !named)) {
-        const std::string problem = raw_name_problem(path.filename().string());
-        if (!problem.empty()) throw error(path.string() + ": " + problem + "; or pass --dims and --type");
-        throw error(path.string() + ": a raw file needs its sizes and type: name it like skull_256x256x256_uint8.raw "
-                    "or pass --dims and --type");
-    }
-    d.file.source = d.file.data = path;
-    d.file.stored = d.type;
-    d.file.big_endian = raw.big_endian;
-    d.file.length = static_cast<std::uint64_t>(d.dims.count()) * scalar_size(d.type);
-    const auto size = file_size_of(path);
-    if (size != d.file.length)  // longer is as wrong as shorter: the sizes or the type do not fit
-        throw error(path.string() + ": has " + std::to_string(size) + " bytes, a " + dims_text(d.dims) + " " +
-                    std::string(scalar_name(d.type)) + " volume needs " + std::to_string(d.file.length));
-    return d;
-}
-
 namespace {
 
 std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {
@@ -216,7 +82,7 @@ std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::option
             const fs::path dir(in);
             if (!for_each_name(dir, [&](std::string_view name) {
                     fs::path p = dir / name;
-                    if (!volume_extension(p)) return;
+                    if (!reader_for(p)) return;
                     // A step that is a directory or a FIFO must not vanish from the series unsaid.
                     require_regular_file(p, "a volume file");
                     files.push_back(std::move(p));
@@ -251,50 +117,36 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
     }
     std::sort(files.begin(), files.end());
     files.erase(std::unique(files.begin(), files.end()), files.end());
+    // Each file's reader from the format table; a file of no format is named before any is read.
+    std::vector<std::pair<fs::path, const format_reader*>> readers;
+    for (const auto& f : files) {
+        const format_reader* r = reader_for(f);
+        if (!r) throw error(f.string() + ": not a volume file (expected " + format_suffixes(" or ") + ")");
+        // A collection orders its steps by their times; it is the whole input.
+        if (r->collection && files.size() > 1)
+            throw error(f.string() + ": a collection (.pvd, .series) must be the only input; it orders its steps by time");
+        readers.emplace_back(f, r);
+    }
+    // Headers first: a data file that a header of the inputs names (a .nhdr's .raw) is that
+    // header's step, not a step of its own.
     std::vector<described> steps;
-    std::set<fs::path> data_files;  // named by a detached header: not steps of their own
-    for (const auto& f : files) {
-        const auto ext = f.extension().string();
-        if (ext == ".nhdr" || ext == ".nrrd") {
-            for (auto& d : describe_nrrd(f, raw)) steps.push_back(std::move(d));
-            if (steps.back().file.data != f) data_files.insert(fs::weakly_canonical(steps.back().file.data));
-        }
-    }
-    // A collection orders its steps by their times; it is the whole input.
+    std::set<fs::path> data_files;
     bool collection = false;
-    for (const auto& f : files) {
-        const auto ext = f.extension().string();
-        const auto name = f.filename().string();
-        auto add = [&](std::vector<described> v) {
-            for (auto& d : v) steps.push_back(std::move(d));
-        };
-        if (ext == ".nhdr" || ext == ".nrrd") continue;
-        if (ext == ".raw") {
-            if (!data_files.count(fs::weakly_canonical(f))) steps.push_back(describe_raw(f, raw));
-        } else if (ext == ".vti") {
-            steps.push_back(describe_vti(f, raw));
-        } else if (ext == ".pvd" || (name.size() > 7 && name.ends_with(".series"))) {
-            if (files.size() > 1)
-                throw error(f.string() + ": a collection (.pvd, .series) must be the only input; it orders its steps by time");
-            add(describe_collection(f, raw));
-            collection = true;
-        } else if (ext == ".vtk") {
-            add(describe_legacy_vtk(f, raw));
-        } else if (ext == ".bov") {
-            add(describe_bov(f, raw));
-        } else if (ext == ".nc" || ext == ".nc4" || ext == ".cdf") {
-            add(describe_netcdf(f, raw));
-        } else if (ext == ".h5" || ext == ".hdf5" || ext == ".he5") {
-            add(describe_hdf5(f, raw));
-        } else {
-            throw error(f.string() + ": not a volume file (expected .nrrd, .nhdr, .raw, .vti, .pvd, .series, .vtk, .bov, "
-                        ".nc or .h5)");
+    for (const auto& [f, r] : readers) {
+        if (r->data_only) continue;
+        for (auto& d : r->describe(f, raw)) {
+            if (d.file.data != d.file.source) data_files.insert(fs::weakly_canonical(d.file.data));
+            steps.push_back(std::move(d));
         }
+        collection = collection || r->collection;
     }
+    for (const auto& [f, r] : readers)
+        if (r->data_only && !data_files.count(fs::weakly_canonical(f)))
+            for (auto& d : r->describe(f, raw)) steps.push_back(std::move(d));
     if (steps.empty()) {
         std::string what;
         for (const auto& i : inputs) what += (what.empty() ? "" : " ") + i;
-        throw error(what + ": no volume files found (.nrrd, .nhdr, .raw, .vti, .pvd, .series, .vtk, .bov, .nc, .h5)");
+        throw error(what + ": no volume files found (" + format_suffixes() + ")");
     }
     // Natural order of the file names; the steps of one file keep their order (stable).
     if (!collection)

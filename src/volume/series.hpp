@@ -10,6 +10,8 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
+#include <variant>
 #include <vector>
 
 #include "common/value_range.hpp"
@@ -21,15 +23,79 @@
 
 namespace tvvr {
 
-// What is needed to read one step: the bytes [offset, offset + length) of `data`.
+// How the bytes read for a step become its values: one alternative per encoding, each with the
+// fields only it needs and its decoder, defined in the file of the format (or the shared
+// encoding) that reads it. decode_step visits the alternative a step holds.
+struct step_file;
+
+// The values as stored, in the file's byte order (NRRD raw, raw files, BOV, legacy VTK BINARY,
+// contiguous HDF5 datasets).
+struct raw_bytes {
+    static constexpr bool native_order = false;
+    std::string name() const { return "raw"; }
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // decode.cpp
+};
+
+// A gzip or zlib stream (NRRD): inflated whole, `skip` decompressed bytes dropped before the
+// values (the byte skip, and earlier time steps of a 4-D file).
+struct gzip_stream {
+    std::uint64_t skip = 0;
+    static constexpr bool native_order = false;
+    std::string name() const { return "gzip"; }
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // nrrd.cpp
+};
+
+// Whitespace-separated numbers (VTK XML `format="ascii"`, legacy VTK ASCII).
+struct ascii_text {
+    static constexpr bool native_order = true;
+    std::string name() const { return "ASCII"; }
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // ascii.cpp
+};
+
+// One VTK XML data block (vtk_blocks.hpp): inline `binary` or appended, raw or base64 text,
+// optionally in vtkZLibDataCompressor blocks, its header integers UInt32 (4) or UInt64 (8).
+struct vtk_block {
+    bool base64 = false;
+    bool zlib = false;
+    int header_bytes = 4;
+    static constexpr bool native_order = false;
+    std::string name() const;
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // vtk_blocks.cpp
+};
+
+// What a format's own library reads out of a whole file in memory: the dataset or variable,
+// and the index along its time dimension (-1 for a 3-D one).
+struct library_selection {
+    std::string variable;
+    std::int64_t time_index = -1;
+};
+
+// A chunked or filtered HDF5 dataset, decoded by libhdf5 from the file's bytes.
+struct hdf5_dataset : library_selection {
+    static constexpr bool native_order = true;
+    std::string name() const { return "HDF5 (chunked or filtered: decoded by libhdf5)"; }
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // hdf5.cpp
+};
+
+// A NetCDF variable, decoded by libnetcdf from the file's bytes (it gives no offsets).
+struct netcdf_variable : library_selection {
+    static constexpr bool native_order = true;
+    std::string name() const { return "NetCDF (decoded by libnetcdf)"; }
+    std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // netcdf.cpp
+};
+
+using step_encoding = std::variant<raw_bytes, gzip_stream, ascii_text, vtk_block, hdf5_dataset, netcdf_variable>;
+
+// What is needed to read one step: the bytes [offset, offset + length) of `data`, and how they
+// decode. Each decoder gets exactly those bytes and returns `components` interleaved values of
+// `stored` per voxel, which decode_step turns into native voxels of the series' type.
 struct step_file {
     std::filesystem::path source;   // the file that is the step (.nrrd, .nhdr, .raw, bricked step file)
     std::filesystem::path data;     // the file holding its bytes (same as source unless detached)
     std::uint64_t offset = 0;       // first byte to read
     std::uint64_t length = 0;       // bytes to read (the compressed length for gzip)
-    encoding enc = encoding::raw;
-    bool big_endian = false;
-    std::uint64_t skip_decoded = 0; // gzip: decompressed bytes to drop before the voxels (byte skip, time index)
+    step_encoding enc;
+    bool big_endian = false;        // of the stored values, for the encodings not in native order
     std::optional<value_range> header_range;  // min/max of this step's header
     std::optional<double> time;     // physical time, when the format says it
 
@@ -38,12 +104,16 @@ struct step_file {
     scalar_type stored = scalar_type::u8;
     int components = 1;
     int component = 0;
-    bool vtk_base64 = false;        // vtk_blocks: the block is base64 text
-    bool vtk_zlib = false;          // vtk_blocks: vtkZLibDataCompressor blocks
-    int vtk_header_bytes = 4;       // vtk_blocks: UInt32 (4) or UInt64 (8) header integers
-    std::string variable;           // hdf5, netcdf: the dataset or variable to read
-    std::int64_t time_index = -1;   // hdf5, netcdf: index along the time dimension; -1 for 3-D
 };
+
+// The dataset or variable a format's library reads for the step (empty for the other
+// encodings), and its time index (-1 for a 3-D one or another encoding): with the byte range,
+// what picks the step's values out of its file.
+std::string_view step_variable(const step_file& f);
+std::int64_t step_time_index(const step_file& f);
+
+// How the step's bytes are encoded, for tvvr info ("raw", "gzip", "VTK zlib blocks, base64", ...).
+std::string encoding_name(const step_file& f);
 
 struct series {
     std::vector<step_file> steps;   // natural order of the step file names
@@ -64,10 +134,10 @@ struct series {
     std::uint64_t voxel_bytes() const { return static_cast<std::uint64_t>(dims.count()) * scalar_size(type); }
 };
 
-// Finds the steps of INPUT: each string is a directory (its .nrrd, .nhdr and .raw files, or a
-// bricked store), a glob pattern, or a file. Steps sort in natural order (step_2 before
-// step_10). A data file that a .nhdr of the inputs names is that header's step, not a step of
-// its own. All steps must agree in sizes and type; the first that does not is named.
+// Finds the steps of INPUT: each string is a directory (its files of every format in the format
+// table, reader.hpp, or a bricked store), a glob pattern, or a file. Steps sort in natural order
+// (step_2 before step_10). A .raw that a header of the inputs names as its data file (.nhdr,
+// .bov) is that header's step, not a step of its own. All steps must agree in sizes and type; the first that does not is named.
 // Throws tvvr::error for an empty input, an unreadable or malformed file, a file shorter than
 // its header says, or a mismatch.
 series open_series(const std::vector<std::string>& inputs, const raw_options& raw = {});
@@ -77,6 +147,10 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
 // bricked store it assembles the whole volume from the bricks. Takes ownership of `file_bytes`
 // and returns it (reused) when no conversion changes its size.
 std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::byte> file_bytes);
+
+// Whether the bytes read for `step` are already its native voxels, which decode_step would
+// return unchanged (raw, in native byte order, one component, not a bricked store).
+bool read_as_voxels(const series& s, int step);
 
 // Reads and decodes one step with ordinary blocking reads (tools and tests; not the pipeline).
 std::vector<std::byte> read_step(const series& s, int step);

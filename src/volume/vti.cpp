@@ -219,8 +219,9 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
         const double hi = header_number(trim_blanks(array.attribute("RangeMax").as_string()), where + ": RangeMax");
         if (std::isfinite(lo) && std::isfinite(hi) && lo <= hi) f.header_range = value_range{lo, hi};
     }
-    f.vtk_header_bytes = header == "UInt64" ? 8 : 4;
-    f.vtk_zlib = !compressor.empty();
+    vtk_block block;
+    block.header_bytes = header == "UInt64" ? 8 : 4;
+    block.zlib = !compressor.empty();
     const std::string fmt = array.attribute("format").as_string();
     if (fmt == "ascii" || fmt == "binary") {
         // Inline: the element's text, in place in the file (pugixml keeps its offset).
@@ -229,11 +230,11 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
         f.offset = static_cast<std::uint64_t>(pc.offset_debug());
         f.length = std::strlen(pc.value());
         if (fmt == "ascii") {
-            f.enc = encoding::ascii;
+            f.enc = ascii_text{};
             f.big_endian = false;
         } else {
-            f.enc = encoding::vtk_blocks;
-            f.vtk_base64 = true;
+            block.base64 = true;
+            f.enc = block;
         }
     } else if (fmt == "appended") {
         if (text.appended_encoding.empty()) throw error(where + ": format 'appended' but the file has no AppendedData");
@@ -241,13 +242,13 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
         if (!off) throw error(where + ": an appended array without an offset");
         const auto rel = static_cast<std::uint64_t>(
             integer_attribute(off, 0, std::numeric_limits<std::int64_t>::max(), where + ": offset"));
-        f.enc = encoding::vtk_blocks;
-        f.vtk_base64 = text.appended_encoding == "base64";
+        block.base64 = text.appended_encoding == "base64";
+        f.enc = block;
         const auto start = checked_add(text.appended_start, rel);
         if (!start || *start > text.appended_end)
             throw error(where + ": offset " + std::to_string(rel) + " lies past the appended data");
         f.offset = *start;
-        vtk_block_layout l{f.vtk_base64, f.vtk_zlib, f.vtk_header_bytes, f.big_endian};
+        vtk_block_layout l{block.base64, block.zlib, block.header_bytes, f.big_endian};
         std::ifstream in(path, std::ios::binary);
         auto prefix = [&](std::uint64_t bytes) {
             std::vector<std::byte> b(bytes);

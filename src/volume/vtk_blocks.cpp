@@ -9,6 +9,7 @@
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
+#include "volume/series.hpp"
 
 namespace tvvr {
 namespace {
@@ -245,6 +246,14 @@ std::vector<std::byte> decode_vtk_block(std::span<const std::byte> in, const vtk
         out_pos += usize;
     }
     return out;
+}
+
+std::string vtk_block::name() const {
+    return zlib ? (base64 ? "VTK zlib blocks, base64" : "VTK zlib blocks") : (base64 ? "VTK base64" : "VTK raw block");
+}
+
+std::vector<std::byte> vtk_block::decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const {
+    return decode_vtk_block(in, vtk_block_layout{base64, zlib, header_bytes, f.big_endian}, bytes, f.data.string());
 }
 
 }  // namespace tvvr

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "common/error.hpp"
@@ -177,11 +178,11 @@ BOOST_AUTO_TEST_CASE(hdf5_contiguous_per_file_chunked_4d_and_big_endian) {
     same_voxels(s, "float");
     same_geometry(s);
     same_times(s);
-    BOOST_TEST((s.steps[0].enc == encoding::raw));  // contiguous: a plain read at H5Dget_offset
+    BOOST_TEST(std::holds_alternative<raw_bytes>(s.steps[0].enc));  // contiguous: a plain read at H5Dget_offset
     const series c = open({data("hdf5/chunked_4d.h5")});
     same_voxels(c, "uint16");
     same_times(c);
-    BOOST_TEST((c.steps[0].enc == encoding::hdf5));
+    BOOST_TEST(std::holds_alternative<hdf5_dataset>(c.steps[0].enc));
     same_voxels(open({data("hdf5/big_endian.h5")}), "int16", 1);
     const auto e = what_of({data("hdf5/per_file")});
     BOOST_TEST(e.find("give the dataset with --var /path") != std::string::npos, e);

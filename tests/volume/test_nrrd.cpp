@@ -104,7 +104,7 @@ BOOST_AUTO_TEST_CASE(gzip_attached_big_endian_and_detached_files_read_back_the_s
     for (auto t : {scalar_type::u8, scalar_type::u16, scalar_type::f32}) {
         const auto v = synth_step(d, t, 1, 3);
         int k = 0;
-        for (auto enc : {encoding::raw, encoding::gzip})
+        for (auto enc : {nrrd_encoding::raw, nrrd_encoding::gzip})
             for (bool big : {false, true})
                 for (bool detached : {false, true}) {
                     nrrd_write_options o;

@@ -64,6 +64,19 @@ BOOST_AUTO_TEST_CASE(data_files_named_by_detached_headers_are_not_steps) {
     BOOST_TEST((read_step(s, 2) == synth_step(d, scalar_type::u8, 2, 12)));
 }
 
+BOOST_AUTO_TEST_CASE(a_raw_file_that_a_bov_header_names_is_that_headers_step_not_one_of_its_own) {
+    // Without the rule the directory was two steps, or refused: "v.raw" gives no sizes by name.
+    test::temp_dir dir;
+    const dims3 d{4, 4, 4};
+    const auto voxels = synth_step(d, scalar_type::u8, 1, 12);
+    dir.write("v.raw", std::string(reinterpret_cast<const char*>(voxels.data()), voxels.size()));
+    dir.write("v.bov", "DATA_FILE: v.raw\nDATA_SIZE: 4 4 4\nDATA_FORMAT: BYTE\nVARIABLE: v\n");
+    const series s = open_series({dir.path().string()});
+    BOOST_REQUIRE(s.size() == 1);
+    BOOST_TEST(s.steps[0].source.filename() == "v.bov");
+    BOOST_TEST((read_step(s, 0) == voxels));
+}
+
 BOOST_AUTO_TEST_CASE(the_first_step_that_disagrees_in_sizes_is_named) {
     test::temp_dir dir;
     write_step(dir / "s1.nrrd", {4, 4, 4}, 0);

@@ -37,3 +37,12 @@ fuzz_vtk_blocks = executable('fuzz_vtk_blocks',
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,
   dependencies : [common_dep, zlib_dep])
+# The .vti reader with what it calls: the data blocks, ASCII values, the header rules, the
+# readers' shared helpers and pugixml (a system library: not instrumented).
+fuzz_vti = executable('fuzz_vti',
+  files('fuzz_vti.cpp', '../src/volume/vti.cpp', '../src/volume/vtk_blocks.cpp', '../src/volume/ascii.cpp',
+        '../src/volume/header_lines.cpp', '../src/volume/reader.cpp'),
+  include_directories : inc,
+  cpp_args : fuzz_flags,
+  link_args : fuzz_flags,
+  dependencies : [common_dep, zlib_dep, pugixml_dep])

@@ -31,7 +31,7 @@ format_headers = [netcdf_dep.partial_dependency(compile_args : true, includes : 
                   hdf5_dep[0].partial_dependency(compile_args : true, includes : true)]
 volume_lib = static_library('tvvr_volume',
   files('decompose.cpp', 'nrrd.cpp', 'raw.cpp', 'series.cpp', 'bricked.cpp', 'synth.cpp',
-        'reader.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
+        'reader.cpp', 'format_table.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
         'legacy_vtk.cpp', 'bov.cpp', 'hdf5.cpp', 'netcdf.cpp', 'header_lines.cpp'),
   include_directories : inc,
   cpp_args : format_sonames,

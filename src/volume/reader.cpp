@@ -1,60 +1,32 @@
-// What the readers share: the format table, --var and the choice of a component.
+// What the readers share: file sizes and byte ranges, --var and the choice of a component.
 #include "volume/reader.hpp"
 
-#include <array>
 #include <charconv>
 
+#include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr {
-namespace {
 
-template <std::size_t N>
-using names = std::array<std::string_view, N>;
-constexpr names<2> nrrd_suffixes{".nrrd", ".nhdr"};
-constexpr names<1> raw_suffixes{".raw"};
-constexpr names<1> vti_suffixes{".vti"};
-constexpr names<2> collection_suffixes{".pvd", ".series"};
-constexpr names<1> legacy_suffixes{".vtk"};
-constexpr names<1> bov_suffixes{".bov"};
-constexpr names<3> netcdf_suffixes{".nc", ".nc4", ".cdf"};
-constexpr names<3> hdf5_suffixes{".h5", ".hdf5", ".he5"};
-
-const std::array<format_reader, 8> table{{
-    {"NRRD", nrrd_suffixes, describe_nrrd},
-    {"raw", raw_suffixes, [](const std::filesystem::path& p, const raw_options& o) { return std::vector{describe_raw(p, o)}; },
-     false, true},
-    {"VTK XML ImageData", vti_suffixes,
-     [](const std::filesystem::path& p, const raw_options& o) { return std::vector{describe_vti(p, o)}; }},
-    {"ParaView collection", collection_suffixes, describe_collection, true},
-    {"legacy VTK", legacy_suffixes, describe_legacy_vtk},
-    {"VisIt BOV", bov_suffixes, describe_bov},
-    {"NetCDF", netcdf_suffixes, describe_netcdf},
-    {"HDF5", hdf5_suffixes, describe_hdf5},
-}};
-
-}  // namespace
-
-std::span<const format_reader> format_table() { return table; }
-
-const format_reader* reader_for(const std::filesystem::path& path) {
-    const std::string name = path.filename().string();
-    for (const auto& r : table)
-        for (const auto x : r.suffixes)
-            // ".series" names "x.vti.series", never a bare ".series"; the others are extensions.
-            if (name.size() > x.size() && name.ends_with(x) &&
-                (x == ".series" || path.extension() == x))
-                return &r;
-    return nullptr;
+std::string dims_text(dims3 d) {
+    return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
 }
 
-std::string format_suffixes(std::string_view last_separator) {
-    std::vector<std::string_view> all;
-    for (const auto& r : table) all.insert(all.end(), r.suffixes.begin(), r.suffixes.end());
-    std::string s;
-    for (std::size_t i = 0; i < all.size(); ++i)
-        s += std::string(i == 0 ? "" : i + 1 == all.size() ? last_separator : ", ") + std::string(all[i]);
-    return s;
+std::uint64_t file_size_of(const std::filesystem::path& p) {
+    require_regular_file(p, "a data file");
+    std::error_code ec;
+    const auto n = std::filesystem::file_size(p, ec);
+    if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
+    return n;
+}
+
+void require_bytes(const std::filesystem::path& data, std::uint64_t offset, std::uint64_t length, const std::string& who) {
+    const std::uint64_t size = file_size_of(data);
+    const auto end = checked_add(offset, length);
+    if (!end || *end > size)
+        throw error(data.string() + ": has " + std::to_string(size) + " bytes, but " + who + " needs " +
+                    std::to_string(length) + " bytes from offset " + std::to_string(offset));
 }
 
 variable_spec parse_variable(const std::string& text) {

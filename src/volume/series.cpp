@@ -46,26 +46,6 @@ bool natural_less(std::string_view a, std::string_view b) {
     return a.size() - i < b.size() - j;
 }
 
-std::string dims_text(dims3 d) {
-    return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
-}
-
-std::uint64_t file_size_of(const fs::path& p) {
-    require_regular_file(p, "a data file");
-    std::error_code ec;
-    const auto n = fs::file_size(p, ec);
-    if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
-    return n;
-}
-
-void require_bytes(const fs::path& data, std::uint64_t offset, std::uint64_t length, const std::string& who) {
-    const std::uint64_t size = file_size_of(data);
-    const auto end = checked_add(offset, length);
-    if (!end || *end > size)
-        throw error(data.string() + ": has " + std::to_string(size) + " bytes, but " + who + " needs " +
-                    std::to_string(length) + " bytes from offset " + std::to_string(offset));
-}
-
 namespace {
 
 std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {

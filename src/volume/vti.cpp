@@ -4,15 +4,16 @@
 
 #include <algorithm>
 #include <charconv>
-#include <cstring>
 #include <fstream>
 #include <limits>
 #include <cmath>
+#include <span>
 #include <sstream>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
 #include "common/regular_file.hpp"
+#include "volume/ascii.hpp"
 #include "volume/header_lines.hpp"
 #include "volume/reader.hpp"
 #include "volume/vtk_blocks.hpp"
@@ -74,6 +75,59 @@ struct vti_text {
     std::string appended_encoding;   // "raw" or "base64"; empty without appended data
 };
 
+// Where the AppendedData start tag begins in `buf`, scanning markup from `scan` (the start of the
+// first construct not yet scanned whole, which it advances); npos when `buf` does not hold it
+// yet. Comments, CDATA, processing instructions, declarations and attribute values are stepped
+// over, so a comment that mentions `<AppendedData` is not the data.
+std::size_t find_appended_tag(std::string_view buf, std::size_t& scan) {
+    constexpr std::string_view tag = "<AppendedData";
+    constexpr auto npos = std::string_view::npos;
+    while (true) {
+        const std::size_t lt = buf.find('<', scan);
+        if (lt == npos) {
+            scan = buf.size();
+            return npos;
+        }
+        scan = lt;
+        const std::string_view rest = buf.substr(lt);
+        // Past `end` from `from`, or false when `buf` ends first (more must be read).
+        auto skip_past = [&](std::string_view end, std::size_t from) {
+            const std::size_t e = buf.find(end, lt + from);
+            if (e == npos) return false;
+            scan = e + end.size();
+            return true;
+        };
+        if (rest.size() < tag.size() + 1) return npos;
+        if (rest.starts_with("<!--")) {
+            if (!skip_past("-->", 4)) return npos;
+        } else if (rest.starts_with("<![CDATA[")) {
+            if (!skip_past("]]>", 9)) return npos;
+        } else if (rest.starts_with("<?")) {
+            if (!skip_past("?>", 2)) return npos;
+        } else if (rest.starts_with("<!")) {
+            if (!skip_past(">", 2)) return npos;
+        } else if (rest.starts_with(tag) && std::string_view(" \t\r\n/>").find(rest[tag.size()]) != npos) {
+            return lt;
+        } else {
+            // A start or end tag: to its '>', outside quoted attribute values.
+            char quote = 0;
+            std::size_t i = 1;
+            for (; i < rest.size(); ++i) {
+                const char c = rest[i];
+                if (quote) {
+                    if (c == quote) quote = 0;
+                } else if (c == '"' || c == '\'') {
+                    quote = c;
+                } else if (c == '>') {
+                    break;
+                }
+            }
+            if (i >= rest.size()) return npos;
+            scan = lt + i + 1;
+        }
+    }
+}
+
 vti_text read_vti_text(const fs::path& path) {
     require_regular_file(path, "a VTK XML file");
     std::ifstream in(path, std::ios::binary);
@@ -84,12 +138,15 @@ vti_text read_vti_text(const fs::path& path) {
     constexpr std::size_t max_xml = std::size_t{256} << 20;  // XML text with inline data, at most
     char chunk[1 << 16];
     std::size_t marker = std::string::npos;
+    std::size_t scan = 0;
+    // Each read doubles what is held, so a construct rescanned from its start after every read
+    // (a long comment or attribute) costs at most twice its length in all.
     while (in && buf.size() < max_xml) {
-        in.read(chunk, sizeof chunk);
-        const auto got = static_cast<std::size_t>(in.gcount());
-        const std::size_t from = buf.size() > 20 ? buf.size() - 20 : 0;
-        buf.append(chunk, got);
-        marker = buf.find("<AppendedData", from);
+        const std::size_t held = buf.size();
+        buf.resize(held + std::min(std::max<std::size_t>(sizeof chunk, held), max_xml - held));
+        in.read(buf.data() + held, static_cast<std::streamsize>(buf.size() - held));
+        buf.resize(held + static_cast<std::size_t>(in.gcount()));
+        marker = find_appended_tag(buf, scan);
         if (marker != std::string::npos) break;
     }
     if (in.bad()) throw error(path.string() + ": cannot read");
@@ -191,10 +248,11 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     const variable_spec spec = parse_variable(opt.variable);
     std::string want = spec.name;
     if (want.empty()) want = point.attribute("Scalars").as_string("");
+    // Of two arrays of one name, the first (as VTK's reader and ParaView take it).
     pugi::xml_node array;
     if (want.empty()) array = arrays.front();
     for (auto a : arrays)
-        if (!want.empty() && want == a.attribute("Name").as_string()) array = a;
+        if (!array && want == a.attribute("Name").as_string()) array = a;
     if (!array) throw error(name + ": no point data array '" + want + "' (it has: " + names + ")");
     const std::string aname = array.attribute("Name").as_string();
     d.variable = aname;
@@ -224,14 +282,26 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     block.zlib = !compressor.empty();
     const std::string fmt = array.attribute("format").as_string();
     if (fmt == "ascii" || fmt == "binary") {
-        // Inline: the element's text, in place in the file (pugixml keeps its offset).
+        // Inline: the element's text, in place in the file. pugixml keeps its offset, but its
+        // value is normalised (CRLF to LF), so the bytes as written run from there to the next
+        // markup: the text holds no '<'.
         const auto pc = array.first_child();
         if (!pc || pc.type() != pugi::node_pcdata) throw error(where + ": no data in the element");
-        f.offset = static_cast<std::uint64_t>(pc.offset_debug());
-        f.length = std::strlen(pc.value());
+        const auto start = static_cast<std::size_t>(pc.offset_debug());
+        const std::size_t end = std::min(text.xml.find('<', start), text.xml.size());
+        f.offset = start;
+        f.length = end - start;
         if (fmt == "ascii") {
             f.enc = ascii_text{};
             f.big_endian = false;
+            // As many values as the extent and components need, no more (legacy ASCII refuses
+            // the same: what follows its values must be a keyword).
+            const auto values = std::as_bytes(std::span(text.xml)).subspan(start, end - start);
+            const std::uint64_t count = stored_bytes / scalar_size(*stored);
+            const std::size_t after = skip_ascii_values(values, 0, count, where);
+            if (text.xml.find_first_not_of(" \t\r\n", start + after) < end)
+                throw error(where + ": holds more ASCII values than the " + std::to_string(count) + " its extent and " +
+                            std::to_string(components) + " component" + (components == 1 ? "" : "s") + " need");
         } else {
             block.base64 = true;
             f.enc = block;

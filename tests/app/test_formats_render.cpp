@@ -96,6 +96,18 @@ BOOST_AUTO_TEST_CASE(every_format_renders_the_frames_of_the_nrrd_of_the_same_dat
     same_frames(s, "nrrd4d", {source("nrrd4d/flow.nrrd")}, "ref/float_*.nrrd", 3);
 }
 
+// tests/data/formats/make_quirks.py: each file differs from the plain one only in how it is written.
+BOOST_AUTO_TEST_CASE(a_vti_written_with_crlf_two_arrays_of_one_name_or_a_comment_renders_as_the_plain_file) {
+    scratch s;
+    same_frames(s, "ascii_crlf", {source("vti_quirks/ascii_crlf.vti")}, "vti/ascii.vti", 1);
+    same_frames(s, "base64_zlib_crlf", {source("vti_quirks/base64_zlib_crlf.vti")}, "vti/binary_zlib_u32_le.vti", 1);
+    same_frames(s, "base64_lines_crlf", {source("vti_quirks/base64_lines_crlf.vti")}, "vti/binary_none_u32_le.vti", 1);
+    // The first of two arrays named rho, with --var and without (PointData's Scalars names it).
+    same_frames(s, "two_arrays", {source("vti_quirks/two_arrays_one_name.vti")}, "vti/ascii.vti", 1);
+    same_frames(s, "two_arrays_var", {source("vti_quirks/two_arrays_one_name.vti"), "--var", "rho"}, "vti/ascii.vti", 1);
+    same_frames(s, "comment", {source("vti_quirks/comment_mentions_appended.vti")}, "vti/appended-raw_none_u32_le.vti", 1);
+}
+
 BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     scratch s;
     const fs::path m = s.path / "m.csv";

@@ -210,3 +210,38 @@ BOOST_AUTO_TEST_CASE(nrrd_4d_with_time_last) {
     o.time_axis = true;
     same_voxels(open_series({data("nrrd4d/no_kinds.nrrd")}, o), "float");
 }
+
+BOOST_AUTO_TEST_CASE(every_vti_fuzz_seed_reads_to_its_voxels_or_a_named_error) {
+    // fuzz/corpus/vti/: the seeds of fuzz/fuzz_vti.cpp (and any input it ever failed on); the
+    // same oracle as the target's: voxels of the series' size, or one tvvr::error naming the file.
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    int seeds = 0, read = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(src) / "fuzz/corpus/vti")) {
+        ++seeds;
+        BOOST_TEST_CONTEXT(e.path().filename()) {
+            try {
+                const series s = open({e.path().string()});
+                BOOST_TEST(read_step(s, 0).size() == s.voxel_bytes());
+                ++read;
+            } catch (const tvvr::error& x) {
+                BOOST_TEST(std::string(x.what()).find(e.path().filename().string()) != std::string::npos, x.what());
+            }
+        }
+    }
+    BOOST_TEST(seeds >= 10);
+    BOOST_TEST(read >= 8);  // the seeds are mostly valid files, from which the fuzzer mutates
+}
+
+BOOST_AUTO_TEST_CASE(vti_the_first_of_two_arrays_of_one_name_and_crlf_text_read_as_written) {
+    // fuzz/corpus/vti/two_arrays_one_name_crlf.vti: values 0..7 (CRLF), then 'a' again with 9s.
+    const char* src = std::getenv("TVVR_SOURCE_DIR");
+    BOOST_TEST_REQUIRE(src != nullptr);
+    const series s = open({(fs::path(src) / "fuzz/corpus/vti/two_arrays_one_name_crlf.vti").string()});
+    const auto v = read_step(s, 0);
+    BOOST_REQUIRE(v.size() == 8u);
+    for (std::size_t i = 0; i < 8; ++i) BOOST_TEST(static_cast<int>(v[i]) == static_cast<int>(i));
+    // With CRLF the first array's text as written is longer than pugixml's LF value: its range
+    // runs to the element's end.
+    BOOST_TEST(s.steps[0].length == std::string("\r\n0 1 2 3\r\n4 5 6 7\r\n").size());
+}

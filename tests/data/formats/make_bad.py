@@ -40,6 +40,8 @@ put("fmt_vti_int64.vti", src("vti/ascii.vti").replace(b'type="Float32"', b'type=
 put("fmt_vti_polydata.vti", src("vti/ascii.vti").replace(b'type="ImageData"', b'type="PolyData"'))
 put("fmt_vti_ascii_short.vti", src("vti/ascii.vti").replace(b"0.25 0.375", b"0.25", 1))
 put("fmt_vti_ascii_word.vti", src("vti/ascii.vti").replace(b"0.25 0.375", b"0.25 zero", 1))
+# One value more than the extent: refused as legacy ASCII refuses it (it was read, the extra dropped).
+put("fmt_vti_ascii_long.vti", src("vti/ascii.vti").replace(b"0.25 0.375", b"0.25 0.375 0.5", 1))
 # A collection naming a file that is not there, and one with two files at one time.
 put("fmt_missing.pvd", '<?xml version="1.0"?>\n<VTKFile type="Collection"><Collection>\n'
     '<DataSet timestep="0" file="fmt_nowhere.vti"/>\n</Collection></VTKFile>\n')
@@ -51,7 +53,15 @@ put("fmt_series_no_time.vti.series", '{"file-series-version": "1.0", "files": [{
 # Sizes that disagree across files of one series.
 os.makedirs(os.path.join(BAD, "fmt_mixed"), exist_ok=True)
 shutil.copy(os.path.join(HERE, "vti/ascii.vti"), os.path.join(BAD, "fmt_mixed/a_0.vti"))
-put("fmt_mixed/a_1.vti", src("vti/ascii.vti").replace(b'WholeExtent="0 11 0 9 0 7"', b'WholeExtent="0 11 0 9 0 6"')
+# (a_1 holds the values of its own extent, 12x10x7: more would be refused before the sizes compare.)
+def first_values(vti, n):
+    start = vti.index(b">", vti.index(b'format="ascii"')) + 1
+    end = vti.index(b"</DataArray>", start)
+    return vti[:start] + b"\n" + b" ".join(vti[start:end].split()[:n]) + b"\n" + vti[end:]
+
+
+put("fmt_mixed/a_1.vti", first_values(src("vti/ascii.vti"), 12 * 10 * 7)
+    .replace(b'WholeExtent="0 11 0 9 0 7"', b'WholeExtent="0 11 0 9 0 6"')
     .replace(b'Extent="0 11 0 9 0 7"', b'Extent="0 11 0 9 0 6"'))
 # Legacy VTK: truncated binary, another data set, a point count that contradicts the sizes.
 leg = src("legacy/bin_0.vtk")

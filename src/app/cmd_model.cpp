@@ -15,6 +15,7 @@
 #include "common/stream_text.hpp"
 #include "metrics/csv.hpp"
 #include "model/choose.hpp"
+#include "model/simulate.hpp"
 
 namespace tvvr::app {
 
@@ -25,6 +26,8 @@ struct model_args {
     int P = 0;
     int N = 0;
     int K = 0;
+    int frames = 0;  // --frames: frames over the N steps (0: one per step)
+    std::string interpolation = "linear";
     std::optional<std::string> criterion;
     std::string csv;
     std::string model = "tvvr";
@@ -43,7 +46,11 @@ void add_common(CLI::App* sub, model_args& a) {
     sub->add_option("--calibration", a.calibration, "CSV group_size,t_io,t_or[,t_read] in seconds")
         ->required();
     sub->add_option("-P,--processors", a.P, "rendering nodes")->required()->check(CLI::PositiveNumber);
-    sub->add_option("-N,--steps", a.N, "time steps (frames)")->required()->check(CLI::PositiveNumber);
+    sub->add_option("-N,--steps", a.N, "time steps read (one frame each unless --frames)")->required()->check(CLI::PositiveNumber);
+    sub->add_option("--frames", a.frames, "frames rendered, spread evenly over the N steps' time (render --frames)")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--time-interpolation", a.interpolation, "linear or nearest: the steps a frame between two reads")
+        ->capture_default_str();
     sub->add_option("-K,--readahead", a.K, "read-ahead buffers (0: the paper's machine)")
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--criterion", a.criterion, "overall, startup or interframe: print only that choice");
@@ -56,7 +63,11 @@ void add_common(CLI::App* sub, model_args& a) {
 
 model::sweep sweep_for(const model_args& a, bool simulated) {
     const auto cal = model::read_calibration_csv(a.calibration);
-    return model::sweep_of(parse_choice(model::model_kind_names, a.model, "--model"), simulated, cal, a.P, a.N, a.K, queue_of(a.distribution));
+    if (a.interpolation != "linear" && a.interpolation != "nearest")
+        throw usage_error("--time-interpolation " + a.interpolation + ": expected linear or nearest");
+    const std::vector<int> reads = model::timeline_reads(a.N, a.frames, a.interpolation == "linear");
+    return model::sweep_of(parse_choice(model::model_kind_names, a.model, "--model"), simulated, cal, a.P, reads, a.K,
+                           queue_of(a.distribution));
 }
 
 void report(const model_args& a, bool simulated) {
@@ -68,6 +79,9 @@ void report(const model_args& a, bool simulated) {
     std::printf("%s by the %s model: P = %d, N = %d, K = %d, calibration %s\n", simulated ? "simulated" : "predicted",
                 kind == model::model_kind::tvvr ? "tvvr pipeline's (simulate_queued)" : "paper's", a.P, a.N, a.K,
                 a.calibration.c_str());
+    if (a.frames > 0)
+        std::printf("%d frames over the %d steps (%s): each step read once, every frame rendered (simulated)\n", a.frames, a.N,
+                    a.interpolation.c_str());
     if (kind == model::model_kind::paper && !simulated && a.K > 0)
         std::printf("(K >= 1: closed form with unbounded buffers, a lower bound; 'simulate' is exact)\n");
     std::printf("%6s %6s %12s %12s %14s\n", "L", "P/L", "overall_s", "startup_s", "interframe_s");

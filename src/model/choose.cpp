@@ -1,6 +1,7 @@
 // Sweeps over L by closed form or by simulation, and the argmin per criterion.
 #include "model/choose.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <string>
@@ -91,6 +92,39 @@ sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue
         r.startup_s = d.startup_latency_s;
         return r;
     });
+}
+
+sweep simulate_all(const calibration& cal, int P, const std::vector<int>& reads, int K) {
+    const int N = static_cast<int>(reads.size());
+    check_simulation_fits(N);
+    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
+        const auto d = metrics::derive(simulate(c, reads, L, K));
+        prediction r;
+        r.overall_s = d.overall_s;
+        r.startup_s = d.startup_latency_s;
+        return r;
+    });
+}
+
+sweep simulate_all_queued(const calibration& cal, int P, const std::vector<int>& reads, int K, int queue) {
+    const int N = static_cast<int>(reads.size());
+    check_simulation_fits(N);
+    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
+        const auto d = metrics::derive(simulate_queued(c, reads, L, K, queue));
+        prediction r;
+        r.overall_s = d.overall_s;
+        r.startup_s = d.startup_latency_s;
+        return r;
+    });
+}
+
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, const std::vector<int>& reads, int K, int queue) {
+    const bool frames_are_steps = std::all_of(reads.begin(), reads.end(), [](int r) { return r == 1; });
+    const int N = static_cast<int>(reads.size());
+    if (frames_are_steps) return sweep_of(m, simulated, cal, P, N, K, queue);
+    // The closed forms count one read per frame: a timeline of other shape is simulated.
+    if (m == model_kind::tvvr) return simulate_all_queued(cal, P, reads, K, queue);
+    return simulate_all(cal, P, reads, K);
 }
 
 sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue) {

@@ -53,6 +53,15 @@ sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue
 // simulate_all (discrete events, exact for any K).
 sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, int N, int K, int queue);
 
+// The same for a run of N_frames frames that read N_steps steps (reads[f]: the steps frame f
+// reads first, model::timeline_reads; docs/model.md, "Frames and steps"): T(L) with N_steps
+// reads and N_frames renders. Every entry 1 is the call above; otherwise both models are
+// simulated (their closed forms count one read per frame): tvvr by simulate_queued, the paper's
+// machine by simulate, each with the reads per frame.
+sweep simulate_all(const calibration& cal, int P, const std::vector<int>& reads, int K);
+sweep simulate_all_queued(const calibration& cal, int P, const std::vector<int>& reads, int K, int queue);
+sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, const std::vector<int>& reads, int K, int queue);
+
 // The row with the least value of the criterion. Ties (within a relative 1e-9) go to the
 // smallest L: fewer groups hold fewer volumes in memory at once and start up sooner.
 // Throws tvvr::error for no rows.

@@ -2,6 +2,8 @@
 // L groups and K read-ahead buffers, for any machine size.
 #pragma once
 
+#include <vector>
+
 #include "metrics/metrics.hpp"
 #include "model/equations.hpp"
 
@@ -42,5 +44,21 @@ metrics::run_log simulate(const step_cost& c, int N, int L, int K);
 // the group took the step (as the pipeline logs it), which is later than the host's send when
 // the step waited in the inbox.
 metrics::run_log simulate_queued(const step_cost& c, int N, int L, int K, int queue);
+
+// A run whose frames are not its steps (docs/pipeline.md, "The timeline"): N_steps reads and
+// N_frames renders. reads[f] is how many steps frame f reads first (0: its steps were read for an
+// earlier frame; 1; 2 for a blend whose both steps are new); the sum is N_steps, the size N_frames.
+// `steps` steps shown by `frames` frames spread evenly over their time (0: one frame per step,
+// every entry 1), `linear` blending the two steps around a frame between them (else the nearer
+// one), as pipeline::make_timeline places them. Throws tvvr::error for steps < 1 or frames < 0.
+std::vector<int> timeline_reads(int steps, int frames, bool linear);
+
+// simulate() and simulate_queued() for such a run: the disk reads reads[f] steps for frame f, back
+// to back (none for a frame whose steps are held), with the read-ahead counted in steps (step j
+// may be read once the host has asked for step j - K); the host distributes every frame
+// (t_io - t_read, cut from the steps it holds) and every frame's group renders it. With every
+// entry 1 they are the functions above. host_io_busy = N_steps t_read + N_frames (t_io - t_read).
+metrics::run_log simulate(const step_cost& c, const std::vector<int>& reads, int L, int K);
+metrics::run_log simulate_queued(const step_cost& c, const std::vector<int>& reads, int L, int K, int queue);
 
 }  // namespace tvvr::model

@@ -17,6 +17,29 @@ model::sweep predict_pipeline(const model::calibration& cal, const options& o, i
     return model::simulate_all_queued(cal, o.processors, N, o.readahead, group_queue(o));
 }
 
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, const std::vector<int>& reads) {
+    if (std::all_of(reads.begin(), reads.end(), [](int r) { return r == 1; }))
+        return predict_pipeline(cal, o, static_cast<int>(reads.size()));
+    return model::simulate_all_queued(cal, o.processors, reads, o.readahead, group_queue(o));
+}
+
+std::vector<int> run_reads(const series& s, const options& o) {
+    const timeline line = make_timeline(s, o.steps, o.frames, o.interpolation);
+    std::vector<int> reads;
+    int held = -1;  // the last step read
+    auto count = [&](const frame_point& p) {
+        const int last = p.blends() ? p.step1 : p.step0;
+        const int n = (p.step0 > held ? 1 : 0) + (p.blends() && p.step1 > held ? 1 : 0);
+        held = std::max(held, last);
+        reads.push_back(n);
+    };
+    if (o.only_frames.empty())
+        for (const frame_point& p : line.frames) count(p);
+    else
+        for (int n : o.only_frames) count(line.frames.at(static_cast<std::size_t>(n)));
+    return reads;
+}
+
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
     check_options(o, false);  // bad options fail here, before a calibration run
@@ -59,7 +82,7 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
         const auto& f = log.frames.front();
         out.cold_s[p] = std::max(0.0, metrics::appears(f, log) - f.read_start - out.cal.at(p).t_or);
     }
-    out.predicted = predict_pipeline(out.cal, o, n);
+    out.predicted = predict_pipeline(out.cal, o, run_reads(s, o));
     // Every run starts cold, and the first step's extra time delays everything behind it.
     for (auto& r : out.predicted.rows) {
         r.overall_s += out.cold_s[r.group_size];

@@ -38,6 +38,13 @@ int group_queue(const options& o);
 // them), so no scaling is applied; for a calibration of groups measured alone on a machine with
 // fewer cores than P, scale it with model::on_shared_cores first.
 model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N);
+// The same for a run whose frames are not its steps: reads[f], the steps the frame at position f
+// reads first (run_reads), so T(L) counts N_steps reads and N_frames renders.
+model::sweep predict_pipeline(const model::calibration& cal, const options& o, const std::vector<int>& reads);
+
+// The steps each frame of the run o describes (its timeline, o.only_frames) reads first, by
+// position: 1 for each when frames are steps; 0 for a frame whose steps an earlier one read.
+std::vector<int> run_reads(const series& s, const options& o);
 
 // Runs, for every group size p dividing o.processors, the pipeline with all P nodes as L = P / p
 // groups, K = 0 and no output on the first `steps` x L steps of `s` (`steps` per group),

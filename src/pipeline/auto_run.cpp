@@ -120,8 +120,11 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     // Every L predicted for the `remaining` frames; `current` (0: none, the run has not started)
     // is warm, every other L pays a cold first step per group (fresh bricks of another size, and
     // the frames of the old partitioning still draining).
+    const std::vector<int> reads = run_reads(s, o);  // by position: steps read and frames rendered apart
     auto predicted = [&](int remaining, int current) {
-        model::sweep sw = predict_pipeline(model_cal, o, remaining);
+        const std::vector<int> left(reads.end() - std::min<std::ptrdiff_t>(remaining, static_cast<std::ptrdiff_t>(reads.size())),
+                                    reads.end());
+        model::sweep sw = predict_pipeline(model_cal, o, left);
         for (auto& r : sw.rows) {
             double extra = current == 0 ? known.setup_s : 0.0;
             if (r.L != current) extra += known.cold_s.count(r.group_size) ? known.cold_s.at(r.group_size) : 0.0;

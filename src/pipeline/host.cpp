@@ -300,9 +300,9 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             while (held.empty() || held.back().step < point.step1) {
                 held_step h;
                 h.step = plan.read_steps[static_cast<std::size_t>(steps_taken)];
+                ++steps_taken;  // taken from the read-ahead, read or not
                 try {
                     h.data = co_await ra.next();
-                    ++steps_taken;
                     h.decoded = decode_if_needed(plan, h.step, h.data);
                     if (plan.dist != distribution::direct) {
                         frame_point on_step;
@@ -311,7 +311,6 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                     }
                 } catch (const tvvr::error& e) {
                     if (!plan.skip_unreadable_steps) throw;
-                    ++steps_taken;
                     h.unreadable = e.what();
                     for (auto& b : h.data.pieces) ra.give_back(std::move(b));
                     h.data.pieces.clear();

@@ -2,6 +2,9 @@
 // where they do not.
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
+#include <vector>
+
 #include "common/error.hpp"
 #include "metrics/metrics.hpp"
 #include "model/equations.hpp"
@@ -161,4 +164,47 @@ BOOST_AUTO_TEST_CASE(the_inbox_closed_form_equals_the_queued_simulator_without_d
                 BOOST_TEST_CONTEXT("L " << L << " N " << N << " t_io " << t_io)
                 BOOST_TEST(queued_overall(c, N, L, 0, 1) == overall_inbox(N, L, c), tt::tolerance(1e-12));
             }
+}
+
+// Frames against steps (docs/model.md, "Frames and steps"): T(L) with N_steps reads and N_frames renders.
+BOOST_AUTO_TEST_CASE(a_timeline_reads_each_step_once_however_many_frames_show_it) {
+    const std::vector<int> one = timeline_reads(16, 0, true);
+    BOOST_TEST(one.size() == 16u);
+    BOOST_TEST(std::count(one.begin(), one.end(), 1) == 16);
+    for (bool linear : {true, false}) {
+        const std::vector<int> r = timeline_reads(16, 64, linear);
+        BOOST_TEST(r.size() == 64u);
+        int sum = 0;
+        for (int x : r) sum += x;
+        BOOST_TEST(sum == 16);  // every step once
+        BOOST_TEST(r.front() == 1);
+    }
+    // Linear reads a step at the first frame past the one before it; nearest at the first frame closer to it.
+    const std::vector<int> lin = timeline_reads(4, 7, true), near = timeline_reads(4, 7, false);
+    BOOST_TEST((lin == std::vector<int>{1, 1, 0, 1, 0, 1, 0}));
+    BOOST_TEST((near == std::vector<int>{1, 1, 0, 1, 0, 1, 0}));  // frame 1 at 0.5 goes to step 1
+    const std::vector<int> still = timeline_reads(1, 120, true);
+    BOOST_TEST(still.front() == 1);
+    BOOST_TEST(std::count(still.begin(), still.end(), 0) == 119);
+}
+
+BOOST_AUTO_TEST_CASE(frames_that_are_steps_simulate_as_before_and_an_io_bound_timeline_pays_its_steps_reads_only) {
+    const step_cost c{1.0, 1.01, 1.0};  // t_io = t_read = 1 s, distribution free, t_g = 0.01 s
+    for (int L : {1, 2})
+        for (int K : {0, 1, 3}) {
+            const auto a = simulate_queued(c, 12, L, K, 1), b = simulate_queued(c, std::vector<int>(12, 1), L, K, 1);
+            BOOST_TEST(tvvr::metrics::derive(a).overall_s == tvvr::metrics::derive(b).overall_s);
+            const auto pa = simulate(c, 12, L, K), pb = simulate(c, std::vector<int>(12, 1), L, K);
+            BOOST_TEST(tvvr::metrics::derive(pa).overall_s == tvvr::metrics::derive(pb).overall_s);
+        }
+    // 16 steps as 64 frames, L = 1, K = 1: the disk reads the 16 steps back to back (each may
+    // start once the one before was asked for), frame 59 is the first to need step 15 and
+    // appears at 16 + 0.01; frames 60..63 follow it 0.01 apart. 64 steps need 64 reads.
+    const auto log = simulate_queued(c, timeline_reads(16, 64, true), 1, 1, 1);
+    const auto d = tvvr::metrics::derive(log);
+    BOOST_TEST(d.overall_s == 16.05, tt::tolerance(1e-9));
+    BOOST_TEST(log.host_io_busy == 16.0, tt::tolerance(1e-12));
+    BOOST_TEST(tvvr::metrics::derive(simulate_queued(c, 64, 1, 1, 1)).overall_s >= 64.0);
+    // The paper's machine too: a frame whose steps are held costs its group work only.
+    BOOST_TEST(tvvr::metrics::derive(simulate(c, timeline_reads(16, 64, true), 1, 0)).overall_s < 16.0 + 64 * 0.01 + 1e-9);
 }

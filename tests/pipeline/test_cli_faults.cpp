@@ -40,7 +40,8 @@ BOOST_AUTO_TEST_CASE(sigint_and_sigterm_keep_the_frames_written_and_exit_130_or_
         const auto csv = dir.path() / ("m" + std::to_string(sig) + ".csv");
         // A slow disk (1 MB/s: 0.13 s a step) so the run is still going when the signal comes.
         const child_result r = run_tvvr(
-            {"render", (dir.path() / "in").string(), "-o", out.string(), "--io-bandwidth", "1", "--metrics", csv.string(), "-q"},
+            {"render", (dir.path() / "in").string(), "-o", out.string(), "--io-bandwidth", "1", "--metrics", csv.string(), "-q",
+             "--format", "exr"},
             dir.path() / "err.txt", {}, [&](pid_t pid) {
                 const auto first = out / output::frame_name(1, output::format::exr);
                 const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);

@@ -65,9 +65,15 @@ model::sweep sweep_for(const model_args& a, bool simulated) {
     const auto cal = model::read_calibration_csv(a.calibration);
     if (a.interpolation != "linear" && a.interpolation != "nearest")
         throw usage_error("--time-interpolation " + a.interpolation + ": expected linear or nearest");
+    const model::model_kind kind = parse_choice(model::model_kind_names, a.model, "--model");
+    if (a.frames == 0) return model::sweep_of(kind, simulated, cal, a.P, a.N, a.K, queue_of(a.distribution));
+    // The frames' reads are a list, one entry a frame: bounded before it is made.
+    constexpr int most_frames = 100'000'000;
+    if (a.frames > most_frames)
+        throw usage_error("--frames " + std::to_string(a.frames) + ": the model simulates every frame; at most " +
+                          std::to_string(most_frames));
     const std::vector<int> reads = model::timeline_reads(a.N, a.frames, a.interpolation == "linear");
-    return model::sweep_of(parse_choice(model::model_kind_names, a.model, "--model"), simulated, cal, a.P, reads, a.K,
-                           queue_of(a.distribution));
+    return model::sweep_of(kind, simulated, cal, a.P, reads, a.K, queue_of(a.distribution));
 }
 
 void report(const model_args& a, bool simulated) {

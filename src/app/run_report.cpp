@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <set>
 #include <cstdio>
 #include <iterator>
 #include <stdexcept>
@@ -41,8 +42,10 @@ int report_run(const run_report& rep) {
         std::uint64_t clipped = 0, seen = 0;
         std::string steps;
         int listed = 0, with = 0;
+        // Counted once per step: a step shown by several frames (--frames) is one step's voxels.
+        std::set<int> counted;
         for (const auto& f : r.log.frames) {
-            if (std::isnan(f.clipped)) continue;
+            if (std::isnan(f.clipped) || !counted.insert(f.step).second) continue;
             seen += static_cast<std::uint64_t>(s.dims.count());
             if (f.clipped <= 0) continue;
             clipped += static_cast<std::uint64_t>(f.clipped);
@@ -100,7 +103,7 @@ int report_run(const run_report& rep) {
             std::string from = pipeline::range_source_name(rr.source);
             if (rr.source == pipeline::range_source::scan) {
                 from = "a scan of all " + std::to_string(rr.scanned.size()) + " steps, in the start-up latency; ";
-                from += rr.kept > 0 && rr.kept >= plan.frames()
+                from += rr.kept > 0 && rr.kept >= static_cast<int>(plan.read_steps.size())
                             ? "read once: the scan's reads are the frames' reads"
                             : "the series is read twice, by the scan and by the run";
             }

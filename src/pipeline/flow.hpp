@@ -73,6 +73,14 @@ struct voxels_read {
     io::aligned_buffer buffer;
     std::shared_ptr<const frame_view> view;
 };
+// A frame that shows the same voxels as this node's previous frame with voxels (the same steps
+// and weight, under the same L: a still volume's orbit, frames between the same two steps with
+// nearest): no voxels travel, the node renders the brick it kept (node_state::kept).
+struct voxels_kept {
+    int frame = -1;
+    int partitions = 1;
+    std::shared_ptr<const frame_view> view;
+};
 // --on-error skip: the frame's step could not be read; nothing else of this frame follows.
 struct frame_skipped {
     int frame = -1;
@@ -84,7 +92,7 @@ struct frames_over {
     int frame = -1;  // none
     int partitions = 0;
 };
-using data_msg = std::variant<voxels_cut, voxels_read, frame_skipped, frames_over>;
+using data_msg = std::variant<voxels_cut, voxels_read, voxels_kept, frame_skipped, frames_over>;
 
 // Node -> node within a group (peer inbox).
 // A layer of the partial image: what rank `from` sends in compositing round `round`.

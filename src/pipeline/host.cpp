@@ -6,6 +6,7 @@
 #include <limits>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <variant>
 
 #include <asio/co_spawn.hpp>
@@ -281,6 +282,9 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
         std::deque<held_step> held;
         int steps_taken = 0;  // steps taken from the read-ahead
         std::shared_ptr<const frame_view> last_view;
+        // What each group's previous frame with voxels showed (steps, weight), under sent_under.
+        std::vector<std::optional<std::array<double, 3>>> sent;
+        int sent_under = 0;
         auto find_held = [&](int step) -> held_step& {
             for (auto& h : held)
                 if (h.step == step) return h;
@@ -350,7 +354,23 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 // In flight: this frame, the steps read ahead of it, and the frames not yet appeared.
                 ++hs.in_flight;
                 out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - steps_taken));
-                co_await distribute(hs, part, frame, std::move(view), first, second);
+                // The same voxels as the group's previous frame under this L: its nodes render the
+                // bricks they kept, nothing is cut or sent (a still volume's orbit).
+                const std::array<double, 3> shows{static_cast<double>(point.step0), static_cast<double>(point.step1), point.weight};
+                if (L != sent_under) {
+                    sent.assign(static_cast<std::size_t>(L), std::nullopt);
+                    sent_under = L;
+                }
+                auto& last = sent[static_cast<std::size_t>(rec.group)];
+                if (plan.dist != distribution::direct && last && *last == shows) {
+                    const int group = part.group_for_frame(frame);
+                    for (int r = 0; r < part.group_size(); ++r)
+                        co_await boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(
+                            data_msg{voxels_kept{frame, L, view}});
+                } else {
+                    last = shows;
+                    co_await distribute(hs, part, frame, std::move(view), first, second);
+                }
             }
             // Steps no later frame shows go back to the pool.
             const int keep_from = frame + 1 < n ? plan.point(frame + 1).step0 : std::numeric_limits<int>::max();

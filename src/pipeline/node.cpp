@@ -55,8 +55,13 @@ struct node_state {
         std::vector<peer_msg> early;  // arrived before they were wanted
     };
     std::map<int, slot> slots;
-    // Bricks kept from frame to frame: init reuses their memory (no fresh page faults).
-    std::vector<std::unique_ptr<render::brick>> spare;
+    // Bricks kept from frame to frame: init reuses their memory (no fresh page faults). A spare
+    // that `kept` still points to is in use.
+    std::vector<std::shared_ptr<render::brick>> spare;
+    // The brick of this node's latest frame with voxels, after its init: a voxels_kept frame
+    // renders it again. Dropped when the next frame with voxels arrives (before that frame takes
+    // a brick), so a node holds no more bricks than its window.
+    std::shared_ptr<const render::brick> kept;
     // Partial images kept from frame to frame likewise (render_brick clears them).
     std::vector<tvvr::image> spare_images;
     // The blend of a frame between two steps, kept from frame to frame likewise (init copies it
@@ -210,7 +215,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     voxels_read* read = std::get_if<voxels_read>(&data);
     voxels_cut* cut = std::get_if<voxels_cut>(&data);
     // The frame's view, computed once by the host (shared, read-only).
-    const std::shared_ptr<const frame_view> view = read ? read->view : cut->view;
+    const std::shared_ptr<const frame_view> view = read ? read->view : cut ? cut->view : std::get<voxels_kept>(data).view;
     if (frame == st.run.hooks.inject_failure_at && rank == 0)
         throw std::runtime_error("injected failure at frame " + std::to_string(view->point.number));
 
@@ -221,24 +226,35 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
 
     // init
     auto t = clock::now();
-    std::unique_ptr<render::brick> b;
-    if (!st.spare.empty()) {
-        b = std::move(st.spare.back());
-        st.spare.pop_back();
+    std::shared_ptr<const render::brick> b;
+    if (std::holds_alternative<voxels_kept>(data)) {  // the same voxels as the last frame: its brick stands
+        if (!st.kept) throw std::logic_error("frame " + std::to_string(frame) + ": no brick kept to render again");
+        b = st.kept;
     } else {
-        b = std::make_unique<render::brick>();
+        st.kept.reset();
+        std::shared_ptr<render::brick> fresh;
+        for (auto it = st.spare.begin(); it != st.spare.end(); ++it)
+            if (it->use_count() == 1) {
+                fresh = std::move(*it);
+                st.spare.erase(it);
+                break;
+            }
+        if (!fresh) fresh = std::make_shared<render::brick>();
+        std::span<const std::byte> voxels = read ? read->buffer.span() : cut->bytes.span();
+        scalar_type type = in.type;
+        if (view->point.blends()) {  // between two steps: their voxels blended, on this node's brick
+            type = blend_type(in.type);
+            st.blend.resize(voxels.size() / scalar_size(in.type) * scalar_size(type));
+            blend_voxels(voxels, cut->next.span(), in.type, view->point.weight, st.blend);
+            voxels = st.blend;
+        }
+        render::init_brick(*fresh, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
+                           view->range);
+        st.totals.nonfinite_voxels += fresh->nonfinite;
+        st.kept = fresh;
+        st.spare.push_back(fresh);  // back to the spares once this task and `kept` let go
+        b = std::move(fresh);
     }
-    std::span<const std::byte> voxels = read ? read->buffer.span() : cut->bytes.span();
-    scalar_type type = in.type;
-    if (view->point.blends()) {  // between two steps: their voxels blended, on this node's brick
-        type = blend_type(in.type);
-        st.blend.resize(voxels.size() / scalar_size(in.type) * scalar_size(type));
-        blend_voxels(voxels, cut->next.span(), in.type, view->point.weight, st.blend);
-        voxels = st.blend;
-    }
-    render::init_brick(*b, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
-                       view->range);
-    st.totals.nonfinite_voxels += b->nonfinite;
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
     if (read)  // direct: the read buffer goes back to the host's pool
@@ -261,7 +277,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     ro.stop = &st.m.stop_flag();
     ro.preint = view->preint.get();
     const render::render_stats cast = render::render_brick(*b, cam, view->tf, ro, partial);
-    st.spare.push_back(std::move(b));
+    b.reset();
     if (cast.stopped) throw runtime::stopped{};  // the image is incomplete: nothing of it goes on
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();
@@ -346,7 +362,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     // Start-up: fault in one brick's buffers now, while the host reads the first step, instead
     // of in the first step's init (24 MiB of fresh pages for 128^3 on one node).
     if (plan.decomps.count(plan.part.group_size()) != 0) {
-        auto b = std::make_unique<render::brick>();
+        auto b = std::make_shared<render::brick>();
         render::prepare_brick(*b, plan.decomp_for(plan.part.group_size()).data_box(plan.part.rank_of(node)));
         st.spare.push_back(std::move(b));
     }
@@ -376,7 +392,10 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
                 continue;
             }
             data_msg mine;
-            if (plan.dist == distribution::slices) {
+            if (std::holds_alternative<voxels_kept>(first)) {
+                mine = std::move(first);
+                st.add_busy(stage::receive, t);
+            } else if (plan.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
                 // A blending frame's slices come twice: the first step's, then the second's.
                 const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));

@@ -10,7 +10,11 @@ namespace tvvr::app {
 
 void add_serve_options(CLI::App* sub, serve_args& a, bool linger) {
     sub->add_option("--serve", a.listen, "live view: serve the run's page at ADDR:PORT (port 0: a free one)");
-    sub->add_option("--serve-token", a.token, "the live view's token (default: generated when ADDR is not loopback)");
+    // Checked as the line is parsed (a usage error, exit 2): the token goes into the printed URL
+    // and is compared as sent, so only characters a URL carries as they are (serve/rules.hpp).
+    sub->add_option("--serve-token", a.token,
+                    "the live view's token: A-Z a-z 0-9 - . _ ~ (default: generated when ADDR is not loopback)")
+        ->check(CLI::Validator([](std::string& t) { return serve::token_problem(t); }, "TOKEN"));
     if (linger) sub->add_flag("--serve-linger", a.linger, "keep serving the finished run until Ctrl-C");
     sub->add_option("--serve-max-connections", a.max_connections, "live view: open connections at most; the next gets 503")
         ->capture_default_str();
@@ -21,8 +25,6 @@ std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame
     const serve::listen_address where = serve::parse_listen(a.listen, "--serve");
     if (a.max_connections < 1)
         throw tvvr::error("--serve-max-connections " + std::to_string(a.max_connections) + ": must be at least 1");
-    if (!a.token.empty() && a.token.find_first_of("&?# \t\r\n") != std::string::npos)
-        throw tvvr::error("--serve-token: may not hold '&', '?', '#' or white space");
     serve::settings s;
     s.address = where.address;
     s.port = where.port;

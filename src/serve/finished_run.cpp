@@ -7,7 +7,12 @@
 #include <cstring>
 #include <set>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "common/error.hpp"
+#include "common/one_line.hpp"
 #include "common/list_dir.hpp"
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
@@ -27,11 +32,57 @@ int frame_step(const std::string& name, std::string& ext) {
     if (ec != std::errc{} || end != digits.data() + digits.size() || digits.front() == '-' || digits.front() == '+') return -1;
     return v;
 }
+
+// A PNG's width and height from its signature and IHDR chunk (the first 24 bytes); left as they
+// are when the bytes are not a PNG's.
+void png_size(const std::string& head, int& width, int& height) {
+    static constexpr unsigned char signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (head.size() < 24 || std::memcmp(head.data(), signature, 8) != 0 || head.compare(12, 4, "IHDR") != 0) return;
+    auto be32 = [&](std::size_t at) {
+        std::uint32_t v = 0;
+        for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(head[at + i]);
+        return v;
+    };
+    const std::uint32_t w = be32(16), h = be32(20);
+    if (w == 0 || h == 0 || w > 0x7fffffff || h > 0x7fffffff) return;
+    width = static_cast<int>(w);
+    height = static_cast<int>(h);
+}
+
+// The metrics CSV is a control file, not volume data: refused at once, before it is read, when it
+// is not a regular file (a FIFO would block the read, /dev/zero never ends) or is larger than
+// metrics_file_limit. Opened with O_NONBLOCK and checked with fstat on the open descriptor; the
+// CSV reader then reads that same open file (/proc/self/fd/N), so the file checked is the file
+// read, and its messages name the file as the user gave it.
+metrics::run_log read_metrics_file(const std::filesystem::path& file) {
+    const std::string shown = one_line(file.string());
+    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) throw tvvr::error(shown + ": cannot open the metrics CSV: " + std::strerror(errno));
+    struct closer {
+        int fd;
+        ~closer() { ::close(fd); }
+    } const guard{fd};
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) throw tvvr::error(shown + ": cannot read the metrics CSV: " + std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) throw tvvr::error(shown + ": is a directory, expected a metrics CSV");
+    if (!S_ISREG(st.st_mode)) throw tvvr::error(shown + ": is not a regular file (a FIFO, socket or device), expected a metrics CSV");
+    if (static_cast<std::uint64_t>(st.st_size) > metrics_file_limit)
+        throw tvvr::error(shown + ": larger than " + std::to_string(metrics_file_limit >> 20) + " MiB, the limit for a metrics CSV");
+    const std::string by_fd = "/proc/self/fd/" + std::to_string(fd);
+    try {
+        return metrics::read_frames_csv(by_fd);
+    } catch (const tvvr::error& e) {
+        std::string what = e.what();
+        if (what.starts_with(by_fd)) what = shown + what.substr(by_fd.size());
+        throw tvvr::error(what);
+    }
+}
 }  // namespace
 
-frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem::path metrics_csv, std::size_t cache_bytes) {
+frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem::path metrics_csv, std::size_t cache_bytes,
+                              std::size_t frame_file_limit) {
     std::error_code ec;
-    if (!std::filesystem::is_directory(dir, ec)) throw tvvr::error(dir.string() + ": not a directory");
+    if (!std::filesystem::is_directory(dir, ec)) throw tvvr::error(one_line(dir.string()) + ": not a directory");
     run_info info;
     info.frames_dir = dir;
     info.finished = true;
@@ -41,18 +92,20 @@ frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem:
         std::string ext;
         const int step = frame_step(std::string(name), ext);
         if (step < 0) return;
+        // lstat: a link is never listed (and never read: frame_dir opens with O_NOFOLLOW).
         std::error_code not_regular;
-        if (!std::filesystem::is_regular_file(dir / name, not_regular)) return;
+        if (!std::filesystem::is_regular_file(std::filesystem::symlink_status(dir / name, not_regular))) return;
         files.insert(step);
         (ext == ".png" ? info.png_files : info.exr_files) = true;
     });
     if (!listed) throw tvvr::error(dir.string() + ": cannot list the directory: " + std::strerror(errno));
 
-    if (metrics_csv.empty() && std::filesystem::is_regular_file(dir / "metrics.csv", ec)) metrics_csv = dir / "metrics.csv";
+    if (metrics_csv.empty() && std::filesystem::is_regular_file(std::filesystem::symlink_status(dir / "metrics.csv", ec)))
+        metrics_csv = dir / "metrics.csv";
     std::vector<metrics::frame_record> rows;
     bool written = true;
     if (!metrics_csv.empty()) {
-        const metrics::run_log log = metrics::read_frames_csv(metrics_csv);
+        const metrics::run_log log = read_metrics_file(metrics_csv);
         rows = log.frames;
         written = log.frames_written;
         std::stable_sort(rows.begin(), rows.end(), [&](const auto& a, const auto& b) {
@@ -62,22 +115,25 @@ frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem:
     if (files.empty() && rows.empty())
         throw tvvr::error(dir.string() + ": no frames (frame_NNNN.png or .exr) and no metrics CSV to show");
     info.frames_written = written;
-    // The frames' size, from the first frame file (a PNG where there is one: the cheaper read).
-    // A frame that does not read leaves it 0; its own request then answers the error.
+    // The frames' size, from the first frame file: a PNG's header (24 bytes, nothing decoded),
+    // else the EXR read. A frame that does not read leaves it 0; its own request then answers
+    // the error.
+    frame_dir frames(dir, frame_file_limit);
     if (!files.empty()) {
         const int first = *files.begin();
         try {
-            const auto png = dir / output::frame_name(first, output::format::png);
-            if (info.png_files && std::filesystem::is_regular_file(png, ec)) {
-                const auto px = output::read_png(png);
-                info.width = px.width;
-                info.height = px.height;
+            const auto head = info.png_files ? frames.read_prefix(output::frame_name(first, output::format::png), 24) : std::nullopt;
+            if (head) {
+                png_size(*head, info.width, info.height);
             } else {
-                const auto exr = output::read_exr(dir / output::frame_name(first, output::format::exr));
-                info.width = exr.image.width;
-                info.height = exr.image.height;
+                frames.with_path(output::frame_name(first, output::format::exr), [&](const std::filesystem::path& file) {
+                    const auto exr = output::read_exr(file);
+                    info.width = exr.image.width;
+                    info.height = exr.image.height;
+                });
             }
         } catch (const tvvr::error&) {
+        } catch (const std::bad_alloc&) {
         }
     }
     for (const auto& r : rows) info.groups = std::max(info.groups, r.group + 1);
@@ -88,7 +144,7 @@ frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem:
                      {"frames", std::to_string(info.frames_total)},
                      {"L (groups seen)", std::to_string(info.groups)},
                      {"metrics", metrics_csv.empty() ? std::string("none") : metrics_csv.string()}};
-    frame_store store(std::move(info), cache_bytes);
+    frame_store store(std::move(info), cache_bytes, frame_file_limit);
     store.add_rows(rows);
     for (int s : files) store.add_step(s);
     store.finish();

@@ -2,17 +2,18 @@
 #include "serve/frame_store.hpp"
 
 #include <cmath>
-#include <cstdio>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
+#include "common/one_line.hpp"
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
 
 namespace tvvr::serve {
 
-frame_store::frame_store(run_info info, std::size_t cache_bytes) : info_(std::move(info)), cache_limit_(cache_bytes) {}
+frame_store::frame_store(run_info info, std::size_t cache_bytes, std::size_t frame_file_limit)
+    : info_(std::move(info)), dir_(info_.frames_dir, frame_file_limit), cache_limit_(cache_bytes) {}
 
 void frame_store::add_rows(const std::vector<metrics::frame_record>& rows) {
     for (const auto& r : rows) {
@@ -62,26 +63,29 @@ png_bytes frame_store::png(int step) {
     if (!done(step)) return {};
     for (const auto& [s, bytes] : cache_)
         if (s == step) return bytes;
-    // The path is built from the number of a frame done, never from the URL's text.
-    if (info_.frames_dir.empty()) return {};
+    // The name is made from the number of a frame done, never from the URL's text.
+    if (dir_.empty()) return {};
     if (info_.png_files) {
-        const auto file = info_.frames_dir / output::frame_name(step, output::format::png);
-        std::error_code ec;
-        if (std::filesystem::is_regular_file(file, ec)) {
-            const auto size = std::filesystem::file_size(file, ec);
-            std::string bytes(size, '\0');
-            std::FILE* f = std::fopen(file.c_str(), "rb");
-            const bool ok = f && std::fread(bytes.data(), 1, bytes.size(), f) == bytes.size();
-            if (f) std::fclose(f);
-            if (!ok || ec) throw tvvr::error(file.string() + ": cannot read the frame");
-            return std::make_shared<const std::string>(std::move(bytes));
-        }
+        if (auto bytes = dir_.read(output::frame_name(step, output::format::png)))
+            return std::make_shared<const std::string>(std::move(*bytes));
     }
     if (info_.exr_files) {
-        const auto file = info_.frames_dir / output::frame_name(step, output::format::exr);
-        std::error_code ec;
-        if (!std::filesystem::is_regular_file(file, ec)) return {};
-        const auto bytes = output::encode_png(output::read_exr(file).image, info_.background);
+        const std::string name = output::frame_name(step, output::format::exr);
+        const std::string shown = one_line((dir_.path() / name).string());
+        std::vector<std::byte> bytes;
+        const bool found = dir_.with_path(name, [&](const std::filesystem::path& file) {
+            try {
+                bytes = output::encode_png(output::read_exr(file).image, info_.background);
+            } catch (const std::bad_alloc&) {
+                throw tvvr::error(shown + ": not enough memory for converting the EXR frame");
+            } catch (const tvvr::error& e) {
+                // read_exr names the descriptor's path; the user knows the file by its name.
+                std::string what = e.what();
+                if (what.starts_with(file.string())) what = shown + what.substr(file.string().size());
+                throw tvvr::error(what);
+            }
+        });
+        if (!found) return {};
         auto png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
         const int keep = pushed_latest_;
         put_png(step, png);

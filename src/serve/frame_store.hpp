@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "metrics/metrics.hpp"
+#include "serve/frame_dir.hpp"
 #include "serve/settings.hpp"
 
 namespace tvvr::serve {
@@ -20,7 +21,8 @@ using png_bytes = std::shared_ptr<const std::string>;
 // hand-off, and every request reads it there.
 class frame_store {
 public:
-    frame_store(run_info info, std::size_t cache_bytes);
+    // Frame files larger than `frame_file_limit` are not read (their requests fail, see png()).
+    frame_store(run_info info, std::size_t cache_bytes, std::size_t frame_file_limit = default_frame_file_limit);
 
     const run_info& info() const { return info_; }
     // Frames that appeared, in order (one row each); a step seen again replaces its row.
@@ -42,7 +44,10 @@ public:
     int latest_step() const;
     // The PNG of a frame done: cached, else read back from the run's directory (an EXR is
     // converted and cached). Empty when the frame is not done or was never kept (--no-output).
-    // Throws tvvr::error naming the file when that file cannot be read.
+    // Files are read through frame_dir: only regular files of the directory, no link followed,
+    // at most the limit. Throws tvvr::error naming the file when that file cannot be read, is a
+    // link or not a regular file, is larger than the limit, or (an EXR) cannot be converted,
+    // also for lack of memory.
     png_bytes png(int step);
 
     // GET /api/run and /api/frames (rows from position `from` of the appearance order on).
@@ -53,6 +58,7 @@ public:
 
 private:
     run_info info_;
+    frame_dir dir_;  // info_.frames_dir
     std::size_t cache_limit_;
     std::size_t cache_used_ = 0;
     std::deque<std::pair<int, png_bytes>> cache_;  // newest at the front

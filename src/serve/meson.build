@@ -19,7 +19,7 @@ serve_ws_lib = static_library('tvvr_serve_ws',
   cpp_args : ['-DASIO_STANDALONE'],
   dependencies : [common_dep, runtime_dep, metrics_dep, output_dep, websocketpp_dep, asio_dep, threads_dep])
 serve_lib = static_library('tvvr_serve',
-  files('rules.cpp', 'frame_store.cpp', 'finished_run.cpp'), serve_assets,
+  files('rules.cpp', 'frame_dir.cpp', 'frame_store.cpp', 'finished_run.cpp'), serve_assets,
   include_directories : inc,
   link_with : serve_ws_lib,
   dependencies : [common_dep, runtime_dep, metrics_dep, output_dep, json_dep])

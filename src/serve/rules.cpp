@@ -1,4 +1,4 @@
-// Routes, tokens and the listen address of the live view (see rules.hpp).
+// Routes, tokens, Host and Origin checks and the listen address of the live view (see rules.hpp).
 #include "serve/rules.hpp"
 
 #include <array>
@@ -85,6 +85,87 @@ std::string new_token() {
         for (int k = 0; k < 8; ++k, v >>= 4) out += hex[v & 15];
     }
     return out;
+}
+
+std::string token_problem(std::string_view token) {
+    if (token.empty()) return "may not be empty";
+    if (token.size() > 256) return "is longer than 256 characters";
+    for (const char c : token) {
+        const bool unreserved = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' ||
+                                c == '.' || c == '_' || c == '~';
+        if (!unreserved) return "may hold only the characters A-Z a-z 0-9 - . _ ~ (a URL carries them as they are)";
+    }
+    return {};
+}
+
+std::optional<authority> parse_authority(std::string_view text) {
+    authority out;
+    std::string_view host = text, port;
+    if (text.starts_with('[')) {
+        const auto close = text.find(']');
+        if (close == std::string_view::npos) return std::nullopt;
+        host = text.substr(1, close - 1);
+        const std::string_view rest = text.substr(close + 1);
+        if (!rest.empty()) {
+            if (rest.front() != ':') return std::nullopt;
+            port = rest.substr(1);
+            if (port.empty()) return std::nullopt;
+        }
+        asio::error_code ec;
+        const auto a = asio::ip::make_address_v6(std::string(host), ec);
+        if (ec) return std::nullopt;
+        out.host = a.to_string();
+        out.numeric = true;
+    } else {
+        if (const auto colon = text.find(':'); colon != std::string_view::npos) {
+            host = text.substr(0, colon);
+            port = text.substr(colon + 1);
+            if (port.empty()) return std::nullopt;
+        }
+        if (host.empty()) return std::nullopt;
+        for (const char c : host) {
+            const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '.';
+            if (!ok) return std::nullopt;  // '@' (user info), '/', '%', a space, a second ':'
+            out.host += static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+        }
+        asio::error_code ec;
+        const auto a = asio::ip::make_address_v4(out.host, ec);
+        if (!ec) {
+            out.host = a.to_string();
+            out.numeric = true;
+        }
+    }
+    if (!port.empty()) {
+        unsigned v = 0;
+        const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), v);
+        if (ec != std::errc{} || end != port.data() + port.size() || v > 65535 || port.size() > 5) return std::nullopt;
+        out.port = static_cast<std::uint16_t>(v);
+    }
+    return out;
+}
+
+bool host_ok(std::string_view host_header, std::string_view bound_address, std::uint16_t port) {
+    const auto a = parse_authority(host_header);
+    if (!a || a->port != port) return false;
+    if (a->host == "localhost" || a->host == "127.0.0.1" || a->host == "::1") return true;
+    asio::error_code ec;
+    const auto bound = asio::ip::make_address(std::string(bound_address), ec);
+    if (ec) return false;
+    if (bound.is_unspecified()) return a->numeric;
+    return a->numeric && a->host == bound.to_string();
+}
+
+bool origin_ok(std::string_view origin_header, std::string_view host_header) {
+    if (origin_header.empty()) return true;
+    constexpr std::string_view http = "http://";
+    if (origin_header.size() < http.size()) return false;
+    for (std::size_t i = 0; i < http.size(); ++i) {
+        const char c = origin_header[i];
+        if ((c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c) != http[i]) return false;
+    }
+    const auto origin = parse_authority(origin_header.substr(http.size()));
+    const auto host = parse_authority(host_header);
+    return origin && host && *origin == *host;
 }
 
 listen_address parse_listen(std::string_view text, std::string_view option) {

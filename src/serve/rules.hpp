@@ -1,6 +1,6 @@
 // The live view's request rules as pure functions: which fixed route a URL names, the token
-// check, the listen address. No path from a URL ever reaches the file system: a URL either
-// equals one of the fixed routes or names a frame by its number.
+// check, the Host and Origin checks, the listen address. No path from a URL ever reaches the
+// file system: a URL either equals one of the fixed routes or names a frame by its number.
 #pragma once
 
 #include <cstdint>
@@ -40,6 +40,38 @@ bool token_ok(std::string_view expected, std::string_view target, std::string_vi
 
 // 32 hex digits from the system's random source.
 std::string new_token();
+
+// Why `token` cannot be a --serve-token, or empty when it can: it goes into the printed URL and
+// is compared as sent (nothing is percent-decoded), so it is 1 to 256 of the characters a URL
+// carries as they are (RFC 3986's unreserved: A-Z a-z 0-9 - . _ ~). The text is not echoed:
+// it may hold control characters.
+std::string token_problem(std::string_view token);
+
+// The host and port of a Host header's value or of an origin's authority ("localhost:8080",
+// "[::1]:8080", "127.0.0.1"). The host is lower case, an IPv6 address without its brackets, a
+// numeric address in its canonical form; no port means 80 (http's). Nothing for text that is
+// not a host (an empty name, a bad port, user info, a path).
+struct authority {
+    std::string host;
+    std::uint16_t port = 80;
+    bool numeric = false;  // an IPv4 or IPv6 address, not a name
+    bool operator==(const authority&) const = default;
+};
+std::optional<authority> parse_authority(std::string_view text);
+
+// Whether a request's Host header names this server, which defeats DNS rebinding (a page of
+// another name whose name now resolves to this machine sends that name): `localhost`,
+// `127.0.0.1`, `[::1]` or the bound address, each with the bound port. With a wildcard bind
+// (0.0.0.0 or ::) any numeric address is the bound address: a browser sends an address as Host
+// only when its page was loaded from that address, that is, from this server.
+bool host_ok(std::string_view host_header, std::string_view bound_address, std::uint16_t port);
+
+// Whether a request's Origin header lets it in, which defeats cross-site WebSocket hijacking:
+// no Origin (a client that is not a browser: browsers send one on every WebSocket handshake
+// and every POST or DELETE), or http://HOST[:PORT] naming the same host and port as the
+// request's Host (checked by host_ok before): the page's own origin. "null", another scheme,
+// another host or another port are refused.
+bool origin_ok(std::string_view origin_header, std::string_view host_header);
 
 struct listen_address {
     std::string address;

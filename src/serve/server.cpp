@@ -112,9 +112,16 @@ struct server::impl {
     void on_accept(hdl_t h) {
         prune();
         if (closing || static_cast<int>(open.size()) >= cfg.max_connections) {
-            // Answered 503 once its request is in; beyond twice the limit not even that.
-            if (static_cast<int>(refused.size()) >= cfg.max_connections) {
-                if (auto con = ep.get_con_from_hdl(h)) con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+            // Answered 503 once its request is in; beyond twice the limit not even that: closed
+            // at once. websocketpp goes on to read the request of a connection terminated here
+            // and arms its open-handshake timer for it (the read then finds the socket shut and
+            // leaves the timer running), so the timer is switched off first: else each such
+            // connection would hold the server's loop, and the run's exit, for idle_timeout.
+            if (closing || static_cast<int>(refused.size()) >= cfg.max_connections) {
+                if (auto con = ep.get_con_from_hdl(h)) {
+                    con->set_open_handshake_timeout(0);
+                    con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+                }
                 return;
             }
             refused.push_back(h);
@@ -141,6 +148,24 @@ struct server::impl {
         con->set_body(std::move(body));
     }
 
+    // Why a request is refused by its Host or Origin (DNS rebinding, another site's page), as
+    // a status and a line; ok when it is neither.
+    struct refusal {
+        http_status::value status = http_status::ok;
+        std::string why;
+    };
+    refusal check_host_and_origin(const connection_ptr& con) const {
+        const std::string host = con->get_request_header("Host");
+        if (host.empty()) return {http_status::bad_request, "a Host header is needed\n"};
+        if (!host_ok(host, cfg.address, port))
+            return {misdirected, "the Host header names another server: use localhost, 127.0.0.1, [::1] or the address the live view is bound to, with its port\n"};
+        if (!origin_ok(con->get_request_header("Origin"), host))
+            return {http_status::forbidden, "another origin's page may not use the live view (its Origin is not the page's own)\n"};
+        return {};
+    }
+    // 421 Misdirected Request (RFC 9110): websocketpp's list of codes stops before it.
+    static constexpr auto misdirected = static_cast<http_status::value>(421);
+
     void on_http(hdl_t h) {
         const connection_ptr con = ep.get_con_from_hdl(h);
         const std::string target = con->get_resource();
@@ -150,6 +175,12 @@ struct server::impl {
             con->append_header("Retry-After", "1");
             return reply(con, http_status::service_unavailable, "too many connections\n");
         }
+        if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) {
+            if (r.status == misdirected) con->set_status(r.status, "Misdirected Request");
+            else con->set_status(r.status);
+            con->replace_header("Content-Type", "text/plain; charset=utf-8");
+            return con->set_body(r.why);
+        }
         if (con->get_request().get_method() != "GET") {
             con->append_header("Allow", "GET");
             return reply(con, http_status::method_not_allowed, "GET only\n");
@@ -158,11 +189,26 @@ struct server::impl {
             con->append_header("WWW-Authenticate", "Bearer");
             return reply(con, http_status::unauthorized, "a token is needed: ?token=... or Authorization: Bearer ...\n");
         }
+        // A frame file that cannot be served (a link, too large, unreadable, an EXR too large
+        // to convert) fails its own request, never the server.
         try {
             answer(con, match_route(target), target);
         } catch (const tvvr::error& e) {
             reply(con, http_status::internal_server_error, std::string(e.what()) + "\n");
+        } catch (const std::bad_alloc&) {
+            reply(con, http_status::internal_server_error, "not enough memory for this answer\n");
         }
+    }
+
+    // A frame's PNG for a push: one that cannot be read is not pushed (its request says why).
+    png_bytes png_for_push(int step) {
+        if (step < 0) return nullptr;
+        try {
+            return store.png(step);
+        } catch (const tvvr::error&) {
+        } catch (const std::bad_alloc&) {
+        }
+        return nullptr;
     }
 
     void answer(const connection_ptr& con, const route& r, std::string_view target) {
@@ -204,6 +250,11 @@ struct server::impl {
             con->set_status(http_status::service_unavailable);
             return false;
         }
+        if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) {
+            if (r.status == misdirected) con->set_status(r.status, "Misdirected Request");
+            else con->set_status(r.status);
+            return false;
+        }
         if (!token_ok(cfg.token, target, con->get_request_header("Authorization"))) {
             con->set_status(http_status::unauthorized);
             return false;
@@ -219,7 +270,7 @@ struct server::impl {
         heard(h);
         clients.push_back({h, 0});
         const int latest = store.latest_step();
-        send_news(clients.back(), latest, latest >= 0 ? store.png(latest) : nullptr);
+        send_news(clients.back(), latest, png_for_push(latest));
     }
 
     // One client's share of an update: the rows it lacks, the newest frame, the end of the run.
@@ -274,13 +325,7 @@ struct server::impl {
             return nullptr;
         }
         png_bytes png;
-        if (info.png_files) {
-            try {
-                png = store.png(held_step);
-            } catch (const tvvr::error&) {
-                // unreadable file: encoded from the image below
-            }
-        }
+        if (info.png_files) png = png_for_push(held_step);  // unreadable: encoded from the image below
         if (!png) {
             const auto bytes = output::encode_png(img, info.background);
             png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());

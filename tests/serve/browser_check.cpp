@@ -3,16 +3,25 @@
 // protocol: the frame image must advance (three different steps decoded at the frame's size), the
 // frame counter must advance, and the timeline canvas must hold bars of the host's reads and of
 // the groups' stages (counted by their colours in the canvas's pixels, not by what the page says
-// of itself).
+// of itself). Then the same browser visits two pages that are not the live view's own while the
+// run still serves: a page of a second origin (another port on loopback, served by this test)
+// that opens a WebSocket to the live view, which must be refused (cross-site WebSocket
+// hijacking: it must never open nor get a message), and the live view reached under another
+// name (evil.example, which Chromium is told resolves to 127.0.0.1: DNS rebinding), which must
+// be refused instead of answering the run's settings.
 // Exit 77 (meson: skipped) when no Chromium is installed; the test never passes then.
 //
 //   browser_check [SCREENSHOT.png]   (TVVR_BUILD_DIR: where tvvr is; the screenshot is optional)
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -142,6 +151,87 @@ const char* probe = R"JS(JSON.stringify((() => {
            state: document.getElementById('state').textContent };
 })()))JS";
 
+// A second origin: an HTTP server of this test on another loopback port whose one page (for any
+// request) tries what a page of another site could do in the user's browser: open the live
+// view's WebSocket and read its API. What happened is left in window.result.
+class other_origin {
+public:
+    explicit other_origin(std::uint16_t live_port) {
+        fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+        sockaddr_in a{};
+        a.sin_family = AF_INET;
+        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+        socklen_t len = sizeof a;
+        if (fd_ < 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(fd_, 8) != 0 ||
+            ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+            throw std::runtime_error("cannot listen for the second origin");
+        port_ = ntohs(a.sin_port);
+        const std::string live = "127.0.0.1:" + std::to_string(live_port);
+        page_ = R"(<!doctype html><meta charset="utf-8"><title>another origin</title><script>
+window.result = {opened: false, messages: 0, closed: false, code: 0, api: 'pending'};
+const ws = new WebSocket('ws://)" + live + R"(/ws');
+ws.onopen = () => { window.result.opened = true; };
+ws.onmessage = () => { window.result.messages++; };
+ws.onclose = (e) => { window.result.closed = true; window.result.code = e.code; };
+fetch('http://)" + live + R"(/api/run').then(r => r.text()).then(t => { window.result.api = 'read ' + t.slice(0, 60); },
+                                                      () => { window.result.api = 'refused'; });
+</script>)";
+        thread_ = std::thread([this] { serve(); });
+    }
+    ~other_origin() {
+        stop_ = true;
+        thread_.join();
+        ::close(fd_);
+    }
+    std::uint16_t port() const { return port_; }
+
+private:
+    void serve() {
+        while (!stop_) {
+            pollfd p{fd_, POLLIN, 0};
+            if (::poll(&p, 1, 100) != 1) continue;
+            const int c = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
+            if (c < 0) continue;
+            std::string req;
+            char buf[4096];
+            while (req.find("\r\n\r\n") == std::string::npos && req.size() < 65536) {
+                pollfd q{c, POLLIN, 0};
+                if (::poll(&q, 1, 2000) != 1) break;
+                const ssize_t n = ::recv(c, buf, sizeof buf, 0);
+                if (n <= 0) break;
+                req.append(buf, static_cast<std::size_t>(n));
+            }
+            const std::string answer = "HTTP/1.1 200 OK\r\nContent-Type: text/html; charset=utf-8\r\nContent-Length: " +
+                                       std::to_string(page_.size()) + "\r\nConnection: close\r\n\r\n" + page_;
+            (void)::send(c, answer.data(), answer.size(), MSG_NOSIGNAL);
+            ::close(c);
+        }
+    }
+    int fd_ = -1;
+    std::uint16_t port_ = 0;
+    std::string page_;
+    std::atomic<bool> stop_{false};  // set by the destructor, read by the serving thread; seq_cst: one flag, no data
+    std::thread thread_;
+};
+
+// Page.navigate, then the JSON of `expression` once it is not null (the page has loaded and done
+// what it does), or null by the deadline.
+nlohmann::json visit(tvvr::test::ws_client& ws, int& id, const std::string& url, const std::string& expression,
+                     std::chrono::seconds within) {
+    command(ws, ++id, "Page.navigate", {{"url", url}});
+    const auto until = clock_type::now() + within;
+    while (clock_type::now() < until && !late()) {
+        try {
+            const auto v = evaluate(ws, ++id, expression);
+            if (!v.is_null()) return v;
+        } catch (const std::runtime_error&) {
+            // the page is being replaced: evaluated in the next one
+        }
+        std::this_thread::sleep_for(100ms);
+    }
+    return nullptr;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -185,7 +275,9 @@ int main(int argc, char** argv) {
     const pid_t browser = spawn({chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
                                  "--no-first-run", "--no-default-browser-check", "--disable-extensions",
                                  "--disable-background-networking", "--user-data-dir=" + (tmp / "profile").string(),
-                                 "--remote-debugging-port=0", "--window-size=1300,900", url},
+                                 "--remote-debugging-port=0", "--window-size=1300,900",
+                                 // evil.example is this machine for the browser: the DNS rebinding check below.
+                                 "--host-resolver-rules=MAP evil.example 127.0.0.1", url},
                                 tmp / "chromium.log");
     if (browser < 0) return fail("cannot start " + chromium);
     bool run_reaped = false;
@@ -261,6 +353,38 @@ int main(int argc, char** argv) {
         if (!pushed) return finish(fail("the page never had its WebSocket"));
         std::printf("browser_check: %zu frames shown, counter %d -> %d, %d read and %d group-stage pixels in the timeline\n",
                     steps_seen.size(), first_done, last_done, most_read, most_group);
+
+        // The live view must still be serving (the run goes on) for the refusals to mean anything;
+        // the page of its own origin had its WebSocket (above), which is the control.
+        const std::uint16_t live_port = static_cast<std::uint16_t>(std::stoi(origin.substr(origin.rfind(':') + 1)));
+        auto still_serving = [&] {
+            const auto r = tvvr::test::get(live_port, "/api/run");
+            return r.status == 200 && !nlohmann::json::parse(r.body)["finished"].get<bool>();
+        };
+        if (!still_serving()) return finish(fail("the run ended before the cross-site checks; slow its reads further"));
+        other_origin evil(live_port);
+        const auto cross = visit(ws, id, "http://127.0.0.1:" + std::to_string(evil.port()) + "/",
+                                 "(window.result && window.result.closed && window.result.api !== 'pending') ? "
+                                 "JSON.stringify(window.result) : 'null'",
+                                 15s);
+        std::printf("browser_check: a page of http://127.0.0.1:%u: %s\n", evil.port(), cross.dump().c_str());
+        if (cross.is_null()) return finish(fail("the second origin's page never finished its WebSocket attempt"));
+        if (cross["opened"].get<bool>() || cross["messages"].get<int>() != 0)
+            return finish(fail("a page of another origin opened the live view's WebSocket: " + cross.dump()));
+        if (cross["api"].get<std::string>() != "refused")
+            return finish(fail("a page of another origin read /api/run: " + cross.dump()));
+        const auto rebound = visit(ws, id, "http://evil.example:" + std::to_string(live_port) + "/api/run",
+                                   "document.readyState === 'complete' && document.body ? "
+                                   "JSON.stringify({text: document.body.innerText.slice(0, 300)}) : 'null'",
+                                   15s);
+        std::printf("browser_check: http://evil.example:%u/api/run: %s\n", live_port, rebound.dump().c_str());
+        if (rebound.is_null()) return finish(fail("the page under another name never loaded"));
+        const std::string text = rebound["text"].get<std::string>();
+        if (text.find("settings") != std::string::npos || text.find("Host") == std::string::npos)
+            return finish(fail("the live view under another name (DNS rebinding) answered: " + text));
+        if (!still_serving()) return finish(fail("the run ended during the cross-site checks; slow its reads further"));
+        std::printf("browser_check: another origin's WebSocket closed with %d without opening, its fetch refused; another Host refused\n",
+                    cross["code"].get<int>());
     } catch (const std::exception& e) {
         return finish(fail(std::string("DevTools: ") + e.what()));
     }

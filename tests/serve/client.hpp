@@ -95,8 +95,16 @@ inline http_response raw_request(std::uint16_t port, const std::string& request)
     return parse_response(c.read_all());
 }
 
+// The Host header a browser sends for a page of http://127.0.0.1:PORT/ (the server refuses any
+// other host, and any other port).
+inline std::string host_header(std::uint16_t port) { return "Host: 127.0.0.1:" + std::to_string(port) + "\r\n"; }
+
 inline http_response get(std::uint16_t port, const std::string& target, const std::string& extra_headers = {}) {
-    return raw_request(port, "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra_headers + "Connection: close\r\n\r\n");
+    return raw_request(port, "GET " + target + " HTTP/1.1\r\n" + host_header(port) + extra_headers + "Connection: close\r\n\r\n");
+}
+// The same with the request's own Host line (or none) and headers.
+inline http_response get_as(std::uint16_t port, const std::string& target, const std::string& headers) {
+    return raw_request(port, "GET " + target + " HTTP/1.1\r\n" + headers + "Connection: close\r\n\r\n");
 }
 
 // Standard base64 (RFC 4648) to bytes; what DevTools sends screenshots in.
@@ -127,9 +135,11 @@ inline std::string base64_decode(const std::string& in) {
 // client frames are masked, with a zero key, as RFC 6455 requires of clients).
 class ws_client {
 public:
-    ws_client(std::uint16_t port, const std::string& target) : c_(port) {
-        c_.send("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
-                "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+    // `headers`: extra header lines (an Origin, another Host: then Host is not added).
+    ws_client(std::uint16_t port, const std::string& target, const std::string& headers = {}) : c_(port) {
+        const std::string host = headers.find("Host: ") == std::string::npos ? "Host: 127.0.0.1:" + std::to_string(port) + "\r\n" : "";
+        c_.send("GET " + target + " HTTP/1.1\r\n" + host + headers +
+                "Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
                 "Sec-WebSocket-Version: 13\r\n\r\n");
         handshake_ = parse_response(c_.read_head());
     }

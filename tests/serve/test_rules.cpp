@@ -5,7 +5,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include "common/error.hpp"
+#include "common/one_line.hpp"
 #include "metrics/csv.hpp"
 #include "output/frame.hpp"
 #include "runtime/coalescing_slot.hpp"
@@ -18,6 +22,13 @@
 using namespace tvvr;
 using namespace tvvr::serve;
 using tvvr::test::row;
+
+namespace {
+std::string read_text(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+}  // namespace
 
 BOOST_AUTO_TEST_CASE(only_the_fixed_routes_and_frame_numbers_match) {
     BOOST_TEST((match_route("/").kind == route_kind::asset));
@@ -164,4 +175,164 @@ BOOST_AUTO_TEST_CASE(a_finished_run_is_read_from_its_frames_and_metrics_csv) {
     test::temp_dir empty;
     BOOST_CHECK_THROW(load_finished_run(empty.path(), {}, 1 << 20), tvvr::error);
     BOOST_CHECK_THROW(load_finished_run(empty / "missing", {}, 1 << 20), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(a_host_header_names_this_server_only_by_its_names_or_address_with_its_port) {
+    // Bound to loopback.
+    for (const char* ok : {"127.0.0.1:8080", "localhost:8080", "LOCALHOST:8080", "[::1]:8080", "[0:0:0:0:0:0:0:1]:8080"})
+        BOOST_TEST(host_ok(ok, "127.0.0.1", 8080), ok);
+    for (const char* bad : {"evil.example:8080", "evil.example", "127.0.0.1", "127.0.0.1:8081", "localhost", "localhost.:8080",
+                            "127.1:8080", "0x7f.0.0.1:8080", "10.1.2.3:8080", "localhost:8080:8080", "[::1:8080", "[::1]8080",
+                            "user@localhost:8080", "localhost:", "localhost:+8080", "localhost:008080", ":8080", "", "local host:8080",
+                            "localhost%2e:8080", "[evil]:8080"})
+        BOOST_TEST(!host_ok(bad, "127.0.0.1", 8080), bad);
+    // Port 80 may be left out, as browsers do.
+    BOOST_TEST(host_ok("localhost", "127.0.0.1", 80));
+    BOOST_TEST(host_ok("127.0.0.1:80", "127.0.0.1", 80));
+    // Bound to one other address: that address too, and no other.
+    BOOST_TEST(host_ok("192.168.1.5:8080", "192.168.1.5", 8080));
+    BOOST_TEST(!host_ok("192.168.1.6:8080", "192.168.1.5", 8080));
+    BOOST_TEST(host_ok("[fe80::1]:8080", "fe80::1", 8080));
+    BOOST_TEST(host_ok("localhost:8080", "192.168.1.5", 8080));  // through ssh -L 8080:127.0.0.1:8080
+    // Bound to every address: any address (a page loaded from that address), never a name.
+    BOOST_TEST(host_ok("192.168.1.6:8080", "0.0.0.0", 8080));
+    BOOST_TEST(host_ok("[2001:db8::1]:8080", "::", 8080));
+    BOOST_TEST(!host_ok("evil.example:8080", "0.0.0.0", 8080));
+    BOOST_TEST(!host_ok("192.168.1.6:8081", "0.0.0.0", 8080));
+    const auto a = parse_authority("[0:0::1]:81");
+    BOOST_REQUIRE(a);
+    BOOST_TEST(a->host == "::1");
+    BOOST_TEST(a->port == 81);
+    BOOST_TEST(a->numeric);
+    BOOST_TEST(parse_authority("LocalHost")->host == "localhost");
+    BOOST_TEST(parse_authority("LocalHost")->port == 80);
+    BOOST_TEST(!parse_authority("localhost:65536"));
+}
+
+BOOST_AUTO_TEST_CASE(an_origin_lets_a_request_in_only_when_it_is_the_pages_own_or_there_is_none) {
+    BOOST_TEST(origin_ok("", "127.0.0.1:8080"));  // no Origin: not a browser
+    BOOST_TEST(origin_ok("http://127.0.0.1:8080", "127.0.0.1:8080"));
+    BOOST_TEST(origin_ok("HTTP://LOCALHOST:8080", "localhost:8080"));
+    BOOST_TEST(origin_ok("http://[::1]:8080", "[0::1]:8080"));
+    BOOST_TEST(origin_ok("http://localhost", "localhost:80"));
+    for (const char* bad : {"http://127.0.0.1:8081", "http://localhost:8080", "http://127.0.0.1", "https://127.0.0.1:8080", "null",
+                            "ws://127.0.0.1:8080", "http://127.0.0.1:8080/", "http://127.0.0.1:8080.evil.example",
+                            "http://evil.example:8080", "http://user@127.0.0.1:8080", "file://", "http:/127.0.0.1:8080",
+                            "http://127.0.0.1:8080, http://127.0.0.1:8080"})
+        BOOST_TEST(!origin_ok(bad, "127.0.0.1:8080"), bad);
+}
+
+BOOST_AUTO_TEST_CASE(a_token_is_1_to_256_characters_that_a_url_carries_as_they_are) {
+    BOOST_TEST(token_problem("s3cret").empty());
+    BOOST_TEST(token_problem("A-Za-z0-9._~").empty());
+    BOOST_TEST(token_problem(new_token()).empty());
+    BOOST_TEST(token_problem(std::string(256, 'a')).empty());
+    BOOST_TEST(!token_problem(std::string(257, 'a')).empty());
+    BOOST_TEST(!token_problem("").empty());
+    for (const char* bad : {"\xc3\xa9", "a\x1b[2Jb", "a\tb", "a b", "a&b", "a?b", "a#b", "a%41", "a+b", "a/b", "a=b", "a\x7f", "a\nb"})
+        BOOST_TEST(!token_problem(bad).empty(), one_line(bad));
+    // The reason never repeats the token (it may hold terminal escapes).
+    BOOST_TEST(token_problem("a\x1b[2Jb").find('\x1b') == std::string::npos);
+}
+
+// Frames are read only from regular files of the directory: a link (to a file or a directory),
+// a FIFO (which must not block), a directory are refused by name; a file of the limit is read,
+// one byte more is refused; a directory swapped for a link to another after the first read is
+// not followed there.
+BOOST_AUTO_TEST_CASE(a_frame_is_read_only_from_a_regular_file_of_its_directory_within_the_limit) {
+    test::temp_dir tmp;
+    const auto dir = tmp / "run";
+    std::filesystem::create_directories(dir);
+    std::ofstream(tmp / "secret.txt") << "root:x:0:0 secret";
+    std::ofstream(dir / "a.png") << std::string(100, 'a');
+    std::ofstream(dir / "b.png") << std::string(101, 'b');
+    std::filesystem::create_symlink(tmp / "secret.txt", dir / "link.png");
+    std::filesystem::create_symlink(tmp.path(), dir / "dirlink.png");
+    std::filesystem::create_directories(dir / "sub.png");
+    BOOST_REQUIRE(::mkfifo((dir / "fifo.png").c_str(), 0600) == 0);
+    frame_dir frames(dir, 100);
+    BOOST_TEST(frames.read("a.png").value() == std::string(100, 'a'));
+    BOOST_TEST(frames.read_prefix("a.png", 8).value() == std::string(8, 'a'));
+    BOOST_TEST(!frames.read("missing.png"));
+    BOOST_TEST(!frames.read("../secret.txt"));  // a name, never a path
+    auto refused = [&](const std::string& name, const std::string& why) {
+        try {
+            (void)frames.read(name);
+            BOOST_ERROR(name << " was read");
+        } catch (const tvvr::error& e) {
+            BOOST_TEST(std::string(e.what()).starts_with((dir / name).string() + ": "), e.what());
+            BOOST_TEST(std::string(e.what()).find(why) != std::string::npos, e.what());
+        }
+    };
+    refused("b.png", "101 bytes, more than the 100 bytes");
+    refused("link.png", "symbolic link");
+    refused("dirlink.png", "symbolic link");
+    refused("sub.png", "not a regular file");
+    refused("fifo.png", "not a regular file");
+    std::string via_path;
+    BOOST_TEST(frames.with_path("a.png", [&](const std::filesystem::path& p) { via_path = read_text(p); }));
+    BOOST_TEST(via_path == std::string(100, 'a'));
+    BOOST_TEST(!frames.with_path("missing.png", [](const std::filesystem::path&) {}));
+    BOOST_CHECK_THROW(frames.with_path("link.png", [](const std::filesystem::path&) {}), tvvr::error);
+    // The directory is opened once: made a link to another directory later, it is still itself.
+    std::filesystem::rename(dir, tmp / "run.old");
+    std::filesystem::create_directories(tmp / "other");
+    std::ofstream(tmp / "other" / "a.png") << "other";
+    std::filesystem::create_symlink(tmp / "other", dir);
+    BOOST_TEST(frames.read("a.png").value() == std::string(100, 'a'));
+    // A directory that is not there (yet: a run's output) reads nothing until it is.
+    frame_dir later(tmp / "not-yet", 100);
+    BOOST_TEST(!later.read("a.png"));
+    std::filesystem::create_directories(tmp / "not-yet");
+    std::ofstream(tmp / "not-yet" / "a.png") << "now";
+    BOOST_TEST(later.read("a.png").value() == "now");
+}
+
+// tvvr view's directory: links are not listed as frames; the metrics CSV, a control file, is
+// refused before it is read when it is a FIFO (the read would block), a device (/dev/zero never
+// ends), a directory, or larger than 256 MiB (a sparse file: nothing is written).
+BOOST_AUTO_TEST_CASE(a_finished_run_lists_no_link_and_refuses_a_metrics_file_that_is_no_regular_file_or_too_large) {
+    test::temp_dir tmp;
+    const auto dir = tmp / "run";
+    std::filesystem::create_directories(dir);
+    tvvr::image img(4, 2);
+    for (std::size_t i = 0; i < img.pixels(); ++i) img.rgba[4 * i + 3] = 1.0f;
+    output::write_png(dir / "frame_0000.png", img, {0, 0, 0});
+    output::write_png(tmp / "outside.png", img, {0, 0, 0});
+    std::filesystem::create_symlink(tmp / "outside.png", dir / "frame_0001.png");
+    std::filesystem::create_symlink(tmp / "outside.png", dir / "frame_0002.exr");
+    frame_store store = load_finished_run(dir, {}, 1 << 20);
+    BOOST_TEST(store.frames_done() == 1);
+    BOOST_TEST(!store.done(1));
+    BOOST_TEST(!store.done(2));
+    BOOST_TEST(store.info().width == 4);  // from the PNG's header
+    BOOST_TEST(store.info().height == 2);
+
+    BOOST_REQUIRE(::mkfifo((tmp / "fifo.csv").c_str(), 0600) == 0);
+    {
+        std::ofstream(tmp / "huge.csv");
+    }
+    BOOST_REQUIRE(::truncate((tmp / "huge.csv").c_str(), (std::int64_t{256} << 20) + 1) == 0);
+    for (const auto& [file, why] : std::vector<std::pair<std::filesystem::path, std::string>>{
+             {tmp / "fifo.csv", "is not a regular file"},
+             {"/dev/zero", "is not a regular file"},
+             {tmp.path(), "is a directory"},
+             {tmp / "huge.csv", "larger than 256 MiB"},
+             {tmp / "missing.csv", "cannot open the metrics CSV"}}) {
+        try {
+            (void)load_finished_run(dir, file, 1 << 20);
+            BOOST_ERROR(file << " was read");
+        } catch (const tvvr::error& e) {
+            BOOST_TEST(std::string(e.what()).starts_with(file.string() + ": "), e.what());
+            BOOST_TEST(std::string(e.what()).find(why) != std::string::npos, e.what());
+        }
+    }
+    // A CSV's own errors name the file, not the descriptor it was read through.
+    std::ofstream(tmp / "bad.csv") << "not,a,frames,csv\n1,2,3,4\n";
+    try {
+        (void)load_finished_run(dir, tmp / "bad.csv", 1 << 20);
+        BOOST_ERROR("bad.csv was read");
+    } catch (const tvvr::error& e) {
+        BOOST_TEST(std::string(e.what()).starts_with((tmp / "bad.csv").string()), e.what());
+    }
 }

@@ -21,8 +21,9 @@ def ws_reader(port, stop, counts, i, upgraded):
     the server's close (at the end of the run) with its own, so the close handshake is done."""
     s = socket.create_connection(('127.0.0.1', port))
     key = base64.b64encode(os.urandom(16)).decode()
-    s.sendall(('GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
-               'Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n' % key).encode())
+    # The Host a browser sends for the page of http://127.0.0.1:PORT/ (the server refuses others).
+    s.sendall(('GET /ws HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
+               'Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n' % (port, key)).encode())
     s.settimeout(0.5)
     buf, head = b'', True
 
@@ -76,7 +77,7 @@ def poller(port, stop, counts, i, upgraded, interval):
         for path in ('/api/frames', '/frames/latest.png'):
             try:
                 s = socket.create_connection(('127.0.0.1', port), timeout=5)
-                s.sendall(('GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n' % path).encode())
+                s.sendall(('GET %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nConnection: close\r\n\r\n' % (path, port)).encode())
                 while True:
                     b = s.recv(1 << 16)
                     if not b:

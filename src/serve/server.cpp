@@ -141,9 +141,16 @@ struct server::impl {
         con->append_header("Content-Security-Policy",
                            "default-src 'self'; img-src 'self' blob:; connect-src 'self'; frame-ancestors 'none'");
     }
+    // 421 Misdirected Request (RFC 9110) is past the end of websocketpp's list of codes, which
+    // would call it "Unknown".
+    static constexpr auto misdirected = static_cast<http_status::value>(421);
+    static void set_status(const connection_ptr& con, http_status::value code) {
+        if (code == misdirected) con->set_status(code, "Misdirected Request");
+        else con->set_status(code);
+    }
     static void reply(const connection_ptr& con, http_status::value code, std::string body,
                       std::string_view type = "text/plain; charset=utf-8") {
-        con->set_status(code);
+        set_status(con, code);
         con->replace_header("Content-Type", std::string(type));
         con->set_body(std::move(body));
     }
@@ -158,13 +165,12 @@ struct server::impl {
         const std::string host = con->get_request_header("Host");
         if (host.empty()) return {http_status::bad_request, "a Host header is needed\n"};
         if (!host_ok(host, cfg.address, port))
-            return {misdirected, "the Host header names another server: use localhost, 127.0.0.1, [::1] or the address the live view is bound to, with its port\n"};
+            return {misdirected, "the Host header names another server: use localhost, 127.0.0.1, [::1] or the address the "
+                                 "live view is bound to, with its port\n"};
         if (!origin_ok(con->get_request_header("Origin"), host))
             return {http_status::forbidden, "another origin's page may not use the live view (its Origin is not the page's own)\n"};
         return {};
     }
-    // 421 Misdirected Request (RFC 9110): websocketpp's list of codes stops before it.
-    static constexpr auto misdirected = static_cast<http_status::value>(421);
 
     void on_http(hdl_t h) {
         const connection_ptr con = ep.get_con_from_hdl(h);
@@ -175,12 +181,7 @@ struct server::impl {
             con->append_header("Retry-After", "1");
             return reply(con, http_status::service_unavailable, "too many connections\n");
         }
-        if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) {
-            if (r.status == misdirected) con->set_status(r.status, "Misdirected Request");
-            else con->set_status(r.status);
-            con->replace_header("Content-Type", "text/plain; charset=utf-8");
-            return con->set_body(r.why);
-        }
+        if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) return reply(con, r.status, r.why);
         if (con->get_request().get_method() != "GET") {
             con->append_header("Allow", "GET");
             return reply(con, http_status::method_not_allowed, "GET only\n");
@@ -251,8 +252,7 @@ struct server::impl {
             return false;
         }
         if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) {
-            if (r.status == misdirected) con->set_status(r.status, "Misdirected Request");
-            else con->set_status(r.status);
+            set_status(con, r.status);
             return false;
         }
         if (!token_ok(cfg.token, target, con->get_request_header("Authorization"))) {

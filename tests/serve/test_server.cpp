@@ -570,6 +570,7 @@ BOOST_AUTO_TEST_CASE(a_request_whose_host_is_not_this_server_is_refused_with_421
         }
         BOOST_TEST(ws_client(port, "/ws", "Host: " + host + "\r\n").status() == 421, host);
     }
+    BOOST_TEST(get_as(port, "/api/run", "Host: evil.example:" + p + "\r\n").head.starts_with("HTTP/1.1 421 Misdirected Request\r\n"));
     BOOST_TEST(get_as(port, "/api/run", "").status == 400);  // no Host at all
     BOOST_TEST(raw_request(port, "GET /api/run HTTP/1.0\r\n\r\n").status == 400);
     // The names of this server, with its port, in any case; and the page's own requests.

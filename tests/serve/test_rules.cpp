@@ -307,6 +307,15 @@ BOOST_AUTO_TEST_CASE(a_finished_run_lists_no_link_and_refuses_a_metrics_file_tha
     BOOST_TEST(!store.done(2));
     BOOST_TEST(store.info().width == 4);  // from the PNG's header
     BOOST_TEST(store.info().height == 2);
+    // DIR/metrics.csv as a link (to a real frames CSV outside) is not taken by default.
+    metrics::run_log log;
+    log.frames = {row(0, 0, 0.0)};
+    metrics::write_frames_csv(tmp / "outside.csv", log);
+    std::filesystem::create_symlink(tmp / "outside.csv", dir / "metrics.csv");
+    const frame_store linked = load_finished_run(dir, {}, 1 << 20);
+    BOOST_TEST(linked.info().settings.back().second == "none");
+    BOOST_TEST(nlohmann::json::parse(linked.frames_json(0))["rows"][0].size() == 1u);  // [step]: no metrics
+    BOOST_TEST(load_finished_run(dir, dir / "metrics.csv", 1 << 20).info().settings.back().second == (dir / "metrics.csv").string());
 
     BOOST_REQUIRE(::mkfifo((tmp / "fifo.csv").c_str(), 0600) == 0);
     {

@@ -354,4 +354,6 @@ BOOST_AUTO_TEST_CASE(connections_over_the_limit_are_closed_at_once_and_never_hol
     BOOST_TEST(kept == 2);
     BOOST_TEST(closed_during_run == 4);  // closed while the run went on, not by its end
     BOOST_TEST(exited_in_time, "the run exited " << after_last_frame_s << " s after its last frame");
+    BOOST_TEST_MESSAGE("the run exited " << after_last_frame_s << " s after its last frame, " << closed_at_once
+                                         << " connections closed at once");
 }

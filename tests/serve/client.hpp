@@ -5,6 +5,7 @@
 // instead of hanging it.
 #pragma once
 
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/time.h>
 
@@ -35,11 +36,18 @@ struct http_response {
 
 class tcp_client {
 public:
-    explicit tcp_client(std::uint16_t port, int timeout_s = 20) : sock_(ctx_) {
+    explicit tcp_client(std::uint16_t port, int timeout_s = 20) : sock_(ctx_), timeout_ms_(timeout_s * 1000) {
         sock_.connect({asio::ip::make_address("127.0.0.1"), port});
         timeval tv{timeout_s, 0};
         ::setsockopt(sock_.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
         ::setsockopt(sock_.native_handle(), SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+    }
+    // Whether something can be read (data, the end, an error) within the deadline. The reads
+    // below wait here first: asio's blocking read retries a timed-out recv (EAGAIN from
+    // SO_RCVTIMEO) with a poll that has no timeout, so the socket option alone bounds nothing.
+    bool readable() {
+        pollfd p{sock_.native_handle(), POLLIN, 0};
+        return ::poll(&p, 1, timeout_ms_) == 1;
     }
     // Sends what the server takes; a server that closes early (it refused the request) is
     // not an error here: the test looks at the answer.
@@ -52,6 +60,7 @@ public:
         std::string out;
         char buf[65536];
         for (;;) {
+            if (!readable()) break;
             asio::error_code ec;
             const std::size_t n = sock_.read_some(asio::buffer(buf), ec);
             out.append(buf, n);
@@ -62,7 +71,10 @@ public:
     // Exactly n bytes, or throws.
     std::string read_exactly(std::size_t n) {
         std::string out(n, '\0');
-        if (n) asio::read(sock_, asio::buffer(out.data(), n));
+        for (std::size_t got = 0; got < n;) {
+            if (!readable()) throw std::runtime_error("no answer from the server within the deadline");
+            got += sock_.read_some(asio::buffer(out.data() + got, n - got));  // throws at the end or on an error
+        }
         return out;
     }
     // The bytes up to and including "\r\n\r\n".
@@ -76,6 +88,7 @@ public:
 private:
     asio::io_context ctx_;
     asio::ip::tcp::socket sock_;
+    int timeout_ms_;
 };
 
 inline http_response parse_response(const std::string& raw) {

@@ -1,7 +1,9 @@
 // --serve for tvvr render and tvvr view (see live_view.hpp).
 #include "app/live_view.hpp"
 
+#include <cassert>
 #include <cstdio>
+#include <limits>
 
 #include "common/error.hpp"
 #include "serve/rules.hpp"
@@ -9,22 +11,35 @@
 namespace tvvr::app {
 
 void add_serve_options(CLI::App* sub, serve_args& a, bool linger) {
-    sub->add_option("--serve", a.listen, "live view: serve the run's page at ADDR:PORT (port 0: a free one)");
-    // Checked as the line is parsed (a usage error, exit 2): the token goes into the printed URL
-    // and is compared as sent, so only characters a URL carries as they are (serve/rules.hpp).
+    // Every --serve value is checked as the line is parsed: a usage error (exit 2) before
+    // anything is read or listens.
+    sub->add_option("--serve", a.listen, "live view: serve the run's page at ADDR:PORT (port 0: a free one)")
+        ->check(CLI::Validator(
+            [](std::string& t) -> std::string {
+                try {
+                    (void)serve::parse_listen(t, "--serve");
+                    return {};
+                } catch (const tvvr::error& e) {
+                    const std::string what = e.what();  // "--serve 'TEXT': why"; CLI11 puts "--serve: " first
+                    return what.starts_with("--serve ") ? what.substr(8) : what;
+                }
+            },
+            "ADDR:PORT"));
+    // The token goes into the printed URL and is compared as sent, so only characters a URL
+    // carries as they are (serve/rules.hpp).
     sub->add_option("--serve-token", a.token,
                     "the live view's token: A-Z a-z 0-9 - . _ ~ (default: generated when ADDR is not loopback)")
         ->check(CLI::Validator([](std::string& t) { return serve::token_problem(t); }, "TOKEN"));
     if (linger) sub->add_flag("--serve-linger", a.linger, "keep serving the finished run until Ctrl-C");
     sub->add_option("--serve-max-connections", a.max_connections, "live view: open connections at most; the next gets 503")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(CLI::Range(1, std::numeric_limits<int>::max()));
 }
 
 std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store) {
     if (a.listen.empty()) return nullptr;
     const serve::listen_address where = serve::parse_listen(a.listen, "--serve");
-    if (a.max_connections < 1)
-        throw tvvr::error("--serve-max-connections " + std::to_string(a.max_connections) + ": must be at least 1");
+    assert(a.max_connections >= 1);  // checked as the line was parsed
     serve::settings s;
     s.address = where.address;
     s.port = where.port;

@@ -177,8 +177,9 @@ BOOST_AUTO_TEST_CASE(bad_serve_options_fail_before_anything_listens_naming_the_o
         std::vector<std::string> full{"view", (tmp / "run").string()};
         full.insert(full.end(), args.begin(), args.end());
         const auto r = run_tvvr(full, tmp / "err.txt");
-        BOOST_TEST(r.status != 0, args[1]);
+        BOOST_TEST(r.status == 2, args[1] << ": " << r.err);  // usage errors, found as the line is parsed
         BOOST_TEST(r.err.find(names) != std::string::npos, r.err);
+        BOOST_TEST(std::count(r.err.begin(), r.err.end(), '\n') == 1, r.err);
         BOOST_TEST(r.err.find("live view at") == std::string::npos, r.err);
     }
 }

@@ -152,12 +152,12 @@ case $cmd in
         configure build-fuzz -Dfuzz=true -Dtests=false
         # Only the fuzz targets: the rest of build-fuzz is never needed.
         log=$(mktemp)
-        if ! ninja -C build-fuzz fuzz/fuzz_nrrd fuzz/fuzz_tf fuzz/fuzz_bov fuzz/fuzz_legacy_vtk fuzz/fuzz_vtk_blocks fuzz/fuzz_vti >"$log" 2>&1; then
+        if ! ninja -C build-fuzz fuzz/fuzz_nrrd fuzz/fuzz_tf fuzz/fuzz_bov fuzz/fuzz_legacy_vtk fuzz/fuzz_vtk_blocks fuzz/fuzz_vti fuzz/fuzz_serve_rules >"$log" 2>&1; then
             cat "$log" >&2; rm -f "$log"; say "build failed"; exit 1
         fi
         rm -f "$log"
         rc=0
-        for t in nrrd tf bov legacy_vtk vtk_blocks vti; do
+        for t in nrrd tf bov legacy_vtk vtk_blocks vti serve_rules; do
             # New inputs go to the first folder (build-fuzz/corpus/T); the seeds stay as committed.
             mkdir -p "build-fuzz/corpus/$t" "build-fuzz/artifacts"
             say "fuzz_$t for $secs s"

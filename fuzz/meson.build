@@ -46,3 +46,10 @@ fuzz_vti = executable('fuzz_vti',
   cpp_args : fuzz_flags,
   link_args : fuzz_flags,
   dependencies : [common_dep, zlib_dep, pugixml_dep])
+# The live view's request rules alone; Asio header-only here (its compiled part is runtime's).
+fuzz_serve_rules = executable('fuzz_serve_rules',
+  files('fuzz_serve_rules.cpp', '../src/serve/rules.cpp'),
+  include_directories : inc,
+  cpp_args : fuzz_flags + ['-UASIO_SEPARATE_COMPILATION', '-DASIO_STANDALONE'],
+  link_args : fuzz_flags,
+  dependencies : [common_dep, asio_dep, threads_dep])

@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "common/error.hpp"
+#include "common/read_file.hpp"
 #include "common/stream_text.hpp"
 #include "common/write_file.hpp"
 
@@ -90,10 +91,14 @@ std::string quote(std::string_view field) {
 }
 
 std::vector<std::string> read_lines(const std::filesystem::path& file) {
-    std::ifstream in(file);
-    if (!in) throw error(file.string() + ": cannot open for reading");
+    // Bounded, and a FIFO or a device refused at once (common/read_file.hpp).
+    const std::string text = read_control_file(file, csv_limit_bytes, "a CSV file");
     std::vector<std::string> lines;
-    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    for (std::size_t at = 0; at < text.size();) {
+        const std::size_t end = std::min(text.find('\n', at), text.size());
+        lines.emplace_back(text, at, end - at);
+        at = end + 1;
+    }
     while (!lines.empty() && lines.back().find_first_not_of(" \r\t") == std::string::npos)
         lines.pop_back();
     return lines;

@@ -60,7 +60,7 @@ std::vector<std::string> split(std::string_view line);
 std::string quote(std::string_view field);
 
 // The whole file as lines (no line ends, trailing blank lines dropped); throws when it
-// cannot be opened.
+// cannot be opened, is not a regular file or is larger than 256 MiB (common/read_file.hpp).
 std::vector<std::string> read_lines(const std::filesystem::path& file);
 
 // Writes text to file.tmp, then renames it over file.

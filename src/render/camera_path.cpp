@@ -12,7 +12,7 @@
 #include "common/error.hpp"
 #include "common/stream_text.hpp"
 #include "common/parse_json.hpp"
-#include "common/regular_file.hpp"
+#include "common/read_file.hpp"
 
 namespace tvvr::render {
 namespace {
@@ -27,14 +27,10 @@ double number(const nlohmann::json& j, const char* key, const std::string& where
 }  // namespace
 
 camera_path load_camera_path(const std::string& path) {
-    require_regular_file(path, "a camera path (JSON)");
-    std::ifstream in(path);
-    if (!in) throw error(path + ": cannot open the camera path");
-    std::stringstream text;
-    text << in.rdbuf();
-    // With the nesting limit: `doc = doc["keyframes"]` below copies recursively (100 000 nested
-    // lists under "keyframes" died of SIGSEGV there).
-    nlohmann::json doc = parse_json(text_of(text), path);
+    // Bounded, and a FIFO or a device refused at once (common/read_file.hpp). With the nesting
+    // limit: `doc = doc["keyframes"]` below copies recursively (100 000 nested lists under
+    // "keyframes" died of SIGSEGV there).
+    nlohmann::json doc = parse_json(read_control_file(path, json_limit_bytes, "a camera path (JSON)"), path);
     if (doc.is_object()) {
         if (!doc.contains("keyframes")) throw error(path + ": no \"keyframes\" list");
         doc = doc["keyframes"];

@@ -14,7 +14,7 @@
 #include "common/error.hpp"
 #include "common/stream_text.hpp"
 #include "common/parse_json.hpp"
-#include "common/regular_file.hpp"
+#include "common/read_file.hpp"
 
 namespace tvvr::render {
 
@@ -157,13 +157,12 @@ transfer_function from_json(const nlohmann::json& doc, const std::string& where,
 }
 
 nlohmann::json read_json_file(const std::string& path) {
-    require_regular_file(path, "a preset name or a ParaView colour-map JSON file");  // a FIFO would block
-    std::ifstream in(path);
-    if (!in) throw error(path + ": no such preset (" + list_names(preset_names()) + ") and cannot open it as a file");
-    std::stringstream text;
-    text << in.rdbuf();
-    // Depth-limited: 100 000 nested arrays overflowed the stack when the document was copied.
-    return parse_json(text_of(text), path);
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+        throw error(path + ": no such preset (" + list_names(preset_names()) + ") and cannot open it as a file");
+    // Bounded, and a FIFO or a device refused at once (common/read_file.hpp). Depth-limited:
+    // 100 000 nested arrays overflowed the stack when the document was copied.
+    return parse_json(read_control_file(path, json_limit_bytes, "a preset name or a ParaView colour-map JSON file"), path);
 }
 
 }  // namespace

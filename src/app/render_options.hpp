@@ -43,6 +43,7 @@ struct render_args : input_args {
     std::string tf_range = "data";                    // data or preset
     std::string annotate = "time,legend";             // or none
     std::string focus, up = "0,0,1", movie, camera_path;
+    std::string crf;  // --crf: empty for the codec's default; its bounds depend on --movie's codec
     bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
     std::string metrics, summary;
     serve_args serve;  // --serve: the live view

@@ -75,7 +75,7 @@ private:
 void write_exr(const std::filesystem::path& path, const tvvr::image& frame, const frame_attributes& attrs) {
     if (frame.width < 1 || frame.height < 1 || frame.rgba.size() != frame.pixels() * 4)
         throw error(path.string() + ": cannot write an empty or malformed frame");
-    write_via_temporary(path, [&](const std::filesystem::path& tmp) {
+    write_via_temporary(path, [&](int fd) {
         Imf::Header h(frame.width, frame.height);
         h.compression() = Imf::ZIP_COMPRESSION;
         h.insert("tvvr.timeStep", Imf::IntAttribute(attrs.time_step));
@@ -104,7 +104,7 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         // Encoded in memory first: RgbaOutputFile writes its line-offset table in its destructor,
         // which swallows errors, so writing to the file directly can leave a truncated frame that
         // looks complete when the disk fills. The bytes then go out with checked writes.
-        memory_ostream mem(tmp.c_str());
+        memory_ostream mem(path.c_str());
         try {
             Imf::RgbaOutputFile out(mem, h, Imf::WRITE_RGBA);
             out.setFrameBuffer(px.data(), 1, static_cast<std::size_t>(frame.width));
@@ -126,7 +126,7 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         // into memory does no I/O, so what is left out was left out for want of memory.
         bool complete = false;
         try {
-            memory_istream back(tmp.c_str(), mem.bytes());
+            memory_istream back(path.c_str(), mem.bytes());
             Imf::RgbaInputFile check(back);
             complete = check.isComplete();
         } catch (const std::bad_alloc&) {
@@ -136,7 +136,7 @@ void write_exr(const std::filesystem::path& path, const tvvr::image& frame, cons
         }
         if (!complete)
             throw error(path.string() + ": not enough memory for encoding the EXR frame: the encoder left scan lines out");
-        write_bytes_checked(tmp, std::as_bytes(std::span(mem.bytes())), path);
+        write_parts_to(fd, {std::as_bytes(std::span(mem.bytes()))}, path);
     });
 }
 

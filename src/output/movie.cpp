@@ -10,6 +10,10 @@ extern "C" {
 #include <libswscale/version.h>
 }
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -17,6 +21,7 @@ extern "C" {
 #include "common/error.hpp"
 #include "common/shared_library.hpp"
 #include "common/out_of_memory.hpp"
+#include "common/write_file.hpp"
 
 namespace tvvr::output {
 namespace {
@@ -53,9 +58,11 @@ namespace {
     X(format, avformat_free_context) \
     X(format, avformat_new_stream) \
     X(format, avformat_write_header) \
-    X(format, avio_closep) \
+    X(format, avio_alloc_context) \
+    X(format, avio_context_free) \
     X(format, avio_flush) \
-    X(format, avio_open) \
+    X(util, av_free) \
+    X(util, av_malloc) \
     X(scale, sws_freeContext) \
     X(scale, sws_getContext) \
     X(scale, sws_scale)
@@ -95,21 +102,59 @@ struct container_kind {
     const char* encoder;       // the preferred encoder
     AVCodecID codec;           // any encoder of this codec otherwise
     int default_crf;
+    int max_crf;               // the encoder's bound (the least is 0)
 };
 container_kind kind_of(const std::filesystem::path& path) {
     const auto ext = path.extension().string();
-    if (ext == ".mp4") return {"mp4", "libx264", AV_CODEC_ID_H264, 23};
-    if (ext == ".webm") return {"webm", "libvpx-vp9", AV_CODEC_ID_VP9, 31};
+    if (ext == ".mp4") return {"mp4", "libx264", AV_CODEC_ID_H264, 23, 51};
+    if (ext == ".webm") return {"webm", "libvpx-vp9", AV_CODEC_ID_VP9, 31, 63};
     throw error(path.string() + ": a movie must end in .mp4 (H.264) or .webm (VP9)");
+}
+
+// The movie's bytes go to the temporary's descriptor through these (a custom AVIOContext), not
+// through libavformat's file protocol, which opens a name with O_CREAT | O_TRUNC and so would
+// follow a link planted there. FFmpeg 7 made the buffer const.
+#if LIBAVFORMAT_VERSION_MAJOR >= 61
+using packet_bytes = const uint8_t*;
+#else
+using packet_bytes = uint8_t*;
+#endif
+
+int write_to_fd(void* opaque, packet_bytes buf, int size) {
+    const int fd = *static_cast<const int*>(opaque);
+    int done = 0;
+    while (done < size) {
+        const ssize_t n = ::write(fd, buf + done, static_cast<std::size_t>(size - done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return AVERROR(n < 0 ? errno : ENOSPC);
+        done += static_cast<int>(n);
+    }
+    return size;
+}
+
+int64_t seek_fd(void* opaque, int64_t offset, int whence) {
+    const int fd = *static_cast<const int*>(opaque);
+    if (whence & AVSEEK_SIZE) {
+        struct stat st {};
+        return ::fstat(fd, &st) == 0 ? static_cast<int64_t>(st.st_size) : AVERROR(errno);
+    }
+    const off_t at = ::lseek(fd, static_cast<off_t>(offset), whence & ~AVSEEK_FORCE);
+    return at < 0 ? AVERROR(errno) : static_cast<int64_t>(at);
 }
 
 }  // namespace
 
 void check_movie_path(const std::filesystem::path& path) { (void)kind_of(path); }
 
+crf_bound crf_limit(const std::filesystem::path& path) {
+    const container_kind k = kind_of(path);
+    return {k.max_crf, k.codec == AV_CODEC_ID_H264 ? "H.264" : "VP9"};
+}
+
 struct movie_writer::impl {
-    std::filesystem::path path, tmp;
-    std::optional<temporary_in_flight> in_flight;  // the last net for memory removes it too
+    std::filesystem::path path;
+    std::optional<temporary_file> file;  // where the movie is written until finalise renames it
+    int fd = -1;                         // file's descriptor, for the AVIOContext's callbacks
     int width = 0, height = 0, enc_w = 0, enc_h = 0;
     AVFormatContext* fmt = nullptr;
     AVCodecContext* enc = nullptr;
@@ -141,7 +186,7 @@ struct movie_writer::impl {
     // Frees only what was made: where FFmpeg's libraries did not load nothing was, and av() would
     // throw again, in the destructor (that was std::terminate, not the one-line error).
     void close_all() {
-        if (fmt && fmt->pb) av().avio_closep(&fmt->pb);
+        free_io();
         if (fmt) av().avformat_free_context(fmt);
         fmt = nullptr;
         if (enc) av().avcodec_free_context(&enc);
@@ -151,37 +196,35 @@ struct movie_writer::impl {
         sws = nullptr;
     }
 
+    // The custom AVIOContext and its buffer (which libavformat may have replaced) go; the
+    // descriptor stays with `file`.
+    void free_io() {
+        if (!fmt || !fmt->pb) return;
+        av().av_free(fmt->pb->buffer);
+        fmt->pb->buffer = nullptr;
+        av().avio_context_free(&fmt->pb);
+    }
+
     void finalise() {
         encode(nullptr);
         const int r = av().av_write_trailer(fmt);
         if (r < 0) fail("cannot finish the movie", r);
-        if (fmt->pb) {
-            av().avio_flush(fmt->pb);
-            if (fmt->pb->error < 0) fail("cannot write the movie", fmt->pb->error);
-            const int c = av().avio_closep(&fmt->pb);
-            if (c < 0) fail("cannot write the movie", c);
-        }
-        std::error_code ec;
-        std::filesystem::rename(tmp, path, ec);
-        if (ec) throw error(path.string() + ": cannot rename the finished movie into place: " + ec.message());
+        av().avio_flush(fmt->pb);
+        if (fmt->pb->error < 0) fail("cannot write the movie", fmt->pb->error);
+        free_io();
+        file->commit();  // a checked close, then the rename into place
         finished = true;
     }
 
-    ~impl() {
-        close_all();
-        if (!finished) {
-            std::error_code ignore;
-            std::filesystem::remove(tmp, ignore);
-        }
-    }
+    // Without finalise, `file` removes the temporary as it goes (after close_all: the
+    // AVIOContext writes to its descriptor).
+    ~impl() { close_all(); }
 };
 
 movie_writer::movie_writer(const std::filesystem::path& path, int width, int height, const movie_settings& s)
     : impl_(std::make_unique<impl>()) {
     impl& m = *impl_;
     m.path = path;
-    m.tmp = path.parent_path() / ("." + path.filename().string() + ".tmp");
-    m.in_flight.emplace(m.tmp);
     m.width = width;
     m.height = height;
     m.enc_w = width + (width & 1);
@@ -192,9 +235,9 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
     if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
     const int crf = s.crf < 0 ? k.default_crf : s.crf;
-    if (crf > 63) m.fail("--crf " + std::to_string(crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)", 0);
+    if (crf > k.max_crf) m.fail("--crf " + std::to_string(crf) + ": expected 0 to " + std::to_string(k.max_crf), 0);
 
-    int r = av().avformat_alloc_output_context2(&m.fmt, nullptr, k.format, m.tmp.c_str());
+    int r = av().avformat_alloc_output_context2(&m.fmt, nullptr, k.format, path.c_str());
     if (r < 0 || !m.fmt) m.fail(std::string("cannot set up the ") + k.format + " container", r);
     const AVCodec* codec = av().avcodec_find_encoder_by_name(k.encoder);
     if (!codec) codec = av().avcodec_find_encoder(k.codec);
@@ -239,8 +282,17 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     m.sws = av().sws_getContext(m.enc_w, m.enc_h, AV_PIX_FMT_RGB24, m.enc_w, m.enc_h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr,
                            nullptr);
     if (!m.sws) m.fail("cannot set up the colour conversion", 0);
-    r = av().avio_open(&m.fmt->pb, m.tmp.c_str(), AVIO_FLAG_WRITE);
-    if (r < 0) m.fail("cannot create " + m.tmp.string(), r);
+    m.file.emplace(path);  // O_EXCL | O_NOFOLLOW, a unique name (common/write_file.hpp)
+    m.fd = m.file->fd();
+    constexpr int io_buffer_bytes = 1 << 16;
+    auto* buffer = static_cast<unsigned char*>(av().av_malloc(io_buffer_bytes));
+    if (!buffer) m.fail("out of memory setting up the movie's output", 0);
+    m.fmt->pb = av().avio_alloc_context(buffer, io_buffer_bytes, 1, &m.fd, nullptr, write_to_fd, seek_fd);
+    if (!m.fmt->pb) {
+        av().av_free(buffer);
+        m.fail("out of memory setting up the movie's output", 0);
+    }
+    m.fmt->flags |= AVFMT_FLAG_CUSTOM_IO;  // avformat_free_context leaves the AVIOContext to free_io
     r = av().avformat_write_header(m.fmt, nullptr);
     if (r < 0) m.fail("cannot write the movie's header", r);
     m.header_written = true;

@@ -20,8 +20,17 @@ struct movie_settings {
 // Throws tvvr::error naming the path.
 void check_movie_path(const std::filesystem::path& path);
 
-// Encodes frames of one size into `path`, written as ".NAME.tmp" next to it and renamed into
-// place by finish(). Odd sizes are padded by one column or row (the edge repeated): yuv420p needs
+// The largest --crf the movie's codec takes, as FFmpeg's encoders do: 51 for H.264 (.mp4), 63 for
+// VP9 (.webm); the smallest is 0. Throws tvvr::error as check_movie_path does.
+struct crf_bound {
+    int max;
+    const char* codec;  // "H.264", "VP9"
+};
+crf_bound crf_limit(const std::filesystem::path& path);
+
+// Encodes frames of one size into `path`, written to a temporary beside it (a unique
+// ".NAME.XXXXXX.tmp", created exclusively: common/write_file.hpp) and renamed into place by
+// finish(). Odd sizes are padded by one column or row (the edge repeated): yuv420p needs
 // even ones. The encoder runs on the calling thread (one encoder thread, off the nodes). Owned by
 // one thread.
 class movie_writer {

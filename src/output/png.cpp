@@ -122,8 +122,8 @@ void write_png(const std::filesystem::path& path, const rgb_image& picture) {
     } catch (const error& e) {
         throw error(path.string() + ": " + e.what());
     }
-    // Encoded in memory, then written with checked writes (see write_bytes_checked).
-    write_via_temporary(path, [&](const std::filesystem::path& tmp) { write_bytes_checked(tmp, bytes, path); });
+    // Encoded in memory, then written with checked writes (see write_parts_to).
+    write_whole_file(path, {std::span<const std::byte>(bytes)});
 }
 
 png_pixels read_png(const std::filesystem::path& path) {

@@ -4,6 +4,7 @@
 #include "common/write_file.hpp"
 
 namespace tvvr::output {
-using tvvr::write_bytes_checked;
+using tvvr::write_parts_to;
 using tvvr::write_via_temporary;
+using tvvr::write_whole_file;
 }  // namespace tvvr::output

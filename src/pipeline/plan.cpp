@@ -385,8 +385,6 @@ run_plan make_plan(const series& s, const options& o) {
     p.movie = o.movie;
     if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)
         throw tvvr::error("--fps " + std::to_string(o.movie_settings.fps) + ": expected 1 to 240");
-    if (o.movie_settings.crf < -1 || o.movie_settings.crf > 63)
-        throw tvvr::error("--crf " + std::to_string(o.movie_settings.crf) + ": expected 0 to 51 (H.264) or 0 to 63 (VP9)");
     p.movie_settings = o.movie_settings;
     if (o.format == frame_format::none && o.movie.empty() && o.write_frames)
         throw tvvr::error("--format none writes no frames: give --movie FILE, or --no-output to render without writing");

@@ -377,9 +377,7 @@ void write_nrrd(const std::filesystem::path& path, dims3 dims, scalar_type type,
     // Each file appears only complete (a temporary, then rename): a full disk or an interrupted
     // synth never leaves a truncated step that looks like a step.
     auto write_file = [](const std::filesystem::path& p, std::string_view head, std::span<const std::byte> body) {
-        write_via_temporary(p, [&](const std::filesystem::path& tmp) {
-            write_parts_checked(tmp, {std::as_bytes(std::span(head.data(), head.size())), body}, p);
-        });
+        write_whole_file(p, {std::as_bytes(std::span(head.data(), head.size())), body});
     };
     if (opts.detached) {
         std::filesystem::path data_path = path;

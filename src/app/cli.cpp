@@ -51,7 +51,7 @@ int parse_and_run(int argc, char** argv) {
     } catch (const stopped_by_signal& s) {
         // Only where stop_at_safe_points was on: the work unwound, removing its temporaries.
         std::fprintf(stderr, "tvvr: stopped by signal %d (%s); nothing partial was left\n", s.signal,
-                     s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM" : "?");
+                     s.signal == SIGINT ? "SIGINT" : s.signal == SIGTERM ? "SIGTERM" : s.signal == SIGHUP ? "SIGHUP" : "?");
         note_error_reported();
         return 128 + s.signal;
     } catch (const tvvr::error& e) {

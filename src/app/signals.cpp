@@ -1,4 +1,4 @@
-// SIGINT and SIGTERM outside the pipeline: exit at once, or stop at the next safe point. Only
+// SIGINT, SIGTERM and SIGHUP outside the pipeline: exit at once, or stop at the next safe point. Only
 // async-signal-safe calls in the handler.
 #include "app/signals.hpp"
 
@@ -32,7 +32,7 @@ extern "C" void on_signal(int sig) {
     append(at, end, "tvvr: stopped by signal ");
     char digits[4] = {static_cast<char>('0' + sig / 10 % 10), static_cast<char>('0' + sig % 10), '\0', '\0'};
     append(at, end, sig >= 10 ? digits : digits + 1);
-    append(at, end, sig == SIGINT ? " (SIGINT)" : sig == SIGTERM ? " (SIGTERM)" : "");
+    append(at, end, sig == SIGINT ? " (SIGINT)" : sig == SIGTERM ? " (SIGTERM)" : sig == SIGHUP ? " (SIGHUP)" : "");
     append(at, end, exit_note.load());
     *at++ = '\n';
     [[maybe_unused]] const ssize_t n = ::write(STDERR_FILENO, line, static_cast<std::size_t>(at - line));
@@ -46,8 +46,14 @@ void install() {
     sigemptyset(&sa.sa_mask);
     sigaddset(&sa.sa_mask, SIGINT);  // one handler at a time: a second signal waits for the first
     sigaddset(&sa.sa_mask, SIGTERM);
+    sigaddset(&sa.sa_mask, SIGHUP);
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
+    // A closed terminal or ssh session: a stop like SIGTERM's, not the default end by the signal
+    // (which left a movie's temporary behind). Under nohup (SIGHUP ignored when tvvr started)
+    // it stays ignored, as the user asked.
+    struct sigaction hup {};
+    if (sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN) sigaction(SIGHUP, &sa, nullptr);
 }
 
 }  // namespace

@@ -76,22 +76,27 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // signal to SIG_DFL when its last signal_set goes, and a signal while the report is written
     // must not end tvvr by the signal. Declared before `signals`, so it runs after asio's reset.
     struct restore_handlers {
-        struct sigaction int_ {}, term_{};
+        struct sigaction int_ {}, term_{}, hup_{};
         bool saved = false;
         restore_handlers(const restore_handlers&) = delete;
         restore_handlers& operator=(const restore_handlers&) = delete;
         explicit restore_handlers(bool save)
-            : saved(save && sigaction(SIGINT, nullptr, &int_) == 0 && sigaction(SIGTERM, nullptr, &term_) == 0) {}
+            : saved(save && sigaction(SIGINT, nullptr, &int_) == 0 && sigaction(SIGTERM, nullptr, &term_) == 0 &&
+                    sigaction(SIGHUP, nullptr, &hup_) == 0) {}
         ~restore_handlers() {
             if (!saved) return;
             sigaction(SIGINT, &int_, nullptr);
             sigaction(SIGTERM, &term_, nullptr);
+            sigaction(SIGHUP, &hup_, nullptr);
         }
     } const restore(plan.catch_signals);
     std::optional<asio::signal_set> signals;
     int caught = 0;
     if (plan.catch_signals) {
         signals.emplace(m.host_context(), SIGINT, SIGTERM);
+        // SIGHUP (a closed terminal or ssh session) stops the run as SIGTERM does, unless it is
+        // ignored (nohup).
+        if (restore.saved && restore.hup_.sa_handler != SIG_IGN) signals->add(SIGHUP);
         // A signal that came after the plan was made and before this handler took over was only
         // noted (app::stop_at_safe_points): it stops the run as soon as the host's loop starts.
         asio::post(m.host_context(), [&] {
@@ -109,6 +114,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
             // A second signal ends the process at once, as a user pressing Ctrl-C twice expects.
             std::signal(SIGINT, SIG_DFL);
             std::signal(SIGTERM, SIG_DFL);
+            if (restore.hup_.sa_handler != SIG_IGN) std::signal(SIGHUP, SIG_DFL);
         });
     }
 

@@ -3,11 +3,13 @@
 
 #include <unistd.h>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <system_error>
 #include <vector>
 #include <stdexcept>
@@ -18,6 +20,7 @@
 #include "common/write_file.hpp"
 #include "model/calibration_cache.hpp"
 #include "output/frame.hpp"
+#include "output/movie.hpp"
 #include "pipeline/animator.hpp"
 #include "pipeline/auto_run.hpp"
 #include "pipeline/manifest.hpp"
@@ -93,6 +96,21 @@ struct progress {
 
 // --metrics and --summary can be written: checked before the output directory is made, so a
 // missing directory fails now, not after every frame.
+// --crf N for the movie FILE: an integer within its codec's bounds (output::crf_limit), as
+// FFmpeg's encoders take it; a usage error otherwise, and without --movie, where it would do
+// nothing.
+int parse_crf(const std::string& text, const std::string& movie) {
+    int crf = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), crf);
+    if (ec != std::errc() || end != text.data() + text.size()) throw tvvr::usage_error("--crf " + text + ": expected an integer");
+    if (movie.empty()) throw tvvr::usage_error("--crf " + text + ": sets the quality of a --movie; give --movie FILE too");
+    const output::crf_bound limit = output::crf_limit(movie);
+    if (crf < 0 || crf > limit.max)
+        throw tvvr::usage_error("--crf " + text + ": expected 0 to " + std::to_string(limit.max) + " for " + limit.codec + " (" +
+                                movie + ")");
+    return crf;
+}
+
 void check_csv_output(const std::string& file, const char* option, const std::vector<std::string>* summary_header) {
     if (file.empty()) return;
     const std::filesystem::path p(file);
@@ -181,8 +199,9 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--title", o.annotations.title, "a title drawn at the top of PNG and movie frames");
     sub->add_option("--movie", a.movie, "also write the animation as a movie: FILE.mp4 (H.264) or FILE.webm (VP9), yuv420p");
     sub->add_option("--fps", o.movie_settings.fps, "frames per second of the movie")->capture_default_str();
-    sub->add_option("--crf", o.movie_settings.crf,
-                    "movie quality, FFmpeg's constant rate factor (lower is better; default 23 for H.264, 31 for VP9)");
+    sub->add_option("--crf", a.crf,
+                    "movie quality, FFmpeg's constant rate factor: 0 to 51 for H.264, 0 to 63 for VP9 (lower is better; "
+                    "default 23 for H.264, 31 for VP9)");
     sub->add_option("--step", o.render.step_voxels, "sample distance in voxels")->capture_default_str();
     sub->add_option("--shading", a.shading, names_in(on_off_names))->capture_default_str();
     sub->add_option("--sampling", a.sampling,
@@ -239,6 +258,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
     o.camera_path = a.camera_path;
     o.movie = a.movie;
+    if (!a.crf.empty()) o.movie_settings.crf = parse_crf(a.crf, a.movie);
     if (!a.movie.empty() && a.resume) throw tvvr::usage_error("--movie " + a.movie + ": cannot go with --resume (the movie needs every frame)");
     o.range = raw.range;
     if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
@@ -260,6 +280,12 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                                                                    : pipeline::existing_frames::resume)
                                                     : (a.overwrite ? pipeline::existing_frames::overwrite
                                                                    : pipeline::existing_frames::refuse);
+    // One run at a time in an output directory, held from before the decision until the report is
+    // written; a directory that is not there yet is taken once make_plan has made it.
+    std::optional<pipeline::output_dir_lock> dir_lock;
+    std::error_code dir_ec;
+    const bool dir_existed = o.write_frames && std::filesystem::is_directory(o.out_dir, dir_ec);
+    if (dir_existed) dir_lock.emplace(o.out_dir);
     pipeline::output_decision out = pipeline::decide_output(s, o, mode);
     bool run_auto = auto_l;
     if (a.resume) {
@@ -286,7 +312,19 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     int manifest_L = -1;
     auto start_output = [&](int L) {
         if (!o.write_frames || L == manifest_L) return;
-        if (out.clear) pipeline::clear_frames(o.out_dir);
+        if (!dir_lock) {
+            dir_lock.emplace(o.out_dir);
+            // Made by this run a moment ago: what another run put there in between is not this
+            // run's to decide about.
+            if (pipeline::inspect_output_dir(o.out_dir).frames > 0)
+                throw tvvr::error(o.out_dir.string() + ": another run wrote frames into it while this one started; run again");
+        }
+        if (out.clear) {
+            const int removed = pipeline::clear_frames(o.out_dir, out.doomed);
+            if (!a.quiet && mode != pipeline::existing_frames::refuse && removed > 0)
+                std::printf("tvvr: --overwrite: removed %d frame file%s of another run from %s (other files stay)\n", removed,
+                            removed == 1 ? "" : "s", o.out_dir.c_str());
+        }
         out.clear = false;
         pipeline::options m = o;
         m.partitions = L;

@@ -1,13 +1,17 @@
 // The output directory's manifest, and the decision what a run does with the frames it finds.
 #include "pipeline/manifest.hpp"
 
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <iterator>
 #include <string_view>
@@ -19,6 +23,7 @@
 #include "common/error.hpp"
 #include "common/list_dir.hpp"
 #include "common/parse_json.hpp"
+#include "common/read_file.hpp"
 #include "common/version.hpp"
 #include "common/write_file.hpp"
 #include "output/frame.hpp"
@@ -67,23 +72,27 @@ void add_file_identity(digest& d, const std::filesystem::path& p) {
 
 // A small file's content as a digest; empty when it cannot be read (the run fails on it later).
 std::string content_digest(const std::filesystem::path& p) {
-    // Only a regular file of a sane size: a FIFO would block here, a directory would throw; the
-    // run refuses those when it loads them.
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(p, ec) || std::filesystem::file_size(p, ec) > (64u << 20) || ec) return "";
-    std::ifstream in(p, std::ios::binary);
-    if (!in) return "";
-    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-    digest d;
-    d.add(text);
-    return d.hex();
+    // Only a regular file within the limit the run reads it with (common/read_file.hpp); the run
+    // refuses anything else when it loads it.
+    try {
+        digest d;
+        d.add(read_control_file(p, json_limit_bytes, "a JSON file"));
+        return d.hex();
+    } catch (const error&) {
+        return "";
+    }
 }
 
+// A frame of any run, or a temporary of one (common/write_file.hpp: ".NAME.XXXXXX.tmp", or the
+// fixed ".NAME.tmp" of older versions).
 bool is_frame_name(const std::string& n) {
     static const std::regex frame(R"(^frame_[0-9]+\.(exr|png)$)");
-    static const std::regex tmp(R"(^\.frame_[0-9]+\.(exr|png)\.tmp$)");
+    static const std::regex tmp(R"(^\.frame_[0-9]+\.(exr|png)(\.[A-Za-z0-9]{6})?\.tmp$)");
     return std::regex_match(n, frame) || std::regex_match(n, tmp);
 }
+
+bool writes_exr(std::string_view format) { return format == "exr" || format == "both"; }
+bool writes_png(std::string_view format) { return format == "png" || format == "both"; }
 
 std::string what_made(const std::string& field) {
     // Field names are the options' names where there is one.
@@ -213,13 +222,11 @@ output_dir_state inspect_output_dir(const std::filesystem::path& dir) {
     st.exists = true;
     (void)for_each_name(dir, [&](std::string_view n) { st.frames += is_frame_name(std::string(n)) ? 1 : 0; });
     const auto file = dir / manifest_file_name;
-    if (!std::filesystem::exists(file, ec)) return st;
-    std::ifstream in(file, std::ios::binary);
-    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    if (!std::filesystem::exists(std::filesystem::symlink_status(file, ec))) return st;
     try {
-        if (!in.good() && !in.eof()) throw error(file.string() + ": cannot read");
-        if (text.size() > (1u << 20)) throw error(file.string() + ": larger than 1 MiB, not a tvvr manifest");
-        const nlohmann::json j = parse_json(text, file.string());
+        // Bounded, and a FIFO or a device refused at once: a manifest is another run's file and
+        // may be anything (common/read_file.hpp).
+        const nlohmann::json j = parse_json(read_control_file(file, manifest_limit_bytes, "a tvvr run manifest"), file.string());
         if (!j.is_object()) throw error(file.string() + ": not a tvvr run manifest (expected a JSON object)");
         run_manifest m;
         for (const auto& [k, v] : j.items()) {
@@ -240,18 +247,101 @@ void write_manifest(const std::filesystem::path& dir, const run_manifest& m) {
     replace_file(dir / manifest_file_name, j.dump(2) + "\n");
 }
 
-void clear_frames(const std::filesystem::path& dir) {
-    std::error_code ec;
+bool frame_names::holds(std::string_view name) const {
+    if (std::binary_search(listed.begin(), listed.end(), name)) return true;
+    // frame_<digits>.<ext> with exactly the digits frame_name writes for a step below steps_below.
+    if (!name.starts_with("frame_")) return false;
+    const std::size_t dot = name.rfind('.');
+    if (dot == std::string_view::npos) return false;
+    const std::string_view ext = name.substr(dot + 1);
+    if (!((ext == "exr" && exr) || (ext == "png" && png))) return false;
+    int step = -1;
+    const char* first = name.data() + 6;
+    const auto [end, ec] = std::from_chars(first, name.data() + dot, step);
+    if (ec != std::errc() || end != name.data() + dot || step < 0 || step >= steps_below) return false;
+    return output::frame_name(step, ext == "exr" ? output::format::exr : output::format::png) == name;
+}
+
+int clear_frames(const std::filesystem::path& dir, const frame_names& names) {
+    // ".frame_0002.png.tmp" or ".frame_0002.png.Ab3xY9.tmp": a temporary of frame_0002.png.
+    auto temporary_of_held = [&](std::string_view n) {
+        if (n.size() < 6 || n[0] != '.' || !n.ends_with(".tmp")) return false;
+        const std::string_view inner = n.substr(1, n.size() - 5);
+        if (names.holds(inner)) return true;
+        if (inner.size() <= 7 || inner[inner.size() - 7] != '.') return false;
+        const std::string_view head = inner.substr(0, inner.size() - 7);
+        return names.holds(head) && is_temporary_of(n, head);
+    };
     std::vector<std::filesystem::path> doomed;
     if (!for_each_name(dir, [&](std::string_view n) {
-            if (is_frame_name(std::string(n))) doomed.push_back(dir / n);
+            if (names.holds(n) || temporary_of_held(n)) doomed.push_back(dir / n);
         }))
         throw error(dir.string() + ": cannot list the output directory: " + std::strerror(errno));
-    doomed.push_back(dir / manifest_file_name);
+    int removed = 0;
+    // unlink, not remove: a link under a frame's name goes itself, whatever it points to; a
+    // directory under such a name is not tvvr's and stays (the run then fails on it, naming it).
     for (const auto& p : doomed) {
-        std::filesystem::remove(p, ec);
-        if (ec) throw error(p.string() + ": cannot remove (--overwrite): " + ec.message());
+        if (::unlink(p.c_str()) == 0) ++removed;
+        else if (errno != ENOENT && errno != EISDIR)
+            throw error(p.string() + ": cannot remove (--overwrite): " + std::strerror(errno));
     }
+    const auto manifest = dir / manifest_file_name;
+    if (::unlink(manifest.c_str()) != 0 && errno != ENOENT)
+        throw error(manifest.string() + ": cannot remove (--overwrite): " + std::strerror(errno));
+    return removed;
+}
+
+output_dir_lock::output_dir_lock(const std::filesystem::path& dir) : file_(dir / lock_file_name) {
+    const std::string shown = dir.string();
+    for (int attempt = 0;; ++attempt) {
+        // O_NOFOLLOW: a link planted under the name is refused, never opened (nor truncated).
+        fd_ = ::open(file_.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_NONBLOCK | O_CLOEXEC, 0644);
+        if (fd_ < 0) throw error(file_.string() + ": cannot create the output directory's lock file: " + std::strerror(errno));
+        struct stat st {};
+        if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode) || st.st_nlink != 1) {
+            ::close(fd_);
+            throw error(file_.string() + ": not tvvr's lock file (not a regular file, or a hard link); remove it if no tvvr run uses " +
+                        shown);
+        }
+        if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+            const int e = errno;
+            if (e != EWOULDBLOCK) {
+                ::close(fd_);
+                throw error(file_.string() + ": cannot lock the output directory: " + std::strerror(e));
+            }
+            // The holder writes its pid just after it takes the lock: wait a moment for it.
+            char buf[32] = {};
+            ssize_t n = 0;
+            for (int i = 0; i < 50 && (n = ::pread(fd_, buf, sizeof buf - 1, 0)) <= 0; ++i) {
+                const timespec pause{0, 2000000};  // 2 ms
+                ::nanosleep(&pause, nullptr);
+            }
+            ::close(fd_);
+            long pid = 0;
+            const bool known = n > 0 && std::sscanf(buf, "%ld", &pid) == 1 && pid > 0;
+            throw error(shown + ": in use by another tvvr run (" + (known ? "pid " + std::to_string(pid) : std::string("pid unknown")) +
+                        "); wait for it to end, or give another -o");
+        }
+        // A run that ended meanwhile removed the file we opened: the lock must be on the file
+        // under the name, or a third run could take another at the same time.
+        struct stat now {};
+        if (::stat(file_.c_str(), &now) == 0 && now.st_dev == st.st_dev && now.st_ino == st.st_ino) break;
+        ::close(fd_);
+        if (attempt == 16) throw error(file_.string() + ": cannot lock the output directory: its lock file keeps changing");
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+        const int e = errno;
+        ::unlink(file_.c_str());
+        ::close(fd_);
+        throw error(file_.string() + ": cannot write the output directory's lock file: " + std::strerror(e));
+    }
+}
+
+output_dir_lock::~output_dir_lock() {
+    // Removed while still locked, so that no other run takes a lock on a file about to go.
+    ::unlink(file_.c_str());
+    ::close(fd_);
 }
 
 void drop_manifest_without_frames(const std::filesystem::path& dir) {
@@ -277,11 +367,34 @@ output_decision decide_output(const series& s, const options& o, existing_frames
             v = o.steps;
         return v;
     };
+    // What --overwrite removes: the names this run writes, and those the manifest there lists
+    // (its steps in its format), never any other file.
+    auto doomed = [&] {
+        frame_names names;
+        const std::string_view format = name_in(frame_format_names, o.format);
+        for (const int step : all_steps()) {
+            if (writes_exr(format)) names.listed.push_back(output::frame_name(step, output::format::exr));
+            if (writes_png(format)) names.listed.push_back(output::frame_name(step, output::format::png));
+        }
+        std::sort(names.listed.begin(), names.listed.end());
+        if (st.manifest) {
+            const std::string* steps = st.manifest->get("series.steps");
+            const std::string* there = st.manifest->get("format");
+            int n = 0;
+            if (steps && there && std::sscanf(steps->c_str(), "%d", &n) == 1 && n > 0) {
+                names.steps_below = n;
+                names.exr = writes_exr(*there);
+                names.png = writes_png(*there);
+            }
+        }
+        return names;
+    };
     if (st.frames == 0) {
         // Nothing of an earlier run's frames: a manifest alone (a run that failed before its
         // first frame) is replaced.
         if (resume) d.steps = all_steps();
         d.clear = st.exists && (st.manifest || !st.manifest_error.empty());
+        if (d.clear) d.doomed = doomed();
         return d;
     }
     std::optional<std::string> differs;
@@ -320,6 +433,7 @@ output_decision decide_output(const series& s, const options& o, existing_frames
     }
     if (overwrite) {
         d.clear = true;
+        d.doomed = doomed();
         if (resume) d.steps = all_steps();
         return d;
     }

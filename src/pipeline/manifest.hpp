@@ -49,9 +49,42 @@ output_dir_state inspect_output_dir(const std::filesystem::path& dir);
 // Writes `m` to dir/tvvr_run.json atomically. Throws tvvr::error naming the file.
 void write_manifest(const std::filesystem::path& dir, const run_manifest& m);
 
-// Removes what earlier runs left in `dir`: frame files, their temporaries and the manifest
-// (nothing else: a movie, a CSV or the user's own files stay). Throws tvvr::error.
-void clear_frames(const std::filesystem::path& dir);
+// The frame names a set of runs writes: the names listed (this run's steps in its format), and
+// every step below `steps_below` in the formats named (the run a manifest describes: its
+// series' steps, its format), as output::frame_name spells them ("frame_0002.png"; never
+// "frame_00001.png" or "frame_1.exr").
+struct frame_names {
+    std::vector<std::string> listed;  // sorted
+    int steps_below = 0;
+    bool exr = false, png = false;
+    bool holds(std::string_view name) const;
+};
+
+// Removes what earlier runs left in `dir` under the frame names `names` (output_decision::doomed),
+// their temporaries (a write that never finished) and the manifest; nothing else: a movie, a CSV,
+// names tvvr never writes and the user's own files stay. Returns how many frames and temporaries
+// it removed. Throws tvvr::error.
+int clear_frames(const std::filesystem::path& dir, const frame_names& names);
+
+// The lock file in the output directory, held (flock) by the run that writes there.
+inline constexpr const char* lock_file_name = ".tvvr.lock";
+
+// Holds `dir` for one run while it lives: an exclusive flock on dir/.tvvr.lock, which records
+// the holder's pid. A second run into the same directory (--resume and --overwrite too) is
+// refused at once: tvvr::error "DIR: in use by another tvvr run (pid N) ...". The lock goes with
+// the process however it ends; the file is removed when this object goes (a run killed by
+// SIGKILL leaves it, and the next run takes it over).
+class output_dir_lock {
+public:
+    explicit output_dir_lock(const std::filesystem::path& dir);
+    ~output_dir_lock();
+    output_dir_lock(const output_dir_lock&) = delete;
+    output_dir_lock& operator=(const output_dir_lock&) = delete;
+
+private:
+    std::filesystem::path file_;
+    int fd_ = -1;
+};
 
 // After a run: when `dir` holds no frame (the run failed or was stopped before its first), the
 // manifest goes too, so a failed run leaves nothing behind.
@@ -66,6 +99,7 @@ enum class existing_frames {
 };
 struct output_decision {
     bool clear = false;       // remove the old frames (clear_frames) once the plan is made
+    frame_names doomed;       // clear: what clear_frames removes (this run's names, the manifest's)
     bool resuming = false;    // the frames there are this run's
     std::vector<int> steps;   // resuming: the steps whose frames are missing or do not read back
     int kept = 0;             // resuming: frames kept

@@ -1,10 +1,12 @@
 // Hardening (issue 15) through the real binaries: usage errors exit 2 with the subcommand's
 // hint, versions, gzip members, convert that replaces a store whole, writes that fail leaving
-// nothing, the model refusing what it cannot compute, progress in a log. Memory running out:
+// nothing, the model refusing what it cannot compute, progress in a log; control files read
+// bounded and --crf within its codec's bounds (issue 31). Memory running out:
 // test_memory.cpp.
 #include <boost/test/unit_test.hpp>
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -399,6 +401,144 @@ BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_op
     BOOST_TEST(m.status == 1);
     BOOST_TEST(m.err.find("bytes of memory (steps ") != std::string::npos, m.err);
     BOOST_TEST(m.err.find("lower -P, --image, --readahead or -L") != std::string::npos, m.err);
+}
+
+BOOST_AUTO_TEST_CASE(every_control_file_that_is_a_fifo_a_device_or_too_large_is_one_line_at_once, *boost::unit_test::timeout(300)) {
+    // The manifest was read whole before its 1 MiB check, and `tvvr view --metrics` read without
+    // a bound: a FIFO hung, /dev/zero or an 8 GiB file was read until memory ran out. Each is one
+    // line now, within the deadline (20 s: a hang or a read of gigabytes fails it), naming the
+    // file and the limit.
+    temp_dir d;
+    synth(d, "in", "8", "u8", 2);
+    const std::string in = (d / "in").string();
+    BOOST_TEST_REQUIRE(run_tvvr({"render", in, "-o", (d / "o").string(), "-P", "2", "--image", "16x16", "-q"}, d / "err").status == 0);
+    const std::string manifest = read_all(d / "o/tvvr_run.json");
+    auto fifo = [](const fs::path& p) { BOOST_TEST_REQUIRE(mkfifo(p.c_str(), 0644) == 0); };
+    auto sparse = [](const fs::path& p, std::uintmax_t bytes) {  // holes: no disk, no memory
+        std::ofstream(p.string()).put('{');
+        fs::resize_file(p, bytes);
+    };
+    constexpr std::uintmax_t eight_gib = std::uintmax_t{8} << 30;
+    struct kind {
+        std::string what;  // the file's kind in the message
+        std::function<std::vector<std::string>(const fs::path&)> args;
+    };
+    const std::vector<kind> kinds = {
+        {"a tvvr run manifest",  // the output directory's: the frames are then another run's
+         [&](const fs::path& f) {
+             fs::remove(d / "o/tvvr_run.json");
+             if (f != d / "o/tvvr_run.json") fs::create_symlink(f, d / "o/tvvr_run.json");
+             return std::vector<std::string>{"render", in, "-o", (d / "o").string(), "-P", "2", "--image", "16x16", "-q"};
+         }},
+        {"a preset name or a ParaView colour-map JSON file",
+         [&](const fs::path& f) { return std::vector<std::string>{"render", in, "-o", (d / "t").string(), "-q", "--tf", f.string()}; }},
+        {"a camera path (JSON)",
+         [&](const fs::path& f) { return std::vector<std::string>{"render", in, "-o", (d / "t").string(), "-q", "--camera-path", f.string()}; }},
+        {"a CSV file",  // tvvr view's metrics
+         [&](const fs::path& f) { return std::vector<std::string>{"view", (d / "o").string(), "--metrics", f.string()}; }},
+        {"a CSV file",  // tvvr model's calibration
+         [&](const fs::path& f) {
+             return std::vector<std::string>{"model", "predict", "--calibration", f.string(), "-P", "2", "-N", "4"};
+         }},
+    };
+    struct file {
+        std::string name;
+        std::function<void(const fs::path&)> make;
+        std::string problem;
+    };
+    const std::vector<file> files = {
+        {"a FIFO", fifo, "is not a regular file (a FIFO, socket or device), expected "},
+        {"/dev/zero", [](const fs::path& p) { fs::create_symlink("/dev/zero", p); }, "is not a regular file (a FIFO, socket or device), expected "},
+        {"8 GiB", [&](const fs::path& p) { sparse(p, eight_gib); }, "larger than "},
+    };
+    int n = 0;
+    for (const auto& k : kinds)
+        for (const auto& f : files) {
+            const fs::path p = d / ("control_" + std::to_string(n++));
+            f.make(p);
+            const bool is_manifest = k.what == "a tvvr run manifest";
+            const fs::path named = is_manifest ? d / "o/tvvr_run.json" : p;
+            const auto r = run_tvvr(k.args(p), d / "err", {}, {}, std::chrono::seconds(20));
+            BOOST_TEST_CONTEXT(k.what << ", " << f.name << ": " << r.err) {
+                BOOST_TEST(!r.timed_out);
+                BOOST_TEST(r.status == 1);
+                BOOST_TEST(lines_of(r.err) == 1u);
+                BOOST_TEST(r.err.find(named.string() + ": " + f.problem) != std::string::npos);
+                if (f.problem == "larger than ") BOOST_TEST(r.err.find(", the limit for " + k.what) != std::string::npos);
+                else BOOST_TEST(r.err.find(f.problem + k.what) != std::string::npos);
+                if (is_manifest) BOOST_TEST(r.err.find("holds 2 frames of another run (") != std::string::npos);
+            }
+            fs::remove(p);
+        }
+    // The manifest's limit itself: 1 MiB (its own run's, padded with blanks) is read, one byte
+    // more is refused.
+    std::string padded = manifest;
+    padded.insert(padded.size() - 1, (std::size_t{1} << 20) - manifest.size(), ' ');
+    BOOST_TEST_REQUIRE(padded.size() == std::size_t{1} << 20);
+    fs::remove(d / "o/tvvr_run.json");
+    d.write("o/tvvr_run.json", padded);
+    const std::vector<std::string> again = {"render", in, "-o", (d / "o").string(), "-P", "2", "--image", "16x16", "-q"};
+    const auto at_limit = run_tvvr(again, d / "err");
+    BOOST_TEST(at_limit.status == 0, at_limit.err);
+    d.write("o/tvvr_run.json", padded + " ");
+    const auto over = run_tvvr(again, d / "err");
+    BOOST_TEST(over.status == 1);
+    BOOST_TEST(over.err.find("tvvr_run.json: larger than 1 MiB, the limit for a tvvr run manifest") != std::string::npos, over.err);
+    // A calibration cache that is a FIFO is ignored with a warning, and the run goes on.
+    const std::string cache = (d / "cache").string();
+    auto with_cache = [cache] { setenv("XDG_CACHE_HOME", cache.c_str(), 1); };
+    const std::vector<std::string> auto_l = {"render", in, "-o", (d / "a").string(), "-P", "2", "-L", "auto", "--image", "16x16", "-q"};
+    BOOST_TEST_REQUIRE(run_tvvr(auto_l, d / "err", with_cache).status == 0);
+    std::vector<fs::path> cached;
+    for (const auto& e : fs::directory_iterator(d / "cache/tvvr")) cached.push_back(e.path());
+    BOOST_TEST_REQUIRE(cached.size() == 1u);
+    fs::remove(cached[0]);
+    fifo(cached[0]);
+    fs::remove_all(d / "a");
+    const auto cached_fifo = run_tvvr(auto_l, d / "err", with_cache, {}, std::chrono::seconds(20));
+    BOOST_TEST(!cached_fifo.timed_out);
+    BOOST_TEST(cached_fifo.status == 0, cached_fifo.err);
+    BOOST_TEST(cached_fifo.err.find(cached[0].string() + ": unreadable (" + cached[0].string() + ": is not a regular file") != std::string::npos,
+               cached_fifo.err);
+}
+
+BOOST_AUTO_TEST_CASE(crf_outside_its_codecs_bounds_is_a_usage_error) {
+    // --crf -1 and 52 were taken for H.264 (libx264 takes 0 to 51; VP9 0 to 63).
+    temp_dir d;
+    synth(d, "in", "8", "u8", 2);
+    struct c {
+        std::string movie, crf;
+        int status;
+        std::string why;
+    };
+    const std::vector<c> cases = {
+        {"m.mp4", "-1", 2, "--crf -1: expected 0 to 51 for H.264"},
+        {"m.mp4", "52", 2, "--crf 52: expected 0 to 51 for H.264"},
+        {"m.webm", "64", 2, "--crf 64: expected 0 to 63 for VP9"},
+        {"m.webm", "-1", 2, "--crf -1: expected 0 to 63 for VP9"},
+        {"m.mp4", "23.5", 2, "--crf 23.5: expected an integer"},
+        {"", "20", 2, "--crf 20: sets the quality of a --movie; give --movie FILE too"},
+        {"m.mp4", "51", 0, ""},
+        {"m.mp4", "0", 0, ""},
+        {"m.webm", "63", 0, ""},
+    };
+    for (const auto& x : cases) {
+        fs::remove_all(d / "o");
+        std::vector<std::string> a = {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--image", "16x16", "-q", "--crf", x.crf};
+        if (!x.movie.empty()) a.insert(a.end(), {"--movie", (d / "o" / x.movie).string()});
+        const auto r = run_tvvr(a, d / "err");
+        BOOST_TEST_CONTEXT(x.movie << " --crf " << x.crf << ": " << r.err) {
+            BOOST_TEST(r.status == x.status);
+            if (x.status == 0) {
+                BOOST_TEST(fs::file_size(d / "o" / x.movie) > 100u);
+            } else {
+                BOOST_TEST(lines_of(r.err) == 1u);
+                BOOST_TEST(r.err.find("tvvr: " + x.why) == 0u);
+                BOOST_TEST(r.err.find("(see tvvr render --help)") != std::string::npos);
+                BOOST_TEST(!fs::exists(d / "o"));
+            }
+        }
+    }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

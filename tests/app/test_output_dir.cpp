@@ -1,10 +1,16 @@
 // The output directory knows its run (issue 15), through the real binary: the manifest beside
 // the frames, --resume that keeps only the same run's frames (and -L auto resuming with the L
 // recorded), a directory of another run refused unless --overwrite, and every output and
-// option checked before the output directory is made.
+// option checked before the output directory is made. And it is the run's alone (issue 31):
+// temporaries never written through a planted link, one run at a time (the lock), --overwrite
+// removing only the names tvvr writes.
 #include <boost/test/unit_test.hpp>
 
+#include <signal.h>
+
 #include <algorithm>
+#include <chrono>
+#include <thread>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +32,7 @@ using tvvr::test::temp_dir;
 using tvvr::testing::child_result;
 using tvvr::testing::run_program;
 using tvvr::testing::run_tvvr;
+using clock_type = std::chrono::steady_clock;
 
 namespace {
 
@@ -47,6 +54,17 @@ child_result render(const temp_dir& d, const std::string& in, const std::string&
     const std::string cache = (d / "cache").string();
     return run_program(tvvr::testing::tvvr_binary().string(), all, d / "err", d / "out",
                        [cache] { setenv("XDG_CACHE_HOME", cache.c_str(), 1); });
+}
+
+// Names in `dir` that are temporaries of tvvr's (a dot first, ".tmp" last), links included.
+std::vector<std::string> temporaries_in(const fs::path& dir) {
+    std::vector<std::string> v;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        const std::string n = e.path().filename().string();
+        if (n.size() > 4 && n[0] == '.' && n.ends_with(".tmp")) v.push_back(n);
+    }
+    std::sort(v.begin(), v.end());
+    return v;
 }
 
 }  // namespace
@@ -234,6 +252,148 @@ BOOST_AUTO_TEST_CASE(every_output_and_option_is_checked_before_the_output_direct
             BOOST_TEST(!fs::exists(d / "made"));  // today it was made first and left empty
         }
     }
+}
+
+BOOST_AUTO_TEST_CASE(a_planted_temporary_link_is_never_written_through_nor_renamed_into_the_frames_place) {
+    // The fixed ".NAME.tmp" of before: a link there made tvvr overwrite its target, and the rename
+    // then put the link in the frame's place. Planted for a frame, the manifest, the metrics CSV
+    // and the movie, in a run over its own frames and in a --resume.
+    temp_dir d;
+    synth(d, "in", 4);
+    const std::vector<std::string> args = {"-q", "--format", "png", "--metrics", (d / "o/m.csv").string()};
+    BOOST_TEST_REQUIRE(render(d, "in", "ref", {"-q", "--format", "png"}).status == 0);
+    auto movie_args = args;
+    movie_args.insert(movie_args.end(), {"--movie", (d / "o/m.mp4").string()});
+    fs::create_directory(d / "o");  // --metrics checks that its directory is there
+    const auto first = render(d, "in", "o", movie_args);
+    BOOST_TEST_REQUIRE(first.status == 0, first.err);
+    d.write("victim", "the user's file");
+    const std::vector<std::string> planted = {".frame_0002.png.tmp", ".tvvr_run.json.tmp", ".m.csv.tmp", ".m.mp4.tmp"};
+    for (const auto& n : planted) fs::create_symlink(d / "victim", d / "o" / n);
+    auto frames_are_the_references = [&] {
+        for (int i = 0; i < 4; ++i) {
+            const std::string n = "frame_000" + std::to_string(i) + ".png";
+            BOOST_TEST_CONTEXT(n) {
+                BOOST_TEST(!fs::is_symlink(d / "o" / n));
+                BOOST_TEST((read_all(d / "o" / n) == read_all(d / "ref" / n)));
+            }
+        }
+        BOOST_TEST(!fs::is_symlink(d / "o/tvvr_run.json"));
+        BOOST_TEST(!fs::is_symlink(d / "o/m.csv"));
+        BOOST_TEST(read_all(d / "victim") == "the user's file");
+        BOOST_TEST((temporaries_in(d / "o") == std::vector<std::string>{".frame_0002.png.tmp", ".m.csv.tmp", ".m.mp4.tmp",
+                                                                         ".tvvr_run.json.tmp"}));  // the links, and nothing of tvvr's
+    };
+    const auto again = render(d, "in", "o", movie_args);
+    BOOST_TEST_REQUIRE(again.status == 0, again.err);
+    frames_are_the_references();
+    BOOST_TEST(!fs::is_symlink(d / "o/m.mp4"));
+    BOOST_TEST(fs::file_size(d / "o/m.mp4") > 100u);
+    // --resume writes the missing frame beside the planted link, never through it.
+    fs::remove(d / "o/frame_0002.png");
+    const auto resumed = render(d, "in", "o", {"--resume", "--format", "png", "--metrics", (d / "o/m.csv").string()});
+    BOOST_TEST_REQUIRE(resumed.status == 0, resumed.err);
+    BOOST_TEST(resumed.out.find("3 of 4 frames are there and valid; rendering 1") != std::string::npos, resumed.out);
+    frames_are_the_references();
+}
+
+BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_naming_the_holders_pid,
+                     *boost::unit_test::timeout(120)) {
+    // Two runs at once wrote frames of one and the manifest of the other, and --resume then took
+    // the mix for complete. The first run here reads at 0.5 MB/s (8 steps of 1 MB: some 16 s);
+    // while it runs, a second of another size is refused, plain, with --resume and with
+    // --overwrite, each at once and touching nothing; then the first is stopped.
+    temp_dir d;
+    const auto s = run_tvvr({"synth", "-o", (d / "in").string(), "--size", "64", "--steps", "8"}, d / "synth.err");
+    BOOST_TEST_REQUIRE(s.status == 0, s.err);
+    std::vector<child_result> seconds;
+    std::string lock_text;
+    std::map<std::string, std::string> before;
+    pid_t first_pid = 0;
+    const auto first = run_program(
+        tvvr::testing::tvvr_binary().string(),
+        {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--image", "24x24", "-q", "--io-bandwidth", "0.5"},
+        d / "first.err", {}, {}, [&](pid_t pid) {
+            first_pid = pid;
+            const auto give_up = clock_type::now() + std::chrono::seconds(30);
+            while (clock_type::now() < give_up && !fs::exists(d / "o/frame_0000.exr"))
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));  // polling a child's output
+            lock_text = read_all(d / "o/.tvvr.lock");
+            before = snapshot(d / "o");
+            for (const std::vector<std::string>& extra : {std::vector<std::string>{}, {"--resume"}, {"--overwrite"}, {"--resume", "--overwrite"}})
+            {
+                std::vector<std::string> a = {"-q", "--image", "32x24"};
+                a.insert(a.end(), extra.begin(), extra.end());
+                seconds.push_back(render(d, "in", "o", a));
+            }
+            // Nothing of the first run's was touched (its own frames may have come meanwhile; its
+            // temporaries come and go).
+            for (const auto& [name, bytes] : before)
+                if (name[0] != '.') BOOST_TEST((read_all(d / "o" / name) == bytes), name);
+            kill(pid, SIGTERM);
+        },
+        std::chrono::seconds(60));
+    BOOST_TEST(first.status == 143, first.err);
+    BOOST_TEST(lock_text == std::to_string(first_pid) + "\n");
+    BOOST_TEST_REQUIRE(seconds.size() == 4u);
+    for (const auto& r : seconds) {
+        BOOST_TEST_CONTEXT(r.err) {
+            BOOST_TEST(r.status == 1);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.find((d / "o").string() + ": in use by another tvvr run (pid " + std::to_string(first_pid) +
+                                  "); wait for it to end, or give another -o") != std::string::npos);
+        }
+    }
+    // The lock goes with the run; every frame there is the first run's size, and the next run
+    // takes the directory.
+    BOOST_TEST(!fs::exists(d / "o/.tvvr.lock"));
+    const auto manifest = read_all(d / "o/tvvr_run.json");
+    BOOST_TEST(manifest.find("\"image\": \"24x24\"") != std::string::npos, manifest);
+    const auto r = render(d, "in", "o", {"--resume"});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    const auto whole = render(d, "in", "whole", {"-q"});
+    BOOST_TEST_REQUIRE(whole.status == 0, whole.err);
+    BOOST_TEST((snapshot(d / "o") == snapshot(d / "whole")));
+    // A link planted as the lock file is refused, not followed.
+    d.write("victim", "keep");
+    fs::create_symlink(d / "victim", d / "o/.tvvr.lock");
+    const auto linked = render(d, "in", "o", {"-q"});
+    BOOST_TEST(linked.status == 1);
+    BOOST_TEST(linked.err.find(".tvvr.lock: cannot create the output directory's lock file") != std::string::npos, linked.err);
+    BOOST_TEST(read_all(d / "victim") == "keep");
+}
+
+BOOST_AUTO_TEST_CASE(overwrite_removes_only_the_names_tvvr_writes_and_says_how_many) {
+    // It removed every frame_<digits>.(png|exr) and .frame_*.tmp, names this run never writes
+    // included. Now: this run's names, those the old manifest lists, their temporaries and the
+    // manifest; the user's frame_00001.png, frame_1.exr and the rest stay byte for byte.
+    temp_dir d;
+    synth(d, "long", 6);
+    synth(d, "short", 3);
+    BOOST_TEST_REQUIRE(render(d, "long", "o", {"-q", "--format", "png"}).status == 0);  // frame_0000..0005.png
+    const std::map<std::string, std::string> users = {
+        {"frame_00001.png", "a user's file"}, {"frame_1.exr", "another"}, {"frame_0001.png.bak", "a backup"},
+        {"frame_0007.png", "not a step of either run"}, {"frame_0002.exr", "under a name this run writes"},
+        {".frame_0001.png.notes", "not a temporary"}, {"notes.txt", "keep me"}};
+    for (const auto& [n, text] : users) d.write("o/" + n, text);
+    d.write("o/.frame_0001.png.tmp", "a temporary of an older tvvr");
+    d.write("o/.frame_0004.png.Ab3xY9.tmp", "a temporary of a crashed run");
+    // Another run, EXR of 3 steps: it writes frame_0000..0002.exr; the manifest there lists the six
+    // PNGs. Removed: 6 PNGs, frame_0002.exr and the 2 temporaries.
+    const auto r = render(d, "short", "o", {"--overwrite", "--format", "exr"});
+    BOOST_TEST_REQUIRE(r.status == 0, r.err);
+    BOOST_TEST(r.out.find("tvvr: --overwrite: removed 9 frame files of another run from " + (d / "o").string() + " (other files stay)") !=
+                   std::string::npos,
+               r.out);
+    const auto after = snapshot(d / "o");
+    for (const auto& [n, text] : users)
+        if (n != "frame_0002.exr") BOOST_TEST((after.count(n) == 1 && after.at(n) == text), n);
+    for (int i = 0; i < 6; ++i) BOOST_TEST(after.count("frame_000" + std::to_string(i) + ".png") == 0u, i);
+    for (int i = 0; i < 3; ++i) BOOST_TEST(after.count("frame_000" + std::to_string(i) + ".exr") == 1u, i);
+    BOOST_TEST(after.at("frame_0002.exr") != "under a name this run writes");  // removed, then rendered
+    BOOST_TEST(after.count(".frame_0001.png.tmp") == 0u);
+    BOOST_TEST(after.count(".frame_0004.png.Ab3xY9.tmp") == 0u);
+    BOOST_TEST(after.size() == users.size() - 1 + 3 + 1);  // the user's files, 3 frames, the manifest
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -1,6 +1,6 @@
 // SIGINT and SIGTERM stop every run within a bounded time (issue 15), through the real binary:
 // a long ray cast, many nodes with large images, -L auto's calibration, start-up, tvvr convert
-// and tvvr synth. Each run would take minutes (or leave a temporary) without the stop; the
+// and tvvr synth; SIGHUP as SIGTERM (issue 31). Each run would take minutes (or leave a temporary) without the stop; the
 // deadlines only catch a hang, no time is asserted.
 #include <boost/test/unit_test.hpp>
 
@@ -46,6 +46,15 @@ bool catches_sigint(pid_t pid) {
     std::string line;
     while (std::getline(f, line))
         if (line.rfind("SigCgt:", 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (SIGINT - 1)) & 1u;
+    return false;
+}
+
+// Whether tvvr catches `sig` yet (SigCgt), and whether it ignores it (SigIgn).
+bool signal_bit(pid_t pid, const char* field, int sig) {
+    std::ifstream f("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(f, line))
+        if (line.rfind(field, 0) == 0) return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1u;
     return false;
 }
 
@@ -179,6 +188,65 @@ BOOST_AUTO_TEST_CASE(a_signal_during_convert_or_synth_exits_128_plus_it_and_leav
     BOOST_TEST(temporaries_in(d / "s").empty());
     for (const auto& e : fs::directory_iterator(d / "s"))  // synth is deterministic: each as the whole series' step
         BOOST_TEST((read_all(e.path()) == read_all(d / "big" / e.path().filename())), e.path());
+}
+
+BOOST_AUTO_TEST_CASE(sighup_stops_a_run_as_sigterm_does_and_under_nohup_the_run_goes_on, *boost::unit_test::timeout(180)) {
+    // A closed terminal or ssh session killed the run by the signal and left .NAME.mp4.tmp. Now:
+    // 129 with the stop's last line, the frames written byte-equal to an unstopped run's, the
+    // movie of the frames done finalised, no temporary; before the run, one line and 129; and
+    // under nohup (SIGHUP ignored when tvvr starts) it stays ignored and the run ends whole.
+    temp_dir d;
+    synth(d, "in", "64", "f32", 8);  // 1 MB a step: 2 s a step at --io-bandwidth 0.5
+    const std::string in = (d / "in").string();
+    auto args = [&](const std::string& out, const std::string& mbps) {
+        return std::vector<std::string>{"render", in, "-o", (d / out).string(), "-P", "2", "--image", "24x24", "--format", "png",
+                                        "--io-bandwidth", mbps, "--movie", (d / out / "m.mp4").string()};
+    };
+    BOOST_TEST_REQUIRE(run_tvvr(args("ref", "0"), d / "err").status == 0);
+    auto frames_are_the_references = [&](const std::string& out) {
+        std::size_t n = 0;
+        for (const auto& [name, bytes] : snapshot(d / out))
+            if (name.rfind("frame_", 0) == 0) {
+                ++n;
+                BOOST_TEST((bytes == read_all(d / "ref" / name)), name);
+            }
+        return n;
+    };
+    const auto r = run_tvvr(args("o", "0.5"), d / "err", {},
+                            signal_when([&](pid_t) { return fs::exists(d / "o/frame_0000.png"); }, std::chrono::milliseconds(0), SIGHUP),
+                            std::chrono::seconds(60));
+    BOOST_TEST_CONTEXT(r.err) {
+        BOOST_TEST(r.signal == 0);  // it died of the signal
+        BOOST_TEST(r.status == 129);
+        const std::string last = r.err.substr(r.err.rfind('\n', r.err.size() - 2) + 1);
+        BOOST_TEST(last.rfind("tvvr: stopped by signal 1", 0) == 0u);
+        BOOST_TEST(temporaries_in(d / "o").empty());
+        const std::size_t kept = frames_are_the_references("o");
+        BOOST_TEST(kept >= 1u);
+        BOOST_TEST(kept < 8u);  // stopped, not run to its end
+        BOOST_TEST(fs::file_size(d / "o/m.mp4") > 100u);  // the movie of the frames done
+    }
+    // Before the first frame (the range scan of two steps without min/max in their headers, read at
+    // 1 kB/s): one line, 129.
+    fs::create_directory(d / "scan");
+    const std::string head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 128 128 128\nencoding: raw\n\n";
+    for (const char* n : {"scan/a.nrrd", "scan/b.nrrd"}) d.write(n, head + std::string(128 * 128 * 128, '\x20'));
+    const auto early = run_tvvr({"render", (d / "scan").string(), "-o", (d / "early").string(), "-P", "2", "--io-bandwidth", "0.001"}, d / "err", {},
+                                signal_when([](pid_t pid) { return signal_bit(pid, "SigCgt:", SIGHUP); }, std::chrono::milliseconds(300), SIGHUP),
+                                std::chrono::seconds(30));
+    BOOST_TEST(early.signal == 0, early.err);
+    BOOST_TEST(early.status == 129, early.err);
+    BOOST_TEST(lines_of(early.err) == 1u, early.err);
+    BOOST_TEST(early.err.rfind("tvvr: stopped by signal 1 (SIGHUP)", 0) == 0u, early.err);
+    BOOST_TEST(!fs::exists(d / "early"));
+    // nohup: ignored before exec, it stays ignored; the signal lands mid-run and changes nothing.
+    const auto nohup = run_tvvr(args("n", "4"), d / "err", [] { signal(SIGHUP, SIG_IGN); },
+                                signal_when([&](pid_t) { return fs::exists(d / "n/frame_0000.png"); }, std::chrono::milliseconds(0), SIGHUP),
+                                std::chrono::seconds(60));
+    BOOST_TEST(nohup.signal == 0, nohup.err);
+    BOOST_TEST(nohup.status == 0, nohup.err);
+    BOOST_TEST(frames_are_the_references("n") == 8u);
+    BOOST_TEST(temporaries_in(d / "n").empty());
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -108,7 +108,8 @@ BOOST_AUTO_TEST_CASE(a_rename_that_fails_names_its_own_errno_and_leaves_no_tempo
     BOOST_TEST(r.status == 1);
     BOOST_TEST(lines_of(r.err) == 1u, r.err);
     BOOST_TEST(r.err.find("synth_001.nrrd: cannot rename the finished file into place: Is a directory") != std::string::npos, r.err);
-    BOOST_TEST(!fs::exists(d / "s/.synth_001.nrrd.tmp"));
+    for (const auto& e : fs::directory_iterator(d / "s"))  // no temporary (".synth_001.nrrd.XXXXXX.tmp") left
+        BOOST_TEST(e.path().filename().string().find(".tmp") == std::string::npos, e.path());
 }
 
 BOOST_AUTO_TEST_CASE(output_to_a_full_standard_output_is_an_error) {

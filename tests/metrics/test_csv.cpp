@@ -40,7 +40,8 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
     for (auto& f : log.frames) f.clipped = 7.0 * f.step;
     for (int i = 0; i < 5; ++i) log.cameras.push_back({i, 35 + i / 3.0, -12.5, 1.0 / 3.0, 30, 7, 1.25, {0.1, 64, -3}});
     write_frames_csv(s.dir / "m.csv", log);
-    BOOST_TEST(!fs::exists(s.dir / "m.csv.tmp"));
+    for (const auto& e : fs::directory_iterator(s.dir))  // no temporary (".m.csv.XXXXXX.tmp") left
+        BOOST_TEST(e.path().filename().string().find(".tmp") == std::string::npos, e.path());
     const auto back = read_frames_csv(s.dir / "m.csv");
     BOOST_TEST(back.frames_written);
     BOOST_REQUIRE(back.frames.size() == 5u);

@@ -1,5 +1,8 @@
-// Frame files: EXR round trip with attributes, PNG over a background, names, atomic appearance.
+// Frame files: EXR round trip with attributes, PNG over a background, names, atomic appearance,
+// temporaries that are unique and never a link.
 #include <boost/test/unit_test.hpp>
+
+#include <sys/stat.h>
 
 #include <cmath>
 #include <fstream>
@@ -8,6 +11,7 @@
 #include <unistd.h>
 
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 #include "output/frame.hpp"
 #include "support/failing_new.hpp"
 
@@ -175,6 +179,45 @@ BOOST_AUTO_TEST_CASE(writing_into_a_missing_directory_is_a_clear_error) {
     BOOST_CHECK_EXCEPTION(write_png("/nonexistent-dir/frame_0000.png", test_frame(4, 4), {0, 0, 0}), tvvr::error,
                           [](const tvvr::error& e) { return std::string(e.what()).find("/nonexistent-dir/frame_0000.png") != std::string::npos; });
     BOOST_CHECK_THROW(write_exr("/nonexistent-dir/frame_0000.exr", test_frame(4, 4), {}), tvvr::error);
+}
+
+BOOST_AUTO_TEST_CASE(each_write_has_its_own_temporary_a_regular_file_that_the_last_net_knows_by_name) {
+    const temp_dir dir;
+    const fs::path p = dir.path / "frame_0000.png";
+    std::vector<std::string> seen;
+    for (int k = 0; k < 2; ++k)
+        write_via_temporary(p, [&](int fd) {
+            std::vector<std::string> names;
+            for (const auto& e : fs::directory_iterator(dir.path)) names.push_back(e.path().filename().string());
+            BOOST_TEST_REQUIRE(names.size() == 1u + static_cast<std::size_t>(k));  // the temporary (and the frame before it)
+            for (const auto& n : names) {
+                if (n == "frame_0000.png") continue;
+                BOOST_TEST(is_temporary_of(n, "frame_0000.png"), n);  // what --overwrite and the frame count look for
+                struct stat st {};
+                BOOST_TEST_REQUIRE(::lstat((dir.path / n).c_str(), &st) == 0);
+                BOOST_TEST(S_ISREG(st.st_mode));
+                seen.push_back(n);
+            }
+            const char bytes[] = "x";
+            write_parts_to(fd, {std::as_bytes(std::span(bytes, 1))}, p);
+        });
+    BOOST_TEST_REQUIRE(seen.size() == 2u);
+    BOOST_TEST(seen[0] != seen[1]);  // no name known before its file exists
+    BOOST_TEST(!is_temporary_of(".frame_0000.png.notes", "frame_0000.png"));
+    BOOST_TEST(!is_temporary_of(".frame_0000.png.Ab3x?9.tmp", "frame_0000.png"));
+    BOOST_TEST(is_temporary_of(".frame_0000.png.tmp", "frame_0000.png"));  // the fixed name of older versions
+}
+
+BOOST_AUTO_TEST_CASE(a_frame_written_over_a_link_replaces_the_link_and_leaves_its_target) {
+    const temp_dir dir;
+    const fs::path victim = dir.path / "victim", p = dir.path / "frame_0001.png";
+    std::ofstream(victim.string()) << "the user's file";
+    fs::create_symlink(victim, p);
+    write_png(p, test_frame(8, 8), {0, 0, 0});
+    BOOST_TEST(!fs::is_symlink(p));
+    BOOST_TEST(is_valid_frame(p));
+    std::ifstream in(victim.string());
+    BOOST_TEST(std::string(std::istreambuf_iterator<char>(in), {}) == "the user's file");
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -4,8 +4,11 @@
 #include <boost/test/unit_test.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <string>
 
 #include "common/error.hpp"
+#include "common/write_file.hpp"
 #include "output/movie.hpp"
 #include "support/movie_probe.hpp"
 #include "support/temp_dir.hpp"
@@ -38,6 +41,13 @@ rgb_image gradient(int w, int h, int k) {
     return img;
 }
 
+// How many temporaries of `name` (".NAME.XXXXXX.tmp") are in `dir`.
+int temporaries_of(const std::filesystem::path& dir, const std::string& name) {
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) n += is_temporary_of(e.path().filename().string(), name) ? 1 : 0;
+    return n;
+}
+
 }  // namespace
 
 BOOST_AUTO_TEST_SUITE(movie)
@@ -59,7 +69,7 @@ BOOST_AUTO_TEST_CASE(an_mp4_decodes_as_h264_yuv420p_with_every_frame_at_the_aske
     BOOST_TEST(p.rate.den == 1);
     BOOST_TEST(p.width == 64);
     BOOST_TEST(std::abs(mean_first(p) - 128) < 40);  // a picture, not a black or blank one
-    BOOST_TEST(!std::filesystem::exists(dir / ".out.mp4.tmp"));
+    BOOST_TEST(temporaries_of(dir.path(), "out.mp4") == 0);
 }
 
 BOOST_AUTO_TEST_CASE(odd_sizes_are_padded_to_even_ones_and_webm_is_vp9) {
@@ -89,7 +99,7 @@ BOOST_AUTO_TEST_CASE(a_writer_dropped_mid_run_leaves_a_playable_movie_of_the_fra
     BOOST_TEST(probe_movie(dir / "cut.mp4").frames() == 3);
     { movie_writer m(dir / "none.mp4", 32, 32, {}); }
     BOOST_TEST(!std::filesystem::exists(dir / "none.mp4"));
-    BOOST_TEST(!std::filesystem::exists(dir / ".none.mp4.tmp"));
+    BOOST_TEST(temporaries_of(dir.path(), "none.mp4") == 0);
 }
 
 BOOST_AUTO_TEST_CASE(an_unknown_container_or_a_frame_of_another_size_is_refused) {

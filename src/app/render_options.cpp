@@ -94,8 +94,6 @@ struct progress {
     }
 };
 
-// --metrics and --summary can be written: checked before the output directory is made, so a
-// missing directory fails now, not after every frame.
 // --crf N for the movie FILE: an integer within its codec's bounds (output::crf_limit), as
 // FFmpeg's encoders take it; a usage error otherwise, and without --movie, where it would do
 // nothing.
@@ -111,6 +109,8 @@ int parse_crf(const std::string& text, const std::string& movie) {
     return crf;
 }
 
+// --metrics and --summary can be written: checked before the output directory is made, so a
+// missing directory fails now, not after every frame.
 void check_csv_output(const std::string& file, const char* option, const std::vector<std::string>* summary_header) {
     if (file.empty()) return;
     const std::filesystem::path p(file);
@@ -284,8 +284,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     // written; a directory that is not there yet is taken once make_plan has made it.
     std::optional<pipeline::output_dir_lock> dir_lock;
     std::error_code dir_ec;
-    const bool dir_existed = o.write_frames && std::filesystem::is_directory(o.out_dir, dir_ec);
-    if (dir_existed) dir_lock.emplace(o.out_dir);
+    if (o.write_frames && std::filesystem::is_directory(o.out_dir, dir_ec)) dir_lock.emplace(o.out_dir);
     pipeline::output_decision out = pipeline::decide_output(s, o, mode);
     bool run_auto = auto_l;
     if (a.resume) {

@@ -150,8 +150,9 @@ inline void write_whole_file(const std::filesystem::path& path, std::initializer
 }
 
 // Checks, before any work, that `path` can be written as write_via_temporary writes it: its
-// directory exists and a file can be created there (a temporary_file, removed at once). Access
-// bits say nothing to root, and /proc or a read-only mount refuse only the create itself.
+// directory exists and a file can be created there (under a unique temporary name, created
+// O_EXCL | O_NOFOLLOW and removed at once). Access bits say nothing to root, and /proc or a
+// read-only mount refuse only the create itself.
 // Throws "LABEL: ..." with the cause.
 inline void check_can_create(const std::filesystem::path& path, const std::string& label) {
     const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");

@@ -39,7 +39,8 @@ inline std::filesystem::path unique_temporary_for(const std::filesystem::path& p
     unsigned char random[6] = {};
     if (::getrandom(random, sizeof random, GRND_NONBLOCK) != static_cast<ssize_t>(sizeof random)) {
         // No entropy yet (early boot): a per-process counter mixed with the pid and the clock;
-        // O_EXCL below still refuses any name that is taken.
+        // O_EXCL below still refuses any name that is taken. Relaxed: only that no two calls
+        // get the same count matters, which every memory order gives.
         static std::atomic<std::uint64_t> counter{0};
         std::uint64_t x = (static_cast<std::uint64_t>(::getpid()) << 32) ^ counter.fetch_add(1, std::memory_order_relaxed) ^
                           static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());

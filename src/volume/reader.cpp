@@ -1,11 +1,33 @@
-// What the readers share: --var and the choice of a component.
+// What the readers share: file sizes and byte ranges, --var and the choice of a component.
 #include "volume/reader.hpp"
 
 #include <charconv>
 
+#include "common/checked.hpp"
 #include "common/error.hpp"
+#include "common/regular_file.hpp"
 
 namespace tvvr {
+
+std::string dims_text(dims3 d) {
+    return std::to_string(d.x) + "x" + std::to_string(d.y) + "x" + std::to_string(d.z);
+}
+
+std::uint64_t file_size_of(const std::filesystem::path& p) {
+    require_regular_file(p, "a data file");
+    std::error_code ec;
+    const auto n = std::filesystem::file_size(p, ec);
+    if (ec) throw error(p.string() + ": cannot open (" + ec.message() + ")");
+    return n;
+}
+
+void require_bytes(const std::filesystem::path& data, std::uint64_t offset, std::uint64_t length, const std::string& who) {
+    const std::uint64_t size = file_size_of(data);
+    const auto end = checked_add(offset, length);
+    if (!end || *end > size)
+        throw error(data.string() + ": has " + std::to_string(size) + " bytes, but " + who + " needs " +
+                    std::to_string(length) + " bytes from offset " + std::to_string(offset));
+}
 
 variable_spec parse_variable(const std::string& text) {
     variable_spec v;

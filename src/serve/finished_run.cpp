@@ -49,33 +49,11 @@ void png_size(const std::string& head, int& width, int& height) {
     height = static_cast<int>(h);
 }
 
-// The metrics CSV is a control file, not volume data: refused at once, before it is read, when it
-// is not a regular file (a FIFO would block the read, /dev/zero never ends) or is larger than
-// metrics_file_limit. Opened with O_NONBLOCK and checked with fstat on the open descriptor; the
-// CSV reader then reads that same open file (/proc/self/fd/N), so the file checked is the file
-// read, and its messages name the file as the user gave it.
+// The metrics CSV is a control file, not volume data: metrics::read_frames_csv reads it through
+// common/read_file.hpp, which refuses a FIFO, a device or a directory at once and reads at most
+// csv_limit_bytes + 1 bytes, so a file that grows after its check cannot run past the limit.
 metrics::run_log read_metrics_file(const std::filesystem::path& file) {
-    const std::string shown = one_line(file.string());
-    const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
-    if (fd < 0) throw tvvr::error(shown + ": cannot open the metrics CSV: " + std::strerror(errno));
-    struct closer {
-        int fd;
-        ~closer() { ::close(fd); }
-    } const guard{fd};
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) throw tvvr::error(shown + ": cannot read the metrics CSV: " + std::strerror(errno));
-    if (S_ISDIR(st.st_mode)) throw tvvr::error(shown + ": is a directory, expected a metrics CSV");
-    if (!S_ISREG(st.st_mode)) throw tvvr::error(shown + ": is not a regular file (a FIFO, socket or device), expected a metrics CSV");
-    if (static_cast<std::uint64_t>(st.st_size) > metrics_file_limit)
-        throw tvvr::error(shown + ": larger than " + std::to_string(metrics_file_limit >> 20) + " MiB, the limit for a metrics CSV");
-    const std::string by_fd = "/proc/self/fd/" + std::to_string(fd);
-    try {
-        return metrics::read_frames_csv(by_fd);
-    } catch (const tvvr::error& e) {
-        std::string what = e.what();
-        if (what.starts_with(by_fd)) what = shown + what.substr(by_fd.size());
-        throw tvvr::error(what);
-    }
+    return metrics::read_frames_csv(file);
 }
 }  // namespace
 

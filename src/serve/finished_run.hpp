@@ -7,15 +7,11 @@
 
 namespace tvvr::serve {
 
-// The largest metrics CSV tvvr view reads: 256 MiB (a row is about 150 bytes, so over a
-// million frames).
-inline constexpr std::size_t metrics_file_limit = std::size_t{256} << 20;
-
 // The frames in `dir` (frame_NNNN.png / .exr, found by listing the directory) and the rows of
 // `metrics_csv` (a --metrics file; empty: dir/metrics.csv when there is one), in the order the
 // frames appeared; frames without a row follow in step order. Throws tvvr::error naming the
 // directory or the file when there is nothing to show, or the CSV is not a regular file of at
-// most metrics_file_limit bytes (checked before it is read) or not a frames CSV. Frame files are
+// most csv_limit_bytes (common/read_file.hpp: 256 MiB, checked before it is read) or not a frames CSV. Frame files are
 // listed only when they are regular files (lstat), and read through frame_dir with
 // `frame_file_limit`.
 frame_store load_finished_run(const std::filesystem::path& dir, std::filesystem::path metrics_csv,

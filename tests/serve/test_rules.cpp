@@ -327,7 +327,7 @@ BOOST_AUTO_TEST_CASE(a_finished_run_lists_no_link_and_refuses_a_metrics_file_tha
              {"/dev/zero", "is not a regular file"},
              {tmp.path(), "is a directory"},
              {tmp / "huge.csv", "larger than 256 MiB"},
-             {tmp / "missing.csv", "cannot open the metrics CSV"}}) {
+             {tmp / "missing.csv", "cannot open a CSV file"}}) {
         try {
             (void)load_finished_run(dir, file, 1 << 20);
             BOOST_ERROR(file << " was read");

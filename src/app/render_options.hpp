@@ -47,6 +47,7 @@ struct render_args : input_args {
     std::string focus, up = "0,0,1", movie, camera_path;
     std::string steps;  // --steps FIRST:LAST[:STRIDE]; empty: all
     std::string time_interpolation = choice_text(pipeline::time_interpolation_names, o.interpolation);
+    std::string crf;  // --crf: empty for the codec's default; its bounds depend on --movie's codec
     bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
     std::string metrics, summary;
     std::string contact_sheet;  // --contact-sheet FILE.png: after the run, sheet_tiles frames side by side

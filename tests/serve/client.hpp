@@ -5,6 +5,7 @@
 // instead of hanging it.
 #pragma once
 
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/time.h>
 
@@ -35,11 +36,18 @@ struct http_response {
 
 class tcp_client {
 public:
-    explicit tcp_client(std::uint16_t port, int timeout_s = 20) : sock_(ctx_) {
+    explicit tcp_client(std::uint16_t port, int timeout_s = 20) : sock_(ctx_), timeout_ms_(timeout_s * 1000) {
         sock_.connect({asio::ip::make_address("127.0.0.1"), port});
         timeval tv{timeout_s, 0};
         ::setsockopt(sock_.native_handle(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
         ::setsockopt(sock_.native_handle(), SOL_SOCKET, SO_SNDTIMEO, &tv, sizeof tv);
+    }
+    // Whether something can be read (data, the end, an error) within the deadline. The reads
+    // below wait here first: asio's blocking read retries a timed-out recv (EAGAIN from
+    // SO_RCVTIMEO) with a poll that has no timeout, so the socket option alone bounds nothing.
+    bool readable() {
+        pollfd p{sock_.native_handle(), POLLIN, 0};
+        return ::poll(&p, 1, timeout_ms_) == 1;
     }
     // Sends what the server takes; a server that closes early (it refused the request) is
     // not an error here: the test looks at the answer.
@@ -52,6 +60,7 @@ public:
         std::string out;
         char buf[65536];
         for (;;) {
+            if (!readable()) break;
             asio::error_code ec;
             const std::size_t n = sock_.read_some(asio::buffer(buf), ec);
             out.append(buf, n);
@@ -62,7 +71,10 @@ public:
     // Exactly n bytes, or throws.
     std::string read_exactly(std::size_t n) {
         std::string out(n, '\0');
-        if (n) asio::read(sock_, asio::buffer(out.data(), n));
+        for (std::size_t got = 0; got < n;) {
+            if (!readable()) throw std::runtime_error("no answer from the server within the deadline");
+            got += sock_.read_some(asio::buffer(out.data() + got, n - got));  // throws at the end or on an error
+        }
         return out;
     }
     // The bytes up to and including "\r\n\r\n".
@@ -76,6 +88,7 @@ public:
 private:
     asio::io_context ctx_;
     asio::ip::tcp::socket sock_;
+    int timeout_ms_;
 };
 
 inline http_response parse_response(const std::string& raw) {
@@ -95,8 +108,16 @@ inline http_response raw_request(std::uint16_t port, const std::string& request)
     return parse_response(c.read_all());
 }
 
+// The Host header a browser sends for a page of http://127.0.0.1:PORT/ (the server refuses any
+// other host, and any other port).
+inline std::string host_header(std::uint16_t port) { return "Host: 127.0.0.1:" + std::to_string(port) + "\r\n"; }
+
 inline http_response get(std::uint16_t port, const std::string& target, const std::string& extra_headers = {}) {
-    return raw_request(port, "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra_headers + "Connection: close\r\n\r\n");
+    return raw_request(port, "GET " + target + " HTTP/1.1\r\n" + host_header(port) + extra_headers + "Connection: close\r\n\r\n");
+}
+// The same with the request's own Host line (or none) and headers.
+inline http_response get_as(std::uint16_t port, const std::string& target, const std::string& headers) {
+    return raw_request(port, "GET " + target + " HTTP/1.1\r\n" + headers + "Connection: close\r\n\r\n");
 }
 
 // Standard base64 (RFC 4648) to bytes; what DevTools sends screenshots in.
@@ -127,9 +148,11 @@ inline std::string base64_decode(const std::string& in) {
 // client frames are masked, with a zero key, as RFC 6455 requires of clients).
 class ws_client {
 public:
-    ws_client(std::uint16_t port, const std::string& target) : c_(port) {
-        c_.send("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
-                "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+    // `headers`: extra header lines (an Origin, another Host: then Host is not added).
+    ws_client(std::uint16_t port, const std::string& target, const std::string& headers = {}) : c_(port) {
+        const std::string host = headers.find("Host: ") == std::string::npos ? "Host: 127.0.0.1:" + std::to_string(port) + "\r\n" : "";
+        c_.send("GET " + target + " HTTP/1.1\r\n" + host + headers +
+                "Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
                 "Sec-WebSocket-Version: 13\r\n\r\n");
         handshake_ = parse_response(c_.read_head());
     }

@@ -355,7 +355,8 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
     pid_t first_pid = 0;
     const auto first = run_program(
         tvvr::testing::tvvr_binary().string(),
-        {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--image", "24x24", "-q", "--io-bandwidth", "0.5"},
+        {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--image", "24x24", "-q", "--io-bandwidth", "0.5",
+         "--format", "exr"},
         d / "first.err", {}, {}, [&](pid_t pid) {
             first_pid = pid;
             const auto give_up = clock_type::now() + std::chrono::seconds(30);

@@ -175,9 +175,8 @@ struct node_state {
 // message for this node can come after that, since each is awaited by one of those tasks.
 // However else it ends (the stop, or an error of its own: a receive, a slot or a send that
 // cannot allocate), no message reaches a slot any more, so the slots and the window close: the
-// frame tasks waiting in them, and the node's loop waiting for a permit, wake with `stopped`.
-// Before session 11 only the stop closed them, and a router that died of bad_alloc left its
-// node waiting for ever, the run with it (one allocation failing, in session 11's sweep).
+// frame tasks waiting in them, and the node's loop waiting for a permit, wake with `stopped`
+// (a router that died of bad_alloc and closed nothing left its node, and the run, waiting for ever).
 asio::awaitable<void> peer_router(node_state& st) {
     auto& inbox = *st.boxes.peer[static_cast<std::size_t>(st.node)];
     try {

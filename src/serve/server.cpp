@@ -526,6 +526,10 @@ void server::serve_until_signal() {
     asio::post(m.ctx, [&m] {
         if (m.closing) return;
         m.signals.emplace(m.ctx, SIGINT, SIGTERM);
+        // A closed terminal or ssh session ends the serving like SIGTERM (app/signals.cpp does
+        // the same for a run), unless SIGHUP was ignored when tvvr started (nohup).
+        struct sigaction hup {};
+        if (::sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN) m.signals->add(SIGHUP);
         m.signals->async_wait([&m](const asio::error_code& ec, int) {
             if (!ec) m.close_all();
         });

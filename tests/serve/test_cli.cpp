@@ -358,3 +358,24 @@ BOOST_AUTO_TEST_CASE(connections_over_the_limit_are_closed_at_once_and_never_hol
     BOOST_TEST_MESSAGE("the run exited " << after_last_frame_s << " s after its last frame, " << closed_at_once
                                          << " connections closed at once");
 }
+
+// A closed terminal or ssh session sends SIGHUP: tvvr view stops serving as on SIGTERM (exit 0,
+// nothing but its URL line), as a render does (tests/app/test_signals.cpp).
+BOOST_AUTO_TEST_CASE(tvvr_view_stops_on_sighup_as_on_sigterm) {
+    tvvr::test::temp_dir tmp;
+    const auto run = tmp / "run";
+    std::filesystem::create_directories(run);
+    tvvr::output::write_png(run / tvvr::output::frame_name(0, tvvr::output::format::png), solid(4, 3, 0, 1, 0), {0, 0, 0});
+    std::string url;
+    int before = 0;
+    const auto r = run_tvvr({"view", run.string()}, tmp / "err.txt", {}, [&](pid_t pid) {
+        url = wait_for_url(tmp / "err.txt", pid);
+        const std::uint16_t port = port_of(url);
+        if (port == 0) return;
+        before = get(port, "/frames/0.png").status;
+        ::kill(pid, SIGHUP);
+    });
+    BOOST_TEST(before == 200);
+    BOOST_TEST(r.status == 0, r.err);
+    BOOST_TEST(r.err == "tvvr: live view at " + url + "\n");
+}

@@ -44,6 +44,9 @@ namespace {
     X(H5Pclose) \
     X(H5Pget_layout) \
     X(H5Pget_nfilters) \
+    X(H5Pget_virtual_count) \
+    X(H5Pget_virtual_dsetname) \
+    X(H5Pget_virtual_filename) \
     X(H5Sclose) \
     X(H5Screate_simple) \
     X(H5Sget_simple_extent_dims) \
@@ -192,6 +195,57 @@ std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::s
     return v;
 }
 
+// The file a virtual dataset's source name means, resolved as libhdf5 does for one without a
+// prefix (H5Pset_virtual_prefix, HDF5_VDS_PREFIX: tvvr sets neither): "." is the virtual
+// dataset's own file, an absolute name itself, a relative one beside the virtual file, else
+// from the working directory.
+fs::path virtual_source(const fs::path& vds, const std::string& name) {
+    if (name == ".") return vds;
+    const fs::path p(name);
+    if (p.is_absolute()) return p;
+    std::error_code ec;
+    const fs::path beside = vds.parent_path() / p;
+    if (fs::exists(beside, ec)) return beside;
+    return p;
+}
+
+// libhdf5 renders a virtual dataset's missing source file or source dataset as the fill value,
+// without a word: each mapping's source must be there, as a dataset of an HDF5 file. Names
+// with printf-style patterns (unlimited virtual datasets: %b, %%) are refused: which files
+// they mean depends on the extent libhdf5 finds.
+void require_virtual_sources(hid_t dcpl, hid_t self, const fs::path& vds, const std::string& where) {
+    size_t count = 0;
+    if (h5().H5Pget_virtual_count(dcpl, &count) < 0) throw error(where + ": libhdf5 cannot list the virtual dataset's sources");
+    auto text = [&](auto get, size_t i) {
+        const ssize_t n = get(dcpl, i, nullptr, 0);
+        if (n < 0 || n > 4096) throw error(where + ": libhdf5 cannot read the name of virtual source " + std::to_string(i));
+        std::string s(static_cast<std::size_t>(n) + 1, '\0');
+        get(dcpl, i, s.data(), s.size());
+        s.resize(static_cast<std::size_t>(n));
+        return s;
+    };
+    for (size_t i = 0; i < count; ++i) {
+        const std::string file = text(h5().H5Pget_virtual_filename, i), set = text(h5().H5Pget_virtual_dsetname, i);
+        const std::string source = "virtual source " + std::to_string(i) + " (" + file + ", dataset " + set + ")";
+        if (file.find('%') != std::string::npos || set.find('%') != std::string::npos)
+            throw error(where + ": " + source + " is a printf-style pattern (unlimited virtual datasets are not read)");
+        hid_t in = self;
+        handle other(-1, h5().H5Fclose);
+        const fs::path p = virtual_source(vds, file);
+        if (file != ".") {
+            std::error_code ec;
+            if (!fs::is_regular_file(p, ec))
+                throw error(where + ": " + source + ": " + p.string() + " is missing (libhdf5 would draw the fill value)");
+            other.id = h5().H5Fopen(p.c_str(), read_only, H5P_DEFAULT);
+            if (!other) throw error(where + ": " + source + ": libhdf5 cannot open " + p.string());
+            in = other.id;
+        }
+        if (h5().H5Lexists(in, set.c_str(), H5P_DEFAULT) <= 0)
+            throw error(where + ": " + source + ": " + p.string() + " has no dataset " + set +
+                        " (libhdf5 would draw the fill value)");
+    }
+}
+
 }  // namespace
 
 std::vector<described> describe_hdf5(const fs::path& path, const raw_options& opt) {
@@ -232,6 +286,12 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     if (auto s = attribute(ds.id, "spacing", 3))
         for (std::size_t a = 0; a < 3; ++a) d.spacing[a] = std::isfinite((*s)[a]) && (*s)[a] > 0 ? (*s)[a] : 1.0;
     if (auto s = attribute(ds.id, "origin", 3)) d.origin = {(*s)[0], (*s)[1], (*s)[2]};
+    // A dataset that carries NetCDF's (CF) range attributes: the same rule as NetCDF's reader.
+    std::optional<value_range> range;
+    if (!attribute(ds.id, "scale_factor", 1) && !attribute(ds.id, "add_offset", 1)) {
+        range = ordered_range(attribute(ds.id, "actual_range", 2));
+        if (!range) range = ordered_range(attribute(ds.id, "valid_range", 2));
+    }
     // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
     const std::uint64_t step_bytes = checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
     const std::int64_t steps = rank == 4 ? checked_step_count(static_cast<std::int64_t>(shape[0]), where) : 1;
@@ -255,7 +315,10 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
         }
     }
     handle dcpl(h5().H5Dget_create_plist(ds.id), h5().H5Pclose);
-    const bool plain = h5().H5Pget_layout(dcpl.id) == H5D_CONTIGUOUS && h5().H5Pget_nfilters(dcpl.id) == 0;
+    const H5D_layout_t layout = h5().H5Pget_layout(dcpl.id);
+    const bool plain = layout == H5D_CONTIGUOUS && h5().H5Pget_nfilters(dcpl.id) == 0;
+    const bool is_virtual = layout == H5D_VIRTUAL;
+    if (is_virtual) require_virtual_sources(dcpl.id, file.id, path, where);
     haddr_t base = HADDR_UNDEF;
     if (plain) {
         base = h5().H5Dget_offset(ds.id);
@@ -267,13 +330,16 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
         step_file& f = e.file;
         f.source = f.data = path;
         f.time = times[static_cast<std::size_t>(t)];
+        f.header_range = range;
         if (plain) {
             f.big_endian = h5().H5Tget_order(ty.id) == H5T_ORDER_BE;
             f.offset = static_cast<std::uint64_t>(base) + static_cast<std::uint64_t>(t) * step_bytes;
             f.length = step_bytes;
             require_bytes(path, f.offset, f.length, where);
         } else {
-            f.enc = hdf5_dataset{{want, rank == 4 ? t : -1}};
+            hdf5_dataset h{{want, rank == 4 ? t : -1}};
+            h.virtual_sources = is_virtual;
+            f.enc = h;
             f.offset = 0;
             f.length = size;
         }
@@ -285,13 +351,21 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
 std::vector<std::byte> hdf5_dataset::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, h5);
     const std::string where = f.data.string() + ": " + variable;
-    // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us.
-    handle file(h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
-                                    H5LT_FILE_IMAGE_DONT_COPY | H5LT_FILE_IMAGE_DONT_RELEASE),
+    // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us. A
+    // virtual dataset's values are in its sources, which libhdf5 finds by names relative to the
+    // file's path: that file is opened by its path (the bytes read are its mappings only), and
+    // the sources are checked again (one removed since the open would be drawn as fill).
+    handle file(virtual_sources ? h5().H5Fopen(f.data.c_str(), read_only, H5P_DEFAULT)
+                                : h5().H5LTopen_file_image(const_cast<std::byte*>(bytes.data()), bytes.size(),
+                                                           H5LT_FILE_IMAGE_DONT_COPY | H5LT_FILE_IMAGE_DONT_RELEASE),
                 h5().H5Fclose);
     if (!file) throw error(f.data.string() + ": libhdf5 cannot open the bytes read (the file changed or is corrupt)");
     handle ds(h5().H5Dopen2(file.id, variable.c_str(), H5P_DEFAULT), h5().H5Dclose);
     if (!ds) throw error(where + ": the dataset is gone (the file changed since it was opened)");
+    if (virtual_sources) {
+        handle dcpl(h5().H5Dget_create_plist(ds.id), h5().H5Pclose);
+        require_virtual_sources(dcpl.id, file.id, f.data, where);
+    }
     handle sp(h5().H5Dget_space(ds.id), h5().H5Sclose);
     const int rank = h5().H5Sget_simple_extent_ndims(sp.id);
     hsize_t shape[4] = {1, 1, 1, 1};

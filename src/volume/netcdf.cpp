@@ -226,12 +226,14 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
             d.origin[static_cast<std::size_t>(a)] = std::min((*c)[0], c->back());
         }
     }
-    // The range: actual_range (CF), else valid_range, when the values are not packed.
+    // The range: actual_range (CF), else valid_range, when the values are not packed and the
+    // attribute is finite and ordered (actual_range [5, 1] or valid_range [nan, inf] would map
+    // the data off the colour map); else the values are scanned.
     const bool packed = number_attribute(nc.id, var, "scale_factor", 1) || number_attribute(nc.id, var, "add_offset", 1);
     std::optional<value_range> range;
     if (!packed) {
-        if (auto r = number_attribute(nc.id, var, "actual_range", 2)) range = value_range{(*r)[0], (*r)[1]};
-        else if (auto v = number_attribute(nc.id, var, "valid_range", 2)) range = value_range{(*v)[0], (*v)[1]};
+        range = ordered_range(number_attribute(nc.id, var, "actual_range", 2));
+        if (!range) range = ordered_range(number_attribute(nc.id, var, "valid_range", 2));
     }
     // Times: the time coordinate's values (4-D), or a one-value `time` variable (3-D per file).
     const std::int64_t steps =

@@ -2,6 +2,7 @@
 #include "volume/reader.hpp"
 
 #include <charconv>
+#include <cmath>
 
 #include "common/checked.hpp"
 #include "common/error.hpp"
@@ -27,6 +28,13 @@ void require_bytes(const std::filesystem::path& data, std::uint64_t offset, std:
     if (!end || *end > size)
         throw error(data.string() + ": has " + std::to_string(size) + " bytes, but " + who + " needs " +
                     std::to_string(length) + " bytes from offset " + std::to_string(offset));
+}
+
+std::optional<value_range> ordered_range(const std::optional<std::vector<double>>& v) {
+    if (!v || v->size() != 2) return std::nullopt;
+    const double lo = (*v)[0], hi = (*v)[1];
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo <= hi)) return std::nullopt;
+    return value_range{lo, hi};
 }
 
 variable_spec parse_variable(const std::string& text) {

@@ -72,6 +72,9 @@ const format_reader* reader_for(const std::filesystem::path& path);
 std::string format_suffixes(std::string_view last_separator = ", ");
 
 // Helpers the readers share.
+// A range attribute's two values (CF actual_range, valid_range) as a range when both are finite
+// and lo <= hi; nothing otherwise (the values are then scanned).
+std::optional<value_range> ordered_range(const std::optional<std::vector<double>>& lo_hi);
 std::uint64_t file_size_of(const std::filesystem::path& p);
 std::string dims_text(dims3 d);
 // Throws unless [offset, offset + length) lies inside `data` (`who` describes the claim).

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -47,6 +48,36 @@ bool natural_less(std::string_view a, std::string_view b) {
 }
 
 namespace {
+
+std::string time_text(double t) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.9g", t);
+    return b;
+}
+
+// Frames are placed by the steps' times, so where the files give them they must be finite and
+// increase from step to step, as a .pvd's must (its reader sorts them and refuses two alike):
+// NetCDF and HDF5 time coordinates, BOV TIME and files of one series alike. A step without a
+// time is not compared.
+void require_increasing_times(const std::vector<described>& steps) {
+    std::optional<std::size_t> last;
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+        const auto& t = steps[i].file.time;
+        if (!t) continue;
+        const std::string file = steps[i].file.source.string();
+        if (!std::isfinite(*t))
+            throw error(file + ": step " + std::to_string(i) + " has the time " + time_text(*t) +
+                        ": a series' times must be finite");
+        if (last && !(*t > *steps[*last].file.time)) {
+            const auto& p = steps[*last].file;
+            throw error(file + ": step " + std::to_string(i) + " has the time " + time_text(*t) + ", not after step " +
+                        std::to_string(*last) + "'s " + time_text(*p.time) +
+                        (p.source == steps[i].file.source ? "" : " (" + p.source.string() + ")") +
+                        ": a series' times must increase");
+        }
+        last = i;
+    }
+}
 
 std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {
     std::vector<fs::path> files;
@@ -133,6 +164,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         std::stable_sort(steps.begin(), steps.end(), [](const described& a, const described& b) {
             return natural_less(a.file.source.filename().string(), b.file.source.filename().string());
         });
+    require_increasing_times(steps);
     series s;
     s.dims = steps[0].dims;
     s.type = steps[0].type;

@@ -70,8 +70,10 @@ struct library_selection {
     std::int64_t time_index = -1;
 };
 
-// A chunked or filtered HDF5 dataset, decoded by libhdf5 from the file's bytes.
+// A chunked, filtered or virtual HDF5 dataset, decoded by libhdf5 from the file's bytes; a
+// virtual one (its values in other datasets, named relative to its file) from the file by path.
 struct hdf5_dataset : library_selection {
+    bool virtual_sources = false;
     static constexpr bool native_order = true;
     std::string name() const { return "HDF5 (chunked or filtered: decoded by libhdf5)"; }
     std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // hdf5.cpp

@@ -286,6 +286,14 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_vti_spacing_infinite.vti", {"tvvr: fmt_vti_spacing_infinite.vti: Spacing: 'inf' is not finite\n"}},
         {"fmt_pvd_attribute_twice.pvd", {"tvvr: fmt_pvd_attribute_twice.pvd: element <DataSet> has the attribute 'timestep' twice (not well-formed XML)\n"}},
         {"fmt_pvd_time_nan.pvd", {"tvvr: fmt_pvd_time_nan.pvd: fmt_step.vti: time 'nan' is not finite\n"}},
+        // Times and virtual datasets (issues 27, 31; written by tests/data/formats/make_cf.py).
+        {"fmt_cf_time_nan.nc", {"tvvr: fmt_cf_time_nan.nc: step 1 has the time nan: a series' times must be finite\n"}},
+        {"fmt_cf_time_decreasing.nc", {"tvvr: fmt_cf_time_decreasing.nc: step 2 has the time 0.25, not after step 1's 0.75: a series' times must increase\n"}},
+        {"fmt_cf_time_repeated.nc", {"tvvr: fmt_cf_time_repeated.nc: step 2 has the time 0.25, not after step 1's 0.25: a series' times must increase\n"}},
+        {"fmt_cf_time_repeated.h5", {"tvvr: fmt_cf_time_repeated.h5: step 2 has the time 0.25, not after step 1's 0.25: a series' times must increase\n"}},
+        {"fmt_cf_times_files", {"tvvr: fmt_cf_times_files/step_1.nc: step 1 has the time 0.25, not after step 0's 0.5 (fmt_cf_times_files/step_0.nc): a series' times must increase\n"}},
+        {"fmt_cf_vds_missing.h5", {"tvvr: fmt_cf_vds_missing.h5: /rho: virtual source 0 (fmt_cf_vds_nowhere.h5, dataset data): fmt_cf_vds_nowhere.h5 is missing (libhdf5 would draw the fill value)\n"}},
+        {"fmt_cf_vds_no_dataset.h5", {"tvvr: fmt_cf_vds_no_dataset.h5: /rho: virtual source 0 (fmt_cf_vds_source.h5, dataset absent): fmt_cf_vds_source.h5 has no dataset absent (libhdf5 would draw the fill value)\n"}},
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});

@@ -108,6 +108,26 @@ BOOST_AUTO_TEST_CASE(a_vti_written_with_crlf_two_arrays_of_one_name_or_a_comment
     same_frames(s, "comment", {source("vti_quirks/comment_mentions_appended.vti")}, "vti/appended-raw_none_u32_le.vti", 1);
 }
 
+// tests/data/formats/make_cf.py: files written by netCDF4 and h5py.
+BOOST_AUTO_TEST_CASE(range_attributes_that_are_inverted_or_not_finite_are_not_used_the_values_are_scanned) {
+    scratch s;
+    // actual_range [5, 1] and valid_range [nan, inf] on classic_4d.nc's data: its frames.
+    same_frames(s, "inverted_nc", {source("cf/range_inverted.nc")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "not_finite_nc", {source("cf/range_not_finite.nc")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "inverted_h5", {source("cf/range_inverted.h5")}, "ref/float_0.nrrd", 1);
+    for (const char* f : {"cf/range_inverted.nc", "cf/range_not_finite.nc", "cf/range_inverted.h5"}) {
+        BOOST_TEST_REQUIRE(tvvr({"info", source(f)}, s.path / "info") == 0, slurp(s.path / "info"));
+        BOOST_TEST(slurp(s.path / "info").find("(from scan of all") != std::string::npos, f << ": " << slurp(s.path / "info"));
+    }
+}
+
+BOOST_AUTO_TEST_CASE(an_hdf5_virtual_dataset_renders_its_source_found_beside_it) {
+    // cf/vds/vds.h5:/rho maps source.h5:/data (step 0 of the float field) by a relative name;
+    // read from memory, libhdf5 looked for it in the working directory and drew the fill value.
+    scratch s;
+    same_frames(s, "vds", {source("cf/vds/vds.h5")}, "ref/float_0.nrrd", 1);
+}
+
 BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     scratch s;
     const fs::path m = s.path / "m.csv";

@@ -438,6 +438,7 @@ std::uint64_t skip_lines(const std::filesystem::path& path, std::uint64_t from, 
 }  // namespace
 
 std::vector<described> describe_nrrd(const std::filesystem::path& path, const raw_options& opt) {
+    refuse_variable(path, "a NRRD file", opt);
     const nrrd_header h = read_nrrd_header(path);
     if (h.dimension == 4 && !h.time_kind && !opt.time_axis)
         throw error(path.string() + ": field 'kinds': a 4-D volume needs 'time' as the kind of its last axis "

@@ -114,6 +114,7 @@ value_range parse_range(std::string_view s, const std::string& what) {
 }
 
 described describe_raw(const std::filesystem::path& path, const raw_options& raw) {
+    refuse_variable(path, "a raw file", raw);
     described d;
     d.format = "raw";
     auto named = parse_raw_name(path.filename().string());

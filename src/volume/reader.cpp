@@ -30,6 +30,12 @@ void require_bytes(const std::filesystem::path& data, std::uint64_t offset, std:
                     std::to_string(length) + " bytes from offset " + std::to_string(offset));
 }
 
+void refuse_variable(const std::filesystem::path& path, const std::string& what, const raw_options& opt) {
+    if (opt.variable.empty()) return;
+    throw error(path.string() + ": --var " + opt.variable + ": " + what +
+                " holds one unnamed volume (--var chooses an array, variable or dataset of VTK, NetCDF, HDF5 and BOV files)");
+}
+
 std::optional<value_range> ordered_range(const std::optional<std::vector<double>>& v) {
     if (!v || v->size() != 2) return std::nullopt;
     const double lo = (*v)[0], hi = (*v)[1];

@@ -72,6 +72,9 @@ const format_reader* reader_for(const std::filesystem::path& path);
 std::string format_suffixes(std::string_view last_separator = ", ");
 
 // Helpers the readers share.
+// Throws for --var on a format that holds one unnamed volume (`what`: "a NRRD file", ...):
+// it was ignored without a word.
+void refuse_variable(const std::filesystem::path& path, const std::string& what, const raw_options& opt);
 // A range attribute's two values (CF actual_range, valid_range) as a range when both are finite
 // and lo <= hi; nothing otherwise (the values are then scanned).
 std::optional<value_range> ordered_range(const std::optional<std::vector<double>>& lo_hi);

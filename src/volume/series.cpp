@@ -124,6 +124,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
     std::vector<fs::path> files = expand(inputs, bricked_index);
     if (bricked_index) {
         if (!files.empty()) throw error(bricked_index->string() + ": a bricked store cannot be mixed with other inputs");
+        refuse_variable(*bricked_index, "a bricked store", raw);
         return open_bricked_store(*bricked_index);
     }
     std::sort(files.begin(), files.end());

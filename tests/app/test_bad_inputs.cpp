@@ -304,6 +304,9 @@ std::vector<bad_case> corpus_cases() {
         {{"fmt_step.vti", "--var", "velocity"}, "fmt_step.vti: no point data array 'velocity' (it has: rho)"},
         {{"fmt_step.vti", "--var", "rho:2"}, "fmt_step.vti: array 'rho': has 1 component, --var asks for component 2"},
         {{"fmt_step.vti", "--var", "rho:x"}, "--var rho:x: expected NAME, NAME:N (a component, from 0) or NAME:magnitude"},
+        // --var on a format that holds one unnamed volume was ignored without a word (issue 27).
+        {{"good.nrrd", "--var", "rho"}, "tvvr: good.nrrd: --var rho: a NRRD file holds one unnamed volume (--var chooses an array, variable or dataset of VTK, NetCDF, HDF5 and BOV files)\n"},
+        {{"raw_short_8x8x8_uint8.raw", "--var", "rho"}, "tvvr: raw_short_8x8x8_uint8.raw: --var rho: a raw file holds one unnamed volume"},
     };
     for (const auto& [a, e] : vars) {
         std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};

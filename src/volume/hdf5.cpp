@@ -250,6 +250,7 @@ void require_virtual_sources(hid_t dcpl, hid_t self, const fs::path& vds, const 
 
 std::vector<described> describe_hdf5(const fs::path& path, const raw_options& opt) {
     library_for(path, h5);
+    h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // per thread, in a thread-safe libhdf5
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     if (h5().H5Fis_hdf5(path.c_str()) <= 0) throw error(name + ": not an HDF5 file");
@@ -350,6 +351,9 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
 
 std::vector<std::byte> hdf5_dataset::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, h5);
+    // Errors become our messages, not HDF5's stack dumps on stderr: the automatic printing is
+    // per thread in a thread-safe libhdf5 (Debian's), and this is the host thread.
+    h5().H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     const std::string where = f.data.string() + ": " + variable;
     // DONT_COPY: libhdf5 reads our buffer in place; DONT_RELEASE: it leaves freeing it to us. A
     // virtual dataset's values are in its sources, which libhdf5 finds by names relative to the

@@ -5,8 +5,10 @@
 
 #include <netcdf.h>
 #include <netcdf_mem.h>
+#include <dlfcn.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 
 #include "common/error.hpp"
@@ -51,6 +53,12 @@ struct netcdf_api {
 #define TVVR_MEMBER(name) decltype(&::name) name;
     TVVR_NETCDF_FUNCTIONS(TVVR_MEMBER)
 #undef TVVR_MEMBER
+    // libnetcdf's own libhdf5 (netCDF-4 files are HDF5 files), when it has one: its automatic
+    // error printing is switched off per thread (quiet_hdf5), as hdf5.cpp does for its calls.
+    // libnetcdf switches it off only on the thread that initialises it, so a netCDF-4 step
+    // decoded on the host thread printed 30-120 lines of HDF5-DIAG stacks for attributes it
+    // probes and does not find.
+    int (*H5Eset_auto2)(std::int64_t, void*, void*) = nullptr;
 };
 
 const netcdf_api& netcdf() {
@@ -60,9 +68,19 @@ const netcdf_api& netcdf() {
 #define TVVR_LOAD(name) lib.load(#name, a.name);
         TVVR_NETCDF_FUNCTIONS(TVVR_LOAD)
 #undef TVVR_LOAD
+        // Through libnetcdf's handle, so that the symbol is the libhdf5 libnetcdf itself uses.
+        if (void* self = ::dlopen(TVVR_NETCDF_SONAME, RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD)) {
+            a.H5Eset_auto2 = reinterpret_cast<int (*)(std::int64_t, void*, void*)>(::dlsym(self, "H5Eset_auto2"));
+            ::dlclose(self);  // the library stays loaded: `lib` holds it
+        }
         return a;
     }();
     return api;
+}
+
+// H5E_DEFAULT is 0 (hid_t, 64 bits): the calling thread's default error stack.
+void quiet_hdf5() {
+    if (netcdf().H5Eset_auto2) netcdf().H5Eset_auto2(0, nullptr, nullptr);
 }
 
 
@@ -152,6 +170,7 @@ struct candidate {
 
 std::vector<described> describe_netcdf(const fs::path& path, const raw_options& opt) {
     library_for(path, netcdf);
+    quiet_hdf5();
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     nc_file nc;
@@ -274,6 +293,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
 
 std::vector<std::byte> netcdf_variable::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, netcdf);
+    quiet_hdf5();  // the host thread, not the one that opened the file
     const std::string where = f.data.string() + ": variable '" + variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).

@@ -128,6 +128,26 @@ BOOST_AUTO_TEST_CASE(an_hdf5_virtual_dataset_renders_its_source_found_beside_it)
     same_frames(s, "vds", {source("cf/vds/vds.h5")}, "ref/float_0.nrrd", 1);
 }
 
+BOOST_AUTO_TEST_CASE(netcdf4_and_hdf5_renders_print_no_hdf5_diagnostics) {
+    // libnetcdf probes attributes it does not find (_QuantizeBitGroomNumberOfSignificantDigits,
+    // ...) through libhdf5, whose automatic error printing is per thread: the steps decoded on
+    // the host thread printed HDF5-DIAG stacks, 9 lines each, that -q did not hide.
+    scratch s;
+    for (const auto& in : std::vector<std::vector<std::string>>{{source("netcdf/nc4_4d.nc"), "--var", "temp"},
+                                                               {source("hdf5/chunked_4d.h5")},
+                                                               {source("cf/vds/vds.h5")}}) {
+        BOOST_TEST_CONTEXT(in[0]) {
+            std::vector<std::string> args = {"render"};
+            args.insert(args.end(), in.begin(), in.end());
+            args.insert(args.end(), {"-o", (s.path / fs::path(in[0]).stem()).string(), "-P", "2", "--image", "32x32"});
+            BOOST_TEST_REQUIRE(tvvr(args, s.path / "log") == 0, slurp(s.path / "log"));
+            const std::string log = slurp(s.path / "log");
+            BOOST_TEST(log.find("HDF5-DIAG") == std::string::npos, log);
+            BOOST_TEST(log.find("frames") != std::string::npos, log);  // the summary is there: the log is the run's
+        }
+    }
+}
+
 BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     scratch s;
     const fs::path m = s.path / "m.csv";

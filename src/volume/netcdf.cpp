@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <cmath>
 
 #include "common/error.hpp"
@@ -45,6 +46,7 @@ namespace {
     X(nc_inq_vardimid) \
     X(nc_inq_varid) \
     X(nc_inq_varndims) \
+    X(nc_inq_vartype) \
     X(nc_open) \
     X(nc_open_mem) \
     X(nc_strerror)
@@ -144,6 +146,28 @@ std::optional<std::vector<double>> coordinate(int nc, int dim) {
     return v;
 }
 
+// The step of evenly spaced coordinates, or nothing. Doubles: each difference within 1e-6 of the
+// first (the step). Values stored in a narrower type (float32, as most codes write x = i * dx,
+// or integers) carry its rounding: each value within 4 units in the last place of the largest
+// of the line through the first and last, whose slope is the step.
+std::optional<double> even_step(const std::vector<double>& c, bool narrow) {
+    if (!narrow) {
+        const double step = c[1] - c[0];
+        bool even = step != 0 && std::isfinite(step);
+        for (std::size_t i = 2; even && i < c.size(); ++i) even = std::abs((c[i] - c[i - 1]) - step) <= 1e-6 * std::abs(step);
+        if (!even) return std::nullopt;
+        return step;
+    }
+    const double n = static_cast<double>(c.size() - 1);
+    const double step = (c.back() - c.front()) / n;
+    if (!(step != 0) || !std::isfinite(step)) return std::nullopt;
+    const double largest = std::max(std::abs(c.front()), std::abs(c.back()));
+    const double tol = 1e-6 * std::abs(step) + 4 * static_cast<double>(std::numeric_limits<float>::epsilon()) * largest;
+    for (std::size_t i = 0; i < c.size(); ++i)
+        if (!(std::abs(c[i] - (c.front() + static_cast<double>(i) * step)) <= tol)) return std::nullopt;
+    return step;
+}
+
 // Is the first of a 4-D variable's dimensions time: unlimited, or named / marked as time?
 bool time_dimension(int nc, int dim) {
     int unlimited[NC_MAX_DIMS];
@@ -232,18 +256,23 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     choose_component(d, *type_of(t), 1, spec, where);
     // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
     checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
-    // Spacing and origin from evenly spaced coordinate variables x, y, z (else 1 and 0).
+    // Spacing and origin from the coordinate variables of x, y, z (else 1 and 0), which must be
+    // evenly spaced: tvvr renders uniform grids, and an uneven (rectilinear) axis drawn with
+    // spacing 1 was a wrong picture with exit 0.
     for (int a = 0; a < 3; ++a) {
-        const auto c = coordinate(nc.id, dims[o + 2 - a]);
+        const int dim = dims[o + 2 - a];
+        const auto c = coordinate(nc.id, dim);
         if (!c || c->size() < 2) continue;
-        const double step = (*c)[1] - (*c)[0];
-        bool even = step != 0 && std::isfinite(step);
-        for (std::size_t i = 2; even && i < c->size(); ++i)
-            even = std::abs(((*c)[i] - (*c)[i - 1]) - step) <= 1e-6 * std::abs(step);
-        if (even) {
-            d.spacing[static_cast<std::size_t>(a)] = std::abs(step);
-            d.origin[static_cast<std::size_t>(a)] = std::min((*c)[0], c->back());
-        }
+        int cv = -1;
+        nc_type ct = NC_DOUBLE;
+        netcdf().nc_inq_varid(nc.id, dim_name(nc.id, dim).c_str(), &cv);
+        netcdf().nc_inq_vartype(nc.id, cv, &ct);
+        const auto step = even_step(*c, ct != NC_DOUBLE);
+        if (!step)
+            throw error(name + ": coordinate variable '" + dim_name(nc.id, dim) +
+                        "' is not evenly spaced (a rectilinear axis; tvvr renders uniform grids)");
+        d.spacing[static_cast<std::size_t>(a)] = std::abs(*step);
+        d.origin[static_cast<std::size_t>(a)] = std::min((*c)[0], c->back());
     }
     // The range: actual_range (CF), else valid_range, when the values are not packed and the
     // attribute is finite and ordered (actual_range [5, 1] or valid_range [nan, inf] would map

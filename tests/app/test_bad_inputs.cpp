@@ -287,6 +287,7 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_pvd_attribute_twice.pvd", {"tvvr: fmt_pvd_attribute_twice.pvd: element <DataSet> has the attribute 'timestep' twice (not well-formed XML)\n"}},
         {"fmt_pvd_time_nan.pvd", {"tvvr: fmt_pvd_time_nan.pvd: fmt_step.vti: time 'nan' is not finite\n"}},
         // Times and virtual datasets (issues 27, 31; written by tests/data/formats/make_cf.py).
+        {"fmt_cf_coords_uneven.nc", {"tvvr: fmt_cf_coords_uneven.nc: coordinate variable 'x' is not evenly spaced (a rectilinear axis; tvvr renders uniform grids)\n"}},
         {"fmt_cf_time_nan.nc", {"tvvr: fmt_cf_time_nan.nc: step 1 has the time nan: a series' times must be finite\n"}},
         {"fmt_cf_time_decreasing.nc", {"tvvr: fmt_cf_time_decreasing.nc: step 2 has the time 0.25, not after step 1's 0.75: a series' times must increase\n"}},
         {"fmt_cf_time_repeated.nc", {"tvvr: fmt_cf_time_repeated.nc: step 2 has the time 0.25, not after step 1's 0.25: a series' times must increase\n"}},

@@ -121,6 +121,17 @@ BOOST_AUTO_TEST_CASE(range_attributes_that_are_inverted_or_not_finite_are_not_us
     }
 }
 
+BOOST_AUTO_TEST_CASE(float32_coordinates_even_within_their_precision_give_the_spacing_and_origin) {
+    // cf/coords_float32.nc: x = 1e-3 + i * 0.5e-3, y = -2e-3 + j * 1e-3, z = 3.5e-3 + k * 2e-3, as
+    // float32 (their differences vary by float rounding, which the double test took for uneven:
+    // the spacing silently became 1).
+    scratch s;
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/coords_float32.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    const std::string info = slurp(s.path / "info");
+    BOOST_TEST(info.find("spacing:  0.0005 0.001 0.002\n") != std::string::npos, info);
+    BOOST_TEST(info.find("origin:   0.001 -0.002 0.0035\n") != std::string::npos, info);
+}
+
 BOOST_AUTO_TEST_CASE(an_hdf5_virtual_dataset_renders_its_source_found_beside_it) {
     // cf/vds/vds.h5:/rho maps source.h5:/data (step 0 of the float field) by a relative name;
     // read from memory, libhdf5 looked for it in the working directory and drew the fill value.

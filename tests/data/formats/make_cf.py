@@ -7,6 +7,9 @@ Development time only; the tests read the committed files.
   cf/range_not_finite.nc   valid_range [nan, inf]: not used, the values are scanned
   cf/range_inverted.h5     the same attributes on an HDF5 dataset
   cf/vds/vds.h5            a virtual dataset over cf/vds/source.h5 (relative to the file)
+  cf/coords_float32.nc     float32 coordinates x = 1e-3 + i * 0.5e-3 (m), y, z likewise: even
+                           within float precision
+  bad/fmt_cf_coords_uneven.nc: an x coordinate that is not evenly spaced (rectilinear)
   bad/fmt_cf_time_nan.nc, _time_decreasing.nc, _time_repeated.nc: 4-D with such times
   bad/fmt_cf_time_repeated.h5: 4-D HDF5 with a `time` dataset [0, 0.25, 0.25]
   bad/fmt_cf_times_files/: two 3-D NetCDF files whose times decrease in name order
@@ -52,6 +55,23 @@ netcdf_4d(os.path.join(CF, "range_not_finite.nc"), TIMES, {"valid_range": [np.na
 netcdf_4d(os.path.join(BAD, "fmt_cf_time_nan.nc"), [0.0, np.nan, 0.75])
 netcdf_4d(os.path.join(BAD, "fmt_cf_time_decreasing.nc"), [0.0, 0.75, 0.25])
 netcdf_4d(os.path.join(BAD, "fmt_cf_time_repeated.nc"), [0.0, 0.25, 0.25])
+
+
+def netcdf_coords(path, x):
+    """A 3-D float variable over x, y, z coordinate variables (x as given; y, z float32 in mm)."""
+    with netCDF4.Dataset(path, "w", format="NETCDF4_CLASSIC") as nc:
+        for axis, n in (("z", NZ), ("y", NY), ("x", NX)):
+            nc.createDimension(axis, n)
+        nc.createVariable("x", x.dtype, ("x",))[:] = x
+        nc.createVariable("y", "f4", ("y",))[:] = (-2e-3 + 1e-3 * np.arange(NY)).astype("f4")
+        nc.createVariable("z", "f4", ("z",))[:] = (3.5e-3 + 2e-3 * np.arange(NZ)).astype("f4")
+        nc.createVariable("temp", "f4", ("z", "y", "x"))[:] = field(0)
+
+
+netcdf_coords(os.path.join(CF, "coords_float32.nc"), (1e-3 + 0.5e-3 * np.arange(NX)).astype("f4"))
+uneven = 1.0 + 0.5 * np.arange(NX)
+uneven[6:] += 0.25  # one wider cell: a rectilinear axis
+netcdf_coords(os.path.join(BAD, "fmt_cf_coords_uneven.nc"), uneven)
 
 # HDF5: the per-file fixture's dataset (spacing, origin) with NetCDF's range attributes.
 with h5py.File(os.path.join(CF, "range_inverted.h5"), "w") as f:

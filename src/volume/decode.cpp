@@ -3,6 +3,7 @@
 // series.hpp (decode_step) and docs/formats.md.
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <fstream>
 #include <type_traits>
 
@@ -50,6 +51,23 @@ std::vector<std::byte> pick_component(const step_file& f, scalar_type out_type, 
     return out;
 }
 
+// Masks and unpacks values of `f.stored` (one component) into `out_type` (cf_values).
+template <class Out>
+std::vector<std::byte> apply_cf_as(const step_file& f, std::span<const std::byte> in, std::uint64_t voxels) {
+    const std::size_t es = scalar_size(f.stored);
+    std::vector<std::byte> out = allocating("the voxels of a step", voxels * sizeof(Out),
+                                            [&] { return std::vector<std::byte>(voxels * sizeof(Out)); });
+    const cf_values& c = f.cf;
+    for (std::uint64_t v = 0; v < voxels; ++v) {
+        const double x = element(in.data() + v * es, f.stored);
+        const bool masked = (c.fill_value && x == *c.fill_value) || (c.missing_value && x == *c.missing_value) ||
+                            (c.valid_min && x < *c.valid_min) || (c.valid_max && x > *c.valid_max);
+        const Out y = masked ? std::numeric_limits<Out>::quiet_NaN() : static_cast<Out>(x * c.scale + c.offset);
+        std::memcpy(out.data() + v * sizeof(Out), &y, sizeof(Out));
+    }
+    return out;
+}
+
 }  // namespace
 
 std::vector<std::byte> raw_bytes::decode(std::vector<std::byte> in, const step_file&, std::uint64_t) const { return in; }
@@ -73,7 +91,7 @@ std::string encoding_name(const step_file& f) {
 bool read_as_voxels(const series& s, int step) {
     const step_file& f = s.steps.at(static_cast<std::size_t>(step));
     return std::holds_alternative<raw_bytes>(f.enc) && !f.big_endian && f.components == 1 && f.component == 0 &&
-           !s.bricked;
+           !f.cf.active() && !s.bricked;
 }
 
 std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::byte> file_bytes) {
@@ -100,6 +118,8 @@ std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::b
                     " bytes, expected " + std::to_string(stored_bytes));
     if (f.big_endian && !native) byte_swap(out, scalar_size(f.stored));
     if (f.components != 1 || f.component < 0) out = pick_component(f, s.type, std::move(out), voxels);
+    if (f.cf.active())
+        out = s.type == scalar_type::f64 ? apply_cf_as<double>(f, out, voxels) : apply_cf_as<float>(f, out, voxels);
     return out;
 }
 

@@ -284,6 +284,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
               static_cast<std::int64_t>(shape[o])};
     const std::string where = name + ": " + want;
     choose_component(d, *type_of(ty.id), 1, spec, where);
+    apply_cf_attributes(d, [&](const char* a, std::size_t n) { return attribute(ds.id, a, n); }, where);
     if (auto s = attribute(ds.id, "spacing", 3))
         for (std::size_t a = 0; a < 3; ++a) d.spacing[a] = std::isfinite((*s)[a]) && (*s)[a] > 0 ? (*s)[a] : 1.0;
     if (auto s = attribute(ds.id, "origin", 3)) d.origin = {(*s)[0], (*s)[1], (*s)[2]};

@@ -30,6 +30,33 @@ void require_bytes(const std::filesystem::path& data, std::uint64_t offset, std:
                     std::to_string(length) + " bytes from offset " + std::to_string(offset));
 }
 
+void apply_cf_attributes(described& d, const std::function<std::optional<std::vector<double>>(const char*, std::size_t)>& attribute,
+                         const std::string& where) {
+    cf_values& c = d.file.cf;
+    auto one = [&](const char* name) -> std::optional<double> {
+        if (auto v = attribute(name, 1)) return (*v)[0];
+        return std::nullopt;
+    };
+    c.fill_value = one("_FillValue");
+    c.missing_value = one("missing_value");
+    if (auto r = attribute("valid_range", 2)) {
+        c.valid_min = (*r)[0];
+        c.valid_max = (*r)[1];
+    } else {
+        c.valid_min = one("valid_min");
+        c.valid_max = one("valid_max");
+    }
+    // NaN bounds mask nothing (a comparison with NaN is false): left out, as if absent.
+    for (auto* b : {&c.valid_min, &c.valid_max, &c.fill_value, &c.missing_value})
+        if (*b && std::isnan(**b)) b->reset();
+    if (auto s = one("scale_factor")) c.scale = *s;
+    if (auto o = one("add_offset")) c.offset = *o;
+    if (!std::isfinite(c.scale) || c.scale == 0 || !std::isfinite(c.offset))
+        throw error(where + ": scale_factor " + std::to_string(c.scale) + " and add_offset " + std::to_string(c.offset) +
+                    " do not unpack to values (finite, a scale other than 0)");
+    if (c.active()) d.type = d.file.stored == scalar_type::f64 ? scalar_type::f64 : scalar_type::f32;
+}
+
 void refuse_variable(const std::filesystem::path& path, const std::string& what, const raw_options& opt) {
     if (opt.variable.empty()) return;
     throw error(path.string() + ": --var " + opt.variable + ": " + what +

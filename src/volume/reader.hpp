@@ -5,6 +5,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -72,6 +73,11 @@ const format_reader* reader_for(const std::filesystem::path& path);
 std::string format_suffixes(std::string_view last_separator = ", ");
 
 // Helpers the readers share.
+// Sets d.file.cf from a variable's CF attributes, as `attribute(name, n)` gives them (n numbers,
+// or nothing), and d.type to float (double for double data) when they mask or pack the values.
+// A scale_factor or add_offset that is not finite, or a scale of 0, is refused naming `where`.
+void apply_cf_attributes(described& d, const std::function<std::optional<std::vector<double>>(const char*, std::size_t)>& attribute,
+                         const std::string& where);
 // Throws for --var on a format that holds one unnamed volume (`what`: "a NRRD file", ...):
 // it was ignored without a word.
 void refuse_variable(const std::filesystem::path& path, const std::string& what, const raw_options& opt);

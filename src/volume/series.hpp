@@ -88,6 +88,16 @@ struct netcdf_variable : library_selection {
 
 using step_encoding = std::variant<raw_bytes, gzip_stream, ascii_text, vtk_block, hdf5_dataset, netcdf_variable>;
 
+// CF conventions (NetCDF, and HDF5 datasets that carry the same attributes), applied after
+// decoding: a value equal to `fill_value` or `missing_value`, or outside [valid_min, valid_max]
+// (compared as stored), is masked: NaN, which the run counts and draws as NaN; the others become
+// value * scale + offset, computed in double and kept as float (double for double data).
+struct cf_values {
+    std::optional<double> fill_value, missing_value, valid_min, valid_max;
+    double scale = 1.0, offset = 0.0;
+    bool active() const { return fill_value || missing_value || valid_min || valid_max || scale != 1.0 || offset != 0.0; }
+};
+
 // What is needed to read one step: the bytes [offset, offset + length) of `data`, and how they
 // decode. Each decoder gets exactly those bytes and returns `components` interleaved values of
 // `stored` per voxel, which decode_step turns into native voxels of the series' type.
@@ -106,6 +116,7 @@ struct step_file {
     scalar_type stored = scalar_type::u8;
     int components = 1;
     int component = 0;
+    cf_values cf;  // masks and packing of the values (NetCDF, HDF5); inactive for the other formats
 };
 
 // The dataset or variable a format's library reads for the step (empty for the other

@@ -121,6 +121,25 @@ BOOST_AUTO_TEST_CASE(range_attributes_that_are_inverted_or_not_finite_are_not_us
     }
 }
 
+BOOST_AUTO_TEST_CASE(a_cf_fill_value_renders_as_nan_and_packed_values_as_the_unpacked_ones) {
+    scratch s;
+    // cf/fill.nc: a wall (x = 11) of _FillValue -9999; cf/fill_nan.nc: the same voxels NaN.
+    same_frames(s, "fill", {source("cf/fill.nc")}, "cf/fill_nan.nc", 1);
+    // cf/packed.nc: int16 codes, scale_factor 0.125; cf/plain.nc: the float values they code.
+    same_frames(s, "packed", {source("cf/packed.nc")}, "cf/plain.nc", 1);
+    // The range leaves the fill value out (it was -9999 .. 7.375: an opaque block), and the
+    // masked voxels are counted in the run's one line about NaN.
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/fill.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("range:    0 .. 7.375 (from scan") != std::string::npos, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("type:     float\n") != std::string::npos, slurp(s.path / "info"));
+    BOOST_TEST_REQUIRE(tvvr({"render", source("cf/fill.nc"), "-o", (s.path / "fill_run").string(), "--image", "32x32"},
+                            s.path / "log") == 0,
+                       slurp(s.path / "log"));
+    BOOST_TEST(slurp(s.path / "log").find("80 voxels were NaN or infinite") != std::string::npos, slurp(s.path / "log"));
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/packed.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("type:     float\n") != std::string::npos, slurp(s.path / "info"));
+}
+
 BOOST_AUTO_TEST_CASE(float32_coordinates_even_within_their_precision_give_the_spacing_and_origin) {
     // cf/coords_float32.nc: x = 1e-3 + i * 0.5e-3, y = -2e-3 + j * 1e-3, z = 3.5e-3 + k * 2e-3, as
     // float32 (their differences vary by float rounding, which the double test took for uneven:

@@ -9,6 +9,9 @@ Development time only; the tests read the committed files.
   cf/vds/vds.h5            a virtual dataset over cf/vds/source.h5 (relative to the file)
   cf/coords_float32.nc     float32 coordinates x = 1e-3 + i * 0.5e-3 (m), y, z likewise: even
                            within float precision
+  cf/fill.nc, cf/fill_nan.nc  a wall of _FillValue -9999 (x = 11), and the same voxels as NaN
+  cf/packed.nc             int16 codes with scale_factor 0.125 of the float field's step 0
+  cf/plain.nc              the float field's step 0, as packed.nc's coordinates
   bad/fmt_cf_coords_uneven.nc: an x coordinate that is not evenly spaced (rectilinear)
   bad/fmt_cf_time_nan.nc, _time_decreasing.nc, _time_repeated.nc: 4-D with such times
   bad/fmt_cf_time_repeated.h5: 4-D HDF5 with a `time` dataset [0, 0.25, 0.25]
@@ -67,6 +70,30 @@ def netcdf_coords(path, x):
         nc.createVariable("z", "f4", ("z",))[:] = (3.5e-3 + 2e-3 * np.arange(NZ)).astype("f4")
         nc.createVariable("temp", "f4", ("z", "y", "x"))[:] = field(0)
 
+
+def netcdf_3d(path, data, dtype, attrs):
+    """step 0 of the float field's geometry (the coordinates of classic_4d.nc), one variable."""
+    with netCDF4.Dataset(path, "w", format="NETCDF4_CLASSIC") as nc:
+        for axis, n in (("z", NZ), ("y", NY), ("x", NX)):
+            nc.createDimension(axis, n)
+        for axis, n, step, origin in (("x", NX, 0.5, 1.0), ("y", NY, 1.0, -2.0), ("z", NZ, 2.0, 3.5)):
+            nc.createVariable(axis, "f8", (axis,))[:] = origin + step * np.arange(n)
+        fill = attrs.pop("_FillValue", None)
+        v = nc.createVariable("temp", dtype, ("z", "y", "x"), fill_value=fill)
+        v.set_auto_maskandscale(False)  # the values as given: codes, and the fill value itself
+        for k, a in attrs.items():
+            v.setncattr(k, a)
+        v[:] = data
+
+
+wall = field(0).copy()
+wall[:, :, 11] = -9999.0
+netcdf_3d(os.path.join(CF, "fill.nc"), wall, "f4", {"_FillValue": np.float32(-9999.0)})
+nan_wall = field(0).copy()
+nan_wall[:, :, 11] = np.nan
+netcdf_3d(os.path.join(CF, "fill_nan.nc"), nan_wall, "f4", {})
+netcdf_3d(os.path.join(CF, "packed.nc"), np.round(field(0) * 8).astype("i2"), "i2", {"scale_factor": np.float32(0.125)})
+netcdf_3d(os.path.join(CF, "plain.nc"), field(0), "f4", {})
 
 netcdf_coords(os.path.join(CF, "coords_float32.nc"), (1e-3 + 0.5e-3 * np.arange(NX)).astype("f4"))
 uneven = 1.0 + 0.5 * np.arange(NX)

@@ -5,8 +5,11 @@
 
 #include <netcdf.h>
 #include <netcdf_mem.h>
+#include <dlfcn.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <cmath>
 
 #include "common/error.hpp"
@@ -43,6 +46,7 @@ namespace {
     X(nc_inq_vardimid) \
     X(nc_inq_varid) \
     X(nc_inq_varndims) \
+    X(nc_inq_vartype) \
     X(nc_open) \
     X(nc_open_mem) \
     X(nc_strerror)
@@ -51,6 +55,12 @@ struct netcdf_api {
 #define TVVR_MEMBER(name) decltype(&::name) name;
     TVVR_NETCDF_FUNCTIONS(TVVR_MEMBER)
 #undef TVVR_MEMBER
+    // libnetcdf's own libhdf5 (netCDF-4 files are HDF5 files), when it has one: its automatic
+    // error printing is switched off per thread (quiet_hdf5), as hdf5.cpp does for its calls.
+    // libnetcdf switches it off only on the thread that initialises it, so a netCDF-4 step
+    // decoded on the host thread printed 30-120 lines of HDF5-DIAG stacks for attributes it
+    // probes and does not find.
+    int (*H5Eset_auto2)(std::int64_t, void*, void*) = nullptr;
 };
 
 const netcdf_api& netcdf() {
@@ -60,9 +70,19 @@ const netcdf_api& netcdf() {
 #define TVVR_LOAD(name) lib.load(#name, a.name);
         TVVR_NETCDF_FUNCTIONS(TVVR_LOAD)
 #undef TVVR_LOAD
+        // Through libnetcdf's handle, so that the symbol is the libhdf5 libnetcdf itself uses.
+        if (void* self = ::dlopen(TVVR_NETCDF_SONAME, RTLD_NOW | RTLD_LOCAL | RTLD_NOLOAD)) {
+            a.H5Eset_auto2 = reinterpret_cast<int (*)(std::int64_t, void*, void*)>(::dlsym(self, "H5Eset_auto2"));
+            ::dlclose(self);  // the library stays loaded: `lib` holds it
+        }
         return a;
     }();
     return api;
+}
+
+// H5E_DEFAULT is 0 (hid_t, 64 bits): the calling thread's default error stack.
+void quiet_hdf5() {
+    if (netcdf().H5Eset_auto2) netcdf().H5Eset_auto2(0, nullptr, nullptr);
 }
 
 
@@ -126,6 +146,28 @@ std::optional<std::vector<double>> coordinate(int nc, int dim) {
     return v;
 }
 
+// The step of evenly spaced coordinates, or nothing. Doubles: each difference within 1e-6 of the
+// first (the step). Values stored in a narrower type (float32, as most codes write x = i * dx,
+// or integers) carry its rounding: each value within 4 units in the last place of the largest
+// of the line through the first and last, whose slope is the step.
+std::optional<double> even_step(const std::vector<double>& c, bool narrow) {
+    if (!narrow) {
+        const double step = c[1] - c[0];
+        bool even = step != 0 && std::isfinite(step);
+        for (std::size_t i = 2; even && i < c.size(); ++i) even = std::abs((c[i] - c[i - 1]) - step) <= 1e-6 * std::abs(step);
+        if (!even) return std::nullopt;
+        return step;
+    }
+    const double n = static_cast<double>(c.size() - 1);
+    const double step = (c.back() - c.front()) / n;
+    if (!(step != 0) || !std::isfinite(step)) return std::nullopt;
+    const double largest = std::max(std::abs(c.front()), std::abs(c.back()));
+    const double tol = 1e-6 * std::abs(step) + 4 * static_cast<double>(std::numeric_limits<float>::epsilon()) * largest;
+    for (std::size_t i = 0; i < c.size(); ++i)
+        if (!(std::abs(c[i] - (c.front() + static_cast<double>(i) * step)) <= tol)) return std::nullopt;
+    return step;
+}
+
 // Is the first of a 4-D variable's dimensions time: unlimited, or named / marked as time?
 bool time_dimension(int nc, int dim) {
     int unlimited[NC_MAX_DIMS];
@@ -152,6 +194,7 @@ struct candidate {
 
 std::vector<described> describe_netcdf(const fs::path& path, const raw_options& opt) {
     library_for(path, netcdf);
+    quiet_hdf5();
     const std::string name = path.string();
     const std::uint64_t size = file_size_of(path);
     nc_file nc;
@@ -211,27 +254,35 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     d.dims = {static_cast<std::int64_t>(len[o + 2]), static_cast<std::int64_t>(len[o + 1]), static_cast<std::int64_t>(len[o])};
     const std::string where = name + ": variable '" + want + "'";
     choose_component(d, *type_of(t), 1, spec, where);
+    apply_cf_attributes(d, [&](const char* a, std::size_t n) { return number_attribute(nc.id, var, a, n); }, where);
     // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
     checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
-    // Spacing and origin from evenly spaced coordinate variables x, y, z (else 1 and 0).
+    // Spacing and origin from the coordinate variables of x, y, z (else 1 and 0), which must be
+    // evenly spaced: tvvr renders uniform grids, and an uneven (rectilinear) axis drawn with
+    // spacing 1 was a wrong picture with exit 0.
     for (int a = 0; a < 3; ++a) {
-        const auto c = coordinate(nc.id, dims[o + 2 - a]);
+        const int dim = dims[o + 2 - a];
+        const auto c = coordinate(nc.id, dim);
         if (!c || c->size() < 2) continue;
-        const double step = (*c)[1] - (*c)[0];
-        bool even = step != 0 && std::isfinite(step);
-        for (std::size_t i = 2; even && i < c->size(); ++i)
-            even = std::abs(((*c)[i] - (*c)[i - 1]) - step) <= 1e-6 * std::abs(step);
-        if (even) {
-            d.spacing[static_cast<std::size_t>(a)] = std::abs(step);
-            d.origin[static_cast<std::size_t>(a)] = std::min((*c)[0], c->back());
-        }
+        int cv = -1;
+        nc_type ct = NC_DOUBLE;
+        netcdf().nc_inq_varid(nc.id, dim_name(nc.id, dim).c_str(), &cv);
+        netcdf().nc_inq_vartype(nc.id, cv, &ct);
+        const auto step = even_step(*c, ct != NC_DOUBLE);
+        if (!step)
+            throw error(name + ": coordinate variable '" + dim_name(nc.id, dim) +
+                        "' is not evenly spaced (a rectilinear axis; tvvr renders uniform grids)");
+        d.spacing[static_cast<std::size_t>(a)] = std::abs(*step);
+        d.origin[static_cast<std::size_t>(a)] = std::min((*c)[0], c->back());
     }
-    // The range: actual_range (CF), else valid_range, when the values are not packed.
+    // The range: actual_range (CF), else valid_range, when the values are not packed and the
+    // attribute is finite and ordered (actual_range [5, 1] or valid_range [nan, inf] would map
+    // the data off the colour map); else the values are scanned.
     const bool packed = number_attribute(nc.id, var, "scale_factor", 1) || number_attribute(nc.id, var, "add_offset", 1);
     std::optional<value_range> range;
     if (!packed) {
-        if (auto r = number_attribute(nc.id, var, "actual_range", 2)) range = value_range{(*r)[0], (*r)[1]};
-        else if (auto v = number_attribute(nc.id, var, "valid_range", 2)) range = value_range{(*v)[0], (*v)[1]};
+        range = ordered_range(number_attribute(nc.id, var, "actual_range", 2));
+        if (!range) range = ordered_range(number_attribute(nc.id, var, "valid_range", 2));
     }
     // Times: the time coordinate's values (4-D), or a one-value `time` variable (3-D per file).
     const std::int64_t steps =
@@ -272,6 +323,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
 
 std::vector<std::byte> netcdf_variable::decode(std::vector<std::byte> bytes, const step_file& f, std::uint64_t out_bytes) const {
     library_for(f.data, netcdf);
+    quiet_hdf5();  // the host thread, not the one that opened the file
     const std::string where = f.data.string() + ": variable '" + variable + "'";
     nc_file nc;
     // libnetcdf reads the buffer in place (NC_NOWRITE: it neither changes nor frees it).

@@ -70,8 +70,10 @@ struct library_selection {
     std::int64_t time_index = -1;
 };
 
-// A chunked or filtered HDF5 dataset, decoded by libhdf5 from the file's bytes.
+// A chunked, filtered or virtual HDF5 dataset, decoded by libhdf5 from the file's bytes; a
+// virtual one (its values in other datasets, named relative to its file) from the file by path.
 struct hdf5_dataset : library_selection {
+    bool virtual_sources = false;
     static constexpr bool native_order = true;
     std::string name() const { return "HDF5 (chunked or filtered: decoded by libhdf5)"; }
     std::vector<std::byte> decode(std::vector<std::byte> in, const step_file& f, std::uint64_t bytes) const;  // hdf5.cpp
@@ -85,6 +87,16 @@ struct netcdf_variable : library_selection {
 };
 
 using step_encoding = std::variant<raw_bytes, gzip_stream, ascii_text, vtk_block, hdf5_dataset, netcdf_variable>;
+
+// CF conventions (NetCDF, and HDF5 datasets that carry the same attributes), applied after
+// decoding: a value equal to `fill_value` or `missing_value`, or outside [valid_min, valid_max]
+// (compared as stored), is masked: NaN, which the run counts and draws as NaN; the others become
+// value * scale + offset, computed in double and kept as float (double for double data).
+struct cf_values {
+    std::optional<double> fill_value, missing_value, valid_min, valid_max;
+    double scale = 1.0, offset = 0.0;
+    bool active() const { return fill_value || missing_value || valid_min || valid_max || scale != 1.0 || offset != 0.0; }
+};
 
 // What is needed to read one step: the bytes [offset, offset + length) of `data`, and how they
 // decode. Each decoder gets exactly those bytes and returns `components` interleaved values of
@@ -104,6 +116,7 @@ struct step_file {
     scalar_type stored = scalar_type::u8;
     int components = 1;
     int component = 0;
+    cf_values cf;  // masks and packing of the values (NetCDF, HDF5); inactive for the other formats
 };
 
 // The dataset or variable a format's library reads for the step (empty for the other

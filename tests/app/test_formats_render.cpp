@@ -108,6 +108,76 @@ BOOST_AUTO_TEST_CASE(a_vti_written_with_crlf_two_arrays_of_one_name_or_a_comment
     same_frames(s, "comment", {source("vti_quirks/comment_mentions_appended.vti")}, "vti/appended-raw_none_u32_le.vti", 1);
 }
 
+// tests/data/formats/make_cf.py: files written by netCDF4 and h5py.
+BOOST_AUTO_TEST_CASE(range_attributes_that_are_inverted_or_not_finite_are_not_used_the_values_are_scanned) {
+    scratch s;
+    // actual_range [5, 1] and valid_range [nan, inf] on classic_4d.nc's data: its frames.
+    same_frames(s, "inverted_nc", {source("cf/range_inverted.nc")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "not_finite_nc", {source("cf/range_not_finite.nc")}, "ref/float_*.nrrd", 3);
+    same_frames(s, "inverted_h5", {source("cf/range_inverted.h5")}, "ref/float_0.nrrd", 1);
+    for (const char* f : {"cf/range_inverted.nc", "cf/range_not_finite.nc", "cf/range_inverted.h5"}) {
+        BOOST_TEST_REQUIRE(tvvr({"info", source(f)}, s.path / "info") == 0, slurp(s.path / "info"));
+        BOOST_TEST(slurp(s.path / "info").find("(from scan of all") != std::string::npos, f << ": " << slurp(s.path / "info"));
+    }
+}
+
+BOOST_AUTO_TEST_CASE(a_cf_fill_value_renders_as_nan_and_packed_values_as_the_unpacked_ones) {
+    scratch s;
+    // cf/fill.nc: a wall (x = 11) of _FillValue -9999; cf/fill_nan.nc: the same voxels NaN.
+    same_frames(s, "fill", {source("cf/fill.nc")}, "cf/fill_nan.nc", 1);
+    // cf/packed.nc: int16 codes, scale_factor 0.125; cf/plain.nc: the float values they code.
+    same_frames(s, "packed", {source("cf/packed.nc")}, "cf/plain.nc", 1);
+    // The range leaves the fill value out (it was -9999 .. 7.375: an opaque block), and the
+    // masked voxels are counted in the run's one line about NaN.
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/fill.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("range:    0 .. 7.375 (from scan") != std::string::npos, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("type:     float\n") != std::string::npos, slurp(s.path / "info"));
+    BOOST_TEST_REQUIRE(tvvr({"render", source("cf/fill.nc"), "-o", (s.path / "fill_run").string(), "--image", "32x32"},
+                            s.path / "log") == 0,
+                       slurp(s.path / "log"));
+    BOOST_TEST(slurp(s.path / "log").find("80 voxels were NaN or infinite") != std::string::npos, slurp(s.path / "log"));
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/packed.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    BOOST_TEST(slurp(s.path / "info").find("type:     float\n") != std::string::npos, slurp(s.path / "info"));
+}
+
+BOOST_AUTO_TEST_CASE(float32_coordinates_even_within_their_precision_give_the_spacing_and_origin) {
+    // cf/coords_float32.nc: x = 1e-3 + i * 0.5e-3, y = -2e-3 + j * 1e-3, z = 3.5e-3 + k * 2e-3, as
+    // float32 (their differences vary by float rounding, which the double test took for uneven:
+    // the spacing silently became 1).
+    scratch s;
+    BOOST_TEST_REQUIRE(tvvr({"info", source("cf/coords_float32.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
+    const std::string info = slurp(s.path / "info");
+    BOOST_TEST(info.find("spacing:  0.0005 0.001 0.002\n") != std::string::npos, info);
+    BOOST_TEST(info.find("origin:   0.001 -0.002 0.0035\n") != std::string::npos, info);
+}
+
+BOOST_AUTO_TEST_CASE(an_hdf5_virtual_dataset_renders_its_source_found_beside_it) {
+    // cf/vds/vds.h5:/rho maps source.h5:/data (step 0 of the float field) by a relative name;
+    // read from memory, libhdf5 looked for it in the working directory and drew the fill value.
+    scratch s;
+    same_frames(s, "vds", {source("cf/vds/vds.h5")}, "ref/float_0.nrrd", 1);
+}
+
+BOOST_AUTO_TEST_CASE(netcdf4_and_hdf5_renders_print_no_hdf5_diagnostics) {
+    // libnetcdf probes attributes it does not find (_QuantizeBitGroomNumberOfSignificantDigits,
+    // ...) through libhdf5, whose automatic error printing is per thread: the steps decoded on
+    // the host thread printed HDF5-DIAG stacks, 9 lines each, that -q did not hide.
+    scratch s;
+    for (const auto& in : std::vector<std::vector<std::string>>{{source("netcdf/nc4_4d.nc"), "--var", "temp"},
+                                                               {source("hdf5/chunked_4d.h5")},
+                                                               {source("cf/vds/vds.h5")}}) {
+        BOOST_TEST_CONTEXT(in[0]) {
+            std::vector<std::string> args = {"render"};
+            args.insert(args.end(), in.begin(), in.end());
+            args.insert(args.end(), {"-o", (s.path / fs::path(in[0]).stem()).string(), "-P", "2", "--image", "32x32"});
+            BOOST_TEST_REQUIRE(tvvr(args, s.path / "log") == 0, slurp(s.path / "log"));
+            const std::string log = slurp(s.path / "log");
+            BOOST_TEST(log.find("HDF5-DIAG") == std::string::npos, log);
+            BOOST_TEST(log.find("frames") != std::string::npos, log);  // the summary is there: the log is the run's
+        }
+    }
+}
+
 BOOST_AUTO_TEST_CASE(the_physical_time_of_each_step_is_in_the_metrics_csv) {
     scratch s;
     const fs::path m = s.path / "m.csv";

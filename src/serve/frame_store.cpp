@@ -16,14 +16,16 @@ frame_store::frame_store(run_info info, std::size_t cache_bytes, std::size_t fra
     : info_(std::move(info)), dir_(info_.frames_dir, frame_file_limit), cache_limit_(cache_bytes) {}
 
 void frame_store::add_rows(const std::vector<metrics::frame_record>& rows) {
+    // Keyed by the frame's number on the timeline (its file's, frame_NNNN), not its series step:
+    // with --frames or --steps several frames show one step, and frame N is not step N.
     for (const auto& r : rows) {
-        if (auto it = index_.find(r.step); it != index_.end()) {
+        if (auto it = index_.find(r.frame); it != index_.end()) {
             rows_[it->second] = r;
             has_row_[it->second] = true;
             continue;
         }
-        index_[r.step] = order_.size();
-        order_.push_back(r.step);
+        index_[r.frame] = order_.size();
+        order_.push_back(r.frame);
         rows_.push_back(r);
         has_row_.push_back(true);
     }

@@ -501,7 +501,7 @@ void server::publish(const metrics::frame_record& row, tvvr::image image) {
     u.rows.push_back(row);
     if (image.width > 0) {
         u.image = std::move(image);
-        u.image_step = row.step;
+        u.image_step = row.frame;  // the frame's number (its file's), as frame_store keys it
     }
     if (m.slot.put(std::move(u), merge)) asio::post(m.ctx, [&m] { m.drain(); });
 }

@@ -379,3 +379,36 @@ BOOST_AUTO_TEST_CASE(tvvr_view_stops_on_sighup_as_on_sigterm) {
     BOOST_TEST(r.status == 0, r.err);
     BOOST_TEST(r.err == "tvvr: live view at " + url + "\n");
 }
+
+// With --frames the live view keys frames by their number on the timeline (their files'), not by
+// the step they show: 2 steps as 6 frames give 6 frames done, and /frames/5.png is frame_0005.png.
+BOOST_AUTO_TEST_CASE(the_live_view_keys_frames_by_their_number_on_the_timeline_not_their_step) {
+    tvvr::test::temp_dir tmp;
+    const auto synth = run_tvvr({"synth", "-o", (tmp / "series").string(), "--steps", "2", "--size", "24"}, tmp / "synth.txt");
+    BOOST_REQUIRE(synth.status == 0);
+    std::string url, last_body;
+    int frames_done = -1, last = 0;
+    const auto out = tmp / "out";
+    const auto r = run_tvvr({"render", (tmp / "series").string(), "-o", out.string(), "--frames", "6", "--image", "32x24", "-q",
+                             "--serve", "127.0.0.1:0", "--serve-linger"},
+                            tmp / "err.txt", {}, [&](pid_t pid) {
+                                url = wait_for_url(tmp / "err.txt", pid);
+                                const std::uint16_t port = port_of(url);
+                                for (int i = 0; port != 0 && i < 2000; ++i) {  // until the run is finished (20 s)
+                                    const auto run_json = get(port, "/api/run");
+                                    if (run_json.status == 200 && nlohmann::json::parse(run_json.body)["finished"].get<bool>()) {
+                                        frames_done = nlohmann::json::parse(run_json.body)["frames_done"].get<int>();
+                                        const auto f = get(port, "/frames/5.png");
+                                        last = f.status;
+                                        last_body = f.body;
+                                        break;
+                                    }
+                                    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling the run's state
+                                }
+                                ::kill(pid, SIGINT);
+                            });
+    BOOST_TEST(r.status == 0, r.err);
+    BOOST_TEST(frames_done == 6);
+    BOOST_TEST(last == 200);
+    BOOST_TEST((!last_body.empty() && last_body == slurp(out / tvvr::output::frame_name(5, tvvr::output::format::png))));
+}

@@ -72,50 +72,37 @@ void check_simulation_fits(int N) {
 }
 }  // namespace
 
-sweep simulate_all(const calibration& cal, int P, int N, int K) {
+namespace {
+// The sweep of a simulator over every valid L: `run(c, L)` is the simulated run's log.
+template <class Simulate>
+sweep simulated_sweep(const calibration& cal, int P, int N, int K, Simulate run) {
     check_simulation_fits(N);
     return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
-        const auto d = metrics::derive(simulate(c, N, L, K));
+        const auto d = metrics::derive(run(c, L));
         prediction r;
         r.overall_s = d.overall_s;
         r.startup_s = d.startup_latency_s;
         return r;
     });
+}
+}  // namespace
+
+sweep simulate_all(const calibration& cal, int P, int N, int K) {
+    return simulated_sweep(cal, P, N, K, [&](const step_cost& c, int L) { return simulate(c, N, L, K); });
 }
 
 sweep simulate_all_queued(const calibration& cal, int P, int N, int K, int queue) {
-    check_simulation_fits(N);
-    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
-        const auto d = metrics::derive(simulate_queued(c, N, L, K, queue));
-        prediction r;
-        r.overall_s = d.overall_s;
-        r.startup_s = d.startup_latency_s;
-        return r;
-    });
+    return simulated_sweep(cal, P, N, K, [&](const step_cost& c, int L) { return simulate_queued(c, N, L, K, queue); });
 }
 
 sweep simulate_all(const calibration& cal, int P, const std::vector<int>& reads, int K) {
-    const int N = static_cast<int>(reads.size());
-    check_simulation_fits(N);
-    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
-        const auto d = metrics::derive(simulate(c, reads, L, K));
-        prediction r;
-        r.overall_s = d.overall_s;
-        r.startup_s = d.startup_latency_s;
-        return r;
-    });
+    return simulated_sweep(cal, P, static_cast<int>(reads.size()), K,
+                           [&](const step_cost& c, int L) { return simulate(c, reads, L, K); });
 }
 
 sweep simulate_all_queued(const calibration& cal, int P, const std::vector<int>& reads, int K, int queue) {
-    const int N = static_cast<int>(reads.size());
-    check_simulation_fits(N);
-    return over_partitions(cal, P, N, K, [&](const step_cost& c, int L) {
-        const auto d = metrics::derive(simulate_queued(c, reads, L, K, queue));
-        prediction r;
-        r.overall_s = d.overall_s;
-        r.startup_s = d.startup_latency_s;
-        return r;
-    });
+    return simulated_sweep(cal, P, static_cast<int>(reads.size()), K,
+                           [&](const step_cost& c, int L) { return simulate_queued(c, reads, L, K, queue); });
 }
 
 sweep sweep_of(model_kind m, bool simulated, const calibration& cal, int P, const std::vector<int>& reads, int K, int queue) {

@@ -274,9 +274,6 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     };
     if (!a.focus.empty()) o.camera.focus = vec3_of(a.focus, "--focus");
     o.camera.up = vec3_of(a.up, "--up");
-    if (o.camera.up[0] == 0 && o.camera.up[1] == 0 && o.camera.up[2] == 0) throw tvvr::error("--up " + a.up + ": must not be zero");
-    if (!(o.camera.zoom > 0 && std::isfinite(o.camera.zoom))) throw tvvr::error("--zoom: must be positive");
-    if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be finite");
     o.camera_path = a.camera_path;
     o.movie = a.movie;
     if (!a.crf.empty()) o.movie_settings.crf = parse_crf(a.crf, a.movie);

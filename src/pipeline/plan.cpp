@@ -377,9 +377,12 @@ run_plan make_plan(const series& s, const options& o) {
         throw tvvr::error("--fov " + fmt(o.camera.fov_deg) + ": the field of view must lie in (0, 180) degrees");
     {
         const auto& u = o.camera.up;
+        if (u[0] == 0 && u[1] == 0 && u[2] == 0) throw tvvr::error("--up 0,0,0: must not be zero");
         if (!std::isfinite(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
             throw tvvr::error("--up " + fmt(u[0]) + "," + fmt(u[1]) + "," + fmt(u[2]) + ": its length overflows a double");
     }
+    if (!(o.camera.zoom > 0 && std::isfinite(o.camera.zoom))) throw tvvr::error("--zoom " + fmt(o.camera.zoom) + ": must be positive and finite");
+    if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be a finite number of degrees");
     if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
     (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
     // Every frame of the timeline, not only this plan's (--resume renders some): a path or

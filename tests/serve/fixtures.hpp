@@ -14,6 +14,7 @@ namespace tvvr::test {
 inline metrics::frame_record row(int step, int group, double t) {
     metrics::frame_record r;
     r.step = step;
+    r.frame = step;  // frames are steps here: the live view keys by the frame's number
     r.group = group;
     r.read_start = t;
     r.read_end = t + 0.125;

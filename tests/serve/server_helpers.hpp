@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "client.hpp"
+#include "fixtures.hpp"
 #include "output/frame.hpp"
 #include "serve/server.hpp"
 #include "support/temp_dir.hpp"
@@ -20,6 +21,15 @@ namespace tvvr::test::server {
 
 using tvvr::serve::run_info;
 using tvvr::serve::settings;
+// The clients and fixtures both files use, brought in with `using namespace tvvr::test::server`.
+using tvvr::test::get;
+using tvvr::test::get_as;
+using tvvr::test::host_header;
+using tvvr::test::raw_request;
+using tvvr::test::row;
+using tvvr::test::solid;
+using tvvr::test::tcp_client;
+using tvvr::test::ws_client;
 
 // Waits for a condition that the server makes true (never for a time), with a generous bound.
 template <class F>

@@ -5,17 +5,13 @@
 
 #include <chrono>
 #include <fstream>
-#include <mutex>
 #include <nlohmann/json.hpp>
-#include <random>
 #include <thread>
 
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include "client.hpp"
 #include "fixtures.hpp"
-#include "metrics/csv.hpp"
 #include "output/frame.hpp"
 #include "serve/server.hpp"
 #include "server_helpers.hpp"
@@ -23,16 +19,7 @@
 
 using namespace tvvr;
 using namespace tvvr::serve;
-using tvvr::test::get;
-using tvvr::test::get_as;
-using tvvr::test::host_header;
-using tvvr::test::row;
-using tvvr::test::solid;
-using tvvr::test::raw_request;
-using tvvr::test::tcp_client;
-using tvvr::test::ws_client;
 using namespace tvvr::test::server;
-
 
 // DNS rebinding: a page of evil.example whose name now resolves to 127.0.0.1 reaches the server
 // with "Host: evil.example:PORT". Only this server's names, with its port, are answered; the

@@ -23,14 +23,6 @@
 
 using namespace tvvr;
 using namespace tvvr::serve;
-using tvvr::test::get;
-using tvvr::test::get_as;
-using tvvr::test::host_header;
-using tvvr::test::row;
-using tvvr::test::solid;
-using tvvr::test::raw_request;
-using tvvr::test::tcp_client;
-using tvvr::test::ws_client;
 using namespace tvvr::test::server;
 
 

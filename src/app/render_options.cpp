@@ -313,9 +313,20 @@ int run_render(const render_args& a, const std::string& dataset_label) {
                                                                    : pipeline::existing_frames::refuse);
     // One run at a time in an output directory, held from before the decision until the report is
     // written; a directory that is not there yet is taken once make_plan has made it.
+    // A directory this run made and leaves empty (stopped or failed before its first frame, the
+    // lock file and manifest gone) goes too; rmdir removes only an empty one. Declared before the
+    // lock, so that it runs after the lock's file is removed.
+    struct remove_if_made_and_empty {
+        std::filesystem::path dir;
+        bool made = false;
+        ~remove_if_made_and_empty() {
+            if (made) ::rmdir(dir.c_str());
+        }
+    } made_dir;
     std::optional<pipeline::output_dir_lock> dir_lock;
     std::error_code dir_ec;
     if (o.write_frames && std::filesystem::is_directory(o.out_dir, dir_ec)) dir_lock.emplace(o.out_dir);
+    else if (o.write_frames && !std::filesystem::exists(std::filesystem::symlink_status(o.out_dir, dir_ec))) made_dir = {o.out_dir, true};
     pipeline::output_decision out = pipeline::decide_output(s, o, mode);
     const bool run_auto = auto_l;
     if (a.resume) {

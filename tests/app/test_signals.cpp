@@ -130,13 +130,14 @@ BOOST_AUTO_TEST_CASE(a_signal_during_start_up_exits_with_one_line_for_every_subc
     const std::string head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 128 128 128\nencoding: raw\n\n";
     for (const char* n : {"scan/a.nrrd", "scan/b.nrrd"}) d.write(n, head + std::string(128 * 128 * 128, '\x20'));
     const std::vector<std::vector<std::string>> commands = {
-        {"render", (d / "in").string(), "-o", (d / "o").string(), "-P", "2", "--io-bandwidth", "0.001", "--range", "0,1"},
+        // 2 MB steps at 1 kB/s (the token bucket's burst lets a small step through at once).
+        {"render", (d / "scan").string(), "-o", (d / "o").string(), "-P", "2", "--io-bandwidth", "0.001", "--range", "0,1"},
         {"render", (d / "scan").string(), "-o", (d / "o").string(), "-P", "2", "--io-bandwidth", "0.001"},  // in the scan
         {"info", (d / "in").string()},
         {"model", "simulate", "--calibration", (d / "cal.csv").string(), "-P", "2", "-N", "3000000"},
     };
     for (const auto& c : commands) {
-        const auto settle = std::chrono::milliseconds(c[1] == (d / "scan").string() ? 300 : 0);
+        const auto settle = std::chrono::milliseconds(c[1] == (d / "scan").string() && c.back() != "0,1" ? 300 : 0);  // in the scan
         const auto r = run_tvvr(c, d / "err", {}, signal_when(catches_sigint, settle, SIGINT), std::chrono::seconds(30));
         BOOST_TEST_CONTEXT("tvvr " << c[0] << ": " << r.err) {
             BOOST_TEST(!r.timed_out);
@@ -144,11 +145,24 @@ BOOST_AUTO_TEST_CASE(a_signal_during_start_up_exits_with_one_line_for_every_subc
             if (r.status != 0) {  // `info` of two 8^3 steps may end before the signal lands
                 BOOST_TEST(r.status == 130);
                 BOOST_TEST(lines_of(r.err) == 1u);
-                BOOST_TEST(r.err.rfind("tvvr: stopped by signal 2 (SIGINT)", 0) == 0u);
+                // Before the pipeline starts, or (the render's start-up is its reads at 1 kB/s)
+                // once it runs: both say so in one line.
+                BOOST_TEST((r.err.rfind("tvvr: stopped by signal 2 (SIGINT)", 0) == 0u ||
+                            r.err.rfind("tvvr: stopped by signal 2: frames in flight were dropped", 0) == 0u));
             }
         }
     }
-    BOOST_TEST(!fs::exists(d / "o"));  // stopped before the first frame: nothing made
+    BOOST_TEST(!fs::exists(d / "o"));  // stopped before the first frame: nothing made, the directory neither
+    // Once the nodes run (the first step's read at 1 kB/s takes half an hour): the directory the
+    // run made, its lock file and manifest go with the stop.
+    const auto r = run_tvvr(commands[0], d / "err", {},
+                            signal_when([](pid_t pid) { return threads_of(pid) >= 3; }, std::chrono::milliseconds(100), SIGINT),
+                            std::chrono::seconds(30));
+    BOOST_TEST_CONTEXT("tvvr render, nodes running: " << r.err) {
+        BOOST_TEST(r.status == 130);
+        BOOST_TEST(r.err.rfind("tvvr: stopped by signal 2: frames in flight were dropped", 0) == 0u);
+        BOOST_TEST(!fs::exists(d / "o"));
+    }
 }
 
 BOOST_AUTO_TEST_CASE(a_signal_during_convert_or_synth_exits_128_plus_it_and_leaves_the_old_store_and_no_temporary) {

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <string_view>
+#include <utility>
 #include <system_error>
 #include <vector>
 #include <stdexcept>
@@ -28,6 +30,7 @@
 #include "pipeline/manifest.hpp"
 #include "metrics/csv.hpp"
 #include "pipeline/plan.hpp"
+#include "serve/settings.hpp"
 #include "volume/raw.hpp"
 #include "volume/series.hpp"
 
@@ -143,6 +146,29 @@ std::string rgb_text(const std::array<float, 3>& c) {
 
 std::array<float, 3> parse_background(const std::string& s) { return parse_rgb_text(s); }
 
+std::uint64_t parse_size(const std::string& text, const std::string& option) {
+    auto bad = [&] {
+        return tvvr::usage_error(option + " " + text +
+                                 ": expected a size such as 512M or 2G (K, M, G, T: powers of 1024; kB, MB, GB, TB: of 1000)");
+    };
+    double v = 0;
+    const char* end = text.data() + text.size();
+    const auto [p, ec] = std::from_chars(text.data(), end, v);
+    if (ec != std::errc{} || !(v > 0) || !std::isfinite(v)) throw bad();
+    const std::string_view unit(p, static_cast<std::size_t>(end - p));
+    static constexpr std::pair<std::string_view, double> units[] = {
+        {"", 1.0},     {"B", 1.0},          {"K", 0x1p10},       {"KiB", 0x1p10},     {"kB", 1e3},  {"KB", 1e3},
+        {"M", 0x1p20}, {"MiB", 0x1p20},     {"MB", 1e6},         {"G", 0x1p30},       {"GiB", 0x1p30},
+        {"GB", 1e9},   {"T", 0x1p40},       {"TiB", 0x1p40},     {"TB", 1e12}};
+    for (const auto& [name, factor] : units)
+        if (unit == name) {
+            const double bytes = std::floor(v * factor);
+            if (!(bytes >= 1) || bytes >= 0x1p64) throw bad();
+            return static_cast<std::uint64_t>(bytes);
+        }
+    throw bad();
+}
+
 void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     pipeline::options& o = a.o;
     add_input_options(sub, a, with_input,
@@ -231,6 +257,9 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, names_in(composite::strategy_names))->capture_default_str();
     add_serve_options(sub, a.serve, true);
+    sub->add_option("--memory-budget", a.memory_budget,
+                    "resident memory the run may use, e.g. 512M or 2G (default: half of this machine's usable memory); "
+                    "read-ahead shrinks first to fit it");
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
@@ -282,6 +311,12 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
     o.catch_signals = true;
+    // Memory: the budget, the min/max cache, and what the live view holds beside the run.
+    if (!a.memory_budget.empty()) o.memory_budget = parse_size(a.memory_budget, "--memory-budget");
+    o.range_cache_dir = model::cache_dir();
+    if (!a.serve.listen.empty())
+        o.caller_bytes = serve::settings{}.cache_bytes +
+                         static_cast<std::uint64_t>(a.serve.max_connections) * serve::settings{}.client_buffer_bytes;
 
     if (a.resume && a.no_output) throw tvvr::usage_error("--resume needs frames: it cannot go with --no-output");
     const series s = open_series(a.inputs, raw);

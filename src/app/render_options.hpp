@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -53,7 +54,15 @@ struct render_args : input_args {
     std::string contact_sheet;  // --contact-sheet FILE.png: after the run, sheet_tiles frames side by side
     int sheet_tiles = 16;       // --contact-sheet-frames
     serve_args serve;  // --serve: the live view
+    // Memory (docs/io.md, "Memory budget").
+    std::string memory_budget;  // --memory-budget SIZE; empty: pipeline::default_memory_budget
 };
+
+// SIZE as --memory-budget takes it: a number of bytes with an optional suffix, K M G T (or KiB MiB
+// GiB TiB) for powers of 1024 and kB MB GB TB for powers of 1000, as dd and GNU sort read them;
+// "1.5G" is allowed. Throws tvvr::usage_error naming `option` for anything else, 0 or a size
+// beyond 2^64.
+std::uint64_t parse_size(const std::string& text, const std::string& option);
 
 // Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);

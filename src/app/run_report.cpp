@@ -11,6 +11,7 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "metrics/csv.hpp"
 #include "volume/scalar.hpp"
 
@@ -83,7 +84,9 @@ int report_run(const run_report& rep) {
                                                  rep.auto_l ? "auto" : "fixed",
                                                  metrics::csv::format(rep.calibration_s),
                                                  rep.dataset_label,
-                                                 std::to_string(sysconf(_SC_NPROCESSORS_ONLN))};
+                                                 std::to_string(sysconf(_SC_NPROCESSORS_ONLN)),
+                                                 std::to_string(plan.memory_budget),
+                                                 std::to_string(peak_resident_bytes())};
         if (values.size() != std::size(summary_option_columns)) throw std::logic_error("summary: a value per column");
         std::vector<std::pair<std::string, std::string>> row;
         for (std::size_t i = 0; i < values.size(); ++i) row.emplace_back(summary_option_columns[i], values[i]);
@@ -102,10 +105,18 @@ int report_run(const run_report& rep) {
             const pipeline::resolved_range& rr = plan.range;
             std::string from = pipeline::range_source_name(rr.source);
             if (rr.source == pipeline::range_source::scan) {
-                from = "a scan of all " + std::to_string(rr.scanned.size()) + " steps, in the start-up latency; ";
-                from += rr.kept > 0 && rr.kept >= static_cast<int>(plan.read_steps.size())
-                            ? "read once: the scan's reads are the frames' reads"
-                            : "the series is read twice, by the scan and by the run";
+                const std::size_t read = rr.scanned.size() - rr.cached.size();
+                from = "a scan of all " + std::to_string(rr.scanned.size()) + " steps";
+                if (read == 0) {
+                    from += ", every one from the min/max cache: nothing read";
+                } else {
+                    if (!rr.cached.empty()) from += " (" + std::to_string(rr.cached.size()) + " from the min/max cache)";
+                    from += ", in the start-up latency; ";
+                    from += rr.kept >= static_cast<int>(plan.read_steps.size())
+                                ? "read once: the scan's reads are the frames' reads"
+                                : "streamed: the run reads again all but the " + std::to_string(rr.kept) +
+                                      " steps the scan kept for it";
+                }
             }
             if (rr.mode == pipeline::range_mode::per_step)
                 std::printf("  range per-step: each frame by its own step's min/max, %g .. %g over the run (from %s)\n",
@@ -115,6 +126,16 @@ int report_run(const run_report& rep) {
             std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
                         pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
                         io::backend_name(r.backend), r.pinned ? " pinned" : "");
+            {
+                auto mb = [](std::uint64_t b) { return static_cast<double>(b) / 1e6; };
+                std::string k;
+                if (plan.readahead < plan.readahead_asked)
+                    k = "; --readahead " + std::to_string(plan.readahead_asked) + " lowered to " +
+                        std::to_string(plan.readahead) + " to fit it";
+                std::printf("  memory: peak resident %.1f MB, planned at most %.1f MB, budget %.1f MB%s%s\n",
+                            mb(peak_resident_bytes()), mb(plan.memory_bytes), mb(plan.memory_budget),
+                            plan.budget_given ? " (--memory-budget)" : " (default: half of the usable memory)", k.c_str());
+            }
             std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
                         d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
             if (rep.auto_l)

@@ -22,7 +22,10 @@ struct run_report {
 // The --summary row's columns: these run options, then metrics::summary_derived_columns().
 inline constexpr const char* summary_option_columns[] = {
     "P",      "L",      "K",          "image",         "distribution", "sync",    "compositor", "io",
-    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores"};
+    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores",
+    // Memory: the budget the plan was checked against, and the process's peak resident set
+    // (VmHWM, read when the report is written: the scan, the run and everything before it).
+    "memory_budget_bytes", "peak_rss_bytes"};
 std::vector<std::string> summary_columns();
 
 // Writes --metrics and --summary (exactly the frames that appeared, also when the run failed or

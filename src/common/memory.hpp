@@ -21,19 +21,27 @@
 
 namespace tvvr {
 
-// The address space this process already uses (VmSize), 0 when unknown.
-inline std::uint64_t address_space_in_use() {
+// A "Name:   123 kB" field of /proc/self/status, in bytes; 0 when unknown.
+inline std::uint64_t status_bytes(std::string_view field) {
     std::ifstream in("/proc/self/status");
     for (std::string line; std::getline(in, line);)
-        if (line.rfind("VmSize:", 0) == 0) {
+        if (line.size() > field.size() && line.compare(0, field.size(), field) == 0 && line[field.size()] == ':') {
             std::uint64_t kb = 0;
-            const char* p = line.c_str() + 7;
+            const char* p = line.c_str() + field.size() + 1;
             while (*p == ' ' || *p == '\t') ++p;
             std::from_chars(p, line.c_str() + line.size(), kb);
             return kb * 1024;
         }
     return 0;
 }
+
+// The address space this process already uses (VmSize), 0 when unknown.
+inline std::uint64_t address_space_in_use() { return status_bytes("VmSize"); }
+
+// The memory this process has resident now (VmRSS) and at most so far (VmHWM, the peak
+// resident set: what a memory-capped batch node's limit is checked against); 0 when unknown.
+inline std::uint64_t resident_bytes() { return status_bytes("VmRSS"); }
+inline std::uint64_t peak_resident_bytes() { return status_bytes("VmHWM"); }
 
 inline std::uint64_t usable_memory_bytes() {
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);

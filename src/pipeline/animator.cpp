@@ -51,7 +51,10 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     io::io_manager io(m.host_context(), plan.io, hooks.fake_ring_errno);
     // The range scan's reads of the run's steps, when it kept them: not read again.
     std::map<int, io::step_data> preloaded;
+    std::vector<io::aligned_buffer> scan_pool;  // the scan's other buffers, reused (no fresh pages)
     if (plan.kept) {
+        scan_pool = std::move(plan.kept->pool);
+        plan.kept->pool.clear();
         for (std::size_t i = 0; i < plan.read_steps.size(); ++i) {
             const auto it = plan.kept->by_step.find(plan.read_steps[i]);
             if (it == plan.kept->by_step.end()) continue;
@@ -65,8 +68,8 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // it. Buffers come as reads need them (from the kept huge mappings, common/huge_pages.hpp).
     // Measured on the 16-step opaque job (Zen 5 VM, alternated, 6 runs each): 0.283 -> 0.261 s
     // median wall time, 118 -> 110 MB resident; the default map's job unchanged (0.177 / 0.173 s).
-    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps, .preallocate = false}, {},
-                      std::move(preloaded));
+    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps, .preallocate = false},
+                      std::move(scan_pool), std::move(preloaded));
     m.on_stop([&] {
         boxes.close_all();
         asio::post(m.host_context(), [&ra] { ra.cancel(); });

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -69,6 +70,16 @@ struct options {
     // The range an earlier plan of the same run resolved (-L auto's stretches, the report's plan):
     // taken as it is, so the series is not scanned again.
     std::optional<resolved_range> known_range;
+    // The per-step min/max cache a scan looks in and writes to (range_cache.hpp); empty: none.
+    // The CLI passes $XDG_CACHE_HOME/tvvr (else ~/.cache/tvvr).
+    std::filesystem::path range_cache_dir;
+
+    // --memory-budget: the resident memory the run may use, in bytes; nullopt: the default,
+    // default_memory_budget() (plan.hpp). Read-ahead shrinks first to fit it.
+    std::optional<std::uint64_t> memory_budget;
+    // Memory the caller holds beside the run, counted against the budget: the live view's
+    // frame cache and send buffers (app/live_view).
+    std::uint64_t caller_bytes = 0;
 
     bool write_frames = true;  // false: --no-output (frames appear when assembled)
     std::filesystem::path out_dir;

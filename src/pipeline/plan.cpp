@@ -51,7 +51,7 @@ void check_output_dir(const std::filesystem::path& dir) {
     if (::access(dir.c_str(), W_OK) != 0) throw tvvr::error(dir.string() + ": the output directory is not writable");
 }
 
-// Refuse before anything is allocated. What a run holds at most:
+// What a run holds at most, by kind (nullopt: more than 2^64):
 //  - steps: the read-ahead pool's `pool_steps` whole steps and the step being decoded;
 //  - bricks: 8 bytes a voxel of each brick's data box (the voxel words, ghost layer included,
 //    which dominates when bricks are small), for the `window` frames a node works on, in every
@@ -60,8 +60,15 @@ void check_output_dir(const std::filesystem::path& dir) {
 //    receives (about one image), the host's frames being assembled and waiting to be written
 //    (per group window + 2), and the one being written;
 //  - nodes: their threads, coroutine frames and mailboxes, node_overhead_bytes each; under an
-//    address-space limit (ulimit -v) each thread's whole stack reservation instead.
-std::uint64_t check_memory(const series& s, const run_plan& p) {
+//    address-space limit (ulimit -v) each thread's whole stack reservation instead;
+//  - movie: the encoder's frames in flight (movie_encoder_bytes);
+//  - held: what the process holds already when the plan is made (its resident set: libraries,
+//    the series' headers) and what the caller holds beside the run (options::caller_bytes).
+struct memory_need {
+    std::optional<std::uint64_t> steps, bricks, images, nodes, movie, held, total;
+};
+
+memory_need need_of(const series& s, const run_plan& p, std::uint64_t held) {
     // With -L auto the run may regroup: the most groups hold the most bricks and images.
     const int P = p.part.processors(), L = p.allowed_L.back();
     const std::uint64_t image = 16ull * static_cast<std::uint64_t>(p.camera.width) * static_cast<std::uint64_t>(p.camera.height);
@@ -82,31 +89,81 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         }
         per_node += stack;
     }
+    memory_need m;
     // The decoded copies of the steps held (two for a blending frame).
-    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + (p.blends ? 2 : 1));
+    m.steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + (p.blends ? 2 : 1));
     // A blending frame's node also holds the second step's box and the blend in float.
     const std::uint64_t per_voxel = 8ull + (p.blends ? scalar_size(blend_type(s.type)) + scalar_size(s.type) : 0ull);
-    const auto bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.window));
+    m.bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.window));
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
-    const auto images = checked_mul(image, images_count);
-    const auto nodes = checked_mul(per_node, static_cast<std::uint64_t>(P) + 1);
-    std::optional<std::uint64_t> need;
-    if (steps && bricks && images && nodes)
-        if (const auto a = checked_add(*steps, *bricks))
-            if (const auto b = checked_add(*a, *images)) need = checked_add(*b, *nodes);
-    const std::uint64_t memory = usable_memory_bytes();
-    if (!need || *need > memory) {
-        auto n = [](const std::optional<std::uint64_t>& v) { return v ? std::to_string(*v) : std::string("more than 2^64"); };
-        throw tvvr::error(s.steps[0].source.string() + ": the run needs about " + n(need) + " bytes of memory (steps " +
-                          n(steps) + ", bricks " + n(bricks) + ", images " + n(images) + ", nodes " + n(nodes) +
-                          ") with -P " + std::to_string(P) + ", -L " + std::to_string(L) + ", --readahead " +
-                          std::to_string(p.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
-                          std::to_string(p.frames()) + " frames and --image " + std::to_string(p.camera.width) + "x" +
-                          std::to_string(p.camera.height) + ", more than this machine's " + std::to_string(memory) +
-                          " bytes; lower -P, --image, --readahead or -L");
+    m.images = checked_mul(image, images_count);
+    m.nodes = checked_mul(per_node, static_cast<std::uint64_t>(P) + 1);
+    m.movie = p.movie.empty() ? 0 : movie_encoder_bytes(p.camera.width, p.camera.height);
+    m.held = held;
+    std::optional<std::uint64_t> t = 0;
+    for (const auto& part : {m.steps, m.bricks, m.images, m.nodes, m.movie, m.held})
+        t = t && part ? checked_add(*t, *part) : std::nullopt;
+    m.total = t;
+    return m;
+}
+
+std::string bytes_text(const std::optional<std::uint64_t>& v) { return v ? std::to_string(*v) : std::string("more than 2^64"); }
+
+// "(steps N, bricks N, images N, nodes N, movie N, held N) with -P .. and --image WxH"
+std::string need_text(const memory_need& m, const run_plan& p) {
+    return "(steps " + bytes_text(m.steps) + ", bricks " + bytes_text(m.bricks) + ", images " + bytes_text(m.images) +
+           ", nodes " + bytes_text(m.nodes) + ", movie " + bytes_text(m.movie) + ", already resident " + bytes_text(m.held) +
+           ") with -P " + std::to_string(p.part.processors()) + ", -L " + std::to_string(p.allowed_L.back()) +
+           ", --readahead " + std::to_string(p.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
+           std::to_string(p.frames()) + " frames and --image " + std::to_string(p.camera.width) + "x" +
+           std::to_string(p.camera.height);
+}
+
+// The read-ahead pool and the frames-in-flight bound, which follow K (p.readahead).
+void size_read_ahead(run_plan& p, const options& o) {
+    const int L = p.allowed_L.back();
+    // K steps read ahead, the one being distributed, the one the collector may still hold;
+    // with direct, each group's nodes keep a read buffer until their init ends.
+    // A blending frame holds its two steps at once: one more.
+    p.pool_steps = p.readahead + 2 + (p.blends ? 1 : 0) + (o.dist == distribution::direct ? L : 0);
+    // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
+    // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
+    p.frames_in_flight_bound = p.readahead + 1 + L * (p.window + 2);
+}
+
+// Refuse before anything is allocated, and fit the memory budget: the run's need (need_of)
+// with the K asked for, else with K lowered one by one (read-ahead shrinks first: it only
+// hides reads), else refused with one line naming the least the run needs (at K = 0).
+void fit_memory(const series& s, const options& o, run_plan& p) {
+    const std::uint64_t usable = usable_memory_bytes();
+    if (o.memory_budget && *o.memory_budget > usable)
+        throw tvvr::error("--memory-budget " + std::to_string(*o.memory_budget) + ": more than this machine's " +
+                          std::to_string(usable) + " bytes of usable memory (physical, or the cgroup's or ulimit -v's limit)");
+    p.memory_budget = o.memory_budget.value_or(default_memory_budget(usable));
+    p.budget_given = o.memory_budget.has_value();
+    const auto resident = resident_bytes();
+    const std::optional<std::uint64_t> held = checked_add(resident, o.caller_bytes);
+    for (;;) {
+        const memory_need m = need_of(s, p, held.value_or(UINT64_MAX));
+        if (held && m.total && *m.total <= p.memory_budget) {
+            p.memory_bytes = *m.total;
+            return;
+        }
+        if (p.readahead > 0 && held) {
+            --p.readahead;
+            size_read_ahead(p, o);
+            continue;
+        }
+        if (p.budget_given)
+            throw tvvr::error("--memory-budget " + std::to_string(p.memory_budget) + ": below what the run needs at least, " +
+                              bytes_text(m.total) + " bytes " + need_text(m, p) +
+                              "; give at least that, or lower -P, --image or -L");
+        throw tvvr::error(s.steps[0].source.string() + ": the run needs about " + bytes_text(m.total) +
+                          " bytes of memory " + need_text(m, p) + ", more than this machine's memory budget of " +
+                          std::to_string(p.memory_budget) + " bytes (half of its " + std::to_string(usable) +
+                          " usable; --memory-budget sets it); lower -P, --image or -L");
     }
-    return *need;
 }
 
 // Work per frame has a limit, so that a typo cannot make a run that never ends: the samples
@@ -152,23 +209,18 @@ resolved_range plan_range(const series& s, const options& o, run_plan& p) {
     rq.skip_unreadable = o.skip_unreadable_steps;
     rq.io = o.io;
     rq.readahead = o.readahead;
+    rq.cache_dir = o.range_cache_dir;
     const bool every_step_has_one =
         std::all_of(s.steps.begin(), s.steps.end(), [](const step_file& f) { return f.header_range.has_value(); });
     const bool scans = !o.range && (o.range_scope == range_mode::per_step ? !every_step_has_one : !s.header_range);
     if (!scans || o.dist == distribution::direct) return resolve_range(s, rq);
-    std::uint64_t kept_bytes = 0;
-    for (int st : p.read_steps) {
-        const std::uint64_t n = s.steps[static_cast<std::size_t>(st)].length;
-        kept_bytes += (n + io::direct_alignment - 1) / io::direct_alignment * io::direct_alignment;
-    }
-    if (kept_bytes > usable_memory_bytes() / 4) return resolve_range(s, rq);
-    // The read-ahead pool holds the whole run, plus room to read a step the scan could not.
-    p.pool_steps = static_cast<int>(p.read_steps.size()) + 2;
-    p.memory_bytes = check_memory(s, p);
-    // Every step is read before the first frame: all of them count as read ahead.
-    p.frames_in_flight_bound = std::max(p.frames_in_flight_bound,
-                                        std::min(p.frames(), static_cast<int>(p.read_steps.size()) + p.frames_in_flight_bound));
-    rq.keep = p.read_steps;
+    // The scan streams through the run's read-ahead pool: it keeps the first steps the run
+    // reads, as many as the pool holds beside the two buffers that cycle through the rest (K, one
+    // more when frames blend), and hands the pool on; so it holds no more than the run's
+    // read-ahead will, whatever the series' length, and the run reads the other steps again.
+    const std::size_t keep = std::min(p.read_steps.size(), static_cast<std::size_t>(std::max(0, p.pool_steps - 2)));
+    rq.pool_steps = p.pool_steps;
+    rq.keep.assign(p.read_steps.begin(), p.read_steps.begin() + static_cast<std::ptrdiff_t>(keep));
     p.kept = std::make_shared<kept_reads>();
     return resolve_range(s, rq, p.kept.get());
 }
@@ -231,7 +283,6 @@ run_plan make_plan(const series& s, const options& o) {
     }
     std::sort(p.allowed_L.begin(), p.allowed_L.end());
     p.allowed_L.erase(std::unique(p.allowed_L.begin(), p.allowed_L.end()), p.allowed_L.end());
-    const int L = p.allowed_L.back();  // the most groups: the sizes below are for the largest
     const int max_gs = o.processors / p.allowed_L.front();
     // A pre-integrated segment's ends, half a step from its sample, are read from the ghost layer.
     if (o.render.preintegrated && o.render.step_voxels > 2 && max_gs > 1)
@@ -243,6 +294,7 @@ run_plan make_plan(const series& s, const options& o) {
         throw tvvr::error("--distribution direct: a bricked store serves one group size, so the run cannot regroup");
     p.pin = o.pin;
     p.readahead = o.readahead;
+    p.readahead_asked = o.readahead;
     p.io = o.io;
 
     p.line = make_timeline(s, o.steps, o.frames, o.interpolation);
@@ -323,16 +375,11 @@ run_plan make_plan(const series& s, const options& o) {
     p.data_capacity = o.dist == distribution::slices ? 16 : 1;
     p.peer_capacity = static_cast<std::size_t>(4 * max_gs);
     p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
-    // K steps read ahead, the one being distributed, the one the collector may still hold;
-    // with direct, each group's nodes keep a read buffer until their init ends.
-    // A blending frame holds its two steps at once: one more.
-    p.pool_steps = o.readahead + 2 + (p.blends ? 1 : 0) + (o.dist == distribution::direct ? L : 0);
-    // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
-    // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
-    p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
+    size_read_ahead(p, o);
 
     p.camera = o.camera;
-    p.memory_bytes = check_memory(s, p);  // before the range scan reads the series
+    p.movie = o.movie;    // its encoder counts in the memory (the path is checked below)
+    fit_memory(s, o, p);  // before the range scan reads the series; may lower K
 
     p.range = plan_range(s, o, p);
     if (p.range.mode == range_mode::per_step && o.transfer_function.placement == render::tf_placement::preset_range)

@@ -54,7 +54,8 @@ struct run_plan {
     // Every L the run may render a frame under (part.groups() and options::regroup_to), ascending.
     std::vector<int> allowed_L;
     runtime::pin_mode pin = runtime::pin_mode::automatic;
-    int readahead = 1;  // K
+    int readahead = 1;  // K: --readahead, or less where the memory budget made it shrink
+    int readahead_asked = 1;  // --readahead as given
     io::io_options io;
     distribution dist = distribution::bricks;
     sync_mode sync = sync_mode::dataflow;
@@ -101,7 +102,9 @@ struct run_plan {
     std::size_t peer_capacity = 4;   // a node's peer inbox: a frame's pieces from every peer fit
     std::size_t host_capacity = 4;   // the host's inbox
     int pool_steps = 3;              // read-ahead buffers, in steps: K + 2 (+ L with direct)
-    std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes), checked
+    std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes, movie, held), checked
+    std::uint64_t memory_budget = 0;  // what memory_bytes is checked against: --memory-budget or the default
+    bool budget_given = false;        // --memory-budget was given
     int frames_in_flight_bound = 0;  // K + 1 + L (window + 2), the largest L: frames between read and appearance
 
     int frames() const { return static_cast<int>(points.size()); }
@@ -157,6 +160,20 @@ inline constexpr double max_samples_per_ray = 1e6;
 // touched stack, coroutine frames, mailboxes and event loop.
 inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
+
+// The memory budget without --memory-budget: half of the usable memory (usable_memory_bytes:
+// physical memory, or the cgroup's or ulimit -v's limit when smaller), leaving the other half to
+// the page cache the steps are read from and to the rest of the machine.
+inline std::uint64_t default_memory_budget(std::uint64_t usable) { return usable / 2; }
+
+// What a movie encoder holds for frames of width x height (make_plan's memory check): libx264's
+// preset "fast" looks 30 frames ahead with 3 B-frames and 2 references, libvpx's VP9 up to 25
+// frames; each frame is its YUV 4:2:0 planes (1.5 bytes a pixel), its quarter-size look-ahead
+// copy and motion data, counted as 48 frames of 4 bytes a pixel, and 16 MiB for the codec's
+// tables and the muxer.
+inline std::uint64_t movie_encoder_bytes(int width, int height) {
+    return 48ull * 4ull * static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) + (16ull << 20);
+}
 
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
 // (or the file) and the problem: -P below 1, an L that does not divide P (listing the valid

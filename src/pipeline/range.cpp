@@ -13,6 +13,7 @@
 #include <asio/io_context.hpp>
 
 #include "common/error.hpp"
+#include "pipeline/range_cache.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -28,12 +29,13 @@ struct scan_outcome {
     std::exception_ptr failure;
 };
 
-// Reads every step in order through `ra`, decodes and scans it, and keeps the buffers of the
-// steps asked for. The host's loop of the scan's own io_context; `out` outlives it.
+// Reads the steps `which` in order through `ra` (its j-th step is which[j]), decodes and scans
+// each, and keeps the buffers of the steps asked for. The host's loop of the scan's own
+// io_context; `out` and `which` outlive it.
 asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::read_ahead& ra, kept_reads* kept,
-                                 scan_outcome& out) {
+                                 const std::vector<int>& which, scan_outcome& out) {
     try {
-        for (int i = 0; i < s.size(); ++i) {
+        for (const int i : which) {
             io::step_data d;
             value_range v;
             try {
@@ -61,14 +63,20 @@ asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::r
     co_await ra.idle();  // no read may be in flight when the I/O manager goes
 }
 
-scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept) {
+// Scans the steps `which` (increasing); out.steps has a slot for every step of the series.
+scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept, const std::vector<int>& which) {
     std::vector<io::step_spec> specs;
-    for (const step_file& f : s.steps) specs.push_back({{{f.data, f.offset, f.length}}});
-    const bool keeping = kept && !rq.keep.empty();
-    // Keeping, the pool holds the kept steps and reads on as far as it allows; else the run's
-    // K steps ahead (at least one, so decoding and scanning overlap the next read).
+    for (const int i : which) {
+        const step_file& f = s.steps[static_cast<std::size_t>(i)];
+        specs.push_back({{{f.data, f.offset, f.length}}});
+    }
+    const bool keeping = kept != nullptr;
+    // Keeping, the pool is the run's: the kept steps and two buffers that cycle through the
+    // others. Else the run's K steps ahead (at least one, so decoding and scanning overlap the
+    // next read). Either way the scan's memory does not grow with the series.
+    assert(!keeping || static_cast<int>(rq.keep.size()) <= std::max(0, rq.pool_steps - 2));
     const int depth = std::max(1, rq.readahead);
-    const int pool = depth + 2 + (keeping ? static_cast<int>(rq.keep.size()) : 0);
+    const int pool = keeping ? std::max(2, rq.pool_steps) : depth + 2;
     asio::io_context ctx;
     scan_outcome out;
     out.steps.resize(static_cast<std::size_t>(s.size()));
@@ -76,16 +84,20 @@ scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept) {
         io::io_manager io(ctx, rq.io);
         // No preallocation: kept buffers go to the run, the others are reused at once.
         io::read_ahead ra(io, std::move(specs),
-                          {.depth = keeping ? pool - 2 : depth, .pool_steps = pool, .preallocate = false});
+                          {.depth = keeping ? pool : depth, .pool_steps = pool, .preallocate = false});
         // scan_steps keeps its own failures; what escapes it (its last wait could not be made) is
         // one too, not a scan that passes.
-        asio::co_spawn(ctx, scan_steps(s, rq, ra, keeping ? kept : nullptr, out), [&out](std::exception_ptr e) {
+        asio::co_spawn(ctx, scan_steps(s, rq, ra, keeping ? kept : nullptr, which, out), [&out](std::exception_ptr e) {
             if (e && !out.failure) out.failure = e;
         });
         ctx.run();
+        if (keeping && !out.failure) kept->pool = ra.take_pool();
     }
     if (out.failure) {
-        if (kept) kept->by_step.clear();
+        if (kept) {
+            kept->by_step.clear();
+            kept->pool.clear();
+        }
         std::rethrow_exception(out.failure);
     }
     return out;
@@ -134,7 +146,31 @@ resolved_range resolve_range(const series& s, const range_request& rq, kept_read
         r.source = range_source::scan;
         const auto start = std::chrono::steady_clock::now();
         // Every step: a burst in a few middle steps must not be clipped (a sample of steps was).
-        const scan_outcome got = scan(s, rq, kept);
+        // The cache first: a step found there is not read.
+        const std::size_t n = static_cast<std::size_t>(s.size());
+        std::vector<std::optional<std::string>> keys(n);
+        std::vector<std::optional<value_range>> known(n);
+        std::vector<int> missing;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!rq.cache_dir.empty() && (keys[i] = step_cache_key(s, static_cast<int>(i))))
+                known[i] = load_step_range(rq.cache_dir, *keys[i]);
+            if (!known[i]) missing.push_back(static_cast<int>(i));
+        }
+        scan_outcome got;
+        if (!missing.empty()) got = scan(s, rq, kept, missing);
+        else got.steps.resize(n);
+        for (const int i : missing) {
+            const auto& v = got.steps[static_cast<std::size_t>(i)];
+            const auto& key = keys[static_cast<std::size_t>(i)];
+            // Stored only when the files are as they were before the read: a step rewritten
+            // meanwhile is not recorded under its old identity.
+            if (v && key && step_cache_key(s, i) == key) (void)store_step_range(rq.cache_dir, *key, *v);
+        }
+        for (std::size_t i = 0; i < n; ++i)
+            if (known[i]) {
+                got.steps[i] = known[i];
+                r.cached.push_back(static_cast<int>(i));
+            }
         value_range acc{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
         for (int i = 0; i < s.size(); ++i)
             if (const auto& v = got.steps[static_cast<std::size_t>(i)]) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/memory.hpp"
 #include "fixture.hpp"
 #include "io/backend.hpp"
 #include "model/choose.hpp"
@@ -110,14 +111,71 @@ BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
     // bricks of 12x10x8, cut at x = 6: x 0..7 and 5..11 with the ghost layer, 640 + 560 voxels),
     // for the window of 2 frames, in each of the 3 groups. Images of 40x36 at 16 bytes a pixel:
     // P (window + 1) at the nodes, L (window + 2) + 1 at the host. Nodes: 1 MiB each and the host.
-    BOOST_TEST(p.memory_bytes == d.s.voxel_bytes() * 5 + 8 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
-                                     7 * pipeline::node_overhead_bytes);
+    // No movie. And what the process held when the plan was made: its resident set then, which
+    // is more than nothing and at most its peak so far.
+    const std::uint64_t run = d.s.voxel_bytes() * 5 + 8 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
+                              7 * pipeline::node_overhead_bytes;
+    BOOST_TEST(p.memory_bytes > run);
+    BOOST_TEST(p.memory_bytes - run <= tvvr::peak_resident_bytes());
+    BOOST_TEST(p.memory_budget == pipeline::default_memory_budget(tvvr::usable_memory_bytes()));
     o.sync = pipeline::sync_mode::lockstep;
     o.dist = pipeline::distribution::slices;
     p = pipeline::make_plan(d.s, o);
     BOOST_TEST(p.window == 1);
     BOOST_TEST(p.data_capacity == 16u);
     BOOST_TEST(p.frames_in_flight_bound == 12);  // 2 + 1 + 3 * 3
+}
+
+// The budget, with steps large beside the rest (64^3 float, 1 MiB each): each step of K costs a
+// step's bytes, so there is a budget that holds K = 2 but not K = 8.
+BOOST_AUTO_TEST_CASE(read_ahead_shrinks_first_to_fit_the_memory_budget) {
+    temp_dir dir;
+    write_synth_series(dir.path() / "in", {64, 64, 64}, scalar_type::f32, 12);
+    const series s = open_series({(dir.path() / "in").string()});
+    auto o = small_options(2, 1);
+    o.readahead = 8;
+    const pipeline::run_plan wide = pipeline::make_plan(s, o);
+    BOOST_TEST(wide.readahead == 8);
+    BOOST_TEST(!wide.budget_given);
+    // Six steps fewer than K = 8 holds: room for K = 2 (and for what the process may have
+    // grown by meanwhile, less than a step).
+    o.memory_budget = wide.memory_bytes - 6 * s.voxel_bytes() + s.voxel_bytes() / 2;
+    const pipeline::run_plan fit = pipeline::make_plan(s, o);
+    BOOST_TEST(fit.budget_given);
+    BOOST_TEST(fit.memory_budget == *o.memory_budget);
+    BOOST_TEST(fit.readahead_asked == 8);
+    BOOST_TEST(fit.readahead == 2);
+    BOOST_TEST(fit.pool_steps == 4);  // K + 2 of the lowered K
+    BOOST_TEST(fit.memory_bytes <= fit.memory_budget);
+}
+
+BOOST_AUTO_TEST_CASE(a_memory_budget_below_the_runs_least_need_is_refused_naming_that_need) {
+    small_series d;
+    auto o = small_options(2, 1);
+    o.memory_budget = 1u << 20;  // below what the process holds already
+    std::string what;
+    try {
+        (void)pipeline::make_plan(d.s, o);
+    } catch (const tvvr::error& e) {
+        what = e.what();
+    }
+    const std::string head = "--memory-budget 1048576: below what the run needs at least, ";
+    BOOST_TEST_REQUIRE(what.rfind(head, 0) == 0u, what);
+    const std::uint64_t least = std::stoull(what.substr(head.size()));
+    BOOST_TEST(least > (1u << 20));
+    BOOST_TEST(what.find("--readahead 0") != std::string::npos, what);  // K was lowered to 0 first
+    // That least need is enough (with what the process may grow by meanwhile).
+    o.memory_budget = least + (4u << 20);
+    const pipeline::run_plan p = pipeline::make_plan(d.s, o);
+    BOOST_TEST(p.memory_bytes <= *o.memory_budget);
+    // More than the machine has is refused too.
+    o.memory_budget = tvvr::usable_memory_bytes() + 1;
+    try {
+        (void)pipeline::make_plan(d.s, o);
+        BOOST_TEST(false, "a budget beyond the machine was taken");
+    } catch (const tvvr::error& e) {
+        BOOST_TEST(std::string(e.what()).find("more than this machine's") != std::string::npos, e.what());
+    }
 }
 
 BOOST_AUTO_TEST_CASE(frames_map_to_the_timeline_frames_asked_for_and_go_round_robin_by_position) {

@@ -131,24 +131,50 @@ BOOST_AUTO_TEST_CASE(with_per_step_each_frame_is_normalised_by_its_own_steps_min
     BOOST_TEST(c.result.range.range.hi == 10.0);  // the union, for the summary
 }
 
-BOOST_AUTO_TEST_CASE(a_series_that_fits_is_read_once_the_scans_reads_render_the_frames, *utf::timeout(60)) {
+BOOST_AUTO_TEST_CASE(the_scan_keeps_only_the_steps_the_runs_read_ahead_holds_whatever_the_series_length, *utf::timeout(60)) {
     temp_dir dir;
     const series s = burst_series(dir);
-    const auto o = small_options(2, 1);
+    for (const int K : {0, 1, 3}) {
+        BOOST_TEST_CONTEXT("--readahead " << K) {
+            auto o = small_options(2, 1);
+            o.readahead = K;
+            const pipeline::run_plan plan = pipeline::make_plan(s, o);
+            BOOST_TEST(plan.pool_steps == K + 2);  // the scan does not grow the pool
+            BOOST_TEST(plan.range.scanned.size() == 5u);
+            BOOST_TEST(plan.range.kept == K);  // the pool less the two buffers that cycle
+            BOOST_TEST_REQUIRE(plan.kept != nullptr);
+            BOOST_TEST(plan.kept->by_step.size() == static_cast<std::size_t>(K));
+            for (int i = 0; i < K; ++i) BOOST_TEST(plan.kept->by_step.count(i) == 1u, "step " << i);
+            // Kept and handed-on buffers together: at most the run's pool.
+            BOOST_TEST(plan.kept->by_step.size() + plan.kept->pool.size() <= static_cast<std::size_t>(plan.pool_steps));
+            captured c;
+            pipeline::run_hooks hooks;
+            hooks.on_image = [&c](int step, const tvvr::image& img) { c.frames.emplace(step, img); };
+            const pipeline::result r = pipeline::animate(plan, {}, hooks);
+            BOOST_TEST(r.log.frames.size() == 5u);
+            BOOST_TEST(plan.kept->by_step.empty());  // taken by the run
+            BOOST_TEST(plan.kept->pool.empty());
+            for (const auto& [step, img] : c.frames) {
+                auto ref_o = o;
+                ref_o.range = plan.range.range;
+                const float diff = max_difference(img, reference_frame(s, step, ref_o));
+                BOOST_TEST(diff <= 1e-5f, "step " << step << " differs by " << diff);
+            }
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(the_kept_steps_are_not_read_again, *utf::timeout(60)) {
+    temp_dir dir;
+    const series s = burst_series(dir);
+    auto o = small_options(2, 1);
+    o.readahead = 2;
     const pipeline::run_plan plan = pipeline::make_plan(s, o);
-    BOOST_TEST(plan.range.kept == 5);
-    BOOST_TEST_REQUIRE(plan.kept != nullptr);
-    BOOST_TEST(plan.kept->by_step.size() == 5u);
-    BOOST_TEST(plan.pool_steps >= 5);
-    // The files are gone: a run that read them again would fail.
-    for (const auto& f : s.steps) std::filesystem::remove(f.data);
-    captured c;
-    pipeline::run_hooks hooks;
-    hooks.on_image = [&c](int step, const tvvr::image& img) { c.frames.emplace(step, img); };
-    const pipeline::result r = pipeline::animate(plan, {}, hooks);
+    BOOST_TEST_REQUIRE(plan.range.kept == 2);
+    // Steps 0 and 1 are gone: a run that read them again would fail.
+    for (int i = 0; i < 2; ++i) std::filesystem::remove(s.steps[static_cast<std::size_t>(i)].data);
+    const pipeline::result r = pipeline::animate(plan, {}, {});
     BOOST_TEST(r.log.frames.size() == 5u);
-    BOOST_TEST(plan.kept->by_step.empty());  // taken by the run
-    BOOST_TEST(r.log.frames.size() == c.frames.size());
 }
 
 BOOST_AUTO_TEST_CASE(kept_reads_render_the_same_frames_as_reads_by_the_run, *utf::timeout(60)) {
@@ -158,7 +184,7 @@ BOOST_AUTO_TEST_CASE(kept_reads_render_the_same_frames_as_reads_by_the_run, *utf
     const auto kept = run_capturing(s, o);  // the scan's reads
     o.range = kept.result.range.range;      // no scan: the run reads every step
     const auto read = run_capturing(s, o);
-    BOOST_TEST(kept.result.range.kept == 5);
+    BOOST_TEST(kept.result.range.kept == 1);  // K
     BOOST_TEST(read.result.range.kept == 0);
     BOOST_TEST_REQUIRE(kept.frames.size() == 5u);
     for (const auto& [step, img] : kept.frames)

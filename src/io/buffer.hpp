@@ -12,6 +12,14 @@ namespace tvvr::io {
 
 inline constexpr std::size_t direct_alignment = 4096;
 
+// Buffers of this size and more are mappings of their own (common/huge_pages.hpp), not heap:
+// freed, they go back to the kernel or to the mapping cache whole. From the heap, a step's
+// buffers of a few hundred KB (the brick cuts of a 64^3 step) allocated on one thread and freed
+// on another fragmented glibc's arenas, whose footprint then grew with the series for a few
+// dozen steps (64^3 floats, P = 1: 16 MB resident for 4 steps, 34 MB for 28, 37 MB for 100,
+// where the heap's live peak was 6 MB).
+inline constexpr std::size_t mapped_buffer_bytes = std::size_t{256} << 10;
+
 namespace detail {
 struct aligned_delete {
     std::size_t alignment = direct_alignment;
@@ -36,7 +44,7 @@ public:
     explicit aligned_buffer(std::size_t size, std::size_t alignment = direct_alignment)
         : capacity_((size + alignment - 1) / alignment * alignment), size_(size) {
         if (capacity_ == 0) capacity_ = alignment;
-        if (capacity_ >= huge_page_bytes && alignment <= huge_page_bytes) {
+        if (capacity_ >= mapped_buffer_bytes && alignment <= huge_page_bytes) {
             capacity_ = round_up_small(capacity_);
             data_.reset(static_cast<std::byte*>(map_huge_reused(capacity_)));
             data_.get_deleter().mapped = capacity_;

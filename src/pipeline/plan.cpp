@@ -63,7 +63,8 @@ void check_output_dir(const std::filesystem::path& dir) {
 //    address-space limit (ulimit -v) each thread's whole stack reservation instead;
 //  - movie: the encoder's frames in flight (movie_encoder_bytes);
 //  - held: what the process holds already when the plan is made (its resident set: libraries,
-//    the series' headers) and what the caller holds beside the run (options::caller_bytes).
+//    the series' headers) and what the caller holds beside the run (options::caller_bytes);
+//  - allocator: what the heap keeps beyond the buffers alive (allocator_allowance_bytes).
 struct memory_need {
     std::optional<std::uint64_t> steps, bricks, images, nodes, movie, held, total;
 };
@@ -102,7 +103,8 @@ memory_need need_of(const series& s, const run_plan& p, std::uint64_t held) {
     m.movie = p.movie.empty() ? 0 : movie_encoder_bytes(p.camera.width, p.camera.height);
     m.held = held;
     std::optional<std::uint64_t> t = 0;
-    for (const auto& part : {m.steps, m.bricks, m.images, m.nodes, m.movie, m.held})
+    for (const auto& part : {m.steps, m.bricks, m.images, m.nodes, m.movie, m.held,
+                             std::optional<std::uint64_t>(allocator_allowance_bytes)})
         t = t && part ? checked_add(*t, *part) : std::nullopt;
     m.total = t;
     return m;
@@ -114,6 +116,7 @@ std::string bytes_text(const std::optional<std::uint64_t>& v) { return v ? std::
 std::string need_text(const memory_need& m, const run_plan& p) {
     return "(steps " + bytes_text(m.steps) + ", bricks " + bytes_text(m.bricks) + ", images " + bytes_text(m.images) +
            ", nodes " + bytes_text(m.nodes) + ", movie " + bytes_text(m.movie) + ", already resident " + bytes_text(m.held) +
+           ", allocator " + std::to_string(allocator_allowance_bytes) +
            ") with -P " + std::to_string(p.part.processors()) + ", -L " + std::to_string(p.allowed_L.back()) +
            ", --readahead " + std::to_string(p.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
            std::to_string(p.frames()) + " frames and --image " + std::to_string(p.camera.width) + "x" +

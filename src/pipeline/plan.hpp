@@ -161,18 +161,26 @@ inline constexpr double max_samples_per_ray = 1e6;
 inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
 
+// What the heap holds beyond the buffers alive, in make_plan's memory check: glibc keeps freed
+// memory in its arenas (common/huge_pages.hpp's keep_freed_memory), one arena per thread that
+// allocates, and frames and partial images freed on another thread than the one that made them
+// fragment them. Measured: 64^3 floats at 256^2, P = 2, 100 steps: 31.8 MB resident where the
+// buffers counted came to 23.5 MB beside what was resident at the plan.
+inline constexpr std::uint64_t allocator_allowance_bytes = std::uint64_t{8} << 20;
+
 // The memory budget without --memory-budget: half of the usable memory (usable_memory_bytes:
 // physical memory, or the cgroup's or ulimit -v's limit when smaller), leaving the other half to
 // the page cache the steps are read from and to the rest of the machine.
 inline std::uint64_t default_memory_budget(std::uint64_t usable) { return usable / 2; }
 
-// What a movie encoder holds for frames of width x height (make_plan's memory check): libx264's
-// preset "fast" looks 30 frames ahead with 3 B-frames and 2 references, libvpx's VP9 up to 25
-// frames; each frame is its YUV 4:2:0 planes (1.5 bytes a pixel), its quarter-size look-ahead
-// copy and motion data, counted as 48 frames of 4 bytes a pixel, and 16 MiB for the codec's
-// tables and the muxer.
+// What a movie encoder holds for frames of width x height (make_plan's memory check): FFmpeg's
+// and the codec's libraries, loaded when the movie starts, and their tables; then per pixel the
+// frames in flight: libx264's preset "fast" looks 30 frames ahead and keeps each reference's
+// half-pel planes with their borders, libvpx's VP9 up to 25 frames. Counted as 48 MiB and 256
+// bytes a pixel, from the resident set with a movie less the same run without, P = 2, 28 steps
+// of 64^3: H.264 31 MB at 64x64, 45 MB at 256x256, 75 MB at 640x480; VP9 58 MB at 256x256.
 inline std::uint64_t movie_encoder_bytes(int width, int height) {
-    return 48ull * 4ull * static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) + (16ull << 20);
+    return 256ull * static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) + (48ull << 20);
 }
 
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option

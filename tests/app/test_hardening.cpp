@@ -400,7 +400,7 @@ BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_op
     const auto m = run_tvvr({"render", (d / "in").string(), "--no-output", "-q", "-P", "64", "--image", "16384x16384"}, d / "err");
     BOOST_TEST(m.status == 1);
     BOOST_TEST(m.err.find("bytes of memory (steps ") != std::string::npos, m.err);
-    BOOST_TEST(m.err.find("lower -P, --image, --readahead or -L") != std::string::npos, m.err);
+    BOOST_TEST(m.err.find("lower -P, --image or -L") != std::string::npos, m.err);
 }
 
 BOOST_AUTO_TEST_CASE(every_control_file_that_is_a_fifo_a_device_or_too_large_is_one_line_at_once, *boost::unit_test::timeout(300)) {

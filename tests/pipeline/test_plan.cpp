@@ -111,10 +111,10 @@ BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
     // bricks of 12x10x8, cut at x = 6: x 0..7 and 5..11 with the ghost layer, 640 + 560 voxels),
     // for the window of 2 frames, in each of the 3 groups. Images of 40x36 at 16 bytes a pixel:
     // P (window + 1) at the nodes, L (window + 2) + 1 at the host. Nodes: 1 MiB each and the host.
-    // No movie. And what the process held when the plan was made: its resident set then, which
+    // No movie; the allocator's allowance. And what the process held when the plan was made: its resident set then, which
     // is more than nothing and at most its peak so far.
     const std::uint64_t run = d.s.voxel_bytes() * 5 + 8 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
-                              7 * pipeline::node_overhead_bytes;
+                              7 * pipeline::node_overhead_bytes + pipeline::allocator_allowance_bytes;
     BOOST_TEST(p.memory_bytes > run);
     BOOST_TEST(p.memory_bytes - run <= tvvr::peak_resident_bytes());
     BOOST_TEST(p.memory_budget == pipeline::default_memory_budget(tvvr::usable_memory_bytes()));

@@ -114,8 +114,9 @@ int report_run(const run_report& rep) {
                     from += ", in the start-up latency; ";
                     from += rr.kept >= static_cast<int>(plan.read_steps.size())
                                 ? "read once: the scan's reads are the frames' reads"
-                                : "streamed: the run reads again all but the " + std::to_string(rr.kept) +
-                                      " steps the scan kept for it";
+                                : rr.kept == 0 ? std::string("streamed: the run reads every step again")
+                                : "streamed: the run reads again every step but the first" +
+                                      (rr.kept == 1 ? std::string() : " " + std::to_string(rr.kept)) + ", kept from the scan";
                 }
             }
             if (rr.mode == pipeline::range_mode::per_step)

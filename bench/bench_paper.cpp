@@ -146,14 +146,14 @@ void run(const paper_options& po) {
 
     // 1. What I/O and rendering cost here without a limit: P = 2 calibrated (group sizes 1, 2).
     pipeline::options probe;
-    probe.processors = std::min(2, po.max_P);
-    probe.readahead = 0;
-    probe.write_frames = false;
+    probe.flow.processors = std::min(2, po.max_P);
+    probe.io.readahead = 0;
+    probe.output.write_frames = false;
     {
         int w = 0, h = 0;
         std::sscanf(po.image.c_str(), "%dx%d", &w, &h);
-        probe.camera.width = w;
-        probe.camera.height = h;
+        probe.view.camera.width = w;
+        probe.view.camera.height = h;
     }
     const pipeline::partition_choice free_io = pipeline::choose_partitions(s, probe, model::criterion::overall, 3);
     const model::step_cost c1 = free_io.cal.at(1);
@@ -236,7 +236,7 @@ void run(const paper_options& po) {
     // of t_g: receive, deliver, messages), taken from the measured calibration of group size 1.
     const pipeline::resolved_range range = pipeline::resolve_range(s, {});
     const auto tf = render::load_transfer_function("vorticity", range.range);
-    const render::camera cam = render::make_camera(probe.camera, s.dims, s.spacing, 0);
+    const render::camera cam = render::make_camera(probe.view.camera, s.dims, s.spacing, 0);
     std::vector<serial_cost> serial;
     for (int p = 1; p <= 64; p *= 2) serial.push_back(render_on_one_core(s, p, cam, tf, range.range));
     // The measured calibration of the main sweep at group size 1 (median over repeats).

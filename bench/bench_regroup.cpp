@@ -36,12 +36,12 @@ struct regroup_cli {
 void run(const regroup_cli& c) {
     const series s = open_series(c.inputs);
     pipeline::options o;
-    o.processors = c.P;
-    o.partitions = c.a;
-    o.readahead = c.K;
-    o.write_frames = false;
+    o.flow.processors = c.P;
+    o.flow.partitions = c.a;
+    o.io.readahead = c.K;
+    o.output.write_frames = false;
     o.io.bandwidth_mbps = c.bandwidth;
-    if (std::sscanf(c.image.c_str(), "%dx%d", &o.camera.width, &o.camera.height) != 2) throw error("--image " + c.image + ": expected WxH");
+    if (std::sscanf(c.image.c_str(), "%dx%d", &o.view.camera.width, &o.view.camera.height) != 2) throw error("--image " + c.image + ": expected WxH");
     const int N = c.steps > 0 ? std::min(c.steps, s.size()) : s.size();
     for (int i = 0; i < N; ++i) o.only_frames.push_back(i);
     auto L_of = [&](int f) { return (f / c.every) % 2 == 0 ? c.a : c.b; };
@@ -49,14 +49,14 @@ void run(const regroup_cli& c) {
 
     auto fixed = [&](int L) {
         pipeline::options r = o;
-        r.partitions = L;
+        r.flow.partitions = L;
         const double t0 = now_s();
         (void)pipeline::animate(s, r);
         return now_s() - t0;
     };
     auto regrouping = [&] {
         pipeline::options r = o;
-        r.regroup_to = {c.b};
+        r.flow.regroup_to = {c.b};
         const pipeline::regroup_fn g = [&](int f, int, const std::vector<metrics::frame_record>&) { return L_of(f); };
         const double t0 = now_s();
         (void)pipeline::animate(pipeline::make_plan(s, r), {}, {}, g);
@@ -66,7 +66,7 @@ void run(const regroup_cli& c) {
         const double t0 = now_s();
         for (int f = 0; f < N; f += c.every) {
             pipeline::options r = o;
-            r.partitions = L_of(f);
+            r.flow.partitions = L_of(f);
             r.only_frames.assign(o.only_frames.begin() + f, o.only_frames.begin() + std::min(N, f + c.every));
             (void)pipeline::animate(s, r);
         }

@@ -82,14 +82,14 @@ void run(const soak_options& o) {
     sample(0, 0);
     for (int pass = 1; pass <= o.passes; ++pass) {
         pipeline::options po;
-        po.processors = o.processors;
-        po.partitions = o.partitions;
-        po.readahead = 2;
-        po.camera.width = po.camera.height = o.image;
-        po.camera.orbit_deg_per_frame = 0.5;
-        po.out_dir = out_dir;
-        po.format = pipeline::frame_format::png;
-        po.range = value_range{0, 255};
+        po.flow.processors = o.processors;
+        po.flow.partitions = o.partitions;
+        po.io.readahead = 2;
+        po.view.camera.width = po.view.camera.height = o.image;
+        po.view.camera.orbit_deg_per_frame = 0.5;
+        po.output.out_dir = out_dir;
+        po.output.format = pipeline::frame_format::png;
+        po.view.range = value_range{0, 255};
         extremes& e = per_pass[static_cast<std::size_t>(pass - 1)];
         // Called on the host thread as each frame appears; /proc reads are cheap next to a frame.
         const pipeline::progress_fn on_frame = [&](int done, int total) {

@@ -86,23 +86,23 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
         for (const auto& dist_name : cfg.distributions)
             for (const auto& sync_name : cfg.syncs) {
                 pipeline::options o;
-                o.processors = cfg.P;
-                o.readahead = K;
+                o.flow.processors = cfg.P;
+                o.io.readahead = K;
                 o.io.bandwidth_mbps = cfg.bandwidth_mbps;
-                o.dist = parse_distribution(dist_name);
-                o.sync = parse_sync(sync_name);
-                parse_image(cfg.image, o.camera);
+                o.flow.dist = parse_distribution(dist_name);
+                o.flow.sync = parse_sync(sync_name);
+                parse_image(cfg.image, o.view.camera);
                 o.only_frames = steps;  // one frame per step: frame numbers are step numbers
-                o.write_frames = !cfg.out_dir.empty();
-                o.out_dir = cfg.out_dir;
-                o.format = pipeline::frame_format::exr;
+                o.output.write_frames = !cfg.out_dir.empty();
+                o.output.out_dir = cfg.out_dir;
+                o.output.format = pipeline::frame_format::exr;
 
                 // Warm-up, not counted: page cache, first-touch of the allocator's arenas.
                 {
                     pipeline::options w = o;
-                    w.partitions = cfg.P;
+                    w.flow.partitions = cfg.P;
                     w.only_frames = {steps.begin(), steps.begin() + std::min<std::ptrdiff_t>(cfg.P * 2, total)};
-                    w.write_frames = false;
+                    w.output.write_frames = false;
                     (void)pipeline::animate(s, w);
                 }
                 for (int rep = 0; rep < cfg.repeat; ++rep) {
@@ -118,14 +118,13 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
 
                     auto measure = [&](int L, bool automatic) {
                         pipeline::options run = o;
-                        run.partitions = L;
+                        run.flow.partitions = automatic ? 0 : L;
                         pipeline::result res;
                         if (automatic) {
                             // -L auto as tvvr render runs it: its calibration is the run's first
                             // frames, so it is inside overall_s; no cache, so every repeat pays it.
-                            pipeline::auto_settings set;
-                            set.calibration_steps = cfg.calibration_steps;
-                            pipeline::auto_result ar = pipeline::animate_auto(s, run, set);
+                            run.flow.regroup.calibration_steps = cfg.calibration_steps;
+                            pipeline::auto_result ar = pipeline::animate_auto(pipeline::make_plan(s, run));
                             if (ar.run.error) std::rethrow_exception(ar.run.error);
                             L = ar.initial_L;
                             res = std::move(ar.run);
@@ -139,7 +138,7 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                         r.group_size = cfg.P / L;
                         r.frames = d.frames;
                         char img[32];
-                        std::snprintf(img, sizeof img, "%dx%d", o.camera.width, o.camera.height);
+                        std::snprintf(img, sizeof img, "%dx%d", o.view.camera.width, o.view.camera.height);
                         r.image = img;
                         r.io = io::backend_name(res.backend);
                         r.dataset = label;

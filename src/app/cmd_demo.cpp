@@ -20,8 +20,8 @@ void add_demo_command(CLI::App& app, context& ctx) {
     auto a = std::make_shared<render_args>();
     a->out = "demo-out";
     a->format = "both";
-    a->overwrite = true;  // demo-out/ is the demo's own: a demo of another size replaces its frames
-    a->o.camera.distance = 1.4;  // the structures fill the frame; the volume's corners may leave it
+    a->o.output.overwrite = true;  // demo-out/ is the demo's own: a demo of another size replaces its frames
+    a->o.view.camera.distance = 1.4;  // the structures fill the frame; the volume's corners may leave it
     add_render_options(sub, *a, false);
     struct data_args {
         std::string dir = "demo-data";

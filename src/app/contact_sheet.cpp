@@ -67,14 +67,14 @@ std::vector<int> sheet_frames(int frames, int n) {
 }
 
 void write_run_contact_sheet(const pipeline::run_plan& plan, const std::filesystem::path& out, int n) {
-    const bool exr = plan.format == pipeline::frame_format::exr || plan.format == pipeline::frame_format::both;
+    const bool exr = plan.output.format == pipeline::frame_format::exr || plan.output.format == pipeline::frame_format::both;
     const int total = plan.line.size();
     const bool frames_are_steps = total == static_cast<int>(plan.line.steps.size());
     std::vector<std::filesystem::path> files;
     std::vector<std::string> labels;
     for (int f : sheet_frames(total, n)) {
         const pipeline::frame_point& p = plan.line.frames[static_cast<std::size_t>(f)];
-        files.push_back(plan.out_dir / output::frame_name(f, exr ? output::format::exr : output::format::png));
+        files.push_back(plan.output.out_dir / output::frame_name(f, exr ? output::format::exr : output::format::png));
         if (plan.line.physical_times) {
             labels.push_back(output::time_label(p.time, p.step0, plan.input->size()));
         } else if (frames_are_steps) {
@@ -85,7 +85,7 @@ void write_run_contact_sheet(const pipeline::run_plan& plan, const std::filesyst
     }
     const int tiles = static_cast<int>(files.size());
     const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(tiles))));
-    write_contact_sheet(files, labels, out, columns, tiles > 8, plan.background);
+    write_contact_sheet(files, labels, out, columns, tiles > 8, plan.output.background);
 }
 
 }  // namespace tvvr::app

@@ -54,32 +54,35 @@ std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame
     return live;
 }
 
-serve::run_info run_info_of(const pipeline::options& o, const std::string& dataset, int steps_in_series,
-                            const std::array<long long, 3>& dims, int frames) {
+serve::run_info run_info_of(const pipeline::run_plan& plan, const std::string& dataset) {
+    const series& s = *plan.input;
+    const camera_params& cam = plan.view.camera;
+    // -L auto chooses (and may change) L during the run: lanes for the most groups it can take.
+    const bool auto_l = plan.flow.auto_partitions();
     serve::run_info info;
-    auto dim = [&] { return std::to_string(dims[0]) + " x " + std::to_string(dims[1]) + " x " + std::to_string(dims[2]); };
     info.settings = {
         {"series", dataset},
-        {"steps", std::to_string(steps_in_series) + " of " + dim()},
-        {"P (nodes)", std::to_string(o.processors)},
-        {"L (groups)", std::to_string(o.partitions)},
-        {"K (read-ahead)", std::to_string(o.readahead)},
-        {"distribution", pipeline::distribution_name(o.dist)},
-        {"sync", pipeline::sync_name(o.sync)},
-        {"image", std::to_string(o.camera.width) + " x " + std::to_string(o.camera.height)},
-        {"I/O bandwidth", o.io.bandwidth_mbps > 0 ? std::to_string(o.io.bandwidth_mbps) + " MB/s" : std::string("unlimited")},
-        {"output", o.write_frames ? o.out_dir.string() : std::string("none (--no-output)")},
+        {"steps", std::to_string(s.size()) + " of " + std::to_string(s.dims.x) + " x " + std::to_string(s.dims.y) + " x " +
+                      std::to_string(s.dims.z)},
+        {"P (nodes)", std::to_string(plan.flow.processors)},
+        {"L (groups)", auto_l ? std::string("auto") : std::to_string(plan.flow.partitions)},
+        {"K (read-ahead)", std::to_string(plan.io.readahead)},
+        {"distribution", pipeline::distribution_name(plan.flow.dist)},
+        {"sync", pipeline::sync_name(plan.flow.sync)},
+        {"image", std::to_string(cam.width) + " x " + std::to_string(cam.height)},
+        {"I/O bandwidth", plan.io.bandwidth_mbps > 0 ? std::to_string(plan.io.bandwidth_mbps) + " MB/s" : std::string("unlimited")},
+        {"output", plan.output.write_frames ? plan.output.out_dir.string() : std::string("none (--no-output)")},
     };
-    info.groups = o.partitions;
-    info.frames_total = frames;
-    info.width = o.camera.width;
-    info.height = o.camera.height;
-    info.background = o.background;
-    info.frames_written = o.write_frames;
-    if (o.write_frames) {
-        info.frames_dir = o.out_dir;
-        info.png_files = o.format != pipeline::frame_format::exr;
-        info.exr_files = o.format != pipeline::frame_format::png;
+    info.groups = auto_l ? plan.flow.processors : plan.flow.partitions;
+    info.frames_total = plan.frames();
+    info.width = cam.width;
+    info.height = cam.height;
+    info.background = plan.output.background;
+    info.frames_written = plan.output.write_frames;
+    if (plan.output.write_frames) {
+        info.frames_dir = plan.output.out_dir;
+        info.png_files = plan.output.format != pipeline::frame_format::exr;
+        info.exr_files = plan.output.format != pipeline::frame_format::png;
     }
     return info;
 }

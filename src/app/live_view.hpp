@@ -28,8 +28,7 @@ void add_serve_options(CLI::App* sub, serve_args& a, bool linger);
 std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store);
 
 // What the page shows of a run about to start.
-serve::run_info run_info_of(const pipeline::options& o, const std::string& dataset, int steps_in_series,
-                            const std::array<long long, 3>& dims, int frames);
+serve::run_info run_info_of(const pipeline::run_plan& plan, const std::string& dataset);
 
 // What the run calls on the host's thread with each frame: hands it to `live` (which must
 // outlive the run).

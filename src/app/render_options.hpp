@@ -29,37 +29,40 @@ struct render_args : input_args {
     std::string partitions = "1";  // an integer dividing P, or auto
     std::string criterion = choice_text(model::criterion_names, model::criterion::overall);
     std::string io = choice_text(io::backend_kind_names, o.io.backend);
-    std::string dist = choice_text(pipeline::distribution_names, o.dist);
-    std::string sync = choice_text(pipeline::sync_mode_names, o.sync);
-    std::string pin = choice_text(runtime::pin_mode_names, o.pin);
+    std::string dist = choice_text(pipeline::distribution_names, o.flow.dist);
+    std::string sync = choice_text(pipeline::sync_mode_names, o.flow.sync);
+    std::string pin = choice_text(runtime::pin_mode_names, o.flow.pin);
     // PNG by default on the command line (image viewers show it); --format exr|both for the
     // linear premultiplied data. The library's default (pipeline::options) stays EXR.
     std::string format = choice_text(pipeline::frame_format_names, pipeline::frame_format::png);
-    std::string compositor = choice_text(composite::strategy_names, o.compositor);
-    std::string shading = choice_text(on_off_names, o.render.shaded);
-    std::string sampling = choice_text(render::sampling_names, render::sampling_of(o.render));
-    std::string on_error = choice_text(on_error_names, o.skip_unreadable_steps);
-    std::string image = std::to_string(o.camera.width) + "x" + std::to_string(o.camera.height);
-    std::string background = rgb_text(o.background);
-    std::string tf = o.transfer_function.preset_or_path;
+    std::string compositor = choice_text(composite::strategy_names, o.flow.compositor);
+    std::string shading = choice_text(on_off_names, o.view.render.shaded);
+    std::string sampling = choice_text(render::sampling_names, render::sampling_of(o.view.render));
+    std::string on_error = choice_text(on_error_names, o.io.skip_unreadable_steps);
+    std::string image = std::to_string(o.view.camera.width) + "x" + std::to_string(o.view.camera.height);
+    std::string background = rgb_text(o.output.background);
+    std::string tf = o.view.transfer_function.preset_or_path;
     std::string tf_range = "data";                    // data or preset
     std::string annotate = "time,legend";             // or none
     std::string focus, up = "0,0,1", movie, camera_path;
     std::string steps;  // --steps FIRST:LAST[:STRIDE]; empty: all
     std::string time_interpolation = choice_text(pipeline::time_interpolation_names, o.interpolation);
     std::string crf;  // --crf: empty for the codec's default; its bounds depend on --movie's codec
-    bool no_output = false, quiet = false, resume = false, overwrite = false, recalibrate = false;
+    bool no_output = false, quiet = false;
     std::string metrics, summary;
-    std::string contact_sheet;  // --contact-sheet FILE.png: after the run, sheet_tiles frames side by side
-    int sheet_tiles = 16;       // --contact-sheet-frames
+    std::string contact_sheet;  // --contact-sheet FILE.png: after the run, --contact-sheet-frames frames side by side
     serve_args serve;  // --serve: the live view
 };
 
 // Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);
 
-// Opens the series, makes the plan, runs it with a progress line and reports it (run_report).
-// Returns the exit status (0, or 128 + signal when interrupted).
+// The options the command line says: the text parsed, nothing checked (make_plan checks).
+// Throws tvvr::usage_error for text that does not parse.
+pipeline::options options_of(const render_args& a, const raw_options& raw);
+
+// Parses, opens the series, makes the plan, runs it with a progress line and reports it
+// (run_report). Returns the exit status (0, or 128 + signal when interrupted).
 int run_render(const render_args& a, const std::string& dataset_label);
 
 }  // namespace tvvr::app

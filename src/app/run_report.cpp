@@ -16,18 +16,13 @@
 
 namespace tvvr::app {
 
-std::vector<std::string> summary_columns() {
-    std::vector<std::string> v(std::begin(summary_option_columns), std::end(summary_option_columns));
-    for (auto& c : metrics::summary_derived_columns()) v.push_back(std::move(c));
-    return v;
-}
-
 int report_run(const run_report& rep) {
     const render_args& a = rep.a;
     const pipeline::run_plan& plan = rep.plan;
     const pipeline::result& r = rep.r;
     const series& s = *plan.input;
-    const int P = plan.part.processors(), L = plan.part.groups();
+    const int P = plan.flow.processors, L = rep.L;
+    const bool auto_l = plan.flow.auto_partitions();
     if (!a.quiet && !r.placement_note.empty()) std::fprintf(stderr, "tvvr: %s\n", r.placement_note.c_str());
 
     std::uint64_t nonfinite = 0;
@@ -62,39 +57,39 @@ int report_run(const run_report& rep) {
                          pipeline::range_source_name(plan.range.source), steps.c_str());
     }
     // The CSVs hold exactly the frames that appeared, also when the run failed or was stopped.
-    if (!a.metrics.empty()) metrics::write_frames_csv(a.metrics, r.log);
+    if (!plan.output.metrics_csv.empty()) metrics::write_frames_csv(plan.output.metrics_csv, r.log);
     const bool complete = !r.log.frames.empty();
     metrics::derived d;
     if (complete) d = metrics::derive(r.log);
-    if (!a.summary.empty() && complete) {
+    if (!plan.output.summary_csv.empty() && complete) {
         char img[32];
-        std::snprintf(img, sizeof img, "%dx%d", plan.camera.width, plan.camera.height);
+        std::snprintf(img, sizeof img, "%dx%d", plan.view.camera.width, plan.view.camera.height);
         const std::vector<std::string> values = {std::to_string(P),
                                                  std::to_string(L),
-                                                 std::to_string(plan.readahead),
+                                                 std::to_string(plan.io.readahead),
                                                  img,
-                                                 pipeline::distribution_name(plan.dist),
-                                                 pipeline::sync_name(plan.sync),
-                                                 std::string(name_in(composite::strategy_names, plan.compositor)),
+                                                 pipeline::distribution_name(plan.flow.dist),
+                                                 pipeline::sync_name(plan.flow.sync),
+                                                 std::string(name_in(composite::strategy_names, plan.flow.compositor)),
                                                  io::backend_name(r.backend),
                                                  metrics::csv::format(plan.io.bandwidth_mbps),
                                                  plan.io.direct ? "1" : "0",
                                                  r.pinned ? "1" : "0",
-                                                 rep.auto_l ? "auto" : "fixed",
+                                                 auto_l ? "auto" : "fixed",
                                                  metrics::csv::format(rep.calibration_s),
                                                  rep.dataset_label,
                                                  std::to_string(sysconf(_SC_NPROCESSORS_ONLN))};
-        if (values.size() != std::size(summary_option_columns)) throw std::logic_error("summary: a value per column");
+        if (values.size() != std::size(pipeline::summary_option_columns)) throw std::logic_error("summary: a value per column");
         std::vector<std::pair<std::string, std::string>> row;
-        for (std::size_t i = 0; i < values.size(); ++i) row.emplace_back(summary_option_columns[i], values[i]);
-        metrics::append_summary_csv(a.summary, row, d);
+        for (std::size_t i = 0; i < values.size(); ++i) row.emplace_back(pipeline::summary_option_columns[i], values[i]);
+        metrics::append_summary_csv(plan.output.summary_csv, row, d);
     }
     if (!a.quiet) {
         if (r.signal) std::fprintf(stderr, "tvvr: stopped by signal %d: frames in flight were dropped\n", r.signal);
         if (complete) {
             const std::string where =
-                plan.write_frames
-                    ? " in " + a.out + "/ (" + std::string(name_in(pipeline::frame_format_names, plan.format)) + ")"
+                plan.output.write_frames
+                    ? " in " + plan.output.out_dir.string() + "/ (" + std::string(name_in(pipeline::frame_format_names, plan.output.format)) + ")"
                     : " (no output)";
             std::printf("tvvr: %d frames of %s (%lldx%lldx%lld %s)%s\n", d.frames, rep.dataset_label.c_str(),
                         static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
@@ -112,12 +107,12 @@ int report_run(const run_report& rep) {
                             rr.range.lo, rr.range.hi, from.c_str());
             else
                 std::printf("  range %g .. %g (from %s)\n", rr.range.lo, rr.range.hi, from.c_str());
-            std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
-                        pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
+            std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.io.readahead,
+                        pipeline::distribution_name(plan.flow.dist), pipeline::sync_name(plan.flow.sync),
                         io::backend_name(r.backend), r.pinned ? " pinned" : "");
             std::printf("  start-up latency %.3f s, overall %.3f s, inter-frame %.4f s (largest gap %.4f s)\n",
                         d.startup_latency_s, d.overall_s, d.interframe_s, d.gap_max_s);
-            if (rep.auto_l)
+            if (auto_l)
                 std::printf("  of which the calibration's frames took %.3f s (rendered once, part of the run)\n",
                             rep.calibration_s);
             std::printf("  per step: read %.4f s, then %.4f s to its group (distribution, queues), t_or %.4f s; "

@@ -15,15 +15,9 @@ struct run_report {
     const pipeline::run_plan& plan;
     const pipeline::result& r;
     std::string dataset_label;
-    bool auto_l = false;       // -L auto chose plan.part.groups()
-    double calibration_s = 0;  // what that choice took
+    int L = 0;                 // the L the run ended with (-L auto: its last choice)
+    double calibration_s = 0;  // what -L auto's calibration took
 };
-
-// The --summary row's columns: these run options, then metrics::summary_derived_columns().
-inline constexpr const char* summary_option_columns[] = {
-    "P",      "L",      "K",          "image",         "distribution", "sync",    "compositor", "io",
-    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores"};
-std::vector<std::string> summary_columns();
 
 // Writes --metrics and --summary (exactly the frames that appeared, also when the run failed or
 // was stopped), prints the summary unless --quiet, and the skipped steps. Rethrows the run's

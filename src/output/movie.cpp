@@ -234,8 +234,7 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     library_for(path, av).av_log_set_level(AV_LOG_ERROR);  // (loads the libraries: an error names the movie)
     if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
     if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
-    const int crf = s.crf < 0 ? k.default_crf : s.crf;
-    if (crf > k.max_crf) m.fail("--crf " + std::to_string(crf) + ": expected 0 to " + std::to_string(k.max_crf), 0);
+    const int crf = s.crf.value_or(k.default_crf);  // within the codec's bounds: output::check
 
     int r = av().avformat_alloc_output_context2(&m.fmt, nullptr, k.format, path.c_str());
     if (r < 0 || !m.fmt) m.fail(std::string("cannot set up the ") + k.format + " container", r);

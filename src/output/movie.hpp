@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <memory>
 
 #include "output/rgb_image.hpp"
@@ -11,9 +12,9 @@ namespace tvvr::output {
 
 struct movie_settings {
     int fps = 24;
-    // FFmpeg's constant rate factor: lower is better and larger. -1: the codec's usual default
-    // (23 for H.264, 31 for VP9).
-    int crf = -1;
+    // FFmpeg's constant rate factor, within the codec's bounds (crf_limit): lower is better and
+    // larger. None: the codec's usual default (23 for H.264, 31 for VP9).
+    std::optional<int> crf;
 };
 
 // Whether `path` names a movie tvvr can write (.mp4 or .webm); the message says why not.

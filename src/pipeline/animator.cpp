@@ -34,38 +34,38 @@ result animate(const series& s, const options& o, const progress_fn& on_frame, c
 
 result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup,
                      const appear_fn& on_appear) {
-    const int P = plan.part.processors();
+    const int P = plan.flow.part.processors();
     result res;
     res.range = plan.range;
-    runtime::machine m({.nodes = P, .pin = plan.pin});
+    runtime::machine m({.nodes = P, .pin = plan.flow.pin});
     mailboxes boxes;
     for (int i = 0; i < P; ++i) {
-        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.data_capacity));
+        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.flow.data_capacity));
         // A frame's pieces from every peer fit, so a fast peer never waits on a slow receiver's router.
-        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.peer_capacity));
+        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.flow.peer_capacity));
     }
-    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.host_capacity);
+    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.flow.host_capacity);
 
     // The I/O manager and its read-ahead belong to the host's loop; they are built here, before
     // the host's thread starts, so a stop hook can reach them.
     io::io_manager io(m.host_context(), plan.io, hooks.fake_ring_errno);
     // The range scan's reads of the run's steps, when it kept them: not read again.
     std::map<int, io::step_data> preloaded;
-    if (plan.kept) {
+    if (plan.io.kept) {
         for (std::size_t i = 0; i < plan.read_steps.size(); ++i) {
-            const auto it = plan.kept->by_step.find(plan.read_steps[i]);
-            if (it == plan.kept->by_step.end()) continue;
+            const auto it = plan.io.kept->by_step.find(plan.read_steps[i]);
+            if (it == plan.io.kept->by_step.end()) continue;
             preloaded.emplace(static_cast<int>(i), std::move(it->second));
-            plan.kept->by_step.erase(it);
+            plan.io.kept->by_step.erase(it);
         }
-        plan.kept->by_step.clear();  // the rest freed
+        plan.io.kept->by_step.clear();  // the rest freed
     }
     // Not preallocated: touching the whole pool (K + 2 steps) before the run delayed its start by
     // the zeroing of every fresh page, and a pool that rendering keeps drained never needs all of
     // it. Buffers come as reads need them (from the kept huge mappings, common/huge_pages.hpp).
     // Measured on the 16-step opaque job (Zen 5 VM, alternated, 6 runs each): 0.283 -> 0.261 s
     // median wall time, 118 -> 110 MB resident; the default map's job unchanged (0.177 / 0.173 s).
-    io::read_ahead ra(io, read_plan(plan), {.depth = plan.readahead, .pool_steps = plan.pool_steps, .preallocate = false}, {},
+    io::read_ahead ra(io, read_plan(plan), {.depth = plan.io.readahead, .pool_steps = plan.io.pool_steps, .preallocate = false}, {},
                       std::move(preloaded));
     m.on_stop([&] {
         boxes.close_all();
@@ -142,7 +142,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     }
     res.movie_frames = frames.movie_frames();
     // --resume --movie: the movie from the frame files, once every frame is there.
-    if (plan.movie_from_files && !res.error) {
+    if (plan.output.movie_from_files() && !res.error) {
         try {
             res.movie_frames = write_movie_from_frames(plan);
         } catch (const tvvr::error&) {
@@ -155,7 +155,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.placement_note = m.placement_note();
     res.pinned = m.distinct_cores();
     res.max_frames_in_flight = totals.max_in_flight;
-    res.frames_in_flight_bound = plan.frames_in_flight_bound;
+    res.frames_in_flight_bound = plan.flow.frames_in_flight_bound;
     res.composite_bytes = totals.composite_bytes;
     res.signal = caught;
     res.t0 = run.t0;
@@ -172,7 +172,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // The host's I/O is its reads; distribution (cutting bricks, copying slices) overlaps
     // them in time, so adding the two would count some moments twice.
     res.log.host_io_busy = io.busy_time().count();
-    res.log.frames_written = plan.write_frames;
+    res.log.frames_written = plan.output.write_frames;
     return res;
 }
 

@@ -8,41 +8,63 @@
 #include "common/divisors.hpp"
 #include "common/error.hpp"
 #include "pipeline/animator.hpp"
+#include "pipeline/plan.hpp"
 
 namespace tvvr::pipeline {
 
-int group_queue(const options& o) { return o.dist == distribution::slices ? 0 : 1; }
+int group_queue(distribution d) { return d == distribution::slices ? 0 : 1; }
+int group_queue(const options& o) { return group_queue(o.flow.dist); }
 
 model::sweep predict_pipeline(const model::calibration& cal, const options& o, int N) {
-    return model::simulate_all_queued(cal, o.processors, N, o.readahead, group_queue(o));
+    return model::simulate_all_queued(cal, o.flow.processors, N, o.io.readahead, group_queue(o));
+}
+
+model::sweep predict_pipeline(const model::calibration& cal, const flow_settings& f, int readahead, const std::vector<int>& reads) {
+    if (std::all_of(reads.begin(), reads.end(), [](int r) { return r == 1; }))
+        return model::simulate_all_queued(cal, f.processors, static_cast<int>(reads.size()), readahead, group_queue(f.dist));
+    return model::simulate_all_queued(cal, f.processors, reads, readahead, group_queue(f.dist));
 }
 
 model::sweep predict_pipeline(const model::calibration& cal, const options& o, const std::vector<int>& reads) {
-    if (std::all_of(reads.begin(), reads.end(), [](int r) { return r == 1; }))
-        return predict_pipeline(cal, o, static_cast<int>(reads.size()));
-    return model::simulate_all_queued(cal, o.processors, reads, o.readahead, group_queue(o));
+    return predict_pipeline(cal, o.flow, o.io.readahead, reads);
 }
 
-std::vector<int> run_reads(const series& s, const options& o) {
-    const timeline line = make_timeline(s, o.steps, o.frames, o.interpolation);
+namespace {
+
+// The reads of each frame of `frames`, in order: a frame reads the steps it shows that no
+// earlier one read.
+template <class Frames>
+std::vector<int> reads_of(const Frames& frames) {
     std::vector<int> reads;
     int held = -1;  // the last step read
-    auto count = [&](const frame_point& p) {
+    for (const frame_point& p : frames) {
         const int last = p.blends() ? p.step1 : p.step0;
         const int n = (p.step0 > held ? 1 : 0) + (p.blends() && p.step1 > held ? 1 : 0);
         held = std::max(held, last);
         reads.push_back(n);
-    };
-    if (o.only_frames.empty())
-        for (const frame_point& p : line.frames) count(p);
-    else
-        for (int n : o.only_frames) count(line.frames.at(static_cast<std::size_t>(n)));
+    }
     return reads;
 }
 
+}  // namespace
+
+std::vector<int> run_reads(const series& s, const options& o) {
+    const timeline line = make_timeline(s, o.steps, o.frames, o.interpolation);
+    if (o.only_frames.empty()) return reads_of(line.frames);
+    std::vector<frame_point> frames;
+    for (int n : o.only_frames) frames.push_back(line.frames.at(static_cast<std::size_t>(n)));
+    return reads_of(frames);
+}
+
+std::vector<int> run_reads(const run_plan& plan) { return reads_of(plan.points); }
+
 partition_choice choose_partitions(const series& s, const options& o, model::criterion c, int steps) {
     const auto t0 = std::chrono::steady_clock::now();
-    check_options(o, false);  // bad options fail here, before a calibration run
+    {  // bad options fail here, before a calibration run (L is chosen here)
+        options any_L = o;
+        any_L.flow.partitions = 0;
+        check_options(any_L);
+    }
     partition_choice out;
     const int n = o.only_frames.empty() ? make_timeline(s, o.steps, o.frames, o.interpolation).size()
                                         : static_cast<int>(o.only_frames.size());
@@ -50,14 +72,14 @@ partition_choice choose_partitions(const series& s, const options& o, model::cri
 
     std::vector<std::pair<int, metrics::run_log>> runs;
     std::vector<double> setup;
-    for (int L : divisors(o.processors)) {
-        const int p = o.processors / L;
+    for (int L : divisors(o.flow.processors)) {
+        const int p = o.flow.processors / L;
         options probe = o;
-        probe.partitions = L;
-        probe.readahead = 0;
-        probe.write_frames = false;
+        probe.flow.partitions = L;
+        probe.io.readahead = 0;
+        probe.output.write_frames = false;
         probe.catch_signals = false;
-        if (o.dist == distribution::direct) probe.dist = distribution::bricks;  // the store is bricked for P/L only
+        if (o.flow.dist == distribution::direct) probe.flow.dist = distribution::bricks;  // the store is bricked for P/L only
         // All P nodes, as L groups of p, `steps` steps each: the steps after each group's first
         // are warm (bricks reused, pages touched), and the groups contend for the cores, memory
         // and host as they will in the run (2 nodes on this 2-core machine ray-cast 1.6x slower

@@ -9,6 +9,7 @@
 #include "model/calibration.hpp"
 #include "model/choose.hpp"
 #include "pipeline/options.hpp"
+#include "pipeline/plan.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::pipeline {
@@ -30,6 +31,7 @@ struct partition_choice {
 // i.e. when it starts the step); none with slices (the inbox holds 16 slices, less than a
 // volume, so the host finishes distributing only while the node itself receives, after its
 // previous step). docs/model.md, "tvvr's pipeline".
+int group_queue(distribution d);
 int group_queue(const options& o);
 
 // Predicted overall, start-up and inter-frame time of every valid L of o.processors for N
@@ -41,10 +43,14 @@ model::sweep predict_pipeline(const model::calibration& cal, const options& o, i
 // The same for a run whose frames are not its steps: reads[f], the steps the frame at position f
 // reads first (run_reads), so T(L) counts N_steps reads and N_frames renders.
 model::sweep predict_pipeline(const model::calibration& cal, const options& o, const std::vector<int>& reads);
+// The same for the flow `f` with read-ahead `readahead` (a run plan's).
+model::sweep predict_pipeline(const model::calibration& cal, const flow_settings& f, int readahead, const std::vector<int>& reads);
 
 // The steps each frame of the run o describes (its timeline, o.only_frames) reads first, by
 // position: 1 for each when frames are steps; 0 for a frame whose steps an earlier one read.
 std::vector<int> run_reads(const series& s, const options& o);
+// The same for the frames of `plan`.
+std::vector<int> run_reads(const run_plan& plan);
 
 // Runs, for every group size p dividing o.processors, the pipeline with all P nodes as L = P / p
 // groups, K = 0 and no output on the first `steps` x L steps of `s` (`steps` per group),

@@ -50,51 +50,44 @@ const model::prediction* row_of(const model::sweep& s, int L) {
 
 }  // namespace
 
-model::cache_key cache_key_of(const series& s, const options& o) {
+model::cache_key cache_key_of(const run_plan& plan) {
+    const series& s = *plan.input;
+    const camera_params& cam = plan.view.camera;
+    const render::render_options& ro = plan.view.render;
     char dims[64], image[32];
     std::snprintf(dims, sizeof dims, "%lldx%lldx%lld", static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
                   static_cast<long long>(s.dims.z));
-    std::snprintf(image, sizeof image, "%dx%d", o.camera.width, o.camera.height);
+    std::snprintf(image, sizeof image, "%dx%d", cam.width, cam.height);
     return {{"machine", model::machine_id()},
-            {"P", std::to_string(o.processors)},
+            {"P", std::to_string(plan.flow.processors)},
             {"dims", dims},
             {"type", std::string(scalar_name(s.type))},
             {"image", image},
-            {"step", fmt(o.render.step_voxels)},
-            {"shading", o.render.shaded ? "on" : "off"},
-            {"sampling", std::string(name_in(render::sampling_names, render::sampling_of(o.render)))},
-            {"ert", fmt(o.render.ert)},
-            {"transfer_function", o.transfer_function.preset_or_path},
-            {"distribution", distribution_name(o.dist)},
-            {"sync", sync_name(o.sync)},
-            {"compositor", std::to_string(static_cast<int>(o.compositor))},
-            {"io", std::to_string(static_cast<int>(o.io.backend)) + (o.io.direct ? " direct" : "") + " " +
-                       fmt(o.io.bandwidth_mbps) + " MB/s"}};
+            {"step", fmt(ro.step_voxels)},
+            {"shading", ro.shaded ? "on" : "off"},
+            {"sampling", std::string(name_in(render::sampling_names, render::sampling_of(ro)))},
+            {"ert", fmt(ro.ert)},
+            {"transfer_function", plan.view.transfer_function.preset_or_path},
+            {"distribution", distribution_name(plan.flow.dist)},
+            {"sync", sync_name(plan.flow.sync)},
+            {"compositor", std::to_string(static_cast<int>(plan.flow.compositor))},
+            {"io", std::to_string(static_cast<int>(plan.io.backend)) + (plan.io.direct ? " direct" : "") + " " +
+                       fmt(plan.io.bandwidth_mbps) + " MB/s"}};
 }
 
-auto_result animate_auto(const series& s, const options& o, const auto_settings& set, const progress_fn& on_frame,
-                         const run_hooks& hooks, const appear_fn& on_appear) {
-    check_options(o, false);  // bad options fail here, before the plan (L is chosen here)
-    if (s.size() == 0) throw tvvr::error("the series has no steps");
-    std::vector<int> frames = o.only_frames;  // the timeline's frames this run renders
-    if (frames.empty())
-        for (int i = 0; i < make_timeline(s, o.steps, o.frames, o.interpolation).size(); ++i) frames.push_back(i);
-    const int N = static_cast<int>(frames.size());
-    const int P = o.processors;
+auto_result animate_auto(const run_plan& plan, const auto_hooks& ah, const progress_fn& on_frame, const run_hooks& hooks,
+                         const appear_fn& on_appear) {
+    const regroup_settings& set = plan.flow.regroup;
+    const int N = plan.frames();
+    const int P = plan.flow.processors;
     std::map<int, int> position;  // timeline frame number -> position in the run
-    for (int f = 0; f < N; ++f) position[frames[static_cast<std::size_t>(f)]] = f;
-
-    std::vector<int> Ls = divisors(P);
-    if (o.dist == distribution::direct && s.bricked) {
-        // A bricked store serves one group size: the L it was converted for is the only one.
-        const int gs = s.bricked->decomp.size();
-        if (gs >= 1 && P % gs == 0) Ls = {P / gs};
-    }
+    for (int f = 0; f < N; ++f) position[plan.point(f).number] = f;
+    const std::vector<int>& Ls = plan.flow.allowed_L;  // every divisor of P (direct: the store's one)
 
     auto_result out;
     model::cached_calibration known;  // what the cache held and this run measured
     bool have = false;
-    const model::cache_key key = cache_key_of(s, o);
+    const model::cache_key key = cache_key_of(plan);
     if (!set.cache.empty()) {
         out.cache_file = model::cache_file(set.cache, key);
         if (!set.recalibrate) {
@@ -120,11 +113,11 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     // Every L predicted for the `remaining` frames; `current` (0: none, the run has not started)
     // is warm, every other L pays a cold first step per group (fresh bricks of another size, and
     // the frames of the old partitioning still draining).
-    const std::vector<int> reads = run_reads(s, o);  // by position: steps read and frames rendered apart
+    const std::vector<int> reads = run_reads(plan);  // by position: steps read and frames rendered apart
     auto predicted = [&](int remaining, int current) {
         const std::vector<int> left(reads.end() - std::min<std::ptrdiff_t>(remaining, static_cast<std::ptrdiff_t>(reads.size())),
                                     reads.end());
-        model::sweep sw = predict_pipeline(model_cal, o, left);
+        model::sweep sw = predict_pipeline(model_cal, plan.flow, plan.io.readahead, left);
         for (auto& r : sw.rows) {
             double extra = current == 0 ? known.setup_s : 0.0;
             if (r.L != current) extra += known.cold_s.count(r.group_size) ? known.cold_s.at(r.group_size) : 0.0;
@@ -182,7 +175,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
     // The log of the frames that appeared with positions in [begin, end) under L.
     auto frames_of = [&](const std::vector<metrics::frame_record>& appeared, int begin, int end, int L) {
         metrics::run_log log;
-        log.frames_written = o.write_frames;
+        log.frames_written = plan.output.write_frames;
         for (const auto& f : appeared) {
             const int at = position.at(f.frame);
             if (at >= begin && at < end && f.partitions == L) log.frames.push_back(f);
@@ -207,7 +200,7 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         int missing = 0;
         for (const segment& c : calibration)
             missing += (c.end - c.begin) - static_cast<int>(frames_of(appeared, c.begin, c.end, c.L).frames.size());
-        const int bound = o.readahead + 1 + Ls.back() * 4;
+        const int bound = plan.io.readahead + 1 + Ls.back() * 4;
         if (missing > 0 && f - calibration_end < bound + 2) return;
         std::vector<double> setups;
         double last = 0;
@@ -291,13 +284,13 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
                     L = c.L;
                     return L;
                 }
-            if (set.force_partitions && window < calibration_end) window = calibration_end;
-            decide_after_calibration(f, appeared, !set.force_partitions);
+            if (ah.force_partitions && window < calibration_end) window = calibration_end;
+            decide_after_calibration(f, appeared, !ah.force_partitions);
         }
-        if (set.force_partitions) {  // the test hook alone moves L, from the calibration's end on
+        if (ah.force_partitions) {  // the test hook alone moves L, from the calibration's end on
             if (f - window >= force_interval * L) {
                 window = f;
-                const int forced = set.force_partitions(f, L);
+                const int forced = ah.force_partitions(f, L);
                 if (forced > 0 && forced != L) {
                     if (std::find(Ls.begin(), Ls.end(), forced) == Ls.end())
                         throw tvvr::error("force_partitions: L = " + std::to_string(forced) + " is not a valid L");
@@ -311,15 +304,11 @@ auto_result animate_auto(const series& s, const options& o, const auto_settings&
         return L;
     };
 
-    options r = o;
-    r.partitions = L;
-    r.regroup_to = Ls;
-    const run_plan plan = make_plan(s, r);
     int reported = L;
-    if (set.on_partitions) set.on_partitions(L);
+    if (ah.on_partitions) ah.on_partitions(L);
     const regroup_fn told = [&](int f, int current, const std::vector<metrics::frame_record>& appeared) -> int {
         const int next = regroup(f, current, appeared);
-        if (next != reported && set.on_partitions) set.on_partitions(next);
+        if (next != reported && ah.on_partitions) ah.on_partitions(next);
         reported = next;
         return next;
     };

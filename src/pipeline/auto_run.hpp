@@ -18,21 +18,14 @@
 
 namespace tvvr::pipeline {
 
-struct auto_settings {
-    model::criterion criterion = model::criterion::overall;
-    int calibration_steps = 4;     // per group, at most; fewer on short runs (a third of the run at most)
-    std::filesystem::path cache;   // the cache directory (model::cache_dir()); empty: no cache
-    bool recalibrate = false;      // --recalibrate: ignore the cached calibration (and store a new one)
-    std::int64_t cache_max_age_s = 7 * 86400;
-    double hysteresis = 0.10;      // a new L must be predicted this much faster (after its switching cost)
-    int confirmations = 2;         // ... at this many checks in a row (a smoke run flapped on one 6% check)
+// What the caller of animate_auto hears of the run's L, and the test hook that forces it.
+struct auto_hooks {
     // Test hook, never set in production: called every 2 L frames after the calibration, with
     // the frame about to be distributed and the current L; a non-zero return is the L to move to.
     std::function<int(int, int)> force_partitions;
-    // Called with the L the run renders at: on the calling thread once the plan is made (every
-    // check passed, the output directory exists) and before the first frame, then on the host's
-    // thread before the first frame of each new L. The CLI records it in the output directory's
-    // manifest.
+    // Called with the L the run renders at: on the calling thread before the first frame, then
+    // on the host's thread before the first frame of each new L. The CLI records it in the
+    // output directory's manifest.
     std::function<void(int)> on_partitions;
 };
 
@@ -59,13 +52,14 @@ struct auto_result {
     std::string why;               // the first choice, one sentence
 };
 
-// The cache key of a run with `o` on `s`: the machine, P, the volume, the image, the sampling, the
+// The cache key of a run of `plan`: the machine, P, the volume, the image, the sampling, the
 // distribution, sync, compositor and I/O (model/calibration_cache.hpp).
-model::cache_key cache_key_of(const series& s, const options& o);
+model::cache_key cache_key_of(const run_plan& plan);
 
-// Renders every frame of `o` (o.partitions is ignored) once, in one pipeline whose nodes
-// regroup between frames (run_plan::may_regroup, regroup_fn), choosing L as it goes:
-//  - with a cached calibration for cache_key_of(s, o) (not stale, not foreign, unless
+// Renders every frame of `plan` (made with -L auto: plan.flow.auto_partitions()) once, in one
+// pipeline whose nodes regroup between frames (run_plan::may_regroup, regroup_fn), choosing L as
+// it goes, by plan.flow.regroup:
+//  - with a cached calibration for cache_key_of(plan) (not stale, not foreign, unless
 //    `recalibrate`), L is chosen before the first frame;
 //  - else the first frames are the calibration: for each valid L in turn (the most groups
 //    first), a few frames per group rendered and written for real at that L, until the costs of
@@ -78,9 +72,8 @@ model::cache_key cache_key_of(const series& s, const options& o);
 //    already sent finish under their own L, so no frame is lost or rendered twice, and each
 //    equals the single-node frame; the read-ahead, the nodes and their buffers stay;
 //  - the measured costs are stored back in the cache.
-// Throws like animate() for bad options; a failure during the run is in result::error, as
-// run_animation().
-auto_result animate_auto(const series& s, const options& o, const auto_settings& settings, const progress_fn& on_frame = {},
+// A failure during the run is in result::error, as run_animation().
+auto_result animate_auto(const run_plan& plan, const auto_hooks& ah = {}, const progress_fn& on_frame = {},
                          const run_hooks& hooks = {}, const appear_fn& on_appear = {});
 
 }  // namespace tvvr::pipeline

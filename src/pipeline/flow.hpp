@@ -146,7 +146,7 @@ struct run_context {
     const run_plan& plan;
     const run_hooks& hooks;
     const progress_fn& on_frame;
-    const regroup_fn& regroup;  // empty: every frame at plan.part
+    const regroup_fn& regroup;  // empty: every frame at plan.flow.part
     const appear_fn& on_appear;
     std::chrono::steady_clock::time_point t0;
 
@@ -190,7 +190,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                                 host_totals& out, frame_output& frames);
 
 // Node `node`'s main coroutine: receives its part of each of its group's frames from its data
-// inbox, in frame order, and runs one frame task per frame (at most plan.window at once).
+// inbox, in frame order, and runs one frame task per frame (at most plan.flow.window at once).
 // Runs on node `node`'s thread only, once per run. `m`, `run` and `boxes` are borrowed and
 // must outlive it; the node touches only its own inboxes (boxes.data[node], boxes.peer[node])
 // and sends to its group's peer inboxes and the host's inbox. Every payload it receives is

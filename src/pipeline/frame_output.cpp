@@ -31,11 +31,11 @@ std::vector<std::array<double, 4>> legend_of(const render::transfer_function& tf
 
 frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     const run_plan& o = plan;
-    const bool pictures = o.write_frames && (o.format == frame_format::png || o.format == frame_format::both || !o.movie.empty());
-    if (pictures && o.annotations.any())
-        annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range.range, o.variable, o.background, o.camera.width,
-                                                         o.camera.height);
-    if (o.write_frames && !o.movie.empty() && !o.movie_from_files) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
+    const bool pictures = o.output.write_frames && (o.output.format == frame_format::png || o.output.format == frame_format::both || !o.output.movie.empty());
+    if (pictures && o.output.annotations.any())
+        annotator_ = std::make_unique<output::annotator>(o.output.annotations, legend_of(plan.view.tf), plan.range.range, o.output.variable, o.output.background, o.view.camera.width,
+                                                         o.view.camera.height);
+    if (o.output.write_frames && !o.output.movie.empty() && !o.output.movie_from_files()) movie_ = std::make_unique<output::movie_writer>(o.output.movie, o.view.camera.width, o.view.camera.height, o.output.movie_settings);
 }
 
 void frame_output::write(const frame_view& v, const tvvr::image& img) {
@@ -50,7 +50,7 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
     const value_range range = v.range;
     const bool per_step = plan_.range.mode == range_mode::per_step;
     const output::view cam = view_of(v.camera);
-    if (o.format == frame_format::exr || o.format == frame_format::both) {
+    if (o.output.format == frame_format::exr || o.output.format == frame_format::both) {
         output::frame_attributes attrs;
         attrs.time_step = step;
         attrs.frame_index = number;
@@ -62,12 +62,12 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         attrs.range_lo = range.lo;
         attrs.range_hi = range.hi;
         attrs.range_per_step = per_step;
-        attrs.title = o.annotations.title;
-        output::write_exr(o.out_dir / output::frame_name(number, output::format::exr), img, attrs);
+        attrs.title = o.output.annotations.title;
+        output::write_exr(o.output.out_dir / output::frame_name(number, output::format::exr), img, attrs);
     }
-    const bool png = o.format == frame_format::png || o.format == frame_format::both;
+    const bool png = o.output.format == frame_format::png || o.output.format == frame_format::both;
     if (!png && !movie_) return;
-    output::rgb_image picture = output::over_background(img, o.background);
+    output::rgb_image picture = output::over_background(img, o.output.background);
     if (annotator_) {
         output::frame_label label;
         label.step = step;
@@ -76,13 +76,13 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         label.camera = &cam;
         if (per_step) label.own_range = range;
         std::vector<std::array<double, 4>> legend;
-        if (!plan_.tf_keys.empty() || !plan_.opacity_keys.empty()) {  // the path changes the map
+        if (!plan_.view.tf_keys.empty() || !plan_.view.opacity_keys.empty()) {  // the path changes the map
             legend = legend_of(v.tf);
             label.legend = &legend;
         }
         annotator_->draw(picture, label);
     }
-    if (png) output::write_png(o.out_dir / output::frame_name(number, output::format::png), picture);
+    if (png) output::write_png(o.output.out_dir / output::frame_name(number, output::format::png), picture);
     if (movie_) {
         pending_.emplace(frame, std::move(picture));
         feed_movie();
@@ -111,18 +111,18 @@ int write_movie_from_frames(const run_plan& plan) {
     // Every file is checked before the movie is opened: a movie file appears only when whole.
     std::vector<std::filesystem::path> files;
     for (const frame_point& f : plan.line.frames) {
-        files.push_back(plan.out_dir / output::frame_name(f.number, output::format::png));
+        files.push_back(plan.output.out_dir / output::frame_name(f.number, output::format::png));
         if (!output::is_valid_frame(files.back()))
             throw tvvr::error(files.back().string() + ": --movie with --resume: the frame is missing or unreadable, so the "
                               "movie is not written; run again with --resume");
     }
-    output::movie_writer movie(plan.movie, plan.camera.width, plan.camera.height, plan.movie_settings);
+    output::movie_writer movie(plan.output.movie, plan.view.camera.width, plan.view.camera.height, plan.output.movie_settings);
     for (const auto& file : files) {
         const output::rgb_image picture = output::read_png(file);
-        if (picture.width != plan.camera.width || picture.height != plan.camera.height)
+        if (picture.width != plan.view.camera.width || picture.height != plan.view.camera.height)
             throw tvvr::error(file.string() + ": " + std::to_string(picture.width) + "x" + std::to_string(picture.height) +
-                              ", not the run's --image " + std::to_string(plan.camera.width) + "x" +
-                              std::to_string(plan.camera.height));
+                              ", not the run's --image " + std::to_string(plan.view.camera.width) + "x" +
+                              std::to_string(plan.view.camera.height));
         movie.add(picture);
     }
     movie.finish();

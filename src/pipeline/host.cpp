@@ -50,7 +50,7 @@ io::step_spec spec_of(const run_plan& plan, int step) {
     const series& in = *plan.input;
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     io::step_spec spec;
-    if (plan.dist == distribution::direct) {
+    if (plan.flow.dist == distribution::direct) {
         for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
     } else {
         spec.pieces.push_back({f.data, f.offset, f.length});
@@ -82,11 +82,11 @@ asio::awaitable<void> collector(host_state& hs) {
     const run_context& run = hs.run;
     host_totals& out = hs.out;
     const int n = plan.frames();
-    const int P = plan.part.processors();
-    const int w = plan.camera.width, h = plan.camera.height;
+    const int P = plan.flow.part.processors();
+    const int w = plan.view.camera.width, h = plan.view.camera.height;
     std::map<int, assembling> open;
     int frames_done = 0, nodes_done = 0;
-    while (frames_done < n || nodes_done < plan.part.processors()) {
+    while (frames_done < n || nodes_done < plan.flow.part.processors()) {
         host_msg received = co_await hs.boxes.host->receive();
         if (auto* back = std::get_if<buffer_back>(&received)) {
             hs.ra.give_back(std::move(back->buffer));
@@ -95,7 +95,7 @@ asio::awaitable<void> collector(host_state& hs) {
         if (auto* skip = std::get_if<skip_note>(&received)) {
             if (std::none_of(out.skipped.begin(), out.skipped.end(), [&](const auto& k) { return k.first == skip->step; }))
                 out.skipped.emplace_back(skip->step, std::move(skip->why));
-            if (plan.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
+            if (plan.output.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
             hs.started.erase(skip->frame);
             --hs.in_flight;
             ++frames_done;
@@ -127,7 +127,7 @@ asio::awaitable<void> collector(host_state& hs) {
         if (run.hooks.on_image) run.hooks.on_image(rec.frame, a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
         tvvr::image img = std::move(a.image);
-        if (plan.write_frames) {
+        if (plan.output.write_frames) {
             const auto view = hs.views.at(msg.frame);
             co_await asio::co_spawn(hs.writer, write_frame(hs.frames, *view, img), asio::use_awaitable);
             rec.written = run.now();
@@ -148,7 +148,7 @@ asio::awaitable<void> collector(host_state& hs) {
 // them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
 // naming the file when they are not what the header promised.
 std::vector<std::byte> decode_if_needed(const run_plan& plan, int step, const io::step_data& data) {
-    if (plan.dist == distribution::direct) return {};
+    if (plan.flow.dist == distribution::direct) return {};
     return decode_read(*plan.input, step, data.pieces[0].span());
 }
 
@@ -218,7 +218,7 @@ asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int fr
     const int L = part.groups();
     auto node_of = [&](int r) { return static_cast<std::size_t>(part.node_of(group, r)); };
 
-    if (plan.dist == distribution::direct) {
+    if (plan.flow.dist == distribution::direct) {
         for (int r = 0; r < gs; ++r)
             co_await boxes.data[node_of(r)]->send(
                 data_msg{voxels_read{frame, L, in.bricked->bricks[static_cast<std::size_t>(r)].box,
@@ -227,7 +227,7 @@ asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int fr
         co_return;
     }
 
-    if (plan.dist == distribution::bricks) {
+    if (plan.flow.dist == distribution::bricks) {
         const decomposition& decomp = plan.decomp_for(gs);
         for (int r = 0; r < gs; ++r) {
             const box3 box = decomp.data_box(r);
@@ -277,8 +277,8 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
     std::exception_ptr failure;
     try {
         const int n = plan.frames();
-        const int P = plan.part.processors();
-        int L = plan.part.groups();
+        const int P = plan.flow.part.processors();
+        int L = plan.flow.part.groups();
         std::deque<held_step> held;
         int steps_taken = 0;  // steps taken from the read-ahead
         std::shared_ptr<const frame_view> last_view;
@@ -294,7 +294,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             if (m.stop_requested()) throw runtime::stopped{};
             if (run.regroup && plan.may_regroup()) {
                 const int next = run.regroup(frame, L, out.frames);
-                if (std::find(plan.allowed_L.begin(), plan.allowed_L.end(), next) == plan.allowed_L.end())
+                if (std::find(plan.flow.allowed_L.begin(), plan.flow.allowed_L.end(), next) == plan.flow.allowed_L.end())
                     throw std::logic_error("regroup: L = " + std::to_string(next) + " is not one this run allows");
                 L = next;
             }
@@ -308,13 +308,13 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 try {
                     h.data = co_await ra.next();
                     h.decoded = decode_if_needed(plan, h.step, h.data);
-                    if (plan.dist != distribution::direct) {
+                    if (plan.flow.dist != distribution::direct) {
                         frame_point on_step;
                         on_step.step0 = on_step.step1 = h.step;
                         h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step)));
                     }
                 } catch (const tvvr::error& e) {
-                    if (!plan.skip_unreadable_steps) throw;
+                    if (!plan.io.skip_unreadable_steps) throw;
                     h.unreadable = e.what();
                     for (auto& b : h.data.pieces) ra.give_back(std::move(b));
                     h.data.pieces.clear();
@@ -350,7 +350,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 hs.started[frame] = rec;
                 auto view = make_view(plan, frame, last_view.get());
                 last_view = view;
-                if (plan.write_frames) hs.views[frame] = view;
+                if (plan.output.write_frames) hs.views[frame] = view;
                 // In flight: this frame, the steps read ahead of it, and the frames not yet appeared.
                 ++hs.in_flight;
                 out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - steps_taken));
@@ -362,7 +362,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                     sent_under = L;
                 }
                 auto& last = sent[static_cast<std::size_t>(rec.group)];
-                if (plan.dist != distribution::direct && last && *last == shows) {
+                if (plan.flow.dist != distribution::direct && last && *last == shows) {
                     const int group = part.group_for_frame(frame);
                     for (int r = 0; r < part.group_size(); ++r)
                         co_await boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(

@@ -139,7 +139,7 @@ run_manifest manifest_of(const series& s, const options& o) {
         }
         put("series.files", d.hex());
     }
-    const camera_params& c = o.camera;
+    const camera_params& c = o.view.camera;
     put("image", std::to_string(c.width) + "x" + std::to_string(c.height));
     put("azimuth", num(c.azimuth_deg));
     put("elevation", num(c.elevation_deg));
@@ -151,45 +151,45 @@ run_manifest manifest_of(const series& s, const options& o) {
     put("up", vec(c.up));
     put("roll", num(c.roll_deg));
     put("zoom", num(c.zoom));
-    put("camera-path", o.camera_path.empty() ? "" : o.camera_path.string() + " " + content_digest(o.camera_path));
-    if (!o.camera_path.empty()) {
+    put("camera-path", o.view.camera_path.empty() ? "" : o.view.camera_path.string() + " " + content_digest(o.view.camera_path));
+    if (!o.view.camera_path.empty()) {
         // The colour-map files its keyframes name, found as the run finds them: a changed map
         // changes pixels although the path file did not change. make_plan has loaded the path
         // already; one that cannot be read has no maps.
         digest d;
         try {
-            const render::camera_path path = render::load_camera_path(o.camera_path.string());
+            const render::camera_path path = render::load_camera_path(o.view.camera_path.string());
             const auto presets = render::preset_names();
             for (const auto& key : path.keys) {
                 if (!key.tf) continue;
                 d.add(*key.tf);
                 if (std::find(presets.begin(), presets.end(), *key.tf) != presets.end()) continue;
-                d.add(content_digest(render::keyframe_tf_source(o.camera_path, *key.tf)));
+                d.add(content_digest(render::keyframe_tf_source(o.view.camera_path, *key.tf)));
             }
         } catch (const tvvr::error&) {
         }
         put("camera-path.tfs", d.hex());
     }
     {
-        const std::string& tf = o.transfer_function.preset_or_path;
+        const std::string& tf = o.view.transfer_function.preset_or_path;
         const auto presets = render::preset_names();
         const bool preset = std::find(presets.begin(), presets.end(), tf) != presets.end();
         put("tf", preset ? tf : tf + " " + content_digest(tf));
     }
-    put("tf-name", o.transfer_function.name);
-    put("tf-range", o.transfer_function.placement == render::tf_placement::data_range ? "data" : "preset");
-    put("opacity-scale", num(o.transfer_function.opacity_scale));
-    put("range", (o.range ? num(o.range->lo) + "," + num(o.range->hi) : std::string("from the data")) +
-                     (o.range_scope == range_mode::per_step ? " per-step" : ""));
-    put("step", num(o.render.step_voxels));
-    put("shading", o.render.shaded ? "on" : "off");
-    put("sampling", std::string(name_in(render::sampling_names, render::sampling_of(o.render))));
-    put("ert", num(o.render.ert));
-    put("compositor", std::string(name_in(composite::strategy_names, o.compositor)));
-    put("format", std::string(name_in(frame_format_names, o.format)));
-    put("background", num(o.background[0]) + "," + num(o.background[1]) + "," + num(o.background[2]));
+    put("tf-name", o.view.transfer_function.name);
+    put("tf-range", o.view.transfer_function.placement == render::tf_placement::data_range ? "data" : "preset");
+    put("opacity-scale", num(o.view.transfer_function.opacity_scale));
+    put("range", (o.view.range ? num(o.view.range->lo) + "," + num(o.view.range->hi) : std::string("from the data")) +
+                     (o.view.range_scope == range_mode::per_step ? " per-step" : ""));
+    put("step", num(o.view.render.step_voxels));
+    put("shading", o.view.render.shaded ? "on" : "off");
+    put("sampling", std::string(name_in(render::sampling_names, render::sampling_of(o.view.render))));
+    put("ert", num(o.view.render.ert));
+    put("compositor", std::string(name_in(composite::strategy_names, o.flow.compositor)));
+    put("format", std::string(name_in(frame_format_names, o.output.format)));
+    put("background", num(o.output.background[0]) + "," + num(o.output.background[1]) + "," + num(o.output.background[2]));
     {
-        const auto& a = o.annotations;
+        const auto& a = o.output.annotations;
         std::string list;
         for (const auto& [on, name] : {std::pair{a.time, "time"}, {a.legend, "legend"}, {a.outline, "outline"}, {a.axes, "axes"}})
             if (on) list += (list.empty() ? "" : ",") + std::string(name);
@@ -201,8 +201,8 @@ run_manifest manifest_of(const series& s, const options& o) {
                          : std::string("all"));
     put("frames", o.frames == 0 ? std::string("one per step") : std::to_string(o.frames));
     put("time-interpolation", std::string(name_in(time_interpolation_names, o.interpolation)));
-    put("P", std::to_string(o.processors));
-    put("L", o.partitions > 0 ? std::to_string(o.partitions) : "auto");
+    put("P", std::to_string(o.flow.processors));
+    put("L", o.flow.partitions > 0 ? std::to_string(o.flow.partitions) : "auto");
     return m;
 }
 
@@ -358,11 +358,11 @@ void drop_manifest_without_frames(const std::filesystem::path& dir) {
 
 output_decision decide_output(const series& s, const options& o, existing_frames mode) {
     output_decision d;
-    if (!o.write_frames) return d;
+    if (!o.output.write_frames) return d;
     const bool resume = mode == existing_frames::resume || mode == existing_frames::resume_or_overwrite;
     const bool overwrite = mode == existing_frames::overwrite || mode == existing_frames::resume_or_overwrite;
-    const output_dir_state st = inspect_output_dir(o.out_dir);
-    const std::string dir = o.out_dir.string();
+    const output_dir_state st = inspect_output_dir(o.output.out_dir);
+    const std::string dir = o.output.out_dir.string();
     const run_manifest here = manifest_of(s, o);
     auto all_steps = [&] {  // the timeline's frames this run would render
         std::vector<int> v;
@@ -376,7 +376,7 @@ output_decision decide_output(const series& s, const options& o, existing_frames
     // (its steps in its format), never any other file.
     auto doomed = [&] {
         frame_names names;
-        const std::string_view format = name_in(frame_format_names, o.format);
+        const std::string_view format = name_in(frame_format_names, o.output.format);
         for (const int step : all_steps()) {
             if (writes_exr(format)) names.listed.push_back(output::frame_name(step, output::format::exr));
             if (writes_png(format)) names.listed.push_back(output::frame_name(step, output::format::png));
@@ -421,9 +421,9 @@ output_decision decide_output(const series& s, const options& o, existing_frames
         if (resume) {
             d.resuming = true;
             for (int frame : all_steps()) {
-                auto valid = [&](output::format f) { return output::is_valid_frame(o.out_dir / output::frame_name(frame, f)); };
-                const bool done = (o.format == frame_format::png || o.format == frame_format::none || valid(output::format::exr)) &&
-                                  (o.format == frame_format::exr || o.format == frame_format::none || valid(output::format::png));
+                auto valid = [&](output::format f) { return output::is_valid_frame(o.output.out_dir / output::frame_name(frame, f)); };
+                const bool done = (o.output.format == frame_format::png || o.output.format == frame_format::none || valid(output::format::exr)) &&
+                                  (o.output.format == frame_format::exr || o.output.format == frame_format::none || valid(output::format::png));
                 if (done) ++d.kept;
                 else d.frames.push_back(frame);
             }

@@ -26,7 +26,7 @@ struct run_manifest {
     void set(const std::string& name, std::string value);
 };
 
-// The manifest of a run of `o` on `s`. o.partitions is the L; 0 records L as not yet chosen
+// The manifest of a run of `o` on `s`. o.flow.partitions is the L; 0 records L as not yet chosen
 // (-L auto before its calibration). The series' identity: sizes, type, spacing, origin, the
 // variable, the number of steps, and a digest of each step's file names, offsets, lengths,
 // sizes and modification times. A --tf or --camera-path file is recorded with a digest of its
@@ -106,7 +106,7 @@ struct output_decision {
     int kept = 0;             // resuming: frames kept
 };
 
-// Checks o.out_dir against this run (o.partitions 0 for -L auto), creating and writing nothing:
+// Checks o.output.out_dir against this run (o.flow.partitions 0 for -L auto), creating and writing nothing:
 //  - no frames there (or no directory): nothing to decide;
 //  - frames of the same run (same manifest, P, L and version aside) without --resume: rendered
 //    again over themselves;

@@ -72,13 +72,13 @@ struct node_state {
     // piece may arrive before this node has the frame's data (and so its L), and the router
     // never waits.
     std::size_t slot_capacity;
-    // Steps this node works on at once (dataflow: plan.window; lockstep: 1).
+    // Steps this node works on at once (dataflow: plan.flow.window; lockstep: 1).
     runtime::local_semaphore window;
 
     static std::size_t capacity_of(const run_plan& p, int node) {
         int most = 0;
-        for (int l : p.allowed_L) {
-            const runtime::partition part(p.part.processors(), l);
+        for (int l : p.flow.allowed_L) {
+            const runtime::partition part(p.flow.part.processors(), l);
             most = std::max(most, p.peer_messages_per_frame(part.group_size(), part.rank_of(node)));
         }
         return static_cast<std::size_t>(most) + 1;
@@ -91,9 +91,9 @@ struct node_state {
           boxes(b),
           node(n),
           slot_capacity(capacity_of(r.plan, n)),
-          window(ex, r.plan.window) {
+          window(ex, r.plan.flow.window) {
         totals.node = n;
-        totals.group = r.plan.part.group_of(n);
+        totals.group = r.plan.flow.part.group_of(n);
     }
 
     slot& slot_of(int frame) {
@@ -207,7 +207,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     const int gs = part.group_size();
     const int group = part.group_of(st.node), rank = part.rank_of(st.node);
     const decomposition& decomp = plan.decomp_for(gs);
-    const bool lockstep = plan.sync == sync_mode::lockstep;
+    const bool lockstep = plan.flow.sync == sync_mode::lockstep;
     frame_span report;
     report.distributed = st.run.since_start(received);
 
@@ -272,7 +272,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     }
     // The machine's stop flag reaches the ray caster, which looks at it once per row: a stop
     // (SIGINT, another node's error) ends a long frame within a row's time, not the frame's.
-    render::render_options ro = plan.render;
+    render::render_options ro = plan.view.render;
     ro.stop = &st.m.stop_flag();
     ro.preint = view->preint.get();
     const render::render_stats cast = render::render_brick(*b, cam, view->tf, ro, partial);
@@ -288,7 +288,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     if (gs > 1) {
         const std::vector<int> order = composite::visibility_order(decomp, {cam.ortho, cam.eye, cam.forward});
         const composite::schedule sched =
-            composite::make_schedule(plan.compositor, order, static_cast<std::int64_t>(partial.pixels()));
+            composite::make_schedule(plan.flow.compositor, order, static_cast<std::int64_t>(partial.pixels()));
         const composite::rank_plan& mine = sched.ranks[static_cast<std::size_t>(rank)];
         for (int r = 0; r < static_cast<int>(mine.rounds.size()); ++r) {
             const composite::round_plan& round = mine.rounds[static_cast<std::size_t>(r)];
@@ -356,19 +356,19 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     // them, however it ends, so st outlives them.
     runtime::local_scope router(ex), scope(ex);
     std::exception_ptr failure;
-    const bool peers = plan.part.processors() / plan.allowed_L.front() > 1;  // in some group of 2 or more
+    const bool peers = plan.flow.part.processors() / plan.flow.allowed_L.front() > 1;  // in some group of 2 or more
     if (peers) router.spawn(m, node, peer_router(st));
     // Start-up: fault in one brick's buffers now, while the host reads the first step, instead
     // of in the first step's init (24 MiB of fresh pages for 128^3 on one node).
-    if (plan.decomps.count(plan.part.group_size()) != 0) {
+    if (plan.decomps.count(plan.flow.part.group_size()) != 0) {
         auto b = std::make_shared<render::brick>();
-        render::prepare_brick(*b, plan.decomp_for(plan.part.group_size()).data_box(plan.part.rank_of(node)));
+        render::prepare_brick(*b, plan.decomp_for(plan.flow.part.group_size()).data_box(plan.flow.part.rank_of(node)));
         st.spare.push_back(std::move(b));
     }
     try {
         auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
         const std::size_t elem = scalar_size(plan.input->type);
-        const int P = plan.part.processors();
+        const int P = plan.flow.part.processors();
         int last = -1;
         for (;;) {
             co_await st.window.acquire();
@@ -394,7 +394,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             if (std::holds_alternative<voxels_kept>(first)) {
                 mine = std::move(first);
                 st.add_busy(stage::receive, t);
-            } else if (plan.dist == distribution::slices) {
+            } else if (plan.flow.dist == distribution::slices) {
                 // Every slice of the volume arrives; keep the rows of this node's data box.
                 // A blending frame's slices come twice: the first step's, then the second's.
                 const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));

@@ -1,25 +1,20 @@
-// What shapes one run of the pipelined animator: partitioning, I/O, distribution, sync, view.
+// What a caller asks of one run of the pipelined animator: its flow, I/O, view and output parts.
 #pragma once
 
-#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
-#include <string>
 #include <vector>
 
-#include "common/camera_params.hpp"
 #include "common/names.hpp"
-#include "common/value_range.hpp"
 #include "composite/schedule.hpp"
-#include "io/io_manager.hpp"
-#include "output/annotate.hpp"
-#include "output/movie.hpp"
+#include "io/settings.hpp"
+#include "model/choose.hpp"
+#include "output/settings.hpp"
 #include "pipeline/range.hpp"
 #include "pipeline/timeline.hpp"
-#include "render/raycast.hpp"
-#include "render/transfer_function.hpp"
+#include "render/view_settings.hpp"
 #include "runtime/pinning.hpp"
-#include "volume/scalar.hpp"
 
 namespace tvvr::pipeline {
 
@@ -34,57 +29,55 @@ enum class sync_mode {
     dataflow,  // a node runs on as soon as its inputs are there, two steps at a time
     lockstep,  // a group-wide barrier after init, ray casting and compositing, one step at a time
 };
-enum class frame_format { exr, png, both, none };  // none: only the movie
 
 inline constexpr enum_name<distribution> distribution_names[] = {
     {distribution::slices, "slices"}, {distribution::bricks, "bricks"}, {distribution::direct, "direct"}};
 inline constexpr enum_name<sync_mode> sync_mode_names[] = {{sync_mode::dataflow, "dataflow"},
                                                            {sync_mode::lockstep, "lockstep"}};
-inline constexpr enum_name<frame_format> frame_format_names[] = {
-    {frame_format::exr, "exr"}, {frame_format::png, "png"}, {frame_format::both, "both"}, {frame_format::none, "none"}};
 inline const char* distribution_name(distribution d) { return name_in(distribution_names, d).data(); }
 inline const char* sync_name(sync_mode s) { return name_in(sync_mode_names, s).data(); }
 
-// What a caller asks of one run, with the library's defaults (the CLI starts from these too).
-// Unchecked: make_plan (plan.hpp) checks it against the series and derives the run plan.
-struct options {
+// The frame files' formats are the output module's; the pipeline names them as it always did.
+using output::frame_format;
+using output::frame_format_names;
+
+// -L auto: how the regroup policy (regroup.hpp) chooses each frame's L during the run.
+struct regroup_settings {
+    model::criterion criterion = model::criterion::overall;  // --criterion
+    int calibration_steps = 4;     // per group, at most; fewer on short runs (a third of the run at most)
+    std::filesystem::path cache;   // the cache directory (model::cache_dir()); empty: no cache
+    bool recalibrate = false;      // --recalibrate: ignore the cached calibration (and store a new one)
+    std::int64_t cache_max_age_s = 7 * 86400;
+    double hysteresis = 0.10;      // a new L must be predicted this much faster (after its switching cost)
+    int confirmations = 2;         // ... at this many checks in a row (a smoke run flapped on one 6% check)
+};
+
+// The flow part of a run: how the nodes are grouped and how frames flow between them and the
+// host, as asked; the run plan holds it checked with the sizes it implies (run_plan::flow).
+struct flow_settings {
     int processors = 1;  // P
-    int partitions = 1;  // L; must divide P (the L of the first frame when the run may regroup)
-    // Other L the run may move to between frames without stopping (-L auto: every divisor of P);
-    // each must divide P. Which L each frame gets is then decided during the run (regroup_fn).
+    // L; must divide P (the L of the first frame when the run may regroup). 0: -L auto, every
+    // divisor of P allowed and each frame's L chosen by the regroup policy (`regroup`).
+    int partitions = 1;
+    // Other L the run may move to between frames without stopping; each must divide P. Which L
+    // each frame gets is then decided during the run (regroup_fn).
     std::vector<int> regroup_to;
-    int readahead = 1;   // K: steps the host reads ahead of the one it distributes
-    io::io_options io;
+    regroup_settings regroup;  // with partitions 0
     distribution dist = distribution::bricks;
     sync_mode sync = sync_mode::dataflow;
     runtime::pin_mode pin = runtime::pin_mode::automatic;
-
-    tvvr::camera_params camera;
-    std::filesystem::path camera_path;  // --camera-path: JSON keyframes (render/camera_path.hpp)
-    render::tf_request transfer_function;  // --tf, --tf-name, --tf-range, --opacity-scale
-    render::render_options render;
     composite::strategy compositor = composite::strategy::automatic;
-    std::optional<value_range> range;  // --range; else the headers', else a scan
-    range_mode range_scope = range_mode::series;  // --range per-step: each frame by its own step's min/max
-    // The range an earlier plan of the same run resolved (-L auto's stretches, the report's plan):
-    // taken as it is, so the series is not scanned again.
-    std::optional<resolved_range> known_range;
+    bool auto_partitions() const { return partitions == 0; }
+};
 
-    bool write_frames = true;  // false: --no-output (frames appear when assembled)
-    std::filesystem::path out_dir;
-    frame_format format = frame_format::exr;
-    std::array<float, 3> background{0.0f, 0.0f, 0.0f};
-    output::annotation_set annotations;  // drawn on PNG and movie frames, recorded in EXR headers
-    std::string variable;                // the legend's caption; empty: the series' variable (--var or the reader's choice)
-    std::filesystem::path movie;         // --movie: .mp4 or .webm, empty for none
-    output::movie_settings movie_settings;
-    // --resume with --movie: the movie is made from the PNG frame files of the whole timeline once
-    // the run has rendered the missing ones (it needs PNG frames), not fed frame by frame.
-    bool movie_from_files = false;
-
-    // --on-error skip: a step that cannot be read or decoded (vanished, truncated, corrupt) is
-    // skipped and reported in the result; otherwise it stops the run.
-    bool skip_unreadable_steps = false;
+// What a caller asks of one run, with the library's defaults (the CLI starts from these too):
+// one part per module that owns it, each that module's settings type. Unchecked: make_plan
+// (plan.hpp) checks each part (and them against the series) and holds them in the run plan.
+struct options {
+    flow_settings flow;
+    io::settings io;
+    render::view_settings view;
+    output::settings output;
 
     // The timeline (timeline.hpp): --steps selects the steps before it is built (none: all);
     // --frames spreads that many frames over the selection's time (0: one frame per step);
@@ -95,6 +88,9 @@ struct options {
     // The timeline's frames to render, by number, increasing (empty: all). --resume passes the
     // missing ones.
     std::vector<int> only_frames;
+    // The range an earlier plan of the same run resolved: taken as it is, so the series is not
+    // scanned again.
+    std::optional<resolved_range> known_range;
     // SIGINT and SIGTERM stop the run: no new step is read, frames in flight are dropped, the
     // frames that appeared are kept and reported. A second signal ends the process at once.
     bool catch_signals = false;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <optional>
 #include <cstdio>
 #include <string>
@@ -16,6 +17,7 @@
 #include "common/error.hpp"
 #include "common/memory.hpp"
 #include "common/write_file.hpp"
+#include "metrics/csv.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -63,10 +65,10 @@ void check_output_dir(const std::filesystem::path& dir) {
 //    address-space limit (ulimit -v) each thread's whole stack reservation instead.
 std::uint64_t check_memory(const series& s, const run_plan& p) {
     // With -L auto the run may regroup: the most groups hold the most bricks and images.
-    const int P = p.part.processors(), L = p.allowed_L.back();
-    const std::uint64_t image = 16ull * static_cast<std::uint64_t>(p.camera.width) * static_cast<std::uint64_t>(p.camera.height);
+    const int P = p.flow.part.processors(), L = p.flow.allowed_L.back();
+    const std::uint64_t image = 16ull * static_cast<std::uint64_t>(p.view.camera.width) * static_cast<std::uint64_t>(p.view.camera.height);
     std::uint64_t group_voxels = 0;  // data boxes of all groups, at the L that has the most
-    for (int l : p.allowed_L) {
+    for (int l : p.flow.allowed_L) {
         const decomposition& d = p.decomp_for(P / l);
         std::uint64_t v = 0;
         for (int b = 0; b < d.size(); ++b) v += static_cast<std::uint64_t>(d.data_box(b).count());
@@ -83,12 +85,12 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         per_node += stack;
     }
     // The decoded copies of the steps held (two for a blending frame).
-    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + (p.blends ? 2 : 1));
+    const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.io.pool_steps) + (p.blends ? 2 : 1));
     // A blending frame's node also holds the second step's box and the blend in float.
     const std::uint64_t per_voxel = 8ull + (p.blends ? scalar_size(blend_type(s.type)) + scalar_size(s.type) : 0ull);
-    const auto bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.window));
-    const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
-                                       static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
+    const auto bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.flow.window));
+    const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.flow.window + 1) +
+                                       static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.flow.window + 2) + 1;
     const auto images = checked_mul(image, images_count);
     const auto nodes = checked_mul(per_node, static_cast<std::uint64_t>(P) + 1);
     std::optional<std::uint64_t> need;
@@ -101,9 +103,9 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
         throw tvvr::error(s.steps[0].source.string() + ": the run needs about " + n(need) + " bytes of memory (steps " +
                           n(steps) + ", bricks " + n(bricks) + ", images " + n(images) + ", nodes " + n(nodes) +
                           ") with -P " + std::to_string(P) + ", -L " + std::to_string(L) + ", --readahead " +
-                          std::to_string(p.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
-                          std::to_string(p.frames()) + " frames and --image " + std::to_string(p.camera.width) + "x" +
-                          std::to_string(p.camera.height) + ", more than this machine's " + std::to_string(memory) +
+                          std::to_string(p.io.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
+                          std::to_string(p.frames()) + " frames and --image " + std::to_string(p.view.camera.width) + "x" +
+                          std::to_string(p.view.camera.height) + ", more than this machine's " + std::to_string(memory) +
                           " bytes; lower -P, --image, --readahead or -L");
     }
     return *need;
@@ -112,26 +114,26 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
 // Work per frame has a limit, so that a typo cannot make a run that never ends: the samples
 // of one ray (the volume's diagonal over --step) and the samples of a frame (that times the
 // pixels).
-void check_work(const series& s, const options& o) {
+void check_work(const series& s, const render::view_settings& v) {
     const double diag = std::sqrt(static_cast<double>(s.dims.x) * static_cast<double>(s.dims.x) +
                                   static_cast<double>(s.dims.y) * static_cast<double>(s.dims.y) +
                                   static_cast<double>(s.dims.z) * static_cast<double>(s.dims.z));
-    const double per_ray = diag / o.render.step_voxels;
+    const double per_ray = diag / v.render.step_voxels;
     char text[256];
     if (per_ray > max_samples_per_ray) {
         std::snprintf(text, sizeof text,
                       "--step %g: %.3g samples per ray through this %lldx%lldx%lld volume, more than the limit of %.0e; "
                       "use --step %.3g or more",
-                      o.render.step_voxels, per_ray, static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
+                      v.render.step_voxels, per_ray, static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
                       static_cast<long long>(s.dims.z), max_samples_per_ray, diag / max_samples_per_ray);
         throw tvvr::error(text);
     }
-    const double per_frame = per_ray * static_cast<double>(o.camera.width) * static_cast<double>(o.camera.height);
+    const double per_frame = per_ray * static_cast<double>(v.camera.width) * static_cast<double>(v.camera.height);
     if (per_frame > max_samples_per_frame) {
         std::snprintf(text, sizeof text,
                       "--image %dx%d with --step %g: %.3g samples per frame, more than the limit of %.0e; lower --image "
                       "or raise --step",
-                      o.camera.width, o.camera.height, o.render.step_voxels, per_frame, max_samples_per_frame);
+                      v.camera.width, v.camera.height, v.render.step_voxels, per_frame, max_samples_per_frame);
         throw tvvr::error(text);
     }
 }
@@ -142,20 +144,20 @@ void check_work(const series& s, const options& o) {
 // series is read twice (the scan, then the run), and the summary says so.
 resolved_range plan_range(const series& s, const options& o, run_plan& p) {
     if (o.known_range) {
-        if (o.known_range->mode != o.range_scope)
+        if (o.known_range->mode != o.view.range_scope)
             throw tvvr::error("--range: the range of an earlier plan of this run is per series, this one per step, or the reverse");
         return *o.known_range;
     }
     range_request rq;
-    rq.option = o.range;
-    rq.mode = o.range_scope;
-    rq.skip_unreadable = o.skip_unreadable_steps;
+    rq.option = o.view.range;
+    rq.mode = o.view.range_scope;
+    rq.skip_unreadable = o.io.skip_unreadable_steps;
     rq.io = o.io;
-    rq.readahead = o.readahead;
+    rq.readahead = o.io.readahead;
     const bool every_step_has_one =
         std::all_of(s.steps.begin(), s.steps.end(), [](const step_file& f) { return f.header_range.has_value(); });
-    const bool scans = !o.range && (o.range_scope == range_mode::per_step ? !every_step_has_one : !s.header_range);
-    if (!scans || o.dist == distribution::direct) return resolve_range(s, rq);
+    const bool scans = !o.view.range && (o.view.range_scope == range_mode::per_step ? !every_step_has_one : !s.header_range);
+    if (!scans || o.flow.dist == distribution::direct) return resolve_range(s, rq);
     std::uint64_t kept_bytes = 0;
     for (int st : p.read_steps) {
         const std::uint64_t n = s.steps[static_cast<std::size_t>(st)].length;
@@ -163,33 +165,79 @@ resolved_range plan_range(const series& s, const options& o, run_plan& p) {
     }
     if (kept_bytes > usable_memory_bytes() / 4) return resolve_range(s, rq);
     // The read-ahead pool holds the whole run, plus room to read a step the scan could not.
-    p.pool_steps = static_cast<int>(p.read_steps.size()) + 2;
+    p.io.pool_steps = static_cast<int>(p.read_steps.size()) + 2;
     p.memory_bytes = check_memory(s, p);
     // Every step is read before the first frame: all of them count as read ahead.
-    p.frames_in_flight_bound = std::max(p.frames_in_flight_bound,
-                                        std::min(p.frames(), static_cast<int>(p.read_steps.size()) + p.frames_in_flight_bound));
+    p.flow.frames_in_flight_bound = std::max(
+        p.flow.frames_in_flight_bound, std::min(p.frames(), static_cast<int>(p.read_steps.size()) + p.flow.frames_in_flight_bound));
     rq.keep = p.read_steps;
-    p.kept = std::make_shared<kept_reads>();
-    return resolve_range(s, rq, p.kept.get());
+    p.io.kept = std::make_shared<kept_reads>();
+    return resolve_range(s, rq, p.io.kept.get());
 }
 
 // The maps and opacity scales the camera path's keyframes set, loaded once here (a bad file
 // fails before the first read). A relative "tf" is looked up beside the path's JSON first.
-void load_path_tfs(run_plan& p, const options& o) {
-    for (std::size_t k = 0; k < p.path.keys.size(); ++k) {
-        const render::camera_keyframe& key = p.path.keys[k];
-        if (key.opacity_scale) p.opacity_keys.emplace_back(key.at, *key.opacity_scale);
+void load_path_tfs(view_plan& v, const value_range& range) {
+    for (std::size_t k = 0; k < v.path.keys.size(); ++k) {
+        const render::camera_keyframe& key = v.path.keys[k];
+        if (key.opacity_scale) v.opacity_keys.emplace_back(key.at, *key.opacity_scale);
         if (!key.tf) continue;
-        render::tf_request rq = o.transfer_function;
-        rq.preset_or_path = render::keyframe_tf_source(o.camera_path, *key.tf);
+        render::tf_request rq = v.transfer_function;
+        rq.preset_or_path = render::keyframe_tf_source(v.camera_path, *key.tf);
         rq.name.clear();
         rq.opacity_scale = 1.0;
         try {
-            p.tf_keys.push_back({key.at, *key.tf, render::load_transfer_function(rq, p.range.range)});
+            v.tf_keys.push_back({key.at, *key.tf, render::load_transfer_function(rq, range)});
         } catch (const tvvr::error& e) {
-            throw tvvr::error(o.camera_path.string() + ": keyframe " + std::to_string(k) + ": \"tf\": " + e.what());
+            throw tvvr::error(v.camera_path.string() + ": keyframe " + std::to_string(k) + ": \"tf\": " + e.what());
         }
     }
+}
+
+// The directory `d` names, "frames/" and "frames" alike.
+std::filesystem::path dir_of(const std::filesystem::path& d) {
+    std::filesystem::path c = std::filesystem::weakly_canonical(d).lexically_normal();
+    return c.has_filename() ? c : c.parent_path();
+}
+
+// A file written after the run (the movie, the contact sheet) can be created: its directory
+// exists and takes a file, unless it is the output directory, made last (a file in a missing
+// directory failed after every frame).
+void check_beside_output(const std::filesystem::path& file, const std::filesystem::path& out_dir, const std::string& label) {
+    if (dir_of(file.has_parent_path() ? file.parent_path() : std::filesystem::path(".")) != dir_of(out_dir))
+        check_can_create(file, label);
+}
+
+// --metrics and --summary can be written: checked before the output directory is made, so a
+// missing directory fails now, not after every frame.
+void check_csv_output(const std::filesystem::path& p, const char* option, const std::vector<std::string>* summary_header) {
+    if (p.empty()) return;
+    const std::string file = p.string();
+    std::error_code ec;
+    const std::filesystem::path dir = p.has_parent_path() ? p.parent_path() : std::filesystem::path(".");
+    if (!std::filesystem::is_directory(dir, ec))
+        throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " does not exist");
+    if (::access(dir.c_str(), W_OK) != 0)
+        throw tvvr::error(std::string(option) + " " + file + ": the directory " + dir.string() + " is not writable");
+    const bool exists = std::filesystem::exists(p, ec);
+    if (exists) {
+        if (!std::filesystem::is_regular_file(p, ec)) throw tvvr::error(std::string(option) + " " + file + ": not a regular file");
+        if (::access(p.c_str(), W_OK) != 0) throw tvvr::error(std::string(option) + " " + file + ": not writable");
+        if (summary_header) (void)metrics::check_summary_header(p, *summary_header);
+    }
+    // A file written whole (the metrics; a new summary) goes through a temporary beside it: try
+    // to create one now (under /proc, on a read-only mount, the create failed after every frame).
+    if (!summary_header || !exists || std::filesystem::file_size(p, ec) == 0) check_can_create(p, std::string(option) + " " + file);
+}
+
+// The outputs besides the frames can be written: the movie, the contact sheet, the CSV files.
+void check_output_files(const output::settings& out) {
+    if (!out.movie.empty()) check_beside_output(out.movie, out.out_dir, out.movie.string());
+    check_csv_output(out.metrics_csv, "--metrics", nullptr);
+    if (!out.contact_sheet.empty())
+        check_beside_output(out.contact_sheet, out.out_dir, "--contact-sheet " + out.contact_sheet.string());
+    const std::vector<std::string> header = summary_columns();
+    check_csv_output(out.summary_csv, "--summary", &header);
 }
 
 }  // namespace
@@ -199,51 +247,69 @@ int max_processors() {
     return static_cast<int>(std::max<long>(64, 16 * std::max<long>(1, cores)));
 }
 
-void check_options(const options& o, bool with_partitions) {
-    (void)check_partition(o.processors, with_partitions ? o.partitions : 1);
-    if (o.processors > max_processors())
-        throw tvvr::error("-P " + std::to_string(o.processors) + ": at most " + std::to_string(max_processors()) +
+std::vector<std::string> summary_columns() {
+    std::vector<std::string> v(std::begin(summary_option_columns), std::end(summary_option_columns));
+    for (auto& c : metrics::summary_derived_columns()) v.push_back(std::move(c));
+    return v;
+}
+
+void check_options(const options& o) {
+    const flow_settings& f = o.flow;
+    (void)check_partition(f.processors, f.auto_partitions() ? 1 : f.partitions);
+    if (f.processors > max_processors())
+        throw tvvr::error("-P " + std::to_string(f.processors) + ": at most " + std::to_string(max_processors()) +
                           " nodes on this machine's " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) +
                           " cores (16 a core, at least 64): beyond that a run is all switching between threads and "
                           "messages between them");
-    if (o.readahead < 0) throw tvvr::error("--readahead " + std::to_string(o.readahead) + ": must be 0 or more");
-    // Below 1 kB/s a step of a few MB takes hours: a typo, not an emulated disk.
-    if (!(o.io.bandwidth_mbps == 0 || (o.io.bandwidth_mbps >= 0.001 && std::isfinite(o.io.bandwidth_mbps))))
-        throw tvvr::error("--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
-    if (!(o.render.step_voxels > 0 && o.render.step_voxels <= 64))
-        throw tvvr::error("--step: the sample distance must be in (0, 64] voxels");
-    if (!(o.render.ert > 0 && o.render.ert <= 1)) throw tvvr::error("--ert: the termination opacity must be in (0, 1]");
-    if (o.range) check_range(*o.range, "--range");
-    if (o.range && o.range_scope == range_mode::per_step) throw tvvr::error("--range: per-step or lo,hi, not both");
+    for (int l : f.regroup_to) (void)check_partition(f.processors, l);
+    io::check(o.io);
+    render::check(o.view);
+    if (o.view.range) check_range(*o.view.range, "--range");
+    output::check(o.output);
 }
 
 run_plan make_plan(const series& s, const options& o) {
+    check_options(o);
     if (s.size() == 0) throw tvvr::error("the series has no steps");
-    check_options(o, true);
     run_plan p;
     p.input = &s;
-    p.part = runtime::partition(o.processors, o.partitions);
-    const int gs = p.part.group_size();
-    p.allowed_L = {o.partitions};
-    for (int l : o.regroup_to) {
-        (void)check_partition(o.processors, l);
-        p.allowed_L.push_back(l);
+    // Each part as asked, whole; what it implies is derived below.
+    static_cast<flow_settings&>(p.flow) = o.flow;
+    static_cast<io::settings&>(p.io) = o.io;
+    static_cast<render::view_settings&>(p.view) = o.view;
+    p.output = o.output;
+    p.catch_signals = o.catch_signals;
+
+    // The L a frame may take: the one asked and regroup_to's, or with -L auto every divisor of
+    // P (with direct, the one the bricked store serves).
+    flow_plan& f = p.flow;
+    const int P = f.processors;
+    if (f.auto_partitions()) {
+        f.allowed_L = divisors(P);
+        if (f.dist == distribution::direct && s.bricked) {
+            const int store = s.bricked->decomp.size();
+            if (store >= 1 && P % store == 0) f.allowed_L = {P / store};
+        }
+    } else {
+        f.allowed_L = f.regroup_to;
+        f.allowed_L.push_back(f.partitions);
     }
-    std::sort(p.allowed_L.begin(), p.allowed_L.end());
-    p.allowed_L.erase(std::unique(p.allowed_L.begin(), p.allowed_L.end()), p.allowed_L.end());
-    const int L = p.allowed_L.back();  // the most groups: the sizes below are for the largest
-    const int max_gs = o.processors / p.allowed_L.front();
+    std::sort(f.allowed_L.begin(), f.allowed_L.end());
+    f.allowed_L.erase(std::unique(f.allowed_L.begin(), f.allowed_L.end()), f.allowed_L.end());
+    // -L auto's first frame is the policy's; its calibration starts at the most groups.
+    f.part = runtime::partition(P, f.auto_partitions() ? f.allowed_L.back() : f.partitions);
+    const int gs = f.part.group_size();
+    const int L = f.allowed_L.back();  // the most groups: the sizes below are for the largest
+    const int max_gs = P / f.allowed_L.front();
     // A pre-integrated segment's ends, half a step from its sample, are read from the ghost layer.
-    if (o.render.preintegrated && o.render.step_voxels > 2 && max_gs > 1)
-        throw tvvr::error("--sampling " + std::string(name_in(render::sampling_names, render::sampling_of(o.render))) +
-                          " with --step " + fmt(o.render.step_voxels) + ": a frame split into " + std::to_string(max_gs) +
+    const render::render_options& ro = o.view.render;
+    if (ro.preintegrated && ro.step_voxels > 2 && max_gs > 1)
+        throw tvvr::error("--sampling " + std::string(name_in(render::sampling_names, render::sampling_of(ro))) +
+                          " with --step " + fmt(ro.step_voxels) + ": a frame split into " + std::to_string(max_gs) +
                           " bricks needs a step of at most 2 voxels (a segment reaches half a step past its sample; the ghost layer is one "
                           "voxel deep)");
-    if (o.dist == distribution::direct && p.may_regroup())
+    if (f.dist == distribution::direct && p.may_regroup())
         throw tvvr::error("--distribution direct: a bricked store serves one group size, so the run cannot regroup");
-    p.pin = o.pin;
-    p.readahead = o.readahead;
-    p.io = o.io;
 
     p.line = make_timeline(s, o.steps, o.frames, o.interpolation);
     if (o.only_frames.empty()) {
@@ -259,10 +325,10 @@ run_plan make_plan(const series& s, const options& o) {
         }
     }
     bool shared_step = false;  // some step serves more than one frame
-    for (const frame_point& f : p.points) {
-        p.blends = p.blends || f.blends();
-        for (int k = 0; k < (f.blends() ? 2 : 1); ++k) {
-            const int st = k == 0 ? f.step0 : f.step1;
+    for (const frame_point& fp : p.points) {
+        p.blends = p.blends || fp.blends();
+        for (int k = 0; k < (fp.blends() ? 2 : 1); ++k) {
+            const int st = k == 0 ? fp.step0 : fp.step1;
             if (!p.read_steps.empty() && st <= p.read_steps.back()) {  // the frames' steps increase
                 shared_step = true;  // an earlier frame showed it too
                 continue;
@@ -270,13 +336,12 @@ run_plan make_plan(const series& s, const options& o) {
             p.read_steps.push_back(st);
         }
     }
-    if (o.dist == distribution::direct && (p.blends || shared_step))
+    if (f.dist == distribution::direct && (p.blends || shared_step))
         throw tvvr::error("--distribution direct: each step's bricks go to one frame's nodes, but this timeline shows a step in "
                           "more than one frame" + std::string(p.blends ? " (frames between steps blend two)" : "") +
                           "; use --distribution bricks");
 
-    p.dist = o.dist;
-    if (o.dist == distribution::direct) {
+    if (f.dist == distribution::direct) {
         if (!s.bricked)
             throw tvvr::error(
                 "--distribution direct needs a bricked store: make one with tvvr convert INPUT -o DIR --bricks " +
@@ -288,12 +353,12 @@ run_plan make_plan(const series& s, const options& o) {
         p.decomp = s.bricked->decomp;
         p.decomps[gs] = p.decomp;
     } else {
-        for (int l : p.allowed_L) {
-            const int g = o.processors / l;
+        for (int l : f.allowed_L) {
+            const int g = P / l;
             try {
                 p.decomps[g] = decompose(s.dims, g);
             } catch (const tvvr::error&) {
-                throw tvvr::error("-P " + std::to_string(o.processors) + " -L " + std::to_string(l) + ": a " +
+                throw tvvr::error("-P " + std::to_string(P) + " -L " + std::to_string(l) + ": a " +
                                   std::to_string(s.dims.x) + "x" + std::to_string(s.dims.y) + "x" +
                                   std::to_string(s.dims.z) + " volume is too small for groups of " + std::to_string(g) +
                                   " nodes (P/L; each node needs a brick of at least one voxel); lower -P or raise -L");
@@ -301,48 +366,35 @@ run_plan make_plan(const series& s, const options& o) {
         }
         p.decomp = p.decomps.at(gs);
     }
-    p.sync = o.sync;
-    for (int l : p.allowed_L) {
-        const int g = o.processors / l;
-        if (o.compositor == composite::strategy::binary_swap && (g & (g - 1)) != 0)
+    for (int l : f.allowed_L) {
+        const int g = P / l;
+        if (f.compositor == composite::strategy::binary_swap && (g & (g - 1)) != 0)
             throw tvvr::error("--compositor binary-swap needs a group size that is a power of two, not " +
                               std::to_string(g) + "; use direct-send or auto");
     }
-    p.compositor = o.compositor;
-    p.render = o.render;
-    check_work(s, o);
+    check_work(s, o.view);
 
-    p.write_frames = o.write_frames;
-    p.out_dir = o.out_dir;
-    p.format = o.format;
-    p.background = o.background;
-    p.skip_unreadable_steps = o.skip_unreadable_steps;
-    p.catch_signals = o.catch_signals;
-
-    p.window = o.sync == sync_mode::lockstep ? 1 : 2;
-    p.data_capacity = o.dist == distribution::slices ? 16 : 1;
-    p.peer_capacity = static_cast<std::size_t>(4 * max_gs);
-    p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
+    f.window = f.sync == sync_mode::lockstep ? 1 : 2;
+    f.data_capacity = f.dist == distribution::slices ? 16 : 1;
+    f.peer_capacity = static_cast<std::size_t>(4 * max_gs);
+    f.host_capacity = static_cast<std::size_t>(2 * P + 2);
     // K steps read ahead, the one being distributed, the one the collector may still hold;
     // with direct, each group's nodes keep a read buffer until their init ends.
     // A blending frame holds its two steps at once: one more.
-    p.pool_steps = o.readahead + 2 + (p.blends ? 1 : 0) + (o.dist == distribution::direct ? L : 0);
+    p.io.pool_steps = o.io.readahead + 2 + (p.blends ? 1 : 0) + (f.dist == distribution::direct ? L : 0);
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
-    p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);
+    f.frames_in_flight_bound = o.io.readahead + 1 + L * (f.window + 2);
 
-    p.camera = o.camera;
     p.memory_bytes = check_memory(s, p);  // before the range scan reads the series
 
     p.range = plan_range(s, o, p);
-    if (p.range.mode == range_mode::per_step && o.transfer_function.placement == render::tf_placement::preset_range)
-        throw tvvr::error("--range per-step cannot go with --tf-range preset: the colour map's data values would land "
-                          "somewhere else in every frame; use --tf-range data");
-    p.tf = render::load_transfer_function(o.transfer_function, p.range.range);
-    if (!o.camera_path.empty()) {
-        if (o.camera.orbit_deg_per_frame != 0) throw tvvr::error("--orbit cannot go with --camera-path (give the azimuth in the path)");
-        p.path = render::load_camera_path(o.camera_path.string());
-        if (p.path.by_time) {
+    view_plan& v = p.view;
+    v.tf = render::load_transfer_function(v.transfer_function, p.range.range);
+    const camera_params& cam = v.camera;
+    if (!v.camera_path.empty()) {
+        v.path = render::load_camera_path(v.camera_path.string());
+        if (v.path.by_time) {
             std::vector<double> times;
             for (int i = 0; i < s.size(); ++i) {
                 const auto t = s.time_of(i);
@@ -351,80 +403,42 @@ run_plan make_plan(const series& s, const options& o) {
                     break;
                 }
                 if (!times.empty() && *t < times.back())
-                    throw tvvr::error(o.camera_path.string() + ": keyframes at \"time\" need the series' times in order, but step " +
+                    throw tvvr::error(v.camera_path.string() + ": keyframes at \"time\" need the series' times in order, but step " +
                                       std::to_string(i) + "'s comes before step " + std::to_string(i - 1) + "'s");
                 times.push_back(*t);
             }
-            p.path = render::place_on_steps(p.path, times, o.camera_path.string());
-            p.path_on_steps = true;
+            v.path = render::place_on_steps(v.path, times, v.camera_path.string());
+            v.path_on_steps = true;
         }
-        load_path_tfs(p, o);
-    } else if (o.camera.orbit_deg_per_frame != 0) {
+        load_path_tfs(v, p.range.range);
+    } else if (cam.orbit_deg_per_frame != 0) {
         // The orbit turns by frame of the timeline (a still volume orbits too).
         const int last = std::max(1, p.line.size() - 1);
-        const double end = o.camera.azimuth_deg + o.camera.orbit_deg_per_frame * last;
+        const double end = cam.azimuth_deg + cam.orbit_deg_per_frame * last;
         if (!(std::abs(end) <= render::max_azimuth_deg))
-            throw tvvr::error("--orbit " + fmt(o.camera.orbit_deg_per_frame) + ": the azimuth reaches " + fmt(end) +
+            throw tvvr::error("--orbit " + fmt(cam.orbit_deg_per_frame) + ": the azimuth reaches " + fmt(end) +
                               " degrees at frame " + std::to_string(last) + ", beyond +-1e9 (the limit)");
-        p.path = render::orbit_path(o.camera, o.camera.orbit_deg_per_frame, p.line.size() - 1);
+        v.path = render::orbit_path(cam, cam.orbit_deg_per_frame, p.line.size() - 1);
     }
     // Bad camera options (or a path that leaves the valid range) fail here, not on a node.
-    if (!std::isfinite(o.camera.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
-    if (!std::isfinite(o.camera.elevation_deg)) throw tvvr::error("--elevation: must be a finite number of degrees");
-    if (!std::isfinite(o.camera.distance)) throw tvvr::error("--distance: must be finite");
-    if (!(o.camera.distance > 0)) throw tvvr::error("--distance " + fmt(o.camera.distance) + ": must be positive");
-    if (!(o.camera.fov_deg > 0 && o.camera.fov_deg < 180))
-        throw tvvr::error("--fov " + fmt(o.camera.fov_deg) + ": the field of view must lie in (0, 180) degrees");
-    {
-        const auto& u = o.camera.up;
-        if (u[0] == 0 && u[1] == 0 && u[2] == 0) throw tvvr::error("--up 0,0,0: must not be zero");
-        if (!std::isfinite(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
-            throw tvvr::error("--up " + fmt(u[0]) + "," + fmt(u[1]) + "," + fmt(u[2]) + ": its length overflows a double");
-    }
-    if (!(o.camera.zoom > 0 && std::isfinite(o.camera.zoom))) throw tvvr::error("--zoom " + fmt(o.camera.zoom) + ": must be positive and finite");
-    if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be a finite number of degrees");
-    if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
-    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
+    (void)render::make_camera(cam, s.dims, s.spacing, 0);
     // Every frame of the timeline, not only this plan's (--resume renders some): a path or
     // orbit that leaves the valid range late fails before the first frame of any run of it.
-    for (const frame_point& f : p.line.frames) {
+    for (const frame_point& fp : p.line.frames) {
         try {
-            (void)p.camera_for(f);
+            (void)p.camera_for(fp);
         } catch (const tvvr::error& e) {
-            const std::string where = !o.camera_path.empty() ? o.camera_path.string()
-                                      : o.camera.orbit_deg_per_frame != 0
-                                          ? "--orbit " + fmt(o.camera.orbit_deg_per_frame)
-                                          : std::string("the camera");
-            throw tvvr::error(where + ": at frame " + std::to_string(f.number) + ": " + e.what());
+            const std::string where = !v.camera_path.empty() ? v.camera_path.string()
+                                      : cam.orbit_deg_per_frame != 0 ? "--orbit " + fmt(cam.orbit_deg_per_frame)
+                                                                     : std::string("the camera");
+            throw tvvr::error(where + ": at frame " + std::to_string(fp.number) + ": " + e.what());
         }
     }
 
-    p.annotations = o.annotations;
-    p.variable = o.variable.empty() ? s.variable : o.variable;  // the legend's caption: --var, or the reader's choice
-    if (!o.movie.empty()) {
-        if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
-        output::check_movie_path(o.movie);
-        // Its directory exists and takes a file, unless it is the output directory, made below
-        // (a movie in a missing directory failed after the output directory was made).
-        auto dir_of = [](const std::filesystem::path& d) {  // "frames/" and "frames" alike
-            std::filesystem::path c = std::filesystem::weakly_canonical(d).lexically_normal();
-            return c.has_filename() ? c : c.parent_path();
-        };
-        if (dir_of(o.movie.has_parent_path() ? o.movie.parent_path() : std::filesystem::path(".")) != dir_of(o.out_dir))
-            check_can_create(o.movie, o.movie.string());
-    }
-    p.movie = o.movie;
-    if (!o.movie.empty() && o.movie_from_files && o.format != frame_format::png && o.format != frame_format::both)
-        throw tvvr::error("--movie " + o.movie.string() + " with --resume: the movie is made from the PNG frame files, so it "
-                          "needs --format png or both, not " + std::string(name_in(frame_format_names, o.format)));
-    p.movie_from_files = !o.movie.empty() && o.movie_from_files;
-    if (o.movie_settings.fps < 1 || o.movie_settings.fps > 240)
-        throw tvvr::error("--fps " + std::to_string(o.movie_settings.fps) + ": expected 1 to 240");
-    p.movie_settings = o.movie_settings;
-    if (o.format == frame_format::none && o.movie.empty() && o.write_frames)
-        throw tvvr::error("--format none writes no frames: give --movie FILE, or --no-output to render without writing");
+    if (p.output.variable.empty()) p.output.variable = s.variable;  // the legend's caption: --var, or the reader's choice
+    check_output_files(p.output);
     // Last, once every check passed: a refused run leaves no empty output directory behind.
-    if (o.write_frames) check_output_dir(o.out_dir);
+    if (p.output.write_frames) check_output_dir(p.output.out_dir);
     return p;
 }
 
@@ -437,12 +451,12 @@ value_range run_plan::range_of(const frame_point& p) const {
     return {a.lo + w * (b.lo - a.lo), a.hi + w * (b.hi - a.hi)};
 }
 
-double run_plan::path_position(const frame_point& p) const { return path_on_steps ? p.step_position() : p.number; }
+double run_plan::path_position(const frame_point& p) const { return view.path_on_steps ? p.step_position() : p.number; }
 
 camera_params run_plan::params_for(const frame_point& p) const {
-    camera_params c = camera;
-    if (!path.empty()) {
-        c = render::camera_at(path, camera, path_position(p));
+    camera_params c = view.camera;
+    if (!view.path.empty()) {
+        c = render::camera_at(view.path, view.camera, path_position(p));
         c.orbit_deg_per_frame = 0;  // the path holds the orbit
     }
     if (!c.focus)  // the volume's centre, computed as make_camera computes it (bit for bit)
@@ -453,32 +467,32 @@ camera_params run_plan::params_for(const frame_point& p) const {
 }
 
 render::transfer_function run_plan::tf_of(const frame_point& p) const {
-    if (tf_keys.empty() && opacity_keys.empty()) return tf;
+    if (view.tf_keys.empty() && view.opacity_keys.empty()) return view.tf;
     const double at = path_position(p);
-    double scale = tf.opacity_scale;
-    if (!opacity_keys.empty()) {
-        if (at <= opacity_keys.front().first) {
-            scale = opacity_keys.front().second;
-        } else if (at >= opacity_keys.back().first) {
-            scale = opacity_keys.back().second;
+    double scale = view.tf.opacity_scale;
+    if (!view.opacity_keys.empty()) {
+        if (at <= view.opacity_keys.front().first) {
+            scale = view.opacity_keys.front().second;
+        } else if (at >= view.opacity_keys.back().first) {
+            scale = view.opacity_keys.back().second;
         } else {
-            const auto it = std::upper_bound(opacity_keys.begin(), opacity_keys.end(), at,
+            const auto it = std::upper_bound(view.opacity_keys.begin(), view.opacity_keys.end(), at,
                                              [](double v, const std::pair<double, double>& k) { return v < k.first; });
             const auto& [a0, s0] = *(it - 1);
             const auto& [a1, s1] = *it;
             scale = s0 + (at - a0) / (a1 - a0) * (s1 - s0);
         }
     }
-    render::transfer_function out = tf;
-    if (!tf_keys.empty()) {
-        if (at <= tf_keys.front().at) {
-            out = tf_keys.front().tf;
-        } else if (at >= tf_keys.back().at) {
-            out = tf_keys.back().tf;
+    render::transfer_function out = view.tf;
+    if (!view.tf_keys.empty()) {
+        if (at <= view.tf_keys.front().at) {
+            out = view.tf_keys.front().tf;
+        } else if (at >= view.tf_keys.back().at) {
+            out = view.tf_keys.back().tf;
         } else {
-            const auto it = std::upper_bound(tf_keys.begin(), tf_keys.end(), at, [](double v, const tf_key& k) { return v < k.at; });
-            const tf_key& a = *(it - 1);
-            const tf_key& b = *it;
+            const auto it = std::upper_bound(view.tf_keys.begin(), view.tf_keys.end(), at, [](double v, const view_plan::tf_key& k) { return v < k.at; });
+            const view_plan::tf_key& a = *(it - 1);
+            const view_plan::tf_key& b = *it;
             const double w = (at - a.at) / (b.at - a.at);
             if (a.what == b.what || w == 0.0) out = a.tf;  // the same map on both sides: nothing to blend
             else return render::blend(a.tf, b.tf, w, scale);
@@ -500,11 +514,11 @@ std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, con
     v->camera = render::make_camera(v->params, plan.input->dims, plan.input->spacing, v->point.number);
     v->tf = plan.tf_of(v->point);
     v->range = plan.range_of(v->point);
-    if (plan.render.preintegrated) {
+    if (plan.view.render.preintegrated) {
         if (previous && previous->preint && previous->tf == v->tf) v->preint = previous->preint;
         else
             v->preint = std::make_shared<const render::preint_table>(
-                render::make_preint_table(v->tf, plan.render.step_voxels / 2, plan.render.preint_table_size));
+                render::make_preint_table(v->tf, plan.view.render.step_voxels / 2, plan.view.render.preint_table_size));
     }
     return v;
 }
@@ -515,11 +529,11 @@ int run_plan::peer_messages_per_frame(int gs, int rank) const {
     // does), so any order gives it.
     std::vector<int> order(static_cast<std::size_t>(gs));
     for (int i = 0; i < gs; ++i) order[static_cast<std::size_t>(i)] = i;
-    const composite::schedule s = composite::make_schedule(compositor, order, 64);
+    const composite::schedule s = composite::make_schedule(flow.compositor, order, 64);
     int n = 0;
     for (const auto& round : s.ranks[static_cast<std::size_t>(rank)].rounds)
         n += static_cast<int>(round.receives.size());
-    if (sync == sync_mode::lockstep) n += 3 * (gs - 1);
+    if (flow.sync == sync_mode::lockstep) n += 3 * (gs - 1);
     return n;
 }
 

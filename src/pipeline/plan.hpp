@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <string>
 #include <map>
 #include <memory>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "composite/schedule.hpp"
 #include "io/io_manager.hpp"
 #include "metrics/metrics.hpp"
+#include "output/settings.hpp"
 #include "pipeline/options.hpp"
 #include "pipeline/range.hpp"
 #include "pipeline/timeline.hpp"
@@ -42,47 +44,36 @@ namespace tvvr::pipeline {
 // make_plan() is the only place that checks what a caller asked for, and its errors are the
 // only ones that speak of command-line options. Below it (runtime, io, model, the coroutines)
 // values are valid by construction and only asserted.
-struct run_plan {
-    const series* input = nullptr;  // borrowed: the series must outlive the plan
-    timeline line;                  // every frame of the run's timeline, and the selected steps
-    std::vector<frame_point> points;  // points[frame]: the timeline frame the run renders at position frame
-    std::vector<int> read_steps;    // the series steps the frames need, increasing: each is read once
-    bool blends = false;            // some frame blends two steps (the host holds two at once)
-
-    // What was asked, checked.
+// The flow part of a run, checked (flow_settings, as asked), and the sizes it implies
+// (docs/pipeline.md).
+struct flow_plan : flow_settings {
     runtime::partition part{1, 1};  // the partitioning of the first frame
-    // Every L the run may render a frame under (part.groups() and options::regroup_to), ascending.
+    // Every L the run may render a frame under (part.groups() and regroup_to; with -L auto every
+    // divisor of P, or the bricked store's), ascending.
     std::vector<int> allowed_L;
-    runtime::pin_mode pin = runtime::pin_mode::automatic;
-    int readahead = 1;  // K
-    io::io_options io;
-    distribution dist = distribution::bricks;
-    sync_mode sync = sync_mode::dataflow;
-    camera_params camera;
-    render::render_options render;
-    composite::strategy compositor = composite::strategy::automatic;
-    bool write_frames = true;
-    std::filesystem::path out_dir;  // exists and is writable when write_frames
-    frame_format format = frame_format::exr;
-    std::array<float, 3> background{0.0f, 0.0f, 0.0f};
-    output::annotation_set annotations;  // drawn on PNG and movie frames
-    std::string variable;                // the legend's caption
-    std::filesystem::path movie;         // empty: no movie; else .mp4 or .webm, checked
-    output::movie_settings movie_settings;
-    bool movie_from_files = false;       // the movie is made from the PNG files after the run (options)
-    // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
-    render::camera_path path;
-    bool path_on_steps = false;  // the path was keyed by time and placed on the steps (render::place_on_steps)
-    bool skip_unreadable_steps = false;
-    bool catch_signals = false;
+    int window = 2;                  // frames a node works on at once: 2 dataflow, 1 lockstep
+    std::size_t data_capacity = 1;   // a node's data inbox, in messages: 1, or 16 slices
+    std::size_t peer_capacity = 4;   // a node's peer inbox: a frame's pieces from every peer fit
+    std::size_t host_capacity = 4;   // the host's inbox
+    int frames_in_flight_bound = 0;  // K + 1 + L (window + 2), the largest L: frames between read and appearance
+};
 
-    // Resolved from the data.
-    resolved_range range;  // the transfer function's value range (or each step's), and where it came from
+// The I/O part, checked (io::settings, as asked), the read-ahead's pool and the reads the range
+// scan kept for the run.
+struct io_plan : io::settings {
+    int pool_steps = 3;  // read-ahead buffers, in steps: K + 2 (+ L with direct)
     // The range scan's read buffers of the frames' steps, when the series fits the memory the
     // scan may keep (docs/formats.md): the run's read-ahead takes them instead of reading the
     // steps again. Null, or empty once a run took them.
     std::shared_ptr<kept_reads> kept;
-    render::transfer_function tf;  // --tf; a camera path may change it frame by frame (tf_of)
+};
+
+// The view part, checked (render::view_settings, as asked), and what its files hold, loaded once.
+struct view_plan : render::view_settings {
+    // The camera path (--camera-path, or --orbit as a two-keyframe path); empty: a fixed camera.
+    render::camera_path path;
+    bool path_on_steps = false;  // the path was keyed by time and placed on the steps (render::place_on_steps)
+    render::transfer_function tf;  // --tf; a camera path may change it frame by frame (run_plan::tf_of)
     // The camera path's keyframes that set a transfer function (position on the path, what the
     // keyframe named, the map loaded) or an opacity scale, in path order; both empty without.
     struct tf_key {
@@ -92,17 +83,28 @@ struct run_plan {
     };
     std::vector<tf_key> tf_keys;
     std::vector<std::pair<double, double>> opacity_keys;  // (position, opacity scale)
-    decomposition decomp;  // of the volume into one group's bricks (the store's with direct), at part
-    std::map<int, decomposition> decomps;  // by group size, for every L in allowed_L
+};
 
-    // Derived sizes (docs/pipeline.md).
-    int window = 2;                  // frames a node works on at once: 2 dataflow, 1 lockstep
-    std::size_t data_capacity = 1;   // a node's data inbox, in messages: 1, or 16 slices
-    std::size_t peer_capacity = 4;   // a node's peer inbox: a frame's pieces from every peer fit
-    std::size_t host_capacity = 4;   // the host's inbox
-    int pool_steps = 3;              // read-ahead buffers, in steps: K + 2 (+ L with direct)
+struct run_plan {
+    const series* input = nullptr;  // borrowed: the series must outlive the plan
+    timeline line;                  // every frame of the run's timeline, and the selected steps
+    std::vector<frame_point> points;  // points[frame]: the timeline frame the run renders at position frame
+    std::vector<int> read_steps;    // the series steps the frames need, increasing: each is read once
+    bool blends = false;            // some frame blends two steps (the host holds two at once)
+
+    // The parts, each as its module's settings type, checked, with what it implies. Each is the
+    // options' part as asked, taken whole (make_plan copies no field one by one).
+    flow_plan flow;
+    io_plan io;
+    view_plan view;
+    output::settings output;  // `variable` filled in (the series' when not asked); out_dir exists and is writable when frames are written
+    bool catch_signals = false;
+
+    // Resolved from the data.
+    resolved_range range;  // the transfer function's value range (or each step's), and where it came from
+    decomposition decomp;  // of the volume into one group's bricks (the store's with direct), at flow.part
+    std::map<int, decomposition> decomps;  // by group size, for every L in flow.allowed_L
     std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes), checked
-    int frames_in_flight_bound = 0;  // K + 1 + L (window + 2), the largest L: frames between read and appearance
 
     int frames() const { return static_cast<int>(points.size()); }
     const frame_point& point(int frame) const { return points[static_cast<std::size_t>(frame)]; }
@@ -127,7 +129,7 @@ struct run_plan {
     int peer_messages_per_frame(int group_size, int rank) const;
     // The decomposition of a group of `group_size` (one of allowed_L's group sizes).
     const decomposition& decomp_for(int group_size) const { return decomps.at(group_size); }
-    bool may_regroup() const { return allowed_L.size() > 1; }
+    bool may_regroup() const { return flow.allowed_L.size() > 1; }
 };
 
 // Everything a frame is rendered and written with besides its voxels: computed once, on the host,
@@ -159,14 +161,15 @@ inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
 
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
-// (or the file) and the problem: -P below 1, an L that does not divide P (listing the valid
-// ones), a negative --readahead, a step not in the series, --distribution direct without a
-// store bricked for P/L, --compositor binary-swap for a group size that is not a power of two,
-// an output directory that cannot be made or written, a run that needs more memory than the
-// machine has, a bad camera, transfer function or value range (every check of --range is
-// here). Creates o.out_dir when frames are written. Any thread; reads the series' headers only,
-// and scans every step through an I/O manager of its own when no header gives the range
-// (o.known_range aside), keeping the read buffers for the run when the series fits.
+// (or the file) and the problem: every check of check_options, then a step not in the series,
+// --distribution direct without a store bricked for P/L, --compositor binary-swap for a group
+// size that is not a power of two, a volume too small for the groups, too much work per frame, a
+// run that needs more memory than the machine has, a bad camera against the volume, transfer
+// function or camera path file, a movie, contact sheet, --metrics or --summary file that cannot
+// be written, an output directory that cannot be made or written. Creates o.output.out_dir when
+// frames are written, last, once every other check passed. Any thread; reads the series'
+// headers only, and scans every step through an I/O manager of its own when no header gives the
+// range (o.known_range aside), keeping the read buffers for the run when the series fits.
 run_plan make_plan(const series& s, const options& o);
 
 // Checks -P and -L alone (make_plan does too): throws tvvr::error naming them, listing the
@@ -176,9 +179,15 @@ runtime::partition check_partition(int processors, int partitions);
 // The most nodes a run may have on this machine: 16 a core, at least 64 (check_options).
 int max_processors();
 
-// The checks of make_plan that need no series: -P, -L (unless `with_partitions` is false, as
-// for -L auto, which chooses it), --readahead, --io-bandwidth, --step, --ert, --range.
-void check_options(const options& o, bool with_partitions);
+// The checks of make_plan that need no series: -P, -L (0 for -L auto), --regroup's, and each
+// part's own (io::check, render::check, output::check, check_range for --range).
+void check_options(const options& o);
+
+// The --summary row's columns: these run options, then metrics::summary_derived_columns().
+inline constexpr const char* summary_option_columns[] = {
+    "P",      "L",      "K",          "image",         "distribution", "sync",    "compositor", "io",
+    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores"};
+std::vector<std::string> summary_columns();
 
 // Test hooks: production code never fills them (the CLI passes none). Read by the run's
 // coroutines on the threads named below.

@@ -15,9 +15,7 @@
 
 namespace tvvr::pipeline {
 
-// --range per-step normalises each frame by its own step's min/max; otherwise one range holds
-// for every frame of the run.
-enum class range_mode : std::uint8_t { series, per_step };
+using tvvr::range_mode;  // common/value_range.hpp: the view's settings (render/) name it too
 
 // Where a run's value range came from.
 enum class range_source : std::uint8_t { option, header, scan };

@@ -6,7 +6,7 @@ builtin_presets = custom_target('builtin_presets',
   output : 'builtin_presets.cpp',
   command : [python3, files('presets/embed.py'), '@OUTPUT@', 'builtin_preset_files', '@INPUT@'])
 render_lib = static_library('tvvr_render',
-  files('camera.cpp', 'camera_path.cpp', 'colour_space.cpp', 'transfer_function.cpp', 'preintegration.cpp', 'init.cpp', 'raycast.cpp', 'raycast_simd.cpp', 'init_simd.cpp'), builtin_presets,
+  files('camera.cpp', 'camera_path.cpp', 'view_settings.cpp', 'colour_space.cpp', 'transfer_function.cpp', 'preintegration.cpp', 'init.cpp', 'raycast.cpp', 'raycast_simd.cpp', 'init_simd.cpp'), builtin_presets,
   include_directories : inc,
   dependencies : [volume_dep, json_dep, hwy_dep])
 render_dep = declare_dependency(link_with : render_lib, include_directories : inc,

@@ -23,27 +23,27 @@ using tvvr::test::temp_dir;
 // then equal the single-brick frame within 1e-5), no files unless a test asks.
 inline pipeline::options small_options(int P, int L) {
     pipeline::options o;
-    o.processors = P;
-    o.partitions = L;
-    o.camera.width = 40;
-    o.camera.height = 36;
-    o.camera.orbit_deg_per_frame = 7;  // each step a different view: visibility order changes
-    o.render.ert = 1.0;
-    o.write_frames = false;
-    o.pin = runtime::pin_mode::automatic;
+    o.flow.processors = P;
+    o.flow.partitions = L;
+    o.view.camera.width = 40;
+    o.view.camera.height = 36;
+    o.view.camera.orbit_deg_per_frame = 7;  // each step a different view: visibility order changes
+    o.view.render.ert = 1.0;
+    o.output.write_frames = false;
+    o.flow.pin = runtime::pin_mode::automatic;
     return o;
 }
 
 // The frame of series step `step` rendered by one brick, in one thread, with no pipeline.
 inline tvvr::image reference_frame(const series& s, int step, const pipeline::options& o) {
-    const value_range range = pipeline::resolve_range(s, {.option = o.range}).range;
+    const value_range range = pipeline::resolve_range(s, {.option = o.view.range}).range;
     const std::vector<std::byte> voxels = read_step(s, step);
     const box3 all = box3::whole(s.dims);
     const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
-    const render::camera cam = render::make_camera(o.camera, s.dims, s.spacing, step);
-    const render::transfer_function tf = render::load_transfer_function(o.transfer_function, range);
+    const render::camera cam = render::make_camera(o.view.camera, s.dims, s.spacing, step);
+    const render::transfer_function tf = render::load_transfer_function(o.view.transfer_function, range);
     tvvr::image img;
-    render::render_brick(b, cam, tf, o.render, img);
+    render::render_brick(b, cam, tf, o.view.render, img);
     return img;
 }
 

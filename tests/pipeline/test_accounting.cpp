@@ -21,10 +21,10 @@ BOOST_AUTO_TEST_CASE(utilisation_stays_at_most_one_when_the_nodes_wait_for_a_slo
         // several times longer per frame than the nodes take to render one, while the host's
         // own thread keeps distributing. So the nodes, two steps in their window, wait to hand
         // their pieces over; counting that wait as delivering once put utilisation at 110-137%.
-        o.camera.width = o.camera.height = 512;
-        o.write_frames = true;
-        o.format = pipeline::frame_format::both;
-        o.out_dir = dir.path() / ("out" + std::to_string(L));
+        o.view.camera.width = o.view.camera.height = 512;
+        o.output.write_frames = true;
+        o.output.format = pipeline::frame_format::both;
+        o.output.out_dir = dir.path() / ("out" + std::to_string(L));
         const auto r = pipeline::animate(s, o);
         const metrics::derived d = metrics::derive(r.log);
         BOOST_TEST_CONTEXT("L " << L) {

@@ -56,8 +56,8 @@ BOOST_AUTO_TEST_CASE(every_partitioning_distribution_and_sync_renders_the_single
             for (auto dist : {pipeline::distribution::slices, pipeline::distribution::bricks, pipeline::distribution::direct}) {
                 for (auto sync : {pipeline::sync_mode::dataflow, pipeline::sync_mode::lockstep}) {
                     auto o = small_options(p, l);
-                    o.dist = dist;
-                    o.sync = sync;
+                    o.flow.dist = dist;
+                    o.flow.sync = sync;
                     const series s = dist == pipeline::distribution::direct ? data.bricked(p / l) : data.s;
                     const captured c = run_capturing(s, o);
                     check_frames(data, c,
@@ -73,13 +73,13 @@ BOOST_AUTO_TEST_CASE(preintegrated_frames_of_every_partitioning_equal_the_single
     // A segment that crosses a brick face takes its front value from the ghost layer the host or
     // the bricked store delivers with the brick.
     auto base = small_options(1, 1);
-    base.render.preintegrated = true;
+    base.view.render.preintegrated = true;
     synth_series data({21, 18, 24}, 3, base);
     for (const auto& [p, l] : {std::pair{2, 1}, std::pair{4, 1}, std::pair{4, 2}})
         for (auto dist : {pipeline::distribution::slices, pipeline::distribution::bricks, pipeline::distribution::direct}) {
             auto o = small_options(p, l);
-            o.render.preintegrated = true;
-            o.dist = dist;
+            o.view.render.preintegrated = true;
+            o.flow.dist = dist;
             const series s = dist == pipeline::distribution::direct ? data.bricked(p / l) : data.s;
             check_frames(data, run_capturing(s, o),
                          "preintegrated P=" + std::to_string(p) + " L=" + std::to_string(l) + " " + pipeline::distribution_name(dist));
@@ -97,10 +97,10 @@ BOOST_AUTO_TEST_CASE(a_run_that_regroups_at_every_frame_renders_each_frame_once_
         for (auto sync : {pipeline::sync_mode::dataflow, pipeline::sync_mode::lockstep}) {
             for (int k : {0, 2}) {
                 auto o = small_options(4, 1);
-                o.regroup_to = {2, 4};
-                o.dist = dist;
-                o.sync = sync;
-                o.readahead = k;
+                o.flow.regroup_to = {2, 4};
+                o.flow.dist = dist;
+                o.flow.sync = sync;
+                o.io.readahead = k;
                 // L = 1, 2, 4, 2, 1, ... : every change between two neighbours, both ways, while
                 // the frames of the L before are still in flight.
                 std::vector<int> asked;
@@ -134,8 +134,8 @@ BOOST_AUTO_TEST_CASE(a_run_that_regroups_at_every_frame_renders_each_frame_once_
     }
     // A bricked store serves one group size: such a run cannot regroup.
     auto o = small_options(2, 1);
-    o.regroup_to = {2};
-    o.dist = pipeline::distribution::direct;
+    o.flow.regroup_to = {2};
+    o.flow.dist = pipeline::distribution::direct;
     const series b = data.bricked(2);
     BOOST_CHECK_THROW((void)pipeline::make_plan(b, o), tvvr::error);
 }
@@ -148,7 +148,7 @@ void check_read_ahead_depths(io::backend_kind backend) {
             for (auto [p, l] : {std::pair{2, 1}, {2, 2}, {4, 2}}) {
                 auto o = small_options(p, l);
                 o.io.backend = backend;
-                o.readahead = k;
+                o.io.readahead = k;
                 const captured c = run_capturing(data.s, o);
                 check_frames(data, c, std::string(io::backend_name(backend)) + " K=" + std::to_string(k) + " P=" +
                                           std::to_string(p) + " L=" + std::to_string(l));
@@ -172,7 +172,7 @@ BOOST_AUTO_TEST_CASE(binary_swap_and_direct_send_agree_with_the_single_node_fram
     synth_series data({24, 16, 20}, 3, base);
     for (auto strategy : {composite::strategy::binary_swap, composite::strategy::direct_send}) {
         auto o = small_options(4, 1);
-        o.compositor = strategy;
+        o.flow.compositor = strategy;
         check_frames(data, run_capturing(data.s, o), strategy == composite::strategy::binary_swap ? "binary swap" : "direct send");
     }
     auto o = small_options(3, 1);  // a group of 3: direct send
@@ -184,7 +184,7 @@ BOOST_AUTO_TEST_CASE(two_hundred_tiny_steps_never_mix_and_stay_within_the_memory
     synth_series data({8, 8, 8}, 200, base);
     for (int k : {0, 2}) {
         auto o = small_options(4, 4);
-        o.readahead = k;
+        o.io.readahead = k;
         const captured c = run_capturing(data.s, o);
         check_frames(data, c, "P=4 L=4 K=" + std::to_string(k));
         BOOST_TEST(c.result.max_frames_in_flight >= 1);

@@ -3,6 +3,7 @@
 // change of L between frames loses and duplicates nothing.
 #include <boost/test/unit_test.hpp>
 
+#include <functional>
 #include <set>
 
 #include "fixture.hpp"
@@ -26,17 +27,21 @@ struct auto_fixture {
         for (int i = 0; i < steps; ++i) reference.push_back(reference_frame(s, i, small_options(1, 1)));
     }
     // Runs -L auto at P = 2, writing PNG frames to out/, keeping every assembled frame.
-    pipeline::auto_result run(pipeline::auto_settings set, std::map<int, tvvr::image>& frames, int& twice) {
-        auto o = small_options(2, 1);
-        o.write_frames = true;
-        o.out_dir = dir.path() / "out";
-        o.format = pipeline::frame_format::png;
+    pipeline::auto_result run(pipeline::regroup_settings set, std::map<int, tvvr::image>& frames, int& twice,
+                              const std::function<int(int, int)>& force = {}) {
+        auto o = small_options(2, 0);  // -L auto
+        o.output.write_frames = true;
+        o.output.out_dir = dir.path() / "out";
+        o.output.format = pipeline::frame_format::png;
         pipeline::run_hooks hooks;
         hooks.on_image = [&](int step, const tvvr::image& img) {
             if (!frames.emplace(step, img).second) ++twice;
         };
         if (set.cache.empty()) set.cache = dir.path() / "cache";
-        return pipeline::animate_auto(s, o, set, {}, hooks);
+        o.flow.regroup = set;
+        pipeline::auto_hooks ah;
+        ah.force_partitions = force;
+        return pipeline::animate_auto(pipeline::make_plan(s, o), ah, {}, hooks);
     }
     void check_once_and_equal(const pipeline::auto_result& r, const std::map<int, tvvr::image>& frames, int twice) {
         BOOST_TEST(!r.run.error);
@@ -99,7 +104,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
         fx.check_once_and_equal(r, frames, twice);
     }
     {
-        pipeline::auto_settings stale;
+        pipeline::regroup_settings stale;
         stale.cache_max_age_s = -1;  // anything written is older than that
         std::map<int, tvvr::image> frames;
         int twice = 0;
@@ -111,7 +116,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
     }
     {
         // Another machine's file (a different key) under this run's name.
-        const auto key = pipeline::cache_key_of(fx.s, small_options(2, 1));
+        const auto key = pipeline::cache_key_of(pipeline::make_plan(fx.s, small_options(2, 0)));
         auto other = key;
         other[0].second = "elsewhere";
         model::cached_calibration e;
@@ -130,7 +135,7 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
         fx.check_once_and_equal(r, frames, twice);
     }
     {
-        pipeline::auto_settings again;
+        pipeline::regroup_settings again;
         again.recalibrate = true;
         std::map<int, tvvr::image> frames;
         int twice = 0;
@@ -141,12 +146,10 @@ BOOST_AUTO_TEST_CASE(a_cached_calibration_is_found_used_and_refused_when_stale_o
 
 BOOST_AUTO_TEST_CASE(a_forced_change_of_l_mid_run_loses_and_duplicates_nothing, *utf::timeout(120)) {
     auto_fixture fx;
-    pipeline::auto_settings set;
-    // At every point where it may, the run moves to the other L.
-    set.force_partitions = [](int, int L) { return L == 1 ? 2 : 1; };
     std::map<int, tvvr::image> frames;
     int twice = 0;
-    const auto r = fx.run(set, frames, twice);
+    // At every point where it may, the run moves to the other L.
+    const auto r = fx.run({}, frames, twice, [](int, int L) { return L == 1 ? 2 : 1; });
     fx.check_once_and_equal(r, frames, twice);
     BOOST_TEST(r.changes.size() >= 2u);
     // Each change shows in the frames' L column, at the frame where it happened.

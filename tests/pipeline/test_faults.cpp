@@ -23,8 +23,8 @@ BOOST_AUTO_TEST_CASE(a_node_failing_mid_run_stops_it_with_its_error_and_keeps_wr
     for (auto [p, l] : {std::pair{1, 1}, {2, 2}, {4, 2}}) {
         const auto out = dir.path() / ("out" + std::to_string(p) + std::to_string(l));
         auto o = small_options(p, l);
-        o.write_frames = true;
-        o.out_dir = out;
+        o.output.write_frames = true;
+        o.output.out_dir = out;
         pipeline::run_hooks hooks;
         hooks.inject_failure_at = 7;
         int appeared = 0;
@@ -99,14 +99,14 @@ BOOST_AUTO_TEST_CASE(bad_run_options_are_errors_before_anything_runs) {
     auto o = small_options(4, 3);
     BOOST_TEST(message(o) == "-L 3: the number of partitions must divide P = 4; valid values: 1, 2, 4");
     o = small_options(2, 1);
-    o.dist = pipeline::distribution::direct;
+    o.flow.dist = pipeline::distribution::direct;
     BOOST_TEST(message(o).find("needs a bricked store") != std::string::npos);
     o = small_options(3, 1);
-    o.compositor = composite::strategy::binary_swap;
+    o.flow.compositor = composite::strategy::binary_swap;
     BOOST_TEST(message(o).find("power of two") != std::string::npos);
     o = small_options(1, 1);
-    o.write_frames = true;
-    o.out_dir = "/proc/tvvr-cannot-be-here";
+    o.output.write_frames = true;
+    o.output.out_dir = "/proc/tvvr-cannot-be-here";
     BOOST_TEST(message(o).find("/proc/tvvr-cannot-be-here") == 0u);
 }
 
@@ -131,8 +131,8 @@ BOOST_AUTO_TEST_CASE(a_step_truncated_after_the_start_stops_the_run_naming_the_f
     four_step_series data;
     data.truncate_step(3);
     auto o = small_options(2, 2);
-    o.write_frames = true;
-    o.out_dir = data.dir.path() / "out";
+    o.output.write_frames = true;
+    o.output.out_dir = data.dir.path() / "out";
     const pipeline::result r = pipeline::run_animation(pipeline::make_plan(data.s, o));
     BOOST_REQUIRE(r.error);
     try {
@@ -142,14 +142,14 @@ BOOST_AUTO_TEST_CASE(a_step_truncated_after_the_start_stops_the_run_naming_the_f
     }
     // The log holds exactly the frames whose files are there, and each of them is valid.
     int files = 0;
-    for (const auto& entry : std::filesystem::directory_iterator(o.out_dir)) {
+    for (const auto& entry : std::filesystem::directory_iterator(o.output.out_dir)) {
         BOOST_TEST(output::is_valid_frame(entry.path()), entry.path());
         ++files;
     }
     BOOST_TEST(files == static_cast<int>(r.log.frames.size()));
     for (const auto& f : r.log.frames)
-        BOOST_TEST(std::filesystem::exists(o.out_dir / output::frame_name(f.step, output::format::exr)));
-    BOOST_TEST(!std::filesystem::exists(o.out_dir / output::frame_name(3, output::format::exr)));
+        BOOST_TEST(std::filesystem::exists(o.output.out_dir / output::frame_name(f.step, output::format::exr)));
+    BOOST_TEST(!std::filesystem::exists(o.output.out_dir / output::frame_name(3, output::format::exr)));
 }
 
 BOOST_AUTO_TEST_CASE(with_skip_a_truncated_and_a_vanished_step_are_skipped_and_the_rest_rendered, *utf::timeout(60)) {
@@ -158,7 +158,7 @@ BOOST_AUTO_TEST_CASE(with_skip_a_truncated_and_a_vanished_step_are_skipped_and_t
     data.remove_step(4);
     for (auto [p, l] : {std::pair{1, 1}, {2, 2}, {4, 2}}) {
         auto o = small_options(p, l);
-        o.skip_unreadable_steps = true;
+        o.io.skip_unreadable_steps = true;
         const captured c = run_capturing(data.s, o);
         BOOST_TEST_CONTEXT("P=" << p << " L=" << l) {
             BOOST_TEST(!c.result.error);

@@ -42,18 +42,18 @@ BOOST_AUTO_TEST_CASE(the_movie_has_one_frame_per_step_in_step_order_from_three_g
     write_synth_series(dir.path() / "data", {24, 20, 16}, scalar_type::f32, steps);
     const series s = open_series({(dir.path() / "data").string()});
     pipeline::options o = small_options(3, 3);  // three groups of one: frames arrive out of order
-    o.camera.width = 64;
-    o.camera.height = 48;
-    o.camera.orbit_deg_per_frame = 25;  // each frame clearly different
-    o.write_frames = true;
-    o.out_dir = dir.path() / "out";
-    o.format = pipeline::frame_format::png;
-    o.movie = dir.path() / "out" / "movie.mp4";
-    o.movie_settings.fps = 10;
-    o.movie_settings.crf = 10;
+    o.view.camera.width = 64;
+    o.view.camera.height = 48;
+    o.view.camera.orbit_deg_per_frame = 25;  // each frame clearly different
+    o.output.write_frames = true;
+    o.output.out_dir = dir.path() / "out";
+    o.output.format = pipeline::frame_format::png;
+    o.output.movie = dir.path() / "out" / "movie.mp4";
+    o.output.movie_settings.fps = 10;
+    o.output.movie_settings.crf = 10;
     const pipeline::result r = pipeline::animate(s, o);
     BOOST_TEST(r.movie_frames == steps);
-    const test::movie_probe m = test::probe_movie(o.movie);
+    const test::movie_probe m = test::probe_movie(o.output.movie);
     BOOST_TEST(m.codec == AV_CODEC_ID_H264);
     BOOST_TEST(m.pix_fmt == AV_PIX_FMT_YUV420P);
     BOOST_TEST(m.rate.num == 10);
@@ -61,7 +61,7 @@ BOOST_AUTO_TEST_CASE(the_movie_has_one_frame_per_step_in_step_order_from_three_g
     BOOST_TEST_REQUIRE(m.frames() == steps);
     // Movie frame k is PNG frame k: the closest of all the PNGs, by far.
     std::vector<std::vector<double>> png;
-    for (int i = 0; i < steps; ++i) png.push_back(luma_of(output::read_png(o.out_dir / output::frame_name(i, output::format::png))));
+    for (int i = 0; i < steps; ++i) png.push_back(luma_of(output::read_png(o.output.out_dir / output::frame_name(i, output::format::png))));
     for (int k = 0; k < steps; ++k) {
         int best = -1;
         double best_d = 1e9;
@@ -82,38 +82,38 @@ BOOST_AUTO_TEST_CASE(a_resumed_movie_is_made_from_every_frame_file_in_timeline_o
     write_synth_series(dir.path() / "data", {24, 20, 16}, scalar_type::f32, 3);
     const series s = open_series({(dir.path() / "data").string()});
     pipeline::options o = small_options(2, 1);
-    o.camera.width = 64;
-    o.camera.height = 48;
-    o.camera.orbit_deg_per_frame = 25;
+    o.view.camera.width = 64;
+    o.view.camera.height = 48;
+    o.view.camera.orbit_deg_per_frame = 25;
     o.frames = 6;  // more frames than steps
-    o.write_frames = true;
-    o.out_dir = dir.path() / "out";
-    o.format = pipeline::frame_format::png;
-    o.movie = dir.path() / "out" / "movie.mp4";
-    o.movie_settings.crf = 10;
+    o.output.write_frames = true;
+    o.output.out_dir = dir.path() / "out";
+    o.output.format = pipeline::frame_format::png;
+    o.output.movie = dir.path() / "out" / "movie.mp4";
+    o.output.movie_settings.crf = 10;
     // What tvvr render --resume --movie passes when frames 1 and 4 are missing, on another P.
     (void)pipeline::animate(s, o);
-    std::filesystem::remove(o.movie);
-    for (int f : {1, 4}) std::filesystem::remove(o.out_dir / output::frame_name(f, output::format::png));
-    o.processors = 3;
+    std::filesystem::remove(o.output.movie);
+    for (int f : {1, 4}) std::filesystem::remove(o.output.out_dir / output::frame_name(f, output::format::png));
+    o.flow.processors = 3;
     o.only_frames = {1, 4};
-    o.movie_from_files = true;
+    o.output.resume = true;  // the movie from the frame files
     const pipeline::result r = pipeline::animate(s, o);
     BOOST_TEST(r.log.frames.size() == 2u);
     BOOST_TEST(r.movie_frames == 6);
-    const test::movie_probe m = test::probe_movie(o.movie);
+    const test::movie_probe m = test::probe_movie(o.output.movie);
     BOOST_TEST_REQUIRE(m.frames() == 6);
     for (int k = 0; k < 6; ++k) {  // movie frame k is PNG frame k, the closest of all by far
-        const auto png = luma_of(output::read_png(o.out_dir / output::frame_name(k, output::format::png)));
+        const auto png = luma_of(output::read_png(o.output.out_dir / output::frame_name(k, output::format::png)));
         BOOST_TEST(mean_abs(png, m.luma[static_cast<std::size_t>(k)]) < 3.0, "movie frame " << k);
         if (k > 0) {
-            const auto before = luma_of(output::read_png(o.out_dir / output::frame_name(k - 1, output::format::png)));
+            const auto before = luma_of(output::read_png(o.output.out_dir / output::frame_name(k - 1, output::format::png)));
             BOOST_TEST(mean_abs(before, m.luma[static_cast<std::size_t>(k)]) > mean_abs(png, m.luma[static_cast<std::size_t>(k)]));
         }
     }
     // A frame file missing at the end: no movie, an error naming the frame.
-    std::filesystem::remove(o.movie);
-    std::filesystem::remove(o.out_dir / output::frame_name(5, output::format::png));
+    std::filesystem::remove(o.output.movie);
+    std::filesystem::remove(o.output.out_dir / output::frame_name(5, output::format::png));
     o.only_frames = {2};
     try {
         (void)pipeline::animate(s, o);
@@ -121,9 +121,9 @@ BOOST_AUTO_TEST_CASE(a_resumed_movie_is_made_from_every_frame_file_in_timeline_o
     } catch (const tvvr::error& e) {
         BOOST_TEST(std::string(e.what()).find("frame_0005.png: --movie with --resume: the frame is missing") != std::string::npos, e.what());
     }
-    BOOST_TEST(!std::filesystem::exists(o.movie));
+    BOOST_TEST(!std::filesystem::exists(o.output.movie));
     // EXR frames alone cannot make it: refused before anything runs.
-    o.format = pipeline::frame_format::exr;
+    o.output.format = pipeline::frame_format::exr;
     BOOST_CHECK_THROW((void)pipeline::make_plan(s, o), tvvr::error);
 }
 
@@ -132,16 +132,16 @@ BOOST_AUTO_TEST_CASE(png_frames_are_annotated_and_exr_frames_are_identical_with_
     write_synth_series(dir.path() / "data", {16, 16, 16}, scalar_type::f32, 2);
     const series s = open_series({(dir.path() / "data").string()});
     pipeline::options o = small_options(2, 1);
-    o.camera.width = 96;
-    o.camera.height = 80;
-    o.write_frames = true;
-    o.format = pipeline::frame_format::both;
-    o.out_dir = dir.path() / "plain";
-    o.annotations = output::parse_annotations("none");
+    o.view.camera.width = 96;
+    o.view.camera.height = 80;
+    o.output.write_frames = true;
+    o.output.format = pipeline::frame_format::both;
+    o.output.out_dir = dir.path() / "plain";
+    o.output.annotations = output::parse_annotations("none");
     pipeline::animate(s, o);
-    o.out_dir = dir.path() / "annotated";
-    o.annotations = output::parse_annotations("time,legend,outline,axes");
-    o.annotations.title = "a title";
+    o.output.out_dir = dir.path() / "annotated";
+    o.output.annotations = output::parse_annotations("time,legend,outline,axes");
+    o.output.annotations.title = "a title";
     pipeline::animate(s, o);
     for (int i = 0; i < 2; ++i) {
         const auto a = output::read_exr(dir.path() / "plain" / output::frame_name(i, output::format::exr));
@@ -155,7 +155,7 @@ BOOST_AUTO_TEST_CASE(png_frames_are_annotated_and_exr_frames_are_identical_with_
         for (std::size_t k = 0; k < pa.rgb.size(); ++k) changed += pa.rgb[k] != pb.rgb[k];
         BOOST_TEST(changed > pa.rgb.size() / 50);  // legend, labels, outline, axes drawn
         // The bare PNG is the EXR's pixels over the background (within the EXR's half rounding).
-        const auto from_exr = output::over_background(a.image, o.background);
+        const auto from_exr = output::over_background(a.image, o.output.background);
         int off = 0;
         for (std::size_t k = 0; k < pa.rgb.size(); ++k) off += std::abs(int(pa.rgb[k]) - int(from_exr.rgb[k])) > 1;
         BOOST_TEST(off == 0);
@@ -173,26 +173,26 @@ BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_
         {"frame": 2, "azimuth": 80, "roll": 20, "zoom": 1.3, "focus": [8, 8, 6]},
         {"frame": 5, "azimuth": 200, "elevation": 60, "distance": 1.6, "roll": -10}]})";
     pipeline::options o = small_options(4, 2);
-    o.camera.orbit_deg_per_frame = 0;
-    o.camera_path = path_file;
-    o.write_frames = true;
-    o.out_dir = dir.path() / "out";
-    o.format = pipeline::frame_format::exr;
+    o.view.camera.orbit_deg_per_frame = 0;
+    o.view.camera_path = path_file;
+    o.output.write_frames = true;
+    o.output.out_dir = dir.path() / "out";
+    o.output.format = pipeline::frame_format::exr;
     const captured c = run_capturing(s, o);
     const render::camera_path path = render::load_camera_path(path_file.string());
     BOOST_TEST(c.frames.size() == static_cast<std::size_t>(steps));
-    const value_range range = pipeline::resolve_range(s, {.option = o.range}).range;
-    const render::transfer_function tf = render::load_transfer_function(o.transfer_function, range);
+    const value_range range = pipeline::resolve_range(s, {.option = o.view.range}).range;
+    const render::transfer_function tf = render::load_transfer_function(o.view.transfer_function, range);
     for (int st = 0; st < steps; ++st) {
-        tvvr::camera_params p = render::camera_at(path, o.camera, st);
+        tvvr::camera_params p = render::camera_at(path, o.view.camera, st);
         const std::vector<std::byte> voxels = read_step(s, st);
         const box3 all = box3::whole(s.dims);
         const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
         tvvr::image ref;
-        render::render_brick(b, render::make_camera(p, s.dims, s.spacing, st), tf, o.render, ref);
+        render::render_brick(b, render::make_camera(p, s.dims, s.spacing, st), tf, o.view.render, ref);
         const float diff = max_difference(c.frames.at(st), ref);
         BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
-        const auto exr = output::read_exr(o.out_dir / output::frame_name(st, output::format::exr));
+        const auto exr = output::read_exr(o.output.out_dir / output::frame_name(st, output::format::exr));
         BOOST_TEST(exr.attributes.camera.azimuth_deg == p.azimuth_deg, boost::test_tools::tolerance(1e-4));
         BOOST_TEST(exr.attributes.camera.zoom == p.zoom, boost::test_tools::tolerance(1e-5));
         BOOST_TEST(exr.attributes.camera.roll_deg == p.roll_deg, boost::test_tools::tolerance(1e-4));
@@ -202,7 +202,7 @@ BOOST_AUTO_TEST_CASE(every_frame_of_a_camera_path_equals_its_single_node_render_
         BOOST_TEST(rec.elevation_deg == p.elevation_deg, boost::test_tools::tolerance(1e-12));
     }
     // The keyframes themselves are met exactly.
-    BOOST_TEST(render::camera_at(path, o.camera, 2).azimuth_deg == 80.0, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(render::camera_at(path, o.view.camera, 2).azimuth_deg == 80.0, boost::test_tools::tolerance(1e-12));
 }
 
 BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::timeout(60)) {
@@ -210,13 +210,13 @@ BOOST_AUTO_TEST_CASE(orbit_frames_record_their_own_azimuth_not_the_first, *utf::
     write_synth_series(dir.path() / "data", {12, 12, 12}, scalar_type::f32, 3);
     const series s = open_series({(dir.path() / "data").string()});
     pipeline::options o = small_options(1, 1);
-    o.camera.azimuth_deg = 20;
-    o.camera.orbit_deg_per_frame = 15;
-    o.write_frames = true;
-    o.out_dir = dir.path() / "out";
+    o.view.camera.azimuth_deg = 20;
+    o.view.camera.orbit_deg_per_frame = 15;
+    o.output.write_frames = true;
+    o.output.out_dir = dir.path() / "out";
     pipeline::animate(s, o);
     for (int st = 0; st < 3; ++st)
-        BOOST_TEST(output::read_exr(o.out_dir / output::frame_name(st, output::format::exr)).attributes.camera.azimuth_deg == 20.0 + 15.0 * st,
+        BOOST_TEST(output::read_exr(o.output.out_dir / output::frame_name(st, output::format::exr)).attributes.camera.azimuth_deg == 20.0 + 15.0 * st,
                    boost::test_tools::tolerance(1e-4));
 }
 
@@ -244,12 +244,12 @@ BOOST_AUTO_TEST_CASE(a_path_that_changes_colour_map_and_opacity_renders_every_fr
         {"frame": 3, "azimuth": 60, "tf": "Viridis (matplotlib)", "opacity_scale": 2},
         {"frame": 5, "azimuth": 120, "tf": "Viridis (matplotlib)"}]})json";
     pipeline::options o = small_options(4, 2);
-    o.camera.orbit_deg_per_frame = 0;
-    o.camera_path = path_file;
+    o.view.camera.orbit_deg_per_frame = 0;
+    o.view.camera_path = path_file;
     const captured c = run_capturing(s, o);
     BOOST_TEST_REQUIRE(c.frames.size() == static_cast<std::size_t>(steps));
     pipeline::options one = o;
-    one.processors = one.partitions = 1;
+    one.flow.processors = one.flow.partitions = 1;
     const pipeline::run_plan plan = pipeline::make_plan(s, one);
     const value_range range = pipeline::resolve_range(s, {}).range;
     for (int st = 0; st < steps; ++st) {
@@ -257,7 +257,7 @@ BOOST_AUTO_TEST_CASE(a_path_that_changes_colour_map_and_opacity_renders_every_fr
         const box3 all = box3::whole(s.dims);
         const render::brick b = render::init_brick(voxels, s.type, all, all, s.dims, range);
         tvvr::image ref;
-        render::render_brick(b, plan.camera_for(plan.point(st)), plan.tf_of(plan.point(st)), o.render, ref);
+        render::render_brick(b, plan.camera_for(plan.point(st)), plan.tf_of(plan.point(st)), o.view.render, ref);
         const float diff = max_difference(c.frames.at(st), ref);
         BOOST_TEST(diff <= 1e-5f, "step " << st << " differs by " << diff);
     }
@@ -289,14 +289,14 @@ BOOST_AUTO_TEST_CASE(time_keyframes_follow_the_series_times_and_are_refused_outs
     const auto path_file = dir.path() / "path.json";
     std::ofstream(path_file) << R"([{"time": 0, "azimuth": 0}, {"time": 0.5, "azimuth": 90}, {"time": 0.75, "azimuth": 100}])";
     pipeline::options o = small_options(2, 2);
-    o.camera.orbit_deg_per_frame = 0;
-    o.camera_path = path_file;
+    o.view.camera.orbit_deg_per_frame = 0;
+    o.view.camera_path = path_file;
     const pipeline::run_plan plan = pipeline::make_plan(s, o);
-    BOOST_TEST(!plan.path.by_time);
-    BOOST_TEST_REQUIRE(plan.path.keys.size() == 3u);
-    BOOST_TEST(plan.path.keys[0].at == 0.0);
-    BOOST_TEST(plan.path.keys[1].at == 1.5);  // halfway from 0.25 (step 1) to 0.75 (step 2)
-    BOOST_TEST(plan.path.keys[2].at == 2.0);
+    BOOST_TEST(!plan.view.path.by_time);
+    BOOST_TEST_REQUIRE(plan.view.path.keys.size() == 3u);
+    BOOST_TEST(plan.view.path.keys[0].at == 0.0);
+    BOOST_TEST(plan.view.path.keys[1].at == 1.5);  // halfway from 0.25 (step 1) to 0.75 (step 2)
+    BOOST_TEST(plan.view.path.keys[2].at == 2.0);
     BOOST_TEST(plan.params_for(plan.point(2)).azimuth_deg == 100.0, boost::test_tools::tolerance(1e-12));
     // Partitioned equals single-node on it too.
     const captured c = run_capturing(s, o);
@@ -305,7 +305,7 @@ BOOST_AUTO_TEST_CASE(time_keyframes_follow_the_series_times_and_are_refused_outs
         const box3 all = box3::whole(s.dims);
         const render::brick b = render::init_brick(read_step(s, st), s.type, all, all, s.dims, range);
         tvvr::image ref;
-        render::render_brick(b, plan.camera_for(plan.point(st)), plan.tf, o.render, ref);
+        render::render_brick(b, plan.camera_for(plan.point(st)), plan.view.tf, o.view.render, ref);
         BOOST_TEST(max_difference(c.frames.at(st), ref) <= 1e-5f, "step " << st);
     }
     auto what = [&](const std::string& json, const series& in) {

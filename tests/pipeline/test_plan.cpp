@@ -68,14 +68,14 @@ BOOST_AUTO_TEST_CASE(bad_options_fail_with_one_message_naming_the_option) {
     small_series d;
     auto o = small_options(4, 2);
     BOOST_TEST(message_of(d.s, o).empty());
-    o.readahead = -1;
+    o.io.readahead = -1;
     BOOST_TEST(message_of(d.s, o) == "--readahead -1: must be 0 or more");
     o = small_options(6, 2);
-    o.compositor = composite::strategy::binary_swap;
+    o.flow.compositor = composite::strategy::binary_swap;
     BOOST_TEST(message_of(d.s, o) ==
                "--compositor binary-swap needs a group size that is a power of two, not 3; use direct-send or auto");
     o = small_options(2, 1);
-    o.dist = pipeline::distribution::direct;
+    o.flow.dist = pipeline::distribution::direct;
     BOOST_TEST(message_of(d.s, o).find("--distribution direct needs a bricked store") == 0);
     o = small_options(2, 1);
     o.steps = pipeline::step_selection{0, 5, 1};
@@ -87,37 +87,37 @@ BOOST_AUTO_TEST_CASE(bad_options_fail_with_one_message_naming_the_option) {
     o.io.bandwidth_mbps = -1;
     BOOST_TEST(message_of(d.s, o) == "--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s");
     o = small_options(2, 1);
-    o.render.ert = 0;
+    o.view.render.ert = 0;
     BOOST_TEST(message_of(d.s, o) == "--ert: the termination opacity must be in (0, 1]");
     o = small_options(2, 1);
-    o.render.step_voxels = 65;
+    o.view.render.step_voxels = 65;
     BOOST_TEST(message_of(d.s, o) == "--step: the sample distance must be in (0, 64] voxels");
 }
 
 BOOST_AUTO_TEST_CASE(derived_sizes_are_those_docs_pipeline_md_gives) {
     small_series d;
     auto o = small_options(6, 3);
-    o.readahead = 2;
+    o.io.readahead = 2;
     pipeline::run_plan p = pipeline::make_plan(d.s, o);
-    BOOST_TEST(p.part.group_size() == 2);
-    BOOST_TEST(p.window == 2);
-    BOOST_TEST(p.data_capacity == 1u);
-    BOOST_TEST(p.peer_capacity == 8u);           // 4 x group size
-    BOOST_TEST(p.host_capacity == 14u);          // 2P + 2
-    BOOST_TEST(p.pool_steps == 4);               // K + 2
-    BOOST_TEST(p.frames_in_flight_bound == 15);  // K + 1 + L (window + 2) = 2 + 1 + 3 * 4
+    BOOST_TEST(p.flow.part.group_size() == 2);
+    BOOST_TEST(p.flow.window == 2);
+    BOOST_TEST(p.flow.data_capacity == 1u);
+    BOOST_TEST(p.flow.peer_capacity == 8u);           // 4 x group size
+    BOOST_TEST(p.flow.host_capacity == 14u);          // 2P + 2
+    BOOST_TEST(p.io.pool_steps == 4);               // K + 2
+    BOOST_TEST(p.flow.frames_in_flight_bound == 15);  // K + 1 + L (window + 2) = 2 + 1 + 3 * 4
     // Steps: the pool and the step being decoded. Bricks: 8 bytes a voxel of each data box (two
     // bricks of 12x10x8, cut at x = 6: x 0..7 and 5..11 with the ghost layer, 640 + 560 voxels),
     // for the window of 2 frames, in each of the 3 groups. Images of 40x36 at 16 bytes a pixel:
     // P (window + 1) at the nodes, L (window + 2) + 1 at the host. Nodes: 1 MiB each and the host.
     BOOST_TEST(p.memory_bytes == d.s.voxel_bytes() * 5 + 8 * 2 * 3 * (640 + 560) + 16 * 40 * 36 * (6 * 3 + 3 * 4 + 1) +
                                      7 * pipeline::node_overhead_bytes);
-    o.sync = pipeline::sync_mode::lockstep;
-    o.dist = pipeline::distribution::slices;
+    o.flow.sync = pipeline::sync_mode::lockstep;
+    o.flow.dist = pipeline::distribution::slices;
     p = pipeline::make_plan(d.s, o);
-    BOOST_TEST(p.window == 1);
-    BOOST_TEST(p.data_capacity == 16u);
-    BOOST_TEST(p.frames_in_flight_bound == 12);  // 2 + 1 + 3 * 3
+    BOOST_TEST(p.flow.window == 1);
+    BOOST_TEST(p.flow.data_capacity == 16u);
+    BOOST_TEST(p.flow.frames_in_flight_bound == 12);  // 2 + 1 + 3 * 3
 }
 
 BOOST_AUTO_TEST_CASE(frames_map_to_the_timeline_frames_asked_for_and_go_round_robin_by_position) {
@@ -131,11 +131,11 @@ BOOST_AUTO_TEST_CASE(frames_map_to_the_timeline_frames_asked_for_and_go_round_ro
     BOOST_TEST(p.point(2).step0 == 4);
     BOOST_TEST((p.read_steps == std::vector<int>{1, 3, 4}));
     // by frame, not by step: steps 1 and 3 are both odd, but frames 0 and 1 go to groups 0 and 1
-    BOOST_TEST(p.part.group_for_frame(0) == 0);
-    BOOST_TEST(p.part.group_for_frame(1) == 1);
-    BOOST_TEST(p.part.group_for_frame(2) == 0);
+    BOOST_TEST(p.flow.part.group_for_frame(0) == 0);
+    BOOST_TEST(p.flow.part.group_for_frame(1) == 1);
+    BOOST_TEST(p.flow.part.group_for_frame(2) == 0);
     // the orbit turns by timeline frame, so a resumed frame equals the whole run's frame
-    BOOST_TEST(p.camera_for(p.point(1)).eye == render::make_camera(o.camera, d.s.dims, d.s.spacing, 3).eye,
+    BOOST_TEST(p.camera_for(p.point(1)).eye == render::make_camera(o.view.camera, d.s.dims, d.s.spacing, 3).eye,
                boost::test_tools::per_element());
     o.only_frames.clear();
     BOOST_TEST(pipeline::make_plan(d.s, o).frames() == 5);

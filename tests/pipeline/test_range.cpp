@@ -47,7 +47,7 @@ BOOST_AUTO_TEST_CASE(voxels_outside_an_explicit_range_are_counted_per_frame, *ut
     temp_dir dir;
     const series s = burst_series(dir);
     auto o = small_options(2, 1);
-    o.range = value_range{0.0, 1.0};
+    o.view.range = value_range{0.0, 1.0};
     const auto c = run_capturing(s, o);
     BOOST_TEST((c.result.range.source == pipeline::range_source::option));
     BOOST_TEST_REQUIRE(c.result.log.frames.size() == 5u);
@@ -93,15 +93,15 @@ BOOST_AUTO_TEST_CASE(every_check_of_the_range_is_make_plans, *utf::timeout(60)) 
         return std::string("(no error)");
     };
     auto o = small_options(1, 1);
-    o.range = value_range{5.0, 1.0};
+    o.view.range = value_range{5.0, 1.0};
     BOOST_TEST(what(o) == "--range: expected lo,hi with lo < hi, got '5,1'");
-    o.range = value_range{0.0, INFINITY};
+    o.view.range = value_range{0.0, INFINITY};
     BOOST_TEST(what(o).find("--range: lo and hi must be finite") == 0u, what(o));
-    o.range = value_range{0.0, 1.0};
-    o.range_scope = pipeline::range_mode::per_step;
+    o.view.range = value_range{0.0, 1.0};
+    o.view.range_scope = pipeline::range_mode::per_step;
     BOOST_TEST(what(o) == "--range: per-step or lo,hi, not both");
-    o.range.reset();
-    o.transfer_function.placement = render::tf_placement::preset_range;
+    o.view.range.reset();
+    o.view.transfer_function.placement = render::tf_placement::preset_range;
     BOOST_TEST(what(o).find("--range per-step cannot go with --tf-range preset") == 0u, what(o));
 }
 
@@ -109,7 +109,7 @@ BOOST_AUTO_TEST_CASE(with_per_step_each_frame_is_normalised_by_its_own_steps_min
     temp_dir dir;
     const series s = burst_series(dir);
     auto o = small_options(4, 2);
-    o.range_scope = pipeline::range_mode::per_step;
+    o.view.range_scope = pipeline::range_mode::per_step;
     const auto c = run_capturing(s, o);
     BOOST_TEST((c.result.range.mode == pipeline::range_mode::per_step));
     BOOST_TEST_REQUIRE(c.result.log.frames.size() == 5u);
@@ -121,7 +121,7 @@ BOOST_AUTO_TEST_CASE(with_per_step_each_frame_is_normalised_by_its_own_steps_min
         BOOST_TEST(f.clipped == 0.0, "step " << f.step);
         // The reference: one brick, the step's own range.
         auto ref_o = o;
-        ref_o.range = own;
+        ref_o.view.range = own;
         const float diff = max_difference(c.frames.at(f.step), reference_frame(s, f.step, ref_o));
         BOOST_TEST(diff <= 1e-5f, "step " << f.step << " differs by " << diff);
     }
@@ -137,9 +137,9 @@ BOOST_AUTO_TEST_CASE(a_series_that_fits_is_read_once_the_scans_reads_render_the_
     const auto o = small_options(2, 1);
     const pipeline::run_plan plan = pipeline::make_plan(s, o);
     BOOST_TEST(plan.range.kept == 5);
-    BOOST_TEST_REQUIRE(plan.kept != nullptr);
-    BOOST_TEST(plan.kept->by_step.size() == 5u);
-    BOOST_TEST(plan.pool_steps >= 5);
+    BOOST_TEST_REQUIRE(plan.io.kept != nullptr);
+    BOOST_TEST(plan.io.kept->by_step.size() == 5u);
+    BOOST_TEST(plan.io.pool_steps >= 5);
     // The files are gone: a run that read them again would fail.
     for (const auto& f : s.steps) std::filesystem::remove(f.data);
     captured c;
@@ -147,7 +147,7 @@ BOOST_AUTO_TEST_CASE(a_series_that_fits_is_read_once_the_scans_reads_render_the_
     hooks.on_image = [&c](int step, const tvvr::image& img) { c.frames.emplace(step, img); };
     const pipeline::result r = pipeline::animate(plan, {}, hooks);
     BOOST_TEST(r.log.frames.size() == 5u);
-    BOOST_TEST(plan.kept->by_step.empty());  // taken by the run
+    BOOST_TEST(plan.io.kept->by_step.empty());  // taken by the run
     BOOST_TEST(r.log.frames.size() == c.frames.size());
 }
 
@@ -156,7 +156,7 @@ BOOST_AUTO_TEST_CASE(kept_reads_render_the_same_frames_as_reads_by_the_run, *utf
     const series s = burst_series(dir);
     auto o = small_options(3, 1);
     const auto kept = run_capturing(s, o);  // the scan's reads
-    o.range = kept.result.range.range;      // no scan: the run reads every step
+    o.view.range = kept.result.range.range;      // no scan: the run reads every step
     const auto read = run_capturing(s, o);
     BOOST_TEST(kept.result.range.kept == 5);
     BOOST_TEST(read.result.range.kept == 0);

@@ -31,21 +31,21 @@ struct four_steps {
 // A fixed camera: frames that show the same voxels then render the same picture.
 pipeline::options still_camera(int P, int L) {
     pipeline::options o = small_options(P, L);
-    o.camera.orbit_deg_per_frame = 0;
-    o.camera.azimuth_deg = 35;
-    o.camera.elevation_deg = 20;
+    o.view.camera.orbit_deg_per_frame = 0;
+    o.view.camera.azimuth_deg = 35;
+    o.view.camera.elevation_deg = 20;
     return o;
 }
 
 // The single-node render of `voxels` (the whole volume, f32) with o's camera at frame 0.
 tvvr::image reference_of(const series& s, const std::vector<float>& voxels, const pipeline::options& o) {
-    const value_range range = pipeline::resolve_range(s, {.option = o.range}).range;
+    const value_range range = pipeline::resolve_range(s, {.option = o.view.range}).range;
     const box3 all = box3::whole(s.dims);
     const auto bytes = std::as_bytes(std::span<const float>(voxels));
     const render::brick b = render::init_brick(bytes, scalar_type::f32, all, all, s.dims, range);
     tvvr::image img;
-    render::render_brick(b, render::make_camera(o.camera, s.dims, s.spacing, 0), render::load_transfer_function(o.transfer_function, range),
-                         o.render, img);
+    render::render_brick(b, render::make_camera(o.view.camera, s.dims, s.spacing, 0), render::load_transfer_function(o.view.transfer_function, range),
+                         o.view.render, img);
     return img;
 }
 
@@ -156,13 +156,13 @@ BOOST_AUTO_TEST_CASE(the_plan_reads_each_step_once_and_counts_steps_and_frames_a
     BOOST_TEST(p.frames() == 7);
     BOOST_TEST((p.read_steps == std::vector<int>{0, 1, 2, 3}));
     BOOST_TEST(p.blends);
-    BOOST_TEST(p.pool_steps == o.readahead + 3);  // a blend holds two steps
+    BOOST_TEST(p.io.pool_steps == o.io.readahead + 3);  // a blend holds two steps
     o.interpolation = pipeline::time_interpolation::nearest;
     const pipeline::run_plan n = pipeline::make_plan(d.s, o);
     BOOST_TEST(!n.blends);
-    BOOST_TEST(n.pool_steps == o.readahead + 2);
+    BOOST_TEST(n.io.pool_steps == o.io.readahead + 2);
     // A bricked store sends each step's bricks to one frame's nodes: refused, naming the option.
-    o.dist = pipeline::distribution::direct;
+    o.flow.dist = pipeline::distribution::direct;
     try {
         (void)pipeline::make_plan(d.s, o);
         BOOST_FAIL("direct with a shared step was accepted");
@@ -190,7 +190,7 @@ BOOST_AUTO_TEST_CASE(a_midway_frame_equals_the_render_of_the_mean_volume, *utf::
     for (std::size_t i = 0; i < a.size(); ++i) mean[i] = 0.5f * a[i] + 0.5f * b[i];
     for (const auto dist : {pipeline::distribution::bricks, pipeline::distribution::slices}) {
         auto o = still_camera(3, 1);
-        o.dist = dist;
+        o.flow.dist = dist;
         o.frames = 7;  // frame 3 sits at time 1.5
         const captured c = run_capturing(d.s, o);
         const tvvr::image ref = reference_of(d.s, mean, o);
@@ -223,8 +223,8 @@ BOOST_AUTO_TEST_CASE(every_P_and_L_give_the_same_frames_with_frames, *utf::timeo
     BOOST_TEST_REQUIRE(one.frames.size() == 9u);
     for (int P = 1; P <= 4; ++P)
         for (int L : divisors(P)) {
-            o.processors = P;
-            o.partitions = L;
+            o.flow.processors = P;
+            o.flow.partitions = L;
             const captured c = run_capturing(d.s, o);
             BOOST_TEST_CONTEXT("P " << P << " L " << L) {
                 BOOST_TEST_REQUIRE(c.frames.size() == 9u);
@@ -237,10 +237,10 @@ BOOST_AUTO_TEST_CASE(every_P_and_L_give_the_same_frames_with_frames, *utf::timeo
 BOOST_AUTO_TEST_CASE(a_still_volume_is_read_once_for_all_its_frames, *utf::timeout(120)) {
     four_steps d(1, {20, 18, 16});
     auto o = small_options(2, 1);
-    o.range = value_range{0, 1};  // no scan: every byte the run reads is its own
+    o.view.range = value_range{0, 1};  // no scan: every byte the run reads is its own
     o.frames = 12;
-    o.camera.orbit_deg_per_frame = 30;
-    o.readahead = 3;
+    o.view.camera.orbit_deg_per_frame = 30;
+    o.io.readahead = 3;
     const captured c = run_capturing(d.s, o);
     BOOST_TEST_REQUIRE(c.frames.size() == 12u);
     BOOST_TEST(c.result.steps_read == 1);
@@ -249,8 +249,8 @@ BOOST_AUTO_TEST_CASE(a_still_volume_is_read_once_for_all_its_frames, *utf::timeo
     // as the single-node render of that view has it.
     for (int f : {0, 5, 11}) {
         pipeline::options at = o;
-        at.camera.orbit_deg_per_frame = 0;
-        at.camera.azimuth_deg = o.camera.azimuth_deg + 30.0 * f;
+        at.view.camera.orbit_deg_per_frame = 0;
+        at.view.camera.azimuth_deg = o.view.camera.azimuth_deg + 30.0 * f;
         const float diff = max_difference(c.frames.at(f), reference_frame(d.s, 0, at));
         BOOST_TEST(diff <= 1e-5f, "frame " << f << " differs by " << diff);
     }

@@ -47,7 +47,7 @@ BOOST_AUTO_TEST_CASE(voxels_outside_an_explicit_range_are_counted_per_frame, *ut
     temp_dir dir;
     const series s = burst_series(dir);
     auto o = small_options(2, 1);
-    o.range = value_range{0.0, 1.0};
+    o.view.range = value_range{0.0, 1.0};
     const auto c = run_capturing(s, o);
     BOOST_TEST((c.result.range.source == pipeline::range_source::option));
     BOOST_TEST_REQUIRE(c.result.log.frames.size() == 5u);
@@ -93,15 +93,15 @@ BOOST_AUTO_TEST_CASE(every_check_of_the_range_is_make_plans, *utf::timeout(60)) 
         return std::string("(no error)");
     };
     auto o = small_options(1, 1);
-    o.range = value_range{5.0, 1.0};
+    o.view.range = value_range{5.0, 1.0};
     BOOST_TEST(what(o) == "--range: expected lo,hi with lo < hi, got '5,1'");
-    o.range = value_range{0.0, INFINITY};
+    o.view.range = value_range{0.0, INFINITY};
     BOOST_TEST(what(o).find("--range: lo and hi must be finite") == 0u, what(o));
-    o.range = value_range{0.0, 1.0};
-    o.range_scope = pipeline::range_mode::per_step;
+    o.view.range = value_range{0.0, 1.0};
+    o.view.range_scope = pipeline::range_mode::per_step;
     BOOST_TEST(what(o) == "--range: per-step or lo,hi, not both");
-    o.range.reset();
-    o.transfer_function.placement = render::tf_placement::preset_range;
+    o.view.range.reset();
+    o.view.transfer_function.placement = render::tf_placement::preset_range;
     BOOST_TEST(what(o).find("--range per-step cannot go with --tf-range preset") == 0u, what(o));
 }
 
@@ -109,7 +109,7 @@ BOOST_AUTO_TEST_CASE(with_per_step_each_frame_is_normalised_by_its_own_steps_min
     temp_dir dir;
     const series s = burst_series(dir);
     auto o = small_options(4, 2);
-    o.range_scope = pipeline::range_mode::per_step;
+    o.view.range_scope = pipeline::range_mode::per_step;
     const auto c = run_capturing(s, o);
     BOOST_TEST((c.result.range.mode == pipeline::range_mode::per_step));
     BOOST_TEST_REQUIRE(c.result.log.frames.size() == 5u);
@@ -121,7 +121,7 @@ BOOST_AUTO_TEST_CASE(with_per_step_each_frame_is_normalised_by_its_own_steps_min
         BOOST_TEST(f.clipped == 0.0, "step " << f.step);
         // The reference: one brick, the step's own range.
         auto ref_o = o;
-        ref_o.range = own;
+        ref_o.view.range = own;
         const float diff = max_difference(c.frames.at(f.step), reference_frame(s, f.step, ref_o));
         BOOST_TEST(diff <= 1e-5f, "step " << f.step << " differs by " << diff);
     }
@@ -137,26 +137,26 @@ BOOST_AUTO_TEST_CASE(the_scan_keeps_only_the_steps_the_runs_read_ahead_holds_wha
     for (const int K : {0, 1, 3}) {
         BOOST_TEST_CONTEXT("--readahead " << K) {
             auto o = small_options(2, 1);
-            o.readahead = K;
+            o.io.readahead = K;
             const pipeline::run_plan plan = pipeline::make_plan(s, o);
-            BOOST_TEST(plan.pool_steps == K + 2);  // the scan does not grow the pool
+            BOOST_TEST(plan.io.pool_steps == K + 2);  // the scan does not grow the pool
             BOOST_TEST(plan.range.scanned.size() == 5u);
             BOOST_TEST(plan.range.kept == K);  // the pool less the two buffers that cycle
-            BOOST_TEST_REQUIRE(plan.kept != nullptr);
-            BOOST_TEST(plan.kept->by_step.size() == static_cast<std::size_t>(K));
-            for (int i = 0; i < K; ++i) BOOST_TEST(plan.kept->by_step.count(i) == 1u, "step " << i);
+            BOOST_TEST_REQUIRE(plan.io.kept != nullptr);
+            BOOST_TEST(plan.io.kept->by_step.size() == static_cast<std::size_t>(K));
+            for (int i = 0; i < K; ++i) BOOST_TEST(plan.io.kept->by_step.count(i) == 1u, "step " << i);
             // Kept and handed-on buffers together: at most the run's pool.
-            BOOST_TEST(plan.kept->by_step.size() + plan.kept->pool.size() <= static_cast<std::size_t>(plan.pool_steps));
+            BOOST_TEST(plan.io.kept->by_step.size() + plan.io.kept->pool.size() <= static_cast<std::size_t>(plan.io.pool_steps));
             captured c;
             pipeline::run_hooks hooks;
             hooks.on_image = [&c](int step, const tvvr::image& img) { c.frames.emplace(step, img); };
             const pipeline::result r = pipeline::animate(plan, {}, hooks);
             BOOST_TEST(r.log.frames.size() == 5u);
-            BOOST_TEST(plan.kept->by_step.empty());  // taken by the run
-            BOOST_TEST(plan.kept->pool.empty());
+            BOOST_TEST(plan.io.kept->by_step.empty());  // taken by the run
+            BOOST_TEST(plan.io.kept->pool.empty());
             for (const auto& [step, img] : c.frames) {
                 auto ref_o = o;
-                ref_o.range = plan.range.range;
+                ref_o.view.range = plan.range.range;
                 const float diff = max_difference(img, reference_frame(s, step, ref_o));
                 BOOST_TEST(diff <= 1e-5f, "step " << step << " differs by " << diff);
             }
@@ -168,7 +168,7 @@ BOOST_AUTO_TEST_CASE(the_kept_steps_are_not_read_again, *utf::timeout(60)) {
     temp_dir dir;
     const series s = burst_series(dir);
     auto o = small_options(2, 1);
-    o.readahead = 2;
+    o.io.readahead = 2;
     const pipeline::run_plan plan = pipeline::make_plan(s, o);
     BOOST_TEST_REQUIRE(plan.range.kept == 2);
     // Steps 0 and 1 are gone: a run that read them again would fail.
@@ -182,7 +182,7 @@ BOOST_AUTO_TEST_CASE(kept_reads_render_the_same_frames_as_reads_by_the_run, *utf
     const series s = burst_series(dir);
     auto o = small_options(3, 1);
     const auto kept = run_capturing(s, o);  // the scan's reads
-    o.range = kept.result.range.range;      // no scan: the run reads every step
+    o.view.range = kept.result.range.range;      // no scan: the run reads every step
     const auto read = run_capturing(s, o);
     BOOST_TEST(kept.result.range.kept == 1);  // K
     BOOST_TEST(read.result.range.kept == 0);

@@ -65,7 +65,7 @@ void check_output_dir(const std::filesystem::path& dir) {
 //    address-space limit (ulimit -v) each thread's whole stack reservation instead;
 //  - movie: the encoder's frames in flight (movie_encoder_bytes);
 //  - held: what the process holds already when the plan is made (its resident set: libraries,
-//    the series' headers) and what the caller holds beside the run (options::caller_bytes);
+//    the series' headers) and what the caller holds beside the run (memory_settings::caller_bytes);
 //  - allocator: what the heap keeps beyond the buffers alive (allocator_allowance_bytes).
 struct memory_need {
     std::optional<std::uint64_t> steps, bricks, images, nodes, movie, held, total;

@@ -248,7 +248,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
             voxels = st.blend;
         }
         render::init_brick(*fresh, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
-                           view->range);
+                           view->range, render::voxel_order::linear, view->tf.scale);
         st.totals.nonfinite_voxels += fresh->nonfinite;
         st.kept = fresh;
         st.spare.push_back(fresh);  // back to the spares once this task and `kept` let go

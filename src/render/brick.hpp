@@ -20,6 +20,7 @@
 
 #include "common/huge_pages.hpp"
 #include "common/value_range.hpp"
+#include "render/value_scale.hpp"
 #include "volume/box.hpp"
 #include "volume/scalar.hpp"
 
@@ -167,8 +168,9 @@ struct brick {
     static constexpr int cell_shift = 3;
     std::array<std::int64_t, 3> cells{};
     std::vector<std::array<float, 2>> cell_range;
-    // Voxels of the core that were NaN or infinite: their values are NaN and every sample that
-    // interpolates one is transparent.
+    // Voxels of the core that are masked: NaN or infinite (a reader's fill value is NaN), or <= 0
+    // on the log scale. Their values are NaN, and every sample that interpolates one takes the
+    // map's NaN colour (transparent without one).
     std::uint64_t nonfinite = 0;
     // Whether any voxel of the data box (ghost layer included) is NaN or infinite: a transfer
     // function with a NaN colour then turns empty-space skipping off for this brick (macro cells
@@ -206,20 +208,21 @@ struct brick {
 
 // The init stage ("initialize renderer"). `raw` holds the voxels of data_box in `type`, x
 // fastest, native byte order; `core` is the brick's owned region and data_box its data box as
-// decomposition::data_box gives it (or the whole volume for a single brick). Values map linearly
-// from `range` to [0, 1] and are clamped. Pure: the returned brick owns copies of everything.
+// decomposition::data_box gives it (or the whole volume for a single brick). Values map from
+// `range` to [0, 1] on `scale` (linearly, or their log10 from log10 lo to log10 hi, where the
+// range must be positive and values <= 0 become NaN) and are clamped. Pure: the returned brick owns copies of everything.
 // Throws tvvr::error when sizes disagree or the boxes do not nest.
 // The order of brick::voxels: x fastest (the default: the faster frame, init and ray cast
 // together, docs/rendering.md) or 8^3 blocks (a faster ray cast, a slower init).
 enum class voxel_order { linear, blocked };
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range, voxel_order order = voxel_order::linear);
+                 value_range range, voxel_order order = voxel_order::linear, value_scale scale = value_scale::linear);
 
 // The same into `out`, reusing its buffers: a node that keeps one brick from step to step
 // saves the page faults of fresh memory (a third of the init time for 128^3 on this machine).
 void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range, voxel_order order = voxel_order::linear);
+                value_range range, voxel_order order = voxel_order::linear, value_scale scale = value_scale::linear);
 
 // Sizes b's buffers for a brick of `data_box` in `order` and touches every page, so that the first
 // init_brick into b (the reuse overload, same box) pays no page faults: a node calls it before

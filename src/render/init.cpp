@@ -27,9 +27,25 @@ namespace {
 
 
 // Returns the number of voxels that were NaN or infinite; they become NaN, which the ray caster
-// renders transparent (an infinity would otherwise clamp to 1, the most opaque value).
+// draws in the map's NaN colour (an infinity would otherwise clamp to 1, the most opaque value).
 template <class T>
-std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range) {
+std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range, value_scale on) {
+    if (on == value_scale::log) {
+        // log10 in double (a double voxel of 1e-300 is no float), the same function for every
+        // voxel of every brick; values <= 0 have no logarithm and are masked like NaN.
+        const double l0 = std::log10(range.lo), inv = 1.0 / (std::log10(range.hi) - l0);
+        const std::byte* p = raw.data();
+        std::uint64_t masked = 0;
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            T v;
+            std::memcpy(&v, p + i * sizeof(T), sizeof(T));
+            const auto d = static_cast<double>(v);
+            const bool ok = d > 0 && d <= std::numeric_limits<double>::max();  // not NaN, not <= 0, not +inf
+            masked += ok ? 0 : 1;
+            out[i] = ok ? static_cast<float>(std::clamp((std::log10(d) - l0) * inv, 0.0, 1.0)) : std::numeric_limits<float>::quiet_NaN();
+        }
+        return masked;
+    }
     const double span = range.hi - range.lo;
     const float scale = span > 0 ? static_cast<float>(1.0 / span) : 0.0f;
     const float offset = static_cast<float>(range.lo);
@@ -72,7 +88,7 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 // and the macro cells' z windows each read planes that are still in L2. Before (session 7 and
 // earlier), the whole brick was normalized into a values array first (4 bytes a voxel, a third of
 // a brick's memory), which the gradient and macro-cell passes then read back from memory.
-void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range) {
+void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range, value_scale scale) {
     const box3 data_box = b.data_box, core = b.core;
     const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
@@ -134,7 +150,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         float* out = slot(q);
         const auto in = raw.subspan(static_cast<std::size_t>(q) * plane * elem, plane * elem);
         const std::span<float> dst(out, plane);
-        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range); });
+        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range, scale); });
         nonfinite += bad;
         const std::int64_t gz = data_box.lo[2] + q;
         if (bad > 0 && gz >= core.lo[2] && gz < core.hi[2])  // only where there is something to count
@@ -243,14 +259,14 @@ void prepare_brick(brick& b, box3 data_box, voxel_order order) {
 }
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range, voxel_order order) {
+                 value_range range, voxel_order order, value_scale scale) {
     brick b;
-    init_brick(b, raw, type, data_box, core, volume_dims, range, order);
+    init_brick(b, raw, type, data_box, core, volume_dims, range, order, scale);
     return b;
 }
 
 void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range, voxel_order order) {
+                value_range range, voxel_order order, value_scale scale) {
     if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
         throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
                     " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
@@ -264,7 +280,7 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     b.core = core;
     b.volume_dims = volume_dims;
     b.blocked = order == voxel_order::blocked;
-    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range);
+    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range, scale);
 }
 
 }  // namespace tvvr::render

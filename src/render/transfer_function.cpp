@@ -58,6 +58,12 @@ std::vector<double> numbers(const nlohmann::json& j, const char* key, std::size_
     return v;
 }
 
+std::string number_text(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+}
+
 std::string list_names(const std::vector<std::string>& names) {
     std::string s;
     for (std::size_t i = 0; i < names.size() && i < 12; ++i) s += (i ? ", " : "") + ("\"" + names[i] + "\"");
@@ -95,6 +101,10 @@ transfer_function from_json(const nlohmann::json& doc, const std::string& where,
     }
     const double span = range.hi - range.lo;
     if (!(span > 0)) throw error(where + ": the value range is empty, cannot place the colour map");
+    if (req.scale == value_scale::log && !(range.lo > 0))
+        throw error("--scale log: the value range " + number_text(range.lo) + " .. " + number_text(range.hi) +
+                    " is not positive, and log10 needs values above 0; give --range LO,HI with 0 < LO < HI (voxels "
+                    "<= 0 are then masked, drawn as NaN)");
     // Colours and opacities outside [0, 1] would make table entries that are not premultiplied
     // colours (rgb > alpha) or not colours at all; ParaView's own maps stay inside.
     auto unit = [&](double v, const char* key, const char* what) {
@@ -120,7 +130,12 @@ transfer_function from_json(const nlohmann::json& doc, const std::string& where,
         if (!(xspan > 0)) xspan = 1;  // one colour point (or all at one x): a constant map
     }
     auto norm = [&](double x) {
-        const double n = (x - x0) / xspan;
+        // A data value (preset_range) is placed on the run's scale; the file's own span maps
+        // linearly onto the normalized range, which is log10 of the values on the log scale
+        // (ParaView rescales a map in log space when UseLogScale is on).
+        if (req.placement == tf_placement::preset_range && req.scale == value_scale::log && !(x > 0))
+            throw error(where + ": x value " + number_text(x) + " is not above 0, so it has no place on the log scale");
+        const double n = req.placement == tf_placement::preset_range ? normalized(x, range, req.scale) : (x - x0) / xspan;
         if (!std::isfinite(n))
             throw error(where + ": x value " + std::to_string(x) + " is too far outside the value range [" +
                         std::to_string(range.lo) + ", " + std::to_string(range.hi) + "] to place");
@@ -153,6 +168,21 @@ transfer_function from_json(const nlohmann::json& doc, const std::string& where,
     if (!(req.opacity_scale >= 0 && std::isfinite(req.opacity_scale)))
         throw error("--opacity-scale " + std::to_string(req.opacity_scale) + ": must be 0 or more");
     tf.opacity_scale = req.opacity_scale;
+    tf.scale = req.scale;
+    // --nan-color and --nan-opacity over the map's own: each replaces only its part, as setting
+    // ParaView's NanColor leaves NanOpacity.
+    if (req.nan_opacity && !(*req.nan_opacity >= 0.0 && *req.nan_opacity <= 1.0))
+        throw error("--nan-opacity " + number_text(*req.nan_opacity) + ": must be in [0, 1]");
+    if (req.nan_color) {
+        const auto& c = *req.nan_color;
+        assert(c[0] >= 0 && c[0] <= 1 && c[1] >= 0 && c[1] <= 1 && c[2] >= 0 && c[2] <= 1);  // parsed so at the edge
+        tf.nan_color = std::array<double, 4>{c[0], c[1], c[2], req.nan_opacity.value_or(tf.nan_color ? (*tf.nan_color)[3] : 1.0)};
+    } else if (req.nan_opacity) {
+        if (tf.nan_color) (*tf.nan_color)[3] = *req.nan_opacity;
+        else if (*req.nan_opacity > 0)  // 0 asks for what the map does already
+            throw error("--nan-opacity " + number_text(*req.nan_opacity) + ": " + where +
+                        " has no NanColor (its NaN samples are transparent); give --nan-color R,G,B too");
+    }
     return tf;
 }
 
@@ -272,6 +302,7 @@ transfer_function blend(const transfer_function& a, const transfer_function& b, 
     out.name = a.name + " -> " + b.name + " at " + weight;
     out.space = colour_space::rgb;  // samples this close are joined by straight lines
     out.opacity_scale = opacity_scale;
+    out.scale = a.scale;
     for (int i = 0; i < samples; ++i) {
         const double x = static_cast<double>(i) / (samples - 1);
         const auto ca = ua.evaluate(x), cb = ub.evaluate(x);

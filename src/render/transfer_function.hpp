@@ -10,6 +10,7 @@
 
 #include "common/value_range.hpp"
 #include "render/colour_space.hpp"
+#include "render/value_scale.hpp"
 
 namespace tvvr::render {
 
@@ -37,6 +38,9 @@ struct transfer_function {
     // ParaView's NanColor with its NanOpacity (1 where the file gives none): the colour of samples
     // that touch a NaN or infinite voxel. Without it such samples are transparent.
     std::optional<std::array<double, 4>> nan_color;
+    // How data values are placed on the map (--scale): the init stage normalizes voxels with it,
+    // and the legend spaces its ticks by it. The points above are over the normalized values.
+    value_scale scale = value_scale::linear;
     // --opacity-scale: every opacity is multiplied by it (then clamped to 1).
     double opacity_scale = 1.0;
 
@@ -60,6 +64,12 @@ struct tf_request {
     std::string name;                          // --tf-name: which map of a file that holds several
     tf_placement placement = tf_placement::data_range;
     double opacity_scale = 1.0;
+    // --scale log: colour and opacity through log10 of the value; the range must be positive.
+    value_scale scale = value_scale::linear;
+    // --nan-color and --nan-opacity: override the map's NanColor and NanOpacity (ParaView's
+    // properties of those names); what they leave unset stays as the map has it.
+    std::optional<std::array<double, 3>> nan_color;
+    std::optional<double> nan_opacity;
 };
 
 // The built-in presets, tvvr's own first ("vorticity", the default: dark low values transparent,
@@ -72,8 +82,11 @@ std::vector<std::string> preset_names();
 // "NanColor" [r, g, b] and "NanOpacity". Without "Points" the opacity is a ramp from 0 to 0.2 over
 // the colour points. Both lists are placed with one map: by default the one that takes the colour
 // points' span [x_first, x_last] onto `range` (ParaView's rescale), with tf_placement::preset_range
-// the data values as written. Throws tvvr::error naming the file and the problem for unreadable
-// or malformed input, an unknown colour space, or a missing --tf-name.
+// the data values as written, placed on the request's scale. The request's NaN colour and opacity
+// replace the map's. Throws tvvr::error naming the file and the problem for unreadable or
+// malformed input, an unknown colour space, or a missing --tf-name; naming the option for a
+// NaN opacity outside [0, 1], a NaN opacity above 0 for a map without NanColor (and no
+// --nan-color), and a range that is not positive on the log scale.
 transfer_function load_transfer_function(const tf_request& request, value_range range);
 transfer_function load_transfer_function(const std::string& preset_or_path, value_range range);
 
@@ -82,7 +95,8 @@ transfer_function load_transfer_function(const std::string& preset_or_path, valu
 // ray caster's table size, so its entries are the blend exactly), the colours interpolated in the
 // colour space the two maps share when it is RGB, HSV or Lab, else in Lab; the opacities (each
 // map's own, before its opacity scale) linearly. The NaN colours blend when both have one, else
-// the nearer map's holds. The result's opacity scale is `opacity_scale`. w = 0 gives `a`'s
+// the nearer map's holds. The result's opacity scale is `opacity_scale`; its scale is a's (the maps
+// of one run share it). w = 0 gives `a`'s
 // colours and opacities at the sample points, w = 1 `b`'s.
 transfer_function blend(const transfer_function& a, const transfer_function& b, double w, double opacity_scale,
                         int samples = 1024);

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <utility>
 #include <vector>
@@ -145,6 +146,55 @@ BOOST_AUTO_TEST_CASE(macro_cell_ranges_are_the_min_and_max_over_each_cells_windo
                 BOOST_TEST(wrong == 0u);
             }
         }
+}
+
+BOOST_AUTO_TEST_CASE(the_log_scale_maps_log10_of_values_masks_those_at_or_below_zero_and_bricks_agree) {
+    // 1e-12 .. 1e-2: log10 from -12 to -2, so 1e-7 sits halfway and 1e-11 at a tenth.
+    const dims3 d{6, 1, 1};
+    const float raw[6] = {1e-12f, 1e-7f, 1e-11f, 0.0f, -3.0f, 1.0f};
+    const brick b = init_brick(std::as_bytes(std::span(raw)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {1e-12, 1e-2},
+                               voxel_order::linear, value_scale::log);
+    BOOST_TEST(b.sampled_value(0, 0, 0) == 0.0f);
+    BOOST_TEST(b.sampled_value(1, 0, 0) == 0.5f, boost::test_tools::tolerance(1e-4f));
+    BOOST_TEST(b.sampled_value(2, 0, 0) == 0.1f, boost::test_tools::tolerance(1e-4f));
+    BOOST_TEST(std::isnan(b.sampled_value(3, 0, 0)));  // 0 and -3 have no logarithm: masked
+    BOOST_TEST(std::isnan(b.sampled_value(4, 0, 0)));
+    BOOST_TEST(b.sampled_value(5, 0, 0) == 1.0f);  // above the range: clamped, as on the linear scale
+    BOOST_TEST(b.nonfinite == 2u);
+    BOOST_TEST(b.has_nan);
+    // The same values on the linear scale: nothing masked.
+    const brick lin = init_brick(std::as_bytes(std::span(raw)), scalar_type::f32, box3::whole(d), box3::whole(d), d, {1e-12, 1e-2});
+    BOOST_TEST(lin.nonfinite == 0u);
+
+    // A field over eight decades with zeros in it, in 5 bricks: every voxel word equals the whole
+    // volume's, and each masked voxel is counted once over the bricks' cores.
+    const dims3 v{21, 17, 13};
+    const auto field = testing::sample_field(v, [](double x, double y, double z) {
+        return (x + y + z) < 4 ? 0.0f : static_cast<float>(std::pow(10.0, -10.0 + 8.0 * x / 20.0) * (1 + 0.1 * y + 0.05 * z));
+    });
+    const value_range range{1e-10, 1.0};
+    const brick whole = init_brick(testing::extract(field, v, box3::whole(v)), scalar_type::f32, box3::whole(v), box3::whole(v), v, range,
+                                   voxel_order::linear, value_scale::log);
+    std::uint64_t zeros = 0;
+    for (float f : field) zeros += f <= 0 ? 1 : 0;
+    BOOST_TEST_REQUIRE(zeros > 0u);
+    BOOST_TEST(whole.nonfinite == zeros);
+    const decomposition dec = decompose(v, 5);
+    std::uint64_t counted = 0;
+    for (int i = 0; i < dec.size(); ++i) {
+        const box3 db = dec.data_box(i);
+        const box3& core = dec.cores[static_cast<std::size_t>(i)];
+        const brick bi = init_brick(testing::extract(field, v, db), scalar_type::f32, db, core, v, range, voxel_order::linear, value_scale::log);
+        counted += bi.nonfinite;
+        for (std::int64_t z = core.lo[2]; z <= std::min(core.hi[2], v.z - 1); ++z)
+            for (std::int64_t y = core.lo[1]; y <= std::min(core.hi[1], v.y - 1); ++y)
+                for (std::int64_t x = core.lo[0]; x <= std::min(core.hi[0], v.x - 1); ++x) {
+                    const auto& w = whole.voxels[whole.word_index_global(x, y, z)];
+                    const auto& o = bi.voxels[bi.word_index_global(x, y, z)];
+                    BOOST_TEST(std::memcmp(&w, &o, sizeof w) == 0, "voxel " << x << "," << y << "," << z);
+                }
+    }
+    BOOST_TEST(counted == zeros);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -192,4 +192,77 @@ BOOST_AUTO_TEST_CASE(blending_two_maps_interpolates_colour_in_their_space_and_op
     BOOST_TEST(worst < 0.05);
 }
 
+BOOST_AUTO_TEST_CASE(nan_color_and_nan_opacity_replace_the_maps_own_each_only_its_part) {
+    tf_request rq;
+    rq.preset_or_path = "Cool to Warm";  // NanColor [1, 1, 0], no NanOpacity: 1 (ParaView's default)
+    const transfer_function plain = load_transfer_function(rq, {0, 1});
+    BOOST_TEST_REQUIRE(plain.nan_color.has_value());
+    BOOST_TEST(((*plain.nan_color) == std::array<double, 4>{1, 1, 0, 1}));
+    rq.nan_opacity = 0.25;
+    BOOST_TEST(((*load_transfer_function(rq, {0, 1}).nan_color) == std::array<double, 4>{1, 1, 0, 0.25}));
+    rq.nan_color = std::array<double, 3>{0, 0.5, 1};
+    BOOST_TEST(((*load_transfer_function(rq, {0, 1}).nan_color) == std::array<double, 4>{0, 0.5, 1, 0.25}));
+    rq.nan_opacity.reset();
+    BOOST_TEST(((*load_transfer_function(rq, {0, 1}).nan_color) == std::array<double, 4>{0, 0.5, 1, 1}));
+    // A map without NanColor: --nan-color gives it one, opacity 1; its table's NaN entry is that
+    // colour, premultiplied and corrected for the step like every entry.
+    tf_request own;
+    own.preset_or_path = "vorticity";
+    BOOST_TEST(!load_transfer_function(own, {0, 1}).nan_color.has_value());
+    own.nan_color = std::array<double, 3>{1, 0, 0};
+    own.nan_opacity = 0.5;
+    const tf_table t = make_table(load_transfer_function(own, {0, 1}), 2.0);
+    BOOST_TEST(t.nan_entry[3] == 0.75f, boost::test_tools::tolerance(1e-6f));  // 1 - (1 - 0.5)^2
+    BOOST_TEST(t.nan_entry[0] == 0.75f, boost::test_tools::tolerance(1e-6f));
+    BOOST_TEST(t.nan_entry[1] == 0.0f);
+    // --nan-opacity 0 on such a map: what it does already (transparent NaN), accepted.
+    own.nan_color.reset();
+    own.nan_opacity = 0.0;
+    BOOST_TEST(!load_transfer_function(own, {0, 1}).nan_color.has_value());
+}
+
+BOOST_AUTO_TEST_CASE(a_nan_opacity_without_a_nan_colour_or_outside_0_to_1_is_refused_naming_the_option) {
+    tf_request rq;
+    rq.preset_or_path = "vorticity";
+    rq.nan_opacity = 0.5;
+    BOOST_CHECK_EXCEPTION(load_transfer_function(rq, {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "--nan-opacity 0.5: preset \"vorticity\" has no NanColor"); });
+    rq.preset_or_path = "Jet";
+    rq.nan_opacity = 1.5;
+    BOOST_CHECK_EXCEPTION(load_transfer_function(rq, {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "--nan-opacity 1.5: must be in [0, 1]"); });
+}
+
+BOOST_AUTO_TEST_CASE(on_the_log_scale_a_map_is_placed_by_the_logarithms_and_a_range_not_positive_is_refused) {
+    // ParaView's rescale in log space: the colour points' span covers log10 lo .. log10 hi, so the
+    // normalized positions do not change (they are positions in log10 of the value).
+    tf_request rq;
+    rq.preset_or_path = "Cool to Warm";
+    rq.scale = value_scale::log;
+    const transfer_function lin = load_transfer_function("Cool to Warm", {1e-12, 1e-2});
+    const transfer_function log = load_transfer_function(rq, {1e-12, 1e-2});
+    BOOST_TEST((log.scale == value_scale::log));
+    BOOST_TEST((log.colors == lin.colors));
+    // --tf-range preset: x values are data values, placed by their logarithms.
+    const temp_file f(R"({"RGBPoints": [1e-10, 0, 0, 0,  1e-6, 1, 1, 1]})");
+    rq.preset_or_path = f.path.string();
+    rq.placement = tf_placement::preset_range;
+    const transfer_function placed = load_transfer_function(rq, {1e-12, 1e-2});
+    BOOST_TEST(placed.colors.front().x == 0.2, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(placed.colors.back().x == 0.6, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(normalized(1e-7, {1e-12, 1e-2}, value_scale::log) == 0.5, boost::test_tools::tolerance(1e-12));
+    BOOST_TEST(std::isnan(normalized(0.0, {1e-12, 1e-2}, value_scale::log)));
+    // A range that reaches 0 has no logarithm.
+    rq.placement = tf_placement::data_range;
+    BOOST_CHECK_EXCEPTION(load_transfer_function(rq, {0, 7.375}), tvvr::error, [](const tvvr::error& e) {
+        return names(e, "--scale log: the value range 0 .. 7.375 is not positive");
+    });
+    // A point at or below 0 of a preset-range map has no place either.
+    const temp_file z(R"({"RGBPoints": [0, 0, 0, 0,  1e-6, 1, 1, 1]})");
+    rq.preset_or_path = z.path.string();
+    rq.placement = tf_placement::preset_range;
+    BOOST_CHECK_EXCEPTION(load_transfer_function(rq, {1e-12, 1e-2}), tvvr::error,
+                          [](const tvvr::error& e) { return names(e, "x value 0 is not above 0"); });
+}
+
 BOOST_AUTO_TEST_SUITE_END()

@@ -76,7 +76,7 @@ void write_run_contact_sheet(const pipeline::run_plan& plan, const std::filesyst
         const pipeline::frame_point& p = plan.line.frames[static_cast<std::size_t>(f)];
         files.push_back(plan.out_dir / output::frame_name(f, exr ? output::format::exr : output::format::png));
         if (plan.line.physical_times) {
-            labels.push_back(output::time_label(p.time, p.step0, plan.input->size()));
+            labels.push_back(output::time_label(plan.time_axis, p.time, p.step0, plan.input->size()));
         } else if (frames_are_steps) {
             labels.push_back(output::time_label(std::nullopt, p.step0, plan.input->size()));
         } else {

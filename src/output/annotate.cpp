@@ -100,9 +100,10 @@ std::array<unsigned char, 3> annotator::ink_for(std::array<float, 3> bg) {
 }
 
 annotator::annotator(annotation_set what, std::vector<std::array<double, 4>> legend, value_range range, std::string variable,
-                     std::array<float, 3> background, int width, int height)
-    : what_(std::move(what)), legend_(std::move(legend)), range_(range), variable_(std::move(variable)), background_(background),
-      ink_(ink_for(background)), layout_(layout_for(width, height)) {
+                     std::array<float, 3> background, int width, int height, bool log_scale)
+    : what_(std::move(what)), legend_(std::move(legend)), range_(range),
+      variable_(what_.legend_title.empty() ? std::move(variable) : what_.legend_title), log_scale_(log_scale),
+      background_(background), ink_(ink_for(background)), layout_(layout_for(width, height)) {
     if (what_.time || what_.legend || !what_.title.empty() || what_.axes) font_ = std::make_unique<font>(layout_.font_px);
 }
 
@@ -174,13 +175,18 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
         draw_line(img, l.bar_x - 0.5, l.bar_y - 0.5, l.bar_x - 0.5, l.bar_y + l.bar_h + 0.5, frame_ink);
         draw_line(img, l.bar_x + l.bar_w + 0.5, l.bar_y - 0.5, l.bar_x + l.bar_w + 0.5, l.bar_y + l.bar_h + 0.5, frame_ink);
         const int max_ticks = std::max(2, static_cast<int>(l.bar_h / (1.8 * l.font_px)));
-        const auto ticks = nice_ticks(range.lo, range.hi, max_ticks);
+        // On the log scale the bar's rows are evenly spaced in log10 (as the map is), so the
+        // ticks are placed by their logarithms.
+        const bool log = log_scale_ && range.lo > 0 && range.hi > range.lo;
+        const auto ticks = log ? log_ticks(range.lo, range.hi, max_ticks) : nice_ticks(range.lo, range.hi, max_ticks);
         const double spacing = ticks.size() > 1 ? ticks[1] - ticks[0] : range.hi - range.lo;
         for (double t : ticks) {
-            const int row = legend_row(t, range.lo, range.hi, l.bar_y, l.bar_h);
+            const int row = log ? legend_row(std::log10(t), std::log10(range.lo), std::log10(range.hi), l.bar_y, l.bar_h)
+                                : legend_row(t, range.lo, range.hi, l.bar_y, l.bar_h);
             const double tick_end = l.bar_x + l.bar_w + 0.5 + std::max(3, l.bar_w / 2);
             draw_line(img, l.bar_x + l.bar_w + 0.5, row + 0.5, tick_end, row + 0.5, frame_ink);
-            font_->draw(img, static_cast<int>(tick_end) + 2, row + font_->ascent() / 2 - 1, tick_label(t, spacing), ink_);
+            font_->draw(img, static_cast<int>(tick_end) + 2, row + font_->ascent() / 2 - 1,
+                        log ? log_tick_label(t) : tick_label(t, spacing), ink_);
         }
         if (!variable_.empty()) {
             const int w = font_->width(variable_);
@@ -200,7 +206,8 @@ void annotator::draw(rgb_image& img, const frame_label& label) const {
         font_->draw(img, title_x, l.title_baseline, what_.title, ink_);
     }
     if (what_.time) {
-        const std::string text = time_label(label.time, label.step, label.steps);
+        const std::string text = label.axis ? time_label(*label.axis, label.time, label.step, label.steps)
+                                            : time_label(label.time, label.step, label.steps);
         // Below the title where the two would meet.
         const bool clash = l.time_x + font_->width(text) + l.margin > title_x;
         const int baseline = l.time_baseline + (clash ? font_->ascent() + font_->descent() + l.margin / 2 : 0);

@@ -21,6 +21,10 @@ namespace tvvr::output {
 struct annotation_set {
     bool time = true, legend = true, outline = false, axes = false;
     std::string title;
+    // --legend-title: the legend's caption instead of the data's (its name, component and units).
+    std::string legend_title;
+    // --time-format and --time-units, as written (make_time_axis checks them against the series).
+    std::string time_format, time_units;
     bool any() const { return time || legend || outline || axes || !title.empty(); }
 };
 
@@ -52,16 +56,20 @@ struct frame_label {
     // The frame's own legend colours (a camera path that changes the transfer function), laid
     // out as the annotator's `legend`; null: the run's.
     const std::vector<std::array<double, 4>>* legend = nullptr;
+    // How the time label prints `time` (units, format); tvvr's default without one.
+    const time_axis* axis = nullptr;
 };
 
 // Draws annotations for one run. Owned and called by one thread (the host's frame writer).
 class annotator {
 public:
     // `legend` holds the transfer function's straight RGBA at evenly spaced values from range.lo
-    // (first) to range.hi (last), at least two; `range` is in data units; `variable` names the
-    // data (may be empty). The font is loaded here: a missing font fails before any frame.
+    // (first) to range.hi (last), at least two; `range` is in data units; `variable` is the
+    // legend's caption (may be empty; what.legend_title replaces it). With `log_scale` the
+    // legend's values are evenly spaced in log10 (the map's --scale log) and its ticks sit at
+    // decades. The font is loaded here: a missing font fails before any frame.
     annotator(annotation_set what, std::vector<std::array<double, 4>> legend, value_range range, std::string variable,
-              std::array<float, 3> background, int width, int height);
+              std::array<float, 3> background, int width, int height, bool log_scale = false);
     ~annotator();
     annotator(const annotator&) = delete;
     annotator& operator=(const annotator&) = delete;
@@ -77,6 +85,7 @@ private:
     std::array<double, 4> legend_at(const std::vector<std::array<double, 4>>& legend, double fraction) const;  // 0: lo, 1: hi
     value_range range_;
     std::string variable_;
+    bool log_scale_ = false;
     std::array<float, 3> background_;
     std::array<unsigned char, 3> ink_;
     annotation_layout layout_;

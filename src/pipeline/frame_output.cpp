@@ -34,7 +34,7 @@ frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     const bool pictures = o.write_frames && (o.format == frame_format::png || o.format == frame_format::both || !o.movie.empty());
     if (pictures && o.annotations.any())
         annotator_ = std::make_unique<output::annotator>(o.annotations, legend_of(plan.tf), plan.range.range, o.variable, o.background, o.camera.width,
-                                                         o.camera.height);
+                                                         o.camera.height, plan.tf.scale == render::value_scale::log);
     if (o.write_frames && !o.movie.empty() && !o.movie_from_files) movie_ = std::make_unique<output::movie_writer>(o.movie, o.camera.width, o.camera.height, o.movie_settings);
 }
 
@@ -57,7 +57,7 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         attrs.camera = v.params;
         attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
         attrs.time = time;
-        attrs.time_label = output::time_label(time, step, steps);
+        attrs.time_label = output::time_label(plan_.time_axis, time, step, steps);
         attrs.transfer_function = v.tf.name;
         attrs.range_lo = range.lo;
         attrs.range_hi = range.hi;
@@ -74,6 +74,7 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         label.steps = steps;
         label.time = time;
         label.camera = &cam;
+        label.axis = &plan_.time_axis;
         if (per_step) label.own_range = range;
         std::vector<std::array<double, 4>> legend;
         if (!plan_.tf_keys.empty() || !plan_.opacity_keys.empty()) {  // the path changes the map

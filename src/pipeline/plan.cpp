@@ -400,7 +400,21 @@ run_plan make_plan(const series& s, const options& o) {
     }
 
     p.annotations = o.annotations;
-    p.variable = o.variable.empty() ? s.variable : o.variable;  // the legend's caption: --var, or the reader's choice
+    // The legend's caption: o.variable, or ParaView's title of the series' array (--var or the
+    // reader's choice) with its component and units; the time label's units and format.
+    p.variable = !o.variable.empty() ? o.variable
+                                     : output::legend_caption(s.variable, s.steps.front().components, s.steps.front().component,
+                                                              s.units, s.format == "HDF5");
+    {
+        double largest = 0;
+        bool times = s.size() > 0;
+        for (int i = 0; i < s.size(); ++i) {
+            const auto t = s.time_of(i);
+            times = times && t.has_value();
+            if (t) largest = std::max(largest, std::abs(*t));
+        }
+        p.time_axis = output::make_time_axis(o.annotations.time_format, o.annotations.time_units, s.time_units, largest, times);
+    }
     if (!o.movie.empty()) {
         if (!o.write_frames) throw tvvr::error("--movie " + o.movie.string() + ": cannot go with --no-output");
         output::check_movie_path(o.movie);

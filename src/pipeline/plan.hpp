@@ -67,6 +67,7 @@ struct run_plan {
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
     output::annotation_set annotations;  // drawn on PNG and movie frames
     std::string variable;                // the legend's caption
+    output::time_axis time_axis;         // how the time label prints a physical time (units, format)
     std::filesystem::path movie;         // empty: no movie; else .mp4 or .webm, checked
     output::movie_settings movie_settings;
     bool movie_from_files = false;       // the movie is made from the PNG files after the run (options)

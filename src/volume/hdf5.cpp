@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "common/error.hpp"
 #include "common/shared_library.hpp"
@@ -26,6 +27,7 @@ namespace {
     X(H5Aclose) \
     X(H5Aexists) \
     X(H5Aget_space) \
+    X(H5Aget_type) \
     X(H5Aopen) \
     X(H5Aread) \
     X(H5Dclose) \
@@ -54,14 +56,21 @@ namespace {
     X(H5Sget_simple_extent_npoints) \
     X(H5Sselect_hyperslab) \
     X(H5Tclose) \
+    X(H5Tcopy) \
     X(H5Tget_class) \
+    X(H5Tget_cset) \
     X(H5Tget_order) \
     X(H5Tget_sign) \
     X(H5Tget_size) \
+    X(H5Tis_variable_str) \
+    X(H5Tset_cset) \
+    X(H5Tset_size) \
+    X(H5free_memory) \
     X(H5check_version) \
     X(H5open)
 #define TVVR_HDF5_HL_FUNCTIONS(X) X(H5LTopen_file_image)
 #define TVVR_HDF5_TYPES(X) \
+    X(H5T_C_S1_g) \
     X(H5T_NATIVE_DOUBLE_g) \
     X(H5T_NATIVE_FLOAT_g) \
     X(H5T_NATIVE_INT_g) \
@@ -195,6 +204,33 @@ std::optional<std::vector<double>> attribute(hid_t obj, const char* name, std::s
     return v;
 }
 
+// A text attribute of `obj` (CF's "units"; h5py writes variable-length UTF-8 strings, other
+// writers fixed-length ones), or "" when there is none or it is not one string.
+std::string text_attribute(hid_t obj, const char* name) {
+    if (h5().H5Aexists(obj, name) <= 0) return {};
+    handle a(h5().H5Aopen(obj, name, H5P_DEFAULT), h5().H5Aclose);
+    if (!a) return {};
+    handle sp(h5().H5Aget_space(a.id), h5().H5Sclose);
+    handle ty(h5().H5Aget_type(a.id), h5().H5Tclose);
+    if (!ty || h5().H5Tget_class(ty.id) != H5T_STRING || h5().H5Sget_simple_extent_npoints(sp.id) != 1) return {};
+    handle mem(h5().H5Tcopy(h5().native(h5().H5T_C_S1_g)), h5().H5Tclose);
+    if (!mem || h5().H5Tset_cset(mem.id, h5().H5Tget_cset(ty.id)) < 0) return {};
+    std::string text;
+    if (h5().H5Tis_variable_str(ty.id) > 0) {
+        char* p = nullptr;
+        if (h5().H5Tset_size(mem.id, H5T_VARIABLE) < 0 || h5().H5Aread(a.id, mem.id, &p) < 0) return {};
+        if (p) text = p;
+        h5().H5free_memory(p);
+    } else {
+        const std::size_t n = h5().H5Tget_size(ty.id);
+        if (n == 0 || n > 4096 || h5().H5Tset_size(mem.id, n) < 0) return {};
+        text.assign(n, '\0');
+        if (h5().H5Aread(a.id, mem.id, text.data()) < 0) return {};
+        text.resize(std::strlen(text.c_str()));
+    }
+    return text.size() > 4096 ? std::string() : text;
+}
+
 // The file a virtual dataset's source name means, resolved as libhdf5 does for one without a
 // prefix (H5Pset_virtual_prefix, HDF5_VDS_PREFIX: tvvr sets neither): "." is the virtual
 // dataset's own file, an absolute name itself, a relative one beside the virtual file, else
@@ -285,6 +321,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     const std::string where = name + ": " + want;
     choose_component(d, *type_of(ty.id), 1, spec, where);
     apply_cf_attributes(d, [&](const char* a, std::size_t n) { return attribute(ds.id, a, n); }, where);
+    d.units = text_attribute(ds.id, "units");
     if (auto s = attribute(ds.id, "spacing", 3))
         for (std::size_t a = 0; a < 3; ++a) d.spacing[a] = std::isfinite((*s)[a]) && (*s)[a] > 0 ? (*s)[a] : 1.0;
     if (auto s = attribute(ds.id, "origin", 3)) d.origin = {(*s)[0], (*s)[1], (*s)[2]};

@@ -255,6 +255,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     const std::string where = name + ": variable '" + want + "'";
     choose_component(d, *type_of(t), 1, spec, where);
     apply_cf_attributes(d, [&](const char* a, std::size_t n) { return number_attribute(nc.id, var, a, n); }, where);
+    d.units = text_attribute(nc.id, var, "units");
     // Each size is at most 2^31, but their product is not: 2^31 x 2^31 x 4 wrapped to 0.
     checked_step_bytes(d.dims, scalar_size(d.file.stored), where);
     // Spacing and origin from the coordinate variables of x, y, z (else 1 and 0), which must be

@@ -27,6 +27,7 @@ struct described {
     std::string format;      // "NRRD", "VTK XML ImageData", ...
     std::string variable;    // what --var chose (or the default), empty where a file holds one
     std::string time_units;
+    std::string units;       // of the values, when the file says (CF "units")
 };
 
 // --var as written: NAME, NAME:N (component N, from 0) or NAME:magnitude.

@@ -174,6 +174,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
     s.format = steps[0].format;
     s.variable = steps[0].variable;
     s.time_units = steps[0].time_units;
+    s.units = steps[0].units;
     bool all_ranges = true;
     value_range r{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (std::size_t i = 0; i < steps.size(); ++i) {

@@ -139,6 +139,7 @@ struct series {
     std::string format;        // "NRRD", "VTK XML ImageData", "NetCDF", ... (tvvr info)
     std::string variable;      // the array, variable or dataset read; empty where a file has one
     std::string time_units;    // of the steps' times, when the format says (NetCDF CF units)
+    std::string units;         // of the values, when the format says (CF "units" of NetCDF and HDF5)
 
     // The physical time of step `step`, when the files say it.
     std::optional<double> time_of(int step) const { return steps.at(static_cast<std::size_t>(step)).time; }

@@ -1,6 +1,8 @@
 // Annotation layout: tick values and labels of a range, the time label, frame-relative geometry.
 #include <boost/test/unit_test.hpp>
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "common/error.hpp"
@@ -86,6 +88,85 @@ BOOST_AUTO_TEST_CASE(ink_is_dark_on_light_backgrounds_and_light_on_dark_ones) {
     BOOST_TEST(annotator::ink_for({1, 1, 1})[0] < 64);
     BOOST_TEST(annotator::ink_for({0, 0, 0})[0] > 192);
     BOOST_TEST(annotator::ink_for({0.1f, 0.1f, 0.15f})[0] > 192);
+}
+
+BOOST_AUTO_TEST_CASE(log_ticks_sit_at_the_decades_inside_the_range_and_never_too_many) {
+    const std::vector<double> every{1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2};
+    const auto all = log_ticks(1e-12, 1e-2, 11);
+    BOOST_TEST_REQUIRE(all.size() == every.size());
+    for (std::size_t i = 0; i < all.size(); ++i) BOOST_TEST(all[i] == every[i], tt::tolerance(1e-9));
+    // Six of them: every second decade, from the lowest.
+    const auto six = log_ticks(1e-12, 1e-2, 6);
+    const std::vector<double> want{1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2};
+    BOOST_TEST_REQUIRE(six.size() == want.size());
+    for (std::size_t i = 0; i < six.size(); ++i) BOOST_TEST(six[i] == want[i], tt::tolerance(1e-9));
+    // A range that ends at a decade as a float keeps that tick (0.01f is 0.00999999978).
+    BOOST_TEST(log_ticks(static_cast<float>(1e-12), static_cast<float>(1e-2), 11).size() == 11u);
+    for (int n = 2; n <= 12; ++n) {
+        const auto v = log_ticks(3e-9, 7e5, n);
+        BOOST_TEST(static_cast<int>(v.size()) <= n);
+        BOOST_TEST(v.size() >= 2u);
+    }
+    // Less than two decades inside: 1, 2 and 5 times the powers of ten.
+    const auto narrow = log_ticks(1.5, 60, 8);
+    const std::vector<double> want_narrow{2, 5, 10, 20, 50};
+    BOOST_TEST_REQUIRE(narrow.size() == want_narrow.size());
+    for (std::size_t i = 0; i < narrow.size(); ++i) BOOST_TEST(narrow[i] == want_narrow[i], tt::tolerance(1e-12));
+    BOOST_TEST(log_tick_label(1e-12) == "1e-12");
+    BOOST_TEST(log_tick_label(0.01) == "0.01");
+    BOOST_TEST(log_tick_label(100) == "100");
+    BOOST_TEST(log_tick_label(1e6) == "1e6");
+    BOOST_TEST(log_tick_label(2e-5) == "2e-5");
+}
+
+BOOST_AUTO_TEST_CASE(the_legend_caption_names_the_array_its_component_and_its_units_as_paraview_does) {
+    BOOST_TEST(legend_caption("velocity", 3, -1, "") == "velocity Magnitude");
+    BOOST_TEST(legend_caption("velocity", 3, 0, "") == "velocity X");
+    BOOST_TEST(legend_caption("velocity", 3, 2, "m/s") == "velocity Z (m/s)");
+    BOOST_TEST(legend_caption("moments", 6, 3, "") == "moments 3");
+    BOOST_TEST(legend_caption("T", 1, 0, "K") == "T (K)");
+    BOOST_TEST(legend_caption("Y_OH", 1, 0, "1") == "Y_OH");  // CF's dimensionless unit
+    BOOST_TEST(legend_caption("/fields/density", 1, 0, "kg/m^3", true) == "density (kg/m^3)");
+    BOOST_TEST(legend_caption("", 1, 0, "") == "");
+}
+
+BOOST_AUTO_TEST_CASE(the_time_label_carries_the_series_time_units_and_the_options_over_them) {
+    // CF "seconds since ...": in s, or in ms, us, ns where the times are all under 0.1 s.
+    const time_axis s = make_time_axis("", "", "seconds since 2020-01-01 00:00:00", 0.75, true);
+    BOOST_TEST(time_label(s, 0.25, 1, 4) == "t = 0.25 s");
+    const time_axis ms = make_time_axis("", "", "seconds since 2020-01-01", 0.0004, true);
+    BOOST_TEST(time_label(ms, 0.0004, 1, 2) == "t = 0.40 ms");
+    BOOST_TEST(time_label(ms, 0.0, 0, 2) == "t = 0.00 ms");
+    BOOST_TEST(time_label(make_time_axis("", "", "s", 3e-8, true), 3e-8, 1, 2) == "t = 30.00 ns");
+    BOOST_TEST(time_label(make_time_axis("", "", "ms", 0.4, true), 0.4, 1, 2) == "t = 0.40 ms");
+    BOOST_TEST(time_label(make_time_axis("", "", "days since 2000-01-01 00:00:00", 0.75, true), 0.25, 1, 3) == "t = 0.25 d");
+    BOOST_TEST(time_label(make_time_axis("", "", "iterations", 40, true), 40, 1, 3) == "t = 40.00 iterations");
+    BOOST_TEST(time_label(make_time_axis("", "", "", 40, true), 40, 1, 3) == "t = 40.00");
+    // --time-units converts between time units, names units the files do not give, or drops them.
+    BOOST_TEST(time_label(make_time_axis("", "us", "seconds since 2020-01-01", 0.0004, true), 0.0004, 1, 2) == "t = 400.00 us");
+    BOOST_TEST(time_label(make_time_axis("", "h", "days since 2000-01-01", 1, true), 0.5, 1, 2) == "t = 12.00 h");
+    BOOST_TEST(time_label(make_time_axis("", "Myr", "", 1, true), 0.5, 1, 2) == "t = 0.50 Myr");
+    BOOST_TEST(time_label(make_time_axis("", "none", "seconds since 2020-01-01", 1, true), 0.5, 1, 2) == "t = 0.50");
+    // --time-format: printf-style, the units after it.
+    BOOST_TEST(time_label(make_time_axis("time %.1e", "", "s", 1, true), 0.5, 1, 2) == "time 5.0e-01 s");
+    BOOST_TEST(time_label(make_time_axis("%6.3f%%", "none", "s", 1, true), 0.5, 1, 2) == " 0.500%");
+    // Frames without a physical time are labelled by step, whatever the axis.
+    BOOST_TEST(time_label(ms, std::nullopt, 3, 8) == "step 4 / 8");
+    auto refused = [](const std::string& format, const std::string& units, const std::string& series, bool times,
+                      const std::string& message) {
+        BOOST_CHECK_EXCEPTION(make_time_axis(format, units, series, 1, times), tvvr::usage_error,
+                              [&](const tvvr::usage_error& e) { return std::string(e.what()).find(message) != std::string::npos; });
+    };
+    refused("%s", "", "s", true, "--time-format %s: expected printf-style text with one conversion");
+    refused("%f and %f", "", "s", true, "--time-format %f and %f: expected");
+    refused("%n", "", "s", true, "--time-format %n: expected");
+    refused("%*f", "", "s", true, "--time-format %*f: expected");
+    refused("%123f", "", "s", true, "--time-format %123f: expected");
+    refused("t", "", "s", true, "--time-format t: expected");
+    refused("", "parsec", "seconds since 2020-01-01", true, "--time-units parsec: cannot convert the series' times from");
+    refused("", "s", "iterations", true, "--time-units s: cannot convert");
+    refused("%.2f", "", "", false, "--time-format %.2f: the series has no physical times");
+    refused("", "s", "", false, "--time-units s: the series has no physical times");
 }
 
 BOOST_AUTO_TEST_SUITE_END()

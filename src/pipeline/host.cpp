@@ -7,6 +7,7 @@
 #include <cstring>
 #include <map>
 #include <optional>
+#include <type_traits>
 #include <variant>
 
 #include <asio/co_spawn.hpp>
@@ -152,32 +153,41 @@ std::vector<std::byte> decode_if_needed(const run_plan& plan, int step, const io
     return decode_read(*plan.input, step, data.pieces[0].span());
 }
 
-// Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). NaN and
-// infinities are counted apart, by the nodes (rendered transparent).
+// Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). Masked voxels
+// (NaN, infinities, and values <= 0 on the log scale) are counted apart, by the nodes.
+// Compared in the data's type: VTK writes a float array's RangeMax to 11 digits, a little off the
+// float voxel it was taken from, which rounded to float is that voxel again (not clipped).
 // On the host's path from each read to its distribution, so written to vectorize: no branches,
 // and blocks of 4096 voxels counted in 32 bits (the scalar loop with a branch per voxel took
 // 14 % of a 16-step run's CPU time, more than the ray cast of a node).
 template <class T>
-std::uint64_t outside_typed(std::span<const std::byte> v, value_range r) {
+std::uint64_t outside_typed(std::span<const std::byte> v, value_range r, render::value_scale scale) {
+    // Integers compare exactly in double; floats in their own type, the range's ends rounded to it
+    // (clamped first: a double beyond the float range does not convert).
+    using C = std::conditional_t<std::is_floating_point_v<T>, T, double>;
+    constexpr double lim = std::numeric_limits<C>::max();
+    const C lo = static_cast<C>(std::clamp(r.lo, -lim, lim)), hi = static_cast<C>(std::clamp(r.hi, -lim, lim));
+    // On the log scale values <= 0 are masked; the others below lo clip.
+    const C floor = scale == render::value_scale::log ? C(0) : -std::numeric_limits<C>::max();
     std::uint64_t n = 0;
     const std::size_t count = v.size() / sizeof(T);
-    constexpr double big = std::numeric_limits<double>::max();
     for (std::size_t i0 = 0; i0 < count; i0 += 4096) {
         const std::size_t i1 = std::min(count, i0 + 4096);
         std::uint32_t m = 0;
         for (std::size_t i = i0; i < i1; ++i) {
             T x;
             std::memcpy(&x, v.data() + i * sizeof(T), sizeof(T));
-            const double d = static_cast<double>(x);
+            const auto d = static_cast<C>(x);
             // NaN and infinities are counted by the nodes: |d| <= max is false for both.
-            m += static_cast<std::uint32_t>((d < r.lo) | (d > r.hi)) & static_cast<std::uint32_t>(std::abs(d) <= big);
+            m += static_cast<std::uint32_t>((d < lo) | (d > hi)) & static_cast<std::uint32_t>(std::abs(d) <= lim) &
+                 static_cast<std::uint32_t>(d > floor);
         }
         n += m;
     }
     return n;
 }
-std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_range r) {
-    return visit_scalar(t, [&](auto x) { return outside_typed<decltype(x)>(v, r); });
+std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_range r, render::value_scale scale) {
+    return visit_scalar(t, [&](auto x) { return outside_typed<decltype(x)>(v, r, scale); });
 }
 
 // A step the host has read and keeps while frames need it (the frames' steps increase, so the
@@ -311,7 +321,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                     if (plan.dist != distribution::direct) {
                         frame_point on_step;
                         on_step.step0 = on_step.step1 = h.step;
-                        h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step)));
+                        h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step), plan.tf.scale));
                     }
                 } catch (const tvvr::error& e) {
                     if (!plan.skip_unreadable_steps) throw;

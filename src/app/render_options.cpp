@@ -133,6 +133,52 @@ void check_csv_output(const std::string& file, const char* option, const std::ve
     if (!summary_header || !exists || std::filesystem::file_size(p, ec) == 0) check_can_create(p, std::string(option) + " " + file);
 }
 
+// The look: --scale, --nan-color, --nan-opacity, --legend-title, --time-format, --time-units.
+void add_look_options(CLI::App* sub, render_args& a) {
+    sub->add_option("--scale", a.scale,
+                    "how values map to colour and opacity: " + names_in(render::value_scale_names) +
+                        " (log: through log10 of the value, as ParaView's UseLogScale; the range must be positive, "
+                        "values <= 0 are masked)")
+        ->capture_default_str();
+    sub->add_option("--nan-color", a.nan_color,
+                    "R,G,B (each in [0, 1]) of NaN and masked voxels, as ParaView's NanColor (default: the colour map's, "
+                    "where it has one; else they are transparent)");
+    sub->add_option("--nan-opacity", a.nan_opacity,
+                    "opacity in [0, 1] of NaN and masked voxels, as ParaView's NanOpacity (default: the colour map's, 1 "
+                    "where it gives a NanColor without one); 0 draws them as empty space");
+    sub->add_option("--legend-title", a.legend_title,
+                    "the legend's caption (default: the array's name, component and units, as ParaView titles it)");
+    sub->add_option("--time-format", a.time_format,
+                    "printf-style text of the time label with one conversion of the time, as \"t = %.3f\" (units "
+                    "follow)");
+    sub->add_option("--time-units", a.time_units,
+                    "units of the time label: converts between s, ms, us, ns, min, h and d, names the units of times "
+                    "the files give none, or none (default: the files' units)");
+}
+
+// Sets the look's options of `o` from their text; throws tvvr::usage_error naming the option.
+void apply_look_options(const render_args& a, pipeline::options& o) {
+    o.transfer_function.scale = parse_choice(render::value_scale_names, a.scale, "--scale");
+    if (!a.nan_color.empty()) {
+        double r, g, b;
+        char tail;
+        if (std::sscanf(a.nan_color.c_str(), "%lf,%lf,%lf%c", &r, &g, &b, &tail) != 3 ||
+            !(r >= 0 && r <= 1 && g >= 0 && g <= 1 && b >= 0 && b <= 1))
+            throw tvvr::usage_error("--nan-color " + a.nan_color + ": expected R,G,B with each in [0, 1]");
+        o.transfer_function.nan_color = std::array<double, 3>{r, g, b};
+    }
+    if (!a.nan_opacity.empty()) {
+        double v = 0;
+        const auto [end, ec] = std::from_chars(a.nan_opacity.data(), a.nan_opacity.data() + a.nan_opacity.size(), v);
+        if (ec != std::errc() || end != a.nan_opacity.data() + a.nan_opacity.size() || !(v >= 0 && v <= 1))
+            throw tvvr::usage_error("--nan-opacity " + a.nan_opacity + ": expected a number in [0, 1]");
+        o.transfer_function.nan_opacity = v;
+    }
+    o.annotations.legend_title = a.legend_title;
+    o.annotations.time_format = a.time_format;
+    o.annotations.time_units = a.time_units;
+}
+
 }  // namespace
 
 std::string rgb_text(const std::array<float, 3>& c) {
@@ -231,6 +277,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--ert", o.render.ert, "early ray termination opacity (1 disables it)")->capture_default_str();
     sub->add_option("--compositor", a.compositor, names_in(composite::strategy_names))->capture_default_str();
     add_serve_options(sub, a.serve, true);
+    add_look_options(sub, a);
 }
 
 int run_render(const render_args& a, const std::string& dataset_label) {
@@ -265,6 +312,7 @@ int run_render(const render_args& a, const std::string& dataset_label) {
         o.annotations = output::parse_annotations(a.annotate);
         o.annotations.title = title;
     }
+    apply_look_options(a, o);
     auto vec3_of = [](const std::string& s, const char* option) {
         double x, y, z;
         char tail;

@@ -53,6 +53,10 @@ struct render_args : input_args {
     std::string contact_sheet;  // --contact-sheet FILE.png: after the run, sheet_tiles frames side by side
     int sheet_tiles = 16;       // --contact-sheet-frames
     serve_args serve;  // --serve: the live view
+    // The look (docs/rendering.md): how values map to colour and what the legend and time say.
+    std::string scale = choice_text(render::value_scale_names, o.transfer_function.scale);
+    std::string nan_color, nan_opacity;  // --nan-color R,G,B, --nan-opacity A; empty: the map's
+    std::string legend_title, time_format, time_units;
 };
 
 // Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <cstdio>
@@ -22,6 +23,24 @@ std::vector<std::string> summary_columns() {
     return v;
 }
 
+namespace {
+
+// What masked voxels look like in the frames: the map's NaN colour and opacity (after
+// --nan-color, --nan-opacity and --opacity-scale), and where they came from.
+std::string nan_drawing(const render::transfer_function& tf, const render_args& a) {
+    if (!tf.nan_color)
+        return "they are transparent: the colour map \"" + tf.name + "\" has no NanColor (--nan-color R,G,B draws them)";
+    const auto& c = *tf.nan_color;
+    const double opacity = std::clamp(c[3] * tf.opacity_scale, 0.0, 1.0);
+    char text[160];
+    std::snprintf(text, sizeof text, "drawn in the NaN colour %g,%g,%g at opacity %g", c[0], c[1], c[2], opacity);
+    const std::string colour = a.nan_color.empty() ? "the colour map's NanColor" : "--nan-color";
+    const std::string alpha = a.nan_opacity.empty() ? "" : ", --nan-opacity";
+    return std::string(text) + " (" + colour + alpha + (opacity == 0 ? ": as empty space" : "") + ")";
+}
+
+}  // namespace
+
 int report_run(const run_report& rep) {
     const render_args& a = rep.a;
     const pipeline::run_plan& plan = rep.plan;
@@ -32,11 +51,12 @@ int report_run(const run_report& rep) {
 
     std::uint64_t nonfinite = 0;
     for (const auto& n : r.log.nodes) nonfinite += n.nonfinite_voxels;
-    if (nonfinite > 0)  // a warning, not an error: the frames are made, with those voxels clear
-        std::fprintf(
-            stderr,
-            "tvvr: warning: %s: %llu voxels were NaN or infinite (over %zu frames); they are rendered transparent\n",
-            rep.dataset_label.c_str(), static_cast<unsigned long long>(nonfinite), r.log.frames.size());
+    if (nonfinite > 0)  // the frames are made; the line says what those voxels look like in them
+        std::fprintf(stderr, "tvvr: %s: %llu voxels were masked (%s) over %zu frame%s; %s\n", rep.dataset_label.c_str(),
+                     static_cast<unsigned long long>(nonfinite),
+                     plan.tf.scale == render::value_scale::log ? "NaN, infinite or <= 0 on the log scale; fill values are NaN"
+                                                               : "NaN or infinite; fill values are NaN",
+                     r.log.frames.size(), r.log.frames.size() == 1 ? "" : "s", nan_drawing(plan.tf, a).c_str());
     {
         // Nothing clips silently: the steps whose voxels fall outside the range, and how many.
         std::uint64_t clipped = 0, seen = 0;

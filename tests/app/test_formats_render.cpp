@@ -135,7 +135,7 @@ BOOST_AUTO_TEST_CASE(a_cf_fill_value_renders_as_nan_and_packed_values_as_the_unp
     BOOST_TEST_REQUIRE(tvvr({"render", source("cf/fill.nc"), "-o", (s.path / "fill_run").string(), "--image", "32x32"},
                             s.path / "log") == 0,
                        slurp(s.path / "log"));
-    BOOST_TEST(slurp(s.path / "log").find("80 voxels were NaN or infinite") != std::string::npos, slurp(s.path / "log"));
+    BOOST_TEST(slurp(s.path / "log").find("80 voxels were masked (NaN or infinite; fill values are NaN) over 1 frame") != std::string::npos, slurp(s.path / "log"));
     BOOST_TEST_REQUIRE(tvvr({"info", source("cf/packed.nc")}, s.path / "info") == 0, slurp(s.path / "info"));
     BOOST_TEST(slurp(s.path / "info").find("type:     float\n") != std::string::npos, slurp(s.path / "info"));
 }

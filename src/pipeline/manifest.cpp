@@ -177,6 +177,18 @@ run_manifest manifest_of(const series& s, const options& o) {
         put("tf", preset ? tf : tf + " " + content_digest(tf));
     }
     put("tf-name", o.view.transfer_function.name);
+    {
+        // The look's options change pixels; recorded only where set, so a run without them
+        // writes the manifest it wrote before they existed.
+        const render::tf_request& rq = o.view.transfer_function;
+        if (rq.scale != render::value_scale::linear) put("scale", std::string(name_in(render::value_scale_names, rq.scale)));
+        if (rq.nan_color) put("nan-color", vec({(*rq.nan_color)[0], (*rq.nan_color)[1], (*rq.nan_color)[2]}));
+        if (rq.nan_opacity) put("nan-opacity", num(*rq.nan_opacity));
+        const auto& an = o.output.annotations;
+        if (!an.legend_title.empty()) put("legend-title", an.legend_title);
+        if (!an.time_format.empty()) put("time-format", an.time_format);
+        if (!an.time_units.empty()) put("time-units", an.time_units);
+    }
     put("tf-range", o.view.transfer_function.placement == render::tf_placement::data_range ? "data" : "preset");
     put("opacity-scale", num(o.view.transfer_function.opacity_scale));
     put("range", (o.view.range ? num(o.view.range->lo) + "," + num(o.view.range->hi) : std::string("from the data")) +

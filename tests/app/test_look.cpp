@@ -257,4 +257,26 @@ BOOST_AUTO_TEST_CASE(a_vtk_range_max_that_is_the_float_voxel_rounded_to_11_digit
     BOOST_TEST(c.err.find("(1) lie outside the range 0 .. 18 (from --range) and were clipped to its ends") != std::string::npos, c.err);
 }
 
+BOOST_AUTO_TEST_CASE(the_look_options_are_the_runs_settings_so_frames_of_another_look_are_not_resumed) {
+    // They change pixels: the output directory's manifest records them, and a run with another
+    // scale, NaN colour or caption is another run there.
+    const temp_dir d;
+    const std::string out = (d / "o").string();
+    render(d, fixture("look/fraction.nc"), "o", {"--image", "16x16", "--scale", "log", "--nan-color", "0,0,1"});
+    for (const auto& other : std::vector<std::vector<std::string>>{
+             {"--nan-color", "0,0,1"}, {"--scale", "log"}, {"--scale", "log", "--nan-color", "0,1,1"},
+             {"--scale", "log", "--nan-color", "0,0,1", "--legend-title", "OH"}}) {
+        std::vector<std::string> args = {"render", fixture("look/fraction.nc"), "-o", out, "--image", "16x16", "--resume", "-q"};
+        args.insert(args.end(), other.begin(), other.end());
+        const auto r = run_tvvr(args, d / "err");
+        BOOST_TEST(r.status == 1, r.err);
+        BOOST_TEST(r.err.find("of another run") != std::string::npos, r.err);
+    }
+    // The same options resume: every frame is there.
+    const auto same = run_tvvr({"render", fixture("look/fraction.nc"), "-o", out, "--image", "16x16", "--resume", "--scale", "log",
+                                "--nan-color", "0,0,1"},
+                               d / "err", {}, {});
+    BOOST_TEST(same.status == 0, same.err);
+}
+
 BOOST_AUTO_TEST_SUITE_END()

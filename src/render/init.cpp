@@ -20,10 +20,41 @@
 #define HWY_TARGET_INCLUDE "render/init.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+#include <hwy/contrib/math/math-inl.h>
 
 HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
 namespace {
+
+// Float voxels on the log scale, in lanes: (log10 v - l0) * inv clamped to [0, 1], NaN where v is
+// not above 0 or not finite. The tail goes through the same vector code on a padded copy, so every
+// voxel gets the same bits whichever brick holds it. Returns the number masked.
+std::uint64_t normalize_log_floats(std::span<const std::byte> raw, std::span<float> out, float l0, float inv) {
+    const hn::ScalableTag<float> d;
+    const std::size_t N = hn::Lanes(d);
+    const std::size_t n = out.size();
+    std::memcpy(out.data(), raw.data(), n * sizeof(float));  // raw may be unaligned; out is floats
+    std::uint64_t masked = 0;
+    auto lanes = [&](float* p) {
+        const auto v = hn::LoadU(d, p);
+        const auto ok = hn::And(hn::Gt(v, hn::Zero(d)), hn::Le(v, hn::Set(d, std::numeric_limits<float>::max())));
+        const auto l = hn::Log10(d, hn::IfThenElse(ok, v, hn::Set(d, 1.0f)));
+        const auto s = hn::Clamp(hn::Mul(hn::Sub(l, hn::Set(d, l0)), hn::Set(d, inv)), hn::Zero(d), hn::Set(d, 1.0f));
+        hn::StoreU(hn::IfThenElse(ok, s, hn::Set(d, std::numeric_limits<float>::quiet_NaN())), d, p);
+        masked += hn::CountTrue(d, hn::Not(ok));
+    };
+    std::size_t i = 0;
+    for (; i + N <= n; i += N) lanes(out.data() + i);
+    if (i < n) {
+        HWY_ALIGN float tail[hn::MaxLanes(d)];
+        std::fill(tail, tail + N, 1.0f);  // log10 1 = 0: a finite value, not counted
+        std::memcpy(tail, out.data() + i, (n - i) * sizeof(float));
+        lanes(tail);
+        std::memcpy(out.data() + i, tail, (n - i) * sizeof(float));
+    }
+    return masked;
+}
 
 
 // Returns the number of voxels that were NaN or infinite; they become NaN, which the ray caster
@@ -31,8 +62,12 @@ namespace {
 template <class T>
 std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range, value_scale on) {
     if (on == value_scale::log) {
-        // log10 in double (a double voxel of 1e-300 is no float), the same function for every
-        // voxel of every brick; values <= 0 have no logarithm and are masked like NaN.
+        // The same function for every voxel of every brick; values <= 0 have no logarithm and
+        // are masked like NaN. Floats in lanes (a scalar log10 a voxel made the init 40 times
+        // slower than the linear map); other types in double (a double voxel of 1e-300 is no float).
+        if constexpr (std::is_same_v<T, float>)
+            return normalize_log_floats(raw, out, static_cast<float>(std::log10(range.lo)),
+                                        static_cast<float>(1.0 / (std::log10(range.hi) - std::log10(range.lo))));
         const double l0 = std::log10(range.lo), inv = 1.0 / (std::log10(range.hi) - l0);
         const std::byte* p = raw.data();
         std::uint64_t masked = 0;

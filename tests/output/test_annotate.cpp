@@ -162,4 +162,41 @@ BOOST_AUTO_TEST_CASE(exr_frames_are_identical_with_and_without_annotations) {
     BOOST_TEST(!a.attributes.time.has_value());
 }
 
+BOOST_AUTO_TEST_CASE(on_the_log_scale_the_legend_ticks_move_to_the_decades_and_the_caption_can_be_replaced) {
+    const value_range range{1e-11, 1e-2};
+    const auto tf = render::load_transfer_function("Cool to Warm", range);
+    annotation_set only_legend;
+    only_legend.time = false;
+    const annotation_layout l = layout_for(256, 256);
+    const annotator lin(only_legend, legend_of(tf), range, "Y_OH", {0, 0, 0}, 256, 256);
+    const annotator log(only_legend, legend_of(tf), range, "Y_OH", {0, 0, 0}, 256, 256, true);
+    rgb_image a(256, 256), b(256, 256);
+    lin.draw(a, {});
+    log.draw(b, {});
+    // The bar (the map's colours over its rows) is the same; the ticks and their labels are not.
+    BOOST_TEST(differing(a, b, l.bar_x, l.bar_y, l.bar_x + l.bar_w, l.bar_y + l.bar_h) == 0);
+    BOOST_TEST(differing(a, b, l.bar_x + l.bar_w + 1, l.bar_y - 2, 256, l.bar_y + l.bar_h + 2) > 50);
+    // The bottom row is 1e-11, a decade: a tick there on the log scale; the linear scale's lowest
+    // tick is 0.002, a fifth of the way up.
+    const int tick_x = l.bar_x + l.bar_w + 2;
+    auto tick_near = [&](const rgb_image& img, int row) {
+        int n = 0;
+        for (int y = row - 1; y <= row + 1; ++y) n += img.at(tick_x, y)[0] > 0 ? 1 : 0;
+        return n > 0;
+    };
+    const int bottom = l.bar_y + l.bar_h - 1;
+    BOOST_TEST(tick_near(b, bottom));
+    BOOST_TEST(!tick_near(a, bottom));
+    const int fifth = legend_row(0.002, range.lo, range.hi, l.bar_y, l.bar_h);
+    BOOST_TEST(tick_near(a, fifth));
+    // --legend-title replaces the caption above the bar, and only that.
+    annotation_set titled = only_legend;
+    titled.legend_title = "OH mass fraction";
+    const annotator t(titled, legend_of(tf), range, "Y_OH", {0, 0, 0}, 256, 256, true);
+    rgb_image c(256, 256);
+    t.draw(c, {});
+    BOOST_TEST(differing(b, c, 0, 0, 256, l.bar_y - 2) > 20);
+    BOOST_TEST(differing(b, c, 0, l.bar_y, 256, 256) == 0);
+}
+
 BOOST_AUTO_TEST_SUITE_END()

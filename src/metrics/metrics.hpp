@@ -49,7 +49,7 @@ struct node_record {
     int node = 0;   // 0 .. P-1
     int group = 0;  // node / (P/L)
     std::array<double, stage_count> busy{};  // indexed by stage
-    std::uint64_t nonfinite_voxels = 0;      // NaN or infinite voxels its bricks held (rendered transparent)
+    std::uint64_t nonfinite_voxels = 0;      // masked voxels its bricks held: NaN, infinite, or <= 0 on the log scale (drawn in the NaN colour)
 
     double& operator[](stage s) { return busy[static_cast<std::size_t>(s)]; }
     double operator[](stage s) const { return busy[static_cast<std::size_t>(s)]; }

@@ -587,8 +587,8 @@ BOOST_AUTO_TEST_CASE(nan_and_infinity_in_float_data_render_transparent_with_one_
     BOOST_TEST(o.exited);
     BOOST_TEST(o.status == 0, o.err);
     BOOST_TEST(count_lines(o.err) == 1u, o.err);
-    BOOST_TEST(o.err.find("tvvr: warning: steps: 24 voxels were NaN or infinite (over 2 frames); they are rendered transparent") !=
-                   std::string::npos,
+    BOOST_TEST(o.err.find("tvvr: steps: 24 voxels were masked (NaN or infinite; fill values are NaN) over 2 frames; they are "
+                          "transparent: the colour map \"grayscale\" has no NanColor") != std::string::npos,
                o.err);
     BOOST_TEST(fs::exists(dir.path / "out/frame_0000.png"));
     BOOST_TEST(fs::exists(dir.path / "out/frame_0001.png"));

@@ -55,6 +55,10 @@ struct render_args : input_args {
     serve_args serve;  // --serve: the live view
     // Memory (docs/io.md, "Memory budget").
     std::string memory_budget;  // --memory-budget SIZE; empty: pipeline::default_memory_budget
+    // The look (docs/rendering.md): how values map to colour and what the legend and time say.
+    std::string scale = choice_text(render::value_scale_names, o.view.transfer_function.scale);
+    std::string nan_color, nan_opacity;  // --nan-color R,G,B, --nan-opacity A; empty: the map's
+    std::string legend_title, time_format, time_units;
 };
 
 // SIZE as --memory-budget takes it: a number of bytes with an optional suffix, K M G T (or KiB MiB

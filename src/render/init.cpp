@@ -20,16 +20,67 @@
 #define HWY_TARGET_INCLUDE "render/init.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 #include <hwy/highway.h>
+#include <hwy/contrib/math/math-inl.h>
 
 HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
 namespace {
+
+// Float voxels on the log scale, in lanes: (log10 v - l0) * inv clamped to [0, 1], NaN where v is
+// not above 0 or not finite. The tail goes through the same vector code on a padded copy, so every
+// voxel gets the same bits whichever brick holds it. Returns the number masked.
+std::uint64_t normalize_log_floats(std::span<const std::byte> raw, std::span<float> out, float l0, float inv) {
+    const hn::ScalableTag<float> d;
+    const std::size_t N = hn::Lanes(d);
+    const std::size_t n = out.size();
+    std::memcpy(out.data(), raw.data(), n * sizeof(float));  // raw may be unaligned; out is floats
+    std::uint64_t masked = 0;
+    auto lanes = [&](float* p) {
+        const auto v = hn::LoadU(d, p);
+        const auto ok = hn::And(hn::Gt(v, hn::Zero(d)), hn::Le(v, hn::Set(d, std::numeric_limits<float>::max())));
+        const auto l = hn::Log10(d, hn::IfThenElse(ok, v, hn::Set(d, 1.0f)));
+        const auto s = hn::Clamp(hn::Mul(hn::Sub(l, hn::Set(d, l0)), hn::Set(d, inv)), hn::Zero(d), hn::Set(d, 1.0f));
+        hn::StoreU(hn::IfThenElse(ok, s, hn::Set(d, std::numeric_limits<float>::quiet_NaN())), d, p);
+        masked += hn::CountTrue(d, hn::Not(ok));
+    };
+    std::size_t i = 0;
+    for (; i + N <= n; i += N) lanes(out.data() + i);
+    if (i < n) {
+        HWY_ALIGN float tail[hn::MaxLanes(d)];
+        std::fill(tail, tail + N, 1.0f);  // log10 1 = 0: a finite value, not counted
+        std::memcpy(tail, out.data() + i, (n - i) * sizeof(float));
+        lanes(tail);
+        std::memcpy(out.data() + i, tail, (n - i) * sizeof(float));
+    }
+    return masked;
+}
 
 
 // Returns the number of voxels that were NaN or infinite; they become NaN, which the ray caster
-// renders transparent (an infinity would otherwise clamp to 1, the most opaque value).
+// draws in the map's NaN colour (an infinity would otherwise clamp to 1, the most opaque value).
 template <class T>
-std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range) {
+std::uint64_t normalize(std::span<const std::byte> raw, std::span<float> out, value_range range, value_scale on) {
+    if (on == value_scale::log) {
+        // The same function for every voxel of every brick; values <= 0 have no logarithm and
+        // are masked like NaN. Floats in lanes (a scalar log10 a voxel made the init 40 times
+        // slower than the linear map); other types in double (a double voxel of 1e-300 is no float).
+        if constexpr (std::is_same_v<T, float>)
+            return normalize_log_floats(raw, out, static_cast<float>(std::log10(range.lo)),
+                                        static_cast<float>(1.0 / (std::log10(range.hi) - std::log10(range.lo))));
+        const double l0 = std::log10(range.lo), inv = 1.0 / (std::log10(range.hi) - l0);
+        const std::byte* p = raw.data();
+        std::uint64_t masked = 0;
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            T v;
+            std::memcpy(&v, p + i * sizeof(T), sizeof(T));
+            const auto d = static_cast<double>(v);
+            const bool ok = d > 0 && d <= std::numeric_limits<double>::max();  // not NaN, not <= 0, not +inf
+            masked += ok ? 0 : 1;
+            out[i] = ok ? static_cast<float>(std::clamp((std::log10(d) - l0) * inv, 0.0, 1.0)) : std::numeric_limits<float>::quiet_NaN();
+        }
+        return masked;
+    }
     const double span = range.hi - range.lo;
     const float scale = span > 0 ? static_cast<float>(1.0 / span) : 0.0f;
     const float offset = static_cast<float>(range.lo);
@@ -72,7 +123,7 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 // and the macro cells' z windows each read planes that are still in L2. Before (session 7 and
 // earlier), the whole brick was normalized into a values array first (4 bytes a voxel, a third of
 // a brick's memory), which the gradient and macro-cell passes then read back from memory.
-void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range) {
+void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range, value_scale scale) {
     const box3 data_box = b.data_box, core = b.core;
     const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
@@ -134,7 +185,7 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
         float* out = slot(q);
         const auto in = raw.subspan(static_cast<std::size_t>(q) * plane * elem, plane * elem);
         const std::span<float> dst(out, plane);
-        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range); });
+        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range, scale); });
         nonfinite += bad;
         const std::int64_t gz = data_box.lo[2] + q;
         if (bad > 0 && gz >= core.lo[2] && gz < core.hi[2])  // only where there is something to count
@@ -243,14 +294,14 @@ void prepare_brick(brick& b, box3 data_box, voxel_order order) {
 }
 
 brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                 value_range range, voxel_order order) {
+                 value_range range, voxel_order order, value_scale scale) {
     brick b;
-    init_brick(b, raw, type, data_box, core, volume_dims, range, order);
+    init_brick(b, raw, type, data_box, core, volume_dims, range, order, scale);
     return b;
 }
 
 void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
-                value_range range, voxel_order order) {
+                value_range range, voxel_order order, value_scale scale) {
     if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
         throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
                     " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
@@ -264,7 +315,7 @@ void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3
     b.core = core;
     b.volume_dims = volume_dims;
     b.blocked = order == voxel_order::blocked;
-    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range);
+    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range, scale);
 }
 
 }  // namespace tvvr::render

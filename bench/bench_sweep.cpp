@@ -124,10 +124,8 @@ std::vector<sweep_run> run_sweep(const sweep_config& cfg, csv_writer* csv) {
                             // -L auto as tvvr render runs it: its calibration is the run's first
                             // frames, so it is inside overall_s; no cache, so every repeat pays it.
                             run.flow.regroup.calibration_steps = cfg.calibration_steps;
-                            pipeline::auto_result ar = pipeline::animate_auto(pipeline::make_plan(s, run));
-                            if (ar.run.error) std::rethrow_exception(ar.run.error);
-                            L = ar.initial_L;
-                            res = std::move(ar.run);
+                            res = pipeline::animate(pipeline::make_plan(s, run));
+                            L = res.regroup->initial_L;
                         } else {
                             res = pipeline::animate(s, run);
                         }

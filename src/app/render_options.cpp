@@ -284,7 +284,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
 namespace {
 
 // What -L auto says after the run: where its calibration came from, its choice, each change.
-void report_auto(const pipeline::auto_result& ar, bool quiet) {
+void report_auto(const pipeline::regroup_report& ar, bool quiet) {
     if (!ar.cache_warning.empty()) std::fprintf(stderr, "tvvr: warning: %s\n", ar.cache_warning.c_str());
     if (quiet) return;
     if (ar.cache == model::cache_status::used)
@@ -402,34 +402,22 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (live) on_appear = appear_in(*live);
     // From the manifest on, something is written: a signal stops at a safe point (the write in
     // progress removes its temporary; a manifest beside no frame goes), then the run's own
-    // handler takes over.
-    std::optional<stop_at_safe_points> stop_cleanly;
-    pipeline::auto_result ar;
-    if (plan.flow.auto_partitions()) {
-        // -L auto calibrates on the run's own first frames (or takes the cached costs) and may
-        // move to another L between frames; its calibration is part of the run, not added to it.
-        pipeline::auto_hooks ah;
-        ah.on_partitions = [&](int L) {
-            if (!stop_cleanly) stop_cleanly.emplace();
-            dir.start(L);
-        };
-        ar = pipeline::animate_auto(plan, ah, on_frame, {}, on_appear);
-    } else {
-        stop_cleanly.emplace();
-        dir.start(plan.flow.part.groups());
-        ar.run = pipeline::run_animation(plan, on_frame, {}, {}, on_appear);
-    }
-    if (!stop_cleanly) stop_cleanly.emplace();  // the report's files are written whole or not at all
+    // handler takes over; the report's files are written whole or not at all. With -L auto the
+    // run calibrates on its own first frames (or takes the cached costs) and may move to another
+    // L between frames: the manifest names each L before its first frame.
+    const stop_at_safe_points stop_cleanly;
+    const pipeline::result r = pipeline::run_animation(plan, on_frame, {}, {}, on_appear, [&](int L) { dir.start(L); });
     // A run stopped by Ctrl-C does not linger: the user asked for the process to end.
-    if (live) end_live_view(a.serve, *live, ar.run.signal == 0);
+    if (live) end_live_view(a.serve, *live, r.signal == 0);
 
     // Report.
-    if (plan.flow.auto_partitions()) report_auto(ar, a.quiet);
-    const int L = !plan.flow.auto_partitions() ? plan.flow.part.groups()
-                  : ar.changes.empty()          ? ar.initial_L
-                                                : ar.changes.back().to;
-    const int status =
-        report_run({.a = a, .plan = plan, .r = ar.run, .dataset_label = dataset_label, .L = L, .calibration_s = ar.calibration_s});
+    if (r.regroup) report_auto(*r.regroup, a.quiet);
+    const int status = report_run({.a = a,
+                                   .plan = plan,
+                                   .r = r,
+                                   .dataset_label = dataset_label,
+                                   .L = r.regroup ? r.regroup->final_L() : plan.flow.part.groups(),
+                                   .calibration_s = r.regroup ? r.regroup->calibration_s : 0.0});
     if (status != 0 || plan.output.contact_sheet.empty()) return status;
     // --contact-sheet, once the run has written every frame: from the frame files.
     write_run_contact_sheet(plan, plan.output.contact_sheet, plan.output.sheet_tiles);

@@ -32,11 +32,32 @@ result animate(const series& s, const options& o, const progress_fn& on_frame, c
     return animate(make_plan(s, o), on_frame, hooks);
 }
 
-result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup,
-                     const appear_fn& on_appear) {
+result run_animation(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& asked,
+                     const appear_fn& on_appear, const partitions_fn& on_partitions) {
     const int P = plan.flow.part.processors();
     result res;
     res.range = plan.range;
+
+    // Each frame's L: the plan's, the caller's `asked`, or -L auto's policy, which the host feeds
+    // the frames that appeared since it last asked (in the order they appeared) before it asks
+    // for the next frame's L. on_partitions hears every new L.
+    std::optional<regroup_policy> policy;
+    if (plan.flow.auto_partitions()) policy.emplace(plan, hooks.force_partitions);
+    int reported = policy ? policy->first_L() : plan.flow.part.groups();
+    if (on_partitions) on_partitions(reported);
+    std::size_t fed = 0;  // of the host's appeared frames, those the policy has seen
+    const regroup_fn regroup = !policy && !on_partitions ? asked : [&](int frame, int L, const std::vector<metrics::frame_record>& appeared) {
+        int next = L;
+        if (policy) {
+            for (; fed < appeared.size(); ++fed) (void)policy->step(appeared[fed]);
+            next = policy->L_of(frame);
+        } else if (asked) {
+            next = asked(frame, L, appeared);
+        }
+        if (next != reported && on_partitions) on_partitions(next);
+        reported = next;
+        return next;
+    };
     runtime::machine m({.nodes = P, .pin = plan.flow.pin});
     mailboxes boxes;
     for (int i = 0; i < P; ++i) {
@@ -160,6 +181,9 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.signal = caught;
     res.t0 = run.t0;
     res.skipped = std::move(totals.skipped);
+    // The frames that appeared after the last was distributed: measured too (the cache keeps them).
+    if (policy)
+        for (; fed < totals.frames.size(); ++fed) (void)policy->step(totals.frames[fed]);
     res.log.frames = std::move(totals.frames);
     for (const auto& f : res.log.frames) {
         const camera_params c = plan.params_for(plan.line.frames[static_cast<std::size_t>(f.frame)]);
@@ -173,6 +197,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // them in time, so adding the two would count some moments twice.
     res.log.host_io_busy = io.busy_time().count();
     res.log.frames_written = plan.output.write_frames;
+    if (policy) res.regroup = policy->finish(res.error || res.signal);
     return res;
 }
 

@@ -8,6 +8,7 @@
 
 #include "io/backend.hpp"
 #include "metrics/metrics.hpp"
+#include "pipeline/auto_run.hpp"
 #include "pipeline/options.hpp"
 #include "pipeline/plan.hpp"
 #include "volume/series.hpp"
@@ -30,6 +31,8 @@ struct result {
     int signal = 0;               // the signal that stopped the run (catch_signals), else 0
     int movie_frames = 0;         // frames in the movie (--movie)
     std::vector<std::pair<int, std::string>> skipped;  // --on-error skip: series step, why
+    // -L auto (plan.flow.auto_partitions()): what its regroup policy did; none otherwise.
+    std::optional<regroup_report> regroup;
     std::chrono::steady_clock::time_point t0;  // the moment the log's times count from
     // Set when the run failed (runtime::run_error, naming the node): `log` then holds exactly the
     // frames that appeared before it stopped.
@@ -37,15 +40,21 @@ struct result {
 };
 
 // Runs `plan` (make_plan): P node threads and the host render every frame, and this returns
-// when every frame has appeared or the run stopped; the frames are in plan.out_dir unless
-// plan.write_frames is false. A failure during the run (runtime::run_error, naming the node)
-// is returned in result::error with the log of what appeared before it (the CLI writes its
+// when every frame has appeared or the run stopped; the frames are in plan.output.out_dir unless
+// plan.output.write_frames is false. A failure during the run (runtime::run_error, naming the
+// node) is returned in result::error with the log of what appeared before it (the CLI writes its
 // CSVs, then reports it); frames already written stay intact. Blocks the calling thread, which
 // must not be a node of another run. `on_frame`, `hooks`, `regroup` and `on_appear` are called on
 // the host's thread; `regroup` (plan.hpp) picks each frame's L when the plan allows more than one;
 // `on_appear` gets each frame's row and assembled image once it has appeared (the live view).
+// With -L auto (plan.flow.auto_partitions()) the run's regroup_policy (auto_run.hpp) picks each
+// frame's L instead of `regroup`, reading and refreshing its cache, and its report is
+// result::regroup. `on_partitions` hears the L the run renders at: on the calling thread before
+// the first frame, then on the host's thread before the first frame of each new L (the CLI
+// records it in the output directory's manifest).
 result run_animation(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {},
-                     const regroup_fn& regroup = {}, const appear_fn& on_appear = {});
+                     const regroup_fn& regroup = {}, const appear_fn& on_appear = {},
+                     const partitions_fn& on_partitions = {});
 
 // The same, but a failure during the run is thrown as runtime::run_error.
 result animate(const run_plan& plan, const progress_fn& on_frame = {}, const run_hooks& hooks = {},

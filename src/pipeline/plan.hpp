@@ -202,6 +202,10 @@ struct run_hooks {
     // This node's peer router throws std::bad_alloc when its first message arrives, as when the
     // message cannot be moved on for want of memory; -1 never.
     int router_fails_on = -1;
+    // -L auto (regroup_policy): called every 2 L frames after the calibration with the frame about
+    // to be distributed and the current L; a non-zero return is the L to move to, and the
+    // policy's own checks stop.
+    std::function<int(int, int)> force_partitions;
 };
 
 // Called on the host thread after each frame appears: frames done, frames in all.
@@ -214,6 +218,9 @@ using progress_fn = std::function<void(int, int)>;
 // the frames already sent finish under their own L while the next ones start under the new one
 // (docs/pipeline.md, "Regrouping"); nothing stops, drains or is read again.
 using regroup_fn = std::function<int(int frame, int L, const std::vector<metrics::frame_record>& appeared)>;
+
+// Called with the L a run renders at, before its first frame and before the first of each new L.
+using partitions_fn = std::function<void(int)>;
 
 // Called on the host thread when a frame has appeared, with its metrics row and the assembled
 // frame, which the host no longer needs and moves out (the live view hands both to its

@@ -1,6 +1,8 @@
 // libavformat/libavcodec: container and encoder set-up, RGB -> yuv420p with swscale, packets out.
 #include "output/movie.hpp"
 
+#include <cassert>
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavformat/avformat.h>
@@ -233,8 +235,10 @@ movie_writer::movie_writer(const std::filesystem::path& path, int width, int hei
     // FFmpeg's encoders report their settings on stderr at the default level; only errors are news.
     library_for(path, av).av_log_set_level(AV_LOG_ERROR);  // (loads the libraries: an error names the movie)
     if (width < 1 || height < 1) m.fail("cannot encode an empty frame", 0);
-    if (s.fps < 1 || s.fps > 240) m.fail("--fps " + std::to_string(s.fps) + ": expected 1 to 240", 0);
-    const int crf = s.crf.value_or(k.default_crf);  // within the codec's bounds: output::check
+    // Checked at the edge (output::check, which the run plan calls): here only asserted.
+    assert(s.fps >= 1 && s.fps <= 240);
+    const int crf = s.crf.value_or(k.default_crf);
+    assert(crf >= 0 && crf <= k.max_crf);
 
     int r = av().avformat_alloc_output_context2(&m.fmt, nullptr, k.format, path.c_str());
     if (r < 0 || !m.fmt) m.fail(std::string("cannot set up the ") + k.format + " container", r);

@@ -36,6 +36,7 @@ crf_bound crf_limit(const std::filesystem::path& path);
 // one thread.
 class movie_writer {
 public:
+    // `settings` are valid (output::check: --fps in 1..240, --crf within the codec's bounds).
     // Throws tvvr::error naming the path when the container or encoder cannot be set up.
     movie_writer(const std::filesystem::path& path, int width, int height, const movie_settings& settings);
     // A writer dropped without finish() (a failed or interrupted run) still finalises the frames

@@ -181,8 +181,10 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     res.signal = caught;
     res.t0 = run.t0;
     res.skipped = std::move(totals.skipped);
-    // The frames that appeared after the last was distributed: measured too (the cache keeps them).
-    if (policy)
+    // The frames that appeared after the last was distributed: measured too (the cache keeps
+    // them), unless the run failed or was stopped, which the cache does not learn from.
+    const bool stopped = res.error || caught != 0;
+    if (policy && !stopped)
         for (; fed < totals.frames.size(); ++fed) (void)policy->step(totals.frames[fed]);
     res.log.frames = std::move(totals.frames);
     for (const auto& f : res.log.frames) {
@@ -197,7 +199,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
     // them in time, so adding the two would count some moments twice.
     res.log.host_io_busy = io.busy_time().count();
     res.log.frames_written = plan.output.write_frames;
-    if (policy) res.regroup = policy->finish(res.error || res.signal);
+    if (policy) res.regroup = policy->finish(stopped);
     return res;
 }
 

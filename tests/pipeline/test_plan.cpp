@@ -154,3 +154,84 @@ BOOST_AUTO_TEST_CASE(every_enum_table_round_trips) {
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+BOOST_AUTO_TEST_SUITE(plan_parts)
+
+// The combinations of outputs that only the CLI used to check: make_plan refuses them now, before
+// it makes the output directory.
+BOOST_AUTO_TEST_CASE(make_plan_refuses_output_combinations_and_files_it_cannot_write_before_the_directory_exists) {
+    small_series d;
+    auto with = [&](auto change) {
+        auto o = small_options(2, 1);
+        o.output.write_frames = true;
+        o.output.out_dir = d.dir.path() / "out";
+        o.output.format = pipeline::frame_format::png;
+        change(o);
+        return message_of(d.s, o);
+    };
+    BOOST_TEST(with([](pipeline::options& o) {
+                   o.output.write_frames = false;
+                   o.output.resume = true;
+               }) == "--resume needs frames: it cannot go with --no-output");
+    BOOST_TEST(with([](pipeline::options& o) { o.output.movie_settings.crf = 20; }) ==
+               "--crf 20: sets the quality of a --movie; give --movie FILE too");
+    BOOST_TEST(with([](pipeline::options& o) {
+                   o.output.movie = "m.webm";
+                   o.output.movie_settings.crf = 64;
+               }) == "--crf 64: expected 0 to 63 for VP9 (m.webm)");
+    BOOST_TEST(with([](pipeline::options& o) {
+                   o.output.movie = "m.mp4";
+                   o.output.resume = true;
+                   o.output.format = pipeline::frame_format::exr;
+               }) == "--movie m.mp4 with --resume: the movie is made from the PNG frame files, so it needs --format png or both, "
+                     "not exr");
+    BOOST_TEST(with([](pipeline::options& o) {
+                   o.output.contact_sheet = "sheet.png";
+                   o.output.format = pipeline::frame_format::none;
+                   o.output.movie = "m.mp4";
+               }) == "--contact-sheet sheet.png: needs frame files (not --no-output or --format none)");
+    BOOST_TEST(with([](pipeline::options& o) { o.output.contact_sheet = "sheet.jpg"; }) ==
+               "--contact-sheet sheet.jpg: expected a .png file");
+    BOOST_TEST(with([](pipeline::options& o) { o.output.sheet_tiles = 0; }) == "--contact-sheet-frames 0: expected 1 to 1024");
+    const std::string missing = (d.dir.path() / "no-such-dir" / "m.csv").string();
+    BOOST_TEST(with([&](pipeline::options& o) { o.output.metrics_csv = missing; }) ==
+               "--metrics " + missing + ": the directory " + (d.dir.path() / "no-such-dir").string() + " does not exist");
+    BOOST_TEST(with([&](pipeline::options& o) { o.output.summary_csv = missing; }) ==
+               "--summary " + missing + ": the directory " + (d.dir.path() / "no-such-dir").string() + " does not exist");
+    // Every one of them refused before the output directory was made.
+    BOOST_TEST(!std::filesystem::exists(d.dir.path() / "out"));
+    // And a run that asks nothing wrong has it made.
+    BOOST_TEST(with([](pipeline::options&) {}).empty());
+    BOOST_TEST(std::filesystem::is_directory(d.dir.path() / "out"));
+}
+
+BOOST_AUTO_TEST_CASE(the_plan_holds_each_part_as_asked_and_an_auto_plan_allows_every_divisor_of_p) {
+    small_series d;
+    auto o = small_options(4, 0);  // -L auto
+    o.io.readahead = 3;
+    o.io.bandwidth_mbps = 5;
+    o.view.render.step_voxels = 0.5;
+    o.output.background = {0.25f, 0.5f, 0.75f};
+    o.flow.sync = pipeline::sync_mode::lockstep;
+    o.output.variable = "vorticity";
+    const pipeline::run_plan p = pipeline::make_plan(d.s, o);
+    BOOST_TEST(p.flow.auto_partitions());
+    BOOST_TEST(p.flow.allowed_L == std::vector<int>({1, 2, 4}), boost::test_tools::per_element());
+    BOOST_TEST(p.flow.part.groups() == 4);  // the calibration starts at the most groups
+    BOOST_TEST(p.may_regroup());
+    BOOST_TEST(p.flow.window == 1);  // lockstep
+    BOOST_TEST(p.io.readahead == 3);
+    BOOST_TEST(p.io.bandwidth_mbps == 5.0);
+    BOOST_TEST(p.view.render.step_voxels == 0.5);
+    BOOST_TEST(p.output.background[2] == 0.75f);
+    BOOST_TEST(p.output.variable == "vorticity");  // as asked (empty: the series' own)
+    // A fixed L allows that one, and the regroup_to ones.
+    o.flow.partitions = 2;
+    BOOST_TEST(pipeline::make_plan(d.s, o).flow.allowed_L == std::vector<int>({2}), boost::test_tools::per_element());
+    o.flow.regroup_to = {4};
+    BOOST_TEST(pipeline::make_plan(d.s, o).flow.allowed_L == std::vector<int>({2, 4}), boost::test_tools::per_element());
+    o.flow.regroup_to = {3};
+    BOOST_TEST(message_of(d.s, o) == "-L 3: the number of partitions must divide P = 4; valid values: 1, 2, 4");
+}
+
+BOOST_AUTO_TEST_SUITE_END()

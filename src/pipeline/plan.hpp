@@ -6,9 +6,9 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
-#include <string>
 #include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "common/camera_params.hpp"
@@ -41,7 +41,8 @@ namespace tvvr::pipeline {
 // A *step* is a time step of the series: what the host reads, each once (read_steps), and what a
 // frame shows, alone or blended with the next.
 //
-// make_plan() is the only place that checks what a caller asked for, and its errors are the
+// make_plan() is the only place that checks what a caller asked for (with each part's own
+// check, io::check, render::check and output::check, which it calls), and its errors are the
 // only ones that speak of command-line options. Below it (runtime, io, model, the coroutines)
 // values are valid by construction and only asserted.
 // The flow part of a run, checked (flow_settings, as asked), and the sizes it implies

@@ -67,7 +67,7 @@ for entry in "${sets[@]}"; do
     if cmp -s "$f" "out-new-$name/$(basename "$f")"; then k=$((k + 1)); else echo "  differs: $name $(basename "$f")"; fi
   done
   # The new binary makes no frame the old one does not.
-  extra=$(comm -13 <(cd "out-old-$name" && ls ./*.exr | sort) <(cd "out-new-$name" && ls ./*.exr | sort) | wc -l)
+  extra=$(comm -13 <(cd "out-old-$name" && printf '%s\n' *.exr | sort) <(cd "out-new-$name" && printf '%s\n' *.exr | sort) | wc -l)
   printf '%-20s %3d frames, %3d identical%s\n' "$name" "$n" "$k" "$([[ $extra -gt 0 ]] && echo ", $extra more in the new")"
   total=$((total + n)) same=$((same + k))
   if [[ $n -eq 0 || $k -ne $n || $extra -gt 0 ]]; then bad_sets=$((bad_sets + 1)); fi

@@ -435,7 +435,22 @@ run_plan make_plan(const series& s, const options& o) {
         }
     }
 
-    if (p.output.variable.empty()) p.output.variable = s.variable;  // the legend's caption: --var, or the reader's choice
+    // The legend's caption: the one asked for, or ParaView's title of the series' array (--var or
+    // the reader's choice) with its component and units; the time label's units and format.
+    if (p.output.variable.empty())
+        p.output.variable = output::legend_caption(s.variable, s.steps.front().components, s.steps.front().component, s.units,
+                                                   s.format == "HDF5");
+    {
+        double largest = 0;
+        bool times = s.size() > 0;
+        for (int i = 0; i < s.size(); ++i) {
+            const auto t = s.time_of(i);
+            times = times && t.has_value();
+            if (t) largest = std::max(largest, std::abs(*t));
+        }
+        const output::annotation_set& an = p.output.annotations;
+        p.output.time_axis = output::make_time_axis(an.time_format, an.time_units, s.time_units, largest, times);
+    }
     check_output_files(p.output);
     // Last, once every check passed: a refused run leaves no empty output directory behind.
     if (p.output.write_frames) check_output_dir(p.output.out_dir);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -52,11 +53,19 @@ struct render_args : input_args {
     std::string metrics, summary;
     std::string contact_sheet;  // --contact-sheet FILE.png: after the run, --contact-sheet-frames frames side by side
     serve_args serve;  // --serve: the live view
+    // Memory (docs/io.md, "Memory budget").
+    std::string memory_budget;  // --memory-budget SIZE; empty: pipeline::default_memory_budget
     // The look (docs/rendering.md): how values map to colour and what the legend and time say.
     std::string scale = choice_text(render::value_scale_names, o.view.transfer_function.scale);
     std::string nan_color, nan_opacity;  // --nan-color R,G,B, --nan-opacity A; empty: the map's
     std::string legend_title, time_format, time_units;
 };
+
+// SIZE as --memory-budget takes it: a number of bytes with an optional suffix, K M G T (or KiB MiB
+// GiB TiB) for powers of 1024 and kB MB GB TB for powers of 1000, as dd and GNU sort read them;
+// "1.5G" is allowed. Throws tvvr::usage_error naming `option` for anything else, 0 or a size
+// beyond 2^64.
+std::uint64_t parse_size(const std::string& text, const std::string& option);
 
 // Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);

@@ -70,6 +70,20 @@ struct flow_settings {
     bool auto_partitions() const { return partitions == 0; }
 };
 
+// The memory part of a run: the budget its resident memory is checked against, what the caller
+// holds beside it, and where the range scan's min/max cache is.
+struct memory_settings {
+    // --memory-budget: the resident memory the run may use, in bytes; nullopt: the default,
+    // default_memory_budget() (plan.hpp). Read-ahead shrinks first to fit it.
+    std::optional<std::uint64_t> budget;
+    // Memory the caller holds beside the run, counted against the budget: the live view's
+    // frame cache and send buffers (app/live_view).
+    std::uint64_t caller_bytes = 0;
+    // The per-step min/max cache a scan looks in and writes to (range_cache.hpp); empty: none.
+    // The CLI passes $XDG_CACHE_HOME/tvvr (else ~/.cache/tvvr).
+    std::filesystem::path range_cache;
+};
+
 // What a caller asks of one run, with the library's defaults (the CLI starts from these too):
 // one part per module that owns it, each that module's settings type. Unchecked: make_plan
 // (plan.hpp) checks each part (and them against the series) and holds them in the run plan.
@@ -78,6 +92,7 @@ struct options {
     io::settings io;
     render::view_settings view;
     output::settings output;
+    memory_settings memory;
 
     // The timeline (timeline.hpp): --steps selects the steps before it is built (none: all);
     // --frames spreads that many frames over the selection's time (0: one frame per step);

@@ -63,9 +63,12 @@ struct flow_plan : flow_settings {
 // scan kept for the run.
 struct io_plan : io::settings {
     int pool_steps = 3;  // read-ahead buffers, in steps: K + 2 (+ L with direct)
-    // The range scan's read buffers of the frames' steps, when the series fits the memory the
-    // scan may keep (docs/formats.md): the run's read-ahead takes them instead of reading the
-    // steps again. Null, or empty once a run took them.
+    // `readahead` is K as the run reads: --readahead, or less where the memory budget made it
+    // shrink (make_plan); this is --readahead as asked.
+    int readahead_asked = 1;
+    // The range scan's read buffers of the first steps the run reads (as many as the pool holds
+    // beside two: docs/formats.md) and its other buffers: the run's read-ahead takes them instead
+    // of reading those steps again and faulting fresh pages. Null, or empty once a run took them.
     std::shared_ptr<kept_reads> kept;
 };
 
@@ -105,7 +108,11 @@ struct run_plan {
     resolved_range range;  // the transfer function's value range (or each step's), and where it came from
     decomposition decomp;  // of the volume into one group's bricks (the store's with direct), at flow.part
     std::map<int, decomposition> decomps;  // by group size, for every L in flow.allowed_L
-    std::uint64_t memory_bytes = 0;  // what the run needs at most (steps, bricks, images, nodes), checked
+    // What the run needs at most (steps, bricks, images, nodes, movie, held, allocator), checked
+    // against memory_budget: --memory-budget, or the default (default_memory_budget).
+    std::uint64_t memory_bytes = 0;
+    std::uint64_t memory_budget = 0;
+    bool budget_given = false;  // --memory-budget was given
 
     int frames() const { return static_cast<int>(points.size()); }
     const frame_point& point(int frame) const { return points[static_cast<std::size_t>(frame)]; }
@@ -161,6 +168,28 @@ inline constexpr double max_samples_per_ray = 1e6;
 inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
 
+// What the heap holds beyond the buffers alive, in make_plan's memory check: glibc keeps freed
+// memory in its arenas (common/huge_pages.hpp's keep_freed_memory), one arena per thread that
+// allocates, and frames and partial images freed on another thread than the one that made them
+// fragment them. Measured: 64^3 floats at 256^2, P = 2, 100 steps: 31.8 MB resident where the
+// buffers counted came to 23.5 MB beside what was resident at the plan.
+inline constexpr std::uint64_t allocator_allowance_bytes = std::uint64_t{8} << 20;
+
+// The memory budget without --memory-budget: half of the usable memory (usable_memory_bytes:
+// physical memory, or the cgroup's or ulimit -v's limit when smaller), leaving the other half to
+// the page cache the steps are read from and to the rest of the machine.
+inline std::uint64_t default_memory_budget(std::uint64_t usable) { return usable / 2; }
+
+// What a movie encoder holds for frames of width x height (make_plan's memory check): FFmpeg's
+// and the codec's libraries, loaded when the movie starts, and their tables; then per pixel the
+// frames in flight: libx264's preset "fast" looks 30 frames ahead and keeps each reference's
+// half-pel planes with their borders, libvpx's VP9 up to 25 frames. Counted as 48 MiB and 256
+// bytes a pixel, from the resident set with a movie less the same run without, P = 2, 28 steps
+// of 64^3: H.264 31 MB at 64x64, 45 MB at 256x256, 75 MB at 640x480; VP9 58 MB at 256x256.
+inline std::uint64_t movie_encoder_bytes(int width, int height) {
+    return 256ull * static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height) + (48ull << 20);
+}
+
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
 // (or the file) and the problem: every check of check_options, then a step not in the series,
 // --distribution direct without a store bricked for P/L, --compositor binary-swap for a group
@@ -187,7 +216,10 @@ void check_options(const options& o);
 // The --summary row's columns: these run options, then metrics::summary_derived_columns().
 inline constexpr const char* summary_option_columns[] = {
     "P",      "L",      "K",          "image",         "distribution", "sync",    "compositor", "io",
-    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores"};
+    "bandwidth_mbps", "direct", "pinned", "partitions", "calibration_s", "dataset", "cores",
+    // Memory: the budget the plan was checked against, and the process's peak resident set
+    // (VmHWM, read when the report is written: the scan, the run and everything before it).
+    "memory_budget_bytes", "peak_rss_bytes"};
 std::vector<std::string> summary_columns();
 
 // Test hooks: production code never fills them (the CLI passes none). Read by the run's

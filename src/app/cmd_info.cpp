@@ -20,7 +20,7 @@ void add_info_command(CLI::App& app, context& ctx) {
     sub->callback([o, &ctx] {
         if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
-        const series s = open_series(o->inputs, raw);
+        const series s = open_input(*o, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");
         const auto r = pipeline::resolve_range(s, {.option = raw.range});
         std::printf("format:   %s\n", s.format.c_str());
@@ -33,6 +33,18 @@ void add_info_command(CLI::App& app, context& ctx) {
         std::printf("type:     %s\n", std::string(scalar_name(s.type)).c_str());
         std::printf("spacing:  %g %g %g\n", s.spacing[0], s.spacing[1], s.spacing[2]);
         std::printf("origin:   %g %g %g\n", s.origin[0], s.origin[1], s.origin[2]);
+        if (!s.geometry_override.empty()) std::printf("geometry: %s for every step (--spacing, --origin)\n", s.geometry_override.c_str());
+        // Steps drawn on another grid than the first's, each where its world box is.
+        for (int i = 1, listed = 0; i < s.size(); ++i) {
+            const grid_geometry g = s.geometry_of(i), p = s.geometry_of(i - 1);
+            if (g == p) continue;
+            if (listed++ == 8) {
+                std::printf("  ... and more steps whose geometry changes\n");
+                break;
+            }
+            std::printf("  step %d: spacing %g %g %g, origin %g %g %g\n", i, g.spacing[0], g.spacing[1], g.spacing[2],
+                        g.origin[0], g.origin[1], g.origin[2]);
+        }
         if (s.time_of(0) && s.time_of(s.size() - 1)) {
             const std::string units = s.time_units.empty() ? "" : " (" + s.time_units + ")";
             std::printf("time:     %.9g .. %.9g%s\n", *s.time_of(0), *s.time_of(s.size() - 1), units.c_str());

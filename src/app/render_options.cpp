@@ -235,7 +235,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
 
 int run_render(const render_args& a, const std::string& dataset_label) {
     exit_on_signal_before_the_run();
-    const raw_options raw = parse_input_options(a);
+    raw_options raw = parse_input_options(a);
 
     // Text -> options. Everything else is checked by make_plan, once the series is open.
     pipeline::options o = a.o;
@@ -284,7 +284,8 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     o.catch_signals = true;
 
     if (a.resume && a.no_output) throw tvvr::usage_error("--resume needs frames: it cannot go with --no-output");
-    const series s = open_series(a.inputs, raw);
+    raw.skip_unreadable = o.skip_unreadable_steps;  // --on-error skip covers a file cut short at open too
+    const series s = open_input(a, raw);
     // Every output is checked before the first frame, and before the output directory is made
     // (make_plan makes it last, once every other check passed).
     check_csv_output(a.metrics, "--metrics", nullptr);

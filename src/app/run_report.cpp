@@ -112,6 +112,11 @@ int report_run(const run_report& rep) {
                             rr.range.lo, rr.range.hi, from.c_str());
             else
                 std::printf("  range %g .. %g (from %s)\n", rr.range.lo, rr.range.hi, from.c_str());
+            if (!s.geometry_override.empty())
+                std::printf("  geometry: %s for every step (given on the command line, instead of the files')\n",
+                            s.geometry_override.c_str());
+            else if (!s.step_geometry.empty())
+                std::printf("  geometry: spacing or origin change between steps; each step is drawn where its world box is\n");
             std::printf("  P=%d L=%d K=%d  distribution=%s sync=%s io=%s%s\n", P, L, plan.readahead,
                         pipeline::distribution_name(plan.dist), pipeline::sync_name(plan.sync),
                         io::backend_name(r.backend), r.pinned ? " pinned" : "");

@@ -384,10 +384,17 @@ run_plan make_plan(const series& s, const options& o) {
     if (!(o.camera.zoom > 0 && std::isfinite(o.camera.zoom))) throw tvvr::error("--zoom " + fmt(o.camera.zoom) + ": must be positive and finite");
     if (!std::isfinite(o.camera.roll_deg)) throw tvvr::error("--roll: must be a finite number of degrees");
     if (!std::isfinite(o.camera.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
-    (void)render::make_camera(o.camera, s.dims, s.spacing, 0);
+    (void)render::make_placed_camera(o.camera, {s.dims, s.spacing, s.origin}, {s.dims, s.spacing, s.origin}, 0);
     // Every frame of the timeline, not only this plan's (--resume renders some): a path or
     // orbit that leaves the valid range late fails before the first frame of any run of it.
     for (const frame_point& f : p.line.frames) {
+        // A blend mixes two steps voxel by voxel: only where both lie on the same grid.
+        if (f.blends() && !(s.geometry_of(f.step0) == s.geometry_of(f.step1)))
+            throw tvvr::error("frame " + std::to_string(f.number) + " blends steps " + std::to_string(f.step0) + " (" +
+                              s.steps[static_cast<std::size_t>(f.step0)].source.string() + ") and " + std::to_string(f.step1) +
+                              " (" + s.steps[static_cast<std::size_t>(f.step1)].source.string() +
+                              "), whose spacing or origin differ: voxels of two grids cannot be blended; use "
+                              "--time-interpolation nearest");
         try {
             (void)p.camera_for(f);
         } catch (const tvvr::error& e) {
@@ -445,12 +452,21 @@ camera_params run_plan::params_for(const frame_point& p) const {
         c = render::camera_at(path, camera, path_position(p));
         c.orbit_deg_per_frame = 0;  // the path holds the orbit
     }
-    if (!c.focus)  // the volume's centre, computed as make_camera computes it (bit for bit)
-        c.focus = std::array<double, 3>{0.5 * (static_cast<double>(input->dims.x - 1) * input->spacing[0]),
-                                        0.5 * (static_cast<double>(input->dims.y - 1) * input->spacing[1]),
-                                        0.5 * (static_cast<double>(input->dims.z - 1) * input->spacing[2])};
+    if (!c.focus)  // the first step's world centre, computed as make_camera computes it (bit for bit)
+        c.focus = std::array<double, 3>{input->origin[0] + 0.5 * (static_cast<double>(input->dims.x - 1) * input->spacing[0]),
+                                        input->origin[1] + 0.5 * (static_cast<double>(input->dims.y - 1) * input->spacing[1]),
+                                        input->origin[2] + 0.5 * (static_cast<double>(input->dims.z - 1) * input->spacing[2])};
     return c;
 }
+
+namespace {
+// The view is set up on the first step's world box and stays there; each frame's step is drawn
+// where its own spacing and origin put it.
+render::camera camera_of(const series& s, const camera_params& c, const frame_point& p) {
+    const grid_geometry g = s.geometry_of(p.step0);
+    return render::make_placed_camera(c, {s.dims, s.spacing, s.origin}, {s.dims, g.spacing, g.origin}, p.number);
+}
+}  // namespace
 
 render::transfer_function run_plan::tf_of(const frame_point& p) const {
     if (tf_keys.empty() && opacity_keys.empty()) return tf;
@@ -489,7 +505,7 @@ render::transfer_function run_plan::tf_of(const frame_point& p) const {
 }
 
 render::camera run_plan::camera_for(const frame_point& p) const {
-    return render::make_camera(params_for(p), input->dims, input->spacing, p.number);
+    return camera_of(*input, params_for(p), p);
 }
 
 std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous) {
@@ -497,7 +513,7 @@ std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, con
     v->frame = frame;
     v->point = plan.point(frame);
     v->params = plan.params_for(v->point);
-    v->camera = render::make_camera(v->params, plan.input->dims, plan.input->spacing, v->point.number);
+    v->camera = camera_of(*plan.input, v->params, v->point);
     v->tf = plan.tf_of(v->point);
     v->range = plan.range_of(v->point);
     if (plan.render.preintegrated) {

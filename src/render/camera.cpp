@@ -1,4 +1,5 @@
-// Camera set-up: an orbit about the volume centre in world units, mapped into voxel space.
+// Camera set-up: an orbit about a world point (the volume centre by default), mapped into the voxel
+// space of the grid drawn.
 #include "render/camera.hpp"
 
 #include <cmath>
@@ -22,7 +23,9 @@ vec3 operator*(double s, vec3 a) { return {s * a[0], s * a[1], s * a[2]}; }
 double dot(vec3 a, vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 vec3 cross(vec3 a, vec3 b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
 vec3 normalize(vec3 a) { return (1.0 / std::sqrt(dot(a, a))) * a; }
+// A world direction in voxel units, and a world point in voxel coordinates.
 vec3 to_voxel(vec3 w, vec3 spacing) { return {w[0] / spacing[0], w[1] / spacing[1], w[2] / spacing[2]}; }
+vec3 to_voxel_point(vec3 w, const placement& g) { return to_voxel(w - g.origin, g.spacing); }
 double rad(double deg) { return deg * std::numbers::pi / 180.0; }
 
 std::string fmt_deg(double v) {
@@ -41,6 +44,11 @@ ray camera::ray_through(int px, int py) const {
 }
 
 camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spacing, int frame_index) {
+    const placement g{dims, spacing, {0, 0, 0}};
+    return make_placed_camera(p, g, g, frame_index);
+}
+
+camera make_placed_camera(const camera_params& p, const placement& framed, const placement& drawn, int frame_index) {
     if (p.width < 1 || p.height < 1)
         throw error("image size " + std::to_string(p.width) + "x" + std::to_string(p.height) + ": need at least 1x1");
     // Every number that reaches the rays is finite and in range: a NaN or infinite one gave a
@@ -61,12 +69,19 @@ camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spa
     if (!(p.zoom > 0 && std::isfinite(p.zoom))) throw error("zoom must be positive");
     if (!(std::isfinite(p.roll_deg))) throw error("roll must be finite");
     if (!(dot(p.up, p.up) > 0) || !std::isfinite(dot(p.up, p.up))) throw error("view up must be a non-zero vector");
-    for (double s : spacing)
-        if (!(s > 0)) throw error("voxel spacing must be positive");
-    if (dims.x < 1 || dims.y < 1 || dims.z < 1) throw error("camera for an empty volume");
+    for (const placement* g : {&framed, &drawn}) {
+        for (double s : g->spacing)
+            if (!(s > 0)) throw error("voxel spacing must be positive");
+        for (double o : g->origin)
+            if (!std::isfinite(o)) throw error("volume origin must be finite");
+        if (g->dims.x < 1 || g->dims.y < 1 || g->dims.z < 1) throw error("camera for an empty volume");
+    }
+    const dims3 dims = framed.dims;
+    const vec3& spacing = framed.spacing;
 
     const vec3 extent{(dims.x - 1) * spacing[0], (dims.y - 1) * spacing[1], (dims.z - 1) * spacing[2]};
-    const vec3 centre = p.focus ? *p.focus : 0.5 * extent;
+    // origin + half the extent: for origin 0 the same bits as half the extent.
+    const vec3 centre = p.focus ? *p.focus : framed.origin + 0.5 * extent;
     double diagonal = std::sqrt(dot(extent, extent));
     if (diagonal == 0) diagonal = 1;  // a single voxel: any scale shows it
 
@@ -99,25 +114,25 @@ camera make_camera(const camera_params& p, dims3 dims, std::array<double, 3> spa
     c.width = p.width;
     c.height = p.height;
     c.ortho = p.ortho;
-    c.dims = dims;
-    c.spacing = spacing;
+    c.dims = drawn.dims;
+    c.spacing = drawn.spacing;
     c.params = p;
     c.frame_index = frame_index;
     c.light = towards_eye;  // a headlight: light comes from the eye
     const vec3 dx = (2 * half_w / p.width) * right;
     const vec3 dy = (-2 * half_h / p.height) * up;  // row 0 at the top
-    c.pixel_dx = to_voxel(dx, spacing);
-    c.pixel_dy = to_voxel(dy, spacing);
-    c.forward = normalize(to_voxel(fwd, spacing));
+    c.pixel_dx = to_voxel(dx, drawn.spacing);
+    c.pixel_dy = to_voxel(dy, drawn.spacing);
+    c.forward = normalize(to_voxel(fwd, drawn.spacing));
     if (p.ortho) {
         // The image plane sits at the eye; rays start there and run parallel to the view.
         const vec3 plane_corner = eye - half_w * right + half_h * up;
-        c.eye = to_voxel(eye, spacing);
-        c.corner = to_voxel(plane_corner, spacing);
+        c.eye = to_voxel_point(eye, drawn);
+        c.corner = to_voxel_point(plane_corner, drawn);
     } else {
         const vec3 to_corner = (p.distance * diagonal) * fwd - half_w * right + half_h * up;
-        c.eye = to_voxel(eye, spacing);
-        c.corner = to_voxel(to_corner, spacing);
+        c.eye = to_voxel_point(eye, drawn);
+        c.corner = to_voxel(to_corner, drawn.spacing);
     }
     return c;
 }

@@ -199,6 +199,8 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
         idx["dims"] = {in.dims.x, in.dims.y, in.dims.z};
         idx["type"] = std::string(scalar_name(in.type));
         idx["spacing"] = in.spacing;
+        idx["origin"] = in.origin;
+        for (const auto& g : in.step_geometry) idx["step_geometry"].push_back({{"spacing", g.spacing}, {"origin", g.origin}});
         idx["range"] = {range.lo, range.hi};
         idx["bricks"] = n;
         idx["alignment"] = bricked_alignment;
@@ -247,6 +249,8 @@ series open_bricked_store(const fs::path& index) {
         if (!t) throw bad("field 'type' unknown");
         s.type = *t;
         s.spacing = j.at("spacing").get<std::array<double, 3>>();
+        // Stores written before the origin was kept have none: 0, as they were drawn.
+        if (j.contains("origin")) s.origin = j.at("origin").get<std::array<double, 3>>();
         s.header_range = value_range{j.at("range").at(0).get<double>(), j.at("range").at(1).get<double>()};
         // The layout is recomputed from dims and bricks; the stored offsets must agree with it,
         // so a stale index from another decomposition is caught here, not as wrong pixels.
@@ -272,6 +276,12 @@ series open_bricked_store(const fs::path& index) {
             s.steps.push_back(sf);
         }
         if (s.steps.empty()) throw bad("no steps");
+        if (j.contains("step_geometry")) {
+            const auto& g = j.at("step_geometry");
+            if (g.size() != s.steps.size()) throw bad("field 'step_geometry' does not have one entry per step");
+            for (const auto& e : g)
+                s.step_geometry.push_back({e.at("spacing").get<std::array<double, 3>>(), e.at("origin").get<std::array<double, 3>>()});
+        }
         s.bricked = std::move(l);
         return s;
     } catch (const nlohmann::json::exception& e) {

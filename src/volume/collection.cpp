@@ -103,11 +103,24 @@ std::vector<described> describe_collection(const fs::path& path, const raw_optio
     std::vector<described> out;
     for (const auto& e : list) {
         const fs::path f = e.file.is_absolute() ? e.file : path.parent_path() / e.file;
-        std::error_code ec;
-        if (!fs::exists(f, ec)) throw error(path.string() + ": names " + e.file.string() + ", which does not exist");
         if (f.extension() != ".vti")
             throw error(path.string() + ": names " + e.file.string() + " (only .vti files are read from a collection)");
-        described d = describe_vti(f, opt);
+        described d;
+        try {
+            std::error_code ec;
+            if (!fs::exists(f, ec)) throw error(path.string() + ": names " + e.file.string() + ", which does not exist");
+            d = describe_vti(f, opt);
+        } catch (const usage_error&) {
+            throw;
+        } catch (const error& x) {
+            // --on-error skip: a file still being written (cut short) is left out, said once.
+            if (!opt.skip_unreadable) throw;
+            d = {};
+            d.file.source = f;
+            d.unreadable = x.what();
+            out.push_back(std::move(d));
+            continue;
+        }
         d.file.time = e.time;
         d.format = (path.extension() == ".pvd" ? "ParaView .pvd of " : "ParaView .series of ") + d.format;
         out.push_back(std::move(d));

@@ -2,6 +2,7 @@
 // small parsers the command line shares (dims "XxYxZ", type names, "lo,hi" ranges).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -20,6 +21,9 @@ struct raw_options {
     std::optional<value_range> range;   // --range lo,hi
     std::string variable;               // --var NAME, NAME:N or NAME:magnitude (VTK, NetCDF, HDF5, BOV)
     bool time_axis = false;             // --time-axis: a 4-D NRRD's last axis is time without `kinds`
+    std::optional<std::array<double, 3>> spacing;  // --spacing X,Y,Z: every step's, instead of the files'
+    std::optional<std::array<double, 3>> origin;   // --origin X,Y,Z: every step's, instead of the files'
+    bool skip_unreadable = false;       // --on-error skip: a file that cannot be opened is left out, named
 };
 
 // dims and type read from a name like "skull_256x256x256_uint8.raw" (Open SciVis datasets).

@@ -79,8 +79,16 @@ void require_increasing_times(const std::vector<described>& steps) {
     }
 }
 
-std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {
-    std::vector<fs::path> files;
+// One file of the input, and the directory it was listed from (empty for a glob or a file named).
+struct input_file {
+    fs::path path;
+    std::string dir;
+    friend bool operator<(const input_file& a, const input_file& b) { return a.path < b.path; }
+    friend bool operator==(const input_file& a, const input_file& b) { return a.path == b.path; }
+};
+
+std::vector<input_file> expand(const std::vector<std::string>& inputs, std::optional<fs::path>& bricked_index) {
+    std::vector<input_file> files;
     for (const auto& in : inputs) {
         std::error_code ec;
         if (fs::is_directory(in, ec)) {
@@ -91,70 +99,166 @@ std::vector<fs::path> expand(const std::vector<std::string>& inputs, std::option
             // readdir, not std::filesystem::directory_iterator, whose increment allocates inside
             // noexcept code (a failed allocation there is std::terminate: common/list_dir.hpp).
             const fs::path dir(in);
+            std::vector<input_file> listed, collections;
             if (!for_each_name(dir, [&](std::string_view name) {
                     fs::path p = dir / name;
-                    if (!reader_for(p)) return;
+                    const format_reader* r = reader_for(p);
+                    if (!r) return;
                     // A step that is a directory or a FIFO must not vanish from the series unsaid.
                     require_regular_file(p, "a volume file");
-                    files.push_back(std::move(p));
+                    (r->collection ? collections : listed).push_back({std::move(p), in});
                 }))
                 throw error(in + ": cannot list (" + std::strerror(errno) + ")");
+            // A directory holding a collection (ParaView writes the .pvd beside its .vti files)
+            // is that collection; two of them are two series.
+            std::sort(collections.begin(), collections.end());
+            if (collections.size() > 1)
+                throw error(in + ": holds " + std::to_string(collections.size()) + " collections (" +
+                            collections[0].path.filename().string() + ", " + collections[1].path.filename().string() +
+                            "): name the one to read");
+            if (collections.size() == 1) listed = std::move(collections);
+            files.insert(files.end(), listed.begin(), listed.end());
         } else if (in.find_first_of("*?[") != std::string::npos) {
             glob_t g{};
             const int rc = glob(in.c_str(), 0, nullptr, &g);
             if (rc == 0)
-                for (std::size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
+                for (std::size_t i = 0; i < g.gl_pathc; ++i) files.push_back({g.gl_pathv[i], {}});
             globfree(&g);
             if (rc != 0 && rc != GLOB_NOMATCH) throw error(in + ": glob failed");
         } else if (fs::path(in).filename() == bricked_index_name) {
             bricked_index = in;
         } else {
             if (!fs::exists(in, ec)) throw error(in + ": no such file or directory");
-            files.emplace_back(in);
+            files.push_back({in, {}});
         }
     }
     return files;
 }
 
+std::string number_text(double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return b;
+}
+
+std::string triple_text(const std::array<double, 3>& v) {
+    return number_text(v[0]) + " " + number_text(v[1]) + " " + number_text(v[2]);
+}
+
 }  // namespace
+
+void check_geometry(const grid_geometry& g, dims3 dims, const std::string& where) {
+    for (int a = 0; a < 3; ++a) {
+        const auto i = static_cast<std::size_t>(a);
+        const double sp = g.spacing[i], o = g.origin[i];
+        if (!(sp >= min_spacing && sp <= max_world_coordinate))
+            throw error(where + ": spacing " + triple_text(g.spacing) + ": the renderer's float coordinates hold spacings from " +
+                        number_text(min_spacing) + " to " + number_text(max_world_coordinate));
+        if (!(std::abs(o) <= max_world_coordinate))
+            throw error(where + ": origin " + triple_text(g.origin) + ": the renderer's float coordinates hold origins within +-" +
+                        number_text(max_world_coordinate));
+        const double far = o + static_cast<double>(dims[a] - 1) * sp;
+        if (!(std::abs(far) <= max_world_coordinate))
+            throw error(where + ": origin " + triple_text(g.origin) + " and spacing " + triple_text(g.spacing) +
+                        " put the last voxel at " + number_text(far) + ", beyond the +-" + number_text(max_world_coordinate) +
+                        " that the renderer's float coordinates hold");
+        if (!(std::abs(o) / sp <= 1e12))
+            throw error(where + ": origin " + triple_text(g.origin) + " lies " + number_text(std::abs(o) / sp) +
+                        " voxels from 0: beyond 1e12 a double world coordinate no longer places a voxel to a thousandth");
+    }
+}
 
 series open_series(const std::vector<std::string>& inputs, const raw_options& raw) {
     if (inputs.empty()) throw error("no input: give a directory, a glob pattern or files");
     std::optional<fs::path> bricked_index;
-    std::vector<fs::path> files = expand(inputs, bricked_index);
+    std::vector<input_file> files = expand(inputs, bricked_index);
     if (bricked_index) {
         if (!files.empty()) throw error(bricked_index->string() + ": a bricked store cannot be mixed with other inputs");
         refuse_variable(*bricked_index, "a bricked store", raw);
-        return open_bricked_store(*bricked_index);
+        series s = open_bricked_store(*bricked_index);
+        if (raw.spacing || raw.origin) {
+            if (raw.spacing) s.spacing = *raw.spacing;
+            if (raw.origin) s.origin = *raw.origin;
+            for (auto& g : s.step_geometry) g = {s.spacing, s.origin};
+            s.geometry_override = (raw.spacing ? "spacing " + triple_text(*raw.spacing) : "") +
+                                  (raw.spacing && raw.origin ? ", " : "") + (raw.origin ? "origin " + triple_text(*raw.origin) : "");
+        }
+        for (int i = 0; i < s.size(); ++i) check_geometry(s.geometry_of(i), s.dims, s.steps[static_cast<std::size_t>(i)].source.string());
+        return s;
     }
     std::sort(files.begin(), files.end());
     files.erase(std::unique(files.begin(), files.end()), files.end());
     // Each file's reader from the format table; a file of no format is named before any is read.
-    std::vector<std::pair<fs::path, const format_reader*>> readers;
+    struct input_reader {
+        fs::path path;
+        const format_reader* reader;
+        std::string dir;
+    };
+    std::vector<input_reader> readers;
     for (const auto& f : files) {
-        const format_reader* r = reader_for(f);
-        if (!r) throw error(f.string() + ": not a volume file (expected " + format_suffixes(" or ") + ")");
+        const format_reader* r = reader_for(f.path);
+        if (!r) throw error(f.path.string() + ": not a volume file (expected " + format_suffixes(" or ") + ")");
         // A collection orders its steps by their times; it is the whole input.
         if (r->collection && files.size() > 1)
-            throw error(f.string() + ": a collection (.pvd, .series) must be the only input; it orders its steps by time");
-        readers.emplace_back(f, r);
+            throw error(f.path.string() + ": a collection (.pvd, .series) must be the only input; it orders its steps by time");
+        readers.push_back({f.path, r, f.dir});
     }
+    // --on-error skip: a file that cannot be described is left out with its reason (a
+    // simulation's last file, still being written, is cut short); without it the first stops.
+    std::vector<std::string> skipped;
+    auto describe = [&](const input_reader& in) -> std::vector<described> {
+        if (!raw.skip_unreadable) return in.reader->describe(in.path, raw);
+        try {
+            return in.reader->describe(in.path, raw);
+        } catch (const usage_error&) {
+            throw;  // an option every file would refuse
+        } catch (const error& e) {
+            skipped.push_back(e.what());
+            return {};
+        }
+    };
     // Headers first: a data file that a header of the inputs names (a .nhdr's .raw) is that
     // header's step, not a step of its own.
     std::vector<described> steps;
     std::set<fs::path> data_files;
     bool collection = false;
-    for (const auto& [f, r] : readers) {
-        if (r->data_only) continue;
-        for (auto& d : r->describe(f, raw)) {
+    // The first file of each format family listed from each directory: a directory holds one series.
+    std::vector<std::pair<std::string, const input_reader*>> family_of_dir;
+    auto note_family = [&](const input_reader& in) {
+        if (in.dir.empty()) return;
+        for (const auto& [dir, first] : family_of_dir)
+            if (dir == in.dir && first->reader != in.reader)
+                throw error(in.dir + ": holds " + std::string(first->reader->format) + " files (" +
+                            first->path.filename().string() + ") and " + std::string(in.reader->format) + " files (" +
+                            in.path.filename().string() + "): a series is of one format; choose one with a glob (" +
+                            (fs::path(in.dir) / ("*" + first->path.extension().string())).string() + ")");
+        family_of_dir.emplace_back(in.dir, &in);
+    };
+    for (const auto& in : readers) {
+        if (in.reader->data_only) continue;
+        note_family(in);
+        for (auto& d : describe(in)) {
             if (d.file.data != d.file.source) data_files.insert(fs::weakly_canonical(d.file.data));
             steps.push_back(std::move(d));
         }
-        collection = collection || r->collection;
+        collection = collection || in.reader->collection;
     }
-    for (const auto& [f, r] : readers)
-        if (r->data_only && !data_files.count(fs::weakly_canonical(f)))
-            for (auto& d : r->describe(f, raw)) steps.push_back(std::move(d));
+    for (const auto& in : readers)
+        if (in.reader->data_only && !data_files.count(fs::weakly_canonical(in.path))) {
+            note_family(in);
+            for (auto& d : describe(in)) steps.push_back(std::move(d));
+        }
+    // A collection's reader leaves out an entry it cannot describe in the same way.
+    for (auto it = steps.begin(); it != steps.end();)
+        if (!it->unreadable.empty()) {
+            skipped.push_back(std::move(it->unreadable));
+            it = steps.erase(it);
+        } else {
+            ++it;
+        }
+    if (steps.empty() && !skipped.empty())
+        throw error(skipped.front() + (skipped.size() > 1 ? " (and " + std::to_string(skipped.size() - 1) + " more files)" : "") +
+                    ": no file of the input could be opened (--on-error skip left out every one)");
     if (steps.empty()) {
         std::string what;
         for (const auto& i : inputs) what += (what.empty() ? "" : " ") + i;
@@ -167,14 +271,24 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         });
     require_increasing_times(steps);
     series s;
+    s.skipped_at_open = std::move(skipped);
     s.dims = steps[0].dims;
     s.type = steps[0].type;
-    s.spacing = steps[0].spacing;
-    s.origin = steps[0].origin;
     s.format = steps[0].format;
     s.variable = steps[0].variable;
     s.time_units = steps[0].time_units;
+    // --spacing and --origin replace what every step's file says.
+    for (auto& d : steps) {
+        if (raw.spacing) d.spacing = *raw.spacing;
+        if (raw.origin) d.origin = *raw.origin;
+    }
+    if (raw.spacing || raw.origin)
+        s.geometry_override = (raw.spacing ? "spacing " + triple_text(*raw.spacing) : "") +
+                              (raw.spacing && raw.origin ? ", " : "") + (raw.origin ? "origin " + triple_text(*raw.origin) : "");
+    s.spacing = steps[0].spacing;
+    s.origin = steps[0].origin;
     bool all_ranges = true;
+    bool same_geometry = true;
     value_range r{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
     for (std::size_t i = 0; i < steps.size(); ++i) {
         const auto& d = steps[i];
@@ -182,6 +296,9 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
             throw error("step " + std::to_string(i) + " (" + d.file.source.string() + ") is " + dims_text(d.dims) + " " +
                         std::string(scalar_name(d.type)) + ", but the first step (" + steps[0].file.source.string() +
                         ") is " + dims_text(s.dims) + " " + std::string(scalar_name(s.type)));
+        const grid_geometry g{d.spacing, d.origin};
+        check_geometry(g, d.dims, d.file.source.string() + (raw.spacing || raw.origin ? " (with " + s.geometry_override + ")" : ""));
+        same_geometry = same_geometry && g == grid_geometry{s.spacing, s.origin};
         if (d.file.header_range) {
             r.lo = std::min(r.lo, d.file.header_range->lo);
             r.hi = std::max(r.hi, d.file.header_range->hi);
@@ -190,6 +307,8 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         }
         s.steps.push_back(d.file);
     }
+    if (!same_geometry)
+        for (const auto& d : steps) s.step_geometry.push_back({d.spacing, d.origin});
     if (all_ranges) s.header_range = r;
     // A step larger than the machine's memory can never be read; refuse it before anything
     // allocates it (the header limit, max_step_bytes, is far above most machines).

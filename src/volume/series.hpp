@@ -128,6 +128,27 @@ std::int64_t step_time_index(const step_file& f);
 // How the step's bytes are encoded, for tvvr info ("raw", "gzip", "VTK zlib blocks, base64", ...).
 std::string encoding_name(const step_file& f);
 
+// Where a step's voxels sit in world space: voxel (i, j, k) at origin + (i, j, k) * spacing
+// (ParaView's Origin and Spacing of an image, VisIt's).
+struct grid_geometry {
+    std::array<double, 3> spacing{1.0, 1.0, 1.0};
+    std::array<double, 3> origin{0.0, 0.0, 0.0};
+    friend bool operator==(const grid_geometry&, const grid_geometry&) = default;
+};
+
+// The largest magnitude a spacing, an origin or a world box's corner may have, and the smallest a
+// spacing may have: the ray caster holds positions, spacings and their inverses as floats
+// (FLT_MAX is 3.4e38, the smallest normal float 1.2e-38); 1e30 and 1e-30 keep eight orders of
+// magnitude of headroom for the camera's distances and the gradients' scale.
+inline constexpr double max_world_coordinate = 1e30;
+inline constexpr double min_spacing = 1e-30;
+
+// Throws tvvr::error naming `where` unless every spacing lies in [min_spacing,
+// max_world_coordinate], every origin and every corner of the world box of `dims` within
+// +-max_world_coordinate, and the origin no further than 1e12 voxels from 0 (beyond, a double
+// world coordinate no longer holds a thousandth of a voxel).
+void check_geometry(const grid_geometry& g, dims3 dims, const std::string& where);
+
 struct series {
     std::vector<step_file> steps;   // natural order of the step file names
     dims3 dims;
@@ -136,12 +157,26 @@ struct series {
     std::optional<value_range> header_range;       // union of the headers' min/max, when every step has them
     std::optional<bricked_layout> bricked;         // set for a bricked store (tvvr convert)
     std::array<double, 3> origin{0.0, 0.0, 0.0};   // of the first step
+    // Each step's spacing and origin where some step's differ from the first step's (one per
+    // step, [0] the first's); empty where every step has the first's.
+    std::vector<grid_geometry> step_geometry;
+    // What --spacing and --origin replaced in every step ("spacing 1 1 2"), for the run's summary;
+    // empty without them.
+    std::string geometry_override;
+    // The files left out when they were opened, one line each naming the file and why
+    // (--on-error skip: a file still being written, cut short); the steps are the others.
+    std::vector<std::string> skipped_at_open;
     std::string format;        // "NRRD", "VTK XML ImageData", "NetCDF", ... (tvvr info)
     std::string variable;      // the array, variable or dataset read; empty where a file has one
     std::string time_units;    // of the steps' times, when the format says (NetCDF CF units)
 
     // The physical time of step `step`, when the files say it.
     std::optional<double> time_of(int step) const { return steps.at(static_cast<std::size_t>(step)).time; }
+
+    // Step `step`'s spacing and origin.
+    grid_geometry geometry_of(int step) const {
+        return step_geometry.empty() ? grid_geometry{spacing, origin} : step_geometry.at(static_cast<std::size_t>(step));
+    }
 
     int size() const { return static_cast<int>(steps.size()); }
     std::uint64_t voxel_bytes() const { return static_cast<std::uint64_t>(dims.count()) * scalar_size(type); }
@@ -150,9 +185,15 @@ struct series {
 // Finds the steps of INPUT: each string is a directory (its files of every format in the format
 // table, reader.hpp, or a bricked store), a glob pattern, or a file. Steps sort in natural order
 // (step_2 before step_10). A .raw that a header of the inputs names as its data file (.nhdr,
-// .bov) is that header's step, not a step of its own. All steps must agree in sizes and type; the first that does not is named.
+// .bov) is that header's step, not a step of its own. All steps must agree in sizes and type; the
+// first that does not is named. Spacing and origin may differ from step to step (each step is
+// drawn where its world box is); raw.spacing and raw.origin replace them in every step. A
+// directory holds files of one format: two are refused by name (a glob chooses), except that a
+// directory holding one collection (.pvd, .vti.series) opens that collection.
 // Throws tvvr::error for an empty input, an unreadable or malformed file, a file shorter than
-// its header says, or a mismatch.
+// its header says, a geometry the renderer cannot hold (check_geometry), or a mismatch. With
+// raw.skip_unreadable a file that cannot be opened (cut short, malformed) is left out and named
+// in skipped_at_open instead, unless no step is left.
 series open_series(const std::vector<std::string>& inputs, const raw_options& raw = {});
 
 // Turns the bytes of step `step` as read from disk ([offset, offset+length) of its data file)

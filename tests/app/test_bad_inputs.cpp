@@ -294,6 +294,10 @@ std::vector<bad_case> corpus_cases() {
         {"fmt_cf_time_repeated.h5", {"tvvr: fmt_cf_time_repeated.h5: step 2 has the time 0.25, not after step 1's 0.25: a series' times must increase\n"}},
         {"fmt_cf_times_files", {"tvvr: fmt_cf_times_files/step_1.nc: step 1 has the time 0.25, not after step 0's 0.5 (fmt_cf_times_files/step_0.nc): a series' times must increase\n"}},
         {"fmt_cf_vds_missing.h5", {"tvvr: fmt_cf_vds_missing.h5: /rho: virtual source 0 (fmt_cf_vds_nowhere.h5, dataset data): fmt_cf_vds_nowhere.h5 is missing (libhdf5 would draw the fill value)\n"}},
+        // Geometry and the series rules of directories (issue 27; tests/data/formats/make_geometry.py).
+        {"fmt_spacing_huge.nc", {"tvvr: fmt_spacing_huge.nc: spacing 1e+200 1 1: the renderer's float coordinates hold spacings from 1e-30 to 1e+30\n"}},
+        {"fmt_two_formats", {"tvvr: fmt_two_formats: holds VTK XML ImageData files (a_0.vti) and raw files (a_1_12x10x8_float32.raw): a series is of one format; choose one with a glob (fmt_two_formats/*.vti)\n"}},
+        {"fmt_two_collections", {"tvvr: fmt_two_collections: holds 2 collections (a.pvd, b.pvd): name the one to read\n"}},
         {"fmt_cf_vds_no_dataset.h5", {"tvvr: fmt_cf_vds_no_dataset.h5: /rho: virtual source 0 (fmt_cf_vds_source.h5, dataset absent): fmt_cf_vds_source.h5 has no dataset absent (libhdf5 would draw the fill value)\n"}},
     };
     std::vector<bad_case> cases;
@@ -309,6 +313,19 @@ std::vector<bad_case> corpus_cases() {
         {{"good.nrrd", "--var", "rho"}, "tvvr: good.nrrd: --var rho: a NRRD file holds one unnamed volume (--var chooses an array, variable or dataset of VTK, NetCDF, HDF5 and BOV files)\n"},
         {{"raw_short_8x8x8_uint8.raw", "--var", "rho"}, "tvvr: raw_short_8x8x8_uint8.raw: --var rho: a raw file holds one unnamed volume"},
     };
+    // --spacing and --origin: malformed is a usage error; one the renderer cannot hold names the file.
+    const std::vector<std::pair<std::vector<std::string>, std::string>> geometry = {
+        {{"good.nrrd", "--spacing", "0,1,1"}, "tvvr: --spacing 0,1,1: each spacing must be positive"},
+        {{"good.nrrd", "--spacing", "1,1"}, "tvvr: --spacing 1,1: expected X,Y,Z"},
+        {{"good.nrrd", "--origin", "1,2,inf"}, "tvvr: --origin 1,2,inf: expected X,Y,Z (three finite numbers)"},
+        {{"good.nrrd", "--spacing", "1e200,1,1"}, "tvvr: good.nrrd (with spacing 1e+200 1 1): spacing 1e+200 1 1: the renderer's float coordinates hold spacings from 1e-30 to 1e+30\n"},
+        {{"good.nrrd", "--origin", "1e29,0,0"}, "tvvr: good.nrrd (with origin 1e+29 0 0): origin 1e+29 0 0 lies 1e+29 voxels from 0: beyond 1e12"},
+    };
+    for (const auto& [a, e] : geometry) {
+        std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
+        args.insert(args.end(), a.begin() + 1, a.end());
+        cases.push_back({a[0] + " " + a[1] + " " + a[2], args, {e}, {}});
+    }
     for (const auto& [a, e] : vars) {
         std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
         args.insert(args.end(), a.begin() + 1, a.end());

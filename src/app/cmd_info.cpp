@@ -11,6 +11,15 @@
 #include "volume/series.hpp"
 
 namespace tvvr::app {
+namespace {
+
+std::string range_text(const pipeline::resolved_range& r) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%g .. %g (from %s)", r.range.lo, r.range.hi, pipeline::range_source_name(r.source));
+    return b;
+}
+
+}  // namespace
 
 void add_info_command(CLI::App& app, context& ctx) {
     auto* sub = app.add_subcommand("info", "describe a series: format, variable, steps, sizes, type, spacing, origin, times, bytes, range");
@@ -64,6 +73,35 @@ void add_info_command(CLI::App& app, context& ctx) {
         std::string how = pipeline::range_source_name(r.source);
         if (r.source == pipeline::range_source::scan) how += " of all " + std::to_string(r.scanned.size()) + " steps";
         std::printf("range:    %g .. %g (from %s)\n", r.range.lo, r.range.hi, how.c_str());
+        // Every array or variable a volume can be made of, each with its range (the headers', else
+        // a scan of every step, as for the one read).
+        if (s.arrays.empty()) {
+            std::printf("arrays:   one unnamed volume (%s holds no named arrays)\n", s.format.c_str());
+        } else {
+            std::printf("arrays:   %zu\n", s.arrays.size());
+            for (const auto& a : s.arrays) {
+                std::string range;
+                if (!a.readable) {
+                    range = "not read (type " + a.type + ")";
+                } else if (a.name == s.variable || s.arrays.size() == 1) {
+                    range = range_text(r);
+                } else {
+                    try {
+                        raw_options other = raw;
+                        other.variable = a.components > 1 ? a.name + ":magnitude" : a.name;
+                        other.range.reset();
+                        const series o2 = open_series(o->inputs, other);
+                        range = range_text(pipeline::resolve_range(o2, {}));
+                    } catch (const tvvr::error& e) {
+                        range = std::string("not read: ") + e.what();
+                    }
+                }
+                std::printf("  %s%s: %s, %d component%s%s, range %s%s\n", a.name.c_str(), a.name == s.variable ? " (read)" : "",
+                            a.type.c_str(), a.components, a.components == 1 ? "" : "s",
+                            a.units.empty() ? "" : (", units " + a.units).c_str(), range.c_str(),
+                            a.shape.empty() ? "" : (", " + a.shape).c_str());
+            }
+        }
         if (s.bricked) {
             std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
                         s.bricked->decomp.size(), static_cast<unsigned long long>(s.bricked->step_file_bytes));

@@ -193,7 +193,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--elevation", o.camera.elevation_deg, "camera elevation in degrees")->capture_default_str();
     sub->add_option("--distance", o.camera.distance, "camera distance in volume diagonals")->capture_default_str();
     sub->add_option("--fov", o.camera.fov_deg, "vertical field of view in degrees")->capture_default_str();
-    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world units (voxel index times spacing; default: the volume's centre)");
+    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world coordinates, origin included, as ParaView's CameraFocalPoint (default: the first step's centre)");
     sub->add_option("--up", a.up, "view-up direction X,Y,Z (world)")->capture_default_str();
     sub->add_option("--roll", o.camera.roll_deg, "turn the view up about the view direction by DEG (as ParaView's Roll)")
         ->capture_default_str();

@@ -18,7 +18,8 @@ struct camera_params {
     bool ortho = false;
     int width = 256, height = 256;
     double orbit_deg_per_frame = 0.0;  // added to the azimuth once per frame index
-    // The focal point in world units (voxel index times spacing); unset: the volume's centre.
+    // The focal point in world coordinates (origin + voxel index times spacing, as ParaView's
+    // CameraFocalPoint); unset: the centre of the first step's world box.
     // The eye sits `distance` diagonals from it, in the direction azimuth and elevation give.
     std::optional<std::array<double, 3>> focus;
     // View-up hint in world units; the view up is its part orthogonal to the view direction

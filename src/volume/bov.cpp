@@ -130,6 +130,7 @@ std::vector<described> describe_bov(const std::filesystem::path& path, const raw
     if (!spec.name.empty() && !h.variable.empty() && spec.name != h.variable)
         throw error(path.string() + ": holds the variable '" + h.variable + "', not '" + spec.name + "'");
     d.variable = h.variable;
+    d.arrays.push_back({h.variable.empty() ? "(unnamed)" : h.variable, std::string(scalar_name(h.type)), h.components, "", "", true});
     choose_component(d, h.type, h.components, spec, path.string());
     step_file& f = d.file;
     f.source = path;

@@ -157,6 +157,7 @@ struct candidate {
     std::string path;
     int rank = 0;
     std::string shape;
+    scalar_type type = scalar_type::u8;
 };
 
 // Every dataset of rank 3 or 4 with a type tvvr reads.
@@ -172,7 +173,7 @@ herr_t visit(hid_t g, const char* name, const H5L_info_t* info, void* data) {
         h5().H5Sget_simple_extent_dims(sp.id, d, nullptr);
         std::string shape;
         for (int i = 0; i < rank; ++i) shape += (i ? "x" : "") + std::to_string(d[i]);
-        static_cast<std::vector<candidate>*>(data)->push_back({"/" + std::string(name), rank, shape});
+        static_cast<std::vector<candidate>*>(data)->push_back({"/" + std::string(name), rank, shape, *type_of(ty.id)});
     }
     return 0;
 }
@@ -278,6 +279,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     described d;
     d.format = "HDF5";
     d.variable = want;
+    for (const auto& c : found) d.arrays.push_back({c.path, std::string(scalar_name(c.type)), 1, "", c.shape, true});
     for (hsize_t x : shape)
         if (x < 1 || x > (hsize_t{1} << 31)) throw error(name + ": " + want + " has an empty or too large dimension");
     d.dims = {static_cast<std::int64_t>(shape[o + 2]), static_cast<std::int64_t>(shape[o + 1]),

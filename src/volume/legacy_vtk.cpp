@@ -236,6 +236,7 @@ std::vector<described> describe_legacy_vtk(const std::filesystem::path& path, co
     d.spacing = l.spacing;
     d.origin = l.origin;
     d.variable = a->name;
+    for (const auto& x : l.arrays) d.arrays.push_back({x.name, std::string(scalar_name(x.type)), x.components, "", "", true});
     choose_component(d, a->type, a->components, spec, path.string() + ": array '" + a->name + "'");
     step_file& f = d.file;
     f.source = f.data = path;

@@ -203,6 +203,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     int nvars = 0;
     netcdf().nc_inq_nvars(nc.id, &nvars);
     std::vector<candidate> found;
+    std::vector<array_entry> arrays;
     for (int v = 0; v < nvars; ++v) {
         char vn[NC_MAX_NAME + 1] = {};
         int nd = 0;
@@ -219,6 +220,8 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
             shape += (i ? "," : "") + dim_name(nc.id, dims[i]) + "=" + std::to_string(len);
         }
         found.push_back({vn, shape});
+        static const char* const names[] = {"", "byte", "char", "short", "int", "float", "double", "ubyte", "ushort", "uint"};
+        arrays.push_back({vn, t >= 1 && t <= 9 ? names[t] : std::to_string(t), 1, text_attribute(nc.id, v, "units"), shape, true});
     }
     auto listing = [&] {
         if (found.empty()) return std::string("it has no 3-D variable, nor a 4-D one with time first");
@@ -249,6 +252,7 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     if (netcdf().nc_inq_format(nc.id, &fmt) == NC_NOERR)
         d.format = fmt == NC_FORMAT_NETCDF4 || fmt == NC_FORMAT_NETCDF4_CLASSIC ? "NetCDF-4" : "NetCDF classic";
     d.variable = want;
+    d.arrays = std::move(arrays);
     for (int i = o; i < nd; ++i)
         if (len[i] < 1 || len[i] > (size_t{1} << 31)) throw error(name + ": " + want + " has an empty or too large dimension");
     d.dims = {static_cast<std::int64_t>(len[o + 2]), static_cast<std::int64_t>(len[o + 1]), static_cast<std::int64_t>(len[o])};

@@ -27,6 +27,7 @@ struct described {
     std::string format;      // "NRRD", "VTK XML ImageData", ...
     std::string variable;    // what --var chose (or the default), empty where a file holds one
     std::string time_units;
+    std::vector<array_entry> arrays;  // every array the file holds (series::arrays)
     // Set instead of the rest where a collection could not describe one of its files and
     // raw_options::skip_unreadable asks to leave it out: the one line saying why.
     std::string unreadable;

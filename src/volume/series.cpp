@@ -277,6 +277,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
     s.format = steps[0].format;
     s.variable = steps[0].variable;
     s.time_units = steps[0].time_units;
+    s.arrays = steps[0].arrays;
     // --spacing and --origin replace what every step's file says.
     for (auto& d : steps) {
         if (raw.spacing) d.spacing = *raw.spacing;

@@ -149,6 +149,16 @@ inline constexpr double min_spacing = 1e-30;
 // world coordinate no longer holds a thousandth of a voxel).
 void check_geometry(const grid_geometry& g, dims3 dims, const std::string& where);
 
+// One array or variable a file holds that a volume can be made of (tvvr info lists them).
+struct array_entry {
+    std::string name;
+    std::string type;      // as the file names it ("Float32", "float", "int16", "FLOAT")
+    int components = 1;
+    std::string units;     // the file's `units` attribute (NetCDF, HDF5); empty where it says none
+    std::string shape;     // as the file's dimensions say, where they say more than the sizes ("time=3,z=8,y=10,x=12")
+    bool readable = true;  // of a type tvvr reads (64-bit integers are not)
+};
+
 struct series {
     std::vector<step_file> steps;   // natural order of the step file names
     dims3 dims;
@@ -166,6 +176,9 @@ struct series {
     // The files left out when they were opened, one line each naming the file and why
     // (--on-error skip: a file still being written, cut short); the steps are the others.
     std::vector<std::string> skipped_at_open;
+    // Every array or variable of the first step's file a volume can be made of; empty where the
+    // format holds one unnamed volume (NRRD, raw, a bricked store).
+    std::vector<array_entry> arrays;
     std::string format;        // "NRRD", "VTK XML ImageData", "NetCDF", ... (tvvr info)
     std::string variable;      // the array, variable or dataset read; empty where a file has one
     std::string time_units;    // of the steps' times, when the format says (NetCDF CF units)

@@ -245,6 +245,11 @@ described describe_vti(const fs::path& path, const raw_options& opt) {
     std::string names;
     for (auto a : arrays) names += std::string(names.empty() ? "" : ", ") + a.attribute("Name").as_string();
     if (arrays.empty()) throw error(name + ": no point data arrays (cell data are not read)");
+    for (auto a : arrays) {
+        const std::string t = a.attribute("type").as_string();
+        d.arrays.push_back({a.attribute("Name").as_string(), t, static_cast<int>(a.attribute("NumberOfComponents").as_int(1)), "", "",
+                            vtk_type(t).has_value()});
+    }
     const variable_spec spec = parse_variable(opt.variable);
     std::string want = spec.name;
     if (want.empty()) want = point.attribute("Scalars").as_string("");

@@ -219,3 +219,28 @@ BOOST_AUTO_TEST_CASE(frames_between_steps_of_different_grids_are_refused_not_ble
                             d / "err");
     BOOST_TEST(n.status == 0, n.err);
 }
+
+BOOST_AUTO_TEST_CASE(info_lists_every_array_with_type_components_units_and_range) {
+    temp_dir d;
+    // Two arrays: the one read, and the other with the range that reading it gives.
+    const auto i = run_with_out({"info", source("formats/legacy/two_arrays.vtk")}, d, "two");
+    BOOST_TEST_REQUIRE(i.status == 0, i.err);
+    const auto rho = run_with_out({"info", source("formats/legacy/two_arrays.vtk"), "--var", "rho"}, d, "rho");
+    BOOST_TEST_REQUIRE(rho.status == 0, rho.err);
+    const auto range_line = rho.out.substr(rho.out.find("range:    ") + 10);
+    const std::string rho_range = range_line.substr(0, range_line.find('\n'));  // "0 .. 7.375 (from scan of all 1 steps)"
+    const std::string rho_span = rho_range.substr(0, rho_range.find(" (from"));
+    BOOST_TEST(i.out.find("arrays:   2\n") != std::string::npos, i.out);
+    BOOST_TEST(i.out.find("  pressure (read): float, 1 component, range ") != std::string::npos, i.out);
+    BOOST_TEST(i.out.find("  rho: float, 1 component, range " + rho_span + " (from scan)\n") != std::string::npos,
+               i.out << " lacks rho's " << rho_span);
+    // NetCDF: the variable's units attribute and its dimensions.
+    const auto nc = run_with_out({"info", source("formats/geometry/origin.nc")}, d, "nc");
+    BOOST_TEST_REQUIRE(nc.status == 0, nc.err);
+    BOOST_TEST(nc.out.find("  density (read): float, 1 component, units kg m-3, range ") != std::string::npos, nc.out);
+    BOOST_TEST(nc.out.find(", z=8,y=10,x=12\n") != std::string::npos, nc.out);
+    // A format of one unnamed volume says so.
+    const auto nrrd = run_with_out({"info", source("formats/ref/float_0.nrrd")}, d, "nrrd");
+    BOOST_TEST_REQUIRE(nrrd.status == 0, nrrd.err);
+    BOOST_TEST(nrrd.out.find("arrays:   one unnamed volume (NRRD holds no named arrays)\n") != std::string::npos, nrrd.out);
+}

@@ -179,7 +179,10 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         if (raw.spacing || raw.origin) {
             if (raw.spacing) s.spacing = *raw.spacing;
             if (raw.origin) s.origin = *raw.origin;
-            for (auto& g : s.step_geometry) g = {s.spacing, s.origin};
+            for (auto& g : s.step_geometry) {
+                if (raw.spacing) g.spacing = *raw.spacing;
+                if (raw.origin) g.origin = *raw.origin;
+            }
             s.geometry_override = (raw.spacing ? "spacing " + triple_text(*raw.spacing) : "") +
                                   (raw.spacing && raw.origin ? ", " : "") + (raw.origin ? "origin " + triple_text(*raw.origin) : "");
         }

@@ -66,6 +66,25 @@ BOOST_AUTO_TEST_CASE(every_brick_read_back_equals_its_region_with_ghost_layer) {
     }
 }
 
+BOOST_AUTO_TEST_CASE(a_bricked_store_keeps_the_origin_and_each_steps_geometry) {
+    test::temp_dir src, dst;
+    write_synth_series(src.path(), {9, 8, 7}, scalar_type::u8, 3);
+    series in = open_series({src.path().string()});
+    in.origin = {10, -3, 2};
+    in.step_geometry = {{in.spacing, in.origin}, {{2, 2, 2}, in.origin}, {in.spacing, {0, 4, 0}}};
+    convert_to_bricked(in, dst / "store", 2, {0, 1});
+    const series s = open_series({(dst / "store").string()});
+    BOOST_TEST(s.origin == in.origin);
+    for (int step = 0; step < 3; ++step) BOOST_TEST((s.geometry_of(step) == in.geometry_of(step)), "step " << step);
+    // --spacing and --origin replace every step's.
+    raw_options o;
+    o.origin = std::array<double, 3>{1, 1, 1};
+    const series t = open_series({(dst / "store").string()}, o);
+    for (int step = 0; step < 3; ++step) BOOST_TEST((t.geometry_of(step).origin == *o.origin), "step " << step);
+    BOOST_TEST(t.geometry_of(1).spacing[0] == 2.0);
+    BOOST_TEST(t.geometry_override == "origin 1 1 1");
+}
+
 BOOST_AUTO_TEST_CASE(a_bricked_index_that_does_not_match_its_decomposition_is_refused) {
     test::temp_dir src, dst;
     write_synth_series(src.path(), {8, 8, 8}, scalar_type::u8, 1);

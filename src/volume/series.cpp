@@ -145,6 +145,13 @@ std::string triple_text(const std::array<double, 3>& v) {
     return number_text(v[0]) + " " + number_text(v[1]) + " " + number_text(v[2]);
 }
 
+// What --spacing and --origin say, "spacing 1 1 2, origin 0 0 0"; empty without them.
+std::string override_text(const raw_options& raw) {
+    std::string t = raw.spacing ? "spacing " + triple_text(*raw.spacing) : "";
+    if (raw.origin) t += (t.empty() ? "" : ", ") + ("origin " + triple_text(*raw.origin));
+    return t;
+}
+
 }  // namespace
 
 void check_geometry(const grid_geometry& g, dims3 dims, const std::string& where) {
@@ -183,8 +190,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
                 if (raw.spacing) g.spacing = *raw.spacing;
                 if (raw.origin) g.origin = *raw.origin;
             }
-            s.geometry_override = (raw.spacing ? "spacing " + triple_text(*raw.spacing) : "") +
-                                  (raw.spacing && raw.origin ? ", " : "") + (raw.origin ? "origin " + triple_text(*raw.origin) : "");
+            s.geometry_override = override_text(raw);
         }
         for (int i = 0; i < s.size(); ++i) check_geometry(s.geometry_of(i), s.dims, s.steps[static_cast<std::size_t>(i)].source.string());
         return s;
@@ -286,9 +292,7 @@ series open_series(const std::vector<std::string>& inputs, const raw_options& ra
         if (raw.spacing) d.spacing = *raw.spacing;
         if (raw.origin) d.origin = *raw.origin;
     }
-    if (raw.spacing || raw.origin)
-        s.geometry_override = (raw.spacing ? "spacing " + triple_text(*raw.spacing) : "") +
-                              (raw.spacing && raw.origin ? ", " : "") + (raw.origin ? "origin " + triple_text(*raw.origin) : "");
+    s.geometry_override = override_text(raw);
     s.spacing = steps[0].spacing;
     s.origin = steps[0].origin;
     bool all_ranges = true;

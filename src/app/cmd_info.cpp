@@ -11,6 +11,15 @@
 #include "volume/series.hpp"
 
 namespace tvvr::app {
+namespace {
+
+std::string range_text(const pipeline::resolved_range& r) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%g .. %g (from %s)", r.range.lo, r.range.hi, pipeline::range_source_name(r.source));
+    return b;
+}
+
+}  // namespace
 
 void add_info_command(CLI::App& app, context& ctx) {
     auto* sub = app.add_subcommand("info", "describe a series: format, variable, steps, sizes, type, spacing, origin, times, bytes, range");
@@ -20,7 +29,7 @@ void add_info_command(CLI::App& app, context& ctx) {
     sub->callback([o, &ctx] {
         if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
         const raw_options raw = parse_input_options(*o);
-        const series s = open_series(o->inputs, raw);
+        const series s = open_input(*o, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");
         const auto r = pipeline::resolve_range(s, {.option = raw.range});
         std::printf("format:   %s\n", s.format.c_str());
@@ -33,6 +42,18 @@ void add_info_command(CLI::App& app, context& ctx) {
         std::printf("type:     %s\n", std::string(scalar_name(s.type)).c_str());
         std::printf("spacing:  %g %g %g\n", s.spacing[0], s.spacing[1], s.spacing[2]);
         std::printf("origin:   %g %g %g\n", s.origin[0], s.origin[1], s.origin[2]);
+        if (!s.geometry_override.empty()) std::printf("geometry: %s for every step (--spacing, --origin)\n", s.geometry_override.c_str());
+        // Steps drawn on another grid than the first's, each where its world box is.
+        for (int i = 1, listed = 0; i < s.size(); ++i) {
+            const grid_geometry g = s.geometry_of(i), p = s.geometry_of(i - 1);
+            if (g == p) continue;
+            if (listed++ == 8) {
+                std::printf("  ... and more steps whose geometry changes\n");
+                break;
+            }
+            std::printf("  step %d: spacing %g %g %g, origin %g %g %g\n", i, g.spacing[0], g.spacing[1], g.spacing[2],
+                        g.origin[0], g.origin[1], g.origin[2]);
+        }
         if (s.time_of(0) && s.time_of(s.size() - 1)) {
             const std::string units = s.time_units.empty() ? "" : " (" + s.time_units + ")";
             std::printf("time:     %.9g .. %.9g%s\n", *s.time_of(0), *s.time_of(s.size() - 1), units.c_str());
@@ -52,6 +73,35 @@ void add_info_command(CLI::App& app, context& ctx) {
         std::string how = pipeline::range_source_name(r.source);
         if (r.source == pipeline::range_source::scan) how += " of all " + std::to_string(r.scanned.size()) + " steps";
         std::printf("range:    %g .. %g (from %s)\n", r.range.lo, r.range.hi, how.c_str());
+        // Every array or variable a volume can be made of, each with its range (the headers', else
+        // a scan of every step, as for the one read).
+        if (s.arrays.empty()) {
+            std::printf("arrays:   one unnamed volume (%s holds no named arrays)\n", s.format.c_str());
+        } else {
+            std::printf("arrays:   %zu\n", s.arrays.size());
+            for (const auto& a : s.arrays) {
+                std::string range;
+                if (!a.readable) {
+                    range = "not read (type " + a.type + ")";
+                } else if (a.name == s.variable || s.arrays.size() == 1) {
+                    range = range_text(r);
+                } else {
+                    try {
+                        raw_options other = raw;
+                        other.variable = a.components > 1 ? a.name + ":magnitude" : a.name;
+                        other.range.reset();
+                        const series o2 = open_series(o->inputs, other);
+                        range = range_text(pipeline::resolve_range(o2, {}));
+                    } catch (const tvvr::error& e) {
+                        range = std::string("not read: ") + e.what();
+                    }
+                }
+                std::printf("  %s%s: %s, %d component%s%s, range %s%s\n", a.name.c_str(), a.name == s.variable ? " (read)" : "",
+                            a.type.c_str(), a.components, a.components == 1 ? "" : "s",
+                            a.units.empty() ? "" : (", units " + a.units).c_str(), range.c_str(),
+                            a.shape.empty() ? "" : (", " + a.shape).c_str());
+            }
+        }
         if (s.bricked) {
             std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
                         s.bricked->decomp.size(), static_cast<unsigned long long>(s.bricked->step_file_bytes));

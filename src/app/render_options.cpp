@@ -315,7 +315,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     sub->add_option("--elevation", o.view.camera.elevation_deg, "camera elevation in degrees")->capture_default_str();
     sub->add_option("--distance", o.view.camera.distance, "camera distance in volume diagonals")->capture_default_str();
     sub->add_option("--fov", o.view.camera.fov_deg, "vertical field of view in degrees")->capture_default_str();
-    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world units (voxel index times spacing; default: the volume's centre)");
+    sub->add_option("--focus", a.focus, "focal point X,Y,Z in world coordinates, origin included, as ParaView's CameraFocalPoint (default: the first step's centre)");
     sub->add_option("--up", a.up, "view-up direction X,Y,Z (world)")->capture_default_str();
     sub->add_option("--roll", o.view.camera.roll_deg, "turn the view up about the view direction by DEG (as ParaView's Roll)")
         ->capture_default_str();
@@ -451,9 +451,10 @@ pipeline::options options_of(const render_args& a, const raw_options& raw) {
 int run_render(const render_args& a, const std::string& dataset_label) {
     exit_on_signal_before_the_run();
     // Parse.
-    const raw_options raw = parse_input_options(a);
+    raw_options raw = parse_input_options(a);
     pipeline::options o = options_of(a, raw);
-    const series s = open_series(a.inputs, raw);
+    raw.skip_unreadable = o.io.skip_unreadable_steps;  // --on-error skip covers a file cut short at open too
+    const series s = open_input(a, raw);
 
     // Plan: what the output directory holds decides which frames are left (--resume); every
     // check is make_plan's.

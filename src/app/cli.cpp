@@ -33,6 +33,7 @@ int parse_and_run(int argc, char** argv) {
     add_convert_command(app, ctx);
     add_model_command(app, ctx);
     add_view_command(app, ctx);
+    add_explore_command(app, ctx);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

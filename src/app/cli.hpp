@@ -24,5 +24,6 @@ void add_render_command(CLI::App& app, context& ctx);
 void add_convert_command(CLI::App& app, context& ctx);
 void add_model_command(CLI::App& app, context& ctx);
 void add_view_command(CLI::App& app, context& ctx);
+void add_explore_command(CLI::App& app, context& ctx);
 
 }  // namespace tvvr::app

@@ -37,6 +37,10 @@ void add_serve_options(CLI::App* sub, serve_args& a, bool linger) {
 }
 
 std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store) {
+    return start_live_view(a, std::move(store), serve::explore_session{});
+}
+
+std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store, serve::explore_session session) {
     if (a.listen.empty()) return nullptr;
     const serve::listen_address where = serve::parse_listen(a.listen, "--serve");
     assert(a.max_connections >= 1);  // checked as the line was parsed
@@ -46,9 +50,9 @@ std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame
     s.max_connections = a.max_connections;
     // Loopback needs no token unless one is given; any other address always has one.
     s.token = !a.token.empty() ? a.token : where.loopback ? std::string() : serve::new_token();
-    auto live = std::make_unique<serve::server>(std::move(s), std::move(store), [](const std::string& line) {
-        std::fprintf(stderr, "%s\n", line.c_str());
-    });
+    auto live = std::make_unique<serve::server>(
+        std::move(s), std::move(store), [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); },
+        std::move(session));
     std::fprintf(stderr, "tvvr: live view at %s\n", live->url().c_str());
     std::fflush(stderr);
     return live;

@@ -26,6 +26,8 @@ void add_serve_options(CLI::App* sub, serve_args& a, bool linger);
 // "tvvr: live view at URL" on stderr once it listens. Throws tvvr::error for a bad address or
 // one it cannot listen on.
 std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store);
+// The same for tvvr explore: the server also renders views on demand through `session`.
+std::unique_ptr<serve::server> start_live_view(const serve_args& a, serve::frame_store store, serve::explore_session session);
 
 // What the page shows of a run about to start.
 serve::run_info run_info_of(const pipeline::options& o, const std::string& dataset, int steps_in_series,

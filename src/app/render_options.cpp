@@ -233,16 +233,11 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     add_serve_options(sub, a.serve, true);
 }
 
-int run_render(const render_args& a, const std::string& dataset_label) {
-    exit_on_signal_before_the_run();
-    const raw_options raw = parse_input_options(a);
-
-    // Text -> options. Everything else is checked by make_plan, once the series is open.
+pipeline::options options_of(const render_args& a, const raw_options& raw) {
+    // Everything else is checked by make_plan, once the series is open.
     pipeline::options o = a.o;
     o.processors = a.processors == 0 ? static_cast<int>(sysconf(_SC_NPROCESSORS_ONLN)) : a.processors;
-    const bool auto_l = a.partitions == "auto";
-    if (!auto_l) o.partitions = parse_partitions(a.partitions);
-    const model::criterion criterion = parse_choice(model::criterion_names, a.criterion, "--criterion");
+    if (a.partitions != "auto") o.partitions = parse_partitions(a.partitions);
     o.io.backend = parse_choice(io::backend_kind_names, a.io, "--io");
     o.dist = parse_choice(pipeline::distribution_names, a.dist, "--distribution");
     o.sync = parse_choice(pipeline::sync_mode_names, a.sync, "--sync");
@@ -281,6 +276,16 @@ int run_render(const render_args& a, const std::string& dataset_label) {
     if (a.range == "per-step") o.range_scope = pipeline::range_mode::per_step;
     o.write_frames = !a.no_output;
     o.out_dir = a.out;
+    return o;
+}
+
+int run_render(const render_args& a, const std::string& dataset_label) {
+    exit_on_signal_before_the_run();
+    const raw_options raw = parse_input_options(a);
+
+    pipeline::options o = options_of(a, raw);
+    const bool auto_l = a.partitions == "auto";
+    const model::criterion criterion = parse_choice(model::criterion_names, a.criterion, "--criterion");
     o.catch_signals = true;
 
     if (a.resume && a.no_output) throw tvvr::usage_error("--resume needs frames: it cannot go with --no-output");

@@ -58,6 +58,10 @@ struct render_args : input_args {
 // Adds every render option to `sub` (INPUT positional and --steps only when `with_input`).
 void add_render_options(CLI::App* sub, render_args& a, bool with_input);
 
+// The command line's text as pipeline::options (catch_signals off), for render and explore;
+// throws tvvr::usage_error naming the option for a value it does not take. make_plan checks the rest.
+pipeline::options options_of(const render_args& a, const raw_options& raw);
+
 // Opens the series, makes the plan, runs it with a progress line and reports it (run_report).
 // Returns the exit status (0, or 128 + signal when interrupted).
 int run_render(const render_args& a, const std::string& dataset_label);

@@ -8,7 +8,7 @@ if not websocketpp_dep.found()
   endif
   websocketpp_dep = declare_dependency()
 endif
-serve_page = files('page/index.html', 'page/app.js', 'page/style.css')
+serve_page = files('page/index.html', 'page/app.js', 'page/style.css', 'page/explore.html', 'page/explore.js')
 serve_assets = custom_target('serve_assets',
   input : serve_page,
   output : 'assets.cpp',
@@ -19,7 +19,7 @@ serve_ws_lib = static_library('tvvr_serve_ws',
   cpp_args : ['-DASIO_STANDALONE'],
   dependencies : [common_dep, runtime_dep, metrics_dep, output_dep, websocketpp_dep, asio_dep, threads_dep])
 serve_lib = static_library('tvvr_serve',
-  files('rules.cpp', 'frame_dir.cpp', 'frame_store.cpp', 'finished_run.cpp'), serve_assets,
+  files('rules.cpp', 'explore.cpp', 'frame_dir.cpp', 'frame_store.cpp', 'finished_run.cpp'), serve_assets,
   include_directories : inc,
   link_with : serve_ws_lib,
   dependencies : [common_dep, runtime_dep, metrics_dep, output_dep, json_dep])

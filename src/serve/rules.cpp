@@ -24,7 +24,7 @@ route match_route(std::string_view target) {
     route r;
     r.path = target.substr(0, target.find('?'));
     const std::string_view p = r.path;
-    if (p == "/" || p == "/app.js" || p == "/style.css") {
+    if (p == "/" || p == "/app.js" || p == "/style.css" || p == "/explore.js") {
         r.kind = route_kind::asset;
     } else if (p == "/api/run") {
         r.kind = route_kind::api_run;
@@ -32,6 +32,14 @@ route match_route(std::string_view target) {
         r.kind = route_kind::api_frames;
     } else if (p == "/frames/latest.png") {
         r.kind = route_kind::latest_png;
+    } else if (p == "/api/explore") {
+        r.kind = route_kind::api_explore;
+    } else if (p == "/api/view") {
+        r.kind = route_kind::api_view;
+    } else if (p == "/api/keyframes") {
+        r.kind = route_kind::api_keyframes;
+    } else if (p == "/api/camera-path") {
+        r.kind = route_kind::api_camera_path;
     } else if (p == "/ws") {
         r.kind = route_kind::websocket;
     } else if (p.starts_with("/frames/") && p.ends_with(".png")) {

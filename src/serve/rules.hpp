@@ -17,6 +17,11 @@ enum class route_kind {
     frame_png,   // /frames/N.png, N the series step of a frame done
     latest_png,  // /frames/latest.png
     websocket,   // /ws
+    // tvvr explore only (404 elsewhere):
+    api_explore,      // /api/explore: the series' steps and times, the maps, the current view
+    api_view,         // /api/view?step=...: a view rendered on demand, image/png
+    api_keyframes,    // /api/keyframes: GET lists, POST keeps the current view, DELETE clears
+    api_camera_path,  // /api/camera-path: the kept views as camera-path JSON
     not_found,
 };
 

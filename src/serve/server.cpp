@@ -13,6 +13,8 @@
 #include <atomic>
 #include <charconv>
 #include <csignal>
+#include <deque>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -52,6 +54,21 @@ void merge(update& waiting, update&& next) {
 }
 
 bool same_connection(const hdl_t& a, const hdl_t& b) { return !a.owner_before(b) && !b.owner_before(a); }
+
+// explore: the views the host rendered since the server last took them.
+struct view_delivery {
+    std::uint64_t ticket = 0;
+    tvvr::image image;  // empty: superseded
+};
+void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_delivery>&& next) {
+    for (auto& d : next) waiting.push_back(std::move(d));
+}
+
+// Most kept views a session holds (POST beyond it is 400).
+constexpr std::size_t max_keyframes = 1000;
+// Views asked for and not yet delivered whose parameters the server remembers, to say which view
+// a pushed frame shows (older ones were superseded: their frames never come).
+constexpr std::size_t views_remembered = 64;
 }  // namespace
 
 struct server::impl {
@@ -78,6 +95,20 @@ struct server::impl {
     // Written by the server's thread, read by statistics(); relaxed: counts with no other data.
     std::atomic<std::size_t> most_buffered{0}, largest_message{0};
     std::atomic<int> frames_skipped{0};
+    std::atomic<std::uint64_t> views_sent{0}, views_superseded{0};
+    std::atomic<int> caught{0};  // the signal serve_until_signal ended by; relaxed: read after the join
+
+    // explore (server thread only, but `deliveries`).
+    std::optional<explore_session> explore;
+    view_params current;                           // the session's view: what a request leaves out
+    std::uint64_t next_ticket = 1;
+    // HTTP requests for a view, deferred until it comes. Held here: a deferred connection has no
+    // read or write in flight, which is what otherwise keeps it alive.
+    std::map<std::uint64_t, connection_ptr> waiting_views;
+    std::deque<std::pair<std::uint64_t, view_params>> asked;  // recent tickets and their views
+    std::uint64_t last_pushed = 0;                 // the newest ticket pushed to the WebSockets
+    std::vector<view_params> keys;                 // kept views
+    runtime::coalescing_slot<std::vector<view_delivery>> deliveries;
 
     // Server thread only, from here on.
     struct open_connection {
@@ -182,9 +213,11 @@ struct server::impl {
             return reply(con, http_status::service_unavailable, "too many connections\n");
         }
         if (const refusal r = check_host_and_origin(con); r.status != http_status::ok) return reply(con, r.status, r.why);
-        if (con->get_request().get_method() != "GET") {
-            con->append_header("Allow", "GET");
-            return reply(con, http_status::method_not_allowed, "GET only\n");
+        const std::string& method = con->get_request().get_method();
+        const bool keyframes = explore && match_route(target).kind == route_kind::api_keyframes;
+        if (method != "GET" && !(keyframes && (method == "POST" || method == "DELETE"))) {
+            con->append_header("Allow", keyframes ? "GET, POST, DELETE" : "GET");
+            return reply(con, http_status::method_not_allowed, keyframes ? "GET, POST or DELETE only\n" : "GET only\n");
         }
         if (!token_ok(cfg.token, target, con->get_request_header("Authorization"))) {
             con->append_header("WWW-Authenticate", "Bearer");
@@ -215,7 +248,8 @@ struct server::impl {
     void answer(const connection_ptr& con, const route& r, std::string_view target) {
         switch (r.kind) {
             case route_kind::asset: {
-                const asset* a = find_asset(r.path);
+                // explore's page is the same page's other half: explore.html at "/".
+                const asset* a = find_asset(explore && r.path == "/" ? std::string_view("/explore.html") : r.path);
                 if (!a) return reply(con, http_status::not_found, "not found\n");
                 return reply(con, http_status::ok, std::string(a->body), a->content_type);
             }
@@ -238,9 +272,182 @@ struct server::impl {
                 return reply(con, http_status::ok, *png, "image/png");
             }
             case route_kind::websocket: return reply(con, http_status::upgrade_required, "a WebSocket\n");
+            case route_kind::api_explore:
+            case route_kind::api_view:
+            case route_kind::api_keyframes:
+            case route_kind::api_camera_path:
+                if (explore) return answer_explore(con, r, target);
+                break;
             case route_kind::not_found: break;
         }
         reply(con, http_status::not_found, "not found\n");
+    }
+
+    // --- explore ---------------------------------------------------------------------------
+
+    std::string explore_json() const {
+        std::string times = "[";
+        for (std::size_t i = 0; i < explore->limits.step_times.size(); ++i)
+            times += (i ? "," : "") + nlohmann_number(explore->limits.step_times[i]);
+        times += "]";
+        std::string tfs = "[";
+        for (std::size_t i = 0; i < explore->limits.tf_names.size(); ++i)
+            tfs += (i ? "," : "") + json_string(explore->limits.tf_names[i]);
+        tfs += "]";
+        return "{\"series\":" + json_string(explore->series) + ",\"steps\":" + std::to_string(explore->limits.steps) +
+               ",\"times\":" + times + ",\"physical_times\":" + (explore->physical_times ? "true" : "false") +
+               ",\"tfs\":" + tfs + ",\"max_side\":" + std::to_string(explore->limits.max_side) + ",\"view\":" + view_json(current) +
+               ",\"keyframes\":" + std::to_string(path_keys(keys).size()) + ",\"command\":" +
+               json_string(render_command(explore->command_base, "camera_path.json", current)) + "}";
+    }
+
+    // Asks the host for view `v` (latest-wins there) under a new ticket, remembered for the push.
+    std::uint64_t ask(const view_params& v, bool answer) {
+        const std::uint64_t ticket = next_ticket++;
+        asked.emplace_back(ticket, v);
+        while (asked.size() > views_remembered) asked.pop_front();
+        explore->render(ticket, v, answer);
+        return ticket;
+    }
+
+    void answer_explore(const connection_ptr& con, const route& r, std::string_view target) {
+        const std::string& method = con->get_request().get_method();
+        switch (r.kind) {
+            case route_kind::api_explore: return reply(con, http_status::ok, explore_json(), "application/json");
+            case route_kind::api_view: {
+                const view_parse p = parse_view_query(target, current, explore->limits);
+                if (!p.view) return reply(con, http_status::bad_request, p.error + "\n");
+                current = *p.view;
+                if (con->defer_http_response()) return reply(con, http_status::internal_server_error, "cannot defer the answer\n");
+                waiting_views.emplace(ask(current, true), con);
+                return;
+            }
+            case route_kind::api_keyframes: {
+                if (method == "DELETE") {
+                    keys.clear();
+                    return reply(con, http_status::ok, "{\"keyframes\":0}", "application/json");
+                }
+                if (method == "POST") {
+                    const std::string& body = con->get_request_body();
+                    view_params kept = current;
+                    if (body.find_first_not_of(" \t\r\n") != std::string::npos) {
+                        const view_parse p = parse_view_json(body, current, explore->limits);
+                        if (!p.view) return reply(con, http_status::bad_request, p.error + "\n");
+                        kept = *p.view;
+                    }
+                    if (keys.size() >= max_keyframes)
+                        return reply(con, http_status::bad_request, "at most " + std::to_string(max_keyframes) + " keyframes are kept\n");
+                    keys.push_back(kept);
+                    return reply(con, http_status::ok,
+                                 "{\"keyframes\":" + std::to_string(path_keys(keys).size()) + ",\"kept\":" + view_json(kept) + "}",
+                                 "application/json");
+                }
+                std::string list = "[";
+                for (const auto& k : path_keys(keys)) list += (list.size() > 1 ? "," : "") + view_json(k);
+                return reply(con, http_status::ok, list + "]", "application/json");
+            }
+            case route_kind::api_camera_path:
+                if (keys.empty()) return reply(con, http_status::not_found, "no keyframes kept yet (POST /api/keyframes)\n");
+                con->append_header("Content-Disposition", "attachment; filename=\"camera_path.json\"");
+                return reply(con, http_status::ok, camera_path_json(keys), "application/json");
+            default: break;
+        }
+        reply(con, http_status::not_found, "not found\n");
+    }
+
+    static std::string json_string(std::string_view s) {
+        std::string out = "\"";
+        for (const char c : s) {
+            if (c == '"' || c == '\\') {
+                out += '\\';
+                out += c;
+            } else if (static_cast<unsigned char>(c) < 0x20) {
+                char b[8];
+                std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+                out += b;
+            } else out += c;
+        }
+        return out + "\"";
+    }
+    static std::string nlohmann_number(double v) {
+        char b[64];
+        const auto [end, ec] = std::to_chars(b, b + sizeof b, v);
+        return ec == std::errc{} ? std::string(b, end) : std::string("null");
+    }
+
+    // A view change from the page's WebSocket: one JSON object (parse_view_json); a bad one is
+    // answered with an error message, the connection stays.
+    void on_message(hdl_t h, endpoint::message_ptr msg) {
+        if (!explore || closing || msg->get_opcode() != websocketpp::frame::opcode::text) return;
+        const view_parse p = parse_view_json(msg->get_payload(), current, explore->limits);
+        asio::error_code ec;
+        const connection_ptr con = ep.get_con_from_hdl(h, ec);
+        if (!p.view) {
+            if (con) ec = con->send("{\"type\":\"error\",\"error\":" + json_string(p.error) + "}", websocketpp::frame::opcode::text);
+            return;
+        }
+        current = *p.view;
+        (void)ask(current, false);
+    }
+
+    // Server thread: the views the host delivered. Each HTTP request waiting for one gets its PNG
+    // (or 503 when a newer view replaced it before it was rendered); the newest view not yet
+    // pushed goes to every WebSocket (one frame: the older ones are stale).
+    void drain_views() {
+        std::optional<std::vector<view_delivery>> got = deliveries.take();
+        if (!got || closing) return;
+        png_bytes newest;
+        std::uint64_t newest_ticket = 0;
+        for (view_delivery& d : *got) {
+            const auto waiting = waiting_views.find(d.ticket);
+            asio::error_code ec;
+            const connection_ptr con = waiting == waiting_views.end() ? nullptr : waiting->second;
+            if (waiting != waiting_views.end()) waiting_views.erase(waiting);
+            if (d.image.width == 0) {
+                if (!con) continue;
+                views_superseded.fetch_add(1, std::memory_order_relaxed);
+                con->append_header("Retry-After", "0");
+                reply(con, http_status::service_unavailable, "a newer view replaced this one before it was rendered\n");
+                con->send_http_response(ec);
+                continue;
+            }
+            const bool push = d.ticket > last_pushed && !clients.empty();
+            if (!con && !push) continue;
+            const auto bytes = output::encode_png(d.image, explore->background);
+            auto png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+            if (con) {
+                views_sent.fetch_add(1, std::memory_order_relaxed);
+                con->append_header("X-View-Ticket", std::to_string(d.ticket));
+                reply(con, http_status::ok, *png, "image/png");
+                con->send_http_response(ec);
+            }
+            if (push && d.ticket > newest_ticket) {
+                newest = std::move(png);
+                newest_ticket = d.ticket;
+            }
+        }
+        if (!newest) return;
+        last_pushed = newest_ticket;
+        std::string view = "null";
+        for (const auto& [t, v] : asked)
+            if (t == newest_ticket) view = view_json(v);
+        const std::string head = "{\"type\":\"view\",\"ticket\":" + std::to_string(newest_ticket) + ",\"view\":" + view + "}";
+        prune();
+        for (auto& c : clients) {
+            asio::error_code ec;
+            const connection_ptr con = ep.get_con_from_hdl(c.hdl, ec);
+            if (!con || con->get_state() != websocketpp::session::state::open) continue;
+            if (con->get_buffered_amount() > cfg.client_buffer_bytes) {
+                frames_skipped.fetch_add(1, std::memory_order_relaxed);
+                continue;
+            }
+            ec = con->send(head, websocketpp::frame::opcode::text);
+            if (!ec) ec = con->send(newest->data(), newest->size(), websocketpp::frame::opcode::binary);
+            if (!ec) views_sent.fetch_add(1, std::memory_order_relaxed);
+            largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), newest->size()), std::memory_order_relaxed);
+            most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()),
+                                std::memory_order_relaxed);
+        }
     }
 
     bool on_validate(hdl_t h) {
@@ -269,6 +476,7 @@ struct server::impl {
     void on_open(hdl_t h) {
         heard(h);
         clients.push_back({h, 0});
+        if (explore) return;  // explore's page asks for its views
         const int latest = store.latest_step();
         send_news(clients.back(), latest, png_for_push(latest));
     }
@@ -417,6 +625,8 @@ struct server::impl {
         for (const auto& h : refused)
             if (const connection_ptr con = ep.get_con_from_hdl(h, ec))
                 con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+        for (auto& [ticket, con] : waiting_views) con->terminate(websocketpp::error::make_error_code(websocketpp::error::general));
+        waiting_views.clear();
     }
 
     void fail(const std::string& what) {
@@ -446,23 +656,32 @@ struct server::impl {
 };
 
 server::server(settings s, frame_store store, std::function<void(const std::string&)> warn, server_hooks hooks)
+    : server(std::move(s), std::move(store), std::move(warn), explore_session{}, std::move(hooks)) {}
+
+server::server(settings s, frame_store store, std::function<void(const std::string&)> warn, explore_session session,
+               server_hooks hooks)
     : impl_(std::make_unique<impl>(std::move(s), std::move(store), std::move(warn), std::move(hooks))) {
     impl& m = *impl_;
+    if (session.render) {
+        m.current = session.initial;
+        m.explore.emplace(std::move(session));
+    }
     m.ep.clear_access_channels(websocketpp::log::alevel::all);
     m.ep.clear_error_channels(websocketpp::log::elevel::all);
     m.ep.init_asio(&m.ctx);
     const long idle_ms = static_cast<long>(m.cfg.idle_timeout.count());
     m.ep.set_open_handshake_timeout(idle_ms);
     m.ep.set_close_handshake_timeout(1000);
-    m.ep.set_max_http_body_size(0);   // GET only: no request has a body
-    m.ep.set_max_message_size(4096);  // the page sends nothing over its WebSocket
+    // GET only: no request has a body; explore's POST /api/keyframes has a small JSON one.
+    m.ep.set_max_http_body_size(m.explore ? 4096 : 0);
+    m.ep.set_max_message_size(4096);  // the live view's page sends nothing, explore's page a view change
     m.ep.set_listen_backlog(m.cfg.max_connections);
     m.ep.set_tcp_pre_init_handler([&m](hdl_t h) { m.on_accept(h); });
     m.ep.set_http_handler([&m](hdl_t h) { m.on_http(h); });
     m.ep.set_validate_handler([&m](hdl_t h) { return m.on_validate(h); });
     m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });
     m.ep.set_pong_handler([&m](hdl_t h, std::string) { m.heard(h); });
-    m.ep.set_message_handler([](hdl_t, endpoint::message_ptr) {});
+    m.ep.set_message_handler([&m](hdl_t h, endpoint::message_ptr msg) { m.on_message(h, std::move(msg)); });
 
     websocketpp::lib::error_code ec;
     asio::error_code aec;
@@ -489,6 +708,8 @@ server::stats server::statistics() const {
     s.most_buffered = impl_->most_buffered.load(std::memory_order_relaxed);
     s.largest_message = impl_->largest_message.load(std::memory_order_relaxed);
     s.frames_skipped = impl_->frames_skipped.load(std::memory_order_relaxed);
+    s.views_sent = impl_->views_sent.load(std::memory_order_relaxed);
+    s.views_superseded = impl_->views_superseded.load(std::memory_order_relaxed);
     return s;
 }
 
@@ -514,6 +735,21 @@ void server::finish() {
     if (m.slot.put(std::move(u), merge)) asio::post(m.ctx, [&m] { m.drain(); });
 }
 
+void server::deliver_view(std::uint64_t ticket, tvvr::image image) {
+    impl& m = *impl_;
+    if (m.failed.load(std::memory_order_acquire)) return;
+    std::vector<view_delivery> d;
+    d.push_back({ticket, std::move(image)});
+    if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
+}
+
+void server::end_serving() {
+    impl& m = *impl_;
+    asio::post(m.ctx, [&m] { m.close_all(); });
+}
+
+int server::caught_signal() const { return impl_->caught.load(std::memory_order_relaxed); }
+
 void server::stop() {
     impl& m = *impl_;
     if (m.stopping.exchange(true, std::memory_order_relaxed)) return;
@@ -530,8 +766,10 @@ void server::serve_until_signal() {
         // the same for a run), unless SIGHUP was ignored when tvvr started (nohup).
         struct sigaction hup {};
         if (::sigaction(SIGHUP, nullptr, &hup) == 0 && hup.sa_handler != SIG_IGN) m.signals->add(SIGHUP);
-        m.signals->async_wait([&m](const asio::error_code& ec, int) {
-            if (!ec) m.close_all();
+        m.signals->async_wait([&m](const asio::error_code& ec, int sig) {
+            if (ec) return;
+            m.caught.store(sig, std::memory_order_relaxed);
+            m.close_all();
         });
     });
     if (m.thread.joinable()) m.thread.join();

@@ -2,6 +2,7 @@
 // its own, never a node's nor the host's, serving the page, the API and the frames of one run.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -10,6 +11,7 @@
 
 #include "metrics/metrics.hpp"
 #include "common/image.hpp"
+#include "serve/explore.hpp"
 #include "serve/frame_store.hpp"
 #include "serve/settings.hpp"
 
@@ -22,6 +24,21 @@ struct server_hooks {
     std::function<void(const std::string& target)> on_request;
 };
 
+// tvvr explore: the views the page may ask for and who renders them.
+struct explore_session {
+    view_params initial;   // the starting view (the command line's)
+    view_limits limits;
+    std::string series;    // the input, as the page names it
+    bool physical_times = false;  // limits.step_times are the files' times (else step indices)
+    // "tvvr render INPUT [options]": the start of the command line that makes the movie of the
+    // kept path (render_command adds --camera-path, --range, --image).
+    std::string command_base;
+    std::array<float, 3> background{0.0f, 0.0f, 0.0f};  // what the views' PNGs are composited over
+    // Server thread: render view `v` and hand its frame back through deliver_view(ticket, ...).
+    // Must not block. `answer`: an HTTP request waits for this very view.
+    std::function<void(std::uint64_t ticket, const view_params& v, bool answer)> render;
+};
+
 class server {
 public:
     // Binds s.address:s.port and starts serving on its own thread. `store` holds what is known
@@ -29,6 +46,10 @@ public:
     // from now on. `warn` receives the one line of a server error (the caller prints it).
     // Throws tvvr::error naming the address when it cannot listen there.
     server(settings s, frame_store store, std::function<void(const std::string&)> warn, server_hooks hooks = {});
+    // tvvr explore's server: the same page's explore mode, /api/view, the keyframes, and view
+    // changes over /ws.
+    server(settings s, frame_store store, std::function<void(const std::string&)> warn, explore_session session,
+           server_hooks hooks = {});
     // stop(), then frees everything.
     ~server();
     server(const server&) = delete;
@@ -46,18 +67,31 @@ public:
     // Producer thread: the run ended; the page shows it finished and clients are told.
     void finish();
 
+    // tvvr explore, any one producer thread (the host's): the frame of view `ticket`, moved in
+    // (premultiplied RGBA); an empty image: a newer view replaced it before it was rendered.
+    // Never waits for the server.
+    void deliver_view(std::uint64_t ticket, tvvr::image image);
+
     // Any thread but the server's: closes every connection (WebSockets with 1001, going away),
     // stops listening and joins the server's thread. Idempotent.
     void stop();
+    // Any thread: closes every connection and stops listening, as stop() does, without waiting:
+    // serve_until_signal() then returns. For a caller that must not join (tvvr explore's host,
+    // when its run fails).
+    void end_serving();
     // Blocks the calling thread until SIGINT or SIGTERM arrives (or the server fails), then
     // stops. For --serve-linger and tvvr view.
     void serve_until_signal();
+    // The signal that ended serve_until_signal(), 0 when none did (any thread, after it returned).
+    int caught_signal() const;
 
     // What the server did for its clients so far (any thread; counts, for tests and reports).
     struct stats {
         std::size_t most_buffered = 0;    // the largest send buffer of a WebSocket client after a send
         std::size_t largest_message = 0;  // the largest message sent (a frame's PNG)
         int frames_skipped = 0;           // frames a client did not get because its buffer was full
+        std::uint64_t views_sent = 0;     // explore: views answered or pushed
+        std::uint64_t views_superseded = 0;  // explore: HTTP view requests answered 503 (a newer view came)
     };
     stats statistics() const;
 

@@ -1,0 +1,151 @@
+// tvvr explore: views of a series rendered on demand by the pipeline's nodes for a browser, which
+// turns the views it keeps into a camera path and the tvvr render command line of the movie.
+#include <algorithm>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <thread>
+
+#include "app/cli.hpp"
+#include "app/render_options.hpp"
+#include "app/signals.hpp"
+#include "common/error.hpp"
+#include "pipeline/on_demand.hpp"
+#include "pipeline/plan.hpp"
+#include "render/transfer_function.hpp"
+#include "serve/explore.hpp"
+#include "serve/rules.hpp"
+#include "volume/series.hpp"
+
+namespace tvvr::app {
+namespace {
+
+// The options given to explore that tvvr render takes as they are, as its command line: the
+// input, then every option set, but the live view's, those the kept path and the current view
+// replace (the camera's angles, --range, --image, --camera-path, --orbit) and those that would
+// change which frame shows which step (--steps, --frames: the path's keyframes are at steps).
+std::string render_base(const render_args& a, const CLI::App* sub) {
+    std::string cmd = "tvvr render";
+    for (const auto& in : a.inputs) cmd += " " + serve::shell_word(in);
+    static constexpr std::string_view replaced[] = {"--serve", "--serve-token", "--serve-linger", "--serve-max-connections",
+                                                    "--azimuth", "--elevation", "--zoom", "--roll", "--range", "--image",
+                                                    "--camera-path", "--orbit", "--steps", "--frames", "--help"};
+    for (const CLI::Option* opt : sub->get_options()) {
+        if (opt->count() == 0 || opt->get_positional()) continue;
+        const std::string name = opt->get_name();
+        if (std::find(std::begin(replaced), std::end(replaced), name) != std::end(replaced)) continue;
+        if (opt->get_type_size() == 0) {  // a flag
+            cmd += " " + name;
+            continue;
+        }
+        for (const std::string& value : opt->results()) cmd += " " + name + " " + serve::shell_word(value);
+    }
+    return cmd;
+}
+
+int run_explore(const render_args& a, const CLI::App* sub) {
+    exit_on_signal(" before serving");
+    const raw_options raw = parse_input_options(a);
+    pipeline::options o = options_of(a, raw);
+    if (a.partitions == "auto") throw tvvr::usage_error("-L auto: explore renders every view under one L; give -L N");
+    if (o.dist != pipeline::distribution::bricks)
+        throw tvvr::usage_error("--distribution " + a.dist + ": explore cuts each view's bricks from the steps it keeps; use bricks");
+    int start_step = 0;
+    if (!a.steps.empty()) start_step = pipeline::parse_step_selection(a.steps).first;  // the first view's step
+    // Every step may be visited; nothing is written.
+    o.steps.reset();
+    o.frames = 0;
+    o.write_frames = false;
+    o.catch_signals = false;
+    o.movie.clear();
+    o.annotations = output::parse_annotations("none");
+    const series s = open_series(a.inputs, raw);
+    if (start_step >= s.size())
+        throw tvvr::error("--steps " + a.steps + ": the series has steps 0 to " + std::to_string(s.size() - 1));
+    const pipeline::run_plan plan = pipeline::make_plan(s, o);
+
+    // The first view: the command line's camera (on a --camera-path, its start), map and range.
+    const camera_params base = plan.params_for(plan.line.frames.front());
+    serve::explore_session session;
+    serve::view_params& v = session.initial;
+    v.step = start_step;
+    v.azimuth = base.azimuth_deg;
+    v.elevation = base.elevation_deg;
+    v.zoom = base.zoom;
+    v.roll = base.roll_deg;
+    v.tf = a.tf;
+    if (raw.range) v.range = std::pair{raw.range->lo, raw.range->hi};
+    v.opacity_scale = o.transfer_function.opacity_scale;
+    v.width = o.camera.width;
+    v.height = o.camera.height;
+    session.limits.steps = s.size();
+    session.limits.step_times = plan.line.step_times;
+    session.limits.tf_names = render::preset_names();
+    if (std::find(session.limits.tf_names.begin(), session.limits.tf_names.end(), a.tf) == session.limits.tf_names.end())
+        session.limits.tf_names.insert(session.limits.tf_names.begin(), a.tf);  // the --tf file given: the one file a view may name
+    session.limits.max_side = std::max({4096, o.camera.width, o.camera.height});
+    session.limits.max_pixels = std::max<std::int64_t>(4 << 20, static_cast<std::int64_t>(o.camera.width) * o.camera.height);
+    std::string label;
+    for (const auto& i : a.inputs) label += (label.empty() ? "" : " ") + i;
+    session.series = label;
+    session.physical_times = plan.line.physical_times;
+    session.command_base = render_base(a, sub);
+    session.background = o.background;
+
+    pipeline::view_queue queue;
+    session.render = [&queue, base](std::uint64_t ticket, const serve::view_params& view, bool answer) {
+        pipeline::view_request r;
+        r.ticket = ticket;
+        r.answer = answer;
+        r.step = view.step;
+        r.camera = base;
+        r.camera.azimuth_deg = view.azimuth;
+        r.camera.elevation_deg = view.elevation;
+        r.camera.zoom = view.zoom;
+        r.camera.roll_deg = view.roll;
+        r.camera.width = view.width;
+        r.camera.height = view.height;
+        r.tf = view.tf;
+        if (view.range) r.range = value_range{view.range->first, view.range->second};
+        r.opacity_scale = view.opacity_scale;
+        queue.submit(std::move(r));
+    };
+
+    serve::run_info info = run_info_of(o, label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, 0);
+    std::erase_if(info.settings, [](const auto& kv) { return kv.first == "output"; });
+    info.frames_dir.clear();
+    info.frames_written = false;
+    serve_args listen = a.serve;
+    if (listen.listen.empty()) listen.listen = "127.0.0.1:0";
+    const auto live = start_live_view(listen, serve::frame_store(std::move(info), 8u << 20), std::move(session));
+
+    pipeline::views_result result;
+    std::thread host([&] {
+        result = pipeline::serve_views(
+            plan, o.transfer_function, queue, [&live](std::uint64_t ticket, tvvr::image&& img) { live->deliver_view(ticket, std::move(img)); },
+            [&live] { live->end_serving(); });
+    });
+    live->serve_until_signal();  // until SIGINT, SIGTERM or SIGHUP, or the run or the server failed
+    queue.close();
+    host.join();
+    if (result.error) std::rethrow_exception(result.error);
+    if (live->failed()) return 1;
+    const int sig = live->caught_signal();
+    std::fprintf(stderr, "tvvr: explore: %llu views rendered, %llu steps read; stopped by %s\n",
+                 static_cast<unsigned long long>(result.views), static_cast<unsigned long long>(result.steps_read),
+                 sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : sig == SIGHUP ? "SIGHUP" : "its end");
+    return sig != 0 ? 128 + sig : 0;
+}
+
+}  // namespace
+
+void add_explore_command(CLI::App& app, context& ctx) {
+    auto* sub = app.add_subcommand("explore",
+                                   "views of a series rendered on demand for the browser until Ctrl-C; kept views become a "
+                                   "camera path for tvvr render");
+    auto a = std::make_shared<render_args>();
+    add_render_options(sub, *a, true);
+    sub->callback([a, sub, &ctx] { ctx.status = run_explore(*a, sub); });
+}
+
+}  // namespace tvvr::app

@@ -67,8 +67,10 @@ void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_deli
 // Most kept views a session holds (POST beyond it is 400).
 constexpr std::size_t max_keyframes = 1000;
 // Views asked for and not yet delivered whose parameters the server remembers, to say which view
-// a pushed frame shows (older ones were superseded: their frames never come).
-constexpr std::size_t views_remembered = 64;
+// a pushed frame shows. Frames come back in the order they were asked for, so every view older
+// than a delivered one is forgotten then (it was superseded: its frame never comes); this bounds
+// what a flood between two frames leaves.
+constexpr std::size_t views_remembered = 4096;
 }  // namespace
 
 struct server::impl {
@@ -426,11 +428,14 @@ struct server::impl {
                 newest_ticket = d.ticket;
             }
         }
-        if (!newest) return;
-        last_pushed = newest_ticket;
+        std::uint64_t newest_delivered = 0;
+        for (const view_delivery& d : *got) newest_delivered = std::max(newest_delivered, d.ticket);
         std::string view = "null";
         for (const auto& [t, v] : asked)
             if (t == newest_ticket) view = view_json(v);
+        while (!asked.empty() && asked.front().first <= newest_delivered) asked.pop_front();
+        if (!newest) return;
+        last_pushed = newest_ticket;
         const std::string head = "{\"type\":\"view\",\"ticket\":" + std::to_string(newest_ticket) + ",\"view\":" + view + "}";
         prune();
         for (auto& c : clients) {

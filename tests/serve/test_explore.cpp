@@ -1,0 +1,376 @@
+// tvvr explore through the real build/tvvr: views on demand equal tvvr render's frames, kept views
+// become a camera path tvvr render takes and that reproduces them, bad views get 400, foreign
+// origins and hosts are refused, and a flood of view changes coalesces.
+#include <boost/test/unit_test.hpp>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+#include "client.hpp"
+#include "output/frame.hpp"
+#include "serve/explore.hpp"
+#include "support/spawn.hpp"
+#include "support/temp_dir.hpp"
+
+using tvvr::test::get;
+using tvvr::test::raw_request;
+using tvvr::test::ws_client;
+using tvvr::testing::run_tvvr;
+
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+std::uint16_t wait_for_port(const std::filesystem::path& err, pid_t pid) {
+    const std::regex re(R"(tvvr: live view at http://127\.0\.0\.1:(\d+)/\n)");
+    for (int i = 0; i < 3000; ++i) {
+        std::smatch m;
+        const std::string log = slurp(err);
+        if (std::regex_search(log, m, re)) return static_cast<std::uint16_t>(std::stoi(m[1]));
+        if (::kill(pid, 0) != 0) return 0;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a child's output
+    }
+    return 0;
+}
+
+// A series of 4 steps of 24^3 f32 (tvvr synth), made once per test in `dir`.
+std::filesystem::path make_series(const tvvr::test::temp_dir& tmp) {
+    const auto dir = tmp / "series";
+    const auto r = run_tvvr({"synth", "-o", dir.string(), "--steps", "4", "--size", "24", "--type", "f32"}, tmp / "synth.txt");
+    BOOST_REQUIRE_MESSAGE(r.status == 0, r.err);
+    return dir;
+}
+
+// The largest difference of one channel between two PNGs, in 1/255; -1 when their sizes differ.
+int largest_difference(const std::string& png_a, const std::filesystem::path& file_b, const tvvr::test::temp_dir& tmp) {
+    const auto file_a = tmp / "a.png";
+    std::ofstream(file_a, std::ios::binary) << png_a;
+    const auto a = tvvr::output::read_png(file_a);
+    const auto b = tvvr::output::read_png(file_b);
+    if (a.width != b.width || a.height != b.height) return -1;
+    int most = 0;
+    for (std::size_t i = 0; i < a.rgb.size(); ++i) most = std::max(most, std::abs(int(a.rgb[i]) - int(b.rgb[i])));
+    return most;
+}
+
+// Whether a PNG has pixels that are not the background (black): the view shows the volume.
+bool shows_something(const std::string& png, const tvvr::test::temp_dir& tmp) {
+    const auto f = tmp / "b.png";
+    std::ofstream(f, std::ios::binary) << png;
+    const auto p = tvvr::output::read_png(f);
+    return std::any_of(p.rgb.begin(), p.rgb.end(), [](unsigned char c) { return c > 8; });
+}
+
+tvvr::test::http_response request(std::uint16_t port, const std::string& method, const std::string& target,
+                                  const std::string& body = {}, const std::string& headers = {}) {
+    return raw_request(port, method + " " + target + " HTTP/1.1\r\n" + tvvr::test::host_header(port) + headers +
+                                 "Content-Length: " + std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body);
+}
+
+// tvvr render of one step with the same view and the same -P 2 -L 1, its frame_0000.png.
+std::filesystem::path render_step(const tvvr::test::temp_dir& tmp, const std::filesystem::path& series, const std::string& name,
+                                  std::vector<std::string> view) {
+    std::vector<std::string> args{"render", series.string(), "-o", (tmp / name).string(), "-q", "--format", "png",
+                                  "--annotate", "none", "-P", "2", "-L", "1"};
+    args.insert(args.end(), view.begin(), view.end());
+    const auto r = run_tvvr(args, tmp / (name + ".txt"));
+    BOOST_REQUIRE_MESSAGE(r.status == 0, r.err);
+    return tmp / name / "frame_0000.png";
+}
+
+long rss_kib(pid_t pid) {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+    for (std::string line; std::getline(in, line);)
+        if (line.starts_with("VmRSS:")) return std::stol(line.substr(6));
+    return -1;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(explore)
+
+// P = 2 in one group: every view is cut into two bricks and composited by the nodes, as tvvr
+// render -P 2 -L 1 does; the frames agree within 1/255 (here they are the same bytes). Parameters
+// left out keep the session's values.
+BOOST_AUTO_TEST_CASE(a_view_on_demand_equals_tvvr_renders_frame_of_its_step_within_1_in_255) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    struct asked {
+        std::string query;
+        std::vector<std::string> render;
+    };
+    const std::vector<asked> views{
+        {"step=2&azimuth=60&elevation=10&width=96&height=64", {"--steps", "2:2", "--azimuth", "60", "--elevation", "10", "--image", "96x64"}},
+        // left out: azimuth, elevation, width and height stay
+        {"step=1&zoom=1.5&roll=20&tf=Cool+to+Warm",
+         {"--steps", "1:1", "--azimuth", "60", "--elevation", "10", "--image", "96x64", "--zoom", "1.5", "--roll", "20", "--tf",
+          "Cool to Warm"}},
+        {"step=3&range=0.2,0.9&opacity_scale=3&tf=hot&width=80",
+         {"--steps", "3:3", "--azimuth", "60", "--elevation", "10", "--image", "80x64", "--zoom", "1.5", "--roll", "20", "--tf",
+          "hot", "--range", "0.2,0.9", "--opacity-scale", "3"}},
+    };
+    std::vector<tvvr::test::http_response> got;
+    const auto r = run_tvvr({"explore", series.string(), "-P", "2", "-L", "1", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {},
+                            [&](pid_t pid) {
+                                if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid))
+                                    for (const auto& v : views) got.push_back(get(port, "/api/view?" + v.query));
+                                ::kill(pid, SIGTERM);
+                            });
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_REQUIRE(got.size() == views.size());
+    for (std::size_t i = 0; i < views.size(); ++i) {
+        BOOST_TEST_CONTEXT("view " << views[i].query) {
+            BOOST_TEST(got[i].status == 200, got[i].body);
+            BOOST_TEST(got[i].header("Content-Type") == "image/png");
+            BOOST_TEST(shows_something(got[i].body, tmp));
+            const auto frame = render_step(tmp, series, "r" + std::to_string(i), views[i].render);
+            BOOST_TEST(largest_difference(got[i].body, frame, tmp) <= 1);
+        }
+    }
+    BOOST_TEST(!std::filesystem::exists("frames"));  // explore writes nothing (render's default -o)
+}
+
+BOOST_AUTO_TEST_CASE(bad_view_parameters_get_400_with_one_line_naming_the_parameter_and_the_server_serves_on) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    const std::vector<std::pair<std::string, std::string>> bad{
+        {"step=4", "step 4"},
+        {"step=-1", "step -1"},
+        {"step=1.5", "step=1.5"},
+        {"step=", "step="},
+        {"azimuth=nan", "azimuth=nan"},
+        {"azimuth=inf", "azimuth=inf"},
+        {"zoom=0", "zoom 0"},
+        {"zoom=1e999", "zoom="},
+        {"width=0", "width and height"},
+        {"width=5000", "width and height"},
+        {"width=4096&height=4096", "width x height"},
+        {"range=2,1", "range 2,1"},
+        {"range=1", "range=1"},
+        {"opacity_scale=-1", "opacity_scale -1"},
+        {"tf=nope", "tf:"},
+        {"tf=../../etc/passwd", "tf:"},
+        {"tf=%zz", "tf=%zz"},
+        {"colour=red", "colour: not a view parameter"},
+        {"step=1&step=2", "step: given twice"},
+    };
+    std::vector<tvvr::test::http_response> got;
+    int after = 0;
+    const auto r = run_tvvr({"explore", series.string(), "-P", "1", "--image", "32x32", "--serve", "127.0.0.1:0"}, tmp / "err.txt",
+                            {}, [&](pid_t pid) {
+                                if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
+                                    for (const auto& [q, why] : bad) got.push_back(get(port, "/api/view?" + q));
+                                    after = get(port, "/api/view?step=1").status;
+                                }
+                                ::kill(pid, SIGINT);
+                            });
+    BOOST_TEST(r.status == 128 + SIGINT, r.err);
+    BOOST_REQUIRE(got.size() == bad.size());
+    for (std::size_t i = 0; i < bad.size(); ++i) {
+        BOOST_TEST_CONTEXT("query " << bad[i].first) {
+            BOOST_TEST(got[i].status == 400);
+            BOOST_TEST(got[i].body.find(bad[i].second) == 0, got[i].body);
+            BOOST_TEST(std::count(got[i].body.begin(), got[i].body.end(), '\n') == 1);
+        }
+    }
+    BOOST_TEST(after == 200);
+}
+
+// Views kept at steps 0 and 3 (each a different camera, map and opacity), the path fetched,
+// tvvr render --camera-path over every step: its frames 0 and 3 equal the kept views.
+BOOST_AUTO_TEST_CASE(kept_views_make_a_camera_path_that_tvvr_render_takes_and_that_reproduces_them_at_their_steps) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    const std::vector<std::string> keep{"step=0&azimuth=20&elevation=30&zoom=1.2&tf=vorticity&opacity_scale=1",
+                                        "step=3&azimuth=110&elevation=-15&roll=10&tf=Viridis+%28matplotlib%29&opacity_scale=2"};
+    std::vector<std::string> pngs;
+    std::vector<int> posted;
+    tvvr::test::http_response path, cleared, path_after, listed, posted_body, explore_info;
+    const auto r = run_tvvr(
+        {"explore", series.string(), "-P", "2", "--image", "64x48", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+            if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
+                for (const auto& q : keep) {
+                    pngs.push_back(get(port, "/api/view?" + q).body);
+                    posted.push_back(request(port, "POST", "/api/keyframes").status);  // the current view
+                }
+                // A keyframe with a body: the view it names, kept without rendering or changing the current one.
+                posted_body = request(port, "POST", "/api/keyframes", R"({"step": 2, "azimuth": 5})");
+                listed = get(port, "/api/keyframes");
+                path = get(port, "/api/camera-path");
+                explore_info = get(port, "/api/explore");
+                cleared = request(port, "DELETE", "/api/keyframes");
+                path_after = get(port, "/api/camera-path");
+            }
+            ::kill(pid, SIGTERM);
+        });
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_REQUIRE(pngs.size() == 2);
+    BOOST_TEST(posted == (std::vector<int>{200, 200}));
+    BOOST_TEST(posted_body.status == 200, posted_body.body);
+    BOOST_TEST(nlohmann::json::parse(posted_body.body)["kept"]["elevation"] == -15.0);  // the rest from the current view
+    BOOST_TEST(nlohmann::json::parse(listed.body).size() == 3u);
+    BOOST_REQUIRE(path.status == 200);
+    BOOST_TEST(path.header("Content-Disposition").find("camera_path.json") != std::string::npos);
+    const auto info = nlohmann::json::parse(explore_info.body);
+    BOOST_TEST(info["keyframes"] == 3);
+    BOOST_TEST(info["command"].get<std::string>().find("--camera-path camera_path.json") != std::string::npos);
+    BOOST_TEST(cleared.status == 200);
+    BOOST_TEST(path_after.status == 404);
+
+    const auto file = tmp / "camera_path.json";
+    std::ofstream(file) << path.body;
+    const auto out = tmp / "movie";
+    const auto rr = run_tvvr({"render", series.string(), "-o", out.string(), "-q", "--format", "png", "--annotate", "none", "-P",
+                              "1", "--image", "64x48", "--camera-path", file.string()},
+                             tmp / "render.txt");
+    BOOST_REQUIRE_MESSAGE(rr.status == 0, rr.err);
+    BOOST_TEST(largest_difference(pngs[0], out / "frame_0000.png", tmp) <= 1);
+    BOOST_TEST(largest_difference(pngs[1], out / "frame_0003.png", tmp) <= 1);
+}
+
+BOOST_AUTO_TEST_CASE(a_foreign_origin_or_host_is_refused_on_the_websocket_and_on_every_post_and_delete) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    const std::string evil = "Origin: http://evil.example\r\n";
+    int ws_evil = 0, ws_own = 0, post_evil = 0, delete_evil = 0, post_own = 0, put = 0, host_evil = 0, view_evil = 0, keys = -1;
+    const auto r = run_tvvr({"explore", series.string(), "-P", "1", "--image", "32x32", "--serve", "127.0.0.1:0"}, tmp / "err.txt",
+                            {}, [&](pid_t pid) {
+                                if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
+                                    const std::string own = "Origin: http://127.0.0.1:" + std::to_string(port) + "\r\n";
+                                    ws_evil = ws_client(port, "/ws", evil).status();
+                                    ws_own = ws_client(port, "/ws", own).status();
+                                    post_evil = request(port, "POST", "/api/keyframes", "", evil).status;
+                                    delete_evil = request(port, "DELETE", "/api/keyframes", "", evil).status;
+                                    put = request(port, "PUT", "/api/keyframes", "", own).status;
+                                    view_evil = get(port, "/api/view?step=1", evil).status;
+                                    host_evil = tvvr::test::raw_request(port, "POST /api/keyframes HTTP/1.1\r\nHost: evil.example:" +
+                                                                                  std::to_string(port) +
+                                                                                  "\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+                                                    .status;
+                                    keys = static_cast<int>(nlohmann::json::parse(get(port, "/api/keyframes").body).size());
+                                    post_own = request(port, "POST", "/api/keyframes", "", own).status;
+                                }
+                                ::kill(pid, SIGTERM);
+                            });
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_TEST(ws_evil == 403);
+    BOOST_TEST(ws_own == 101);
+    BOOST_TEST(post_evil == 403);
+    BOOST_TEST(delete_evil == 403);
+    BOOST_TEST(view_evil == 403);
+    BOOST_TEST(host_evil == 421);
+    BOOST_TEST(put == 405);
+    BOOST_TEST(keys == 0);  // none of the refused POSTs kept a view
+    BOOST_TEST(post_own == 200);
+}
+
+// 1000 view changes sent over the WebSocket as fast as it takes them: far fewer frames come back
+// (the host takes only the newest waiting view), the last frame is the last view's, and the
+// process's memory after the flood is within 16 MiB of what it was after 50 views.
+BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_and_renders_the_last_view) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    long rss_before = 0, rss_after = 0;
+    int frames = 0;
+    double last_azimuth = -1;
+    std::string last_png, direct;
+    const auto r = run_tvvr(
+        {"explore", series.string(), "-P", "2", "--image", "64x64", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+            const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
+            if (port == 0) return;
+            ws_client ws(port, "/ws");
+            auto view_of = [](int i) {
+                return R"({"type":"view","step":)" + std::to_string(i % 4) + R"(,"azimuth":)" + std::to_string(i) + "}";
+            };
+            // Warm-up: 50 views one by one, each waited for.
+            for (int i = 0; i < 50; ++i) {
+                ws.send_text(view_of(i));
+                for (;;) {
+                    const auto m = ws.next();
+                    if (m.opcode == 2) break;
+                }
+            }
+            rss_before = rss_kib(pid);
+            for (int i = 1000; i < 2000; ++i) ws.send_text(view_of(i));
+            // Frames until the one of the last view.
+            for (;;) {
+                const auto m = ws.next();
+                if (m.opcode == 1) {
+                    const auto j = nlohmann::json::parse(m.payload);
+                    if (j["type"] == "view") last_azimuth = j["view"]["azimuth"].get<double>();
+                    continue;
+                }
+                if (m.opcode != 2) break;
+                ++frames;
+                last_png = m.payload;
+                if (last_azimuth == 1999) break;
+            }
+            rss_after = rss_kib(pid);
+            direct = get(port, "/api/view?step=3&azimuth=1999").body;  // the same view asked for again
+            ::kill(pid, SIGTERM);
+        });
+    BOOST_TEST_MESSAGE("flood: " << frames << " frames for 1000 view changes; RSS " << rss_before << " -> " << rss_after << " KiB");
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_TEST(last_azimuth == 1999);
+    BOOST_TEST(frames >= 1);
+    BOOST_TEST(frames < 1000);
+    BOOST_TEST(last_png == direct);
+    BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
+}
+
+BOOST_AUTO_TEST_CASE(explore_refuses_options_it_cannot_serve_with_a_usage_error_before_it_listens) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    for (const auto& [option, value] : std::vector<std::pair<std::string, std::string>>{
+             {"-L", "auto"}, {"--distribution", "slices"}, {"--steps", "9"}}) {
+        const auto r = run_tvvr({"explore", series.string(), "-P", "2", option, value, "--serve", "127.0.0.1:0"}, tmp / "err.txt");
+        BOOST_TEST_CONTEXT(option << " " << value) {
+            BOOST_TEST((r.status == 2 || r.status == 1), r.err);
+            BOOST_TEST(r.err.find("live view at") == std::string::npos);
+            BOOST_TEST(r.err.find(option) != std::string::npos, r.err);
+            BOOST_TEST(std::count(r.err.begin(), r.err.end(), '\n') == 1, r.err);
+        }
+    }
+}
+
+BOOST_AUTO_TEST_SUITE_END()
+
+// The pure rules, without a server.
+BOOST_AUTO_TEST_CASE(a_view_query_keeps_what_it_leaves_out_and_decodes_only_the_maps_name) {
+    tvvr::serve::view_limits limits;
+    limits.steps = 5;
+    limits.tf_names = {"vorticity", "Cool to Warm"};
+    tvvr::serve::view_params current;
+    current.tf = "vorticity";
+    current.azimuth = 33;
+    const auto p = tvvr::serve::parse_view_query("/api/view?token=x&step=4&tf=Cool%20to+Warm&range=-1,2e3", current, limits);
+    BOOST_REQUIRE(p.view);
+    BOOST_TEST(p.view->step == 4);
+    BOOST_TEST(p.view->azimuth == 33);
+    BOOST_TEST(p.view->tf == "Cool to Warm");
+    BOOST_TEST(p.view->range->first == -1);
+    BOOST_TEST(p.view->range->second == 2000);
+    const auto back = tvvr::serve::parse_view_query("/api/view?range=data", *p.view, limits);
+    BOOST_TEST(!back.view->range);
+    limits.step_times = {0, 0.5, 1, 4, 8};
+    const auto j = tvvr::serve::parse_view_json(R"({"time": 2.6, "zoom": 2})", current, limits);
+    BOOST_REQUIRE(j.view);
+    BOOST_TEST(j.view->step == 3);  // the step nearest that time
+    BOOST_TEST(j.view->zoom == 2);
+    BOOST_TEST(!tvvr::serve::parse_view_json(R"({"step": 1, "time": 1})", current, limits).view);
+    BOOST_TEST(!tvvr::serve::parse_view_json(R"([1])", current, limits).view);
+    BOOST_TEST(!tvvr::serve::parse_view_json(R"({"step": 1, "extra": 1})", current, limits).view);
+}

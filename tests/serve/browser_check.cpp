@@ -35,11 +35,14 @@
 #include <vector>
 
 #include "client.hpp"
+#include "devtools.hpp"
 #include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using clock_type = std::chrono::steady_clock;
+
+using namespace tvvr::test::devtools;
 
 namespace {
 
@@ -47,87 +50,9 @@ namespace {
 const auto deadline = clock_type::now() + 75s;
 bool late() { return clock_type::now() > deadline; }
 
-std::string find_in_path(const std::vector<std::string>& names) {
-    const char* path = std::getenv("PATH");
-    std::stringstream ss(path ? path : "/usr/bin:/bin");
-    for (std::string dir; std::getline(ss, dir, ':');)
-        for (const auto& n : names)
-            if (::access((fs::path(dir) / n).c_str(), X_OK) == 0) return (fs::path(dir) / n).string();
-    return {};
-}
-
-// Starts argv in a process group of its own with stdout and stderr to `log`. The child is
-// killed when this process dies (PR_SET_PDEATHSIG), so a test killed by its timeout leaves no
-// browser behind.
-pid_t spawn(const std::vector<std::string>& argv, const fs::path& log) {
-    std::vector<char*> args;
-    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-    args.push_back(nullptr);
-    const pid_t parent = ::getpid();
-    const pid_t pid = ::fork();
-    if (pid != 0) return pid;
-    ::setpgid(0, 0);
-    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (::getppid() != parent) ::_exit(127);
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd >= 0) {
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-        ::close(fd);
-    }
-    // Nothing else this process holds reaches the child: a Chromium that outlives the test (its
-    // crash handlers leave the process group) and inherited the descriptor of `flock -s
-    // /tmp/tvvr-cpu.lock ...` holds that shared lock for as long as it lives, and no one can take
-    // the exclusive lock for a timing.
-    ::close_range(3, ~0U, 0);
-    ::execvp(args[0], args.data());
-    ::_exit(127);
-}
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 int fail(const std::string& why) {
     std::fprintf(stderr, "browser_check: FAIL: %s\n", why.c_str());
     return 1;
-}
-
-// Chromium's DevTools HTTP server keeps the connection open whatever the request says, so the
-// answer is read by its Content-Length.
-tvvr::test::http_response devtools_get(std::uint16_t port, const std::string& target) {
-    tvvr::test::tcp_client c(port, 5);
-    c.send("GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
-    tvvr::test::http_response r = tvvr::test::parse_response(c.read_head());
-    std::string length = r.header("Content-Length");
-    if (length.empty()) {
-        const auto p = r.head.find("Content-Length:");
-        if (p != std::string::npos) length = r.head.substr(p + 15, r.head.find("\r\n", p) - p - 15);
-    }
-    r.body = c.read_exactly(length.empty() ? 0 : std::stoul(length));
-    return r;
-}
-
-// One DevTools command over the page's WebSocket; its result object.
-nlohmann::json command(tvvr::test::ws_client& ws, int id, const std::string& method, const nlohmann::json& params) {
-    ws.send_text(nlohmann::json{{"id", id}, {"method", method}, {"params", params}}.dump());
-    for (;;) {
-        const auto m = ws.next();
-        if (m.opcode == 8) throw std::runtime_error("DevTools closed the connection");
-        const auto j = nlohmann::json::parse(m.payload);
-        if (j.value("id", -1) != id) continue;  // events
-        if (j.contains("error")) throw std::runtime_error(method + ": " + j["error"].dump());
-        return j["result"];
-    }
-}
-
-// Runtime.evaluate of an expression that returns a JSON string; that JSON parsed.
-nlohmann::json evaluate(tvvr::test::ws_client& ws, int id, const std::string& expression) {
-    const auto r = command(ws, id, "Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}})["result"];
-    return r.contains("value") && r["value"].is_string() ? nlohmann::json::parse(r["value"].get<std::string>()) : nlohmann::json();
 }
 
 // The page's state as the user sees it: the counter's text, the step and size of the decoded

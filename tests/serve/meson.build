@@ -10,3 +10,8 @@ browser_check = executable('browser_check',
   files('browser_check.cpp'),
   dependencies : [runtime_dep, json_dep, test_support_dep])
 test('browser', browser_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)
+# The same browser driving `tvvr explore`: play, drag, wheel, a preset, keep a view.
+explore_check = executable('explore_check',
+  files('explore_check.cpp'),
+  dependencies : [runtime_dep, output_dep, json_dep, test_support_dep])
+test('explore-browser', explore_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)

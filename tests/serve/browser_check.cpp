@@ -197,53 +197,26 @@ int main(int argc, char** argv) {
     }
     if (url.empty()) return fail("no URL line from tvvr render: " + slurp(tmp / "render.log"));
 
-    const pid_t browser = spawn({chromium, "--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                                 "--no-first-run", "--no-default-browser-check", "--disable-extensions",
-                                 "--disable-background-networking", "--user-data-dir=" + (tmp / "profile").string(),
-                                 "--remote-debugging-port=0", "--window-size=1300,900",
-                                 // evil.example is this machine for the browser: the DNS rebinding check below.
-                                 "--host-resolver-rules=MAP evil.example 127.0.0.1", url},
-                                tmp / "chromium.log");
-    if (browser < 0) return fail("cannot start " + chromium);
+    // evil.example is this machine for the browser: the DNS rebinding check below.
+    const browser b = start_chromium(chromium, url, tmp.path(), deadline, {"--host-resolver-rules=MAP evil.example 127.0.0.1"});
+    const pid_t browser = b.pid;
     bool run_reaped = false;
     auto finish = [&](int code) {
-        ::kill(-browser, SIGTERM);
-        waitpid(browser, nullptr, 0);
+        if (browser > 0) {
+            ::kill(-browser, SIGTERM);
+            waitpid(browser, nullptr, 0);
+        }
         if (!run_reaped) {
             ::kill(run, SIGTERM);
             waitpid(run, nullptr, 0);
         }
         return code;
     };
-
-    int devtools_port = 0;
-    while (devtools_port == 0 && !late()) {
-        std::ifstream in(tmp / "profile" / "DevToolsActivePort");
-        if (!(in >> devtools_port)) {
-            devtools_port = 0;
-            std::this_thread::sleep_for(50ms);
-        }
-    }
-    if (devtools_port == 0) return finish(fail("Chromium opened no DevTools port: " + slurp(tmp / "chromium.log")));
-
+    if (!b.why.empty()) return finish(fail(b.why));
     const std::string origin = url.substr(0, url.find('/', 8));  // http://127.0.0.1:PORT
-    std::string page_path;
-    while (page_path.empty() && !late()) {
-        try {
-            const auto list = devtools_get(static_cast<std::uint16_t>(devtools_port), "/json/list");
-            if (list.status == 200)
-                for (const auto& t : nlohmann::json::parse(list.body))
-                    if (t.value("type", "") == "page" && t.value("url", "").starts_with(origin))
-                        page_path = t["webSocketDebuggerUrl"].get<std::string>();
-        } catch (const std::exception&) {
-        }
-        if (page_path.empty()) std::this_thread::sleep_for(100ms);
-    }
-    if (page_path.empty()) return finish(fail("no page of " + origin + " in Chromium's /json/list"));
-    page_path = page_path.substr(page_path.find('/', std::string("ws://").size()));
 
     try {
-        tvvr::test::ws_client ws(static_cast<std::uint16_t>(devtools_port), page_path);
+        tvvr::test::ws_client ws(b.devtools_port, b.page_path);
         if (ws.status() != 101) return finish(fail("DevTools WebSocket answered " + std::to_string(ws.status())));
         std::set<int> steps_seen;
         int first_done = -1, last_done = -1, most_read = 0, most_group = 0, id = 0;
@@ -278,6 +251,23 @@ int main(int argc, char** argv) {
         if (!pushed) return finish(fail("the page never had its WebSocket"));
         std::printf("browser_check: %zu frames shown, counter %d -> %d, %d read and %d group-stage pixels in the timeline\n",
                     steps_seen.size(), first_done, last_done, most_read, most_group);
+
+        // Play over the frames done: the shown frame goes round them with "follow" off.
+        (void)evaluate(ws, ++id, "document.getElementById('play').click(), 'null'");
+        std::set<int> played;
+        bool followed = true;
+        const auto play_until = clock_type::now() + 8s;
+        while (played.size() < 3 && clock_type::now() < play_until && !late()) {
+            const auto p = evaluate(ws, ++id, "JSON.stringify({step: Number(document.getElementById('frame').dataset.step), "
+                                              "follow: document.getElementById('follow').checked})");
+            played.insert(p["step"].get<int>());
+            followed = p["follow"].get<bool>();
+            std::this_thread::sleep_for(50ms);
+        }
+        (void)evaluate(ws, ++id, "document.getElementById('play').click(), 'null'");
+        if (played.size() < 3 || followed)
+            return finish(fail("play did not go round the frames done (" + std::to_string(played.size()) + " shown)"));
+        std::printf("browser_check: play showed %zu frames of those done\n", played.size());
 
         // The live view must still be serving (the run goes on) for the refusals to mean anything;
         // the page of its own origin had its WebSocket (above), which is the control.

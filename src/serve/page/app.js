@@ -19,7 +19,7 @@ const STAGES = [
   ['deliver', C.composite_end, C.appears, '#c8d6e5'],
 ];
 
-const state = { run: null, rows: [], steps: [], latest: -1, finished: false, shown: -1, blobUrl: null, polling: null, ws: null };
+const state = { playing: false, playTimer: 0, run: null, rows: [], steps: [], latest: -1, finished: false, shown: -1, blobUrl: null, polling: null, ws: null };
 
 async function getJson(path, extra) {
   const r = await fetch(withToken(path, extra), { cache: 'no-store' });
@@ -70,6 +70,7 @@ function showProgress() {
   const slider = $('slider');
   slider.max = Math.max(0, state.steps.length - 1);
   slider.disabled = state.steps.length === 0;
+  $('play').disabled = state.steps.length === 0;
   if ($('follow').checked) slider.value = slider.max;
   drawTimeline(f);
   drawGaps(f);
@@ -77,7 +78,11 @@ function showProgress() {
 
 function showImage(url, step) {
   const img = $('frame');
-  img.onload = () => { img.dataset.step = String(step); $('shown').textContent = 'step ' + step; };
+  img.onload = () => {
+    img.dataset.step = String(step);
+    $('shown').textContent = 'step ' + step;
+    if (state.playing) schedulePlay();
+  };
   img.src = url;
   state.shown = step;
 }
@@ -227,6 +232,24 @@ function connect() {
   ws.onerror = () => {};
   ws.onclose = () => { state.ws = null; if (!state.finished) startPolling(); else showProgress(); };
 }
+
+// Play over the frames done: the next one once the shown one has loaded, at most 10 a second
+// (the pace the server pushes at), looping; the newest frame stops being followed meanwhile.
+function schedulePlay() {
+  clearTimeout(state.playTimer);
+  state.playTimer = setTimeout(() => {
+    if (!state.playing || state.steps.length === 0) return;
+    const slider = $('slider');
+    const i = (Number(slider.value) + 1) % state.steps.length;
+    slider.value = i;
+    showStep(state.steps[i]);
+  }, 100);
+}
+$('play').addEventListener('click', () => {
+  state.playing = !state.playing;
+  $('play').textContent = state.playing ? 'pause' : 'play';
+  if (state.playing) { $('follow').checked = false; schedulePlay(); }
+});
 
 $('slider').addEventListener('input', () => {
   const i = Number($('slider').value);

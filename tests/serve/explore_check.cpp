@@ -85,12 +85,12 @@ int main(int argc, char** argv) {
     ::setenv("XDG_CACHE_HOME", (tmp / "cache").c_str(), 1);
 
     const int steps = 12;
-    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", std::to_string(steps), "--size", "32",
+    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", std::to_string(steps), "--size", "48",
                                "--type", "f32"},
                               tmp / "synth.log");
     int status = 0;
     if (synth < 0 || waitpid(synth, &status, 0) != synth || status != 0) return fail("tvvr synth: " + slurp(tmp / "synth.log"));
-    const pid_t run = spawn({tvvr, "explore", (tmp / "series").string(), "-P", "2", "--image", "160x120", "--serve", "127.0.0.1:0"},
+    const pid_t run = spawn({tvvr, "explore", (tmp / "series").string(), "-P", "2", "--image", "320x240", "--serve", "127.0.0.1:0"},
                             tmp / "explore.log");
     if (run < 0) return fail("cannot start tvvr explore");
     std::string url;
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
         };
 
         // 1. The first view arrives by itself.
-        auto v = wait_until([](const auto& s) { return s["frames"].template get<int>() >= 1 && s["width"] == 160 && s["height"] == 120; },
+        auto v = wait_until([](const auto& s) { return s["frames"].template get<int>() >= 1 && s["width"] == 320 && s["height"] == 240; },
                             "the first frame");
         std::printf("explore_check: first frame: %s\n", v.dump().c_str());
 

@@ -91,6 +91,14 @@ std::filesystem::path render_step(const tvvr::test::temp_dir& tmp, const std::fi
     return tmp / name / "frame_0000.png";
 }
 
+// Sends `sig` to the child when the test's part of its run ends, also by an exception (a failed
+// BOOST_REQUIRE, a JSON error): else run_tvvr would wait for a server that never ends.
+struct stop_child {
+    pid_t pid;
+    int sig;
+    ~stop_child() { ::kill(pid, sig); }
+};
+
 long rss_kib(pid_t pid) {
     std::ifstream in("/proc/" + std::to_string(pid) + "/status");
     for (std::string line; std::getline(in, line);)
@@ -125,9 +133,9 @@ BOOST_AUTO_TEST_CASE(a_view_on_demand_equals_tvvr_renders_frame_of_its_step_with
     std::vector<tvvr::test::http_response> got;
     const auto r = run_tvvr({"explore", series.string(), "-P", "2", "-L", "1", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {},
                             [&](pid_t pid) {
+                                const stop_child stop{pid, SIGTERM};
                                 if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid))
                                     for (const auto& v : views) got.push_back(get(port, "/api/view?" + v.query));
-                                ::kill(pid, SIGTERM);
                             });
     BOOST_TEST(r.status == 128 + SIGTERM, r.err);
     BOOST_REQUIRE(got.size() == views.size());
@@ -171,11 +179,11 @@ BOOST_AUTO_TEST_CASE(bad_view_parameters_get_400_with_one_line_naming_the_parame
     int after = 0;
     const auto r = run_tvvr({"explore", series.string(), "-P", "1", "--image", "32x32", "--serve", "127.0.0.1:0"}, tmp / "err.txt",
                             {}, [&](pid_t pid) {
+                                const stop_child stop{pid, SIGINT};
                                 if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
                                     for (const auto& [q, why] : bad) got.push_back(get(port, "/api/view?" + q));
                                     after = get(port, "/api/view?step=1").status;
                                 }
-                                ::kill(pid, SIGINT);
                             });
     BOOST_TEST(r.status == 128 + SIGINT, r.err);
     BOOST_REQUIRE(got.size() == bad.size());
@@ -201,6 +209,7 @@ BOOST_AUTO_TEST_CASE(kept_views_make_a_camera_path_that_tvvr_render_takes_and_th
     tvvr::test::http_response path, cleared, path_after, listed, posted_body, explore_info;
     const auto r = run_tvvr(
         {"explore", series.string(), "-P", "2", "--image", "64x48", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+                                const stop_child stop{pid, SIGTERM};
             if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
                 for (const auto& q : keep) {
                     pngs.push_back(get(port, "/api/view?" + q).body);
@@ -214,7 +223,6 @@ BOOST_AUTO_TEST_CASE(kept_views_make_a_camera_path_that_tvvr_render_takes_and_th
                 cleared = request(port, "DELETE", "/api/keyframes");
                 path_after = get(port, "/api/camera-path");
             }
-            ::kill(pid, SIGTERM);
         });
     BOOST_TEST(r.status == 128 + SIGTERM, r.err);
     BOOST_REQUIRE(pngs.size() == 2);
@@ -248,6 +256,7 @@ BOOST_AUTO_TEST_CASE(a_foreign_origin_or_host_is_refused_on_the_websocket_and_on
     int ws_evil = 0, ws_own = 0, post_evil = 0, delete_evil = 0, post_own = 0, put = 0, host_evil = 0, view_evil = 0, keys = -1;
     const auto r = run_tvvr({"explore", series.string(), "-P", "1", "--image", "32x32", "--serve", "127.0.0.1:0"}, tmp / "err.txt",
                             {}, [&](pid_t pid) {
+                                const stop_child stop{pid, SIGTERM};
                                 if (const std::uint16_t port = wait_for_port(tmp / "err.txt", pid)) {
                                     const std::string own = "Origin: http://127.0.0.1:" + std::to_string(port) + "\r\n";
                                     ws_evil = ws_client(port, "/ws", evil).status();
@@ -263,7 +272,6 @@ BOOST_AUTO_TEST_CASE(a_foreign_origin_or_host_is_refused_on_the_websocket_and_on
                                     keys = static_cast<int>(nlohmann::json::parse(get(port, "/api/keyframes").body).size());
                                     post_own = request(port, "POST", "/api/keyframes", "", own).status;
                                 }
-                                ::kill(pid, SIGTERM);
                             });
     BOOST_TEST(r.status == 128 + SIGTERM, r.err);
     BOOST_TEST(ws_evil == 403);
@@ -289,6 +297,7 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
     std::string last_png, direct;
     const auto r = run_tvvr(
         {"explore", series.string(), "-P", "2", "--image", "64x64", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+                                const stop_child stop{pid, SIGTERM};
             const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
             if (port == 0) return;
             ws_client ws(port, "/ws");
@@ -320,7 +329,6 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
             }
             rss_after = rss_kib(pid);
             direct = get(port, "/api/view?step=3&azimuth=1999").body;  // the same view asked for again
-            ::kill(pid, SIGTERM);
         });
     BOOST_TEST_MESSAGE("flood: " << frames << " frames for 1000 view changes; RSS " << rss_before << " -> " << rss_after << " KiB");
     BOOST_TEST(r.status == 128 + SIGTERM, r.err);

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "client.hpp"
+#include "server_helpers.hpp"
 #include "output/frame.hpp"
 #include "serve/explore.hpp"
 #include "support/spawn.hpp"
@@ -355,6 +356,68 @@ BOOST_AUTO_TEST_CASE(explore_refuses_options_it_cannot_serve_with_a_usage_error_
 }
 
 BOOST_AUTO_TEST_SUITE_END()
+
+// The server alone, in process: the host is the test, which answers the views by hand.
+BOOST_AUTO_TEST_CASE(a_view_replaced_before_it_was_rendered_gets_503_and_the_rendered_one_its_png) {
+    using namespace tvvr::test::server;
+    std::mutex m;
+    std::vector<std::pair<std::uint64_t, bool>> asked;  // ticket, answer
+    tvvr::serve::explore_session session;
+    session.initial.tf = "vorticity";
+    session.initial.width = 8;
+    session.initial.height = 6;
+    session.limits.steps = 4;
+    session.limits.step_times = {0, 1, 2, 3};
+    session.limits.tf_names = {"vorticity"};
+    session.render = [&](std::uint64_t ticket, const tvvr::serve::view_params&, bool answer) {
+        const std::lock_guard l(m);
+        asked.emplace_back(ticket, answer);
+    };
+    warnings warn;
+    tvvr::serve::server srv(loopback(), tvvr::serve::frame_store(two_groups(0), 1 << 20), warn.sink(), std::move(session));
+    const std::uint16_t port = srv.port();
+    auto count = [&] {
+        const std::lock_guard l(m);
+        return asked.size();
+    };
+    tvvr::test::http_response first, second;
+    std::thread a([&] { first = get(port, "/api/view?step=1"); });
+    BOOST_REQUIRE(eventually([&] { return count() == 1; }));
+    std::thread b([&] { second = get(port, "/api/view?step=2"); });
+    BOOST_REQUIRE(eventually([&] { return count() == 2; }));
+    srv.deliver_view(asked[0].first, tvvr::image());               // replaced by the second before it was rendered
+    srv.deliver_view(asked[1].first, solid(8, 6, 0.0f, 1.0f, 0.0f));  // rendered
+    a.join();
+    b.join();
+    BOOST_TEST(asked[0].second);
+    BOOST_TEST(asked[1].second);
+    BOOST_TEST(first.status == 503);
+    BOOST_TEST(first.body == "a newer view replaced this one before it was rendered\n");
+    BOOST_TEST(first.header("Retry-After") == "0");
+    BOOST_TEST(second.status == 200);
+    tvvr::test::temp_dir tmp;
+    std::ofstream(tmp / "v.png", std::ios::binary) << second.body;
+    const auto px = tvvr::output::read_png(tmp / "v.png");
+    BOOST_TEST(px.width == 8);
+    BOOST_TEST(px.rgb[0] == 0);
+    BOOST_TEST(px.rgb[1] == 255);
+    BOOST_TEST(srv.statistics().views_superseded == 1u);
+    // A WebSocket's view change asks without an answer waiting; the current view follows it.
+    ws_client ws(port, "/ws");
+    ws.send_text(R"({"type":"view","step":3,"azimuth":12})");
+    BOOST_REQUIRE(eventually([&] { return count() == 3; }));
+    BOOST_TEST(!asked[2].second);
+    const auto info = nlohmann::json::parse(get(port, "/api/explore").body);
+    BOOST_TEST(info["view"]["step"] == 3);
+    BOOST_TEST(info["view"]["azimuth"] == 12.0);
+    srv.deliver_view(asked[2].first, solid(8, 6, 1.0f, 0.0f, 0.0f));
+    const auto head = ws.next();
+    BOOST_TEST(nlohmann::json::parse(head.payload)["view"]["azimuth"] == 12.0);
+    BOOST_TEST(ws.next().opcode == 2);
+    ws.send_text(R"({"step":"x"})");
+    BOOST_TEST(nlohmann::json::parse(ws.next().payload)["type"] == "error");
+    BOOST_TEST(warn.count() == 0u);
+}
 
 // The pure rules, without a server.
 BOOST_AUTO_TEST_CASE(a_view_query_keeps_what_it_leaves_out_and_decodes_only_the_maps_name) {

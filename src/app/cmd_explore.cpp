@@ -120,14 +120,26 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     const auto live = start_live_view(listen, serve::frame_store(std::move(info), 8u << 20), std::move(session));
 
     pipeline::views_result result;
+    std::exception_ptr setup_failed;  // the run could not start (its I/O manager, its threads)
     std::thread host([&] {
-        result = pipeline::serve_views(
-            plan, o.transfer_function, queue, [&live](std::uint64_t ticket, tvvr::image&& img) { live->deliver_view(ticket, std::move(img)); },
-            [&live] { live->end_serving(); });
+        try {
+            result = pipeline::serve_views(
+                plan, o.transfer_function, queue,
+                [&live](std::uint64_t ticket, tvvr::image&& img) { live->deliver_view(ticket, std::move(img)); },
+                [&live](std::uint64_t ticket, const std::string& why) {
+                    std::fprintf(stderr, "tvvr: warning: %s\n", why.c_str());
+                    live->deliver_view_error(ticket, why);
+                },
+                [&live] { live->end_serving(); });
+        } catch (...) {
+            setup_failed = std::current_exception();
+            live->end_serving();
+        }
     });
     live->serve_until_signal();  // until SIGINT, SIGTERM or SIGHUP, or the run or the server failed
     queue.close();
     host.join();
+    if (setup_failed) std::rethrow_exception(setup_failed);
     if (result.error) std::rethrow_exception(result.error);
     if (live->failed()) return 1;
     const int sig = live->caught_signal();

@@ -109,6 +109,7 @@ struct view_host {
     io::io_manager& io;
     view_queue& q;
     const view_result_fn& on_view;
+    const view_error_fn& on_unreadable;
     views_result& out;
     runtime::event ev;
 
@@ -124,8 +125,18 @@ struct view_host {
     int nodes_done = 0;
 
     view_host(runtime::machine& m_, const run_context& r, const render::tf_request& tb, mailboxes& b, io::io_manager& i,
-              view_queue& q_, const view_result_fn& ov, views_result& o)
-        : m(m_), run(r), plan(r.plan), tf_base(tb), boxes(b), io(i), q(q_), on_view(ov), out(o), ev(m_.host_context().get_executor()) {}
+              view_queue& q_, const view_result_fn& ov, const view_error_fn& ou, views_result& o)
+        : m(m_),
+          run(r),
+          plan(r.plan),
+          tf_base(tb),
+          boxes(b),
+          io(i),
+          q(q_),
+          on_view(ov),
+          on_unreadable(ou),
+          out(o),
+          ev(m_.host_context().get_executor()) {}
 
     cached_step* find(int step) {
         for (auto it = cache.begin(); it != cache.end(); ++it)
@@ -214,8 +225,14 @@ asio::awaitable<void> view_host_main(view_host& h) {
                         const int s = previous_step + direction * k;
                         if (s < 0 || s >= in.size()) break;
                         if (std::any_of(h.cache.begin(), h.cache.end(), [&](const cached_step& c) { return c.step == s; })) continue;
-                        // Read ahead without making the current step the oldest: it goes to the front.
-                        (void)co_await h.load(s);
+                        // A step that cannot be read is not read ahead again: a view of it says why.
+                        bool failed = false;
+                        try {
+                            (void)co_await h.load(s);
+                        } catch (const tvvr::error&) {
+                            failed = true;
+                        }
+                        if (failed) direction = 0;
                         read_one = true;
                         break;
                     }
@@ -241,6 +258,25 @@ asio::awaitable<void> view_host_main(view_host& h) {
             auto view = make_request_view(plan, r, frame, last_tf, last_view.get());
             last_view = view;
             const int group = part.group_for_frame(frame);
+            auto& k = kept[static_cast<std::size_t>(group)];
+            const std::pair<int, value_range> shows{r.step, view->range};
+            const bool keeps = k && k->first == shows.first && same_range(k->second, shows.second);
+            // The step's voxels, read when they are not in memory. A step that cannot be read or
+            // decoded fails its own view (on_unreadable), not the run, when the caller says so.
+            const cached_step* c = nullptr;
+            std::string unreadable;
+            if (!keeps) {
+                try {
+                    c = co_await h.load(r.step);
+                } catch (const tvvr::error& e) {
+                    if (!h.on_unreadable) throw;
+                    unreadable = e.what();
+                }
+            }
+            if (!unreadable.empty()) {
+                h.on_unreadable(r.ticket, unreadable);
+                continue;  // nothing was sent: the frame position stays free
+            }
             auto& a = h.open[frame];
             a.ticket = r.ticket;
             a.needed = part.group_size();
@@ -248,14 +284,11 @@ asio::awaitable<void> view_host_main(view_host& h) {
                                  static_cast<std::uint64_t>(r.camera.width) * static_cast<std::uint64_t>(r.camera.height) * 16,
                                  [&] { return tvvr::image(r.camera.width, r.camera.height); });
             ++h.in_flight;
-            auto& k = kept[static_cast<std::size_t>(group)];
-            const std::pair<int, value_range> shows{r.step, view->range};
-            if (k && k->first == shows.first && same_range(k->second, shows.second)) {
+            if (keeps) {
                 for (int rank = 0; rank < part.group_size(); ++rank)
                     co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
                         data_msg{voxels_kept{frame, L, view}});
             } else {
-                const cached_step* c = co_await h.load(r.step);
                 const std::span<const std::byte> voxels = c->voxels();
                 k = shows;
                 for (int rank = 0; rank < part.group_size(); ++rank) {
@@ -289,7 +322,7 @@ std::shared_ptr<const frame_view> view_of(const run_plan& plan, const render::tf
 }
 
 views_result serve_views(const run_plan& plan, const render::tf_request& tf_base, view_queue& q, const view_result_fn& on_view,
-                         const std::function<void()>& on_error) {
+                         const view_error_fn& on_unreadable, const std::function<void()>& on_error) {
     if (plan.dist != distribution::bricks) throw std::logic_error("serve_views: bricks only (checked by the caller)");
     const int P = plan.part.processors();
     views_result res;
@@ -306,7 +339,7 @@ views_result serve_views(const run_plan& plan, const render::tf_request& tf_base
     const regroup_fn no_regroup;
     const appear_fn no_appear;
     const run_context run{plan, hooks, no_progress, no_regroup, no_appear, std::chrono::steady_clock::now()};
-    view_host h(m, run, tf_base, boxes, io, q, on_view, res);
+    view_host h(m, run, tf_base, boxes, io, q, on_view, on_unreadable, res);
     m.on_stop([&] {
         boxes.close_all();
         asio::post(m.host_context(), [&] {
@@ -316,13 +349,17 @@ views_result serve_views(const run_plan& plan, const render::tf_request& tf_base
         });
     });
     q.attach(&m.host_context(), [&h] { h.ev.notify_all(); });
+    // Before the host's context goes with the machine, however this returns.
+    struct detach_on_exit {
+        view_queue& q;
+        ~detach_on_exit() { q.detach(); }
+    } const detach{q};
     try {
         m.run([&]() -> asio::awaitable<void> { co_await view_host_main(h); },
               [&](int node) -> asio::awaitable<void> { co_await node_main(m, run, boxes, node); });
     } catch (const runtime::run_error&) {
         res.error = std::current_exception();
     }
-    q.detach();  // before the host's context goes with the machine
     return res;
 }
 

@@ -37,6 +37,8 @@ struct view_request {
 // when a newer request replaced this one before it was rendered (then only for `answer` ones).
 // Called on the host's thread; must not block.
 using view_result_fn = std::function<void(std::uint64_t ticket, tvvr::image&&)>;
+// A view whose step cannot be read or decoded: why (one line naming the file). Host thread.
+using view_error_fn = std::function<void(std::uint64_t ticket, const std::string& why)>;
 
 // Where the view requests wait for the host: latest-wins. A request put while another waits
 // replaces it (a drag coalesces into its newest view, never a queue of stale ones); the replaced
@@ -89,11 +91,12 @@ struct views_result {
 // visited stay in memory, the plan.pool_steps most recent (what make_plan's memory check
 // counted), and while no request waits the next steps in the direction of the last two views'
 // steps are read ahead (plan.readahead of them). Only plan.dist == bricks. `on_view` gets each
-// frame on the host's thread. `on_error` is called (host thread) when the run fails, so the
-// caller can stop what submits; serve_views still returns only after close(). Blocks the
-// calling thread.
+// frame on the host's thread. A step that cannot be read or decoded fails its view through
+// `on_unreadable` and the run goes on; without one it stops the run, as in render. `on_error`
+// is called (host thread) when the run fails, so the caller can stop what submits;
+// serve_views still returns only after close(). Blocks the calling thread.
 views_result serve_views(const run_plan& plan, const render::tf_request& tf_base, view_queue& q, const view_result_fn& on_view,
-                         const std::function<void()>& on_error = {});
+                         const view_error_fn& on_unreadable = {}, const std::function<void()>& on_error = {});
 
 // The frame_view of a request (the camera's focus filled as the plan's, the map placed on the
 // range the way make_plan places --tf), as frame `frame` of the on-demand run. `previous`

@@ -58,7 +58,8 @@ bool same_connection(const hdl_t& a, const hdl_t& b) { return !a.owner_before(b)
 // explore: the views the host rendered since the server last took them.
 struct view_delivery {
     std::uint64_t ticket = 0;
-    tvvr::image image;  // empty: superseded
+    tvvr::image image;  // empty: superseded, or `error`
+    std::string error;  // the view's step could not be read: why
 };
 void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_delivery>&& next) {
     for (auto& d : next) waiting.push_back(std::move(d));
@@ -405,6 +406,17 @@ struct server::impl {
             asio::error_code ec;
             const connection_ptr con = waiting == waiting_views.end() ? nullptr : waiting->second;
             if (waiting != waiting_views.end()) waiting_views.erase(waiting);
+            if (!d.error.empty()) {
+                if (con) {
+                    reply(con, http_status::internal_server_error, d.error + "\n");
+                    con->send_http_response(ec);
+                }
+                const std::string msg = "{\"type\":\"error\",\"error\":" + json_string(d.error) + "}";
+                for (auto& c : clients)
+                    if (const connection_ptr wc = ep.get_con_from_hdl(c.hdl, ec); wc && wc->get_state() == websocketpp::session::state::open)
+                        ec = wc->send(msg, websocketpp::frame::opcode::text);
+                continue;
+            }
             if (d.image.width == 0) {
                 if (!con) continue;
                 views_superseded.fetch_add(1, std::memory_order_relaxed);
@@ -744,13 +756,21 @@ void server::deliver_view(std::uint64_t ticket, tvvr::image image) {
     impl& m = *impl_;
     if (m.failed.load(std::memory_order_acquire)) return;
     std::vector<view_delivery> d;
-    d.push_back({ticket, std::move(image)});
+    d.push_back({ticket, std::move(image), {}});
     if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 
 void server::end_serving() {
     impl& m = *impl_;
     asio::post(m.ctx, [&m] { m.close_all(); });
+}
+
+void server::deliver_view_error(std::uint64_t ticket, std::string why) {
+    impl& m = *impl_;
+    if (m.failed.load(std::memory_order_acquire)) return;
+    std::vector<view_delivery> d;
+    d.push_back({ticket, tvvr::image(), std::move(why)});
+    if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 
 int server::caught_signal() const { return impl_->caught.load(std::memory_order_relaxed); }

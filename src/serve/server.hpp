@@ -71,6 +71,9 @@ public:
     // (premultiplied RGBA); an empty image: a newer view replaced it before it was rendered.
     // Never waits for the server.
     void deliver_view(std::uint64_t ticket, tvvr::image image);
+    // The same producer: view `ticket` cannot be shown, `why` (one line naming the file): its
+    // HTTP request gets 500 with it, the WebSockets an error message.
+    void deliver_view_error(std::uint64_t ticket, std::string why);
 
     // Any thread but the server's: closes every connection (WebSockets with 1001, going away),
     // stops listening and joins the server's thread. Idempotent.

@@ -340,6 +340,40 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
     BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
 }
 
+// A step file truncated after explore opened the series: its view fails alone (500, one line
+// naming the file; the WebSocket gets an error message), the warning goes to stderr, and every
+// other step is still served.
+BOOST_AUTO_TEST_CASE(a_step_that_cannot_be_read_fails_its_own_view_and_the_server_serves_the_others) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    std::vector<std::filesystem::path> files;
+    for (const auto& e : std::filesystem::directory_iterator(series)) files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    tvvr::test::http_response before, bad, after;
+    std::string ws_error;
+    const auto r = run_tvvr({"explore", series.string(), "-P", "2", "--readahead", "0", "--image", "32x32", "--serve", "127.0.0.1:0"},
+                            tmp / "err.txt", {}, [&](pid_t pid) {
+                                const stop_child stop{pid, SIGTERM};
+                                const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
+                                if (port == 0) return;
+                                before = get(port, "/api/view?step=0");
+                                std::filesystem::resize_file(files[2], std::filesystem::file_size(files[2]) / 2);
+                                ws_client ws(port, "/ws");
+                                bad = get(port, "/api/view?step=2");
+                                const auto m = ws.next();
+                                if (m.opcode == 1) ws_error = nlohmann::json::parse(m.payload).value("error", "");
+                                after = get(port, "/api/view?step=3");
+                            });
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_TEST(before.status == 200);
+    BOOST_TEST(bad.status == 500);
+    BOOST_TEST(bad.body.find(files[2].filename().string()) != std::string::npos, bad.body);
+    BOOST_TEST(std::count(bad.body.begin(), bad.body.end(), '\n') == 1);
+    BOOST_TEST(ws_error + "\n" == bad.body);
+    BOOST_TEST(r.err.find("tvvr: warning: ") != std::string::npos, r.err);
+    BOOST_TEST(after.status == 200);
+}
+
 BOOST_AUTO_TEST_CASE(explore_refuses_options_it_cannot_serve_with_a_usage_error_before_it_listens) {
     tvvr::test::temp_dir tmp;
     const auto series = make_series(tmp);

@@ -48,17 +48,19 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     const raw_options raw = parse_input_options(a);
     pipeline::options o = options_of(a, raw);
     if (a.partitions == "auto") throw tvvr::usage_error("-L auto: explore renders every view under one L; give -L N");
-    if (o.dist != pipeline::distribution::bricks)
+    if (o.flow.dist != pipeline::distribution::bricks)
         throw tvvr::usage_error("--distribution " + a.dist + ": explore cuts each view's bricks from the steps it keeps; use bricks");
     int start_step = 0;
     if (!a.steps.empty()) start_step = pipeline::parse_step_selection(a.steps).first;  // the first view's step
     // Every step may be visited; nothing is written.
     o.steps.reset();
     o.frames = 0;
-    o.write_frames = false;
-    o.catch_signals = false;
-    o.movie.clear();
-    o.annotations = output::parse_annotations("none");
+    o.catch_signals = false;  // the server takes the signals
+    // The output part only goes into the render command line the page offers.
+    const std::array<float, 3> background = o.output.background;
+    o.output = output::settings{};
+    o.output.write_frames = false;
+    o.output.background = background;
     const series s = open_series(a.inputs, raw);
     if (start_step >= s.size())
         throw tvvr::error("--steps " + a.steps + ": the series has steps 0 to " + std::to_string(s.size() - 1));
@@ -75,22 +77,22 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     v.roll = base.roll_deg;
     v.tf = a.tf;
     if (raw.range) v.range = std::pair{raw.range->lo, raw.range->hi};
-    v.opacity_scale = o.transfer_function.opacity_scale;
-    v.width = o.camera.width;
-    v.height = o.camera.height;
+    v.opacity_scale = o.view.transfer_function.opacity_scale;
+    v.width = o.view.camera.width;
+    v.height = o.view.camera.height;
     session.limits.steps = s.size();
     session.limits.step_times = plan.line.step_times;
     session.limits.tf_names = render::preset_names();
     if (std::find(session.limits.tf_names.begin(), session.limits.tf_names.end(), a.tf) == session.limits.tf_names.end())
         session.limits.tf_names.insert(session.limits.tf_names.begin(), a.tf);  // the --tf file given: the one file a view may name
-    session.limits.max_side = std::max({4096, o.camera.width, o.camera.height});
-    session.limits.max_pixels = std::max<std::int64_t>(4 << 20, static_cast<std::int64_t>(o.camera.width) * o.camera.height);
+    session.limits.max_side = std::max({4096, o.view.camera.width, o.view.camera.height});
+    session.limits.max_pixels = std::max<std::int64_t>(4 << 20, static_cast<std::int64_t>(o.view.camera.width) * o.view.camera.height);
     std::string label;
     for (const auto& i : a.inputs) label += (label.empty() ? "" : " ") + i;
     session.series = label;
     session.physical_times = plan.line.physical_times;
     session.command_base = render_base(a, sub);
-    session.background = o.background;
+    session.background = o.output.background;
 
     pipeline::view_queue queue;
     session.render = [&queue, base](std::uint64_t ticket, const serve::view_params& view, bool answer) {
@@ -111,7 +113,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
         queue.submit(std::move(r));
     };
 
-    serve::run_info info = run_info_of(o, label, s.size(), {s.dims.x, s.dims.y, s.dims.z}, 0);
+    serve::run_info info = run_info_of(plan, label);
     std::erase_if(info.settings, [](const auto& kv) { return kv.first == "output"; });
     info.frames_dir.clear();
     info.frames_written = false;
@@ -124,7 +126,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     std::thread host([&] {
         try {
             result = pipeline::serve_views(
-                plan, o.transfer_function, queue,
+                plan, o.view.transfer_function, queue,
                 [&live](std::uint64_t ticket, tvvr::image&& img) { live->deliver_view(ticket, std::move(img)); },
                 [&live](std::uint64_t ticket, const std::string& why) {
                     std::fprintf(stderr, "tvvr: warning: %s\n", why.c_str());

@@ -81,11 +81,11 @@ std::shared_ptr<const frame_view> make_request_view(const run_plan& plan, const 
     v->camera = render::make_camera(v->params, plan.input->dims, plan.input->spacing, 0);
     v->tf = std::move(tf);
     v->range = r.range ? *r.range : plan.range_of(v->point);
-    if (plan.render.preintegrated) {
+    if (plan.view.render.preintegrated) {
         if (previous && previous->preint && previous->tf == v->tf) v->preint = previous->preint;
         else
             v->preint = std::make_shared<const render::preint_table>(
-                render::make_preint_table(v->tf, plan.render.step_voxels / 2, plan.render.preint_table_size));
+                render::make_preint_table(v->tf, plan.view.render.step_voxels / 2, plan.view.render.preint_table_size));
     }
     return v;
 }
@@ -149,7 +149,7 @@ struct view_host {
         return nullptr;
     }
 
-    // The voxels of `step`, read when they are not in memory. Keeps plan.pool_steps steps.
+    // The voxels of `step`, read when they are not in memory. Keeps plan.io.pool_steps steps.
     asio::awaitable<cached_step*> load(int step) {
         if (cached_step* c = find(step)) co_return c;
         const step_file& f = plan.input->steps[static_cast<std::size_t>(step)];
@@ -160,7 +160,7 @@ struct view_host {
         c.decoded = decode_read(*plan.input, step, c.read.span());
         if (!c.decoded.empty()) c.read = io::aligned_buffer();
         ++out.steps_read;
-        while (!cache.empty() && static_cast<int>(cache.size()) >= std::max(1, plan.pool_steps)) cache.pop_front();
+        while (!cache.empty() && static_cast<int>(cache.size()) >= std::max(1, plan.io.pool_steps)) cache.pop_front();
         cache.push_back(std::move(c));
         co_return &cache.back();
     }
@@ -169,7 +169,7 @@ struct view_host {
 // Everything the nodes send the host: frame pieces (assembled, then handed to on_view), and each
 // node's totals at the end. Never waits on anything but its inbox.
 asio::awaitable<void> view_collector(view_host& h) {
-    const int P = h.plan.part.processors();
+    const int P = h.plan.flow.part.processors();
     while (h.nodes_done < P) {
         host_msg received = co_await h.boxes.host->receive();
         if (std::holds_alternative<node_done>(received)) {
@@ -199,8 +199,8 @@ asio::awaitable<void> view_host_main(view_host& h) {
     scope.spawn(h.m, runtime::host_id, view_collector(h));
     std::exception_ptr failure;
     try {
-        const int P = plan.part.processors();
-        const int L = plan.part.groups();
+        const int P = plan.flow.part.processors();
+        const int L = plan.flow.part.groups();
         const runtime::partition part(P, L);
         const decomposition& decomp = plan.decomp_for(part.group_size());
         const series& in = *plan.input;
@@ -221,7 +221,7 @@ asio::awaitable<void> view_host_main(view_host& h) {
                 if (h.in_flight < L && (p = h.q.take())) break;
                 if (direction != 0 && h.in_flight < L) {
                     bool read_one = false;
-                    for (int k = 1; k <= plan.readahead && k < plan.pool_steps; ++k) {
+                    for (int k = 1; k <= plan.io.readahead && k < plan.io.pool_steps; ++k) {
                         const int s = previous_step + direction * k;
                         if (s < 0 || s >= in.size()) break;
                         if (std::any_of(h.cache.begin(), h.cache.end(), [&](const cached_step& c) { return c.step == s; })) continue;
@@ -323,16 +323,16 @@ std::shared_ptr<const frame_view> view_of(const run_plan& plan, const render::tf
 
 views_result serve_views(const run_plan& plan, const render::tf_request& tf_base, view_queue& q, const view_result_fn& on_view,
                          const view_error_fn& on_unreadable, const std::function<void()>& on_error) {
-    if (plan.dist != distribution::bricks) throw std::logic_error("serve_views: bricks only (checked by the caller)");
-    const int P = plan.part.processors();
+    if (plan.flow.dist != distribution::bricks) throw std::logic_error("serve_views: bricks only (checked by the caller)");
+    const int P = plan.flow.part.processors();
     views_result res;
-    runtime::machine m({.nodes = P, .pin = plan.pin});
+    runtime::machine m({.nodes = P, .pin = plan.flow.pin});
     mailboxes boxes;
     for (int i = 0; i < P; ++i) {
-        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.data_capacity));
-        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.peer_capacity));
+        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.flow.data_capacity));
+        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.flow.peer_capacity));
     }
-    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.host_capacity);
+    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.flow.host_capacity);
     io::io_manager io(m.host_context(), plan.io);
     const run_hooks hooks;
     const progress_fn no_progress;

@@ -88,9 +88,9 @@ struct views_result {
 // then returns once the frames in flight are done. Each view goes to the group after the last
 // one's, at most one frame in flight per group; a view of the same step and range as its
 // group's previous one sends no voxels (the nodes render the bricks they kept). The steps
-// visited stay in memory, the plan.pool_steps most recent (what make_plan's memory check
+// visited stay in memory, the plan.io.pool_steps most recent (what make_plan's memory check
 // counted), and while no request waits the next steps in the direction of the last two views'
-// steps are read ahead (plan.readahead of them). Only plan.dist == bricks. `on_view` gets each
+// steps are read ahead (plan.io.readahead of them). Only plan.flow.dist == bricks. `on_view` gets each
 // frame on the host's thread. A step that cannot be read or decoded fails its view through
 // `on_unreadable` and the run goes on; without one it stops the run, as in render. `on_error`
 // is called (host thread) when the run fails, so the caller can stop what submits;

@@ -62,24 +62,24 @@ BOOST_AUTO_TEST_CASE(views_on_demand_equal_the_single_brick_render_at_1_2_3_4_5_
     const std::vector<asked> views{{0, 10, 1, {}}, {3, 50, 1, {}}, {3, 120, 1.3, {}}, {1, 200, 1, {}}, {1, 200, 1, value_range{0.2, 0.7}}, {4, -30, 1, {}}};
     for (const auto& [P, L] : {std::pair{1, 1}, {2, 1}, {3, 1}, {4, 2}, {5, 1}, {7, 1}, {8, 2}, {4, 4}}) {
         auto o = small_options(P, L);
-        o.camera.orbit_deg_per_frame = 0;
-        o.readahead = 0;  // no read-ahead: the steps read are the views' own, two kept (K + 2)
+        o.view.camera.orbit_deg_per_frame = 0;
+        o.io.readahead = 0;  // no read-ahead: the steps read are the views' own, two kept (K + 2)
         const pipeline::run_plan plan = pipeline::make_plan(data.s, o);
-        on_demand_run run(plan, o.transfer_function);
+        on_demand_run run(plan, o.view.transfer_function);
         std::uint64_t ticket = 0;
         for (const asked& a : views) {
             pipeline::view_request r;
             r.ticket = ++ticket;
             r.step = a.step;
-            r.camera = o.camera;
+            r.camera = o.view.camera;
             r.camera.azimuth_deg = a.azimuth;
             r.camera.zoom = a.zoom;
-            r.tf = o.transfer_function.preset_or_path;
+            r.tf = o.view.transfer_function.preset_or_path;
             r.range = a.range;
             const tvvr::image got = run.view(r);
             auto ref_options = o;
-            ref_options.camera = r.camera;
-            ref_options.range = a.range;
+            ref_options.view.camera = r.camera;
+            ref_options.view.range = a.range;
             const float diff = max_difference(got, reference_frame(data.s, a.step, ref_options));
             BOOST_TEST(diff <= 1e-5f, "P=" << P << " L=" << L << " view " << ticket << " differs by " << diff);
         }
@@ -100,8 +100,8 @@ BOOST_AUTO_TEST_CASE(a_request_put_while_another_waits_replaces_it_and_only_an_a
         r.ticket = ticket;
         r.answer = answer;
         r.step = step;
-        r.camera = o.camera;
-        r.tf = o.transfer_function.preset_or_path;
+        r.camera = o.view.camera;
+        r.tf = o.view.transfer_function.preset_or_path;
         return r;
     };
     // All three wait before the host starts: it takes only the newest.
@@ -112,7 +112,7 @@ BOOST_AUTO_TEST_CASE(a_request_put_while_another_waits_replaces_it_and_only_an_a
     std::promise<void> rendered;
     pipeline::views_result result;
     std::thread host([&] {
-        result = pipeline::serve_views(plan, o.transfer_function, queue, [&](std::uint64_t ticket, tvvr::image&& img) {
+        result = pipeline::serve_views(plan, o.view.transfer_function, queue, [&](std::uint64_t ticket, tvvr::image&& img) {
             told.emplace_back(ticket, img.width);
             if (img.width > 0) rendered.set_value();
         });
@@ -121,7 +121,7 @@ BOOST_AUTO_TEST_CASE(a_request_put_while_another_waits_replaces_it_and_only_an_a
     queue.close();
     host.join();
     BOOST_TEST(!result.error);
-    BOOST_TEST(told == (std::vector<std::pair<std::uint64_t, int>>{{1, 0}, {3, o.camera.width}}));
+    BOOST_TEST(told == (std::vector<std::pair<std::uint64_t, int>>{{1, 0}, {3, o.view.camera.width}}));
     BOOST_TEST(result.views == 1u);
     BOOST_TEST(result.superseded == 1u);
     BOOST_TEST(result.steps_read == 1u);  // only the step of the view rendered
@@ -133,7 +133,7 @@ BOOST_AUTO_TEST_CASE(closing_a_queue_that_never_got_a_request_ends_the_nodes_cle
     const pipeline::run_plan plan = pipeline::make_plan(data.s, o);
     pipeline::view_queue queue;
     queue.close();  // before the host attaches: it must still see it
-    const pipeline::views_result r = pipeline::serve_views(plan, o.transfer_function, queue, [](std::uint64_t, tvvr::image&&) {});
+    const pipeline::views_result r = pipeline::serve_views(plan, o.view.transfer_function, queue, [](std::uint64_t, tvvr::image&&) {});
     BOOST_TEST(!r.error);
     BOOST_TEST(r.views == 0u);
     BOOST_TEST(r.steps_read == 0u);

@@ -248,6 +248,16 @@ BOOST_AUTO_TEST_CASE(kept_views_make_a_camera_path_that_tvvr_render_takes_and_th
     BOOST_REQUIRE_MESSAGE(rr.status == 0, rr.err);
     BOOST_TEST(largest_difference(pngs[0], out / "frame_0000.png", tmp) <= 1);
     BOOST_TEST(largest_difference(pngs[1], out / "frame_0003.png", tmp) <= 1);
+    // The command line the page offers, as a shell runs it beside camera_path.json (with the
+    // frames unannotated, as the views are, in a directory of the test's): the same frames.
+    std::string command = info["command"].get<std::string>();
+    BOOST_REQUIRE(command.starts_with("tvvr render "));
+    command = std::filesystem::absolute(tvvr::testing::tvvr_binary()).string() + command.substr(4) + " -o " + (tmp / "by_command").string() +
+              " -q --format png --annotate none";
+    const auto sh = tvvr::testing::run_program("/bin/sh", {"-c", "cd " + tmp.path().string() + " && " + command}, tmp / "sh.txt");
+    BOOST_REQUIRE_MESSAGE(sh.status == 0, command << ": " << sh.err);
+    BOOST_TEST(largest_difference(pngs[0], tmp / "by_command" / "frame_0000.png", tmp) <= 1);
+    BOOST_TEST(largest_difference(pngs[1], tmp / "by_command" / "frame_0003.png", tmp) <= 1);
 }
 
 BOOST_AUTO_TEST_CASE(a_foreign_origin_or_host_is_refused_on_the_websocket_and_on_every_post_and_delete) {

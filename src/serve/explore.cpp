@@ -250,6 +250,36 @@ std::string camera_path_json(const std::vector<view_params>& keys) {
     return doc.dump(2) + "\n";
 }
 
+std::string session_json(const explore_session& session, const view_params& current, std::size_t keyframes) {
+    nlohmann::json j;
+    j["series"] = session.series;
+    j["steps"] = session.limits.steps;
+    j["times"] = session.limits.step_times;
+    j["physical_times"] = session.physical_times;
+    j["tfs"] = session.limits.tf_names;
+    j["max_side"] = session.limits.max_side;
+    j["view"] = nlohmann::json::parse(view_json(current));
+    j["keyframes"] = keyframes;
+    j["command"] = render_command(session.command_base, "camera_path.json", current);
+    return j.dump();
+}
+
+std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view) {
+    nlohmann::json j;
+    j["type"] = "view";
+    j["ticket"] = ticket;
+    j["view"] = view ? nlohmann::json::parse(view_json(*view)) : nlohmann::json();
+    return j.dump();
+}
+
+std::string error_json(std::string_view why) {
+    nlohmann::json j;
+    j["type"] = "error";
+    j["error"] = std::string(why);
+    // A reader's line may hold bytes that are not UTF-8 (a file name): replaced, not thrown on.
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
 std::string shell_word(std::string_view w) {
     const bool safe = !w.empty() && std::all_of(w.begin(), w.end(), [](char c) {
         return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_' || c == '.' ||

@@ -3,6 +3,7 @@
 // tvvr render --camera-path takes. No URL reaches the file system: a map is one of a fixed list.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -32,6 +33,21 @@ struct view_limits {
     int max_side = 4096;                  // width and height at most
     std::int64_t max_pixels = 4 << 20;    // width x height at most (64 MiB of RGBA float per image)
     double max_opacity_scale = 1000;
+};
+
+// tvvr explore: the views the page may ask for and who renders them.
+struct explore_session {
+    view_params initial;   // the starting view (the command line's)
+    view_limits limits;
+    std::string series;    // the input, as the page names it
+    bool physical_times = false;  // limits.step_times are the files' times (else step indices)
+    // "tvvr render INPUT [options]": the start of the command line that makes the movie of the
+    // kept path (render_command adds --camera-path, --range, --image).
+    std::string command_base;
+    std::array<float, 3> background{0.0f, 0.0f, 0.0f};  // what the views' PNGs are composited over
+    // Server thread: render view `v` and hand its frame back through deliver_view(ticket, ...).
+    // Must not block. `answer`: an HTTP request waits for this very view.
+    std::function<void(std::uint64_t ticket, const view_params& v, bool answer)> render;
 };
 
 // A parse: the view, or one line saying which parameter is wrong and why.
@@ -68,6 +84,14 @@ std::vector<view_params> path_keys(const std::vector<view_params>& keys);
 // input and the options given to explore that render takes as they are), then --camera-path
 // FILE, and --range and --image of the current view.
 std::string render_command(const std::string& base, const std::string& path_file, const view_params& current);
+
+// GET /api/explore's answer: the series' steps and times, the maps, the current view, the number
+// of keyframes and the render command line of the kept path.
+std::string session_json(const explore_session& session, const view_params& current, std::size_t keyframes);
+
+// The WebSocket's messages: the head of a pushed frame (the PNG follows), and an error.
+std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view);
+std::string error_json(std::string_view why);
 
 // A word for a shell: as it is when it holds only safe characters, else in single quotes.
 std::string shell_word(std::string_view w);

@@ -288,22 +288,6 @@ struct server::impl {
 
     // --- explore ---------------------------------------------------------------------------
 
-    std::string explore_json() const {
-        std::string times = "[";
-        for (std::size_t i = 0; i < explore->limits.step_times.size(); ++i)
-            times += (i ? "," : "") + nlohmann_number(explore->limits.step_times[i]);
-        times += "]";
-        std::string tfs = "[";
-        for (std::size_t i = 0; i < explore->limits.tf_names.size(); ++i)
-            tfs += (i ? "," : "") + json_string(explore->limits.tf_names[i]);
-        tfs += "]";
-        return "{\"series\":" + json_string(explore->series) + ",\"steps\":" + std::to_string(explore->limits.steps) +
-               ",\"times\":" + times + ",\"physical_times\":" + (explore->physical_times ? "true" : "false") +
-               ",\"tfs\":" + tfs + ",\"max_side\":" + std::to_string(explore->limits.max_side) + ",\"view\":" + view_json(current) +
-               ",\"keyframes\":" + std::to_string(path_keys(keys).size()) + ",\"command\":" +
-               json_string(render_command(explore->command_base, "camera_path.json", current)) + "}";
-    }
-
     // Asks the host for view `v` (latest-wins there) under a new ticket, remembered for the push.
     std::uint64_t ask(const view_params& v, bool answer) {
         const std::uint64_t ticket = next_ticket++;
@@ -316,7 +300,8 @@ struct server::impl {
     void answer_explore(const connection_ptr& con, const route& r, std::string_view target) {
         const std::string& method = con->get_request().get_method();
         switch (r.kind) {
-            case route_kind::api_explore: return reply(con, http_status::ok, explore_json(), "application/json");
+            case route_kind::api_explore:
+                return reply(con, http_status::ok, session_json(*explore, current, path_keys(keys).size()), "application/json");
             case route_kind::api_view: {
                 const view_parse p = parse_view_query(target, current, explore->limits);
                 if (!p.view) return reply(con, http_status::bad_request, p.error + "\n");
@@ -358,26 +343,6 @@ struct server::impl {
         reply(con, http_status::not_found, "not found\n");
     }
 
-    static std::string json_string(std::string_view s) {
-        std::string out = "\"";
-        for (const char c : s) {
-            if (c == '"' || c == '\\') {
-                out += '\\';
-                out += c;
-            } else if (static_cast<unsigned char>(c) < 0x20) {
-                char b[8];
-                std::snprintf(b, sizeof b, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-                out += b;
-            } else out += c;
-        }
-        return out + "\"";
-    }
-    static std::string nlohmann_number(double v) {
-        char b[64];
-        const auto [end, ec] = std::to_chars(b, b + sizeof b, v);
-        return ec == std::errc{} ? std::string(b, end) : std::string("null");
-    }
-
     // A view change from the page's WebSocket: one JSON object (parse_view_json); a bad one is
     // answered with an error message, the connection stays.
     void on_message(hdl_t h, endpoint::message_ptr msg) {
@@ -386,7 +351,7 @@ struct server::impl {
         asio::error_code ec;
         const connection_ptr con = ep.get_con_from_hdl(h, ec);
         if (!p.view) {
-            if (con) ec = con->send("{\"type\":\"error\",\"error\":" + json_string(p.error) + "}", websocketpp::frame::opcode::text);
+            if (con) ec = con->send(error_json(p.error), websocketpp::frame::opcode::text);
             return;
         }
         current = *p.view;
@@ -411,7 +376,7 @@ struct server::impl {
                     reply(con, http_status::internal_server_error, d.error + "\n");
                     con->send_http_response(ec);
                 }
-                const std::string msg = "{\"type\":\"error\",\"error\":" + json_string(d.error) + "}";
+                const std::string msg = error_json(d.error);
                 for (auto& c : clients)
                     if (const connection_ptr wc = ep.get_con_from_hdl(c.hdl, ec); wc && wc->get_state() == websocketpp::session::state::open)
                         ec = wc->send(msg, websocketpp::frame::opcode::text);
@@ -442,13 +407,13 @@ struct server::impl {
         }
         std::uint64_t newest_delivered = 0;
         for (const view_delivery& d : *got) newest_delivered = std::max(newest_delivered, d.ticket);
-        std::string view = "null";
+        std::optional<view_params> view;
         for (const auto& [t, v] : asked)
-            if (t == newest_ticket) view = view_json(v);
+            if (t == newest_ticket) view = v;
         while (!asked.empty() && asked.front().first <= newest_delivered) asked.pop_front();
         if (!newest) return;
         last_pushed = newest_ticket;
-        const std::string head = "{\"type\":\"view\",\"ticket\":" + std::to_string(newest_ticket) + ",\"view\":" + view + "}";
+        const std::string head = pushed_view_json(newest_ticket, view);
         prune();
         for (auto& c : clients) {
             asio::error_code ec;

@@ -24,21 +24,6 @@ struct server_hooks {
     std::function<void(const std::string& target)> on_request;
 };
 
-// tvvr explore: the views the page may ask for and who renders them.
-struct explore_session {
-    view_params initial;   // the starting view (the command line's)
-    view_limits limits;
-    std::string series;    // the input, as the page names it
-    bool physical_times = false;  // limits.step_times are the files' times (else step indices)
-    // "tvvr render INPUT [options]": the start of the command line that makes the movie of the
-    // kept path (render_command adds --camera-path, --range, --image).
-    std::string command_base;
-    std::array<float, 3> background{0.0f, 0.0f, 0.0f};  // what the views' PNGs are composited over
-    // Server thread: render view `v` and hand its frame back through deliver_view(ticket, ...).
-    // Must not block. `answer`: an HTTP request waits for this very view.
-    std::function<void(std::uint64_t ticket, const view_params& v, bool answer)> render;
-};
-
 class server {
 public:
     // Binds s.address:s.port and starts serving on its own thread. `store` holds what is known

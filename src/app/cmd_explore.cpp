@@ -91,6 +91,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     for (const auto& i : a.inputs) label += (label.empty() ? "" : " ") + i;
     session.series = label;
     session.physical_times = plan.line.physical_times;
+    session.data_range = {plan.range.range.lo, plan.range.range.hi};
     session.command_base = render_base(a, sub);
     session.background = o.output.background;
 

@@ -258,6 +258,7 @@ std::string session_json(const explore_session& session, const view_params& curr
     j["physical_times"] = session.physical_times;
     j["tfs"] = session.limits.tf_names;
     j["max_side"] = session.limits.max_side;
+    j["data_range"] = {session.data_range.first, session.data_range.second};
     j["view"] = nlohmann::json::parse(view_json(current));
     j["keyframes"] = keyframes;
     j["command"] = render_command(session.command_base, "camera_path.json", current);

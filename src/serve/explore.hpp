@@ -41,6 +41,7 @@ struct explore_session {
     view_limits limits;
     std::string series;    // the input, as the page names it
     bool physical_times = false;  // limits.step_times are the files' times (else step indices)
+    std::pair<double, double> data_range{0, 1};  // the run's own value range (what range=data maps)
     // "tvvr render INPUT [options]": the start of the command line that makes the movie of the
     // kept path (render_command adds --camera-path, --range, --image).
     std::string command_base;

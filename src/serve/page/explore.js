@@ -162,7 +162,10 @@ function wire() {
   };
   $('data-range').addEventListener('change', () => {
     $('lo').disabled = $('hi').disabled = $('data-range').checked;
-    if (!$('data-range').checked && $('lo').value === '') { $('lo').value = 0; $('hi').value = 1; }
+    if (!$('data-range').checked && $('lo').value === '') {
+      $('lo').value = state.info.data_range[0];
+      $('hi').value = state.info.data_range[1];
+    }
     range();
   });
   $('lo').addEventListener('change', range);

@@ -14,11 +14,11 @@ Prints CSV-ish lines and the medians; run inside the exclusive CPU lock:
     flock -x /tmp/tvvr-cpu.lock bench/explore_latency.py BUILD_DIR [--steps 16] [--size 128]
         [--image 512] [-P 2] [--drag-seconds 5]
 """
-import argparse, base64, csv, json, os, re, socket, statistics, subprocess, sys, tempfile, threading, time
+import argparse, base64, csv, json, os, re, shutil, socket, statistics, subprocess, sys, tempfile, threading, time
 
 
 def start_explore(tvvr, series, args, log):
-    p = subprocess.Popen(['/usr/bin/time', '-v', tvvr, 'explore', series, '-P', str(args.P), '--image',
+    p = subprocess.Popen([tvvr, 'explore', series, '-P', str(args.P), '--image',
                           '%dx%d' % (args.image, args.image), '--serve', '127.0.0.1:0'],
                          stderr=open(log, 'w'), stdout=subprocess.DEVNULL)
     for _ in range(600):
@@ -97,6 +97,61 @@ class ws:
             return op, payload
 
 
+def drag(port, args, every_ms):
+    c = ws(port)
+    sent = []  # (time, azimuth)
+    frames = []  # (time, azimuth of the view shown)
+    done = threading.Event()
+
+    def reader():
+        head = None
+        while not done.is_set():
+            try:
+                op, payload = c.next()
+            except OSError:
+                return
+            if op is None:
+                return
+            if op == 1:
+                m = json.loads(payload)
+                if m.get('type') == 'view':
+                    head = m
+            elif op == 2 and head:
+                frames.append((time.perf_counter(), head['view']['azimuth']))
+                head = None
+
+    th = threading.Thread(target=reader, daemon=True)
+    th.start()
+    t0 = time.perf_counter()
+    i = 0
+    while time.perf_counter() - t0 < args.drag_seconds:
+        az = 100 + i
+        sent.append((time.perf_counter(), az))
+        c.send(json.dumps({'type': 'view', 'azimuth': az, 'step': 5}))
+        i += 1
+        time.sleep(max(0, t0 + i * every_ms / 1000 - time.perf_counter()))
+    time.sleep(1.0)
+    done.set()
+    if not frames:
+        sys.exit('no frame came back during the drag')
+    during = [f for f in frames if f[0] <= t0 + args.drag_seconds]
+    fps = len(during) / args.drag_seconds
+    sent_at = {az: t for t, az in sent}
+    ages = [1e3 * (t - sent_at[az]) for t, az in frames if az in sent_at]
+    behind = []  # views sent after the shown one, by the time it arrived
+    for t, az in frames:
+        behind.append(sum(1 for ts, a in sent if a > az and ts <= t))
+    interval = 1e3 * args.drag_seconds / max(1, len(during))
+    print('B. drag, a change every %d ms: %d view changes in %.1f s, %d frames delivered: %.1f frames/s; a frame shows a view %.0f ms old '
+          '(median, max %.0f): %.2f frame intervals (max %.2f); views sent since its own: median %d, max %d' %
+          (every_ms, len(sent), args.drag_seconds, len(during), fps, q(ages), max(ages), q(ages) / interval, max(ages) / interval,
+           q(behind), max(behind)))
+    last_sent = sent[-1][1]
+    c.s.close()
+    print('B. the last frame shows azimuth %s, the last view sent %s' % (frames[-1][1] if frames else None, last_sent))
+
+
+
 def q(d):
     return sorted(d)[len(d) // 2]
 
@@ -132,56 +187,15 @@ def main():
     print('A. GET /api/view, camera only (bricks kept): median %.1f ms, min %.1f, max %.1f (20 views)' %
           (1e3 * q(camera_only), 1e3 * min(camera_only), 1e3 * max(camera_only)))
 
-    # B. a drag: one view change every 16 ms
-    c = ws(port)
-    sent = []  # (time, azimuth)
-    frames = []  # (time, azimuth of the view shown)
-    done = threading.Event()
-
-    def reader():
-        head = None
-        while not done.is_set():
-            op, payload = c.next()
-            if op is None:
-                return
-            if op == 1:
-                m = json.loads(payload)
-                if m.get('type') == 'view':
-                    head = m
-            elif op == 2 and head:
-                frames.append((time.perf_counter(), head['view']['azimuth']))
-                head = None
-
-    th = threading.Thread(target=reader, daemon=True)
-    th.start()
-    t0 = time.perf_counter()
-    i = 0
-    while time.perf_counter() - t0 < args.drag_seconds:
-        az = 100 + i
-        sent.append((time.perf_counter(), az))
-        c.send(json.dumps({'type': 'view', 'azimuth': az, 'step': 5}))
-        i += 1
-        time.sleep(max(0, t0 + i * 0.016 - time.perf_counter()))
-    time.sleep(1.0)
-    done.set()
-    during = [f for f in frames if f[0] <= t0 + args.drag_seconds]
-    fps = len(during) / args.drag_seconds
-    sent_at = {az: t for t, az in sent}
-    ages = [1e3 * (t - sent_at[az]) for t, az in frames if az in sent_at]
-    behind = []  # views sent after the shown one, by the time it arrived
-    for t, az in frames:
-        behind.append(sum(1 for ts, a in sent if a > az and ts <= t))
-    interval = 1e3 * args.drag_seconds / max(1, len(during))
-    print('B. drag: %d view changes in %.1f s, %d frames delivered: %.1f frames/s; a frame shows a view %.0f ms old '
-          '(median, max %.0f): %.2f frame intervals (max %.2f); views sent since its own: median %d, max %d' %
-          (len(sent), args.drag_seconds, len(during), fps, q(ages), max(ages), q(ages) / interval, max(ages) / interval,
-           q(behind), max(behind)))
-    last_sent = sent[-1][1]
-    print('B. the last frame shows azimuth %s, the last view sent %s' % (frames[-1][1] if frames else None, last_sent))
+    # B. a drag: one view change every 16 ms (the target's), then every 4 ms (faster than frames
+    # come: what the pipeline itself delivers, the views coalescing)
+    for every_ms in (16, 4):
+        drag(port, args, every_ms)
 
     # C. a step not in memory
     reads, views = [], []
-    for s in range(6, 6 + 5):
+    # Steps far apart and not in one direction: neither kept nor read ahead.
+    for s in (12, 2, 9, 0, 14):
         f = sorted(os.listdir(series))[s % args.steps]
         t = time.perf_counter()
         with open(os.path.join(series, f), 'rb') as fh:
@@ -191,24 +205,25 @@ def main():
         views.append(curl_view(port, 'step=%d' % (s % args.steps)))
     print('C. a step not in memory: view %.1f ms (median of 5), the step file read (page cache) %.1f ms: %.1f ms over the read' %
           (1e3 * q(views), 1e3 * q(reads), 1e3 * (q(views) - q(reads))))
+    hwm = [l for l in open('/proc/%d/status' % p.pid) if l.startswith('VmHWM:')]
     p.terminate()
     p.wait()
     text = open(log).read()
-    rss = re.search(r'Maximum resident set size \(kbytes\): (\d+)', text)
-    print('explore: peak RSS %s MiB; %s' % (int(rss.group(1)) // 1024 if rss else '?',
-                                           [l for l in text.splitlines() if l.startswith('tvvr: explore')]))
+    print('explore: peak RSS %s; exit %d; %s' % (hwm[0].split(':')[1].strip() if hwm else '?', p.returncode,
+                                                [l for l in text.splitlines() if l.startswith('tvvr: explore')]))
 
     # The stages of the same frames in a render: ray cast and composite per frame.
     m = os.path.join(tmp, 'm.csv')
     subprocess.run([tvvr, 'render', series, '-P', str(args.P), '-L', '1', '--image', '%dx%d' % (args.image, args.image),
                     '--no-output', '-q', '--metrics', m], check=True)
     rows = list(csv.DictReader(open(m)))
-    init = [float(r['init_end']) - float(r['distributed']) for r in rows]
-    cast = [float(r['raycast_end']) - float(r['init_end']) for r in rows]
-    comp = [float(r['composite_end']) - float(r['raycast_end']) for r in rows]
+    init = [float(r['init_end_s']) - float(r['distributed_s']) for r in rows]
+    cast = [float(r['raycast_end_s']) - float(r['init_end_s']) for r in rows]
+    comp = [float(r['composite_end_s']) - float(r['raycast_end_s']) for r in rows]
     print('render -P %d -L 1 of the same steps: per frame init %.1f ms, ray cast %.1f ms, composite %.1f ms (medians)' %
           (args.P, 1e3 * q(init), 1e3 * q(cast), 1e3 * q(comp)))
     print('load after: %s' % open('/proc/loadavg').read().split()[:3])
+    shutil.rmtree(tmp)
 
 
 if __name__ == '__main__':

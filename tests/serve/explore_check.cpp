@@ -145,20 +145,27 @@ int main(int argc, char** argv) {
                             "the first frame");
         std::printf("explore_check: first frame: %s\n", v.dump().c_str());
 
-        // 2. Play: the shown step advances through the series, one after the other.
+        // 2. Play: the shown step advances through the series one after the other and loops.
+        // Every step the frame shows is recorded by an observer of its data-step attribute (the
+        // test's own script: polling would miss steps that go by faster than it looks).
+        (void)evaluate(ws, ++id, "window.shown = []; new MutationObserver(() => window.shown.push("
+                                 "Number(document.getElementById('frame').dataset.step))).observe("
+                                 "document.getElementById('frame'), {attributes: true, attributeFilter: ['data-step']}); 'null'");
         click("play");
         std::vector<int> shown;
-        v = wait_until(
-            [&](const auto& s) {
-                const int step = s["step"].template get<int>();
-                if (shown.empty() || shown.back() != step) shown.push_back(step);
-                return shown.size() >= 6;
-            },
-            "play to show six steps");
+        while (!late()) {
+            shown.clear();
+            for (const auto& x : evaluate(ws, ++id, "JSON.stringify(window.shown)"))
+                if (shown.empty() || shown.back() != x.get<int>()) shown.push_back(x.get<int>());
+            if (shown.size() >= static_cast<std::size_t>(steps) + 4) break;
+            std::this_thread::sleep_for(50ms);  // polling the page
+        }
         click("play");  // pause
+        if (shown.size() < static_cast<std::size_t>(steps) + 4)
+            return finish(fail("play showed too few steps: " + nlohmann::json(shown).dump()));
         for (std::size_t i = 1; i < shown.size(); ++i)
-            if (shown[i] <= shown[i - 1] && !(shown[i] < 2 && shown[i - 1] >= steps - 2))  // in order, or looped round
-                return finish(fail("play showed steps out of order: " + nlohmann::json(shown).dump()));
+            if (shown[i] != (shown[i - 1] + 1) % steps)
+                return finish(fail("play did not show the steps one after the other, looping: " + nlohmann::json(shown).dump()));
         std::printf("explore_check: play showed steps %s\n", nlohmann::json(shown).dump().c_str());
         v = wait_until([](const auto& s) { return !s["playing"].template get<bool>(); }, "pause");
         std::this_thread::sleep_for(300ms);  // the frame of the last step asked for before the pause

@@ -24,7 +24,10 @@ struct settings {
     frame_format format = frame_format::exr;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};
     annotation_set annotations;  // drawn on PNG and movie frames, recorded in EXR headers
-    std::string variable;        // the legend's caption; empty: the series' variable (--var or the reader's choice)
+    std::string variable;        // the legend's caption; empty: the series' array's, as ParaView titles it (output::legend_caption)
+    // How the time label prints a physical time: filled in by the plan from annotations'
+    // time_format and time_units and the series' times (output::make_time_axis).
+    output::time_axis time_axis;
     std::filesystem::path movie;  // --movie: .mp4 or .webm, empty for none
     output::movie_settings movie_settings;  // --fps, --crf
     // --resume: the frames of the same run that are there are kept (pipeline::decide_output). With

@@ -1,5 +1,5 @@
 test_serve = executable('test_serve',
-  files('main.cpp', 'test_rules.cpp', 'test_server.cpp', 'test_refusals.cpp', 'test_cli.cpp'),
+  files('main.cpp', 'test_rules.cpp', 'test_server.cpp', 'test_refusals.cpp', 'test_cli.cpp', 'test_explore.cpp'),
   cpp_args : boost_test_args,
   dependencies : [serve_dep, json_dep, boost_test_dep, test_support_dep])
 # test_cli.cpp runs the real build/tvvr, so the suite depends on it.
@@ -10,3 +10,8 @@ browser_check = executable('browser_check',
   files('browser_check.cpp'),
   dependencies : [runtime_dep, json_dep, test_support_dep])
 test('browser', browser_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)
+# The same browser driving `tvvr explore`: play, drag, wheel, a preset, keep a view.
+explore_check = executable('explore_check',
+  files('explore_check.cpp'),
+  dependencies : [runtime_dep, output_dep, json_dep, test_support_dep])
+test('explore-browser', explore_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)

@@ -78,7 +78,7 @@ std::shared_ptr<const frame_view> make_request_view(const run_plan& plan, const 
     v->params = r.camera;
     v->params.orbit_deg_per_frame = 0;
     if (!v->params.focus) v->params.focus = plan.params_for(v->point).focus;  // the volume's centre, as render fills it
-    v->camera = render::make_camera(v->params, plan.input->dims, plan.input->spacing, 0);
+    v->camera = camera_of(*plan.input, v->params, v->point);  // each step where its geometry puts it
     v->tf = std::move(tf);
     v->range = r.range ? *r.range : plan.range_of(v->point);
     if (plan.view.render.preintegrated) {

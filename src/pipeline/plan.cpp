@@ -537,14 +537,10 @@ camera_params run_plan::params_for(const frame_point& p) const {
     return c;
 }
 
-namespace {
-// The view is set up on the first step's world box and stays there; each frame's step is drawn
-// where its own spacing and origin put it.
 render::camera camera_of(const series& s, const camera_params& c, const frame_point& p) {
     const grid_geometry g = s.geometry_of(p.step0);
     return render::make_placed_camera(c, {s.dims, s.spacing, s.origin}, {s.dims, g.spacing, g.origin}, p.number);
 }
-}  // namespace
 
 render::transfer_function run_plan::tf_of(const frame_point& p) const {
     if (view.tf_keys.empty() && view.opacity_keys.empty()) return view.tf;

@@ -159,6 +159,10 @@ struct frame_view {
 // the map is the same, so a run builds one per map, not one per frame. Host thread.
 std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous);
 
+// The camera of timeline frame `p` with parameters `c`: the view is set up on the first step's
+// world box and stays there; the frame's step is drawn where its own spacing and origin put it.
+render::camera camera_of(const series& s, const camera_params& c, const frame_point& p);
+
 // Limits on the work of one frame (make_plan refuses beyond them, naming the option): samples
 // along one ray (the volume's diagonal in voxels over --step), and over the whole frame (times
 // the pixels of --image). 10^12 samples is minutes per frame on a workstation.

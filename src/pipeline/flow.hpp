@@ -27,7 +27,11 @@
 // Words: a *frame* is a position in the run (0 .. frames - 1, the order the host distributes
 // in); run_plan::points says which frame of the timeline it is and which steps it shows. A *step*
 // is a time step of the series: the host reads each once (run_plan::read_steps) and keeps it
-// while frames need it.
+// while frames need it; each node keeps its part of it likewise (step_cut, step_read), so a step
+// crosses to a node once however many of its frames show it. A step's part travels as part of
+// the first frame that needs it (before that frame's frame_msg, to the same inbox), so "the host
+// sends a frame to every node of a group before the next frame" above includes those parts, and
+// a node takes them in its main loop while it holds the frame's permit: they wait on nothing.
 #pragma once
 
 #include <chrono>
@@ -50,41 +54,49 @@ namespace tvvr::pipeline {
 
 // Every message kind is its own struct, and each inbox takes a std::variant of its kinds.
 
-// Host -> node (data inbox): a node's part of one frame, in one of three kinds.
-// slices and bricks: voxels the host cut from the read buffer (one message per z-slice to
-// every node of the group with `slices`, the box being that slice; one message holding the
-// node's data box with `bricks`). A frame that blends two steps (view->point.blends()) has both:
-// with `bricks` the second step's box in `next`; with `slices` every slice of the first step
-// (part 0), then every slice of the second (part 1).
-struct voxels_cut {
-    int frame = -1;  // position in the run (index into run_plan::points)
-    int partitions = 1;  // the L this frame is rendered under (the receiver's group and rank follow)
+// Host -> node (data inbox). A node keeps its part of each step its frames show (the voxels of
+// its data box, node_state::steps) from the first of those frames to the last: a step's part is
+// sent to a node once (once per L it renders the step's frames under), before the first frame
+// that shows it, and a frame message names only the steps (view->point) and says from which step
+// on the node must keep what it holds (keep_from): the host mirrors what each node holds by the
+// same rule, so both agree on what is there without a reply.
+//
+// A step's voxels cut from the host's read buffer: with `bricks` one message holding the node's
+// data box; with `slices` one message per z-slice of the step (box: that slice), every slice to
+// every node of the group that needs the step, in z order.
+struct step_cut {
+    int step = -1;       // the series step
+    int partitions = 1;  // the L the box was cut for (the node's group and rank follow)
     box3 box;
     io::aligned_buffer bytes;  // huge pages for a brick: no page fault per 4 KiB (common/huge_pages.hpp)
-    io::aligned_buffer next;   // bricks, blending: the second step's voxels of the same box
-    int part = 0;              // slices: 0 the first step's slice, 1 the second's
-    std::shared_ptr<const frame_view> view;  // the frame's camera, map, range and weight (shared, read-only)
 };
-// direct: the read buffer of the node's brick itself; the node gives it back (buffer_back).
-struct voxels_read {
-    int frame = -1;
+// direct: the read buffer of the node's brick of a step itself (pooled: the read-ahead's, which
+// the node gives back with buffer_back once it holds the step no longer), or a copy of it when
+// another group of the run needs the same step too (the read buffer goes to the last of them).
+struct step_read {
+    int step = -1;
     int partitions = 1;
     box3 box;
     io::aligned_buffer buffer;
-    std::shared_ptr<const frame_view> view;
+    bool pooled = true;
 };
-// A frame that shows the same voxels as this node's previous frame with voxels (the same steps
-// and weight, under the same L: a still volume's orbit, frames between the same two steps with
-// nearest): no voxels travel, the node renders the brick it kept (node_state::kept).
-struct voxels_kept {
-    int frame = -1;
-    int partitions = 1;
-    std::shared_ptr<const frame_view> view;
+// A frame: what it shows (view->point: one step, or two and the weight) and how it is rendered.
+// The node renders it from the steps it holds, blending the two into its brick before the init
+// (or, when it shows the same voxels as the node's previous frame under the same L, from the brick
+// that frame's init made). After it, the node drops every step below keep_from (no later frame of
+// the run shows them).
+struct frame_msg {
+    int frame = -1;      // position in the run (index into run_plan::points)
+    int partitions = 1;  // the L this frame is rendered under
+    std::shared_ptr<const frame_view> view;  // the frame's camera, map, range and weight (shared, read-only)
+    int keep_from = 0;
 };
-// --on-error skip: the frame's step could not be read; nothing else of this frame follows.
+// --on-error skip: a step of the frame could not be read; the frame is not rendered. keep_from
+// as for frame_msg.
 struct frame_skipped {
     int frame = -1;
     int partitions = 1;
+    int keep_from = 0;
 };
 // After the last frame, to every node: no frame follows (a node does not know in advance which
 // frames are its own when the run may regroup).
@@ -92,7 +104,7 @@ struct frames_over {
     int frame = -1;  // none
     int partitions = 0;
 };
-using data_msg = std::variant<voxels_cut, voxels_read, voxels_kept, frame_skipped, frames_over>;
+using data_msg = std::variant<step_cut, step_read, frame_msg, frame_skipped, frames_over>;
 
 // Node -> node within a group (peer inbox).
 // A layer of the partial image: what rank `from` sends in compositing round `round`.

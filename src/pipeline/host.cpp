@@ -1,6 +1,7 @@
 // The host: reads the steps through the I/O manager with read-ahead, distributes each to its
 // group, and collects, assembles and writes the frames.
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <deque>
 #include <limits>
@@ -40,6 +41,13 @@ struct host_state {
     std::map<int, metrics::frame_record> started;  // frames read but not yet appeared (with their L)
     std::map<int, std::shared_ptr<const frame_view>> views;  // the same frames' views, for the writer
     int in_flight = 0;                             // frames read (or skipped) but not yet done
+    // What each node holds (node_state::steps): step -> the L its part was cut for. Kept by the
+    // rule the node follows (a step's part arrives, a frame's keep_from drops those below it),
+    // so the host knows without asking which parts a frame's nodes still need.
+    std::vector<std::map<int, int>> on_node;
+    // direct: per step, the groups still to be sent their parts; the last one gets the read
+    // buffers themselves, the others copies (direct runs do not regroup, so this is known).
+    std::map<int, int> direct_sends_left;
 
     host_state(runtime::machine& m_, const run_context& r, mailboxes& b, io::read_ahead& ra_, host_totals& o, frame_output& f)
         : m(m_), run(r), plan(r.plan), boxes(b), ra(ra_), out(o), frames(f) {}
@@ -194,67 +202,107 @@ struct held_step {
     }
 };
 
+// The first step any frame after position `frame` shows: a node (and the host) may drop what it
+// holds of the steps below it.
+int keep_from_after(const run_plan& plan, int frame) {
+    return frame + 1 < plan.frames() ? plan.point(frame + 1).step0 : std::numeric_limits<int>::max();
+}
+
+// The host's mirror of node `node` after a frame message with `keep_from`: the node's rule.
+void mirror_drop(host_state& hs, int node, int keep_from) {
+    auto& held = hs.on_node[static_cast<std::size_t>(node)];
+    held.erase(held.begin(), held.lower_bound(keep_from));
+}
+
 // Tells every node of the frame's group (under `part`, the frame's L) that the frame is skipped,
 // and the collector too.
 asio::awaitable<void> skip_frame(host_state& hs, runtime::partition part, int frame, int step, std::string why) {
     const int group = part.group_for_frame(frame);
-    for (int r = 0; r < part.group_size(); ++r)
-        co_await hs.boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(
-            data_msg{frame_skipped{frame, part.groups()}});
+    const int keep_from = keep_from_after(hs.plan, frame);
+    for (int r = 0; r < part.group_size(); ++r) {
+        const int node = part.node_of(group, r);
+        co_await hs.boxes.data[static_cast<std::size_t>(node)]->send(data_msg{frame_skipped{frame, part.groups(), keep_from}});
+        mirror_drop(hs, node, keep_from);
+    }
     co_await hs.boxes.host->send(host_msg{skip_note{frame, step, std::move(why)}});
 }
 
-// Cuts one frame's step (and with a blend, the second step) into its group's parts and sends
-// them. Returns when the last node of the group has its part admitted to its mailbox (the frame's
-// "distributed" moment). With direct the step's read buffers move to the nodes (a step then
-// serves one frame, make_plan); otherwise the steps stay held.
-asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
-                                 held_step& first, held_step* second) {
+// Sends step `h` to the nodes of `group` (under `part`) that do not hold their part of it under
+// this L yet: each node's data box cut out of it (bricks), every slice (slices), or the node's
+// brick's read buffer (direct: moved to the last group that needs the step, copied for the
+// others). Returns when the last part is admitted to its node's inbox.
+asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int group, held_step& h) {
     const run_plan& plan = hs.plan;
     mailboxes& boxes = hs.boxes;
     const series& in = *plan.input;
-    const int group = part.group_for_frame(frame);
     const int gs = part.group_size();
     const int L = part.groups();
     auto node_of = [&](int r) { return static_cast<std::size_t>(part.node_of(group, r)); };
+    std::vector<int> ranks;  // the ranks that lack it
+    for (int r = 0; r < gs; ++r) {
+        auto& held = hs.on_node[node_of(r)];
+        const auto it = held.find(h.step);
+        if (it == held.end() || it->second != L) ranks.push_back(r);
+    }
+    if (ranks.empty()) co_return;
+    for (int r : ranks) hs.on_node[node_of(r)][h.step] = L;
 
     if (plan.dist == distribution::direct) {
-        for (int r = 0; r < gs; ++r)
-            co_await boxes.data[node_of(r)]->send(
-                data_msg{voxels_read{frame, L, in.bricked->bricks[static_cast<std::size_t>(r)].box,
-                                     std::move(first.data.pieces[static_cast<std::size_t>(r)]), view}});
-        first.data.pieces.clear();
+        // One group size and the group's nodes always take the same frames: all or none lack it.
+        assert(static_cast<int>(ranks.size()) == gs);
+        const bool last = --hs.direct_sends_left.at(h.step) == 0;
+        for (int r = 0; r < gs; ++r) {
+            io::aligned_buffer& piece = h.data.pieces[static_cast<std::size_t>(r)];
+            io::aligned_buffer buffer;
+            if (last) {
+                buffer = std::move(piece);
+            } else {
+                buffer = io::aligned_buffer(piece.size());
+                std::memcpy(buffer.data(), piece.data(), piece.size());
+            }
+            co_await boxes.data[node_of(r)]->send(data_msg{
+                step_read{h.step, L, in.bricked->bricks[static_cast<std::size_t>(r)].box, std::move(buffer), last}});
+        }
+        if (last) h.data.pieces.clear();
         co_return;
     }
 
     if (plan.dist == distribution::bricks) {
         const decomposition& decomp = plan.decomp_for(gs);
-        for (int r = 0; r < gs; ++r) {
+        for (int r : ranks) {
             const box3 box = decomp.data_box(r);
-            const std::size_t bytes = static_cast<std::size_t>(box.count()) * scalar_size(in.type);
-            io::aligned_buffer cut(bytes);
-            extract_box_into(cut.span(), first.voxels(), in.dims, in.type, box);
-            io::aligned_buffer next;
-            if (second) {
-                next = io::aligned_buffer(bytes);
-                extract_box_into(next.span(), second->voxels(), in.dims, in.type, box);
-            }
-            co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{frame, L, box, std::move(cut), std::move(next), 0, view}});
+            io::aligned_buffer cut(static_cast<std::size_t>(box.count()) * scalar_size(in.type));
+            extract_box_into(cut.span(), h.voxels(), in.dims, in.type, box);
+            co_await boxes.data[node_of(r)]->send(data_msg{step_cut{h.step, L, box, std::move(cut)}});
         }
-    } else {  // slices: every z-slice to every node of the group, as the paper's broadcast did
+    } else {  // slices: every z-slice to every node, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
-        for (int which = 0; which < (second ? 2 : 1); ++which) {
-            const std::span<const std::byte> voxels = which == 0 ? first.voxels() : second->voxels();
-            for (std::int64_t z = 0; z < in.dims.z; ++z) {
-                const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
-                for (int r = 0; r < gs; ++r) {
-                    io::aligned_buffer copy(slice.size());
-                    std::memcpy(copy.data(), slice.data(), slice.size());
-                    co_await boxes.data[node_of(r)]->send(data_msg{voxels_cut{
-                        frame, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy), {}, which, view}});
-                }
+        const std::span<const std::byte> voxels = h.voxels();
+        for (std::int64_t z = 0; z < in.dims.z; ++z) {
+            const auto slice = voxels.subspan(static_cast<std::size_t>(z) * slice_bytes, slice_bytes);
+            for (int r : ranks) {
+                io::aligned_buffer copy(slice.size());
+                std::memcpy(copy.data(), slice.data(), slice.size());
+                co_await boxes.data[node_of(r)]->send(
+                    data_msg{step_cut{h.step, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy)}});
             }
         }
+    }
+}
+
+// Sends one frame to its group: first the parts of its steps that the group's nodes do not hold,
+// then the frame itself to each. Returns when the last node of the group has the frame admitted
+// to its inbox (the frame's "distributed" moment).
+asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
+                                 held_step& first, held_step* second) {
+    const int group = part.group_for_frame(frame);
+    co_await send_step(hs, part, group, first);
+    if (second) co_await send_step(hs, part, group, *second);
+    const int keep_from = keep_from_after(hs.plan, frame);
+    for (int r = 0; r < part.group_size(); ++r) {
+        const int node = part.node_of(group, r);
+        co_await hs.boxes.data[static_cast<std::size_t>(node)]->send(data_msg{frame_msg{frame, part.groups(), view, keep_from}});
+        mirror_drop(hs, node, keep_from);
     }
 }
 
@@ -282,9 +330,19 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
         std::deque<held_step> held;
         int steps_taken = 0;  // steps taken from the read-ahead
         std::shared_ptr<const frame_view> last_view;
-        // What each group's previous frame with voxels showed (steps, weight), under sent_under.
-        std::vector<std::optional<std::array<double, 3>>> sent;
-        int sent_under = 0;
+        hs.on_node.resize(static_cast<std::size_t>(P));
+        if (plan.dist == distribution::direct) {  // the groups that show each step
+            std::map<int, std::vector<bool>> groups_of;
+            for (int f = 0; f < n; ++f) {
+                const frame_point& p = plan.point(f);
+                for (int st : {p.step0, p.step1}) {
+                    auto& g = groups_of[st];
+                    g.resize(static_cast<std::size_t>(L));
+                    g[static_cast<std::size_t>(plan.part.group_for_frame(f))] = true;
+                }
+            }
+            for (const auto& [st, g] : groups_of) hs.direct_sends_left[st] = static_cast<int>(std::count(g.begin(), g.end(), true));
+        }
         auto find_held = [&](int step) -> held_step& {
             for (auto& h : held)
                 if (h.step == step) return h;
@@ -354,26 +412,10 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 // In flight: this frame, the steps read ahead of it, and the frames not yet appeared.
                 ++hs.in_flight;
                 out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - steps_taken));
-                // The same voxels as the group's previous frame under this L: its nodes render the
-                // bricks they kept, nothing is cut or sent (a still volume's orbit).
-                const std::array<double, 3> shows{static_cast<double>(point.step0), static_cast<double>(point.step1), point.weight};
-                if (L != sent_under) {
-                    sent.assign(static_cast<std::size_t>(L), std::nullopt);
-                    sent_under = L;
-                }
-                auto& last = sent[static_cast<std::size_t>(rec.group)];
-                if (plan.dist != distribution::direct && last && *last == shows) {
-                    const int group = part.group_for_frame(frame);
-                    for (int r = 0; r < part.group_size(); ++r)
-                        co_await boxes.data[static_cast<std::size_t>(part.node_of(group, r))]->send(
-                            data_msg{voxels_kept{frame, L, view}});
-                } else {
-                    last = shows;
-                    co_await distribute(hs, part, frame, std::move(view), first, second);
-                }
+                co_await distribute(hs, part, frame, std::move(view), first, second);
             }
             // Steps no later frame shows go back to the pool.
-            const int keep_from = frame + 1 < n ? plan.point(frame + 1).step0 : std::numeric_limits<int>::max();
+            const int keep_from = keep_from_after(plan, frame);
             while (!held.empty() && held.front().step < keep_from) {
                 for (auto& b : held.front().data.pieces) ra.give_back(std::move(b));
                 held.pop_front();

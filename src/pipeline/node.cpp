@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <new>
+#include <utility>
 #include <span>
 #include <variant>
 
@@ -34,10 +35,28 @@ int frame_of_peer(const peer_msg& m) {
     return -1;
 }
 
-// The frame a data message belongs to.
+// The frame a data message belongs to (-1 for a step's part and the end).
 int frame_of_data(const data_msg& m) {
-    return std::visit([](const auto& x) { return x.frame; }, m);
+    if (const auto* f = std::get_if<frame_msg>(&m)) return f->frame;
+    if (const auto* k = std::get_if<frame_skipped>(&m)) return k->frame;
+    return -1;
 }
+
+// A step's voxels of this node's data box (native byte order, the series' type), held from the
+// step's first frame on this node to its last. Shared by the node's map and the frame tasks that
+// have not yet made their brick of it.
+struct step_voxels {
+    io::aligned_buffer bytes;
+    bool pooled = false;  // direct: a buffer of the host's read-ahead pool, given back when let go
+};
+
+// What a brick was made of: a frame with the same key renders the brick again.
+struct brick_key {
+    int step0 = -1, step1 = -1;
+    float weight = 0;
+    int partitions = 0;
+    bool operator==(const brick_key&) const = default;
+};
 
 // Node-local state: touched only by this node's coroutines, all on this node's thread.
 struct node_state {
@@ -55,18 +74,28 @@ struct node_state {
         std::vector<peer_msg> early;  // arrived before they were wanted
     };
     std::map<int, slot> slots;
+    // The steps this node holds its part of, by series step, with the L it was cut for; the host
+    // keeps a mirror of it (host_state::on_node) by the same rule: a part arrives, a frame's
+    // keep_from drops the steps below it.
+    struct held_step {
+        int partitions = 0;
+        std::shared_ptr<step_voxels> voxels;
+    };
+    std::map<int, held_step> steps;
     // Bricks kept from frame to frame: init reuses their memory (no fresh page faults). A spare
     // that `kept` still points to is in use.
     std::vector<std::shared_ptr<render::brick>> spare;
-    // The brick of this node's latest frame with voxels, after its init: a voxels_kept frame
-    // renders it again. Dropped when the next frame with voxels arrives (before that frame takes
-    // a brick), so a node holds no more bricks than its window.
+    // The brick of this node's latest frame that made one, after its init, and what it was made
+    // of: a frame that shows the same (a still volume's orbit, frames between the same two steps
+    // with nearest) renders it again. Dropped when the next frame that makes a brick starts, so
+    // a node holds no more bricks than its window.
     std::shared_ptr<const render::brick> kept;
+    brick_key kept_key;  // of the latest frame task spawned (its init runs before the next one's)
     // Partial images kept from frame to frame likewise (render_brick clears them).
     std::vector<tvvr::image> spare_images;
     // The blend of a frame between two steps, kept from frame to frame likewise (init copies it
-    // into the brick, so one serves every frame task in turn).
-    std::vector<std::byte> blend;
+    // into the brick, so one serves every frame task in turn; aligned for the blend's vectors).
+    io::aligned_buffer blend;
     bool peers_closed = false;  // the peer inbox closed: the run is stopping
     // A frame's peer messages for this node, +1, in the largest of its possible groups: a peer's
     // piece may arrive before this node has the frame's data (and so its L), and the router
@@ -169,6 +198,13 @@ struct node_state {
     clock::time_point last_busy_end_{};
 };
 
+// Lets go of one reference to a step's part; the last one gives a pooled read buffer back to the
+// host's read-ahead (direct). This node's thread; no suspension between the count and the send's
+// start, so exactly one holder sees itself last.
+asio::awaitable<void> let_go(node_state& st, std::shared_ptr<step_voxels> v) {
+    if (v && v.use_count() == 1 && v->pooled) co_await st.boxes.host->send(host_msg{buffer_back{std::move(v->bytes)}});
+}
+
 // Moves every message of the peer inbox into the slot of its frame. Never waits on anything but
 // the inbox (the slots are sized for a frame's messages), so it cannot hold a peer back.
 // Ends on the peers_done note the node sends itself once all its frame tasks have ended: no peer
@@ -193,9 +229,10 @@ asio::awaitable<void> peer_router(node_state& st) {
     }
 }
 
-// One frame on this node: init, ray cast, composite, deliver.
-asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int frame, data_msg data,
-                                 clock::time_point received) {
+// One frame on this node: init, ray cast, composite, deliver. `a` and `b` are the parts of the
+// frame's steps (b only when it blends), both null when it renders the node's kept brick again.
+asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
+                                 std::shared_ptr<step_voxels> a, std::shared_ptr<step_voxels> b, clock::time_point received) {
     // The permit goes back however the task ends, so the node's main loop never waits on a
     // frame that died.
     struct permit {
@@ -211,10 +248,6 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     frame_span report;
     report.distributed = st.run.since_start(received);
 
-    voxels_read* read = std::get_if<voxels_read>(&data);
-    voxels_cut* cut = std::get_if<voxels_cut>(&data);
-    // The frame's view, computed once by the host (shared, read-only).
-    const std::shared_ptr<const frame_view> view = read ? read->view : cut ? cut->view : std::get<voxels_kept>(data).view;
     if (frame == st.run.hooks.inject_failure_at && rank == 0)
         throw std::runtime_error("injected failure at frame " + std::to_string(view->point.number));
 
@@ -225,10 +258,10 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
 
     // init
     auto t = clock::now();
-    std::shared_ptr<const render::brick> b;
-    if (std::holds_alternative<voxels_kept>(data)) {  // the same voxels as the last frame: its brick stands
+    std::shared_ptr<const render::brick> brick;
+    if (!a) {  // the same voxels as the node's previous frame: its brick stands
         if (!st.kept) throw std::logic_error("frame " + std::to_string(frame) + ": no brick kept to render again");
-        b = st.kept;
+        brick = st.kept;
     } else {
         st.kept.reset();
         std::shared_ptr<render::brick> fresh;
@@ -239,26 +272,28 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
                 break;
             }
         if (!fresh) fresh = std::make_shared<render::brick>();
-        std::span<const std::byte> voxels = read ? read->buffer.span() : cut->bytes.span();
+        std::span<const std::byte> voxels = a->bytes.span();
         scalar_type type = in.type;
-        if (view->point.blends()) {  // between two steps: their voxels blended, on this node's brick
+        if (b) {  // between two steps: their voxels blended, on this node's part
             type = blend_type(in.type);
-            st.blend.resize(voxels.size() / scalar_size(in.type) * scalar_size(type));
-            blend_voxels(voxels, cut->next.span(), in.type, view->point.weight, st.blend);
-            voxels = st.blend;
+            const std::size_t bytes = voxels.size() / scalar_size(in.type) * scalar_size(type);
+            if (st.blend.capacity() < bytes) st.blend = io::aligned_buffer(bytes);
+            st.blend.resize(bytes);
+            blend_voxels(voxels, b->bytes.span(), in.type, view->point.weight, st.blend.span());
+            voxels = st.blend.span();
         }
         render::init_brick(*fresh, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
                            view->range);
         st.totals.nonfinite_voxels += fresh->nonfinite;
         st.kept = fresh;
         st.spare.push_back(fresh);  // back to the spares once this task and `kept` let go
-        b = std::move(fresh);
+        brick = std::move(fresh);
     }
     st.add_busy(stage::init, t);
     report.init_end = st.run.now();
-    if (read)  // direct: the read buffer goes back to the host's pool
-        co_await st.boxes.host->send(host_msg{buffer_back{std::move(read->buffer)}});
-    data = data_msg{};  // the voxels are in the brick now
+    // The voxels are in the brick now; a step no longer held goes back (direct: to the host's pool).
+    co_await let_go(st, std::move(a));
+    co_await let_go(st, std::move(b));
     if (lockstep) co_await st.barrier(part, frame, 0);
 
     // ray cast
@@ -275,8 +310,8 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     render::render_options ro = plan.render;
     ro.stop = &st.m.stop_flag();
     ro.preint = view->preint.get();
-    const render::render_stats cast = render::render_brick(*b, cam, view->tf, ro, partial);
-    b.reset();
+    const render::render_stats cast = render::render_brick(*brick, cam, view->tf, ro, partial);
+    brick.reset();
     if (cast.stopped) throw runtime::stopped{};  // the image is incomplete: nothing of it goes on
     st.add_busy(stage::raycast, t);
     report.raycast_end = st.run.now();
@@ -333,7 +368,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
 }
 
 // Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.
-void keep_slice_part(io::aligned_buffer& dst, const box3& box, const voxels_cut& slice, dims3 dims,
+void keep_slice_part(io::aligned_buffer& dst, const box3& box, const step_cut& slice, dims3 dims,
                      std::size_t elem) {
     const std::int64_t z = slice.box.lo[2];
     const std::size_t row = static_cast<std::size_t>(box.extent(0)) * elem;
@@ -370,57 +405,101 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
         const std::size_t elem = scalar_size(plan.input->type);
         const int P = plan.part.processors();
         int last = -1;
+        // Keeps a step's part; returns the part it replaces (one cut for another L, which a frame
+        // task may still hold), for let_go.
+        auto keep = [&](int step, int L, io::aligned_buffer bytes, bool pooled) {
+            auto& h = st.steps[step];
+            h.partitions = L;
+            return std::exchange(h.voxels, std::make_shared<step_voxels>(step_voxels{std::move(bytes), pooled}));
+        };
+        // After a frame has taken its steps: takes out those no later frame shows, for let_go.
+        auto drop_below = [&](int keep_from) {
+            std::vector<std::shared_ptr<step_voxels>> gone;
+            while (!st.steps.empty() && st.steps.begin()->first < keep_from) {
+                gone.push_back(std::move(st.steps.begin()->second.voxels));
+                st.steps.erase(st.steps.begin());
+            }
+            return gone;
+        };
         for (;;) {
             co_await st.window.acquire();
-            data_msg first = co_await inbox.receive();
+            // The parts of the frame's steps this node lacks come first, then the frame.
+            data_msg msg;
             auto t = clock::now();
-            if (std::holds_alternative<frames_over>(first)) {
+            for (;;) {
+                msg = co_await inbox.receive();
+                t = clock::now();
+                if (auto* read = std::get_if<step_read>(&msg)) {
+                    auto old = keep(read->step, read->partitions, std::move(read->buffer), read->pooled);
+                    st.add_busy(stage::receive, t);
+                    co_await let_go(st, std::move(old));
+                    continue;
+                }
+                auto* cut = std::get_if<step_cut>(&msg);
+                if (!cut) break;
+                const runtime::partition part(P, cut->partitions);
+                const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
+                if (plan.dist != distribution::slices) {
+                    auto old = keep(cut->step, cut->partitions, std::move(cut->bytes), false);
+                    st.add_busy(stage::receive, t);
+                    co_await let_go(st, std::move(old));
+                    continue;
+                }
+                // Every slice of the step arrives, in z order; keep the rows of this node's data box.
+                const int step = cut->step, L = cut->partitions;
+                io::aligned_buffer mine(static_cast<std::size_t>(box.count()) * elem);
+                const std::int64_t nz = plan.input->dims.z;
+                for (std::int64_t z = 0; z < nz; ++z) {
+                    if (z > 0) {
+                        msg = co_await inbox.receive();
+                        t = clock::now();
+                    }
+                    const step_cut* slice = std::get_if<step_cut>(&msg);
+                    if (!slice || slice->step != step || slice->partitions != L || slice->box.lo[2] != z)
+                        throw std::logic_error("a message other than slice " + std::to_string(z) + " of step " + std::to_string(step));
+                    if (z >= box.lo[2] && z < box.hi[2]) keep_slice_part(mine, box, *slice, plan.input->dims, elem);
+                    st.add_busy(stage::receive, t);
+                }
+                (void)keep(step, L, std::move(mine), false);  // slices are never pooled
+            }
+            if (std::holds_alternative<frames_over>(msg)) {
                 st.window.release();
                 break;
             }
-            const int frame = frame_of_data(first);
+            const int frame = frame_of_data(msg);
             // The host sends a node its frames in order (flow.hpp: why this cannot deadlock).
             if (frame <= last)
                 throw std::logic_error("frame " + std::to_string(frame) + " after frame " + std::to_string(last));
             last = frame;
-            const int L = std::visit([](const auto& x) { return x.partitions; }, first);
-            const runtime::partition part(P, L);
-            st.totals.group = part.group_of(node);
-            if (std::holds_alternative<frame_skipped>(first)) {  // the host could not read it; the group skips it
+            if (const auto* skipped = std::get_if<frame_skipped>(&msg)) {  // the host could not read it; the group skips it
+                st.totals.group = runtime::partition(P, skipped->partitions).group_of(node);
+                for (auto& v : drop_below(skipped->keep_from)) co_await let_go(st, std::move(v));
                 st.window.release();
                 continue;
             }
-            data_msg mine;
-            if (std::holds_alternative<voxels_kept>(first)) {
-                mine = std::move(first);
-                st.add_busy(stage::receive, t);
-            } else if (plan.dist == distribution::slices) {
-                // Every slice of the volume arrives; keep the rows of this node's data box.
-                // A blending frame's slices come twice: the first step's, then the second's.
-                const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
-                const std::size_t bytes = static_cast<std::size_t>(box.count()) * elem;
-                voxels_cut kept{frame, L, box, io::aligned_buffer(bytes), {}, 0, {}};
-                kept.view = std::get<voxels_cut>(first).view;
-                const int parts = kept.view->point.blends() ? 2 : 1;
-                if (parts == 2) kept.next = io::aligned_buffer(bytes);
-                const std::int64_t nz = plan.input->dims.z;
-                for (std::int64_t i = 0; i < parts * nz; ++i) {
-                    data_msg msg = i == 0 ? std::move(first) : co_await inbox.receive();
-                    if (i > 0) t = clock::now();
-                    const voxels_cut* slice = std::get_if<voxels_cut>(&msg);
-                    if (!slice || slice->frame != frame || slice->part != i / nz)
-                        throw std::logic_error("slice of frame " + std::to_string(frame_of_data(msg)) +
-                                               " during frame " + std::to_string(frame));
-                    if (slice->box.lo[2] >= box.lo[2] && slice->box.lo[2] < box.hi[2])
-                        keep_slice_part(slice->part == 0 ? kept.bytes : kept.next, box, *slice, plan.input->dims, elem);
-                    st.add_busy(stage::receive, t);
-                }
-                mine = std::move(kept);
-            } else {
-                mine = std::move(first);
-                st.add_busy(stage::receive, t);
+            frame_msg& fm = std::get<frame_msg>(msg);
+            const runtime::partition part(P, fm.partitions);
+            st.totals.group = part.group_of(node);
+            const frame_point& point = fm.view->point;
+            const brick_key key{point.step0, point.step1, point.weight, fm.partitions};
+            std::shared_ptr<step_voxels> a, b;
+            if (!(key == st.kept_key)) {
+                auto take = [&](int step) {
+                    const auto it = st.steps.find(step);
+                    if (it == st.steps.end() || it->second.partitions != fm.partitions)
+                        throw std::logic_error("frame " + std::to_string(frame) + ": step " + std::to_string(step) +
+                                               " is not held under L = " + std::to_string(fm.partitions));
+                    return it->second.voxels;
+                };
+                a = take(point.step0);
+                if (point.blends()) b = take(point.step1);
+                st.kept_key = key;
             }
-            scope.spawn(m, node, frame_task(st, part, frame, std::move(mine), clock::now()));
+            auto gone = drop_below(fm.keep_from);
+            st.add_busy(stage::receive, t);
+            const auto received = clock::now();
+            scope.spawn(m, node, frame_task(st, part, frame, std::move(fm.view), std::move(a), std::move(b), received));
+            for (auto& v : gone) co_await let_go(st, std::move(v));
         }
     } catch (...) {
         failure = std::current_exception();

@@ -84,9 +84,13 @@ std::uint64_t check_memory(const series& s, const run_plan& p) {
     }
     // The decoded copies of the steps held (two for a blending frame).
     const auto steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.pool_steps) + (p.blends ? 2 : 1));
-    // A blending frame's node also holds the second step's box and the blend in float.
-    const std::uint64_t per_voxel = 8ull + (p.blends ? scalar_size(blend_type(s.type)) + scalar_size(s.type) : 0ull);
-    const auto bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.window));
+    // A node keeps its parts of the steps its frames show while they show them: when a step
+    // serves more than one frame, up to node_parts_held(window) of them, and a blend (one buffer).
+    const bool parts_stay = p.blends || p.frames() > static_cast<int>(p.read_steps.size());
+    const std::uint64_t per_voxel = 8ull * static_cast<std::uint64_t>(p.window) +
+                                    (parts_stay ? scalar_size(s.type) * static_cast<std::uint64_t>(node_parts_held(p.window)) : 0ull) +
+                                    (p.blends ? scalar_size(blend_type(s.type)) : 0ull);
+    const auto bricks = checked_mul(group_voxels, per_voxel);
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.window + 2) + 1;
     const auto images = checked_mul(image, images_count);
@@ -270,10 +274,6 @@ run_plan make_plan(const series& s, const options& o) {
             p.read_steps.push_back(st);
         }
     }
-    if (o.dist == distribution::direct && (p.blends || shared_step))
-        throw tvvr::error("--distribution direct: each step's bricks go to one frame's nodes, but this timeline shows a step in "
-                          "more than one frame" + std::string(p.blends ? " (frames between steps blend two)" : "") +
-                          "; use --distribution bricks");
 
     p.dist = o.dist;
     if (o.dist == distribution::direct) {
@@ -324,9 +324,11 @@ run_plan make_plan(const series& s, const options& o) {
     p.peer_capacity = static_cast<std::size_t>(4 * max_gs);
     p.host_capacity = static_cast<std::size_t>(2 * o.processors + 2);
     // K steps read ahead, the one being distributed, the one the collector may still hold;
-    // with direct, each group's nodes keep a read buffer until their init ends.
+    // with direct, each group's nodes keep a step's read buffers until their init ends, or while
+    // their frames show it: up to 2 (window + 1) steps a group (node_parts_held).
     // A blending frame holds its two steps at once: one more.
-    p.pool_steps = o.readahead + 2 + (p.blends ? 1 : 0) + (o.dist == distribution::direct ? L : 0);
+    p.pool_steps = o.readahead + 2 + (p.blends ? 1 : 0) +
+                   (o.dist == distribution::direct ? L * (shared_step || p.blends ? node_parts_held(p.window) : 1) : 0);
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
     p.frames_in_flight_bound = o.readahead + 1 + L * (p.window + 2);

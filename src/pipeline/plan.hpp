@@ -157,6 +157,10 @@ inline constexpr double max_samples_per_ray = 1e6;
 // touched stack, coroutine frames, mailboxes and event loop.
 inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
+// The most steps a node holds its part of at once (flow.hpp: the parts stay while frames show
+// them): the two of its latest frame, the two of the next one arriving, and two for each of the
+// window's other frames that has not made its brick yet.
+constexpr int node_parts_held(int window) { return 2 * (window + 1); }
 
 // Checks `o` against `s` and derives the plan. Throws tvvr::error, one line naming the option
 // (or the file) and the problem: -P below 1, an L that does not divide P (listing the valid

@@ -161,14 +161,6 @@ BOOST_AUTO_TEST_CASE(the_plan_reads_each_step_once_and_counts_steps_and_frames_a
     const pipeline::run_plan n = pipeline::make_plan(d.s, o);
     BOOST_TEST(!n.blends);
     BOOST_TEST(n.pool_steps == o.readahead + 2);
-    // A bricked store sends each step's bricks to one frame's nodes: refused, naming the option.
-    o.dist = pipeline::distribution::direct;
-    try {
-        (void)pipeline::make_plan(d.s, o);
-        BOOST_FAIL("direct with a shared step was accepted");
-    } catch (const tvvr::error& e) {
-        BOOST_TEST(std::string(e.what()).find("--distribution direct") == 0);
-    }
 }
 
 BOOST_AUTO_TEST_CASE(interpolated_frames_at_step_times_equal_that_steps_frames, *utf::timeout(120)) {
@@ -230,6 +222,50 @@ BOOST_AUTO_TEST_CASE(every_P_and_L_give_the_same_frames_with_frames, *utf::timeo
                 BOOST_TEST_REQUIRE(c.frames.size() == 9u);
                 BOOST_TEST(c.mixed == 0);
                 for (int f = 0; f < 9; ++f) BOOST_TEST(max_difference(c.frames.at(f), one.frames.at(f)) <= 1e-5f, "frame " << f);
+            }
+        }
+}
+
+BOOST_AUTO_TEST_CASE(direct_distribution_gives_the_same_frames_with_frames_for_every_L, *utf::timeout(240)) {
+    four_steps d;
+    auto o = small_options(1, 1);
+    o.frames = 9;
+    const captured one = run_capturing(d.s, o);
+    BOOST_TEST_REQUIRE(one.frames.size() == 9u);
+    const value_range range = pipeline::resolve_range(d.s, {}).range;
+    // Each step's read buffers go to the last group that shows it, copies to the others; a node
+    // keeps them while its frames show the step, and gives them back to the pool after.
+    for (const auto interp : {pipeline::time_interpolation::linear, pipeline::time_interpolation::nearest})
+        for (const auto& [P, L] : {std::pair{2, 1}, {3, 1}, {4, 2}, {4, 4}}) {
+            const int gs = P / L;
+            const auto store = d.dir.path() / ("bricked" + std::to_string(gs));
+            if (!std::filesystem::exists(store)) convert_to_bricked(d.s, store, gs, range);
+            const series bricked = open_series({store.string()});
+            o.processors = P;
+            o.partitions = L;
+            o.dist = pipeline::distribution::direct;
+            o.interpolation = interp;
+            const pipeline::run_plan plan = pipeline::make_plan(bricked, o);
+            BOOST_TEST(plan.pool_steps == o.readahead + 2 + (plan.blends ? 1 : 0) + L * pipeline::node_parts_held(plan.window));
+            const captured c = run_capturing(bricked, o);
+            BOOST_TEST_CONTEXT((interp == pipeline::time_interpolation::linear ? "linear" : "nearest") << " P " << P << " L " << L) {
+                BOOST_TEST_REQUIRE(c.frames.size() == 9u);
+                BOOST_TEST(c.mixed == 0);
+                BOOST_TEST(c.result.steps_read == 4);
+                if (interp == pipeline::time_interpolation::linear)
+                    for (int f = 0; f < 9; ++f) BOOST_TEST(max_difference(c.frames.at(f), one.frames.at(f)) <= 1e-5f, "frame " << f);
+            }
+            if (interp == pipeline::time_interpolation::nearest) {  // frame f shows step round(3 f / 8), halfway the later
+                const int nearest[9] = {0, 0, 1, 1, 2, 2, 2, 3, 3};
+                pipeline::options plain = o;
+                plain.frames = 0;
+                plain.camera.orbit_deg_per_frame = 0;
+                for (int f : {0, 4, 8}) {
+                    pipeline::options at = plain;
+                    at.camera.azimuth_deg = o.camera.azimuth_deg + o.camera.orbit_deg_per_frame * f;
+                    const float diff = max_difference(c.frames.at(f), reference_frame(d.s, nearest[f], at));
+                    BOOST_TEST(diff <= 1e-5f, "nearest P " << P << " L " << L << " frame " << f << " differs by " << diff);
+                }
             }
         }
 }

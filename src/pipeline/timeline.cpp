@@ -4,7 +4,6 @@
 #include <cassert>
 #include <charconv>
 #include <cmath>
-#include <cstring>
 
 #include "common/error.hpp"
 
@@ -105,33 +104,6 @@ timeline make_timeline(const series& s, const std::optional<step_selection>& sel
 
 scalar_type blend_type(scalar_type t) {
     return scalar_size(t) <= 2 || t == scalar_type::f32 ? scalar_type::f32 : scalar_type::f64;
-}
-
-namespace {
-
-template <class T, class Out>
-void blend_typed(std::span<const std::byte> a, std::span<const std::byte> b, double w, std::span<std::byte> out) {
-    const std::size_t n = a.size() / sizeof(T);
-    for (std::size_t i = 0; i < n; ++i) {
-        T x, y;
-        std::memcpy(&x, a.data() + i * sizeof(T), sizeof(T));
-        std::memcpy(&y, b.data() + i * sizeof(T), sizeof(T));
-        const double dx = static_cast<double>(x);
-        const Out v = static_cast<Out>(dx + w * (static_cast<double>(y) - dx));
-        std::memcpy(out.data() + i * sizeof(Out), &v, sizeof(Out));
-    }
-}
-
-}  // namespace
-
-void blend_voxels(std::span<const std::byte> a, std::span<const std::byte> b, scalar_type t, float weight,
-                  std::span<std::byte> out) {
-    assert(a.size() == b.size() && a.size() / scalar_size(t) * scalar_size(blend_type(t)) == out.size());
-    visit_scalar(t, [&](auto x) {
-        using T = decltype(x);
-        if (blend_type(t) == scalar_type::f32) blend_typed<T, float>(a, b, weight, out);
-        else blend_typed<T, double>(a, b, weight, out);
-    });
 }
 
 }  // namespace tvvr::pipeline

@@ -73,7 +73,9 @@ scalar_type blend_type(scalar_type t);
 
 // out[i] = a[i] + weight (b[i] - a[i]), in double, stored as blend_type(t): voxel by voxel, the
 // frame between two steps. a and b hold the same box of two steps (type t, native byte order);
-// `out` holds as many voxels of blend_type(t). Pure; any thread (a node, on its own brick).
+// `out` holds as many voxels of blend_type(t). Pure; any thread (a node, on its own part).
+// Vectorised for the CPU's widest instruction set, chosen at run time (blend.cpp); the same bits
+// on every one.
 void blend_voxels(std::span<const std::byte> a, std::span<const std::byte> b, scalar_type t, float weight,
                   std::span<std::byte> out);
 

@@ -58,7 +58,7 @@ io::step_spec spec_of(const run_plan& plan, int step) {
     const series& in = *plan.input;
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     io::step_spec spec;
-    if (plan.dist == distribution::direct) {
+    if (plan.flow.dist == distribution::direct) {
         for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
     } else {
         spec.pieces.push_back({f.data, f.offset, f.length});
@@ -90,11 +90,11 @@ asio::awaitable<void> collector(host_state& hs) {
     const run_context& run = hs.run;
     host_totals& out = hs.out;
     const int n = plan.frames();
-    const int P = plan.part.processors();
-    const int w = plan.camera.width, h = plan.camera.height;
+    const int P = plan.flow.part.processors();
+    const int w = plan.view.camera.width, h = plan.view.camera.height;
     std::map<int, assembling> open;
     int frames_done = 0, nodes_done = 0;
-    while (frames_done < n || nodes_done < plan.part.processors()) {
+    while (frames_done < n || nodes_done < plan.flow.part.processors()) {
         host_msg received = co_await hs.boxes.host->receive();
         if (auto* back = std::get_if<buffer_back>(&received)) {
             hs.ra.give_back(std::move(back->buffer));
@@ -103,7 +103,7 @@ asio::awaitable<void> collector(host_state& hs) {
         if (auto* skip = std::get_if<skip_note>(&received)) {
             if (std::none_of(out.skipped.begin(), out.skipped.end(), [&](const auto& k) { return k.first == skip->step; }))
                 out.skipped.emplace_back(skip->step, std::move(skip->why));
-            if (plan.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
+            if (plan.output.write_frames) co_await asio::co_spawn(hs.writer, skip_in_output(hs.frames, skip->frame), asio::use_awaitable);
             hs.started.erase(skip->frame);
             --hs.in_flight;
             ++frames_done;
@@ -135,7 +135,7 @@ asio::awaitable<void> collector(host_state& hs) {
         if (run.hooks.on_image) run.hooks.on_image(rec.frame, a.image);
         rec.written = std::numeric_limits<double>::quiet_NaN();
         tvvr::image img = std::move(a.image);
-        if (plan.write_frames) {
+        if (plan.output.write_frames) {
             const auto view = hs.views.at(msg.frame);
             co_await asio::co_spawn(hs.writer, write_frame(hs.frames, *view, img), asio::use_awaitable);
             rec.written = run.now();
@@ -156,7 +156,7 @@ asio::awaitable<void> collector(host_state& hs) {
 // them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
 // naming the file when they are not what the header promised.
 std::vector<std::byte> decode_if_needed(const run_plan& plan, int step, const io::step_data& data) {
-    if (plan.dist == distribution::direct) return {};
+    if (plan.flow.dist == distribution::direct) return {};
     return decode_read(*plan.input, step, data.pieces[0].span());
 }
 
@@ -247,7 +247,7 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
     if (ranks.empty()) co_return;
     for (int r : ranks) hs.on_node[node_of(r)][h.step] = L;
 
-    if (plan.dist == distribution::direct) {
+    if (plan.flow.dist == distribution::direct) {
         // One group size and the group's nodes always take the same frames: all or none lack it.
         assert(static_cast<int>(ranks.size()) == gs);
         const bool last = --hs.direct_sends_left.at(h.step) == 0;
@@ -267,7 +267,7 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
         co_return;
     }
 
-    if (plan.dist == distribution::bricks) {
+    if (plan.flow.dist == distribution::bricks) {
         const decomposition& decomp = plan.decomp_for(gs);
         for (int r : ranks) {
             const box3 box = decomp.data_box(r);
@@ -325,20 +325,20 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
     std::exception_ptr failure;
     try {
         const int n = plan.frames();
-        const int P = plan.part.processors();
-        int L = plan.part.groups();
+        const int P = plan.flow.part.processors();
+        int L = plan.flow.part.groups();
         std::deque<held_step> held;
         int steps_taken = 0;  // steps taken from the read-ahead
         std::shared_ptr<const frame_view> last_view;
         hs.on_node.resize(static_cast<std::size_t>(P));
-        if (plan.dist == distribution::direct) {  // the groups that show each step
+        if (plan.flow.dist == distribution::direct) {  // the groups that show each step
             std::map<int, std::vector<bool>> groups_of;
             for (int f = 0; f < n; ++f) {
                 const frame_point& p = plan.point(f);
                 for (int st : {p.step0, p.step1}) {
                     auto& g = groups_of[st];
                     g.resize(static_cast<std::size_t>(L));
-                    g[static_cast<std::size_t>(plan.part.group_for_frame(f))] = true;
+                    g[static_cast<std::size_t>(plan.flow.part.group_for_frame(f))] = true;
                 }
             }
             for (const auto& [st, g] : groups_of) hs.direct_sends_left[st] = static_cast<int>(std::count(g.begin(), g.end(), true));
@@ -352,7 +352,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             if (m.stop_requested()) throw runtime::stopped{};
             if (run.regroup && plan.may_regroup()) {
                 const int next = run.regroup(frame, L, out.frames);
-                if (std::find(plan.allowed_L.begin(), plan.allowed_L.end(), next) == plan.allowed_L.end())
+                if (std::find(plan.flow.allowed_L.begin(), plan.flow.allowed_L.end(), next) == plan.flow.allowed_L.end())
                     throw std::logic_error("regroup: L = " + std::to_string(next) + " is not one this run allows");
                 L = next;
             }
@@ -366,13 +366,13 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 try {
                     h.data = co_await ra.next();
                     h.decoded = decode_if_needed(plan, h.step, h.data);
-                    if (plan.dist != distribution::direct) {
+                    if (plan.flow.dist != distribution::direct) {
                         frame_point on_step;
                         on_step.step0 = on_step.step1 = h.step;
                         h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step)));
                     }
                 } catch (const tvvr::error& e) {
-                    if (!plan.skip_unreadable_steps) throw;
+                    if (!plan.io.skip_unreadable_steps) throw;
                     h.unreadable = e.what();
                     for (auto& b : h.data.pieces) ra.give_back(std::move(b));
                     h.data.pieces.clear();
@@ -408,7 +408,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 hs.started[frame] = rec;
                 auto view = make_view(plan, frame, last_view.get());
                 last_view = view;
-                if (plan.write_frames) hs.views[frame] = view;
+                if (plan.output.write_frames) hs.views[frame] = view;
                 // In flight: this frame, the steps read ahead of it, and the frames not yet appeared.
                 ++hs.in_flight;
                 out.max_in_flight = std::max(out.max_in_flight, hs.in_flight + (ra.steps_read() - steps_taken));

@@ -27,11 +27,12 @@
 // Words: a *frame* is a position in the run (0 .. frames - 1, the order the host distributes
 // in); run_plan::points says which frame of the timeline it is and which steps it shows. A *step*
 // is a time step of the series: the host reads each once (run_plan::read_steps) and keeps it
-// while frames need it; each node keeps its part of it likewise (step_cut, step_read), so a step
-// crosses to a node once however many of its frames show it. A step's part travels as part of
-// the first frame that needs it (before that frame's frame_msg, to the same inbox), so "the host
-// sends a frame to every node of a group before the next frame" above includes those parts, and
-// a node takes them in its main loop while it holds the frame's permit: they wait on nothing.
+// while frames need it; each node keeps its part of it likewise (step_part, step_slice), so a step
+// crosses to a node once however many of its frames show it. A step's part travels with the
+// first frame that needs it (inside its frame_msg, or with slices just before it, to the same
+// inbox), so "the host sends a frame to every node of a group before the next frame" above
+// includes those parts, and a node takes them in its main loop while it holds the frame's permit:
+// they wait on nothing.
 #pragma once
 
 #include <chrono>
@@ -61,35 +62,38 @@ namespace tvvr::pipeline {
 // on the node must keep what it holds (keep_from): the host mirrors what each node holds by the
 // same rule, so both agree on what is there without a reply.
 //
-// A step's voxels cut from the host's read buffer: with `bricks` one message holding the node's
-// data box; with `slices` one message per z-slice of the step (box: that slice), every slice to
-// every node of the group that needs the step, in z order.
-struct step_cut {
-    int step = -1;       // the series step
-    int partitions = 1;  // the L the box was cut for (the node's group and rank follow)
+// A step's voxels of the node's data box: with `bricks` cut from the host's read buffer; with
+// `direct` the read buffer of the node's brick itself (pooled: the read-ahead's, which the node
+// gives back with buffer_back once it holds the step no longer), or a copy of it when another
+// group of the run shows the same step too (the read buffer goes to the last of them). It rides
+// in the frame message of the first frame that shows the step on this node (one message a frame,
+// as the data inbox holds one).
+struct step_part {
+    int step = -1;  // the series step
     box3 box;
     io::aligned_buffer bytes;  // huge pages for a brick: no page fault per 4 KiB (common/huge_pages.hpp)
+    bool pooled = false;
 };
-// direct: the read buffer of the node's brick of a step itself (pooled: the read-ahead's, which
-// the node gives back with buffer_back once it holds the step no longer), or a copy of it when
-// another group of the run needs the same step too (the read buffer goes to the last of them).
-struct step_read {
+// `slices`: one z-slice of a step (box: that slice), every slice to every node of the group that
+// needs the step, in z order, before the frame message; each node keeps the rows in its data box.
+struct step_slice {
     int step = -1;
-    int partitions = 1;
+    int partitions = 1;  // the L of the frame it comes before (the receiver's data box follows)
     box3 box;
-    io::aligned_buffer buffer;
-    bool pooled = true;
+    io::aligned_buffer bytes;
 };
-// A frame: what it shows (view->point: one step, or two and the weight) and how it is rendered.
-// The node renders it from the steps it holds, blending the two into its brick before the init
-// (or, when it shows the same voxels as the node's previous frame under the same L, from the brick
-// that frame's init made). After it, the node drops every step below keep_from (no later frame of
-// the run shows them).
+// A frame: what it shows (view->point: one step, or two and the weight) and how it is rendered,
+// with the parts of its steps this node does not hold yet, cut for this frame's L. The node
+// renders it from the steps it holds, blending the two into its brick before the init (or, when
+// it shows the same voxels as the node's previous frame under the same L, from the brick that
+// frame's init made). After it, the node drops every step below keep_from (no later frame of the
+// run shows them).
 struct frame_msg {
     int frame = -1;      // position in the run (index into run_plan::points)
     int partitions = 1;  // the L this frame is rendered under
     std::shared_ptr<const frame_view> view;  // the frame's camera, map, range and weight (shared, read-only)
     int keep_from = 0;
+    std::vector<step_part> parts;  // bricks, direct: new to this node (at most the frame's two)
 };
 // --on-error skip: a step of the frame could not be read; the frame is not rendered. keep_from
 // as for frame_msg.
@@ -104,7 +108,7 @@ struct frames_over {
     int frame = -1;  // none
     int partitions = 0;
 };
-using data_msg = std::variant<step_cut, step_read, frame_msg, frame_skipped, frames_over>;
+using data_msg = std::variant<step_slice, frame_msg, frame_skipped, frames_over>;
 
 // Node -> node within a group (peer inbox).
 // A layer of the partial image: what rank `from` sends in compositing round `round`.

@@ -227,11 +227,13 @@ asio::awaitable<void> skip_frame(host_state& hs, runtime::partition part, int fr
     co_await hs.boxes.host->send(host_msg{skip_note{frame, step, std::move(why)}});
 }
 
-// Sends step `h` to the nodes of `group` (under `part`) that do not hold their part of it under
-// this L yet: each node's data box cut out of it (bricks), every slice (slices), or the node's
-// brick's read buffer (direct: moved to the last group that needs the step, copied for the
-// others). Returns when the last part is admitted to its node's inbox.
-asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int group, held_step& h) {
+// Step `h` for the nodes of `group` (under `part`) that do not hold their part of it under this
+// L yet: each node's data box cut out of it (bricks) or the node's brick's read buffer (direct:
+// moved to the last group that shows the step, copied for the others), added to `parts` (by
+// rank) to ride in the frame message; with slices every slice is sent now, before it. Returns
+// when the last slice is admitted to its node's inbox.
+asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int group, held_step& h,
+                                std::vector<std::vector<step_part>>& parts) {
     const run_plan& plan = hs.plan;
     mailboxes& boxes = hs.boxes;
     const series& in = *plan.input;
@@ -260,8 +262,8 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
                 buffer = io::aligned_buffer(piece.size());
                 std::memcpy(buffer.data(), piece.data(), piece.size());
             }
-            co_await boxes.data[node_of(r)]->send(data_msg{
-                step_read{h.step, L, in.bricked->bricks[static_cast<std::size_t>(r)].box, std::move(buffer), last}});
+            parts[static_cast<std::size_t>(r)].push_back(
+                step_part{h.step, in.bricked->bricks[static_cast<std::size_t>(r)].box, std::move(buffer), last});
         }
         if (last) h.data.pieces.clear();
         co_return;
@@ -273,7 +275,7 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
             const box3 box = decomp.data_box(r);
             io::aligned_buffer cut(static_cast<std::size_t>(box.count()) * scalar_size(in.type));
             extract_box_into(cut.span(), h.voxels(), in.dims, in.type, box);
-            co_await boxes.data[node_of(r)]->send(data_msg{step_cut{h.step, L, box, std::move(cut)}});
+            parts[static_cast<std::size_t>(r)].push_back(step_part{h.step, box, std::move(cut), false});
         }
     } else {  // slices: every z-slice to every node, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
@@ -284,24 +286,27 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
                 io::aligned_buffer copy(slice.size());
                 std::memcpy(copy.data(), slice.data(), slice.size());
                 co_await boxes.data[node_of(r)]->send(
-                    data_msg{step_cut{h.step, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy)}});
+                    data_msg{step_slice{h.step, L, box3{{0, 0, z}, {in.dims.x, in.dims.y, z + 1}}, std::move(copy)}});
             }
         }
     }
 }
 
-// Sends one frame to its group: first the parts of its steps that the group's nodes do not hold,
-// then the frame itself to each. Returns when the last node of the group has the frame admitted
-// to its inbox (the frame's "distributed" moment).
+// Sends one frame to its group: with slices first the slices of its steps that the group's
+// nodes do not hold, then the frame message to each node, carrying (bricks, direct) the parts of
+// its steps that node lacks. Returns when the last node of the group has the frame admitted to
+// its inbox (the frame's "distributed" moment).
 asio::awaitable<void> distribute(host_state& hs, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
                                  held_step& first, held_step* second) {
     const int group = part.group_for_frame(frame);
-    co_await send_step(hs, part, group, first);
-    if (second) co_await send_step(hs, part, group, *second);
+    std::vector<std::vector<step_part>> parts(static_cast<std::size_t>(part.group_size()));
+    co_await send_step(hs, part, group, first, parts);
+    if (second) co_await send_step(hs, part, group, *second, parts);
     const int keep_from = keep_from_after(hs.plan, frame);
     for (int r = 0; r < part.group_size(); ++r) {
         const int node = part.node_of(group, r);
-        co_await hs.boxes.data[static_cast<std::size_t>(node)]->send(data_msg{frame_msg{frame, part.groups(), view, keep_from}});
+        co_await hs.boxes.data[static_cast<std::size_t>(node)]->send(
+            data_msg{frame_msg{frame, part.groups(), view, keep_from, std::move(parts[static_cast<std::size_t>(r)])}});
         mirror_drop(hs, node, keep_from);
     }
 }

@@ -368,7 +368,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
 }
 
 // Fills `dst` (the voxels of `box`) with the rows of one z-slice that fall inside it.
-void keep_slice_part(io::aligned_buffer& dst, const box3& box, const step_cut& slice, dims3 dims,
+void keep_slice_part(io::aligned_buffer& dst, const box3& box, const step_slice& slice, dims3 dims,
                      std::size_t elem) {
     const std::int64_t z = slice.box.lo[2];
     const std::size_t row = static_cast<std::size_t>(box.extent(0)) * elem;
@@ -423,30 +423,18 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
         };
         for (;;) {
             co_await st.window.acquire();
-            // The parts of the frame's steps this node lacks come first, then the frame.
+            // With slices the slices of the frame's steps this node lacks come first, then the frame.
             data_msg msg;
             auto t = clock::now();
             for (;;) {
                 msg = co_await inbox.receive();
                 t = clock::now();
-                if (auto* read = std::get_if<step_read>(&msg)) {
-                    auto old = keep(read->step, read->partitions, std::move(read->buffer), read->pooled);
-                    st.add_busy(stage::receive, t);
-                    co_await let_go(st, std::move(old));
-                    continue;
-                }
-                auto* cut = std::get_if<step_cut>(&msg);
-                if (!cut) break;
-                const runtime::partition part(P, cut->partitions);
-                const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
-                if (plan.flow.dist != distribution::slices) {
-                    auto old = keep(cut->step, cut->partitions, std::move(cut->bytes), false);
-                    st.add_busy(stage::receive, t);
-                    co_await let_go(st, std::move(old));
-                    continue;
-                }
+                auto* first = std::get_if<step_slice>(&msg);
+                if (!first) break;
                 // Every slice of the step arrives, in z order; keep the rows of this node's data box.
-                const int step = cut->step, L = cut->partitions;
+                const runtime::partition part(P, first->partitions);
+                const box3 box = plan.decomp_for(part.group_size()).data_box(part.rank_of(node));
+                const int step = first->step, L = first->partitions;
                 io::aligned_buffer mine(static_cast<std::size_t>(box.count()) * elem);
                 const std::int64_t nz = plan.input->dims.z;
                 for (std::int64_t z = 0; z < nz; ++z) {
@@ -454,7 +442,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
                         msg = co_await inbox.receive();
                         t = clock::now();
                     }
-                    const step_cut* slice = std::get_if<step_cut>(&msg);
+                    const step_slice* slice = std::get_if<step_slice>(&msg);
                     if (!slice || slice->step != step || slice->partitions != L || slice->box.lo[2] != z)
                         throw std::logic_error("a message other than slice " + std::to_string(z) + " of step " + std::to_string(step));
                     if (z >= box.lo[2] && z < box.hi[2]) keep_slice_part(mine, box, *slice, plan.input->dims, elem);
@@ -480,6 +468,8 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             frame_msg& fm = std::get<frame_msg>(msg);
             const runtime::partition part(P, fm.partitions);
             st.totals.group = part.group_of(node);
+            std::vector<std::shared_ptr<step_voxels>> gone;  // let go once the frame task holds its own
+            for (step_part& sp : fm.parts) gone.push_back(keep(sp.step, fm.partitions, std::move(sp.bytes), sp.pooled));
             const frame_point& point = fm.view->point;
             const brick_key key{point.step0, point.step1, point.weight, fm.partitions};
             std::shared_ptr<step_voxels> a, b;
@@ -495,7 +485,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
                 if (point.blends()) b = take(point.step1);
                 st.kept_key = key;
             }
-            auto gone = drop_below(fm.keep_from);
+            for (auto& v : drop_below(fm.keep_from)) gone.push_back(std::move(v));
             st.add_busy(stage::receive, t);
             const auto received = clock::now();
             scope.spawn(m, node, frame_task(st, part, frame, std::move(fm.view), std::move(a), std::move(b), received));

@@ -34,7 +34,7 @@ frame_output::frame_output(const run_plan& plan) : plan_(plan) {
     const bool pictures = o.output.write_frames && (o.output.format == frame_format::png || o.output.format == frame_format::both || !o.output.movie.empty());
     if (pictures && o.output.annotations.any())
         annotator_ = std::make_unique<output::annotator>(o.output.annotations, legend_of(plan.view.tf), plan.range.range, o.output.variable, o.output.background, o.view.camera.width,
-                                                         o.view.camera.height);
+                                                         o.view.camera.height, plan.view.tf.scale == render::value_scale::log);
     if (o.output.write_frames && !o.output.movie.empty() && !o.output.movie_from_files()) movie_ = std::make_unique<output::movie_writer>(o.output.movie, o.view.camera.width, o.view.camera.height, o.output.movie_settings);
 }
 
@@ -57,7 +57,7 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         attrs.camera = v.params;
         attrs.source_file = plan_.input->steps[static_cast<std::size_t>(step)].source.string();
         attrs.time = time;
-        attrs.time_label = output::time_label(time, step, steps);
+        attrs.time_label = output::time_label(plan_.output.time_axis, time, step, steps);
         attrs.transfer_function = v.tf.name;
         attrs.range_lo = range.lo;
         attrs.range_hi = range.hi;
@@ -74,6 +74,7 @@ void frame_output::write(const frame_view& v, const tvvr::image& img) {
         label.steps = steps;
         label.time = time;
         label.camera = &cam;
+        label.axis = &plan_.output.time_axis;
         if (per_step) label.own_range = range;
         std::vector<std::array<double, 4>> legend;
         if (!plan_.view.tf_keys.empty() || !plan_.view.opacity_keys.empty()) {  // the path changes the map

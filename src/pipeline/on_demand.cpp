@@ -205,8 +205,10 @@ asio::awaitable<void> view_host_main(view_host& h) {
         const decomposition& decomp = plan.decomp_for(part.group_size());
         const series& in = *plan.input;
         int frame = 0;
-        // What each group's nodes keep: the step and range of their last frame with voxels.
-        std::vector<std::optional<std::pair<int, value_range>>> kept(static_cast<std::size_t>(L));
+        // The step each group's nodes hold their parts of (flow.hpp's frame_msg: every frame
+        // keeps only the step it shows, keep_from = keep_to); a node renders its brick again when
+        // the step and range are those of its previous frame.
+        std::vector<int> held(static_cast<std::size_t>(L), -1);
         std::shared_ptr<const frame_view> last_view;
         std::optional<view_request> last_tf_of;
         render::transfer_function last_tf;
@@ -258,9 +260,8 @@ asio::awaitable<void> view_host_main(view_host& h) {
             auto view = make_request_view(plan, r, frame, last_tf, last_view.get());
             last_view = view;
             const int group = part.group_for_frame(frame);
-            auto& k = kept[static_cast<std::size_t>(group)];
-            const std::pair<int, value_range> shows{r.step, view->range};
-            const bool keeps = k && k->first == shows.first && same_range(k->second, shows.second);
+            int& k = held[static_cast<std::size_t>(group)];
+            const bool keeps = k == r.step;
             // The step's voxels, read when they are not in memory. A step that cannot be read or
             // decoded fails its own view (on_unreadable), not the run, when the caller says so.
             const cached_step* c = nullptr;
@@ -284,22 +285,19 @@ asio::awaitable<void> view_host_main(view_host& h) {
                                  static_cast<std::uint64_t>(r.camera.width) * static_cast<std::uint64_t>(r.camera.height) * 16,
                                  [&] { return tvvr::image(r.camera.width, r.camera.height); });
             ++h.in_flight;
-            if (keeps) {
-                for (int rank = 0; rank < part.group_size(); ++rank)
-                    co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
-                        data_msg{voxels_kept{frame, L, view}});
-            } else {
-                const std::span<const std::byte> voxels = c->voxels();
-                k = shows;
-                for (int rank = 0; rank < part.group_size(); ++rank) {
+            for (int rank = 0; rank < part.group_size(); ++rank) {
+                std::vector<step_part> parts;
+                if (!keeps) {
                     const box3 box = decomp.data_box(rank);
                     const std::size_t bytes = static_cast<std::size_t>(box.count()) * scalar_size(in.type);
                     io::aligned_buffer cut(bytes);
-                    extract_box_into(cut.span(), voxels, in.dims, in.type, box);
-                    co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
-                        data_msg{voxels_cut{frame, L, box, std::move(cut), {}, 0, view}});
+                    extract_box_into(cut.span(), c->voxels(), in.dims, in.type, box);
+                    parts.push_back(step_part{r.step, box, std::move(cut), false});
                 }
+                co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
+                    data_msg{frame_msg{frame, L, view, r.step, std::move(parts), r.step}});
             }
+            k = r.step;
             ++frame;
         }
         // The frames in flight finish, then the nodes end.

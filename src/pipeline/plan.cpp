@@ -95,9 +95,13 @@ memory_need need_of(const series& s, const run_plan& p, std::uint64_t held) {
     memory_need m;
     // The decoded copies of the steps held (two for a blending frame).
     m.steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.io.pool_steps) + (p.blends ? 2 : 1));
-    // A blending frame's node also holds the second step's box and the blend in float.
-    const std::uint64_t per_voxel = 8ull + (p.blends ? scalar_size(blend_type(s.type)) + scalar_size(s.type) : 0ull);
-    m.bricks = checked_mul(group_voxels, per_voxel * static_cast<std::uint64_t>(p.flow.window));
+    // A node keeps its parts of the steps its frames show while they show them: when a step
+    // serves more than one frame, up to node_parts_held(window) of them, and a blend (one buffer).
+    const bool parts_stay = p.blends || p.shared_steps;
+    const std::uint64_t per_voxel = 8ull * static_cast<std::uint64_t>(p.flow.window) +
+                                    (parts_stay ? scalar_size(s.type) * static_cast<std::uint64_t>(node_parts_held(p.flow.window)) : 0ull) +
+                                    (p.blends ? scalar_size(blend_type(s.type)) : 0ull);
+    m.bricks = checked_mul(group_voxels, per_voxel);
     const std::uint64_t images_count = static_cast<std::uint64_t>(P) * static_cast<std::uint64_t>(p.flow.window + 1) +
                                        static_cast<std::uint64_t>(L) * static_cast<std::uint64_t>(p.flow.window + 2) + 1;
     m.images = checked_mul(image, images_count);
@@ -129,9 +133,11 @@ std::string need_text(const memory_need& m, const run_plan& p) {
 void size_read_ahead(run_plan& p) {
     const int L = p.flow.allowed_L.back();
     // K steps read ahead, the one being distributed, the one the collector may still hold;
-    // with direct, each group's nodes keep a read buffer until their init ends.
+    // with direct, each group's nodes keep a step's read buffers until their init ends, or while
+    // their frames show it: up to 2 (window + 1) steps a group (node_parts_held).
     // A blending frame holds its two steps at once: one more.
-    p.io.pool_steps = p.io.readahead + 2 + (p.blends ? 1 : 0) + (p.flow.dist == distribution::direct ? L : 0);
+    p.io.pool_steps = p.io.readahead + 2 + (p.blends ? 1 : 0) +
+                      (p.flow.dist == distribution::direct ? L * (p.shared_steps || p.blends ? node_parts_held(p.flow.window) : 1) : 0);
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
     p.flow.frames_in_flight_bound = p.io.readahead + 1 + L * (p.flow.window + 2);
@@ -379,22 +385,17 @@ run_plan make_plan(const series& s, const options& o) {
             p.points.push_back(p.line.frames[static_cast<std::size_t>(n)]);
         }
     }
-    bool shared_step = false;  // some step serves more than one frame
     for (const frame_point& fp : p.points) {
         p.blends = p.blends || fp.blends();
         for (int k = 0; k < (fp.blends() ? 2 : 1); ++k) {
             const int st = k == 0 ? fp.step0 : fp.step1;
             if (!p.read_steps.empty() && st <= p.read_steps.back()) {  // the frames' steps increase
-                shared_step = true;  // an earlier frame showed it too
+                p.shared_steps = true;  // an earlier frame showed it too
                 continue;
             }
             p.read_steps.push_back(st);
         }
     }
-    if (f.dist == distribution::direct && (p.blends || shared_step))
-        throw tvvr::error("--distribution direct: each step's bricks go to one frame's nodes, but this timeline shows a step in "
-                          "more than one frame" + std::string(p.blends ? " (frames between steps blend two)" : "") +
-                          "; use --distribution bricks");
 
     if (f.dist == distribution::direct) {
         if (!s.bricked)

@@ -95,6 +95,7 @@ struct run_plan {
     std::vector<frame_point> points;  // points[frame]: the timeline frame the run renders at position frame
     std::vector<int> read_steps;    // the series steps the frames need, increasing: each is read once
     bool blends = false;            // some frame blends two steps (the host holds two at once)
+    bool shared_steps = false;      // some step serves more than one frame (the nodes keep its parts)
 
     // The parts, each as its module's settings type, checked, with what it implies. Each is the
     // options' part as asked, taken whole (make_plan copies no field one by one).
@@ -171,6 +172,10 @@ inline constexpr double max_samples_per_ray = 1e6;
 // touched stack, coroutine frames, mailboxes and event loop.
 inline constexpr std::uint64_t node_overhead_bytes = 1u << 20;
 inline constexpr double max_samples_per_frame = 1e12;
+// The most steps a node holds its part of at once (flow.hpp: the parts stay while frames show
+// them): the two of its latest frame, the two of the next one arriving, and two for each of the
+// window's other frames that has not made its brick yet.
+constexpr int node_parts_held(int window) { return 2 * (window + 1); }
 
 // What the heap holds beyond the buffers alive, in make_plan's memory check: glibc keeps freed
 // memory in its arenas (common/huge_pages.hpp's keep_freed_memory), one arena per thread that

@@ -28,12 +28,17 @@ void add_info_command(CLI::App& app, context& ctx) {
     add_input_options(sub, *o, true, "value range lo,hi (instead of headers or a scan)");
     sub->callback([o, &ctx] {
         if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
-        const raw_options raw = parse_input_options(*o);
+        raw_options raw = parse_input_options(*o);
+        // Several variables and no --var: info describes the first and lists them all (render
+        // asks which one).
+        raw.first_of_several = true;
         const series s = open_input(*o, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");
         const auto r = pipeline::resolve_range(s, {.option = raw.range});
         std::printf("format:   %s\n", s.format.c_str());
-        if (!s.variable.empty()) std::printf("variable: %s\n", s.variable.c_str());
+        if (!s.variable.empty())
+            std::printf("variable: %s%s\n", s.variable.c_str(),
+                        raw.variable.empty() && s.arrays.size() > 1 ? " (the first of those listed below; --var chooses)" : "");
         std::printf("steps:    %d\n", s.size());
         std::printf("first:    %s\nlast:     %s\n", s.steps.front().source.string().c_str(),
                     s.steps.back().source.string().c_str());

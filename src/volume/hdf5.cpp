@@ -298,7 +298,7 @@ std::vector<described> describe_hdf5(const fs::path& path, const raw_options& op
     const variable_spec spec = parse_variable(opt.variable);
     std::string want = spec.name;
     if (want.empty()) {
-        if (found.size() != 1)
+        if (found.size() != 1 && !(opt.first_of_several && !found.empty()))
             throw error(name + ": give the dataset with --var /path (" + listing(found) + ")");
         want = found.front().path;
     }

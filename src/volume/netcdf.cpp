@@ -232,7 +232,8 @@ std::vector<described> describe_netcdf(const fs::path& path, const raw_options& 
     const variable_spec spec = parse_variable(opt.variable);
     std::string want = spec.name;
     if (want.empty()) {
-        if (found.size() != 1) throw error(name + ": give the variable with --var NAME (" + listing() + ")");
+        if (found.size() != 1 && !(opt.first_of_several && !found.empty()))
+            throw error(name + ": give the variable with --var NAME (" + listing() + ")");
         want = found.front().name;
     }
     if (std::none_of(found.begin(), found.end(), [&](const candidate& c) { return c.name == want; }))

@@ -24,6 +24,7 @@ struct raw_options {
     std::optional<std::array<double, 3>> spacing;  // --spacing X,Y,Z: every step's, instead of the files'
     std::optional<std::array<double, 3>> origin;   // --origin X,Y,Z: every step's, instead of the files'
     bool skip_unreadable = false;       // --on-error skip: a file that cannot be opened is left out, named
+    bool first_of_several = false;      // tvvr info: with several variables that fit and no --var, the first (not an error)
 };
 
 // dims and type read from a name like "skull_256x256x256_uint8.raw" (Open SciVis datasets).

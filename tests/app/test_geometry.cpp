@@ -239,6 +239,21 @@ BOOST_AUTO_TEST_CASE(info_lists_every_array_with_type_components_units_and_range
     BOOST_TEST_REQUIRE(nc.status == 0, nc.err);
     BOOST_TEST(nc.out.find("  density (read): float, 1 component, units kg m-3, range ") != std::string::npos, nc.out);
     BOOST_TEST(nc.out.find(", z=8,y=10,x=12\n") != std::string::npos, nc.out);
+    // Several variables and no --var: info describes the first and lists both (render refuses,
+    // naming them); the other's range is its own, as info --var gives it.
+    const auto two = run_with_out({"info", source("formats/netcdf/classic_4d.nc")}, d, "two_nc");
+    BOOST_TEST_REQUIRE(two.status == 0, two.err);
+    BOOST_TEST(two.out.find("variable: temp (the first of those listed below; --var chooses)\n") != std::string::npos, two.out);
+    BOOST_TEST(two.out.find("arrays:   2\n") != std::string::npos, two.out);
+    BOOST_TEST(two.out.find("  temp (read): float, 1 component, range ") != std::string::npos, two.out);
+    BOOST_TEST(two.out.find("  salt: float, 1 component, range ") != std::string::npos, two.out);
+    const auto salt = run_with_out({"info", source("formats/netcdf/classic_4d.nc"), "--var", "salt"}, d, "salt");
+    BOOST_TEST_REQUIRE(salt.status == 0, salt.err);
+    BOOST_TEST(salt.out.find("variable: salt\n") != std::string::npos, salt.out);
+    BOOST_TEST(salt.out.find("  salt (read): float") != std::string::npos, salt.out);
+    const auto refused = run_tvvr({"render", source("formats/netcdf/classic_4d.nc"), "--no-output"}, d / "err");
+    BOOST_TEST(refused.status == 1);
+    BOOST_TEST(refused.err.find("give the variable with --var NAME") != std::string::npos, refused.err);
     // A format of one unnamed volume says so.
     const auto nrrd = run_with_out({"info", source("formats/ref/float_0.nrrd")}, d, "nrrd");
     BOOST_TEST_REQUIRE(nrrd.status == 0, nrrd.err);

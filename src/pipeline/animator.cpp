@@ -22,6 +22,16 @@ void mailboxes::close_all() {
     host->close();
 }
 
+mailboxes mailboxes::for_plan(const run_plan& plan) {
+    mailboxes boxes;
+    for (int i = 0; i < plan.flow.part.processors(); ++i) {
+        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.flow.data_capacity));
+        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.flow.peer_capacity));
+    }
+    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.flow.host_capacity);
+    return boxes;
+}
+
 result animate(const run_plan& plan, const progress_fn& on_frame, const run_hooks& hooks, const regroup_fn& regroup) {
     result r = run_animation(plan, on_frame, hooks, regroup);
     if (r.error) std::rethrow_exception(r.error);
@@ -59,13 +69,7 @@ result run_animation(const run_plan& plan, const progress_fn& on_frame, const ru
         return next;
     };
     runtime::machine m({.nodes = P, .pin = plan.flow.pin});
-    mailboxes boxes;
-    for (int i = 0; i < P; ++i) {
-        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.flow.data_capacity));
-        // A frame's pieces from every peer fit, so a fast peer never waits on a slow receiver's router.
-        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.flow.peer_capacity));
-    }
-    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.flow.host_capacity);
+    mailboxes boxes = mailboxes::for_plan(plan);
 
     // The I/O manager and its read-ahead belong to the host's loop; they are built here, before
     // the host's thread starts, so a stop hook can reach them.

@@ -183,6 +183,9 @@ struct mailboxes {
     std::vector<std::unique_ptr<runtime::mailbox<peer_msg>>> peer;  // per node
     std::unique_ptr<runtime::mailbox<host_msg>> host;
     void close_all();
+    // Every node's data and peer inbox and the host's, of the plan's capacities (a frame's
+    // pieces from every peer fit, so a fast peer never waits on a slow receiver's router).
+    static mailboxes for_plan(const run_plan& plan);
 };
 
 // What the host measures; written on the host thread only, read after the run.

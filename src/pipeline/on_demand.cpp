@@ -81,12 +81,7 @@ std::shared_ptr<const frame_view> make_request_view(const run_plan& plan, const 
     v->camera = camera_of(*plan.input, v->params, v->point);  // each step where its geometry puts it
     v->tf = std::move(tf);
     v->range = r.range ? *r.range : plan.range_of(v->point);
-    if (plan.view.render.preintegrated) {
-        if (previous && previous->preint && previous->tf == v->tf) v->preint = previous->preint;
-        else
-            v->preint = std::make_shared<const render::preint_table>(
-                render::make_preint_table(v->tf, plan.view.render.step_voxels / 2, plan.view.render.preint_table_size));
-    }
+    v->preint = preint_of(plan, v->tf, previous);
     return v;
 }
 
@@ -325,12 +320,7 @@ views_result serve_views(const run_plan& plan, const render::tf_request& tf_base
     const int P = plan.flow.part.processors();
     views_result res;
     runtime::machine m({.nodes = P, .pin = plan.flow.pin});
-    mailboxes boxes;
-    for (int i = 0; i < P; ++i) {
-        boxes.data.push_back(std::make_unique<runtime::mailbox<data_msg>>(plan.flow.data_capacity));
-        boxes.peer.push_back(std::make_unique<runtime::mailbox<peer_msg>>(plan.flow.peer_capacity));
-    }
-    boxes.host = std::make_unique<runtime::mailbox<host_msg>>(plan.flow.host_capacity);
+    mailboxes boxes = mailboxes::for_plan(plan);
     io::io_manager io(m.host_context(), plan.io);
     const run_hooks hooks;
     const progress_fn no_progress;

@@ -583,6 +583,14 @@ render::camera run_plan::camera_for(const frame_point& p) const {
     return camera_of(*input, params_for(p), p);
 }
 
+std::shared_ptr<const render::preint_table> preint_of(const run_plan& plan, const render::transfer_function& tf,
+                                                     const frame_view* previous) {
+    if (!plan.view.render.preintegrated) return nullptr;
+    if (previous && previous->preint && previous->tf == tf) return previous->preint;
+    return std::make_shared<const render::preint_table>(
+        render::make_preint_table(tf, plan.view.render.step_voxels / 2, plan.view.render.preint_table_size));
+}
+
 std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous) {
     auto v = std::make_shared<frame_view>();
     v->frame = frame;
@@ -591,12 +599,7 @@ std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, con
     v->camera = camera_of(*plan.input, v->params, v->point);
     v->tf = plan.tf_of(v->point);
     v->range = plan.range_of(v->point);
-    if (plan.view.render.preintegrated) {
-        if (previous && previous->preint && previous->tf == v->tf) v->preint = previous->preint;
-        else
-            v->preint = std::make_shared<const render::preint_table>(
-                render::make_preint_table(v->tf, plan.view.render.step_voxels / 2, plan.view.render.preint_table_size));
-    }
+    v->preint = preint_of(plan, v->tf, previous);
     return v;
 }
 

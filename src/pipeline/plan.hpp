@@ -160,6 +160,11 @@ struct frame_view {
 // the map is the same, so a run builds one per map, not one per frame. Host thread.
 std::shared_ptr<const frame_view> make_view(const run_plan& plan, int frame, const frame_view* previous);
 
+// The pre-integration table of `tf` with --sampling preintegrated (the previous view's when its
+// map is the same: one table per map change, not per frame); null otherwise.
+std::shared_ptr<const render::preint_table> preint_of(const run_plan& plan, const render::transfer_function& tf,
+                                                     const frame_view* previous);
+
 // The camera of timeline frame `p` with parameters `c`: the view is set up on the first step's
 // world box and stays there; the frame's step is drawn where its own spacing and origin put it.
 render::camera camera_of(const series& s, const camera_params& c, const frame_point& p);

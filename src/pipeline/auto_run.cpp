@@ -9,17 +9,13 @@
 #include <map>
 
 #include "common/error.hpp"
+#include "common/format_number.hpp"
 #include "pipeline/auto_partition.hpp"
 
 namespace tvvr::pipeline {
 
 namespace {
 
-std::string fmt(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", v);
-    return b;
-}
 
 const model::prediction* row_of(const model::sweep& s, int L) {
     for (const auto& r : s.rows)
@@ -42,16 +38,16 @@ model::cache_key cache_key_of(const run_plan& plan) {
             {"dims", dims},
             {"type", std::string(scalar_name(s.type))},
             {"image", image},
-            {"step", fmt(ro.step_voxels)},
+            {"step", format_g(ro.step_voxels)},
             {"shading", ro.shaded ? "on" : "off"},
             {"sampling", std::string(name_in(render::sampling_names, render::sampling_of(ro)))},
-            {"ert", fmt(ro.ert)},
+            {"ert", format_g(ro.ert)},
             {"transfer_function", plan.view.transfer_function.preset_or_path},
             {"distribution", distribution_name(plan.flow.dist)},
             {"sync", sync_name(plan.flow.sync)},
             {"compositor", std::to_string(static_cast<int>(plan.flow.compositor))},
             {"io", std::to_string(static_cast<int>(plan.io.backend)) + (plan.io.direct ? " direct" : "") + " " +
-                       fmt(plan.io.bandwidth_mbps) + " MB/s"}};
+                       format_g(plan.io.bandwidth_mbps) + " MB/s"}};
 }
 
 namespace {

@@ -15,6 +15,7 @@
 #include "common/checked.hpp"
 #include "common/divisors.hpp"
 #include "common/error.hpp"
+#include "common/format_number.hpp"
 #include "common/memory.hpp"
 #include "common/write_file.hpp"
 #include "metrics/csv.hpp"
@@ -22,11 +23,6 @@
 namespace tvvr::pipeline {
 namespace {
 
-std::string fmt(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", v);
-    return b;
-}
 
 std::string list(const std::vector<int>& v) {
     std::string out;
@@ -365,7 +361,7 @@ run_plan make_plan(const series& s, const options& o) {
     const render::render_options& ro = o.view.render;
     if (ro.preintegrated && ro.step_voxels > 2 && max_gs > 1)
         throw tvvr::error("--sampling " + std::string(name_in(render::sampling_names, render::sampling_of(ro))) +
-                          " with --step " + fmt(ro.step_voxels) + ": a frame split into " + std::to_string(max_gs) +
+                          " with --step " + format_g(ro.step_voxels) + ": a frame split into " + std::to_string(max_gs) +
                           " bricks needs a step of at most 2 voxels (a segment reaches half a step past its sample; the ghost layer is one "
                           "voxel deep)");
     if (f.dist == distribution::direct && p.may_regroup())
@@ -466,7 +462,7 @@ run_plan make_plan(const series& s, const options& o) {
         const int last = std::max(1, p.line.size() - 1);
         const double end = cam.azimuth_deg + cam.orbit_deg_per_frame * last;
         if (!(std::abs(end) <= render::max_azimuth_deg))
-            throw tvvr::error("--orbit " + fmt(cam.orbit_deg_per_frame) + ": the azimuth reaches " + fmt(end) +
+            throw tvvr::error("--orbit " + format_g(cam.orbit_deg_per_frame) + ": the azimuth reaches " + format_g(end) +
                               " degrees at frame " + std::to_string(last) + ", beyond +-1e9 (the limit)");
         v.path = render::orbit_path(cam, cam.orbit_deg_per_frame, p.line.size() - 1);
     }
@@ -486,7 +482,7 @@ run_plan make_plan(const series& s, const options& o) {
             (void)p.camera_for(fp);
         } catch (const tvvr::error& e) {
             const std::string where = !v.camera_path.empty() ? v.camera_path.string()
-                                      : cam.orbit_deg_per_frame != 0 ? "--orbit " + fmt(cam.orbit_deg_per_frame)
+                                      : cam.orbit_deg_per_frame != 0 ? "--orbit " + format_g(cam.orbit_deg_per_frame)
                                                                      : std::string("the camera");
             throw tvvr::error(where + ": at frame " + std::to_string(fp.number) + ": " + e.what());
         }

@@ -6,17 +6,9 @@
 #include <string>
 
 #include "common/error.hpp"
+#include "common/format_number.hpp"
 
 namespace tvvr::render {
-namespace {
-
-std::string fmt(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%g", v);
-    return b;
-}
-
-}  // namespace
 
 void check(const view_settings& v) {
     if (!(v.render.step_voxels > 0 && v.render.step_voxels <= 64))
@@ -32,14 +24,14 @@ void check(const view_settings& v) {
     if (!std::isfinite(c.azimuth_deg)) throw tvvr::error("--azimuth: must be a finite number of degrees");
     if (!std::isfinite(c.elevation_deg)) throw tvvr::error("--elevation: must be a finite number of degrees");
     if (!std::isfinite(c.distance)) throw tvvr::error("--distance: must be finite");
-    if (!(c.distance > 0)) throw tvvr::error("--distance " + fmt(c.distance) + ": must be positive");
+    if (!(c.distance > 0)) throw tvvr::error("--distance " + format_g(c.distance) + ": must be positive");
     if (!(c.fov_deg > 0 && c.fov_deg < 180))
-        throw tvvr::error("--fov " + fmt(c.fov_deg) + ": the field of view must lie in (0, 180) degrees");
+        throw tvvr::error("--fov " + format_g(c.fov_deg) + ": the field of view must lie in (0, 180) degrees");
     const auto& u = c.up;
     if (u[0] == 0 && u[1] == 0 && u[2] == 0) throw tvvr::error("--up 0,0,0: must not be zero");
     if (!std::isfinite(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]))
-        throw tvvr::error("--up " + fmt(u[0]) + "," + fmt(u[1]) + "," + fmt(u[2]) + ": its length overflows a double");
-    if (!(c.zoom > 0 && std::isfinite(c.zoom))) throw tvvr::error("--zoom " + fmt(c.zoom) + ": must be positive and finite");
+        throw tvvr::error("--up " + format_g(u[0]) + "," + format_g(u[1]) + "," + format_g(u[2]) + ": its length overflows a double");
+    if (!(c.zoom > 0 && std::isfinite(c.zoom))) throw tvvr::error("--zoom " + format_g(c.zoom) + ": must be positive and finite");
     if (!std::isfinite(c.roll_deg)) throw tvvr::error("--roll: must be a finite number of degrees");
     if (!std::isfinite(c.orbit_deg_per_frame)) throw tvvr::error("--orbit: must be a finite number of degrees");
 }

@@ -15,6 +15,7 @@
 #include <regex>
 #include <thread>
 
+#include "child_server.hpp"
 #include "client.hpp"
 #include "fixtures.hpp"
 #include "common/image.hpp"
@@ -24,38 +25,14 @@
 #include "support/temp_dir.hpp"
 
 using tvvr::test::get;
+using tvvr::test::port_of;
+using tvvr::test::wait_for_url;
 using tvvr::test::solid;
 using tvvr::test::ws_client;
 using tvvr::testing::run_tvvr;
 
 namespace {
 
-std::string slurp(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-// The URL of the line `tvvr: live view at URL` once the child has printed it ("" if it never does).
-std::string wait_for_url(const std::filesystem::path& err, pid_t pid) {
-    for (int i = 0; i < 3000; ++i) {
-        const std::string log = slurp(err);
-        if (const auto p = log.find("tvvr: live view at "); p != std::string::npos) {
-            const auto end = log.find('\n', p);
-            if (end != std::string::npos) return log.substr(p + 19, end - p - 19);
-        }
-        if (::kill(pid, 0) != 0) return {};
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a child's output
-    }
-    return {};
-}
-
-std::uint16_t port_of(const std::string& url) {
-    std::smatch m;
-    const std::regex re(R"(^http://[^/]*:(\d+)/)");
-    return std::regex_search(url, m, re) ? static_cast<std::uint16_t>(std::stoi(m[1])) : 0;
-}
 
 
 }  // namespace
@@ -410,5 +387,5 @@ BOOST_AUTO_TEST_CASE(the_live_view_keys_frames_by_their_number_on_the_timeline_n
     BOOST_TEST(r.status == 0, r.err);
     BOOST_TEST(frames_done == 6);
     BOOST_TEST(last == 200);
-    BOOST_TEST((!last_body.empty() && last_body == slurp(out / tvvr::output::frame_name(5, tvvr::output::format::png))));
+    BOOST_TEST((!last_body.empty() && last_body == tvvr::test::read_all(out / tvvr::output::frame_name(5, tvvr::output::format::png))));
 }

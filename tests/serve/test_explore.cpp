@@ -14,6 +14,7 @@
 #include <sstream>
 #include <thread>
 
+#include "child_server.hpp"
 #include "client.hpp"
 #include "server_helpers.hpp"
 #include "output/frame.hpp"
@@ -22,30 +23,13 @@
 #include "support/temp_dir.hpp"
 
 using tvvr::test::get;
+using tvvr::test::wait_for_port;
 using tvvr::test::raw_request;
 using tvvr::test::ws_client;
 using tvvr::testing::run_tvvr;
 
 namespace {
 
-std::string slurp(const std::filesystem::path& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-std::uint16_t wait_for_port(const std::filesystem::path& err, pid_t pid) {
-    const std::regex re(R"(tvvr: live view at http://127\.0\.0\.1:(\d+)/\n)");
-    for (int i = 0; i < 3000; ++i) {
-        std::smatch m;
-        const std::string log = slurp(err);
-        if (std::regex_search(log, m, re)) return static_cast<std::uint16_t>(std::stoi(m[1]));
-        if (::kill(pid, 0) != 0) return 0;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling a child's output
-    }
-    return 0;
-}
 
 // A series of 4 steps of 24^3 f32 (tvvr synth), made once per test in `dir`.
 std::filesystem::path make_series(const tvvr::test::temp_dir& tmp) {

@@ -11,17 +11,15 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
-#include "common/stream_text.hpp"
 #include "common/list_dir.hpp"
 #include "common/out_of_memory.hpp"
 #include "common/parse_json.hpp"
+#include "common/read_file.hpp"
 #include "common/stop_signal.hpp"
 #include "common/write_file.hpp"
 #include "volume/series.hpp"
@@ -231,11 +229,8 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
 }
 
 series open_bricked_store(const fs::path& index) {
-    std::ifstream f(index);
-    if (!f) throw error(index.string() + ": cannot open");
-    std::stringstream text;
-    text << f.rdbuf();
-    const auto j = parse_json(text_of(text), index.string());
+    // Bounded, and a FIFO or a device refused at once (common/read_file.hpp).
+    const auto j = parse_json(read_control_file(index, json_limit_bytes, "a tvvr bricked store index (JSON)"), index.string());
     auto bad = [&](const std::string& what) { return error(index.string() + ": " + what); };
     try {
         if (j.at("format") != "tvvr-bricked" || j.at("version") != 1) throw bad("not a tvvr bricked index (version 1)");

@@ -404,15 +404,17 @@ BOOST_AUTO_TEST_CASE(p_is_bounded_by_the_machine_and_by_the_volume_naming_the_op
 }
 
 BOOST_AUTO_TEST_CASE(every_control_file_that_is_a_fifo_a_device_or_too_large_is_one_line_at_once, *boost::unit_test::timeout(300)) {
-    // The manifest was read whole before its 1 MiB check, and `tvvr view --metrics` read without
-    // a bound: a FIFO hung, /dev/zero or an 8 GiB file was read until memory ran out. Each is one
-    // line now, within the deadline (20 s: a hang or a read of gigabytes fails it), naming the
-    // file and the limit.
+    // The manifest was read whole before its 1 MiB check, and `tvvr view --metrics` and a bricked
+    // store's index without a bound: a FIFO hung, /dev/zero or an 8 GiB file was read until memory
+    // ran out. Each is one line now, within the deadline (20 s: a hang or a read of gigabytes fails
+    // it), naming the file and the limit.
     temp_dir d;
     synth(d, "in", "8", "u8", 2);
     const std::string in = (d / "in").string();
     BOOST_TEST_REQUIRE(run_tvvr({"render", in, "-o", (d / "o").string(), "-P", "2", "--image", "16x16", "-q"}, d / "err").status == 0);
     const std::string manifest = read_all(d / "o/tvvr_run.json");
+    const auto converted = run_tvvr({"convert", in, "-o", (d / "store").string(), "--bricks", "2"}, d / "err");
+    BOOST_TEST_REQUIRE(converted.status == 0, converted.err);
     auto fifo = [](const fs::path& p) { BOOST_TEST_REQUIRE(mkfifo(p.c_str(), 0644) == 0); };
     auto sparse = [](const fs::path& p, std::uintmax_t bytes) {  // holes: no disk, no memory
         std::ofstream(p.string()).put('{');
@@ -440,6 +442,12 @@ BOOST_AUTO_TEST_CASE(every_control_file_that_is_a_fifo_a_device_or_too_large_is_
          [&](const fs::path& f) {
              return std::vector<std::string>{"model", "predict", "--calibration", f.string(), "-P", "2", "-N", "4"};
          }},
+        {"a tvvr bricked store index (JSON)",  // a convert's bricked.json, read by info and render
+         [&](const fs::path& f) {
+             fs::remove(d / "store/bricked.json");
+             fs::create_symlink(f, d / "store/bricked.json");
+             return std::vector<std::string>{"info", (d / "store").string()};
+         }},
     };
     struct file {
         std::string name;
@@ -457,7 +465,8 @@ BOOST_AUTO_TEST_CASE(every_control_file_that_is_a_fifo_a_device_or_too_large_is_
             const fs::path p = d / ("control_" + std::to_string(n++));
             f.make(p);
             const bool is_manifest = k.what == "a tvvr run manifest";
-            const fs::path named = is_manifest ? d / "o/tvvr_run.json" : p;
+            const bool is_index = k.what == "a tvvr bricked store index (JSON)";
+            const fs::path named = is_manifest ? d / "o/tvvr_run.json" : is_index ? d / "store/bricked.json" : p;
             const auto r = run_tvvr(k.args(p), d / "err", {}, {}, std::chrono::seconds(20));
             BOOST_TEST_CONTEXT(k.what << ", " << f.name << ": " << r.err) {
                 BOOST_TEST(!r.timed_out);
@@ -537,6 +546,21 @@ BOOST_AUTO_TEST_CASE(crf_outside_its_codecs_bounds_is_a_usage_error) {
                 BOOST_TEST(r.err.find("(see tvvr render --help)") != std::string::npos);
                 BOOST_TEST(!fs::exists(d / "o"));
             }
+        }
+    }
+    // explore writes no movie, but the render command line it offers carries --movie and --crf:
+    // they are refused as render refuses them, before it listens (it took --crf 52 and served).
+    for (const auto& x : cases) {
+        if (x.status == 0) continue;
+        std::vector<std::string> a = {"explore", (d / "in").string(), "--image", "16x16", "--crf", x.crf};
+        if (!x.movie.empty()) a.insert(a.end(), {"--movie", x.movie});
+        const auto r = run_tvvr(a, d / "err", {}, {}, std::chrono::seconds(20));
+        BOOST_TEST_CONTEXT("explore " << x.movie << " --crf " << x.crf << ": " << r.err) {
+            BOOST_TEST(!r.timed_out);
+            BOOST_TEST(r.status == 2);
+            BOOST_TEST(lines_of(r.err) == 1u);
+            BOOST_TEST(r.err.find("tvvr: " + x.why) == 0u);
+            BOOST_TEST(r.err.find("(see tvvr explore --help)") != std::string::npos);
         }
     }
 }

@@ -11,6 +11,7 @@
 #include "app/signals.hpp"
 #include "common/error.hpp"
 #include "pipeline/on_demand.hpp"
+#include "output/settings.hpp"
 #include "pipeline/plan.hpp"
 #include "render/transfer_function.hpp"
 #include "serve/explore.hpp"
@@ -56,7 +57,9 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     o.steps.reset();
     o.frames = 0;
     o.catch_signals = false;  // the server takes the signals
-    // The output part only goes into the render command line the page offers.
+    // The output part only goes into the render command line the page offers: checked as render
+    // checks it (--crf within its codec's bounds, --fps...), so that the line it offers runs.
+    output::check(o.output);
     const std::array<float, 3> background = o.output.background;
     o.output = output::settings{};
     o.output.write_frames = false;

@@ -433,7 +433,13 @@ output_decision decide_output(const series& s, const options& o, existing_frames
         if (resume) {
             d.resuming = true;
             for (int frame : all_steps()) {
-                auto valid = [&](output::format f) { return output::is_valid_frame(o.output.out_dir / output::frame_name(frame, f)); };
+                // A frame kept is the run's own file: a link in its place (to a frame of another
+                // run, or to anything else) is rendered again, and the rename replaces the link.
+                auto valid = [&](output::format f) {
+                    const std::filesystem::path file = o.output.out_dir / output::frame_name(frame, f);
+                    std::error_code ec;
+                    return std::filesystem::is_regular_file(std::filesystem::symlink_status(file, ec)) && output::is_valid_frame(file);
+                };
                 const bool done = (o.output.format == frame_format::png || o.output.format == frame_format::none || valid(output::format::exr)) &&
                                   (o.output.format == frame_format::exr || o.output.format == frame_format::none || valid(output::format::png));
                 if (done) ++d.kept;

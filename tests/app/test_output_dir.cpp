@@ -342,6 +342,18 @@ BOOST_AUTO_TEST_CASE(a_planted_temporary_link_is_never_written_through_nor_renam
     BOOST_TEST_REQUIRE(resumed.status == 0, resumed.err);
     BOOST_TEST(resumed.out.find("3 of 4 frames are there and valid; rendering 1") != std::string::npos, resumed.out);
     frames_are_the_references();
+    // A frame made a link to a valid frame elsewhere (another run's, an archive's) is not the
+    // run's own: --resume renders it again, the rename replaces the link, its target stays. It
+    // was kept ("4 of 4"), the link left in the frame's place.
+    fs::copy_file(d / "ref/frame_0001.png", d / "elsewhere.png");
+    fs::remove(d / "o/frame_0001.png");
+    fs::create_symlink(d / "elsewhere.png", d / "o/frame_0001.png");
+    const std::string elsewhere = read_all(d / "elsewhere.png");
+    const auto relinked = render(d, "in", "o", {"--resume", "--format", "png", "--metrics", (d / "o/m.csv").string()});
+    BOOST_TEST_REQUIRE(relinked.status == 0, relinked.err);
+    BOOST_TEST(relinked.out.find("3 of 4 frames are there and valid; rendering 1") != std::string::npos, relinked.out);
+    frames_are_the_references();
+    BOOST_TEST(read_all(d / "elsewhere.png") == elsewhere);
 }
 
 BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_naming_the_holders_pid,

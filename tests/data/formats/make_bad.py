@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes the format cases of tests/data/bad/ (fmt_*) from the good fixtures beside this script:
 truncated, corrupted and contradictory files of every new reader. Development time only; the
-app suite (tests/app/test_bad_inputs.cpp) reads the committed files."""
+app suite (tests/app/test_bad_readers.cpp) reads the committed files."""
 import os
 import shutil
 

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes the fixtures of per-step geometry and of the series rules of directories (issue 27)
 with netCDF4, as other programs write them, and copies of VTK-written files
-(tests/app/test_geometry.cpp, tests/app/test_bad_inputs.cpp). Development time only; the tests
+(tests/app/test_geometry.cpp, tests/app/test_bad_readers.cpp). Development time only; the tests
 read the committed files.
   geometry/spacing/step_{0,1}.nc  the same values; step 1's coordinates have twice the spacing
   geometry/moved/step_{0,1}.nc    the same values; step 1's origin is 4 further along y

@@ -1,172 +1,25 @@
-// Every bad input of tests/data/bad/ (and the ones made here) through the real tvvr binary: one
-// line on stderr naming the file or option and the problem, a non-zero exit, no signal, no hang,
-// no core dump, and nothing left in the output directory.
+// The bad volume inputs through the real tvvr binary: every malformed file of tests/data/bad/
+// (NRRD, raw, VTK XML and legacy, BOV, NetCDF, HDF5, collections), unreadable and missing inputs,
+// series whose steps disagree, headers past their limits, sizes that overflow. One line each
+// (bad_inputs.hpp says what else each case must hold).
 #include <boost/test/unit_test.hpp>
 
 #include <fcntl.h>
 #include <hdf5.h>
 #include <netcdf.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
-#include <cmath>
 #include <cstdint>
-#include <cstdlib>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <functional>
 #include <limits>
-#include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
-extern char** environ;
+#include "bad_inputs.hpp"
 
-namespace fs = std::filesystem;
+using namespace tvvr::test::bad_inputs;
 
 namespace {
-
-// A fresh copy of tests/data/bad/ per case, so that cases cannot see each other's files.
-struct case_dir {
-    fs::path path;
-    case_dir() {
-        const char* src = std::getenv("TVVR_SOURCE_DIR");
-        BOOST_TEST_REQUIRE(src != nullptr);
-        path = fs::temp_directory_path() / ("tvvr-bad-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-        fs::remove_all(path);
-        fs::copy(fs::path(src) / "tests/data/bad", path, fs::copy_options::recursive);
-    }
-    ~case_dir() {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    static inline int counter = 0;
-};
-
-struct outcome {
-    bool exited = false;     // ended by exit(), not by a signal
-    int status = -1;         // exit status, or the signal
-    bool core = false;       // the kernel says it dumped core
-    bool timed_out = false;  // killed by us after the limit
-    std::string err;
-};
-
-// Runs build/tvvr with `args` in `cwd`, stdin from /dev/null, stdout and stderr to files; kills it
-// after `limit` (a hang fails the case instead of the suite).
-outcome run_tvvr(const std::vector<std::string>& args, const fs::path& cwd, std::chrono::seconds limit = std::chrono::seconds(60)) {
-    const char* build = std::getenv("TVVR_BUILD_DIR");
-    BOOST_TEST_REQUIRE(build != nullptr);
-    const std::string exe = std::string(build) + "/tvvr";
-    const fs::path out_file = cwd / ".stdout", err_file = cwd / ".stderr";
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    // The child runs in the case's folder: file names in messages are then the short names.
-    std::vector<std::string> full = {"/bin/sh", "-c", "cd \"$0\" && exec \"$@\"", cwd.string(), exe};
-    full.insert(full.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (auto& a : full) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_t pid = 0;
-    const int rc = posix_spawn(&pid, "/bin/sh", &fa, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    BOOST_TEST_REQUIRE(rc == 0);
-    outcome o;
-    int st = 0;
-    const auto deadline = std::chrono::steady_clock::now() + limit;
-    while (true) {
-        const pid_t r = waitpid(pid, &st, WNOHANG);
-        if (r == pid) break;
-        if (std::chrono::steady_clock::now() > deadline) {
-            o.timed_out = true;
-            kill(pid, SIGKILL);
-            waitpid(pid, &st, 0);
-            break;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    o.exited = WIFEXITED(st);
-    o.status = o.exited ? WEXITSTATUS(st) : WTERMSIG(st);
-    o.core = !o.exited && WCOREDUMP(st);
-    std::ifstream in(err_file);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    o.err = ss.str();
-    fs::remove(out_file);
-    fs::remove(err_file);
-    return o;
-}
-
-std::size_t count_lines(const std::string& s) {
-    std::size_t n = 0;
-    for (char c : s) n += c == '\n';
-    return n;
-}
-
-// Names of files below `dir` (recursively), or nothing when it does not exist.
-std::vector<std::string> files_under(const fs::path& dir) {
-    std::vector<std::string> names;
-    std::error_code ec;
-    if (!fs::exists(dir, ec)) return names;
-    for (const auto& e : fs::recursive_directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
-    return names;
-}
-
-struct bad_case {
-    std::string name;
-    std::vector<std::string> args;               // after "tvvr"; "OUT" is replaced by the output folder
-    std::vector<std::string> expect;             // each must appear in the one line
-    std::function<void(const fs::path&)> setup;  // makes what the case needs in its folder
-};
-
-void write_bytes(const fs::path& p, const std::string& bytes) { std::ofstream(p, std::ios::binary) << bytes; }
-
-std::string header(const std::string& type, const std::string& sizes, const std::string& extra = "") {
-    return "NRRD0004\ntype: " + type + "\ndimension: 3\nsizes: " + sizes + "\nencoding: raw\nendian: little\n" + extra;
-}
-
-template <class T>
-std::string voxels_of(const std::vector<T>& v) {
-    return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-}
-
-// A step of a series: attached NRRD, `n`^3 voxels of `type`.
-void write_step(const fs::path& p, const std::string& type, int n, std::size_t voxel_size) {
-    const std::string sizes = std::to_string(n) + " " + std::to_string(n) + " " + std::to_string(n);
-    write_bytes(p, header(type, sizes) + "\n" + std::string(static_cast<std::size_t>(n * n * n) * voxel_size, '\1'));
-}
-
-// Checks everything the issue asks of one bad input.
-void check_case(const bad_case& c) {
-    BOOST_TEST_CONTEXT("case " << c.name) {
-        case_dir dir;
-        if (c.setup) c.setup(dir.path);
-        const fs::path out = dir.path / "out";
-        std::vector<std::string> args;
-        for (const auto& a : c.args) args.push_back(a == "OUT" ? out.string() : a);
-        const outcome o = run_tvvr(args, dir.path);
-        BOOST_TEST(!o.timed_out, "it hung");
-        BOOST_TEST(o.exited, "it died of signal " << o.status);
-        BOOST_TEST(!o.core);
-        BOOST_TEST(o.status != 0);
-        BOOST_TEST(count_lines(o.err) == 1u, "stderr has " << count_lines(o.err) << " lines: " << o.err);
-        BOOST_TEST(o.err.rfind("tvvr: ", 0) == 0, o.err);
-        for (const auto& e : c.expect) BOOST_TEST(o.err.find(e) != std::string::npos, "'" << e << "' not in: " << o.err);
-        BOOST_TEST(o.err.find("internal error") == std::string::npos, o.err);
-        // Nothing half-made: no frame, no temporary, no core file.
-        const auto left = files_under(out);
-        BOOST_TEST(left.empty(), left.size() << " files left in the output folder, the first " << (left.empty() ? "" : left[0]));
-        BOOST_TEST(!fs::exists(dir.path / "core"));
-    }
-}
 
 std::vector<bad_case> corpus_cases() {
     // Files of tests/data/bad/, rendered as they are.
@@ -302,49 +155,6 @@ std::vector<bad_case> corpus_cases() {
     };
     std::vector<bad_case> cases;
     for (const auto& f : files) cases.push_back({f.file, {"render", f.file, "-o", "OUT", "-q", "-P", "2"}, f.expect, {}});
-    // A wrong --var: the message names the file and what it holds.
-    const std::vector<std::pair<std::vector<std::string>, std::string>> vars = {
-        {{"fmt_two_vars.nc", "--var", "pressure"}, "fmt_two_vars.nc: no variable 'pressure' of 3 dimensions, or 4 with time first (variables that fit: temp("},
-        {{"fmt_two_sets.h5", "--var", "/nope"}, "fmt_two_sets.h5: no 3-D or 4-D numeric dataset /nope (its 3-D/4-D datasets: /fields/density"},
-        {{"fmt_step.vti", "--var", "velocity"}, "fmt_step.vti: no point data array 'velocity' (it has: rho)"},
-        {{"fmt_step.vti", "--var", "rho:2"}, "fmt_step.vti: array 'rho': has 1 component, --var asks for component 2"},
-        {{"fmt_step.vti", "--var", "rho:x"}, "--var rho:x: expected NAME, NAME:N (a component, from 0) or NAME:magnitude"},
-        // --var on a format that holds one unnamed volume was ignored without a word (issue 27).
-        {{"good.nrrd", "--var", "rho"}, "tvvr: good.nrrd: --var rho: a NRRD file holds one unnamed volume (--var chooses an array, variable or dataset of VTK, NetCDF, HDF5 and BOV files)\n"},
-        {{"raw_short_8x8x8_uint8.raw", "--var", "rho"}, "tvvr: raw_short_8x8x8_uint8.raw: --var rho: a raw file holds one unnamed volume"},
-    };
-    // --spacing and --origin: malformed is a usage error; one the renderer cannot hold names the file.
-    const std::vector<std::pair<std::vector<std::string>, std::string>> geometry = {
-        {{"good.nrrd", "--spacing", "0,1,1"}, "tvvr: --spacing 0,1,1: each spacing must be positive"},
-        {{"good.nrrd", "--spacing", "1,1"}, "tvvr: --spacing 1,1: expected X,Y,Z"},
-        {{"good.nrrd", "--origin", "1,2,inf"}, "tvvr: --origin 1,2,inf: expected X,Y,Z (three finite numbers)"},
-        {{"good.nrrd", "--spacing", "1e200,1,1"}, "tvvr: good.nrrd (with spacing 1e+200 1 1): spacing 1e+200 1 1: the renderer's float coordinates hold spacings from 1e-30 to 1e+30\n"},
-        {{"good.nrrd", "--origin", "1e29,0,0"}, "tvvr: good.nrrd (with origin 1e+29 0 0): origin 1e+29 0 0 lies 1e+29 voxels from 0: beyond 1e12"},
-    };
-    for (const auto& [a, e] : geometry) {
-        std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
-        args.insert(args.end(), a.begin() + 1, a.end());
-        cases.push_back({a[0] + " " + a[1] + " " + a[2], args, {e}, {}});
-    }
-    for (const auto& [a, e] : vars) {
-        std::vector<std::string> args = {"render", a[0], "-o", "OUT", "-q", "-P", "2"};
-        args.insert(args.end(), a.begin() + 1, a.end());
-        cases.push_back({a[0] + " " + a[2], args, {e}, {}});
-    }
-
-    // Transfer functions, with a good volume.
-    const std::vector<file_case> tfs = {
-        {"tf_not_json.json", {"tf_not_json.json: not valid JSON"}},
-        {"tf_no_rgbpoints.json", {"tf_no_rgbpoints.json: not a ParaView colour map: no \"RGBPoints\""}},
-        {"tf_ragged.json", {"tf_ragged.json: \"RGBPoints\" has 6 numbers"}},
-        {"tf_colour_above_one.json", {"tf_colour_above_one.json: \"RGBPoints\": colour component 6.05", "outside [0, 1]"}},
-        {"tf_decreasing.json", {"tf_decreasing.json: \"RGBPoints\" x values are not in increasing order"}},
-        {"tf_number_overflow.json", {"tf_number_overflow.json: not valid JSON", "number overflow"}},
-        {"no_such_map.json", {"no_such_map.json: no such preset"}},
-        {"a_directory", {"a_directory: is a directory, expected a preset name or a ParaView colour-map JSON file"}},
-    };
-    for (const auto& f : tfs)
-        cases.push_back({"--tf " + f.file, {"render", "good.nrrd", "-o", "OUT", "-q", "-P", "2", "--tf", f.file}, f.expect, {}});
     return cases;
 }
 
@@ -366,9 +176,6 @@ std::vector<bad_case> generated_cases() {
                          write_bytes(d / "fifo_data.nhdr", header("uchar", "8 8 8", "data file: data.fifo\n"));
                          BOOST_TEST_REQUIRE(mkfifo((d / "data.fifo").c_str(), 0644) == 0);
                      }});
-    cases.push_back({"a FIFO as the transfer function", {"render", "good.nrrd", "--tf", "map.json", "-o", "OUT", "-q"},
-                     {"map.json: is not a regular file"},
-                     [](const fs::path& d) { BOOST_TEST_REQUIRE(mkfifo((d / "map.json").c_str(), 0644) == 0); }});
     cases.push_back({"an unreadable step (/proc/self/mem)", {"render", "mem.nrrd", "-o", "OUT", "-q"}, {"mem.nrrd: cannot read"},
                      [](const fs::path& d) { fs::create_symlink("/proc/self/mem", d / "mem.nrrd"); }});
     cases.push_back({"a dangling link as a step", {"render", "gone.nrrd", "-o", "OUT", "-q"}, {"gone.nrrd: no such file or directory"},
@@ -411,38 +218,6 @@ std::vector<bad_case> generated_cases() {
                          ::close(fd);
                      }});
 
-    // Options.
-    auto good = [](std::vector<std::string> extra) {
-        std::vector<std::string> a = {"render", "good.nrrd", "-o", "OUT", "-q"};
-        a.insert(a.end(), extra.begin(), extra.end());
-        return a;
-    };
-    cases.push_back({"an L that does not divide P", good({"-P", "4", "-L", "3"}), {"-L 3: the number of partitions must divide P = 4; valid values: 1, 2, 4"}, {}});
-    cases.push_back({"an L that is not a number", good({"-L", "three"}), {"-L three: expected an integer dividing P, or auto"}, {}});
-    cases.push_back({"a negative P", good({"-P", "-1"}), {"-P -1: the number of processors must be at least 1"}, {}});
-    cases.push_back({"an empty image", good({"--image", "0x0"}), {"--image 0x0: expected WxH"}, {}});
-    cases.push_back({"a zero step", good({"--step", "0"}), {"--step: the sample distance must be in (0, 64]"}, {}});
-    cases.push_back({"a negative read-ahead", good({"--readahead", "-1"}), {"--readahead -1: must be 0 or more"}, {}});
-    cases.push_back({"a negative read-ahead with -L auto",
-                     good({"-L", "auto", "--readahead", "-1"}),
-                     {"--readahead -1: must be 0 or more"},
-                     {}});
-    cases.push_back({"a negative P with -L auto",
-                     good({"-L", "auto", "-P", "-2"}),
-                     {"-P -2: the number of processors must be at least 1"},
-                     {}});
-    cases.push_back({"an unknown option", good({"--colour", "red"}), {"--colour", "see tvvr render --help"}, {}});
-    cases.push_back({"no input", {"render", "-o", "OUT", "-q"}, {"INPUT is required"}, {}});
-    cases.push_back({"a colour map nested 100 000 deep", {"render", "good.nrrd", "--tf", "deep.json", "-o", "OUT", "-q", "-P", "2"},
-                     {"deep.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
-                         write_bytes(d / "deep.json", std::string(100000, '[') + std::string(100000, ']'));
-                     }});
-    // The camera path's keyframes list was copied after parsing, without the limit: SIGSEGV.
-    cases.push_back({"a camera path nested 100 000 deep", {"render", "good.nrrd", "--camera-path", "deep_path.json", "-o", "OUT", "-q", "-P", "2"},
-                     {"deep_path.json: JSON nested deeper than 64 levels"}, [](const fs::path& d) {
-                         write_bytes(d / "deep_path.json",
-                                     "{\"keyframes\": " + std::string(100000, '[') + std::string(100000, ']') + "}");
-                     }});
     cases.push_back({"a file name with a newline and an escape", {"render", "bad\nname\x1b[31m.nrrd", "-o", "OUT", "-q"},
                      {"bad\\nname\\x1B[31m.nrrd: field 'sizes': given twice"}, [](const fs::path& d) {
                          fs::copy_file(d / "field_twice.nrrd", d / "bad\nname\x1b[31m.nrrd");
@@ -534,14 +309,6 @@ std::vector<bad_case> generated_cases() {
     cases.push_back({"an HDF5 dataset of 2^31 time steps", {"render", "steps.h5", "-o", "OUT", "-q"},
                      {"tvvr: steps.h5: /v: 2147483648 time steps, more than the limit of 1048576 in one file\n"},
                      [hdf5_file](const fs::path& d) { hdf5_file(d / "steps.h5", {hsize_t{1} << 31, 2, 2, 2}); }});
-    cases.push_back({"a bandwidth that would take for ever", good({"--io-bandwidth", "1e-300"}), {"--io-bandwidth: must be 0 (unlimited) or a finite rate of at least 0.001 MB/s"}, {}});
-    cases.push_back({"an infinite --range", good({"--range=-inf,inf"}), {"--range: lo and hi must be finite"}, {}});
-    cases.push_back({"a --range whose width overflows", good({"--range=-1e308,1e308"}), {"--range: lo and hi must be finite"}, {}});
-    cases.push_back({"--dims with a zero", {"render", "raw_unnamed.raw", "--dims", "0x8x8", "--type", "u8", "-o", "OUT", "-q"},
-                     {"--dims: expected N or XxYxZ with positive sizes, got '0x8x8'"}, {}});
-    cases.push_back({"--dims whose product overflows", {"render", "raw_unnamed.raw", "--dims", "99999999999x99999999999x99999999999", "--type", "u8", "-o", "OUT", "-q"},
-                     {"--dims: expected N or XxYxZ"}, {}});
-    cases.push_back({"an unknown --type", {"render", "raw_unnamed.raw", "--dims", "8", "--type", "complex", "-o", "OUT", "-q"}, {"--type: unknown type 'complex'"}, {}});
     return cases;
 }
 
@@ -555,33 +322,8 @@ BOOST_AUTO_TEST_CASE(every_bad_input_of_the_corpus_gives_one_line_naming_the_fil
     for (const auto& c : cases) check_case(c);
 }
 
-BOOST_AUTO_TEST_CASE(unreadable_missing_and_disagreeing_inputs_and_bad_options_give_one_line_each) {
+BOOST_AUTO_TEST_CASE(unreadable_missing_disagreeing_and_oversized_inputs_give_one_line_each) {
     for (const auto& c : generated_cases()) check_case(c);
-}
-
-BOOST_AUTO_TEST_CASE(an_unwritable_output_folder_is_named_and_nothing_is_rendered) {
-    struct out_case {
-        std::string name, out, expect;
-    };
-    // Tests run as root, so a read-only mode would not stop a write: /proc refuses new entries to
-    // anyone, and a file in the way cannot become a folder.
-    const std::vector<out_case> cases = {
-        {"under /proc", "/proc/tvvr-frames", "/proc/tvvr-frames: cannot create the output directory"},
-        {"a file in the way", "good.nrrd", "good.nrrd: cannot create the output directory"},
-        {"a file in the path", "good.nrrd/frames", "good.nrrd/frames: cannot create the output directory"},
-    };
-    for (const auto& c : cases) {
-        BOOST_TEST_CONTEXT("output " << c.name) {
-            case_dir dir;
-            const outcome o = run_tvvr({"render", "good.nrrd", "-o", c.out, "-q", "-P", "2"}, dir.path);
-            BOOST_TEST(o.exited);
-            BOOST_TEST(o.status == 1);
-            BOOST_TEST(count_lines(o.err) == 1u, o.err);
-            BOOST_TEST(o.err.find(c.expect) != std::string::npos, o.err);
-            BOOST_TEST(fs::is_regular_file(dir.path / "good.nrrd"));  // the file in the way is untouched
-            BOOST_TEST(fs::file_size(dir.path / "good.nrrd") == 62u + 512u);
-        }
-    }
 }
 
 BOOST_AUTO_TEST_CASE(nan_and_infinity_in_float_data_render_transparent_with_one_warning_that_counts_them) {
@@ -609,17 +351,6 @@ BOOST_AUTO_TEST_CASE(nan_and_infinity_in_float_data_render_transparent_with_one_
                o.err);
     BOOST_TEST(fs::exists(dir.path / "out/frame_0000.png"));
     BOOST_TEST(fs::exists(dir.path / "out/frame_0001.png"));
-}
-
-BOOST_AUTO_TEST_CASE(help_and_version_still_succeed_on_stdout) {
-    case_dir dir;
-    const outcome help = run_tvvr({"--help"}, dir.path);
-    BOOST_TEST(help.exited);
-    BOOST_TEST(help.status == 0);
-    BOOST_TEST(help.err.empty());
-    const outcome version = run_tvvr({"--version"}, dir.path);
-    BOOST_TEST(version.status == 0);
-    BOOST_TEST(version.err.empty());
 }
 
 BOOST_AUTO_TEST_SUITE_END()

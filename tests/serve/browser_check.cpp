@@ -36,6 +36,7 @@
 
 #include "client.hpp"
 #include "devtools.hpp"
+#include "other_origin.hpp"
 #include "support/temp_dir.hpp"
 
 namespace fs = std::filesystem;
@@ -75,69 +76,6 @@ const char* probe = R"JS(JSON.stringify((() => {
            read: counts[0], group: counts.slice(1).reduce((a, b) => a + b, 0),
            state: document.getElementById('state').textContent };
 })()))JS";
-
-// A second origin: an HTTP server of this test on another loopback port whose one page (for any
-// request) tries what a page of another site could do in the user's browser: open the live
-// view's WebSocket and read its API. What happened is left in window.result.
-class other_origin {
-public:
-    explicit other_origin(std::uint16_t live_port) {
-        fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-        sockaddr_in a{};
-        a.sin_family = AF_INET;
-        a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-        socklen_t len = sizeof a;
-        if (fd_ < 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(fd_, 8) != 0 ||
-            ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) != 0)
-            throw std::runtime_error("cannot listen for the second origin");
-        port_ = ntohs(a.sin_port);
-        const std::string live = "127.0.0.1:" + std::to_string(live_port);
-        page_ = R"(<!doctype html><meta charset="utf-8"><title>another origin</title><script>
-window.result = {opened: false, messages: 0, closed: false, code: 0, api: 'pending'};
-const ws = new WebSocket('ws://)" + live + R"(/ws');
-ws.onopen = () => { window.result.opened = true; };
-ws.onmessage = () => { window.result.messages++; };
-ws.onclose = (e) => { window.result.closed = true; window.result.code = e.code; };
-fetch('http://)" + live + R"(/api/run').then(r => r.text()).then(t => { window.result.api = 'read ' + t.slice(0, 60); },
-                                                      () => { window.result.api = 'refused'; });
-</script>)";
-        thread_ = std::thread([this] { serve(); });
-    }
-    ~other_origin() {
-        stop_ = true;
-        thread_.join();
-        ::close(fd_);
-    }
-    std::uint16_t port() const { return port_; }
-
-private:
-    void serve() {
-        while (!stop_) {
-            pollfd p{fd_, POLLIN, 0};
-            if (::poll(&p, 1, 100) != 1) continue;
-            const int c = ::accept4(fd_, nullptr, nullptr, SOCK_CLOEXEC);
-            if (c < 0) continue;
-            std::string req;
-            char buf[4096];
-            while (req.find("\r\n\r\n") == std::string::npos && req.size() < 65536) {
-                pollfd q{c, POLLIN, 0};
-                if (::poll(&q, 1, 2000) != 1) break;
-                const ssize_t n = ::recv(c, buf, sizeof buf, 0);
-                if (n <= 0) break;
-                req.append(buf, static_cast<std::size_t>(n));
-            }
-            const std::string answer = "HTTP/1.1 200 OK\r\nContent-Type: text/html; charset=utf-8\r\nContent-Length: " +
-                                       std::to_string(page_.size()) + "\r\nConnection: close\r\n\r\n" + page_;
-            (void)::send(c, answer.data(), answer.size(), MSG_NOSIGNAL);
-            ::close(c);
-        }
-    }
-    int fd_ = -1;
-    std::uint16_t port_ = 0;
-    std::string page_;
-    std::atomic<bool> stop_{false};  // set by the destructor, read by the serving thread; seq_cst: one flag, no data
-    std::thread thread_;
-};
 
 // Page.navigate, then the JSON of `expression` once it is not null (the page has loaded and done
 // what it does), or null by the deadline.
@@ -277,7 +215,7 @@ int main(int argc, char** argv) {
             return r.status == 200 && !nlohmann::json::parse(r.body)["finished"].get<bool>();
         };
         if (!still_serving()) return finish(fail("the run ended before the cross-site checks; slow its reads further"));
-        other_origin evil(live_port);
+        const tvvr::test::other_origin evil(tvvr::test::cross_site_page("127.0.0.1:" + std::to_string(live_port), "/api/run"));
         const auto cross = visit(ws, id, "http://127.0.0.1:" + std::to_string(evil.port()) + "/",
                                  "(window.result && window.result.closed && window.result.api !== 'pending') ? "
                                  "JSON.stringify(window.result) : 'null'",

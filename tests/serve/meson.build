@@ -10,6 +10,12 @@ browser_check = executable('browser_check',
   files('browser_check.cpp'),
   dependencies : [runtime_dep, json_dep, test_support_dep])
 test('browser', browser_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)
+# The same browser against `tvvr view` and `tvvr explore`: another origin's page and another
+# Host (the render's are browser_check's).
+cross_origin_check = executable('cross_origin_check',
+  files('cross_origin_check.cpp'),
+  dependencies : [runtime_dep, json_dep, test_support_dep])
+test('cross-origin-browser', cross_origin_check, suite : 'serve', timeout : 90, env : test_env, depends : [tvvr], is_parallel : false)
 # The same browser driving `tvvr explore`: play, drag, wheel, a preset, keep a view.
 explore_check = executable('explore_check',
   files('explore_check.cpp'),

@@ -35,6 +35,7 @@
 // they wait on nothing.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -69,11 +70,36 @@ namespace tvvr::pipeline {
 // group of the run shows the same step too (the read buffer goes to the last of them). It rides
 // in the frame message of the first frame that shows the step on this node (one message a frame,
 // as the data inbox holds one).
+//
+// With `bricks` the part is a view: `whole`, the step as the host read it, which every node of
+// every group that shows the step reads its own data box out of in its init (`bytes` empty), so
+// a step is copied once, by its read, and the nodes' inits run in parallel straight from it.
+struct shared_step;
 struct step_part {
     int step = -1;  // the series step
     box3 box;
     io::aligned_buffer bytes;  // huge pages for a brick: no page fault per 4 KiB (common/huge_pages.hpp)
     bool pooled = false;
+    std::shared_ptr<shared_step> whole;  // bricks: the step this part is a view of
+};
+// A step the host read, shared read-only by the host and the nodes it sends views of it to. Its
+// read buffer belongs to the read-ahead's pool: the holder that lets go last (release() returns
+// true, once) moves `read` out and gives it back (a node sends it to the host as buffer_back),
+// so the pool reuses it for a later step and no fresh memory is faulted per step. Nothing but
+// release() is written after the host hands the first view out.
+struct shared_step {
+    io::aligned_buffer read;          // the read-ahead's buffer
+    std::vector<std::byte> decoded;   // the voxels when the read buffer is not them (gunzip, byte swap)
+    std::span<const std::byte> voxels() const {
+        return decoded.empty() ? std::span<const std::byte>(read.span()) : std::span<const std::byte>(decoded);
+    }
+    // Holders: the host while it keeps the step, and each view it sent that a node still holds.
+    // The host adds one before it sends a view (it holds one itself then, so the count never
+    // passes through 0 early). acq_rel: every holder's reads of the voxels happen before the
+    // last holder's move of the buffer (each release publishes, the last one acquires them all).
+    std::atomic<int> holders{1};
+    void hold() { holders.fetch_add(1, std::memory_order_relaxed); }
+    bool release() { return holders.fetch_sub(1, std::memory_order_acq_rel) == 1; }
 };
 // `slices`: one z-slice of a step (box: that slice), every slice to every node of the group that
 // needs the step, in z order, before the frame message; each node keeps the rows in its data box.
@@ -142,7 +168,7 @@ struct frame_span {
     std::vector<float> pixels;
     double init_end = 0, raycast_end = 0, composite_end = 0, distributed = 0;
 };
-// direct: a read buffer the node is done with, back to the read-ahead's pool.
+// direct, and bricks' shared steps: a read buffer the node is done with, back to the read-ahead's pool.
 struct buffer_back {
     io::aligned_buffer buffer;
 };

@@ -153,13 +153,6 @@ asio::awaitable<void> collector(host_state& hs) {
     }
 }
 
-// The voxels of a whole step in native byte order, when the read buffer does not already hold
-// them (gunzip, byte swap, a bricked store read whole); empty when it does. Throws tvvr::error
-// naming the file when they are not what the header promised.
-std::vector<std::byte> decode_if_needed(const run_plan& plan, int step, const io::step_data& data) {
-    if (plan.flow.dist == distribution::direct) return {};
-    return decode_read(*plan.input, step, data.pieces[0].span());
-}
 
 // Voxels outside [lo, hi]: the transfer function maps them to its ends (clipped). Masked voxels
 // (NaN, infinities, and values <= 0 on the log scale) are counted apart, by the nodes.
@@ -201,16 +194,26 @@ std::uint64_t count_clipped(std::span<const std::byte> v, scalar_type t, value_r
 // A step the host has read and keeps while frames need it (the frames' steps increase, so the
 // steps held are the last one or two read, and each is released after the last frame that shows
 // it is distributed).
+// Not direct, the step's one read buffer moves into `whole`, which the host shares with the nodes
+// (bricks: each reads its data box out of it) and gives back to the pool when the last holder
+// lets go, on the host or a node (shared_step::release).
 struct held_step {
     int step = -1;
-    io::step_data data;
-    std::vector<std::byte> decoded;  // when the read buffer is not the voxels themselves
-    std::string unreadable;          // --on-error skip: why it could not be read or decoded
+    io::step_data data;                  // the read's times; direct: the read buffers, one a brick
+    std::shared_ptr<shared_step> whole;  // not direct: the step's voxels
+    std::string unreadable;              // --on-error skip: why it could not be read or decoded
     double clipped = std::numeric_limits<double>::quiet_NaN();  // voxels outside its range (not direct)
-    std::span<const std::byte> voxels() const {
-        return decoded.empty() ? std::span<const std::byte>(data.pieces[0].span()) : std::span<const std::byte>(decoded);
-    }
+    std::span<const std::byte> voxels() const { return whole->voxels(); }
 };
+
+// The host lets go of a step: its read buffers go back to the pool, the shared one only when no
+// node holds a view of it any more (the last node to let go sends it back instead).
+void let_go(io::read_ahead& ra, held_step& h) {
+    for (auto& b : h.data.pieces) ra.give_back(std::move(b));
+    h.data.pieces.clear();
+    if (h.whole && h.whole->release() && h.whole->read.size() > 0) ra.give_back(std::move(h.whole->read));
+    h.whole.reset();
+}
 
 // The first step any frame after position `frame` shows: a node (and the host) may drop what it
 // holds of the steps below it.
@@ -273,19 +276,18 @@ asio::awaitable<void> send_step(host_state& hs, runtime::partition part, int gro
                 std::memcpy(buffer.data(), piece.data(), piece.size());
             }
             parts[static_cast<std::size_t>(r)].push_back(
-                step_part{h.step, in.bricked->bricks[static_cast<std::size_t>(r)].box, std::move(buffer), last});
+                step_part{h.step, in.bricked->bricks[static_cast<std::size_t>(r)].box, std::move(buffer), last, nullptr});
         }
         if (last) h.data.pieces.clear();
         co_return;
     }
 
     if (plan.flow.dist == distribution::bricks) {
+        // A view of the whole step each: the nodes read their boxes out of it in their inits.
         const decomposition& decomp = plan.decomp_for(gs);
         for (int r : ranks) {
-            const box3 box = decomp.data_box(r);
-            io::aligned_buffer cut(static_cast<std::size_t>(box.count()) * scalar_size(in.type));
-            extract_box_into(cut.span(), h.voxels(), in.dims, in.type, box);
-            parts[static_cast<std::size_t>(r)].push_back(step_part{h.step, box, std::move(cut), false});
+            h.whole->hold();
+            parts[static_cast<std::size_t>(r)].push_back(step_part{h.step, decomp.data_box(r), {}, false, h.whole});
         }
     } else {  // slices: every z-slice to every node, as the paper's broadcast did
         const std::size_t slice_bytes = static_cast<std::size_t>(in.dims.x * in.dims.y) * scalar_size(in.type);
@@ -380,8 +382,14 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 ++steps_taken;  // taken from the read-ahead, read or not
                 try {
                     h.data = co_await ra.next();
-                    h.decoded = decode_if_needed(plan, h.step, h.data);
                     if (plan.flow.dist != distribution::direct) {
+                        // The voxels in native byte order: the read buffer itself, or (gunzip, byte
+                        // swap) a decoded copy; tvvr::error naming the file when they are not what
+                        // the header promised.
+                        h.whole = std::make_shared<shared_step>();
+                        h.whole->read = std::move(h.data.pieces[0]);
+                        h.data.pieces.clear();
+                        h.whole->decoded = decode_read(*plan.input, h.step, h.whole->read.span());
                         frame_point on_step;
                         on_step.step0 = on_step.step1 = h.step;
                         h.clipped = static_cast<double>(count_clipped(h.voxels(), plan.input->type, plan.range_of(on_step), plan.view.tf.scale));
@@ -389,9 +397,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
                 } catch (const tvvr::error& e) {
                     if (!plan.io.skip_unreadable_steps) throw;
                     h.unreadable = e.what();
-                    for (auto& b : h.data.pieces) ra.give_back(std::move(b));
-                    h.data.pieces.clear();
-                    h.decoded.clear();
+                    let_go(ra, h);
                 }
                 held.push_back(std::move(h));
             }
@@ -432,7 +438,7 @@ asio::awaitable<void> host_main(runtime::machine& m, const run_context& run, mai
             // Steps no later frame shows go back to the pool.
             const int keep_from = keep_from_after(plan, frame);
             while (!held.empty() && held.front().step < keep_from) {
-                for (auto& b : held.front().data.pieces) ra.give_back(std::move(b));
+                let_go(ra, held.front());
                 held.pop_front();
             }
         }

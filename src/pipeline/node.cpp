@@ -48,7 +48,19 @@ int frame_of_data(const data_msg& m) {
 struct step_voxels {
     io::aligned_buffer bytes;
     bool pooled = false;  // direct: a buffer of the host's read-ahead pool, given back when let go
+    std::shared_ptr<shared_step> whole;  // bricks: the step it is a view of (bytes empty)
 };
+
+// The voxels of `box` in a step's part: a view into the whole step (bricks), or the part's own
+// bytes, which hold just the box (slices, direct, tvvr explore's cuts).
+render::voxel_view view_of(const step_voxels& v, const box3& box, dims3 dims, std::size_t elem) {
+    if (!v.whole) return {v.bytes.span(), box.extent(0), box.extent(0) * box.extent(1)};
+    const std::int64_t row = dims.x, plane = dims.x * dims.y;
+    const auto at = static_cast<std::size_t>(box.lo[0] + box.lo[1] * row + box.lo[2] * plane) * elem;
+    const std::span<const std::byte> all = v.whole->voxels();
+    if (at > all.size()) throw std::logic_error("a brick's view starts past the end of its step");
+    return {all.subspan(at), row, plane};
+}
 
 // What a brick was made of: a frame with the same key renders the brick again.
 struct brick_key {
@@ -202,8 +214,12 @@ struct node_state {
 // Lets go of one reference to a step's part; the last one gives a pooled read buffer back to the
 // host's read-ahead (direct). This node's thread; no suspension between the count and the send's
 // start, so exactly one holder sees itself last.
+// A view (bricks) counts as one holder of its shared step: the holder that lets go last, on any
+// node or the host, gives the read buffer back (shared_step::release).
 asio::awaitable<void> let_go(node_state& st, std::shared_ptr<step_voxels> v) {
-    if (v && v.use_count() == 1 && v->pooled) co_await st.boxes.host->send(host_msg{buffer_back{std::move(v->bytes)}});
+    if (!v || v.use_count() != 1) co_return;
+    if (v->pooled) co_await st.boxes.host->send(host_msg{buffer_back{std::move(v->bytes)}});
+    else if (v->whole && v->whole->release()) co_await st.boxes.host->send(host_msg{buffer_back{std::move(v->whole->read)}});
 }
 
 // Moves every message of the peer inbox into the slot of its frame. Never waits on anything but
@@ -273,17 +289,29 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
                 break;
             }
         if (!fresh) fresh = std::make_shared<render::brick>();
-        std::span<const std::byte> voxels = a->bytes.span();
+        const box3 box = decomp.data_box(rank);
+        const std::size_t elem = scalar_size(in.type);
+        render::voxel_view voxels = view_of(*a, box, in.dims, elem);
         scalar_type type = in.type;
-        if (b) {  // between two steps: their voxels blended, on this node's part
+        if (b) {  // between two steps: their voxels blended, on this node's part, row by row
             type = blend_type(in.type);
-            const std::size_t bytes = voxels.size() / scalar_size(in.type) * scalar_size(type);
+            const std::size_t out_elem = scalar_size(type);
+            const auto sx = static_cast<std::size_t>(box.extent(0));
+            const std::size_t bytes = static_cast<std::size_t>(box.count()) * out_elem;
             if (st.blend.capacity() < bytes) st.blend = io::aligned_buffer(bytes);
             st.blend.resize(bytes);
-            blend_voxels(voxels, b->bytes.span(), in.type, view->point.weight, st.blend.span());
-            voxels = st.blend.span();
+            const render::voxel_view vb = view_of(*b, box, in.dims, elem);
+            std::size_t out_at = 0;
+            for (std::int64_t z = 0; z < box.extent(2); ++z)
+                for (std::int64_t y = 0; y < box.extent(1); ++y, out_at += sx * out_elem) {
+                    const auto ra = static_cast<std::size_t>(z * voxels.plane_stride + y * voxels.row_stride) * elem;
+                    const auto rb = static_cast<std::size_t>(z * vb.plane_stride + y * vb.row_stride) * elem;
+                    blend_voxels(voxels.bytes.subspan(ra, sx * elem), vb.bytes.subspan(rb, sx * elem), in.type,
+                                 view->point.weight, st.blend.span().subspan(out_at, sx * out_elem));
+                }
+            voxels = {st.blend.span(), box.extent(0), box.extent(0) * box.extent(1)};
         }
-        render::init_brick(*fresh, voxels, type, decomp.data_box(rank), decomp.cores[static_cast<std::size_t>(rank)], in.dims,
+        render::init_brick(*fresh, voxels, type, box, decomp.cores[static_cast<std::size_t>(rank)], in.dims,
                            view->range, render::voxel_order::linear, view->tf.scale);
         st.totals.nonfinite_voxels += fresh->nonfinite;
         st.kept = fresh;
@@ -408,10 +436,10 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
         int last = -1;
         // Keeps a step's part; returns the part it replaces (one cut for another L, which a frame
         // task may still hold), for let_go.
-        auto keep = [&](int step, int L, io::aligned_buffer bytes, bool pooled) {
+        auto keep = [&](int step, int L, io::aligned_buffer bytes, bool pooled, std::shared_ptr<shared_step> whole = nullptr) {
             auto& h = st.steps[step];
             h.partitions = L;
-            return std::exchange(h.voxels, std::make_shared<step_voxels>(step_voxels{std::move(bytes), pooled}));
+            return std::exchange(h.voxels, std::make_shared<step_voxels>(step_voxels{std::move(bytes), pooled, std::move(whole)}));
         };
         // After a frame has taken its steps: takes out those no later frame shows (outside
         // keep_from .. keep_to), for let_go.
@@ -475,7 +503,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             const runtime::partition part(P, fm.partitions);
             st.totals.group = part.group_of(node);
             std::vector<std::shared_ptr<step_voxels>> gone;  // let go once the frame task holds its own
-            for (step_part& sp : fm.parts) gone.push_back(keep(sp.step, fm.partitions, std::move(sp.bytes), sp.pooled));
+            for (step_part& sp : fm.parts) gone.push_back(keep(sp.step, fm.partitions, std::move(sp.bytes), sp.pooled, std::move(sp.whole)));
             const frame_point& point = fm.view->point;
             const brick_key key{point.step0, point.step1, point.weight, fm.partitions, fm.view->range.lo, fm.view->range.hi};
             std::shared_ptr<step_voxels> a, b;

@@ -287,7 +287,7 @@ asio::awaitable<void> view_host_main(view_host& h) {
                     const std::size_t bytes = static_cast<std::size_t>(box.count()) * scalar_size(in.type);
                     io::aligned_buffer cut(bytes);
                     extract_box_into(cut.span(), c->voxels(), in.dims, in.type, box);
-                    parts.push_back(step_part{r.step, box, std::move(cut), false});
+                    parts.push_back(step_part{r.step, box, std::move(cut), false, nullptr});
                 }
                 co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
                     data_msg{frame_msg{frame, L, view, r.step, std::move(parts), r.step}});

@@ -57,7 +57,8 @@ memory_need need_of(const series& s, const run_plan& p, std::uint64_t held) {
     m.steps = checked_mul(s.voxel_bytes(), static_cast<std::uint64_t>(p.io.pool_steps) + (p.blends ? 2 : 1));
     // A node keeps its parts of the steps its frames show while they show them: when a step
     // serves more than one frame, up to node_parts_held(window) of them, and a blend (one buffer).
-    const bool parts_stay = p.blends || p.shared_steps;
+    // (With bricks a node's parts are views of the read buffers, counted in the pool below.)
+    const bool parts_stay = (p.blends || p.shared_steps) && p.flow.dist != distribution::bricks;
     const std::uint64_t per_voxel = 8ull * static_cast<std::uint64_t>(p.flow.window) +
                                     (parts_stay ? scalar_size(s.type) * static_cast<std::uint64_t>(node_parts_held(p.flow.window)) : 0ull) +
                                     (p.blends ? scalar_size(blend_type(s.type)) : 0ull);
@@ -96,10 +97,15 @@ void size_read_ahead(run_plan& p) {
     const int L = p.flow.allowed_L.back();
     // K steps read ahead, the one being distributed, the one the collector may still hold;
     // with direct, each group's nodes keep a step's read buffers until their init ends, or while
-    // their frames show it: up to 2 (window + 1) steps a group (node_parts_held).
-    // A blending frame holds its two steps at once: one more.
+    // their frames show it: up to 2 (window + 1) steps a group (node_parts_held). With bricks
+    // they keep views of them likewise; only while frames show them does that need room (a node
+    // lets go of a view it holds for one frame after its init, which waits on no read: the
+    // reader waits for it at worst). A blending frame holds its two steps at once: one more.
+    const bool serves_frames = p.shared_steps || p.blends;
     p.io.pool_steps = p.io.readahead + 2 + (p.blends ? 1 : 0) +
-                      (p.flow.dist == distribution::direct ? L * (p.shared_steps || p.blends ? node_parts_held(p.flow.window) : 1) : 0);
+                      (p.flow.dist == distribution::direct ? L * (serves_frames ? node_parts_held(p.flow.window) : 1)
+                       : p.flow.dist == distribution::bricks && serves_frames ? L * node_parts_held(p.flow.window)
+                                                                               : 0);
     // K read ahead + 1 being distributed, and per group: the frames its nodes work on (window)
     // plus one waiting in their data inboxes, plus one waiting in the host's inbox to be written.
     p.flow.frames_in_flight_bound = p.io.readahead + 1 + L * (p.flow.window + 2);

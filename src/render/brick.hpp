@@ -224,6 +224,20 @@ brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box
 void init_brick(brick& out, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                 value_range range, voxel_order order = voxel_order::linear, value_scale scale = value_scale::linear);
 
+// The voxels of a data box inside a larger array, x fastest: voxel (x, y, z) of the box (local
+// indices) is at x + y * row_stride + z * plane_stride voxels from the start of `bytes`. A node
+// reads its brick this way straight out of the step the host read (no cut copy of its box);
+// the whole step is row_stride = dims.x, plane_stride = dims.x * dims.y, offset to the box's lo.
+struct voxel_view {
+    std::span<const std::byte> bytes;
+    std::int64_t row_stride = 0, plane_stride = 0;
+};
+
+// The same as the reuse overload above, reading data_box out of `raw`: the same brick, bit for
+// bit, as from a copy of the box. Throws tvvr::error when the view does not hold the box.
+void init_brick(brick& out, voxel_view raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                value_range range, voxel_order order = voxel_order::linear, value_scale scale = value_scale::linear);
+
 // Sizes b's buffers for a brick of `data_box` in `order` and touches every page, so that the first
 // init_brick into b (the reuse overload, same box) pays no page faults: a node calls it before
 // its first step arrives, while the host is still reading.

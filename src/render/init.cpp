@@ -123,7 +123,7 @@ neighbours around(std::int64_t i, std::int64_t lo_global, std::int64_t n_local, 
 // and the macro cells' z windows each read planes that are still in L2. Before (session 7 and
 // earlier), the whole brick was normalized into a values array first (4 bytes a voxel, a third of
 // a brick's memory), which the gradient and macro-cell passes then read back from memory.
-void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_range range, value_scale scale) {
+void fill(brick& b, voxel_view raw, scalar_type type, value_range range, value_scale scale) {
     const box3 data_box = b.data_box, core = b.core;
     const dims3 volume_dims = b.volume_dims;
     for (int a = 0; a < 3; ++a) b.size[a] = data_box.extent(a);
@@ -183,9 +183,17 @@ void fill(brick& b, std::span<const std::byte> raw, scalar_type type, value_rang
     const std::size_t elem = scalar_size(type);
     auto load_plane = [&](std::int64_t q) {
         float* out = slot(q);
-        const auto in = raw.subspan(static_cast<std::size_t>(q) * plane * elem, plane * elem);
-        const std::span<float> dst(out, plane);
-        const std::uint64_t bad = visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range, scale); });
+        // Row by row out of the view (normalize gives each voxel the same bits whatever the
+        // length of the run it is called on), or the whole plane when its rows are contiguous.
+        const bool whole_plane = raw.row_stride == sx && (raw.plane_stride == sx * sy || sz == 1);
+        const std::int64_t rows = whole_plane ? 1 : sy, row_voxels = whole_plane ? sx * sy : sx;
+        std::uint64_t bad = 0;
+        for (std::int64_t y = 0; y < rows; ++y) {
+            const auto at = static_cast<std::size_t>(q * raw.plane_stride + y * raw.row_stride) * elem;
+            const auto in = raw.bytes.subspan(at, static_cast<std::size_t>(row_voxels) * elem);
+            const std::span<float> dst(out + y * sx, static_cast<std::size_t>(row_voxels));
+            bad += visit_scalar(type, [&](auto v) { return normalize<decltype(v)>(in, dst, range, scale); });
+        }
         nonfinite += bad;
         const std::int64_t gz = data_box.lo[2] + q;
         if (bad > 0 && gz >= core.lo[2] && gz < core.hi[2])  // only where there is something to count
@@ -277,6 +285,26 @@ std::string box_text(const box3& b) {
 
 HWY_EXPORT(fill);
 
+namespace {
+
+void check_boxes(const box3& data_box, const box3& core, dims3 volume_dims) {
+    if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
+        throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
+                    " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
+                    std::to_string(volume_dims.z) + " volume");
+}
+
+void fill_checked(brick& b, voxel_view raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims, value_range range,
+                  voxel_order order, value_scale scale) {
+    b.data_box = data_box;
+    b.core = core;
+    b.volume_dims = volume_dims;
+    b.blocked = order == voxel_order::blocked;
+    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range, scale);
+}
+
+}  // namespace
+
 void prepare_brick(brick& b, box3 data_box, voxel_order order) {
     if (data_box.empty()) return;
     std::int64_t words = data_box.count();
@@ -302,20 +330,32 @@ brick init_brick(std::span<const std::byte> raw, scalar_type type, box3 data_box
 
 void init_brick(brick& b, std::span<const std::byte> raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
                 value_range range, voxel_order order, value_scale scale) {
-    if (data_box.empty() || !box3::whole(volume_dims).contains(data_box) || !data_box.contains(core) || core.empty())
-        throw error("brick with data box " + box_text(data_box) + " and core " + box_text(core) +
-                    " does not fit a " + std::to_string(volume_dims.x) + "x" + std::to_string(volume_dims.y) + "x" +
-                    std::to_string(volume_dims.z) + " volume");
+    check_boxes(data_box, core, volume_dims);
     const auto bytes = checked_mul(static_cast<std::uint64_t>(data_box.count()), scalar_size(type));
     if (!bytes || *bytes != raw.size())
         throw error("brick " + box_text(data_box) + ": got " + std::to_string(raw.size()) + " bytes of " +
                     std::string(scalar_name(type)) + ", need " + (bytes ? std::to_string(*bytes) : "too many"));
+    const std::int64_t sx = data_box.extent(0), sy = data_box.extent(1);
+    fill_checked(b, voxel_view{raw, sx, sx * sy}, type, data_box, core, volume_dims, range, order, scale);
+}
 
-    b.data_box = data_box;
-    b.core = core;
-    b.volume_dims = volume_dims;
-    b.blocked = order == voxel_order::blocked;
-    HWY_DYNAMIC_DISPATCH(fill)(b, raw, type, range, scale);
+void init_brick(brick& b, voxel_view raw, scalar_type type, box3 data_box, box3 core, dims3 volume_dims,
+                value_range range, voxel_order order, value_scale scale) {
+    check_boxes(data_box, core, volume_dims);
+    // The last voxel of the box is (sx - 1) + (sy - 1) row_stride + (sz - 1) plane_stride; rows
+    // may not overlap (a row is at most row_stride, a plane at most plane_stride).
+    const std::int64_t sx = data_box.extent(0), sy = data_box.extent(1), sz = data_box.extent(2);
+    const std::uint64_t elem = scalar_size(type);
+    const bool nested = raw.row_stride >= sx && raw.plane_stride / sy >= raw.row_stride;
+    const auto planes = checked_mul(static_cast<std::uint64_t>(sz - 1), static_cast<std::uint64_t>(std::max<std::int64_t>(raw.plane_stride, 0)));
+    const auto rows = checked_mul(static_cast<std::uint64_t>(sy - 1), static_cast<std::uint64_t>(std::max<std::int64_t>(raw.row_stride, 0)));
+    const auto last = planes && rows ? checked_add(*planes, *rows + static_cast<std::uint64_t>(sx)) : std::nullopt;
+    const auto end = last ? checked_mul(*last, elem) : std::nullopt;
+    if (!nested || !end || *end > raw.bytes.size())
+        throw error("brick " + box_text(data_box) + ": a view of " + std::to_string(raw.bytes.size()) + " bytes with rows every " +
+                    std::to_string(raw.row_stride) + " and planes every " + std::to_string(raw.plane_stride) + " voxels of " +
+                    std::string(scalar_name(type)) + " does not hold it");
+    fill_checked(b, raw, type, data_box, core, volume_dims, range, order, scale);
 }
 
 }  // namespace tvvr::render

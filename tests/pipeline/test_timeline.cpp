@@ -156,11 +156,14 @@ BOOST_AUTO_TEST_CASE(the_plan_reads_each_step_once_and_counts_steps_and_frames_a
     BOOST_TEST(p.frames() == 7);
     BOOST_TEST((p.read_steps == std::vector<int>{0, 1, 2, 3}));
     BOOST_TEST(p.blends);
-    BOOST_TEST(p.io.pool_steps == o.io.readahead + 3);  // a blend holds two steps
+    // A blend holds two steps, and each group's nodes hold views of up to node_parts_held(W)
+    // steps (bricks: the parts are views of the read buffers).
+    BOOST_TEST(p.io.pool_steps == o.io.readahead + 3 + 1 * pipeline::node_parts_held(p.flow.window));
     o.interpolation = pipeline::time_interpolation::nearest;
     const pipeline::run_plan n = pipeline::make_plan(d.s, o);
     BOOST_TEST(!n.blends);
-    BOOST_TEST(n.io.pool_steps == o.io.readahead + 2);
+    BOOST_TEST(n.shared_steps);  // 7 frames of 4 steps: nearest shows some steps twice
+    BOOST_TEST(n.io.pool_steps == o.io.readahead + 2 + 1 * pipeline::node_parts_held(n.flow.window));
 }
 
 BOOST_AUTO_TEST_CASE(interpolated_frames_at_step_times_equal_that_steps_frames, *utf::timeout(120)) {

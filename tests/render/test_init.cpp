@@ -97,6 +97,69 @@ BOOST_AUTO_TEST_CASE(a_raw_buffer_of_the_wrong_size_is_a_clear_error) {
                           [](const tvvr::error& e) { return std::string(e.what()).find("need 256") != std::string::npos; });
 }
 
+// A node reads its brick straight out of the step the host read (bricks: a view, no cut copy):
+// the oracle is the brick from a copy of the same box, which must be the same bit for bit (voxel
+// words, macro cells, the NaN counts), in both voxel orders, on both value scales, for every
+// brick of decompositions into 1, 3 and 5, NaN voxels included.
+BOOST_AUTO_TEST_CASE(a_brick_read_through_a_view_of_the_whole_volume_equals_the_brick_of_its_copied_box) {
+    const dims3 d{37, 29, 23};
+    auto field = testing::vortex_rings(d, 0.3);
+    for (std::size_t i = 0; i < field.size(); i += 499) field[i] = std::numeric_limits<float>::quiet_NaN();
+    for (std::size_t i = 13; i < field.size(); i += 211) field[i] = 0.0f;  // masked on the log scale
+    const std::span<const std::byte> all = std::as_bytes(std::span<const float>(field));
+    int bricks = 0;
+    for (int n : {1, 3, 5}) {
+        const decomposition dec = decompose(d, n);
+        for (int i = 0; i < dec.size(); ++i) {
+            const box3 db = dec.data_box(i), core = dec.cores[static_cast<std::size_t>(i)];
+            const auto at = static_cast<std::size_t>(db.lo[0] + d.x * (db.lo[1] + d.y * db.lo[2])) * sizeof(float);
+            const voxel_view view{all.subspan(at), d.x, d.x * d.y};
+            for (voxel_order order : {voxel_order::linear, voxel_order::blocked})
+                for (value_scale scale : {value_scale::linear, value_scale::log}) {
+                    const value_range range = scale == value_scale::log ? value_range{1e-3, 1.0} : value_range{0.05, 0.9};
+                    const brick cut = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, range, order, scale);
+                    brick viewed;
+                    init_brick(viewed, view, scalar_type::f32, db, core, d, range, order, scale);
+                    BOOST_TEST_REQUIRE(viewed.voxels.size() == cut.voxels.size());
+                    // Every voxel's word (blocked order pads the box to whole blocks: those words
+                    // are never written, never read, and not compared).
+                    std::size_t differ = 0;
+                    for (std::int64_t z = db.lo[2]; z < db.hi[2]; ++z)
+                        for (std::int64_t y = db.lo[1]; y < db.hi[1]; ++y)
+                            for (std::int64_t x = db.lo[0]; x < db.hi[0]; ++x) {
+                                const std::size_t w = cut.word_index_global(x, y, z);
+                                differ += std::memcmp(&viewed.voxels[w], &cut.voxels[w], sizeof(half4)) != 0 ? 1 : 0;
+                            }
+                    BOOST_TEST(differ == 0u, "brick " << i << " of " << n << ", order " << static_cast<int>(order) << ", scale "
+                                                      << static_cast<int>(scale) << ": " << differ << " voxel words differ");
+                    BOOST_TEST(viewed.cell_range == cut.cell_range);
+                    BOOST_TEST(viewed.nonfinite == cut.nonfinite);
+                    BOOST_TEST(viewed.has_nan == cut.has_nan);
+                    ++bricks;
+                }
+        }
+    }
+    BOOST_TEST(bricks == 4 * (1 + 3 + 5));
+}
+
+BOOST_AUTO_TEST_CASE(a_view_too_short_for_its_box_is_a_clear_error) {
+    const dims3 d{8, 8, 8};
+    std::vector<float> field(static_cast<std::size_t>(d.count()), 0.5f);
+    const box3 box{{2, 2, 2}, {6, 6, 6}};
+    const auto all = std::as_bytes(std::span<const float>(field));
+    const auto at = static_cast<std::size_t>(2 + 8 * (2 + 8 * 2)) * sizeof(float);
+    brick b;
+    // The box's last voxel lies 3 + 3 * 8 + 3 * 64 voxels past its first: one voxel short.
+    const voxel_view short_view{all.subspan(at, (3 + 3 * 8 + 3 * 64) * sizeof(float)), 8, 64};
+    BOOST_CHECK_EXCEPTION(init_brick(b, short_view, scalar_type::f32, box, box, d, {0, 1}), tvvr::error,
+                          [](const tvvr::error& e) { return std::string(e.what()).find("does not hold it") != std::string::npos; });
+    // Rows closer than the box's width would overlap.
+    const voxel_view overlapping{all.subspan(at), 3, 64};
+    BOOST_CHECK_THROW(init_brick(b, overlapping, scalar_type::f32, box, box, d, {0, 1}), tvvr::error);
+    init_brick(b, voxel_view{all.subspan(at, (4 + 3 * 8 + 3 * 64) * sizeof(float)), 8, 64}, scalar_type::f32, box, box, d, {0, 1});
+    BOOST_TEST(b.sampled_value(3, 3, 3) == 0.5f, boost::test_tools::tolerance(1e-4f));
+}
+
 // The macro cells' ranges (empty-space skipping's only input) equal a brute-force min and max over
 // each cell's window of voxels (local [8c - 1, 8c + 10), clamped to the data box), NaN voxels left
 // out, in both voxel orders, for the whole volume and for the bricks of a decomposition.

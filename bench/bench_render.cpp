@@ -1,6 +1,7 @@
 // tvvr-bench render: one frame of an analytic 128^3 field: the kernels at every instruction set
 // (scalar reference against SIMD, forced through the dispatch), then by node count (the paper's
-// Table 1), and optionally the image error of 1-voxel steps against fine steps.
+// Table 1), and optionally the image error of 1-voxel steps against fine steps; or (--sizes) the
+// cost per sample at volume sizes up to 1024^3.
 #include <hwy/targets.h>
 
 #include <algorithm>
@@ -44,6 +45,9 @@ struct render_bench_options {
     bool quality_only = false;  // only the --quality-csv table
     std::vector<std::string> isa;  // only these instruction sets (Highway's target names); empty: all
     std::vector<std::string> kernels;  // only these rows of the kernel table (scalar, simd, ...); empty: all
+    std::vector<int> sizes;            // --sizes: only the volume-size table, at these edges
+    int size_nodes = 2;                // its bricks: the decomposition of this many nodes
+    std::string size_type = "f32";     // its voxels: f32 or u8
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -294,7 +298,133 @@ void quality_table(const render_bench_options& o, const scene& s) {
         }
 }
 
+// The same vortex rings at every volume size: the 128^3 field resampled trilinearly onto N^3
+// (voxel centres at the same relative positions), so the scene, its opacity and the framing are
+// the same at every size and only the voxels per ray change. Generated per brick: a 1024^3 field
+// is never whole in memory, and the analytic field itself would take minutes to sample there.
+struct resampled_field {
+    dims3 base_dims{128, 128, 128};
+    std::vector<float> base = render::testing::vortex_rings(base_dims);
+    std::int64_t n;
+    // Per axis and voxel: the base index below it and the weight of the one above.
+    std::vector<std::int64_t> i0;
+    std::vector<float> w;
+    explicit resampled_field(std::int64_t edge) : n(edge), i0(static_cast<std::size_t>(edge)), w(static_cast<std::size_t>(edge)) {
+        const double scale = static_cast<double>(base_dims.x - 1) / static_cast<double>(std::max<std::int64_t>(edge - 1, 1));
+        for (std::int64_t x = 0; x < edge; ++x) {
+            const double p = static_cast<double>(x) * scale;
+            const auto i = std::min<std::int64_t>(static_cast<std::int64_t>(p), base_dims.x - 2);
+            i0[static_cast<std::size_t>(x)] = i;
+            w[static_cast<std::size_t>(x)] = static_cast<float>(p - static_cast<double>(i));
+        }
+    }
+    float at(std::int64_t x, std::int64_t y, std::int64_t z) const {
+        const auto ux = static_cast<std::size_t>(x), uy = static_cast<std::size_t>(y), uz = static_cast<std::size_t>(z);
+        const std::int64_t bx = i0[ux], by = i0[uy], bz = i0[uz];
+        const float fx = w[ux], fy = w[uy], fz = w[uz];
+        auto v = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
+            return base[static_cast<std::size_t>(a + base_dims.x * (b + base_dims.y * c))];
+        };
+        auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+        const float c00 = lerp(v(bx, by, bz), v(bx + 1, by, bz), fx), c10 = lerp(v(bx, by + 1, bz), v(bx + 1, by + 1, bz), fx);
+        const float c01 = lerp(v(bx, by, bz + 1), v(bx + 1, by, bz + 1), fx);
+        const float c11 = lerp(v(bx, by + 1, bz + 1), v(bx + 1, by + 1, bz + 1), fx);
+        return lerp(lerp(c00, c10, fy), lerp(c01, c11, fy), fz);
+    }
+    // The voxels of box b in `type` (f32, or u8 as round(255 v)), x fastest.
+    void box_into(std::vector<std::byte>& out, const box3& b, scalar_type type) const {
+        out.resize(static_cast<std::size_t>(b.count()) * scalar_size(type));
+        std::size_t i = 0;
+        for (std::int64_t z = b.lo[2]; z < b.hi[2]; ++z)
+            for (std::int64_t y = b.lo[1]; y < b.hi[1]; ++y)
+                for (std::int64_t x = b.lo[0]; x < b.hi[0]; ++x, ++i) {
+                    const float f = at(x, y, z);
+                    if (type == scalar_type::u8) {
+                        out[i] = static_cast<std::byte>(static_cast<std::uint8_t>(std::lround(std::clamp(f, 0.0f, 1.0f) * 255.0f)));
+                    } else {
+                        std::memcpy(out.data() + i * sizeof(float), &f, sizeof(float));
+                    }
+                }
+    }
+};
+
+// Cost per sample against volume size: for each edge N of --sizes, the volume split into the
+// bricks of --size-nodes nodes, each brick initialized and ray-cast in turn on this core (thread
+// CPU time, as nodes_table), into one brick object reused from brick to brick and repeat to repeat
+// (as a node keeps its brick). samples/s/core = the samples of all bricks / their ray-cast time;
+// the row's ratio is that rate over the first size's.
+void sizes_table(const render_bench_options& o, csv_writer& csv) {
+    const char* isa = hwy::TargetName(hwy::SupportedAndGeneratedTargets().front());
+    const scalar_type type = o.size_type == "u8" ? scalar_type::u8 : scalar_type::f32;
+    const value_range range = type == scalar_type::u8 ? value_range{0, 255} : value_range{0, 1};
+    std::printf("%6s %5s %4s %10s %10s %12s %12s %9s %7s\n", "volume", "type", "nodes", "init_ms", "cast_ms", "Msamples",
+                "Msamples/s", "vs_first", "GB_brick");
+    double first_rate = std::nan("");
+    for (int edge : o.sizes) {
+        const dims3 d{edge, edge, edge};
+        const resampled_field field(edge);
+        tvvr::camera_params cp;
+        cp.width = cp.height = o.image;
+        cp.distance = o.distance;
+        cp.azimuth_deg = o.azimuth;
+        cp.elevation_deg = o.elevation;
+        const render::camera cam = render::make_camera(cp, d, {1, 1, 1}, 0);
+        render::render_options ro{o.step, o.shaded, o.ert};
+        ro.jitter = o.jitter;
+        const render::transfer_function tf = render::load_transfer_function(o.tf, {0, 1});
+        const decomposition dec = decompose(d, o.size_nodes);
+        render::brick b;
+        tvvr::image partial;
+        std::vector<std::byte> raw;
+        std::vector<double> init_ms, cast_ms;
+        render::render_stats st;
+        for (int rep = 0; rep < o.repeats + 1; ++rep) {  // the first warms the brick's pages, not counted
+            double it = 0, ct = 0;
+            render::render_stats sum;
+            for (int i = 0; i < dec.size(); ++i) {
+                field.box_into(raw, dec.data_box(i), type);
+                const double t0 = cpu_s();
+                render::init_brick(b, raw, type, dec.data_box(i), dec.cores[static_cast<std::size_t>(i)], d, range);
+                const double t1 = cpu_s();
+                const auto bs = render::render_brick(b, cam, tf, ro, partial);
+                const double t2 = cpu_s();
+                it += t1 - t0;
+                ct += t2 - t1;
+                sum.rays += bs.rays;
+                sum.samples += bs.samples;
+                sum.skipped += bs.skipped;
+            }
+            if (rep == 0) continue;
+            init_ms.push_back(it * 1e3);
+            cast_ms.push_back(ct * 1e3);
+            st = sum;
+        }
+        const stats is = summarize(init_ms), cs = summarize(cast_ms);
+        const double sps = static_cast<double>(st.samples) / (cs.median / 1e3);
+        const double steps = static_cast<double>(st.samples + st.skipped);
+        if (std::isnan(first_rate)) first_rate = sps;
+        char row[1024];
+        std::snprintf(row, sizeof row,
+                      "%s,simd-%s,%d^3,%dx%d,%d,none,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,",
+                      isa, o.size_type.c_str(), edge, o.image, o.image, o.size_nodes, o.shaded ? 1 : 0, o.step, o.ert,
+                      o.jitter ? 1 : 0, o.repeats, is.median, is.spread(), is.median / dec.size(), cs.median, cs.spread(),
+                      cs.median / dec.size(), static_cast<unsigned long long>(st.rays),
+                      static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(steps), sps,
+                      steps / (cs.median / 1e3));
+        csv.row(row);
+        std::printf("%4d^3 %5s %4d %10.1f %10.1f %12.1f %12.1f %9.3f %7.2f\n", edge, o.size_type.c_str(), o.size_nodes, is.median,
+                    cs.median, static_cast<double>(st.samples) / 1e6, sps / 1e6, sps / first_rate,
+                    static_cast<double>(b.voxels.size() * sizeof(render::half4)) / 1e9);
+        std::fflush(stdout);
+    }
+}
+
 void run(const render_bench_options& o) {
+    if (!o.sizes.empty()) {
+        csv_writer csv(o.csv, header);
+        sizes_table(o, csv);
+        return;
+    }
     scene s;
     s.d = dims3{o.size, o.size, o.size};
     s.field = render::testing::vortex_rings(s.d);
@@ -353,6 +483,13 @@ void add_render_bench(CLI::App& app, int& status) {
                                                "scalar-blocked-order (the CSV's kernel names)")
         ->delimiter(',')
         ->check(CLI::IsMember(std::vector<std::string>(std::begin(kernel_names), std::end(kernel_names))));
+    sub->add_option("--sizes", opt->sizes, "only the table of cost per sample against volume size, at these edges "
+                                           "(e.g. 128,256,512,1024: the same vortex rings resampled)")
+        ->delimiter(',')
+        ->check(CLI::Range(16, 2048));
+    sub->add_option("--size-nodes", opt->size_nodes, "--sizes: split each volume into the bricks of this many nodes")
+        ->check(CLI::Range(1, 64));
+    sub->add_option("--size-type", opt->size_type, "--sizes: the voxels' type, f32 or u8")->check(CLI::IsMember({"f32", "u8"}));
     sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
     sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);

@@ -9,6 +9,8 @@ and time the process too (`/usr/bin/time`): the target compares whole jobs, star
     xvfb-run -a /usr/bin/python3 bench/vtk_reference.py demo-data
     xvfb-run -a /usr/bin/python3 bench/vtk_reference.py demo-data --tf bench/opaque_shaded_tf.json
 
+--image N renders N x N frames instead (tvvr render --image NxN).
+
 --tf FILE uses a ParaView colour-map JSON (RGBPoints, Points; x in data values) instead of the
 default: tvvr render --tf FILE reads the same file (bench/opaque_shaded_tf.json is the opaque,
 shaded reference scene, most of the volume visible).
@@ -69,6 +71,11 @@ def main():
         i = args.index("--tf")
         tf_file = args[i + 1]
         del args[i:i + 2]
+    image = 256
+    if "--image" in args:  # --image N: N x N frames (tvvr render --image NxN)
+        i = args.index("--image")
+        image = int(args[i + 1])
+        del args[i:i + 2]
     d = args[0]
     files = sorted(glob.glob(os.path.join(d, "*.nrrd")))
     if not files:
@@ -78,7 +85,7 @@ def main():
     win = vtk.vtkRenderWindow()
     win.SetOffScreenRendering(1)
     win.AddRenderer(ren)
-    win.SetSize(256, 256)
+    win.SetSize(image, image)
     ctf = vtk.vtkColorTransferFunction()
     otf = vtk.vtkPiecewiseFunction()
     if tf_file:

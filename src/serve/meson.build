@@ -14,7 +14,7 @@ serve_assets = custom_target('serve_assets',
   output : 'assets.cpp',
   command : [find_program('python3'), files('embed.py'), '@OUTPUT@', '@INPUT@'])
 serve_ws_lib = static_library('tvvr_serve_ws',
-  files('server.cpp'),
+  files('server.cpp', 'explore_routes.cpp'),
   include_directories : inc,
   cpp_args : ['-DASIO_STANDALONE'],
   dependencies : [common_dep, runtime_dep, metrics_dep, output_dep, websocketpp_dep, asio_dep, threads_dep])

@@ -1,0 +1,230 @@
+// server::impl, the state and handlers of the live view's server: private to src/serve/, shared by
+// server.cpp (connections, the live view's routes and pushes) and explore_routes.cpp (tvvr
+// explore's routes). Every member is touched on the server's thread only, but where it says.
+#pragma once
+
+// websocketpp 0.8.2 still names Asio's deprecated types (io_service, io_service::strand,
+// expires_from_now). Building only this file without ASIO_NO_DEPRECATED crashed: under separate
+// compilation the macro changes what runtime/asio_impl.cpp compiles (asio_handler_allocate's
+// return type, io_context::service's virtual functions), so the project defines it nowhere.
+#ifdef ASIO_NO_DEPRECATED
+#error "websocketpp needs Asio's deprecated names, and the macro must match runtime/asio_impl.cpp: see meson.build"
+#endif
+
+#include <atomic>
+#include <chrono>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <asio/signal_set.hpp>
+#include <asio/steady_timer.hpp>
+#include <websocketpp/config/asio_no_tls.hpp>
+#include <websocketpp/server.hpp>
+
+#include "runtime/coalescing_slot.hpp"
+#include "serve/explore.hpp"
+#include "serve/frame_store.hpp"
+#include "serve/rules.hpp"
+#include "serve/server.hpp"
+#include "serve/settings.hpp"
+
+namespace tvvr::serve {
+
+namespace http_status = websocketpp::http::status_code;
+
+namespace detail {
+
+using hdl_t = websocketpp::connection_hdl;
+
+
+// What the host hands over between two takes: every row, and only the newest image.
+struct update {
+    std::vector<metrics::frame_record> rows;
+    std::optional<tvvr::image> image;
+    int image_step = -1;
+    bool finished = false;
+};
+inline void merge(update& waiting, update&& next) {
+    waiting.rows.insert(waiting.rows.end(), next.rows.begin(), next.rows.end());
+    if (next.image) {
+        waiting.image = std::move(next.image);  // latest-frame-wins
+        waiting.image_step = next.image_step;
+    }
+    waiting.finished = waiting.finished || next.finished;
+}
+
+inline bool same_connection(const hdl_t& a, const hdl_t& b) { return !a.owner_before(b) && !b.owner_before(a); }
+
+// explore: the views the host rendered since the server last took them.
+struct view_delivery {
+    std::uint64_t ticket = 0;
+    tvvr::image image;  // empty: superseded, or `error`
+    std::string error;  // the view's step could not be read: why
+};
+inline void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_delivery>&& next) {
+    for (auto& d : next) waiting.push_back(std::move(d));
+}
+
+// Most kept views a session holds (POST beyond it is 400).
+constexpr std::size_t max_keyframes = 1000;
+// Views asked for and not yet delivered whose parameters the server remembers, to say which view
+// a pushed frame shows. Frames come back in the order they were asked for, so every view older
+// than a delivered one is forgotten then (it was superseded: its frame never comes); this bounds
+// what a flood between two frames leaves.
+constexpr std::size_t views_remembered = 4096;
+}  // namespace detail
+
+struct server::impl {
+    using endpoint = websocketpp::server<websocketpp::config::asio>;
+    using connection_ptr = endpoint::connection_ptr;
+    using hdl_t = detail::hdl_t;
+    using clock = std::chrono::steady_clock;
+
+    settings cfg;
+    frame_store store;
+    std::function<void(const std::string&)> warn;
+    server_hooks hooks;
+
+    asio::io_context ctx{1};
+    endpoint ep;
+    asio::steady_timer sweep{ctx};
+    std::optional<asio::signal_set> signals;
+    std::thread thread;
+    std::uint16_t port = 0;
+
+    runtime::coalescing_slot<detail::update> slot;
+    // Set once by the server's thread after a server error (release: the warning and the
+    // closing of connections happen before); read by the producer (acquire) to stop handing over.
+    std::atomic<bool> failed{false};
+    // Set by stop() (any thread) so that it runs once; relaxed: stop() itself orders the rest
+    // through the post and the join.
+    std::atomic<bool> stopping{false};
+
+    // Written by the server's thread, read by statistics(); relaxed: counts with no other data.
+    std::atomic<std::size_t> most_buffered{0}, largest_message{0};
+    std::atomic<int> frames_skipped{0};
+    std::atomic<std::uint64_t> views_sent{0}, views_superseded{0};
+    std::atomic<int> caught{0};  // the signal serve_until_signal ended by; relaxed: read after the join
+
+    // explore (server thread only, but `deliveries`).
+    std::optional<explore_session> explore;
+    view_params current;                           // the session's view: what a request leaves out
+    std::uint64_t next_ticket = 1;
+    // HTTP requests for a view, deferred until it comes. Held here: a deferred connection has no
+    // read or write in flight, which is what otherwise keeps it alive.
+    std::map<std::uint64_t, connection_ptr> waiting_views;
+    std::deque<std::pair<std::uint64_t, view_params>> asked;  // recent tickets and their views
+    std::uint64_t last_pushed = 0;                 // the newest ticket pushed to the WebSockets
+    std::vector<view_params> keys;                 // kept views
+    runtime::coalescing_slot<std::vector<detail::view_delivery>> deliveries;
+
+    // Server thread only, from here on.
+    struct open_connection {
+        hdl_t hdl;
+        clock::time_point since;
+        clock::time_point heard;  // a WebSocket's opening or its last pong
+    };
+    std::vector<open_connection> open;  // every connection accepted and not yet gone
+    std::vector<hdl_t> refused;         // accepted over the limit: they get 503
+    struct client {
+        hdl_t hdl;
+        std::size_t rows_sent = 0;
+    };
+    std::vector<client> clients;  // open WebSockets
+    bool closing = false;
+    clock::time_point last_ping = clock::now();
+
+    impl(settings s, frame_store st, std::function<void(const std::string&)> w, server_hooks h)
+        : cfg(std::move(s)), store(std::move(st)), warn(std::move(w)), hooks(std::move(h)) {}
+
+
+    void prune();
+    bool is_refused(const hdl_t& h) const;
+    void on_accept(hdl_t h);
+    // A WebSocket opened or answered a ping: it is alive for another idle_timeout.
+    void heard(const hdl_t& h);
+    static void set_common_headers(const connection_ptr& con) {
+        con->append_header("Cache-Control", "no-store");
+        con->append_header("X-Content-Type-Options", "nosniff");
+        con->append_header("Content-Security-Policy",
+                           "default-src 'self'; img-src 'self' blob:; connect-src 'self'; frame-ancestors 'none'");
+    }
+    // 421 Misdirected Request (RFC 9110) is past the end of websocketpp's list of codes, which
+    // would call it "Unknown".
+    static constexpr auto misdirected = static_cast<http_status::value>(421);
+    static void set_status(const connection_ptr& con, http_status::value code) {
+        if (code == misdirected) con->set_status(code, "Misdirected Request");
+        else con->set_status(code);
+    }
+    static void reply(const connection_ptr& con, http_status::value code, std::string body,
+                      std::string_view type = "text/plain; charset=utf-8") {
+        set_status(con, code);
+        con->replace_header("Content-Type", std::string(type));
+        con->set_body(std::move(body));
+    }
+    // Why a request is refused by its Host or Origin (DNS rebinding, another site's page), as
+    // a status and a line; ok when it is neither.
+    struct refusal {
+        http_status::value status = http_status::ok;
+        std::string why;
+    };
+    refusal check_host_and_origin(const connection_ptr& con) const;
+    void on_http(hdl_t h);
+    // A frame's PNG for a push: one that cannot be read is not pushed (its request says why).
+    png_bytes png_for_push(int step);
+    void answer(const connection_ptr& con, const route& r, std::string_view target);
+    // --- explore (explore_routes.cpp) ------------------------------------------------------
+    // Asks the host for view `v` (latest-wins there) under a new ticket, remembered for the push.
+    std::uint64_t ask(const view_params& v, bool answer);
+    void answer_explore(const connection_ptr& con, const route& r, std::string_view target);
+    // A view change from the page's WebSocket: one JSON object (parse_view_json); a bad one is
+    // answered with an error message, the connection stays.
+    void on_message(hdl_t h, endpoint::message_ptr msg);
+    // Server thread: the views the host delivered. Each HTTP request waiting for one gets its PNG
+    // (or 503 when a newer view replaced it before it was rendered); the newest view not yet
+    // pushed goes to every WebSocket (one frame: the older ones are stale).
+    void drain_views();
+    // --- connections and the live view (server.cpp) ----------------------------------------
+    bool on_validate(hdl_t h);
+    void on_open(hdl_t h);
+    // One client's share of an update: the rows it lacks, the newest frame, the end of the run.
+    // A client whose send buffer is over the limit gets nothing this time (it catches up on the
+    // rows later, and misses this frame): a stalled browser never makes the server hold more.
+    void send_news(client& c, int step, const png_bytes& png);
+    // The newest frame not yet sent out (latest-frame-wins), its step, and when a frame was last
+    // sent out: frames go out at most once per cfg.frame_interval.
+    std::optional<tvvr::image> held;
+    int held_step = -1;
+    clock::time_point last_frame{};
+    asio::steady_timer pace{ctx};
+    bool pace_armed = false;
+    // The held frame as PNG bytes for the clients, and nothing held afterwards. Encoding a PNG is
+    // the server's one real cost to the run (it shares the run's cores), so it is done only when
+    // the frame cannot be had otherwise: a frame the run wrote as PNG is that file, read back;
+    // a frame with a file (PNG or EXR) that nobody is connected to see is left there, to be read
+    // or converted if it is asked for (null is returned); only a frame with no file
+    // (--no-output) or an EXR-only frame with someone connected is encoded from the image.
+    png_bytes send_out_held();
+    // Server thread: takes what the host handed over and tells every client: the rows at once,
+    // the newest frame once frame_interval has passed since the last (a timer sends it then;
+    // a frame that comes before is replaced by it), and the end of the run with its last frame.
+    void drain();
+    // Every second (or idle_timeout / 4 when shorter): closes connections that have sent no
+    // complete request for idle_timeout (and plain HTTP ones that have lived that long: a
+    // client that never reads its answer), pings the WebSockets every idle_timeout / 2, and
+    // closes a WebSocket whose last pong is idle_timeout old. (websocketpp's own pong timeout
+    // is not used: it acts only through a handler, and each new ping restarts its timer.)
+    void arm_sweep();
+    // Server thread: no new connections; every open one is closed. run() returns once they are gone.
+    void close_all();
+    void fail(const std::string& what);
+    // The server's thread. An exception out of a handler is a server error: one warning, then
+    // the connections are closed and the loop drained; the run never sees it.
+    void loop();
+};
+
+}  // namespace tvvr::serve

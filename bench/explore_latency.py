@@ -14,7 +14,7 @@ Prints CSV-ish lines and the medians; run inside the exclusive CPU lock:
     flock -x /tmp/tvvr-cpu.lock bench/explore_latency.py BUILD_DIR [--steps 16] [--size 128]
         [--image 512] [-P 2] [--drag-seconds 5]
 """
-import argparse, base64, csv, json, os, re, shutil, socket, statistics, subprocess, sys, tempfile, threading, time
+import argparse, base64, collections, csv, json, os, re, shutil, socket, statistics, subprocess, sys, tempfile, threading, time
 
 
 def start_explore(tvvr, series, args, log):
@@ -32,13 +32,32 @@ def start_explore(tvvr, series, args, log):
     sys.exit('no URL line')
 
 
+STAGES = ('wait', 'read', 'render', 'handoff', 'encode')
+server_timings = []  # the Server-Timing of every GET /api/view answered, in ms by stage, with the total
+
+
 def curl_view(port, query):
-    out = subprocess.run(['curl', '-s', '-o', os.devnull, '-w', '%{http_code} %{time_total}',
+    out = subprocess.run(['curl', '-s', '-o', os.devnull, '-D', '-', '-w', '\n%{http_code} %{time_total}',
                           'http://127.0.0.1:%d/api/view?%s' % (port, query)], capture_output=True, text=True).stdout
-    code, t = out.split()
+    head, last = out.rsplit('\n', 1)
+    code, t = last.split()
     if code != '200':
         sys.exit('GET /api/view?%s: %s' % (query, code))
+    m = re.search(r'^Server-Timing: (.*)$', head, re.M | re.I)
+    if m:
+        st = {k: float(v) for k, v in re.findall(r'(\w+);dur=([\d.]+)', m.group(1))}
+        st['total'] = 1e3 * float(t)
+        server_timings.append(st)
     return float(t)
+
+
+def stage_line(rows):
+    """Medians of each stage (ms) and of what is left of the client's time: transport."""
+    if not rows:
+        return 'no timings'
+    med = {k: statistics.median(r.get(k, 0) for r in rows) for k in STAGES}
+    left = statistics.median(r['total'] - sum(r.get(k, 0) for k in STAGES) for r in rows)
+    return ', '.join('%s %.1f' % (k, med[k]) for k in STAGES) + ', transport and client %.1f (ms, medians)' % left
 
 
 class ws:
@@ -98,9 +117,12 @@ class ws:
 
 
 def drag(port, args, every_ms):
+    """A view change every `every_ms` over one WebSocket; frames read as they come. "Behind" of a
+    frame: the view changes the client sent after the frame's own view and before the frame
+    arrived (the newer mouse positions the user has made by the time it shows)."""
     c = ws(port)
     sent = []  # (time, azimuth)
-    frames = []  # (time, azimuth of the view shown)
+    frames = []  # (time, azimuth of the view shown, its timing)
     done = threading.Event()
 
     def reader():
@@ -117,7 +139,7 @@ def drag(port, args, every_ms):
                 if m.get('type') == 'view':
                     head = m
             elif op == 2 and head:
-                frames.append((time.perf_counter(), head['view']['azimuth']))
+                frames.append((time.perf_counter(), head['view']['azimuth'], head.get('timing', {})))
                 head = None
 
     th = threading.Thread(target=reader, daemon=True)
@@ -137,19 +159,28 @@ def drag(port, args, every_ms):
     during = [f for f in frames if f[0] <= t0 + args.drag_seconds]
     fps = len(during) / args.drag_seconds
     sent_at = {az: t for t, az in sent}
-    ages = [1e3 * (t - sent_at[az]) for t, az in frames if az in sent_at]
-    behind = []  # views sent after the shown one, by the time it arrived
-    for t, az in frames:
-        behind.append(sum(1 for ts, a in sent if a > az and ts <= t))
+    rows = []  # per frame: age, behind, timing
+    for t, az, timing in frames:
+        if az not in sent_at:
+            continue
+        r = dict(timing)
+        r['total'] = 1e3 * (t - sent_at[az])
+        r['behind'] = sum(1 for ts, a in sent if a > az and ts <= t)
+        rows.append(r)
+    ages = [r['total'] for r in rows]
+    behind = [r['behind'] for r in rows]
     interval = 1e3 * args.drag_seconds / max(1, len(during))
     print('B. drag, a change every %d ms: %d view changes in %.1f s, %d frames delivered: %.1f frames/s; a frame shows a view %.0f ms old '
-          '(median, max %.0f): %.2f frame intervals (max %.2f); views sent since its own: median %d, max %d' %
+          '(median, max %.0f): %.2f frame intervals (max %.2f); views sent since its own: median %d, max %d; histogram %s' %
           (every_ms, len(sent), args.drag_seconds, len(during), fps, q(ages), max(ages), q(ages) / interval, max(ages) / interval,
-           q(behind), max(behind)))
+           q(behind), max(behind), dict(sorted(collections.Counter(behind).items()))))
+    print('B.   where a frame\'s time went: ' + stage_line(rows))
+    for r in sorted(rows, key=lambda r: -r['total'])[:3]:
+        print('B.   oldest: %.1f ms, %d behind: ' % (r['total'], r['behind']) + ', '.join('%s %.1f' % (k, r.get(k, 0)) for k in STAGES))
     last_sent = sent[-1][1]
     c.s.close()
     print('B. the last frame shows azimuth %s, the last view sent %s' % (frames[-1][1] if frames else None, last_sent))
-
+    return fps, max(behind)
 
 
 def q(d):
@@ -186,6 +217,8 @@ def main():
           (1e3 * q(step_and_camera), 1e3 * min(step_and_camera), 1e3 * max(step_and_camera)))
     print('A. GET /api/view, camera only (bricks kept): median %.1f ms, min %.1f, max %.1f (20 views)' %
           (1e3 * q(camera_only), 1e3 * min(camera_only), 1e3 * max(camera_only)))
+    print('A.   where the step-and-camera views\' time went: ' + stage_line(server_timings[3:23]))
+    print('A.   where the camera-only views\' time went: ' + stage_line(server_timings[23:43]))
 
     # B. a drag: one view change every 16 ms (the target's), then every 4 ms (faster than frames
     # come: what the pipeline itself delivers, the views coalescing)
@@ -205,6 +238,7 @@ def main():
         views.append(curl_view(port, 'step=%d' % (s % args.steps)))
     print('C. a step not in memory: view %.1f ms (median of 5), the step file read (page cache) %.1f ms: %.1f ms over the read' %
           (1e3 * q(views), 1e3 * q(reads), 1e3 * (q(views) - q(reads))))
+    print('C.   where their time went: ' + stage_line(server_timings[-5:]))
     hwm = [l for l in open('/proc/%d/status' % p.pid) if l.startswith('VmHWM:')]
     p.terminate()
     p.wait()

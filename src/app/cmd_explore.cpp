@@ -128,7 +128,9 @@ int run_explore(const render_args& a, const CLI::App* sub) {
         try {
             result = pipeline::serve_views(
                 plan, o.view.transfer_function, queue,
-                [&live](std::uint64_t ticket, tvvr::image&& img) { live->deliver_view(ticket, std::move(img)); },
+                [&live](std::uint64_t ticket, bool answer, tvvr::image&& img, const pipeline::view_times& t) {
+                    live->deliver_view(ticket, std::move(img), answer, {t.taken, t.sent, t.assembled});
+                },
                 [&live](std::uint64_t ticket, const std::string& why) {
                     std::fprintf(stderr, "tvvr: warning: %s\n", why.c_str());
                     live->deliver_view_error(ticket, why);

@@ -115,6 +115,8 @@ struct view_host {
         int pieces = 0;
         int needed = 0;
         std::uint64_t ticket = 0;
+        bool answer = false;
+        view_times times;
     };
     std::map<int, assembling> open;  // by frame
     int nodes_done = 0;
@@ -180,10 +182,13 @@ asio::awaitable<void> view_collector(view_host& h) {
         if (++a.pieces < a.needed) continue;
         tvvr::image img = std::move(a.image);
         const std::uint64_t ticket = a.ticket;
+        const bool answer = a.answer;
+        view_times times = a.times;
+        times.assembled = std::chrono::steady_clock::now();
         h.open.erase(it);
         --h.in_flight;
         ++h.out.views;
-        h.on_view(ticket, std::move(img));
+        h.on_view(ticket, answer, std::move(img), times);
         h.ev.notify_all();
     }
 }
@@ -241,9 +246,10 @@ asio::awaitable<void> view_host_main(view_host& h) {
             if (!p) break;  // closed
             for (const std::uint64_t t : p->superseded) {
                 ++h.out.superseded;
-                h.on_view(t, tvvr::image());
+                h.on_view(t, true, tvvr::image(), view_times{});
             }
             const view_request& r = p->latest;
+            const auto taken = std::chrono::steady_clock::now();
             if (previous_step >= 0 && r.step != previous_step) direction = r.step > previous_step ? 1 : -1;
             previous_step = r.step;
             const bool same_tf = last_tf_of && last_tf_of->tf == r.tf && same_range(last_tf_of->range, r.range) &&
@@ -275,6 +281,8 @@ asio::awaitable<void> view_host_main(view_host& h) {
             }
             auto& a = h.open[frame];
             a.ticket = r.ticket;
+            a.answer = r.answer;
+            a.times.taken = taken;
             a.needed = part.group_size();
             a.image = allocating("a view being assembled",
                                  static_cast<std::uint64_t>(r.camera.width) * static_cast<std::uint64_t>(r.camera.height) * 16,
@@ -289,6 +297,9 @@ asio::awaitable<void> view_host_main(view_host& h) {
                     extract_box_into(cut.span(), c->voxels(), in.dims, in.type, box);
                     parts.push_back(step_part{r.step, box, std::move(cut), false});
                 }
+                // The last part cut (the rest is the nodes'); before its send, after which the
+                // frame may be assembled and gone at any suspension.
+                if (rank == part.group_size() - 1) a.times.sent = std::chrono::steady_clock::now();
                 co_await h.boxes.data[static_cast<std::size_t>(part.node_of(group, rank))]->send(
                     data_msg{frame_msg{frame, L, view, r.step, std::move(parts), r.step}});
             }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -33,10 +34,17 @@ struct view_request {
     double opacity_scale = 1.0;
 };
 
+// When a view passed the host's stages (steady clock; all default for a superseded one): taken
+// from the queue, its bricks sent to the group (its step read and cut, or voxels_kept), and its
+// frame assembled from the group's pieces (the nodes' init, ray cast and composite done).
+struct view_times {
+    std::chrono::steady_clock::time_point taken, sent, assembled;
+};
+
 // A view's frame (premultiplied RGBA, the plan's background not yet under it), or an empty image
 // when a newer request replaced this one before it was rendered (then only for `answer` ones).
-// Called on the host's thread; must not block.
-using view_result_fn = std::function<void(std::uint64_t ticket, tvvr::image&&)>;
+// `answer` is the request's. Called on the host's thread; must not block.
+using view_result_fn = std::function<void(std::uint64_t ticket, bool answer, tvvr::image&&, const view_times&)>;
 // A view whose step cannot be read or decoded: why (one line naming the file). Host thread.
 using view_error_fn = std::function<void(std::uint64_t ticket, const std::string& why)>;
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "common/parse_json.hpp"
@@ -265,11 +266,26 @@ std::string session_json(const explore_session& session, const view_params& curr
     return j.dump();
 }
 
-std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view) {
+std::string server_timing_header(const view_timing& t) {
+    std::string out;
+    const std::pair<const char*, double> stages[] = {
+        {"wait", t.wait}, {"read", t.read}, {"render", t.render}, {"handoff", t.handoff}, {"encode", t.encode}};
+    char b[64];
+    for (const auto& [name, ms] : stages) {
+        std::snprintf(b, sizeof b, "%s%s;dur=%.3f", out.empty() ? "" : ", ", name, ms);
+        out += b;
+    }
+    return out;
+}
+
+std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view, const view_timing* timing) {
     nlohmann::json j;
     j["type"] = "view";
     j["ticket"] = ticket;
     j["view"] = view ? nlohmann::json::parse(view_json(*view)) : nlohmann::json();
+    if (timing)
+        j["timing"] = {{"wait", timing->wait}, {"read", timing->read}, {"render", timing->render}, {"handoff", timing->handoff},
+                       {"encode", timing->encode}};
     return j.dump();
 }
 

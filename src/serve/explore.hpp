@@ -90,8 +90,20 @@ std::string render_command(const std::string& base, const std::string& path_file
 // of keyframes and the render command line of the kept path.
 std::string session_json(const explore_session& session, const view_params& current, std::size_t keyframes);
 
-// The WebSocket's messages: the head of a pushed frame (the PNG follows), and an error.
-std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view);
+// Where one view's time went on the server's side, in milliseconds: waiting for the host to take
+// it (wait: the frame in flight before it), its step read and cut and its view set up (read),
+// the nodes' init, ray cast and composite (render), the hand-over from the host to the server's
+// thread (handoff) and the PNG encode (encode). What is left of the time a client measured is
+// transport, both ways.
+struct view_timing {
+    double wait = 0, read = 0, render = 0, handoff = 0, encode = 0;
+};
+// The W3C Server-Timing header's value: "wait;dur=0.02, read;dur=1.3, ..." (ms, as the header has them).
+std::string server_timing_header(const view_timing& t);
+
+// The WebSocket's messages: the head of a pushed frame (the PNG follows; with its "timing" in ms
+// when given), and an error.
+std::string pushed_view_json(std::uint64_t ticket, const std::optional<view_params>& view, const view_timing* timing = nullptr);
 std::string error_json(std::string_view why);
 
 // A word for a shell: as it is when it holds only safe characters, else in single quotes.

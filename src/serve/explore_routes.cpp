@@ -2,6 +2,7 @@
 // keyframes and the camera path, view changes over /ws, and the views the host delivers.
 #include "serve/server_impl.hpp"
 
+#include "common/error.hpp"
 #include "output/frame.hpp"
 
 namespace tvvr::serve {
@@ -10,7 +11,7 @@ using namespace detail;
 
 std::uint64_t server::impl::ask(const view_params& v, bool answer) {
     const std::uint64_t ticket = next_ticket++;
-    asked.emplace_back(ticket, v);
+    asked.push_back({ticket, v, clock::now()});
     while (asked.size() > views_remembered) asked.pop_front();
     explore->render(ticket, v, answer);
     return ticket;
@@ -65,10 +66,8 @@ void server::impl::answer_explore(const connection_ptr& con, const route& r, std
 void server::impl::on_message(hdl_t h, endpoint::message_ptr msg) {
     if (!explore || closing || msg->get_opcode() != websocketpp::frame::opcode::text) return;
     const view_parse p = parse_view_json(msg->get_payload(), current, explore->limits);
-    asio::error_code ec;
-    const connection_ptr con = ep.get_con_from_hdl(h, ec);
     if (!p.view) {
-        if (con) ec = con->send(error_json(p.error), websocketpp::frame::opcode::text);
+        (void)send_text_bounded(h, error_json(p.error));
         return;
     }
     current = *p.view;
@@ -78,56 +77,104 @@ void server::impl::on_message(hdl_t h, endpoint::message_ptr msg) {
 void server::impl::drain_views() {
     std::optional<std::vector<view_delivery>> got = deliveries.take();
     if (!got || closing) return;
-    png_bytes newest;
-    std::uint64_t newest_ticket = 0;
+    const clock::time_point took = clock::now();
+    most_views_held.store(std::max(most_views_held.load(std::memory_order_relaxed), got->size()), std::memory_order_relaxed);
+    // The one frame pushed: the newest rendered and not yet pushed. An older one of the same batch
+    // is stale when the WebSockets could have it, so its PNG is made only when an HTTP request
+    // waits for it.
+    prune();
+    std::uint64_t push_ticket = 0;
+    if (!clients.empty())
+        for (const view_delivery& d : *got)
+            if (d.error.empty() && d.image.width > 0 && d.ticket > last_pushed) push_ticket = std::max(push_ticket, d.ticket);
+    encode_batch batch;
     for (view_delivery& d : *got) {
         const auto waiting = waiting_views.find(d.ticket);
         asio::error_code ec;
         const connection_ptr con = waiting == waiting_views.end() ? nullptr : waiting->second;
-        if (waiting != waiting_views.end()) waiting_views.erase(waiting);
         if (!d.error.empty()) {
             if (con) {
+                waiting_views.erase(waiting);
                 reply(con, http_status::internal_server_error, d.error + "\n");
                 con->send_http_response(ec);
             }
             const std::string msg = error_json(d.error);
-            for (auto& c : clients)
-                if (const connection_ptr wc = ep.get_con_from_hdl(c.hdl, ec); wc && wc->get_state() == websocketpp::session::state::open)
-                    ec = wc->send(msg, websocketpp::frame::opcode::text);
+            for (const auto& c : clients) (void)send_text_bounded(c.hdl, msg);
             continue;
         }
         if (d.image.width == 0) {
             if (!con) continue;
+            waiting_views.erase(waiting);
             views_superseded.fetch_add(1, std::memory_order_relaxed);
             con->append_header("Retry-After", "0");
             reply(con, http_status::service_unavailable, "a newer view replaced this one before it was rendered\n");
             con->send_http_response(ec);
             continue;
         }
-        const bool push = d.ticket > last_pushed && !clients.empty();
+        const bool push = d.ticket == push_ticket;
         if (!con && !push) continue;
-        const auto bytes = output::encode_png(d.image, explore->background);
-        auto png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-        if (con) {
-            views_sent.fetch_add(1, std::memory_order_relaxed);
-            con->append_header("X-View-Ticket", std::to_string(d.ticket));
-            reply(con, http_status::ok, *png, "image/png");
-            con->send_http_response(ec);
-        }
-        if (push && d.ticket > newest_ticket) {
-            newest = std::move(png);
-            newest_ticket = d.ticket;
-        }
+        encode_job job{d.ticket, std::move(d.image), con != nullptr, push, std::nullopt, timing_of(d, took)};
+        if (push)
+            for (const auto& a : asked)
+                if (a.ticket == d.ticket) job.view = a.view;
+        if (push) batch.push = std::move(job);
+        else batch.answers.push_back(std::move(job));
     }
     std::uint64_t newest_delivered = 0;
     for (const view_delivery& d : *got) newest_delivered = std::max(newest_delivered, d.ticket);
-    std::optional<view_params> view;
-    for (const auto& [t, v] : asked)
-        if (t == newest_ticket) view = v;
-    while (!asked.empty() && asked.front().first <= newest_delivered) asked.pop_front();
-    if (!newest) return;
-    last_pushed = newest_ticket;
-    const std::string head = pushed_view_json(newest_ticket, view);
+    while (!asked.empty() && asked.front().ticket <= newest_delivered) asked.pop_front();
+    if (batch.answers.empty() && !batch.push) return;
+    if (encodes.put(std::move(batch), merge_encodes)) asio::post(encoder_ctx, [this] { encode_waiting(); });
+}
+
+void server::impl::encode_waiting() {
+    std::optional<encode_batch> b = encodes.take();
+    if (!b) return;
+    std::vector<encode_job> jobs = std::move(b->answers);
+    if (b->push) jobs.push_back(std::move(*b->push));
+    for (encode_job& j : jobs) {
+        const clock::time_point start = clock::now();
+        png_bytes png;
+        std::string why;
+        try {
+            const auto bytes = output::encode_png(j.image, explore->background);
+            png = std::make_shared<const std::string>(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+        } catch (const tvvr::error& e) {
+            why = e.what();
+        } catch (const std::bad_alloc&) {
+            why = "not enough memory for encoding the view's PNG";
+        }
+        j.image = tvvr::image();  // its pixels are not needed any more: freed here, not on the server's thread
+        j.timing.encode = std::chrono::duration<double, std::milli>(clock::now() - start).count();
+        frames_encoded.fetch_add(1, std::memory_order_relaxed);
+        asio::post(ctx, [this, t = j.ticket, a = j.answer, p = j.push, png, why, v = std::move(j.view), tm = j.timing] {
+            finish_view(t, a, p, png, why, v, tm);
+        });
+    }
+}
+
+void server::impl::finish_view(std::uint64_t ticket, bool answer, bool push, const png_bytes& png, const std::string& why,
+                               const std::optional<view_params>& view, const view_timing& timing) {
+    if (closing) return;
+    if (answer) {
+        if (const auto waiting = waiting_views.find(ticket); waiting != waiting_views.end()) {
+            const connection_ptr con = waiting->second;
+            waiting_views.erase(waiting);
+            asio::error_code ec;
+            if (!png) {
+                reply(con, http_status::internal_server_error, why + "\n");
+            } else {
+                views_sent.fetch_add(1, std::memory_order_relaxed);
+                con->append_header("X-View-Ticket", std::to_string(ticket));
+                con->append_header("Server-Timing", server_timing_header(timing));
+                reply(con, http_status::ok, *png, "image/png");
+            }
+            con->send_http_response(ec);
+        }
+    }
+    if (!push || !png || ticket <= last_pushed) return;
+    last_pushed = ticket;
+    const std::string head = pushed_view_json(ticket, view, &timing);
     prune();
     for (auto& c : clients) {
         asio::error_code ec;
@@ -138,19 +185,45 @@ void server::impl::drain_views() {
             continue;
         }
         ec = con->send(head, websocketpp::frame::opcode::text);
-        if (!ec) ec = con->send(newest->data(), newest->size(), websocketpp::frame::opcode::binary);
+        if (!ec) ec = con->send(png->data(), png->size(), websocketpp::frame::opcode::binary);
         if (!ec) views_sent.fetch_add(1, std::memory_order_relaxed);
-        largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), newest->size()), std::memory_order_relaxed);
+        largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), png->size()), std::memory_order_relaxed);
         most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()),
                             std::memory_order_relaxed);
     }
 }
 
-void server::deliver_view(std::uint64_t ticket, tvvr::image image) {
+view_timing server::impl::timing_of(const view_delivery& d, clock::time_point took) const {
+    auto ms = [](clock::time_point a, clock::time_point b) {
+        return a == clock::time_point{} || b == clock::time_point{} || b < a ? 0.0
+                                                                           : std::chrono::duration<double, std::milli>(b - a).count();
+    };
+    clock::time_point asked_at{};
+    for (const auto& a : asked)
+        if (a.ticket == d.ticket) asked_at = a.at;
+    view_timing t;
+    t.wait = ms(asked_at, d.when.taken);
+    t.read = ms(d.when.taken, d.when.sent);
+    t.render = ms(d.when.sent, d.when.assembled);
+    t.handoff = ms(d.when.assembled, took);
+    return t;
+}
+
+bool server::impl::send_text_bounded(const hdl_t& h, const std::string& text) {
+    asio::error_code ec;
+    const connection_ptr con = ep.get_con_from_hdl(h, ec);
+    if (!con || con->get_state() != websocketpp::session::state::open) return false;
+    if (con->get_buffered_amount() > cfg.client_buffer_bytes) return false;
+    ec = con->send(text, websocketpp::frame::opcode::text);
+    most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()), std::memory_order_relaxed);
+    return !ec;
+}
+
+void server::deliver_view(std::uint64_t ticket, tvvr::image image, bool answer, view_clock when) {
     impl& m = *impl_;
     if (m.failed.load(std::memory_order_acquire)) return;
     std::vector<view_delivery> d;
-    d.push_back({ticket, std::move(image), {}});
+    d.push_back({ticket, std::move(image), {}, answer, when});
     if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 
@@ -158,7 +231,7 @@ void server::deliver_view_error(std::uint64_t ticket, std::string why) {
     impl& m = *impl_;
     if (m.failed.load(std::memory_order_acquire)) return;
     std::vector<view_delivery> d;
-    d.push_back({ticket, tvvr::image(), std::move(why)});
+    d.push_back({ticket, tvvr::image(), std::move(why), true, {}});
     if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 

@@ -359,6 +359,17 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     if (aec) throw tvvr::error("--serve " + where + ": " + aec.message());
     m.arm_sweep();
     m.thread = std::thread([&m] { m.loop(); });
+    if (m.explore) {
+        m.encoder_work.emplace(m.encoder_ctx.get_executor());
+        m.encoder = std::thread([&m] {
+            // encode_waiting catches what encoding throws; anything else ends the encoder only.
+            try {
+                m.encoder_ctx.run();
+            } catch (const std::exception& e) {
+                m.warn(std::string("tvvr: explore's PNG encoder stopped after an error: ") + e.what());
+            }
+        });
+    }
 }
 
 server::~server() { stop(); }
@@ -374,6 +385,7 @@ server::stats server::statistics() const {
     s.frames_skipped = impl_->frames_skipped.load(std::memory_order_relaxed);
     s.views_sent = impl_->views_sent.load(std::memory_order_relaxed);
     s.views_superseded = impl_->views_superseded.load(std::memory_order_relaxed);
+    s.most_views_held = impl_->most_views_held.load(std::memory_order_relaxed);
     return s;
 }
 
@@ -411,6 +423,9 @@ void server::stop() {
     if (m.stopping.exchange(true, std::memory_order_relaxed)) return;
     asio::post(m.ctx, [&m] { m.close_all(); });
     if (m.thread.joinable()) m.thread.join();
+    // The encoder finishes the frame it encodes (what it posts back is never run) and ends.
+    m.encoder_work.reset();
+    if (m.encoder.joinable()) m.encoder.join();
 }
 
 void server::serve_until_signal() {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -52,10 +53,16 @@ public:
     // Producer thread: the run ended; the page shows it finished and clients are told.
     void finish();
 
+    // When the host took a view, sent its bricks to the group and had its frame assembled
+    // (steady clock; default: not known). The answer's Server-Timing and the push's "timing".
+    struct view_clock {
+        std::chrono::steady_clock::time_point taken, sent, assembled;
+    };
     // tvvr explore, any one producer thread (the host's): the frame of view `ticket`, moved in
     // (premultiplied RGBA); an empty image: a newer view replaced it before it was rendered.
-    // Never waits for the server.
-    void deliver_view(std::uint64_t ticket, tvvr::image image);
+    // `answer`: an HTTP request may wait for it. Never waits for the server. Frames no request
+    // waits for are latest-wins until the server's thread takes them: one is held, the newest.
+    void deliver_view(std::uint64_t ticket, tvvr::image image, bool answer = true, view_clock when = {});
     // The same producer: view `ticket` cannot be shown, `why` (one line naming the file): its
     // HTTP request gets 500 with it, the WebSockets an error message.
     void deliver_view_error(std::uint64_t ticket, std::string why);
@@ -80,6 +87,7 @@ public:
         int frames_skipped = 0;           // frames a client did not get because its buffer was full
         std::uint64_t views_sent = 0;     // explore: views answered or pushed
         std::uint64_t views_superseded = 0;  // explore: HTTP view requests answered 503 (a newer view came)
+        std::size_t most_views_held = 0;     // explore: the most delivered views the server's thread took at once
     };
     stats statistics() const;
 

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include <asio/signal_set.hpp>
+#include <asio/executor_work_guard.hpp>
 #include <asio/steady_timer.hpp>
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
@@ -64,9 +65,44 @@ struct view_delivery {
     std::uint64_t ticket = 0;
     tvvr::image image;  // empty: superseded, or `error`
     std::string error;  // the view's step could not be read: why
+    bool answer = true;  // an HTTP request may wait for it
+    server::view_clock when;
 };
+// Producer thread, under the slot's lock. A delivery no HTTP request waits for (a WebSocket's
+// view, which is only pushed, and only the newest) replaces every such one still waiting: so
+// however long the server's thread is kept from taking them, it holds one frame of them, plus
+// those an HTTP request waits for (one per deferred request: the connection limit bounds them).
 inline void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_delivery>&& next) {
-    for (auto& d : next) waiting.push_back(std::move(d));
+    for (auto& d : next) {
+        if (!d.answer) std::erase_if(waiting, [](const view_delivery& w) { return !w.answer; });
+        waiting.push_back(std::move(d));
+    }
+}
+
+// explore: a view's frame to encode as PNG, on the encoder's thread.
+struct encode_job {
+    std::uint64_t ticket = 0;
+    tvvr::image image;
+    bool answer = false;  // an HTTP request waits for it
+    bool push = false;    // the newest frame for the WebSockets
+    std::optional<view_params> view;  // what it shows (the push's head)
+    view_timing timing;               // wait, read, render, handoff so far
+};
+struct encode_batch {
+    std::vector<encode_job> answers;  // each an HTTP request waits for
+    std::optional<encode_job> push;   // the newest frame only pushed
+};
+// Server thread, under the slot's lock. Latest-wins for the push: a newer one replaces a push not
+// yet encoded (its PNG would be stale when done), unless a request waits for that one too.
+inline void merge_encodes(encode_batch& waiting, encode_batch&& next) {
+    for (auto& j : next.answers) waiting.answers.push_back(std::move(j));
+    if (next.push) {
+        if (waiting.push && waiting.push->answer) {
+            waiting.push->push = false;
+            waiting.answers.push_back(std::move(*waiting.push));
+        }
+        waiting.push = std::move(next.push);
+    }
 }
 
 // Most kept views a session holds (POST beyond it is 400).
@@ -108,6 +144,7 @@ struct server::impl {
     std::atomic<std::size_t> most_buffered{0}, largest_message{0};
     std::atomic<int> frames_skipped{0};
     std::atomic<std::uint64_t> views_sent{0}, views_superseded{0};
+    std::atomic<std::size_t> most_views_held{0};
     std::atomic<int> caught{0};  // the signal serve_until_signal ended by; relaxed: read after the join
 
     // explore (server thread only, but `deliveries`).
@@ -117,10 +154,24 @@ struct server::impl {
     // HTTP requests for a view, deferred until it comes. Held here: a deferred connection has no
     // read or write in flight, which is what otherwise keeps it alive.
     std::map<std::uint64_t, connection_ptr> waiting_views;
-    std::deque<std::pair<std::uint64_t, view_params>> asked;  // recent tickets and their views
+    struct asked_view {
+        std::uint64_t ticket;
+        view_params view;
+        clock::time_point at;  // when the server asked the host for it
+    };
+    std::deque<asked_view> asked;  // recent tickets and their views
     std::uint64_t last_pushed = 0;                 // the newest ticket pushed to the WebSockets
     std::vector<view_params> keys;                 // kept views
     runtime::coalescing_slot<std::vector<detail::view_delivery>> deliveries;
+    // explore's PNG encoder: a thread of its own, so that the server's thread goes on reading view
+    // changes (and handing them to the host) while a frame is encoded. Fed by the server's thread
+    // through `encodes`; each PNG goes back to the server's thread (finish_view). Started by the
+    // explore constructor, joined by stop().
+    asio::io_context encoder_ctx{1};
+    std::optional<asio::executor_work_guard<asio::io_context::executor_type>> encoder_work;
+    std::thread encoder;
+    runtime::coalescing_slot<detail::encode_batch> encodes;
+    std::atomic<std::uint64_t> frames_encoded{0};  // relaxed: a count
 
     // Server thread only, from here on.
     struct open_connection {
@@ -188,6 +239,17 @@ struct server::impl {
     // (or 503 when a newer view replaced it before it was rendered); the newest view not yet
     // pushed goes to every WebSocket (one frame: the older ones are stale).
     void drain_views();
+    // Where delivered view `d` spent its time up to the server's thread taking it at `took`.
+    view_timing timing_of(const detail::view_delivery& d, clock::time_point took) const;
+    // Encoder thread: encodes what waits in `encodes` and posts each PNG to the server's thread.
+    void encode_waiting();
+    // Server thread: view `ticket`'s PNG (null: it could not be encoded, `why`) to the request
+    // that waits for it and, when `push` and still the newest, to every WebSocket.
+    void finish_view(std::uint64_t ticket, bool answer, bool push, const png_bytes& png, const std::string& why,
+                     const std::optional<view_params>& view, const view_timing& timing);
+    // Sends text to an open WebSocket unless its send buffer is over the limit (a client that
+    // never reads costs at most that); false when it was not sent.
+    bool send_text_bounded(const hdl_t& h, const std::string& text);
     // --- connections and the live view (server.cpp) ----------------------------------------
     bool on_validate(hdl_t h);
     void on_open(hdl_t h);

@@ -31,7 +31,7 @@ struct on_demand_run {
     std::thread host;
     on_demand_run(const pipeline::run_plan& plan, const render::tf_request& tf) {
         host = std::thread([this, &plan, &tf] {
-            result = pipeline::serve_views(plan, tf, queue, [this](std::uint64_t ticket, tvvr::image&& img) {
+            result = pipeline::serve_views(plan, tf, queue, [this](std::uint64_t ticket, bool, tvvr::image&& img, const pipeline::view_times&) {
                 waiting.at(ticket).set_value(std::move(img));
             });
         });
@@ -112,7 +112,7 @@ BOOST_AUTO_TEST_CASE(a_request_put_while_another_waits_replaces_it_and_only_an_a
     std::promise<void> rendered;
     pipeline::views_result result;
     std::thread host([&] {
-        result = pipeline::serve_views(plan, o.view.transfer_function, queue, [&](std::uint64_t ticket, tvvr::image&& img) {
+        result = pipeline::serve_views(plan, o.view.transfer_function, queue, [&](std::uint64_t ticket, bool, tvvr::image&& img, const pipeline::view_times&) {
             told.emplace_back(ticket, img.width);
             if (img.width > 0) rendered.set_value();
         });
@@ -133,7 +133,7 @@ BOOST_AUTO_TEST_CASE(closing_a_queue_that_never_got_a_request_ends_the_nodes_cle
     const pipeline::run_plan plan = pipeline::make_plan(data.s, o);
     pipeline::view_queue queue;
     queue.close();  // before the host attaches: it must still see it
-    const pipeline::views_result r = pipeline::serve_views(plan, o.view.transfer_function, queue, [](std::uint64_t, tvvr::image&&) {});
+    const pipeline::views_result r = pipeline::serve_views(plan, o.view.transfer_function, queue, [](std::uint64_t, bool, tvvr::image&&, const pipeline::view_times&) {});
     BOOST_TEST(!r.error);
     BOOST_TEST(r.views == 0u);
     BOOST_TEST(r.steps_read == 0u);

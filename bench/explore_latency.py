@@ -167,6 +167,23 @@ def drag(port, args, every_ms):
         r['total'] = 1e3 * (t - sent_at[az])
         r['behind'] = sum(1 for ts, a in sent if a > az and ts <= t)
         rows.append(r)
+    # Frames behind, by view: for every view sent, the frames that arrived after it was sent and
+    # still showed an older view, until the first frame of it or of a newer one (azimuths grow
+    # with the views). That is how many stale frames the user sees after a move before the move
+    # shows: with latest-wins, at most the one being rendered and the one being encoded or sent.
+    stale = []
+    k = 0
+    for ts, a in sent:
+        while k < len(frames) and frames[k][0] <= ts:
+            k += 1
+        n = 0
+        for t, az, _ in frames[k:]:
+            if az >= a:
+                break
+            n += 1
+        else:
+            continue  # no frame of it or of a newer view came: not counted
+        stale.append(n)
     ages = [r['total'] for r in rows]
     behind = [r['behind'] for r in rows]
     interval = 1e3 * args.drag_seconds / max(1, len(during))
@@ -174,13 +191,15 @@ def drag(port, args, every_ms):
           '(median, max %.0f): %.2f frame intervals (max %.2f); views sent since its own: median %d, max %d; histogram %s' %
           (every_ms, len(sent), args.drag_seconds, len(during), fps, q(ages), max(ages), q(ages) / interval, max(ages) / interval,
            q(behind), max(behind), dict(sorted(collections.Counter(behind).items()))))
+    print('B.   frames behind (stale frames after a view was sent, before one of it or newer): median %d, max %d; histogram %s' %
+          (q(stale), max(stale), dict(sorted(collections.Counter(stale).items()))))
     print('B.   where a frame\'s time went: ' + stage_line(rows))
     for r in sorted(rows, key=lambda r: -r['total'])[:3]:
         print('B.   oldest: %.1f ms, %d behind: ' % (r['total'], r['behind']) + ', '.join('%s %.1f' % (k, r.get(k, 0)) for k in STAGES))
     last_sent = sent[-1][1]
     c.s.close()
     print('B. the last frame shows azimuth %s, the last view sent %s' % (frames[-1][1] if frames else None, last_sent))
-    return fps, max(behind)
+    return fps, max(stale)
 
 
 def q(d):
@@ -195,6 +214,7 @@ def main():
     ap.add_argument('--image', type=int, default=512)
     ap.add_argument('-P', type=int, default=2)
     ap.add_argument('--drag-seconds', type=float, default=5)
+    ap.add_argument('--no-render', action='store_true', help='skip the tvvr render of the same frames (its stage times)')
     args = ap.parse_args()
     tvvr = os.path.join(args.build, 'tvvr')
     tmp = tempfile.mkdtemp(prefix='tvvr-explore-bench-')
@@ -247,6 +267,9 @@ def main():
                                                 [l for l in text.splitlines() if l.startswith('tvvr: explore')]))
 
     # The stages of the same frames in a render: ray cast and composite per frame.
+    if args.no_render:
+        shutil.rmtree(tmp)
+        return
     m = os.path.join(tmp, 'm.csv')
     subprocess.run([tvvr, 'render', series, '-P', str(args.P), '-L', '1', '--image', '%dx%d' % (args.image, args.image),
                     '--no-output', '-q', '--metrics', m], check=True)

@@ -341,6 +341,12 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     m.ep.set_max_message_size(4096);  // the live view's page sends nothing, explore's page a view change
     m.ep.set_listen_backlog(m.cfg.max_connections);
     m.ep.set_tcp_pre_init_handler([&m](hdl_t h) { m.on_accept(h); });
+    // No Nagle: a frame's last partial segment, and the small head message before it, would
+    // otherwise wait for the client's (delayed) ACK of what went before.
+    m.ep.set_socket_init_handler([](hdl_t, asio::ip::tcp::socket& s) {
+        asio::error_code ignored;  // an option the socket refuses only costs latency
+        s.set_option(asio::ip::tcp::no_delay(true), ignored);
+    });
     m.ep.set_http_handler([&m](hdl_t h) { m.on_http(h); });
     m.ep.set_validate_handler([&m](hdl_t h) { return m.on_validate(h); });
     m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });

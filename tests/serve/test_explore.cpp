@@ -6,7 +6,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <future>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -334,6 +336,66 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
     BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
 }
 
+// 1000 GET /api/view from 50 clients at a time, then 1000 from 200 clients at once, each of its own
+// view: every answer is the view's PNG or a 503 (replaced by a newer view before it was rendered,
+// or past the connection limit), or the connection is closed at once (past twice the limit);
+// nothing hangs. Every view rendered was answered (the count tvvr prints at its end equals the
+// 200s), fewer were rendered than asked for, the process's memory after the flood is within
+// 16 MiB of what it was after the warm-up, and the session's view afterwards is the last one the
+// server took, rendered on request.
+BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_requests_gets_pngs_or_503s_renders_no_view_nobody_gets_and_keeps_memory_flat) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    long rss_before = 0, rss_after = 0;
+    std::atomic<int> ok{0}, unavailable{0}, closed{0}, other{0};
+    int warm = 0;
+    bool last_ok = false;
+    const auto r = run_tvvr(
+        {"explore", series.string(), "-P", "2", "--image", "64x64", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+            const stop_child stop{pid, SIGTERM};
+            const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
+            if (port == 0) return;
+            for (int i = 0; i < 20; ++i) warm += get(port, "/api/view?step=" + std::to_string(i % 4) + "&azimuth=" + std::to_string(i)).status == 200;
+            rss_before = rss_kib(pid);
+            auto ask = [&](int i) {
+                tvvr::test::http_response a;
+                try {
+                    a = get(port, "/api/view?step=" + std::to_string(i % 4) + "&azimuth=" + std::to_string(i));
+                } catch (const std::exception&) {  // reset by a server that closed it at once
+                }
+                if (a.status == 200 && a.header("Content-Type") == "image/png") ++ok;
+                else if (a.status == 503) ++unavailable;
+                else if (a.status == 0) ++closed;
+                else ++other;
+            };
+            auto flood = [&](int clients, int each, int first) {
+                std::vector<std::thread> t;
+                for (int c = 0; c < clients; ++c)
+                    t.emplace_back([&, c] {
+                        for (int k = 0; k < each; ++k) ask(first + c * each + k);
+                    });
+                for (auto& x : t) x.join();
+            };
+            flood(50, 20, 1000);  // 50 at a time
+            flood(200, 5, 3000);  // a burst
+            rss_after = rss_kib(pid);
+            last_ok = get(port, "/api/view").status == 200;  // the session's view: the last one taken
+        });
+    BOOST_TEST_MESSAGE("GET flood: " << ok << " PNGs, " << unavailable << " 503, " << closed << " closed at once; RSS " << rss_before
+                                     << " -> " << rss_after << " KiB");
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    BOOST_TEST(warm == 20);
+    BOOST_TEST(ok + unavailable + closed == 2000);
+    BOOST_TEST(other == 0);
+    BOOST_TEST(ok > 0);
+    BOOST_TEST(ok < 2000);  // coalesced: not one render per request
+    BOOST_TEST(last_ok);
+    std::smatch m;
+    BOOST_REQUIRE(std::regex_search(r.err, m, std::regex(R"(tvvr: explore: (\d+) views rendered)")));
+    BOOST_TEST(std::stoi(m[1]) == warm + ok + 1, r.err);  // each render went to the request that waited for it
+    BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
+}
+
 // A step file truncated after explore opened the series: its view fails alone (500, one line
 // naming the file; the WebSocket gets an error message), the warning goes to stderr, and every
 // other step is still served.
@@ -444,6 +506,77 @@ BOOST_AUTO_TEST_CASE(a_view_replaced_before_it_was_rendered_gets_503_and_the_ren
     BOOST_TEST(ws.next().opcode == 2);
     ws.send_text(R"({"step":"x"})");
     BOOST_TEST(nlohmann::json::parse(ws.next().payload)["type"] == "error");
+    BOOST_TEST(warn.count() == 0u);
+}
+
+// The server's thread kept busy (a request's hook blocks it) while the host delivers 1000 frames of
+// views that are only pushed: the server holds one of them, and the first frame pushed once it
+// is free is the newest; none of the 999 older ones is encoded or sent.
+BOOST_AUTO_TEST_CASE(frames_delivered_while_the_server_is_busy_are_held_one_at_a_time_and_only_the_newest_is_pushed) {
+    using namespace tvvr::test::server;
+    std::atomic<int> asked{0};
+    tvvr::serve::explore_session session;
+    session.initial.tf = "vorticity";
+    session.limits.steps = 4;
+    session.limits.step_times = {0, 1, 2, 3};
+    session.limits.tf_names = {"vorticity"};
+    session.render = [&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; };
+    std::promise<void> release;
+    const std::shared_future<void> released = release.get_future().share();
+    std::atomic<bool> blocked{false};
+    tvvr::serve::server_hooks hooks;
+    hooks.on_request = [&](const std::string& target) {
+        if (target != "/api/run") return;
+        blocked = true;
+        released.wait();
+    };
+    warnings warn;
+    tvvr::serve::server srv(loopback(), tvvr::serve::frame_store(two_groups(0), 1 << 20), warn.sink(), std::move(session), hooks);
+    const std::uint16_t port = srv.port();
+    ws_client ws(port, "/ws");
+    BOOST_REQUIRE(ws.status() == 101);
+    ws.send_text(R"({"type":"view","azimuth":5})");  // once it is asked for, the server has the WebSocket
+    BOOST_REQUIRE(eventually([&] { return asked == 1; }));
+    std::thread busy([&] { (void)get(port, "/api/run"); });
+    BOOST_REQUIRE(eventually([&] { return blocked.load(); }));
+    for (int i = 0; i < 1000; ++i) srv.deliver_view(1000 + static_cast<std::uint64_t>(i), solid(64, 64, i / 1000.0f, 0, 0), false);
+    release.set_value();
+    busy.join();
+    const auto head = nlohmann::json::parse(ws.next().payload);
+    BOOST_TEST(head["type"] == "view");
+    BOOST_TEST(head["ticket"] == 1999);
+    BOOST_TEST(head.contains("timing"));
+    BOOST_TEST(ws.next().opcode == 2);
+    BOOST_TEST(srv.statistics().most_views_held == 1u);
+    BOOST_TEST(warn.count() == 0u);
+}
+
+// A WebSocket that sends 50000 bad view changes and never reads: the error lines it is owed stop
+// at its send-buffer limit instead of queueing in the server without end.
+BOOST_AUTO_TEST_CASE(a_websocket_that_sends_bad_view_changes_and_never_reads_costs_at_most_its_send_buffer) {
+    using namespace tvvr::test::server;
+    std::atomic<int> asked{0};
+    tvvr::serve::explore_session session;
+    session.initial.tf = "vorticity";
+    session.limits.steps = 4;
+    session.limits.step_times = {0, 1, 2, 3};
+    session.limits.tf_names = {"vorticity"};
+    session.render = [&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; };
+    warnings warn;
+    tvvr::serve::settings s = loopback();
+    s.client_buffer_bytes = 64 << 10;
+    tvvr::serve::server srv(s, tvvr::serve::frame_store(two_groups(0), 1 << 20), warn.sink(), std::move(session));
+    ws_client ws(srv.port(), "/ws");
+    BOOST_REQUIRE(ws.status() == 101);
+    int rcv = 4096;
+    ::setsockopt(ws.tcp().socket().native_handle(), SOL_SOCKET, SO_RCVBUF, &rcv, sizeof rcv);
+    for (int i = 0; i < 50000; ++i) ws.send_text(R"({"step":"x"})");
+    ws.send_text(R"({"type":"view","azimuth":7})");  // taken after all the bad ones
+    BOOST_REQUIRE(eventually([&] { return asked == 1; }));
+    const auto st = srv.statistics();
+    BOOST_TEST_MESSAGE("50000 bad changes, never read: " << st.most_buffered << " bytes buffered at most");
+    BOOST_TEST(st.most_buffered > 0u);
+    BOOST_TEST(st.most_buffered <= s.client_buffer_bytes + 4096, st.most_buffered << " bytes buffered");
     BOOST_TEST(warn.count() == 0u);
 }
 

@@ -1,6 +1,7 @@
 // tvvr explore: views of a series rendered on demand by the pipeline's nodes for a browser, which
 // turns the views it keeps into a camera path and the tvvr render command line of the movie.
 #include <algorithm>
+#include <cstdint>
 #include <csignal>
 #include <cstdio>
 #include <memory>
@@ -15,10 +16,14 @@
 #include "render/transfer_function.hpp"
 #include "serve/explore.hpp"
 #include "serve/rules.hpp"
+#include "serve/settings.hpp"
 #include "volume/series.hpp"
 
 namespace tvvr::app {
 namespace {
+
+// The server's PNG cache (explore's frames have no files to be read back from).
+constexpr std::size_t explore_png_cache_bytes = 8u << 20;
 
 // The options given to explore that tvvr render takes as they are, as its command line: the
 // input, then every option set, but the live view's, those the kept path and the current view
@@ -64,6 +69,17 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     const series s = open_series(a.inputs, raw);
     if (start_step >= s.size())
         throw tvvr::error("--steps " + a.steps + ": the series has steps 0 to " + std::to_string(s.size() - 1));
+    // What explore holds beside the plan's run, counted in its --memory-budget check (which lowers
+    // --readahead, and with it the steps kept for visited views, K + 2, until the whole fits): the
+    // server's PNG cache, a send buffer per connection, and the views' images at their largest
+    // (every view may ask for max_pixels): one being assembled per group, the newest delivered
+    // and waiting for the encoder, the one being encoded, and its RGB copy and PNG (at most as
+    // large again). Requests that wait for their own view hold theirs between its delivery and
+    // its encode only; they are not counted.
+    const std::int64_t max_pixels = std::max<std::int64_t>(4 << 20, static_cast<std::int64_t>(o.view.camera.width) * o.view.camera.height);
+    const int max_connections = a.serve.max_connections;
+    o.memory.caller_bytes = explore_png_cache_bytes + static_cast<std::uint64_t>(max_connections) * serve::settings{}.client_buffer_bytes +
+                            static_cast<std::uint64_t>(std::max(1, o.flow.partitions) + 3) * 16u * static_cast<std::uint64_t>(max_pixels);
     const pipeline::run_plan plan = pipeline::make_plan(s, o);
 
     // The first view: the command line's camera (on a --camera-path, its start), map and range.
@@ -86,7 +102,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     if (std::find(session.limits.tf_names.begin(), session.limits.tf_names.end(), a.tf) == session.limits.tf_names.end())
         session.limits.tf_names.insert(session.limits.tf_names.begin(), a.tf);  // the --tf file given: the one file a view may name
     session.limits.max_side = std::max({4096, o.view.camera.width, o.view.camera.height});
-    session.limits.max_pixels = std::max<std::int64_t>(4 << 20, static_cast<std::int64_t>(o.view.camera.width) * o.view.camera.height);
+    session.limits.max_pixels = max_pixels;
     std::string label;
     for (const auto& i : a.inputs) label += (label.empty() ? "" : " ") + i;
     session.series = label;
@@ -120,7 +136,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     info.frames_written = false;
     serve_args listen = a.serve;
     if (listen.listen.empty()) listen.listen = "127.0.0.1:0";
-    const auto live = start_live_view(listen, serve::frame_store(std::move(info), 8u << 20), std::move(session));
+    const auto live = start_live_view(listen, serve::frame_store(std::move(info), explore_png_cache_bytes), std::move(session));
 
     pipeline::views_result result;
     std::exception_ptr setup_failed;  // the run could not start (its I/O manager, its threads)

@@ -396,6 +396,42 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_requests_gets_pngs_or_503s_renders_no_
     BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
 }
 
+// Explore's buffers are in the --memory-budget check, and the steps it keeps for visited views
+// shrink to fit: a budget under the least it needs is refused with the need (one line, before it
+// listens); just above that least, --readahead 1 is lowered to 0: it keeps 2 steps and reads none
+// ahead, so visiting steps 0, 1, 2, 0 reads 4 times. With room for K = 1 it keeps 3 and reads
+// step 2 ahead after 0, 1, and step 3 after 2, which pushes step 0 out: 5 reads.
+BOOST_AUTO_TEST_CASE(explores_buffers_count_in_the_memory_budget_and_the_kept_steps_shrink_to_fit) {
+    tvvr::test::temp_dir tmp;
+    const auto dir = tmp / "series";
+    const auto made = run_tvvr({"synth", "-o", dir.string(), "--steps", "4", "--size", "64", "--type", "f32"}, tmp / "synth.txt");
+    BOOST_REQUIRE_MESSAGE(made.status == 0, made.err);
+    const auto refused = run_tvvr({"explore", dir.string(), "-P", "2", "--readahead", "1", "--image", "32x32", "--memory-budget",
+                                   "1000000", "--serve", "127.0.0.1:0"},
+                                  tmp / "r.txt");
+    BOOST_TEST(refused.status == 1);
+    BOOST_TEST(refused.err.find("live view at") == std::string::npos);
+    std::smatch m;
+    BOOST_REQUIRE_MESSAGE(std::regex_search(refused.err, m, std::regex(R"(needs at least, (\d+) bytes)")), refused.err);
+    const std::uint64_t least = std::stoull(m[1]);
+    auto reads = [&](std::uint64_t budget) {
+        const auto r = run_tvvr({"explore", dir.string(), "-P", "2", "--readahead", "1", "--image", "32x32", "--memory-budget",
+                                 std::to_string(budget), "--serve", "127.0.0.1:0"},
+                                tmp / ("e" + std::to_string(budget) + ".txt"), {}, [&](pid_t pid) {
+                                    const stop_child stop{pid, SIGTERM};
+                                    const std::uint16_t port = wait_for_port(tmp / ("e" + std::to_string(budget) + ".txt"), pid);
+                                    if (port == 0) return;
+                                    for (const int step : {0, 1, 2, 0}) BOOST_TEST(get(port, "/api/view?step=" + std::to_string(step)).status == 200);
+                                });
+        std::smatch n;
+        BOOST_REQUIRE_MESSAGE(std::regex_search(r.err, n, std::regex(R"((\d+) steps read)")), r.err);
+        return std::stoi(n[1]);
+    };
+    // One step is 1 MiB: half of one above the least fits K = 0 only.
+    BOOST_TEST(reads(least + (512u << 10)) == 4);
+    BOOST_TEST(reads(least + (64u << 20)) == 5);
+}
+
 // A step file truncated after explore opened the series: its view fails alone (500, one line
 // naming the file; the WebSocket gets an error message), the warning goes to stderr, and every
 // other step is still served.

@@ -46,14 +46,9 @@ using namespace tvvr::test::devtools;
 
 namespace {
 
-// The whole check ends by then, whatever the browser does (meson's timeout is 90 s).
-const auto deadline = clock_type::now() + 75s;
-bool late() { return clock_type::now() > deadline; }
-
-int fail(const std::string& why) {
-    std::fprintf(stderr, "browser_check: FAIL: %s\n", why.c_str());
-    return 1;
-}
+const check c{"browser_check"};
+bool late() { return c.late(); }
+int fail(const std::string& why) { return c.fail(why); }
 
 // The page's state as the user sees it: the counter's text, the step and size of the decoded
 // frame image, and the timeline canvas's pixels in the read and ray-cast colours of app.js.
@@ -160,64 +155,45 @@ nlohmann::json visit(tvvr::test::ws_client& ws, int& id, const std::string& url,
 }  // namespace
 
 int main(int argc, char** argv) {
-    const std::string chromium = find_in_path({"chromium", "chromium-browser", "google-chrome"});
+    const std::string chromium = find_chromium();
     if (chromium.empty()) {
         std::printf("browser_check: SKIP: no chromium on PATH (./run.sh installs Debian's chromium)\n");
         return 77;
     }
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
-    const char* build = std::getenv("TVVR_BUILD_DIR");
-    const std::string tvvr = (fs::path(build ? build : ".") / "tvvr").string();
+    const std::string tvvr = tvvr_binary();
     tvvr::test::temp_dir tmp;
     // tvvr's calibration cache and Chromium's caches go to the test's directory, never ~/.cache.
     ::setenv("XDG_CACHE_HOME", (tmp / "cache").c_str(), 1);
 
-    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", "24", "--size", "32"}, tmp / "synth.log");
-    int status = 0;
-    if (synth < 0 || waitpid(synth, &status, 0) != synth || status != 0) return fail("tvvr synth: " + slurp(tmp / "synth.log"));
+    if (const std::string why = run_to_end({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", "24", "--size", "32"},
+                                           tmp / "synth.log");
+        !why.empty())
+        return fail(why);
     std::uintmax_t bytes = 0;
     for (const auto& e : fs::directory_iterator(tmp / "series")) bytes += e.file_size();
     // The 24 steps take about 20 s to read (less the token bucket's first burst): long enough for Chromium to start and watch frames
     // appear, short enough for the suite.
     const double mbps = static_cast<double>(bytes) / 20.0 / 1e6;
-    const pid_t run = spawn({tvvr, "render", (tmp / "series").string(), "-o", (tmp / "out").string(), "-P", "2", "-L", "2",
-                             "--readahead", "0", "--format", "png", "--image", "160x120", "--io-bandwidth", std::to_string(mbps),
-                             "-q", "--serve", "127.0.0.1:0"},
-                            tmp / "render.log");
-    if (run < 0) return fail("cannot start tvvr render");
-    std::string url;
-    while (url.empty() && !late()) {
-        const std::string log = slurp(tmp / "render.log");
-        if (const auto p = log.find("tvvr: live view at "); p != std::string::npos && log.find('\n', p) != std::string::npos)
-            url = log.substr(p + 19, log.find('\n', p) - p - 19);
-        else if (waitpid(run, &status, WNOHANG) == run)
-            return fail("tvvr render ended without serving: " + log);
-        else
-            std::this_thread::sleep_for(20ms);
-    }
-    if (url.empty()) return fail("no URL line from tvvr render: " + slurp(tmp / "render.log"));
+    children kids;
+    std::string why;
+    const std::string url = start_serving({tvvr, "render", (tmp / "series").string(), "-o", (tmp / "out").string(), "-P", "2", "-L",
+                                           "2", "--readahead", "0", "--format", "png", "--image", "160x120", "--io-bandwidth",
+                                           std::to_string(mbps), "-q", "--serve", "127.0.0.1:0"},
+                                          tmp / "render.log", c, kids, why);
+    if (url.empty()) return fail(why);
+    const pid_t run = kids.server;
+    int status = 0;
 
     // evil.example is this machine for the browser: the DNS rebinding check below.
-    const browser b = start_chromium(chromium, url, tmp.path(), deadline, {"--host-resolver-rules=MAP evil.example 127.0.0.1"});
-    const pid_t browser = b.pid;
-    bool run_reaped = false;
-    auto finish = [&](int code) {
-        if (browser > 0) {
-            ::kill(-browser, SIGTERM);
-            waitpid(browser, nullptr, 0);
-        }
-        if (!run_reaped) {
-            ::kill(run, SIGTERM);
-            waitpid(run, nullptr, 0);
-        }
-        return code;
-    };
-    if (!b.why.empty()) return finish(fail(b.why));
+    const browser b = start_chromium(chromium, url, tmp.path(), c.deadline, {"--host-resolver-rules=MAP evil.example 127.0.0.1"});
+    kids.browser = b.pid;
+    if (!b.why.empty()) return fail(b.why);
     const std::string origin = url.substr(0, url.find('/', 8));  // http://127.0.0.1:PORT
 
     try {
         tvvr::test::ws_client ws(b.devtools_port, b.page_path);
-        if (ws.status() != 101) return finish(fail("DevTools WebSocket answered " + std::to_string(ws.status())));
+        if (ws.status() != 101) return fail("DevTools WebSocket answered " + std::to_string(ws.status()));
         std::set<int> steps_seen;
         int first_done = -1, last_done = -1, most_read = 0, most_group = 0, id = 0;
         bool pushed = false, finished = false;
@@ -245,10 +221,10 @@ int main(int argc, char** argv) {
             std::ofstream(argv[1], std::ios::binary) << tvvr::test::base64_decode(shot["data"].get<std::string>());
         }
         if (steps_seen.size() < 3)
-            return finish(fail("the frame image did not advance (" + std::to_string(steps_seen.size()) + " different frames shown)"));
-        if (!(last_done > first_done)) return finish(fail("the frame counter did not advance"));
-        if (most_read == 0 || most_group == 0) return finish(fail("the timeline canvas has no read bars or no group-stage bars"));
-        if (!pushed) return finish(fail("the page never had its WebSocket"));
+            return fail("the frame image did not advance (" + std::to_string(steps_seen.size()) + " different frames shown)");
+        if (!(last_done > first_done)) return fail("the frame counter did not advance");
+        if (most_read == 0 || most_group == 0) return fail("the timeline canvas has no read bars or no group-stage bars");
+        if (!pushed) return fail("the page never had its WebSocket");
         std::printf("browser_check: %zu frames shown, counter %d -> %d, %d read and %d group-stage pixels in the timeline\n",
                     steps_seen.size(), first_done, last_done, most_read, most_group);
 
@@ -266,7 +242,7 @@ int main(int argc, char** argv) {
         }
         (void)evaluate(ws, ++id, "document.getElementById('play').click(), 'null'");
         if (played.size() < 3 || followed)
-            return finish(fail("play did not go round the frames done (" + std::to_string(played.size()) + " shown)"));
+            return fail("play did not go round the frames done (" + std::to_string(played.size()) + " shown)");
         std::printf("browser_check: play showed %zu frames of those done\n", played.size());
 
         // The live view must still be serving (the run goes on) for the refusals to mean anything;
@@ -276,39 +252,38 @@ int main(int argc, char** argv) {
             const auto r = tvvr::test::get(live_port, "/api/run");
             return r.status == 200 && !nlohmann::json::parse(r.body)["finished"].get<bool>();
         };
-        if (!still_serving()) return finish(fail("the run ended before the cross-site checks; slow its reads further"));
+        if (!still_serving()) return fail("the run ended before the cross-site checks; slow its reads further");
         other_origin evil(live_port);
         const auto cross = visit(ws, id, "http://127.0.0.1:" + std::to_string(evil.port()) + "/",
                                  "(window.result && window.result.closed && window.result.api !== 'pending') ? "
                                  "JSON.stringify(window.result) : 'null'",
                                  15s);
         std::printf("browser_check: a page of http://127.0.0.1:%u: %s\n", evil.port(), cross.dump().c_str());
-        if (cross.is_null()) return finish(fail("the second origin's page never finished its WebSocket attempt"));
+        if (cross.is_null()) return fail("the second origin's page never finished its WebSocket attempt");
         if (cross["opened"].get<bool>() || cross["messages"].get<int>() != 0)
-            return finish(fail("a page of another origin opened the live view's WebSocket: " + cross.dump()));
+            return fail("a page of another origin opened the live view's WebSocket: " + cross.dump());
         if (cross["api"].get<std::string>() != "refused")
-            return finish(fail("a page of another origin read /api/run: " + cross.dump()));
+            return fail("a page of another origin read /api/run: " + cross.dump());
         const auto rebound = visit(ws, id, "http://evil.example:" + std::to_string(live_port) + "/api/run",
                                    "document.readyState === 'complete' && document.body ? "
                                    "JSON.stringify({text: document.body.innerText.slice(0, 300)}) : 'null'",
                                    15s);
         std::printf("browser_check: http://evil.example:%u/api/run: %s\n", live_port, rebound.dump().c_str());
-        if (rebound.is_null()) return finish(fail("the page under another name never loaded"));
+        if (rebound.is_null()) return fail("the page under another name never loaded");
         const std::string text = rebound["text"].get<std::string>();
         if (text.find("settings") != std::string::npos || text.find("Host") == std::string::npos)
-            return finish(fail("the live view under another name (DNS rebinding) answered: " + text));
-        if (!still_serving()) return finish(fail("the run ended during the cross-site checks; slow its reads further"));
+            return fail("the live view under another name (DNS rebinding) answered: " + text);
+        if (!still_serving()) return fail("the run ended during the cross-site checks; slow its reads further");
         std::printf("browser_check: another origin's WebSocket closed with %d without opening, its fetch refused; another Host refused\n",
                     cross["code"].get<int>());
     } catch (const std::exception& e) {
-        return finish(fail(std::string("DevTools: ") + e.what()));
+        return fail(std::string("DevTools: ") + e.what());
     }
-    ::kill(-browser, SIGTERM);
-    waitpid(browser, nullptr, 0);
+    kids.close_browser();
     // The run itself finishes normally with the browser gone.
     while (!late() && waitpid(run, &status, WNOHANG) == 0) std::this_thread::sleep_for(50ms);
-    if (late()) return finish(fail("tvvr render did not end in time"));
-    run_reaped = true;
+    if (late()) return fail("tvvr render did not end in time");
+    kids.server_reaped = true;
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return fail("tvvr render did not exit 0: " + slurp(tmp / "render.log"));
     return 0;
 }

@@ -1,13 +1,17 @@
-// What the browser checks share: finding Chromium, starting a child in a process group of its own,
-// and Chromium's DevTools protocol over the test's own HTTP and WebSocket clients.
+// What the browser checks share: their deadline and failure line, finding Chromium and the tvvr
+// under test, starting a child in a process group of its own (and a serving tvvr, up to its URL
+// line), ending the children however the check returns, and Chromium's DevTools protocol over
+// the test's own HTTP and WebSocket clients.
 #pragma once
 
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -66,6 +70,85 @@ inline std::string slurp(const fs::path& p) {
     std::stringstream ss;
     ss << in.rdbuf();
     return ss.str();
+}
+
+// A check's deadline (the whole check ends by then, whatever the browser does; meson's timeout
+// is 90 s) and its one failure line, "NAME: FAIL: why" on stderr.
+struct check {
+    const char* name;
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::now() + std::chrono::seconds(75);
+    bool late() const { return std::chrono::steady_clock::now() > deadline; }
+    int fail(const std::string& why) const {
+        std::fprintf(stderr, "%s: FAIL: %s\n", name, why.c_str());
+        return 1;
+    }
+};
+
+// Chromium on PATH, or "" (the check then prints SKIP and exits 77, which meson counts as skipped).
+inline std::string find_chromium() { return find_in_path({"chromium", "chromium-browser", "google-chrome"}); }
+
+// The tvvr under test: TVVR_BUILD_DIR's (meson sets it), else ./tvvr.
+inline std::string tvvr_binary() {
+    const char* build = std::getenv("TVVR_BUILD_DIR");
+    return (fs::path(build ? build : ".") / "tvvr").string();
+}
+
+// Runs argv to its end, its output in `log`: "" when it exited 0, else why.
+inline std::string run_to_end(const std::vector<std::string>& argv, const fs::path& log) {
+    const pid_t pid = spawn(argv, log);
+    int status = 0;
+    if (pid < 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+        return argv[0] + " " + argv[1] + ": " + slurp(log);
+    return {};
+}
+
+// The children of a check, ended however it returns: the browser's process group and the
+// serving tvvr (unless the check reaped it itself).
+struct children {
+    pid_t browser = -1;
+    pid_t server = -1;
+    bool server_reaped = false;
+    children() = default;
+    children(const children&) = delete;
+    children& operator=(const children&) = delete;
+    void close_browser() {
+        if (browser <= 0) return;
+        ::kill(-browser, SIGTERM);
+        waitpid(browser, nullptr, 0);
+        browser = -1;
+    }
+    ~children() {
+        close_browser();
+        if (server > 0 && !server_reaped) {
+            ::kill(server, SIGTERM);
+            waitpid(server, nullptr, 0);
+        }
+    }
+};
+
+// Starts a serving tvvr (argv, its output in `log`) as `kids.server` and waits for its line
+// `tvvr: live view at URL`: the URL, or "" with `why` (it ended first, or the deadline passed).
+inline std::string start_serving(const std::vector<std::string>& argv, const fs::path& log, const check& c, children& kids,
+                                 std::string& why) {
+    kids.server = spawn(argv, log);
+    if (kids.server < 0) {
+        why = "cannot start " + argv[0] + " " + argv[1];
+        return {};
+    }
+    while (!c.late()) {
+        const std::string text = slurp(log);
+        if (const auto p = text.find("tvvr: live view at "); p != std::string::npos && text.find('\n', p) != std::string::npos)
+            return text.substr(p + 19, text.find('\n', p) - p - 19);
+        int status = 0;
+        if (waitpid(kids.server, &status, WNOHANG) == kids.server) {
+            kids.server_reaped = true;
+            why = "tvvr " + argv[1] + " ended without serving: " + text;
+            return {};
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));  // polling a child's output
+    }
+    why = "no URL line from tvvr " + argv[1] + ": " + slurp(log);
+    return {};
 }
 
 // Chromium's DevTools HTTP server keeps the connection open whatever the request says, so the

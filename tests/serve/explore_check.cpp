@@ -33,13 +33,9 @@ using clock_type = std::chrono::steady_clock;
 
 namespace {
 
-const auto deadline = clock_type::now() + 75s;
-bool late() { return clock_type::now() > deadline; }
-
-int fail(const std::string& why) {
-    std::fprintf(stderr, "explore_check: FAIL: %s\n", why.c_str());
-    return 1;
-}
+const check c{"explore_check"};
+bool late() { return c.late(); }
+int fail(const std::string& why) { return c.fail(why); }
 
 // What the page shows: the frame's number of frames shown, the view it shows (from the push's
 // header), its decoded size, and the controls' state.
@@ -73,57 +69,39 @@ const char* frame_centre = R"JS(JSON.stringify((() => {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const std::string chromium = find_in_path({"chromium", "chromium-browser", "google-chrome"});
+    const std::string chromium = find_chromium();
     if (chromium.empty()) {
         std::printf("explore_check: SKIP: no chromium on PATH (./run.sh installs Debian's chromium)\n");
         return 77;
     }
     std::setvbuf(stdout, nullptr, _IOLBF, 0);
-    const char* build = std::getenv("TVVR_BUILD_DIR");
-    const std::string tvvr = (fs::path(build ? build : ".") / "tvvr").string();
+    const std::string tvvr = tvvr_binary();
     tvvr::test::temp_dir tmp;
     ::setenv("XDG_CACHE_HOME", (tmp / "cache").c_str(), 1);
 
     const int steps = 12;
-    const pid_t synth = spawn({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", std::to_string(steps), "--size", "48",
-                               "--type", "f32"},
-                              tmp / "synth.log");
-    int status = 0;
-    if (synth < 0 || waitpid(synth, &status, 0) != synth || status != 0) return fail("tvvr synth: " + slurp(tmp / "synth.log"));
-    const pid_t run = spawn({tvvr, "explore", (tmp / "series").string(), "-P", "2", "--image", "320x240", "--serve", "127.0.0.1:0"},
-                            tmp / "explore.log");
-    if (run < 0) return fail("cannot start tvvr explore");
-    std::string url;
-    while (url.empty() && !late()) {
-        const std::string log = slurp(tmp / "explore.log");
-        if (const auto p = log.find("tvvr: live view at "); p != std::string::npos && log.find('\n', p) != std::string::npos)
-            url = log.substr(p + 19, log.find('\n', p) - p - 19);
-        else if (waitpid(run, &status, WNOHANG) == run)
-            return fail("tvvr explore ended without serving: " + log);
-        else
-            std::this_thread::sleep_for(20ms);  // polling a child's output
-    }
-    if (url.empty()) return fail("no URL line from tvvr explore: " + slurp(tmp / "explore.log"));
+    if (const std::string why = run_to_end({tvvr, "synth", "-o", (tmp / "series").string(), "--steps", std::to_string(steps),
+                                            "--size", "48", "--type", "f32"},
+                                           tmp / "synth.log");
+        !why.empty())
+        return fail(why);
+    children kids;
+    std::string why;
+    const std::string url = start_serving({tvvr, "explore", (tmp / "series").string(), "-P", "2", "--image", "320x240", "--serve",
+                                           "127.0.0.1:0"},
+                                          tmp / "explore.log", c, kids, why);
+    if (url.empty()) return fail(why);
+    const pid_t run = kids.server;
     const std::uint16_t port = static_cast<std::uint16_t>(std::stoi(url.substr(url.rfind(':') + 1)));
 
-    const browser b = start_chromium(chromium, url, tmp.path(), deadline);
-    bool run_reaped = false;
-    auto finish = [&](int code) {
-        if (b.pid > 0) {
-            ::kill(-b.pid, SIGTERM);
-            waitpid(b.pid, nullptr, 0);
-        }
-        if (!run_reaped) {
-            ::kill(run, SIGTERM);
-            waitpid(run, nullptr, 0);
-        }
-        return code;
-    };
-    if (!b.why.empty()) return finish(fail(b.why));
+    const browser b = start_chromium(chromium, url, tmp.path(), c.deadline);
+    kids.browser = b.pid;
+    if (!b.why.empty()) return fail(b.why);
+    int status = 0;
 
     try {
         tvvr::test::ws_client ws(b.devtools_port, b.page_path);
-        if (ws.status() != 101) return finish(fail("DevTools WebSocket answered " + std::to_string(ws.status())));
+        if (ws.status() != 101) return fail("DevTools WebSocket answered " + std::to_string(ws.status()));
         int id = 0;
         auto look = [&] { return evaluate(ws, ++id, probe); };
         auto click = [&](const std::string& button) {
@@ -162,10 +140,10 @@ int main(int argc, char** argv) {
         }
         click("play");  // pause
         if (shown.size() < static_cast<std::size_t>(steps) + 4)
-            return finish(fail("play showed too few steps: " + nlohmann::json(shown).dump()));
+            return fail("play showed too few steps: " + nlohmann::json(shown).dump());
         for (std::size_t i = 1; i < shown.size(); ++i)
             if (shown[i] != (shown[i - 1] + 1) % steps)
-                return finish(fail("play did not show the steps one after the other, looping: " + nlohmann::json(shown).dump()));
+                return fail("play did not show the steps one after the other, looping: " + nlohmann::json(shown).dump());
         std::printf("explore_check: play showed steps %s\n", nlohmann::json(shown).dump().c_str());
         v = wait_until([](const auto& s) { return !s["playing"].template get<bool>(); }, "pause");
         std::this_thread::sleep_for(300ms);  // the frame of the last step asked for before the pause
@@ -192,7 +170,7 @@ int main(int argc, char** argv) {
             std::this_thread::sleep_for(50ms);  // polling the session
             zoom1 = nlohmann::json::parse(tvvr::test::get(port, "/api/explore").body)["view"]["zoom"].get<double>();
         }
-        if (!(std::abs(zoom1 - zoom0 * 1.1) < 1e-9)) return finish(fail("the wheel did not zoom in by 1.1: " + std::to_string(zoom1)));
+        if (!(std::abs(zoom1 - zoom0 * 1.1) < 1e-9)) return fail("the wheel did not zoom in by 1.1: " + std::to_string(zoom1));
         std::printf("explore_check: wheel: zoom %g -> %g\n", zoom0, zoom1);
 
         // 5. A preset from the menu.
@@ -204,11 +182,11 @@ int main(int argc, char** argv) {
         click("keep");
         v = wait_until([](const auto& s) { return s["keyframes"].template get<int>() == 1; }, "the view kept");
         const auto path = tvvr::test::get(port, "/api/camera-path");
-        if (path.status != 200) return finish(fail("GET /api/camera-path: " + std::to_string(path.status) + " " + path.body));
+        if (path.status != 200) return fail("GET /api/camera-path: " + std::to_string(path.status) + " " + path.body);
         const auto key = nlohmann::json::parse(path.body)["keyframes"][0];
         const auto view = nlohmann::json::parse(tvvr::test::get(port, "/api/explore").body)["view"];
         if (key["tf"] != "hot" || key["azimuth"] != view["azimuth"] || key["zoom"] != view["zoom"] || key["frame"] != view["step"])
-            return finish(fail("the kept keyframe " + key.dump() + " is not the view " + view.dump()));
+            return fail("the kept keyframe " + key.dump() + " is not the view " + view.dump());
         std::printf("explore_check: kept %s\n", key.dump().c_str());
 
         if (argc > 1) {
@@ -222,22 +200,21 @@ int main(int argc, char** argv) {
         const std::string q = "/api/view?step=" + view["step"].dump() + "&azimuth=" + view["azimuth"].dump() +
                               "&elevation=" + view["elevation"].dump() + "&zoom=" + view["zoom"].dump() + "&tf=hot";
         const auto direct = tvvr::test::get(port, q);
-        if (direct.status != 200) return finish(fail("GET " + q + ": " + std::to_string(direct.status)));
+        if (direct.status != 200) return fail("GET " + q + ": " + std::to_string(direct.status));
         std::ofstream(tmp / "direct.png", std::ios::binary) << direct.body;
         const auto px = tvvr::output::read_png(tmp / "direct.png");
         long long sum = 0;
         for (unsigned char ch : px.rgb) sum += ch;
         std::printf("explore_check: the page shows RGB sum %lld, GET /api/view of its view %lld\n", shown_sum["sum"].get<long long>(), sum);
-        if (shown_sum["sum"].get<long long>() != sum) return finish(fail("the page's pixels are not the view's"));
+        if (shown_sum["sum"].get<long long>() != sum) return fail("the page's pixels are not the view's");
     } catch (const std::exception& e) {
-        return finish(fail(std::string("DevTools: ") + e.what()));
+        return fail(std::string("DevTools: ") + e.what());
     }
-    ::kill(-b.pid, SIGTERM);
-    waitpid(b.pid, nullptr, 0);
+    kids.close_browser();
     ::kill(run, SIGTERM);
     while (!late() && waitpid(run, &status, WNOHANG) == 0) std::this_thread::sleep_for(50ms);
-    if (late()) return finish(fail("tvvr explore did not end on SIGTERM"));
-    run_reaped = true;
+    if (late()) return fail("tvvr explore did not end on SIGTERM");
+    kids.server_reaped = true;
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 128 + SIGTERM)
         return fail("tvvr explore did not exit 143 on SIGTERM: " + slurp(tmp / "explore.log"));
     std::printf("explore_check: passed\n");

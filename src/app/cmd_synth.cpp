@@ -1,10 +1,13 @@
 // tvvr synth: write a deterministic analytic time-varying series as NRRD.
 #include <cstdio>
+#include <filesystem>
 #include <string>
+#include <system_error>
 
 #include "app/cli.hpp"
 #include "app/signals.hpp"
 #include "common/error.hpp"
+#include "pipeline/manifest.hpp"
 #include "volume/raw.hpp"
 #include "volume/synth.hpp"
 
@@ -29,6 +32,12 @@ void add_synth_command(CLI::App& app, context& ctx) {
         // A signal stops between z-slices or writes: the step being written goes, the steps
         // before it stay (each is whole).
         const stop_at_safe_points stop_cleanly;
+        // The directory is this synth's alone while it writes, as a render's is (a render or a
+        // second synth into it at the same time is refused naming the holder's pid).
+        std::error_code ec;
+        std::filesystem::create_directories(o->out, ec);
+        if (ec) throw error(o->out + ": cannot create (" + ec.message() + ")");
+        const pipeline::output_dir_lock lock(o->out);
         const double gen = write_synth_series(o->out, d, *t, o->steps);
         std::printf("wrote %d steps of %lldx%lldx%lld %s to %s (%.3f s per step to generate)\n", o->steps,
                     static_cast<long long>(d.x), static_cast<long long>(d.y), static_cast<long long>(d.z),

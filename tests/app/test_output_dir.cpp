@@ -361,7 +361,7 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
     // Two runs at once wrote frames of one and the manifest of the other, and --resume then took
     // the mix for complete. The first run here reads at 0.5 MB/s (8 steps of 1 MB: some 16 s);
     // while it runs, a second of another size is refused, plain, with --resume and with
-    // --overwrite, each at once and touching nothing; then the first is stopped.
+    // --overwrite, and a synth into it, each at once and touching nothing; then the first is stopped.
     temp_dir d;
     const auto s = run_tvvr({"synth", "-o", (d / "in").string(), "--size", "64", "--steps", "8"}, d / "synth.err");
     BOOST_TEST_REQUIRE(s.status == 0, s.err);
@@ -386,6 +386,9 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
                 a.insert(a.end(), extra.begin(), extra.end());
                 seconds.push_back(render(d, "in", "o", a));
             }
+            // A synth into the directory in use is refused the same way, and writes no step there.
+            seconds.push_back(run_tvvr({"synth", "-o", (d / "o").string(), "--size", "16", "--steps", "2"}, d / "synth2.err"));
+            BOOST_TEST(!fs::exists(d / "o/synth_000.nrrd"));
             // Nothing of the first run's was touched (its own frames may have come meanwhile; its
             // temporaries come and go).
             for (const auto& [name, bytes] : before)
@@ -395,7 +398,7 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
         std::chrono::seconds(60));
     BOOST_TEST(first.status == 143, first.err);
     BOOST_TEST(lock_text == std::to_string(first_pid) + "\n");
-    BOOST_TEST_REQUIRE(seconds.size() == 4u);
+    BOOST_TEST_REQUIRE(seconds.size() == 5u);
     for (const auto& r : seconds) {
         BOOST_TEST_CONTEXT(r.err) {
             BOOST_TEST(r.status == 1);

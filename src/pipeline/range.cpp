@@ -14,6 +14,7 @@
 
 #include "common/error.hpp"
 #include "pipeline/range_cache.hpp"
+#include "pipeline/range_scan.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -42,7 +43,7 @@ asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::r
                 d = co_await ra.next();  // gives its buffers back itself when the read failed
                 const auto raw = d.pieces[0].span();
                 const std::vector<std::byte> decoded = decode_read(s, i, raw);
-                v = scan_range(decoded.empty() ? std::span<const std::byte>(raw) : std::span<const std::byte>(decoded), s.type);
+                v = voxel_range(decoded.empty() ? std::span<const std::byte>(raw) : std::span<const std::byte>(decoded), s.type);
             } catch (const error& e) {
                 if (!rq.skip_unreadable) throw;
                 out.last_error = e.what();

@@ -2,12 +2,15 @@
 #include "pipeline/range.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <limits>
+#include <system_error>
+#include <thread>
 
 #include <asio/co_spawn.hpp>
 #include <asio/io_context.hpp>
@@ -15,6 +18,7 @@
 #include "common/error.hpp"
 #include "pipeline/range_cache.hpp"
 #include "pipeline/range_scan.hpp"
+#include "runtime/pinning.hpp"
 
 namespace tvvr::pipeline {
 namespace {
@@ -30,13 +34,31 @@ struct scan_outcome {
     std::exception_ptr failure;
 };
 
-// Reads the steps `which` in order through `ra` (its j-th step is which[j]), decodes and scans
-// each, and keeps the buffers of the steps asked for. The host's loop of the scan's own
-// io_context; `out` and `which` outlive it.
+// One lane of the scan: its steps (increasing), read through a read_ahead of its own on an
+// io_context of its own, run by one thread.
+struct scan_lane {
+    std::vector<int> which;
+    bool keeps = false;  // the lane of the steps in rq.keep
+    int depth = 1, pool = 2;
+    io::io_options io;
+    std::string last_error;  // its last skipped step's reason (--on-error skip)
+    std::exception_ptr failure;
+    std::vector<io::aligned_buffer> pool_left;  // keeping: its pool, for the run
+};
+
+// Reads the lane's steps in order through `ra` (its j-th step is lane.which[j]), decodes and
+// scans each, and keeps the buffers of the steps asked for. Stops between steps once `stop`
+// is set (another lane failed). The loop of the lane's own io_context; `steps` has a slot for
+// every step of the series and this lane writes only its own steps' slots.
 asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::read_ahead& ra, kept_reads* kept,
-                                 const std::vector<int>& which, scan_outcome& out) {
+                                 scan_lane& lane, std::vector<std::optional<value_range>>& steps,
+                                 std::atomic<bool>& stop) {
+    bool stopped = false;
     try {
-        for (const int i : which) {
+        for (const int i : lane.which) {
+            // Relaxed: the flag only cuts this lane short; what the failing lane found travels
+            // to the caller through its thread's join.
+            if ((stopped = stop.load(std::memory_order_relaxed))) break;
             io::step_data d;
             value_range v;
             try {
@@ -46,11 +68,11 @@ asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::r
                 v = voxel_range(decoded.empty() ? std::span<const std::byte>(raw) : std::span<const std::byte>(decoded), s.type);
             } catch (const error& e) {
                 if (!rq.skip_unreadable) throw;
-                out.last_error = e.what();
+                lane.last_error = e.what();
                 for (auto& b : d.pieces) ra.give_back(std::move(b));
                 continue;
             }
-            out.steps[static_cast<std::size_t>(i)] = v;
+            steps[static_cast<std::size_t>(i)] = v;
             if (kept && std::find(rq.keep.begin(), rq.keep.end(), i) != rq.keep.end()) {
                 kept->by_step.emplace(i, std::move(d));
             } else {
@@ -58,42 +80,116 @@ asio::awaitable<void> scan_steps(const series& s, const range_request& rq, io::r
             }
         }
     } catch (...) {
-        out.failure = std::current_exception();
+        lane.failure = std::current_exception();
+        stop.store(true, std::memory_order_relaxed);
     }
-    if (out.failure) ra.cancel();
+    // Cut short, the reader is told to stop: it may be waiting for a step no one will ask for,
+    // and the lane's io_context would run for as long as it waits.
+    if (lane.failure || stopped) ra.cancel();
     co_await ra.idle();  // no read may be in flight when the I/O manager goes
 }
 
-// Scans the steps `which` (increasing); out.steps has a slot for every step of the series.
-scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept, const std::vector<int>& which) {
-    std::vector<io::step_spec> specs;
-    for (const int i : which) {
-        const step_file& f = s.steps[static_cast<std::size_t>(i)];
-        specs.push_back({{{f.data, f.offset, f.length}}});
-    }
-    const bool keeping = kept != nullptr;
-    // Keeping, the pool is the run's: the kept steps and two buffers that cycle through the
-    // others. Else the run's K steps ahead (at least one, so decoding and scanning overlap the
-    // next read). Either way the scan's memory does not grow with the series.
-    assert(!keeping || static_cast<int>(rq.keep.size()) <= std::max(0, rq.pool_steps - 2));
-    const int depth = std::max(1, rq.readahead);
-    const int pool = keeping ? std::max(2, rq.pool_steps) : depth + 2;
-    asio::io_context ctx;
-    scan_outcome out;
-    out.steps.resize(static_cast<std::size_t>(s.size()));
-    {
-        io::io_manager io(ctx, rq.io);
+// Runs one lane to its end on the calling thread. Never throws: what fails is lane.failure.
+void run_lane(const series& s, const range_request& rq, kept_reads* kept, scan_lane& lane,
+              std::vector<std::optional<value_range>>& steps, std::atomic<bool>& stop) {
+    try {
+        std::vector<io::step_spec> specs;
+        for (const int i : lane.which) {
+            const step_file& f = s.steps[static_cast<std::size_t>(i)];
+            specs.push_back({{{f.data, f.offset, f.length}}});
+        }
+        asio::io_context ctx;
+        io::io_manager io(ctx, lane.io);
         // No preallocation: kept buffers go to the run, the others are reused at once.
-        io::read_ahead ra(io, std::move(specs),
-                          {.depth = keeping ? pool : depth, .pool_steps = pool, .preallocate = false});
+        io::read_ahead ra(io, std::move(specs), {.depth = lane.depth, .pool_steps = lane.pool, .preallocate = false});
         // scan_steps keeps its own failures; what escapes it (its last wait could not be made) is
         // one too, not a scan that passes.
-        asio::co_spawn(ctx, scan_steps(s, rq, ra, keeping ? kept : nullptr, which, out), [&out](std::exception_ptr e) {
-            if (e && !out.failure) out.failure = e;
-        });
+        asio::co_spawn(ctx, scan_steps(s, rq, ra, lane.keeps ? kept : nullptr, lane, steps, stop),
+                       [&lane](std::exception_ptr e) {
+                           if (e && !lane.failure) lane.failure = e;
+                       });
         ctx.run();
-        if (keeping && !out.failure) kept->pool = ra.take_pool();
+        if (lane.keeps && !lane.failure) lane.pool_left = ra.take_pool();
+    } catch (...) {
+        if (!lane.failure) lane.failure = std::current_exception();
     }
+    if (lane.failure) stop.store(true, std::memory_order_relaxed);
+}
+
+// Scans the steps `which` (increasing); out.steps has a slot for every step of the series.
+//
+// In two lanes where the process may use two cores or more: from the page cache a step's read
+// is the kernel copying it on the thread that asks, so one thread reads at the speed of one
+// copy (1.3 ms per 8 MiB here) and the min/max pass waits for it; two threads, each reading
+// and scanning every other step, copy at once on two cores (48 x 8 MiB: 43 against 62-84 ms,
+// 2-vCPU VM). Nothing else runs yet: the scan comes before the run's first read. Each lane
+// reads at half the --io-bandwidth, so together they keep to it.
+//
+// Memory: keeping, the lanes' buffers together are the run's pool: the kept steps and one
+// buffer that cycles through the other steps per lane (rq.pool_steps >= kept + 2, two lanes);
+// the lanes' pools are handed on to the run, so it faults no fresh memory for them. Else each
+// lane holds K + 1 steps (one scanned, K read ahead). Either way the scan's memory does not
+// grow with the series.
+scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept, const std::vector<int>& which) {
+    const bool keeping = kept != nullptr;
+    assert(!keeping || static_cast<int>(rq.keep.size()) <= std::max(0, rq.pool_steps - 2));
+    const int cores = static_cast<int>(runtime::usable_cores().size());
+    const int lanes = std::min(rq.lanes > 0 ? rq.lanes : std::max(1, std::min(2, cores)), static_cast<int>(which.size()));
+    std::vector<scan_lane> lane(static_cast<std::size_t>(std::max(1, lanes)));
+    // The kept steps go to lane 0, the others to the lanes in turn, from lane 1 when lane 0
+    // has kept steps.
+    std::size_t turn = keeping ? rq.keep.size() : 0;
+    for (const int i : which) {
+        const bool kept_step = keeping && std::find(rq.keep.begin(), rq.keep.end(), i) != rq.keep.end();
+        lane[kept_step ? 0 : turn++ % lane.size()].which.push_back(i);
+    }
+    const int depth = std::max(1, rq.readahead);
+    for (std::size_t j = 0; j < lane.size(); ++j) {
+        scan_lane& l = lane[j];
+        l.io = rq.io;
+        if (l.io.bandwidth_mbps > 0) l.io.bandwidth_mbps /= static_cast<double>(lane.size());
+        if (keeping) {
+            // One lane: the run's whole pool (kept steps, and the rest read ahead into it).
+            // Two: the kept steps and one more buffer in lane 0, one buffer in lane 1.
+            l.keeps = j == 0;
+            l.pool = lane.size() == 1 ? std::max(2, rq.pool_steps)
+                                      : (l.keeps ? std::max(1, rq.pool_steps - static_cast<int>(lane.size() - 1)) : 1);
+            l.depth = l.pool;
+        } else {
+            l.depth = depth;
+            l.pool = lane.size() == 1 ? depth + 2 : depth + 1;
+        }
+    }
+    scan_outcome out;
+    out.steps.resize(static_cast<std::size_t>(s.size()));
+    std::atomic<bool> stop{false};
+    {
+        std::vector<std::thread> threads;
+        threads.reserve(lane.size() - 1);
+        try {
+            for (std::size_t j = 1; j < lane.size(); ++j)
+                threads.emplace_back(run_lane, std::cref(s), std::cref(rq), kept, std::ref(lane[j]), std::ref(out.steps),
+                                     std::ref(stop));
+        } catch (const std::system_error&) {
+            // No thread for a lane: lane 0 scans its steps too, after its own (below).
+            for (std::size_t j = threads.size() + 1; j < lane.size(); ++j) {
+                lane[0].which.insert(lane[0].which.end(), lane[j].which.begin(), lane[j].which.end());
+                lane[j].which.clear();
+            }
+            std::sort(lane[0].which.begin(), lane[0].which.end());
+        }
+        run_lane(s, rq, kept, lane[0], out.steps, stop);
+        for (auto& t : threads) t.join();
+    }
+    // A lane that stopped because another failed has no failure of its own: the first failure
+    // is the run's.
+    for (const scan_lane& l : lane) {
+        if (l.failure && !out.failure) out.failure = l.failure;
+        if (!l.last_error.empty()) out.last_error = l.last_error;
+    }
+    if (!out.failure && keeping)
+        for (scan_lane& l : lane)
+            for (auto& b : l.pool_left) kept->pool.push_back(std::move(b));
     if (out.failure) {
         if (kept) {
             kept->by_step.clear();

@@ -54,6 +54,9 @@ struct range_request {
     std::filesystem::path cache_dir;
     io::io_options io;             // the run's I/O options: the scan reads as the run does
     int readahead = 1;             // steps the scan reads ahead of the one it scans (at least 1)
+    // Threads the scan reads and scans with, each every other step (range.cpp, scan()); 0: two
+    // where the process may use two cores or more, else one.
+    int lanes = 0;
     // Keeping (resolve_range's `kept`): the scan reads through a pool of this many steps, the
     // run's, and keeps the buffers of the series steps in `keep`, at most pool_steps - 2 of them
     // (two buffers cycle through the other steps), so it holds no more than the run's read-ahead

@@ -190,3 +190,74 @@ BOOST_AUTO_TEST_CASE(kept_reads_render_the_same_frames_as_reads_by_the_run, *utf
     for (const auto& [step, img] : kept.frames)
         BOOST_TEST(max_difference(img, read.frames.at(step)) == 0.0f, "step " << step);
 }
+
+namespace {
+
+// The scan of burst_series in `lanes` lanes, per step, keeping the first `keep` steps through a
+// pool of `pool` steps (keep == 0 and pool == 0: not keeping).
+pipeline::resolved_range scan_in_lanes(const series& s, int lanes, bool skip, int keep, int pool,
+                                       pipeline::kept_reads* kept = nullptr) {
+    pipeline::range_request rq;
+    rq.mode = range_mode::per_step;
+    rq.lanes = lanes;
+    rq.skip_unreadable = skip;
+    rq.pool_steps = pool;
+    for (int i = 0; i < keep; ++i) rq.keep.push_back(i);
+    return pipeline::resolve_range(s, rq, kept);
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_scan_in_two_lanes_finds_every_steps_range_and_keeps_what_one_lane_keeps, *utf::timeout(60)) {
+    temp_dir dir;
+    const series s = burst_series(dir);
+    const auto one = scan_in_lanes(s, 1, false, 0, 0);
+    BOOST_TEST_REQUIRE(one.steps.size() == 5u);
+    BOOST_TEST(one.steps[2].hi == 10.0);  // the burst: the oracle that the scan looked at step 2
+    for (const int keep : {0, 1, 2}) {
+        BOOST_TEST_CONTEXT(keep << " steps kept") {
+            const int pool = keep + 2;
+            pipeline::kept_reads kept;
+            const auto two = scan_in_lanes(s, 2, false, keep, pool, &kept);
+            BOOST_TEST(two.scanned == one.scanned);
+            for (std::size_t i = 0; i < 5; ++i) {
+                BOOST_TEST(two.steps[i].lo == one.steps[i].lo, "step " << i);
+                BOOST_TEST(two.steps[i].hi == one.steps[i].hi, "step " << i);
+            }
+            BOOST_TEST(two.kept == keep);
+            BOOST_TEST(kept.by_step.size() == static_cast<std::size_t>(keep));
+            for (int i = 0; i < keep; ++i) {
+                BOOST_TEST_REQUIRE(kept.by_step.count(i) == 1u, "step " << i);
+                // The kept buffer holds the step's voxels: the same range scanned again.
+                const auto v = scan_range(kept.by_step.at(i).pieces[0].span(), s.type);
+                BOOST_TEST(v.hi == one.steps[static_cast<std::size_t>(i)].hi, "step " << i);
+            }
+            // Both lanes' buffers together, kept and handed on: at most the run's pool.
+            BOOST_TEST(kept.by_step.size() + kept.pool.size() <= static_cast<std::size_t>(pool));
+        }
+    }
+}
+
+BOOST_AUTO_TEST_CASE(a_step_that_cannot_be_read_in_either_lane_stops_the_scan_naming_it_or_is_skipped, *utf::timeout(60)) {
+    for (const int bad : {1, 2}) {  // step 1 is lane 1's, step 2 lane 0's (lanes take turns)
+        BOOST_TEST_CONTEXT("step " << bad << " truncated") {
+            temp_dir dir;
+            const series s = burst_series(dir);
+            std::filesystem::resize_file(s.steps[static_cast<std::size_t>(bad)].data, 200);
+            const std::string name = s.steps[static_cast<std::size_t>(bad)].data.string();
+            pipeline::kept_reads kept;
+            try {
+                (void)scan_in_lanes(s, 2, false, 1, 3, &kept);
+                BOOST_ERROR("the scan passed over a truncated step");
+            } catch (const error& e) {
+                BOOST_TEST(std::string(e.what()).find(name) != std::string::npos, e.what());
+            }
+            BOOST_TEST(kept.by_step.empty());  // nothing kept from a failed scan
+            BOOST_TEST(kept.pool.empty());
+            const auto skipped = scan_in_lanes(s, 2, true, 0, 0);
+            std::vector<int> want{0, 1, 2, 3, 4};
+            want.erase(want.begin() + bad);
+            BOOST_TEST(skipped.scanned == want);
+        }
+    }
+}

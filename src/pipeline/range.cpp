@@ -134,7 +134,11 @@ scan_outcome scan(const series& s, const range_request& rq, kept_reads* kept, co
     const bool keeping = kept != nullptr;
     assert(!keeping || static_cast<int>(rq.keep.size()) <= std::max(0, rq.pool_steps - 2));
     const int cores = static_cast<int>(runtime::usable_cores().size());
-    const int lanes = std::min(rq.lanes > 0 ? rq.lanes : std::max(1, std::min(2, cores)), static_cast<int>(which.size()));
+    // Two lanes only where no step needs decoding: a decode may call into libnetcdf or HDF5,
+    // which are not thread-safe (two NetCDF steps decoded at once corrupted the heap).
+    const bool all_raw = std::all_of(which.begin(), which.end(), [&s](int i) { return read_as_voxels(s, i); });
+    const int wanted = !all_raw ? 1 : rq.lanes > 0 ? rq.lanes : std::max(1, std::min(2, cores));
+    const int lanes = std::min(wanted, static_cast<int>(which.size()));
     std::vector<scan_lane> lane(static_cast<std::size_t>(std::max(1, lanes)));
     // The kept steps go to lane 0, the others to the lanes in turn, from lane 1 when lane 0
     // has kept steps.

@@ -55,7 +55,8 @@ struct range_request {
     io::io_options io;             // the run's I/O options: the scan reads as the run does
     int readahead = 1;             // steps the scan reads ahead of the one it scans (at least 1)
     // Threads the scan reads and scans with, each every other step (range.cpp, scan()); 0: two
-    // where the process may use two cores or more, else one.
+    // where the process may use two cores or more, else one. Always one where a step needs
+    // decoding (read_as_voxels is false: the format's library may not be thread-safe).
     int lanes = 0;
     // Keeping (resolve_range's `kept`): the scan reads through a pool of this many steps, the
     // run's, and keeps the buffers of the series steps in `keep`, at most pool_steps - 2 of them

@@ -145,7 +145,8 @@ BOOST_AUTO_TEST_CASE(synth_convert_and_a_movie_on_a_full_disk_leave_nothing_part
         std::string expect;
     };
     const std::vector<run> runs = {
-        {{"synth", "-o", (disk.dir / "syn").string(), "--size", "24", "--steps", "3"}, "synth_000.nrrd: cannot write: No space left on device"},
+        {{"synth", "-o", (disk.dir / "syn").string(), "--size", "24", "--steps", "3"}, // synth takes the directory's lock first: its pid is the first write to fail.
+         "syn/.tvvr.lock: cannot write the output directory's lock file: No space left on device"},
         {{"convert", (d / "in").string(), "-o", (disk.dir / "store").string(), "--bricks", "2"}, "No space left on device"},
         {{"render", (d / "in").string(), "-o", (d / "frames").string(), "-q", "-P", "1", "--format", "png", "--image", "64x64",
           "--movie", (disk.dir / "m.mp4").string()},

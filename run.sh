@@ -21,9 +21,11 @@ KERNEL_PACKAGES=(libhwy-dev xvfb)  # SIMD ray caster (Google Highway, runtime di
 
 SERVE_PACKAGES=(libwebsocketpp-dev chromium)   # live view server and its browser test
 
+STORE_PACKAGES=(libzfp-dev libblosc-dev libzstd-dev)  # compressed bricked stores: zfp (lossy), blosc (lossless); zstd for tvvr-bench codecs' comparison
+
 EXTRA_PACKAGES=()   # hardening, partitioning
 
-PACKAGES+=("${FORMAT_PACKAGES[@]}" "${FRAME_PACKAGES[@]}" "${KERNEL_PACKAGES[@]}" "${SERVE_PACKAGES[@]}" "${EXTRA_PACKAGES[@]}")
+PACKAGES+=("${FORMAT_PACKAGES[@]}" "${FRAME_PACKAGES[@]}" "${KERNEL_PACKAGES[@]}" "${SERVE_PACKAGES[@]}" "${STORE_PACKAGES[@]}" "${EXTRA_PACKAGES[@]}")
 # Only for the sanitizer builds and the fuzzers: clang's runtimes (ASan, UBSan, TSan, libFuzzer).
 SANITIZER_PACKAGES=(libclang-rt-14-dev)
 

@@ -156,5 +156,6 @@ void add_sweep_bench(CLI::App& app, int& status);
 void add_plot_bench(CLI::App& app, int& status);
 void add_paper_bench(CLI::App& app, int& status);
 void add_regroup_bench(CLI::App& app, int& status);
+void add_codec_bench(CLI::App& app, int& status);
 
 }  // namespace tvvr::bench

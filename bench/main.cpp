@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
     tvvr::bench::add_plot_bench(app, status);
     tvvr::bench::add_paper_bench(app, status);
     tvvr::bench::add_regroup_bench(app, status);
+    tvvr::bench::add_codec_bench(app, status);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -108,15 +108,32 @@ void add_info_command(CLI::App& app, context& ctx) {
             }
         }
         if (s.bricked) {
-            std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
-                        s.bricked->decomp.size(), static_cast<unsigned long long>(s.bricked->step_file_bytes));
-            for (int b = 0; b < s.bricked->decomp.size(); ++b) {
-                const auto& e = s.bricked->bricks[static_cast<std::size_t>(b)];
-                std::printf("  brick %d: [%lld,%lld,%lld]-[%lld,%lld,%lld) offset %llu length %llu\n", b,
+            const bricked_layout& l = *s.bricked;
+            if (l.compressed()) {
+                // The ratio against the uncompressed store of the same bricks (ghost layers and
+                // alignment included), over every step.
+                std::uint64_t stored = 0;
+                for (int st = 0; st < s.size(); ++st) stored += l.step_bytes(st);
+                const double raw_bytes = static_cast<double>(l.step_file_bytes) * s.size();
+                std::printf("bricked:  %d bricks (ghost layer included), compressed\n", l.decomp.size());
+                std::printf("codec:    %s, %llu bytes stored, %.4g x the uncompressed store (%.0f bytes; %.3g : 1)\n",
+                            codec_text(l.codec).c_str(), static_cast<unsigned long long>(stored), static_cast<double>(stored) / raw_bytes,
+                            raw_bytes, raw_bytes / static_cast<double>(stored));
+                std::printf("error:    %s\n", codec_error_bound(l.codec).c_str());
+            } else {
+                std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
+                            l.decomp.size(), static_cast<unsigned long long>(l.step_file_bytes));
+                std::printf("codec:    none (the voxels as they are)\n");
+            }
+            for (int b = 0; b < l.decomp.size(); ++b) {
+                const auto& e = l.bricks[static_cast<std::size_t>(b)];
+                const stored_brick w = l.where(0, b);
+                std::printf("  brick %d: [%lld,%lld,%lld]-[%lld,%lld,%lld) offset %llu length %llu%s\n", b,
                             static_cast<long long>(e.box.lo[0]), static_cast<long long>(e.box.lo[1]),
                             static_cast<long long>(e.box.lo[2]), static_cast<long long>(e.box.hi[0]),
                             static_cast<long long>(e.box.hi[1]), static_cast<long long>(e.box.hi[2]),
-                            static_cast<unsigned long long>(e.offset), static_cast<unsigned long long>(e.length));
+                            static_cast<unsigned long long>(w.offset), static_cast<unsigned long long>(w.length),
+                            l.compressed() ? (" (step 0; " + std::to_string(e.length) + " bytes decoded)").c_str() : "");
             }
         }
         ctx.status = 0;

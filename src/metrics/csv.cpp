@@ -115,15 +115,16 @@ namespace {
 
 // The timing columns, then the camera of each frame (files from before the camera columns, with
 // the first 11 only, still read).
-constexpr std::array<std::string_view, 28> frame_columns = {
+constexpr std::array<std::string_view, 29> frame_columns = {
     "step", "group", "read_start_s", "read_end_s", "distributed_s", "init_end_s",
     "raycast_end_s", "composite_end_s", "assembled_s", "written_s", "appears_s",
     "azimuth_deg", "elevation_deg", "distance", "fov_deg", "roll_deg", "zoom", "focus_x", "focus_y", "focus_z", "L",
-    "time", "clipped", "range_lo", "range_hi", "range", "frame", "weight"};
+    "time", "clipped", "range_lo", "range_hi", "range", "frame", "weight", "decode_end_s"};
 constexpr std::size_t camera_columns = 20;  // files from before the L column (L reads as 0, unknown)
 constexpr std::size_t l_columns = 21;       // files from before the time and clipped columns
 constexpr std::size_t clipped_columns = 23; // files from before the range columns
 constexpr std::size_t range_columns = 26;   // files from before the timeline (frame = step, weight 0)
+constexpr std::size_t timeline_columns = 28; // files from before the decode stage (decode_end_s empty)
 constexpr std::size_t timing_columns = 11;
 
 std::string join(const std::vector<std::string>& fields) {
@@ -164,7 +165,7 @@ void write_frames_csv(const std::filesystem::path& file, const run_log& log) {
         }
         out << ',' << f.partitions << ',' << csv::format(f.time) << ',' << csv::format(f.clipped) << ','
             << csv::format(f.range_lo) << ',' << csv::format(f.range_hi) << ',' << (f.range_per_step ? "per-step" : "series")
-            << ',' << f.frame << ',' << csv::format(static_cast<double>(f.weight)) << '\n';
+            << ',' << f.frame << ',' << csv::format(static_cast<double>(f.weight)) << ',' << csv::format(f.decode_end) << '\n';
     }
     csv::write_atomically(file, text_of(out));
 }
@@ -178,6 +179,7 @@ run_log read_frames_csv(const std::filesystem::path& file) {
                                 : header.size() == l_columns      ? l_columns
                                 : header.size() == clipped_columns ? clipped_columns
                                 : header.size() == range_columns  ? range_columns
+                                : header.size() == timeline_columns ? timeline_columns
                                                                   : frame_columns.size();
     if (!std::equal(header.begin(), header.end(), frame_columns.begin(), frame_columns.begin() + static_cast<std::ptrdiff_t>(columns)))
         throw error(file.string() + ":1: not a tvvr frames CSV (expected header starting 'step,group,read_start_s')");
@@ -208,10 +210,11 @@ run_log read_frames_csv(const std::filesystem::path& file) {
             f.clipped = num(22);
         }
         f.frame = f.step;
-        if (columns == frame_columns.size()) {
+        if (columns >= timeline_columns) {
             f.frame = csv::parse_int(fields[26], file, line, frame_columns[26]);
             f.weight = static_cast<float>(num(27));
         }
+        if (columns == frame_columns.size()) f.decode_end = num(28);
         if (columns >= range_columns) {
             f.range_lo = num(23);
             f.range_hi = num(24);

@@ -16,6 +16,7 @@ std::string_view stage_name(stage s) {
         case stage::raycast: return "raycast";
         case stage::composite: return "composite";
         case stage::deliver: return "deliver";
+        case stage::decode: return "decode";
         case stage::count_: break;
     }
     return "?";

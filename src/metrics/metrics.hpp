@@ -14,8 +14,10 @@ namespace tvvr::metrics {
 // receive: taking its part of the volume (slices or brick) off its mailbox, or the direct read;
 // init: gradients over its brick and ghost layer; raycast: the brick ray caster;
 // composite: binary swap / direct send with the rest of its group;
-// deliver: sending its piece of the final frame to the host.
-enum class stage { receive, init, raycast, composite, deliver, count_ };
+// deliver: sending its piece of the final frame to the host;
+// decode: decoding its brick of a compressed store (direct), between receive and init. It is
+// last in the enum so that the indexes (and the columns made from them) of the others stay.
+enum class stage { receive, init, raycast, composite, deliver, decode, count_ };
 inline constexpr std::size_t stage_count = static_cast<std::size_t>(stage::count_);
 std::string_view stage_name(stage s);
 
@@ -27,7 +29,7 @@ struct frame_record {
     int group = 0;            // the group that rendered it: frame mod L (the frame is its place in the run)
     double read_start = 0;    // the host asked the I/O manager for the step
     double read_end = 0;      // the whole step is in memory (host buffer, or node buffers with direct)
-    double distributed = 0;   // the last node of the group holds its part
+    double distributed = 0;   // the last node of the group holds its part (encoded, from a compressed store)
     double init_end = 0;      // the last node of the group finished init
     double raycast_end = 0;   // the last node finished ray casting
     double composite_end = 0; // the last node finished compositing
@@ -42,6 +44,9 @@ struct frame_record {
     bool range_per_step = false;
     int frame = 0;     // its number on the run's timeline (its file name's); the step when frames are steps
     float weight = 0;  // a blend's weight of its later step (0: one step; pipeline/timeline.hpp)
+    // The last node of the group finished decoding its brick (direct from a compressed store;
+    // between distributed and init_end). NaN when no node decoded anything for this frame.
+    double decode_end = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One rendering node: seconds it spent busy in each stage over the whole run.

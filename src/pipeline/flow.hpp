@@ -141,6 +141,9 @@ struct frame_span {
     composite::pixel_span span;
     std::vector<float> pixels;
     double init_end = 0, raycast_end = 0, composite_end = 0, distributed = 0;
+    // When the node finished decoding its compressed brick of the frame's steps (direct from a
+    // compressed store); NaN when it decoded nothing for this frame.
+    double decode_end = std::numeric_limits<double>::quiet_NaN();
 };
 // direct: a read buffer the node is done with, back to the read-ahead's pool.
 struct buffer_back {

@@ -60,7 +60,12 @@ io::step_spec spec_of(const run_plan& plan, int step) {
     const step_file& f = in.steps[static_cast<std::size_t>(step)];
     io::step_spec spec;
     if (plan.flow.dist == distribution::direct) {
-        for (const brick_extent& b : in.bricked->bricks) spec.pieces.push_back({f.data, f.offset + b.offset, b.length});
+        // Each brick as stored: the voxels, or (a compressed store) its encoded bytes, which the
+        // node that renders it decodes.
+        for (int b = 0; b < in.bricked->decomp.size(); ++b) {
+            const stored_brick w = in.bricked->where(step, b);
+            spec.pieces.push_back({f.data, f.offset + w.offset, w.length});
+        }
     } else {
         spec.pieces.push_back({f.data, f.offset, f.length});
     }
@@ -123,12 +128,14 @@ asio::awaitable<void> collector(host_state& hs) {
                                  [&] { return tvvr::image(w, h); });
             a.rec = hs.started.at(msg.frame);
             a.rec.init_end = a.rec.raycast_end = a.rec.composite_end = 0;
+            a.rec.decode_end = std::numeric_limits<double>::quiet_NaN();
         }
         std::memcpy(a.image.rgba.data() + msg.span.begin * 4, msg.pixels.data(), msg.pixels.size() * sizeof(float));
         a.rec.init_end = std::max(a.rec.init_end, msg.init_end);
         a.rec.raycast_end = std::max(a.rec.raycast_end, msg.raycast_end);
         a.rec.composite_end = std::max(a.rec.composite_end, msg.composite_end);
         a.rec.distributed = std::max(a.rec.distributed, msg.distributed);
+        a.rec.decode_end = std::fmax(a.rec.decode_end, msg.decode_end);  // NaN for nodes that decoded nothing
         if (++a.pieces < P / a.rec.partitions) continue;  // the frame's own group size
 
         metrics::frame_record rec = a.rec;

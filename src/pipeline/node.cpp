@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <new>
+#include <optional>
 #include <utility>
 #include <span>
 #include <variant>
@@ -232,8 +233,10 @@ asio::awaitable<void> peer_router(node_state& st) {
 
 // One frame on this node: init, ray cast, composite, deliver. `a` and `b` are the parts of the
 // frame's steps (b only when it blends), both null when it renders the node's kept brick again.
+// `decoded`: when this node finished decoding the frame's compressed parts, if it decoded any.
 asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int frame, std::shared_ptr<const frame_view> view,
-                                 std::shared_ptr<step_voxels> a, std::shared_ptr<step_voxels> b, clock::time_point received) {
+                                 std::shared_ptr<step_voxels> a, std::shared_ptr<step_voxels> b, clock::time_point received,
+                                 std::optional<clock::time_point> decoded) {
     // The permit goes back however the task ends, so the node's main loop never waits on a
     // frame that died.
     struct permit {
@@ -248,6 +251,7 @@ asio::awaitable<void> frame_task(node_state& st, runtime::partition part, int fr
     const bool lockstep = plan.flow.sync == sync_mode::lockstep;
     frame_span report;
     report.distributed = st.run.since_start(received);
+    if (decoded) report.decode_end = st.run.since_start(*decoded);
 
     if (frame == st.run.hooks.inject_failure_at && rank == 0)
         throw std::runtime_error("injected failure at frame " + std::to_string(view->point.number));
@@ -404,6 +408,7 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
     try {
         auto& inbox = *boxes.data[static_cast<std::size_t>(node)];
         const std::size_t elem = scalar_size(plan.input->type);
+        const bool decoding = plan.flow.dist == distribution::direct && plan.input->bricked && plan.input->bricked->compressed();
         const int P = plan.flow.part.processors();
         int last = -1;
         // Keeps a step's part; returns the part it replaces (one cut for another L, which a frame
@@ -474,6 +479,27 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             frame_msg& fm = std::get<frame_msg>(msg);
             const runtime::partition part(P, fm.partitions);
             st.totals.group = part.group_of(node);
+            // direct from a compressed store: each part is this node's brick encoded; it is decoded
+            // here, on the node that renders it, and the read buffer goes back to the host's pool
+            // at once (the node keeps the voxels, as it keeps a raw store's read buffer).
+            std::optional<clock::time_point> arrived, decoded;
+            std::vector<io::aligned_buffer> encoded;  // read buffers to give back
+            if (decoding && !fm.parts.empty()) {
+                arrived = clock::now();
+                st.add_busy(stage::receive, t);
+                const auto td = clock::now();
+                const int rank = part.rank_of(node);
+                for (step_part& sp : fm.parts) {
+                    io::aligned_buffer voxels(static_cast<std::size_t>(sp.box.count()) * elem);
+                    decode_stored_brick(*plan.input, sp.step, rank, sp.bytes.span(), voxels.span());
+                    if (sp.pooled) encoded.push_back(std::move(sp.bytes));
+                    sp.bytes = std::move(voxels);
+                    sp.pooled = false;
+                }
+                st.add_busy(stage::decode, td);
+                decoded = clock::now();
+                t = *decoded;
+            }
             std::vector<std::shared_ptr<step_voxels>> gone;  // let go once the frame task holds its own
             for (step_part& sp : fm.parts) gone.push_back(keep(sp.step, fm.partitions, std::move(sp.bytes), sp.pooled));
             const frame_point& point = fm.view->point;
@@ -493,9 +519,10 @@ asio::awaitable<void> node_main(runtime::machine& m, const run_context& run, mai
             }
             for (auto& v : drop_outside(fm.keep_from, fm.keep_to)) gone.push_back(std::move(v));
             st.add_busy(stage::receive, t);
-            const auto received = clock::now();
-            scope.spawn(m, node, frame_task(st, part, frame, std::move(fm.view), std::move(a), std::move(b), received));
+            const auto received = arrived.value_or(clock::now());
+            scope.spawn(m, node, frame_task(st, part, frame, std::move(fm.view), std::move(a), std::move(b), received, decoded));
             for (auto& v : gone) co_await let_go(st, std::move(v));
+            for (auto& e : encoded) co_await st.boxes.host->send(host_msg{buffer_back{std::move(e)}});
         }
     } catch (...) {
         failure = std::current_exception();

@@ -109,6 +109,9 @@ nlohmann::json row_array(const metrics::frame_record& r, bool has_row, bool fram
         if (std::isnan(t)) a.push_back(nullptr);
         else a.push_back(t);
     }
+    // After the times, as the CSV appends it: when the group decoded its bricks (null: nothing decoded).
+    if (std::isnan(r.decode_end)) a.push_back(nullptr);
+    else a.push_back(r.decode_end);
     return a;
 }
 }  // namespace

@@ -10,8 +10,10 @@
 #include <bit>
 #include <cerrno>
 #include <cstdlib>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string_view>
 
@@ -43,6 +45,20 @@ bricked_layout make_bricked_layout(dims3 dims, scalar_type type, int n) {
     }
     l.step_file_bytes = at;
     return l;
+}
+
+stored_brick bricked_layout::where(int step, int brick) const {
+    if (!compressed()) {
+        const brick_extent& e = bricks.at(static_cast<std::size_t>(brick));
+        return {e.offset, e.length, 0};
+    }
+    return stored.at(static_cast<std::size_t>(step)).at(static_cast<std::size_t>(brick));
+}
+
+std::uint64_t bricked_layout::step_bytes(int step) const {
+    if (!compressed()) return step_file_bytes;
+    const stored_brick& last = stored.at(static_cast<std::size_t>(step)).back();
+    return last.offset + last.length;
 }
 
 namespace {
@@ -100,6 +116,33 @@ void insert_box(std::span<std::byte> dst, dims3 dims, scalar_type type, std::spa
 namespace {
 nlohmann::json box_json(const box3& b) {
     return nlohmann::json{{"lo", b.lo}, {"hi", b.hi}};
+}
+// The codec as the index records it: the library, its mode and every parameter decoding needs.
+nlohmann::json codec_json(const brick_codec& c) {
+    if (const auto* r = std::get_if<zfp_rate>(&c)) return {{"name", "zfp"}, {"mode", "fixed-rate"}, {"rate", r->rate}};
+    if (const auto* a = std::get_if<zfp_accuracy>(&c))
+        return {{"name", "zfp"}, {"mode", "fixed-accuracy"}, {"tolerance", a->tolerance}};
+    return {{"name", "blosc"}, {"compressor", "lz4"}, {"shuffle", "byte"}};
+}
+brick_codec codec_of_json(const nlohmann::json& j, const std::function<error(const std::string&)>& bad) {
+    const std::string name = j.at("name").get<std::string>();
+    if (name == "blosc") {
+        if (j.at("compressor") != "lz4" || j.at("shuffle") != "byte") throw bad("codec: blosc other than lz4 with byte shuffle");
+        return lossless{};
+    }
+    if (name != "zfp") throw bad("codec '" + name + "' unknown (this tvvr reads zfp and blosc)");
+    const std::string mode = j.at("mode").get<std::string>();
+    if (mode == "fixed-rate") {
+        const double r = j.at("rate").get<double>();
+        if (!(r > 0 && r <= 64)) throw bad("codec: zfp rate out of range");
+        return zfp_rate{r};
+    }
+    if (mode == "fixed-accuracy") {
+        const double t = j.at("tolerance").get<double>();
+        if (!(t > 0 && std::isfinite(t))) throw bad("codec: zfp tolerance out of range");
+        return zfp_accuracy{t};
+    }
+    throw bad("codec: zfp mode '" + mode + "' unknown");
 }
 std::string step_name(int i) {
     char n[32];
@@ -171,10 +214,13 @@ void publish(const fs::path& tmp, const fs::path& out) {
 
 }  // namespace
 
-bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int n, value_range range) {
+bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int n, value_range range,
+                                  const brick_codec& codec) {
     if constexpr (std::endian::native != std::endian::little)
         throw error("the bricked store is little endian; this machine is not");
-    const bricked_layout l = make_bricked_layout(in.dims, in.type, n);
+    check_codec_fits(codec, in.type);
+    bricked_layout l = make_bricked_layout(in.dims, in.type, n);
+    l.codec = codec;
     fs::path out = out_arg;
     if (out.filename().empty()) out = out.parent_path();  // "store/" is "store"
     check_replaceable(out);
@@ -195,7 +241,9 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
     try {
         nlohmann::json idx;
         idx["format"] = "tvvr-bricked";
-        idx["version"] = 1;
+        // Version 2 has a codec: a tvvr that reads only version 1 refuses it instead of reading
+        // encoded bytes as voxels. An uncompressed store stays version 1, byte for byte.
+        idx["version"] = l.compressed() ? 2 : 1;
         idx["dims"] = {in.dims.x, in.dims.y, in.dims.z};
         idx["type"] = std::string(scalar_name(in.type));
         idx["spacing"] = in.spacing;
@@ -204,17 +252,44 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
         idx["range"] = {range.lo, range.hi};
         idx["bricks"] = n;
         idx["alignment"] = bricked_alignment;
-        idx["step_file_bytes"] = l.step_file_bytes;
-        for (const auto& e : l.bricks)
-            idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
+        if (l.compressed()) {
+            // The pieces' boxes and decoded lengths; where each step's bricks lie is in "stored".
+            idx["codec"] = codec_json(codec);
+            idx["raw_step_file_bytes"] = l.step_file_bytes;
+            for (const auto& e : l.bricks) idx["pieces"].push_back({{"box", box_json(e.box)}, {"length", e.length}});
+        } else {
+            idx["step_file_bytes"] = l.step_file_bytes;
+            for (const auto& e : l.bricks)
+                idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
+        }
         std::vector<std::byte> file(l.step_file_bytes);
         for (int s = 0; s < in.size(); ++s) {
             throw_if_stop_requested();  // SIGINT (tvvr convert): the temporary store goes below
             const auto vox = read_step(in, s);
-            std::fill(file.begin(), file.end(), std::byte{0});
-            for (const auto& e : l.bricks) {
-                const auto b = extract_box(vox, in.dims, in.type, e.box);
-                std::copy(b.begin(), b.end(), file.begin() + static_cast<std::ptrdiff_t>(e.offset));
+            if (l.compressed()) {
+                // Each brick encoded and placed at the next multiple of the alignment, so a node's
+                // brick is still one read that O_DIRECT can do in place.
+                file.clear();
+                std::vector<stored_brick> where;
+                nlohmann::json row = nlohmann::json::array();
+                for (const auto& e : l.bricks) {
+                    const auto enc = encode_brick(codec, extract_box(vox, in.dims, in.type, e.box), in.type, e.box);
+                    stored_brick b{file.size(), enc.size(), brick_checksum(enc)};
+                    file.insert(file.end(), enc.begin(), enc.end());
+                    file.resize((file.size() + bricked_alignment - 1) / bricked_alignment * bricked_alignment);
+                    row.push_back({b.offset, b.length, b.checksum});
+                    where.push_back(b);
+                }
+                // The last brick's padding is not written: the file ends where its bytes do.
+                file.resize(where.back().offset + where.back().length);
+                idx["stored"].push_back(std::move(row));
+                l.stored.push_back(std::move(where));
+            } else {
+                std::fill(file.begin(), file.end(), std::byte{0});
+                for (const auto& e : l.bricks) {
+                    const auto b = extract_box(vox, in.dims, in.type, e.box);
+                    std::copy(b.begin(), b.end(), file.begin() + static_cast<std::ptrdiff_t>(e.offset));
+                }
             }
             write_bytes_checked(tmp / step_name(s), file, out / step_name(s));
             idx["steps"].push_back(step_name(s));
@@ -230,6 +305,21 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
     return l;
 }
 
+void decode_stored_brick(const series& in, int step, int brick, std::span<const std::byte> stored, std::span<std::byte> out) {
+    const bricked_layout& l = *in.bricked;
+    const stored_brick w = l.where(step, brick);
+    const std::string where = in.steps.at(static_cast<std::size_t>(step)).data.string() + ": brick " + std::to_string(brick);
+    if (stored.size() != w.length)
+        throw error(where + ": " + std::to_string(stored.size()) + " bytes read, the index says " + std::to_string(w.length));
+    if (l.compressed() && brick_checksum(stored) != w.checksum)
+        throw error(where + ": corrupt (its checksum differs from the index's)");
+    try {
+        decode_brick(l.codec, stored, in.type, l.bricks.at(static_cast<std::size_t>(brick)).box, out);
+    } catch (const error& e) {
+        throw error(where + ": " + e.what());
+    }
+}
+
 series open_bricked_store(const fs::path& index) {
     std::ifstream f(index);
     if (!f) throw error(index.string() + ": cannot open");
@@ -238,7 +328,9 @@ series open_bricked_store(const fs::path& index) {
     const auto j = parse_json(text_of(text), index.string());
     auto bad = [&](const std::string& what) { return error(index.string() + ": " + what); };
     try {
-        if (j.at("format") != "tvvr-bricked" || j.at("version") != 1) throw bad("not a tvvr bricked index (version 1)");
+        if (j.at("format") != "tvvr-bricked" || (j.at("version") != 1 && j.at("version") != 2))
+            throw bad("not a tvvr bricked index (version 1, or 2 with a codec)");
+        const bool compressed = j.at("version") == 2;
         series s;
         const auto d = j.at("dims");
         s.dims = {d.at(0).get<std::int64_t>(), d.at(1).get<std::int64_t>(), d.at(2).get<std::int64_t>()};
@@ -258,21 +350,58 @@ series open_bricked_store(const fs::path& index) {
         const auto& pieces = j.at("pieces");
         if (pieces.size() != l.bricks.size()) throw bad("field 'pieces' does not match 'bricks'");
         for (std::size_t i = 0; i < l.bricks.size(); ++i)
-            if (pieces[i].at("offset").get<std::uint64_t>() != l.bricks[i].offset ||
+            if ((!compressed && pieces[i].at("offset").get<std::uint64_t>() != l.bricks[i].offset) ||
                 pieces[i].at("length").get<std::uint64_t>() != l.bricks[i].length ||
                 pieces[i].at("box").at("lo").get<std::array<std::int64_t, 3>>() != l.bricks[i].box.lo ||
                 pieces[i].at("box").at("hi").get<std::array<std::int64_t, 3>>() != l.bricks[i].box.hi)
                 throw bad("piece " + std::to_string(i) + " does not match the decomposition of this tvvr");
-        for (const auto& name : j.at("steps")) {
+        if (compressed) {
+            l.codec = codec_of_json(j.at("codec"), bad);
+            check_codec_fits(l.codec, s.type);
+        }
+        const auto& steps = j.at("steps");
+        if (compressed && (!j.at("stored").is_array() || j.at("stored").size() != steps.size()))
+            throw bad("field 'stored' does not have one entry per step");
+        for (std::size_t st = 0; st < steps.size(); ++st) {
             step_file sf;
-            sf.source = sf.data = index.parent_path() / name.get<std::string>();
-            sf.length = l.step_file_bytes;
+            sf.source = sf.data = index.parent_path() / steps[st].get<std::string>();
             sf.header_range = s.header_range;
             std::error_code ec;
             const auto size = fs::file_size(sf.data, ec);
-            if (ec || size < l.step_file_bytes)
-                throw error(sf.data.string() + ": missing or shorter than the " + std::to_string(l.step_file_bytes) +
-                            " bytes the index says");
+            if (compressed) {
+                if (ec) throw error(sf.data.string() + ": missing (" + ec.message() + "), the index names it");
+                // Each brick where the index says, in order, aligned, within the file: a cut file
+                // is named with its first brick that does not fit.
+                const auto& row = j.at("stored").at(st);
+                if (row.size() != l.bricks.size())
+                    throw bad("step " + std::to_string(st) + ": 'stored' has " + std::to_string(row.size()) + " bricks, not " +
+                              std::to_string(l.bricks.size()));
+                std::vector<stored_brick> where;
+                std::uint64_t at = 0;
+                for (std::size_t b = 0; b < row.size(); ++b) {
+                    stored_brick w{row[b].at(0).get<std::uint64_t>(), row[b].at(1).get<std::uint64_t>(),
+                                   row[b].at(2).get<std::uint32_t>()};
+                    if (w.offset < at || w.offset % bricked_alignment != 0 || w.length == 0 || w.length > (std::uint64_t{1} << 40))
+                        throw bad("step " + std::to_string(st) + ", brick " + std::to_string(b) + ": offset " +
+                                  std::to_string(w.offset) + " and length " + std::to_string(w.length) + " do not follow the brick before");
+                    if (const auto* r = std::get_if<zfp_rate>(&l.codec); r && w.length != zfp_rate_bytes(r->rate, s.type, l.bricks[b].box))
+                        throw bad("step " + std::to_string(st) + ", brick " + std::to_string(b) + ": length " + std::to_string(w.length) +
+                                  " is not what zfp's fixed rate gives its box");
+                    if (w.offset + w.length > size)
+                        throw error(sf.data.string() + ": brick " + std::to_string(b) + " is cut short: the file holds " +
+                                    std::to_string(size) + " bytes, the brick ends at " + std::to_string(w.offset + w.length) +
+                                    " (the index says)");
+                    at = w.offset + w.length;
+                    where.push_back(w);
+                }
+                sf.length = at;
+                l.stored.push_back(std::move(where));
+            } else {
+                sf.length = l.step_file_bytes;
+                if (ec || size < l.step_file_bytes)
+                    throw error(sf.data.string() + ": missing or shorter than the " + std::to_string(l.step_file_bytes) +
+                                " bytes the index says");
+            }
             s.steps.push_back(sf);
         }
         if (s.steps.empty()) throw bad("no steps");

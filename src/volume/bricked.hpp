@@ -11,6 +11,7 @@
 
 #include "common/value_range.hpp"
 #include "volume/box.hpp"
+#include "volume/codec.hpp"
 #include "volume/decompose.hpp"
 #include "volume/scalar.hpp"
 
@@ -28,10 +29,27 @@ struct brick_extent {
     std::uint64_t length = 0; // box.count() * scalar_size(type) bytes, little endian, x fastest
 };
 
+// Where one brick of one step of a compressed store lies in that step's file.
+struct stored_brick {
+    std::uint64_t offset = 0;  // a multiple of bricked_alignment
+    std::uint64_t length = 0;  // the encoded bytes (fixed rate: zfp_rate_bytes, the same for every step)
+    std::uint32_t checksum = 0;  // brick_checksum of those bytes (0 for an uncompressed store)
+};
+
 struct bricked_layout {
     decomposition decomp;              // decompose(dims, bricks)
-    std::vector<brick_extent> bricks;  // indexed by brick id
-    std::uint64_t step_file_bytes = 0; // size of each step file, padding included
+    std::vector<brick_extent> bricks;  // indexed by brick id; offset/length: the uncompressed store's
+    std::uint64_t step_file_bytes = 0; // size of each step file of the uncompressed store, padding included
+    brick_codec codec;                 // how the bricks are stored (uncompressed without --compress)
+    // A compressed store: per step, per brick, where its encoded bytes lie (each step's file
+    // has its own sizes unless the codec is fixed-rate). Empty for an uncompressed store.
+    std::vector<std::vector<stored_brick>> stored;
+
+    bool compressed() const { return is_compressed(codec); }
+    // Brick `brick` of step `step` in that step's file: the encoded bytes, or the voxels.
+    stored_brick where(int step, int brick) const;
+    // Bytes of step `step`'s file that hold bricks (padding between them included).
+    std::uint64_t step_bytes(int step) const;
 };
 
 // The layout of `decompose(dims, n)` for voxels of `type`.
@@ -53,9 +71,18 @@ struct series;
 // is written whole in a temporary directory beside `out` and then renamed into place (exchanged
 // with an old store there), so a reader sees the old store or the new one, never a mix; on any
 // failure `out` is as it was. `out` must be absent, empty, or a bricked store. Ranges resolved
-// for `in` are written to the index. Prints nothing; returns the layout.
+// for `in` are written to the index. With a codec other than `uncompressed` each brick is
+// encoded (check_codec_fits first) and the index (version 2) records the codec and every
+// brick's offset, length and checksum; without, the store is version 1, as before codecs.
+// Prints nothing; returns the layout.
 bricked_layout convert_to_bricked(const series& in, const std::filesystem::path& out, int n,
-                                  value_range range);
+                                  value_range range, const brick_codec& codec = uncompressed{});
+
+// Brick `brick` of step `step` of the bricked store `in`, from `stored` (the bytes
+// layout.where(step, brick) names, as read), into `out` (its box's voxels): decoded after its
+// checksum is checked, or copied for an uncompressed store. Any thread; reads only `in`.
+// Throws tvvr::error "FILE: brick B: PROBLEM" (a corrupt or cut brick) naming the step file.
+void decode_stored_brick(const series& in, int step, int brick, std::span<const std::byte> stored, std::span<std::byte> out);
 
 // Opens the bricked store whose index is `index` (DIR/bricked.json); open_series calls it for
 // a directory that holds an index. Steps' data are the step files, offset 0, whole length.

@@ -101,10 +101,17 @@ std::vector<std::byte> decode_step(const series& s, int step, std::vector<std::b
                     " bytes to decode, expected " + std::to_string(f.length));
     if (s.bricked) {
         std::vector<std::byte> whole(s.voxel_bytes());
+        std::vector<std::byte> decoded;  // a compressed brick's voxels, one brick at a time
         for (int b = 0; b < s.bricked->decomp.size(); ++b) {
             const auto& e = s.bricked->bricks[static_cast<std::size_t>(b)];
-            insert_box(whole, s.dims, s.type, std::span(file_bytes).subspan(e.offset, e.length), e.box,
-                       s.bricked->decomp.cores[static_cast<std::size_t>(b)]);
+            const stored_brick w = s.bricked->where(step, b);
+            std::span<const std::byte> voxels = std::span(file_bytes).subspan(w.offset, w.length);
+            if (s.bricked->compressed()) {
+                decoded.resize(e.length);
+                decode_stored_brick(s, step, b, voxels, decoded);
+                voxels = decoded;
+            }
+            insert_box(whole, s.dims, s.type, voxels, e.box, s.bricked->decomp.cores[static_cast<std::size_t>(b)]);
         }
         return whole;
     }

@@ -13,6 +13,10 @@ endif
 add_languages('c', native : false, required : true)
 netcdf_dep = dependency('netcdf', language : 'c')
 pugixml_dep = dependency('pugixml')
+# Compressed bricked stores (volume/codec.cpp): zfp (Debian ships no pkg-config file for it) and
+# blosc.
+zfp_dep = cpp.find_library('zfp', has_headers : ['zfp.h'])
+blosc_dep = dependency('blosc')
 # The two libraries are loaded with dlopen on the first file of theirs (common/shared_library.hpp):
 # only their headers here, so that a run binds neither, nor the 34 libraries they bring, at
 # start-up. Their sonames from the linker's cache, as ctypes finds them (ldconfig -p).
@@ -31,10 +35,10 @@ format_headers = [netcdf_dep.partial_dependency(compile_args : true, includes : 
                   hdf5_dep[0].partial_dependency(compile_args : true, includes : true)]
 volume_lib = static_library('tvvr_volume',
   files('decompose.cpp', 'nrrd.cpp', 'raw.cpp', 'series.cpp', 'bricked.cpp', 'synth.cpp',
-        'reader.cpp', 'format_table.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
+        'codec.cpp', 'reader.cpp', 'format_table.cpp', 'decode.cpp', 'ascii.cpp', 'vtk_blocks.cpp', 'vti.cpp', 'collection.cpp',
         'legacy_vtk.cpp', 'bov.cpp', 'hdf5.cpp', 'netcdf.cpp', 'header_lines.cpp'),
   include_directories : inc,
   cpp_args : format_sonames,
-  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep] + format_headers)
+  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep, zfp_dep, blosc_dep] + format_headers)
 volume_dep = declare_dependency(link_with : volume_lib, include_directories : inc,
-  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep] + format_headers)
+  dependencies : [common_dep, zlib_dep, json_dep, pugixml_dep, dl_dep, zfp_dep, blosc_dep] + format_headers)

@@ -30,6 +30,8 @@ frame_record sample(int step, double t0) {
                    t0 + 2.75, t0 + 3.0};
     f.frame = 2 * step + 1;  // a timeline of more frames than steps
     f.weight = step == 3 ? 1.0f / 3.0f : 0.0f;
+    // Decoded (a compressed store) between distributed and init; step 2 decoded nothing.
+    f.decode_end = step == 2 ? std::numeric_limits<double>::quiet_NaN() : t0 + 0.2 / 3.0 + 1e-10;
     return f;
 }
 
@@ -63,6 +65,8 @@ BOOST_AUTO_TEST_CASE(frames_csv_round_trips_every_time_bit_for_bit) {
         BOOST_TEST(a.clipped == 7.0 * i);
         BOOST_TEST(a.frame == b.frame);
         BOOST_TEST(a.weight == b.weight);
+        if (i == 2) BOOST_TEST(std::isnan(a.decode_end));
+        else BOOST_TEST(a.decode_end == b.decode_end);
     }
     BOOST_TEST(derive(back).overall_s == derive(log).overall_s);
     // And the camera of every frame, bit for bit.

@@ -9,11 +9,14 @@ const $ = (id) => document.getElementById(id);
 
 // Columns of a row, as in the metrics CSV (/api/frames names them).
 const C = { step: 0, group: 1, read_start: 2, read_end: 3, distributed: 4, init_end: 5,
-            raycast_end: 6, composite_end: 7, assembled: 8, written: 9, appears: 10 };
+            raycast_end: 6, composite_end: 7, assembled: 8, written: 9, appears: 10, decode_end: 11 };
+// decode (a compressed store's bricks, on the nodes) is null where nothing was decoded: it is
+// then left out and init starts at distributed.
 const STAGES = [
   ['read', C.read_start, C.read_end, '#8c7ae6'],
   ['distribute', C.read_end, C.distributed, '#e1b12c'],
-  ['init', C.distributed, C.init_end, '#44bd32'],
+  ['decode', C.distributed, C.decode_end, '#fbc531'],
+  ['init', (r) => (r[C.decode_end] != null ? r[C.decode_end] : r[C.distributed]), C.init_end, '#44bd32'],
   ['ray cast', C.init_end, C.raycast_end, '#0097e6'],
   ['composite', C.raycast_end, C.composite_end, '#e84118'],
   ['deliver', C.composite_end, C.appears, '#c8d6e5'],
@@ -127,7 +130,7 @@ function drawTimeline(f) {
   let bars = 0;
   for (const r of rows) {
     for (const [name, a, b, colour] of STAGES) {
-      const t0 = r[a], t1 = r[b];
+      const t0 = typeof a === 'function' ? a(r) : r[a], t1 = r[b];
       if (t0 == null || t1 == null || t1 < t0) continue;
       const lane = name === 'read' ? 0 : 1 + r[C.group];
       g.fillStyle = colour;

@@ -25,12 +25,13 @@ void add_convert_command(CLI::App& app, context& ctx) {
     add_input_options(sub, *o, true, "value range lo,hi to record in the index");
     sub->add_option("-o,--output", o->out, "directory of the bricked store")->required();
     sub->add_option("--bricks", o->bricks, "bricks per step: the nodes of one group")->required();
-    sub->add_option("--compress", o->compress,
+    CLI::Option* compress = sub->add_option("--compress", o->compress,
                     "encode each brick: zfp:rate=R (bits per value, fixed size), zfp:accuracy=E (max abs error), or lossless "
                     "(blosc); decoded on the nodes that render them");
-    sub->callback([o, &ctx] {
+    sub->callback([o, compress, &ctx] {
         if (o->range == "per-step") throw tvvr::usage_error("--range per-step: only tvvr render normalises each step by its own range");
-        const brick_codec codec = o->compress.empty() ? brick_codec{uncompressed{}} : parse_codec(o->compress);
+        // Given empty, it is a value like any other: parse_codec refuses it.
+        const brick_codec codec = compress->count() == 0 ? brick_codec{uncompressed{}} : parse_codec(o->compress);
         const raw_options raw = parse_input_options(*o);
         const series s = open_series(o->inputs, raw);
         if (raw.range) pipeline::check_range(*raw.range, "--range");

@@ -122,12 +122,16 @@ nlohmann::json codec_json(const brick_codec& c) {
     if (const auto* r = std::get_if<zfp_rate>(&c)) return {{"name", "zfp"}, {"mode", "fixed-rate"}, {"rate", r->rate}};
     if (const auto* a = std::get_if<zfp_accuracy>(&c))
         return {{"name", "zfp"}, {"mode", "fixed-accuracy"}, {"tolerance", a->tolerance}};
-    return {{"name", "blosc"}, {"compressor", "lz4"}, {"shuffle", "byte"}};
+    return {{"name", "blosc"}, {"compressor", lossless_compressor}, {"level", lossless_level}, {"shuffle", "byte"}};
 }
 brick_codec codec_of_json(const nlohmann::json& j, const std::function<error(const std::string&)>& bad) {
     const std::string name = j.at("name").get<std::string>();
     if (name == "blosc") {
-        if (j.at("compressor") != "lz4" || j.at("shuffle") != "byte") throw bad("codec: blosc other than lz4 with byte shuffle");
+        // blosc's own header says which of its compressors made a buffer; the index names it for
+        // people and other readers.
+        const std::string comp = j.at("compressor").get<std::string>();
+        if ((comp != "zstd" && comp != "lz4") || j.at("shuffle") != "byte")
+            throw bad("codec: blosc with '" + comp + "' and shuffle '" + j.at("shuffle").dump() + "' (this tvvr reads zstd or lz4 with byte shuffle)");
         return lossless{};
     }
     if (name != "zfp") throw bad("codec '" + name + "' unknown (this tvvr reads zfp and blosc)");

@@ -121,8 +121,8 @@ std::vector<std::byte> encode_brick(const brick_codec& c, std::span<const std::b
     if (std::holds_alternative<lossless>(c)) {
         check_blosc_size(bytes);
         std::vector<std::byte> out(bytes + BLOSC_MAX_OVERHEAD);
-        const int n = blosc_compress_ctx(9, BLOSC_SHUFFLE, scalar_size(t), bytes, voxels.data(), out.data(), out.size(),
-                                         "lz4", 0, 1);
+        const int n = blosc_compress_ctx(lossless_level, BLOSC_SHUFFLE, scalar_size(t), bytes, voxels.data(), out.data(), out.size(),
+                                         lossless_compressor, 0, 1);
         if (n <= 0) throw error("lossless: blosc could not compress a brick (" + std::to_string(n) + ")");
         out.resize(static_cast<std::size_t>(n));
         return out;

@@ -30,11 +30,14 @@ struct zfp_accuracy {
     double tolerance = 0;
     bool operator==(const zfp_accuracy&) const = default;
 };
-// Exact: blosc (its LZ4 compressor) over the voxels' bytes shuffled by significance
-// (docs/formats.md says why blosc and not zstd alone, with the measurement).
+// Exact: blosc over the voxels' bytes shuffled by significance, with its zstd compressor at
+// level 5 (docs/formats.md has the measurement: the smallest of the candidates on every synth
+// type, decoded at 1.3-2.2 GB/s; zstd alone is 10 % larger on floats and no faster).
 struct lossless {
     bool operator==(const lossless&) const = default;
 };
+inline constexpr const char* lossless_compressor = "zstd";  // blosc's name for it
+inline constexpr int lossless_level = 5;
 using brick_codec = std::variant<uncompressed, zfp_rate, zfp_accuracy, lossless>;
 
 inline bool is_compressed(const brick_codec& c) { return !std::holds_alternative<uncompressed>(c); }

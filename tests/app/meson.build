@@ -2,7 +2,8 @@
 # processes, so it depends on them.
 test_app = executable('test_app',
   files('main.cpp', 'test_bad_inputs.cpp', 'test_hardening.cpp', 'test_memory.cpp', 'test_memory_budget.cpp', 'test_formats_render.cpp', 'test_output_dir.cpp',
-        'test_signals.cpp', 'test_conventions.cpp', 'test_libraries.cpp', 'test_look.cpp', 'test_geometry.cpp'),
+        'test_signals.cpp', 'test_conventions.cpp', 'test_libraries.cpp', 'test_look.cpp', 'test_geometry.cpp',
+        'test_compressed_store.cpp'),
   # The sonames: for the cases where those libraries do not load (test_libraries.cpp; FFmpeg's
   # from its headers, as movie.cpp makes them).
   cpp_args : boost_test_args + format_sonames,

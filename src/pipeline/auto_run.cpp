@@ -33,7 +33,7 @@ model::cache_key cache_key_of(const run_plan& plan) {
     std::snprintf(dims, sizeof dims, "%lldx%lldx%lld", static_cast<long long>(s.dims.x), static_cast<long long>(s.dims.y),
                   static_cast<long long>(s.dims.z));
     std::snprintf(image, sizeof image, "%dx%d", cam.width, cam.height);
-    return {{"machine", model::machine_id()},
+    model::cache_key key = {{"machine", model::machine_id()},
             {"P", std::to_string(plan.flow.processors)},
             {"dims", dims},
             {"type", std::string(scalar_name(s.type))},
@@ -48,6 +48,10 @@ model::cache_key cache_key_of(const run_plan& plan) {
             {"compositor", std::to_string(static_cast<int>(plan.flow.compositor))},
             {"io", std::to_string(static_cast<int>(plan.io.backend)) + (plan.io.direct ? " direct" : "") + " " +
                        format_g(plan.io.bandwidth_mbps) + " MB/s"}};
+    // A compressed store's steps cost a decode (on the nodes, or the host's with bricks and
+    // slices) and read less: its costs are not a raw store's. Raw inputs keep their key as it was.
+    if (s.bricked && s.bricked->compressed()) key.emplace_back("codec", codec_text(s.bricked->codec));
+    return key;
 }
 
 namespace {

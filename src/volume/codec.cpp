@@ -105,7 +105,7 @@ std::uint64_t zfp_rate_bytes(double rate, scalar_type t, const box3& box) {
     zfp_handles h;
     open_zfp(h, zfp_rate{rate}, t, box, nullptr);
     // Fixed rate: every block has maxbits bits; the stream is flushed to whole words of the
-    // bit stream (stream_word_bits: 64 in zfp's default build).
+    // bit stream (stream_word_bits: 8 in Debian's build, 64 in zfp's default one).
     const std::uint64_t word = stream_word_bits;
     const auto blocks = static_cast<std::uint64_t>((box.extent(0) + 3) / 4) * static_cast<std::uint64_t>((box.extent(1) + 3) / 4) *
                         static_cast<std::uint64_t>((box.extent(2) + 3) / 4);

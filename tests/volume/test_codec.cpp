@@ -77,7 +77,8 @@ BOOST_AUTO_TEST_CASE(zfp_rate_gives_every_brick_the_size_its_box_says) {
             }
             const auto enc = encode_brick(zfp_rate{rate}, v, t, odd_box);
             BOOST_TEST(enc.size() == zfp_rate_bytes(rate, t, odd_box), "rate " << rate << " " << scalar_name(t));
-            // 4 x 3 x 2 blocks of 64 values at `rate` bits each, in whole 64-bit words.
+            // 4 x 3 x 2 blocks of 64 values at `rate` bits each (a multiple of 64 bits at these
+            // rates, so whole words of zfp's bit stream in any build).
             BOOST_TEST(zfp_rate_bytes(rate, t, odd_box) == static_cast<std::uint64_t>(std::ceil(24 * 64 * rate / 64)) * 8,
                        "rate " << rate);
             std::vector<std::byte> back(v.size());

@@ -12,18 +12,16 @@
 #include <cstdlib>
 #include <cmath>
 #include <cstring>
-#include <fstream>
 #include <functional>
-#include <sstream>
 #include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include "common/error.hpp"
-#include "common/stream_text.hpp"
 #include "common/list_dir.hpp"
 #include "common/out_of_memory.hpp"
 #include "common/parse_json.hpp"
+#include "common/read_file.hpp"
 #include "common/stop_signal.hpp"
 #include "common/write_file.hpp"
 #include "volume/series.hpp"
@@ -325,11 +323,8 @@ void decode_stored_brick(const series& in, int step, int brick, std::span<const 
 }
 
 series open_bricked_store(const fs::path& index) {
-    std::ifstream f(index);
-    if (!f) throw error(index.string() + ": cannot open");
-    std::stringstream text;
-    text << f.rdbuf();
-    const auto j = parse_json(text_of(text), index.string());
+    // Bounded, and a FIFO or a device refused at once (common/read_file.hpp).
+    const auto j = parse_json(read_control_file(index, json_limit_bytes, "a tvvr bricked store index (JSON)"), index.string());
     auto bad = [&](const std::string& what) { return error(index.string() + ": " + what); };
     try {
         if (j.at("format") != "tvvr-bricked" || (j.at("version") != 1 && j.at("version") != 2))

@@ -342,6 +342,18 @@ BOOST_AUTO_TEST_CASE(a_planted_temporary_link_is_never_written_through_nor_renam
     BOOST_TEST_REQUIRE(resumed.status == 0, resumed.err);
     BOOST_TEST(resumed.out.find("3 of 4 frames are there and valid; rendering 1") != std::string::npos, resumed.out);
     frames_are_the_references();
+    // A frame made a link to a valid frame elsewhere (another run's, an archive's) is not the
+    // run's own: --resume renders it again, the rename replaces the link, its target stays. It
+    // was kept ("4 of 4"), the link left in the frame's place.
+    fs::copy_file(d / "ref/frame_0001.png", d / "elsewhere.png");
+    fs::remove(d / "o/frame_0001.png");
+    fs::create_symlink(d / "elsewhere.png", d / "o/frame_0001.png");
+    const std::string elsewhere = read_all(d / "elsewhere.png");
+    const auto relinked = render(d, "in", "o", {"--resume", "--format", "png", "--metrics", (d / "o/m.csv").string()});
+    BOOST_TEST_REQUIRE(relinked.status == 0, relinked.err);
+    BOOST_TEST(relinked.out.find("3 of 4 frames are there and valid; rendering 1") != std::string::npos, relinked.out);
+    frames_are_the_references();
+    BOOST_TEST(read_all(d / "elsewhere.png") == elsewhere);
 }
 
 BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_naming_the_holders_pid,
@@ -349,7 +361,7 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
     // Two runs at once wrote frames of one and the manifest of the other, and --resume then took
     // the mix for complete. The first run here reads at 0.5 MB/s (8 steps of 1 MB: some 16 s);
     // while it runs, a second of another size is refused, plain, with --resume and with
-    // --overwrite, each at once and touching nothing; then the first is stopped.
+    // --overwrite, and a synth into it, each at once and touching nothing; then the first is stopped.
     temp_dir d;
     const auto s = run_tvvr({"synth", "-o", (d / "in").string(), "--size", "64", "--steps", "8"}, d / "synth.err");
     BOOST_TEST_REQUIRE(s.status == 0, s.err);
@@ -374,6 +386,9 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
                 a.insert(a.end(), extra.begin(), extra.end());
                 seconds.push_back(render(d, "in", "o", a));
             }
+            // A synth into the directory in use is refused the same way, and writes no step there.
+            seconds.push_back(run_tvvr({"synth", "-o", (d / "o").string(), "--size", "16", "--steps", "2"}, d / "synth2.err"));
+            BOOST_TEST(!fs::exists(d / "o/synth_000.nrrd"));
             // Nothing of the first run's was touched (its own frames may have come meanwhile; its
             // temporaries come and go).
             for (const auto& [name, bytes] : before)
@@ -383,7 +398,7 @@ BOOST_AUTO_TEST_CASE(a_second_run_into_a_directory_in_use_is_refused_at_once_nam
         std::chrono::seconds(60));
     BOOST_TEST(first.status == 143, first.err);
     BOOST_TEST(lock_text == std::to_string(first_pid) + "\n");
-    BOOST_TEST_REQUIRE(seconds.size() == 4u);
+    BOOST_TEST_REQUIRE(seconds.size() == 5u);
     for (const auto& r : seconds) {
         BOOST_TEST_CONTEXT(r.err) {
             BOOST_TEST(r.status == 1);

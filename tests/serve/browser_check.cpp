@@ -76,18 +76,7 @@ const char* probe = R"JS(JSON.stringify((() => {
 // what it does), or null by the deadline.
 nlohmann::json visit(tvvr::test::ws_client& ws, int& id, const std::string& url, const std::string& expression,
                      std::chrono::seconds within) {
-    command(ws, ++id, "Page.navigate", {{"url", url}});
-    const auto until = clock_type::now() + within;
-    while (clock_type::now() < until && !late()) {
-        try {
-            const auto v = evaluate(ws, ++id, expression);
-            if (!v.is_null()) return v;
-        } catch (const std::runtime_error&) {
-            // the page is being replaced: evaluated in the next one
-        }
-        std::this_thread::sleep_for(100ms);
-    }
-    return nullptr;
+    return tvvr::test::devtools::visit(ws, id, url, expression, within, late);
 }
 
 }  // namespace

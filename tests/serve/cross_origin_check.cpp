@@ -66,18 +66,7 @@ server start_server(const std::vector<std::string>& argv, const fs::path& log) {
 // The JSON of `expression` once it is not null, after navigating to `url`; null by `within`.
 nlohmann::json visit(tvvr::test::ws_client& ws, int& id, const std::string& url, const std::string& expression,
                      std::chrono::seconds within) {
-    command(ws, ++id, "Page.navigate", {{"url", url}});
-    const auto until = clock_type::now() + within;
-    while (clock_type::now() < until && !late()) {
-        try {
-            const auto v = evaluate(ws, ++id, expression);
-            if (!v.is_null()) return v;
-        } catch (const std::runtime_error&) {
-            // the page is being replaced: evaluated in the next one
-        }
-        std::this_thread::sleep_for(100ms);
-    }
-    return nullptr;
+    return tvvr::test::devtools::visit(ws, id, url, expression, within, late);
 }
 
 int keyframes_of(std::uint16_t port) {

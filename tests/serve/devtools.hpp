@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
@@ -183,6 +184,24 @@ inline nlohmann::json command(tvvr::test::ws_client& ws, int id, const std::stri
 inline nlohmann::json evaluate(tvvr::test::ws_client& ws, int id, const std::string& expression) {
     const auto r = command(ws, id, "Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}})["result"];
     return r.contains("value") && r["value"].is_string() ? nlohmann::json::parse(r["value"].get<std::string>()) : nlohmann::json();
+}
+
+// Page.navigate to `url`, then the JSON of `expression` once it is not null (the page has loaded
+// and done what it does); null after `within`, or once the check's `late()` says its time is up.
+inline nlohmann::json visit(tvvr::test::ws_client& ws, int& id, const std::string& url, const std::string& expression,
+                            std::chrono::seconds within, const std::function<bool()>& late) {
+    command(ws, ++id, "Page.navigate", {{"url", url}});
+    const auto until = std::chrono::steady_clock::now() + within;
+    while (std::chrono::steady_clock::now() < until && !late()) {
+        try {
+            const auto v = evaluate(ws, ++id, expression);
+            if (!v.is_null()) return v;
+        } catch (const std::runtime_error&) {
+            // the page is being replaced: evaluated in the next one
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return nullptr;
 }
 
 // Headless Chromium started at `url` (its profile and caches under `dir`, its output in

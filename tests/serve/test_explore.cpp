@@ -6,16 +6,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <array>
+#include <atomic>
 #include <chrono>
-#include <future>
 #include <cmath>
 #include <fstream>
+#include <functional>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "child_server.hpp"
 #include "client.hpp"
@@ -92,6 +94,19 @@ long rss_kib(pid_t pid) {
     for (std::string line; std::getline(in, line);)
         if (line.starts_with("VmRSS:")) return std::stol(line.substr(6));
     return -1;
+}
+
+// A session of 4 steps (times 0..3) and the one map "vorticity", for the tests that run the
+// server alone in their process and play the host themselves; `render` is the test's.
+tvvr::serve::explore_session in_process_session(
+    std::function<void(std::uint64_t ticket, const tvvr::serve::view_params& v, bool answer)> render) {
+    tvvr::serve::explore_session session;
+    session.initial.tf = "vorticity";
+    session.limits.steps = 4;
+    session.limits.step_times = {0, 1, 2, 3};
+    session.limits.tf_names = {"vorticity"};
+    session.render = std::move(render);
+    return session;
 }
 
 }  // namespace
@@ -498,17 +513,12 @@ BOOST_AUTO_TEST_CASE(a_view_replaced_before_it_was_rendered_gets_503_and_the_ren
     using namespace tvvr::test::server;
     std::mutex m;
     std::vector<std::pair<std::uint64_t, bool>> asked;  // ticket, answer
-    tvvr::serve::explore_session session;
-    session.initial.tf = "vorticity";
-    session.initial.width = 8;
-    session.initial.height = 6;
-    session.limits.steps = 4;
-    session.limits.step_times = {0, 1, 2, 3};
-    session.limits.tf_names = {"vorticity"};
-    session.render = [&](std::uint64_t ticket, const tvvr::serve::view_params&, bool answer) {
+    auto session = in_process_session([&](std::uint64_t ticket, const tvvr::serve::view_params&, bool answer) {
         const std::lock_guard l(m);
         asked.emplace_back(ticket, answer);
-    };
+    });
+    session.initial.width = 8;
+    session.initial.height = 6;
     warnings warn;
     tvvr::serve::server srv(loopback(), tvvr::serve::frame_store(two_groups(0), 1 << 20), warn.sink(), std::move(session));
     const std::uint16_t port = srv.port();
@@ -561,12 +571,7 @@ BOOST_AUTO_TEST_CASE(a_view_replaced_before_it_was_rendered_gets_503_and_the_ren
 BOOST_AUTO_TEST_CASE(frames_delivered_while_the_server_is_busy_are_held_one_at_a_time_and_only_the_newest_is_pushed) {
     using namespace tvvr::test::server;
     std::atomic<int> asked{0};
-    tvvr::serve::explore_session session;
-    session.initial.tf = "vorticity";
-    session.limits.steps = 4;
-    session.limits.step_times = {0, 1, 2, 3};
-    session.limits.tf_names = {"vorticity"};
-    session.render = [&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; };
+    auto session = in_process_session([&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; });
     std::promise<void> release;
     const std::shared_future<void> released = release.get_future().share();
     std::atomic<bool> blocked{false};
@@ -602,12 +607,7 @@ BOOST_AUTO_TEST_CASE(frames_delivered_while_the_server_is_busy_are_held_one_at_a
 BOOST_AUTO_TEST_CASE(a_websocket_that_sends_bad_view_changes_and_never_reads_costs_at_most_its_send_buffer) {
     using namespace tvvr::test::server;
     std::atomic<int> asked{0};
-    tvvr::serve::explore_session session;
-    session.initial.tf = "vorticity";
-    session.limits.steps = 4;
-    session.limits.step_times = {0, 1, 2, 3};
-    session.limits.tf_names = {"vorticity"};
-    session.render = [&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; };
+    auto session = in_process_session([&](std::uint64_t, const tvvr::serve::view_params&, bool) { ++asked; });
     warnings warn;
     tvvr::serve::settings s = loopback();
     s.client_buffer_bytes = 64 << 10;

@@ -24,6 +24,7 @@
 #include "server_helpers.hpp"
 #include "output/frame.hpp"
 #include "serve/explore.hpp"
+#include "support/sanitizers.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
 
@@ -349,7 +350,12 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
     BOOST_TEST(frames >= 1);
     BOOST_TEST(frames < 1000);
     BOOST_TEST(last_png == direct);
+#ifndef TVVR_UNDER_SHADOW_SANITIZER
     BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
+#else
+    // ASan's quarantine keeps freed blocks resident (256 MiB by default): RSS is not the program's.
+    BOOST_TEST_MESSAGE("RSS bound not checked under ASan/TSan: " << rss_before << " -> " << rss_after << " KiB");
+#endif
 }
 
 // 1000 GET /api/view from 50 clients at a time, then 1000 from 200 clients at once, each of its own
@@ -409,7 +415,12 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_requests_gets_pngs_or_503s_renders_no_
     std::smatch m;
     BOOST_REQUIRE(std::regex_search(r.err, m, std::regex(R"(tvvr: explore: (\d+) views rendered)")));
     BOOST_TEST(std::stoi(m[1]) == warm + ok + 1, r.err);  // each render went to the request that waited for it
+#ifndef TVVR_UNDER_SHADOW_SANITIZER
     BOOST_TEST(rss_after - rss_before < 16 * 1024, "RSS " << rss_before << " -> " << rss_after << " KiB");
+#else
+    // ASan's quarantine keeps freed blocks resident (256 MiB by default): RSS is not the program's.
+    BOOST_TEST_MESSAGE("RSS bound not checked under ASan/TSan: " << rss_before << " -> " << rss_after << " KiB");
+#endif
 }
 
 // Explore's buffers are in the --memory-budget check, and the steps it keeps for visited views

@@ -118,8 +118,11 @@ BOOST_AUTO_TEST_CASE(under_any_ulimit_v_a_run_completes_or_fails_with_one_line_n
     BOOST_TEST_MESSAGE("the up-front check admits -P 4 --image 1024x1024 from ulimit -v " << hi << " MiB");
 
     // Two limits it refuses, then 12 from the admitted one to 220 MiB above it (the old window
-    // of mid-run failures and crashes ended about 130 MiB above), then one that is plenty.
-    std::vector<std::uint64_t> limits{hi - 8, hi - 1};
+    // of mid-run failures and crashes ended about 130 MiB above), then one that is plenty. The
+    // refused two are 8 and 16 MiB under the admitted one: the check's budget is half the usable
+    // memory and counts what is already resident, which varies by a few hundred KiB from run to
+    // run, so one MiB under the bisection's limit was admitted once.
+    std::vector<std::uint64_t> limits{hi - 16, hi - 8};
     for (std::uint64_t mb = hi; mb <= hi + 220; mb += 20) limits.push_back(mb);
     limits.push_back(hi + 1000);
     int refused = 0, failed = 0, completed = 0;

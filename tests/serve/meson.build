@@ -1,5 +1,5 @@
 test_serve = executable('test_serve',
-  files('main.cpp', 'test_rules.cpp', 'test_server.cpp', 'test_refusals.cpp', 'test_cli.cpp', 'test_explore.cpp'),
+  files('main.cpp', 'test_rules.cpp', 'test_server.cpp', 'test_refusals.cpp', 'test_cli.cpp', 'test_explore.cpp', 'test_explore_server.cpp'),
   cpp_args : boost_test_args,
   dependencies : [serve_dep, json_dep, boost_test_dep, test_support_dep])
 # test_cli.cpp runs the real build/tvvr, so the suite depends on it.

@@ -39,15 +39,16 @@ void add_convert_command(CLI::App& app, context& ctx) {
         // A signal stops between steps or writes: the temporary store goes, an old store stays.
         const stop_at_safe_points stop_cleanly;
         check_codec_fits(codec, s.type);
-        const auto l = convert_to_bricked(s, o->out, o->bricks, r.range, codec);
+        const auto l = convert_to_bricked(s, o->out, o->bricks, r.range, codec, r.source == pipeline::range_source::option);
         if (l.compressed()) {
             std::uint64_t stored = 0;
             for (int st = 0; st < s.size(); ++st) stored += l.step_bytes(st);
             const double raw_bytes = static_cast<double>(l.step_file_bytes) * s.size();
-            std::printf("wrote %d steps as %d bricks each to %s, %s: %llu bytes, %.3g x the uncompressed store (%s; range %g .. %g from %s)\n",
+            std::printf("wrote %d steps as %d bricks each to %s, %s: %llu bytes, %.3g x the uncompressed store (%s; range %g .. %g from %s, "
+                        "decoded values %g .. %g)\n",
                         s.size(), l.decomp.size(), o->out.c_str(), codec_text(codec).c_str(), static_cast<unsigned long long>(stored),
                         static_cast<double>(stored) / raw_bytes, codec_error_bound(codec).c_str(), r.range.lo, r.range.hi,
-                        pipeline::range_source_name(r.source));
+                        pipeline::range_source_name(r.source), l.decoded_range->lo, l.decoded_range->hi);
         } else {
             std::printf("wrote %d steps as %d bricks each to %s (%llu bytes per step file, range %g .. %g from %s)\n",
                         s.size(), l.decomp.size(), o->out.c_str(), static_cast<unsigned long long>(l.step_file_bytes),

@@ -1,4 +1,5 @@
 // tvvr info: what a series holds: steps, sizes, type, spacing, bytes, range, bricked layout.
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -120,6 +121,15 @@ void add_info_command(CLI::App& app, context& ctx) {
                             codec_text(l.codec).c_str(), static_cast<unsigned long long>(stored), static_cast<double>(stored) / raw_bytes,
                             raw_bytes, raw_bytes / static_cast<double>(stored));
                 std::printf("error:    %s\n", codec_error_bound(l.codec).c_str());
+                // The input's and the decoded voxels' min/max over every step (convert decodes
+                // each brick after encoding it); an index written before they were kept has none.
+                if (l.decoded_range) {
+                    value_range in = l.ranges.front().input;
+                    for (const auto& r : l.ranges) in = {std::min(in.lo, r.input.lo), std::max(in.hi, r.input.hi)};
+                    std::printf("decoded:  values %g .. %g (the input's %g .. %g)\n", l.decoded_range->lo, l.decoded_range->hi, in.lo, in.hi);
+                } else {
+                    std::printf("decoded:  values not recorded (an index from before they were)\n");
+                }
             } else {
                 std::printf("bricked:  %d bricks (ghost layer included), %llu bytes per step file\n",
                             l.decomp.size(), static_cast<unsigned long long>(l.step_file_bytes));

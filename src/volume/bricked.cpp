@@ -13,7 +13,10 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <string_view>
+#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -146,6 +149,33 @@ brick_codec codec_of_json(const nlohmann::json& j, const std::function<error(con
     }
     throw bad("codec: zfp mode '" + mode + "' unknown");
 }
+// Widens `acc` to the least and greatest finite value of `voxels` (native order, `type`); a
+// span without a finite value leaves it as it was.
+template <class T>
+void widen_to_finite(std::optional<value_range>& acc, std::span<const std::byte> voxels) {
+    const std::size_t n = voxels.size() / sizeof(T);
+    T mn = std::numeric_limits<T>::max(), mx = std::numeric_limits<T>::lowest();
+    bool any = false;
+    for (std::size_t i = 0; i < n; ++i) {
+        T x;
+        std::memcpy(&x, voxels.data() + i * sizeof(T), sizeof(T));
+        if constexpr (std::is_floating_point_v<T>)
+            if (!std::isfinite(x)) continue;
+        mn = std::min(mn, x);
+        mx = std::max(mx, x);
+        any = true;
+    }
+    if (!any) return;
+    if (!acc) acc = value_range{static_cast<double>(mn), static_cast<double>(mx)};
+    acc->lo = std::min(acc->lo, static_cast<double>(mn));
+    acc->hi = std::max(acc->hi, static_cast<double>(mx));
+}
+void widen_to_finite(std::optional<value_range>& acc, std::span<const std::byte> voxels, scalar_type t) {
+    visit_scalar(t, [&](auto v) { widen_to_finite<decltype(v)>(acc, voxels); });
+}
+value_range union_of(value_range a, value_range b) { return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)}; }
+nlohmann::json range_json(value_range r) { return nlohmann::json::array({r.lo, r.hi}); }
+
 std::string step_name(int i) {
     char n[32];
     std::snprintf(n, sizeof n, "step_%04d.bricks", i);
@@ -217,7 +247,7 @@ void publish(const fs::path& tmp, const fs::path& out) {
 }  // namespace
 
 bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int n, value_range range,
-                                  const brick_codec& codec) {
+                                  const brick_codec& codec, bool range_chosen) {
     if constexpr (std::endian::native != std::endian::little)
         throw error("the bricked store is little endian; this machine is not");
     check_codec_fits(codec, in.type);
@@ -265,6 +295,9 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                 idx["pieces"].push_back({{"box", box_json(e.box)}, {"offset", e.offset}, {"length", e.length}});
         }
         std::vector<std::byte> file(l.step_file_bytes);
+        std::vector<std::byte> decoded;  // one brick decoded again, as a reader will
+        if (l.compressed())
+            for (const auto& e : l.bricks) decoded.resize(std::max<std::size_t>(decoded.size(), e.length));
         for (int s = 0; s < in.size(); ++s) {
             throw_if_stop_requested();  // SIGINT (tvvr convert): the temporary store goes below
             const auto vox = read_step(in, s);
@@ -274,8 +307,16 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                 file.clear();
                 std::vector<stored_brick> where;
                 nlohmann::json row = nlohmann::json::array();
+                std::optional<value_range> in_range, dec_range;
+                widen_to_finite(in_range, vox, in.type);
                 for (const auto& e : l.bricks) {
                     const auto enc = encode_brick(codec, extract_box(vox, in.dims, in.type, e.box), in.type, e.box);
+                    // Decoded here as decode_stored_brick will: the values a node or the host
+                    // renders, ghost layers included (a voxel of two bricks decodes differently
+                    // in each), so the index's range holds every one of them.
+                    const std::span<std::byte> dec(decoded.data(), static_cast<std::size_t>(e.length));
+                    decode_brick(codec, enc, in.type, e.box, dec);
+                    widen_to_finite(dec_range, dec, in.type);
                     stored_brick b{file.size(), enc.size(), brick_checksum(enc)};
                     file.insert(file.end(), enc.begin(), enc.end());
                     file.resize((file.size() + bricked_alignment - 1) / bricked_alignment * bricked_alignment);
@@ -286,6 +327,11 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                 file.resize(where.back().offset + where.back().length);
                 idx["stored"].push_back(std::move(row));
                 l.stored.push_back(std::move(where));
+                // A step with no finite value at all: [0, 1], as the range scan takes it.
+                const bricked_layout::step_ranges sr{in_range.value_or(value_range{}), dec_range.value_or(value_range{})};
+                idx["step_ranges"].push_back({{"input", range_json(sr.input)}, {"decoded", range_json(sr.decoded)}});
+                l.decoded_range = l.decoded_range ? union_of(*l.decoded_range, sr.decoded) : sr.decoded;
+                l.ranges.push_back(sr);
             } else {
                 std::fill(file.begin(), file.end(), std::byte{0});
                 for (const auto& e : l.bricks) {
@@ -295,6 +341,10 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
             }
             write_bytes_checked(tmp / step_name(s), file, out / step_name(s));
             idx["steps"].push_back(step_name(s));
+        }
+        if (l.compressed()) {
+            idx["decoded_range"] = range_json(*l.decoded_range);
+            idx["range_chosen"] = range_chosen;
         }
         const std::string text = idx.dump(1) + "\n";
         write_bytes_checked(tmp / bricked_index_name, std::as_bytes(std::span(text.data(), text.size())),
@@ -361,10 +411,32 @@ series open_bricked_store(const fs::path& index) {
         const auto& steps = j.at("steps");
         if (compressed && (!j.at("stored").is_array() || j.at("stored").size() != steps.size()))
             throw bad("field 'stored' does not have one entry per step");
+        // The decoded values' ranges (a version-2 index written before they were recorded has
+        // none: its range is the input's, and a lossy store's host decode reports the values
+        // just outside it as clipped). A range the data gave is widened to the decoded values,
+        // per step and over the series, so a frame maps every value the nodes render; a range
+        // chosen with convert's --range stays as chosen.
+        auto range_of = [&](const nlohmann::json& r, const std::string& what) {
+            const auto fail = [&] { return bad("field '" + what + "': expected [lo, hi], finite, lo <= hi"); };
+            if (!r.is_array() || r.size() != 2 || !r[0].is_number() || !r[1].is_number()) throw fail();
+            const value_range v{r[0].get<double>(), r[1].get<double>()};
+            if (!std::isfinite(v.lo) || !std::isfinite(v.hi) || !(v.lo <= v.hi)) throw fail();
+            return v;
+        };
+        bool widen = false;
+        if (compressed && j.contains("decoded_range")) {
+            l.decoded_range = range_of(j.at("decoded_range"), "decoded_range");
+            const auto& sr = j.at("step_ranges");
+            if (!sr.is_array() || sr.size() != steps.size()) throw bad("field 'step_ranges' does not have one entry per step");
+            for (const auto& e : sr)
+                l.ranges.push_back({range_of(e.at("input"), "step_ranges"), range_of(e.at("decoded"), "step_ranges")});
+            widen = !j.value("range_chosen", false);
+            if (widen) s.header_range = union_of(*s.header_range, *l.decoded_range);
+        }
         for (std::size_t st = 0; st < steps.size(); ++st) {
             step_file sf;
             sf.source = sf.data = index.parent_path() / steps[st].get<std::string>();
-            sf.header_range = s.header_range;
+            sf.header_range = widen ? union_of(l.ranges[st].input, l.ranges[st].decoded) : s.header_range;
             std::error_code ec;
             const auto size = fs::file_size(sf.data, ec);
             if (compressed) {

@@ -5,6 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -44,6 +45,16 @@ struct bricked_layout {
     // A compressed store: per step, per brick, where its encoded bytes lie (each step's file
     // has its own sizes unless the codec is fixed-rate). Empty for an uncompressed store.
     std::vector<std::vector<stored_brick>> stored;
+    // A compressed store's ranges, as its index records them (stores written before they were
+    // recorded have none): the least and greatest finite value of the input voxels and of the
+    // decoded ones (every brick decoded after encoding, ghost layers included), per step and over
+    // all steps. A lossy codec's decoded values lie a little outside the input's range.
+    struct step_ranges {
+        value_range input, decoded;
+    };
+    std::vector<step_ranges> ranges;
+    std::optional<value_range> decoded_range;
+
 
     bool compressed() const { return is_compressed(codec); }
     // Brick `brick` of step `step` in that step's file: the encoded bytes, or the voxels.
@@ -72,11 +83,13 @@ struct series;
 // with an old store there), so a reader sees the old store or the new one, never a mix; on any
 // failure `out` is as it was. `out` must be absent, empty, or a bricked store. Ranges resolved
 // for `in` are written to the index. With a codec other than `uncompressed` each brick is
-// encoded (check_codec_fits first) and the index (version 2) records the codec and every
-// brick's offset, length and checksum; without, the store is version 1, as before codecs.
-// Prints nothing; returns the layout.
+// encoded (check_codec_fits first), then decoded as a reader will decode it, and the index
+// (version 2) records the codec, every brick's offset, length and checksum, and each step's
+// input and decoded min/max; without, the store is version 1, as before codecs.
+// `range_chosen`: `range` is the person's (--range), not the data's; a reader then keeps it as
+// it is instead of widening it to the decoded values. Prints nothing; returns the layout.
 bricked_layout convert_to_bricked(const series& in, const std::filesystem::path& out, int n,
-                                  value_range range, const brick_codec& codec = uncompressed{});
+                                  value_range range, const brick_codec& codec = uncompressed{}, bool range_chosen = false);
 
 // Brick `brick` of step `step` of the bricked store `in`, from `stored` (the bytes
 // layout.where(step, brick) names, as read), into `out` (its box's voxels): decoded after its

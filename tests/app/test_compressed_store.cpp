@@ -1,7 +1,8 @@
 // Compressed bricked stores through the real binary (issue 29): zfp accuracy within its bound on
 // every voxel, zfp rate 8 frames within 45 dB of the raw store's, lossless frames bit-identical
 // to the raw store's, every P and partitioning equal to the single-node frame of the same store,
-// a corrupt or cut brick one line naming the file and brick, bad --compress values usage errors.
+// a corrupt or cut brick one line naming the file and brick, bad --compress values usage errors,
+// a lossy store's index ranging over its decoded values (no clipping on the host's decode).
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
@@ -9,8 +10,11 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "output/frame.hpp"
 #include "support/files.hpp"
@@ -267,4 +271,89 @@ BOOST_AUTO_TEST_CASE(bad_compress_values_are_usage_errors_naming_the_accepted_fo
     BOOST_TEST(r.status == 1);
     BOOST_TEST(r.err == "tvvr: --compress zfp:rate=8: zfp compresses float and double voxels, and these are uint8; use --compress lossless\n");
     BOOST_TEST(!fs::exists(d / "out"));
+}
+
+namespace {
+// The values of column `name` of a metrics CSV's frame rows (the first table, up to a blank line).
+std::vector<std::string> csv_column(const fs::path& csv, const std::string& name) {
+    std::istringstream in(read_all(csv));
+    std::string line;
+    std::getline(in, line);
+    auto split = [](const std::string& l) {
+        std::vector<std::string> v;
+        std::stringstream ss(l);
+        for (std::string f; std::getline(ss, f, ',');) v.push_back(f);
+        return v;
+    };
+    const auto header = split(line);
+    const auto at = std::find(header.begin(), header.end(), name);
+    BOOST_TEST_REQUIRE((at != header.end()), csv << " has no column " << name);
+    std::vector<std::string> values;
+    while (std::getline(in, line) && !line.empty()) values.push_back(split(line).at(static_cast<std::size_t>(at - header.begin())));
+    return values;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(a_zfp_rate_8_store_renders_host_distributed_without_clipping_and_equal_to_direct) {
+    const temp_dir d;
+    synth(d, "in", "40x36x32", "f32", 3);
+    convert(d, "in", "z", 2, "zfp:rate=8");
+    // The index keeps the input's range and the decoded values' (wider: zfp's error).
+    const auto idx = nlohmann::json::parse(read_all(d / "z/bricked.json"));
+    BOOST_TEST_REQUIRE(idx.contains("decoded_range"));
+    BOOST_TEST(idx.at("step_ranges").size() == 3u);
+    BOOST_TEST(idx.at("range_chosen") == false);
+    const double in_lo = idx.at("range").at(0), in_hi = idx.at("range").at(1);
+    const double dec_lo = idx.at("decoded_range").at(0), dec_hi = idx.at("decoded_range").at(1);
+    BOOST_TEST((dec_lo < in_lo || dec_hi > in_hi), "decoded " << dec_lo << " .. " << dec_hi << ", input " << in_lo << " .. " << in_hi);
+    const auto info = ok(d, {"info", (d / "z").string()}, "info");
+    BOOST_TEST(info.out.find("decoded:  values ") != std::string::npos, info.out);
+
+    // Host-distributed (the host decodes and counts clipped voxels) at P = 1 and 2, and direct.
+    const std::vector<std::pair<std::string, std::vector<std::string>>> runs = {
+        {"host_p1", {"-P", "1"}},
+        {"host_p2", {"-P", "2", "--distribution", "bricks"}},
+        {"direct_p2", {"-P", "2", "--distribution", "direct"}},
+    };
+    for (const auto& [name, args] : runs) {
+        std::vector<std::string> a = {"render", (d / "z").string(), "-o", (d / name).string(), "-q", "--format", "exr",
+                                      "--image", "64x56", "--annotate", "none", "--metrics", (d / (name + ".csv")).string()};
+        a.insert(a.end(), args.begin(), args.end());
+        a.insert(a.end(), orbit.begin(), orbit.end());
+        const auto r = ok(d, a, name);
+        BOOST_TEST(r.err.find("clipped") == std::string::npos, name << ": " << r.err);
+        if (name != "direct_p2")  // the direct distribution does not count (the host reads no step)
+            for (const auto& c : csv_column(d / (name + ".csv"), "clipped")) BOOST_TEST(std::stod(c) == 0.0, name);
+    }
+    BOOST_TEST_REQUIRE(frames_of(d / "host_p1").size() == 2u);
+    for (const std::string other : {"host_p2", "direct_p2"})
+        for (const auto& f : frames_of(d / "host_p1")) {
+            const frame_diff c = compare(d / "host_p1" / f, d / other / f);
+            BOOST_TEST(c.sum > 1.0, other << " " << f);
+            BOOST_TEST(c.worst <= 1e-3f, other << " " << f << ": largest difference " << c.worst);  // half floats: one step
+        }
+
+    // A version-2 index from before the decoded ranges were kept still opens and renders, with
+    // its input range: the host's decode then reports the decoded values outside it.
+    auto old = idx;
+    old.erase("decoded_range");
+    old.erase("step_ranges");
+    old.erase("range_chosen");
+    { std::ofstream(d / "z/bricked.json") << old.dump(1) << "\n"; }
+    const auto r = ok(d, {"render", (d / "z").string(), "-o", (d / "old").string(), "-q", "--format", "exr", "--image", "32x32",
+                          "-P", "2", "--distribution", "bricks"}, "old");
+    BOOST_TEST(r.err.find("were clipped to its ends") != std::string::npos, r.err);
+    const auto old_info = ok(d, {"info", (d / "z").string()}, "old-info");
+    BOOST_TEST(old_info.out.find("decoded:  values not recorded") != std::string::npos, old_info.out);
+}
+
+BOOST_AUTO_TEST_CASE(a_range_chosen_at_convert_is_kept_as_chosen_in_a_lossy_store) {
+    const temp_dir d;
+    synth(d, "in", "24x20x16", "f32", 2);
+    ok(d, {"convert", (d / "in").string(), "-o", (d / "z").string(), "--bricks", "2", "--compress", "zfp:rate=8", "--range", "0,1.5"},
+       "convert");
+    const auto idx = nlohmann::json::parse(read_all(d / "z/bricked.json"));
+    BOOST_TEST(idx.at("range_chosen") == true);
+    const auto info = ok(d, {"info", (d / "z").string()}, "info");
+    BOOST_TEST(info.out.find("range:    0 .. 1.5 (from headers)") != std::string::npos, info.out);
 }

@@ -32,6 +32,8 @@ struct io_bench_options {
     std::size_t file_mib = 64, chunk_kib = 1024;
     unsigned queue_depth = 16;
     bool drop_caches = false;
+    bool buffered_only = false;  // skip the O_DIRECT rows
+    bool consume = true;         // the consumer's checksum of every step (else the bytes are only read)
 };
 
 // The consumer's work on every variant: a checksum of every 8-byte word, so that all
@@ -55,8 +57,10 @@ bool try_drop_caches() {
 }
 
 // A plain loop of read() calls of chunk bytes each, file after file.
+// With `small` (cat's way), every read goes to the start of a buffer of one chunk, which stays in
+// the CPU's caches, and nothing is checksummed; otherwise each file fills `buf`.
 std::uint64_t plain_read(const std::vector<fs::path>& files, std::size_t file_bytes, std::size_t chunk, bool direct,
-                         io::aligned_buffer& buf) {
+                         io::aligned_buffer& buf, bool consume, bool small = false) {
     std::uint64_t sum = 0;
     for (const auto& p : files) {
         int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | (direct ? O_DIRECT : 0));
@@ -64,7 +68,7 @@ std::uint64_t plain_read(const std::vector<fs::path>& files, std::size_t file_by
         if (fd < 0) throw error(p.string() + ": cannot open");
         std::size_t got = 0;
         while (got < file_bytes) {
-            const ssize_t n = ::read(fd, buf.data() + got, std::min(chunk, file_bytes - got));
+            const ssize_t n = ::read(fd, buf.data() + (small ? 0 : got), std::min(chunk, file_bytes - got));
             if (n < 0 && errno == EINTR) continue;
             if (n <= 0) {
                 ::close(fd);
@@ -73,7 +77,7 @@ std::uint64_t plain_read(const std::vector<fs::path>& files, std::size_t file_by
             got += static_cast<std::size_t>(n);
         }
         ::close(fd);
-        sum += checksum(buf.data(), file_bytes);
+        if (consume && !small) sum += checksum(buf.data(), file_bytes);
     }
     return sum;
 }
@@ -82,7 +86,7 @@ std::uint64_t plain_read(const std::vector<fs::path>& files, std::size_t file_by
 // Set-up (ring, pool allocation) is not timed: *seconds is the time from the first next() to
 // the last step consumed.
 std::uint64_t manager_read(const std::vector<fs::path>& files, std::size_t file_bytes, const io::io_options& o,
-                           int depth, io::backend_kind* used, double* seconds, std::vector<io::aligned_buffer>& pool) {
+                           int depth, io::backend_kind* used, double* seconds, std::vector<io::aligned_buffer>& pool, bool consume) {
     asio::io_context ctx(1);
     io::io_manager io(ctx, o);
     *used = io.backend();
@@ -99,7 +103,7 @@ std::uint64_t manager_read(const std::vector<fs::path>& files, std::size_t file_
         [&]() -> asio::awaitable<void> {
             for (std::size_t i = 0; i < files.size(); ++i) {
                 io::step_data d = co_await ra.next();
-                sum += checksum(d.pieces[0].data(), d.pieces[0].size());
+                if (consume) sum += checksum(d.pieces[0].data(), d.pieces[0].size());
                 ra.give_back(std::move(d.pieces[0]));
             }
         },
@@ -139,13 +143,17 @@ void run_io_bench(const io_bench_options& o) {
         io::backend_kind kind;
         int depth;
     };
+    // depth -1: the plain read() loop into a step-sized buffer; -2: cat's loop (128 KiB reads into
+    // one 128 KiB buffer, buffered rows only).
     const std::vector<variant> variants = {{"plain_read", io::backend_kind::automatic, -1},
+                                           {"cat_read", io::backend_kind::automatic, -2},
                                            {"manager", io::backend_kind::pread, 0},
                                            {"manager", io::backend_kind::uring, 0},
                                            {"manager", io::backend_kind::uring, 1},
                                            {"manager", io::backend_kind::uring, 4}};
     const std::uint64_t total = static_cast<std::uint64_t>(file_bytes) * files.size();
     for (bool direct : {false, true}) {
+        if (direct && o.buffered_only) break;
         // interleave the variants within each repeat so drift of the machine hits them all alike
         std::vector<std::vector<double>> times(variants.size());
         // Each variant keeps its buffers across repeats, and repeat 0 is an untimed warm-up: on
@@ -161,9 +169,15 @@ void run_io_bench(const io_bench_options& o) {
                 if (can_drop) try_drop_caches();
                 double seconds = 0;
                 std::uint64_t sum = 0;
-                if (variants[v].depth < 0) {
+                if (variants[v].depth == -2) {
+                    if (direct) continue;
                     const double t0 = now_s();
-                    sum = plain_read(files, file_bytes, o.chunk_kib << 10, direct, plain_buf);
+                    sum = plain_read(files, file_bytes, 128 << 10, false, plain_buf, false, true);
+                    seconds = now_s() - t0;
+                    backends[v] = "read";
+                } else if (variants[v].depth < 0) {
+                    const double t0 = now_s();
+                    sum = plain_read(files, file_bytes, o.chunk_kib << 10, direct, plain_buf, o.consume);
                     seconds = now_s() - t0;
                     backends[v] = "read";
                 } else {
@@ -173,15 +187,18 @@ void run_io_bench(const io_bench_options& o) {
                     io.chunk_bytes = o.chunk_kib << 10;
                     io.queue_depth = o.queue_depth;
                     io::backend_kind used{};
-                    sum = manager_read(files, file_bytes, io, variants[v].depth, &used, &seconds, pools[v]);
+                    sum = manager_read(files, file_bytes, io, variants[v].depth, &used, &seconds, pools[v], o.consume);
                     backends[v] = io::backend_name(used);
                 }
                 if (r >= 0) times[v].push_back(seconds);
-                if (expect == 0) expect = sum;
-                if (sum != expect) throw error("tvvr-bench io: " + variants[v].name + " read different bytes");
+                if (o.consume && variants[v].depth != -2) {
+                    if (expect == 0) expect = sum;
+                    if (sum != expect) throw error("tvvr-bench io: " + variants[v].name + " read different bytes");
+                }
             }
         const double plain = summarize(times[0]).median;
         for (std::size_t v = 0; v < variants.size(); ++v) {
+            if (times[v].empty()) continue;
             const stats s = summarize(times[v]);
             char row[512];
             std::snprintf(row, sizeof row, "io,%s,%s,%d,%d,%s,%zu,%d,%llu,%zu,%u,%d,%.6f,%.6f,%.6f,%.1f,%.3f",
@@ -214,6 +231,8 @@ void add_io_bench(CLI::App& app, int& status) {
         ->capture_default_str()
         ->check(CLI::Range(1u, 4096u));
     sub->add_flag("--drop-caches", o->drop_caches, "drop the page cache before each run (needs root)");
+    sub->add_flag("--buffered-only", o->buffered_only, "only the buffered rows (no O_DIRECT)");
+    sub->add_flag("!--no-consume", o->consume, "read only: no checksum of each step by the consumer");
     sub->callback([o, &status] {
         run_io_bench(*o);
         status = 0;

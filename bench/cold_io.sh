@@ -2,13 +2,15 @@
 # Cold reads against the tools' own: the I/O manager (tvvr-bench io, page cache dropped before
 # every read, root) against `cat FILES > /dev/null` (buffered) and `dd iflag=direct` (O_DIRECT)
 # on the same files, R rounds, each round running dd, cat and tvvr-bench io in turn:
-#   bench/cold_io.sh DIR [R] [FILES] [MIB] [TVVR_BENCH] [CHUNK_KIB] [QUEUE_DEPTH]
+#   bench/cold_io.sh DIR [R] [FILES] [MIB] [TVVR_BENCH] [CHUNK_KIB] [QUEUE_DEPTH] [CONSUME]
+# CONSUME 0 (the default): tvvr-bench io only reads (--no-consume), as cat and dd do; 1: its
+# consumer checksums every step on the reading thread, as before 25 Dec 2026 15:50 UTC.
 # tvvr-bench io makes FILES files of MIB MiB in DIR (kept; delete DIR afterwards). Prints the
 # medians in MB/s (10^6 bytes) and each of tvvr's rows as a fraction of the tool it is set
 # against (buffered: cat; O_DIRECT: dd with bs 1 MiB, the manager's chunk, and 16 MiB). Run it
 # alone (/work/notes/bin/time-lock): it reads the disk.
 set -euo pipefail
-dir=$1; reps=${2:-3}; files=${3:-8}; mib=${4:-256}; bench=${5:-build/tvvr-bench}; chunk=${6:-1024}; qd=${7:-16}
+dir=$1; reps=${2:-3}; files=${3:-8}; mib=${4:-256}; bench=${5:-build/tvvr-bench}; chunk=${6:-1024}; qd=${7:-16}; consume=${8:-0}
 [[ -w /proc/sys/vm/drop_caches ]] || { echo "cold_io.sh: needs root (writes /proc/sys/vm/drop_caches)" >&2; exit 77; }
 csv=$(mktemp); trap 'rm -f "$csv"' EXIT
 drop() { sync; echo 3 > /proc/sys/vm/drop_caches; }
@@ -23,7 +25,7 @@ for ((i = 0; i < reps; i++)); do
     drop; dd16_t+=("$(secs ddrun 16M)")
     drop; cat_t+=("$(secs sh -c "cat '$dir'/f*.bin > /dev/null")")
     "$bench" io --dir "$dir" --files "$files" --file-mib "$mib" --repeats 1 --drop-caches --chunk-kib "$chunk" \
-        --queue-depth "$qd" --csv "$csv" >/dev/null
+        --queue-depth "$qd" $( ((consume)) || echo --no-consume) --csv "$csv" >/dev/null
     echo "round $i: dd 1M ${dd1_t[-1]} s, dd 16M ${dd16_t[-1]} s, cat ${cat_t[-1]} s, load $(cut -d' ' -f1 /proc/loadavg)"
 done
 rate() { echo "scale=1; $total / $1 / 1000000" | bc; }

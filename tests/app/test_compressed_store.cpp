@@ -229,9 +229,8 @@ BOOST_AUTO_TEST_CASE(a_corrupt_or_cut_compressed_brick_is_one_line_naming_the_fi
         io.write(&c, 1);
     }
     for (const auto& [dist, P] : std::vector<std::pair<std::string, std::string>>{{"direct", "2"}, {"bricks", "2"}}) {
-        // --range wider than the data: a lossy store's decoded values may lie just outside the
-        // range its index records, and the clipping warning for step 0 (on the host's decode)
-        // would race the error line of step 1.
+        // --range wider than the data, so that no clipping warning for step 0 (on the host's
+        // decode) can race the error line of step 1, whatever the index records.
         const auto r = run_tvvr({"render", (d / "z").string(), "-o", (d / ("out_" + dist)).string(), "-q", "-P", P,
                                  "--distribution", dist, "--format", "exr", "--image", "32x32", "--range", "-1,4"},
                                 d / "err");

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
+#include <thread>
 
 #include "common/error.hpp"
 #include "common/stop_signal.hpp"
@@ -43,11 +45,21 @@ float ring_value(const ring& r, float u, float v, float w) {
     return s > 30 ? 0.0f : r.strength * std::exp(-s);
 }
 
-// A tube along z whose centre line winds around the axis; its twist grows with tau.
-float tube_value(float u, float v, float w, float tau) {
+// A tube along z whose centre line winds around the axis; its twist grows with tau. Its centre
+// and core depend on w and tau only, so a step computes them once a z-slice.
+struct tube {
+    float cx, cy, core;
+};
+
+tube tube_at(float w, float tau) {
     const float ang = 2 * pi * (1.0f + 1.5f * tau) * w + 2 * pi * tau;
     const float cx = 0.5f + 0.22f * std::cos(ang), cy = 0.5f + 0.22f * std::sin(ang);
     const float core = 0.04f + 0.02f * std::sin(pi * w);
+    return {cx, cy, core};
+}
+
+float tube_value(const tube& t, float u, float v) {
+    const float cx = t.cx, cy = t.cy, core = t.core;
     const float d2 = ((u - cx) * (u - cx) + (v - cy) * (v - cy)) / (core * core);
     return d2 > 30 ? 0.0f : 0.7f * std::exp(-d2);
 }
@@ -57,7 +69,7 @@ float tube_value(float u, float v, float w, float tau) {
 float synth_value(float u, float v, float w, float tau) {
     ring r[3];
     rings_at(tau, r);
-    float s = tube_value(u, v, w, tau);
+    float s = tube_value(tube_at(w, tau), u, v);
     for (const auto& x : r) s += ring_value(x, u, v, w);
     return s;
 }
@@ -71,34 +83,61 @@ std::vector<std::byte> synth_step(dims3 dims, scalar_type type, int step, int st
     rings_at(tau, r);
     const std::size_t vs = scalar_size(type);
     std::vector<std::byte> out(static_cast<std::size_t>(dims.count()) * vs);
-    std::vector<float> row(static_cast<std::size_t>(dims.x));
     const float sx = 1.0f / static_cast<float>(dims.x), sy = 1.0f / static_cast<float>(dims.y),
                 sz = 1.0f / static_cast<float>(dims.z);
-    std::size_t o = 0;
-    for (std::int64_t z = 0; z < dims.z; ++z) {
-        throw_if_stop_requested();  // a slice of a large step is a fraction of a second
-        const float w = (static_cast<float>(z) + 0.5f) * sz;
-        for (std::int64_t y = 0; y < dims.y; ++y) {
-            const float v = (static_cast<float>(y) + 0.5f) * sy;
-            for (std::int64_t x = 0; x < dims.x; ++x) {
-                const float u = (static_cast<float>(x) + 0.5f) * sx;
-                float s = tube_value(u, v, w, tau);
-                for (const auto& q : r) s += ring_value(q, u, v, w);
-                row[static_cast<std::size_t>(x)] = s;
-            }
-            for (float s : row) {
-                if (type == scalar_type::f32) {
-                    std::memcpy(out.data() + o, &s, 4);
-                } else if (type == scalar_type::u8) {
-                    out[o] = static_cast<std::byte>(std::lround(std::clamp(s, 0.0f, 1.0f) * 255.0f));
-                } else {
-                    const auto q = static_cast<std::uint16_t>(std::lround(std::clamp(s, 0.0f, 1.0f) * 65535.0f));
-                    std::memcpy(out.data() + o, &q, 2);
+    // z-slices [z0, z1): each voxel is a function of its position alone, so slices can be made
+    // on several threads and the bytes do not depend on how many.
+    const auto slices = [&](std::int64_t z0, std::int64_t z1) {
+        std::vector<float> row(static_cast<std::size_t>(dims.x));
+        std::size_t o = static_cast<std::size_t>(z0 * dims.y * dims.x) * vs;
+        for (std::int64_t z = z0; z < z1; ++z) {
+            throw_if_stop_requested();  // a slice of a large step is a fraction of a second
+            const float w = (static_cast<float>(z) + 0.5f) * sz;
+            const tube tb = tube_at(w, tau);
+            for (std::int64_t y = 0; y < dims.y; ++y) {
+                const float v = (static_cast<float>(y) + 0.5f) * sy;
+                for (std::int64_t x = 0; x < dims.x; ++x) {
+                    const float u = (static_cast<float>(x) + 0.5f) * sx;
+                    float s = tube_value(tb, u, v);
+                    for (const auto& q : r) s += ring_value(q, u, v, w);
+                    row[static_cast<std::size_t>(x)] = s;
                 }
-                o += vs;
+                for (float s : row) {
+                    if (type == scalar_type::f32) {
+                        std::memcpy(out.data() + o, &s, 4);
+                    } else if (type == scalar_type::u8) {
+                        out[o] = static_cast<std::byte>(std::lround(std::clamp(s, 0.0f, 1.0f) * 255.0f));
+                    } else {
+                        const auto q = static_cast<std::uint16_t>(std::lround(std::clamp(s, 0.0f, 1.0f) * 65535.0f));
+                        std::memcpy(out.data() + o, &q, 2);
+                    }
+                    o += vs;
+                }
             }
         }
+    };
+    // Steps of 4 M voxels and more are made on every core (1024^3 is ~30 core-seconds).
+    const auto cores = static_cast<std::int64_t>(std::clamp(std::thread::hardware_concurrency(), 1u, 16u));
+    const std::int64_t threads = dims.count() >= (std::int64_t{1} << 22) ? std::min(cores, dims.z) : 1;
+    std::vector<std::exception_ptr> failed(static_cast<std::size_t>(threads));
+    {
+        std::vector<std::jthread> pool;
+        for (std::int64_t i = 1; i < threads; ++i)
+            pool.emplace_back([&, i] {
+                try {
+                    slices(dims.z * i / threads, dims.z * (i + 1) / threads);
+                } catch (...) {
+                    failed[static_cast<std::size_t>(i)] = std::current_exception();
+                }
+            });
+        try {
+            slices(0, dims.z / threads);
+        } catch (...) {
+            failed[0] = std::current_exception();
+        }
     }
+    for (const auto& e : failed)
+        if (e) std::rethrow_exception(e);
     return out;
 }
 

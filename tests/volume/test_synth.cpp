@@ -54,4 +54,25 @@ BOOST_AUTO_TEST_CASE(integer_types_map_the_field_to_their_full_range) {
     BOOST_TEST(x == synth_value(7.5f / 16, 6.5f / 16, 5.5f / 16, 1.0f / 3));
 }
 
+BOOST_AUTO_TEST_CASE(a_step_made_on_several_threads_is_the_field_at_every_voxel_centre) {
+    // 4 M voxels and more are made slab by slab on every core: each slab must start at its own
+    // voxels, so the bytes are the field's wherever the slabs meet.
+    const dims3 d{64, 256, 257};
+    const auto f = synth_step(d, scalar_type::f32, 2, 5);
+    BOOST_TEST_REQUIRE(f.size() == static_cast<std::size_t>(d.count()) * 4);
+    std::size_t wrong = 0;
+    for (std::int64_t z = 0; z < d.z; ++z)
+        for (std::int64_t y = 0; y < d.y; y += 17)
+            for (std::int64_t x = 0; x < d.x; x += 5) {
+                float v;
+                std::memcpy(&v, f.data() + 4 * static_cast<std::size_t>((z * d.y + y) * d.x + x), 4);
+                // the positions as synth_step makes them: the centre times 1 / N
+                const float want = synth_value((static_cast<float>(x) + 0.5f) * (1.0f / 64),
+                                               (static_cast<float>(y) + 0.5f) * (1.0f / 256),
+                                               (static_cast<float>(z) + 0.5f) * (1.0f / 257), 0.5f);
+                wrong += v != want;
+            }
+    BOOST_TEST(wrong == 0u);
+}
+
 BOOST_AUTO_TEST_SUITE_END()

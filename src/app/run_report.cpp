@@ -153,6 +153,8 @@ int report_run(const run_report& rep) {
                 if (plan.io.readahead < plan.io.readahead_asked)
                     k = "; --readahead " + std::to_string(plan.io.readahead_asked) + " lowered to " +
                         std::to_string(plan.io.readahead) + " to fit it";
+                if (plan.flow.window < (plan.flow.sync == pipeline::sync_mode::lockstep ? 1 : 2))
+                    k += "; each node works on one frame at a time (not two) to fit it";
                 std::printf("  memory: peak resident %.1f MB, planned at most %.1f MB, budget %.1f MB%s%s\n",
                             mb(peak_resident_bytes()), mb(plan.memory_bytes), mb(plan.memory_budget),
                             plan.budget_given ? " (--memory-budget)" : " (default: half of the usable memory)", k.c_str());

@@ -85,7 +85,7 @@ std::string need_text(const memory_need& m, const run_plan& p) {
            ", nodes " + bytes_text(m.nodes) + ", movie " + bytes_text(m.movie) + ", already resident " + bytes_text(m.held) +
            ", allocator " + std::to_string(allocator_allowance_bytes) +
            ") with -P " + std::to_string(p.flow.part.processors()) + ", -L " + std::to_string(p.flow.allowed_L.back()) +
-           ", --readahead " + std::to_string(p.io.readahead) + ", " + std::to_string(p.read_steps.size()) + " steps for " +
+           ", --readahead " + std::to_string(p.io.readahead) + (p.flow.window == 1 ? ", one frame at a time a node" : "") + ", " + std::to_string(p.read_steps.size()) + " steps for " +
            std::to_string(p.frames()) + " frames and --image " + std::to_string(p.view.camera.width) + "x" +
            std::to_string(p.view.camera.height);
 }
@@ -113,7 +113,10 @@ void size_read_ahead(run_plan& p) {
 
 // Refuse before anything is allocated, and fit the memory budget: the run's need (need_of)
 // with the K asked for, else with K lowered one by one (read-ahead shrinks first: it only
-// hides reads), else refused with one line naming the least the run needs (at K = 0).
+// hides reads). Where even K = 0 does not fit and the nodes work on two frames at once
+// (dataflow), they work on one (each node's bricks are half as many: the next frame's init
+// waits for this one's ray cast), with K again as asked and lowered as far as needed. Else the
+// run is refused with one line naming the least it needs (at K = 0, one frame a node).
 void fit_memory(const series& s, const options& o, run_plan& p) {
     const std::uint64_t usable = usable_memory_bytes();
     if (o.memory.budget && *o.memory.budget > usable)
@@ -123,6 +126,7 @@ void fit_memory(const series& s, const options& o, run_plan& p) {
     p.budget_given = o.memory.budget.has_value();
     const auto resident = resident_bytes();
     const std::optional<std::uint64_t> held = checked_add(resident, o.memory.caller_bytes);
+    const int asked_K = p.io.readahead;
     for (;;) {
         const memory_need m = need_of(s, p, held.value_or(UINT64_MAX));
         if (held && m.total && *m.total <= p.memory_budget) {
@@ -131,6 +135,12 @@ void fit_memory(const series& s, const options& o, run_plan& p) {
         }
         if (p.io.readahead > 0 && held) {
             --p.io.readahead;
+            size_read_ahead(p);
+            continue;
+        }
+        if (p.flow.window > 1 && held) {
+            p.flow.window = 1;
+            p.io.readahead = asked_K;
             size_read_ahead(p);
             continue;
         }

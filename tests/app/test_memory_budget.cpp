@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "support/files.hpp"
 #include "support/sanitizers.hpp"
 #include "support/spawn.hpp"
 #include "support/temp_dir.hpp"
@@ -141,6 +142,34 @@ BOOST_AUTO_TEST_CASE(read_ahead_shrinks_first_and_the_resident_set_stays_under_t
     BOOST_TEST(number(fit, "peak_rss_bytes") <= budget, number(fit, "peak_rss_bytes") << " bytes resident, budget " << budget);
     BOOST_TEST(fit.out.find("--readahead 8 lowered to " + std::to_string(number(fit, "K")) + " to fit it") != std::string::npos,
                fit.out);
+}
+
+BOOST_AUTO_TEST_CASE(where_k_0_does_not_fit_each_node_works_on_one_frame_with_read_ahead_again_and_the_same_frames,
+                     *boost::unit_test::precondition(resident_memory_is_the_programs)) {
+    temp_dir d;
+    write_series(d / "in", 128, 5);  // 8 MiB a step; a node's half in voxel words 8.5 MiB a frame
+    // Two frames a node at K = 0: what the plan counts (the summary's "planned at most", in MB).
+    const auto two = render(d, d / "in", {"--readahead", "0", "--memory-budget", "8G", "-o", (d / "two").string()});
+    BOOST_TEST_REQUIRE(two.status == 0, two.err);
+    const std::string planned = "planned at most ";
+    const auto at = two.out.find(planned);
+    BOOST_TEST_REQUIRE(at != std::string::npos, two.out);
+    const auto two_at_k0 = static_cast<std::uint64_t>(std::stod(two.out.substr(at + planned.size())) * 1e6);
+    // 2 MB under it: K = 0 does not fit two frames a node, but one frame a node fits with K = 1
+    // (one 8 MiB step more, 17 MiB of bricks less), and it renders the same frames.
+    const std::uint64_t budget = two_at_k0 - 2'000'000;
+    const auto one = render(d, d / "in", {"--memory-budget", std::to_string(budget), "-o", (d / "one").string()});
+    BOOST_TEST_REQUIRE(one.status == 0, one.err);
+    BOOST_TEST(one.out.find("each node works on one frame at a time (not two) to fit it") != std::string::npos, one.out);
+    BOOST_TEST(number(one, "K") == 1u);
+    BOOST_TEST(number(one, "peak_rss_bytes") <= budget, number(one, "peak_rss_bytes") << " bytes resident, budget " << budget);
+    const auto a = tvvr::test::snapshot(d / "two"), b = tvvr::test::snapshot(d / "one");
+    BOOST_TEST((a.size() == 6u && a.count("frame_0004.png") == 1u));  // five frames and tvvr_run.json
+    BOOST_TEST((a == b));
+    // Below one frame a node at K = 0 the run is refused, and the line says so.
+    const auto refused = render(d, d / "in", {"--memory-budget", "1M"});
+    BOOST_TEST(refused.status == 1);
+    BOOST_TEST(refused.err.find("--readahead 0, one frame at a time a node,") != std::string::npos, refused.err);
 }
 
 BOOST_AUTO_TEST_CASE(with_a_movie_its_encoder_counts_and_the_resident_set_stays_under_the_least_budget,

@@ -43,7 +43,7 @@ EOF
 fi
 [[ -w /proc/sys/vm/drop_caches ]] || { echo "big_series.sh: needs root (writes /proc/sys/vm/drop_caches)" >&2; exit 77; }
 files=("$dir"/synth_*.nrrd)
-total=$(stat -c %s "${files[@]}" | awk '{s += $1} END {print s}')
+total=$(stat -c %s "${files[@]}" | paste -sd+ | bc)
 echo "big_series.sh: ${#files[@]} steps, $total bytes; memory $(free -b | awk '/^Mem:/ {print $2}') bytes;" \
      "$(lscpu | sed -n 's/^Model name: *//p'), $(nproc) CPUs"
 secs() { local t0 t1; t0=$(date +%s.%N); "$@"; t1=$(date +%s.%N); echo "$t1 - $t0" | bc; }

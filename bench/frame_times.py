@@ -2,6 +2,7 @@
 """Frame times of one run from its --metrics CSV: are they flat over the series?
 
     bench/frame_times.py METRICS.csv [--per-frame] [--step-bytes B]
+    bench/frame_times.py --pooled METRICS.csv METRICS.csv ...
 
 A frame's time is the interval between its appearance and the previous frame's (appears_s);
 the first frame's is its latency from the start (scan, set-up and its own read included), so it
@@ -14,14 +15,42 @@ distributed, ray cast = raycast_end - init_end, composite = composite_end - rayc
 = written - composite_end. One line per frame besides with --per-frame. With --step-bytes B (a
 step's bytes in its file), the reads' rate: B / the mean read, and N x B / frame 0's read start
 (the range scan's rate where the run scanned every step before its first frame).
+
+--pooled takes the runs of one job (the same series and options) and compares the mean, over
+the runs, of each interval: for a short series, where one run's first and last 10 % are one or
+two intervals of a few milliseconds (and with two frames a node in flight, frames appear in
+pairs), the runs' mean is the comparison that noise does not decide.
 """
 import csv
 import math
 import sys
 
 
+def pooled(paths):
+    runs = []
+    for p in paths:
+        with open(p) as f:
+            t = sorted(float(r["appears_s"]) for r in csv.DictReader(f))
+        runs.append([b - a for a, b in zip(t, t[1:])])
+    n = min(len(r) for r in runs)
+    if n < 2:
+        sys.exit("--pooled: runs of at least 3 frames are needed")
+    mean = [sum(r[i] for r in runs) / len(runs) for i in range(n)]
+    k = max(1, math.ceil(0.1 * n))
+    # Pairs of intervals as well: with two frames in flight a node's frames appear in pairs.
+    k2 = max(2, k + (k % 2))
+    first, last = sum(mean[:k]) / k, sum(mean[-k:]) / k
+    first2, last2 = sum(mean[:k2]) / k2, sum(mean[-k2:]) / k2
+    print(f"{len(runs)} runs of {n + 1} frames: interval means over the runs, frames 1..{n}: " +
+          " ".join(f"{x * 1000:.1f}" for x in mean) + " ms")
+    print(f"first 10 % ({k} intervals): {first * 1000:.2f} ms, last 10 %: {last * 1000:.2f} ms, last / first {last / first:.3f}; "
+          f"first {k2} against last {k2}: {first2 * 1000:.2f} / {last2 * 1000:.2f} ms = {last2 / first2:.3f}")
+
+
 def main():
     args = sys.argv[1:]
+    if args and args[0] == "--pooled":
+        return pooled(args[1:])
     per_frame = "--per-frame" in args
     args = [a for a in args if a != "--per-frame"]
     step_bytes = None

@@ -355,7 +355,7 @@ void add_render_options(CLI::App* sub, render_args& a, bool with_input) {
     add_serve_options(sub, a.serve, true);
     sub->add_option("--memory-budget", a.memory_budget,
                     "resident memory the run may use, e.g. 512M or 2G (default: half of this machine's usable memory); "
-                    "read-ahead shrinks first to fit it");
+                    "read-ahead shrinks first to fit it, then each node works on one frame at a time");
     add_look_options(sub, a);
 }
 

@@ -18,12 +18,16 @@ secs() { local t0 t1; t0=$(date +%s.%N); "$@"; t1=$(date +%s.%N); echo "$t1 - $t
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END {print a[int((NR+1)/2)]}'; }
 "$bench" io --dir "$dir" --files "$files" --file-mib "$mib" --repeats 0 --csv /dev/null >/dev/null  # makes the files
 total=$((files * mib * 1048576))
-ddrun() { for f in "$dir"/f*.bin; do dd if="$f" of=/dev/null bs="$1" iflag=direct status=none; done; }
+# The FILES files tvvr-bench reads, no more: a DIR holding others (from a run with more FILES)
+# would have cat and dd read more bytes than `total` counts.
+list=(); for ((i = 0; i < files; i++)); do list+=("$dir/f$i.bin"); done
+ddrun() { for f in "${list[@]}"; do dd if="$f" of=/dev/null bs="$1" iflag=direct status=none; done; }
+catrun() { cat "${list[@]}" > /dev/null; }
 cat_t=(); dd1_t=(); dd16_t=()
 for ((i = 0; i < reps; i++)); do
     drop; dd1_t+=("$(secs ddrun 1M)")
     drop; dd16_t+=("$(secs ddrun 16M)")
-    drop; cat_t+=("$(secs sh -c "cat '$dir'/f*.bin > /dev/null")")
+    drop; cat_t+=("$(secs catrun)")
     "$bench" io --dir "$dir" --files "$files" --file-mib "$mib" --repeats 1 --drop-caches --chunk-kib "$chunk" \
         --queue-depth "$qd" $( ((consume)) || echo --no-consume) --csv "$csv" >/dev/null
     echo "round $i: dd 1M ${dd1_t[-1]} s, dd 16M ${dd16_t[-1]} s, cat ${cat_t[-1]} s, load $(cut -d' ' -f1 /proc/loadavg)"

@@ -12,7 +12,9 @@ The per-frame stage times come from `tvvr render --no-output --metrics` of the s
 Prints CSV-ish lines and the medians; run inside the exclusive CPU lock:
 
     flock -x /tmp/tvvr-cpu.lock bench/explore_latency.py BUILD_DIR [--steps 16] [--size 128]
-        [--image 512] [-P 2] [--drag-seconds 5]
+        [--image 512] [-P 2] [--drag-seconds 5] [--no-ack]
+The drag client acknowledges each frame it reads ({"type":"got","ticket":N}), as the page does
+after drawing one; --no-ack for a server that predates acknowledgements.
 """
 import argparse, base64, collections, csv, json, os, re, shutil, socket, statistics, subprocess, sys, tempfile, threading, time
 
@@ -140,6 +142,8 @@ def drag(port, args, every_ms):
                     head = m
             elif op == 2 and head:
                 frames.append((time.perf_counter(), head['view']['azimuth'], head.get('timing', {})))
+                if not args.no_ack:  # drawn: the server may push the next (the page does this after drawing)
+                    c.send(json.dumps({'type': 'got', 'ticket': head['ticket']}))
                 head = None
 
     th = threading.Thread(target=reader, daemon=True)
@@ -214,6 +218,8 @@ def main():
     ap.add_argument('--image', type=int, default=512)
     ap.add_argument('-P', type=int, default=2)
     ap.add_argument('--drag-seconds', type=float, default=5)
+    ap.add_argument('--no-ack', action='store_true',
+                    help='the drag client acknowledges no frame (as before acknowledgements; a server without them needs this)')
     ap.add_argument('--no-render', action='store_true', help='skip the tvvr render of the same frames (its stage times)')
     args = ap.parse_args()
     tvvr = os.path.join(args.build, 'tvvr')

@@ -154,6 +154,20 @@ view_parse parse_view_query(std::string_view target, const view_params& current,
     return done(v, limits);
 }
 
+std::optional<std::uint64_t> parse_ack_json(std::string_view text) {
+    if (text.find("\"got\"") == std::string_view::npos) return std::nullopt;  // a view change: parsed once, as that
+    nlohmann::json j;
+    try {
+        j = parse_json(text, "the acknowledgement");
+    } catch (const std::exception&) {
+        return std::nullopt;
+    }
+    if (!j.is_object() || j.size() != 2 || j.value("type", nlohmann::json()) != "got" || !j.contains("ticket") ||
+        !j["ticket"].is_number_unsigned())
+        return std::nullopt;
+    return j["ticket"].get<std::uint64_t>();
+}
+
 view_parse parse_view_json(std::string_view text, const view_params& current, const view_limits& limits) {
     view_params v = current;
     nlohmann::json j;

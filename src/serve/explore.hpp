@@ -68,6 +68,10 @@ view_parse parse_view_query(std::string_view target, const view_params& current,
 // text that is not one JSON object.
 view_parse parse_view_json(std::string_view text, const view_params& current, const view_limits& limits);
 
+// A client's acknowledgement of a pushed frame it has drawn: {"type":"got","ticket":N}, N the
+// ticket of the frame's head. Anything else (a view change, a bad ticket) is not one: nullopt.
+std::optional<std::uint64_t> parse_ack_json(std::string_view text);
+
 // The view as the page and the API show it.
 std::string view_json(const view_params& v);
 

@@ -65,6 +65,7 @@ void server::impl::answer_explore(const connection_ptr& con, const route& r, std
 
 void server::impl::on_message(hdl_t h, endpoint::message_ptr msg) {
     if (!explore || closing || msg->get_opcode() != websocketpp::frame::opcode::text) return;
+    if (const std::optional<std::uint64_t> got = parse_ack_json(msg->get_payload())) return on_ack(h, *got);
     const view_parse p = parse_view_json(msg->get_payload(), current, explore->limits);
     if (!p.view) {
         (void)send_text_bounded(h, error_json(p.error));
@@ -176,20 +177,49 @@ void server::impl::finish_view(std::uint64_t ticket, bool answer, bool push, con
     last_pushed = ticket;
     const std::string head = pushed_view_json(ticket, view, &timing);
     prune();
+    for (auto& c : clients) push_to(c, ticket, head, png);
+}
+
+void server::impl::push_to(client& c, std::uint64_t ticket, const std::string& head, const png_bytes& png) {
+    if (c.acks && c.unacked != 0) {
+        c.held_ticket = ticket;
+        c.held_head = head;
+        c.held_png = png;
+        frames_held.fetch_add(1, std::memory_order_relaxed);
+        return;
+    }
+    asio::error_code ec;
+    const connection_ptr con = ep.get_con_from_hdl(c.hdl, ec);
+    if (!con || con->get_state() != websocketpp::session::state::open) return;
+    if (con->get_buffered_amount() > cfg.client_buffer_bytes) {
+        frames_skipped.fetch_add(1, std::memory_order_relaxed);
+        return;
+    }
+    ec = con->send(head, websocketpp::frame::opcode::text);
+    if (!ec) ec = con->send(png->data(), png->size(), websocketpp::frame::opcode::binary);
+    if (!ec) {
+        views_sent.fetch_add(1, std::memory_order_relaxed);
+        c.unacked = ticket;
+    }
+    largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), png->size()), std::memory_order_relaxed);
+    most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()),
+                        std::memory_order_relaxed);
+}
+
+void server::impl::on_ack(const hdl_t& h, std::uint64_t ticket) {
+    prune();
     for (auto& c : clients) {
-        asio::error_code ec;
-        const connection_ptr con = ep.get_con_from_hdl(c.hdl, ec);
-        if (!con || con->get_state() != websocketpp::session::state::open) continue;
-        if (con->get_buffered_amount() > cfg.client_buffer_bytes) {
-            frames_skipped.fetch_add(1, std::memory_order_relaxed);
-            continue;
-        }
-        ec = con->send(head, websocketpp::frame::opcode::text);
-        if (!ec) ec = con->send(png->data(), png->size(), websocketpp::frame::opcode::binary);
-        if (!ec) views_sent.fetch_add(1, std::memory_order_relaxed);
-        largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), png->size()), std::memory_order_relaxed);
-        most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()),
-                            std::memory_order_relaxed);
+        if (!same_connection(c.hdl, h)) continue;
+        c.acks = true;
+        if (ticket < c.unacked) return;  // an older frame's: the newest pushed is still on its way
+        c.unacked = 0;
+        if (!c.held_png) return;
+        const png_bytes png = std::move(c.held_png);
+        const std::string head = std::move(c.held_head);
+        c.held_png = nullptr;
+        c.held_head.clear();
+        push_to(c, c.held_ticket, head, png);
+        return;
     }
 }
 

@@ -167,7 +167,9 @@ bool server::impl::on_validate(hdl_t h) {
 
 void server::impl::on_open(hdl_t h) {
     heard(h);
-    clients.push_back({h, 0});
+    client c;
+    c.hdl = h;
+    clients.push_back(std::move(c));
     if (explore) return;  // explore's page asks for its views
     const int latest = store.latest_step();
     send_news(clients.back(), latest, png_for_push(latest));
@@ -392,6 +394,7 @@ server::stats server::statistics() const {
     s.views_sent = impl_->views_sent.load(std::memory_order_relaxed);
     s.views_superseded = impl_->views_superseded.load(std::memory_order_relaxed);
     s.most_views_held = impl_->most_views_held.load(std::memory_order_relaxed);
+    s.frames_held = impl_->frames_held.load(std::memory_order_relaxed);
     return s;
 }
 

@@ -145,6 +145,7 @@ struct server::impl {
     std::atomic<int> frames_skipped{0};
     std::atomic<std::uint64_t> views_sent{0}, views_superseded{0};
     std::atomic<std::size_t> most_views_held{0};
+    std::atomic<std::uint64_t> frames_held{0};
     std::atomic<int> caught{0};  // the signal serve_until_signal ended by; relaxed: read after the join
 
     // explore (server thread only, but `deliveries`).
@@ -184,6 +185,15 @@ struct server::impl {
     struct client {
         hdl_t hdl;
         std::size_t rows_sent = 0;
+        // explore's pushes. A client that acknowledges the frames it has drawn ({"type":"got",
+        // "ticket":N}) has at most one pushed and not acknowledged: a newer one waits here until
+        // the acknowledgement (latest-wins: one frame, whose PNG the other clients share). A client
+        // that has never acknowledged one gets every push its send buffer has room for.
+        bool acks = false;
+        std::uint64_t unacked = 0;  // the ticket of the last frame pushed, until it is acknowledged
+        std::uint64_t held_ticket = 0;
+        std::string held_head;
+        png_bytes held_png;
     };
     std::vector<client> clients;  // open WebSockets
     bool closing = false;
@@ -250,6 +260,11 @@ struct server::impl {
     // Sends text to an open WebSocket unless its send buffer is over the limit (a client that
     // never reads costs at most that); false when it was not sent.
     bool send_text_bounded(const hdl_t& h, const std::string& text);
+    // Pushes view `ticket`'s head and PNG to client `c`, or holds them while its last frame is not
+    // acknowledged (replacing one held), or skips them while its send buffer is over the limit.
+    void push_to(client& c, std::uint64_t ticket, const std::string& head, const png_bytes& png);
+    // An acknowledgement from WebSocket `h`: the frame `ticket` is drawn; a frame held for it goes now.
+    void on_ack(const hdl_t& h, std::uint64_t ticket);
     // --- connections and the live view (server.cpp) ----------------------------------------
     bool on_validate(hdl_t h);
     void on_open(hdl_t h);

@@ -49,6 +49,11 @@ public:
         pollfd p{sock_.native_handle(), POLLIN, 0};
         return ::poll(&p, 1, timeout_ms_) == 1;
     }
+    // Whether something can be read within `ms` (for a test that nothing more comes).
+    bool readable_within(int ms) {
+        pollfd p{sock_.native_handle(), POLLIN, 0};
+        return ::poll(&p, 1, ms) == 1;
+    }
     // Sends what the server takes; a server that closes early (it refused the request) is
     // not an error here: the test looks at the answer.
     void send(const std::string& bytes) {

@@ -1,6 +1,6 @@
 // tvvr explore's page: views rendered on demand by the run's nodes. It sends each view change
-// over the WebSocket and shows the frames that come back (the server renders only the newest
-// waiting view); play steps through the series as fast as the frames come; kept views become
+// over the WebSocket and shows the frames that come back, acknowledging each once drawn (the
+// server renders only the newest waiting view, and pushes a frame only once the last is drawn); play steps through the series as fast as the frames come; kept views become
 // the camera path and the tvvr render command line.
 'use strict';
 
@@ -59,10 +59,18 @@ function rate() {
   $('rate').textContent = (n > 1 ? ((n - 1) * 1000 / (state.arrivals[n - 1] - state.arrivals[0])).toFixed(1) : '-') + ' frames/s';
 }
 
+// Tells the server the frame is drawn (or could not be): it pushes the next one only then, the
+// newest it has, so no stale frame waits in the socket while a newer view is on its way.
+function ack(head) {
+  if (state.ws && state.ws.readyState === 1) state.ws.send(JSON.stringify({ type: 'got', ticket: head.ticket }));
+}
+
 function onFrame(head, blob) {
   const img = $('frame');
   const url = URL.createObjectURL(blob);
+  img.onerror = () => { URL.revokeObjectURL(url); ack(head); };
   img.onload = () => {
+    ack(head);
     if (state.blobUrl) URL.revokeObjectURL(state.blobUrl);
     state.blobUrl = url;
     state.frames += 1;

@@ -115,7 +115,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
     session.background = o.output.background;
 
     pipeline::view_queue queue;
-    session.render = [&queue, base](std::uint64_t ticket, const serve::view_params& view, bool answer) {
+    session.render = [&queue, base](std::uint64_t ticket, const serve::view_params& view, bool answer) -> std::uint64_t {
         pipeline::view_request r;
         r.ticket = ticket;
         r.answer = answer;
@@ -130,7 +130,7 @@ int run_explore(const render_args& a, const CLI::App* sub) {
         r.tf = view.tf;
         if (view.range) r.range = value_range{view.range->first, view.range->second};
         r.opacity_scale = view.opacity_scale;
-        queue.submit(std::move(r));
+        return queue.submit(std::move(r));
     };
 
     serve::run_info info = run_info_of(plan, label);

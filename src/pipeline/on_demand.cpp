@@ -22,14 +22,17 @@
 
 namespace tvvr::pipeline {
 
-void view_queue::submit(view_request r) {
+std::uint64_t view_queue::submit(view_request r) {
     pending p;
     p.latest = std::move(r);
-    const bool was_empty = slot_.put(std::move(p), [](pending& waiting, pending&& next) {
+    std::uint64_t dropped = 0;
+    const bool was_empty = slot_.put(std::move(p), [&dropped](pending& waiting, pending&& next) {
         if (waiting.latest.answer) waiting.superseded.push_back(waiting.latest.ticket);
+        else dropped = waiting.latest.ticket;
         waiting.latest = std::move(next.latest);  // latest-wins
     });
     if (was_empty) wake_host();
+    return dropped;
 }
 
 void view_queue::close() {

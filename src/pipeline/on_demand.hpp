@@ -54,8 +54,10 @@ using view_error_fn = std::function<void(std::uint64_t ticket, const std::string
 // askers that wait (the server's connection limit), never by the rate of requests.
 class view_queue {
 public:
-    // Any thread (the server's). Never waits for the host.
-    void submit(view_request r);
+    // Any thread (the server's). Never waits for the host. Returns the ticket of a request with no
+    // asker waiting (answer false) that this one replaced before the host took it: its frame
+    // never comes and nothing else says so (0: none replaced).
+    std::uint64_t submit(view_request r);
     // Any thread, once no more submit() calls can come: serve_views returns once its frames
     // in flight are done.
     void close();

@@ -47,8 +47,10 @@ struct explore_session {
     std::string command_base;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};  // what the views' PNGs are composited over
     // Server thread: render view `v` and hand its frame back through deliver_view(ticket, ...).
-    // Must not block. `answer`: an HTTP request waits for this very view.
-    std::function<void(std::uint64_t ticket, const view_params& v, bool answer)> render;
+    // Must not block. `answer`: an HTTP request waits for this very view. Returns the ticket of
+    // a view with no answer waiting that this one replaced before it was rendered (its frame
+    // never comes, and is not told; 0: none), as view_queue::submit does.
+    std::function<std::uint64_t(std::uint64_t ticket, const view_params& v, bool answer)> render;
 };
 
 // A parse: the view, or one line saying which parameter is wrong and why.

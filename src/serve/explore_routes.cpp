@@ -13,8 +13,67 @@ std::uint64_t server::impl::ask(const view_params& v, bool answer) {
     const std::uint64_t ticket = next_ticket++;
     asked.push_back({ticket, v, clock::now()});
     while (asked.size() > views_remembered) asked.pop_front();
-    explore->render(ticket, v, answer);
+    if (const std::uint64_t dropped = explore->render(ticket, v, answer)) std::erase(in_host, dropped);
     return ticket;
+}
+
+server::impl::client* server::impl::steering_client() {
+    if (steering.expired()) return nullptr;
+    for (auto& c : clients)
+        if (same_connection(c.hdl, steering)) return &c;
+    return nullptr;
+}
+
+std::size_t server::impl::in_flight() {
+    std::size_t n = in_host.size() + in_encoder.size();
+    if (const client* s = steering_client(); s && s->acks) n += s->unacked.size() + (s->held_png ? 1 : 0);
+    return n;
+}
+
+void server::impl::ask_waiting() {
+    if (!waiting_push || closing) return;
+    if (in_flight() >= window_frames) return arm_ack_timer();
+    const view_params v = *waiting_push;
+    waiting_push.reset();
+    in_host.push_back(ask(v, false));
+}
+
+void server::impl::arm_ack_timer() {
+    const client* s = steering_client();
+    if (ack_timer_armed || !s || !s->acks || s->unacked.empty()) return;  // nothing owed by it: the host will deliver
+    ack_timer_armed = true;
+    ack_timer.expires_at(s->owed_since + cfg.ack_wait);
+    ack_timer.async_wait([this](const asio::error_code& ec) {
+        ack_timer_armed = false;
+        if (!ec) on_ack_timer();
+    });
+}
+
+void server::impl::on_ack_timer() {
+    if (closing || !waiting_push) return;
+    client* s = steering_client();
+    if (!s || !s->acks || s->unacked.empty()) return ask_waiting();
+    if (clock::now() < s->owed_since + cfg.ack_wait) return arm_ack_timer();  // it acknowledged since
+    // It stopped acknowledging: from now on its frames are released once written, as for a
+    // client that never acknowledged, until it acknowledges again.
+    acks_given_up.fetch_add(1, std::memory_order_relaxed);
+    s->acks = false;
+    s->unacked.clear();
+    if (s->held_png) {
+        const png_bytes png = std::move(s->held_png);
+        const std::string head = std::move(s->held_head);
+        s->held_png = nullptr;
+        s->held_head.clear();
+        push_to(*s, s->held_ticket, head, png);
+    }
+    ask_waiting();
+}
+
+void server::impl::on_ws_close(hdl_t h) {
+    std::erase_if(clients, [&h](const client& c) { return same_connection(c.hdl, h); });
+    if (same_connection(steering, h)) steering.reset();
+    prune();
+    ask_waiting();
 }
 
 void server::impl::answer_explore(const connection_ptr& con, const route& r, std::string_view target) {
@@ -27,6 +86,7 @@ void server::impl::answer_explore(const connection_ptr& con, const route& r, std
             if (!p.view) return reply(con, http_status::bad_request, p.error + "\n");
             current = *p.view;
             if (con->defer_http_response()) return reply(con, http_status::internal_server_error, "cannot defer the answer\n");
+            waiting_push.reset();  // older than this view, whose frame goes to the WebSockets too
             waiting_views.emplace(ask(current, true), con);
             return;
         }
@@ -72,7 +132,9 @@ void server::impl::on_message(hdl_t h, endpoint::message_ptr msg) {
         return;
     }
     current = *p.view;
-    (void)ask(current, false);
+    steering = h;
+    waiting_push = current;  // latest-wins: replaces one still waiting for the window
+    ask_waiting();
 }
 
 void server::impl::drain_views() {
@@ -89,6 +151,10 @@ void server::impl::drain_views() {
         for (const view_delivery& d : *got)
             if (d.error.empty() && d.image.width > 0 && d.ticket > last_pushed) push_ticket = std::max(push_ticket, d.ticket);
     encode_batch batch;
+    for (const view_delivery& d : *got) {  // out of the host: the push goes on to the encoder
+        std::erase(in_host, d.ticket);
+        for (const std::uint64_t t : d.replaced) std::erase(in_host, t);
+    }
     for (view_delivery& d : *got) {
         const auto waiting = waiting_views.find(d.ticket);
         asio::error_code ec;
@@ -124,8 +190,10 @@ void server::impl::drain_views() {
     std::uint64_t newest_delivered = 0;
     for (const view_delivery& d : *got) newest_delivered = std::max(newest_delivered, d.ticket);
     while (!asked.empty() && asked.front().ticket <= newest_delivered) asked.pop_front();
-    if (batch.answers.empty() && !batch.push) return;
-    if (encodes.put(std::move(batch), merge_encodes)) asio::post(encoder_ctx, [this] { encode_waiting(); });
+    if (batch.push) in_encoder.push_back(batch.push->ticket);
+    if (!batch.answers.empty() || batch.push)
+        if (encodes.put(std::move(batch), merge_encodes)) asio::post(encoder_ctx, [this] { encode_waiting(); });
+    ask_waiting();
 }
 
 void server::impl::encode_waiting() {
@@ -157,6 +225,9 @@ void server::impl::encode_waiting() {
 void server::impl::finish_view(std::uint64_t ticket, bool answer, bool push, const png_bytes& png, const std::string& why,
                                const std::optional<view_params>& view, const view_timing& timing) {
     if (closing) return;
+    // Encoded (one encoder: in order); an older push still listed was replaced before it was
+    // encoded. Out of the encoder either way: pushed below, or left.
+    std::erase_if(in_encoder, [ticket](std::uint64_t t) { return t <= ticket; });
     if (answer) {
         if (const auto waiting = waiting_views.find(ticket); waiting != waiting_views.end()) {
             const connection_ptr con = waiting->second;
@@ -173,15 +244,17 @@ void server::impl::finish_view(std::uint64_t ticket, bool answer, bool push, con
             con->send_http_response(ec);
         }
     }
-    if (!push || !png || ticket <= last_pushed) return;
-    last_pushed = ticket;
-    const std::string head = pushed_view_json(ticket, view, &timing);
-    prune();
-    for (auto& c : clients) push_to(c, ticket, head, png);
+    if (push && png && ticket > last_pushed) {
+        last_pushed = ticket;
+        const std::string head = pushed_view_json(ticket, view, &timing);
+        prune();
+        for (auto& c : clients) push_to(c, ticket, head, png);
+    }
+    ask_waiting();
 }
 
 void server::impl::push_to(client& c, std::uint64_t ticket, const std::string& head, const png_bytes& png) {
-    if (c.acks && c.unacked != 0) {
+    if (c.acks && c.unacked.size() >= unacked_limit(same_connection(c.hdl, steering))) {
         c.held_ticket = ticket;
         c.held_head = head;
         c.held_png = png;
@@ -199,7 +272,10 @@ void server::impl::push_to(client& c, std::uint64_t ticket, const std::string& h
     if (!ec) ec = con->send(png->data(), png->size(), websocketpp::frame::opcode::binary);
     if (!ec) {
         views_sent.fetch_add(1, std::memory_order_relaxed);
-        c.unacked = ticket;
+        if (c.acks) {
+            if (c.unacked.empty()) c.owed_since = clock::now();
+            c.unacked.push_back(ticket);
+        }
     }
     largest_message.store(std::max(largest_message.load(std::memory_order_relaxed), png->size()), std::memory_order_relaxed);
     most_buffered.store(std::max(most_buffered.load(std::memory_order_relaxed), con->get_buffered_amount()),
@@ -211,16 +287,20 @@ void server::impl::on_ack(const hdl_t& h, std::uint64_t ticket) {
     for (auto& c : clients) {
         if (!same_connection(c.hdl, h)) continue;
         c.acks = true;
-        if (ticket < c.unacked) return;  // an older frame's: the newest pushed is still on its way
-        c.unacked = 0;
-        if (!c.held_png) return;
-        const png_bytes png = std::move(c.held_png);
-        const std::string head = std::move(c.held_head);
-        c.held_png = nullptr;
-        c.held_head.clear();
-        push_to(c, c.held_ticket, head, png);
-        return;
+        c.owed_since = clock::now();
+        // An acknowledgement covers the frames pushed before (a client may draw only the newest);
+        // one of an older frame than those on their way releases only what it covers.
+        std::erase_if(c.unacked, [ticket](std::uint64_t t) { return t <= ticket; });
+        if (c.held_png && c.unacked.size() < unacked_limit(same_connection(c.hdl, steering))) {
+            const png_bytes png = std::move(c.held_png);
+            const std::string head = std::move(c.held_head);
+            c.held_png = nullptr;
+            c.held_head.clear();
+            push_to(c, c.held_ticket, head, png);
+        }
+        break;
     }
+    ask_waiting();
 }
 
 view_timing server::impl::timing_of(const view_delivery& d, clock::time_point took) const {
@@ -253,7 +333,7 @@ void server::deliver_view(std::uint64_t ticket, tvvr::image image, bool answer, 
     impl& m = *impl_;
     if (m.failed.load(std::memory_order_acquire)) return;
     std::vector<view_delivery> d;
-    d.push_back({ticket, std::move(image), {}, answer, when});
+    d.push_back({ticket, std::move(image), {}, answer, when, {}});
     if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 
@@ -261,7 +341,7 @@ void server::deliver_view_error(std::uint64_t ticket, std::string why) {
     impl& m = *impl_;
     if (m.failed.load(std::memory_order_acquire)) return;
     std::vector<view_delivery> d;
-    d.push_back({ticket, tvvr::image(), std::move(why), true, {}});
+    d.push_back({ticket, tvvr::image(), std::move(why), true, {}, {}});
     if (m.deliveries.put(std::move(d), merge_deliveries)) asio::post(m.ctx, [&m] { m.drain_views(); });
 }
 

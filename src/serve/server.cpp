@@ -278,6 +278,7 @@ void server::impl::close_all() {
     closing = true;
     sweep.cancel();
     pace.cancel();
+    ack_timer.cancel();
     if (signals) signals->cancel();
     websocketpp::lib::error_code ec;
     ep.stop_listening(ec);
@@ -354,6 +355,7 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });
     m.ep.set_pong_handler([&m](hdl_t h, std::string) { m.heard(h); });
     m.ep.set_message_handler([&m](hdl_t h, impl::endpoint::message_ptr msg) { m.on_message(h, std::move(msg)); });
+    if (m.explore) m.ep.set_close_handler([&m](hdl_t h) { m.on_ws_close(h); });
 
     websocketpp::lib::error_code ec;
     asio::error_code aec;
@@ -395,6 +397,7 @@ server::stats server::statistics() const {
     s.views_superseded = impl_->views_superseded.load(std::memory_order_relaxed);
     s.most_views_held = impl_->most_views_held.load(std::memory_order_relaxed);
     s.frames_held = impl_->frames_held.load(std::memory_order_relaxed);
+    s.acks_given_up = impl_->acks_given_up.load(std::memory_order_relaxed);
     return s;
 }
 

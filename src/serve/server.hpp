@@ -89,6 +89,7 @@ public:
         std::uint64_t views_superseded = 0;  // explore: HTTP view requests answered 503 (a newer view came)
         std::size_t most_views_held = 0;     // explore: the most delivered views the server's thread took at once
         std::uint64_t frames_held = 0;       // explore: pushes held for a WebSocket whose last frame is not yet acknowledged
+        std::uint64_t acks_given_up = 0;     // explore: times a steering WebSocket acknowledged nothing for ack_wait while a view waited
     };
     stats statistics() const;
 

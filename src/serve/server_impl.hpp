@@ -67,14 +67,25 @@ struct view_delivery {
     std::string error;  // the view's step could not be read: why
     bool answer = true;  // an HTTP request may wait for it
     server::view_clock when;
+    // Deliveries no HTTP request waits for that this one replaced before the server's thread took
+    // them: their tickets, so that the window knows their frames are out of the host.
+    std::vector<std::uint64_t> replaced;
 };
 // Producer thread, under the slot's lock. A delivery no HTTP request waits for (a WebSocket's
 // view, which is only pushed, and only the newest) replaces every such one still waiting: so
 // however long the server's thread is kept from taking them, it holds one frame of them, plus
-// those an HTTP request waits for (one per deferred request: the connection limit bounds them).
+// those an HTTP request waits for (one per deferred request: the connection limit bounds them),
+// and the tickets of those it replaced (8 bytes each; the window keeps the views asked for and
+// only pushed to two at a time, so a real host has at most that many of them).
 inline void merge_deliveries(std::vector<view_delivery>& waiting, std::vector<view_delivery>&& next) {
     for (auto& d : next) {
-        if (!d.answer) std::erase_if(waiting, [](const view_delivery& w) { return !w.answer; });
+        if (!d.answer)
+            std::erase_if(waiting, [&d](view_delivery& w) {
+                if (w.answer) return false;
+                d.replaced.push_back(w.ticket);
+                d.replaced.insert(d.replaced.end(), w.replaced.begin(), w.replaced.end());
+                return true;
+            });
         waiting.push_back(std::move(d));
     }
 }
@@ -145,7 +156,7 @@ struct server::impl {
     std::atomic<int> frames_skipped{0};
     std::atomic<std::uint64_t> views_sent{0}, views_superseded{0};
     std::atomic<std::size_t> most_views_held{0};
-    std::atomic<std::uint64_t> frames_held{0};
+    std::atomic<std::uint64_t> frames_held{0}, acks_given_up{0};
     std::atomic<int> caught{0};  // the signal serve_until_signal ended by; relaxed: read after the join
 
     // explore (server thread only, but `deliveries`).
@@ -186,16 +197,34 @@ struct server::impl {
         hdl_t hdl;
         std::size_t rows_sent = 0;
         // explore's pushes. A client that acknowledges the frames it has drawn ({"type":"got",
-        // "ticket":N}) has at most one pushed and not acknowledged: a newer one waits here until
-        // the acknowledgement (latest-wins: one frame, whose PNG the other clients share). A client
-        // that has never acknowledged one gets every push its send buffer has room for.
+        // "ticket":N}) has at most unacked_limit() pushed and not acknowledged (2 for the steering
+        // client, 1 for a watcher): a newer one waits here until an acknowledgement (latest-wins:
+        // one frame, whose PNG the other clients share). A client that has never acknowledged
+        // one, or stopped (ack_wait), gets every push its send buffer has room for.
         bool acks = false;
-        std::uint64_t unacked = 0;  // the ticket of the last frame pushed, until it is acknowledged
+        std::vector<std::uint64_t> unacked;  // tickets pushed and not yet acknowledged, oldest first
+        // Since when it owes an acknowledgement: its last one, or the push that made `unacked`
+        // not empty (ack_wait counts from here).
+        clock::time_point owed_since{};
         std::uint64_t held_ticket = 0;
         std::string held_head;
         png_bytes held_png;
     };
     std::vector<client> clients;  // open WebSockets
+    // explore's credit window over the pipeline (server thread). The steering client is the
+    // WebSocket that sent the newest view change. A view it (or any WebSocket) asks for goes to
+    // the host only while fewer than window_frames pushed frames are in flight: asked of the
+    // host and not delivered (in_host), delivered and being encoded (in_encoder), or pushed to
+    // (or held for) the steering client and not acknowledged, when it acknowledges. Otherwise
+    // the newest such view waits here (latest-wins, one) until a frame leaves the window. Every
+    // stale frame the steering client sees after it sent a view was in flight when it sent it,
+    // so it sees at most window_frames of them. HTTP views are not gated.
+    static constexpr std::size_t window_frames = 2;
+    hdl_t steering;
+    std::vector<std::uint64_t> in_host, in_encoder;  // tickets of pushed views, ascending
+    std::optional<view_params> waiting_push;          // the newest WebSocket view not yet asked for
+    asio::steady_timer ack_timer{ctx};                // ack_wait: a steering client that stopped acknowledging
+    bool ack_timer_armed = false;
     bool closing = false;
     clock::time_point last_ping = clock::now();
 
@@ -260,11 +289,24 @@ struct server::impl {
     // Sends text to an open WebSocket unless its send buffer is over the limit (a client that
     // never reads costs at most that); false when it was not sent.
     bool send_text_bounded(const hdl_t& h, const std::string& text);
+    // The window: frames in flight now; the steering client, if it is open (else null).
+    std::size_t in_flight();
+    client* steering_client();
+    // Asks the host for the waiting WebSocket view if the window has room; arms ack_wait's timer
+    // while the steering client's unacknowledged frames keep it waiting.
+    void ask_waiting();
+    // The ack_wait timer: a steering client that has acknowledged nothing for cfg.ack_wait while a
+    // view waits is treated as one that never acknowledges (its frames leave the window).
+    void arm_ack_timer();
+    void on_ack_timer();
+    static std::size_t unacked_limit(bool steering_client) { return steering_client ? window_frames : 1; }
     // Pushes view `ticket`'s head and PNG to client `c`, or holds them while its last frame is not
     // acknowledged (replacing one held), or skips them while its send buffer is over the limit.
     void push_to(client& c, std::uint64_t ticket, const std::string& head, const png_bytes& png);
     // An acknowledgement from WebSocket `h`: the frame `ticket` is drawn; a frame held for it goes now.
     void on_ack(const hdl_t& h, std::uint64_t ticket);
+    // A WebSocket closed: its frames leave the window.
+    void on_ws_close(hdl_t h);
     // --- connections and the live view (server.cpp) ----------------------------------------
     bool on_validate(hdl_t h);
     void on_open(hdl_t h);

@@ -30,6 +30,10 @@ struct settings {
     // of every frame go out at once): a page needs no more, and every frame sent out costs the
     // run's cores a PNG (read back or encoded) and a send to every client.
     std::chrono::milliseconds frame_interval{100};
+    // explore: a steering WebSocket that acknowledges frames but has acknowledged none for this
+    // long while a view of its waits for the window is treated as one that never acknowledges,
+    // so a page that stops drawing (a background tab) does not stop the views of the others.
+    std::chrono::milliseconds ack_wait{1000};
     // Encoded PNGs kept for the slider, newest first; older frames are read back from files.
     std::size_t cache_bytes = 32u << 20;
 };

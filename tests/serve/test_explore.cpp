@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <regex>
 #include <sstream>
@@ -341,6 +342,73 @@ BOOST_AUTO_TEST_CASE(a_flood_of_1000_view_changes_coalesces_keeps_memory_flat_an
     // ASan's quarantine keeps freed blocks resident (256 MiB by default): RSS is not the program's.
     BOOST_TEST_MESSAGE("RSS bound not checked under ASan/TSan: " << rss_before << " -> " << rss_after << " KiB");
 #endif
+}
+
+// A drag through the real binary: a view change, then whatever frames are there to read (each
+// acknowledged once read, as the page does once it has drawn one), 300 times, then the frames
+// until the last view's. For every view change, the frames read after it that show an older view
+// (azimuths grow), before the first of it or of a newer one, are at most two: the window of two
+// frames in flight. Program order decides "after": no clock is read.
+BOOST_AUTO_TEST_CASE(a_dragging_client_that_acknowledges_each_frame_sees_at_most_two_older_frames_after_any_view_change) {
+    tvvr::test::temp_dir tmp;
+    const auto series = make_series(tmp);
+    std::vector<int> events;  // >= 0: a frame of that azimuth read; -1 - i: view change i sent
+    const auto r = run_tvvr(
+        {"explore", series.string(), "-P", "2", "--image", "96x96", "--serve", "127.0.0.1:0"}, tmp / "err.txt", {}, [&](pid_t pid) {
+            const stop_child stop{pid, SIGTERM};
+            const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
+            if (port == 0) return;
+            ws_client ws(port, "/ws");
+            int azimuth_of_head = -1;
+            std::uint64_t ticket_of_head = 0;
+            // Reads one message: a frame's head (remembered), its PNG (then acknowledged), or anything else.
+            auto read_one = [&] {
+                const auto m = ws.next();
+                if (m.opcode == 1) {
+                    const auto j = nlohmann::json::parse(m.payload);
+                    if (j["type"] == "view") {
+                        azimuth_of_head = static_cast<int>(j["view"]["azimuth"].get<double>());
+                        ticket_of_head = j["ticket"].get<std::uint64_t>();
+                    }
+                } else if (m.opcode == 2 && azimuth_of_head >= 0) {
+                    events.push_back(azimuth_of_head);
+                    ws.send_text(R"({"type":"got","ticket":)" + std::to_string(ticket_of_head) + "}");
+                }
+            };
+            for (int i = 0; i < 300; ++i) {
+                ws.send_text(R"({"type":"view","step":1,"azimuth":)" + std::to_string(i) + "}");
+                events.push_back(-1 - i);
+                while (ws.tcp().readable_within(1)) read_one();
+            }
+            while (events.back() != 299) read_one();
+        });
+    BOOST_TEST(r.status == 128 + SIGTERM, r.err);
+    int most = 0, frames = 0;
+    std::map<int, int> histogram;
+    for (std::size_t k = 0; k < events.size(); ++k) {
+        if (events[k] >= 0) {
+            ++frames;
+            continue;
+        }
+        const int view = -1 - events[k];
+        int older = 0;
+        bool shown = false;
+        for (std::size_t j = k + 1; j < events.size() && !shown; ++j)
+            if (events[j] >= 0) {
+                if (events[j] >= view) shown = true;
+                else ++older;
+            }
+        if (!shown) continue;
+        ++histogram[older];
+        most = std::max(most, older);
+    }
+    std::string h;
+    for (const auto& [n, count] : histogram) h += " " + std::to_string(n) + ":" + std::to_string(count);
+    BOOST_TEST_MESSAGE("drag of 300 view changes: " << frames << " frames; older frames after a view change, histogram" << h);
+    BOOST_TEST(frames >= 1);
+    BOOST_TEST(!events.empty());
+    BOOST_TEST(events.back() == 299);
+    BOOST_TEST(most <= 2);
 }
 
 // 1000 GET /api/view from 50 clients at a time, then 1000 from 200 clients at once, each of its own

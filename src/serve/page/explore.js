@@ -1,7 +1,9 @@
 // tvvr explore's page: views rendered on demand by the run's nodes. It sends each view change
 // over the WebSocket and shows the frames that come back, acknowledging each once drawn (the
-// server renders only the newest waiting view, and pushes a frame only once the last is drawn); play steps through the series as fast as the frames come; kept views become
-// the camera path and the tvvr render command line.
+// server has at most two frames of this page's views on their way, rendering, encoding or sent
+// and not yet drawn, and renders the newest waiting view when one is drawn); play steps through
+// the series as fast as the frames come; kept views become the camera path and the tvvr render
+// command line.
 'use strict';
 
 const token = new URLSearchParams(location.search).get('token');
@@ -59,8 +61,8 @@ function rate() {
   $('rate').textContent = (n > 1 ? ((n - 1) * 1000 / (state.arrivals[n - 1] - state.arrivals[0])).toFixed(1) : '-') + ' frames/s';
 }
 
-// Tells the server the frame is drawn (or could not be): it pushes the next one only then, the
-// newest it has, so no stale frame waits in the socket while a newer view is on its way.
+// Tells the server the frame is drawn (or could not be): the frame leaves the server's window
+// of two, so the newest view waiting there goes to the nodes; no stale frame queues meanwhile.
 function ack(head) {
   if (state.ws && state.ws.readyState === 1) state.ws.send(JSON.stringify({ type: 'got', ticket: head.ticket }));
 }

@@ -67,6 +67,10 @@ class ws:
 
     def __init__(self, port):
         self.s = socket.create_connection(('127.0.0.1', port))
+        # No Nagle, as a browser's WebSocket (Chromium sets TCP_NODELAY on its sockets): else a
+        # small message (a view change, an acknowledgement) sent while the last is not yet ACKed
+        # by the server's TCP waits for that ACK, which may be delayed 40 ms.
+        self.s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         key = base64.b64encode(os.urandom(16)).decode()
         self.s.sendall(('GET /ws HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
                         'Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n' % (port, key)).encode())
@@ -123,6 +127,8 @@ def drag(port, args, every_ms):
     frame: the view changes the client sent after the frame's own view and before the frame
     arrived (the newer mouse positions the user has made by the time it shows)."""
     c = ws(port)
+    if not args.no_ack:  # acknowledges from the start, as the page does on opening (ticket 0: no frame)
+        c.send(json.dumps({'type': 'got', 'ticket': 0}))
     sent = []  # (time, azimuth)
     frames = []  # (time, azimuth of the view shown, its timing)
     done = threading.Event()

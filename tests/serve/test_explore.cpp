@@ -359,6 +359,7 @@ BOOST_AUTO_TEST_CASE(a_dragging_client_that_acknowledges_each_frame_sees_at_most
             const std::uint16_t port = wait_for_port(tmp / "err.txt", pid);
             if (port == 0) return;
             ws_client ws(port, "/ws");
+            ws.send_text(R"({"type":"got","ticket":0})");  // it acknowledges from the first frame on, as the page says on opening
             int azimuth_of_head = -1;
             std::uint64_t ticket_of_head = 0;
             // Reads one message: a frame's head (remembered), its PNG (then acknowledged), or anything else.

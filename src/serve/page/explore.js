@@ -113,7 +113,14 @@ function connect() {
   const ws = new WebSocket((location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + withToken('/ws'));
   ws.binaryType = 'blob';
   let head = null;
-  ws.onopen = () => { state.ws = ws; $('state').textContent = 'connected'; send({}); };
+  // Ticket 0 acknowledges no frame: it says that this page acknowledges, so the server counts
+  // its frames in flight from the first one on.
+  ws.onopen = () => {
+    state.ws = ws;
+    $('state').textContent = 'connected';
+    ws.send(JSON.stringify({ type: 'got', ticket: 0 }));
+    send({});
+  };
   ws.onmessage = (e) => {
     if (typeof e.data === 'string') {
       const m = JSON.parse(e.data);

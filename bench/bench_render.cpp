@@ -48,6 +48,7 @@ struct render_bench_options {
     std::vector<int> sizes;            // --sizes: only the volume-size table, at these edges
     int size_nodes = 2;                // its bricks: the decomposition of this many nodes
     std::string size_type = "f32";     // its voxels: f32 or u8
+    std::string size_order = "linear"; // its bricks' voxel order: linear or blocked
 };
 
 // CPU time of this thread: on a machine shared with other work, wall time measures the neighbours.
@@ -357,6 +358,9 @@ void sizes_table(const render_bench_options& o, csv_writer& csv) {
     const char* isa = hwy::TargetName(hwy::SupportedAndGeneratedTargets().front());
     const scalar_type type = o.size_type == "u8" ? scalar_type::u8 : scalar_type::f32;
     const value_range range = type == scalar_type::u8 ? value_range{0, 255} : value_range{0, 1};
+    const render::voxel_order order = o.size_order == "blocked" ? render::voxel_order::blocked : render::voxel_order::linear;
+    // The CSV's kernel: simd-TYPE, or simd-TYPE-blocked for blocked bricks.
+    const std::string kernel = "simd-" + o.size_type + (order == render::voxel_order::blocked ? "-blocked" : "");
     std::printf("%6s %5s %4s %10s %10s %12s %12s %9s %7s\n", "volume", "type", "nodes", "init_ms", "cast_ms", "Msamples",
                 "Msamples/s", "vs_first", "GB_brick");
     double first_rate = std::nan("");
@@ -384,7 +388,7 @@ void sizes_table(const render_bench_options& o, csv_writer& csv) {
             for (int i = 0; i < dec.size(); ++i) {
                 field.box_into(raw, dec.data_box(i), type);
                 const double t0 = cpu_s();
-                render::init_brick(b, raw, type, dec.data_box(i), dec.cores[static_cast<std::size_t>(i)], d, range);
+                render::init_brick(b, raw, type, dec.data_box(i), dec.cores[static_cast<std::size_t>(i)], d, range, order);
                 const double t1 = cpu_s();
                 const auto bs = render::render_brick(b, cam, tf, ro, partial);
                 const double t2 = cpu_s();
@@ -405,8 +409,8 @@ void sizes_table(const render_bench_options& o, csv_writer& csv) {
         if (std::isnan(first_rate)) first_rate = sps;
         char row[1024];
         std::snprintf(row, sizeof row,
-                      "%s,simd-%s,%d^3,%dx%d,%d,none,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,",
-                      isa, o.size_type.c_str(), edge, o.image, o.image, o.size_nodes, o.shaded ? 1 : 0, o.step, o.ert,
+                      "%s,%s,%d^3,%dx%d,%d,none,%d,%g,%g,%d,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,0,0,0,%llu,%llu,%llu,%.4g,%.4g,",
+                      isa, kernel.c_str(), edge, o.image, o.image, o.size_nodes, o.shaded ? 1 : 0, o.step, o.ert,
                       o.jitter ? 1 : 0, o.repeats, is.median, is.spread(), is.median / dec.size(), cs.median, cs.spread(),
                       cs.median / dec.size(), static_cast<unsigned long long>(st.rays),
                       static_cast<unsigned long long>(st.samples), static_cast<unsigned long long>(steps), sps,
@@ -490,6 +494,8 @@ void add_render_bench(CLI::App& app, int& status) {
     sub->add_option("--size-nodes", opt->size_nodes, "--sizes: split each volume into the bricks of this many nodes")
         ->check(CLI::Range(1, 64));
     sub->add_option("--size-type", opt->size_type, "--sizes: the voxels' type, f32 or u8")->check(CLI::IsMember({"f32", "u8"}));
+    sub->add_option("--size-order", opt->size_order, "--sizes: the bricks' voxel order, linear (the renderer's default) or blocked (8^3 blocks)")
+        ->check(CLI::IsMember({"linear", "blocked"}));
     sub->add_option("--azimuth", opt->azimuth, "camera azimuth in degrees");
     sub->add_option("--elevation", opt->elevation, "camera elevation in degrees");
     sub->add_option("--distance", opt->distance, "camera distance in volume diagonals")->check(CLI::PositiveNumber);

@@ -205,6 +205,7 @@ render_stats render_brick(const brick& b, const camera& cam, const transfer_func
     cs.stop = opt.stop;
     cs.check_setup = opt.check_setup;
     cs.march = opt.march;
+    cs.prefetch = opt.prefetch;
     cs.out = &out;
     return opt.kernel == render_options::kernel_kind::scalar ? detail::dispatch_scalar(cs) : detail::dispatch_simd(cs);
 }

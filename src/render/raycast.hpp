@@ -47,6 +47,10 @@ struct render_options {
     // The SIMD kernel's march: walked runs or the march's own cell checks, both exactly the scalar
     // loop's samples; automatic picks by the brick and the map (raycast_simd.cpp). Tests force each.
     enum class simd_march { automatic, walked, direct } march = simd_march::automatic;
+    // Whether the SIMD kernel prefetches each lane's corner rows a few samples ahead: automatic
+    // does for bricks of linear order larger than the last-level cache (raycast_simd.cpp). A
+    // prefetch changes no bit of the frame; tests force each.
+    enum class simd_prefetch { automatic, on, off } prefetch = simd_prefetch::automatic;
 };
 
 // --sampling: the jitter and pre-integration switches of render_options as one choice.

@@ -69,6 +69,7 @@ struct cast_setup {
     const std::atomic<bool>* stop = nullptr;
     bool check_setup = false;  // render_options::check_setup
     render_options::simd_march march = render_options::simd_march::automatic;
+    render_options::simd_prefetch prefetch = render_options::simd_prefetch::automatic;
     image* out = nullptr;
 };
 

@@ -98,6 +98,19 @@ render_stats cast_simd(const cast_setup& cs) {
     const std::ptrdiff_t ry = b.size[1] > 1 ? b.order[1].outer : 0, rz = b.size[2] > 1 ? b.order[2].outer : 0;
     const std::ptrdiff_t row_off[4] = {0, ry, rz, ry + rz};
     const VI v_ry = hn::Set(di, static_cast<std::int32_t>(ry)), v_rz = hn::Set(di, static_cast<std::int32_t>(rz));
+    // Bricks larger than the last-level cache: the 4 corner rows of each lane's sample
+    // prefetch_steps steps on are prefetched (linear order). There the march waits on memory: at
+    // 512^3 (two bricks of 0.54 GB) perf put a third of the march's samples on the first corner
+    // loads, and the prefetch made the ray cast 12-20 % faster (docs/rendering.md, "Performance").
+    // In bricks that fit the cache it costs more than it hides (session 9: 8 % at 128^3), so
+    // smaller bricks are not prefetched (render_options::prefetch forces either). Blocked order and
+    // gathers do without. A prefetch changes no bit of the frame.
+    constexpr std::size_t prefetch_min_bytes = std::size_t{32} << 20;
+    constexpr std::int32_t prefetch_steps = 4;
+    using prefetch_kind = render_options::simd_prefetch;
+    const bool prefetch = pair_loads && (cs.prefetch == prefetch_kind::automatic ? b.voxels.size() * sizeof(half4) >= prefetch_min_bytes
+                                                                                 : cs.prefetch == prefetch_kind::on);
+    const VI v_ahead = hn::Set(di, prefetch_steps);
     // The value code is the high half of a word's second 32 bits.
     const auto* words32 = reinterpret_cast<const std::int32_t*>(b.voxels.data());
 
@@ -296,6 +309,22 @@ render_stats cast_simd(const cast_setup& cs) {
                     const VI ii = hn::Min(trunc_in_range(di, q), cmax[a]);
                     f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
                     i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
+                }
+                if (prefetch) {
+                    // Every lane's corner rows prefetch_steps samples on (where a run ends before
+                    // them, in a cell the lane may skip: a wasted prefetch). An idle lane's stale
+                    // state clamps into the brick like any other: a prefetch never faults, but its
+                    // address is computed as a pointer into the buffer, so it stays inside.
+                    const VF tp = hn::MulAdd(hn::ConvertTo(df, hn::Add(k, v_ahead)), vdt, t0);
+                    VI lp[3];
+                    for (int a = 0; a < 3; ++a) {
+                        const VF q = hn::Min(hn::Max(hn::MulAdd(tp, d[a], o[a]), zero), pmax[a]);
+                        lp[a] = hn::Min(hn::Max(hn::Sub(trunc_in_range(di, q), lo[a]), hn::Zero(di)), lmax[a]);
+                    }
+                    HWY_ALIGN std::int32_t at[max_lanes];
+                    hn::Store(hn::Add(lp[0], hn::Add(hn::Mul(lp[1], v_ry), hn::Mul(lp[2], v_rz))), di, at);
+                    for (std::size_t j = 0; j < N; ++j)
+                        for (int r = 0; r < 4; ++r) __builtin_prefetch(words + at[j] + row_off[r]);
                 }
                 auto sample = alive;
                 if constexpr (!walked_runs) {

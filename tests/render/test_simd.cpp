@@ -246,6 +246,59 @@ BOOST_AUTO_TEST_CASE(rows_of_rays_set_up_in_double_lanes_equal_the_scalar_set_up
     BOOST_TEST(rays > 10000u);
 }
 
+// The prefetch of the corner rows a few samples ahead (on by default only in bricks larger than the
+// last-level cache) reads nothing into the frame: forced on, the SIMD frame and its counts are
+// those of the kernel without it, bit for bit, at every target and in both marches, on a whole
+// volume and on the bricks of a decomposition (whose data boxes start inside the volume, so a lane
+// ahead of its brick's box clamps into it); and a brick large enough to prefetch by default gives
+// the frame of one forced off.
+BOOST_AUTO_TEST_CASE(prefetching_corner_rows_changes_no_bit_of_the_simd_frame) {
+    using prefetch_kind = render_options::simd_prefetch;
+    auto same = [](const brick& b, const camera& cam, const transfer_function& tf, render_options o, prefetch_kind with_it,
+                   const std::string& what) {
+        o.kernel = kernel_kind::simd;
+        for (const auto march : {render_options::simd_march::walked, render_options::simd_march::direct}) {
+            o.march = march;
+            image on, off;
+            o.prefetch = with_it;
+            const auto a = render_brick(b, cam, tf, o, on);
+            o.prefetch = prefetch_kind::off;
+            const auto c = render_brick(b, cam, tf, o, off);
+            BOOST_TEST_CONTEXT(what << " at " << hwy::TargetName(hwy::SupportedAndGeneratedTargets().front())
+                                    << (march == render_options::simd_march::walked ? ", walked" : ", direct")) {
+                BOOST_TEST(coverage(off) > 0.5);
+                BOOST_TEST(std::memcmp(on.rgba.data(), off.rgba.data(), on.rgba.size() * sizeof(float)) == 0);
+                BOOST_TEST(a.rays == c.rays);
+                BOOST_TEST(a.samples == c.samples);
+                BOOST_TEST(a.skipped == c.skipped);
+            }
+        }
+    };
+    const auto tf = load_transfer_function("vorticity", {0, 1});
+    const dims3 d{37, 29, 23};
+    const auto field = testing::vortex_rings(d, 0.25);
+    const decomposition dec = decompose(d, 3);
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        for (int i = -1; i < dec.size(); ++i) {
+            const box3 db = i < 0 ? box3::whole(d) : dec.data_box(i), core = i < 0 ? box3::whole(d) : dec.cores[static_cast<std::size_t>(i)];
+            const brick b = init_brick(testing::extract(field, d, db), scalar_type::f32, db, core, d, {0, 1});
+            for (double ert : {1.0, 0.98})
+                same(b, view(d, 61, 47, 35, 25, 1.2, false), tf, {1.0, true, ert}, prefetch_kind::on,
+                     "brick " + std::to_string(i) + ", ert " + std::to_string(ert));
+            if (i < 0)  // (a brick of it shows too little from there)
+                same(b, view(d, 33, 31, 60, 20, 0.15, false), tf, {0.37, true, 0.98}, prefetch_kind::on, "eye inside, step 0.37");
+        }
+    }
+    // 163^3 words are 34.6 MB, over the 32 MiB from which the kernel prefetches by default.
+    const volume big({163, 163, 163});
+    BOOST_TEST_REQUIRE(big.b.voxels.size() * sizeof(half4) >= std::size_t{32} << 20);
+    for (std::int64_t t : targets()) {
+        const forced_target force(t);
+        same(big.b, view(big.d, 64, 48, 35, 25, 1.2, false), tf, {1.0, true, 0.98}, prefetch_kind::automatic, "163^3, default");
+    }
+}
+
 BOOST_AUTO_TEST_CASE(empty_space_skipping_changes_no_bit_in_either_kernel) {
     const volume v({40, 36, 32}, 0.5);
     const auto tf = load_transfer_function("vorticity", {0, 1});

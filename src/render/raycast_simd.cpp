@@ -178,8 +178,13 @@ render_stats cast_simd(const cast_setup& cs) {
     // scalar stores to reach the cache (no store forwarding from several narrower stores). The
     // opaque scene, a refill every 3.4 steps, became 3 % faster (Zen 5 VM, session 7; the default
     // scene within the noise).
-    auto march = [&](auto walk_tag) {
+    // The prefetch is a compile-time switch of the march, so the march without it is the code it
+    // was before. (With a run-time branch in the loop instead, the 128^3 ray cast, which does not
+    // prefetch, read 31.5 against 27.3 ms in one window of alternated processes: not resolved from
+    // the noise, but not worth the risk.)
+    auto march = [&](auto walk_tag, auto prefetch_tag) {
         constexpr bool walked_runs = decltype(walk_tag)::value;
+        constexpr bool prefetching = decltype(prefetch_tag)::value;
         const VI iota = hn::Iota(di, 0);
         // Every lane idle: no pixel, finished (k past kb).
         VI k = hn::Set(di, 1), kb = hn::Zero(di), run_end = hn::Zero(di), ri = hn::Zero(di), pixel = hn::Set(di, -1);
@@ -310,7 +315,7 @@ render_stats cast_simd(const cast_setup& cs) {
                     f[a] = hn::Sub(q, hn::ConvertTo(df, ii));
                     i[a] = hn::IfThenElseZero(hn::RebindMask(di, alive), hn::Sub(ii, lo[a]));
                 }
-                if (prefetch) {
+                if constexpr (prefetching) {
                     // Every lane's corner rows prefetch_steps samples on (where a run ends before
                     // them, in a cell the lane may skip: a wasted prefetch). An idle lane's stale
                     // state clamps into the brick like any other: a prefetch never faults, but its
@@ -567,10 +572,16 @@ render_stats cast_simd(const cast_setup& cs) {
             run_words = reinterpret_cast<const std::int32_t*>(runs.data());
             next_ray = 0;
             exhausted = false;
-            march(std::true_type());
+            if (prefetch)
+                march(std::true_type(), std::true_type());
+            else
+                march(std::true_type(), std::false_type());
         }
     } else {
-        march(std::false_type());
+        if (prefetch)
+            march(std::false_type(), std::true_type());
+        else
+            march(std::false_type(), std::false_type());
     }
     HWY_ALIGN std::int32_t sk[max_lanes];
     hn::Store(skipped_v, di, sk);

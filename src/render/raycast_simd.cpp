@@ -102,7 +102,7 @@ render_stats cast_simd(const cast_setup& cs) {
     // prefetch_steps steps on are prefetched (linear order). There the march waits on memory: at
     // 512^3 (two bricks of 0.54 GB) perf put a third of the march's samples on the first corner
     // loads, and the prefetch made the ray cast 12-20 % faster (docs/rendering.md, "Performance").
-    // In bricks that fit the cache it costs more than it hides (session 9: 8 % at 128^3), so
+    // In bricks that fit the cache it costs more than it hides (8 % at 128^3, measured), so
     // smaller bricks are not prefetched (render_options::prefetch forces either). Blocked order and
     // gathers do without. A prefetch changes no bit of the frame.
     constexpr std::size_t prefetch_min_bytes = std::size_t{32} << 20;

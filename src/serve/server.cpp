@@ -167,7 +167,9 @@ bool server::impl::on_validate(hdl_t h) {
 
 void server::impl::on_open(hdl_t h) {
     heard(h);
-    clients.push_back({h, 0});
+    client c;
+    c.hdl = h;
+    clients.push_back(std::move(c));
     if (explore) return;  // explore's page asks for its views
     const int latest = store.latest_step();
     send_news(clients.back(), latest, png_for_push(latest));
@@ -276,6 +278,7 @@ void server::impl::close_all() {
     closing = true;
     sweep.cancel();
     pace.cancel();
+    ack_timer.cancel();
     if (signals) signals->cancel();
     websocketpp::lib::error_code ec;
     ep.stop_listening(ec);
@@ -352,6 +355,7 @@ server::server(settings s, frame_store store, std::function<void(const std::stri
     m.ep.set_open_handler([&m](hdl_t h) { m.on_open(h); });
     m.ep.set_pong_handler([&m](hdl_t h, std::string) { m.heard(h); });
     m.ep.set_message_handler([&m](hdl_t h, impl::endpoint::message_ptr msg) { m.on_message(h, std::move(msg)); });
+    if (m.explore) m.ep.set_close_handler([&m](hdl_t h) { m.on_ws_close(h); });
 
     websocketpp::lib::error_code ec;
     asio::error_code aec;
@@ -392,6 +396,8 @@ server::stats server::statistics() const {
     s.views_sent = impl_->views_sent.load(std::memory_order_relaxed);
     s.views_superseded = impl_->views_superseded.load(std::memory_order_relaxed);
     s.most_views_held = impl_->most_views_held.load(std::memory_order_relaxed);
+    s.frames_held = impl_->frames_held.load(std::memory_order_relaxed);
+    s.acks_given_up = impl_->acks_given_up.load(std::memory_order_relaxed);
     return s;
 }
 

@@ -12,7 +12,9 @@ The per-frame stage times come from `tvvr render --no-output --metrics` of the s
 Prints CSV-ish lines and the medians; run inside the exclusive CPU lock:
 
     flock -x /tmp/tvvr-cpu.lock bench/explore_latency.py BUILD_DIR [--steps 16] [--size 128]
-        [--image 512] [-P 2] [--drag-seconds 5]
+        [--image 512] [-P 2] [--drag-seconds 5] [--no-ack]
+The drag client acknowledges each frame it reads ({"type":"got","ticket":N}), as the page does
+after drawing one; --no-ack for a server that predates acknowledgements.
 """
 import argparse, base64, collections, csv, json, os, re, shutil, socket, statistics, subprocess, sys, tempfile, threading, time
 
@@ -65,6 +67,10 @@ class ws:
 
     def __init__(self, port):
         self.s = socket.create_connection(('127.0.0.1', port))
+        # No Nagle, as a browser's WebSocket (Chromium sets TCP_NODELAY on its sockets): else a
+        # small message (a view change, an acknowledgement) sent while the last is not yet ACKed
+        # by the server's TCP waits for that ACK, which may be delayed 40 ms.
+        self.s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         key = base64.b64encode(os.urandom(16)).decode()
         self.s.sendall(('GET /ws HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n'
                         'Sec-WebSocket-Key: %s\r\nSec-WebSocket-Version: 13\r\n\r\n' % (port, key)).encode())
@@ -121,6 +127,8 @@ def drag(port, args, every_ms):
     frame: the view changes the client sent after the frame's own view and before the frame
     arrived (the newer mouse positions the user has made by the time it shows)."""
     c = ws(port)
+    if not args.no_ack:  # acknowledges from the start, as the page does on opening (ticket 0: no frame)
+        c.send(json.dumps({'type': 'got', 'ticket': 0}))
     sent = []  # (time, azimuth)
     frames = []  # (time, azimuth of the view shown, its timing)
     done = threading.Event()
@@ -140,6 +148,8 @@ def drag(port, args, every_ms):
                     head = m
             elif op == 2 and head:
                 frames.append((time.perf_counter(), head['view']['azimuth'], head.get('timing', {})))
+                if not args.no_ack:  # drawn: the server may push the next (the page does this after drawing)
+                    c.send(json.dumps({'type': 'got', 'ticket': head['ticket']}))
                 head = None
 
     th = threading.Thread(target=reader, daemon=True)
@@ -214,6 +224,8 @@ def main():
     ap.add_argument('--image', type=int, default=512)
     ap.add_argument('-P', type=int, default=2)
     ap.add_argument('--drag-seconds', type=float, default=5)
+    ap.add_argument('--no-ack', action='store_true',
+                    help='the drag client acknowledges no frame (as before acknowledgements; a server without them needs this)')
     ap.add_argument('--no-render', action='store_true', help='skip the tvvr render of the same frames (its stage times)')
     args = ap.parse_args()
     tvvr = os.path.join(args.build, 'tvvr')

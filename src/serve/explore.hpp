@@ -47,8 +47,10 @@ struct explore_session {
     std::string command_base;
     std::array<float, 3> background{0.0f, 0.0f, 0.0f};  // what the views' PNGs are composited over
     // Server thread: render view `v` and hand its frame back through deliver_view(ticket, ...).
-    // Must not block. `answer`: an HTTP request waits for this very view.
-    std::function<void(std::uint64_t ticket, const view_params& v, bool answer)> render;
+    // Must not block. `answer`: an HTTP request waits for this very view. Returns the ticket of
+    // a view with no answer waiting that this one replaced before it was rendered (its frame
+    // never comes, and is not told; 0: none), as view_queue::submit does.
+    std::function<std::uint64_t(std::uint64_t ticket, const view_params& v, bool answer)> render;
 };
 
 // A parse: the view, or one line saying which parameter is wrong and why.
@@ -67,6 +69,10 @@ view_parse parse_view_query(std::string_view target, const view_params& current,
 // "time" instead of "step" names the step nearest that time. Unknown keys are errors; so is
 // text that is not one JSON object.
 view_parse parse_view_json(std::string_view text, const view_params& current, const view_limits& limits);
+
+// A client's acknowledgement of a pushed frame it has drawn: {"type":"got","ticket":N}, N the
+// ticket of the frame's head. Anything else (a view change, a bad ticket) is not one: nullopt.
+std::optional<std::uint64_t> parse_ack_json(std::string_view text);
 
 // The view as the page and the API show it.
 std::string view_json(const view_params& v);

@@ -1,7 +1,9 @@
 // tvvr explore's page: views rendered on demand by the run's nodes. It sends each view change
-// over the WebSocket and shows the frames that come back (the server renders only the newest
-// waiting view); play steps through the series as fast as the frames come; kept views become
-// the camera path and the tvvr render command line.
+// over the WebSocket and shows the frames that come back, acknowledging each once drawn (the
+// server has at most two frames of this page's views on their way, rendering, encoding or sent
+// and not yet drawn, and renders the newest waiting view when one is drawn); play steps through
+// the series as fast as the frames come; kept views become the camera path and the tvvr render
+// command line.
 'use strict';
 
 const token = new URLSearchParams(location.search).get('token');
@@ -59,10 +61,18 @@ function rate() {
   $('rate').textContent = (n > 1 ? ((n - 1) * 1000 / (state.arrivals[n - 1] - state.arrivals[0])).toFixed(1) : '-') + ' frames/s';
 }
 
+// Tells the server the frame is drawn (or could not be): the frame leaves the server's window
+// of two, so the newest view waiting there goes to the nodes; no stale frame queues meanwhile.
+function ack(head) {
+  if (state.ws && state.ws.readyState === 1) state.ws.send(JSON.stringify({ type: 'got', ticket: head.ticket }));
+}
+
 function onFrame(head, blob) {
   const img = $('frame');
   const url = URL.createObjectURL(blob);
+  img.onerror = () => { URL.revokeObjectURL(url); ack(head); };
   img.onload = () => {
+    ack(head);
     if (state.blobUrl) URL.revokeObjectURL(state.blobUrl);
     state.blobUrl = url;
     state.frames += 1;
@@ -103,7 +113,14 @@ function connect() {
   const ws = new WebSocket((location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + withToken('/ws'));
   ws.binaryType = 'blob';
   let head = null;
-  ws.onopen = () => { state.ws = ws; $('state').textContent = 'connected'; send({}); };
+  // Ticket 0 acknowledges no frame: it says that this page acknowledges, so the server counts
+  // its frames in flight from the first one on.
+  ws.onopen = () => {
+    state.ws = ws;
+    $('state').textContent = 'connected';
+    ws.send(JSON.stringify({ type: 'got', ticket: 0 }));
+    send({});
+  };
   ws.onmessage = (e) => {
     if (typeof e.data === 'string') {
       const m = JSON.parse(e.data);

@@ -40,6 +40,14 @@ tvvr::serve::explore_session in_process_session(
     return session;
 }
 
+// A session whose host counts the views asked of it and renders none: the test delivers frames.
+tvvr::serve::explore_session counting_session(std::atomic<int>& asked) {
+    return in_process_session([&asked](std::uint64_t, const tvvr::serve::view_params&, bool) -> std::uint64_t {
+        ++asked;
+        return 0;
+    });
+}
+
 // The test as a host that renders when the test says: it records the views asked for (ticket and
 // view), and the test delivers them, a frame each, when it chooses.
 struct recording_host {
@@ -151,10 +159,7 @@ BOOST_AUTO_TEST_CASE(a_view_replaced_before_it_was_rendered_gets_503_and_the_ren
 BOOST_AUTO_TEST_CASE(frames_delivered_while_the_server_is_busy_are_held_one_at_a_time_and_only_the_newest_is_pushed) {
     using namespace tvvr::test::server;
     std::atomic<int> asked{0};
-    auto session = in_process_session([&](std::uint64_t, const tvvr::serve::view_params&, bool) -> std::uint64_t {
-        ++asked;
-        return 0;
-    });
+    auto session = counting_session(asked);
     std::promise<void> release;
     const std::shared_future<void> released = release.get_future().share();
     std::atomic<bool> blocked{false};
@@ -190,10 +195,7 @@ BOOST_AUTO_TEST_CASE(frames_delivered_while_the_server_is_busy_are_held_one_at_a
 BOOST_AUTO_TEST_CASE(a_websocket_that_sends_bad_view_changes_and_never_reads_costs_at_most_its_send_buffer) {
     using namespace tvvr::test::server;
     std::atomic<int> asked{0};
-    auto session = in_process_session([&](std::uint64_t, const tvvr::serve::view_params&, bool) -> std::uint64_t {
-        ++asked;
-        return 0;
-    });
+    auto session = counting_session(asked);
     warnings warn;
     tvvr::serve::settings s = loopback();
     s.client_buffer_bytes = 64 << 10;
@@ -388,10 +390,7 @@ BOOST_AUTO_TEST_CASE(a_steering_client_that_stops_acknowledging_holds_a_second_c
 BOOST_AUTO_TEST_CASE(a_watcher_that_acknowledges_slowly_gets_only_the_newest_frame_after_each_acknowledgement_and_one_that_never_does_gets_every_frame) {
     using namespace tvvr::test::server;
     std::atomic<int> asked{0};
-    auto session = in_process_session([&](std::uint64_t, const tvvr::serve::view_params&, bool) -> std::uint64_t {
-        ++asked;
-        return 0;
-    });
+    auto session = counting_session(asked);
     warnings warn;
     tvvr::serve::server srv(loopback(), tvvr::serve::frame_store(two_groups(0), 1 << 20), warn.sink(), std::move(session));
     const std::uint16_t port = srv.port();

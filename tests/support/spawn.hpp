@@ -48,6 +48,14 @@ inline child_result run_program(const std::string& bin, const std::vector<std::s
         dup2(out, 1);
         const int in = open("/dev/null", O_RDONLY);
         dup2(in, 0);
+        // The signals the tests send start at their defaults, unblocked, as under a terminal:
+        // a suite run under nohup (SIGHUP ignored) or as a shell's background job (SIGINT and
+        // SIGQUIT ignored) would pass those on through exec, and tvvr keeps a signal ignored
+        // when it starts so (nohup's meaning). A test that wants one ignored says so in before_exec.
+        for (const int s : {SIGHUP, SIGINT, SIGQUIT, SIGTERM}) signal(s, SIG_DFL);
+        sigset_t none;
+        sigemptyset(&none);
+        sigprocmask(SIG_SETMASK, &none, nullptr);
         if (before_exec) before_exec();
         std::vector<char*> argv{const_cast<char*>(bin.c_str())};
         for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));

@@ -1,5 +1,6 @@
-// Per-lane 16-byte loads combined into vectors and transposed inside 128-bit blocks: what the SIMD
-// kernel reads instead of gathering (raycast_simd.cpp).
+// How the SIMD kernel (raycast_simd.cpp) reads voxel words and table entries: 64-bit gathers,
+// half floats to floats, and per-lane 16-byte loads combined into vectors and transposed inside
+// 128-bit blocks where they beat gathers.
 // Included once per Highway target by raycast_simd.cpp.
 #if defined(TVVR_RENDER_BLOCK_LOADS_INL_H_) == defined(HWY_TARGET_TOGGLE)
 #ifdef TVVR_RENDER_BLOCK_LOADS_INL_H_
@@ -9,11 +10,39 @@
 #endif
 
 #include <cstddef>
+#include <cstdint>
 #include <hwy/highway.h>
 
 HWY_BEFORE_NAMESPACE();
 namespace tvvr::render::detail::HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
+
+// One 64-bit word per lane at base[idx] (two gathers of N/2 64-bit lanes), as its low and high
+// 32-bit halves in lane order: half the gather instructions of two 32-bit gathers at AVX3,
+// and half the elements.
+template <class DI>
+HWY_INLINE void gather64(DI di, const std::int64_t* base, hn::Vec<DI> idx, hn::Vec<DI>& low, hn::Vec<DI>& high) {
+    const hn::Repartition<std::int64_t, DI> d64;
+    const hn::Half<DI> dih;
+    const auto g0 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::LowerHalf(dih, idx))));
+    const auto g1 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::UpperHalf(dih, idx))));
+    low = hn::ConcatEven(di, g1, g0);
+    high = hn::ConcatOdd(di, g1, g0);
+}
+
+// Half floats to floats, from the low or high 16 bits of each 32-bit lane of w.
+template <class DF, class V>
+HWY_INLINE hn::Vec<DF> half_lo(DF df, V w) {
+    const hn::RebindToUnsigned<DF> du;
+    const hn::Rebind<std::uint16_t, DF> du16;
+    const hn::Rebind<hwy::float16_t, DF> df16;
+    return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::BitCast(du, w))));
+}
+template <class DF, class V>
+HWY_INLINE hn::Vec<DF> half_hi(DF df, V w) {
+    const hn::RebindToUnsigned<DF> du;
+    return half_lo(df, hn::ShiftRight<16>(hn::BitCast(du, w)));
+}
 
 // Block loads instead of gathers. A gather's cost is per element (session 4's Intel VM and session
 // 5's Zen 4 VM alike, docs/rendering.md): on the Zen 4 one, 16 eight-lane 64-bit gathers cost about

@@ -32,8 +32,6 @@ render_stats cast_simd(const cast_setup& cs) {
     const hn::ScalableTag<float> df;
     const hn::RebindToSigned<decltype(df)> di;
     const hn::RebindToUnsigned<decltype(df)> du;
-    const hn::Rebind<std::uint16_t, decltype(df)> du16;
-    const hn::Rebind<hwy::float16_t, decltype(df)> df16;
     using VF = hn::Vec<decltype(df)>;
     using VI = hn::Vec<decltype(di)>;
     const std::size_t N = hn::Lanes(df);
@@ -155,21 +153,8 @@ render_stats cast_simd(const cast_setup& cs) {
     const sample_run* run_at = nullptr;
     const std::int32_t* run_words = nullptr;  // lo, hi of run r at 2r, 2r + 1
 
-    // Half floats to floats, from the low or high 16 bits of each lane.
-    auto half_lo = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::BitCast(du, w)))); };
-    auto half_hi = [&](VI w) { return hn::PromoteTo(df, hn::BitCast(df16, hn::TruncateTo(du16, hn::ShiftRight<16>(hn::BitCast(du, w))))); };
     auto lerp = [](VF a, VF b2, VF f) { return hn::MulAdd(f, hn::Sub(b2, a), a); };
-    // One 64-bit word per lane at base[idx] (two gathers of N/2 64-bit lanes), as its low and high
-    // 32-bit halves in lane order: half the gather instructions of two 32-bit gathers at AVX3,
-    // and half the elements.
-    const hn::Repartition<std::int64_t, decltype(df)> d64;
-    const hn::Half<decltype(di)> dih;
-    auto gather64 = [&](const std::int64_t* base, VI idx, VI& low, VI& high) {
-        const auto g0 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::LowerHalf(dih, idx))));
-        const auto g1 = hn::BitCast(di, hn::GatherIndex(d64, base, hn::PromoteTo(d64, hn::UpperHalf(dih, idx))));
-        low = hn::ConcatEven(di, g1, g0);
-        high = hn::ConcatOdd(di, g1, g0);
-    };
+    // Word loads (gather64, half_lo, half_hi): block_loads-inl.hpp.
 
     VI skipped_v = hn::Zero(di);
     // The lanes' state lives in vectors for a whole march; a refill writes the new rays' fields
@@ -395,7 +380,7 @@ render_stats cast_simd(const cast_setup& cs) {
                     const VI y0 = part(1, l1), y1 = part(1, hn::Add(l1, up[1]));
                     const VI z0 = part(2, l2), z1 = part(2, hn::Add(l2, up[2]));
                     const VI yzp[4] = {hn::Add(y0, z0), hn::Add(y1, z0), hn::Add(y0, z1), hn::Add(y1, z1)};
-                    for (int c = 0; c < 8; ++c) gather64(words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
+                    for (int c = 0; c < 8; ++c) gather64(di, words, hn::Add(xp[c & 1], yzp[c >> 1]), w0[c], w1[c]);
                 }
                 for (int c = 0; c < 8; ++c) {
                     const VI code = hn::BitCast(di, hn::ShiftRight<16>(hn::BitCast(du, w1[c])));
@@ -462,7 +447,7 @@ render_stats cast_simd(const cast_setup& cs) {
                         const VI w00 = hn::ShiftLeft<1>(hn::Add(hn::Mul(fi, p_n), bi)), w10 = hn::Add(w00, p_row);
                         VI q[2][4][2];  // [row][word][low, high]
                         for (int r = 0; r < 2; ++r)
-                            for (int w = 0; w < 4; ++w) gather64(ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
+                            for (int w = 0; w < 4; ++w) gather64(di, ptab, hn::Add(r ? w10 : w00, hn::Set(di, w)), q[r][w][0], q[r][w][1]);
                         for (int c = 0; c < 4; ++c) {
                             // Channel c is word c / 2 (entry bi) or 2 + c / 2 (entry bi+1), half c % 2.
                             auto at = [&](int r, int entry) { return hn::BitCast(df, q[r][2 * entry + c / 2][c % 2]); };
@@ -501,10 +486,10 @@ render_stats cast_simd(const cast_setup& cs) {
                 // Entries li and li + 1, each as two 64-bit words (r, g) and (b, a).
                 const VI l2 = hn::ShiftLeft<1>(li);
                 VI rg0, rg1, ba0, ba1, rg0h, rg1h, ba0h, ba1h;
-                gather64(lut, l2, rg0, rg0h);
-                gather64(lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
-                gather64(lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
-                gather64(lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
+                gather64(di, lut, l2, rg0, rg0h);
+                gather64(di, lut, hn::Add(l2, hn::Set(di, 1)), ba0, ba0h);
+                gather64(di, lut, hn::Add(l2, hn::Set(di, 2)), rg1, rg1h);
+                gather64(di, lut, hn::Add(l2, hn::Set(di, 3)), ba1, ba1h);
                 e[0] = lerp(hn::BitCast(df, rg0), hn::BitCast(df, rg1), lf);
                 e[1] = lerp(hn::BitCast(df, rg0h), hn::BitCast(df, rg1h), lf);
                 e[2] = lerp(hn::BitCast(df, ba0), hn::BitCast(df, ba1), lf);
@@ -533,9 +518,9 @@ render_stats cast_simd(const cast_setup& cs) {
 #pragma clang loop unroll(full)
 #endif
                         for (int c = 0; c < 8; ++c) {
-                            g[0][c] = half_lo(w0[c]);
-                            g[1][c] = half_hi(w0[c]);
-                            g[2][c] = half_lo(w1[c]);
+                            g[0][c] = half_lo(df, w0[c]);
+                            g[1][c] = half_hi(df, w0[c]);
+                            g[2][c] = half_lo(df, w1[c]);
                         }
                         for (int a = 0; a < 3; ++a) {
                             const VF g00 = lerp(g[a][0], g[a][1], f[0]), g10 = lerp(g[a][2], g[a][3], f[0]);

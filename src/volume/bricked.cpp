@@ -13,10 +13,8 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
-#include <limits>
 #include <optional>
 #include <string_view>
-#include <type_traits>
 
 #include <nlohmann/json.hpp>
 
@@ -149,31 +147,11 @@ brick_codec codec_of_json(const nlohmann::json& j, const std::function<error(con
     }
     throw bad("codec: zfp mode '" + mode + "' unknown");
 }
-// Widens `acc` to the least and greatest finite value of `voxels` (native order, `type`); a
-// span without a finite value leaves it as it was.
-template <class T>
-void widen_to_finite(std::optional<value_range>& acc, std::span<const std::byte> voxels) {
-    const std::size_t n = voxels.size() / sizeof(T);
-    T mn = std::numeric_limits<T>::max(), mx = std::numeric_limits<T>::lowest();
-    bool any = false;
-    for (std::size_t i = 0; i < n; ++i) {
-        T x;
-        std::memcpy(&x, voxels.data() + i * sizeof(T), sizeof(T));
-        if constexpr (std::is_floating_point_v<T>)
-            if (!std::isfinite(x)) continue;
-        mn = std::min(mn, x);
-        mx = std::max(mx, x);
-        any = true;
-    }
-    if (!any) return;
-    if (!acc) acc = value_range{static_cast<double>(mn), static_cast<double>(mx)};
-    acc->lo = std::min(acc->lo, static_cast<double>(mn));
-    acc->hi = std::max(acc->hi, static_cast<double>(mx));
-}
-void widen_to_finite(std::optional<value_range>& acc, std::span<const std::byte> voxels, scalar_type t) {
-    visit_scalar(t, [&](auto v) { widen_to_finite<decltype(v)>(acc, voxels); });
-}
 value_range union_of(value_range a, value_range b) { return {std::min(a.lo, b.lo), std::max(a.hi, b.hi)}; }
+// Widens `acc` to `r` (none: as it was).
+void widen(std::optional<value_range>& acc, const std::optional<value_range>& r) {
+    if (r) acc = acc ? union_of(*acc, *r) : *r;
+}
 nlohmann::json range_json(value_range r) { return nlohmann::json::array({r.lo, r.hi}); }
 
 std::string step_name(int i) {
@@ -307,8 +285,7 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                 file.clear();
                 std::vector<stored_brick> where;
                 nlohmann::json row = nlohmann::json::array();
-                std::optional<value_range> in_range, dec_range;
-                widen_to_finite(in_range, vox, in.type);
+                std::optional<value_range> dec_range;
                 for (const auto& e : l.bricks) {
                     const auto enc = encode_brick(codec, extract_box(vox, in.dims, in.type, e.box), in.type, e.box);
                     // Decoded here as decode_stored_brick will: the values a node or the host
@@ -316,7 +293,7 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                     // in each), so the index's range holds every one of them.
                     const std::span<std::byte> dec(decoded.data(), static_cast<std::size_t>(e.length));
                     decode_brick(codec, enc, in.type, e.box, dec);
-                    widen_to_finite(dec_range, dec, in.type);
+                    widen(dec_range, finite_range(dec, in.type));
                     stored_brick b{file.size(), enc.size(), brick_checksum(enc)};
                     file.insert(file.end(), enc.begin(), enc.end());
                     file.resize((file.size() + bricked_alignment - 1) / bricked_alignment * bricked_alignment);
@@ -328,7 +305,7 @@ bricked_layout convert_to_bricked(const series& in, const fs::path& out_arg, int
                 idx["stored"].push_back(std::move(row));
                 l.stored.push_back(std::move(where));
                 // A step with no finite value at all: [0, 1], as the range scan takes it.
-                const bricked_layout::step_ranges sr{in_range.value_or(value_range{}), dec_range.value_or(value_range{})};
+                const bricked_layout::step_ranges sr{scan_range(vox, in.type), dec_range.value_or(value_range{})};
                 idx["step_ranges"].push_back({{"input", range_json(sr.input)}, {"decoded", range_json(sr.decoded)}});
                 l.decoded_range = l.decoded_range ? union_of(*l.decoded_range, sr.decoded) : sr.decoded;
                 l.ranges.push_back(sr);

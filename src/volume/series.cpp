@@ -351,11 +351,15 @@ void scan_typed(std::span<const std::byte> v, double& lo, double& hi) {
 }
 }  // namespace
 
-value_range scan_range(std::span<const std::byte> voxels, scalar_type type) {
+std::optional<value_range> finite_range(std::span<const std::byte> voxels, scalar_type type) {
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     visit_scalar(type, [&](auto v) { scan_typed<decltype(v)>(voxels, lo, hi); });
-    if (!(lo <= hi)) return {0.0, 1.0};  // no finite value at all
-    return {lo, hi};
+    if (!(lo <= hi)) return std::nullopt;
+    return value_range{lo, hi};
+}
+
+value_range scan_range(std::span<const std::byte> voxels, scalar_type type) {
+    return finite_range(voxels, type).value_or(value_range{0.0, 1.0});
 }
 
 

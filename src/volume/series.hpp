@@ -223,7 +223,9 @@ bool read_as_voxels(const series& s, int step);
 // Reads and decodes one step with ordinary blocking reads (tools and tests; not the pipeline).
 std::vector<std::byte> read_step(const series& s, int step);
 
-// The smallest and largest finite value of native voxels.
+// The smallest and largest finite value of native voxels; none when no voxel is finite.
+std::optional<value_range> finite_range(std::span<const std::byte> voxels, scalar_type type);
+// The same, [0, 1] when no voxel is finite (the range scan's rule).
 value_range scan_range(std::span<const std::byte> voxels, scalar_type type);
 
 
